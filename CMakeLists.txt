@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(hoct VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
+
+option(HOCT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# -ffp-contract=off: the shared interpolation must give the same bits on every machine.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+if(HOCT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(ZLIB REQUIRED)
+find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
+find_library(ZSTD_LIBRARY zstd REQUIRED)
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_LIBRARY niftiio REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
+
+# One folder per pipeline stage.
+file(GLOB HOCT_SOURCES CONFIGURE_DEPENDS
+  src/util/*.c src/io/*.c src/gen/*.c src/tree/*.c src/file/*.c src/surface/*.c)
+add_library(hoct STATIC ${HOCT_SOURCES})
+target_include_directories(hoct PUBLIC include PRIVATE src src/util ${ZSTD_INCLUDE_DIR}
+  ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
+target_link_libraries(hoct PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY}
+  ${ZNZ_LIBRARY} m)
+target_compile_definitions(hoct PRIVATE _POSIX_C_SOURCE=200809L)
+
+file(GLOB HOCT_CLI_SOURCES CONFIGURE_DEPENDS cli/*.c)
+if(HOCT_CLI_SOURCES)
+  add_executable(hoct-cli ${HOCT_CLI_SOURCES})
+  set_target_properties(hoct-cli PROPERTIES OUTPUT_NAME hoct)
+  target_include_directories(hoct-cli PRIVATE cli)
+  target_compile_definitions(hoct-cli PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(hoct-cli PRIVATE hoct m)
+endif()
+
+enable_testing()
+add_subdirectory(tests)
+if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,76 @@
+/* hoct/common.h: status codes, error reports, sample types and progress callbacks.
+ *
+ * Every hoct function that can fail returns a hoct_status and, when the caller passes a
+ * non-NULL hoct_error, fills it with a one-line message that names the file (where there is
+ * one) and the reason, e.g. "scan.nhdr: data file holds 1200 bytes, header needs 14811136".
+ * The library never prints, never exits and keeps no global state.
+ */
+#ifndef HOCT_COMMON_H
+#define HOCT_COMMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum hoct_status {
+  HOCT_OK = 0,
+  HOCT_ERR_ARG,         /* a bad argument from the caller: negative threshold, dims < 2, ... */
+  HOCT_ERR_IO,          /* the operating system refused: missing file, unwritable folder */
+  HOCT_ERR_FORMAT,      /* the file is not what it claims: bad header, truncated, wrong size */
+  HOCT_ERR_UNSUPPORTED, /* well-formed but outside what hoct handles: type, encoding */
+  HOCT_ERR_CORRUPT,     /* a .hoct whose checksum or structure does not hold */
+  HOCT_ERR_NOMEM,       /* an allocation failed */
+  HOCT_ERR_DATA         /* the samples themselves are unusable: NaN or Inf in float data */
+} hoct_status;
+
+#define HOCT_ERROR_MSG_MAX 512
+
+typedef struct hoct_error {
+  hoct_status status;
+  char msg[HOCT_ERROR_MSG_MAX];
+} hoct_error;
+
+/* Sets err (when not NULL) to status and a printf-style message; returns status, so that
+ * failure paths read `return hoct_fail(err, HOCT_ERR_FORMAT, "%s: ...", path);`. */
+hoct_status hoct_fail(hoct_error *err, hoct_status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+/* A short English name for a status ("format error", ...). */
+const char *hoct_status_name(hoct_status status);
+
+/* Sample types. Values are stable: they are written into .hoct files. */
+typedef enum hoct_type {
+  HOCT_UINT8 = 1,
+  HOCT_INT8 = 2,
+  HOCT_UINT16 = 3,
+  HOCT_INT16 = 4,
+  HOCT_INT32 = 5,
+  HOCT_FLOAT32 = 6
+} hoct_type;
+
+/* Bytes per sample of a type; 0 for an unknown one. */
+size_t hoct_type_size(hoct_type type);
+/* "uint8", "int16", ... ; "unknown" for an unknown one. */
+const char *hoct_type_name(hoct_type type);
+/* Parses a type name (also accepts the NRRD spellings "uchar", "short", "float", ...);
+ * returns 0 when the name is not a type. */
+hoct_type hoct_type_from_name(const char *name);
+/* Smallest and largest value a type holds (float32: -FLT_MAX, FLT_MAX). */
+double hoct_type_min(hoct_type type);
+double hoct_type_max(hoct_type type);
+
+/* Progress: called now and then during long steps with done in [0, 1] and the step's name.
+ * Returning non-zero asks the library to stop; the call then fails with HOCT_ERR_ARG
+ * ("cancelled"). */
+typedef int (*hoct_progress_fn)(void *ctx, const char *step, double done);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,96 @@
+/* hoct/tree.h: the Hybrid Octree's volume encoding (paper sections 3.1 and 4, first phase).
+ *
+ * Geometry. With L = ceil(log2(max(nx-1, ny-1, nz-1))), the root (level 0) covers 2^L cells
+ * per axis; a node at level k covers s = 2^(L-k) cells per axis and the (s+1)^3 samples of
+ * that block, clipped to the volume. Leaves (level L) are single cells. Level k has
+ * ceil((n-1)/s) nodes per axis; a node is named by (level, i, j, k), never by a pointer.
+ *
+ * Per node (levels 0 .. L-1; leaf cells are implicit):
+ *   min, max   of the node's samples in the decoded volume (what isosurfaces are cut from;
+ *              at u = 0 the original's)
+ *   e0         the nodal error: the largest |v - T_n(v)| over the node's samples, where T_n is
+ *              the shared interpolation of the node's 8 (clipped) corner samples, rounded to
+ *              the sample type (hoct_interp_*). Exact, from the original samples, for nodes at
+ *              or above the terminal cut; below it, e0 of the decoded volume plus the build u,
+ *              an upper bound that the loaded file can recompute.
+ *   e_p        p = 0 .. L-k: the error of representing the node by its descendants p levels
+ *              down, e_p(n) = max over children c of e_(p-1)(c), e_(L-k) = 0. Not monotone
+ *              in p.
+ * Terminal volume nodes for the nodal threshold u_n: the first node on each root-to-leaf path
+ * with e0 <= u_n; they cover every leaf cell exactly once.
+ *
+ * The guarantee: the build splits u into u_n (nodal) + q (quantization of the stored corner
+ * samples); every decoded sample, in the volume's own type, is within u of the original.
+ * u = 0 is lossless (bit-exact for float32).
+ */
+#ifndef HOCT_TREE_H
+#define HOCT_TREE_H
+
+#include "hoct/volume.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct hoct_tree hoct_tree; /* opaque */
+
+typedef struct hoct_build_opts {
+  double u;            /* largest error allowed on any sample, in data units; >= 0 */
+  double q;            /* share of u given to corner quantization; < 0 chooses it */
+  int level;           /* entropy coder effort, 1 (fast) .. 19; 0 = default */
+  hoct_progress_fn progress;
+  void *progress_ctx;
+} hoct_build_opts;
+
+/* Default options for a threshold u. */
+hoct_build_opts hoct_build_defaults(double u);
+
+/* Encodes a volume. The tree keeps its own copy of everything it needs. */
+hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
+                            hoct_tree **out, hoct_error *err);
+void hoct_tree_free(hoct_tree *t);
+
+/* Reconstructs the volume from the tree (type, dims and geometry of the original). */
+hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err);
+
+/* Saves to / loads from a .hoct file (see hoct/file.h for the layout). Saving is atomic. */
+hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
+hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);
+
+/* ---- inspection ---------------------------------------------------------------------- */
+
+typedef struct hoct_tree_info {
+  int64_t dims[3];
+  hoct_type type;
+  double spacing[3], origin[3], direction[3][3];
+  hoct_space space;
+  int depth;                  /* L: levels are 0 .. L, leaves at L */
+  double u, u_nodal, u_quant; /* the build threshold and its split */
+  double value_min, value_max;/* of the original volume */
+  int64_t nodes[64];          /* nodes per level (leaf cells at index depth) */
+  int64_t terminal[64];       /* terminal nodes per level */
+  int64_t stored_samples;     /* corner samples stored, each once */
+  int64_t samples_from_nonleaf; /* samples decoded from a terminal node above the leaves */
+  int64_t compressed_bytes;   /* the whole .hoct file */
+  int64_t section_bytes[8];   /* header+table, structure, corners, errors, ... */
+  int64_t metadata_bytes;     /* per-node arrays in memory */
+} hoct_tree_info;
+
+void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
+
+/* Nodes per axis at a level; level 0 .. depth. */
+void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]);
+/* Per-node queries (level < depth). Out-of-range nodes return 0 / -1. */
+double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+/* e_p(n) for p = 0 .. depth - level. */
+double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+                            int p);
+/* 1 when the node is a terminal volume node, 0 when above or below the cut. Leaf cells
+ * (level == depth) are terminal unless an ancestor is. */
+int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

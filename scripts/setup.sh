@@ -1,0 +1,17 @@
+#!/bin/sh
+# Installs, from Debian 12's packages, everything hoct needs to build, test and benchmark.
+# Run as root (or with sudo). Safe to run again.
+set -eu
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev libniftiio-dev
+      teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev"
+missing=""
+for p in $PKGS; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
+done
+if [ -n "$missing" ]; then
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends $missing
+fi

@@ -1,0 +1,31 @@
+# Every tests/test_*.c is one ctest program; shared helpers live in testutil.c.
+# Tests find the shared scans through HOCT_DATA_DIR (default ../shared/data beside the repo).
+get_filename_component(HOCT_DEFAULT_DATA "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(HOCT_DATA_DIR "${HOCT_DEFAULT_DATA}" CACHE PATH "the shared scans")
+find_program(HOCT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+add_library(hoct_testutil STATIC testutil.c)
+target_include_directories(hoct_testutil PUBLIC . ../src ../src/util)
+target_link_libraries(hoct_testutil PUBLIC hoct m)
+target_compile_definitions(hoct_testutil PUBLIC _POSIX_C_SOURCE=200809L)
+
+file(GLOB HOCT_TESTS CONFIGURE_DEPENDS test_*.c)
+foreach(src ${HOCT_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE hoct_testutil)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "HOCT_DATA_DIR=${HOCT_DATA_DIR};HOCT_TEST_SRC=${CMAKE_CURRENT_SOURCE_DIR};HOCT_PYTHON=${HOCT_PYTHON};HOCT_CLI=$<TARGET_FILE:hoct-cli>"
+    SKIP_RETURN_CODE 77 TIMEOUT 900)
+endforeach()
+
+# Shell-level tests of the CLI (tests/cli_*.sh).
+file(GLOB HOCT_CLI_TESTS CONFIGURE_DEPENDS cli_*.sh)
+foreach(src ${HOCT_CLI_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_test(NAME ${name} COMMAND sh ${src} $<TARGET_FILE:hoct-cli>)
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "HOCT_DATA_DIR=${HOCT_DATA_DIR};HOCT_TEST_SRC=${CMAKE_CURRENT_SOURCE_DIR};HOCT_PYTHON=${HOCT_PYTHON}"
+    SKIP_RETURN_CODE 77 TIMEOUT 900)
+endforeach()
