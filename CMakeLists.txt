@@ -46,6 +46,9 @@ if(HOCT_CLI_SOURCES)
   target_link_libraries(hoct-cli PRIVATE hoct m)
 endif()
 
+# Stages that generate code at build time add their rules here.
+include(src/surface/surface.cmake OPTIONAL)
+
 enable_testing()
 add_subdirectory(tests)
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
