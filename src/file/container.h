@@ -1,24 +1,45 @@
 /* The .hoct container: a versioned, sectioned binary file (internal API).
+ * docs/file-format.md describes the bytes; this is the summary.
  *
  * Layout (all integers little-endian):
- *   header   magic "HOCT\r\n\x1a\n" (8 bytes), u32 format version, u32 section count,
- *            u64 file size, u32 CRC-32 of the section table, u32 CRC-32 of the header's
- *            first 28 bytes
- *   table    per section: u32 tag, u32 flags, u64 offset, u64 size, u32 CRC-32 of the
- *            section's bytes, u32 reserved (0)
- *   sections the bytes, in table order, each starting where the table says
- * A reader checks magic, version, sizes against the file's real size and against each other
- * (no overlap, inside the file), and every checksum, before returning any section.
+ *   header   32 bytes: magic "HOCT\r\n\x1a\n" (8 bytes), u32 format version, u32 section
+ *            count, u64 file size, u32 CRC-32 of the section table, u32 CRC-32 of the
+ *            header's first 28 bytes
+ *   table    32 bytes per section: u32 tag, u32 flags, u64 offset, u64 size, u32 CRC-32 of
+ *            the section's bytes, u32 reserved (0)
+ *   sections the bytes, in table order, each starting where the table says. The first one
+ *            starts right after the table, each next one right after the previous one, and
+ *            the last one ends at the end of the file: no gaps, no padding, so that every
+ *            byte of the file is covered by the magic or by a checksum.
+ * The 32-byte header keeps this layout in every format version (a later version may change
+ * the table and the sections), so that a reader can always tell a damaged header from a file
+ * made by a newer hoct.
+ * A reader checks magic, header checksum, version, the declared size against the file's
+ * real size, the section count, the table checksum, the sections' places (inside the file,
+ * in order, no overlap) and every section checksum, before returning any section.
+ * CRC-32 is zlib's (the ISO-HDLC / PNG / gzip one).
  */
 #ifndef HOCT_CONTAINER_H
 #define HOCT_CONTAINER_H
 
 #include "hoct/common.h"
 
+/* The format versions this build reads; it writes any of them (the caller picks, normally the
+ * newest). A file with a larger version is refused with HOCT_ERR_UNSUPPORTED ("made by a newer
+ * hoct, format version N"). */
+#define HOCT_CONTAINER_VERSION_MIN 1
+#define HOCT_CONTAINER_VERSION 1
+
 #define HOCT_CONTAINER_MAX_SECTIONS 64
+#define HOCT_CONTAINER_HEADER_SIZE 32
+#define HOCT_CONTAINER_ENTRY_SIZE 32
+/* A tag is four characters, stored so that the file shows them in order: HOCT_TAG('T','R','E','E'). */
 #define HOCT_TAG(a, b, c, d) \
   ((uint32_t)(a) | ((uint32_t)(b) << 8) | ((uint32_t)(c) << 16) | ((uint32_t)(d) << 24))
 
+/* One section. flags belong to whoever defines the tag; the container stores them verbatim.
+ * data may be NULL when size is 0. A tag may occur several times (e.g. one surface section per
+ * isovalue). */
 typedef struct hoct_section {
   uint32_t tag;
   uint32_t flags;
@@ -26,6 +47,8 @@ typedef struct hoct_section {
   uint64_t size;
 } hoct_section;
 
+/* A container read into memory. sec[i].data points into buf (never NULL, also for empty
+ * sections), so it lives until hoct_container_free. */
 typedef struct hoct_container {
   unsigned char *buf; /* the whole file, owned */
   size_t len;
@@ -34,20 +57,47 @@ typedef struct hoct_container {
   hoct_section sec[HOCT_CONTAINER_MAX_SECTIONS];
 } hoct_container;
 
-/* Writes the sections atomically to path (see util.h: temporary file, fsync, rename). */
+/* Writes the sections atomically to path (see util.h: temporary file, fsync, rename; "-" is
+ * standard output). Fails with HOCT_ERR_ARG for an unknown version, count outside
+ * 0..HOCT_CONTAINER_MAX_SECTIONS or a non-empty section without data; on any failure a file
+ * that existed under path is unchanged and no temporary file remains. The sections may point
+ * into a container read from the same path (the old file stays in place until the rename). */
 hoct_status hoct_container_write(const char *path, uint32_t version, const hoct_section *secs,
                                  int count, hoct_error *err);
-/* Reads and verifies a whole container; files larger than max_bytes are refused. Errors name
- * the path and say what is wrong ("section table checksum mismatch", "file cut short: 812 of
- * 4096 bytes", ...). */
+/* Reads and verifies a whole container; files larger than max_bytes are refused. Allocates
+ * only the file's bytes. Errors name the path and say what is wrong ("section table checksum
+ * mismatch", "file cut short: 812 of 4096 bytes", ...): HOCT_ERR_IO when the file cannot be
+ * read, HOCT_ERR_FORMAT when it is not a .hoct file, is cut short, has trailing bytes, an
+ * unknown version or is larger than max_bytes, HOCT_ERR_UNSUPPORTED when it was made by a
+ * newer hoct, HOCT_ERR_CORRUPT when a checksum or the table's structure does not hold.
+ * On failure *c is left empty (safe to free). */
 hoct_status hoct_container_read(const char *path, uint64_t max_bytes, hoct_container *c,
                                 hoct_error *err);
 /* The first section with this tag, or NULL. */
 const hoct_section *hoct_container_find(const hoct_container *c, uint32_t tag);
+/* Index of the first section with this tag at index >= from, or -1 (to walk repeated tags:
+ * for (int i = -1; (i = hoct_container_index(c, tag, i + 1)) >= 0;) ...). */
+int hoct_container_index(const hoct_container *c, uint32_t tag, int from);
+/* Frees the buffer and empties *c; safe on an empty or already freed container. */
 void hoct_container_free(hoct_container *c);
 
-/* Growing little-endian byte buffer for building sections. On allocation failure `failed`
- * is set and later writes do nothing. */
+/* Rewrites c (normally read from path) to path atomically with sec put at index: 0..count-1
+ * replaces that section, -1 or count appends one (HOCT_ERR_ARG when that would exceed
+ * HOCT_CONTAINER_MAX_SECTIONS). The other sections keep their order, tags, flags and bytes;
+ * the version stays c->version. c itself is not changed. */
+hoct_status hoct_container_replace(const char *path, const hoct_container *c, int index,
+                                   const hoct_section *sec, hoct_error *err);
+/* Reads and verifies path (at most max_bytes), then replaces the first section with sec's tag
+ * or, when there is none, appends sec; atomic. A damaged file is refused and left as it is. */
+hoct_status hoct_container_put(const char *path, uint64_t max_bytes, const hoct_section *sec,
+                               hoct_error *err);
+
+/* CRC-32 (zlib's) of n bytes, any n. */
+uint32_t hoct_crc32(const void *p, size_t n);
+
+/* Growing little-endian byte buffer for building sections; start from {0} (all zero). On
+ * allocation failure (or a size that would overflow) `failed` is set and later writes do
+ * nothing; check it once at the end. */
 typedef struct hoct_wbuf {
   unsigned char *data;
   size_t len, cap;
@@ -55,12 +105,17 @@ typedef struct hoct_wbuf {
 } hoct_wbuf;
 void hoct_wbuf_bytes(hoct_wbuf *b, const void *p, size_t n);
 void hoct_wbuf_u8(hoct_wbuf *b, uint8_t v);
+void hoct_wbuf_u16(hoct_wbuf *b, uint16_t v);
 void hoct_wbuf_u32(hoct_wbuf *b, uint32_t v);
 void hoct_wbuf_u64(hoct_wbuf *b, uint64_t v);
-void hoct_wbuf_f64(hoct_wbuf *b, double v);
+void hoct_wbuf_f32(hoct_wbuf *b, float v);  /* IEEE 754 bits, little-endian */
+void hoct_wbuf_f64(hoct_wbuf *b, double v); /* IEEE 754 bits, little-endian */
+/* Frees the bytes and resets *b to all zero (ready for reuse). */
 void hoct_wbuf_free(hoct_wbuf *b);
 
-/* Bounds-checked reader over a section. Reading past the end sets `failed` and yields 0. */
+/* Bounds-checked reader over a section. Reading past the end sets `failed` and yields 0 (NULL
+ * for bytes); once failed, every later read fails too and pos stays where it was, so a parser
+ * may read a whole record and check `failed` once. */
 typedef struct hoct_rbuf {
   const unsigned char *data;
   size_t len, pos;
@@ -69,13 +124,20 @@ typedef struct hoct_rbuf {
 void hoct_rbuf_init(hoct_rbuf *r, const unsigned char *data, size_t len);
 const unsigned char *hoct_rbuf_bytes(hoct_rbuf *r, size_t n); /* NULL when short */
 uint8_t hoct_rbuf_u8(hoct_rbuf *r);
+uint16_t hoct_rbuf_u16(hoct_rbuf *r);
 uint32_t hoct_rbuf_u32(hoct_rbuf *r);
 uint64_t hoct_rbuf_u64(hoct_rbuf *r);
+float hoct_rbuf_f32(hoct_rbuf *r);
 double hoct_rbuf_f64(hoct_rbuf *r);
+/* Bytes left to read (0 once failed). */
+size_t hoct_rbuf_left(const hoct_rbuf *r);
 
-/* zstd wrappers. compress appends a compressed frame of src to out. decompress requires the
- * frame to hold exactly expected bytes (a bound the caller derived from the dimensions) and
- * fails with HOCT_ERR_CORRUPT otherwise, naming `what` ("corner samples of scan.hoct"). */
+/* zstd wrappers. compress appends one compressed frame of src to out; the frame records its
+ * content size and carries zstd's content checksum. decompress requires src to be exactly one
+ * such frame holding exactly expected bytes (a bound the caller derived from the dimensions)
+ * and fails with HOCT_ERR_CORRUPT otherwise (no content size, a different one, no checksum,
+ * damaged, trailing bytes), naming `what` ("corner samples of scan.hoct"). It writes at most
+ * expected bytes to dst and allocates nothing in proportion to what the frame claims. */
 hoct_status hoct_zstd_compress(hoct_wbuf *out, const void *src, size_t n, int level,
                                hoct_error *err);
 hoct_status hoct_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
