@@ -1,0 +1,216 @@
+/* hoct/surface.h: the surface encoding, first half. Discretized Marching Cubes (DiscMC) and the
+ * terminal surface configurations of the Hybrid Octree.
+ *
+ * Based on: C. Montani, R. Scateni, R. Scopigno, "Discretized Marching Cubes", IEEE Vis 1994;
+ * I. Boada, I. Navazo, "An octree isosurface codification based on discrete planes", SCCG 2001;
+ * I. Boada, "An octree-based multiresolution hybrid framework", FGCS 20 (2004), 3.2-3.3.
+ * docs/surface.md gives the rules, the counts and the reasons; this header is the contract.
+ *
+ * Coordinates. Everything here is in DOUBLED integer coordinates X = 2 * (i, j, k): samples sit
+ * on even coordinates, cell-edge midpoints (the only DiscMC vertices) on integer points with
+ * exactly one odd component. No floating point takes part in any decision.
+ *
+ * Planes. Every DiscMC facet lies in a plane u . X = d with u one of 13 directions (below) and
+ * d an integer. A plane is stored oriented: sign says whether the outward normal (pointing from
+ * inside, v >= iso, towards outside, smaller values) is +u or -u. The inside half-space of a
+ * plane is { X : sign * (u . X - d) <= 0 }.
+ *
+ * Cells. Corner c (0..7) of a cell has offset (c & 1, (c >> 1) & 1, (c >> 2) & 1); the case
+ * index of a cell is the sum of 1 << c over its inside corners (v >= iso). Edge e (0..11)
+ * runs along axis a = e / 4; its other two coordinates are the bits of e % 4 (the lower of the
+ * two other axes in bit 0). Face f (0..5) is the face of axis f / 2 at side f % 2.
+ */
+#ifndef HOCT_SURFACE_H
+#define HOCT_SURFACE_H
+
+#include "hoct/common.h"
+#include "hoct/volume.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- directions and planes (geom.c) ------------------------------------------------- */
+
+/* The 13 directions, each with its first non-zero component positive:
+ *   0..2   (1,0,0) (0,1,0) (0,0,1)
+ *   3..8   (1,1,0) (1,-1,0) (1,0,1) (1,0,-1) (0,1,1) (0,1,-1)
+ *   9..12  (1,1,1) (1,1,-1) (1,-1,1) (1,-1,-1)                                           */
+#define HOCT_DIR_COUNT 13
+
+/* The integer vector of direction dir (0..12). */
+void hoct_dir_vector(int dir, int u[3]);
+/* The direction of the integer vector n (any non-zero multiple of a direction, either sign):
+ * returns its id and sets *sign to +1 when n points along the direction, -1 when against it.
+ * Returns -1 when n is zero or outside the 13 families. */
+int hoct_dir_of(const int64_t n[3], int *sign);
+
+typedef struct hoct_plane {
+  int64_t d;   /* offset: the plane is u . X = d, X in doubled coordinates */
+  uint8_t dir; /* 0..12 */
+  int8_t sign; /* +1: outward normal is +u; -1: outward normal is -u */
+} hoct_plane;
+
+/* Orders oriented planes by (dir, d, sign); returns <0, 0, >0. Equal means the same plane with
+ * the same orientation: coplanarity is this test. */
+int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b);
+/* The plane moved by the doubled-coordinate vector t (d += u . t). */
+hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]);
+
+/* ---- exact points and convex polygons (geom.c) --------------------------------------- */
+
+/* An exact rational point x / w in doubled coordinates: w > 0 and gcd(x0, x1, x2, w) = 1, so
+ * that two points are equal exactly when their four integers are. */
+typedef struct hoct_xpoint {
+  int64_t x[3];
+  int64_t w;
+} hoct_xpoint;
+
+/* The point of an integer position (w = 1). */
+hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z);
+/* 1 when a and b are the same point. */
+int hoct_xpoint_eq(const hoct_xpoint *a, const hoct_xpoint *b);
+
+/* Most vertices a polygon of this module has (a plane cut by a box has at most 6, and each of
+ * the at most 3 clips adds one). */
+#define HOCT_XPOLYGON_MAX 12
+
+/* A convex planar polygon with exact vertices, in counter-clockwise order seen from the tip of
+ * its plane's outward normal, without repeated or collinear vertices, n >= 3. */
+typedef struct hoct_xpolygon {
+  hoct_plane plane;
+  int n;
+  hoct_xpoint v[HOCT_XPOLYGON_MAX];
+} hoct_xpolygon;
+
+/* Compares two sets of polygons as surfaces: sets *same to 1 when, for every oriented plane,
+ * the polygons of a on it and those of b on it cover the same points with the same
+ * multiplicity (their boundary chains agree after every edge is split at every vertex of
+ * either set lying on it and opposite edges cancel). For polygons that do not overlap each
+ * other (a tiling), that is "cover the same point set". Polygons may be any simple polygons
+ * given counter-clockwise around their plane's outward normal; triangles are fine. Fails with
+ * HOCT_ERR_NOMEM only. */
+hoct_status hoct_xpolygons_same(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
+                                size_t nb, int *same, hoct_error *err);
+
+/* Boundary of a surface: sets *open_edges to the number of elementary edges (each polygon edge
+ * split at every vertex of the set lying on it) that are left after opposite edges cancel and
+ * that do not lie in a face of the box [lo, lo + 2 cells] (doubled coordinates). 0 means the
+ * surface is closed against the box boundary. */
+hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
+                                      int64_t cells, size_t *open_edges, hoct_error *err);
+
+/* ---- terminal surface configurations (rebuild.c) ------------------------------------- */
+
+/* Values are stable (they go into files). */
+typedef enum hoct_config {
+  HOCT_CONFIG_NONE = 0, /* not crossed, or no terminal configuration */
+  HOCT_CONFIG_F = 1,    /* face: one plane */
+  HOCT_CONFIG_E = 2,    /* edge: two planes, one crease */
+  HOCT_CONFIG_DE = 3,   /* double edge: three planes, two creases in a chain */
+  HOCT_CONFIG_B2 = 4,   /* band: 2, 3 or 4 planes that do not meet inside the node */
+  HOCT_CONFIG_B3 = 5,
+  HOCT_CONFIG_B4 = 6,
+  HOCT_CONFIG_BSTAR = 7, /* special band: an F beside an E */
+  HOCT_CONFIG_T = 8,     /* triple edge (hoct's sixth): a centre plane, three creases around it */
+  HOCT_CONFIG_COUNT = 9
+} hoct_config;
+
+#define HOCT_SURFACE_MAX_PLANES 4
+#define HOCT_SURFACE_MAX_CREASES 3
+
+/* A terminal surface node. Plane order and creases, per configuration:
+ *   F      P0                                 no crease
+ *   E      P0 < P1                            crease 0: P0-P1
+ *   DE     P0 middle; P1 < P2 the outer ones  crease 0: P0-P1, crease 1: P0-P2
+ *   B_n    P0 < ... < P(n-1)                  no crease
+ *   B*     P0 the F sheet; P1 < P2 the E      crease 0: P1-P2
+ *   T      P0 centre; P1 < P2 < P3            crease c: P0-P(c+1)
+ * "<" is hoct_plane_cmp. Bit c of unions is 1 when the inside at crease c is the union of the
+ * two inside half-spaces (a concave crease), 0 when it is their intersection (convex). */
+typedef struct hoct_surface_node {
+  uint8_t config; /* hoct_config */
+  uint8_t unions; /* one bit per crease */
+  hoct_plane planes[HOCT_SURFACE_MAX_PLANES];
+} hoct_surface_node;
+
+/* Short name: "none", "F", "E", "DE", "B2", "B3", "B4", "B*", "T". */
+const char *hoct_config_name(int config);
+/* Number of planes of a configuration (0 for NONE or an unknown value). */
+int hoct_config_planes(int config);
+/* Number of creases of a configuration and, when pairs is not NULL, their plane pairs. */
+int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]);
+
+/* The exact surface of a node in the box [lo, lo + 2 * cells] (doubled coordinates, lo even,
+ * 1 <= cells <= 2^20). Patch i is plane i cut by the box and by the half-space of each plane
+ * it shares a crease with: that plane's inside half-space when the crease is an intersection,
+ * its outside half-space when it is a union. Patches of zero area are dropped. Writes
+ * *count <= HOCT_SURFACE_MAX_PLANES polygons to out, in plane order (out[k].plane says which).
+ * Fails with HOCT_ERR_ARG on a bad configuration, direction, sign or box. */
+hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
+                                 int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                                 int *count, hoct_error *err);
+
+/* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------ */
+
+#define HOCT_DISCMC_MAX_FACETS 12
+#define HOCT_DISCMC_MAX_LOOPS 4
+
+/* A facet: a triangle of edge midpoints, counter-clockwise seen from the outward normal. */
+typedef struct hoct_discmc_facet {
+  uint8_t e[3];   /* edge ids 0..11 */
+  uint8_t region; /* index into the case's regions (= node plane index) */
+  uint8_t loop;   /* the connected piece it belongs to */
+} hoct_discmc_facet;
+
+/* A crease: an edge shared by two regions, from edge midpoint e0 to e1. */
+typedef struct hoct_discmc_crease {
+  uint8_t a, b;     /* the regions (node planes) it joins, a < b */
+  uint8_t e0, e1;   /* its end points, as edge ids */
+  uint8_t is_union; /* 1: inside is the union of the two half-spaces there */
+} hoct_discmc_crease;
+
+typedef struct hoct_discmc_case {
+  uint8_t nfacets, nloops, nregions, ncreases;
+  uint8_t loop_len[HOCT_DISCMC_MAX_LOOPS];  /* vertices per loop */
+  uint8_t loops[HOCT_DISCMC_MAX_LOOPS][12]; /* the loops, as edge ids, in facet orientation */
+  hoct_discmc_facet facets[HOCT_DISCMC_MAX_FACETS];
+  hoct_discmc_crease creases[HOCT_SURFACE_MAX_CREASES];
+  /* The terminal node of the cell whose origin corner is at X = 0 (its regions are its planes:
+   * region r lies on node.planes[r]). Cases 0 and 255: config NONE, no facets. */
+  hoct_surface_node node;
+} hoct_discmc_case;
+
+/* The table entry of a case index (0..255). */
+const hoct_discmc_case *hoct_discmc_case_get(unsigned case_index);
+/* Doubled local coordinates of the midpoint of edge e (0..11) in a cell at X = 0. */
+void hoct_discmc_edge_point(int e, int64_t p[3]);
+/* The case index of 8 corner values (v[c] for corner c) at isovalue iso (inside: v >= iso). */
+unsigned hoct_discmc_case_index(const double v[8], double iso);
+
+/* ---- full-resolution extraction (extract.c) ------------------------------------------ */
+
+/* One facet of an extracted surface: vertices in doubled coordinates (global), plane global. */
+typedef struct hoct_facet {
+  int64_t v[3][3];
+  hoct_plane plane;
+} hoct_facet;
+
+/* A growable facet list owned by the caller: zero-initialise it, free with
+ * hoct_facets_free. */
+typedef struct hoct_facets {
+  hoct_facet *f;
+  size_t count, cap;
+} hoct_facets;
+
+void hoct_facets_free(hoct_facets *fl);
+
+/* DiscMC over every cell of vol at iso, brute force (no octree): appends the facets of every
+ * crossed cell to out. Fails with HOCT_ERR_NOMEM (out keeps what it had) or HOCT_ERR_ARG. */
+hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
+                                hoct_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
