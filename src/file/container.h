@@ -137,7 +137,11 @@ size_t hoct_rbuf_left(const hoct_rbuf *r);
  * such frame holding exactly expected bytes (a bound the caller derived from the dimensions)
  * and fails with HOCT_ERR_CORRUPT otherwise (no content size, a different one, no checksum,
  * damaged, trailing bytes), naming `what` ("corner samples of scan.hoct"). It writes at most
- * expected bytes to dst and allocates nothing in proportion to what the frame claims. */
+ * expected bytes to dst and allocates nothing in proportion to what the frame claims.
+ * "Damaged" means: any change to the frame header, and any change to the body that changes
+ * the decoded bytes (zstd's content checksum, 32 bits). A few body bits (unused bits of the
+ * entropy tables) can change without changing the output; such a frame yields the original
+ * bytes. Stored in a .hoct section, every changed bit is caught by the section's CRC first. */
 hoct_status hoct_zstd_compress(hoct_wbuf *out, const void *src, size_t n, int level,
                                hoct_error *err);
 hoct_status hoct_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
