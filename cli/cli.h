@@ -1,0 +1,129 @@
+/* Shared pieces of the hoct command-line tool: exit codes, messages, option parsing, raw
+ * volume options, progress bar, binary size units, statistics and a small JSON writer.
+ * The CLI uses only the library's public headers. */
+#ifndef HOCT_CLI_H
+#define HOCT_CLI_H
+
+#include <getopt.h>
+#include <stdio.h>
+#include "hoct.h"
+
+#define HOCT_CLI_VERSION "0.1.0"
+
+enum { CLI_OK = 0, CLI_FAIL = 1, CLI_USAGE = 2 };
+
+/* One subcommand: argv[0] is the subcommand's name. */
+typedef int (*cli_cmd_fn)(int argc, char **argv);
+int cmd_info(int argc, char **argv);
+int cmd_build(int argc, char **argv);
+int cmd_decode(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+int cmd_compare(int argc, char **argv);
+
+/* "hoct: <msg>" on one line on stderr; returns CLI_FAIL. */
+int cli_fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+/* A library error: "hoct: <err->msg>"; returns CLI_FAIL. */
+int cli_fail_err(const hoct_error *err);
+/* "hoct <cmd>: <msg>" and a hint to --help, on stderr; returns CLI_USAGE. */
+int cli_usage(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* The usage error getopt_long already reported (it printed the message). */
+int cli_usage_getopt(const char *cmd);
+
+/* Strict parsers: the whole string must be a number (finite for doubles). 1 when ok. */
+int cli_parse_double(const char *s, double *out);
+int cli_parse_int64(const char *s, int64_t *out);
+/* "A,B,C" (also "AxBxC") into three values. 1 when ok. */
+int cli_parse_int64_3(const char *s, int64_t out[3]);
+int cli_parse_double_3(const char *s, double out[3]);
+
+/* Raw volume options, shared by info, build and compare:
+ *   --raw-dims NX,NY,NZ --raw-type T --raw-spacing SX,SY,SZ --raw-big-endian --raw-offset N */
+enum { CLI_OPT_RAW_DIMS = 1000, CLI_OPT_RAW_TYPE, CLI_OPT_RAW_SPACING, CLI_OPT_RAW_BIG,
+       CLI_OPT_RAW_OFFSET, CLI_OPT_NAN_AS_MIN, CLI_OPT_FIRST_FREE };
+#define CLI_RAW_LONGOPTS                                                                 \
+  {"raw-dims", required_argument, NULL, CLI_OPT_RAW_DIMS},                               \
+      {"raw-type", required_argument, NULL, CLI_OPT_RAW_TYPE},                           \
+      {"raw-spacing", required_argument, NULL, CLI_OPT_RAW_SPACING},                     \
+      {"raw-big-endian", no_argument, NULL, CLI_OPT_RAW_BIG},                            \
+      {"raw-offset", required_argument, NULL, CLI_OPT_RAW_OFFSET},                       \
+      {"nan-as-min", no_argument, NULL, CLI_OPT_NAN_AS_MIN}
+#define CLI_RAW_HELP                                                                     \
+  "Raw input (a file without a header; all of dims and type are required):\n"            \
+  "      --raw-dims NX,NY,NZ    samples per axis\n"                                      \
+  "      --raw-type T           uint8, int8, uint16, int16, int32 or float32\n"          \
+  "      --raw-spacing SX,SY,SZ sample spacing (default 1,1,1)\n"                        \
+  "      --raw-big-endian       samples are big-endian (default little)\n"              \
+  "      --raw-offset N         bytes to skip at the start of the file (default 0)\n"    \
+  "      --nan-as-min           float input: read NaN as the smallest finite value\n"
+
+typedef struct cli_read {
+  int raw_given;        /* any --raw-* option seen */
+  int have_dims, have_type;
+  hoct_raw_desc raw;
+  int nan_as_min;
+} cli_read;
+
+/* Handles one of the options above: 1 when opt was one (and ok), 0 when it is not a raw
+ * option, -1 after a usage error (already printed). */
+int cli_read_option(cli_read *r, int opt, const char *arg, const char *cmd);
+/* Checks the combination; CLI_OK or CLI_USAGE (printed). */
+int cli_read_check(const cli_read *r, const char *cmd);
+/* Reads a volume with these options; on failure prints "hoct: ..." and returns CLI_FAIL. */
+int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out);
+
+/* 1 when the path names a .hoct file (by extension, or by its magic when it can be read). */
+int cli_is_hoct(const char *path);
+
+/* Progress bar on stderr, drawn only when stderr is a terminal. Pass cli_progress as the
+ * hoct_progress_fn and a cli_progress_state as its context. */
+typedef struct cli_progress_state {
+  int enabled;
+  int last_permille;
+  char step[48];
+} cli_progress_state;
+void cli_progress_init(cli_progress_state *p);
+int cli_progress(void *ctx, const char *step, double done);
+/* Clears the bar (call before printing results). */
+void cli_progress_end(cli_progress_state *p);
+
+/* Binary units: "812 B", "3.0 KiB", "14.1 MiB", "1.25 GiB". buf >= 32 bytes. */
+const char *cli_size(int64_t bytes, char *buf);
+
+/* Monotonic seconds. */
+double cli_now(void);
+
+/* Largest |a - b| and RMSE over the samples of two volumes; 0 and a message (on stderr,
+ * "hoct: ...") when dims differ. 1 when compared. */
+int cli_diff(const hoct_volume *a, const hoct_volume *b, double *max_abs, double *rmse,
+             int64_t *n_diff);
+
+/* Value statistics of a volume. */
+#define CLI_HIST_BINS 16
+typedef struct cli_stats {
+  double min, max, mean, stddev, p1, p50, p99;
+  int64_t hist[CLI_HIST_BINS]; /* equal-width bins over [min, max] */
+  int exact_percentiles;       /* 1 for integer data (exact), 0 when binned */
+} cli_stats;
+int cli_volume_stats(const hoct_volume *v, cli_stats *s); /* 0 when out of memory */
+
+/* A small streaming JSON writer: objects, arrays, strings and numbers, indented. */
+typedef struct cli_json {
+  FILE *fp;
+  int depth;
+  int count[32]; /* members written at each depth */
+} cli_json;
+void json_init(cli_json *j, FILE *fp);
+/* key is NULL inside arrays (and for the top-level value). */
+void json_object_begin(cli_json *j, const char *key);
+void json_object_end(cli_json *j);
+void json_array_begin(cli_json *j, const char *key);
+void json_array_end(cli_json *j);
+void json_string(cli_json *j, const char *key, const char *value);
+void json_number(cli_json *j, const char *key, double value); /* non-finite: null */
+void json_int(cli_json *j, const char *key, int64_t value);
+void json_bool(cli_json *j, const char *key, int value);
+void json_null(cli_json *j, const char *key);
+/* Ends the document with a newline. */
+void json_finish(cli_json *j);
+
+#endif

@@ -1,0 +1,192 @@
+/* hoct build: read a volume, encode it with a largest error u, save the .hoct (atomically),
+ * decode it back once and report size, ratio, measured error and time. */
+#include <math.h>
+#include <string.h>
+#include "cli.h"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct build IN -u U -o OUT.hoct [--q Q] [--level N] [--json] [raw options]\n"
+        "\n"
+        "Encodes the volume IN as a Hybrid Octree in which every decoded sample is within U\n"
+        "of the original, in the volume's own units (after NIfTI scaling); U = 0 is lossless,\n"
+        "bit-exact for float32. OUT is written atomically: after a failure an existing OUT is\n"
+        "unchanged and no new file appears. The saved file is then loaded and decoded once, and\n"
+        "the measured largest error and RMSE are reported with the size, the ratio against the\n"
+        "raw volume, bits per sample and the time taken.\n"
+        "\n"
+        "Options:\n"
+        "  -u, --max-error U          largest error allowed on any sample (>= 0), required\n"
+        "  -o, --output OUT           the .hoct file to write (\"-\" for standard output)\n"
+        "      --q Q                  share of U given to corner quantization, 0 .. 1\n"
+        "                             (default: the encoder chooses)\n"
+        "      --level N              entropy coder effort, 1 (fast) .. 19 (default: library's)\n"
+        "      --json                 machine-readable report on stdout\n"
+        "  -h, --help                 this help\n"
+        "\n" CLI_RAW_HELP
+        "\n"
+        "Examples:\n"
+        "  hoct build tooth.nhdr -u 0 -o tooth-lossless.hoct\n"
+        "  hoct build head.nii.gz -u 4 -o head.hoct --json\n"
+        "  hoct build scan.raw --raw-dims 512,512,300 --raw-type int16 --raw-spacing 0.49,0.49,2 \\\n"
+        "             -u 16 -o scan.hoct\n",
+        fp);
+}
+
+int cmd_build(int argc, char **argv) {
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_Q, OPT_LEVEL };
+  static const struct option longopts[] = {
+      {"max-error", required_argument, NULL, 'u'}, {"output", required_argument, NULL, 'o'},
+      {"q", required_argument, NULL, OPT_Q},       {"level", required_argument, NULL, OPT_LEVEL},
+      {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
+      CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
+  cli_read rd;
+  memset(&rd, 0, sizeof rd);
+  int json = 0, c, have_u = 0;
+  double u = 0, q = -1;
+  int64_t level = 0;
+  const char *out = NULL;
+  while ((c = getopt_long(argc, argv, "hu:o:", longopts, NULL)) != -1) {
+    int r = cli_read_option(&rd, c, optarg, "build");
+    if (r < 0) return CLI_USAGE;
+    if (r > 0) continue;
+    switch (c) {
+    case 'u':
+      if (!cli_parse_double(optarg, &u) || u < 0)
+        return cli_usage("build", "-u '%s': want a number >= 0 (the largest error allowed)",
+                         optarg);
+      have_u = 1;
+      break;
+    case 'o': out = optarg; break;
+    case OPT_Q:
+      if (!cli_parse_double(optarg, &q) || q > 1)
+        return cli_usage("build", "--q '%s': want a share between 0 and 1 (negative: automatic)",
+                         optarg);
+      break;
+    case OPT_LEVEL:
+      if (!cli_parse_int64(optarg, &level) || level < 1 || level > 19)
+        return cli_usage("build", "--level '%s': want an integer from 1 to 19", optarg);
+      break;
+    case OPT_JSON: json = 1; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("build");
+    }
+  }
+  if (optind >= argc) return cli_usage("build", "missing the input volume IN");
+  if (optind + 1 < argc) return cli_usage("build", "one input at a time ('%s' is extra)", argv[optind + 1]);
+  if (!have_u) return cli_usage("build", "missing -u U (the largest error allowed; 0 is lossless)");
+  if (!out || !*out) return cli_usage("build", "missing -o OUT.hoct");
+  if (cli_read_check(&rd, "build")) return CLI_USAGE;
+  const char *in = argv[optind];
+  int to_stdout = strcmp(out, "-") == 0;
+  FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
+
+  double t0 = cli_now();
+  hoct_volume *vol;
+  int rc = cli_read_volume(&rd, in, &vol);
+  if (rc) return rc;
+  double t_read = cli_now() - t0;
+
+  hoct_error err = {0};
+  hoct_build_opts opts = hoct_build_defaults(u);
+  opts.q = q;
+  if (level) opts.level = (int)level;
+  cli_progress_state prog;
+  cli_progress_init(&prog);
+  opts.progress = cli_progress;
+  opts.progress_ctx = &prog;
+  hoct_tree *tree = NULL, *loaded = NULL;
+  hoct_volume *dec = NULL;
+  rc = CLI_FAIL;
+  t0 = cli_now();
+  hoct_status st = hoct_tree_build(vol, &opts, &tree, &err);
+  cli_progress_end(&prog);
+  double t_build = cli_now() - t0;
+  if (st) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  t0 = cli_now();
+  if (hoct_tree_save(tree, out, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_save = cli_now() - t0;
+  /* decode what was written (the file, unless it went to stdout) */
+  t0 = cli_now();
+  const hoct_tree *src = tree;
+  if (!to_stdout) {
+    if (hoct_tree_load(out, &loaded, &err)) {
+      cli_fail("%s: written, but reading it back failed: %s", out, err.msg);
+      goto done;
+    }
+    src = loaded;
+  }
+  if (hoct_tree_decode(src, &dec, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_decode = cli_now() - t0;
+  double maxerr, rmse;
+  if (!cli_diff(vol, dec, &maxerr, &rmse, NULL)) goto done;
+
+  hoct_tree_info info;
+  memset(&info, 0, sizeof info);
+  hoct_tree_get_info(src, &info);
+  int64_t n = hoct_volume_count(vol);
+  int64_t raw = n * (int64_t)hoct_type_size(vol->type);
+  double ratio = info.compressed_bytes > 0 ? (double)raw / (double)info.compressed_bytes : 0;
+  double bps = 8.0 * (double)info.compressed_bytes / (double)n;
+  int ok = maxerr <= u;
+  if (json) {
+    cli_json j;
+    json_init(&j, rep);
+    json_object_begin(&j, NULL);
+    json_string(&j, "input", in);
+    json_string(&j, "output", out);
+    json_array_begin(&j, "dims");
+    for (int a = 0; a < 3; a++) json_int(&j, NULL, vol->dims[a]);
+    json_array_end(&j);
+    json_string(&j, "type", hoct_type_name(vol->type));
+    json_number(&j, "u", u);
+    json_number(&j, "u_nodal", info.u_nodal);
+    json_number(&j, "u_quant", info.u_quant);
+    json_int(&j, "raw_bytes", raw);
+    json_int(&j, "compressed_bytes", info.compressed_bytes);
+    json_number(&j, "ratio", ratio);
+    json_number(&j, "bits_per_sample", bps);
+    json_number(&j, "max_error", maxerr);
+    json_number(&j, "rmse", rmse);
+    json_bool(&j, "within_u", ok);
+    json_object_begin(&j, "seconds");
+    json_number(&j, "read", t_read);
+    json_number(&j, "build", t_build);
+    json_number(&j, "save", t_save);
+    json_number(&j, "decode", t_decode);
+    json_object_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    char b1[32], b2[32];
+    fprintf(rep, "input     %s: %lld x %lld x %lld %s (%s)\n", in, (long long)vol->dims[0],
+            (long long)vol->dims[1], (long long)vol->dims[2], hoct_type_name(vol->type),
+            cli_size(raw, b1));
+    fprintf(rep, "output    %s: %s\n", out, cli_size(info.compressed_bytes, b2));
+    fprintf(rep, "ratio     %.2f:1, %.3f bits/sample\n", ratio, bps);
+    fprintf(rep, "error     max %g (u = %g: nodal %g + quantization %g), RMSE %.4g\n", maxerr, u,
+            info.u_nodal, info.u_quant, rmse);
+    fprintf(rep, "time      read %.2f s, build %.2f s, save %.2f s, decode %.2f s\n", t_read,
+            t_build, t_save, t_decode);
+  }
+  if (!ok) {
+    cli_fail("%s: measured max error %g exceeds u = %g (an encoder bug; please report it)", out,
+             maxerr, u);
+    goto done;
+  }
+  rc = CLI_OK;
+done:
+  hoct_volume_free(dec);
+  hoct_tree_free(loaded);
+  hoct_tree_free(tree);
+  hoct_volume_free(vol);
+  return rc;
+}

@@ -1,0 +1,110 @@
+/* hoct decode: reconstruct the volume from a .hoct file and write it as NRRD. */
+#include <string.h>
+#include "cli.h"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct decode IN.hoct -o OUT.nrrd|OUT.nhdr [--gzip]\n"
+        "\n"
+        "Reconstructs the volume stored in IN.hoct (same dimensions, type and geometry as the\n"
+        "original; every sample within the u it was built with) and writes it as NRRD: a .nrrd\n"
+        "with the data attached, or a .nhdr header with a detached .raw beside it. \"-o -\"\n"
+        "writes an attached NRRD to standard output. The write is atomic: after a failure an\n"
+        "existing OUT is unchanged and no new file appears.\n"
+        "\n"
+        "Options:\n"
+        "  -o, --output OUT           the NRRD file to write (.nrrd, .nhdr or -), required\n"
+        "  -z, --gzip                 gzip-compress the samples\n"
+        "      --json                 machine-readable report on stdout\n"
+        "  -h, --help                 this help\n"
+        "\n"
+        "Examples:\n"
+        "  hoct decode tooth.hoct -o tooth-decoded.nrrd\n"
+        "  hoct decode head.hoct -o head.nrrd --gzip\n"
+        "  hoct decode head.hoct -o head.nhdr      # writes head.nhdr and head.raw\n"
+        "  hoct decode head.hoct -o - | unu minmax -\n",
+        fp);
+}
+
+static int has_suffix(const char *s, const char *suf) {
+  size_t n = strlen(s), m = strlen(suf);
+  return n >= m && strcmp(s + n - m, suf) == 0;
+}
+
+int cmd_decode(int argc, char **argv) {
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE };
+  static const struct option longopts[] = {{"output", required_argument, NULL, 'o'},
+                                           {"gzip", no_argument, NULL, 'z'},
+                                           {"json", no_argument, NULL, OPT_JSON},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {NULL, 0, NULL, 0}};
+  const char *out = NULL;
+  int gzip = 0, json = 0, c;
+  while ((c = getopt_long(argc, argv, "ho:z", longopts, NULL)) != -1) {
+    switch (c) {
+    case 'o': out = optarg; break;
+    case 'z': gzip = 1; break;
+    case OPT_JSON: json = 1; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("decode");
+    }
+  }
+  if (optind >= argc) return cli_usage("decode", "missing the input IN.hoct");
+  if (optind + 1 < argc) return cli_usage("decode", "one input at a time ('%s' is extra)", argv[optind + 1]);
+  if (!out || !*out) return cli_usage("decode", "missing -o OUT.nrrd");
+  int to_stdout = strcmp(out, "-") == 0;
+  if (!to_stdout && !has_suffix(out, ".nrrd") && !has_suffix(out, ".nhdr"))
+    return cli_usage("decode", "-o '%s': the output must end in .nrrd or .nhdr (or be -)", out);
+  const char *in = argv[optind];
+
+  hoct_error err = {0};
+  hoct_tree *t = NULL;
+  hoct_volume *v = NULL;
+  int rc = CLI_FAIL;
+  double t0 = cli_now();
+  if (hoct_tree_load(in, &t, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  if (hoct_tree_decode(t, &v, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_decode = cli_now() - t0;
+  t0 = cli_now();
+  if (hoct_volume_write_nrrd(v, out, gzip, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_write = cli_now() - t0;
+  FILE *rep = to_stdout ? stderr : stdout;
+  if (json) {
+    cli_json j;
+    json_init(&j, rep);
+    json_object_begin(&j, NULL);
+    json_string(&j, "input", in);
+    json_string(&j, "output", out);
+    json_array_begin(&j, "dims");
+    for (int a = 0; a < 3; a++) json_int(&j, NULL, v->dims[a]);
+    json_array_end(&j);
+    json_string(&j, "type", hoct_type_name(v->type));
+    json_bool(&j, "gzip", gzip);
+    json_object_begin(&j, "seconds");
+    json_number(&j, "decode", t_decode);
+    json_number(&j, "write", t_write);
+    json_object_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else if (!to_stdout) {
+    char b[32];
+    printf("decoded   %s: %lld x %lld x %lld %s (%s)\n", in, (long long)v->dims[0],
+           (long long)v->dims[1], (long long)v->dims[2], hoct_type_name(v->type),
+           cli_size(hoct_volume_count(v) * (int64_t)hoct_type_size(v->type), b));
+    printf("wrote     %s%s\n", out, gzip ? " (gzip)" : "");
+    printf("time      decode %.2f s, write %.2f s\n", t_decode, t_write);
+  }
+  rc = CLI_OK;
+done:
+  hoct_volume_free(v);
+  hoct_tree_free(t);
+  return rc;
+}

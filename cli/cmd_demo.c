@@ -1,0 +1,288 @@
+/* hoct demo: a generated CT phantom and a real MRI, each built at u in {0, 1, 4, 16}; a
+ * table of sizes and measured errors; the .hoct files written into one folder through a
+ * temporary sibling folder renamed into place at the end. */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "cli.h"
+
+#define DEFAULT_MRI "/usr/share/mricron/templates/ch2.nii.gz"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct demo [-o DIR] [--size N] [--mri FILE] [--json]\n"
+        "\n"
+        "Runs the volume encoding on two embedded examples: a generated CT phantom (the 3D\n"
+        "Shepp-Logan head, N^3 int16 in Hounsfield-like units, N = 128 by default) and the\n"
+        "real MRI " DEFAULT_MRI "\n"
+        "(the Colin 27 T1 head from Debian's mricron-data; skipped with a message when absent).\n"
+        "Each is built at u = 0, 1, 4 and 16; the table gives u, file size, ratio against the\n"
+        "raw volume, bits per sample and the largest error measured after decoding the saved\n"
+        "file. The .hoct files go into DIR (default hoct-demo), through a temporary sibling\n"
+        "folder renamed into place at the end: an existing DIR is replaced only on success.\n"
+        "\n"
+        "Options:\n"
+        "  -o, --output DIR           the folder to write (default hoct-demo)\n"
+        "      --size N               phantom size per axis (default 128, at least 2)\n"
+        "      --mri FILE             the MRI to use instead of the default (\"none\" skips it)\n"
+        "      --json                 machine-readable table on stdout\n"
+        "  -h, --help                 this help\n"
+        "\n"
+        "Examples:\n"
+        "  hoct demo\n"
+        "  hoct demo -o /tmp/demo --json\n"
+        "  hoct demo --size 64 --mri none\n",
+        fp);
+}
+
+/* Removes a folder and everything below it (no symlinks are followed). */
+static int remove_tree(const char *path) {
+  struct stat st;
+  if (lstat(path, &st) != 0) return errno == ENOENT ? 0 : -1;
+  if (!S_ISDIR(st.st_mode)) return unlink(path);
+  DIR *d = opendir(path);
+  if (!d) return -1;
+  struct dirent *e;
+  int rc = 0;
+  while ((e = readdir(d)) != NULL) {
+    if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
+    size_t n = strlen(path) + strlen(e->d_name) + 2;
+    char *child = malloc(n);
+    if (!child) {
+      rc = -1;
+      break;
+    }
+    snprintf(child, n, "%s/%s", path, e->d_name);
+    if (remove_tree(child) != 0) rc = -1;
+    free(child);
+  }
+  closedir(d);
+  if (rmdir(path) != 0) rc = -1;
+  return rc;
+}
+
+/* parent folder of path ("." when none) and its last component */
+static void split_path(const char *path, char *parent, size_t psz, char *base, size_t bsz) {
+  char tmp[PATH_MAX];
+  snprintf(tmp, sizeof tmp, "%s", path);
+  size_t n = strlen(tmp);
+  while (n > 1 && tmp[n - 1] == '/') tmp[--n] = '\0';
+  char *slash = strrchr(tmp, '/');
+  if (!slash) {
+    snprintf(parent, psz, ".");
+    snprintf(base, bsz, "%s", tmp);
+  } else if (slash == tmp) {
+    snprintf(parent, psz, "/");
+    snprintf(base, bsz, "%s", slash + 1);
+  } else {
+    *slash = '\0';
+    snprintf(parent, psz, "%s", tmp);
+    snprintf(base, bsz, "%s", slash + 1);
+  }
+}
+
+static void sync_dir(const char *dir) {
+  int fd = open(dir, O_RDONLY);
+  if (fd >= 0) {
+    fsync(fd);
+    close(fd);
+  }
+}
+
+typedef struct demo_row {
+  const char *dataset;
+  double u;
+  int64_t bytes, raw;
+  double ratio, bps, maxerr, rmse, seconds;
+} demo_row;
+
+/* Builds vol at every u, saves into dir/name-uU.hoct, loads, decodes and measures. */
+static int run_dataset(const char *name, const hoct_volume *vol, const char *dir,
+                       demo_row *rows, int *nrows, int json) {
+  static const double us[4] = {0, 1, 4, 16};
+  int64_t n = hoct_volume_count(vol);
+  int64_t raw = n * (int64_t)hoct_type_size(vol->type);
+  for (int i = 0; i < 4; i++) {
+    hoct_error err = {0};
+    hoct_build_opts opts = hoct_build_defaults(us[i]);
+    cli_progress_state prog;
+    cli_progress_init(&prog);
+    opts.progress = cli_progress;
+    opts.progress_ctx = &prog;
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/%s-u%g.hoct", dir, name, us[i]);
+    hoct_tree *t = NULL, *l = NULL;
+    hoct_volume *dec = NULL;
+    double t0 = cli_now();
+    hoct_status st = hoct_tree_build(vol, &opts, &t, &err);
+    cli_progress_end(&prog);
+    if (!st) st = hoct_tree_save(t, path, &err);
+    if (!st) st = hoct_tree_load(path, &l, &err);
+    if (!st) st = hoct_tree_decode(l, &dec, &err);
+    double secs = cli_now() - t0;
+    if (st) {
+      hoct_tree_free(t);
+      hoct_tree_free(l);
+      return cli_fail_err(&err);
+    }
+    double maxerr, rmse;
+    int ok = cli_diff(vol, dec, &maxerr, &rmse, NULL);
+    hoct_tree_info info;
+    memset(&info, 0, sizeof info);
+    hoct_tree_get_info(l, &info);
+    hoct_volume_free(dec);
+    hoct_tree_free(t);
+    hoct_tree_free(l);
+    if (!ok) return CLI_FAIL;
+    demo_row *r = &rows[(*nrows)++];
+    r->dataset = name;
+    r->u = us[i];
+    r->bytes = info.compressed_bytes;
+    r->raw = raw;
+    r->ratio = info.compressed_bytes > 0 ? (double)raw / (double)info.compressed_bytes : 0;
+    r->bps = 8.0 * (double)info.compressed_bytes / (double)n;
+    r->maxerr = maxerr;
+    r->rmse = rmse;
+    r->seconds = secs;
+    if (!json) {
+      char b[32];
+      printf("%-22s %4g %11s %8.2f:1 %11.3f %10g %8.2f\n", name, r->u, cli_size(r->bytes, b),
+             r->ratio, r->bps, r->maxerr, r->seconds);
+      fflush(stdout);
+    }
+    if (maxerr > us[i])
+      return cli_fail("%s: measured max error %g exceeds u = %g (an encoder bug)", path, maxerr,
+                      us[i]);
+  }
+  return CLI_OK;
+}
+
+int cmd_demo(int argc, char **argv) {
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_SIZE, OPT_MRI };
+  static const struct option longopts[] = {{"output", required_argument, NULL, 'o'},
+                                           {"size", required_argument, NULL, OPT_SIZE},
+                                           {"mri", required_argument, NULL, OPT_MRI},
+                                           {"json", no_argument, NULL, OPT_JSON},
+                                           {"help", no_argument, NULL, 'h'},
+                                           {NULL, 0, NULL, 0}};
+  const char *out = "hoct-demo", *mri = DEFAULT_MRI;
+  int json = 0, c;
+  int64_t size = 128;
+  while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+    switch (c) {
+    case 'o': out = optarg; break;
+    case OPT_SIZE:
+      if (!cli_parse_int64(optarg, &size) || size < 2 || size > 2048)
+        return cli_usage("demo", "--size '%s': want an integer from 2 to 2048", optarg);
+      break;
+    case OPT_MRI: mri = optarg; break;
+    case OPT_JSON: json = 1; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("demo");
+    }
+  }
+  if (optind < argc) return cli_usage("demo", "unexpected argument '%s'", argv[optind]);
+  if (!*out) return cli_usage("demo", "-o: empty folder name");
+
+  char parent[PATH_MAX], base[PATH_MAX], tmp[PATH_MAX], old[PATH_MAX];
+  split_path(out, parent, sizeof parent, base, sizeof base);
+  struct stat st;
+  if (stat(out, &st) == 0 && !S_ISDIR(st.st_mode))
+    return cli_fail("%s: exists and is not a folder", out);
+  int pn = snprintf(tmp, sizeof tmp, "%s/.%s.tmp-XXXXXX", parent, base);
+  if (pn < 0 || (size_t)pn >= sizeof tmp || (size_t)pn >= sizeof old)
+    return cli_fail("%s: path too long", out);
+  if (!mkdtemp(tmp)) return cli_fail("%s: cannot create a temporary folder: %s", tmp, strerror(errno));
+
+  demo_row rows[8];
+  int nrows = 0, rc = CLI_OK;
+  const char *skipped = NULL;
+  if (!json)
+    printf("%-22s %4s %11s %10s %11s %10s %8s\n", "dataset", "u", "size", "ratio",
+           "bits/sample", "max error", "seconds");
+
+  hoct_error err = {0};
+  hoct_volume *vol = NULL;
+  int64_t dims[3] = {size, size, size};
+  if (hoct_phantom_shepp_logan(&vol, dims, HOCT_INT16, &err)) rc = cli_fail_err(&err);
+  else {
+    rc = run_dataset("shepp-logan-ct", vol, tmp, rows, &nrows, json);
+    hoct_volume_free(vol);
+    vol = NULL;
+  }
+  if (!rc) {
+    if (strcmp(mri, "none") == 0) skipped = "skipped on request (--mri none)";
+    else if (access(mri, R_OK) != 0) {
+      skipped = "absent";
+      fprintf(stderr, "hoct: %s is absent; skipping the MRI (apt-get install mricron-data)\n",
+              mri);
+    } else {
+      cli_read rd;
+      memset(&rd, 0, sizeof rd);
+      rc = cli_read_volume(&rd, mri, &vol);
+      if (!rc) rc = run_dataset("mri-colin27", vol, tmp, rows, &nrows, json);
+      hoct_volume_free(vol);
+    }
+  }
+  if (rc) {
+    remove_tree(tmp);
+    fprintf(stderr, "hoct: demo failed; %s left as it was\n", out);
+    return rc;
+  }
+
+  /* put the folder in place: the old one (if any) aside, the new one in, the old one away */
+  int had_old = stat(out, &st) == 0;
+  if (had_old) {
+    memcpy(old, tmp, (size_t)pn + 1); /* same length: ".tmp-" and ".old-" */
+    memcpy(old + pn - 10, "old-XXXXXX", 10);
+    if (!mkdtemp(old) || rmdir(old) != 0 || rename(out, old) != 0) {
+      rc = cli_fail("%s: cannot move the old folder aside: %s", out, strerror(errno));
+      remove_tree(tmp);
+      return rc;
+    }
+  }
+  if (rename(tmp, out) != 0) {
+    rc = cli_fail("%s: cannot rename %s into place: %s", out, tmp, strerror(errno));
+    if (had_old && rename(old, out) != 0)
+      fprintf(stderr, "hoct: the previous %s is at %s\n", out, old);
+    remove_tree(tmp);
+    return rc;
+  }
+  sync_dir(parent);
+  if (had_old && remove_tree(old) != 0)
+    fprintf(stderr, "hoct: warning: could not remove the previous folder %s\n", old);
+
+  if (json) {
+    cli_json j;
+    json_init(&j, stdout);
+    json_object_begin(&j, NULL);
+    json_string(&j, "output", out);
+    json_int(&j, "phantom_size", size);
+    if (skipped) json_string(&j, "mri_skipped", skipped);
+    else json_null(&j, "mri_skipped");
+    json_array_begin(&j, "rows");
+    for (int i = 0; i < nrows; i++) {
+      json_object_begin(&j, NULL);
+      json_string(&j, "dataset", rows[i].dataset);
+      json_number(&j, "u", rows[i].u);
+      json_int(&j, "bytes", rows[i].bytes);
+      json_int(&j, "raw_bytes", rows[i].raw);
+      json_number(&j, "ratio", rows[i].ratio);
+      json_number(&j, "bits_per_sample", rows[i].bps);
+      json_number(&j, "max_error", rows[i].maxerr);
+      json_number(&j, "rmse", rows[i].rmse);
+      json_number(&j, "seconds", rows[i].seconds);
+      json_object_end(&j);
+    }
+    json_array_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    printf("wrote %d .hoct files into %s/\n", nrows, out);
+  }
+  return CLI_OK;
+}

@@ -1,0 +1,256 @@
+/* hoct info: describe a volume (geometry, values, histogram) or a .hoct file (levels, nodes,
+ * sizes, threshold). */
+#include <math.h>
+#include <string.h>
+#include "cli.h"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct info FILE [--json] [raw options]\n"
+        "\n"
+        "Describes FILE. For a volume: dimensions, sample type, spacing, origin, direction\n"
+        "matrix (columns are the index axes i, j, k), space (LPS, RAS or unknown), value\n"
+        "range, mean, percentiles 1/50/99 and a compact histogram. For a .hoct file\n"
+        "(recognised by its extension or its magic bytes): the same geometry, the tree depth,\n"
+        "nodes and terminal nodes per level, stored corner samples, file size by section,\n"
+        "ratio against the raw volume, bits per sample, the threshold u and its split into\n"
+        "nodal and quantization parts, and the share of samples decoded from terminal nodes\n"
+        "above the leaves.\n"
+        "\n"
+        "Options:\n"
+        "      --json                 machine-readable output on stdout\n"
+        "  -h, --help                 this help\n"
+        "\n" CLI_RAW_HELP
+        "\n"
+        "Examples:\n"
+        "  hoct info tooth.nhdr\n"
+        "  hoct info head.nii.gz --json\n"
+        "  hoct info tooth.hoct\n"
+        "  hoct info scan.raw --raw-dims 256,256,113 --raw-type uint16 --raw-spacing 1,1,2\n",
+        fp);
+}
+
+static void print_geometry(const int64_t dims[3], hoct_type type, const double spacing[3],
+                           const double origin[3], const double dir[3][3], hoct_space space) {
+  char b[32];
+  int64_t n = dims[0] * dims[1] * dims[2];
+  printf("dims        %lld x %lld x %lld (%lld samples)\n", (long long)dims[0],
+         (long long)dims[1], (long long)dims[2], (long long)n);
+  printf("type        %s (%s raw)\n", hoct_type_name(type),
+         cli_size(n * (int64_t)hoct_type_size(type), b));
+  printf("spacing     %g %g %g\n", spacing[0], spacing[1], spacing[2]);
+  printf("origin      %g %g %g\n", origin[0], origin[1], origin[2]);
+  printf("direction   i (%g %g %g)  j (%g %g %g)  k (%g %g %g)\n", dir[0][0], dir[1][0],
+         dir[2][0], dir[0][1], dir[1][1], dir[2][1], dir[0][2], dir[1][2], dir[2][2]);
+  printf("space       %s\n", hoct_space_name(space));
+}
+
+static void json_geometry(cli_json *j, const int64_t dims[3], hoct_type type,
+                          const double spacing[3], const double origin[3], const double dir[3][3],
+                          hoct_space space) {
+  json_array_begin(j, "dims");
+  for (int a = 0; a < 3; a++) json_int(j, NULL, dims[a]);
+  json_array_end(j);
+  json_int(j, "samples", dims[0] * dims[1] * dims[2]);
+  json_string(j, "type", hoct_type_name(type));
+  json_int(j, "raw_bytes", dims[0] * dims[1] * dims[2] * (int64_t)hoct_type_size(type));
+  json_array_begin(j, "spacing");
+  for (int a = 0; a < 3; a++) json_number(j, NULL, spacing[a]);
+  json_array_end(j);
+  json_array_begin(j, "origin");
+  for (int a = 0; a < 3; a++) json_number(j, NULL, origin[a]);
+  json_array_end(j);
+  json_array_begin(j, "direction"); /* rows; column c is the direction of index axis c */
+  for (int r = 0; r < 3; r++) {
+    json_array_begin(j, NULL);
+    for (int c = 0; c < 3; c++) json_number(j, NULL, dir[r][c]);
+    json_array_end(j);
+  }
+  json_array_end(j);
+  json_string(j, "space", hoct_space_name(space));
+}
+
+/* One character per bin, on a log scale so that small populations stay visible. */
+static void sparkline(const int64_t *hist, int n, char *out) {
+  static const char ramp[] = " .:-=+*#%@";
+  int64_t top = 0;
+  for (int b = 0; b < n; b++)
+    if (hist[b] > top) top = hist[b];
+  for (int b = 0; b < n; b++) {
+    int lvl = 0;
+    if (hist[b] > 0 && top > 0) {
+      lvl = 1 + (int)(8.0 * log((double)hist[b]) / log((double)top + 1) + 0.5);
+      if (lvl > 9) lvl = 9;
+      if (lvl < 1) lvl = 1;
+    }
+    out[b] = ramp[lvl];
+  }
+  out[n] = '\0';
+}
+
+static int info_volume(const char *path, const cli_read *rd, int json) {
+  hoct_volume *v;
+  int rc = cli_read_volume(rd, path, &v);
+  if (rc) return rc;
+  cli_stats s;
+  if (!cli_volume_stats(v, &s)) {
+    hoct_volume_free(v);
+    return cli_fail("out of memory for the histogram");
+  }
+  if (json) {
+    cli_json j;
+    json_init(&j, stdout);
+    json_object_begin(&j, NULL);
+    json_string(&j, "file", path);
+    json_string(&j, "kind", "volume");
+    json_geometry(&j, v->dims, v->type, v->spacing, v->origin, v->direction, v->space);
+    json_number(&j, "min", s.min);
+    json_number(&j, "max", s.max);
+    json_number(&j, "mean", s.mean);
+    json_number(&j, "stddev", s.stddev);
+    json_object_begin(&j, "percentiles");
+    json_number(&j, "p1", s.p1);
+    json_number(&j, "p50", s.p50);
+    json_number(&j, "p99", s.p99);
+    json_bool(&j, "exact", s.exact_percentiles);
+    json_object_end(&j);
+    json_object_begin(&j, "histogram");
+    json_number(&j, "lo", s.min);
+    json_number(&j, "hi", s.max);
+    json_array_begin(&j, "counts");
+    for (int b = 0; b < CLI_HIST_BINS; b++) json_int(&j, NULL, s.hist[b]);
+    json_array_end(&j);
+    json_object_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    printf("file        %s\n", path);
+    printf("kind        volume\n");
+    print_geometry(v->dims, v->type, v->spacing, v->origin, v->direction, v->space);
+    printf("range       %g .. %g\n", s.min, s.max);
+    printf("mean        %.6g (standard deviation %.6g)\n", s.mean, s.stddev);
+    printf("percentiles 1%% %g, 50%% %g, 99%% %g%s\n", s.p1, s.p50, s.p99,
+           s.exact_percentiles ? "" : " (binned)");
+    char line[CLI_HIST_BINS + 1];
+    sparkline(s.hist, CLI_HIST_BINS, line);
+    printf("histogram   [%s] %d bins over %g .. %g, log scale\n", line, CLI_HIST_BINS, s.min,
+           s.max);
+    int64_t n = hoct_volume_count(v);
+    double w = (s.max - s.min) / CLI_HIST_BINS;
+    for (int b = 0; b < CLI_HIST_BINS; b++) {
+      if (!s.hist[b]) continue;
+      printf("            %10.6g .. %-10.6g %6.2f%%\n", s.min + b * w,
+             b == CLI_HIST_BINS - 1 ? s.max : s.min + (b + 1) * w,
+             100.0 * (double)s.hist[b] / (double)n);
+    }
+  }
+  hoct_volume_free(v);
+  return CLI_OK;
+}
+
+static const char *section_name(int i) {
+  static const char *names[8] = {"header+table", "structure", "corners", "errors",
+                                 "min/max",      "section 5", "section 6", "section 7"};
+  return names[i];
+}
+
+static int info_hoct(const char *path, int json) {
+  hoct_error err = {0};
+  hoct_tree *t;
+  if (hoct_tree_load(path, &t, &err) != HOCT_OK) return cli_fail_err(&err);
+  hoct_tree_info in;
+  memset(&in, 0, sizeof in);
+  hoct_tree_get_info(t, &in);
+  int depth = in.depth < 0 ? 0 : in.depth > 63 ? 63 : in.depth;
+  int64_t n = in.dims[0] * in.dims[1] * in.dims[2];
+  int64_t raw = n * (int64_t)hoct_type_size(in.type);
+  double ratio = in.compressed_bytes > 0 ? (double)raw / (double)in.compressed_bytes : 0;
+  double bps = n > 0 ? 8.0 * (double)in.compressed_bytes / (double)n : 0;
+  double nonleaf = n > 0 ? (double)in.samples_from_nonleaf / (double)n : 0;
+  if (json) {
+    cli_json j;
+    json_init(&j, stdout);
+    json_object_begin(&j, NULL);
+    json_string(&j, "file", path);
+    json_string(&j, "kind", "hoct");
+    json_geometry(&j, in.dims, in.type, in.spacing, in.origin, in.direction, in.space);
+    json_number(&j, "min", in.value_min);
+    json_number(&j, "max", in.value_max);
+    json_int(&j, "depth", in.depth);
+    json_number(&j, "u", in.u);
+    json_number(&j, "u_nodal", in.u_nodal);
+    json_number(&j, "u_quant", in.u_quant);
+    json_array_begin(&j, "levels");
+    for (int l = 0; l <= depth; l++) {
+      json_object_begin(&j, NULL);
+      json_int(&j, "level", l);
+      json_int(&j, "nodes", in.nodes[l]);
+      json_int(&j, "terminal", in.terminal[l]);
+      json_object_end(&j);
+    }
+    json_array_end(&j);
+    json_int(&j, "stored_samples", in.stored_samples);
+    json_int(&j, "samples_from_nonleaf", in.samples_from_nonleaf);
+    json_number(&j, "nonleaf_share", nonleaf);
+    json_int(&j, "compressed_bytes", in.compressed_bytes);
+    json_object_begin(&j, "section_bytes");
+    for (int i = 0; i < 8; i++)
+      if (in.section_bytes[i]) json_int(&j, section_name(i), in.section_bytes[i]);
+    json_object_end(&j);
+    json_number(&j, "ratio", ratio);
+    json_number(&j, "bits_per_sample", bps);
+    json_int(&j, "metadata_bytes", in.metadata_bytes);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    char b1[32], b2[32];
+    printf("file        %s\n", path);
+    printf("kind        hoct\n");
+    print_geometry(in.dims, in.type, in.spacing, in.origin, in.direction, in.space);
+    printf("range       %g .. %g (original)\n", in.value_min, in.value_max);
+    printf("u           %g (nodal %g + quantization %g)\n", in.u, in.u_nodal, in.u_quant);
+    printf("depth       %d (levels 0 .. %d, leaves at %d)\n", in.depth, in.depth, in.depth);
+    printf("level       nodes    terminal\n");
+    for (int l = 0; l <= depth; l++)
+      printf("  %2d %12lld %11lld\n", l, (long long)in.nodes[l], (long long)in.terminal[l]);
+    printf("stored      %lld corner samples (%.2f%% of the samples)\n",
+           (long long)in.stored_samples, n ? 100.0 * (double)in.stored_samples / (double)n : 0);
+    printf("non-leaf    %lld samples decoded from terminal nodes above the leaves (%.2f%%)\n",
+           (long long)in.samples_from_nonleaf, 100.0 * nonleaf);
+    printf("size        %s (%lld bytes); raw %s; ratio %.2f:1; %.3f bits/sample\n",
+           cli_size(in.compressed_bytes, b1), (long long)in.compressed_bytes, cli_size(raw, b2),
+           ratio, bps);
+    printf("sections   ");
+    for (int i = 0; i < 8; i++)
+      if (in.section_bytes[i]) printf(" %s %s;", section_name(i), cli_size(in.section_bytes[i], b1));
+    printf("\n");
+    printf("metadata    %s in memory (%.3f bytes per sample)\n", cli_size(in.metadata_bytes, b1),
+           n ? (double)in.metadata_bytes / (double)n : 0);
+  }
+  hoct_tree_free(t);
+  return CLI_OK;
+}
+
+int cmd_info(int argc, char **argv) {
+  static const struct option longopts[] = {
+      {"json", no_argument, NULL, 'j'}, {"help", no_argument, NULL, 'h'}, CLI_RAW_LONGOPTS,
+      {NULL, 0, NULL, 0}};
+  cli_read rd;
+  memset(&rd, 0, sizeof rd);
+  int json = 0, c;
+  while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+    int r = cli_read_option(&rd, c, optarg, "info");
+    if (r < 0) return CLI_USAGE;
+    if (r > 0) continue;
+    switch (c) {
+    case 'j': json = 1; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("info");
+    }
+  }
+  if (optind >= argc) return cli_usage("info", "missing FILE");
+  if (optind + 1 < argc) return cli_usage("info", "one FILE at a time ('%s' is extra)", argv[optind + 1]);
+  if (cli_read_check(&rd, "info")) return CLI_USAGE;
+  const char *path = argv[optind];
+  if (!rd.raw_given && cli_is_hoct(path)) return info_hoct(path, json);
+  return info_volume(path, &rd, json);
+}
