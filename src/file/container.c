@@ -68,6 +68,15 @@ static const char *tag_text(uint32_t tag, char *buf) {
 
 /* ---- writing ---- */
 
+/* "version 1" or "versions 1 to 3", for messages */
+static const char *known_versions(char *buf, size_t n) {
+  if (HOCT_CONTAINER_VERSION_MIN == HOCT_CONTAINER_VERSION)
+    snprintf(buf, n, "version %d", HOCT_CONTAINER_VERSION);
+  else
+    snprintf(buf, n, "versions %d to %d", HOCT_CONTAINER_VERSION_MIN, HOCT_CONTAINER_VERSION);
+  return buf;
+}
+
 static int version_known(uint32_t v) {
   return v >= HOCT_CONTAINER_VERSION_MIN && v <= HOCT_CONTAINER_VERSION;
 }
@@ -75,9 +84,10 @@ static int version_known(uint32_t v) {
 hoct_status hoct_container_write(const char *path, uint32_t version, const hoct_section *secs,
                                  int count, hoct_error *err) {
   if (!path) return hoct_fail(err, HOCT_ERR_ARG, "container write: no path");
+  char vb[48];
   if (!version_known(version))
-    return hoct_fail(err, HOCT_ERR_ARG, "%s: cannot write format version %u (this hoct knows %d to %d)",
-                     path, (unsigned)version, HOCT_CONTAINER_VERSION_MIN, HOCT_CONTAINER_VERSION);
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: cannot write format version %u (this hoct writes %s)",
+                     path, (unsigned)version, known_versions(vb, sizeof vb));
   if (count < 0 || count > HOCT_CONTAINER_MAX_SECTIONS)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: %d sections, a container holds 0 to %d", path, count,
                      HOCT_CONTAINER_MAX_SECTIONS);
@@ -164,13 +174,14 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
   if (get_u32(b + 28) != hoct_crc32(b, 28))
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: header checksum mismatch: the file is damaged",
                      path);
+  char vb[48];
   if (version > HOCT_CONTAINER_VERSION)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED,
-                     "%s: made by a newer hoct, format version %u (this one reads %d to %d)", path,
-                     (unsigned)version, HOCT_CONTAINER_VERSION_MIN, HOCT_CONTAINER_VERSION);
+                     "%s: made by a newer hoct, format version %u (this one reads %s)", path,
+                     (unsigned)version, known_versions(vb, sizeof vb));
   if (version < HOCT_CONTAINER_VERSION_MIN)
-    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: unknown format version %u (this hoct reads %d to %d)",
-                     path, (unsigned)version, HOCT_CONTAINER_VERSION_MIN, HOCT_CONTAINER_VERSION);
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: unknown format version %u (this hoct reads %s)",
+                     path, (unsigned)version, known_versions(vb, sizeof vb));
   if (declared > len)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: file cut short: %zu of %llu bytes", path, len,
                      (unsigned long long)declared);
