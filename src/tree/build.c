@@ -1,0 +1,155 @@
+/* Building the volume encoding: nodal errors, the terminal cut, the compressed corners. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "tree_internal.h"
+
+hoct_build_opts hoct_build_defaults(double u) {
+  hoct_build_opts o;
+  memset(&o, 0, sizeof o);
+  o.u = u;
+  o.q = -1;
+  return o;
+}
+
+static int progress(const hoct_build_opts *o, const char *step, double done) {
+  return o->progress ? o->progress(o->progress_ctx, step, done) : 0;
+}
+
+static hoct_status check_finite(const hoct_volume *v, hoct_error *err) {
+  if (v->type != HOCT_FLOAT32) return HOCT_OK;
+  const float *p = (const float *)v->data;
+  int64_t n = hoct_volume_count(v), bad = 0, first = -1;
+  for (int64_t i = 0; i < n; i++)
+    if (!isfinite(p[i])) {
+      if (first < 0) first = i;
+      bad++;
+    }
+  if (!bad) return HOCT_OK;
+  int64_t nx = v->dims[0], ny = v->dims[1];
+  return hoct_fail(err, HOCT_ERR_DATA,
+                   "volume holds %lld NaN or Inf samples, the first at (%lld, %lld, %lld)",
+                   (long long)bad, (long long)(first % nx), (long long)(first / nx % ny),
+                   (long long)(first / nx / ny));
+}
+
+/* The split of u between the octree (u_nodal) and corner quantization (u_quant). Integer
+ * errors are integers, so only floor(u) matters there. */
+static void split_u(hoct_tree *t, const hoct_build_opts *o) {
+  t->u = o->u;
+  if (t->geom.type == HOCT_FLOAT32) {
+    t->u_quant = 0; /* corners are stored bit-exact; see codec.c */
+    t->u_nodal = o->u;
+    return;
+  }
+  double u = floor(o->u);
+  double q = o->q >= 0 ? floor(o->q) : floor(u / 2);
+  if (q > u) q = u;
+  t->u_quant = q;
+  t->u_nodal = u - q;
+}
+
+static double typed_get(hoct_type type, const void *arr, int64_t i) {
+  switch (type) {
+  case HOCT_UINT8: return ((const uint8_t *)arr)[i];
+  case HOCT_INT8: return ((const int8_t *)arr)[i];
+  case HOCT_UINT16: return ((const uint16_t *)arr)[i];
+  case HOCT_INT16: return ((const int16_t *)arr)[i];
+  case HOCT_INT32: return ((const int32_t *)arr)[i];
+  case HOCT_FLOAT32: return ((const float *)arr)[i];
+  }
+  return 0;
+}
+
+/* Top-down: a node is active when its parent is active and not terminal; an active node is
+ * terminal when its nodal error is within u_nodal. Only active nodes need exact e0. */
+static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
+                              hoct_error *err) {
+  for (int l = 0; l < t->L; l++) {
+    hoct_level *lv = &t->lv[l];
+    if (progress(o, "nodal errors", (double)l / t->L))
+      return hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+    for (int64_t k = 0; k < lv->n[2]; k++)
+      for (int64_t j = 0; j < lv->n[1]; j++)
+        for (int64_t i = 0; i < lv->n[0]; i++) {
+          int64_t idx = hoct_node_index(lv, i, j, k);
+          if (l > 0) {
+            const hoct_level *p = &t->lv[l - 1];
+            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
+            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi)) continue;
+          }
+          hoct_bit_set(lv->active, idx);
+          double e = 0;
+          if (typed_get(vol->type, lv->min, idx) != typed_get(vol->type, lv->max, idx)) {
+            hoct_box b;
+            hoct_node_box(t, l, i, j, k, &b);
+            e = hoct_node_e0(vol, &b);
+          }
+          /* what is stored is the error of the node's decoded corners: e0 + u_quant */
+          hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
+          if (e <= t->u_nodal) hoct_bit_set(lv->terminal, idx);
+        }
+  }
+  return HOCT_OK;
+}
+
+hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
+                            hoct_tree **out, hoct_error *err) {
+  *out = NULL;
+  hoct_build_opts o = opts ? *opts : hoct_build_defaults(0);
+  if (!(o.u >= 0) || !isfinite(o.u))
+    return hoct_fail(err, HOCT_ERR_ARG, "threshold u = %g: must be a finite number >= 0", o.u);
+  if (o.q == o.q && o.q > o.u)
+    return hoct_fail(err, HOCT_ERR_ARG, "quantization share %g exceeds u = %g", o.q, o.u);
+  if (o.level <= 0) o.level = 6;
+  if (!hoct_type_size(vol->type))
+    return hoct_fail(err, HOCT_ERR_ARG, "unknown sample type %d", (int)vol->type);
+  for (int a = 0; a < 3; a++)
+    if (vol->dims[a] < 2)
+      return hoct_fail(err, HOCT_ERR_ARG, "dimensions below 2 cannot be encoded");
+  hoct_status st = check_finite(vol, err);
+  if (st) return st;
+
+  hoct_tree *t = calloc(1, sizeof *t);
+  if (!t) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  hoct_tree_init_geometry(t, vol);
+  if (t->L >= HOCT_MAX_DEPTH) {
+    free(t);
+    return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
+  }
+  split_u(t, &o);
+  hoct_volume_range(vol, &t->vmin, &t->vmax);
+  st = hoct_tree_alloc_levels(t, err);
+  if (!st) {
+    hoct_tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
+    st = select_cut(t, vol, &o, err);
+  }
+  if (!st && progress(&o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+  if (!st) st = hoct_codec_encode(t, vol, o.level, err);
+  if (!st) st = hoct_tree_fill(t, err);
+  if (!st) {
+    hoct_tree_minmax(t, t->decoded); /* the tree describes what it decodes to */
+    if (progress(&o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+  }
+  if (!st) st = hoct_tree_finish_errors(t, err);
+  if (!st) st = hoct_tree_encode_sections(t, o.level, err);
+  if (st) {
+    hoct_tree_free(t);
+    return st;
+  }
+  progress(&o, "done", 1);
+  *out = t;
+  return HOCT_OK;
+}
+
+hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err) {
+  *out = NULL;
+  hoct_volume *v;
+  hoct_status st = hoct_volume_create(&v, t->geom.dims, t->geom.type, err);
+  if (st) return st;
+  hoct_volume_copy_geometry(v, &t->geom);
+  memcpy(v->data, t->decoded->data,
+         (size_t)hoct_volume_count(v) * hoct_type_size(v->type));
+  *out = v;
+  return HOCT_OK;
+}

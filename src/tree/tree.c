@@ -1,0 +1,326 @@
+/* The tree's geometry, per-level arrays, min/max, error lists and queries. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "tree_internal.h"
+
+size_t hoct_err_size(hoct_type t) {
+  if (t == HOCT_INT32 || t == HOCT_FLOAT32) return 4;
+  return 2;
+}
+
+double hoct_err_get(const hoct_tree *t, const void *arr, int64_t i) {
+  switch (t->geom.type) {
+  case HOCT_INT32: return ((const uint32_t *)arr)[i];
+  case HOCT_FLOAT32: return ((const float *)arr)[i];
+  default: return ((const uint16_t *)arr)[i];
+  }
+}
+
+/* Errors are upper bounds: integers saturate at the type's range (no error can exceed it),
+ * floats round up. */
+void hoct_err_set(const hoct_tree *t, void *arr, int64_t i, double v) {
+  switch (t->geom.type) {
+  case HOCT_INT32: ((uint32_t *)arr)[i] = v >= 4294967295.0 ? 4294967295u : (uint32_t)ceil(v); break;
+  case HOCT_FLOAT32: {
+    float f = (float)v;
+    if ((double)f < v) f = nextafterf(f, INFINITY);
+    ((float *)arr)[i] = f;
+    break;
+  }
+  default: ((uint16_t *)arr)[i] = v >= 65535.0 ? 65535 : (uint16_t)ceil(v); break;
+  }
+}
+
+void hoct_tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
+  t->geom = *vol;
+  t->geom.data = NULL;
+  int64_t m = 1;
+  for (int a = 0; a < 3; a++)
+    if (vol->dims[a] - 1 > m) m = vol->dims[a] - 1;
+  int L = 0;
+  while (((int64_t)1 << L) < m) L++;
+  t->L = L;
+  for (int k = 0; k <= L && k < HOCT_MAX_DEPTH; k++) {
+    hoct_level *lv = &t->lv[k];
+    lv->size = (int64_t)1 << (L - k);
+    lv->count = 1;
+    for (int a = 0; a < 3; a++) {
+      lv->n[a] = (vol->dims[a] - 1 + lv->size - 1) / lv->size;
+      lv->count *= lv->n[a];
+    }
+  }
+}
+
+hoct_status hoct_tree_alloc_levels(hoct_tree *t, hoct_error *err) {
+  size_t ts = hoct_type_size(t->geom.type), es = hoct_err_size(t->geom.type);
+  for (int k = 0; k < t->L; k++) {
+    hoct_level *lv = &t->lv[k];
+    size_t n = (size_t)lv->count;
+    lv->min = malloc(n * ts);
+    lv->max = malloc(n * ts);
+    lv->terminal = calloc(n / 8 + 1, 1);
+    lv->active = calloc(n / 8 + 1, 1);
+    lv->err = calloc((size_t)(t->L - k), sizeof *lv->err);
+    if (!lv->min || !lv->max || !lv->terminal || !lv->active || !lv->err)
+      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
+    for (int p = 0; p < t->L - k; p++) {
+      lv->err[p] = calloc(n, es);
+      if (!lv->err[p]) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
+    }
+  }
+  return HOCT_OK;
+}
+
+void hoct_tree_free(hoct_tree *t) {
+  if (!t) return;
+  for (int k = 0; k < t->L && k < HOCT_MAX_DEPTH; k++) {
+    hoct_level *lv = &t->lv[k];
+    free(lv->min);
+    free(lv->max);
+    free(lv->terminal);
+    free(lv->active);
+    if (lv->err)
+      for (int p = 0; p < t->L - k; p++) free(lv->err[p]);
+    free(lv->err);
+  }
+  hoct_volume_free(t->decoded);
+  hoct_wbuf_free(&t->sec_meta);
+  hoct_wbuf_free(&t->sec_struct);
+  hoct_wbuf_free(&t->sec_corners);
+  hoct_wbuf_free(&t->sec_errors);
+  free(t);
+}
+
+void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, hoct_box *b) {
+  int64_t s = (int64_t)1 << (t->L - level);
+  const int64_t *d = t->geom.dims;
+  b->x0 = i * s; b->x1 = b->x0 + s < d[0] - 1 ? b->x0 + s : d[0] - 1;
+  b->y0 = j * s; b->y1 = b->y0 + s < d[1] - 1 ? b->y0 + s : d[1] - 1;
+  b->z0 = k * s; b->z1 = b->z0 + s < d[2] - 1 ? b->z0 + s : d[2] - 1;
+}
+
+/* ---- min / max, bottom-up ------------------------------------------------------------ */
+
+#define MINMAX(T)                                                                        \
+  static void minmax_##T(hoct_tree *t, const hoct_volume *vol) {                         \
+    const T *d = (const T *)vol->data;                                                   \
+    int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];                                  \
+    int L = t->L;                                                                        \
+    hoct_level *lv = &t->lv[L - 1];                                                      \
+    T *mn = (T *)lv->min, *mx = (T *)lv->max;                                            \
+    for (int64_t k = 0; k < lv->n[2]; k++)                                               \
+      for (int64_t j = 0; j < lv->n[1]; j++)                                             \
+        for (int64_t i = 0; i < lv->n[0]; i++) {                                         \
+          hoct_box b;                                                                    \
+          hoct_node_box(t, L - 1, i, j, k, &b);                                          \
+          T lo = d[b.x0 + nx * b.y0 + nxy * b.z0], hi = lo;                              \
+          for (int64_t z = b.z0; z <= b.z1; z++)                                         \
+            for (int64_t y = b.y0; y <= b.y1; y++)                                       \
+              for (int64_t x = b.x0; x <= b.x1; x++) {                                   \
+                T v = d[x + nx * y + nxy * z];                                           \
+                if (v < lo) lo = v;                                                      \
+                if (v > hi) hi = v;                                                      \
+              }                                                                          \
+          int64_t idx = hoct_node_index(lv, i, j, k);                                    \
+          mn[idx] = lo;                                                                  \
+          mx[idx] = hi;                                                                  \
+        }                                                                                \
+    for (int l = L - 2; l >= 0; l--) {                                                   \
+      hoct_level *p = &t->lv[l], *c = &t->lv[l + 1];                                     \
+      const T *cmn = (const T *)c->min, *cmx = (const T *)c->max;                        \
+      T *pmn = (T *)p->min, *pmx = (T *)p->max;                                          \
+      for (int64_t k = 0; k < p->n[2]; k++)                                              \
+        for (int64_t j = 0; j < p->n[1]; j++)                                            \
+          for (int64_t i = 0; i < p->n[0]; i++) {                                        \
+            int first = 1;                                                               \
+            T lo = 0, hi = 0;                                                            \
+            for (int64_t ck = 2 * k; ck <= 2 * k + 1 && ck < c->n[2]; ck++)              \
+              for (int64_t cj = 2 * j; cj <= 2 * j + 1 && cj < c->n[1]; cj++)            \
+                for (int64_t ci = 2 * i; ci <= 2 * i + 1 && ci < c->n[0]; ci++) {        \
+                  int64_t ix = hoct_node_index(c, ci, cj, ck);                           \
+                  if (first || cmn[ix] < lo) lo = cmn[ix];                               \
+                  if (first || cmx[ix] > hi) hi = cmx[ix];                               \
+                  first = 0;                                                             \
+                }                                                                        \
+            int64_t idx = hoct_node_index(p, i, j, k);                                   \
+            pmn[idx] = lo;                                                               \
+            pmx[idx] = hi;                                                               \
+          }                                                                              \
+    }                                                                                    \
+  }
+
+MINMAX(uint8_t)
+MINMAX(int8_t)
+MINMAX(uint16_t)
+MINMAX(int16_t)
+MINMAX(int32_t)
+MINMAX(float)
+
+void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol) {
+  if (t->L == 0) return;
+  switch (t->geom.type) {
+  case HOCT_UINT8: minmax_uint8_t(t, vol); break;
+  case HOCT_INT8: minmax_int8_t(t, vol); break;
+  case HOCT_UINT16: minmax_uint16_t(t, vol); break;
+  case HOCT_INT16: minmax_int16_t(t, vol); break;
+  case HOCT_INT32: minmax_int32_t(t, vol); break;
+  case HOCT_FLOAT32: minmax_float(t, vol); break;
+  }
+}
+
+static double get_typed(hoct_type type, const void *arr, int64_t i) {
+  switch (type) {
+  case HOCT_UINT8: return ((const uint8_t *)arr)[i];
+  case HOCT_INT8: return ((const int8_t *)arr)[i];
+  case HOCT_UINT16: return ((const uint16_t *)arr)[i];
+  case HOCT_INT16: return ((const int16_t *)arr)[i];
+  case HOCT_INT32: return ((const int32_t *)arr)[i];
+  case HOCT_FLOAT32: return ((const float *)arr)[i];
+  }
+  return 0;
+}
+
+/* ---- error lists ----------------------------------------------------------------------- */
+
+hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err) {
+  (void)err;
+  /* below the cut, e0 is the decoded volume's nodal error plus u: an upper bound on the error
+   * against the original that the loaded file can recompute */
+  for (int l = 0; l < t->L; l++) {
+    hoct_level *lv = &t->lv[l];
+    for (int64_t k = 0; k < lv->n[2]; k++)
+      for (int64_t j = 0; j < lv->n[1]; j++)
+        for (int64_t i = 0; i < lv->n[0]; i++) {
+          int64_t idx = hoct_node_index(lv, i, j, k);
+          if (hoct_bit(lv->active, idx)) continue;
+          double e = 0;
+          if (get_typed(t->geom.type, lv->min, idx) != get_typed(t->geom.type, lv->max, idx)) {
+            hoct_box b;
+            hoct_node_box(t, l, i, j, k, &b);
+            e = hoct_node_e0(t->decoded, &b);
+          }
+          hoct_err_set(t, lv->err[0], idx, e + t->u);
+        }
+  }
+  /* e_p(n) = max over children of e_(p-1)(c), bottom-up; leaf cells have e_0 = 0 */
+  for (int l = t->L - 2; l >= 0; l--) {
+    hoct_level *p = &t->lv[l], *c = &t->lv[l + 1];
+    for (int q = 1; q < t->L - l; q++) {
+      for (int64_t k = 0; k < p->n[2]; k++)
+        for (int64_t j = 0; j < p->n[1]; j++)
+          for (int64_t i = 0; i < p->n[0]; i++) {
+            double e = 0;
+            for (int64_t ck = 2 * k; ck <= 2 * k + 1 && ck < c->n[2]; ck++)
+              for (int64_t cj = 2 * j; cj <= 2 * j + 1 && cj < c->n[1]; cj++)
+                for (int64_t ci = 2 * i; ci <= 2 * i + 1 && ci < c->n[0]; ci++) {
+                  double v = hoct_err_get(t, c->err[q - 1], hoct_node_index(c, ci, cj, ck));
+                  if (v > e) e = v;
+                }
+            hoct_err_set(t, p->err[q], hoct_node_index(p, i, j, k), e);
+          }
+    }
+  }
+  return HOCT_OK;
+}
+
+/* ---- queries --------------------------------------------------------------------------- */
+
+void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]) {
+  if (level < 0 || level > t->L) { n[0] = n[1] = n[2] = 0; return; }
+  memcpy(n, t->lv[level].n, 3 * sizeof *n);
+}
+
+static int node_ok(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
+  if (level < 0 || level > t->L) return 0;
+  const hoct_level *lv = &t->lv[level];
+  return i >= 0 && j >= 0 && k >= 0 && i < lv->n[0] && j < lv->n[1] && k < lv->n[2];
+}
+
+double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
+  if (!node_ok(t, level, i, j, k)) return 0;
+  if (level == t->L) {
+    hoct_box b;
+    hoct_node_box(t, level, i, j, k, &b);
+    double m = INFINITY;
+    for (int q = 0; q < 8; q++) {
+      double v = hoct_volume_get(t->decoded, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0, q & 4 ? b.z1 : b.z0);
+      if (v < m) m = v;
+    }
+    return m;
+  }
+  const hoct_level *lv = &t->lv[level];
+  return get_typed(t->geom.type, lv->min, hoct_node_index(lv, i, j, k));
+}
+
+double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
+  if (!node_ok(t, level, i, j, k)) return 0;
+  if (level == t->L) {
+    hoct_box b;
+    hoct_node_box(t, level, i, j, k, &b);
+    double m = -INFINITY;
+    for (int q = 0; q < 8; q++) {
+      double v = hoct_volume_get(t->decoded, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0, q & 4 ? b.z1 : b.z0);
+      if (v > m) m = v;
+    }
+    return m;
+  }
+  const hoct_level *lv = &t->lv[level];
+  return get_typed(t->geom.type, lv->max, hoct_node_index(lv, i, j, k));
+}
+
+double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+                            int p) {
+  if (!node_ok(t, level, i, j, k) || p < 0 || p > t->L - level) return -1;
+  if (p == t->L - level) return 0;
+  const hoct_level *lv = &t->lv[level];
+  return hoct_err_get(t, lv->err[p], hoct_node_index(lv, i, j, k));
+}
+
+int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
+  if (!node_ok(t, level, i, j, k)) return 0;
+  if (level == t->L) {
+    if (t->L == 0) return 1;
+    const hoct_level *p = &t->lv[t->L - 1];
+    int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
+    return hoct_bit(p->active, pi) && !hoct_bit(p->terminal, pi);
+  }
+  const hoct_level *lv = &t->lv[level];
+  return hoct_bit(lv->terminal, hoct_node_index(lv, i, j, k));
+}
+
+void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *in) {
+  memset(in, 0, sizeof *in);
+  memcpy(in->dims, t->geom.dims, sizeof in->dims);
+  in->type = t->geom.type;
+  memcpy(in->spacing, t->geom.spacing, sizeof in->spacing);
+  memcpy(in->origin, t->geom.origin, sizeof in->origin);
+  memcpy(in->direction, t->geom.direction, sizeof in->direction);
+  in->space = t->geom.space;
+  in->depth = t->L;
+  in->u = t->u;
+  in->u_nodal = t->u_nodal;
+  in->u_quant = t->u_quant;
+  in->value_min = t->vmin;
+  in->value_max = t->vmax;
+  size_t ts = hoct_type_size(t->geom.type), es = hoct_err_size(t->geom.type);
+  for (int l = 0; l <= t->L && l < 64; l++) {
+    const hoct_level *lv = &t->lv[l];
+    in->nodes[l] = lv->count;
+    int64_t nt = 0;
+    if (l < t->L) {
+      for (int64_t i = 0; i < lv->count; i++) nt += hoct_bit(lv->terminal, i);
+      in->metadata_bytes += lv->count * (int64_t)(2 * ts + (size_t)(t->L - l) * es) +
+                            2 * (lv->count / 8 + 1);
+    } else {
+      for (int64_t k = 0; k < lv->n[2]; k++)
+        for (int64_t j = 0; j < lv->n[1]; j++)
+          for (int64_t i = 0; i < lv->n[0]; i++) nt += hoct_tree_node_terminal(t, l, i, j, k);
+    }
+    in->terminal[l] = nt;
+  }
+  in->stored_samples = t->stored_samples;
+  in->samples_from_nonleaf = t->from_nonleaf;
+  in->compressed_bytes = t->file_bytes;
+  memcpy(in->section_bytes, t->section_bytes, sizeof in->section_bytes);
+}

@@ -1,0 +1,287 @@
+/* The volume encoding in a .hoct file: sections META (geometry, thresholds), STRU (the cut:
+ * one bit per active node, terminal or not, level by level), ERRS (e0 of active nodes) and
+ * CORN (the compressed corner samples, codec.c). Everything else -- min/max, e0 below the
+ * cut, the error lists, the decoded volume -- is recomputed on load, identically. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "tree_internal.h"
+
+#define HOCT_FILE_VERSION 1
+#define META_VERSION 1
+#define TAG_META HOCT_TAG('M', 'E', 'T', 'A')
+#define TAG_STRU HOCT_TAG('S', 'T', 'R', 'U')
+#define TAG_ERRS HOCT_TAG('E', 'R', 'R', 'S')
+#define TAG_CORN HOCT_TAG('C', 'O', 'R', 'N')
+/* the container's fixed parts, for reporting the file size before it is written */
+#define CONTAINER_HEADER 32
+#define CONTAINER_ENTRY 32
+
+static void put_err_value(hoct_wbuf *b, const hoct_tree *t, double v) {
+  switch (t->geom.type) {
+  case HOCT_INT32: hoct_wbuf_u32(b, (uint32_t)v); break;
+  case HOCT_FLOAT32: {
+    float f = (float)v;
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    hoct_wbuf_u32(b, u);
+    break;
+  }
+  default: {
+    uint16_t u = (uint16_t)v;
+    hoct_wbuf_u8(b, (uint8_t)(u & 0xff));
+    hoct_wbuf_u8(b, (uint8_t)(u >> 8));
+  }
+  }
+}
+
+hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
+  hoct_wbuf *m = &t->sec_meta;
+  const hoct_volume *g = &t->geom;
+  hoct_wbuf_u32(m, META_VERSION);
+  for (int a = 0; a < 3; a++) hoct_wbuf_u64(m, (uint64_t)g->dims[a]);
+  hoct_wbuf_u32(m, (uint32_t)g->type);
+  for (int a = 0; a < 3; a++) hoct_wbuf_f64(m, g->spacing[a]);
+  for (int a = 0; a < 3; a++) hoct_wbuf_f64(m, g->origin[a]);
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) hoct_wbuf_f64(m, g->direction[r][c]);
+  hoct_wbuf_u32(m, (uint32_t)g->space);
+  hoct_wbuf_u32(m, (uint32_t)t->L);
+  hoct_wbuf_f64(m, t->u);
+  hoct_wbuf_f64(m, t->u_nodal);
+  hoct_wbuf_f64(m, t->u_quant);
+  hoct_wbuf_f64(m, t->vmin);
+  hoct_wbuf_f64(m, t->vmax);
+
+  hoct_wbuf bits = {0}, errs = {0};
+  uint64_t nbits = 0;
+  uint8_t acc = 0;
+  for (int l = 0; l < t->L; l++) {
+    const hoct_level *lv = &t->lv[l];
+    for (int64_t i = 0; i < lv->count; i++) {
+      if (!hoct_bit(lv->active, i)) continue;
+      if (hoct_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
+      if ((++nbits & 7) == 0) { hoct_wbuf_u8(&bits, acc); acc = 0; }
+      put_err_value(&errs, t, hoct_err_get(t, lv->err[0], i));
+    }
+  }
+  if (nbits & 7) hoct_wbuf_u8(&bits, acc);
+  hoct_wbuf_u64(&t->sec_struct, nbits);
+  hoct_status st = hoct_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
+  if (!st) {
+    hoct_wbuf_u64(&t->sec_errors, nbits);
+    st = hoct_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
+  }
+  int failed = bits.failed || errs.failed || m->failed || t->sec_struct.failed ||
+               t->sec_errors.failed;
+  hoct_wbuf_free(&bits);
+  hoct_wbuf_free(&errs);
+  if (st) return st;
+  if (failed) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  t->section_bytes[0] = CONTAINER_HEADER + 4 * CONTAINER_ENTRY;
+  t->section_bytes[1] = (int64_t)m->len;
+  t->section_bytes[2] = (int64_t)t->sec_struct.len;
+  t->section_bytes[3] = (int64_t)t->sec_errors.len;
+  t->section_bytes[4] = (int64_t)t->sec_corners.len;
+  t->file_bytes = 0;
+  for (int i = 0; i < 5; i++) t->file_bytes += t->section_bytes[i];
+  return HOCT_OK;
+}
+
+hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err) {
+  hoct_section s[4] = {
+    {TAG_META, 0, t->sec_meta.data, t->sec_meta.len},
+    {TAG_STRU, 0, t->sec_struct.data, t->sec_struct.len},
+    {TAG_ERRS, 0, t->sec_errors.data, t->sec_errors.len},
+    {TAG_CORN, 0, t->sec_corners.data, t->sec_corners.len},
+  };
+  return hoct_container_write(path, HOCT_FILE_VERSION, s, 4, err);
+}
+
+/* ---- loading ------------------------------------------------------------------------- */
+
+static hoct_status parse_meta(hoct_tree *t, const hoct_section *s, const char *path,
+                              hoct_error *err) {
+  hoct_rbuf r;
+  hoct_rbuf_init(&r, s->data, s->size);
+  uint32_t ver = hoct_rbuf_u32(&r);
+  if (!r.failed && ver != META_VERSION)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: volume section version %u is unknown", path,
+                     ver);
+  hoct_volume *g = &t->geom;
+  memset(g, 0, sizeof *g);
+  for (int a = 0; a < 3; a++) g->dims[a] = (int64_t)hoct_rbuf_u64(&r);
+  g->type = (hoct_type)hoct_rbuf_u32(&r);
+  for (int a = 0; a < 3; a++) g->spacing[a] = hoct_rbuf_f64(&r);
+  for (int a = 0; a < 3; a++) g->origin[a] = hoct_rbuf_f64(&r);
+  for (int rr = 0; rr < 3; rr++)
+    for (int c = 0; c < 3; c++) g->direction[rr][c] = hoct_rbuf_f64(&r);
+  g->space = (hoct_space)hoct_rbuf_u32(&r);
+  uint32_t L = hoct_rbuf_u32(&r);
+  t->u = hoct_rbuf_f64(&r);
+  t->u_nodal = hoct_rbuf_f64(&r);
+  t->u_quant = hoct_rbuf_f64(&r);
+  t->vmin = hoct_rbuf_f64(&r);
+  t->vmax = hoct_rbuf_f64(&r);
+  if (r.failed || r.pos != r.len)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: volume section has the wrong size", path);
+  int64_t n = 1;
+  for (int a = 0; a < 3; a++) {
+    if (g->dims[a] < 2 || g->dims[a] > HOCT_MAX_SAMPLES)
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimension %lld is out of range", path,
+                       (long long)g->dims[a]);
+    n *= g->dims[a];
+    if (n > HOCT_MAX_SAMPLES)
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimensions hold too many samples", path);
+  }
+  if (!hoct_type_size(g->type))
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: unknown sample type %d", path, (int)g->type);
+  if (g->space > HOCT_SPACE_RAS)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: unknown space %d", path, (int)g->space);
+  for (int a = 0; a < 3; a++)
+    if (!(g->spacing[a] > 0) || !isfinite(g->spacing[a]) || !isfinite(g->origin[a]))
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: spacing or origin is not finite", path);
+  int isint = g->type != HOCT_FLOAT32;
+  if (!(t->u >= 0) || !isfinite(t->u) || !(t->u_nodal >= 0) || !(t->u_quant >= 0) ||
+      t->u_nodal + t->u_quant > t->u + 1e-9 * (1 + t->u) ||
+      (isint && (t->u_quant != floor(t->u_quant) || t->u_quant > 1e9)) ||
+      (!isint && t->u_quant != 0))
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: thresholds u, u_nodal, u_quant disagree", path);
+  hoct_tree_init_geometry(t, g);
+  if (L != (uint32_t)t->L)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: depth %u does not fit the dimensions", path, L);
+  return HOCT_OK;
+}
+
+static const hoct_section *need(const hoct_container *c, uint32_t tag, const char *name,
+                                const char *path, hoct_error *err) {
+  const hoct_section *s = hoct_container_find(c, tag);
+  if (!s) hoct_fail(err, HOCT_ERR_CORRUPT, "%s: the %s section is missing", path, name);
+  return s;
+}
+
+static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_section *es,
+                             const char *path, hoct_error *err) {
+  hoct_rbuf r;
+  hoct_rbuf_init(&r, ss->data, ss->size);
+  uint64_t nbits = hoct_rbuf_u64(&r);
+  uint64_t total = 0;
+  for (int l = 0; l < t->L; l++) total += (uint64_t)t->lv[l].count;
+  if (r.failed || nbits > total)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section is malformed", path);
+  size_t nbytes = (size_t)((nbits + 7) / 8);
+  size_t es_size = hoct_err_size(t->geom.type);
+  unsigned char *bits = malloc(nbytes ? nbytes : 1);
+  unsigned char *errs = malloc(nbits ? (size_t)nbits * es_size : 1);
+  hoct_status st = HOCT_OK;
+  if (!bits || !errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  if (!st) st = hoct_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
+                                     "structure section", err);
+  hoct_rbuf e;
+  hoct_rbuf_init(&e, es->data, es->size);
+  if (!st && hoct_rbuf_u64(&e) != nbits)
+    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
+  if (!st) st = hoct_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
+                                     (size_t)nbits * es_size, "error section", err);
+  if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
+    char tmp[HOCT_ERROR_MSG_MAX];
+    memcpy(tmp, err->msg, sizeof tmp);
+    hoct_fail(err, st, "%s: %.400s", path, tmp);
+  }
+  uint64_t used = 0;
+  for (int l = 0; l < t->L && !st; l++) {
+    hoct_level *lv = &t->lv[l];
+    for (int64_t k = 0; k < lv->n[2]; k++)
+      for (int64_t j = 0; j < lv->n[1]; j++)
+        for (int64_t i = 0; i < lv->n[0]; i++) {
+          if (l > 0) {
+            const hoct_level *p = &t->lv[l - 1];
+            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
+            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi)) continue;
+          }
+          if (used >= nbits) {
+            st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section is too short", path);
+            goto done;
+          }
+          int64_t idx = hoct_node_index(lv, i, j, k);
+          hoct_bit_set(lv->active, idx);
+          if ((bits[used >> 3] >> (used & 7)) & 1) hoct_bit_set(lv->terminal, idx);
+          const unsigned char *p = errs + used * es_size;
+          double v;
+          if (es_size == 2) v = p[0] | (p[1] << 8);
+          else {
+            uint32_t u = (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+                         (uint32_t)p[3] << 24;
+            if (t->geom.type == HOCT_FLOAT32) {
+              float f;
+              memcpy(&f, &u, 4);
+              if (!(f >= 0) || !isfinite(f)) {
+                st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: a nodal error is not finite", path);
+                goto done;
+              }
+              v = f;
+            } else v = u;
+          }
+          hoct_err_set(t, lv->err[0], idx, v);
+          used++;
+        }
+  }
+  if (!st && used != nbits)
+    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section has %llu bits, the cut uses %llu",
+                   path, (unsigned long long)nbits, (unsigned long long)used);
+done:
+  free(bits);
+  free(errs);
+  return st;
+}
+
+hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
+  *out = NULL;
+  hoct_container c;
+  hoct_status st = hoct_container_read(path, (uint64_t)1 << 40, &c, err);
+  if (st) return st;
+  hoct_tree *t = calloc(1, sizeof *t);
+  if (!t) {
+    hoct_container_free(&c);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  const hoct_section *sm = need(&c, TAG_META, "volume", path, err);
+  const hoct_section *ss = sm ? need(&c, TAG_STRU, "structure", path, err) : NULL;
+  const hoct_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
+  const hoct_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
+  st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
+  if (!st) st = hoct_tree_alloc_levels(t, err);
+  if (!st) st = parse_cut(t, ss, se, path, err);
+  if (!st) st = hoct_codec_decode(t, sc->data, sc->size, path, err);
+  if (!st) st = hoct_tree_fill(t, err);
+  if (!st) {
+    hoct_tree_minmax(t, t->decoded);
+    st = hoct_tree_finish_errors(t, err);
+  }
+  if (!st) {
+    /* keep the sections so that the loaded tree saves to the same bytes */
+    hoct_wbuf_bytes(&t->sec_meta, sm->data, sm->size);
+    hoct_wbuf_bytes(&t->sec_struct, ss->data, ss->size);
+    hoct_wbuf_bytes(&t->sec_errors, se->data, se->size);
+    hoct_wbuf_bytes(&t->sec_corners, sc->data, sc->size);
+    t->section_bytes[0] = (int64_t)(c.len - sm->size - ss->size - se->size - sc->size);
+    t->section_bytes[1] = (int64_t)sm->size;
+    t->section_bytes[2] = (int64_t)ss->size;
+    t->section_bytes[3] = (int64_t)se->size;
+    t->section_bytes[4] = (int64_t)sc->size;
+    t->file_bytes = (int64_t)c.len;
+    if (t->sec_meta.failed || t->sec_struct.failed || t->sec_errors.failed ||
+        t->sec_corners.failed)
+      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  hoct_container_free(&c);
+  if (st) {
+    if (t->written) free(t->written);
+    t->written = NULL;
+    hoct_tree_free(t);
+    return st;
+  }
+  *out = t;
+  return HOCT_OK;
+}
