@@ -1,0 +1,419 @@
+/* NRRD in (through Teem's nrrd library) and out (written here).
+ *
+ * Reading runs Teem twice: first for the header only (skipData), so that the sizes, type,
+ * encoding and the size of the data file can be checked against HOCT_MAX_SAMPLES and the file
+ * before Teem allocates anything; then for the data. Teem reports errors through biff, whose
+ * text goes into our message (flattened to one line) and is freed. A pre-scan of our own
+ * bounds the header (Teem would otherwise grow its line buffer over a binary file) and
+ * checks the magic, so that Teem's other formats (PNG, VTK, plain text) are not read under a
+ * .nrrd name.
+ *
+ * Writing is done here rather than with nrrdSave so that it goes through hoct_atomic (temp
+ * file + fsync + rename): header, then raw or gzip (zlib) data. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <zlib.h>
+#include <teem/nrrd.h>
+#include "io.h"
+
+/* Copies a biff message (several lines) into one line of buf and frees it. */
+static void biff_line(char *buf, size_t cap) {
+  char *e = biffGetDone(NRRD);
+  size_t o = 0;
+  buf[0] = 0;
+  if (!e) return;
+  int space = 0;
+  for (const char *p = e; *p && o + 1 < cap; p++) {
+    unsigned char c = (unsigned char)*p;
+    if (c == '\n' || c == '\r' || c == '\t' || c == ' ') {
+      space = 1;
+      continue;
+    }
+    if (space && o > 0 && o + 2 < cap) buf[o++] = ' ';
+    space = 0;
+    buf[o++] = (char)c;
+  }
+  buf[o] = 0;
+  free(e);
+}
+
+static hoct_type from_teem(int t) {
+  switch (t) {
+  case nrrdTypeUChar: return HOCT_UINT8;
+  case nrrdTypeChar: return HOCT_INT8;
+  case nrrdTypeUShort: return HOCT_UINT16;
+  case nrrdTypeShort: return HOCT_INT16;
+  case nrrdTypeInt: return HOCT_INT32;
+  case nrrdTypeFloat: return HOCT_FLOAT32;
+  }
+  return (hoct_type)0;
+}
+
+/* Reads the start of the file: checks the magic and finds where an attached header ends
+ * (*data_at, or -1 when no blank line ends it within HOCT_IO_MAX_HEADER bytes). */
+static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
+                           hoct_error *err) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open", path);
+  size_t cap = (size_t)(fsize < HOCT_IO_MAX_HEADER ? fsize : HOCT_IO_MAX_HEADER);
+  char *b = malloc(cap + 1);
+  if (!b) {
+    fclose(fp);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  }
+  size_t n = fread(b, 1, cap, fp);
+  fclose(fp);
+  b[n] = 0;
+  if (n < 8 || memcmp(b, "NRRD000", 7) != 0 || b[7] < '1' || b[7] > '9') {
+    free(b);
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: not a NRRD file (no NRRD000x magic)", path);
+  }
+  *data_at = -1;
+  for (size_t i = 0; i + 1 < n; i++) {
+    if (b[i] != '\n') continue;
+    if (b[i + 1] == '\n') { *data_at = (int64_t)(i + 2); break; }
+    if (b[i + 1] == '\r' && i + 2 < n && b[i + 2] == '\n') { *data_at = (int64_t)(i + 3); break; }
+  }
+  free(b);
+  return HOCT_OK;
+}
+
+hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+                              hoct_error *err) {
+  char bmsg[400];
+  int64_t fsize, attached_at = -1;
+  hoct_status st = hoct_io_file_size(path, path, &fsize, err);
+  if (st) return st;
+  if ((st = prescan(path, fsize, &attached_at, err))) return st;
+  if (attached_at < 0 && fsize > HOCT_IO_MAX_HEADER)
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: header longer than %lld bytes", path,
+                     (long long)HOCT_IO_MAX_HEADER);
+
+  /* pass 1: the header only */
+  Nrrd *nrrd = nrrdNew();
+  NrrdIoState *nio = nrrdIoStateNew();
+  char *datapath = NULL;
+  hoct_volume *v = NULL;
+  if (!nrrd || !nio) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    goto done;
+  }
+  nio->skipData = 1;
+  if (nrrdLoad(nrrd, path, nio)) {
+    biff_line(bmsg, sizeof bmsg);
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: bad NRRD header: %s", path, bmsg);
+    goto done;
+  }
+  if (nio->format != nrrdFormatNRRD) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: not a NRRD file", path);
+    goto done;
+  }
+  if (nio->encoding != nrrdEncodingRaw && nio->encoding != nrrdEncodingGzip) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED,
+                   "%s: unsupported encoding '%s' (hoct reads raw and gzip)", path,
+                   nio->encoding ? nio->encoding->name : "unknown");
+    goto done;
+  }
+  hoct_type type = from_teem(nrrd->type);
+  if (!type) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED,
+                   "%s: unsupported type '%s' (hoct reads uint8, int8, uint16, int16, int32, "
+                   "float32)", path, airEnumStr(nrrdType, nrrd->type));
+    goto done;
+  }
+  if (nrrd->dim != 3) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: dimension %u: hoct reads 3-dimensional volumes",
+                   path, nrrd->dim);
+    goto done;
+  }
+  int64_t dims[3], bytes;
+  for (int a = 0; a < 3; a++)
+    dims[a] = nrrd->axis[a].size > (size_t)INT64_MAX ? INT64_MAX : (int64_t)nrrd->axis[a].size;
+  if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
+
+  /* bound the data by the file that holds it */
+  unsigned nfiles = nio->dataFNArr ? nio->dataFNArr->len : 0;
+  if (nio->dataFNFormat || nfiles > 1) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
+    goto done;
+  }
+  int64_t dsize, skip;
+  if (nfiles == 1) {
+    if (!(datapath = hoct_io_sibling(path, nio->dataFN[0]))) {
+      st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+      goto done;
+    }
+    if ((st = hoct_io_file_size(path, datapath, &dsize, err))) goto done;
+    skip = nio->byteSkip;
+  } else {
+    if (attached_at < 0) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: no data after the header", path);
+      goto done;
+    }
+    dsize = fsize - attached_at;
+    skip = nio->byteSkip;
+  }
+  const char *dname = nfiles ? "data file" : "file";
+  if (nio->encoding == nrrdEncodingRaw) {
+    if (skip == -1) skip = 0; /* "byte skip: -1": the data is the last bytes of the file */
+    if (skip < 0 || dsize - skip < bytes) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %s holds %lld bytes of data, "
+                     "header needs %lld", path, dname, (long long)(dsize - (skip > 0 ? skip : 0)),
+                     (long long)bytes);
+      goto done;
+    }
+    if (nio->lineSkip == 0 && nio->byteSkip >= 0 && dsize - skip != bytes) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: %s holds %lld bytes of "
+                     "data, header needs %lld", path, dname, (long long)(dsize - skip),
+                     (long long)bytes);
+      goto done;
+    }
+  } else if (HOCT_IO_MAX_INFLATE(dsize) < bytes) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
+                   "the %lld bytes the header needs", path, (long long)dsize, (long long)bytes);
+    goto done;
+  }
+
+  /* geometry, from the header */
+  hoct_io_geom g;
+  hoct_io_geom_default(&g, NULL);
+  if (nrrd->spaceDim > 0) {
+    if (nrrd->spaceDim != 3) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: space dimension %u: hoct needs 3", path,
+                     nrrd->spaceDim);
+      goto done;
+    }
+    for (int a = 0; a < 3; a++) {
+      for (int r = 0; r < 3; r++) g.axes[a][r] = nrrd->axis[a].spaceDirection[r];
+      if (isnan(g.axes[a][0])) {
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: axis %d has no space direction", path, a);
+        goto done;
+      }
+      g.origin[a] = isnan(nrrd->spaceOrigin[a]) ? 0 : nrrd->spaceOrigin[a];
+    }
+    if (nrrd->space == nrrdSpaceLeftPosteriorSuperior) g.space = HOCT_SPACE_LPS;
+    else if (nrrd->space == nrrdSpaceRightAnteriorSuperior) g.space = HOCT_SPACE_RAS;
+  } else {
+    for (int a = 0; a < 3; a++) {
+      double s = nrrd->axis[a].spacing;
+      g.axes[a][a] = isnan(s) ? 1 : s; /* a negative spacing becomes a flipped direction */
+    }
+  }
+
+  /* pass 2: the data */
+  nrrdNuke(nrrd);
+  nrrdIoStateNix(nio);
+  nio = NULL;
+  if (!(nrrd = nrrdNew())) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    goto done;
+  }
+  if (nrrdLoad(nrrd, path, NULL)) {
+    biff_line(bmsg, sizeof bmsg);
+    int trunc = strstr(bmsg, "expected") || strstr(bmsg, "EOF") || strstr(bmsg, "short");
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: %scannot read the data: %s", path,
+                   trunc ? "truncated or corrupt: " : "", bmsg);
+    goto done;
+  }
+  if (nrrd->dim != 3 || from_teem(nrrd->type) != type || (int64_t)nrrd->axis[0].size != dims[0]
+      || (int64_t)nrrd->axis[1].size != dims[1] || (int64_t)nrrd->axis[2].size != dims[2] ||
+      !nrrd->data) {
+    st = hoct_fail(err, HOCT_ERR_IO, "%s: the file changed while it was read", path);
+    goto done;
+  }
+  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
+  memcpy(v->data, nrrd->data, (size_t)bytes);
+  nrrdNuke(nrrd);
+  nrrd = NULL;
+  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
+  *out = v;
+  v = NULL;
+done:
+  hoct_volume_free(v);
+  free(datapath);
+  if (nrrd) nrrdNuke(nrrd);
+  if (nio) nrrdIoStateNix(nio);
+  return st;
+}
+
+/* ---- writing ------------------------------------------------------------------------- */
+
+static const char *nrrd_type_name(hoct_type t) {
+  switch (t) {
+  case HOCT_UINT8: return "uint8";
+  case HOCT_INT8: return "int8";
+  case HOCT_UINT16: return "uint16";
+  case HOCT_INT16: return "int16";
+  case HOCT_INT32: return "int32";
+  case HOCT_FLOAT32: return "float";
+  }
+  return NULL;
+}
+
+/* Writes the samples, little-endian, raw or through deflate with a gzip wrapper. */
+static hoct_status write_data(hoct_atomic *a, const hoct_volume *v, int gzip, hoct_error *err) {
+  size_t ts = hoct_type_size(v->type);
+  int64_t n = hoct_volume_count(v);
+  int swap = hoct_io_host_big() && ts > 1;
+  const unsigned char *src = v->data;
+  int64_t total = n * (int64_t)ts;
+  const int64_t chunk = 1 << 20;
+  unsigned char *buf = NULL, *zout = NULL;
+  hoct_status st = HOCT_OK;
+  z_stream zs;
+  memset(&zs, 0, sizeof zs);
+  if (swap && !(buf = malloc((size_t)chunk))) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", a->target);
+  if (gzip) {
+    if (!(zout = malloc((size_t)chunk)) ||
+        deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+      free(buf);
+      free(zout);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "%s: cannot start zlib", a->target);
+    }
+  }
+  for (int64_t off = 0; off < total || (gzip && off == total); ) {
+    int64_t len = total - off < chunk ? total - off : chunk;
+    const unsigned char *p = src + off;
+    if (swap && len) {
+      memcpy(buf, p, (size_t)len);
+      hoct_io_swap(buf, len / (int64_t)ts, ts);
+      p = buf;
+    }
+    off += len;
+    if (!gzip) {
+      if ((st = hoct_atomic_write(a, p, (size_t)len, err))) break;
+      continue;
+    }
+    int flush = off == total ? Z_FINISH : Z_NO_FLUSH;
+    zs.next_in = (unsigned char *)p;
+    zs.avail_in = (uInt)len;
+    int r;
+    do {
+      zs.next_out = zout;
+      zs.avail_out = (uInt)chunk;
+      r = deflate(&zs, flush);
+      if (r == Z_STREAM_ERROR) {
+        st = hoct_fail(err, HOCT_ERR_IO, "%s: zlib failed", a->target);
+        break;
+      }
+      if ((st = hoct_atomic_write(a, zout, (size_t)chunk - zs.avail_out, err))) break;
+    } while (zs.avail_out == 0 || (flush == Z_FINISH && r != Z_STREAM_END));
+    if (st || flush == Z_FINISH) break;
+  }
+  if (gzip) deflateEnd(&zs);
+  free(buf);
+  free(zout);
+  return st;
+}
+
+static hoct_status write_header(hoct_atomic *a, const hoct_volume *v, int gzip,
+                                const char *datafile, hoct_error *err) {
+  char h[2048];
+  int o = 0;
+  const double (*d)[3] = (const double (*)[3])v->direction;
+  int identity = 1, zero_origin = 1;
+  for (int r = 0; r < 3; r++) {
+    if (v->origin[r] != 0) zero_origin = 0;
+    for (int c = 0; c < 3; c++)
+      if (d[r][c] != (r == c ? 1.0 : 0.0)) identity = 0;
+  }
+#define PUT(...) o += snprintf(h + o, sizeof h - (size_t)o, __VA_ARGS__)
+  PUT("NRRD0004\n# written by hoct %s\n", "0.1");
+  PUT("type: %s\ndimension: 3\n", nrrd_type_name(v->type));
+  if (v->space == HOCT_SPACE_LPS) PUT("space: left-posterior-superior\n");
+  else if (v->space == HOCT_SPACE_RAS) PUT("space: right-anterior-superior\n");
+  else if (!identity || !zero_origin) PUT("space dimension: 3\n");
+  PUT("sizes: %lld %lld %lld\n", (long long)v->dims[0], (long long)v->dims[1],
+      (long long)v->dims[2]);
+  if (v->space == HOCT_SPACE_UNKNOWN && identity && zero_origin) {
+    PUT("spacings: %.17g %.17g %.17g\n", v->spacing[0], v->spacing[1], v->spacing[2]);
+  } else {
+    PUT("space directions:");
+    for (int c = 0; c < 3; c++)
+      PUT(" (%.17g,%.17g,%.17g)", d[0][c] * v->spacing[c], d[1][c] * v->spacing[c],
+          d[2][c] * v->spacing[c]);
+    PUT("\nspace origin: (%.17g,%.17g,%.17g)\n", v->origin[0], v->origin[1], v->origin[2]);
+  }
+  PUT("kinds: domain domain domain\n");
+  if (hoct_type_size(v->type) > 1) PUT("endian: little\n");
+  PUT("encoding: %s\n", gzip ? "gzip" : "raw");
+  if (datafile) PUT("data file: %s\n", datafile);
+  PUT("\n");
+#undef PUT
+  if (o >= (int)sizeof h) return hoct_fail(err, HOCT_ERR_ARG, "%s: header too long", a->target);
+  return hoct_atomic_write(a, h, (size_t)o, err);
+}
+
+hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
+                                   hoct_error *err) {
+  if (!path) return hoct_fail(err, HOCT_ERR_ARG, "hoct_volume_write_nrrd: NULL path");
+  if (!vol || !vol->data || !nrrd_type_name(vol->type))
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: no volume or unknown sample type", path);
+  int64_t bytes;
+  hoct_status st = hoct_io_check_dims(path, vol->dims, vol->type, &bytes, err);
+  if (st) return st;
+  for (int a = 0; a < 3; a++) {
+    if (!(vol->spacing[a] > 0) || !isfinite(vol->spacing[a]) || !isfinite(vol->origin[a]))
+      return hoct_fail(err, HOCT_ERR_ARG, "%s: spacing and origin must be finite and the "
+                       "spacing positive", path);
+    for (int r = 0; r < 3; r++)
+      if (!isfinite(vol->direction[r][a]))
+        return hoct_fail(err, HOCT_ERR_ARG, "%s: direction is not finite", path);
+  }
+  gzip = gzip != 0;
+  int detached = strcmp(path, "-") != 0 && hoct_io_ends_with(path, ".nhdr");
+  if (!detached) {
+    hoct_atomic a;
+    if ((st = hoct_atomic_open(&a, path, err))) return st;
+    if ((st = write_header(&a, vol, gzip, NULL, err)) || (st = write_data(&a, vol, gzip, err))) {
+      hoct_atomic_abort(&a);
+      return st;
+    }
+    return hoct_atomic_commit(&a, err);
+  }
+
+  /* .nhdr: data beside it as NAME.raw (or NAME.raw.gz). Both go to temporaries first; the
+   * data file is renamed into place first, and when the header cannot follow, the data file
+   * that was there before is put back (it was kept under a hard link). */
+  size_t n = strlen(path) - 5;
+  char *dpath = malloc(n + 8), *backup = NULL;
+  if (!dpath) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  memcpy(dpath, path, n);
+  strcpy(dpath + n, gzip ? ".raw.gz" : ".raw");
+  const char *slash = strrchr(dpath, '/');
+  const char *dname = slash ? slash + 1 : dpath;
+  hoct_atomic ad, ah;
+  if ((st = hoct_atomic_open(&ad, dpath, err))) { free(dpath); return st; }
+  if ((st = hoct_atomic_open(&ah, path, err))) { hoct_atomic_abort(&ad); free(dpath); return st; }
+  if ((st = write_data(&ad, vol, gzip, err)) || (st = write_header(&ah, vol, gzip, dname, err))) {
+    hoct_atomic_abort(&ad);
+    hoct_atomic_abort(&ah);
+    free(dpath);
+    return st;
+  }
+  /* keep the old data file reachable until the header is in place */
+  int had_old = access(dpath, F_OK) == 0;
+  if (had_old) {
+    size_t bn = strlen(ad.tmp) + 8;
+    backup = malloc(bn);
+    if (backup) snprintf(backup, bn, "%s.old", ad.tmp);
+    if (!backup || link(dpath, backup) != 0) {
+      free(backup);
+      backup = NULL;
+    }
+  }
+  if ((st = hoct_atomic_commit(&ad, err))) {
+    hoct_atomic_abort(&ah);
+  } else if ((st = hoct_atomic_commit(&ah, err))) {
+    if (backup) rename(backup, dpath);
+    else if (!had_old) unlink(dpath);
+  }
+  if (backup) {
+    unlink(backup);
+    free(backup);
+  }
+  free(dpath);
+  return st;
+}
