@@ -312,6 +312,59 @@ static void test_hostile(void) {
   free(orig);
 }
 
+/* Random edits of header and table fields, checksums resealed: the structural checks see
+ * arbitrary offsets, sizes and counts. Whatever is accepted must describe sections inside the
+ * file, in order, without overlap. */
+static void test_sealed_fuzz(void) {
+  const char *good = hoct_test_path("small3.hoct");
+  const char *p = hoct_test_path("fuzz.hoct");
+  write_small(good);
+  size_t n;
+  unsigned char *orig = slurp(good, &n);
+  unsigned char *b = malloc(n);
+  uint64_t rng = 0x9e3779b97f4a7c15ull;
+  int accepted = 0, bad = 0;
+  for (int it = 0; it < 4000 && bad < 10; it++) {
+    memcpy(b, orig, n);
+    int edits = 1 + (int)(rng >> 61);
+    for (int e = 0; e < edits; e++) {
+      rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+      size_t at = 8 + (size_t)((rng >> 33) % (HOCT_CONTAINER_HEADER_SIZE + 4 * HOCT_CONTAINER_ENTRY_SIZE - 8));
+      if (at >= 24 && at < 32) at -= 8; /* the checksums are recomputed anyway */
+      unsigned char v = (unsigned char)(rng >> 17);
+      if ((rng >> 40) & 1) v = (rng >> 41) & 1 ? 0xff : 0; /* extreme values too */
+      b[at] = v;
+    }
+    uint32_t count = (uint32_t)b[12] | ((uint32_t)b[13] << 8) | ((uint32_t)b[14] << 16) | ((uint32_t)b[15] << 24);
+    reseal(b, n, count > 64 ? 0 : count);
+    write_raw(p, b, n);
+    hoct_container c;
+    hoct_error err = {0};
+    hoct_status st = hoct_container_read(p, MAXB, &c, &err);
+    if (st == HOCT_OK) {
+      accepted++;
+      size_t pos = HOCT_CONTAINER_HEADER_SIZE + (size_t)c.count * HOCT_CONTAINER_ENTRY_SIZE;
+      for (int i = 0; i < c.count; i++) {
+        size_t off = (size_t)(c.sec[i].data - c.buf);
+        if (off != pos || c.sec[i].size > n - off) bad++;
+        pos = off + (size_t)c.sec[i].size;
+      }
+      if (pos != n) bad++;
+      hoct_container_free(&c);
+    } else {
+      int ok = (st == HOCT_ERR_CORRUPT || st == HOCT_ERR_FORMAT || st == HOCT_ERR_UNSUPPORTED) &&
+               strncmp(err.msg, p, strlen(p)) == 0 && c.buf == NULL;
+      CHECKF(ok, "iteration %d: status %d \"%s\"", it, (int)st, err.msg);
+      if (!ok) bad++;
+    }
+  }
+  CHECK(bad == 0);
+  printf("sealed fuzz: %d of 4000 edits were still valid containers (flags, tags), all others refused\n",
+         accepted);
+  free(b);
+  free(orig);
+}
+
 static void test_zstd(void) {
   hoct_error err;
   enum { N = 50000 };
@@ -629,6 +682,7 @@ int main(void) {
   test_roundtrip();
   test_damage();
   test_hostile();
+  test_sealed_fuzz();
   test_zstd();
   test_write_failures();
   test_put();
