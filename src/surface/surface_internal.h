@@ -16,4 +16,8 @@ typedef struct hoct_hpoint_ {
   __int128 w;
 } hoct_hpoint_;
 
+/* Reduces a homogeneous point (w != 0) to w > 0 and gcd 1; returns 0 when it does not fit in
+ * 64 bits. */
+int hoct_hpoint_reduce_(const hoct_hpoint_ *h, hoct_xpoint *out);
+
 #endif

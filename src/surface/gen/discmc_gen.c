@@ -8,8 +8,10 @@
  *   2. segments chained at the shared edge midpoints into closed loops (one loop per piece);
  *   3. each loop triangulated by exhaustive search over all its triangulations, rejecting a
  *      degenerate triangle, a triangle with its three vertices on one cell face and a normal
- *      outside the 13 families; minimising (distinct planes, regions), ties broken by the
- *      smallest sorted plane list, then the first triangulation found;
+ *      outside the 13 families (the 7-vertex loop of T has no triangulation without a diagonal
+ *      in a cell face: docs/surface.md, "T touches a face"); minimising (distinct planes,
+ *      regions), ties broken by the smallest sorted plane list, then the first triangulation
+ *      found;
  *   4. regions (connected coplanar facets) and creases (edges shared by two regions), with the
  *      intersection/union bit of each crease;
  *   5. the terminal configuration, its plane order and crease order (hoct/surface.h).

@@ -1,0 +1,200 @@
+/* rebuild.c: the exact surface of a terminal surface node, from its configuration, its oriented
+ * planes and its crease bits, in a box of any size.
+ *
+ * Based on: Boada & Navazo, SCCG 2001 (terminal configurations); research.md 2.4 (the patch
+ * rule). Patch i = plane i ∩ box ∩ (for each crease i-j: H_j or the closure of its complement).
+ * Steps:
+ *   1. plane ∩ box, exactly: the plane over the box's rectangle seen along an axis the plane's
+ *      direction has (a quad in the plane, integer vertices because directions have entries in
+ *      {-1, 0, 1}), clipped by the box's two faces of that axis;
+ *   2. Sutherland-Hodgman clips by the crease half-spaces, in homogeneous 128-bit integers, each
+ *      new point reduced at once (a vertex is the meet of three planes with entries in
+ *      {-1, 0, 1}, so its denominator is at most 4 and it always fits in 64 bits);
+ *   3. clean-up: repeated and collinear vertices removed; a patch left with < 3 is dropped.
+ * Everything is done relative to the box's low corner, so the numbers stay small. */
+#include <string.h>
+
+#include "hoct/surface.h"
+
+#include "surface_internal.h"
+
+typedef struct hpoly {
+  int n;
+  hoct_hpoint_ v[HOCT_XPOLYGON_MAX + 4];
+} hpoly;
+
+static __int128 gcd128(__int128 a, __int128 b) {
+  if (a < 0) a = -a;
+  if (b < 0) b = -b;
+  while (b) {
+    __int128 t = a % b;
+    a = b;
+    b = t;
+  }
+  return a;
+}
+
+static void hreduce(hoct_hpoint_ *p) {
+  if (p->w < 0) {
+    for (int k = 0; k < 3; k++) p->x[k] = -p->x[k];
+    p->w = -p->w;
+  }
+  __int128 g = gcd128(gcd128(p->x[0], p->x[1]), gcd128(p->x[2], p->w));
+  if (g > 1) {
+    for (int k = 0; k < 3; k++) p->x[k] /= g;
+    p->w /= g;
+  }
+}
+
+int hoct_hpoint_reduce_(const hoct_hpoint_ *h, hoct_xpoint *out) {
+  hoct_hpoint_ p = *h;
+  if (p.w == 0) return 0;
+  hreduce(&p);
+  const __int128 lim = (__int128)INT64_MAX;
+  for (int k = 0; k < 3; k++)
+    if (p.x[k] > lim || p.x[k] < -lim) return 0;
+  if (p.w > lim) return 0;
+  for (int k = 0; k < 3; k++) out->x[k] = (int64_t)p.x[k];
+  out->w = (int64_t)p.w;
+  return 1;
+}
+
+/* f(P) = m . x - e w: the clip keeps f <= 0 */
+static __int128 heval(const int m[3], __int128 e, const hoct_hpoint_ *p) {
+  return m[0] * p->x[0] + m[1] * p->x[1] + m[2] * p->x[2] - e * p->w;
+}
+
+static void hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
+  hpoly out;
+  out.n = 0;
+  for (int i = 0; i < poly->n; i++) {
+    const hoct_hpoint_ *P = &poly->v[i], *Q = &poly->v[(i + 1) % poly->n];
+    __int128 fp = heval(m, e, P), fq = heval(m, e, Q);
+    if (fp <= 0 && out.n < HOCT_XPOLYGON_MAX + 4) out.v[out.n++] = *P;
+    if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) {
+      hoct_hpoint_ R;
+      for (int k = 0; k < 3; k++) R.x[k] = fq * P->x[k] - fp * Q->x[k];
+      R.w = fq * P->w - fp * Q->w;
+      hreduce(&R);
+      if (out.n < HOCT_XPOLYGON_MAX + 4) out.v[out.n++] = R;
+    }
+  }
+  *poly = out;
+}
+
+static int heq(const hoct_hpoint_ *a, const hoct_hpoint_ *b) {
+  return a->w == b->w && a->x[0] == b->x[0] && a->x[1] == b->x[1] && a->x[2] == b->x[2];
+}
+
+/* 1 when b lies on the line through a and c (exactly) */
+static int hcollinear(const hoct_hpoint_ *a, const hoct_hpoint_ *b, const hoct_hpoint_ *c) {
+  __int128 u[3], v[3];
+  for (int k = 0; k < 3; k++) {
+    u[k] = b->x[k] * a->w - a->x[k] * b->w;
+    v[k] = c->x[k] * a->w - a->x[k] * c->w;
+  }
+  return u[1] * v[2] - u[2] * v[1] == 0 && u[2] * v[0] - u[0] * v[2] == 0 &&
+         u[0] * v[1] - u[1] * v[0] == 0;
+}
+
+static void hclean(hpoly *p) { /* step 3 */
+  int changed = 1;
+  while (changed && p->n >= 3) {
+    changed = 0;
+    for (int i = 0; i < p->n && p->n >= 3; i++) {
+      int a = (i + p->n - 1) % p->n, c = (i + 1) % p->n;
+      if (heq(&p->v[i], &p->v[c]) || hcollinear(&p->v[a], &p->v[i], &p->v[c])) {
+        memmove(&p->v[i], &p->v[i + 1], (size_t)(p->n - i - 1) * sizeof p->v[0]);
+        p->n--;
+        changed = 1;
+        i--;
+      }
+    }
+  }
+  if (p->n < 3) p->n = 0;
+}
+
+hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
+                                 int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                                 int *count, hoct_error *err) {
+  *count = 0;
+  if (!node || node->config == HOCT_CONFIG_NONE || node->config >= HOCT_CONFIG_COUNT)
+    return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: bad configuration %d",
+                     node ? node->config : -1);
+  if (cells < 1 || cells > ((int64_t)1 << 20))
+    return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: box of %lld cells", (long long)cells);
+  for (int k = 0; k < 3; k++)
+    if ((lo[k] & 1) != 0 || lo[k] > ((int64_t)1 << 50) || lo[k] < -((int64_t)1 << 50))
+      return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: box corner %lld is not even",
+                       (long long)lo[k]);
+  int np = hoct_config_planes(node->config);
+  int u[HOCT_SURFACE_MAX_PLANES][3];
+  __int128 dl[HOCT_SURFACE_MAX_PLANES]; /* offsets relative to lo */
+  for (int i = 0; i < np; i++) {
+    const hoct_plane *p = &node->planes[i];
+    if (p->dir >= HOCT_DIR_COUNT || (p->sign != 1 && p->sign != -1))
+      return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: plane %d has direction %d sign %d",
+                       i, p->dir, p->sign);
+    hoct_dir_vector(p->dir, u[i]);
+    dl[i] = (__int128)p->d - ((__int128)u[i][0] * lo[0] + (__int128)u[i][1] * lo[1] +
+                              (__int128)u[i][2] * lo[2]);
+  }
+  int pairs[HOCT_SURFACE_MAX_CREASES][2];
+  int nc = hoct_config_creases(node->config, pairs);
+  const __int128 L = 2 * (__int128)cells;
+  for (int i = 0; i < np; i++) {
+    const hoct_plane *p = &node->planes[i];
+    /* plane beyond the box: no patch (also keeps the quad's numbers small) */
+    if (dl[i] > 3 * L || dl[i] < -3 * L) continue;
+    int k = u[i][0] ? 0 : u[i][1] ? 1 : 2; /* step 1 */
+    int a = (k + 1) % 3, b = (k + 2) % 3;
+    static const int corner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    hpoly poly;
+    poly.n = 4;
+    for (int q = 0; q < 4; q++) {
+      hoct_hpoint_ *v = &poly.v[q];
+      v->x[a] = corner[q][0] * L;
+      v->x[b] = corner[q][1] * L;
+      v->x[k] = (dl[i] - u[i][a] * v->x[a] - u[i][b] * v->x[b]) * u[i][k];
+      v->w = 1;
+    }
+    /* orient counter-clockwise around the outward normal sign * u */
+    __int128 e1[3], e2[3];
+    for (int c = 0; c < 3; c++) e1[c] = poly.v[1].x[c] - poly.v[0].x[c], e2[c] = poly.v[2].x[c] - poly.v[0].x[c];
+    __int128 nrm = u[i][0] * (e1[1] * e2[2] - e1[2] * e2[1]) +
+                   u[i][1] * (e1[2] * e2[0] - e1[0] * e2[2]) +
+                   u[i][2] * (e1[0] * e2[1] - e1[1] * e2[0]);
+    if (nrm * p->sign < 0) {
+      hoct_hpoint_ t = poly.v[1];
+      poly.v[1] = poly.v[3];
+      poly.v[3] = t;
+    }
+    int m[3] = {0, 0, 0};
+    m[k] = -1;
+    hclip(&poly, m, 0); /* X_k >= 0 */
+    m[k] = 1;
+    hclip(&poly, m, L); /* X_k <= L */
+    for (int c = 0; c < nc; c++) {
+      int j = pairs[c][0] == i ? pairs[c][1] : pairs[c][1] == i ? pairs[c][0] : -1;
+      if (j < 0) continue;
+      int s = node->planes[j].sign * (((node->unions >> c) & 1) ? -1 : 1);
+      int mj[3] = {s * u[j][0], s * u[j][1], s * u[j][2]};
+      hclip(&poly, mj, s * dl[j]);
+    }
+    hclean(&poly);
+    if (poly.n == 0) continue;
+    if (poly.n > HOCT_XPOLYGON_MAX)
+      return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: patch with %d vertices", poly.n);
+    hoct_xpolygon *o = &out[*count];
+    o->plane = *p;
+    o->n = poly.n;
+    for (int q = 0; q < poly.n; q++) {
+      hoct_hpoint_ g = poly.v[q];
+      for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
+      if (!hoct_hpoint_reduce_(&g, &o->v[q]))
+        return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: vertex out of range");
+    }
+    (*count)++;
+  }
+  return HOCT_OK;
+}
