@@ -5,7 +5,8 @@
  * library for the legacy format, so this is a parser of our own. The header is: the
  * "# vtk DataFile Version" line, a title line, ASCII or BINARY, "DATASET STRUCTURED_POINTS",
  * then DIMENSIONS, SPACING (or ASPECT_RATIO) and ORIGIN in any order, POINT_DATA n,
- * "SCALARS name type [1]" and an optional "LOOKUP_TABLE name"; the samples follow. Anything
+ * "SCALARS name type [1]" and an optional "LOOKUP_TABLE name" (or "COLOR_SCALARS name 1",
+ * which VTK writes for unsigned char); the samples follow. Anything
  * after them (more arrays, METADATA) is ignored. Geometry: spacing and origin, identity
  * direction, unknown space (the format has no anatomical frame). */
 #include <ctype.h>
@@ -70,7 +71,7 @@ static hoct_type from_vtk(const char *s) {
 }
 
 /* Reads n ASCII numbers into the volume, checking each against the type. */
-static hoct_status read_ascii(reader *r, hoct_volume *v, hoct_error *err) {
+static hoct_status read_ascii(reader *r, hoct_volume *v, int color, hoct_error *err) {
   int64_t n = hoct_volume_count(v);
   char tok[128];
   double lo = hoct_type_min(v->type), hi = hoct_type_max(v->type);
@@ -90,6 +91,14 @@ static hoct_status read_ascii(reader *r, hoct_volume *v, hoct_error *err) {
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld of %lld samples", r->path,
                        (long long)i, (long long)n);
     char *end;
+    if (color) {
+      double f = strtod(tok, &end);
+      if (*end || !(f >= 0 && f <= 1))
+        return hoct_fail(err, HOCT_ERR_FORMAT, "%s: colour sample %lld \"%s\" is not in [0, 1]",
+                         r->path, (long long)i, tok);
+      ((uint8_t *)v->data)[i] = (uint8_t)lround(f * 255);
+      continue;
+    }
     if (v->type == HOCT_FLOAT32) {
       float f = strtof(tok, &end);
       if (*end) return hoct_fail(err, HOCT_ERR_FORMAT, "%s: sample %lld \"%s\" is not a number",
@@ -155,6 +164,7 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
   double sp[3] = {1, 1, 1}, org[3] = {0, 0, 0};
   int have_dims = 0;
   hoct_type type = 0;
+  int color = 0;
   for (;;) {
     if ((st = next_line(&r, line, sizeof line, "POINT_DATA and SCALARS", err))) goto done;
     char extra[8];
@@ -187,8 +197,25 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
         goto done;
       }
       break;
+    } else if (strncmp(line, "COLOR_SCALARS", 13) == 0) {
+      /* what VTK's writer makes of unsigned char scalars: bytes when BINARY, and numbers
+       * in [0, 1] (value / 255) when ASCII */
+      int ncomp = 0;
+      if (sscanf(line, "COLOR_SCALARS %63s %d %7s", word, &ncomp, extra) != 2) goto bad;
+      if (npoints < 0) {
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: COLOR_SCALARS before POINT_DATA", path);
+        goto done;
+      }
+      if (ncomp != 1) {
+        st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: %d components: hoct reads one scalar "
+                       "per sample", path, ncomp);
+        goto done;
+      }
+      type = HOCT_UINT8;
+      color = 1;
+      break;
     } else if (strncmp(line, "CELL_DATA", 9) == 0 || strncmp(line, "FIELD", 5) == 0 ||
-               strncmp(line, "VECTORS", 7) == 0 || strncmp(line, "COLOR_SCALARS", 13) == 0) {
+               strncmp(line, "VECTORS", 7) == 0) {
       st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: %.20s before the point scalars: hoct reads "
                      "files whose first array is SCALARS of POINT_DATA", path, line);
       goto done;
@@ -215,7 +242,7 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
     if (!binary) goto done;
     st = HOCT_OK;
   }
-  if (strncmp(line, "LOOKUP_TABLE", 12) != 0) {
+  if (color || strncmp(line, "LOOKUP_TABLE", 12) != 0) {
     if (fseeko(r.fp, at, SEEK_SET) != 0) {
       st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot seek", path);
       goto done;
@@ -241,7 +268,7 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
     if ((st = hoct_io_read_block(path, path, data_at, 0, v->data, bytes, err))) goto done;
     size_t ts = hoct_type_size(type);
     if (ts > 1 && !hoct_io_host_big()) hoct_io_swap(v->data, hoct_volume_count(v), ts);
-  } else if ((st = read_ascii(&r, v, err))) {
+  } else if ((st = read_ascii(&r, v, color, err))) {
     goto done;
   }
   hoct_io_geom g;
