@@ -147,9 +147,11 @@ static int info_volume(const char *path, const cli_read *rd, int json) {
   return CLI_OK;
 }
 
+/* The encoder fills section_bytes as header+table, META, STRU, ERRS, CORN (src/tree); the
+ * public header does not name them yet, so the order is mirrored here. */
 static const char *section_name(int i) {
-  static const char *names[8] = {"header+table", "structure", "corners", "errors",
-                                 "min/max",      "section 5", "section 6", "section 7"};
+  static const char *names[8] = {"header+table", "meta",      "structure", "errors",
+                                 "corners",      "section 5", "section 6", "section 7"};
   return names[i];
 }
 

@@ -12,6 +12,7 @@ static const struct {
     {"build", cmd_build, "encode a volume into a .hoct file with a maximum error u"},
     {"decode", cmd_decode, "reconstruct the volume from a .hoct file, as NRRD"},
     {"compare", cmd_compare, "largest and RMS difference between two volumes"},
+    {"phantom", cmd_phantom, "write a generated test volume (Shepp-Logan, sphere, ...) as NRRD"},
     {"demo", cmd_demo, "build a CT phantom and a real MRI at several u, print a table"},
 };
 #define NCOMMANDS (sizeof commands / sizeof commands[0])
@@ -39,6 +40,7 @@ static void usage(FILE *fp) {
         "  hoct info scan.hoct --json\n"
         "  hoct decode scan.hoct -o decoded.nrrd --gzip\n"
         "  hoct compare scan.nhdr decoded.nrrd\n"
+        "  hoct phantom shepp-logan -o head.nrrd --dims 128,128,128\n"
         "  hoct demo -o hoct-demo\n",
         fp);
 }
