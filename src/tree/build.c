@@ -43,7 +43,10 @@ static void split_u(hoct_tree *t, const hoct_build_opts *o) {
     return;
   }
   double u = floor(o->u);
-  double q = o->q >= 0 ? floor(o->q) : floor(u / 2);
+  /* measured on the shared CT scans: every share moved from quantization to the octree makes
+   * the file larger (noise costs more bits to skip than to quantize), so by default all of u
+   * goes to quantization and the octree prunes only exactly trilinear regions */
+  double q = o->q >= 0 ? floor(o->q) : u;
   if (q > u) q = u;
   t->u_quant = q;
   t->u_nodal = u - q;
@@ -85,9 +88,15 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
             hoct_node_box(t, l, i, j, k, &b);
             e = hoct_node_e0(vol, &b);
           }
+          int terminal = e <= t->u_nodal;
+          if (terminal) hoct_bit_set(lv->terminal, idx);
+          /* Above the cut an integer e0 is kept to a grid of step q + 1: the decoded samples
+           * are only known within q anyway, and the coarser value costs far fewer bits in
+           * the file. Rounded up, it stays an upper bound. */
+          double g = t->u_quant + 1;
+          if (!terminal && vol->type != HOCT_FLOAT32) e = g * ceil(e / g);
           /* what is stored is the error of the node's decoded corners: e0 + u_quant */
           hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
-          if (e <= t->u_nodal) hoct_bit_set(lv->terminal, idx);
         }
   }
   return HOCT_OK;

@@ -1,8 +1,7 @@
 /* The compressed volume: the corner samples that terminal nodes need, each stored once.
  *
- * Levels are coded top-down. At level k the new lattice points are the corners of active
- * level-k nodes (at or above the cut) that are not on the coarser lattice. Each is predicted
- * by the shared interpolation of its parent's (already decoded) corners; the residual is
+ * Levels are coded top-down (run_levels). Each new corner is predicted by the shared
+ * interpolation of its parent's (already decoded) corners; the residual is
  * quantized with step 2q + 1 (q = u_quant, integer types), so the stored corner is within q of
  * the original, and the decoder repeats the same steps. Residuals go through zigzag coding
  * into one byte each (255 escapes to a varint side stream), then zstd.
@@ -71,18 +70,7 @@ static int64_t get_residual(coder *c) {
   return (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
 }
 
-static int leaf_active(const hoct_tree *t, int64_t i, int64_t j, int64_t k) {
-  if (t->L == 0) return 1;
-  const hoct_level *p = &t->lv[t->L - 1];
-  int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
-  return hoct_bit(p->active, pi) && !hoct_bit(p->terminal, pi);
-}
 
-static int node_active(const hoct_tree *t, int l, int64_t i, int64_t j, int64_t k) {
-  if (l == t->L) return leaf_active(t, i, j, k);
-  const hoct_level *lv = &t->lv[l];
-  return hoct_bit(lv->active, hoct_node_index(lv, i, j, k));
-}
 
 static double sample_get(const hoct_volume *v, int64_t idx) {
   switch (v->type) {
@@ -107,44 +95,51 @@ static void sample_set(hoct_volume *v, int64_t idx, double x) {
   }
 }
 
-/* Prediction of lattice point (x, y, z) from the parent of active node (ci, cj, ck) at level
- * l, using the decoded corners. */
-static double predict(const hoct_tree *t, int l, int64_t ci, int64_t cj, int64_t ck, int64_t x,
-                      int64_t y, int64_t z) {
-  if (l == 0) return 0;
+/* A node's interpolation over its decoded corners, set up once per node. */
+typedef struct node_interp {
   hoct_box b;
-  hoct_node_box(t, l - 1, ci >> 1, cj >> 1, ck >> 1, &b);
+  int isfloat;
+  hoct_corners_i ki;
+  hoct_corners_f kf;
+} node_interp;
+
+static void interp_node(const hoct_tree *t, const hoct_box *b, node_interp *ni) {
   const hoct_volume *d = t->decoded;
   int64_t nx = d->dims[0], nxy = nx * d->dims[1];
-  if (d->type == HOCT_FLOAT32) {
+  ni->b = *b;
+  ni->isfloat = d->type == HOCT_FLOAT32;
+  if (ni->isfloat) {
     double c[8];
     for (int q = 0; q < 8; q++)
-      c[q] = ((const float *)d->data)[((q & 1) ? b.x1 : b.x0) + nx * ((q & 2) ? b.y1 : b.y0) +
-                                      nxy * ((q & 4) ? b.z1 : b.z0)];
-    hoct_corners_f k;
-    hoct_interp_setup_f(&k, &b, c);
-    return hoct_interp_point_f(&k, &b, x, y, z);
+      c[q] = ((const float *)d->data)[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
+                                      nxy * ((q & 4) ? b->z1 : b->z0)];
+    hoct_interp_setup_f(&ni->kf, b, c);
+    return;
   }
   int64_t c[8];
   for (int q = 0; q < 8; q++)
-    c[q] = (int64_t)sample_get(d, ((q & 1) ? b.x1 : b.x0) + nx * ((q & 2) ? b.y1 : b.y0) +
-                                      nxy * ((q & 4) ? b.z1 : b.z0));
-  hoct_corners_i k;
-  hoct_interp_setup_i(&k, &b, c, hoct_type_bits(d->type));
-  return hoct_interp_point_i(&k, &b, x, y, z);
+    c[q] = (int64_t)sample_get(d, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
+                                      nxy * ((q & 4) ? b->z1 : b->z0));
+  hoct_interp_setup_i(&ni->ki, b, c, hoct_type_bits(d->type));
 }
 
-/* Codes (or decodes) one lattice point. */
-static void code_point(coder *c, int l, int64_t ci, int64_t cj, int64_t ck, int64_t x,
-                       int64_t y, int64_t z) {
+static double interp_at(const node_interp *ni, int64_t x, int64_t y, int64_t z) {
+  return ni->isfloat ? hoct_interp_point_f(&ni->kf, &ni->b, x, y, z)
+                     : hoct_interp_point_i(&ni->ki, &ni->b, x, y, z);
+}
+
+/* Codes (or decodes) one point, predicted by pred; skips points already coded. */
+static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
+  hoct_tree *t = c->t;
+  const int64_t *dims = t->geom.dims;
+  int64_t idx = x + dims[0] * (y + dims[1] * z);
+  if (hoct_bit(t->written, idx)) return;
+  hoct_bit_set(t->written, idx);
   if (c->counting) {
     c->count++;
     return;
   }
-  hoct_tree *t = c->t;
   hoct_volume *d = t->decoded;
-  int64_t idx = x + d->dims[0] * (y + d->dims[1] * z);
-  double pred = predict(t, l, ci, cj, ck, x, y, z);
   double rec;
   if (d->type == HOCT_FLOAT32) {
     int64_t po = f_ord((float)pred);
@@ -173,46 +168,48 @@ static void code_point(coder *c, int l, int64_t ci, int64_t cj, int64_t ck, int6
     if (rec > c->tmax) rec = c->tmax;
   }
   sample_set(d, idx, rec);
-  hoct_bit_set(t->written, idx);
   t->stored_samples++;
 }
 
-static int on_coarse(int64_t i, int64_t n) { return (i & 1) == 0 || i == n; }
-
+/* The root's corners, then level by level: every active, non-terminal node codes the corners
+ * of its children (the 3 x 3 x 3 lattice of the child boxes, fewer where clipped) that are not
+ * coded yet, each predicted by that node's interpolation. The children of such a node are
+ * exactly the active nodes one level down, so this stores every corner of every active node,
+ * and nothing else, once. */
 static void run_levels(coder *c) {
   hoct_tree *t = c->t;
-  const int64_t *dims = t->geom.dims;
-  for (int l = 0; l <= t->L && !c->failed; l++) {
+  hoct_box r;
+  hoct_node_box(t, 0, 0, 0, 0, &r);
+  for (int q = 0; q < 8; q++)
+    code_point(c, q & 1 ? r.x1 : r.x0, q & 2 ? r.y1 : r.y0, q & 4 ? r.z1 : r.z0, 0);
+  for (int l = 0; l < t->L && !c->failed; l++) {
     const hoct_level *lv = &t->lv[l];
-    int64_t s = lv->size;
-    for (int64_t k = 0; k <= lv->n[2]; k++) {
-      int64_t z = k * s < dims[2] - 1 ? k * s : dims[2] - 1;
-      for (int64_t j = 0; j <= lv->n[1]; j++) {
-        int64_t y = j * s < dims[1] - 1 ? j * s : dims[1] - 1;
-        for (int64_t i = 0; i <= lv->n[0]; i++) {
-          if (l > 0 && on_coarse(i, lv->n[0]) && on_coarse(j, lv->n[1]) &&
-              on_coarse(k, lv->n[2]))
-            continue;
-          /* the first active node having this point as a corner, in a fixed order */
-          int found = 0;
-          int64_t fi = 0, fj = 0, fk = 0;
-          for (int64_t ck = k - 1; ck <= k && !found; ck++) {
-            if (ck < 0 || ck >= lv->n[2]) continue;
-            for (int64_t cj = j - 1; cj <= j && !found; cj++) {
-              if (cj < 0 || cj >= lv->n[1]) continue;
-              for (int64_t ci = i - 1; ci <= i && !found; ci++) {
-                if (ci < 0 || ci >= lv->n[0]) continue;
-                if (node_active(t, l, ci, cj, ck)) { found = 1; fi = ci; fj = cj; fk = ck; }
+    int64_t half = lv->size / 2;
+    for (int64_t k = 0; k < lv->n[2]; k++)
+      for (int64_t j = 0; j < lv->n[1]; j++)
+        for (int64_t i = 0; i < lv->n[0]; i++) {
+          int64_t idx = hoct_node_index(lv, i, j, k);
+          if (!hoct_bit(lv->active, idx) || hoct_bit(lv->terminal, idx)) continue;
+          hoct_box b;
+          hoct_node_box(t, l, i, j, k, &b);
+          node_interp ni;
+          if (!c->counting) interp_node(t, &b, &ni);
+          int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1},
+                  zs[3] = {b.z0, b.z0 + half, b.z1};
+          for (int cz = 0; cz < 3; cz++) {
+            if (cz == 1 && zs[1] >= b.z1) continue;
+            for (int cy = 0; cy < 3; cy++) {
+              if (cy == 1 && ys[1] >= b.y1) continue;
+              for (int cx = 0; cx < 3; cx++) {
+                if (cx == 1 && xs[1] >= b.x1) continue;
+                if (cx != 1 && cy != 1 && cz != 1) continue; /* the node's own corners */
+                double pred = c->counting ? 0 : interp_at(&ni, xs[cx], ys[cy], zs[cz]);
+                code_point(c, xs[cx], ys[cy], zs[cz], pred);
               }
             }
           }
-          if (!found) continue;
-          int64_t x = i * s < dims[0] - 1 ? i * s : dims[0] - 1;
-          code_point(c, l, fi, fj, fk, x, y, z);
           if (c->failed) return;
         }
-      }
-    }
   }
 }
 
@@ -268,7 +265,12 @@ static int64_t count_corners(hoct_tree *t) {
   memset(&c, 0, sizeof c);
   c.t = t;
   c.counting = 1;
+  int64_t n = hoct_volume_count(&t->geom);
+  t->written = calloc((size_t)(n / 8 + 1), 1);
+  if (!t->written) return -1;
   run_levels(&c);
+  free(t->written);
+  t->written = NULL;
   return c.count;
 }
 
@@ -284,6 +286,7 @@ hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
   if (r.failed || !bz || !ez || r.pos != n)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
   int64_t expect = count_corners(t);
+  if (expect < 0) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   if ((int64_t)count != expect)
     return hoct_fail(err, HOCT_ERR_CORRUPT,
                      "%s: corner section holds %llu samples, the structure needs %lld", what,

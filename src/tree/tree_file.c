@@ -28,12 +28,35 @@ static void put_err_value(hoct_wbuf *b, const hoct_tree *t, double v) {
     hoct_wbuf_u32(b, u);
     break;
   }
-  default: {
-    uint16_t u = (uint16_t)v;
-    hoct_wbuf_u8(b, (uint8_t)(u & 0xff));
-    hoct_wbuf_u8(b, (uint8_t)(u >> 8));
+  default: hoct_wbuf_u16(b, (uint16_t)v); break;
   }
+}
+
+/* ERRS holds e0 (without the + u_quant of memory) of every active node: on the q + 1 grid
+ * above the cut (see build.c), exact at terminal nodes, and nothing at u = 0, where the
+ * decoded volume is the original and e0 is recomputed from it. 16-bit values are stored as
+ * two byte planes, which zstd compresses better than interleaved bytes. */
+/* 16-bit little-endian values <-> low-byte plane then high-byte plane */
+static void planes(unsigned char *p, size_t n, int inverse) {
+  unsigned char *tmp = malloc(n ? 2 * n : 1);
+  if (!tmp) return;
+  for (size_t i = 0; i < n; i++) {
+    if (!inverse) { tmp[i] = p[2 * i]; tmp[n + i] = p[2 * i + 1]; }
+    else { tmp[2 * i] = p[i]; tmp[2 * i + 1] = p[n + i]; }
   }
+  memcpy(p, tmp, 2 * n);
+  free(tmp);
+}
+
+static double err_code(const hoct_tree *t, const hoct_level *lv, int64_t i) {
+  double e = hoct_err_get(t, lv->err[0], i) - t->u_quant;
+  if (t->geom.type != HOCT_FLOAT32 && !hoct_bit(lv->terminal, i)) e /= t->u_quant + 1;
+  return e;
+}
+
+static double err_uncode(const hoct_tree *t, const hoct_level *lv, int64_t i, double code) {
+  if (t->geom.type != HOCT_FLOAT32 && !hoct_bit(lv->terminal, i)) code *= t->u_quant + 1;
+  return code + t->u_quant;
 }
 
 hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
@@ -63,14 +86,15 @@ hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err) 
       if (!hoct_bit(lv->active, i)) continue;
       if (hoct_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
       if ((++nbits & 7) == 0) { hoct_wbuf_u8(&bits, acc); acc = 0; }
-      put_err_value(&errs, t, hoct_err_get(t, lv->err[0], i));
+      if (t->u > 0) put_err_value(&errs, t, err_code(t, lv, i));
     }
   }
   if (nbits & 7) hoct_wbuf_u8(&bits, acc);
+  if (hoct_err_size(t->geom.type) == 2 && !errs.failed) planes(errs.data, errs.len / 2, 0);
   hoct_wbuf_u64(&t->sec_struct, nbits);
   hoct_status st = hoct_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
   if (!st) {
-    hoct_wbuf_u64(&t->sec_errors, nbits);
+    hoct_wbuf_u64(&t->sec_errors, t->u > 0 ? nbits : 0);
     st = hoct_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
   }
   int failed = bits.failed || errs.failed || m->failed || t->sec_struct.failed ||
@@ -180,10 +204,12 @@ static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_se
                                      "structure section", err);
   hoct_rbuf e;
   hoct_rbuf_init(&e, es->data, es->size);
-  if (!st && hoct_rbuf_u64(&e) != nbits)
+  uint64_t nerr = t->u > 0 ? nbits : 0;
+  if (!st && hoct_rbuf_u64(&e) != nerr)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
   if (!st) st = hoct_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
-                                     (size_t)nbits * es_size, "error section", err);
+                                     (size_t)nerr * es_size, "error section", err);
+  if (!st && es_size == 2) planes(errs, (size_t)nerr, 1);
   if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
     char tmp[HOCT_ERROR_MSG_MAX];
     memcpy(tmp, err->msg, sizeof tmp);
@@ -207,7 +233,9 @@ static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_se
           int64_t idx = hoct_node_index(lv, i, j, k);
           hoct_bit_set(lv->active, idx);
           if ((bits[used >> 3] >> (used & 7)) & 1) hoct_bit_set(lv->terminal, idx);
-          const unsigned char *p = errs + used * es_size;
+          used++;
+          if (!nerr) continue; /* u = 0: recomputed from the decoded volume */
+          const unsigned char *p = errs + (used - 1) * es_size;
           double v;
           if (es_size == 2) v = p[0] | (p[1] << 8);
           else {
@@ -223,8 +251,7 @@ static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_se
               v = f;
             } else v = u;
           }
-          hoct_err_set(t, lv->err[0], idx, v);
-          used++;
+          hoct_err_set(t, lv->err[0], idx, err_uncode(t, lv, idx, v));
         }
   }
   if (!st && used != nbits)
@@ -234,6 +261,28 @@ done:
   free(bits);
   free(errs);
   return st;
+}
+
+/* At u = 0 the decoded volume is the original, so the active nodes' e0 is recomputed. */
+static void exact_active_errors(hoct_tree *t) {
+  for (int l = 0; l < t->L; l++) {
+    hoct_level *lv = &t->lv[l];
+    for (int64_t k = 0; k < lv->n[2]; k++)
+      for (int64_t j = 0; j < lv->n[1]; j++)
+        for (int64_t i = 0; i < lv->n[0]; i++) {
+          int64_t idx = hoct_node_index(lv, i, j, k);
+          if (!hoct_bit(lv->active, idx)) continue;
+          double e = 0;
+          if (memcmp((const char *)lv->min + idx * hoct_type_size(t->geom.type),
+                     (const char *)lv->max + idx * hoct_type_size(t->geom.type),
+                     hoct_type_size(t->geom.type)) != 0) {
+            hoct_box b;
+            hoct_node_box(t, l, i, j, k, &b);
+            e = hoct_node_e0(t->decoded, &b);
+          }
+          hoct_err_set(t, lv->err[0], idx, e);
+        }
+  }
 }
 
 hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
@@ -257,6 +306,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   if (!st) st = hoct_tree_fill(t, err);
   if (!st) {
     hoct_tree_minmax(t, t->decoded);
+    if (t->u == 0) exact_active_errors(t);
     st = hoct_tree_finish_errors(t, err);
   }
   if (!st) {
