@@ -1,0 +1,140 @@
+/* Damaged and hostile .hoct files: every byte flipped, every length cut, sections rewritten
+ * with valid checksums but wrong contents. Each load must fail with a message naming the
+ * file (or, for a rewrite that happens to stay consistent, succeed with a sane tree), and
+ * never crash (this test also runs under ASan + UBSan). */
+#include <string.h>
+#include "file/container.h"
+#include "testutil.h"
+
+static unsigned char *slurp(const char *path, size_t *n) {
+  FILE *f = fopen(path, "rb");
+  if (!f) return NULL;
+  fseek(f, 0, SEEK_END);
+  *n = (size_t)ftell(f);
+  fseek(f, 0, SEEK_SET);
+  unsigned char *b = malloc(*n);
+  if (fread(b, 1, *n, f) != *n) { free(b); b = NULL; }
+  fclose(f);
+  return b;
+}
+
+static void spit(const char *path, const unsigned char *b, size_t n) {
+  FILE *f = fopen(path, "wb");
+  if (!f || fwrite(b, 1, n, f) != n) { perror(path); exit(1); }
+  fclose(f);
+}
+
+static int expect_fail(const char *path, const char *what, long at) {
+  hoct_tree *t = NULL;
+  hoct_error err = {0};
+  hoct_status st = hoct_tree_load(path, &t, &err);
+  if (st == HOCT_OK) {
+    fprintf(stderr, "%s at %ld: damaged file loaded\n", what, at);
+    hoct_tree_free(t);
+    return 1;
+  }
+  if (t || !strstr(err.msg, path)) {
+    fprintf(stderr, "%s at %ld: message does not name the file: %s\n", what, at, err.msg);
+    return 1;
+  }
+  return 0;
+}
+
+static uint64_t rng = 0x9e3779b97f4a7c15ull;
+static uint64_t next(void) {
+  rng ^= rng << 13;
+  rng ^= rng >> 7;
+  rng ^= rng << 17;
+  return rng;
+}
+
+int main(void) {
+  hoct_error err;
+  int64_t d[3] = {9, 7, 5};
+  hoct_volume *v;
+  REQUIRE_OK(hoct_volume_create(&v, d, HOCT_UINT16, &err), err);
+  for (int64_t i = 0; i < hoct_volume_count(v); i++)
+    ((uint16_t *)v->data)[i] = (uint16_t)(i < 100 ? 500 : 500 + (next() % 300));
+  for (int u = 0; u <= 4; u += 4) {
+    hoct_tree *t;
+    hoct_build_opts o = hoct_build_defaults(u);
+    REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
+    const char *good = hoct_test_path("good.hoct"), *bad = hoct_test_path("bad.hoct");
+    REQUIRE_OK(hoct_tree_save(t, good, &err), err);
+    hoct_tree_free(t);
+    size_t n = 0;
+    unsigned char *b = slurp(good, &n);
+    CHECK(b != NULL);
+    printf("u=%d: small .hoct of %zu bytes\n", u, n);
+    int fails = 0;
+    for (size_t i = 0; i < n; i++) {
+      b[i] ^= 0xff;
+      spit(bad, b, n);
+      fails += expect_fail(bad, "byte flip", (long)i);
+      b[i] ^= 0xff;
+      unsigned char bit = (unsigned char)(1u << (i % 8));
+      b[i] ^= bit;
+      spit(bad, b, n);
+      fails += expect_fail(bad, "bit flip", (long)i);
+      b[i] ^= bit;
+    }
+    for (size_t len = 0; len < n; len++) {
+      spit(bad, b, len);
+      fails += expect_fail(bad, "cut", (long)len);
+    }
+    CHECKF(fails == 0, "%d damaged files were not refused properly", fails);
+
+    /* hostile: a section changed and sealed again with correct checksums */
+    hoct_container c;
+    REQUIRE_OK(hoct_container_read(good, 1 << 20, &c, &err), err);
+    int loaded = 0, refused = 0;
+    for (int trial = 0; trial < 3000; trial++) {
+      int s = trial % c.count;
+      size_t sz = (size_t)c.sec[s].size;
+      unsigned char *copy = malloc(sz + 8);
+      memcpy(copy, c.sec[s].data, sz);
+      int mode = (int)(next() % 3);
+      size_t nsz = sz;
+      if (mode == 0 && sz) copy[next() % sz] ^= (unsigned char)(1 + next() % 255);
+      else if (mode == 1 && sz) nsz = next() % sz;
+      else { nsz = sz + 1 + next() % 7; for (size_t q = sz; q < nsz; q++) copy[q] = (unsigned char)next(); }
+      hoct_section secs[HOCT_CONTAINER_MAX_SECTIONS];
+      memcpy(secs, c.sec, sizeof(hoct_section) * (size_t)c.count);
+      secs[s].data = copy;
+      secs[s].size = nsz;
+      REQUIRE_OK(hoct_container_write(bad, c.version, secs, c.count, &err), err);
+      hoct_tree *h = NULL;
+      hoct_error e2 = {0};
+      if (hoct_tree_load(bad, &h, &e2) == HOCT_OK) {
+        /* consistent by chance (e.g. a changed residual): it must still decode */
+        hoct_volume *dv;
+        REQUIRE_OK(hoct_tree_decode(h, &dv, &e2), e2);
+        hoct_volume_free(dv);
+        hoct_tree_free(h);
+        loaded++;
+      } else {
+        CHECKF(strstr(e2.msg, bad) != NULL, "hostile section: message lacks the path: %s", e2.msg);
+        refused++;
+      }
+      free(copy);
+    }
+    printf("u=%d: hostile sections: %d refused, %d consistent and decoded\n", u, refused, loaded);
+    hoct_container_free(&c);
+    free(b);
+  }
+  hoct_volume_free(v);
+
+  /* the committed bad files */
+  const char *src = getenv("HOCT_TEST_SRC");
+  static const char *files[] = {"bad/empty.hoct", "bad/not-hoct.hoct", "bad/truncated.hoct",
+                                "bad/flipped.hoct", "bad/newer-version.hoct", NULL};
+  for (int i = 0; src && files[i]; i++) {
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", src, files[i]);
+    CHECKF(expect_fail(p, files[i], 0) == 0, "%s", files[i]);
+  }
+  hoct_tree *t;
+  CHECK(hoct_tree_load("/nonexistent/x.hoct", &t, &err) == HOCT_ERR_IO &&
+        strstr(err.msg, "/nonexistent/x.hoct"));
+  return hoct_test_done("test_hoct_bad");
+}
