@@ -1,7 +1,8 @@
 /* test_discmc.c: the generated DiscMC case table, exhaustively: loops, facet planes, outward
  * orientation against the corner signs, no facet in a cell face, regions and creases, the
  * terminal configuration counts, and a closed surface across every pair of face-adjacent
- * cells (all 256 x 256 sign pairs that agree on the shared face, 3 axes). */
+ * cells (all 256 x 256 sign pairs that agree on the shared face, 3 axes), and invariance
+ * under the 48 cube symmetries (all but the mirror choice of DE). */
 #include <string.h>
 
 #include "hoct/surface.h"
@@ -339,6 +340,66 @@ static void test_neighbours(void) {
   CHECKF(touching == 24, "%ld T | T pairs touch along a line, expected 12", touching / 2);
 }
 
+/* The table's facets of case cs mapped by a cube symmetry: X'[a] = X[perm[a]], reflected
+ * (2 - X') on the axes in flip; orientation kept (triangles reversed when the map reverses
+ * it). Returns the facet count. */
+static int mapped_triangles(unsigned cs, const int perm[3], int flip, hoct_xpolygon *out) {
+  const hoct_discmc_case *C = hoct_discmc_case_get(cs);
+  int par = (perm[0] > perm[1]) + (perm[0] > perm[2]) + (perm[1] > perm[2]);
+  int reverses = (par + __builtin_popcount((unsigned)flip)) & 1;
+  for (int t = 0; t < C->nfacets; t++) {
+    int64_t P[3][3], q[3];
+    for (int v = 0; v < 3; v++) {
+      pt(C->facets[t].e[reverses && v ? 3 - v : v], q);
+      for (int a = 0; a < 3; a++) P[v][a] = ((flip >> a) & 1) ? 2 - q[perm[a]] : q[perm[a]];
+    }
+    int64_t n[3];
+    cross(P[0], P[1], P[2], n);
+    int sign, dir = hoct_dir_of(n, &sign), u[3];
+    hoct_dir_vector(dir, u);
+    out[t].plane.dir = (uint8_t)dir;
+    out[t].plane.sign = (int8_t)sign;
+    out[t].plane.d = u[0] * P[0][0] + u[1] * P[0][1] + u[2] * P[0][2];
+    out[t].n = 3;
+    for (int v = 0; v < 3; v++) out[t].v[v] = hoct_xpoint_int(P[v][0], P[v][1], P[v][2]);
+  }
+  return C->nfacets;
+}
+
+/* sep_in depends on nothing but the signs, so the surface of a case mapped by any of the 48
+ * cube symmetries is the surface of the mapped case, except where the rule has to choose
+ * between mirror images: the DE (skewed hexagon) has two 3-plane splits, swapped by the
+ * symmetries that fix its case, so every DE case is asymmetric under 24 of the 48 */
+static void test_symmetry(void) {
+  static const int perms[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  static const int ident[3] = {0, 1, 2};
+  int asym[HOCT_CONFIG_COUNT] = {0};
+  for (unsigned cs = 1; cs < 255; cs++) {
+    for (int p = 0; p < 6; p++) {
+      for (int f = 0; f < 8; f++) {
+        unsigned img = 0;
+        for (int c = 0; c < 8; c++) {
+          if (!((cs >> c) & 1)) continue;
+          int r = 0;
+          for (int a = 0; a < 3; a++) r |= (((c >> perms[p][a]) & 1) ^ ((f >> a) & 1)) << a;
+          img |= 1u << r;
+        }
+        hoct_xpolygon A[HOCT_DISCMC_MAX_FACETS], B[HOCT_DISCMC_MAX_FACETS];
+        int na = mapped_triangles(cs, perms[p], f, A), nb = mapped_triangles(img, ident, 0, B);
+        int same = 0;
+        hoct_error err;
+        REQUIRE_OK(hoct_xpolygons_same(A, (size_t)na, B, (size_t)nb, &same, &err), err);
+        CHECKF(hoct_discmc_case_get(img)->node.config == hoct_discmc_case_get(cs)->node.config,
+               "case %u and its image %u differ in configuration", cs, img);
+        if (!same) asym[hoct_discmc_case_get(cs)->node.config]++;
+      }
+    }
+  }
+  for (int k = 0; k < HOCT_CONFIG_COUNT; k++)
+    CHECKF(asym[k] == (k == HOCT_CONFIG_DE ? 24 * 24 : 0), "%s: %d asymmetric (case, symmetry)"
+           " pairs", hoct_config_name(k), asym[k]);
+}
+
 int main(void) {
   int counts[HOCT_CONFIG_COUNT] = {0};
   test_cases(counts);
@@ -355,6 +416,7 @@ int main(void) {
   /* research.md 2.3: E is an intersection in 24 cells and a union in 36 */
   CHECKF(unions[0] == 24 && unions[1] == 36, "E: %d intersections, %d unions", unions[0], unions[1]);
   test_neighbours();
+  test_symmetry();
   /* the case index */
   double v[8];
   for (int c = 0; c < 8; c++) v[c] = c;
