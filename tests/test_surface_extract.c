@@ -150,8 +150,9 @@ static mesh_stats run(const char *name, const int64_t dims[3], field_fn fn, cons
   REQUIRE_OK(hoct_discmc_extract(v, iso, &fl, &err), err);
   mesh_stats s = stats_of(&fl, dims);
   printf("%-8s %lldx%lldx%lld: %ld facets, V %ld E %ld, Euler %ld, volume %.1f, unbalanced %ld,"
-         " non-manifold %ld\n", name, (long long)dims[0], (long long)dims[1], (long long)dims[2],
-         s.F, s.V, s.E, s.V - s.E + s.F, s.volume, s.unbalanced, s.nonmanifold);
+         " lines shared by four facets %ld\n", name, (long long)dims[0], (long long)dims[1],
+         (long long)dims[2],
+         s.F, s.V, s.E, s.V - s.E + s.F, s.volume, s.unbalanced, s.nonmanifold / 2);
   CHECKF(s.bad_plane == 0, "%s: %ld facets off their plane", name, s.bad_plane);
   hoct_facets_free(&fl);
   hoct_volume_free(v);
