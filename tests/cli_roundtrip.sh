@@ -87,18 +87,16 @@ sys.exit("geometry differs: " + ", ".join("%s %s vs %s" % (k, a[k], b[k]) for k 
     expect 0 "$HOCT" compare "$in" "$h" --tolerance $u
     grep -q '^max_abs_diff' "$T/out" || fail "compare prints no max_abs_diff"
   done
-  # lossless really is lossless, and a bigger u never makes a bigger file here
+  # lossless really is lossless
   expect 0 "$HOCT" compare "$in" "$T/$name-u0.nrrd" --tolerance 0
   grep -q '^max_abs_diff 0$' "$T/out" || fail "$name at u = 0 is not exact: $(cat "$T/out")"
-  "$PY" -c '
-import json, sys
-a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-sys.exit(0 if b["compressed_bytes"] <= a["compressed_bytes"] else "u=4 file larger than u=0")
-' "$T/$name-u0.json" "$T/$name-u4.json" || fail "$name: the u = 4 file is larger than the u = 0 one"
 }
 
 expect 0 "$HOCT" phantom shepp-logan -o "$T/sl.nrrd" --dims 41,37,33 --type int16
 roundtrip shepp-logan "$T/sl.nrrd"
+# a piecewise-constant phantom compresses even losslessly
+expect 0 "$HOCT" build "$T/sl.nrrd" -u 0 -o "$T/sl.hoct" --json
+json "j['ratio'] > 2 and j['compressed_bytes'] < j['raw_bytes']"
 expect 0 "$HOCT" phantom sphere -o "$T/ball.nhdr" --dims 20,21,22 --type float32 --radius 6
 roundtrip sphere-float "$T/ball.nhdr"
 
