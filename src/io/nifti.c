@@ -268,6 +268,16 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
                      "bytes the header needs", path, (long long)bytes);
     goto done;
   }
+  if (gzipped) { /* the stream must end here, and its checksum hold */
+    unsigned char extra;
+    int got = gzread(gz, &extra, 1);
+    if (got != 0) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, got > 0 ? "%s: data size mismatch: more data than the "
+                     "%lld bytes the header needs" : "%s: truncated or corrupt compressed data "
+                     "after %lld bytes of samples", path, (long long)bytes);
+      goto done;
+    }
+  }
   if (swapped && hoct_type_size(type) > 1)
     hoct_io_swap(v->data, hoct_volume_count(v), hoct_type_size(type));
 

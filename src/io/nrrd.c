@@ -18,24 +18,28 @@
 #include <teem/nrrd.h>
 #include "io.h"
 
-/* Copies a biff message (several lines) into one line of buf and frees it. */
+/* Teem reports through biff: one line per level of its call stack, innermost last. The
+ * innermost says what is wrong ("couldn't parse type \"quaternion\""), so that one goes into
+ * our message, without the "[nrrd] function: " prefix; the text is freed. */
 static void biff_line(char *buf, size_t cap) {
   char *e = biffGetDone(NRRD);
-  size_t o = 0;
   buf[0] = 0;
   if (!e) return;
-  int space = 0;
-  for (const char *p = e; *p && o + 1 < cap; p++) {
-    unsigned char c = (unsigned char)*p;
-    if (c == '\n' || c == '\r' || c == '\t' || c == ' ') {
-      space = 1;
-      continue;
-    }
-    if (space && o > 0 && o + 2 < cap) buf[o++] = ' ';
-    space = 0;
-    buf[o++] = (char)c;
+  char *last = NULL;
+  char *save = NULL;
+  for (char *line = strtok_r(e, "\n", &save); line; line = strtok_r(NULL, "\n", &save))
+    if (strspn(line, " \t\r") < strlen(line)) last = line;
+  if (last) {
+    while (*last == ' ' || *last == '\t') last++;
+    if (*last == '[' && strchr(last, ']')) last = strchr(last, ']') + 1;
+    while (*last == ' ') last++;
+    char *colon = strstr(last, ": ");
+    if (colon && !memchr(last, ' ', (size_t)(colon - last))) last = colon + 2;
+    size_t n = strcspn(last, "\r");
+    if (n >= cap) n = cap - 1;
+    memcpy(buf, last, n);
+    buf[n] = 0;
   }
-  buf[o] = 0;
   free(e);
 }
 
@@ -76,8 +80,36 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
     if (b[i + 1] == '\n') { *data_at = (int64_t)(i + 2); break; }
     if (b[i + 1] == '\r' && i + 2 < n && b[i + 2] == '\n') { *data_at = (int64_t)(i + 3); break; }
   }
+  /* Teem opens a detached data file while it reads the header, and opening a FIFO or a
+   * device can block or never end: look for "data file:" here and refuse anything that is
+   * not a regular file before Teem sees it. */
+  size_t hend = *data_at > 0 ? (size_t)*data_at : n;
+  hoct_status st = HOCT_OK;
+  for (size_t i = 0; i < hend && st == HOCT_OK;) {
+    size_t e = i;
+    while (e < hend && b[e] != '\n') e++;
+    b[e] = 0;
+    char *line = b + i, *val = NULL;
+    if (strncmp(line, "data file:", 10) == 0) val = line + 10;
+    else if (strncmp(line, "datafile:", 9) == 0) val = line + 9;
+    if (val) {
+      while (*val == ' ' || *val == '\t') val++;
+      size_t vl = strlen(val);
+      while (vl && (val[vl - 1] == ' ' || val[vl - 1] == '\r' || val[vl - 1] == '\t')) val[--vl] = 0;
+      if (strncmp(val, "LIST", 4) == 0 || strpbrk(val, " \t%"))
+        st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
+      else {
+        char *dp = hoct_io_sibling(path, val);
+        int64_t ds;
+        if (!dp) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+        else st = hoct_io_file_size(path, dp, &ds, err);
+        free(dp);
+      }
+    }
+    i = e + 1;
+  }
   free(b);
-  return HOCT_OK;
+  return st;
 }
 
 hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
@@ -212,9 +244,7 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
   }
   if (nrrdLoad(nrrd, path, NULL)) {
     biff_line(bmsg, sizeof bmsg);
-    int trunc = strstr(bmsg, "expected") || strstr(bmsg, "EOF") || strstr(bmsg, "short");
-    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: %scannot read the data: %s", path,
-                   trunc ? "truncated or corrupt: " : "", bmsg);
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated or corrupt data: %s", path, bmsg);
     goto done;
   }
   if (nrrd->dim != 3 || from_teem(nrrd->type) != type || (int64_t)nrrd->axis[0].size != dims[0]

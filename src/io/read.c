@@ -146,6 +146,29 @@ static hoct_status inflate_into(const char *path, FILE *fp, unsigned char *dst, 
       break;
     }
   }
+  /* all samples are out: the stream must end here, with its checksum */
+  while (st == HOCT_OK) {
+    unsigned char extra[64];
+    zs.next_out = extra;
+    zs.avail_out = sizeof extra;
+    int r = inflate(&zs, Z_NO_FLUSH);
+    if (zs.avail_out != sizeof extra) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: compressed data holds more "
+                     "than the %lld bytes the header needs", path, (long long)n);
+    } else if (r == Z_STREAM_END) {
+      break;
+    } else if (r == Z_BUF_ERROR || (r == Z_OK && zs.avail_in == 0)) {
+      size_t got = fread(in, 1, sizeof in, fp);
+      if (got == 0)
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: compressed data ends before its "
+                       "checksum", path);
+      zs.next_in = in;
+      zs.avail_in = (uInt)got;
+    } else if (r != Z_OK) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", path,
+                     zs.msg ? zs.msg : "zlib error");
+    }
+  }
   inflateEnd(&zs);
   return st;
 }
