@@ -2,7 +2,8 @@
  * rebuild from the stored (configuration, planes, crease bits) on the unit cell equals the
  * table's facets exactly (same point set, plane by plane); on boxes of 2 and 4 cells, and moved
  * away from the origin, it equals the scaled facets and is closed against the box boundary;
- * and the comparison itself tells different surfaces apart. */
+ * a parent's surface cut into its 8 children is each child's rebuild; and the comparison
+ * itself tells different surfaces apart. */
 #include <string.h>
 
 #include "hoct/surface.h"
@@ -121,6 +122,82 @@ static void test_compare_detects(void) {
   CHECKF(wrong == 0, "%d altered surfaces compared equal", wrong);
 }
 
+/* The parent's surface cut into its 8 children (hoct_xpolygon_clip_box): together the pieces
+ * are the parent's surface, each child's pieces are closed against the child's box, and they
+ * equal the rebuild of the same node in the child's box. */
+static void test_children(void) {
+  static const int64_t sizes[] = {2, 4};
+  int checked = 0, shared_face = 0;
+  for (unsigned cs = 1; cs < 255; cs++) {
+    const hoct_discmc_case *C = hoct_discmc_case_get(cs);
+    for (int si = 0; si < 2; si++) {
+      int64_t s = sizes[si], half = s / 2;
+      int64_t lo[3] = {4, 8, -12};
+      hoct_surface_node node = scaled_node(&C->node, s, lo);
+      hoct_xpolygon parent[HOCT_SURFACE_MAX_PLANES], pieces[8 * HOCT_SURFACE_MAX_PLANES];
+      int np, total = 0;
+      hoct_error err;
+      REQUIRE_OK(hoct_surface_rebuild(&node, lo, s, parent, &np, &err), err);
+      for (int ch = 0; ch < 8; ch++) {
+        int64_t clo[3];
+        for (int a = 0; a < 3; a++) clo[a] = lo[a] + ((ch >> a) & 1) * 2 * half;
+        int first = total;
+        for (int i = 0; i < np; i++) {
+          int r = hoct_xpolygon_clip_box(&parent[i], clo, half, &pieces[total]);
+          CHECKF(r >= 0, "case %u child %d: clip failed", cs, ch);
+          if (r == 1) total++;
+        }
+        /* an axis plane of the scaled configuration can lie on the face between two children
+         * (d = 1 scaled by 2): both children then hold it; for the union below it counts in
+         * the lower child only */
+        int kept = total;
+        size_t open = 99;
+        REQUIRE_OK(hoct_xpolygons_open_edges(pieces + first, (size_t)(total - first), clo, half,
+                                             &open, &err), err);
+        CHECKF(open == 0, "case %u s %lld child %d: %zu open edges", cs, (long long)s, ch, open);
+        hoct_xpolygon own[HOCT_SURFACE_MAX_PLANES];
+        int no, same = 0;
+        REQUIRE_OK(hoct_surface_rebuild(&node, clo, half, own, &no, &err), err);
+        REQUIRE_OK(hoct_xpolygons_same(own, (size_t)no, pieces + first, (size_t)(total - first),
+                                       &same, &err), err);
+        CHECKF(same, "case %u s %lld child %d: clipped parent differs from the child's rebuild",
+               cs, (long long)s, ch);
+        for (int i = first; i < kept; i++) {
+          const hoct_plane *pl = &pieces[i].plane;
+          if (pl->dir < 3 && pl->d == clo[pl->dir] && clo[pl->dir] > lo[pl->dir]) {
+            pieces[i] = pieces[--kept];
+            i--;
+            shared_face++;
+          }
+        }
+        total = kept;
+      }
+      int same = 0;
+      REQUIRE_OK(hoct_xpolygons_same(parent, (size_t)np, pieces, (size_t)total, &same, &err), err);
+      CHECKF(same, "case %u s %lld: the children's pieces do not make up the parent", cs,
+             (long long)s);
+      checked++;
+    }
+  }
+  CHECK(checked == 2 * 254);
+  printf("children: %d parents cut, %d pieces on a face between children\n", checked,
+         shared_face);
+  CHECK(shared_face > 0);
+  /* a polygon wholly outside a box gives nothing; a bad polygon is refused */
+  hoct_xpolygon out[1], tri;
+  memset(&tri, 0, sizeof tri);
+  tri.n = 3;
+  tri.v[0] = hoct_xpoint_int(1, 0, 0);
+  tri.v[1] = hoct_xpoint_int(0, 1, 0);
+  tri.v[2] = hoct_xpoint_int(0, 0, 1);
+  tri.plane.dir = 9, tri.plane.d = 1, tri.plane.sign = 1;
+  int64_t far[3] = {10, 10, 10}, org[3] = {0, 0, 0};
+  CHECK(hoct_xpolygon_clip_box(&tri, far, 1, out) == 0);
+  CHECK(hoct_xpolygon_clip_box(&tri, org, 1, out) == 1 && out[0].n == 3);
+  tri.n = 2;
+  CHECK(hoct_xpolygon_clip_box(&tri, org, 1, out) == -1);
+}
+
 static void test_errors(void) {
   hoct_surface_node n;
   memset(&n, 0, sizeof n);
@@ -186,6 +263,7 @@ static void test_known_polygon(void) {
 int main(void) {
   test_all_cases();
   test_compare_detects();
+  test_children();
   test_errors();
   test_known_polygon();
   return hoct_test_done("test_surface_rebuild");

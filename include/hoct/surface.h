@@ -71,9 +71,10 @@ hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z);
 /* 1 when a and b are the same point. */
 int hoct_xpoint_eq(const hoct_xpoint *a, const hoct_xpoint *b);
 
-/* Most vertices a polygon of this module has (a plane cut by a box has at most 6, and each of
- * the at most 3 clips adds one). */
-#define HOCT_XPOLYGON_MAX 12
+/* Most vertices a polygon of this module holds (a rebuilt patch has at most 9: a plane cut by
+ * a box has at most 6, and each of at most 3 crease clips adds one; clipping a patch to a box
+ * adds at most 6 more). */
+#define HOCT_XPOLYGON_MAX 16
 
 /* A convex planar polygon with exact vertices, in counter-clockwise order seen from the tip of
  * its plane's outward normal, without repeated or collinear vertices, n >= 3. */
@@ -150,6 +151,17 @@ int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]);
 hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
                                  int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                                  int *count, hoct_error *err);
+
+/* The part of polygon in inside the box [lo, lo + 2 * cells] (doubled coordinates,
+ * 1 <= cells <= 2^20), exactly: sets *out (same plane, same orientation, no repeated or
+ * collinear vertices) and returns 1; returns 0 when the part has zero area, -1 when in is not
+ * a valid polygon or the part would need more than HOCT_XPOLYGON_MAX vertices (never for in
+ * with at most 10). in must be convex (as this module's polygons are). The box is closed: a
+ * polygon lying in one of its faces is kept whole, so a parent's axis-plane polygon on the
+ * face between two children goes to both (the caller decides whose it is). For the merge test
+ * "the parent's surface clipped to each child's cube equals the child's surface". */
+int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
+                           hoct_xpolygon *out);
 
 /* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------ */
 

@@ -20,7 +20,7 @@
 
 typedef struct hpoly {
   int n;
-  hoct_hpoint_ v[HOCT_XPOLYGON_MAX + 4];
+  hoct_hpoint_ v[HOCT_XPOLYGON_MAX + 8];
 } hpoly;
 
 static __int128 gcd128(__int128 a, __int128 b) {
@@ -64,22 +64,29 @@ static __int128 heval(const int m[3], __int128 e, const hoct_hpoint_ *p) {
   return m[0] * p->x[0] + m[1] * p->x[1] + m[2] * p->x[2] - e * p->w;
 }
 
-static void hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
+/* returns 0 when the result does not fit (never for a convex polygon that fits before) */
+static int hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
   hpoly out;
+  int fits = 1;
   out.n = 0;
   for (int i = 0; i < poly->n; i++) {
     const hoct_hpoint_ *P = &poly->v[i], *Q = &poly->v[(i + 1) % poly->n];
     __int128 fp = heval(m, e, P), fq = heval(m, e, Q);
-    if (fp <= 0 && out.n < HOCT_XPOLYGON_MAX + 4) out.v[out.n++] = *P;
+    if (fp <= 0) {
+      if (out.n == HOCT_XPOLYGON_MAX + 8) fits = 0;
+      else out.v[out.n++] = *P;
+    }
     if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) {
       hoct_hpoint_ R;
       for (int k = 0; k < 3; k++) R.x[k] = fq * P->x[k] - fp * Q->x[k];
       R.w = fq * P->w - fp * Q->w;
       hreduce(&R);
-      if (out.n < HOCT_XPOLYGON_MAX + 4) out.v[out.n++] = R;
+      if (out.n == HOCT_XPOLYGON_MAX + 8) fits = 0;
+      else out.v[out.n++] = R;
     }
   }
   *poly = out;
+  return fits;
 }
 
 static int heq(const hoct_hpoint_ *a, const hoct_hpoint_ *b) {
@@ -197,4 +204,36 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
     (*count)++;
   }
   return HOCT_OK;
+}
+
+int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
+                           hoct_xpolygon *out) {
+  if (in->n < 3 || in->n > HOCT_XPOLYGON_MAX || cells < 1 || cells > ((int64_t)1 << 20))
+    return -1;
+  hpoly poly;
+  poly.n = in->n;
+  for (int q = 0; q < in->n; q++) { /* relative to lo, as in the rebuild */
+    for (int c = 0; c < 3; c++)
+      poly.v[q].x[c] = (__int128)in->v[q].x[c] - (__int128)lo[c] * in->v[q].w;
+    poly.v[q].w = in->v[q].w;
+  }
+  const __int128 L = 2 * (__int128)cells;
+  for (int c = 0; c < 3; c++) {
+    int m[3] = {0, 0, 0};
+    m[c] = -1;
+    if (!hclip(&poly, m, 0)) return -1;
+    m[c] = 1;
+    if (!hclip(&poly, m, L)) return -1;
+  }
+  hclean(&poly);
+  if (poly.n > HOCT_XPOLYGON_MAX) return -1;
+  if (poly.n == 0) return 0;
+  out->plane = in->plane;
+  out->n = poly.n;
+  for (int q = 0; q < poly.n; q++) {
+    hoct_hpoint_ g = poly.v[q];
+    for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
+    if (!hoct_hpoint_reduce_(&g, &out->v[q])) return -1;
+  }
+  return 1;
 }
