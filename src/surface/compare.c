@@ -127,7 +127,7 @@ static hoct_status nets(const hoct_xpolygon *s0, size_t n0, const hoct_xpolygon 
                       &s[i].v[(k + 1) % s[i].n], set))
           goto nomem;
   }
-  qsort(raw.e, raw.n, sizeof *raw.e, edge_cmp);
+  if (raw.n) qsort(raw.e, raw.n, sizeof *raw.e, edge_cmp);
   for (size_t g0 = 0; g0 < raw.n;) { /* step 2, one plane group at a time */
     size_t g1 = g0 + 1;
     while (g1 < raw.n && hoct_plane_cmp(&raw.e[g1].pl, &raw.e[g0].pl) == 0) g1++;
@@ -149,7 +149,7 @@ static hoct_status nets(const hoct_xpolygon *s0, size_t n0, const hoct_xpolygon 
           cut[nc].p = *v, cut[nc].axis = axis, nc++;
         }
       }
-      qsort(cut, (size_t)nc, sizeof *cut, sortpt_cmp);
+      if (nc) qsort(cut, (size_t)nc, sizeof *cut, sortpt_cmp);
       hoct_xpoint prev = raw.e[i].a;
       for (int c = 0; c <= nc; c++) {
         const hoct_xpoint *nx = c < nc ? &cut[c].p : &raw.e[i].b;
@@ -164,7 +164,7 @@ static hoct_status nets(const hoct_xpolygon *s0, size_t n0, const hoct_xpolygon 
     }
     g0 = g1;
   }
-  qsort(split.e, split.n, sizeof *split.e, edge_cmp); /* step 3 */
+  if (split.n) qsort(split.e, split.n, sizeof *split.e, edge_cmp); /* step 3 */
   out->n = 0;
   for (size_t i = 0; i < split.n;) {
     size_t j = i;
