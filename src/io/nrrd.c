@@ -1,9 +1,12 @@
 /* NRRD in (through Teem's nrrd library) and out (written here).
  *
- * Reading runs Teem twice: first for the header only (skipData), so that the sizes, type,
- * encoding and the size of the data file can be checked against HOCT_MAX_SAMPLES and the file
- * before Teem allocates anything; then for the data. Teem reports errors through biff, whose
- * text goes into our message (flattened to one line) and is freed. A pre-scan of our own
+ * Teem parses the header (nrrdLoad with skipData: it allocates nothing for the samples):
+ * every field's syntax and meaning (sizes, type, encoding, endian, space, space directions,
+ * space origin, spacings, data file, line and byte skip) is Teem's. Its errors come through
+ * biff; the innermost line goes into our message and the text is freed. The sizes are then
+ * checked against HOCT_MAX_SAMPLES and the size of the data file, and the samples read here
+ * (raw, or gzip through zlib, both endians), because Teem's gzip reader leaks its stream
+ * state on corrupt data and would need a second copy of the samples. A pre-scan of our own
  * bounds the header (Teem would otherwise grow its line buffer over a binary file) and
  * checks the magic, so that Teem's other formats (PNG, VTK, plain text) are not read under a
  * .nrrd name.
@@ -165,47 +168,81 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
     dims[a] = nrrd->axis[a].size > (size_t)INT64_MAX ? INT64_MAX : (int64_t)nrrd->axis[a].size;
   if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
 
-  /* bound the data by the file that holds it */
+  /* where the data lies, bounded by the file that holds it */
   unsigned nfiles = nio->dataFNArr ? nio->dataFNArr->len : 0;
   if (nio->dataFNFormat || nfiles > 1) {
     st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
     goto done;
   }
-  int64_t dsize, skip;
+  int64_t dsize, base;
   if (nfiles == 1) {
-    if (!(datapath = hoct_io_sibling(path, nio->dataFN[0]))) {
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-      goto done;
-    }
-    if ((st = hoct_io_file_size(path, datapath, &dsize, err))) goto done;
-    skip = nio->byteSkip;
+    datapath = hoct_io_sibling(path, nio->dataFN[0]);
+    if (datapath && (st = hoct_io_file_size(path, datapath, &dsize, err))) goto done;
+    base = 0;
   } else {
     if (attached_at < 0) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: no data after the header", path);
       goto done;
     }
-    dsize = fsize - attached_at;
-    skip = nio->byteSkip;
+    if ((datapath = malloc(strlen(path) + 1))) strcpy(datapath, path);
+    dsize = fsize;
+    base = attached_at;
+  }
+  if (!datapath) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    goto done;
   }
   const char *dname = nfiles ? "data file" : "file";
-  if (nio->encoding == nrrdEncodingRaw) {
-    if (skip == -1) skip = 0; /* "byte skip: -1": the data is the last bytes of the file */
-    if (skip < 0 || dsize - skip < bytes) {
+  if (nio->lineSkip > 0) { /* "line skip": lines of text before the data */
+    FILE *fp = fopen(datapath, "rb");
+    unsigned left = nio->lineSkip;
+    if (fp && fseeko(fp, (off_t)base, SEEK_SET) == 0) {
+      int c;
+      while (left && (c = getc(fp)) != EOF)
+        if (c == '\n') left--;
+      base = (int64_t)ftello(fp);
+    }
+    if (fp) fclose(fp);
+    if (!fp || left) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %s ends within the %u lines to skip",
+                     path, dname, nio->lineSkip);
+      goto done;
+    }
+  }
+  int gz = nio->encoding == nrrdEncodingGzip;
+  int file_big = nio->endian == airEndianBig;
+  int64_t start = base;
+  if (gz) {
+    if (nio->byteSkip != 0) {
+      st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: byte skip with gzip encoding", path);
+      goto done;
+    }
+    if (HOCT_IO_MAX_INFLATE(dsize - base) < bytes) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
+                     "the %lld bytes the header needs", path, (long long)(dsize - base),
+                     (long long)bytes);
+      goto done;
+    }
+  } else {
+    if (nio->byteSkip < -1) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: byte skip %ld", path, nio->byteSkip);
+      goto done;
+    }
+    /* "byte skip: -1": the data is the last bytes of the file */
+    start = nio->byteSkip == -1 ? dsize - bytes : base + nio->byteSkip;
+    if (start < base || dsize - start < bytes) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %s holds %lld bytes of data, "
-                     "header needs %lld", path, dname, (long long)(dsize - (skip > 0 ? skip : 0)),
+                     "header needs %lld", path, dname,
+                     (long long)(dsize - base - (nio->byteSkip > 0 ? nio->byteSkip : 0)),
                      (long long)bytes);
       goto done;
     }
-    if (nio->lineSkip == 0 && nio->byteSkip >= 0 && dsize - skip != bytes) {
+    if (nio->byteSkip != -1 && dsize - start != bytes) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: %s holds %lld bytes of "
-                     "data, header needs %lld", path, dname, (long long)(dsize - skip),
+                     "data, header needs %lld", path, dname, (long long)(dsize - start),
                      (long long)bytes);
       goto done;
     }
-  } else if (HOCT_IO_MAX_INFLATE(dsize) < bytes) {
-    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
-                   "the %lld bytes the header needs", path, (long long)dsize, (long long)bytes);
-    goto done;
   }
 
   /* geometry, from the header */
@@ -234,29 +271,16 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
     }
   }
 
-  /* pass 2: the data */
-  nrrdNuke(nrrd);
-  nrrdIoStateNix(nio);
-  nio = NULL;
-  if (!(nrrd = nrrdNew())) {
-    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-    goto done;
-  }
-  if (nrrdLoad(nrrd, path, NULL)) {
-    biff_line(bmsg, sizeof bmsg);
-    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated or corrupt data: %s", path, bmsg);
-    goto done;
-  }
-  if (nrrd->dim != 3 || from_teem(nrrd->type) != type || (int64_t)nrrd->axis[0].size != dims[0]
-      || (int64_t)nrrd->axis[1].size != dims[1] || (int64_t)nrrd->axis[2].size != dims[2] ||
-      !nrrd->data) {
-    st = hoct_fail(err, HOCT_ERR_IO, "%s: the file changed while it was read", path);
-    goto done;
-  }
-  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
-  memcpy(v->data, nrrd->data, (size_t)bytes);
+  /* the data, read here: Teem's gzip reader leaks its stream state when the data is bad,
+   * and reading ourselves spares a second copy of the samples */
   nrrdNuke(nrrd);
   nrrd = NULL;
+  nrrdIoStateNix(nio);
+  nio = NULL;
+  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
+  if ((st = hoct_io_read_block(path, datapath, start, gz, v->data, bytes, err))) goto done;
+  size_t ts = hoct_type_size(type);
+  if (ts > 1 && file_big != hoct_io_host_big()) hoct_io_swap(v->data, hoct_volume_count(v), ts);
   if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
   *out = v;
   v = NULL;
