@@ -1,0 +1,14 @@
+# Benchmarks. bench_volume: the volume encoding (build, .hoct size, errors) against ZFP 1.0
+# fixed-accuracy compression, both measured in the same run (see bench/README.md).
+find_path(ZFP_INCLUDE_DIR zfp.h)
+find_library(ZFP_LIBRARY zfp)
+if(NOT ZFP_INCLUDE_DIR OR NOT ZFP_LIBRARY)
+  message(STATUS "bench_volume: libzfp (zfp.h, libzfp) not found; skipping the target "
+                 "(Debian: apt-get install libzfp-dev)")
+  return()
+endif()
+
+add_executable(bench_volume bench_volume.c)
+target_include_directories(bench_volume PRIVATE ${ZFP_INCLUDE_DIR})
+target_compile_definitions(bench_volume PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(bench_volume PRIVATE hoct ${ZFP_LIBRARY} m)
