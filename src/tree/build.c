@@ -110,7 +110,7 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
     return hoct_fail(err, HOCT_ERR_ARG, "threshold u = %g: must be a finite number >= 0", o.u);
   if (o.q == o.q && o.q > o.u)
     return hoct_fail(err, HOCT_ERR_ARG, "quantization share %g exceeds u = %g", o.q, o.u);
-  if (o.level <= 0) o.level = 6;
+  if (o.level <= 0) o.level = 1; /* higher zstd levels gain under 1 % here, at many times the time */
   if (!hoct_type_size(vol->type))
     return hoct_fail(err, HOCT_ERR_ARG, "unknown sample type %d", (int)vol->type);
   for (int a = 0; a < 3; a++)

@@ -194,6 +194,24 @@ static void run_levels(coder *c) {
           hoct_node_box(t, l, i, j, k, &b);
           node_interp ni;
           if (!c->counting) interp_node(t, &b, &ni);
+          if (!ni.isfloat && !c->counting && b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 &&
+              b.z1 - b.z0 == 2) {
+            /* the common case: the 19 new points of a full size-2 node */
+            static const signed char pts[19] = {1, 3, 4, 5, 7, 9, 10, 11, 12, 13,
+                                                14, 15, 16, 17, 19, 21, 22, 23, 25};
+            int64_t v[27];
+            hoct_interp_s2_i(ni.ki.c, v);
+            const int64_t nx = t->geom.dims[0], nxy = nx * t->geom.dims[1];
+            const int64_t base = b.x0 + nx * b.y0 + nxy * b.z0;
+            for (int q = 0; q < 19; q++) {
+              int p = pts[q];
+              int64_t idx = base + p % 3 + nx * (p / 3 % 3) + nxy * (p / 9);
+              if (!hoct_bit(t->written, idx))
+                code_point(c, b.x0 + p % 3, b.y0 + p / 3 % 3, b.z0 + p / 9, (double)v[p]);
+            }
+            if (c->failed) return;
+            continue;
+          }
           int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1},
                   zs[3] = {b.z0, b.z0 + half, b.z1};
           for (int cz = 0; cz < 3; cz++) {

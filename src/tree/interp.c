@@ -52,6 +52,16 @@ static void row_wide(const hoct_corners_i *k, int64_t dy, int64_t dz, int64_t dx
   }
 }
 
+void hoct_interp_row_start(const hoct_corners_i *k, const hoct_box *b, int64_t y, int64_t z,
+                           int64_t *P, int64_t *S) {
+  int64_t dy = y - b->y0, dz = z - b->z0;
+  int64_t f0 = face(k->c, 0, k->sy, k->sz, dy, dz);
+  int64_t f1 = face(k->c, 1, k->sy, k->sz, dy, dz);
+  /* P(dx) = 2 (sx f0 + dx (f1 - f0)) + D */
+  *P = 2 * k->sx * f0 + k->M / 2;
+  *S = 2 * (f1 - f0);
+}
+
 void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, int32_t *out) {
   int64_t dy = y - b->y0, dz = z - b->z0, dxa = xa - b->x0, n = xb - xa + 1;
@@ -59,12 +69,9 @@ void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, in
     row_wide(k, dy, dz, dxa, n, out);
     return;
   }
-  int64_t f0 = face(k->c, 0, k->sy, k->sz, dy, dz);
-  int64_t f1 = face(k->c, 1, k->sy, k->sz, dy, dz);
-  int64_t D = k->M / 2;
-  /* P(dx) = 2 (sx f0 + dx (f1 - f0)) + D */
-  int64_t P = 2 * (k->sx * f0 + dxa * (f1 - f0)) + D;
-  int64_t S = 2 * (f1 - f0);
+  int64_t P, S;
+  hoct_interp_row_start(k, b, y, z, &P, &S);
+  P += S * dxa;
   if (k->shift >= 0) {
     /* arithmetic right shift is floor division (gcc and clang guarantee it) */
     for (int64_t i = 0; i < n; i++) out[i] = (int32_t)((P + S * i) >> k->shift);

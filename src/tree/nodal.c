@@ -15,6 +15,33 @@ int hoct_type_bits(hoct_type t) {
   return 0;
 }
 
+/* Power-of-two boxes (all but the clipped ones): the interpolation along a row is
+ * (P + S dx) >> shift, fused with the comparison; the same integers as hoct_interp_row_i. */
+#define E0_SHIFT(T)                                                                     \
+  static double e0_shift_##T(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,    \
+                             const hoct_corners_i *k) {                                 \
+    int64_t e = 0, n = b->x1 - b->x0 + 1;                                               \
+    int sh = k->shift;                                                                  \
+    for (int64_t z = b->z0; z <= b->z1; z++)                                            \
+      for (int64_t y = b->y0; y <= b->y1; y++) {                                        \
+        const T *row = d + b->x0 + nx * y + nxy * z;                                    \
+        int64_t P, S;                                                                   \
+        hoct_interp_row_start(k, b, y, z, &P, &S);                                      \
+        for (int64_t i = 0; i < n; i++) {                                               \
+          int64_t diff = (int64_t)row[i] - ((P + S * i) >> sh);                         \
+          diff = diff < 0 ? -diff : diff;                                               \
+          e = diff > e ? diff : e;                                                      \
+        }                                                                               \
+      }                                                                                 \
+    return (double)e;                                                                   \
+  }
+
+E0_SHIFT(uint8_t)
+E0_SHIFT(int8_t)
+E0_SHIFT(uint16_t)
+E0_SHIFT(int16_t)
+E0_SHIFT(int32_t)
+
 #define E0_INT(T)                                                                       \
   static double e0_##T(const hoct_volume *vol, const hoct_box *b, int cbits) {          \
     const T *d = (const T *)vol->data;                                                  \
@@ -23,8 +50,23 @@ int hoct_type_bits(hoct_type t) {
     for (int q = 0; q < 8; q++)                                                         \
       c[q] = d[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +             \
                nxy * ((q & 4) ? b->z1 : b->z0)];                                        \
+    if (b->x1 - b->x0 == 2 && b->y1 - b->y0 == 2 && b->z1 - b->z0 == 2) {               \
+      int64_t v[27], e = 0;                                                             \
+      hoct_interp_s2_i(c, v);                                                           \
+      for (int z = 0; z < 3; z++)                                                       \
+        for (int y = 0; y < 3; y++) {                                                   \
+          const T *row = d + b->x0 + nx * (b->y0 + y) + nxy * (b->z0 + z);              \
+          for (int x = 0; x < 3; x++) {                                                 \
+            int64_t diff = (int64_t)row[x] - v[x + 3 * y + 9 * z];                      \
+            if (diff < 0) diff = -diff;                                                 \
+            if (diff > e) e = diff;                                                     \
+          }                                                                             \
+        }                                                                               \
+      return (double)e;                                                                 \
+    }                                                                                   \
     hoct_corners_i k;                                                                   \
     hoct_interp_setup_i(&k, b, c, cbits);                                               \
+    if (k.shift >= 0) return e0_shift_##T(d, nx, nxy, b, &k);                           \
     int32_t buf[CHUNK];                                                                 \
     int64_t e = 0;                                                                      \
     for (int64_t z = b->z0; z <= b->z1; z++)                                            \

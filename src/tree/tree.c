@@ -114,7 +114,24 @@ void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
         for (int64_t i = 0; i < lv->n[0]; i++) {                                         \
           hoct_box b;                                                                    \
           hoct_node_box(t, L - 1, i, j, k, &b);                                          \
-          T lo = d[b.x0 + nx * b.y0 + nxy * b.z0], hi = lo;                              \
+          const T *p0 = d + b.x0 + nx * b.y0 + nxy * b.z0;                               \
+          T lo = p0[0], hi = lo;                                                         \
+          if (b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {                \
+            for (int z = 0; z < 3; z++)                                                  \
+              for (int y = 0; y < 3; y++) {                                              \
+                const T *r = p0 + nx * y + nxy * z;                                      \
+                T a = r[0], bb = r[1], cc = r[2];                                        \
+                T m0 = a < bb ? a : bb, m1 = a < bb ? bb : a;                            \
+                m0 = m0 < cc ? m0 : cc;                                                  \
+                m1 = m1 > cc ? m1 : cc;                                                  \
+                lo = lo < m0 ? lo : m0;                                                  \
+                hi = hi > m1 ? hi : m1;                                                  \
+              }                                                                          \
+            int64_t idx = hoct_node_index(lv, i, j, k);                                  \
+            mn[idx] = lo;                                                                \
+            mx[idx] = hi;                                                                \
+            continue;                                                                    \
+          }                                                                              \
           for (int64_t z = b.z0; z <= b.z1; z++)                                         \
             for (int64_t y = b.y0; y <= b.y1; y++)                                       \
               for (int64_t x = b.x0; x <= b.x1; x++) {                                   \
