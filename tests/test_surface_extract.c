@@ -2,7 +2,7 @@
  * field gives a closed, consistently oriented, manifold surface of Euler characteristic 2 and
  * the right enclosed volume; a torus gives Euler characteristic 0 (genus 1); two spheres give
  * 4; noise gives a surface closed everywhere except at the volume's border, with every facet on
- * its stored plane. */
+ * its stored plane; every crossed cell's facets equal the rebuild of its terminal node there. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -168,6 +168,65 @@ static double f_noise(double x, double y, double z, const double *p) {
   return (double)(h >> 11) / 9007199254740992.0;
 }
 
+/* Every crossed cell of vol: its extracted facets (in extraction order) equal the rebuild of
+ * its terminal node (hoct_discmc_cell_node) in its own cell; and the per-configuration cell
+ * counts add up. */
+static void check_cells(const char *name, const int64_t dims[3], field_fn fn, const double *prm,
+                        double iso) {
+  hoct_volume *v = make_field(dims, fn, prm);
+  hoct_facets fl = {0};
+  hoct_error err;
+  REQUIRE_OK(hoct_discmc_extract(v, iso, &fl, &err), err);
+  int64_t counts[HOCT_CONFIG_COUNT], seen[HOCT_CONFIG_COUNT] = {0};
+  REQUIRE_OK(hoct_discmc_count_configs(v, iso, counts, &err), err);
+  size_t next = 0;
+  long bad = 0, cells = 0;
+  for (int64_t k = 0; k + 1 < dims[2]; k++) {
+    for (int64_t j = 0; j + 1 < dims[1]; j++) {
+      for (int64_t i = 0; i + 1 < dims[0]; i++) {
+        double c8[8];
+        for (int c = 0; c < 8; c++)
+          c8[c] = hoct_volume_get(v, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
+        unsigned cs = hoct_discmc_case_index(c8, iso);
+        const hoct_discmc_case *C = hoct_discmc_case_get(cs);
+        seen[C->node.config]++;
+        cells++;
+        if (C->nfacets == 0) continue;
+        int64_t cell[3] = {i, j, k}, lo[3] = {2 * i, 2 * j, 2 * k};
+        hoct_surface_node node = hoct_discmc_cell_node(cs, cell);
+        hoct_xpolygon rebuilt[HOCT_SURFACE_MAX_PLANES], tris[HOCT_DISCMC_MAX_FACETS];
+        int nr;
+        REQUIRE_OK(hoct_surface_rebuild(&node, lo, 1, rebuilt, &nr, &err), err);
+        for (int t = 0; t < C->nfacets && next < fl.count; t++, next++) {
+          const hoct_facet *f = &fl.f[next];
+          tris[t].plane = f->plane;
+          tris[t].n = 3;
+          for (int q = 0; q < 3; q++)
+            tris[t].v[q] = hoct_xpoint_int(f->v[q][0], f->v[q][1], f->v[q][2]);
+        }
+        int same = 0;
+        REQUIRE_OK(hoct_xpolygons_same(rebuilt, (size_t)nr, tris, C->nfacets, &same, &err), err);
+        bad += !same;
+      }
+    }
+  }
+  CHECKF(next == fl.count, "%s: %zu of %zu facets accounted for", name, next, fl.count);
+  CHECKF(bad == 0, "%s: %ld cells whose rebuild differs from their facets", name, bad);
+  int64_t sum = 0;
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) {
+    CHECKF(counts[c] == seen[c], "%s: %s counted %lld, seen %lld", name, hoct_config_name(c),
+           (long long)counts[c], (long long)seen[c]);
+    sum += counts[c];
+  }
+  CHECK(sum == cells);
+  printf("%-8s cells per configuration:", name);
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++)
+    printf(" %s %lld", hoct_config_name(c), (long long)counts[c]);
+  printf("\n");
+  hoct_facets_free(&fl);
+  hoct_volume_free(v);
+}
+
 int main(void) {
   const double pi = 3.14159265358979323846;
   {
@@ -214,8 +273,18 @@ int main(void) {
     mesh_stats s = run("noise", dims, f_noise, prm, 0.5);
     CHECK(s.unbalanced == 0 && s.odd_nonmanifold == 0 && s.nonmanifold > 0);
   }
+  {
+    int64_t dims[3] = {32, 31, 30};
+    double prm[4] = {15.3, 14.9, 14.6, 10.2};
+    check_cells("sphere", dims, f_sphere, prm, 0.0);
+    int64_t nd[3] = {24, 24, 24};
+    double np[1] = {3};
+    check_cells("noise", nd, f_noise, np, 0.5);
+  }
   hoct_facets fl = {0};
   hoct_error err;
+  int64_t counts[HOCT_CONFIG_COUNT];
   CHECK(hoct_discmc_extract(NULL, 0.0, &fl, &err) == HOCT_ERR_ARG);
+  CHECK(hoct_discmc_count_configs(NULL, 0.0, counts, &err) == HOCT_ERR_ARG);
   return hoct_test_done("test_surface_extract");
 }

@@ -199,6 +199,10 @@ const hoct_discmc_case *hoct_discmc_case_get(unsigned case_index);
 void hoct_discmc_edge_point(int e, int64_t p[3]);
 /* The case index of 8 corner values (v[c] for corner c) at isovalue iso (inside: v >= iso). */
 unsigned hoct_discmc_case_index(const double v[8], double iso);
+/* The terminal surface node of the leaf cell whose lowest sample is at index cell[] with
+ * the given case: the table's node with its planes moved to the cell (d += u . 2 cell).
+ * Cases 0 and 255 give config NONE. */
+hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]);
 
 /* ---- full-resolution extraction (extract.c) ------------------------------------------ */
 
@@ -221,6 +225,11 @@ void hoct_facets_free(hoct_facets *fl);
  * crossed cell to out. Fails with HOCT_ERR_NOMEM (out keeps what it had) or HOCT_ERR_ARG. */
 hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
                                 hoct_error *err);
+
+/* Counts the leaf cells of vol in each terminal configuration at iso (counts[HOCT_CONFIG_NONE]
+ * gets the cells that are not crossed), brute force. Fails with HOCT_ERR_ARG only. */
+hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
+                                      int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
 
 #ifdef __cplusplus
 }

@@ -32,25 +32,49 @@ static int reserve(hoct_facets *fl, size_t more) {
   return 1;
 }
 
-hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
-                                hoct_error *err) {
+static hoct_status check_args(const hoct_volume *vol, double iso, const void *out,
+                              const char *what, hoct_error *err) {
   if (!vol || !out || !vol->data)
-    return hoct_fail(err, HOCT_ERR_ARG, "discmc extract: no volume or no output");
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: no volume or no output", what);
   for (int a = 0; a < 3; a++)
     if (vol->dims[a] < 2)
-      return hoct_fail(err, HOCT_ERR_ARG, "discmc extract: dimension %d is %lld (< 2)", a,
+      return hoct_fail(err, HOCT_ERR_ARG, "%s: dimension %d is %lld (< 2)", what, a,
                        (long long)vol->dims[a]);
-  if (iso != iso) return hoct_fail(err, HOCT_ERR_ARG, "discmc extract: isovalue is NaN");
+  if (iso != iso) return hoct_fail(err, HOCT_ERR_ARG, "%s: isovalue is NaN", what);
+  return HOCT_OK;
+}
+
+static unsigned cell_case(const hoct_volume *vol, int64_t i, int64_t j, int64_t k, double iso) {
+  unsigned cs = 0;
+  for (int c = 0; c < 8; c++)
+    if (hoct_volume_get(vol, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) >= iso)
+      cs |= 1u << c;
+  return cs;
+}
+
+hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
+                                      int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err) {
+  hoct_status st = check_args(vol, iso, counts, "discmc count", err);
+  if (st != HOCT_OK) return st;
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) counts[c] = 0;
+  for (int64_t k = 0; k + 1 < vol->dims[2]; k++)
+    for (int64_t j = 0; j + 1 < vol->dims[1]; j++)
+      for (int64_t i = 0; i + 1 < vol->dims[0]; i++)
+        counts[hoct_discmc_case_get(cell_case(vol, i, j, k, iso))->node.config]++;
+  return HOCT_OK;
+}
+
+hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
+                                hoct_error *err) {
+  hoct_status st = check_args(vol, iso, out, "discmc extract", err);
+  if (st != HOCT_OK) return st;
   int64_t ept[12][3];
   for (int e = 0; e < 12; e++) hoct_discmc_edge_point(e, ept[e]);
   const int64_t nx = vol->dims[0], ny = vol->dims[1], nz = vol->dims[2];
   for (int64_t k = 0; k + 1 < nz; k++) {
     for (int64_t j = 0; j + 1 < ny; j++) {
       for (int64_t i = 0; i + 1 < nx; i++) {
-        unsigned cs = 0;
-        for (int c = 0; c < 8; c++)
-          if (hoct_volume_get(vol, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) >= iso)
-            cs |= 1u << c;
+        unsigned cs = cell_case(vol, i, j, k, iso);
         if (cs == 0 || cs == 255) continue;
         const hoct_discmc_case *C = hoct_discmc_case_get(cs);
         if (!reserve(out, C->nfacets))
