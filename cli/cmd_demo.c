@@ -27,8 +27,9 @@ static void help(FILE *fp) {
         "\n"
         "Options:\n"
         "  -o, --output DIR           the folder to write (default hoct-demo)\n"
-        "      --size N               phantom size per axis (default 128, at least 2)\n"
-        "      --mri FILE             the MRI to use instead of the default (\"none\" skips it)\n"
+        "      --size N               phantom size per axis, 2 .. 1024 (default 128)\n"
+        "      --mri FILE             the MRI to use instead of the default (\"none\" skips it;\n"
+        "                             a FILE given here that cannot be read is an error)\n"
         "      --json                 machine-readable table on stdout\n"
         "  -h, --help                 this help\n"
         "\n"
@@ -170,16 +171,19 @@ int cmd_demo(int argc, char **argv) {
                                            {"help", no_argument, NULL, 'h'},
                                            {NULL, 0, NULL, 0}};
   const char *out = "hoct-demo", *mri = DEFAULT_MRI;
-  int json = 0, c;
+  int json = 0, c, mri_given = 0;
   int64_t size = 128;
   while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
     switch (c) {
     case 'o': out = optarg; break;
     case OPT_SIZE:
-      if (!cli_parse_int64(optarg, &size) || size < 2 || size > 2048)
-        return cli_usage("demo", "--size '%s': want an integer from 2 to 2048", optarg);
+      if (!cli_parse_int64(optarg, &size) || size < 2 || size > 1024)
+        return cli_usage("demo", "--size '%s': want an integer from 2 to 1024", optarg);
       break;
-    case OPT_MRI: mri = optarg; break;
+    case OPT_MRI:
+      mri = optarg;
+      mri_given = 1;
+      break;
     case OPT_JSON: json = 1; break;
     case 'h': help(stdout); return CLI_OK;
     default: return cli_usage_getopt("demo");
@@ -188,46 +192,58 @@ int cmd_demo(int argc, char **argv) {
   if (optind < argc) return cli_usage("demo", "unexpected argument '%s'", argv[optind]);
   if (!*out) return cli_usage("demo", "-o: empty folder name");
 
+  /* both inputs first: a bad one fails before anything is built or written */
+  hoct_error err = {0};
+  hoct_volume *ct = NULL, *mri_vol = NULL;
+  const char *skipped = NULL;
+  int64_t dims[3] = {size, size, size};
+  if (hoct_phantom_shepp_logan(&ct, dims, HOCT_INT16, &err)) return cli_fail_err(&err);
+  if (strcmp(mri, "none") == 0) {
+    skipped = "skipped on request (--mri none)";
+  } else if (!mri_given && access(mri, R_OK) != 0) {
+    skipped = "absent";
+    fprintf(stderr, "hoct: %s is absent; skipping the MRI (apt-get install mricron-data)\n",
+            mri);
+  } else {
+    cli_read rd;
+    memset(&rd, 0, sizeof rd);
+    if (cli_read_volume(&rd, mri, &mri_vol)) {
+      hoct_volume_free(ct);
+      fprintf(stderr, "hoct: demo failed; %s left as it was\n", out);
+      return CLI_FAIL;
+    }
+  }
+
   char parent[PATH_MAX], base[PATH_MAX], tmp[PATH_MAX], old[PATH_MAX];
   split_path(out, parent, sizeof parent, base, sizeof base);
   struct stat st;
-  if (stat(out, &st) == 0 && !S_ISDIR(st.st_mode))
-    return cli_fail("%s: exists and is not a folder", out);
+  int rc = CLI_OK;
+  if (stat(out, &st) == 0 && !S_ISDIR(st.st_mode)) {
+    rc = cli_fail("%s: exists and is not a folder", out);
+    hoct_volume_free(ct);
+    hoct_volume_free(mri_vol);
+    return rc;
+  }
   int pn = snprintf(tmp, sizeof tmp, "%s/.%s.tmp-XXXXXX", parent, base);
-  if (pn < 0 || (size_t)pn >= sizeof tmp || (size_t)pn >= sizeof old)
-    return cli_fail("%s: path too long", out);
-  if (!mkdtemp(tmp)) return cli_fail("%s: cannot create a temporary folder: %s", tmp, strerror(errno));
+  if (pn < 0 || (size_t)pn >= sizeof tmp || (size_t)pn >= sizeof old || !mkdtemp(tmp)) {
+    rc = pn < 0 || (size_t)pn >= sizeof tmp ? cli_fail("%s: path too long", out)
+                                            : cli_fail("%s: cannot create a temporary folder: %s",
+                                                       tmp, strerror(errno));
+    hoct_volume_free(ct);
+    hoct_volume_free(mri_vol);
+    return rc;
+  }
 
   demo_row rows[8];
-  int nrows = 0, rc = CLI_OK;
-  const char *skipped = NULL;
+  int nrows = 0;
   if (!json)
     printf("%-22s %4s %11s %10s %11s %10s %8s\n", "dataset", "u", "size", "ratio",
            "bits/sample", "max error", "seconds");
 
-  hoct_error err = {0};
-  hoct_volume *vol = NULL;
-  int64_t dims[3] = {size, size, size};
-  if (hoct_phantom_shepp_logan(&vol, dims, HOCT_INT16, &err)) rc = cli_fail_err(&err);
-  else {
-    rc = run_dataset("shepp-logan-ct", vol, tmp, rows, &nrows, json);
-    hoct_volume_free(vol);
-    vol = NULL;
-  }
-  if (!rc) {
-    if (strcmp(mri, "none") == 0) skipped = "skipped on request (--mri none)";
-    else if (access(mri, R_OK) != 0) {
-      skipped = "absent";
-      fprintf(stderr, "hoct: %s is absent; skipping the MRI (apt-get install mricron-data)\n",
-              mri);
-    } else {
-      cli_read rd;
-      memset(&rd, 0, sizeof rd);
-      rc = cli_read_volume(&rd, mri, &vol);
-      if (!rc) rc = run_dataset("mri-colin27", vol, tmp, rows, &nrows, json);
-      hoct_volume_free(vol);
-    }
-  }
+  rc = run_dataset("shepp-logan-ct", ct, tmp, rows, &nrows, json);
+  if (!rc && mri_vol) rc = run_dataset("mri-colin27", mri_vol, tmp, rows, &nrows, json);
+  hoct_volume_free(ct);
+  hoct_volume_free(mri_vol);
   if (rc) {
     remove_tree(tmp);
     fprintf(stderr, "hoct: demo failed; %s left as it was\n", out);

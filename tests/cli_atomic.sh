@@ -46,6 +46,8 @@ expect 1 "$HOCT" demo -o "$T/demo" --size 9 --mri "$T/garbage.nii.gz"
 same_marker
 [ "$(ls -A "$T/demo")" = marker ] || fail "failed demo changed $T/demo: $(ls -A "$T/demo")"
 expect 1 "$HOCT" demo -o "$T/newdemo" --size 9 --mri "$T/garbage.nii.gz"
+expect 1 "$HOCT" demo -o "$T/newdemo" --size 9 --mri "$T/missing.nii.gz"
+grep -q 'missing.nii.gz' "$W/err" || fail "demo with a missing --mri does not name it: $(cat "$W/err")"
 no_strays "the early failures"
 
 # Does the pipeline work yet (phantom writer, reader, encoder)?
