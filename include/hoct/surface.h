@@ -30,7 +30,7 @@
 extern "C" {
 #endif
 
-/* ---- directions and planes (geom.c) ------------------------------------------------- */
+/* ---- directions and planes (geom.c) ---------------------------------------------------- */
 
 /* The 13 directions, each with its first non-zero component positive:
  *   0..2   (1,0,0) (0,1,0) (0,0,1)
@@ -57,7 +57,7 @@ int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b);
 /* The plane moved by the doubled-coordinate vector t (d += u . t). */
 hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]);
 
-/* ---- exact points and convex polygons (geom.c) --------------------------------------- */
+/* ---- exact points and convex polygons (geom.c; comparison in compare.c) ---------------- */
 
 /* An exact rational point x / w in doubled coordinates: w > 0 and gcd(x0, x1, x2, w) = 1, so
  * that two points are equal exactly when their four integers are. */
@@ -101,7 +101,7 @@ hoct_status hoct_xpolygons_same(const hoct_xpolygon *a, size_t na, const hoct_xp
 hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
                                       int64_t cells, size_t *open_edges, hoct_error *err);
 
-/* ---- terminal surface configurations (rebuild.c) ------------------------------------- */
+/* ---- terminal surface configurations (names in geom.c, the rebuild in rebuild.c) ------- */
 
 /* Values are stable (they go into files). */
 typedef enum hoct_config {
@@ -163,7 +163,7 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
 int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
                            hoct_xpolygon *out);
 
-/* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------ */
+/* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------- */
 
 #define HOCT_DISCMC_MAX_FACETS 12
 #define HOCT_DISCMC_MAX_LOOPS 4
@@ -204,7 +204,7 @@ unsigned hoct_discmc_case_index(const double v[8], double iso);
  * Cases 0 and 255 give config NONE. */
 hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]);
 
-/* ---- full-resolution extraction (extract.c) ------------------------------------------ */
+/* ---- full-resolution extraction (extract.c) -------------------------------------------- */
 
 /* One facet of an extracted surface: vertices in doubled coordinates (global), plane global. */
 typedef struct hoct_facet {
