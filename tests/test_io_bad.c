@@ -5,6 +5,9 @@
  *    stderr by the library (fd 2 is redirected to a file while reading). Plus cases built
  *    here: missing files, a folder, a FIFO as a data file (must not hang), raw descriptions,
  *    the NaN policy (count, first position, nan_as_min).
+ *    Good seeds (tests/bad/ok*) read with their hand-checked geometry (TransformMatrix order,
+ *    sform columns), then every truncation must fail and every byte flip must end in a
+ *    sane volume or a proper message (and, under the sanitizers, no crash).
  * 2. NRRD write round trip: every type x raw/gzip x .nrrd/.nhdr x four geometries reads back
  *    with the same bits and geometry; "-" writes to stdout.
  * 3. Atomic writes: into a missing folder fails and leaves nothing; a write that fails
@@ -193,6 +196,114 @@ static void nan_policy(void) {
   } else {
     CHECKF(0, "nan_as_min raw read failed: %s", err.msg);
   }
+}
+
+/* ---- good seeds, truncated at every length and flipped byte by byte ---------------------- */
+static unsigned char *slurp(const char *path, size_t *n) {
+  *n = 0;
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  unsigned char *b = malloc(1 << 16);
+  *n = fread(b, 1, 1 << 16, fp);
+  fclose(fp);
+  return b;
+}
+
+static void spit(const char *path, const unsigned char *b, size_t n) {
+  FILE *fp = fopen(path, "wb");
+  if (n) fwrite(b, 1, n, fp);
+  fclose(fp);
+}
+
+/* A read that succeeded must give a sane volume; one that failed, a proper message. */
+static void check_outcome(const char *path, hoct_status st, hoct_volume *v, const hoct_error *err) {
+  if (st != HOCT_OK) {
+    CHECKF(v == NULL && strncmp(err->msg, path, strlen(path)) == 0 &&
+           !strchr(err->msg, '\n'), "%s: bad failure report: %s", path, err->msg);
+    return;
+  }
+  int ok = v && v->data;
+  for (int a = 0; ok && a < 3; a++) {
+    double c = 0;
+    for (int r = 0; r < 3; r++) c += v->direction[r][a] * v->direction[r][a];
+    ok = v->dims[a] >= 2 && v->spacing[a] > 0 && isfinite(v->spacing[a]) &&
+         isfinite(v->origin[a]) && fabs(c - 1) < 1e-9;
+  }
+  CHECKF(ok, "%s: read succeeded with an insane volume", path);
+  hoct_volume_free(v);
+}
+
+static void seeds(void) {
+  static const struct {
+    const char *name;
+    int oblique;       /* 1: D rotates x-y by (0.8, 0.6), spacing 1 1 2, origin 1 2 3 */
+    hoct_space space;
+    int tolerant;      /* a truncated copy may still read (ASCII) */
+  } seed[] = {
+    {"ok_attached.nrrd", 1, HOCT_SPACE_LPS, 0}, {"ok_gzip.nrrd", 0, HOCT_SPACE_UNKNOWN, 0},
+    {"ok.nii", 1, HOCT_SPACE_RAS, 0}, {"ok.nii.gz", 1, HOCT_SPACE_RAS, 0},
+    {"ok.mha", 1, HOCT_SPACE_LPS, 0}, {"ok_z.mha", 0, HOCT_SPACE_LPS, 0},
+    {"ok.vtk", 0, HOCT_SPACE_UNKNOWN, 0}, {"ok_ascii.vtk", 0, HOCT_SPACE_UNKNOWN, 1}};
+  int reads = 0;
+  for (size_t s = 0; s < sizeof seed / sizeof seed[0]; s++) {
+    char path[1400];
+    snprintf(path, sizeof path, "%s/bad/%s", src_dir(), seed[s].name);
+    hoct_error err;
+    hoct_volume *v = NULL;
+    if (hoct_volume_read(path, NULL, &v, &err) != HOCT_OK) {
+      CHECKF(0, "%s: %s", seed[s].name, err.msg);
+      continue;
+    }
+    CHECKF(v->type == HOCT_INT16 && v->dims[0] == 3 && v->dims[1] == 3 && v->dims[2] == 3,
+           "%s: type or dims", seed[s].name);
+    for (int i = 0; i < 27; i++)
+      CHECKF(((int16_t *)v->data)[i] == i * 1000 - 13000, "%s: sample %d is %d", seed[s].name,
+             i, ((int16_t *)v->data)[i]);
+    CHECKF(v->space == seed[s].space, "%s: space %s", seed[s].name, hoct_space_name(v->space));
+    if (seed[s].oblique) {
+      /* column a of D is the direction of index axis a: for MetaImage, TransformMatrix
+       * numbers 3a..3a+2 (ITK's order); for NIfTI, column a of the sform */
+      const double D[3][3] = {{0.8, -0.6, 0}, {0.6, 0.8, 0}, {0, 0, 1}};
+      int ok = 1;
+      for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) ok &= fabs(v->direction[r][c] - D[r][c]) < 1e-7;
+      ok &= fabs(v->spacing[0] - 1) < 1e-7 && fabs(v->spacing[1] - 1) < 1e-7 &&
+            fabs(v->spacing[2] - 2) < 1e-7;
+      ok &= v->origin[0] == 1 && v->origin[1] == 2 && v->origin[2] == 3;
+      CHECKF(ok, "%s: geometry: D row 0 = %g %g %g, spacing %g %g %g", seed[s].name,
+             v->direction[0][0], v->direction[0][1], v->direction[0][2], v->spacing[0],
+             v->spacing[1], v->spacing[2]);
+    }
+    hoct_volume_free(v);
+    size_t n;
+    unsigned char *b = slurp(path, &n), *c = malloc(n + 1);
+    if (!b) continue;
+    const char *dot = strchr(seed[s].name, '.');
+    char mut[1400];
+    snprintf(mut, sizeof mut, "%s/mut%s", hoct_test_tmpdir(), dot);
+    for (size_t len = 0; len < n; len++) {
+      spit(mut, b, len);
+      v = NULL;
+      hoct_status st = hoct_volume_read(mut, NULL, &v, &err);
+      if (!seed[s].tolerant)
+        CHECKF(st != HOCT_OK, "%s cut to %zu of %zu bytes still reads", seed[s].name, len, n);
+      check_outcome(mut, st, v, &err);
+      reads++;
+    }
+    for (size_t i = 0; i < n; i++)
+      for (int f = 0; f < 2; f++) {
+        memcpy(c, b, n);
+        c[i] ^= f ? 0xFF : 0x01;
+        spit(mut, c, n);
+        v = NULL;
+        hoct_status st = hoct_volume_read(mut, NULL, &v, &err);
+        check_outcome(mut, st, v, &err);
+        reads++;
+      }
+    free(b);
+    free(c);
+  }
+  printf("test_io_bad: %d truncated or flipped copies read\n", reads);
 }
 
 /* ---- the writer ----------------------------------------------------------------------- */
@@ -421,6 +532,7 @@ int main(void) {
   int n = bad_table();
   built_cases();
   nan_policy();
+  seeds();
   long printed = capture_end();
   if (hoct_test_failures != before || printed != 0) {
     /* show what went to stderr meanwhile: our CHECK messages, or the library's output */

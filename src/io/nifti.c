@@ -270,8 +270,9 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
   }
   if (gzipped) { /* the stream must end here, and its checksum hold */
     unsigned char extra;
-    int got = gzread(gz, &extra, 1);
-    if (got != 0) {
+    int got = gzread(gz, &extra, 1), zerr = Z_OK;
+    if (got == 0) gzerror(gz, &zerr); /* Z_BUF_ERROR: the file ends inside the stream */
+    if (got != 0 || zerr != Z_OK) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, got > 0 ? "%s: data size mismatch: more data than the "
                      "%lld bytes the header needs" : "%s: truncated or corrupt compressed data "
                      "after %lld bytes of samples", path, (long long)bytes);

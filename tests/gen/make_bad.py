@@ -213,14 +213,40 @@ put("vtk_inf.vtk", vtk("BINARY", dims="2 2 2", n=8, typ="float",
 # ---- raw (read with a description in test_io_bad.c) -------------------------------------
 put("raw_short.raw", bytes(100), "truncated", "100 bytes where 4x4x4 uint16 needs 128")
 
+# ---- good seeds for the truncation and byte-flip test (not in the table) ------------------
+I16 = struct.pack("<27h", *[i * 1000 - 13000 for i in range(27)])
+I16BE = struct.pack(">27h", *[i * 1000 - 13000 for i in range(27)])
+put("ok_attached.nrrd", nrrd([("type", "int16"), ("dimension", "3"), ("space", "LPS"),
+                              ("sizes", "3 3 3"), ("space directions",
+                                                   "(0.8,0.6,0) (-0.6,0.8,0) (0,0,2)"),
+                              ("space origin", "(1,2,3)"), ("endian", "little"),
+                              ("encoding", "raw")], I16), None, None)
+put("ok_gzip.nrrd", nrrd([("type", "int16"), ("dimension", "3"), ("sizes", "3 3 3"),
+                          ("spacings", "1 1 2"), ("endian", "big"), ("encoding", "gzip")],
+                         gzip.compress(I16BE)), None, None)
+hdr = bytearray(nii(data=I16))
+struct.pack_into("<hh", hdr, 252, 1, 1)
+struct.pack_into("<12f", hdr, 280, 0.8, -0.6, 0, 1, 0.6, 0.8, 0, 2, 0, 0, 2, 3)
+put("ok.nii", bytes(hdr), None, None)
+put("ok.nii.gz", gzip.compress(bytes(hdr)), None, None)
+put("ok.mha", mha(M16 + [("ElementSpacing", "1 1 2"), ("Offset", "1 2 3"),
+                         ("TransformMatrix", "0.8 0.6 0 -0.6 0.8 0 0 0 1"),
+                         ("ElementDataFile", "LOCAL")], I16), None, None)
+put("ok_z.mha", mha(M16 + [("CompressedData", "True"), ("ElementDataFile", "LOCAL")],
+                    zlib.compress(I16)), None, None)
+put("ok.vtk", vtk("BINARY", data=I16BE), None, None)
+put("ok_ascii.vtk", vtk("ASCII", data=(" ".join(str(i * 1000 - 13000) for i in range(27))
+                                       + "\n").encode()), None, None)
+
 with open(os.path.join(OUT, "README.md"), "w") as f:
     f.write("# Bad input files\n\n"
             "Tiny files, each wrong in one way, made by `tests/gen/make_bad.py` (which also writes\n"
             "this table). `tests/test_io_bad.c` reads every file in the table and requires a\n"
             "failure, no volume, a one-line message that starts with the file's path and contains\n"
             "the reason word, nothing printed, and (under the sanitizers) no crash.\n"
-            "Files that are not in the table (`*_short.raw`, `*_long.raw`) are data files of a\n"
-            "header that is.\n\n"
+            "Files that are not in the table: `*_short.raw` and `*_long.raw` are data files of a\n"
+            "header that is; `ok*` are good files (int16, 3x3x3, samples -13000, -12000, ...,\n"
+            "13000) that the test reads, then truncates at every length and flips byte by byte.\n\n"
             "| file | reason word | what is wrong |\n| --- | --- | --- |\n")
     for name, reason, what in TABLE:
         f.write("| %s | %s | %s |\n" % (name, reason, what))
