@@ -59,6 +59,7 @@ typedef struct hoct_row {
   int ok;
   char msg[1024];
   double t_total, t_build, t_save; /* the fastest run (build + save) and its two parts, s */
+  double cpu_total;                /* the least CPU time (user + system) of a run, s */
   double t_first;                  /* the first run (build + save), fresh heap, s */
   double t_load_decode;            /* load the file + decode, once, s */
   long base_kb, peak_kb;           /* child's ru_maxrss at start and after the timed runs */
@@ -93,6 +94,14 @@ typedef struct row {
 
 static row *g_rows;
 static int g_nrows, g_caprows;
+
+/* CPU time of this process (the library runs on one thread): unlike the wall clock, it does
+ * not count the time other programs on a busy machine hold the core. */
+static double cpu_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
 
 static double now(void) {
   struct timespec t;
@@ -235,12 +244,15 @@ static void hoct_measure(const hoct_volume *vol, double u, int runs, const char 
   hoct_build_opts opts = hoct_build_defaults(u);
   hoct_tree *t = NULL;
   r->t_total = INFINITY;
+  r->cpu_total = INFINITY;
   for (int run = 0; run < runs; run++) {
+    double c0 = cpu_now();
     double t0 = now();
     hoct_status st = hoct_tree_build(vol, &opts, &t, &err);
     double t1 = now();
     if (!st) st = hoct_tree_save(t, path, &err);
     double t2 = now();
+    double c2 = cpu_now();
     if (st) {
       snprintf(r->msg, sizeof r->msg, "build/save u=%g: %s: %.900s", u, hoct_status_name(st),
                err.msg);
@@ -248,6 +260,7 @@ static void hoct_measure(const hoct_volume *vol, double u, int runs, const char 
       return;
     }
     if (run == 0) r->t_first = t2 - t0;
+    if (c2 - c0 < r->cpu_total) r->cpu_total = c2 - c0;
     if (t2 - t0 < r->t_total) {
       r->t_total = t2 - t0;
       r->t_build = t1 - t0;
@@ -443,26 +456,28 @@ static void print_tol(char *s, size_t n, const zfp_point *p) {
 
 static void print_scan_table(const char *scan, const row *rows, int nrows) {
   printf("\n### %s\n\n", scan);
-  printf("| u | u split (nodal+quant) | build+save ms | Mvox/s | peak MB | meta B/vox "
+  printf("| u | u split (nodal+quant) | build+save ms | Mvox/s | CPU Mvox/s | peak MB | meta B/vox "
          "| .hoct bytes | ratio | bits/sample | max err | RMSE | non-leaf share | ZFP tol "
          "| ZFP bytes "
          "| ZFP ratio | ZFP max err | ZFP Mvox/s | (a) ratio / ZFP, equal bound "
          "| ZFP tol at equal err | its max err | its ratio | (b) ratio / ZFP, equal measured err "
          "| speed / ZFP |\n");
   printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---"
-         "|---|\n");
+         "|---|---|\n");
   for (int i = 0; i < nrows; i++) {
     const row *w = &rows[i];
     const hoct_row *h = &w->h;
     if (!h->ok) {
-      printf("| %g | FAILED: %s |||||||||||||||||||||\n", w->u, h->msg);
+      printf("| %g | FAILED: %s ||||||||||||||||||||||\n", w->u, h->msg);
       continue;
     }
     double vox = (double)w->voxels;
     double mvs = vox / 1e6 / h->t_total;
     double ratio = (double)w->raw_bytes / (double)h->file_bytes;
-    printf("| %g | %g+%g | %.1f | %.1f | %.1f | %.3f | %lld | %.2f | %.3f | %g%s | %.3g | %.3f |",
+    printf("| %g | %g+%g | %.1f | %.1f | %.1f | %.1f | %.3f | %lld | %.2f | %.3f | %g%s | %.3g "
+           "| %.3f |",
            w->u, h->info.u_nodal, h->info.u_quant, 1e3 * h->t_total, mvs,
+           vox / 1e6 / h->cpu_total,
            (double)(h->peak_kb - h->base_kb) / 1024.0, (double)h->info.metadata_bytes / vox,
            (long long)h->file_bytes, ratio, 8.0 * (double)h->file_bytes / vox, h->max_err,
            h->over_u ? " (OVER u!)" : "", h->rmse, (double)h->info.samples_from_nonleaf / vox);
@@ -499,13 +514,14 @@ static void print_result(const row *w, int runs) {
   double ratio = (double)w->raw_bytes / (double)h->file_bytes;
   printf("RESULT tool=hoct bench=volume op=row scan=%s type=%s dims=%lldx%lldx%lld u=%g ok=1 "
          "u_nodal=%g u_quant=%g runs=%d build_save_sec=%.6f build_sec=%.6f save_sec=%.6f "
-         "mvox_s=%.4g first_run_sec=%.6f load_decode_sec=%.6f peak_delta_MB=%.3f peak_MB=%.3f "
-         "base_MB=%.3f "
+         "mvox_s=%.4g cpu_sec=%.6f cpu_mvox_s=%.4g first_run_sec=%.6f load_decode_sec=%.6f "
+         "peak_delta_MB=%.3f peak_MB=%.3f base_MB=%.3f "
          "meta_bytes=%lld meta_bpv=%.4g bytes=%lld info_bytes=%lld ratio=%.4g bps=%.4g "
          "max_err=%g rmse=%.4g over_u=%lld nonleaf_share=%.4g stored_samples=%lld depth=%d",
          w->scan, hoct_type_name(w->type), (long long)h->info.dims[0], (long long)h->info.dims[1],
          (long long)h->info.dims[2], w->u, h->info.u_nodal, h->info.u_quant, runs, h->t_total,
-         h->t_build, h->t_save, vox / 1e6 / h->t_total, h->t_first, h->t_load_decode,
+         h->t_build, h->t_save, vox / 1e6 / h->t_total, h->cpu_total,
+         vox / 1e6 / h->cpu_total, h->t_first, h->t_load_decode,
          (double)(h->peak_kb - h->base_kb) / 1024.0, (double)h->peak_kb / 1024.0,
          (double)h->base_kb / 1024.0, (long long)h->info.metadata_bytes,
          (double)h->info.metadata_bytes / vox, (long long)h->file_bytes,
@@ -837,7 +853,9 @@ static void print_header(const options *o) {
   printf("# hoct: hoct_tree_build(hoct_build_defaults(u)) + hoct_tree_save on one thread, from "
          "the volume in memory to the written .hoct (the save includes fsync), in a forked child "
          "per (scan, u); runs after the first reuse the heap the first one freed "
-         "(first_run_sec in RESULT is the first). Mvox/s = voxels / (build+save).\n");
+         "(first_run_sec in RESULT is the first). Mvox/s = voxels / (build+save), wall clock; "
+         "CPU Mvox/s = voxels / the least CPU time of a run (less sensitive to a busy "
+         "machine; the fsync wait is not CPU time).\n");
   printf("# peak MB: the child's ru_maxrss after the timed runs minus its ru_maxrss at start "
          "(the volume already in memory), i.e. the memory the build and save add.\n");
   printf("# .hoct bytes: stat of the whole file; ratio = native raw bytes / file bytes; "
