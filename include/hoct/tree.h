@@ -53,6 +53,10 @@ void hoct_tree_free(hoct_tree *t);
 /* Reconstructs the volume from the tree (type, dims and geometry of the original). */
 hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err);
 
+/* The decoded volume the tree holds (owned by the tree, valid until hoct_tree_free): what
+ * isosurfaces and bricks are cut from. */
+const hoct_volume *hoct_tree_volume(const hoct_tree *t);
+
 /* Saves to / loads from a .hoct file (see hoct/file.h for the layout). Saving is atomic. */
 hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
 hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);

@@ -335,3 +335,5 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   *out = t;
   return HOCT_OK;
 }
+
+const hoct_volume *hoct_tree_volume(const hoct_tree *t) { return t->decoded; }
