@@ -226,9 +226,16 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
   int64_t dims[3] = {h.dim[1], h.dim[2], h.dim[3]}, bytes;
   if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
   double off = h.vox_offset;
-  if (!isfinite(off) || off < 352 || off != floor(off) || off > (double)HOCT_IO_MAX_HEADER) {
+  if (!isfinite(off) || off < 352 || off != floor(off)) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: bad vox_offset %g (must be a whole number of "
                    "bytes, at least 352)", path, off);
+    goto done;
+  }
+  /* the extensions before vox_offset are skipped, never allocated; bound them by the file */
+  if (off > (double)(gzipped ? HOCT_IO_MAX_INFLATE(fsize) : fsize)) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: vox_offset %.0f lies beyond the end of the "
+                   "file (%lld bytes%s)", path, off, (long long)fsize,
+                   gzipped ? " compressed" : "");
     goto done;
   }
   int64_t need = (int64_t)off + bytes;
