@@ -104,11 +104,23 @@ static hoct_status apply_scaling(hoct_volume **vp, const char *path, double slop
   int64_t n = hoct_volume_count(v);
   int fits = v->type != HOCT_FLOAT32;
   double lo = hoct_type_min(v->type), hi = hoct_type_max(v->type);
-  for (int64_t i = 0; i < n && fits; i++) {
-    int64_t nx = v->dims[0], ny = v->dims[1];
-    double s = hoct_volume_get(v, i % nx, (i / nx) % ny, i / nx / ny) * slope + inter;
-    if (!(s >= lo && s <= hi) || s != floor(s)) fits = 0;
+#define FITS(T)                                                                           \
+  do {                                                                                    \
+    const T *p_ = (const T *)v->data;                                                     \
+    for (int64_t i = 0; i < n && fits; i++) {                                             \
+      double s_ = (double)p_[i] * slope + inter;                                          \
+      if (!(s_ >= lo && s_ <= hi) || s_ != floor(s_)) fits = 0;                           \
+    }                                                                                     \
+  } while (0)
+  switch (v->type) {
+  case HOCT_UINT8: FITS(uint8_t); break;
+  case HOCT_INT8: FITS(int8_t); break;
+  case HOCT_UINT16: FITS(uint16_t); break;
+  case HOCT_INT16: FITS(int16_t); break;
+  case HOCT_INT32: FITS(int32_t); break;
+  case HOCT_FLOAT32: break;
   }
+#undef FITS
 #define SCALE_INTO(T, dst, cast)                                                          \
   do {                                                                                    \
     const T *src_ = (const T *)v->data;                                                   \

@@ -58,6 +58,32 @@ static hoct_status next_line(reader *r, char *buf, size_t cap, const char *want,
   }
 }
 
+/* The n numbers after the keyword of a line, and nothing else; strtoll and strtod saturate
+ * where sscanf's behaviour on out-of-range numbers is undefined. */
+static int ints_after(const char *line, long long *out, int n) {
+  const char *s = line + strcspn(line, " \t");
+  for (int i = 0; i < n; i++) {
+    char *end;
+    out[i] = strtoll(s, &end, 10);
+    if (end == s) return 0;
+    s = end;
+  }
+  while (isspace((unsigned char)*s)) s++;
+  return *s == 0;
+}
+
+static int doubles_after(const char *line, double *out, int n) {
+  const char *s = line + strcspn(line, " \t");
+  for (int i = 0; i < n; i++) {
+    char *end;
+    out[i] = strtod(s, &end);
+    if (end == s) return 0;
+    s = end;
+  }
+  while (isspace((unsigned char)*s)) s++;
+  return *s == 0;
+}
+
 static hoct_type from_vtk(const char *s) {
   static const struct { const char *n; hoct_type t; } names[] = {
     {"unsigned_char", HOCT_UINT8}, {"char", HOCT_INT8}, {"signed_char", HOCT_INT8},
@@ -169,15 +195,14 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
     if ((st = next_line(&r, line, sizeof line, "POINT_DATA and SCALARS", err))) goto done;
     char extra[8];
     if (strncmp(line, "DIMENSIONS", 10) == 0) {
-      if (sscanf(line, "DIMENSIONS %lld %lld %lld %7s", &d[0], &d[1], &d[2], extra) != 3) goto bad;
+      if (!ints_after(line, d, 3)) goto bad;
       have_dims = 1;
     } else if (strncmp(line, "SPACING", 7) == 0 || strncmp(line, "ASPECT_RATIO", 12) == 0) {
-      if (sscanf(strchr(line, ' ') ? strchr(line, ' ') : line, "%lf %lf %lf %7s", &sp[0], &sp[1],
-                 &sp[2], extra) != 3) goto bad;
+      if (!doubles_after(line, sp, 3)) goto bad;
     } else if (strncmp(line, "ORIGIN", 6) == 0) {
-      if (sscanf(line, "ORIGIN %lf %lf %lf %7s", &org[0], &org[1], &org[2], extra) != 3) goto bad;
+      if (!doubles_after(line, org, 3)) goto bad;
     } else if (strncmp(line, "POINT_DATA", 10) == 0) {
-      if (sscanf(line, "POINT_DATA %lld %7s", &npoints, extra) != 1) goto bad;
+      if (!ints_after(line, &npoints, 1)) goto bad;
     } else if (strncmp(line, "SCALARS", 7) == 0) {
       int ncomp = 1;
       int k = sscanf(line, "SCALARS %63s %63s %d %7s", word, word2, &ncomp, extra);
