@@ -29,7 +29,8 @@ find_library(ZNZ_LIBRARY znz REQUIRED)
 
 # One folder per pipeline stage.
 file(GLOB HOCT_SOURCES CONFIGURE_DEPENDS
-  src/util/*.c src/io/*.c src/gen/*.c src/tree/*.c src/file/*.c src/surface/*.c src/mesh/*.c)
+  src/util/*.c src/io/*.c src/gen/*.c src/tree/*.c src/file/*.c src/surface/*.c src/mesh/*.c
+  src/cut/*.c)
 add_library(hoct STATIC ${HOCT_SOURCES})
 target_include_directories(hoct PUBLIC include PRIVATE src src/util ${ZSTD_INCLUDE_DIR}
   ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
