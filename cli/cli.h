@@ -111,7 +111,8 @@ int cli_volume_stats(const hoct_volume *v, cli_stats *s); /* 0 when out of memor
 typedef struct cli_json {
   FILE *fp;
   int depth;
-  int count[32]; /* members written at each depth */
+  int count[32];  /* members written at each depth */
+  int inline_[32]; /* 1 where the container at that depth is written on one line */
 } cli_json;
 void json_init(cli_json *j, FILE *fp);
 /* key is NULL inside arrays (and for the top-level value). */
@@ -119,6 +120,9 @@ void json_object_begin(cli_json *j, const char *key);
 void json_object_end(cli_json *j);
 void json_array_begin(cli_json *j, const char *key);
 void json_array_end(cli_json *j);
+/* An array written on one line ("dims": [256, 256, 113]); for short lists of scalars. */
+void json_row_begin(cli_json *j, const char *key);
+void json_object_row_begin(cli_json *j, const char *key); /* an object on one line */
 void json_string(cli_json *j, const char *key, const char *value);
 void json_number(cli_json *j, const char *key, double value); /* non-finite: null */
 void json_int(cli_json *j, const char *key, int64_t value);

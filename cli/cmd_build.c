@@ -77,6 +77,9 @@ int cmd_build(int argc, char **argv) {
   if (!out || !*out) return cli_usage("build", "missing -o OUT.hoct");
   if (cli_read_check(&rd, "build")) return CLI_USAGE;
   const char *in = argv[optind];
+  if (!rd.raw_given && cli_is_hoct(in))
+    return cli_usage("build", "'%s' is already a .hoct file: build from the original volume "
+                     "(or 'hoct decode' it first)", in);
   int to_stdout = strcmp(out, "-") == 0;
   FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
 
@@ -143,7 +146,7 @@ int cmd_build(int argc, char **argv) {
     json_object_begin(&j, NULL);
     json_string(&j, "input", in);
     json_string(&j, "output", out);
-    json_array_begin(&j, "dims");
+    json_row_begin(&j, "dims");
     for (int a = 0; a < 3; a++) json_int(&j, NULL, vol->dims[a]);
     json_array_end(&j);
     json_string(&j, "type", hoct_type_name(vol->type));

@@ -83,7 +83,7 @@ int cmd_decode(int argc, char **argv) {
     json_object_begin(&j, NULL);
     json_string(&j, "input", in);
     json_string(&j, "output", out);
-    json_array_begin(&j, "dims");
+    json_row_begin(&j, "dims");
     for (int a = 0; a < 3; a++) json_int(&j, NULL, v->dims[a]);
     json_array_end(&j);
     json_string(&j, "type", hoct_type_name(v->type));

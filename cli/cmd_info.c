@@ -29,6 +29,25 @@ static void help(FILE *fp) {
         fp);
 }
 
+/* World bounding box of the sample grid: min and max over the 8 corner samples. */
+static void world_box(const int64_t dims[3], const double spacing[3], const double origin[3],
+                      const double dir[3][3], double lo[3], double hi[3]) {
+  for (int r = 0; r < 3; r++) {
+    lo[r] = INFINITY;
+    hi[r] = -INFINITY;
+  }
+  for (int c = 0; c < 8; c++) {
+    double idx[3] = {(c & 1) ? (double)(dims[0] - 1) : 0, (c & 2) ? (double)(dims[1] - 1) : 0,
+                     (c & 4) ? (double)(dims[2] - 1) : 0};
+    for (int r = 0; r < 3; r++) {
+      double w = origin[r];
+      for (int a = 0; a < 3; a++) w += dir[r][a] * idx[a] * spacing[a];
+      if (w < lo[r]) lo[r] = w;
+      if (w > hi[r]) hi[r] = w;
+    }
+  }
+}
+
 static void print_geometry(const int64_t dims[3], hoct_type type, const double spacing[3],
                            const double origin[3], const double dir[3][3], hoct_space space) {
   char b[32];
@@ -42,31 +61,45 @@ static void print_geometry(const int64_t dims[3], hoct_type type, const double s
   printf("direction   i (%g %g %g)  j (%g %g %g)  k (%g %g %g)\n", dir[0][0], dir[1][0],
          dir[2][0], dir[0][1], dir[1][1], dir[2][1], dir[0][2], dir[1][2], dir[2][2]);
   printf("space       %s\n", hoct_space_name(space));
+  double lo[3], hi[3];
+  world_box(dims, spacing, origin, dir, lo, hi);
+  printf("world box   %g .. %g, %g .. %g, %g .. %g (sample centres, %s)\n", lo[0], hi[0], lo[1],
+         hi[1], lo[2], hi[2], hoct_space_name(space));
 }
 
 static void json_geometry(cli_json *j, const int64_t dims[3], hoct_type type,
                           const double spacing[3], const double origin[3], const double dir[3][3],
                           hoct_space space) {
-  json_array_begin(j, "dims");
+  json_row_begin(j, "dims");
   for (int a = 0; a < 3; a++) json_int(j, NULL, dims[a]);
   json_array_end(j);
   json_int(j, "samples", dims[0] * dims[1] * dims[2]);
   json_string(j, "type", hoct_type_name(type));
   json_int(j, "raw_bytes", dims[0] * dims[1] * dims[2] * (int64_t)hoct_type_size(type));
-  json_array_begin(j, "spacing");
+  json_row_begin(j, "spacing");
   for (int a = 0; a < 3; a++) json_number(j, NULL, spacing[a]);
   json_array_end(j);
-  json_array_begin(j, "origin");
+  json_row_begin(j, "origin");
   for (int a = 0; a < 3; a++) json_number(j, NULL, origin[a]);
   json_array_end(j);
   json_array_begin(j, "direction"); /* rows; column c is the direction of index axis c */
   for (int r = 0; r < 3; r++) {
-    json_array_begin(j, NULL);
+    json_row_begin(j, NULL);
     for (int c = 0; c < 3; c++) json_number(j, NULL, dir[r][c]);
     json_array_end(j);
   }
   json_array_end(j);
   json_string(j, "space", hoct_space_name(space));
+  double lo[3], hi[3];
+  world_box(dims, spacing, origin, dir, lo, hi);
+  json_object_row_begin(j, "world_box");
+  json_row_begin(j, "min");
+  for (int a = 0; a < 3; a++) json_number(j, NULL, lo[a]);
+  json_array_end(j);
+  json_row_begin(j, "max");
+  for (int a = 0; a < 3; a++) json_number(j, NULL, hi[a]);
+  json_array_end(j);
+  json_object_end(j);
 }
 
 /* One character per bin, on a log scale so that small populations stay visible. */
@@ -116,7 +149,7 @@ static int info_volume(const char *path, const cli_read *rd, int json) {
     json_object_begin(&j, "histogram");
     json_number(&j, "lo", s.min);
     json_number(&j, "hi", s.max);
-    json_array_begin(&j, "counts");
+    json_row_begin(&j, "counts");
     for (int b = 0; b < CLI_HIST_BINS; b++) json_int(&j, NULL, s.hist[b]);
     json_array_end(&j);
     json_object_end(&j);
@@ -183,7 +216,7 @@ static int info_hoct(const char *path, int json) {
     json_number(&j, "u_quant", in.u_quant);
     json_array_begin(&j, "levels");
     for (int l = 0; l <= depth; l++) {
-      json_object_begin(&j, NULL);
+      json_object_row_begin(&j, NULL);
       json_int(&j, "level", l);
       json_int(&j, "nodes", in.nodes[l]);
       json_int(&j, "terminal", in.terminal[l]);

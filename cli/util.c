@@ -365,9 +365,14 @@ static void json_write_string(FILE *fp, const char *s) {
 /* Separator, newline, indentation and key before a value. */
 static void json_pre(cli_json *j, const char *key) {
   if (j->depth > 0) {
-    if (j->count[j->depth]++) fputc(',', j->fp);
-    fputc('\n', j->fp);
-    json_indent(j);
+    int first = j->count[j->depth]++ == 0;
+    if (j->inline_[j->depth]) {
+      if (!first) fputs(", ", j->fp);
+    } else {
+      if (!first) fputc(',', j->fp);
+      fputc('\n', j->fp);
+      json_indent(j);
+    }
   }
   if (key) {
     json_write_string(j->fp, key);
@@ -375,26 +380,30 @@ static void json_pre(cli_json *j, const char *key) {
   }
 }
 
-static void json_open(cli_json *j, const char *key, char c) {
+static void json_open(cli_json *j, const char *key, char c, int one_line) {
   json_pre(j, key);
   fputc(c, j->fp);
   if (j->depth < 31) j->depth++;
   j->count[j->depth] = 0;
+  /* inside a one-line container everything stays on that line */
+  j->inline_[j->depth] = one_line || j->inline_[j->depth - 1];
 }
 
 static void json_close(cli_json *j, char c) {
-  int had = j->count[j->depth];
+  int had = j->count[j->depth], one_line = j->inline_[j->depth];
   if (j->depth > 0) j->depth--;
-  if (had) {
+  if (had && !one_line) {
     fputc('\n', j->fp);
     json_indent(j);
   }
   fputc(c, j->fp);
 }
 
-void json_object_begin(cli_json *j, const char *key) { json_open(j, key, '{'); }
+void json_object_begin(cli_json *j, const char *key) { json_open(j, key, '{', 0); }
 void json_object_end(cli_json *j) { json_close(j, '}'); }
-void json_array_begin(cli_json *j, const char *key) { json_open(j, key, '['); }
+void json_array_begin(cli_json *j, const char *key) { json_open(j, key, '[', 0); }
+void json_row_begin(cli_json *j, const char *key) { json_open(j, key, '[', 1); }
+void json_object_row_begin(cli_json *j, const char *key) { json_open(j, key, '{', 1); }
 void json_array_end(cli_json *j) { json_close(j, ']'); }
 
 void json_string(cli_json *j, const char *key, const char *value) {

@@ -47,6 +47,8 @@ roundtrip() {
   for u in 0 4; do
     h="$T/$name-u$u.hoct"
     expect 0 "$HOCT" build "$in" -u $u -o "$h"
+    [ -s "$T/err" ] && fail "build wrote to stderr without a terminal: $(head -c 300 "$T/err")"
+    grep -q '^output .*[0-9] \(B\|KiB\|MiB\)$' "$T/out" || fail "build report: no size in binary units: $(cat "$T/out")"
     grep -q '^ratio' "$T/out" || fail "build report lacks the ratio: $(cat "$T/out")"
     grep -q '^error *max' "$T/out" || fail "build report lacks the error: $(cat "$T/out")"
     expect 0 "$HOCT" build "$in" -u $u -o "$h" --json
@@ -99,6 +101,19 @@ expect 0 "$HOCT" build "$T/sl.nrrd" -u 0 -o "$T/sl.hoct" --json
 json "j['ratio'] > 2 and j['compressed_bytes'] < j['raw_bytes']"
 expect 0 "$HOCT" phantom sphere -o "$T/ball.nhdr" --dims 20,21,22 --type float32 --radius 6
 roundtrip sphere-float "$T/ball.nhdr"
+
+# a .hoct is not an input to build
+expect 2 "$HOCT" build "$T/shepp-logan-u0.hoct" -u 1 -o "$T/again.hoct"
+grep -q 'already a .hoct' "$T/err" || fail "build from a .hoct: $(cat "$T/err")"
+
+# the progress bar appears on a terminal (script(1) gives one), and only there
+if command -v script >/dev/null 2>&1 && script -qec true /dev/null >/dev/null 2>&1; then
+  script -qec "$HOCT build $T/sl.nrrd -u 1 -o $T/tty.hoct" /dev/null >"$T/tty.out" 2>&1 ||
+    fail "build under script(1) failed: $(tail -c 300 "$T/tty.out")"
+  grep -q '\[#*\.*\] *[0-9.]*%' "$T/tty.out" || fail "no progress bar on a terminal: $(head -c 300 "$T/tty.out")"
+else
+  echo "skip: script(1) unavailable; progress bar on a terminal not checked"
+fi
 
 # a decoded volume differs from a shifted one: compare fails over tolerance
 expect 0 "$HOCT" phantom random -o "$T/r1.nrrd" --dims 9,9,9 --seed 1
