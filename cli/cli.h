@@ -75,6 +75,9 @@ int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out);
 /* 1 when the path names a .hoct file (by extension, or by its magic when it can be read). */
 int cli_is_hoct(const char *path);
 
+/* 1 when both paths exist and name the same file. */
+int cli_same_file(const char *a, const char *b);
+
 /* Progress bar on stderr, drawn only when stderr is a terminal. Pass cli_progress as the
  * hoct_progress_fn and a cli_progress_state as its context. */
 typedef struct cli_progress_state {
@@ -103,7 +106,8 @@ int cli_diff(const hoct_volume *a, const hoct_volume *b, double *max_abs, double
 typedef struct cli_stats {
   double min, max, mean, stddev, p1, p50, p99;
   int64_t hist[CLI_HIST_BINS]; /* equal-width bins over [min, max] */
-  int exact_percentiles;       /* 1 for integer data (exact), 0 when binned */
+  int exact_percentiles;       /* 1 for integer data with a range below 2^20 (exact), 0 when
+                                  binned into 65536 bins */
 } cli_stats;
 int cli_volume_stats(const hoct_volume *v, cli_stats *s); /* 0 when out of memory */
 

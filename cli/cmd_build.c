@@ -80,6 +80,8 @@ int cmd_build(int argc, char **argv) {
   if (!rd.raw_given && cli_is_hoct(in))
     return cli_usage("build", "'%s' is already a .hoct file: build from the original volume "
                      "(or 'hoct decode' it first)", in);
+  if (cli_same_file(in, out))
+    return cli_usage("build", "-o '%s' would overwrite the input", out);
   int to_stdout = strcmp(out, "-") == 0;
   FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
 

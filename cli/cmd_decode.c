@@ -55,6 +55,7 @@ int cmd_decode(int argc, char **argv) {
   if (!to_stdout && !has_suffix(out, ".nrrd") && !has_suffix(out, ".nhdr"))
     return cli_usage("decode", "-o '%s': the output must end in .nrrd or .nhdr (or be -)", out);
   const char *in = argv[optind];
+  if (cli_same_file(in, out)) return cli_usage("decode", "-o '%s' would overwrite the input", out);
 
   hoct_error err = {0};
   hoct_tree *t = NULL;

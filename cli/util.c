@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 #include "cli.h"
@@ -189,6 +190,12 @@ int cli_is_hoct(const char *path) {
   return got == 8 && memcmp(m, "HOCT\r\n\x1a\n", 8) == 0;
 }
 
+int cli_same_file(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (stat(a, &sa) != 0 || stat(b, &sb) != 0) return 0;
+  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+}
+
 /* ---- progress ------------------------------------------------------------------------ */
 
 void cli_progress_init(cli_progress_state *p) {
@@ -293,7 +300,7 @@ int cli_volume_stats(const hoct_volume *v, cli_stats *s) {
   double width = (s->max - s->min) / CLI_HIST_BINS;
   /* percentiles: an exact count per value for integer data with a modest range, else 65536
    * fine bins */
-  int exact = v->type != HOCT_FLOAT32 && s->max - s->min < (double)(1 << 24);
+  int exact = v->type != HOCT_FLOAT32 && s->max - s->min < (double)(1 << 20);
   int64_t nbins = exact ? (int64_t)(s->max - s->min) + 1 : 65536;
   int64_t *fine = calloc((size_t)nbins, sizeof *fine);
   if (!fine) return 0;

@@ -88,6 +88,11 @@ else
   expect 1 limited "$HOCT" demo -o "$T/demo" --size 40 --mri none
   same_marker
   no_strays "a demo that could not write"
+  # an output that would overwrite the input is refused
+  cp "$T/big.nrrd" "$T/same.nrrd"; cp "$T/same.nrrd" "$T/same.nrrd.orig"
+  expect 2 "$HOCT" build "$T/same.nrrd" -u 0 -o "$T/same.nrrd"; same "$T/same.nrrd"
+  cp "$T/big.hoct" "$T/same.nhdr"; cp "$T/same.nhdr" "$T/same.nhdr.orig"
+  expect 2 "$HOCT" decode "$T/same.nhdr" -o "$T/same.nhdr"; same "$T/same.nhdr"
   # success replaces: the .hoct and the demo folder
   expect 0 "$HOCT" build "$T/big.nrrd" -u 4 -o "$T/keep.hoct"
   cmp -s "$T/keep.hoct" "$T/keep.hoct.orig" && fail "a successful build did not replace keep.hoct"
