@@ -38,12 +38,20 @@ static void test_shepp_logan(void) {
     double off = types[t] == HOCT_INT16 ? -1000 : 0;
     for (size_t p = 0; p < sizeof pts / sizeof pts[0]; p++) {
       double got = at_unit(v, pts[p].x, pts[p].y, pts[p].z);
-      CHECKF(fabs(got - (pts[p].value + off)) < 1e-3, "%s %s: got %g, want %g",
+      CHECKF(got == pts[p].value + off, "%s %s: got %.9g, want %g",
              hoct_type_name(types[t]), pts[p].what, got, pts[p].value + off);
     }
     double lo, hi;
     hoct_volume_range(v, &lo, &hi);
     CHECKF(lo == 0 + off && hi == 2000 + off, "range %g .. %g", lo, hi);
+    /* every sample is one of the sums of the ellipsoids' integer densities */
+    int64_t n = hoct_volume_count(v), odd = 0;
+    for (int64_t i = 0; i < n; i++) {
+      double x = hoct_volume_get(v, i, 0, 0);
+      if (x != floor(x) || fmod(x - off, 10) != 0) odd++;
+    }
+    CHECKF(odd == 0, "%s: %lld samples are not multiples of 10", hoct_type_name(types[t]),
+           (long long)odd);
     hoct_volume_free(v);
   }
   /* symmetric about x = 0 except for ellipsoids 3/4, 7/8 and 9: check a slice that avoids

@@ -65,21 +65,22 @@ static double unit_coord(int64_t i, int64_t n) { return -1.0 + 2.0 * (double)i /
 
 /* Kak and Slaney, Principles of Computerized Tomographic Imaging (1988), table 3.2 with the
  * published errata: semi-axes (a, b, c), centre, rotation phi (degrees) about the z axis of the
- * a axis from x toward y, and the additive density. A point is inside when
+ * a axis from x toward y, and the additive density, here times 1000 (CT-like numbers; integers,
+ * so that sums are exact: air 0, brain 2000 - 980 = 1020, skull 2000). A point is inside when
  * (u/a)^2 + (v/b)^2 + (w/c)^2 <= 1 in the ellipsoid's rotated frame. */
 static const struct {
   double a, b, c, x, y, z, phi, rho;
 } shepp_logan_ellipsoids[10] = {
-    {0.6900, 0.920, 0.900, 0.00, 0.000, 0.000, 0, 2.00},    /* skull */
-    {0.6624, 0.874, 0.880, 0.00, 0.000, 0.000, 0, -0.98},   /* brain */
-    {0.4100, 0.160, 0.210, -0.22, 0.000, -0.250, 108, -0.02},
-    {0.3100, 0.110, 0.220, 0.22, 0.000, -0.250, 72, -0.02},
-    {0.2100, 0.250, 0.500, 0.00, 0.350, -0.250, 0, 0.02},
-    {0.0460, 0.046, 0.046, 0.00, 0.100, -0.250, 0, 0.02},
-    {0.0460, 0.023, 0.020, -0.08, -0.650, -0.250, 0, 0.01},
-    {0.0460, 0.023, 0.020, 0.06, -0.650, -0.250, 90, 0.01},
-    {0.0560, 0.040, 0.100, 0.06, -0.105, 0.625, 90, 0.02},
-    {0.0560, 0.056, 0.100, 0.00, 0.100, 0.625, 0, -0.02},
+    {0.6900, 0.920, 0.900, 0.00, 0.000, 0.000, 0, 2000},   /* skull */
+    {0.6624, 0.874, 0.880, 0.00, 0.000, 0.000, 0, -980},   /* brain */
+    {0.4100, 0.160, 0.210, -0.22, 0.000, -0.250, 108, -20},
+    {0.3100, 0.110, 0.220, 0.22, 0.000, -0.250, 72, -20},
+    {0.2100, 0.250, 0.500, 0.00, 0.350, -0.250, 0, 20},
+    {0.0460, 0.046, 0.046, 0.00, 0.100, -0.250, 0, 20},
+    {0.0460, 0.023, 0.020, -0.08, -0.650, -0.250, 0, 10},
+    {0.0460, 0.023, 0.020, 0.06, -0.650, -0.250, 90, 10},
+    {0.0560, 0.040, 0.100, 0.06, -0.105, 0.625, 90, 20},
+    {0.0560, 0.056, 0.100, 0.00, 0.100, 0.625, 0, -20},
 };
 
 hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], hoct_type type,
@@ -99,7 +100,7 @@ hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], h
     cs[e] = cos(p);
     sn[e] = sin(p);
   }
-  /* Densities times 1000: air 0, brain 1020, skull 2000; int16 shifts air to -1000. */
+  /* int16 shifts air to -1000 (Hounsfield-like) */
   double offset = type == HOCT_INT16 ? -1000.0 : 0.0;
   int64_t nx = dims[0], ny = dims[1], nz = dims[2];
   for (int64_t k = 0; k < nz; k++) {
@@ -116,7 +117,7 @@ hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], h
           double w = dz / shepp_logan_ellipsoids[e].c;
           if (u * u + v * v + w * w <= 1.0) rho += shepp_logan_ellipsoids[e].rho;
         }
-        store_value(vol, i + nx * (j + ny * k), rho * 1000.0 + offset);
+        store_value(vol, i + nx * (j + ny * k), rho + offset);
       }
     }
   }
