@@ -73,7 +73,9 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
   size_t n = fread(b, 1, cap, fp);
   fclose(fp);
   b[n] = 0;
-  if (n < 8 || memcmp(b, "NRRD000", 7) != 0 || b[7] < '1' || b[7] > '9') {
+  /* the first line is the magic alone (Teem leaks memory on some malformed magic lines) */
+  if (n < 9 || memcmp(b, "NRRD000", 7) != 0 || b[7] < '1' || b[7] > '9' ||
+      !(b[8] == '\n' || (b[8] == '\r' && n > 9 && b[9] == '\n'))) {
     free(b);
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: not a NRRD file (no NRRD000x magic)", path);
   }
