@@ -29,7 +29,8 @@ manifest = []
 try:
     import numpy as np
 except ImportError:
-    print("skip\tnumpy\tnumpy is not installed for %s" % sys.executable)
+    with open(os.path.join(OUT, "manifest.txt"), "w") as f:
+        f.write("skip\tnumpy\tnumpy is not installed for %s\n" % sys.executable)
     sys.exit(0)
 
 
