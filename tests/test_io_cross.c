@@ -30,9 +30,12 @@ int main(void) {
   char cmd[2048];
   snprintf(cmd, sizeof cmd, "'%s' '%s/gen/make_refs.py' '%s'", py, src, dir);
   if (hoct_test_system(cmd) != 0) {
-    int r = skip_or_fail("tests/gen/make_refs.py failed (see above)");
-    hoct_test_done("test_io_cross");
-    return r;
+    if (skip_or_fail("tests/gen/make_refs.py failed (see above)") == 1) {
+      hoct_test_failures++;
+      return hoct_test_done("test_io_cross");
+    }
+    hoct_test_done("test_io_cross"); /* removes the temporary folder */
+    return 77;
   }
   FILE *mf = fopen(hoct_test_path("manifest.txt"), "r");
   if (!mf) {
