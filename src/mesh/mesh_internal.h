@@ -1,0 +1,61 @@
+/* Internal helpers of the mesh stage: a hash table of small integer keys, exact predicates
+ * on hoct_xpoints. */
+#ifndef HOCT_MESH_INTERNAL_H
+#define HOCT_MESH_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "hoct/mesh.h"
+
+typedef __int128 mh_i128;
+
+/* Open-addressing table from keys of L int64 each to dense ids 0, 1, 2, ... in order of
+ * first insertion. Keys are kept in keys[id * L]. */
+typedef struct mh_table {
+  int L;
+  int64_t *keys;
+  size_t count, kcap;
+  uint32_t *slots; /* id + 1, 0 = empty */
+  size_t nslots;   /* power of two */
+} mh_table;
+
+int mh_init(mh_table *t, int L, size_t expect); /* 1 ok, 0 nomem */
+/* Returns the id of key, inserting it when new (*added = 1); -1 on nomem. */
+int64_t mh_insert(mh_table *t, const int64_t *key, int *added);
+int64_t mh_find(const mh_table *t, const int64_t *key);
+void mh_free(mh_table *t);
+
+/* Union-find with path halving. */
+static inline uint32_t mh_root(uint32_t *p, uint32_t a) {
+  while (p[a] != a) {
+    p[a] = p[p[a]];
+    a = p[a];
+  }
+  return a;
+}
+static inline void mh_union(uint32_t *p, uint32_t a, uint32_t b) {
+  a = mh_root(p, a);
+  b = mh_root(p, b);
+  if (a != b) {
+    if (a < b) p[b] = a;
+    else p[a] = b;
+  }
+}
+
+/* Exact: 1 when a, b, c are collinear (3D). */
+int mh_collinear(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c);
+/* Exact cross product (b - a) x (c - a) times the positive factor wa^2 wb wc. */
+void mh_cross(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, mh_i128 n[3]);
+/* A point as doubles, index units (X / 2w). */
+static inline void mh_index(const hoct_xpoint *p, double o[3]) {
+  for (int k = 0; k < 3; k++) o[k] = (double)p->x[k] / (2.0 * (double)p->w);
+}
+
+
+
+/* Fills mesh->normals from vol's gradient (normals.c). */
+hoct_status hoct_mesh_gradient_normals(hoct_mesh *mesh, const hoct_volume *vol,
+                                       hoct_error *err);
+/* The 3x3 index-to-world matrix D * diag(spacing) of a mesh and its determinant. */
+double hoct_mesh_matrix(const hoct_mesh *mesh, double M[3][3]);
+#endif

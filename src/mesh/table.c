@@ -1,0 +1,109 @@
+/* The mesh stage's hash table (ids for exact keys) and exact predicates. */
+#include <stdlib.h>
+#include <string.h>
+#include "mesh_internal.h"
+
+static uint64_t mix(uint64_t h) {
+  h ^= h >> 31;
+  h *= 0x7fb5d329728ea185ULL;
+  h ^= h >> 27;
+  h *= 0x81dadef4bc2dd44dULL;
+  h ^= h >> 33;
+  return h;
+}
+
+static uint64_t hash_key(const int64_t *k, int L) {
+  uint64_t h = 0x9e3779b97f4a7c15ULL;
+  for (int i = 0; i < L; i++) h = mix(h ^ (uint64_t)k[i]) + 0x9e3779b97f4a7c15ULL * (uint64_t)(i + 1);
+  return h;
+}
+
+int mh_init(mh_table *t, int L, size_t expect) {
+  memset(t, 0, sizeof *t);
+  t->L = L;
+  size_t n = 16;
+  while (n < 2 * expect + 16) n *= 2;
+  t->nslots = n;
+  t->slots = calloc(n, sizeof *t->slots);
+  t->kcap = expect + 16;
+  t->keys = malloc(t->kcap * (size_t)L * sizeof *t->keys);
+  if (!t->slots || !t->keys) {
+    mh_free(t);
+    return 0;
+  }
+  return 1;
+}
+
+void mh_free(mh_table *t) {
+  free(t->slots);
+  free(t->keys);
+  memset(t, 0, sizeof *t);
+}
+
+static int grow(mh_table *t) {
+  size_t n = t->nslots * 2;
+  uint32_t *s = calloc(n, sizeof *s);
+  if (!s) return 0;
+  for (size_t id = 0; id < t->count; id++) {
+    size_t i = hash_key(t->keys + id * (size_t)t->L, t->L) & (n - 1);
+    while (s[i]) i = (i + 1) & (n - 1);
+    s[i] = (uint32_t)(id + 1);
+  }
+  free(t->slots);
+  t->slots = s;
+  t->nslots = n;
+  return 1;
+}
+
+int64_t mh_find(const mh_table *t, const int64_t *key) {
+  size_t i = hash_key(key, t->L) & (t->nslots - 1);
+  size_t bytes = (size_t)t->L * sizeof *key;
+  while (t->slots[i]) {
+    size_t id = t->slots[i] - 1;
+    if (memcmp(t->keys + id * (size_t)t->L, key, bytes) == 0) return (int64_t)id;
+    i = (i + 1) & (t->nslots - 1);
+  }
+  return -1;
+}
+
+int64_t mh_insert(mh_table *t, const int64_t *key, int *added) {
+  *added = 0;
+  size_t i = hash_key(key, t->L) & (t->nslots - 1);
+  size_t bytes = (size_t)t->L * sizeof *key;
+  while (t->slots[i]) {
+    size_t id = t->slots[i] - 1;
+    if (memcmp(t->keys + id * (size_t)t->L, key, bytes) == 0) return (int64_t)id;
+    i = (i + 1) & (t->nslots - 1);
+  }
+  if (t->count >= UINT32_MAX - 1) return -1;
+  if (t->count == t->kcap) {
+    size_t nc = t->kcap * 2;
+    int64_t *k = realloc(t->keys, nc * (size_t)t->L * sizeof *k);
+    if (!k) return -1;
+    t->keys = k;
+    t->kcap = nc;
+  }
+  memcpy(t->keys + t->count * (size_t)t->L, key, bytes);
+  t->slots[i] = (uint32_t)(t->count + 1);
+  t->count++;
+  *added = 1;
+  if (2 * t->count > t->nslots && !grow(t)) return -1;
+  return (int64_t)(t->count - 1);
+}
+
+void mh_cross(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, mh_i128 n[3]) {
+  mh_i128 e[3], f[3];
+  for (int k = 0; k < 3; k++) {
+    e[k] = (mh_i128)b->x[k] * a->w - (mh_i128)a->x[k] * b->w;
+    f[k] = (mh_i128)c->x[k] * a->w - (mh_i128)a->x[k] * c->w;
+  }
+  n[0] = e[1] * f[2] - e[2] * f[1];
+  n[1] = e[2] * f[0] - e[0] * f[2];
+  n[2] = e[0] * f[1] - e[1] * f[0];
+}
+
+int mh_collinear(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c) {
+  mh_i128 n[3];
+  mh_cross(a, b, c, n);
+  return n[0] == 0 && n[1] == 0 && n[2] == 0;
+}

@@ -1,0 +1,189 @@
+/* Mesh files: binary little-endian PLY, OBJ, binary STL, in world coordinates, written
+ * atomically through src/util (temporary file, fsync, rename). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "mesh_internal.h"
+#include "util.h"
+
+typedef struct wbuf {
+  hoct_atomic *a;
+  unsigned char *b;
+  size_t n, cap;
+  hoct_status st;
+  hoct_error *err;
+} wbuf;
+
+static void wflush(wbuf *w) {
+  if (w->st == HOCT_OK && w->n) w->st = hoct_atomic_write(w->a, w->b, w->n, w->err);
+  w->n = 0;
+}
+static void wput(wbuf *w, const void *p, size_t n) {
+  if (w->n + n > w->cap) wflush(w);
+  if (n > w->cap) {
+    if (w->st == HOCT_OK) w->st = hoct_atomic_write(w->a, p, n, w->err);
+    return;
+  }
+  memcpy(w->b + w->n, p, n);
+  w->n += n;
+}
+static void wprintf_(wbuf *w, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+#include <stdarg.h>
+static void wprintf_(wbuf *w, const char *fmt, ...) {
+  char tmp[512];
+  va_list ap;
+  va_start(ap, fmt);
+  int n = vsnprintf(tmp, sizeof tmp, fmt, ap);
+  va_end(ap);
+  if (n > 0) wput(w, tmp, (size_t)n < sizeof tmp ? (size_t)n : sizeof tmp - 1);
+}
+static void put_f32(wbuf *w, float f) {
+  uint32_t u;
+  memcpy(&u, &f, 4);
+  unsigned char b[4] = {(unsigned char)u, (unsigned char)(u >> 8), (unsigned char)(u >> 16),
+                        (unsigned char)(u >> 24)};
+  wput(w, b, 4);
+}
+static void put_u32(wbuf *w, uint32_t u) {
+  unsigned char b[4] = {(unsigned char)u, (unsigned char)(u >> 8), (unsigned char)(u >> 16),
+                        (unsigned char)(u >> 24)};
+  wput(w, b, 4);
+}
+
+static int strcasecmp_ascii(const char *a, const char *b) {
+  for (;; a++, b++) {
+    int x = (unsigned char)*a, y = (unsigned char)*b;
+    if (x >= 'A' && x <= 'Z') x += 32;
+    if (y >= 'A' && y <= 'Z') y += 32;
+    if (x != y || !x) return x - y;
+  }
+}
+
+static hoct_mesh_format format_of(const char *path) {
+  size_t n = strlen(path);
+  const char *ext = n >= 4 ? path + n - 4 : "";
+  if (strcasecmp_ascii(ext, ".obj") == 0) return HOCT_MESH_OBJ;
+  if (strcasecmp_ascii(ext, ".stl") == 0) return HOCT_MESH_STL;
+  return HOCT_MESH_PLY;
+}
+
+static void face_normal(const double P[3][3], float n[3]) {
+  double e[3], f[3], c[3];
+  for (int k = 0; k < 3; k++) e[k] = P[1][k] - P[0][k], f[k] = P[2][k] - P[0][k];
+  c[0] = e[1] * f[2] - e[2] * f[1];
+  c[1] = e[2] * f[0] - e[0] * f[2];
+  c[2] = e[0] * f[1] - e[1] * f[0];
+  double l = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  for (int k = 0; k < 3; k++) n[k] = l > 0 ? (float)(c[k] / l) : 0.0f;
+}
+
+hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
+                            const hoct_mesh_write_opts *opts, hoct_error *err) {
+  hoct_mesh_write_opts o;
+  if (opts) o = *opts;
+  else memset(&o, 0, sizeof o);
+  hoct_mesh_format fmt = o.format ? o.format : format_of(path);
+  if (fmt != HOCT_MESH_PLY && fmt != HOCT_MESH_OBJ && fmt != HOCT_MESH_STL)
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: unknown mesh format %d", path, (int)fmt);
+  if (m->nverts > UINT32_MAX || m->ntris > UINT32_MAX)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mesh too large", path);
+  int normals = m->normals && !o.no_normals && fmt != HOCT_MESH_STL;
+  int polys = o.polygons && fmt != HOCT_MESH_STL;
+  double M[3][3];
+  int flip = hoct_mesh_matrix(m, M) < 0;
+  const char *space = hoct_space_name(m->space);
+  hoct_atomic a;
+  hoct_status st = hoct_atomic_open(&a, path, err);
+  if (st != HOCT_OK) return st;
+  wbuf w = {&a, malloc(1 << 20), 0, 1 << 20, HOCT_OK, err};
+  if (!w.b) {
+    hoct_atomic_abort(&a);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  }
+  size_t nf = polys ? m->npolys : m->ntris;
+  size_t maxn = 3;
+  if (polys)
+    for (size_t p = 0; p < m->npolys; p++)
+      if (m->poly_off[p + 1] - m->poly_off[p] > maxn) maxn = m->poly_off[p + 1] - m->poly_off[p];
+  if (fmt == HOCT_MESH_PLY) {
+    wprintf_(&w, "ply\nformat binary_little_endian 1.0\n");
+    wprintf_(&w, "comment hoct mesh: world coordinates, space %s\n", space);
+    wprintf_(&w, "comment world = origin + D * (index o spacing)\n");
+    wprintf_(&w, "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n",
+             m->nverts);
+    if (normals) wprintf_(&w, "property float nx\nproperty float ny\nproperty float nz\n");
+    wprintf_(&w, "element face %zu\nproperty list %s int vertex_indices\nend_header\n", nf,
+             maxn <= 255 ? "uchar" : "uint");
+    for (size_t v = 0; v < m->nverts; v++) {
+      double p[3];
+      hoct_mesh_vertex_world(m, v, p);
+      for (int k = 0; k < 3; k++) put_f32(&w, (float)p[k]);
+      if (normals)
+        for (int k = 0; k < 3; k++) put_f32(&w, m->normals[v][k]);
+    }
+    for (size_t f = 0; f < nf; f++) {
+      const uint32_t *idx = polys ? m->poly_verts + m->poly_off[f] : m->tris[f];
+      size_t n = polys ? m->poly_off[f + 1] - m->poly_off[f] : 3;
+      if (maxn <= 255) {
+        unsigned char c = (unsigned char)n;
+        wput(&w, &c, 1);
+      } else {
+        put_u32(&w, (uint32_t)n);
+      }
+      for (size_t i = 0; i < n; i++) put_u32(&w, idx[flip ? n - 1 - i : i]);
+    }
+  } else if (fmt == HOCT_MESH_OBJ) {
+    wprintf_(&w, "# hoct mesh: world coordinates, space %s\n", space);
+    wprintf_(&w, "# %zu vertices, %zu %s\n", m->nverts, nf, polys ? "polygons" : "triangles");
+    for (size_t v = 0; v < m->nverts; v++) {
+      double p[3];
+      hoct_mesh_vertex_world(m, v, p);
+      wprintf_(&w, "v %.9g %.9g %.9g\n", p[0], p[1], p[2]);
+    }
+    if (normals)
+      for (size_t v = 0; v < m->nverts; v++)
+        wprintf_(&w, "vn %.7g %.7g %.7g\n", m->normals[v][0], m->normals[v][1],
+                 m->normals[v][2]);
+    for (size_t f = 0; f < nf; f++) {
+      const uint32_t *idx = polys ? m->poly_verts + m->poly_off[f] : m->tris[f];
+      size_t n = polys ? m->poly_off[f + 1] - m->poly_off[f] : 3;
+      wput(&w, "f", 1);
+      for (size_t i = 0; i < n; i++) {
+        unsigned long long id = (unsigned long long)idx[flip ? n - 1 - i : i] + 1;
+        if (normals) wprintf_(&w, " %llu//%llu", id, id);
+        else wprintf_(&w, " %llu", id);
+      }
+      wput(&w, "\n", 1);
+    }
+  } else {
+    char hdr[80];
+    memset(hdr, 0, sizeof hdr);
+    /* an STL header must not start with "solid" (readers would take it for ASCII) */
+    snprintf(hdr, sizeof hdr, "hoct mesh: binary STL, world coordinates, space %s", space);
+    wput(&w, hdr, 80);
+    put_u32(&w, (uint32_t)m->ntris);
+    for (size_t t = 0; t < m->ntris; t++) {
+      double P[3][3];
+      for (int k = 0; k < 3; k++) hoct_mesh_vertex_world(m, m->tris[t][flip ? 2 - k : k], P[k]);
+      float n[3];
+      face_normal(P, n);
+      for (int k = 0; k < 3; k++) put_f32(&w, n[k]);
+      for (int k = 0; k < 3; k++)
+        for (int c = 0; c < 3; c++) put_f32(&w, (float)P[k][c]);
+      unsigned char z[2] = {0, 0};
+      wput(&w, z, 2);
+    }
+  }
+  wflush(&w);
+  free(w.b);
+  if (w.st != HOCT_OK) {
+    hoct_atomic_abort(&a);
+    return w.st;
+  }
+  return hoct_atomic_commit(&a, err);
+}
