@@ -9,7 +9,8 @@
  *    sform columns), then every truncation must fail and every byte flip must end in a
  *    sane volume or a proper message (and, under the sanitizers, no crash).
  * 2. NRRD write round trip: every type x raw/gzip x .nrrd/.nhdr x four geometries reads back
- *    with the same bits and geometry; "-" writes to stdout.
+ *    with the same bits and geometry, and teem-unu (when installed) decodes the same samples
+ *    from every type x encoding x layout; "-" writes to stdout.
  * 3. Atomic writes: into a missing folder fails and leaves nothing; a write that fails
  *    part-way (file size limit) leaves the existing target(s) unchanged and no stray file. */
 #include <dirent.h>
@@ -388,7 +389,9 @@ static void round_trip(void) {
   const hoct_type types[] = {HOCT_UINT8, HOCT_INT8, HOCT_UINT16, HOCT_INT16, HOCT_INT32,
                              HOCT_FLOAT32};
   const int64_t dims[3] = {7, 5, 3};
-  int count = 0;
+  int count = 0, unu_checked = 0;
+  int unu = hoct_test_system("teem-unu about >/dev/null 2>&1") == 0;
+  if (!unu) fprintf(stderr, "note: teem-unu absent; written files checked by hoct only\n");
   for (size_t t = 0; t < 6; t++)
     for (int gz = 0; gz < 2; gz++)
       for (int det = 0; det < 2; det++)
@@ -420,11 +423,33 @@ static void round_trip(void) {
               CHECKF(access(dp, F_OK) == 0, "%s: no data file %s", name, dp);
             }
             count++;
+            /* an independent reader: teem-unu decodes the file into a plain raw */
+            if (g == 0 && unu) {
+              char cmd[3000], back[1100];
+              snprintf(back, sizeof back, "%s", hoct_test_path("unu_back.nhdr"));
+              snprintf(cmd, sizeof cmd, "teem-unu save -f nrrd -e raw -en %s -i '%s' -o '%s'",
+                       host_big() ? "big" : "little", path, back);
+              CHECKF(hoct_test_system(cmd) == 0, "%s: teem-unu cannot read it", name);
+              size_t nb = (size_t)hoct_volume_count(v) * hoct_type_size(v->type), got = 0;
+              unsigned char *raw = malloc(nb + 1);
+              back[strlen(back) - 5] = 0;
+              strcat(back, ".raw");
+              FILE *rf = fopen(back, "rb");
+              if (rf) {
+                got = fread(raw, 1, nb + 1, rf);
+                fclose(rf);
+              }
+              CHECKF(got == nb && memcmp(raw, v->data, nb) == 0,
+                     "%s: teem-unu reads other samples (%zu bytes)", name, got);
+              free(raw);
+              unu_checked++;
+            }
           }
           hoct_volume_free(v);
           hoct_volume_free(w);
         }
   CHECKF(count == 96, "%d of 96 round trips", count);
+  CHECKF(!unu || unu_checked == 24, "%d of 24 files checked with teem-unu", unu_checked);
 
   /* "-": an attached NRRD on standard output */
   hoct_volume *v = pattern(HOCT_INT16, dims), *w = NULL;
