@@ -78,6 +78,12 @@ int cli_is_hoct(const char *path);
 /* 1 when both paths exist and name the same file. */
 int cli_same_file(const char *a, const char *b);
 
+/* SIGINT, SIGTERM and SIGHUP (unless ignored) set a flag instead of killing the process, so
+ * that long steps stop through the progress callback and temporary files are cleaned up; a
+ * second signal kills as usual. */
+void cli_catch_interrupts(void);
+int cli_interrupted(void);
+
 /* Progress bar on stderr, drawn only when stderr is a terminal. Pass cli_progress as the
  * hoct_progress_fn and a cli_progress_state as its context. */
 typedef struct cli_progress_state {
@@ -86,7 +92,7 @@ typedef struct cli_progress_state {
   char step[48];
 } cli_progress_state;
 void cli_progress_init(cli_progress_state *p);
-int cli_progress(void *ctx, const char *step, double done);
+int cli_progress(void *ctx, const char *step, double done); /* non-zero once interrupted */
 /* Clears the bar (call before printing results). */
 void cli_progress_end(cli_progress_state *p);
 

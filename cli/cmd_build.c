@@ -107,7 +107,12 @@ int cmd_build(int argc, char **argv) {
   cli_progress_end(&prog);
   double t_build = cli_now() - t0;
   if (st) {
-    cli_fail_err(&err);
+    if (cli_interrupted()) cli_fail("interrupted; %s not written", out);
+    else cli_fail_err(&err);
+    goto done;
+  }
+  if (cli_interrupted()) {
+    cli_fail("interrupted; %s not written", out);
     goto done;
   }
   t0 = cli_now();

@@ -125,10 +125,12 @@ static int run_dataset(const char *name, const hoct_volume *vol, const char *dir
     if (!st) st = hoct_tree_load(path, &l, &err);
     if (!st) st = hoct_tree_decode(l, &dec, &err);
     double secs = cli_now() - t0;
+    if (!st && cli_interrupted()) st = hoct_fail(&err, HOCT_ERR_ARG, "interrupted");
     if (st) {
+      hoct_volume_free(dec);
       hoct_tree_free(t);
       hoct_tree_free(l);
-      return cli_fail_err(&err);
+      return cli_interrupted() ? cli_fail("interrupted") : cli_fail_err(&err);
     }
     double maxerr, rmse;
     int ok = cli_diff(vol, dec, &maxerr, &rmse, NULL);

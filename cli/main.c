@@ -79,7 +79,10 @@ int main(int argc, char **argv) {
       static char prog[64];
       snprintf(prog, sizeof prog, "hoct %s", commands[i].name);
       argv[1] = prog;
-      return commands[i].fn(argc - 1, argv + 1);
+      cli_catch_interrupts();
+      int rc = commands[i].fn(argc - 1, argv + 1);
+      if (cli_interrupted() && rc == CLI_OK) rc = cli_fail("interrupted");
+      return rc;
     }
   fprintf(stderr, "hoct: unknown command '%s'\nTry 'hoct --help' for the list of commands.\n", c);
   return CLI_USAGE;

@@ -1,6 +1,7 @@
 /* Shared pieces of the CLI: see cli.h. */
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
@@ -196,6 +197,30 @@ int cli_same_file(const char *a, const char *b) {
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
 
+/* ---- interruption ------------------------------------------------------------------- */
+
+static volatile sig_atomic_t interrupted_by = 0;
+
+static void on_signal(int sig) {
+  interrupted_by = sig;
+  /* a second signal ends the process at once */
+  signal(sig, SIG_DFL);
+}
+
+void cli_catch_interrupts(void) {
+  int sigs[3] = {SIGINT, SIGTERM, SIGHUP};
+  for (int i = 0; i < 3; i++) {
+    struct sigaction old, sa;
+    if (sigaction(sigs[i], NULL, &old) != 0 || old.sa_handler == SIG_IGN) continue;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(sigs[i], &sa, NULL);
+  }
+}
+
+int cli_interrupted(void) { return interrupted_by != 0; }
+
 /* ---- progress ------------------------------------------------------------------------ */
 
 void cli_progress_init(cli_progress_state *p) {
@@ -206,6 +231,7 @@ void cli_progress_init(cli_progress_state *p) {
 
 int cli_progress(void *ctx, const char *step, double done) {
   cli_progress_state *p = ctx;
+  if (interrupted_by) return 1; /* asks the library to stop */
   if (!p || !p->enabled) return 0;
   if (!step) step = "";
   if (!(done >= 0)) done = 0;

@@ -88,6 +88,23 @@ else
   expect 1 limited "$HOCT" demo -o "$T/demo" --size 40 --mri none
   same_marker
   no_strays "a demo that could not write"
+  # an interrupted demo (SIGTERM while it builds) leaves the old folder and no temporary one
+  snapshot
+  "$HOCT" demo -o "$T/demo" --size 160 --mri none >/dev/null 2>"$W/err" &
+  pid=$!
+  sleep 0.5
+  kill -TERM $pid 2>/dev/null
+  wait $pid
+  rc=$?
+  if [ $rc -eq 0 ]; then
+    echo "note: the demo finished before SIGTERM arrived"
+    rm -rf "$T/demo"; mkdir "$T/demo"; cp "$W/marker.orig" "$T/demo/marker"
+  else
+    [ $rc -eq 1 ] || fail "interrupted demo exited $rc, want 1: $(cat "$W/err")"
+    grep -q 'interrupted' "$W/err" || fail "interrupted demo says: $(cat "$W/err")"
+    same_marker
+    no_strays "an interrupted demo"
+  fi
   # an output that would overwrite the input is refused
   cp "$T/big.nrrd" "$T/same.nrrd"; cp "$T/same.nrrd" "$T/same.nrrd.orig"
   expect 2 "$HOCT" build "$T/same.nrrd" -u 0 -o "$T/same.nrrd"; same "$T/same.nrrd"
