@@ -542,6 +542,22 @@ static void atomic_writes(void) {
   if (w) CHECK(hoct_test_same_bits(v, w));
   hoct_volume_free(w);
   CHECK(folder_entries(dir) == 3);
+  /* the header's rename fails after the data file is already in place (the header's name
+   * is taken by a folder): the old data file must come back */
+  char dir2[1100], hdir[1200], raw2[1200];
+  snprintf(dir2, sizeof dir2, "%s", hoct_test_path("atomic2"));
+  CHECK(mkdir(dir2, 0755) == 0);
+  snprintf(hdir, sizeof hdir, "%s/x.nhdr", dir2);
+  snprintf(raw2, sizeof raw2, "%s/x.raw", dir2);
+  CHECK(mkdir(hdir, 0755) == 0);
+  fp = fopen(raw2, "w"); fputs("old data", fp); fclose(fp);
+  CHECK(hoct_volume_write_nrrd(v, hdir, 0, &err) == HOCT_ERR_IO);
+  CHECKF(file_is(raw2, "old data"), "the old data file was not put back");
+  CHECKF(folder_entries(dir2) == 2, "%d entries in the folder, expected 2", folder_entries(dir2));
+  /* the same with no old data file: the new one must not stay */
+  unlink(raw2);
+  CHECK(hoct_volume_write_nrrd(v, hdir, 1, &err) == HOCT_ERR_IO);
+  CHECKF(folder_entries(dir2) == 1, "%d entries in the folder, expected 1", folder_entries(dir2));
   /* a volume the writer refuses creates nothing */
   v->spacing[1] = NAN;
   snprintf(p, sizeof p, "%s/nan.nrrd", dir);
