@@ -1,0 +1,202 @@
+/* hoct/cut.h: the volume half of multiresolution (paper section 5.2 and Fig. 4): focus
+ * operators, importance, the cut of the octree under a brick capacity and a texture budget,
+ * and the texture bricks of a cut.
+ *
+ * Vocabulary (see docs/multiresolution.md for the reasoning and the measured figures).
+ *
+ *   focus f      a box (index or world coordinates), a value range [lo, hi], or both.
+ *   Imp(n, f)    1 when node n meets the focus: its box intersects the focus box and its
+ *                decoded [min, max] meets [lo, hi] (each test only when that part is given).
+ *                Outside, the box part falls off with the Euclidean distance d (index units)
+ *                between the node's box and the focus box: 1 / (1 + d / falloff); a range
+ *                that is missed gives the floor. The two parts multiply; the result is at
+ *                least the floor (default 1/64). Without a focus, Imp = 1 everywhere.
+ *                Imp(parent) >= Imp(child) always.
+ *   e*(n)        the tolerated error: Imp * u_focus + (1 - Imp) * u_context.
+ *   E(n, p)      the error of representing n by its descendants p levels down: the tree's
+ *                e_p(n), an upper bound against the ORIGINAL samples, with the build u as a
+ *                floor (E = max(e_p, u); at p = depth - level the samples are the decoded
+ *                ones, within u).
+ *   p*(n)        the optimal representation: the smallest p with E(n, p) <= e*(n).
+ *   brick        a node represented at p is a vertex-centred grid of native-type texels on
+ *                the stride-2^(depth-level-p) lattice of the node's samples, plus b border
+ *                texels per side: (2^p + 1 + 2b)^3 for a full node. A node clipped by the
+ *                volume's far edge has fewer texels: its last layer is the volume's last
+ *                sample (closer than one stride). It fits the capacity N when every side,
+ *                borders included, is <= N.
+ *   cut          a set of nodes, each with its p, such that every leaf cell of the volume has
+ *                exactly one ancestor-or-self in the cut.
+ *
+ * Selection.
+ *   No budget (paper): top-down, a node joins the cut when its optimal representation fits
+ *     the capacity, else the traversal descends. Every cut node then has E <= e*.
+ *   A budget B (bytes of texels, borders included): minimise max over cut nodes of
+ *     Imp * E(n, p) subject to total bytes <= B and the capacity. e* plays no part.
+ *     HOCT_CUT_GREEDY (default, fast): from the coarsest cut, repeatedly take the cut node
+ *       with the largest Imp * E and replace it by the fewest-bytes representation of its
+ *       subtree with every weighted error strictly below (an exact branch-and-bound over the
+ *       subtree), until the next step does not fit B.
+ *     HOCT_CUT_EXACT (reference): bisection on the weighted-error threshold with the exact
+ *       bottom-up minimum-bytes programme over the whole tree. The greedy's error is tested
+ *       against it (equal in our tests and benchmarks, within 1.5x guaranteed by the tests).
+ *
+ * Bricks. Texels are the decoded samples on the node's lattice (x fastest, native type),
+ * reading only those samples and the neighbours' texels at the brick's shell. Seams: where
+ * a point of a brick's shell (its faces and border texels) also lies in a cut node of a
+ * coarser stride, the texel is that coarsest node's interpolation there (the shared
+ * hoct_interp_* routine, of that node's own final texels); otherwise it is the decoded
+ * sample (the border replicates the neighbour's sample; clamped at the volume's border).
+ * The guarantee, tested on phantoms and scans: the interpolation of each brick is within
+ * E(n, p) + seam(n) of every original sample it covers, where seam(n) (reported per brick)
+ * is the largest change a coarser neighbour made to the brick's face texels; seam(n) = 0
+ * for a brick without coarser face neighbours, and such a brick is within E (<= e*).
+ *
+ * The library never prints; everything is returned. Nothing here is thread-global.
+ */
+#ifndef HOCT_CUT_H
+#define HOCT_CUT_H
+
+#include "hoct/tree.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- focus operators (src/cut/focus.c) ------------------------------------------------ */
+
+typedef struct hoct_focus {
+  int has_box;       /* 1 when box is set */
+  int world;         /* 1: box is in world coordinates (the volume's space), 0: sample index */
+  double box[6];     /* x0, y0, z0, x1, y1, z1, inclusive, x0 <= x1 etc. */
+  int has_range;     /* 1 when lo, hi are set */
+  double lo, hi;     /* value range, lo <= hi, in the volume's units */
+  double falloff;    /* distance (index units) at which the box part of Imp halves; <= 0:
+                        the focus box's largest side (at least 1) */
+  double floor;      /* smallest importance, in (0, 1]; <= 0: 1/64 */
+} hoct_focus;
+
+/* Parses "x0,y0,z0,x1,y1,z1" into f->box and sets has_box (world is left as it is). */
+hoct_status hoct_focus_parse_box(const char *s, hoct_focus *f, hoct_error *err);
+/* Parses "lo,hi" into f->lo, f->hi and sets has_range. Refuses lo > hi and NaN. */
+hoct_status hoct_focus_parse_range(const char *s, hoct_focus *f, hoct_error *err);
+
+/* Values a focus file may also carry; negative when absent. */
+typedef struct hoct_focus_extra {
+  double u_focus, u_context;
+} hoct_focus_extra;
+
+/* Reads a focus file: one JSON object (at most 64 KiB) with any of the members
+ *   "box": [x0, y0, z0, x1, y1, z1]     "world": true | false
+ *   "range": [lo, hi]                    "falloff": number    "floor": number
+ *   "u_focus": number                    "u_context": number
+ * Unknown members, other value types, duplicate members and trailing data are refused with
+ * the file name and the byte offset. Members present overwrite those of f; extra (may be
+ * NULL) receives u_focus and u_context. */
+hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_extra *extra,
+                                 hoct_error *err);
+
+/* ---- cut selection (src/cut/select.c) ------------------------------------------------- */
+
+typedef enum hoct_cut_method {
+  HOCT_CUT_GREEDY = 0, /* the shipped budget method */
+  HOCT_CUT_EXACT = 1   /* the exact reference (slower) */
+} hoct_cut_method;
+
+typedef struct hoct_cut_opts {
+  hoct_focus focus;         /* zero: no focus (Imp = 1) */
+  double u_focus;           /* < 0: the build u. Below the build u: refused */
+  double u_context;         /* < 0: u_focus + (value_max - value_min) / 16. < u_focus: refused */
+  int brick;                /* capacity N, texels per side, borders included; 0: 256 */
+  int border;               /* b, border texels per side; < 0: 1 */
+  int64_t budget;           /* bytes of texels; 0: no budget (the paper's rule) */
+  hoct_cut_method method;   /* with a budget */
+} hoct_cut_opts;
+
+/* Defaults: no focus, u_focus = build u, default u_context, N = 256, b = 1, no budget. */
+hoct_cut_opts hoct_cut_defaults(void);
+
+typedef struct hoct_cut_node {
+  int level;                /* 0 .. depth */
+  int64_t i, j, k;          /* node coordinates at that level */
+  int p;                    /* levels below the node that the brick samples */
+  int64_t box[6];           /* the node's samples, clipped: x0, y0, z0, x1, y1, z1 */
+  int64_t stride;           /* 2^(depth - level - p): samples between texels */
+  int64_t texels[3];        /* brick size per axis, borders included */
+  int64_t bytes;            /* texels[0] * texels[1] * texels[2] * sample size */
+  double imp;               /* Imp(n, f) */
+  double error;             /* E(n, p) */
+  double tolerated;         /* e*(n) */
+} hoct_cut_node;
+
+typedef struct hoct_cut {
+  hoct_cut_node *nodes;     /* count nodes, in octree (depth-first, child 0..7) order */
+  int64_t count;
+  int64_t bytes, texels;    /* totals */
+  double max_error;         /* max E over the cut */
+  double max_weighted;      /* max Imp * E over the cut (what a budget minimises) */
+  int64_t over_tolerance;   /* nodes with E > e* (0 without a budget) */
+  /* the settings used, resolved */
+  double u_build, u_focus, u_context;
+  int brick, border, depth;
+  int64_t budget;
+  hoct_cut_method method;
+  int have_focus;
+  hoct_focus focus;         /* box in index coordinates after conversion and clamping */
+  char note[256];           /* what was adjusted (a clamped box), or "" */
+} hoct_cut;
+
+/* Selects a cut. Fails (HOCT_ERR_ARG) on: u_focus below the build u (the message gives the
+ * build u), u_context below u_focus, a focus box that is inverted, NaN or wholly outside the
+ * volume, an empty value range, a capacity below 2 + 2b, a negative budget, and a budget
+ * below the coarsest cut (the message gives the minimum in bytes). A box partly outside the
+ * volume is clamped and said so in cut->note. *out is NULL on failure; free with
+ * hoct_cut_free. */
+hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
+                            hoct_error *err);
+void hoct_cut_free(hoct_cut *cut);
+
+/* Imp(n, f) of one node for the resolved focus of a cut (cut->focus); 1 without a focus. */
+double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
+                           int64_t j, int64_t k);
+
+/* The fewest texel bytes of any cut whose every node has Imp * E <= tau under the cut's
+ * settings (the exact programme); INT64_MAX when none. For tests and benchmarks. */
+int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau);
+
+/* ---- bricks (src/cut/bricks.c) -------------------------------------------------------- */
+
+typedef struct hoct_bricks {
+  int64_t count;            /* = cut->count, same order */
+  hoct_volume **brick;      /* brick[c]: texels of cut node c, with world geometry: origin =
+                               the position of texel (0, 0, 0), spacing = stride * spacing */
+  double *seam;             /* seam[c]: largest |texel - decoded sample| on the brick's faces */
+  int64_t seam_texels;      /* face texels set from a coarser neighbour, all bricks */
+  int64_t texels;           /* all texels */
+} hoct_bricks;
+
+/* Builds every brick of the cut from the tree's decoded volume. */
+hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
+                                  hoct_error *err);
+void hoct_bricks_free(hoct_bricks *b);
+
+/* Sample position (index units, along axis a) of brick texel index ti (0 .. texels[a]-1,
+ * borders included) of cut node n: the lattice, clamped to the node box inside and to the
+ * volume outside. */
+int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
+                                int a, int64_t ti);
+
+/* Writes the bricks as NRRD files brick_000000.nrrd ... into the folder dir, atomically:
+ * they are written into a temporary sibling folder which is then renamed to dir (an
+ * existing dir is replaced only after the new one is complete). */
+hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err);
+
+/* Writes the cut as JSON (atomically; "-" for standard output): settings, totals and per
+ * node level, i, j, k, p, box, stride, texels, bytes, imp, error, tolerated, and, when
+ * bricks is not NULL, seam and the brick file name. */
+hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
+                                const char *path, hoct_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

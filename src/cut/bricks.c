@@ -1,0 +1,533 @@
+/* Texture bricks of a cut: decoded samples on each node's lattice, borders, seams.
+ *
+ * ALGO BRICKS
+ *  1. Bricks are built in order of decreasing stride (coarsest first), so that when a brick
+ *     needs a coarser neighbour's values, that neighbour is final.
+ *  2. Every texel starts as the decoded sample at its position (the lattice inside the node,
+ *     clamped to the node box at the far side and to the volume outside it).
+ *  3. Shell texels (the node box's faces and the border layers) are points that other cut
+ *     nodes may also contain. For each, the cut nodes holding one of the (up to 8) leaf cells
+ *     around the point are looked up; when the coarsest of them has a larger stride than this
+ *     brick, the texel becomes that node's interpolation at the point: the shared routine
+ *     (hoct_interp_*) over the cell of its lattice that holds the point, with its final
+ *     texels as corners. Otherwise the decoded sample stays: it is also every finer or
+ *     equal-stride neighbour's texel there, so equal strides meet exactly.
+ *  4. seam = the largest change step 3 made to a face texel (inside the node box).
+ * Reads: the lattice samples of the cut's nodes and the shell values of coarser neighbours;
+ * nothing else of the volume.
+ */
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include "cut_internal.h"
+#include "tree/interp.h"
+#include "util.h"
+
+int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
+                                int a, int64_t ti) {
+  int64_t t = ti - border, x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
+  int64_t tin = hoct_cut_lattice(x0, x1, sp);
+  if (t < 0) {
+    int64_t x = x0 + t * sp;
+    return x < 0 ? 0 : x;
+  }
+  if (t <= tin - 1) {
+    int64_t x = x0 + t * sp;
+    return x < x1 ? x : x1;
+  }
+  int64_t x = x1 + (t - (tin - 1)) * sp;
+  return x < dims[a] - 1 ? x : dims[a] - 1;
+}
+
+/* ---- cut lookup: (level, node) -> cut index, open addressing ------------------------- */
+
+typedef struct cmap {
+  uint64_t *key; /* level << 58 | linear index, + 1; 0 = empty */
+  int64_t *val;
+  uint64_t mask;
+} cmap;
+
+static uint64_t mix(uint64_t x) {
+  x ^= x >> 33;
+  x *= 0xff51afd7ed558ccdULL;
+  x ^= x >> 33;
+  x *= 0xc4ceb9fe1a85ec53ULL;
+  return x ^ (x >> 33);
+}
+
+static uint64_t ckey(const hoct_cut_ctx *c, int l, int64_t i, int64_t j, int64_t k) {
+  return ((uint64_t)l << 58 | (uint64_t)(i + c->ln[l][0] * (j + c->ln[l][1] * k))) + 1;
+}
+
+static int64_t cmap_get(const cmap *m, uint64_t key) {
+  for (uint64_t h = mix(key) & m->mask;; h = (h + 1) & m->mask) {
+    if (m->key[h] == key) return m->val[h];
+    if (!m->key[h]) return -1;
+  }
+}
+
+static void cmap_put(cmap *m, uint64_t key, int64_t v) {
+  uint64_t h = mix(key) & m->mask;
+  while (m->key[h]) h = (h + 1) & m->mask;
+  m->key[h] = key;
+  m->val[h] = v;
+}
+
+typedef struct bctx {
+  hoct_cut_ctx c;
+  const hoct_cut *cut;
+  const hoct_volume *dec;
+  hoct_bricks *out;
+  cmap map;
+  int64_t cache[4]; /* recent lookups */
+  int cbits;
+} bctx;
+
+static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
+  for (int a = 0; a < 3; a++)
+    if (cell[a] < n->box[a] || cell[a] >= n->box[a + 3]) return 0;
+  return 1;
+}
+
+/* The cut node holding a leaf cell. */
+static int64_t find_cell(bctx *x, const int64_t cell[3]) {
+  for (int q = 0; q < 4; q++)
+    if (x->cache[q] >= 0 && cell_in(&x->cut->nodes[x->cache[q]], cell)) return x->cache[q];
+  int L = x->c.L;
+  for (int l = 0; l <= L; l++) {
+    int64_t id = cmap_get(&x->map, ckey(&x->c, l, cell[0] >> (L - l), cell[1] >> (L - l),
+                                        cell[2] >> (L - l)));
+    if (id >= 0) {
+      memmove(x->cache + 1, x->cache, 3 * sizeof *x->cache);
+      x->cache[0] = id;
+      return id;
+    }
+  }
+  return -1; /* not reached for a cut that covers the volume */
+}
+
+static inline int64_t geti(const hoct_volume *v, int64_t idx) {
+  switch (v->type) {
+  case HOCT_UINT8: return ((const uint8_t *)v->data)[idx];
+  case HOCT_INT8: return ((const int8_t *)v->data)[idx];
+  case HOCT_UINT16: return ((const uint16_t *)v->data)[idx];
+  case HOCT_INT16: return ((const int16_t *)v->data)[idx];
+  case HOCT_INT32: return ((const int32_t *)v->data)[idx];
+  default: return 0;
+  }
+}
+
+static inline void seti(hoct_volume *v, int64_t idx, int64_t x) {
+  switch (v->type) {
+  case HOCT_UINT8: ((uint8_t *)v->data)[idx] = (uint8_t)x; break;
+  case HOCT_INT8: ((int8_t *)v->data)[idx] = (int8_t)x; break;
+  case HOCT_UINT16: ((uint16_t *)v->data)[idx] = (uint16_t)x; break;
+  case HOCT_INT16: ((int16_t *)v->data)[idx] = (int16_t)x; break;
+  case HOCT_INT32: ((int32_t *)v->data)[idx] = (int32_t)x; break;
+  default: break;
+  }
+}
+
+/* Interpolation of built brick `id` at sample point P (which its node box contains). The
+ * value is written, in the sample type, into *vi (integers) or *vf (float32). */
+static void brick_interp(bctx *x, int64_t id, const int64_t P[3], int64_t *vi, float *vf) {
+  const hoct_cut_node *n = &x->cut->nodes[id];
+  const hoct_volume *bv = x->out->brick[id];
+  int b = x->c.b;
+  int64_t t0[3], lo[3], hi[3];
+  for (int a = 0; a < 3; a++) {
+    int64_t tin = hoct_cut_lattice(n->box[a], n->box[a + 3], n->stride);
+    int64_t t = (P[a] - n->box[a]) / n->stride;
+    if (t > tin - 2) t = tin - 2;
+    t0[a] = t + b;
+    lo[a] = n->box[a] + t * n->stride;
+    int64_t e = lo[a] + n->stride;
+    hi[a] = e < n->box[a + 3] ? e : n->box[a + 3];
+  }
+  hoct_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+  int64_t nx = bv->dims[0], nxy = nx * bv->dims[1];
+  int64_t base = t0[0] + nx * t0[1] + nxy * t0[2];
+  if (bv->type == HOCT_FLOAT32) {
+    const float *d = bv->data;
+    double c[8];
+    for (int q = 0; q < 8; q++) c[q] = d[base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2)];
+    hoct_corners_f k;
+    hoct_interp_setup_f(&k, &box, c);
+    *vf = hoct_interp_point_f(&k, &box, P[0], P[1], P[2]);
+  } else {
+    int64_t c[8];
+    for (int q = 0; q < 8; q++) c[q] = geti(bv, base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2));
+    hoct_corners_i k;
+    hoct_interp_setup_i(&k, &box, c, x->cbits);
+    *vi = hoct_interp_point_i(&k, &box, P[0], P[1], P[2]);
+  }
+}
+
+static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
+  const hoct_cut_node *n = &x->cut->nodes[id];
+  const hoct_volume *dec = x->dec;
+  int b = x->c.b;
+  int64_t T[3] = {n->texels[0], n->texels[1], n->texels[2]};
+  hoct_volume *v;
+  hoct_status st = hoct_volume_create(&v, T, dec->type, err);
+  if (st) return st;
+  hoct_volume_copy_geometry(v, dec);
+  double idx0[3];
+  for (int a = 0; a < 3; a++) {
+    idx0[a] = (double)(n->box[a] - b * n->stride);
+    v->spacing[a] = dec->spacing[a] * (double)n->stride;
+  }
+  hoct_volume_world(dec, idx0, v->origin);
+  x->out->brick[id] = v;
+
+  int64_t *pos = malloc((size_t)(T[0] + T[1] + T[2]) * sizeof *pos);
+  if (!pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  int64_t *px = pos, *py = pos + T[0], *pz = py + T[1];
+  for (int64_t t = 0; t < T[0]; t++) px[t] = hoct_cut_texel_position(n, b, dec->dims, 0, t);
+  for (int64_t t = 0; t < T[1]; t++) py[t] = hoct_cut_texel_position(n, b, dec->dims, 1, t);
+  for (int64_t t = 0; t < T[2]; t++) pz[t] = hoct_cut_texel_position(n, b, dec->dims, 2, t);
+
+  /* step 2: gather */
+  size_t ts = hoct_type_size(dec->type);
+  int64_t nx = dec->dims[0], nxy = nx * dec->dims[1];
+  int contiguous = n->stride == 1 && px[T[0] - 1] - px[0] == T[0] - 1;
+  unsigned char *o = v->data;
+  const unsigned char *d = dec->data;
+  for (int64_t z = 0; z < T[2]; z++)
+    for (int64_t y = 0; y < T[1]; y++) {
+      const unsigned char *row = d + (size_t)(nx * py[y] + nxy * pz[z]) * ts;
+      if (contiguous) {
+        memcpy(o, row + (size_t)px[0] * ts, (size_t)T[0] * ts);
+        o += (size_t)T[0] * ts;
+        continue;
+      }
+      switch (ts) {
+      case 1:
+        for (int64_t t = 0; t < T[0]; t++) *o++ = row[px[t]];
+        break;
+      case 2: {
+        const uint16_t *r = (const uint16_t *)row;
+        uint16_t *w = (uint16_t *)o;
+        for (int64_t t = 0; t < T[0]; t++) w[t] = r[px[t]];
+        o += 2 * (size_t)T[0];
+        break;
+      }
+      default: {
+        const uint32_t *r = (const uint32_t *)row;
+        uint32_t *w = (uint32_t *)o;
+        for (int64_t t = 0; t < T[0]; t++) w[t] = r[px[t]];
+        o += 4 * (size_t)T[0];
+        break;
+      }
+      }
+    }
+
+  /* step 3: the shell */
+  double seam = 0;
+  int64_t seam_texels = 0;
+  int64_t lo[3], hi[3]; /* texel indices of the node box's faces */
+  for (int a = 0; a < 3; a++) {
+    lo[a] = b;
+    hi[a] = T[a] - 1 - b;
+  }
+  int64_t ncell[3] = {dec->dims[0] - 1, dec->dims[1] - 1, dec->dims[2] - 1};
+  for (int64_t z = 0; z < T[2]; z++)
+    for (int64_t y = 0; y < T[1]; y++) {
+      int row_shell = z <= lo[2] || z >= hi[2] || y <= lo[1] || y >= hi[1];
+      for (int64_t xx = 0; xx < T[0]; xx++) {
+        if (!row_shell && xx > lo[0] && xx < hi[0]) xx = hi[0];
+        int64_t P[3] = {px[xx], py[y], pz[z]};
+        /* the coarsest cut node around P */
+        int64_t best = -1, bs = n->stride;
+        for (int q = 0; q < 8; q++) {
+          int64_t cell[3];
+          int ok = 1;
+          for (int a = 0; a < 3; a++) {
+            cell[a] = P[a] - ((q >> a) & 1);
+            if (cell[a] < 0 || cell[a] >= ncell[a]) ok = 0;
+          }
+          if (!ok || cell_in(n, cell)) continue;
+          int64_t o2 = find_cell(x, cell);
+          if (o2 >= 0 && x->cut->nodes[o2].stride > bs) {
+            bs = x->cut->nodes[o2].stride;
+            best = o2;
+          }
+        }
+        if (best < 0) continue;
+        int64_t ti = xx + T[0] * (y + T[1] * z);
+        int inside = xx >= lo[0] && xx <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] &&
+                     z <= hi[2];
+        double before, after;
+        if (v->type == HOCT_FLOAT32) {
+          float f;
+          brick_interp(x, best, P, NULL, &f);
+          before = ((float *)v->data)[ti];
+          ((float *)v->data)[ti] = f;
+          after = f;
+        } else {
+          int64_t iv;
+          brick_interp(x, best, P, &iv, NULL);
+          before = (double)geti(v, ti);
+          seti(v, ti, iv);
+          after = (double)iv;
+        }
+        if (inside) {
+          seam_texels++;
+          double dd = fabs(after - before);
+          if (dd > seam) seam = dd;
+        }
+      }
+    }
+  free(pos);
+  x->out->seam[id] = seam;
+  x->out->seam_texels += seam_texels;
+  x->out->texels += T[0] * T[1] * T[2];
+  return HOCT_OK;
+}
+
+static int cmp_stride(const void *a, const void *b) {
+  const int64_t *x = a, *y = b;
+  if (x[0] != y[0]) return x[0] > y[0] ? -1 : 1;
+  return x[1] < y[1] ? -1 : x[1] > y[1];
+}
+
+hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
+                                  hoct_error *err) {
+  *out = NULL;
+  bctx x;
+  memset(&x, 0, sizeof x);
+  hoct_cut_ctx_from_cut(&x.c, t, cut);
+  x.cut = cut;
+  x.dec = hoct_tree_volume(t);
+  if (!x.dec) return hoct_fail(err, HOCT_ERR_ARG, "the tree holds no decoded volume");
+  switch (x.dec->type) {
+  case HOCT_UINT8: case HOCT_INT8: x.cbits = 8; break;
+  case HOCT_UINT16: case HOCT_INT16: x.cbits = 16; break;
+  default: x.cbits = 32; break;
+  }
+  for (int q = 0; q < 4; q++) x.cache[q] = -1;
+  hoct_status st = HOCT_OK;
+  int64_t *order = NULL;
+  hoct_bricks *bs = calloc(1, sizeof *bs);
+  if (!bs) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  x.out = bs;
+  int64_t n = cut->count;
+  uint64_t cap = 16;
+  while (cap < 2 * (uint64_t)n) cap <<= 1;
+  bs->count = n;
+  bs->brick = calloc(n ? (size_t)n : 1, sizeof *bs->brick);
+  bs->seam = calloc(n ? (size_t)n : 1, sizeof *bs->seam);
+  x.map.key = calloc(cap, sizeof *x.map.key);
+  x.map.val = malloc(cap * sizeof *x.map.val);
+  order = malloc((n ? (size_t)n : 1) * 2 * sizeof *order);
+  if (!bs->brick || !bs->seam || !x.map.key || !x.map.val || !order) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
+    goto done;
+  }
+  x.map.mask = cap - 1;
+  for (int64_t q = 0; q < n; q++) {
+    const hoct_cut_node *c = &cut->nodes[q];
+    cmap_put(&x.map, ckey(&x.c, c->level, c->i, c->j, c->k), q);
+    order[2 * q] = c->stride;
+    order[2 * q + 1] = q;
+  }
+  qsort(order, (size_t)n, 2 * sizeof *order, cmp_stride);
+  for (int64_t q = 0; q < n && !st; q++) st = build_one(&x, order[2 * q + 1], err);
+done:
+  free(order);
+  free(x.map.key);
+  free(x.map.val);
+  if (st) {
+    hoct_bricks_free(bs);
+    return st;
+  }
+  *out = bs;
+  return HOCT_OK;
+}
+
+void hoct_bricks_free(hoct_bricks *b) {
+  if (!b) return;
+  if (b->brick)
+    for (int64_t q = 0; q < b->count; q++) hoct_volume_free(b->brick[q]);
+  free(b->brick);
+  free(b->seam);
+  free(b);
+}
+
+/* ---- export ------------------------------------------------------------------------- */
+
+/* Removes the plain files of a folder we made, then the folder. */
+static void remove_flat(const char *dir) {
+  DIR *d = opendir(dir);
+  if (d) {
+    struct dirent *e;
+    char path[4096];
+    while ((e = readdir(d))) {
+      if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
+      snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+      unlink(path);
+    }
+    closedir(d);
+  }
+  rmdir(dir);
+}
+
+static void sync_parent(const char *dir) {
+  char parent[4096];
+  snprintf(parent, sizeof parent, "%s", dir);
+  char *s = strrchr(parent, '/');
+  if (s == parent) s[1] = 0;
+  else if (s) *s = 0;
+  else snprintf(parent, sizeof parent, ".");
+  int fd = open(parent, O_RDONLY);
+  if (fd >= 0) {
+    fsync(fd);
+    close(fd);
+  }
+}
+
+hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err) {
+  if (!dir || !*dir) return hoct_fail(err, HOCT_ERR_ARG, "no bricks folder given");
+  size_t len = strlen(dir);
+  while (len > 1 && dir[len - 1] == '/') len--;
+  if (len > 3000) return hoct_fail(err, HOCT_ERR_ARG, "bricks folder name too long");
+  char target[3072], tmp[4096], old[4096], path[4200];
+  snprintf(target, sizeof target, "%.*s", (int)len, dir);
+  struct stat sb;
+  int exists = stat(target, &sb) == 0;
+  if (exists && !S_ISDIR(sb.st_mode))
+    return hoct_fail(err, HOCT_ERR_IO, "%s: exists and is not a folder", target);
+  snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", target);
+  if (!mkdtemp(tmp))
+    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create a temporary folder beside it: %s",
+                     target, strerror(errno));
+  hoct_status st = HOCT_OK;
+  for (int64_t q = 0; q < b->count && !st; q++) {
+    snprintf(path, sizeof path, "%s/brick_%06lld.nrrd", tmp, (long long)q);
+    st = hoct_volume_write_nrrd(b->brick[q], path, 0, err);
+  }
+  if (st) {
+    remove_flat(tmp);
+    return st;
+  }
+  if (exists) {
+    snprintf(old, sizeof old, "%s.old-XXXXXX", target);
+    if (!mkdtemp(old) || rename(target, old) != 0) {
+      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot move the existing folder aside: %s",
+                     target, strerror(errno));
+      rmdir(old);
+      remove_flat(tmp);
+      return st;
+    }
+  }
+  if (rename(tmp, target) != 0) {
+    st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot rename the new folder into place: %s", target,
+                   strerror(errno));
+    if (exists) rename(old, target);
+    remove_flat(tmp);
+    return st;
+  }
+  sync_parent(target);
+  if (exists) remove_flat(old);
+  return HOCT_OK;
+}
+
+/* ---- the cut as JSON ---------------------------------------------------------------- */
+
+static void jnum(FILE *fp, double v) {
+  if (isfinite(v)) fprintf(fp, "%.17g", v);
+  else fputs("null", fp);
+}
+
+hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
+                                const char *path, hoct_error *err) {
+  hoct_atomic a;
+  hoct_status st = hoct_atomic_open(&a, path, err);
+  if (st) return st;
+  FILE *fp = a.fp;
+  fprintf(fp, "{\n  \"depth\": %d,\n  \"u_build\": ", cut->depth);
+  jnum(fp, cut->u_build);
+  fputs(",\n  \"u_focus\": ", fp);
+  jnum(fp, cut->u_focus);
+  fputs(",\n  \"u_context\": ", fp);
+  jnum(fp, cut->u_context);
+  fprintf(fp, ",\n  \"brick\": %d,\n  \"border\": %d,\n  \"budget_bytes\": %lld,\n"
+              "  \"method\": \"%s\",\n", cut->brick, cut->border, (long long)cut->budget,
+          !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "greedy");
+  fputs("  \"focus\": ", fp);
+  if (!cut->have_focus) {
+    fputs("null", fp);
+  } else {
+    fputs("{", fp);
+    if (cut->focus.has_box) {
+      fputs("\"box_index\": [", fp);
+      for (int q = 0; q < 6; q++) {
+        if (q) fputs(", ", fp);
+        jnum(fp, cut->focus.box[q]);
+      }
+      fputs("], \"falloff\": ", fp);
+      jnum(fp, cut->focus.falloff);
+      fputs(", ", fp);
+    }
+    if (cut->focus.has_range) {
+      fputs("\"range\": [", fp);
+      jnum(fp, cut->focus.lo);
+      fputs(", ", fp);
+      jnum(fp, cut->focus.hi);
+      fputs("], ", fp);
+    }
+    fputs("\"floor\": ", fp);
+    jnum(fp, cut->focus.floor);
+    fputs("}", fp);
+  }
+  fprintf(fp, ",\n  \"note\": \"%s\",\n  \"nodes\": %lld,\n  \"texels\": %lld,\n"
+              "  \"bytes\": %lld,\n  \"max_error\": ", cut->note, (long long)cut->count,
+          (long long)cut->texels, (long long)cut->bytes);
+  jnum(fp, cut->max_error);
+  fputs(",\n  \"max_weighted_error\": ", fp);
+  jnum(fp, cut->max_weighted);
+  fprintf(fp, ",\n  \"over_tolerance\": %lld,\n", (long long)cut->over_tolerance);
+  if (bricks) {
+    double ms = 0;
+    for (int64_t q = 0; q < bricks->count; q++)
+      if (bricks->seam[q] > ms) ms = bricks->seam[q];
+    fprintf(fp, "  \"seam_texels\": %lld,\n  \"max_seam\": ", (long long)bricks->seam_texels);
+    jnum(fp, ms);
+    fputs(",\n", fp);
+  }
+  fputs("  \"cut\": [", fp);
+  for (int64_t q = 0; q < cut->count; q++) {
+    const hoct_cut_node *n = &cut->nodes[q];
+    fprintf(fp, "%s\n    {\"level\": %d, \"i\": %lld, \"j\": %lld, \"k\": %lld, \"p\": %d, "
+                "\"box\": [%lld, %lld, %lld, %lld, %lld, %lld], \"stride\": %lld, "
+                "\"texels\": [%lld, %lld, %lld], \"bytes\": %lld, \"imp\": ",
+            q ? "," : "", n->level, (long long)n->i, (long long)n->j, (long long)n->k, n->p,
+            (long long)n->box[0], (long long)n->box[1], (long long)n->box[2],
+            (long long)n->box[3], (long long)n->box[4], (long long)n->box[5],
+            (long long)n->stride, (long long)n->texels[0], (long long)n->texels[1],
+            (long long)n->texels[2], (long long)n->bytes);
+    jnum(fp, n->imp);
+    fputs(", \"error\": ", fp);
+    jnum(fp, n->error);
+    fputs(", \"tolerated\": ", fp);
+    jnum(fp, n->tolerated);
+    if (bricks) {
+      fputs(", \"seam\": ", fp);
+      jnum(fp, bricks->seam[q]);
+      fprintf(fp, ", \"file\": \"brick_%06lld.nrrd\"", (long long)q);
+    }
+    fputs("}", fp);
+  }
+  fputs("\n  ]\n}\n", fp);
+  if (ferror(fp)) {
+    hoct_atomic_abort(&a);
+    return hoct_fail(err, HOCT_ERR_IO, "%s: write failed", path);
+  }
+  return hoct_atomic_commit(&a, err);
+}

@@ -1,0 +1,43 @@
+/* Shared pieces of the cut stage: the selection context (tree geometry, resolved focus,
+ * settings) and the per-node quantities Imp, E, brick size. */
+#ifndef HOCT_CUT_INTERNAL_H
+#define HOCT_CUT_INTERNAL_H
+
+#include "hoct/cut.h"
+
+typedef struct hoct_cut_ctx {
+  const hoct_tree *t;
+  int L;
+  int64_t dims[3];
+  int64_t ln[64][3];      /* nodes per axis per level */
+  size_t ts;              /* bytes per sample */
+  double u, uf, uc;
+  int N, b;
+  int have_focus, has_box, has_range;
+  double fb[6];           /* focus box, index units, clamped */
+  double lo, hi, falloff, floor;
+} hoct_cut_ctx;
+
+/* Fills ctx from the tree and opts (validated); cut receives the resolved settings. */
+hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
+                              hoct_cut *cut, hoct_error *err);
+/* The same context rebuilt from a cut's resolved settings. */
+void hoct_cut_ctx_from_cut(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut *cut);
+
+double hoct_cut_ctx_imp(const hoct_cut_ctx *c, int level, int64_t i, int64_t j, int64_t k);
+
+static inline void hoct_cut_node_box(const hoct_cut_ctx *c, int level, int64_t i, int64_t j,
+                                     int64_t k, int64_t box[6]) {
+  int64_t s = (int64_t)1 << (c->L - level), q[3] = {i, j, k};
+  for (int a = 0; a < 3; a++) {
+    box[a] = q[a] * s;
+    box[a + 3] = box[a] + s < c->dims[a] - 1 ? box[a] + s : c->dims[a] - 1;
+  }
+}
+
+/* Lattice points along one axis of a node box side [x0, x1] at stride sp. */
+static inline int64_t hoct_cut_lattice(int64_t x0, int64_t x1, int64_t sp) {
+  return (x1 - x0 + sp - 1) / sp + 1;
+}
+
+#endif

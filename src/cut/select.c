@@ -1,0 +1,387 @@
+/* Cut selection: the paper's top-down rule, and the budgeted cut (exact reference and the
+ * shipped greedy). Based on: Boada 2004, section 5.2; docs/multiresolution.md.
+ *
+ * Per node n and representation p (0 <= p <= depth - level):
+ *   w(n, p) = Imp(n) * E(n, p),  E = max(e_p(n), u_build)
+ *   bytes(n, p) = product over axes of (lattice points + 2b) * sample size; it grows with p,
+ *   so the cheapest representation meeting a threshold is the smallest p that meets it.
+ *
+ * The minimum-bytes programme for a threshold tau (ALGO DP):
+ *   cost(n) = min(own(n), sum over children c of cost(c)),
+ *   own(n)  = bytes(n, p) for the smallest fitting p with w(n, p) <= tau (else infinite).
+ * It is exact over all cuts, and cost is non-increasing in tau. Pruning, which keeps it
+ * exact: (1) every child costs at least its p = 0 brick, so when own(n) <= that lower bound
+ * the children are not visited; (2) branch and bound: the children are only explored while
+ * their running sum can still beat own(n) and the caller's limit.
+ * Texel bytes are not monotone along a root-to-leaf path (eight children with borders can
+ * cost more than their parent, or less when they may be coarser), hence the programme.
+ *
+ * Exact reference (ALGO EXACT): the smallest tau (searched over the bit patterns of
+ * non-negative doubles, which order like the values; 63 steps) with cost(root) <= B; the
+ * answer is a candidate value w(n, p) because cost only changes there.
+ * Greedy (ALGO GREEDY): start from the cheapest cut (tau = infinity); repeatedly take the
+ * cut node with the largest w, W, and replace it by the programme's solution of its own
+ * subtree for tau just below W, while that fits what is left of B. Each step is exact for
+ * its subtree; what it misses is merging siblings back into a parent when their combined
+ * cost later exceeds the parent's (tested against EXACT).
+ */
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "cut_internal.h"
+
+#define INF INT64_MAX
+
+typedef struct nd {
+  int level;
+  int64_t i, j, k;
+} nd;
+
+static double node_E(const hoct_cut_ctx *c, const nd *n, int p) {
+  double e = hoct_tree_node_error(c->t, n->level, n->i, n->j, n->k, p);
+  return e > c->u ? e : c->u;
+}
+
+/* Bytes of n's brick at p, or INF when it does not fit the capacity. */
+static int64_t brick_bytes(const hoct_cut_ctx *c, const int64_t box[6], int level, int p,
+                           int64_t tex[3]) {
+  int64_t sp = (int64_t)1 << (c->L - level - p), bytes = (int64_t)c->ts;
+  for (int a = 0; a < 3; a++) {
+    int64_t t = hoct_cut_lattice(box[a], box[a + 3], sp) + 2 * c->b;
+    if (t > c->N) return INF;
+    if (tex) tex[a] = t;
+    bytes *= t;
+  }
+  return bytes;
+}
+
+/* The cheapest own representation with w <= tau: its bytes (INF when none), p and w. */
+static int64_t best_own(const hoct_cut_ctx *c, const nd *n, double tau, int *pp, double *ww) {
+  int64_t box[6];
+  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  double imp = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k);
+  if (imp * c->u > tau) return INF; /* no representation beats the floor */
+  for (int p = 0; p <= c->L - n->level; p++) {
+    int64_t by = brick_bytes(c, box, n->level, p, NULL);
+    if (by == INF) return INF; /* larger p are larger bricks */
+    double w = imp * node_E(c, n, p);
+    if (w <= tau) {
+      if (pp) *pp = p;
+      if (ww) *ww = w;
+      return by;
+    }
+  }
+  return INF;
+}
+
+static int children(const hoct_cut_ctx *c, const nd *n, nd out[8]) {
+  int m = 0, l = n->level + 1;
+  for (int q = 0; q < 8; q++) {
+    int64_t i = 2 * n->i + (q & 1), j = 2 * n->j + (q >> 1 & 1), k = 2 * n->k + (q >> 2);
+    if (i < c->ln[l][0] && j < c->ln[l][1] && k < c->ln[l][2]) out[m++] = (nd){l, i, j, k};
+  }
+  return m;
+}
+
+static int64_t min_child_bytes(const hoct_cut_ctx *c) {
+  int64_t t = 2 + 2 * (int64_t)c->b;
+  return t * t * t * (int64_t)c->ts;
+}
+
+/* ALGO DP: exact when the result is <= limit; otherwise some value > limit. */
+static int64_t dp(const hoct_cut_ctx *c, const nd *n, double tau, int64_t limit) {
+  int64_t own = best_own(c, n, tau, NULL, NULL);
+  if (n->level == c->L) return own;
+  nd ch[8];
+  int m = children(c, n, ch);
+  int64_t lb1 = min_child_bytes(c), lb = m * lb1;
+  if (own <= lb) return own;
+  int64_t cap = own - 1 < limit ? own - 1 : limit;
+  if (lb > cap) return own;
+  int64_t sum = 0;
+  for (int q = 0; q < m; q++) {
+    int64_t rest = (int64_t)(m - q - 1) * lb1;
+    int64_t r = dp(c, &ch[q], tau, cap - sum - rest);
+    if (r == INF || r > cap - sum - rest) return own;
+    sum += r;
+  }
+  return sum;
+}
+
+/* ---- the cut under construction ------------------------------------------------------- */
+
+typedef struct ent {
+  nd n;
+  int p;
+  int64_t bytes;
+  double w;
+  int alive;
+  uint64_t key[2]; /* Morton order, for the output */
+} ent;
+
+typedef struct pool {
+  ent *e;
+  int64_t n, cap;
+  int64_t *heap; /* indices into e, max-heap on w */
+  int64_t hn, hcap;
+} pool;
+
+static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
+                            int64_t *out, hoct_error *err) {
+  if (P->n == P->cap) {
+    int64_t nc = P->cap ? 2 * P->cap : 256;
+    ent *e = realloc(P->e, (size_t)nc * sizeof *e);
+    if (!e) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (cut of %lld nodes)",
+                             (long long)nc);
+    P->e = e;
+    P->cap = nc;
+  }
+  ent *x = &P->e[P->n];
+  x->n = *n;
+  x->p = p;
+  int64_t box[6];
+  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  x->bytes = brick_bytes(c, box, n->level, p, NULL);
+  x->w = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k) * node_E(c, n, p);
+  x->alive = 1;
+  if (out) *out = P->n;
+  P->n++;
+  return HOCT_OK;
+}
+
+static hoct_status heap_push(pool *P, int64_t id, hoct_error *err) {
+  if (P->hn == P->hcap) {
+    int64_t nc = P->hcap ? 2 * P->hcap : 256;
+    int64_t *h = realloc(P->heap, (size_t)nc * sizeof *h);
+    if (!h) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    P->heap = h;
+    P->hcap = nc;
+  }
+  int64_t i = P->hn++;
+  P->heap[i] = id;
+  while (i > 0) {
+    int64_t up = (i - 1) / 2;
+    if (P->e[P->heap[up]].w >= P->e[P->heap[i]].w) break;
+    int64_t t = P->heap[up]; P->heap[up] = P->heap[i]; P->heap[i] = t;
+    i = up;
+  }
+  return HOCT_OK;
+}
+
+static void heap_pop(pool *P) {
+  P->heap[0] = P->heap[--P->hn];
+  int64_t i = 0;
+  for (;;) {
+    int64_t l = 2 * i + 1, r = l + 1, m = i;
+    if (l < P->hn && P->e[P->heap[l]].w > P->e[P->heap[m]].w) m = l;
+    if (r < P->hn && P->e[P->heap[r]].w > P->e[P->heap[m]].w) m = r;
+    if (m == i) break;
+    int64_t t = P->heap[m]; P->heap[m] = P->heap[i]; P->heap[i] = t;
+    i = m;
+  }
+}
+
+/* Materialises the programme's solution for n at tau (which must be finite). */
+static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P, int heap,
+                        hoct_error *err) {
+  int p = 0;
+  int64_t own = best_own(c, n, tau, &p, NULL), sum = INF;
+  nd ch[8];
+  int m = 0;
+  if (n->level < c->L && own > (m = children(c, n, ch)) * min_child_bytes(c)) {
+    sum = 0;
+    for (int q = 0; q < m && sum != INF; q++) {
+      int64_t r = dp(c, &ch[q], tau, own == INF ? INF - 1 : own - sum);
+      sum = r == INF || (own != INF && sum + r >= own) ? INF : sum + r;
+    }
+  }
+  if (own <= sum) {
+    if (own == INF) return hoct_fail(err, HOCT_ERR_ARG, "internal: no cut at this threshold");
+    int64_t id;
+    hoct_status st = pool_add(P, c, n, p, &id, err);
+    if (!st && heap) st = heap_push(P, id, err);
+    return st;
+  }
+  for (int q = 0; q < m; q++) {
+    hoct_status st = emit(c, &ch[q], tau, P, heap, err);
+    if (st) return st;
+  }
+  return HOCT_OK;
+}
+
+/* The paper: top-down, join when the optimal representation fits, else descend. */
+static hoct_status paper(const hoct_cut_ctx *c, const nd *n, pool *P, hoct_error *err) {
+  double imp = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k);
+  double tol = imp * c->uf + (1 - imp) * c->uc;
+  int64_t box[6];
+  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  int p = 0;
+  while (p < c->L - n->level && node_E(c, n, p) > tol) p++;
+  if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level == c->L)
+    return pool_add(P, c, n, p, NULL, err);
+  nd ch[8];
+  int m = children(c, n, ch);
+  for (int q = 0; q < m; q++) {
+    hoct_status st = paper(c, &ch[q], P, err);
+    if (st) return st;
+  }
+  return HOCT_OK;
+}
+
+static uint64_t dbits(double x) {
+  uint64_t b;
+  memcpy(&b, &x, sizeof b);
+  return b;
+}
+static double bitsd(uint64_t b) {
+  double x;
+  memcpy(&x, &b, sizeof x);
+  return x;
+}
+
+/* Octree (depth-first) order: the nodes of a cut are disjoint, so sorting them by the
+ * Morton code of their first leaf cell (3 x depth bits, up to 120: two words) gives it. */
+static void morton_key(ent *e, int L) {
+  uint64_t c[3] = {(uint64_t)e->n.i << (L - e->n.level), (uint64_t)e->n.j << (L - e->n.level),
+                   (uint64_t)e->n.k << (L - e->n.level)};
+  uint64_t hi = 0, lo = 0;
+  for (int bit = L - 1; bit >= 0; bit--)
+    for (int a = 2; a >= 0; a--) {
+      hi = hi << 1 | lo >> 63;
+      lo = lo << 1 | (c[a] >> bit & 1);
+    }
+  e->key[0] = hi;
+  e->key[1] = lo;
+}
+
+static int cmp_morton(const void *pa, const void *pb) {
+  const ent *a = pa, *b = pb;
+  for (int q = 0; q < 2; q++)
+    if (a->key[q] != b->key[q]) return a->key[q] < b->key[q] ? -1 : 1;
+  return 0;
+}
+
+static void sort_morton(ent *e, int64_t n, int L) {
+  for (int64_t q = 0; q < n; q++) morton_key(&e[q], L);
+  if (n > 1) qsort(e, (size_t)n, sizeof *e, cmp_morton);
+}
+
+static hoct_status finish(const hoct_cut_ctx *c, pool *P, hoct_cut *cut, hoct_error *err) {
+  int64_t m = 0;
+  for (int64_t q = 0; q < P->n; q++)
+    if (P->e[q].alive) P->e[m++] = P->e[q];
+  sort_morton(P->e, m, c->L);
+  cut->nodes = calloc(m ? (size_t)m : 1, sizeof *cut->nodes);
+  if (!cut->nodes) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  cut->count = m;
+  for (int64_t q = 0; q < m; q++) {
+    const ent *e = &P->e[q];
+    hoct_cut_node *o = &cut->nodes[q];
+    o->level = e->n.level;
+    o->i = e->n.i;
+    o->j = e->n.j;
+    o->k = e->n.k;
+    o->p = e->p;
+    hoct_cut_node_box(c, o->level, o->i, o->j, o->k, o->box);
+    o->stride = (int64_t)1 << (c->L - o->level - o->p);
+    o->bytes = brick_bytes(c, o->box, o->level, o->p, o->texels);
+    o->imp = hoct_cut_ctx_imp(c, o->level, o->i, o->j, o->k);
+    o->error = node_E(c, &e->n, o->p);
+    o->tolerated = o->imp * c->uf + (1 - o->imp) * c->uc;
+    cut->bytes += o->bytes;
+    cut->texels += o->texels[0] * o->texels[1] * o->texels[2];
+    if (o->error > cut->max_error) cut->max_error = o->error;
+    if (o->imp * o->error > cut->max_weighted) cut->max_weighted = o->imp * o->error;
+    if (o->error > o->tolerated) cut->over_tolerance++;
+  }
+  return HOCT_OK;
+}
+
+hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
+                            hoct_error *err) {
+  *out = NULL;
+  hoct_cut_opts o = opts ? *opts : hoct_cut_defaults();
+  hoct_cut *cut = calloc(1, sizeof *cut);
+  if (!cut) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  hoct_cut_ctx c;
+  pool P;
+  memset(&P, 0, sizeof P);
+  hoct_status st = hoct_cut_ctx_init(&c, t, &o, cut, err);
+  if (st) goto fail;
+  nd root = {0, 0, 0, 0};
+  if (!o.budget) {
+    st = paper(&c, &root, &P, err);
+  } else {
+    int64_t B = o.budget, least = dp(&c, &root, DBL_MAX, INF);
+    if (least > B) {
+      st = hoct_fail(err, HOCT_ERR_ARG,
+                     "budget of %lld bytes is below the coarsest cut at brick capacity %d "
+                     "and border %d: at least %lld bytes (%.3f MiB)", (long long)B, c.N, c.b,
+                     (long long)least, (double)least / 1048576.0);
+      goto fail;
+    }
+    if (o.method == HOCT_CUT_EXACT) {
+      double tau = 0;
+      if (dp(&c, &root, 0, B) > B) {
+        uint64_t lo = 0, hi = dbits(DBL_MAX); /* lo infeasible, hi feasible */
+        while (hi - lo > 1) {
+          uint64_t mid = lo + (hi - lo) / 2;
+          if (dp(&c, &root, bitsd(mid), B) <= B) hi = mid;
+          else lo = mid;
+        }
+        tau = bitsd(hi);
+      }
+      st = emit(&c, &root, tau, &P, 0, err);
+    } else {
+      st = emit(&c, &root, DBL_MAX, &P, 1, err);
+      int64_t total = 0;
+      for (int64_t q = 0; q < P.n; q++) total += P.e[q].bytes;
+      while (!st && P.hn > 0) {
+        int64_t id = P.heap[0];
+        double W = P.e[id].w;
+        if (!(W > 0)) break;
+        double tau = nextafter(W, -INFINITY);
+        int64_t rem = B - (total - P.e[id].bytes);
+        int64_t r = dp(&c, &P.e[id].n, tau, rem);
+        if (r > rem) break;
+        heap_pop(&P);
+        P.e[id].alive = 0;
+        total += r - P.e[id].bytes;
+        nd n = P.e[id].n; /* emit may move the pool */
+        st = emit(&c, &n, tau, &P, 1, err);
+      }
+    }
+  }
+  if (!st) st = finish(&c, &P, cut, err);
+  if (st) goto fail;
+  free(P.e);
+  free(P.heap);
+  *out = cut;
+  return HOCT_OK;
+fail:
+  free(P.e);
+  free(P.heap);
+  hoct_cut_free(cut);
+  return st;
+}
+
+void hoct_cut_free(hoct_cut *cut) {
+  if (!cut) return;
+  free(cut->nodes);
+  free(cut);
+}
+
+double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
+                           int64_t j, int64_t k) {
+  hoct_cut_ctx c;
+  hoct_cut_ctx_from_cut(&c, t, cut);
+  return hoct_cut_ctx_imp(&c, level, i, j, k);
+}
+
+int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau) {
+  hoct_cut_ctx c;
+  hoct_cut_ctx_from_cut(&c, t, cut);
+  nd root = {0, 0, 0, 0};
+  return dp(&c, &root, tau, INF);
+}
