@@ -25,6 +25,7 @@
 
 #include "hoct/common.h"
 #include "hoct/volume.h"
+#include "hoct/tree.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -230,6 +231,122 @@ hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets 
  * gets the cells that are not crossed), brute force. Fails with HOCT_ERR_ARG only. */
 hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
                                       int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
+
+/* ==== the surface encoding on the Hybrid Octree (hosurface.c, merge.c, adaptive.c,
+ *      surface_file.c) ========================================================== */
+
+/* How the cells of an encoding are chosen.
+ *   FULL      every crossed leaf cell of the decoded volume (hoct_tree_volume), the min/max
+ *             octree skipping uncrossed nodes; at u = 0 facet for facet the DiscMC surface of
+ *             the original.
+ *   ADAPTIVE  the paper's extraction from the compressed volume: one cell per crossed
+ *             terminal volume node at its own level (a terminal node clipped by the volume's
+ *             border is replaced by its largest unclipped descendants), its DiscMC case from
+ *             its 8 decoded corners scaled to its box. Cracks between cells of different
+ *             levels are closed by explicit crack patches (docs/surface.md). */
+typedef enum hoct_surface_mode { HOCT_SURFACE_FULL = 0, HOCT_SURFACE_ADAPTIVE = 1 } hoct_surface_mode;
+
+typedef struct hoct_hsurface hoct_hsurface; /* opaque */
+
+/* The paper's Tables 1 and 2 for one encoding. "before": the cells as extracted; "after": the
+ * terminal surface nodes once merged. Rates are 1 - after / before: rate_nodes counts nodes,
+ * rate_polygons counts rebuilt patches (one per plane and node: F = 1, E = 2, DE = 3, ...),
+ * the reading that matches the paper's 44/15/30 % (research.md 2.5). */
+typedef struct hoct_surface_stats {
+  double iso;
+  int mode;                              /* hoct_surface_mode */
+  int merged;                            /* 1 when the merge ran */
+  int64_t nodes_before[HOCT_CONFIG_COUNT]; /* per configuration; [NONE] unused (0) */
+  int64_t nodes_after[HOCT_CONFIG_COUNT];
+  int64_t total_before, total_after;     /* terminal surface nodes */
+  int64_t polygons_before, polygons_after; /* rebuilt patches */
+  double rate_nodes, rate_polygons;      /* 0..1 */
+  int64_t nodes_per_level[64];           /* after merging, by level */
+  int64_t cells_per_level[64];           /* crossed cells as extracted, by level (adaptive) */
+  int64_t explicit_polygons;             /* crack patches (adaptive; excluded from merging) */
+  int64_t stitched_faces;                /* coarse/fine face pieces that needed a patch */
+  int64_t visited_nodes;                 /* octree nodes the extraction looked at */
+  double seconds_extract, seconds_merge; /* wall clock */
+} hoct_surface_stats;
+
+/* Builds the surface encoding of t at iso in the given mode and, when merge is non-zero,
+ * merges it bottom-up (lossless). An isovalue outside the data range gives an empty encoding;
+ * NaN is refused (HOCT_ERR_ARG). The encoding does not keep t. */
+hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                int merge, hoct_hsurface **out, hoct_error *err);
+/* Merges an encoding that was built without merging (no-op when already merged). */
+hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
+void hoct_hsurface_free(hoct_hsurface *s);
+
+double hoct_hsurface_iso(const hoct_hsurface *s);
+hoct_surface_mode hoct_hsurface_mode(const hoct_hsurface *s);
+/* Depth L of the tree it was built on (levels 0 .. L, leaf cells at L). */
+int hoct_hsurface_depth(const hoct_hsurface *s);
+void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats *st);
+
+/* The terminal surface nodes, as per-level sparse lists (level + integer node coordinates,
+ * sorted by (k, j, i)): their number at a level, and one of them. */
+size_t hoct_hsurface_count(const hoct_hsurface *s, int level);
+void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
+                        hoct_surface_node *node);
+/* Index of the node at (level, c) or -1. */
+int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]);
+/* The box of a node in doubled coordinates, clipped to the volume: [lo, hi]. */
+void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
+                            int64_t hi[3]);
+/* The rebuilt surface of one node (rebuild in its cube, clipped to the volume). */
+hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
+                                        hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count,
+                                        hoct_error *err);
+
+/* For the mesh stage: every rebuilt polygon of the encoding (one per plane of every terminal
+ * surface node), in a new array the caller frees with free(). Exact, convex, oriented. */
+hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                                   hoct_error *err);
+/* The explicit crack patches of an adaptive encoding (exact convex polygons lying in node
+ * faces; they are not terminal surface nodes and take no part in merging). Owned by s. */
+const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n);
+
+/* The part of convex polygon in inside the axis-aligned box [lo, hi] (doubled coordinates,
+ * hi > lo on every axis, extents up to 2^21): like hoct_xpolygon_clip_box for any box. */
+int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
+                            hoct_xpolygon *out);
+
+/* Exact boundary of a large polygon set, in O(E log E): sets *open_edges to the number of line
+ * intervals (every edge split at every endpoint of the set on its line) whose directed
+ * multiplicities do not cancel, leaving out those lying in a face of the box [lo, hi]. */
+hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
+                                    const int64_t hi[3], size_t *open_edges, hoct_error *err);
+
+/* Symmetric Hausdorff distance between two polygon sets, sampled: points on every polygon of
+ * one set (vertices, centroid, and a grid of about `density` points per unit of area), the
+ * distance of each to the nearest polygon of the other set, exact point-triangle distances in
+ * double; results in index units (half the doubled coordinates). */
+hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
+                                   size_t nb, double density, double *a_to_b, double *b_to_a,
+                                   hoct_error *err);
+
+/* ---- stored encodings (surface_file.c) ----------------------------------------------- */
+
+/* Adds the encoding to an existing .hoct file (saved from the tree it was built on) as a
+ * checksummed 'SURF' section, atomically; one section per (isovalue, mode, merged): a stored
+ * one with the same key is replaced. */
+hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err);
+/* Finds the stored encoding for (iso, mode) in path: *out is NULL (and HOCT_OK) when none is
+ * stored. When t is not NULL, the stored one must match its dimensions, depth and u. A damaged
+ * or hostile section is refused with a message naming the file (HOCT_ERR_CORRUPT). */
+hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
+                               hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err);
+/* The stored encoding for (iso, mode) when there is one, else built (and merged) from t and
+ * saved into path; *reused says which. */
+hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
+                              hoct_surface_mode mode, hoct_hsurface **out, int *reused,
+                              hoct_error *err);
+/* Serialised form (what the section holds) and its parser, for tests and tools. */
+hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
+                                 hoct_error *err);
+hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
+                                 hoct_hsurface **out, hoct_error *err);
 
 #ifdef __cplusplus
 }

@@ -237,3 +237,35 @@ int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t
   }
   return 1;
 }
+
+int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
+                            hoct_xpolygon *out) {
+  if (in->n < 3 || in->n > HOCT_XPOLYGON_MAX) return -1;
+  for (int c = 0; c < 3; c++)
+    if (hi[c] <= lo[c] || hi[c] - lo[c] > ((int64_t)1 << 21)) return -1;
+  hpoly poly;
+  poly.n = in->n;
+  for (int q = 0; q < in->n; q++) { /* relative to lo */
+    for (int c = 0; c < 3; c++)
+      poly.v[q].x[c] = (__int128)in->v[q].x[c] - (__int128)lo[c] * in->v[q].w;
+    poly.v[q].w = in->v[q].w;
+  }
+  for (int c = 0; c < 3; c++) {
+    int m[3] = {0, 0, 0};
+    m[c] = -1;
+    if (!hclip(&poly, m, 0)) return -1;
+    m[c] = 1;
+    if (!hclip(&poly, m, (__int128)hi[c] - lo[c])) return -1;
+  }
+  hclean(&poly);
+  if (poly.n > HOCT_XPOLYGON_MAX) return -1;
+  if (poly.n == 0) return 0;
+  out->plane = in->plane;
+  out->n = poly.n;
+  for (int q = 0; q < poly.n; q++) {
+    hoct_hpoint_ g = poly.v[q];
+    for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
+    if (!hoct_hpoint_reduce_(&g, &out->v[q])) return -1;
+  }
+  return 1;
+}

@@ -1,0 +1,330 @@
+/* hosurface.c: the surface encoding on the Hybrid Octree: per-level sparse lists of terminal
+ * surface nodes, the full-resolution extraction over the decoded volume with min/max culling,
+ * statistics, polygons out.
+ *
+ * Based on: Boada, FGCS 2004, sections 3.2-4 (surface codification from terminal volume
+ * nodes); Wilhelms & Van Gelder 1992 (min/max octree culling); research.md 2.3-2.5.
+ * Full resolution: descend from the root, skipping every node whose decoded samples are not
+ * crossed (crossed: min < iso <= max, boundary samples included); at level L-1 visit the 8 leaf
+ * cells, each crossed cell gives hoct_discmc_cell_node. The cost is the number of crossed
+ * nodes, in proportion to the surface. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "hosurface_internal.h"
+#include "surface_internal.h"
+
+static double now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+hoct_hsurface *hos_new(void) { return calloc(1, sizeof(hoct_hsurface)); }
+
+int hos_push(hos_list *l, const hos_rec *r) {
+  if (l->n == l->cap) {
+    size_t nc = l->cap ? 2 * l->cap : 256;
+    hos_rec *nr = realloc(l->r, nc * sizeof *nr);
+    if (!nr) return 0;
+    l->r = nr;
+    l->cap = nc;
+  }
+  l->r[l->n++] = *r;
+  return 1;
+}
+
+int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
+  if (s->npatches == s->cappatches) {
+    size_t nc = s->cappatches ? 2 * s->cappatches : 256;
+    hoct_xpolygon *np = realloc(s->patches, nc * sizeof *np);
+    if (!np) return 0;
+    s->patches = np;
+    s->cappatches = nc;
+  }
+  s->patches[s->npatches++] = *p;
+  return 1;
+}
+
+static int rec_cmp(const void *pa, const void *pb) {
+  const hos_rec *a = pa, *b = pb;
+  for (int q = 2; q >= 0; q--)
+    if (a->c[q] != b->c[q]) return a->c[q] < b->c[q] ? -1 : 1;
+  return 0;
+}
+
+void hos_sort(hos_list *l) {
+  if (l->n > 1) qsort(l->r, l->n, sizeof *l->r, rec_cmp);
+}
+
+void hos_level_dims(const hoct_hsurface *s, int level, int64_t n[3]) {
+  int64_t sz = (int64_t)1 << (s->L - level);
+  for (int a = 0; a < 3; a++) n[a] = (s->dims[a] - 1 + sz - 1) / sz;
+}
+
+int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]) {
+  int64_t sz = (int64_t)1 << (s->L - level);
+  int cube = 1;
+  for (int a = 0; a < 3; a++) {
+    lo[a] = 2 * c[a] * sz;
+    hi[a] = lo[a] + 2 * sz;
+    if (hi[a] > 2 * (s->dims[a] - 1)) hi[a] = 2 * (s->dims[a] - 1), cube = 0;
+  }
+  return cube;
+}
+
+hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells) {
+  hoct_surface_node n = hoct_discmc_case_get(case_index)->node;
+  const int64_t t[3] = {2 * lo[0], 2 * lo[1], 2 * lo[2]};
+  for (int i = 0; i < hoct_config_planes(n.config); i++) {
+    n.planes[i].d *= cells;
+    n.planes[i] = hoct_plane_translate(n.planes[i], t);
+  }
+  return n;
+}
+
+hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
+                           const hoct_surface_node *node, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                           int *count, hoct_error *err) {
+  int64_t lo[3], hi[3], sz = (int64_t)1 << (s->L - level);
+  int cube = hos_box(s, level, c, lo, hi);
+  hoct_status st = hoct_surface_rebuild(node, lo, sz, out, count, err);
+  if (st != HOCT_OK || cube) return st;
+  int k = 0;
+  for (int i = 0; i < *count; i++) {
+    hoct_xpolygon p;
+    int r = hoct_xpolygon_clip_aabb(&out[i], lo, hi, &p);
+    if (r < 0) return hoct_fail(err, HOCT_ERR_ARG, "surface: clipping a node to the volume failed");
+    if (r) out[k++] = p;
+  }
+  *count = k;
+  return HOCT_OK;
+}
+
+void hos_count_stats(hoct_hsurface *s, int after) {
+  int64_t *nodes = after ? s->st.nodes_after : s->st.nodes_before;
+  int64_t total = 0, polys = 0;
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) nodes[c] = 0;
+  for (int l = 0; l <= s->L; l++) {
+    int64_t nl = 0;
+    for (size_t i = 0; i < s->lv[l].n; i++) {
+      const hos_rec *r = &s->lv[l].r[i];
+      if (r->flags & HOS_BLOCKED) continue;
+      nodes[r->node.config]++;
+      nl++;
+      int64_t lo[3], hi[3];
+      if (hos_box(s, l, r->c, lo, hi)) {
+        polys += hoct_config_planes(r->node.config);
+      } else {
+        hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
+        int n = 0;
+        if (hos_node_polys(s, l, r->c, &r->node, p, &n, NULL) == HOCT_OK) polys += n;
+      }
+    }
+    if (after && l < 64) s->st.nodes_per_level[l] = nl;
+    if (!after && l < 64) s->st.cells_per_level[l] = nl;
+    total += nl;
+  }
+  if (after) {
+    s->st.total_after = total;
+    s->st.polygons_after = polys;
+    s->st.rate_nodes = s->st.total_before ? 1.0 - (double)total / (double)s->st.total_before : 0;
+    s->st.rate_polygons =
+        s->st.polygons_before ? 1.0 - (double)polys / (double)s->st.polygons_before : 0;
+  } else {
+    s->st.total_before = total;
+    s->st.polygons_before = polys;
+  }
+}
+
+/* ---- full-resolution extraction ----------------------------------------------------- */
+
+typedef struct fctx {
+  hoct_hsurface *s;
+  const hoct_tree *t;
+  const hoct_volume *vol;
+  double iso;
+  int failed;
+} fctx;
+
+static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
+  unsigned cs = 0;
+  for (int c = 0; c < 8; c++)
+    if (hoct_volume_get(f->vol, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) >= f->iso)
+      cs |= 1u << c;
+  if (cs == 0 || cs == 255) return;
+  hos_rec r;
+  memset(&r, 0, sizeof r);
+  r.c[0] = i, r.c[1] = j, r.c[2] = k;
+  r.node = hoct_discmc_cell_node(cs, r.c);
+  if (!hos_push(&f->s->lv[f->s->L], &r)) f->failed = 1;
+}
+
+static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
+  hoct_hsurface *s = f->s;
+  if (f->failed) return;
+  if (level == s->L) {
+    leaf(f, i, j, k);
+    return;
+  }
+  s->st.visited_nodes++;
+  double mn = hoct_tree_node_min(f->t, level, i, j, k), mx = hoct_tree_node_max(f->t, level, i, j, k);
+  if (!(mn < f->iso && f->iso <= mx)) return;
+  int64_t n[3];
+  hos_level_dims(s, level + 1, n);
+  for (int c = 0; c < 8; c++) {
+    int64_t ci = 2 * i + (c & 1), cj = 2 * j + ((c >> 1) & 1), ck = 2 * k + ((c >> 2) & 1);
+    if (ci < n[0] && cj < n[1] && ck < n[2]) descend(f, level + 1, ci, cj, ck);
+  }
+}
+
+
+hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                int merge, hoct_hsurface **out, hoct_error *err) {
+  if (!out) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: no output");
+  *out = NULL;
+  if (!t) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: no tree");
+  if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: isovalue is NaN");
+  if (mode != HOCT_SURFACE_FULL && mode != HOCT_SURFACE_ADAPTIVE)
+    return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: unknown mode %d", (int)mode);
+  hoct_tree_info info;
+  hoct_tree_get_info(t, &info);
+  if (info.depth + 1 > HOS_MAX_LEVELS)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", info.depth);
+  hoct_hsurface *s = hos_new();
+  if (!s) return hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
+  memcpy(s->dims, info.dims, sizeof s->dims);
+  s->L = info.depth;
+  s->iso = iso;
+  s->u = info.u;
+  s->mode = mode;
+  s->st.iso = iso;
+  s->st.mode = mode;
+  double t0 = now_s();
+  hoct_status st = HOCT_OK;
+  if (mode == HOCT_SURFACE_FULL) {
+    fctx f = {s, t, hoct_tree_volume(t), iso, 0};
+    if (!f.vol) {
+      hoct_hsurface_free(s);
+      return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
+    }
+    descend(&f, 0, 0, 0, 0);
+    if (f.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
+  } else {
+    st = hos_adaptive_extract(s, t, err);
+  }
+  if (st != HOCT_OK) {
+    hoct_hsurface_free(s);
+    return st;
+  }
+  for (int l = 0; l <= s->L; l++) hos_sort(&s->lv[l]);
+  s->st.seconds_extract = now_s() - t0;
+  hos_count_stats(s, 0);
+  hos_count_stats(s, 1);
+  if (merge) {
+    st = hoct_hsurface_merge(s, err);
+    if (st != HOCT_OK) {
+      hoct_hsurface_free(s);
+      return st;
+    }
+  }
+  *out = s;
+  return HOCT_OK;
+}
+
+hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err) {
+  if (!s) return hoct_fail(err, HOCT_ERR_ARG, "surface merge: no encoding");
+  if (s->merged) return HOCT_OK;
+  double t0 = now_s();
+  hoct_status st = hos_merge(s, err);
+  if (st != HOCT_OK) return st;
+  s->merged = 1;
+  s->st.merged = 1;
+  s->st.seconds_merge = now_s() - t0;
+  hos_count_stats(s, 1);
+  return HOCT_OK;
+}
+
+void hoct_hsurface_free(hoct_hsurface *s) {
+  if (!s) return;
+  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(s->lv[l].r);
+  free(s->patches);
+  free(s);
+}
+
+double hoct_hsurface_iso(const hoct_hsurface *s) { return s->iso; }
+hoct_surface_mode hoct_hsurface_mode(const hoct_hsurface *s) { return (hoct_surface_mode)s->mode; }
+int hoct_hsurface_depth(const hoct_hsurface *s) { return s->L; }
+void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats *st) { *st = s->st; }
+
+size_t hoct_hsurface_count(const hoct_hsurface *s, int level) {
+  return level >= 0 && level <= s->L ? s->lv[level].n : 0;
+}
+
+void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
+                        hoct_surface_node *node) {
+  const hos_rec *r = &s->lv[level].r[idx];
+  if (c) memcpy(c, r->c, sizeof r->c);
+  if (node) *node = r->node;
+}
+
+int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]) {
+  if (level < 0 || level > s->L) return -1;
+  const hos_list *l = &s->lv[level];
+  size_t a = 0, b = l->n;
+  hos_rec key;
+  memcpy(key.c, c, sizeof key.c);
+  while (a < b) {
+    size_t m = a + (b - a) / 2;
+    int r = rec_cmp(&l->r[m], &key);
+    if (r == 0) return (int64_t)m;
+    if (r < 0) a = m + 1;
+    else b = m;
+  }
+  return -1;
+}
+
+void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
+                            int64_t hi[3]) {
+  hos_box(s, level, c, lo, hi);
+}
+
+hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
+                                        hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count,
+                                        hoct_error *err) {
+  *count = 0;
+  if (level < 0 || level > s->L || idx >= s->lv[level].n)
+    return hoct_fail(err, HOCT_ERR_ARG, "surface: no node %zu at level %d", idx, level);
+  const hos_rec *r = &s->lv[level].r[idx];
+  return hos_node_polys(s, level, r->c, &r->node, out, count, err);
+}
+
+hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                                   hoct_error *err) {
+  *polys = NULL;
+  *n = 0;
+  size_t cap = 0, cnt = 0;
+  for (int l = 0; l <= s->L; l++) cap += s->lv[l].n * HOCT_SURFACE_MAX_PLANES;
+  hoct_xpolygon *p = malloc((cap ? cap : 1) * sizeof *p);
+  if (!p) return hoct_fail(err, HOCT_ERR_NOMEM, "surface polygons: out of memory");
+  for (int l = 0; l <= s->L; l++)
+    for (size_t i = 0; i < s->lv[l].n; i++) {
+      int k = 0;
+      hoct_status st = hos_node_polys(s, l, s->lv[l].r[i].c, &s->lv[l].r[i].node, p + cnt, &k, err);
+      if (st != HOCT_OK) {
+        free(p);
+        return st;
+      }
+      cnt += (size_t)k;
+    }
+  *polys = p;
+  *n = cnt;
+  return HOCT_OK;
+}
+
+const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n) {
+  *n = s->npatches;
+  return s->patches;
+}

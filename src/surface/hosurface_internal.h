@@ -1,0 +1,56 @@
+/* hosurface_internal.h: the surface encoding object, shared by hosurface.c, merge.c,
+ * adaptive.c and surface_file.c (not public). */
+#ifndef HOCT_HOSURFACE_INTERNAL_H
+#define HOCT_HOSURFACE_INTERNAL_H
+
+#include "hoct/surface.h"
+#include "hoct/tree.h"
+
+#define HOS_MAX_LEVELS 64
+
+/* One node of a per-level sparse list: integer node coordinates at its level, its terminal
+ * surface node (planes in global doubled coordinates). flags: HOS_BLOCKED marks a node that
+ * holds surface below it but is not a terminal surface node (merging only). */
+typedef struct hos_rec {
+  int64_t c[3];
+  hoct_surface_node node;
+  uint8_t flags;
+} hos_rec;
+#define HOS_BLOCKED 1
+
+typedef struct hos_list {
+  hos_rec *r;
+  size_t n, cap;
+} hos_list;
+
+struct hoct_hsurface {
+  int64_t dims[3]; /* sample dims of the volume */
+  int L;           /* depth */
+  double iso, u;
+  int mode, merged;
+  hos_list lv[HOS_MAX_LEVELS];
+  hoct_xpolygon *patches; /* explicit crack patches */
+  size_t npatches, cappatches;
+  hoct_surface_stats st;
+};
+
+int hos_push(hos_list *l, const hos_rec *r);
+int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
+void hos_sort(hos_list *l);
+/* node size in cells and its doubled-coordinate box, clipped; 1 when unclipped (a cube) */
+int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]);
+/* nodes per axis at a level */
+void hos_level_dims(const hoct_hsurface *s, int level, int64_t n[3]);
+/* rebuild of a node clipped to its box */
+hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
+                           const hoct_surface_node *node, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                           int *count, hoct_error *err);
+/* the DiscMC node of a case scaled to a cube of `cells` cells whose low sample is lo */
+hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells);
+void hos_count_stats(hoct_hsurface *s, int after);
+hoct_status hos_merge(hoct_hsurface *s, hoct_error *err);
+/* adaptive crack patches (adaptive.c) */
+hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hoct_error *err);
+hoct_hsurface *hos_new(void);
+
+#endif

@@ -1,0 +1,252 @@
+/* merge.c: lossless bottom-up merging of terminal surface nodes (research.md 2.5).
+ *
+ * Based on: Boada & Navazo, SCCG 2001 and Boada, FGCS 2004 section 4 (coplanar planes merged
+ * into an upper node "when it is possible", without error); the criterion is research.md
+ * 2.5's expected-child test, exact:
+ *   1. U = the union of the children's oriented planes; |U| <= 4, and every crease of a child
+ *      (a pair of planes with its intersection/union bit) must be a crease of the parent with
+ *      the same bit (two children disagreeing on a crease block the merge);
+ *   2. candidates: every terminal configuration over U whose plane order and creases respect
+ *      1 (F for one plane; B2 and E for two; B3, DE with each middle and B* with each sheet
+ *      for three; B4 and T with each centre for four; free crease bits both ways);
+ *   3. a candidate is accepted when its rebuild in the parent's cube, clipped to each child's
+ *      box, equals that child's rebuilt surface exactly (one convex patch per plane on both
+ *      sides, so equality is equality of the cleaned vertex cycles), and gives nothing of
+ *      positive area to an empty child. A piece lying in a face of a child's box is refused
+ *      (it would belong to two children; DiscMC surfaces never put a plane on a node face
+ *      between siblings, docs/surface.md). A child that holds surface but is not a terminal
+ *      surface node blocks the merge, and so does its parent, up to the root.
+ * The F-only case (all non-empty children F on one plane) is the |U| = 1 candidate. Levels are
+ * processed from the leaves up; the per-level lists stay sparse (level + coordinates). */
+#include <stdlib.h>
+#include <string.h>
+
+#include "hosurface_internal.h"
+#include "surface_internal.h"
+
+static int parent_cmp(const void *pa, const void *pb) {
+  const hos_rec *a = pa, *b = pb;
+  for (int q = 2; q >= 0; q--)
+    if ((a->c[q] >> 1) != (b->c[q] >> 1)) return (a->c[q] >> 1) < (b->c[q] >> 1) ? -1 : 1;
+  for (int q = 2; q >= 0; q--)
+    if (a->c[q] != b->c[q]) return a->c[q] < b->c[q] ? -1 : 1;
+  return 0;
+}
+
+static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
+  if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
+  for (int r = 0; r < b->n; r++) {
+    if (!hoct_xpoint_eq(&a->v[0], &b->v[r])) continue;
+    for (int q = 1; q < a->n; q++)
+      if (!hoct_xpoint_eq(&a->v[q], &b->v[(r + q) % b->n])) return 0;
+    return 1;
+  }
+  return 0;
+}
+
+typedef struct child {
+  int exists;
+  int64_t c[3], lo[3], hi[3];
+  int n; /* polygons (0: empty) */
+  hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
+} child;
+
+/* step 3 */
+static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3],
+                          const hoct_surface_node *cand, const child ch[8]) {
+  int64_t sp = (int64_t)1 << (s->L - plevel);
+  int64_t lo[3] = {2 * pc[0] * sp, 2 * pc[1] * sp, 2 * pc[2] * sp};
+  hoct_xpolygon pp[HOCT_SURFACE_MAX_PLANES];
+  int np = 0;
+  if (hoct_surface_rebuild(cand, lo, sp, pp, &np, NULL) != HOCT_OK) return 0;
+  for (int q = 0; q < 8; q++) {
+    if (!ch[q].exists) continue;
+    int k = 0;
+    hoct_xpolygon piece[HOCT_SURFACE_MAX_PLANES];
+    for (int i = 0; i < np; i++) {
+      hoct_xpolygon o;
+      int r = hoct_xpolygon_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
+      if (r < 0) return 0;
+      if (r == 0) continue;
+      if (o.plane.dir < 3) {
+        int a = o.plane.dir;
+        if (o.plane.d == ch[q].lo[a] || o.plane.d == ch[q].hi[a]) return 0; /* in a face */
+      }
+      piece[k++] = o;
+    }
+    if (k != ch[q].n) return 0;
+    for (int i = 0; i < k; i++) {
+      int found = 0;
+      for (int j = 0; j < ch[q].n && !found; j++) found = poly_same(&piece[i], &ch[q].p[j]);
+      if (!found) return 0;
+    }
+  }
+  return 1;
+}
+
+/* builds a candidate of config cfg with U indices idx[0..np-1] (in node order) and crease bits
+ * `bits`; checks the children's crease constraints cons[a][b] (-1 free, else the bit) */
+static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned bits,
+                          const int cons[4][4], hoct_surface_node *out) {
+  memset(out, 0, sizeof *out);
+  out->config = (uint8_t)cfg;
+  out->unions = (uint8_t)bits;
+  int np = hoct_config_planes(cfg);
+  for (int i = 0; i < np; i++) out->planes[i] = U[idx[i]];
+  int pairs[HOCT_SURFACE_MAX_CREASES][2];
+  int nc = hoct_config_creases(cfg, pairs);
+  int covered[4][4] = {{0}};
+  for (int c = 0; c < nc; c++) {
+    int a = idx[pairs[c][0]], b = idx[pairs[c][1]];
+    int lo = a < b ? a : b, hi = a < b ? b : a;
+    int bit = (int)((bits >> c) & 1);
+    if (cons[lo][hi] >= 0 && cons[lo][hi] != bit) return 0;
+    covered[lo][hi] = 1;
+  }
+  for (int a = 0; a < 4; a++)
+    for (int b = a + 1; b < 4; b++)
+      if (cons[a][b] >= 0 && !covered[a][b]) return 0;
+  return 1;
+}
+
+static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], const child ch[8],
+                     const hos_rec *const rec[8], hoct_surface_node *res) {
+  hoct_plane U[HOCT_SURFACE_MAX_PLANES];
+  int nu = 0;
+  for (int q = 0; q < 8; q++) { /* step 1 */
+    if (!rec[q]) continue;
+    for (int i = 0; i < hoct_config_planes(rec[q]->node.config); i++) {
+      const hoct_plane *p = &rec[q]->node.planes[i];
+      int j = 0;
+      while (j < nu && hoct_plane_cmp(&U[j], p) < 0) j++;
+      if (j < nu && hoct_plane_cmp(&U[j], p) == 0) continue;
+      if (nu == HOCT_SURFACE_MAX_PLANES) return 0;
+      memmove(&U[j + 1], &U[j], (size_t)(nu - j) * sizeof U[0]);
+      U[j] = *p;
+      nu++;
+    }
+  }
+  if (nu == 0) return 0;
+  int cons[4][4];
+  for (int a = 0; a < 4; a++)
+    for (int b = 0; b < 4; b++) cons[a][b] = -1;
+  for (int q = 0; q < 8; q++) {
+    if (!rec[q]) continue;
+    int pairs[HOCT_SURFACE_MAX_CREASES][2];
+    int nc = hoct_config_creases(rec[q]->node.config, pairs);
+    for (int c = 0; c < nc; c++) {
+      int ia = -1, ib = -1;
+      for (int j = 0; j < nu; j++) {
+        if (!hoct_plane_cmp(&U[j], &rec[q]->node.planes[pairs[c][0]])) ia = j;
+        if (!hoct_plane_cmp(&U[j], &rec[q]->node.planes[pairs[c][1]])) ib = j;
+      }
+      int lo = ia < ib ? ia : ib, hi = ia < ib ? ib : ia;
+      int bit = (rec[q]->node.unions >> c) & 1;
+      if (cons[lo][hi] >= 0 && cons[lo][hi] != bit) return 0;
+      cons[lo][hi] = bit;
+    }
+  }
+  hoct_surface_node cand;
+  int idx[4];
+  if (nu == 1) { /* the F-only case */
+    idx[0] = 0;
+    return make_candidate(HOCT_CONFIG_F, U, idx, 0, cons, res) &&
+           test_candidate(s, plevel, pc, res, ch);
+  }
+  /* step 2: all orders where a distinguished plane comes first, the rest in U order */
+  for (int first = -1; first < nu; first++) {
+    int k = 0;
+    if (first >= 0) idx[k++] = first;
+    for (int j = 0; j < nu; j++)
+      if (j != first) idx[k++] = j;
+    static const int by_n[5][3] = {{0}, {0}, {HOCT_CONFIG_B2, HOCT_CONFIG_E, 0},
+                                   {HOCT_CONFIG_B3, HOCT_CONFIG_DE, HOCT_CONFIG_BSTAR},
+                                   {HOCT_CONFIG_B4, HOCT_CONFIG_T, 0}};
+    for (int ci = 0; ci < 3; ci++) {
+      int cfg = by_n[nu][ci];
+      if (!cfg) continue;
+      int ordered = cfg == HOCT_CONFIG_B2 || cfg == HOCT_CONFIG_B3 || cfg == HOCT_CONFIG_B4 ||
+                    cfg == HOCT_CONFIG_E;
+      if (ordered != (first < 0)) continue;
+      int nc = hoct_config_creases(cfg, NULL);
+      for (unsigned bits = 0; bits < (1u << nc); bits++) {
+        if (!make_candidate(cfg, U, idx, bits, cons, &cand)) continue;
+        if (test_candidate(s, plevel, pc, &cand, ch)) {
+          *res = cand;
+          return 1;
+        }
+      }
+    }
+  }
+  return 0;
+}
+
+hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
+  for (int l = s->L; l >= 1; l--) {
+    hos_list *cur = &s->lv[l], kept = {0};
+    if (cur->n > 1) qsort(cur->r, cur->n, sizeof *cur->r, parent_cmp);
+    int64_t n[3];
+    hos_level_dims(s, l, n);
+    for (size_t g0 = 0; g0 < cur->n;) {
+      size_t g1 = g0 + 1;
+      int64_t pc[3] = {cur->r[g0].c[0] >> 1, cur->r[g0].c[1] >> 1, cur->r[g0].c[2] >> 1};
+      while (g1 < cur->n && (cur->r[g1].c[0] >> 1) == pc[0] && (cur->r[g1].c[1] >> 1) == pc[1] &&
+             (cur->r[g1].c[2] >> 1) == pc[2])
+        g1++;
+      int blocked = 0;
+      const hos_rec *rec[8] = {0};
+      for (size_t i = g0; i < g1; i++) {
+        const hos_rec *r = &cur->r[i];
+        if (r->flags & HOS_BLOCKED) blocked = 1;
+        int q = (int)((r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2));
+        rec[q] = r;
+      }
+      hos_rec parent;
+      memset(&parent, 0, sizeof parent);
+      memcpy(parent.c, pc, sizeof pc);
+      int merged = 0;
+      if (!blocked) {
+        child ch[8];
+        for (int q = 0; q < 8; q++) {
+          int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
+          ch[q].exists = cc[0] < n[0] && cc[1] < n[1] && cc[2] < n[2];
+          ch[q].n = 0;
+          if (!ch[q].exists) continue;
+          memcpy(ch[q].c, cc, sizeof cc);
+          hos_box(s, l, cc, ch[q].lo, ch[q].hi);
+          if (rec[q]) {
+            hoct_status st = hos_node_polys(s, l, cc, &rec[q]->node, ch[q].p, &ch[q].n, err);
+            if (st != HOCT_OK) {
+              free(kept.r);
+              return st;
+            }
+          }
+        }
+        merged = try_merge(s, l - 1, pc, ch, rec, &parent.node);
+      }
+      if (!merged) {
+        parent.flags = HOS_BLOCKED;
+        memset(&parent.node, 0, sizeof parent.node);
+        for (size_t i = g0; i < g1; i++)
+          if (!(cur->r[i].flags & HOS_BLOCKED) && !hos_push(&kept, &cur->r[i])) goto nomem;
+      }
+      if (!hos_push(&s->lv[l - 1], &parent)) goto nomem;
+      g0 = g1;
+    }
+    free(cur->r);
+    *cur = kept;
+    hos_sort(cur);
+    continue;
+  nomem:
+    free(kept.r);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
+  }
+  /* the root level keeps no blocked markers */
+  hos_list *r0 = &s->lv[0];
+  size_t k = 0;
+  for (size_t i = 0; i < r0->n; i++)
+    if (!(r0->r[i].flags & HOS_BLOCKED)) r0->r[k++] = r0->r[i];
+  r0->n = k;
+  hos_sort(r0);
+  return HOCT_OK;
+}
