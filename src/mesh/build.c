@@ -7,7 +7,6 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <stdio.h>
 #include "mesh_internal.h"
 
 #define NOMEM(err) hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory")
@@ -990,11 +989,6 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     int alt = 1;
     for (size_t i = 0; i < nf; i++)
       if (fan[i].fwd == fan[(i + 1) % nf].fwd) alt = 0;
-    if (getenv("HOCT_MESH_DEBUG")) {
-      fprintf(stderr, "edge %u-%u: %zu facets, %zu fwd, alt %d:", va, vb, nf, nfw, alt);
-      for (size_t i = 0; i < nf; i++) fprintf(stderr, " %.3f%c", fan[i].theta, fan[i].fwd ? 'f' : 'b');
-      fprintf(stderr, "\n");
-    }
     if (!alt) continue;
     for (size_t i = 0; i < nf; i++) {
       if (!fan[i].fwd) continue;
