@@ -133,8 +133,8 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
   hoct_tree *t = c->t;
   const int64_t *dims = t->geom.dims;
   int64_t idx = x + dims[0] * (y + dims[1] * z);
-  if (hoct_bit(t->written, idx)) return;
-  hoct_bit_set(t->written, idx);
+  if (t->written[idx]) return;
+  t->written[idx] = 1;
   if (c->counting) {
     c->count++;
     return;
@@ -206,7 +206,7 @@ static void run_levels(coder *c) {
             for (int q = 0; q < 19; q++) {
               int p = pts[q];
               int64_t idx = base + p % 3 + nx * (p / 3 % 3) + nxy * (p / 9);
-              if (!hoct_bit(t->written, idx))
+              if (!t->written[idx])
                 code_point(c, b.x0 + p % 3, b.y0 + p / 3 % 3, b.z0 + p / 9, (double)v[p]);
             }
             if (c->failed) return;
@@ -231,6 +231,171 @@ static void run_levels(coder *c) {
   }
 }
 
+/* ---- the encoder for integer types, specialised per sample type -------------------------
+ * The same points in the same order with the same residuals as run_levels (the decoder, which
+ * stays generic, checks it on every load), without a call, a type switch or a double per
+ * point: residual bytes go into a buffer reserved for one byte per sample. */
+typedef struct iquant {
+  int64_t step, h;  /* quantization: (|r| + h) / step, h = (step - 1) / 2 */
+  uint64_t mul;     /* with fast: (a * mul) >> ksh == a / step for 0 <= a < 2^24 */
+  int ksh, fast;
+  int64_t tmin, tmax;
+} iquant;
+
+static void iquant_init(iquant *e, const coder *c) {
+  e->step = c->step;
+  e->h = (c->step - 1) / 2;
+  e->tmin = (int64_t)c->tmin;
+  e->tmax = (int64_t)c->tmax;
+  /* With k = 24 + ceil(log2 step) and mul = ceil(2^k / step), mul * step = 2^k + r, r < step
+   * <= 2^(k-24), so a * mul / 2^k = a / step + a r / (step 2^k) stays below the next
+   * integer for a < 2^24; a * mul < 2^49 */
+  e->fast = e->step <= ((int64_t)1 << 20);
+  e->ksh = 0;
+  e->mul = 0;
+  if (e->fast) {
+    int lg = 0;
+    while (((int64_t)1 << lg) < e->step) lg++;
+    e->ksh = 24 + lg;
+    e->mul = (((uint64_t)1 << e->ksh) + (uint64_t)e->step - 1) / (uint64_t)e->step;
+  }
+}
+
+/* Codes sample o against prediction p into bytes[*nb] (escapes into esc); returns the
+ * reconstructed sample. The state lives in the caller's locals: every byte stored may alias
+ * anything the compiler would otherwise have to reload. */
+static inline int64_t ienc_put(const iquant *e, int lossless, uint8_t *bytes, size_t *nb,
+                               hoct_wbuf *esc, int64_t o, int64_t p) {
+  int64_t r = o - p, q = r, rec = o;
+  if (!lossless) {
+    int64_t a = (r < 0 ? -r : r) + e->h;
+    /* |r| <= 2^32 for every integer type; the multiply only where a < 2^24 */
+    q = e->fast && a < ((int64_t)1 << 24) ? (int64_t)(((uint64_t)a * e->mul) >> e->ksh)
+                                         : a / e->step;
+    if (r < 0) q = -q;
+    rec = p + q * e->step;
+    rec = rec < e->tmin ? e->tmin : rec > e->tmax ? e->tmax : rec;
+  }
+  uint64_t z = ((uint64_t)q << 1) ^ (uint64_t)(q >> 63);
+  if (z < 255) bytes[(*nb)++] = (uint8_t)z;
+  else {
+    bytes[(*nb)++] = 255;
+    for (z -= 255; z >= 0x80; z >>= 7) hoct_wbuf_u8(esc, (uint8_t)(z | 0x80));
+    hoct_wbuf_u8(esc, (uint8_t)z);
+  }
+  return rec;
+}
+
+/* code sample index IX with prediction PRED unless it is coded already */
+#define ENC_AT(IX, PRED)                                                                 \
+  do {                                                                                   \
+    int64_t ix_ = (IX);                                                                  \
+    if (!w[ix_]) {                                                                       \
+      w[ix_] = 1;                                                                        \
+      dec[ix_] = (elem_t)ienc_put(&qz, lossless_, bytes, &nb, esc, (int64_t)orig[ix_], (PRED));                             \
+    }                                                                                    \
+  } while (0)
+
+/* NAME(T, ACC): ACC holds sums of 8 corners; LOSSLESS: step 1, no quantization */
+#define ENC_LEVELS(NAME, T, ACC, LOSSLESS)                                               \
+  static size_t NAME(hoct_tree *t, const T *orig, const iquant *quant, uint8_t *bytes,    \
+                     hoct_wbuf *esc) {                                                   \
+    typedef T elem_t;                                                                    \
+    enum { lossless_ = LOSSLESS };                                                       \
+    const iquant qz = *quant;                                                            \
+    size_t nb = 0;                                                                       \
+    elem_t *dec = (elem_t *)t->decoded->data;                                            \
+    uint8_t *w = t->written;                                                             \
+    const int64_t nx = t->geom.dims[0], ny = t->geom.dims[1], nz = t->geom.dims[2];      \
+    const int64_t nxy = nx * ny;                                                         \
+    const int cbits = hoct_type_bits(t->geom.type);                                      \
+    hoct_box r;                                                                          \
+    hoct_node_box(t, 0, 0, 0, 0, &r);                                                    \
+    for (int q = 0; q < 8; q++)                                                          \
+      ENC_AT((q & 1 ? r.x1 : r.x0) + nx * (q & 2 ? r.y1 : r.y0) +                        \
+                 nxy * (q & 4 ? r.z1 : r.z0), 0);                                        \
+    for (int l = 0; l < t->L; l++) {                                                     \
+      const hoct_level *lv = &t->lv[l];                                                  \
+      const int64_t s = lv->size, half = s / 2;                                          \
+      int64_t idx = 0;                                                                   \
+      for (int64_t k = 0; k < lv->n[2]; k++)                                             \
+        for (int64_t j = 0; j < lv->n[1]; j++)                                           \
+          for (int64_t i = 0; i < lv->n[0]; i++, idx++) {                                \
+            if (!hoct_bit(lv->active, idx) || hoct_bit(lv->terminal, idx)) continue;     \
+            hoct_box b;                                                                  \
+            b.x0 = i * s; b.x1 = b.x0 + s < nx - 1 ? b.x0 + s : nx - 1;                  \
+            b.y0 = j * s; b.y1 = b.y0 + s < ny - 1 ? b.y0 + s : ny - 1;                  \
+            b.z0 = k * s; b.z1 = b.z0 + s < nz - 1 ? b.z0 + s : nz - 1;                  \
+            const int64_t base = b.x0 + nx * b.y0 + nxy * b.z0;                          \
+            if (s == 2 && b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {    \
+              /* the common case: the 19 new points of a full size-2 node */             \
+              const int64_t o1 = nx, o2 = 2 * nx;                                        \
+              const int64_t p0 = base, p1 = base + nxy, p2 = base + 2 * nxy;             \
+              ACC cc[8] = {dec[p0], dec[p0 + 2], dec[p0 + o2], dec[p0 + o2 + 2],         \
+                           dec[p2], dec[p2 + 2], dec[p2 + o2], dec[p2 + o2 + 2]};        \
+              ACC v[27];                                                                 \
+              HOCT_INTERP_S2(ACC, cc, v);                                                \
+              ENC_AT(p0 + 1, v[1]);                                                      \
+              ENC_AT(p0 + o1, v[3]);                                                     \
+              ENC_AT(p0 + o1 + 1, v[4]);                                                 \
+              ENC_AT(p0 + o1 + 2, v[5]);                                                 \
+              ENC_AT(p0 + o2 + 1, v[7]);                                                 \
+              ENC_AT(p1, v[9]);                                                          \
+              ENC_AT(p1 + 1, v[10]);                                                     \
+              ENC_AT(p1 + 2, v[11]);                                                     \
+              ENC_AT(p1 + o1, v[12]);                                                    \
+              ENC_AT(p1 + o1 + 1, v[13]);                                                \
+              ENC_AT(p1 + o1 + 2, v[14]);                                                \
+              ENC_AT(p1 + o2, v[15]);                                                    \
+              ENC_AT(p1 + o2 + 1, v[16]);                                                \
+              ENC_AT(p1 + o2 + 2, v[17]);                                                \
+              ENC_AT(p2 + 1, v[19]);                                                     \
+              ENC_AT(p2 + o1, v[21]);                                                    \
+              ENC_AT(p2 + o1 + 1, v[22]);                                                \
+              ENC_AT(p2 + o1 + 2, v[23]);                                                \
+              ENC_AT(p2 + o2 + 1, v[25]);                                                \
+              continue;                                                                  \
+            }                                                                            \
+            int64_t c[8];                                                                \
+            for (int q = 0; q < 8; q++)                                                  \
+              c[q] = dec[(q & 1 ? b.x1 : b.x0) + nx * (q & 2 ? b.y1 : b.y0) +            \
+                         nxy * (q & 4 ? b.z1 : b.z0)];                                   \
+            hoct_corners_i ki;                                                           \
+            hoct_interp_setup_i(&ki, &b, c, cbits);                                      \
+            int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1}, \
+                    zs[3] = {b.z0, b.z0 + half, b.z1};                                   \
+            for (int cz = 0; cz < 3; cz++) {                                             \
+              if (cz == 1 && zs[1] >= b.z1) continue;                                    \
+              for (int cy = 0; cy < 3; cy++) {                                           \
+                if (cy == 1 && ys[1] >= b.y1) continue;                                  \
+                for (int cx = 0; cx < 3; cx++) {                                         \
+                  if (cx == 1 && xs[1] >= b.x1) continue;                                \
+                  if (cx != 1 && cy != 1 && cz != 1) continue; /* the node's corners */  \
+                  int64_t ix = xs[cx] + nx * ys[cy] + nxy * zs[cz];                      \
+                  if (w[ix]) continue;                                                   \
+                  ENC_AT(ix, hoct_interp_point_i(&ki, &b, xs[cx], ys[cy], zs[cz]));      \
+                }                                                                        \
+              }                                                                          \
+            }                                                                            \
+          }                                                                              \
+    }                                                                                    \
+    return nb;                                                                           \
+  }
+
+#define ENC_TYPE(T, ACC)                                                                 \
+  ENC_LEVELS(enc_exact_##T, T, ACC, 1)                                                   \
+  ENC_LEVELS(enc_quant_##T, T, ACC, 0)                                                   \
+  static size_t enc_levels_##T(hoct_tree *t, const void *orig, const iquant *q,           \
+                               uint8_t *bytes, hoct_wbuf *esc) {                         \
+    return q->step == 1 ? enc_exact_##T(t, orig, q, bytes, esc)                          \
+                        : enc_quant_##T(t, orig, q, bytes, esc);                         \
+  }
+ENC_TYPE(uint8_t, int32_t)
+ENC_TYPE(int8_t, int32_t)
+ENC_TYPE(uint16_t, int32_t)
+ENC_TYPE(int16_t, int32_t)
+ENC_TYPE(int32_t, int64_t)
+
 static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   memset(c, 0, sizeof *c);
   c->t = t;
@@ -238,7 +403,7 @@ static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   c->tmin = hoct_type_min(t->geom.type);
   c->tmax = hoct_type_max(t->geom.type);
   int64_t n = hoct_volume_count(&t->geom);
-  t->written = calloc((size_t)(n / 8 + 1), 1);
+  t->written = calloc((size_t)n, 1);
   if (!t->written) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   hoct_status st = hoct_volume_create(&t->decoded, t->geom.dims, t->geom.type, err);
   if (st) return st;
@@ -252,12 +417,33 @@ hoct_status hoct_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   hoct_status st = coder_init(&c, t, err);
   if (st) return st;
   c.orig = vol;
-  run_levels(&c);
+  const unsigned char *bytes;
+  size_t nbytes;
+  unsigned char *ibytes = NULL;
+  if (vol->type != HOCT_FLOAT32) {
+    iquant q;
+    iquant_init(&q, &c);
+    ibytes = malloc((size_t)hoct_volume_count(vol));
+    if (!ibytes) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    switch (vol->type) {
+    case HOCT_UINT8: nbytes = enc_levels_uint8_t(t, vol->data, &q, ibytes, &c.esc); break;
+    case HOCT_INT8: nbytes = enc_levels_int8_t(t, vol->data, &q, ibytes, &c.esc); break;
+    case HOCT_UINT16: nbytes = enc_levels_uint16_t(t, vol->data, &q, ibytes, &c.esc); break;
+    case HOCT_INT16: nbytes = enc_levels_int16_t(t, vol->data, &q, ibytes, &c.esc); break;
+    default: nbytes = enc_levels_int32_t(t, vol->data, &q, ibytes, &c.esc); break;
+    }
+    t->stored_samples = (int64_t)nbytes;
+    bytes = ibytes;
+  } else {
+    run_levels(&c);
+    bytes = c.bytes.data;
+    nbytes = c.bytes.len;
+  }
   hoct_wbuf *out = &t->sec_corners;
   hoct_wbuf_u64(out, (uint64_t)t->stored_samples);
   hoct_wbuf_u64(out, (uint64_t)c.esc.len);
   hoct_wbuf tmp = {0};
-  st = hoct_zstd_compress(&tmp, c.bytes.data, c.bytes.len, level, err);
+  st = hoct_zstd_compress(&tmp, bytes, nbytes, level, err);
   if (!st) {
     hoct_wbuf_u64(out, (uint64_t)tmp.len);
     hoct_wbuf_bytes(out, tmp.data, tmp.len);
@@ -272,6 +458,7 @@ hoct_status hoct_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   hoct_wbuf_free(&tmp);
   hoct_wbuf_free(&c.bytes);
   hoct_wbuf_free(&c.esc);
+  free(ibytes);
   if (st) return st;
   if (failed) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   return HOCT_OK;
@@ -284,7 +471,7 @@ static int64_t count_corners(hoct_tree *t) {
   c.t = t;
   c.counting = 1;
   int64_t n = hoct_volume_count(&t->geom);
-  t->written = calloc((size_t)(n / 8 + 1), 1);
+  t->written = calloc((size_t)n, 1);
   if (!t->written) return -1;
   run_levels(&c);
   free(t->written);
@@ -357,8 +544,8 @@ hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
           for (int64_t x = xa; x <= xb; x++) {                                            \
             int64_t idx = x + nx * y + nxy * z;                                           \
             if (face || x == b.x0 || x == b.x1) {                                         \
-              if (hoct_bit(t->written, idx)) continue;                                    \
-              hoct_bit_set(t->written, idx);                                              \
+              if (t->written[idx]) continue;                                              \
+              t->written[idx] = 1;                                                        \
             }                                                                             \
             p[idx] = (T)buf[x - xa];                                                      \
             n++;                                                                          \

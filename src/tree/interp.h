@@ -48,41 +48,52 @@ void hoct_interp_row_start(const hoct_corners_i *k, const hoct_box *b, int64_t y
 void hoct_interp_setup_f(hoct_corners_f *k, const hoct_box *b, const double c[8]);
 void hoct_interp_row_f(const hoct_corners_f *k, const hoct_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, float *out);
-/* One point (for predictions): same result as the row routine. */
+
+#define HOCT_INTERP_S2(ACC, c, out)                                                          \
+  do {                                                                                       \
+    for (int z_ = 0; z_ < 2; z_++)                                                           \
+      for (int y_ = 0; y_ < 2; y_++) {                                                       \
+        ACC a_ = (c)[2 * y_ + 4 * z_], b_ = (c)[1 + 2 * y_ + 4 * z_];                        \
+        ACC *o_ = (out) + 6 * y_ + 18 * z_;                                                  \
+        o_[0] = a_;                                                                          \
+        o_[1] = (a_ + b_ + 1) >> 1;                                                          \
+        o_[2] = b_;                                                                          \
+      }                                                                                      \
+    /* y midlines (rows y = 1) and the z midplane: every value is a rounded sum of corners,  \
+     * so build it from the corner sums, not from rounded rows */                            \
+    for (int z_ = 0; z_ < 2; z_++) {                                                         \
+      ACC a_ = (c)[4 * z_], b_ = (c)[1 + 4 * z_], d_ = (c)[2 + 4 * z_], e_ = (c)[3 + 4 * z_]; \
+      ACC *o_ = (out) + 3 + 18 * z_;                                                         \
+      o_[0] = (a_ + d_ + 1) >> 1;                                                            \
+      o_[1] = (a_ + b_ + d_ + e_ + 2) >> 2;                                                  \
+      o_[2] = (b_ + e_ + 1) >> 1;                                                            \
+    }                                                                                        \
+    for (int y_ = 0; y_ < 2; y_++) {                                                         \
+      ACC a_ = (c)[2 * y_], b_ = (c)[1 + 2 * y_], d_ = (c)[2 * y_ + 4], e_ = (c)[1 + 2 * y_ + 4]; \
+      ACC *o_ = (out) + 9 + 6 * y_;                                                          \
+      o_[0] = (a_ + d_ + 1) >> 1;                                                            \
+      o_[1] = (a_ + b_ + d_ + e_ + 2) >> 2;                                                  \
+      o_[2] = (b_ + e_ + 1) >> 1;                                                            \
+    }                                                                                        \
+    ACC *o_ = (out) + 12;                                                                    \
+    o_[0] = ((c)[0] + (c)[2] + (c)[4] + (c)[6] + 2) >> 2;                                    \
+    o_[1] = ((c)[0] + (c)[1] + (c)[2] + (c)[3] + (c)[4] + (c)[5] + (c)[6] + (c)[7] + 4) >> 3; \
+    o_[2] = ((c)[1] + (c)[3] + (c)[5] + (c)[7] + 2) >> 2;                                    \
+  } while (0)
+
 /* The 27 values (x fastest) of a full size-2 node (2 x 2 x 2 cells), the common case: the
  * same integers as the general routine (edge midpoints floor((a + b + 1) / 2), face centres
- * floor((a + b + c + d + 2) / 4), the centre floor((sum + 4) / 8)), without its setup cost. */
+ * floor((a + b + c + d + 2) / 4), the centre floor((sum + 4) / 8)), without its setup cost.
+ * One body (HOCT_INTERP_S2) for two accumulator widths: int64 for any corners, int32 where
+ * |corners| < 2^27 (8- and 16-bit types), so that hot loops keep everything in registers. */
 static inline void hoct_interp_s2_i(const int64_t c[8], int64_t out[27]) {
-  for (int z = 0; z < 2; z++)
-    for (int y = 0; y < 2; y++) {
-      int64_t a = c[2 * y + 4 * z], b = c[1 + 2 * y + 4 * z];
-      int64_t *o = out + 6 * y + 18 * z;
-      o[0] = a;
-      o[1] = (a + b + 1) >> 1;
-      o[2] = b;
-    }
-  /* y midlines (rows y = 1) and z midplane from the rows just made, exactly: every value is
-   * a rounded sum of corners, so build it from the corner sums, not from rounded rows */
-  for (int z = 0; z < 2; z++) {
-    int64_t a = c[4 * z], b = c[1 + 4 * z], d = c[2 + 4 * z], e = c[3 + 4 * z];
-    int64_t *o = out + 3 + 18 * z;
-    o[0] = (a + d + 1) >> 1;
-    o[1] = (a + b + d + e + 2) >> 2;
-    o[2] = (b + e + 1) >> 1;
-  }
-  for (int y = 0; y < 2; y++) {
-    int64_t a = c[2 * y], b = c[1 + 2 * y], d = c[2 * y + 4], e = c[1 + 2 * y + 4];
-    int64_t *o = out + 9 + 6 * y;
-    o[0] = (a + d + 1) >> 1;
-    o[1] = (a + b + d + e + 2) >> 2;
-    o[2] = (b + e + 1) >> 1;
-  }
-  int64_t *o = out + 12;
-  o[0] = (c[0] + c[2] + c[4] + c[6] + 2) >> 2;
-  o[1] = (c[0] + c[1] + c[2] + c[3] + c[4] + c[5] + c[6] + c[7] + 4) >> 3;
-  o[2] = (c[1] + c[3] + c[5] + c[7] + 2) >> 2;
+  HOCT_INTERP_S2(int64_t, c, out);
+}
+static inline void hoct_interp_s2_i32(const int32_t c[8], int32_t out[27]) {
+  HOCT_INTERP_S2(int32_t, c, out);
 }
 
+/* One point (for predictions): same result as the row routine. */
 int32_t hoct_interp_point_i(const hoct_corners_i *k, const hoct_box *b, int64_t x, int64_t y,
                             int64_t z);
 float hoct_interp_point_f(const hoct_corners_f *k, const hoct_box *b, int64_t x, int64_t y,

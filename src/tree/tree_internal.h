@@ -27,7 +27,7 @@ struct hoct_tree {
   double vmin, vmax;  /* of the original */
   hoct_volume *decoded;
   hoct_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
-  uint8_t *written;   /* during encode/decode: samples already final */
+  uint8_t *written;   /* during encode/decode: one byte per sample, 1 once it is final */
   int64_t stored_samples, from_nonleaf;
   int64_t file_bytes;
   int64_t section_bytes[8];
