@@ -38,7 +38,8 @@ static void put_err_value(hoct_wbuf *b, const hoct_tree *t, double v) {
  * two byte planes, which zstd compresses better than interleaved bytes. */
 /* 16-bit little-endian values <-> low-byte plane then high-byte plane */
 static void planes(unsigned char *p, size_t n, int inverse) {
-  unsigned char *tmp = malloc(n ? 2 * n : 1);
+  if (n == 0) return;
+  unsigned char *tmp = malloc(2 * n);
   if (!tmp) return;
   for (size_t i = 0; i < n; i++) {
     if (!inverse) { tmp[i] = p[2 * i]; tmp[n + i] = p[2 * i + 1]; }
