@@ -31,7 +31,7 @@ static void help(FILE *fp) {
 
 /* World bounding box of the sample grid: min and max over the 8 corner samples. */
 static void world_box(const int64_t dims[3], const double spacing[3], const double origin[3],
-                      const double dir[3][3], double lo[3], double hi[3]) {
+                      double dir[3][3], double lo[3], double hi[3]) {
   for (int r = 0; r < 3; r++) {
     lo[r] = INFINITY;
     hi[r] = -INFINITY;
@@ -49,7 +49,7 @@ static void world_box(const int64_t dims[3], const double spacing[3], const doub
 }
 
 static void print_geometry(const int64_t dims[3], hoct_type type, const double spacing[3],
-                           const double origin[3], const double dir[3][3], hoct_space space) {
+                           const double origin[3], double dir[3][3], hoct_space space) {
   char b[32];
   int64_t n = dims[0] * dims[1] * dims[2];
   printf("dims        %lld x %lld x %lld (%lld samples)\n", (long long)dims[0],
@@ -68,7 +68,7 @@ static void print_geometry(const int64_t dims[3], hoct_type type, const double s
 }
 
 static void json_geometry(cli_json *j, const int64_t dims[3], hoct_type type,
-                          const double spacing[3], const double origin[3], const double dir[3][3],
+                          const double spacing[3], const double origin[3], double dir[3][3],
                           hoct_space space) {
   json_row_begin(j, "dims");
   for (int a = 0; a < 3; a++) json_int(j, NULL, dims[a]);
