@@ -343,6 +343,19 @@ int main(void) {
   CHECKF(strstr(err.msg, bad) != NULL, "message does not name the file: %s", err.msg);
   struct stat sb;
   CHECK(stat(bad, &sb) != 0);
+  {
+    /* a target that cannot be replaced (a folder): the write fails, leaves no temporary */
+    char dir[1100], tgt[1200], cmd[2600];
+    snprintf(dir, sizeof dir, "%s/busy", hoct_test_tmpdir());
+    mkdir(dir, 0755);
+    snprintf(tgt, sizeof tgt, "%s/x.ply", dir);
+    mkdir(tgt, 0755);
+    CHECK(hoct_mesh_write(m, tgt, NULL, &err) != HOCT_OK);
+    CHECKF(strstr(err.msg, tgt) != NULL, "message does not name the file: %s", err.msg);
+    CHECK(stat(tgt, &sb) == 0 && S_ISDIR(sb.st_mode));
+    snprintf(cmd, sizeof cmd, "test \"$(ls -A '%s')\" = x.ply", dir);
+    CHECKF(hoct_test_system(cmd) == 0, "a temporary file was left in %s", dir);
+  }
   if (geteuid() != 0) {
     char ro[1100], tgt[1200];
     snprintf(ro, sizeof ro, "%s/ro", hoct_test_tmpdir());
