@@ -72,6 +72,9 @@ int cli_read_check(const cli_read *r, const char *cmd);
 /* Reads a volume with these options; on failure prints "hoct: ..." and returns CLI_FAIL. */
 int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out);
 
+/* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
+ * .mha, .mhd, .vtk, .hoct). */
+int cli_known_format(const char *path);
 /* 1 when the path names a .hoct file (by extension, or by its magic when it can be read). */
 int cli_is_hoct(const char *path);
 

@@ -8,9 +8,10 @@ static void help(FILE *fp) {
         "\n"
         "Compares two volumes of the same dimensions sample by sample and prints the largest\n"
         "absolute difference, the RMSE and how many samples differ. A or B may be a .hoct\n"
-        "file, which is decoded first. Raw options, when given, describe every input that is\n"
-        "not a .hoct. The exit status is 1 when the dimensions differ or, with --tolerance,\n"
-        "when the largest difference exceeds E.\n"
+        "file, which is decoded first. Raw options, when given, describe the inputs whose\n"
+        "names do not end in a known extension (.nrrd .nhdr .nii .nii.gz .mha .mhd .vtk\n"
+        ".hoct). The exit status is 1 when the dimensions differ or, with --tolerance, when\n"
+        "the largest difference exceeds E.\n"
         "\n"
         "Options:\n"
         "  -t, --tolerance E          fail (exit 1) when the largest difference exceeds E\n"
@@ -21,12 +22,15 @@ static void help(FILE *fp) {
         "Examples:\n"
         "  hoct compare tooth.nhdr tooth-decoded.nrrd\n"
         "  hoct compare tooth.nhdr tooth.hoct --tolerance 4\n"
-        "  hoct compare a.nrrd b.nrrd --json\n",
+        "  hoct compare a.nrrd b.nrrd --json\n"
+        "  hoct compare tooth.nhdr tooth.raw --raw-dims 103,94,161 --raw-type uint16\n",
         fp);
 }
 
 static int load(const cli_read *rd, const char *path, hoct_volume **out) {
-  if (!rd->raw_given && cli_is_hoct(path)) {
+  /* raw options describe the inputs that are not in a format hoct recognises */
+  int as_raw = rd->raw_given && !cli_known_format(path);
+  if (!as_raw && cli_is_hoct(path)) {
     hoct_error err = {0};
     hoct_tree *t;
     *out = NULL;
@@ -36,7 +40,10 @@ static int load(const cli_read *rd, const char *path, hoct_volume **out) {
     if (st) return cli_fail_err(&err);
     return CLI_OK;
   }
-  return cli_read_volume(rd, path, out);
+  if (as_raw) return cli_read_volume(rd, path, out);
+  cli_read plain = *rd;
+  plain.raw_given = 0;
+  return cli_read_volume(&plain, path, out);
 }
 
 int cmd_compare(int argc, char **argv) {

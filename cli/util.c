@@ -180,6 +180,17 @@ int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
   return CLI_OK;
 }
 
+int cli_known_format(const char *path) {
+  static const char *exts[] = {".nrrd", ".nhdr", ".nii", ".nii.gz", ".mha", ".mhd", ".vtk",
+                               ".hoct"};
+  size_t n = strlen(path);
+  for (size_t i = 0; i < sizeof exts / sizeof exts[0]; i++) {
+    size_t m = strlen(exts[i]);
+    if (n >= m && strcmp(path + n - m, exts[i]) == 0) return 1;
+  }
+  return 0;
+}
+
 int cli_is_hoct(const char *path) {
   size_t n = strlen(path);
   if (n >= 5 && strcmp(path + n - 5, ".hoct") == 0) return 1;

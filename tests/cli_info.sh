@@ -47,6 +47,36 @@ scan stent "j['dims'] == [128, 128, 256] and j['type'] == 'int16' and j['min'] =
   and j['max'] == 2000 and abs(j['mean'] - 35) < 0.5 and p['p50'] == 0 \
   and j['histogram']['counts'][0] >= 0.74 * j['samples']"
 
+# the raw options: the tooth's samples read as raw, big-endian and behind a 100-byte header
+raw="$DATA/tooth/tooth.raw"
+if [ -r "$raw" ] && "$HOCT" info "$DATA/tooth/tooth.nhdr" >/dev/null 2>&1; then
+  R="--raw-dims 103,94,161 --raw-type uint16"
+  # shellcheck disable=SC2086
+  "$HOCT" compare "$DATA/tooth/tooth.nhdr" "$raw" $R --tolerance 0 >"$T/out" 2>"$T/err" ||
+    fail "tooth.raw read as raw differs from tooth.nhdr: $(cat "$T/err" "$T/out")"
+  "$PY" -c '
+import sys
+d = open(sys.argv[1], "rb").read()
+sw = bytearray(len(d)); sw[0::2] = d[1::2]; sw[1::2] = d[0::2]
+open(sys.argv[2], "wb").write(bytes(sw))
+open(sys.argv[3], "wb").write(b"\xab" * 100 + d)
+' "$raw" "$T/tooth-be.bin" "$T/tooth-off.bin" || fail "could not write the raw variants"
+  # shellcheck disable=SC2086
+  "$HOCT" compare "$DATA/tooth/tooth.nhdr" "$T/tooth-be.bin" $R --raw-big-endian --tolerance 0 \
+    >"$T/out" 2>"$T/err" || fail "big-endian raw: $(cat "$T/err" "$T/out")"
+  # shellcheck disable=SC2086
+  "$HOCT" compare "$DATA/tooth/tooth.nhdr" "$T/tooth-be.bin" $R --tolerance 0 >"$T/out" 2>&1 &&
+    fail "big-endian data read as little-endian compared equal"
+  # shellcheck disable=SC2086
+  "$HOCT" compare "$DATA/tooth/tooth.nhdr" "$T/tooth-off.bin" $R --raw-offset 100 --tolerance 0 \
+    >"$T/out" 2>"$T/err" || fail "raw with offset: $(cat "$T/err" "$T/out")"
+  # shellcheck disable=SC2086
+  "$HOCT" info "$T/tooth-off.bin" $R --raw-offset 100 --raw-spacing 0.5,0.5,2 --json >"$T/out" 2>"$T/err" ||
+    fail "info raw: $(cat "$T/err")"
+  "$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if j["spacing"] == [0.5, 0.5, 2] and j["percentiles"]["p50"] == 405 else 1)' \
+    "$T/out" || fail "info of the raw tooth: $(tr -d '\n' <"$T/out" | head -c 400)"
+fi
+
 if [ "$fails" -ne 0 ]; then
   echo "cli_info: $fails check(s) failed" >&2
   exit 1
