@@ -125,6 +125,8 @@ int cmd_build(int argc, char **argv) {
   t0 = cli_now();
   const hoct_tree *src = tree;
   if (!to_stdout) {
+    hoct_tree_free(tree); /* only one tree in memory at a time */
+    tree = NULL;
     if (hoct_tree_load(out, &loaded, &err)) {
       cli_fail("%s: written, but reading it back failed: %s", out, err.msg);
       goto done;
