@@ -6,10 +6,12 @@
  * not nifti_image_read:
  *  - it computes the qform and sform matrices in float (mat44 is float[4][4]), so the
  *    geometry would differ from the header's values by up to 1e-7 relative; we keep doubles;
- *  - its messages go to stderr unless a process-wide debug level is lowered, which is global
- *    state another part of the program may rely on (the library must neither print nor keep
- *    global state);
- *  - it allocates the data from the header's dims before it knows how much the file holds.
+ *  - it prints to stderr even at debug level 0 (nifti_set_debug_level(0), itself a
+ *    process-wide setting): with niftilib 2.1 (Debian 12) a bad datatype or a negative dim
+ *    gives "** ERROR: nifti_convert_nhdr2nim: bad datatype" on stderr, and the library must
+ *    never print;
+ *  - it allocates the data from the header's dims before it knows how much the file holds
+ *    (tests/bad/nii_huge.nii makes it ask malloc for 70 TB).
  * Every field we use is validated before anything is allocated: dims, datatype, bitpix,
  * vox_offset against the file size (for .gz, against what the compressed size can hold).
  *
