@@ -193,6 +193,12 @@ int cmd_demo(int argc, char **argv) {
   }
   if (optind < argc) return cli_usage("demo", "unexpected argument '%s'", argv[optind]);
   if (!*out) return cli_usage("demo", "-o: empty folder name");
+  {
+    char p_[PATH_MAX], b_[PATH_MAX];
+    split_path(out, p_, sizeof p_, b_, sizeof b_);
+    if (!*b_ || strcmp(b_, ".") == 0 || strcmp(b_, "..") == 0)
+      return cli_usage("demo", "-o '%s': name a folder of its own (e.g. %s/hoct-demo)", out, out);
+  }
 
   /* both inputs first: a bad one fails before anything is built or written */
   hoct_error err = {0};

@@ -63,6 +63,9 @@ err_has "out.png"
 expect 2 "$HOCT" compare a.nrrd
 expect 2 "$HOCT" demo extra
 expect 2 "$HOCT" demo --size 1
+expect 2 "$HOCT" demo -o /
+expect 2 "$HOCT" demo -o .
+expect 2 "$HOCT" demo -o "$T/.."
 expect 2 "$HOCT" phantom
 expect 2 "$HOCT" phantom blob -o "$T/p.nrrd"
 err_has "blob"
