@@ -32,13 +32,14 @@
  *     the capacity, else the traversal descends. Every cut node then has E <= e*.
  *   A budget B (bytes of texels, borders included): minimise max over cut nodes of
  *     Imp * E(n, p) subject to total bytes <= B and the capacity. e* plays no part.
- *     HOCT_CUT_GREEDY (default, fast): from the coarsest cut, repeatedly take the cut node
- *       with the largest Imp * E and replace it by the fewest-bytes representation of its
- *       subtree with every weighted error strictly below (an exact branch-and-bound over the
- *       subtree), until the next step does not fit B.
+ *     HOCT_CUT_SWEEP (default, fast): the exact minimum-bytes programme (below) kept up to
+ *       date while the threshold falls through the candidate values in decreasing order;
+ *       it stops at the first value where the cut no longer fits B. Exact.
  *     HOCT_CUT_EXACT (reference): bisection on the weighted-error threshold with the exact
- *       bottom-up minimum-bytes programme over the whole tree. The greedy's error is tested
- *       against it (equal in our tests and benchmarks, within 1.5x guaranteed by the tests).
+ *       bottom-up minimum-bytes programme over the whole tree (63 passes). The sweep is tested
+ *       to give the same error. (A greedy refinement that re-solved one node at a time was
+ *       tried and dropped: up to 1.6x and worse, infinitely so where the exact error is 0,
+ *       on the tooth scan; docs/multiresolution.md.)
  *
  * Bricks. Texels are the decoded samples on the node's lattice (x fastest, native type),
  * reading only those samples and the neighbours' texels at the brick's shell. Seams: where
@@ -98,8 +99,8 @@ hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_ext
 /* ---- cut selection (src/cut/select.c) ------------------------------------------------- */
 
 typedef enum hoct_cut_method {
-  HOCT_CUT_GREEDY = 0, /* the shipped budget method */
-  HOCT_CUT_EXACT = 1   /* the exact reference (slower) */
+  HOCT_CUT_SWEEP = 0, /* the shipped budget method (exact) */
+  HOCT_CUT_EXACT = 1  /* the exact reference by bisection (slower) */
 } hoct_cut_method;
 
 typedef struct hoct_cut_opts {
@@ -108,8 +109,14 @@ typedef struct hoct_cut_opts {
   double u_context;         /* < 0: u_focus + (value_max - value_min) / 16. < u_focus: refused */
   int brick;                /* capacity N, texels per side, borders included; 0: 256 */
   int border;               /* b, border texels per side; < 0: 1 */
+  int min_cells;            /* smallest cut node, cells per side (a power of two): fewer,
+                               larger bricks and a faster selection. 0: 8, or less where the
+                               capacity cannot hold 8 + 1 cells plus borders; 1: down to
+                               single cells. Larger than the capacity allows: refused */
   int64_t budget;           /* bytes of texels; 0: no budget (the paper's rule) */
   hoct_cut_method method;   /* with a budget */
+  const hoct_tree_info *info; /* NULL, or the tree's hoct_tree_get_info (which walks every
+                                 leaf cell: pass it when selecting many cuts of one tree) */
 } hoct_cut_opts;
 
 /* Defaults: no focus, u_focus = build u, default u_context, N = 256, b = 1, no budget. */
@@ -137,7 +144,7 @@ typedef struct hoct_cut {
   int64_t over_tolerance;   /* nodes with E > e* (0 without a budget) */
   /* the settings used, resolved */
   double u_build, u_focus, u_context;
-  int brick, border, depth;
+  int brick, border, depth, min_cells;
   int64_t budget;
   hoct_cut_method method;
   int have_focus;

@@ -87,6 +87,12 @@ typedef struct bctx {
   cmap map;
   int64_t cache[4]; /* recent lookups */
   int cbits;
+  int64_t *nb, nbcap; /* coarser neighbours of the brick being built */
+  /* the last interpolation set up: brick id, cell, corners */
+  int64_t last_id, last_t0[3];
+  hoct_box last_box;
+  hoct_corners_i last_ki;
+  hoct_corners_f last_kf;
 } bctx;
 
 static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
@@ -150,23 +156,72 @@ static void brick_interp(bctx *x, int64_t id, const int64_t P[3], int64_t *vi, f
     int64_t e = lo[a] + n->stride;
     hi[a] = e < n->box[a + 3] ? e : n->box[a + 3];
   }
+  if (x->last_id == id && x->last_t0[0] == t0[0] && x->last_t0[1] == t0[1] &&
+      x->last_t0[2] == t0[2]) {
+    if (bv->type == HOCT_FLOAT32) *vf = hoct_interp_point_f(&x->last_kf, &x->last_box, P[0], P[1], P[2]);
+    else *vi = hoct_interp_point_i(&x->last_ki, &x->last_box, P[0], P[1], P[2]);
+    return;
+  }
   hoct_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+  x->last_id = id;
+  memcpy(x->last_t0, t0, sizeof t0);
+  x->last_box = box;
   int64_t nx = bv->dims[0], nxy = nx * bv->dims[1];
   int64_t base = t0[0] + nx * t0[1] + nxy * t0[2];
   if (bv->type == HOCT_FLOAT32) {
     const float *d = bv->data;
     double c[8];
     for (int q = 0; q < 8; q++) c[q] = d[base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2)];
-    hoct_corners_f k;
-    hoct_interp_setup_f(&k, &box, c);
-    *vf = hoct_interp_point_f(&k, &box, P[0], P[1], P[2]);
+    hoct_interp_setup_f(&x->last_kf, &box, c);
+    *vf = hoct_interp_point_f(&x->last_kf, &box, P[0], P[1], P[2]);
   } else {
     int64_t c[8];
     for (int q = 0; q < 8; q++) c[q] = geti(bv, base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2));
-    hoct_corners_i k;
-    hoct_interp_setup_i(&k, &box, c, x->cbits);
-    *vi = hoct_interp_point_i(&k, &box, P[0], P[1], P[2]);
+    hoct_interp_setup_i(&x->last_ki, &box, c, x->cbits);
+    *vi = hoct_interp_point_i(&x->last_ki, &box, P[0], P[1], P[2]);
   }
+}
+
+static hoct_status coarser_neighbours(bctx *x, const hoct_cut_node *n, int64_t **list,
+                                      int64_t *cnt, int64_t *cap, hoct_error *err) {
+  int64_t ncell[3] = {x->dec->dims[0] - 1, x->dec->dims[1] - 1, x->dec->dims[2] - 1};
+  *cnt = 0;
+  for (int a = 0; a < 3; a++)
+    for (int side = 0; side < 2; side++) {
+      int64_t ca = side ? n->box[a + 3] : n->box[a] - 1;
+      if (ca < 0 || ca >= ncell[a]) continue;
+      int b = (a + 1) % 3, d = (a + 2) % 3;
+      int64_t b0 = n->box[b] - 1 < 0 ? 0 : n->box[b] - 1;
+      int64_t b1 = n->box[b + 3] < ncell[b] ? n->box[b + 3] : ncell[b] - 1;
+      int64_t d0 = n->box[d] - 1 < 0 ? 0 : n->box[d] - 1;
+      int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
+      for (int64_t cd = d0; cd <= d1; cd++)
+        for (int64_t cb = b0; cb <= b1;) {
+          int64_t cell[3];
+          cell[a] = ca;
+          cell[b] = cb;
+          cell[d] = cd;
+          int64_t m = find_cell(x, cell);
+          if (m < 0) { cb++; continue; }
+          const hoct_cut_node *mm = &x->cut->nodes[m];
+          if (mm->stride > n->stride) {
+            int64_t q = 0;
+            while (q < *cnt && (*list)[q] != m) q++;
+            if (q == *cnt) {
+              if (*cnt == *cap) {
+                int64_t nc = *cap ? 2 * *cap : 16;
+                int64_t *l2 = realloc(*list, (size_t)nc * sizeof *l2);
+                if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+                *list = l2;
+                *cap = nc;
+              }
+              (*list)[(*cnt)++] = m;
+            }
+          }
+          cb = mm->box[b + 3] > cb ? mm->box[b + 3] : cb + 1;
+        }
+    }
+  return HOCT_OK;
 }
 
 static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
@@ -236,27 +291,26 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     lo[a] = b;
     hi[a] = T[a] - 1 - b;
   }
-  int64_t ncell[3] = {dec->dims[0] - 1, dec->dims[1] - 1, dec->dims[2] - 1};
-  for (int64_t z = 0; z < T[2]; z++)
+  int64_t nnb = 0;
+  st = coarser_neighbours(x, n, &x->nb, &nnb, &x->nbcap, err);
+  if (st) {
+    free(pos);
+    return st;
+  }
+  for (int64_t z = 0; z < T[2] && nnb; z++)
     for (int64_t y = 0; y < T[1]; y++) {
       int row_shell = z <= lo[2] || z >= hi[2] || y <= lo[1] || y >= hi[1];
       for (int64_t xx = 0; xx < T[0]; xx++) {
         if (!row_shell && xx > lo[0] && xx < hi[0]) xx = hi[0];
         int64_t P[3] = {px[xx], py[y], pz[z]};
-        /* the coarsest cut node around P */
+        /* the coarsest cut node holding P */
         int64_t best = -1, bs = n->stride;
-        for (int q = 0; q < 8; q++) {
-          int64_t cell[3];
-          int ok = 1;
-          for (int a = 0; a < 3; a++) {
-            cell[a] = P[a] - ((q >> a) & 1);
-            if (cell[a] < 0 || cell[a] >= ncell[a]) ok = 0;
-          }
-          if (!ok || cell_in(n, cell)) continue;
-          int64_t o2 = find_cell(x, cell);
-          if (o2 >= 0 && x->cut->nodes[o2].stride > bs) {
-            bs = x->cut->nodes[o2].stride;
-            best = o2;
+        for (int64_t q = 0; q < nnb; q++) {
+          const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
+          if (m->stride > bs && P[0] >= m->box[0] && P[0] <= m->box[3] && P[1] >= m->box[1] &&
+              P[1] <= m->box[4] && P[2] >= m->box[2] && P[2] <= m->box[5]) {
+            bs = m->stride;
+            best = x->nb[q];
           }
         }
         if (best < 0) continue;
@@ -312,6 +366,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   default: x.cbits = 32; break;
   }
   for (int q = 0; q < 4; q++) x.cache[q] = -1;
+  x.last_id = -1;
   hoct_status st = HOCT_OK;
   int64_t *order = NULL;
   hoct_bricks *bs = calloc(1, sizeof *bs);
@@ -341,6 +396,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   for (int64_t q = 0; q < n && !st; q++) st = build_one(&x, order[2 * q + 1], err);
 done:
   free(order);
+  free(x.nb);
   free(x.map.key);
   free(x.map.val);
   if (st) {
@@ -457,9 +513,10 @@ hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
   jnum(fp, cut->u_focus);
   fputs(",\n  \"u_context\": ", fp);
   jnum(fp, cut->u_context);
-  fprintf(fp, ",\n  \"brick\": %d,\n  \"border\": %d,\n  \"budget_bytes\": %lld,\n"
-              "  \"method\": \"%s\",\n", cut->brick, cut->border, (long long)cut->budget,
-          !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "greedy");
+  fprintf(fp, ",\n  \"brick\": %d,\n  \"border\": %d,\n  \"min_cells\": %d,\n"
+              "  \"budget_bytes\": %lld,\n  \"method\": \"%s\",\n", cut->brick, cut->border,
+          cut->min_cells, (long long)cut->budget,
+          !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "sweep");
   fputs("  \"focus\": ", fp);
   if (!cut->have_focus) {
     fputs("null", fp);

@@ -13,6 +13,7 @@ typedef struct hoct_cut_ctx {
   size_t ts;              /* bytes per sample */
   double u, uf, uc;
   int N, b;
+  int Lc;                 /* deepest level a cut node may have: depth - log2(min_cells) */
   int have_focus, has_box, has_range;
   double fb[6];           /* focus box, index units, clamped */
   double lo, hi, falloff, floor;

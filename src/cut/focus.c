@@ -250,21 +250,27 @@ hoct_cut_opts hoct_cut_defaults(void) {
   return o;
 }
 
-static void fill_ctx(hoct_cut_ctx *c, const hoct_tree *t, const hoct_tree_info *in) {
+static void fill_ctx(hoct_cut_ctx *c, const hoct_tree *t, int depth, double u) {
   memset(c, 0, sizeof *c);
+  const hoct_volume *v = hoct_tree_volume(t);
   c->t = t;
-  c->L = in->depth;
-  memcpy(c->dims, in->dims, sizeof c->dims);
+  c->L = depth;
+  memcpy(c->dims, v->dims, sizeof c->dims);
   for (int l = 0; l <= c->L && l < 64; l++) hoct_tree_level_dims(t, l, c->ln[l]);
-  c->ts = hoct_type_size(in->type);
-  c->u = in->u;
+  c->ts = hoct_type_size(v->type);
+  c->u = u;
 }
 
 hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
                               hoct_cut *cut, hoct_error *err) {
-  hoct_tree_info in;
-  hoct_tree_get_info(t, &in);
-  fill_ctx(c, t, &in);
+  hoct_tree_info own;
+  const hoct_tree_info *ip = o->info;
+  if (!ip) {
+    hoct_tree_get_info(t, &own);
+    ip = &own;
+  }
+  const hoct_tree_info in = *ip;
+  fill_ctx(c, t, in.depth, in.u);
   double uf = o->u_focus < 0 ? in.u : o->u_focus;
   if (!isfinite(uf))
     return hoct_fail(err, HOCT_ERR_ARG, "u_focus %g: want a finite number", o->u_focus);
@@ -285,9 +291,24 @@ hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cu
                      "brick capacity %d texels per side is too small: one cell (2 texels) "
                      "plus %d border texels per side needs %d", N, b, 2 + 2 * b);
   if (N > 65536) return hoct_fail(err, HOCT_ERR_ARG, "brick capacity %d: at most 65536", N);
+  int mc = o->min_cells;
+  if (mc < 0 || (mc & (mc - 1)))
+    return hoct_fail(err, HOCT_ERR_ARG, "min_cells %d: want a power of two >= 1", mc);
+  if (mc == 0) {
+    mc = 8;
+    while (mc > 1 && mc + 1 + 2 * b > N) mc /= 2;
+  } else if (mc + 1 + 2 * b > N) {
+    return hoct_fail(err, HOCT_ERR_ARG,
+                     "min_cells %d needs a brick capacity of at least %d (%d + 1 texels plus "
+                     "%d border texels per side); the capacity is %d", mc, mc + 1 + 2 * b, mc,
+                     b, N);
+  }
+  int lm = 0;
+  while ((1 << lm) < mc) lm++;
+  c->Lc = in.depth - lm < 0 ? 0 : in.depth - lm;
   if (o->budget < 0)
     return hoct_fail(err, HOCT_ERR_ARG, "budget %lld bytes: must be >= 0", (long long)o->budget);
-  if (o->method != HOCT_CUT_GREEDY && o->method != HOCT_CUT_EXACT)
+  if (o->method != HOCT_CUT_SWEEP && o->method != HOCT_CUT_EXACT)
     return hoct_fail(err, HOCT_ERR_ARG, "unknown cut method %d", (int)o->method);
   c->uf = uf;
   c->uc = uc;
@@ -349,6 +370,7 @@ hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cu
     cut->brick = N;
     cut->border = b;
     cut->depth = c->L;
+    cut->min_cells = mc;
     cut->budget = o->budget;
     cut->method = o->method;
     cut->have_focus = c->have_focus;
@@ -363,13 +385,14 @@ hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cu
 }
 
 void hoct_cut_ctx_from_cut(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut *cut) {
-  hoct_tree_info in;
-  hoct_tree_get_info(t, &in);
-  fill_ctx(c, t, &in);
+  fill_ctx(c, t, cut->depth, cut->u_build);
   c->uf = cut->u_focus;
   c->uc = cut->u_context;
   c->N = cut->brick;
   c->b = cut->border;
+  int lm = 0;
+  while ((1 << lm) < cut->min_cells) lm++;
+  c->Lc = c->L - lm < 0 ? 0 : c->L - lm;
   c->floor = cut->focus.floor > 0 ? cut->focus.floor : 1.0 / 64;
   c->has_box = cut->focus.has_box;
   c->has_range = cut->focus.has_range;

@@ -19,11 +19,14 @@
  * Exact reference (ALGO EXACT): the smallest tau (searched over the bit patterns of
  * non-negative doubles, which order like the values; 63 steps) with cost(root) <= B; the
  * answer is a candidate value w(n, p) because cost only changes there.
- * Greedy (ALGO GREEDY): start from the cheapest cut (tau = infinity); repeatedly take the
- * cut node with the largest w, W, and replace it by the programme's solution of its own
- * subtree for tau just below W, while that fits what is left of B. Each step is exact for
- * its subtree; what it misses is merging siblings back into a parent when their combined
- * cost later exceeds the parent's (tested against EXACT).
+ * Sweep (ALGO SWEEP, shipped): the same programme kept up to date while tau falls through
+ * the candidate values in decreasing order. Each materialised node holds own, the sum of its
+ * children's costs and cost = min(own, sum); its one event is w of its current option. At an
+ * event the node moves to its next option (or to none), its children are materialised when
+ * own first exceeds their lower bound (before that they cannot matter), and the change of
+ * cost is propagated to the ancestors. After all events of a value V, cost(root) > B means
+ * V is the optimum (feasible at V, not below): exact, like EXACT, in one pass over the
+ * options that matter instead of 63 passes over the tree.
  */
 #include <float.h>
 #include <math.h>
@@ -92,7 +95,7 @@ static int64_t min_child_bytes(const hoct_cut_ctx *c) {
 /* ALGO DP: exact when the result is <= limit; otherwise some value > limit. */
 static int64_t dp(const hoct_cut_ctx *c, const nd *n, double tau, int64_t limit) {
   int64_t own = best_own(c, n, tau, NULL, NULL);
-  if (n->level == c->L) return own;
+  if (n->level >= c->Lc) return own;
   nd ch[8];
   int m = children(c, n, ch);
   int64_t lb1 = min_child_bytes(c), lb = m * lb1;
@@ -123,8 +126,6 @@ typedef struct ent {
 typedef struct pool {
   ent *e;
   int64_t n, cap;
-  int64_t *heap; /* indices into e, max-heap on w */
-  int64_t hn, hcap;
 } pool;
 
 static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
@@ -150,46 +151,14 @@ static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
   return HOCT_OK;
 }
 
-static hoct_status heap_push(pool *P, int64_t id, hoct_error *err) {
-  if (P->hn == P->hcap) {
-    int64_t nc = P->hcap ? 2 * P->hcap : 256;
-    int64_t *h = realloc(P->heap, (size_t)nc * sizeof *h);
-    if (!h) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-    P->heap = h;
-    P->hcap = nc;
-  }
-  int64_t i = P->hn++;
-  P->heap[i] = id;
-  while (i > 0) {
-    int64_t up = (i - 1) / 2;
-    if (P->e[P->heap[up]].w >= P->e[P->heap[i]].w) break;
-    int64_t t = P->heap[up]; P->heap[up] = P->heap[i]; P->heap[i] = t;
-    i = up;
-  }
-  return HOCT_OK;
-}
-
-static void heap_pop(pool *P) {
-  P->heap[0] = P->heap[--P->hn];
-  int64_t i = 0;
-  for (;;) {
-    int64_t l = 2 * i + 1, r = l + 1, m = i;
-    if (l < P->hn && P->e[P->heap[l]].w > P->e[P->heap[m]].w) m = l;
-    if (r < P->hn && P->e[P->heap[r]].w > P->e[P->heap[m]].w) m = r;
-    if (m == i) break;
-    int64_t t = P->heap[m]; P->heap[m] = P->heap[i]; P->heap[i] = t;
-    i = m;
-  }
-}
-
 /* Materialises the programme's solution for n at tau (which must be finite). */
-static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P, int heap,
+static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P,
                         hoct_error *err) {
   int p = 0;
   int64_t own = best_own(c, n, tau, &p, NULL), sum = INF;
   nd ch[8];
   int m = 0;
-  if (n->level < c->L && own > (m = children(c, n, ch)) * min_child_bytes(c)) {
+  if (n->level < c->Lc && own > (m = children(c, n, ch)) * min_child_bytes(c)) {
     sum = 0;
     for (int q = 0; q < m && sum != INF; q++) {
       int64_t r = dp(c, &ch[q], tau, own == INF ? INF - 1 : own - sum);
@@ -198,13 +167,10 @@ static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P,
   }
   if (own <= sum) {
     if (own == INF) return hoct_fail(err, HOCT_ERR_ARG, "internal: no cut at this threshold");
-    int64_t id;
-    hoct_status st = pool_add(P, c, n, p, &id, err);
-    if (!st && heap) st = heap_push(P, id, err);
-    return st;
+    return pool_add(P, c, n, p, NULL, err);
   }
   for (int q = 0; q < m; q++) {
-    hoct_status st = emit(c, &ch[q], tau, P, heap, err);
+    hoct_status st = emit(c, &ch[q], tau, P, err);
     if (st) return st;
   }
   return HOCT_OK;
@@ -218,7 +184,7 @@ static hoct_status paper(const hoct_cut_ctx *c, const nd *n, pool *P, hoct_error
   hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
   int p = 0;
   while (p < c->L - n->level && node_E(c, n, p) > tol) p++;
-  if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level == c->L)
+  if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level >= c->Lc)
     return pool_add(P, c, n, p, NULL, err);
   nd ch[8];
   int m = children(c, n, ch);
@@ -298,6 +264,192 @@ static hoct_status finish(const hoct_cut_ctx *c, pool *P, hoct_cut *cut, hoct_er
   return HOCT_OK;
 }
 
+/* ---- ALGO SWEEP ---------------------------------------------------------------------- */
+
+typedef struct srec {
+  nd n;
+  int p;            /* current option; -1: none */
+  int kids;         /* children materialised */
+  int nkids;
+  int64_t own;      /* bytes of the current option, INF when none */
+  int64_t sum;      /* finite children's costs */
+  int ninf;         /* children with infinite cost */
+  int64_t cost;
+  double imp, w;    /* w of the current option */
+  int64_t parent;   /* record index, -1 for the root */
+} srec;
+
+typedef struct sweeper {
+  const hoct_cut_ctx *c;
+  srec *r;
+  int64_t n, cap;
+  int64_t *heap, hn, hcap; /* max-heap of record indices on w */
+  hoct_error *err;
+} sweeper;
+
+static int sw_heap_push(sweeper *S, int64_t id) {
+  if (S->hn == S->hcap) {
+    int64_t nc = S->hcap ? 2 * S->hcap : 1024;
+    int64_t *h = realloc(S->heap, (size_t)nc * sizeof *h);
+    if (!h) return 0;
+    S->heap = h;
+    S->hcap = nc;
+  }
+  int64_t i = S->hn++;
+  S->heap[i] = id;
+  while (i > 0) {
+    int64_t up = (i - 1) / 2;
+    if (S->r[S->heap[up]].w >= S->r[S->heap[i]].w) break;
+    int64_t t = S->heap[up]; S->heap[up] = S->heap[i]; S->heap[i] = t;
+    i = up;
+  }
+  return 1;
+}
+
+static void sw_heap_pop(sweeper *S) {
+  S->heap[0] = S->heap[--S->hn];
+  int64_t i = 0;
+  for (;;) {
+    int64_t l = 2 * i + 1, rr = l + 1, m = i;
+    if (l < S->hn && S->r[S->heap[l]].w > S->r[S->heap[m]].w) m = l;
+    if (rr < S->hn && S->r[S->heap[rr]].w > S->r[S->heap[m]].w) m = rr;
+    if (m == i) break;
+    int64_t t = S->heap[m]; S->heap[m] = S->heap[i]; S->heap[i] = t;
+    i = m;
+  }
+}
+
+/* The smallest option p >= from with w <= tau: sets own, p, w. */
+static void sw_option(const hoct_cut_ctx *c, srec *x, int from, double tau) {
+  int64_t box[6];
+  hoct_cut_node_box(c, x->n.level, x->n.i, x->n.j, x->n.k, box);
+  x->own = INF;
+  x->p = -1;
+  if (x->imp * c->u <= tau)
+    for (int p = from; p <= c->L - x->n.level; p++) {
+      int64_t by = brick_bytes(c, box, x->n.level, p, NULL);
+      if (by == INF) break;
+      double w = x->imp * node_E(c, &x->n, p);
+      if (w <= tau) {
+        x->own = by;
+        x->p = p;
+        x->w = w;
+        break;
+      }
+    }
+}
+
+static int64_t sw_cost(const srec *x) {
+  int64_t ch = x->kids ? (x->ninf ? INF : x->sum) : INF;
+  return x->own < ch ? x->own : ch;
+}
+
+static hoct_status sw_materialise(sweeper *S, int64_t id, double tau);
+
+/* A new record for node n at tau; its cost is final (children materialised as needed). */
+static hoct_status sw_add(sweeper *S, const nd *n, int64_t parent, double tau, int64_t *out) {
+  if (S->n == S->cap) {
+    int64_t nc = S->cap ? 2 * S->cap : 1024;
+    srec *r = realloc(S->r, (size_t)nc * sizeof *r);
+    if (!r) return hoct_fail(S->err, HOCT_ERR_NOMEM, "out of memory");
+    S->r = r;
+    S->cap = nc;
+  }
+  int64_t id = S->n++;
+  srec *x = &S->r[id];
+  memset(x, 0, sizeof *x);
+  x->n = *n;
+  x->parent = parent;
+  x->imp = hoct_cut_ctx_imp(S->c, n->level, n->i, n->j, n->k);
+  sw_option(S->c, x, 0, tau);
+  if (x->p >= 0 && x->w > 0 && !sw_heap_push(S, id))
+    return hoct_fail(S->err, HOCT_ERR_NOMEM, "out of memory");
+  if (n->level < S->c->Lc) {
+    nd ch[8];
+    x->nkids = children(S->c, n, ch);
+    if (x->own > x->nkids * min_child_bytes(S->c)) {
+      hoct_status st = sw_materialise(S, id, tau);
+      if (st) return st;
+    }
+  }
+  x = &S->r[id];
+  x->cost = sw_cost(x);
+  *out = id;
+  return HOCT_OK;
+}
+
+static hoct_status sw_materialise(sweeper *S, int64_t id, double tau) {
+  nd ch[8];
+  int m = children(S->c, &S->r[id].n, ch);
+  S->r[id].kids = 1;
+  for (int q = 0; q < m; q++) {
+    int64_t cid;
+    hoct_status st = sw_add(S, &ch[q], id, tau, &cid);
+    if (st) return st;
+    srec *x = &S->r[id];
+    if (S->r[cid].cost == INF) x->ninf++;
+    else x->sum += S->r[cid].cost;
+  }
+  return HOCT_OK;
+}
+
+/* Recomputes cost(id) and carries the change to the ancestors. */
+static void sw_propagate(sweeper *S, int64_t id) {
+  for (;;) {
+    srec *x = &S->r[id];
+    int64_t old = x->cost, now = sw_cost(x);
+    if (now == old) return;
+    x->cost = now;
+    if (x->parent < 0) return;
+    srec *p = &S->r[x->parent];
+    if (old == INF) p->ninf--;
+    else p->sum -= old;
+    if (now == INF) p->ninf++;
+    else p->sum += now;
+    id = x->parent;
+  }
+}
+
+static hoct_status sweep(const hoct_cut_ctx *c, int64_t B, double *tau_out, hoct_error *err) {
+  sweeper S;
+  memset(&S, 0, sizeof S);
+  S.c = c;
+  S.err = err;
+  nd root = {0, 0, 0, 0};
+  int64_t rid;
+  hoct_status st = sw_add(&S, &root, -1, DBL_MAX, &rid);
+  double answer = 0;
+  while (!st && S.hn > 0) {
+    double V = S.r[S.heap[0]].w;
+    double tau = nextafter(V, -INFINITY);
+    while (!st && S.hn > 0 && S.r[S.heap[0]].w == V) {
+      int64_t id = S.heap[0];
+      sw_heap_pop(&S);
+      srec *x = &S.r[id];
+      sw_option(c, x, x->p + 1, tau);
+      if (x->p >= 0 && x->w > 0 && !sw_heap_push(&S, id)) {
+        st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+        break;
+      }
+      x = &S.r[id];
+      if (!x->kids && x->n.level < c->Lc && x->own > x->nkids * min_child_bytes(c)) {
+        st = sw_materialise(&S, id, tau);
+        if (st) break;
+        /* the record's cost changed from own to min(own, children): */
+      }
+      sw_propagate(&S, id);
+    }
+    if (S.r[rid].cost > B) {
+      answer = V;
+      break;
+    }
+  }
+  free(S.r);
+  free(S.heap);
+  *tau_out = answer;
+  return st;
+}
+
 hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
                             hoct_error *err) {
   *out = NULL;
@@ -332,36 +484,20 @@ hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_
         }
         tau = bitsd(hi);
       }
-      st = emit(&c, &root, tau, &P, 0, err);
+      st = emit(&c, &root, tau, &P, err);
     } else {
-      st = emit(&c, &root, DBL_MAX, &P, 1, err);
-      int64_t total = 0;
-      for (int64_t q = 0; q < P.n; q++) total += P.e[q].bytes;
-      while (!st && P.hn > 0) {
-        int64_t id = P.heap[0];
-        double W = P.e[id].w;
-        if (!(W > 0)) break;
-        double tau = nextafter(W, -INFINITY);
-        int64_t rem = B - (total - P.e[id].bytes);
-        int64_t r = dp(&c, &P.e[id].n, tau, rem);
-        if (r > rem) break;
-        heap_pop(&P);
-        P.e[id].alive = 0;
-        total += r - P.e[id].bytes;
-        nd n = P.e[id].n; /* emit may move the pool */
-        st = emit(&c, &n, tau, &P, 1, err);
-      }
+      double tau = 0;
+      if (dp(&c, &root, 0, B) > B) st = sweep(&c, B, &tau, err); /* else 0 is reachable */
+      if (!st) st = emit(&c, &root, tau, &P, err);
     }
   }
   if (!st) st = finish(&c, &P, cut, err);
   if (st) goto fail;
   free(P.e);
-  free(P.heap);
   *out = cut;
   return HOCT_OK;
 fail:
   free(P.e);
-  free(P.heap);
   hoct_cut_free(cut);
   return st;
 }

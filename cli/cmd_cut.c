@@ -1,0 +1,283 @@
+/* hoct cut: select the multiresolution cut of a .hoct under a focus, a brick capacity and
+ * (optionally) a texture budget; write the cut as JSON and the bricks as NRRD files. */
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "cli.h"
+#include "hoct/cut.h"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct cut IN.hoct [--box x0,y0,z0,x1,y1,z1] [--world] [--range lo,hi]\n"
+        "                [--focus FILE.json] [--u-focus U] [--u-context U] [--brick N]\n"
+        "                [--border B] [--budget SIZE] [-o cut.json] [--bricks DIR] [--json]\n"
+        "\n"
+        "Selects the octree nodes that represent the volume in texture memory (the cut) and\n"
+        "the resolution of each node's brick. Importance Imp is 1 for nodes that meet the\n"
+        "focus (box and/or value range) and falls off as 1 / (1 + d / falloff) with the\n"
+        "distance d (index units) to the box, down to a floor (default 1/64); a missed range\n"
+        "gives the floor. Without --budget, the paper's rule: every node is represented within\n"
+        "e* = Imp * u_focus + (1 - Imp) * u_context, as coarsely as that allows, by the largest\n"
+        "nodes whose brick fits the capacity. With --budget, the cut that minimises the largest\n"
+        "Imp-weighted error within that many bytes of texels (exact; borders counted).\n"
+        "\n"
+        "Options:\n"
+        "      --box x0,y0,z0,x1,y1,z1  focus box, sample index units (inclusive)\n"
+        "      --world                  the box is in world coordinates (the volume's space);\n"
+        "                               its index-space bounding box is used\n"
+        "      --range lo,hi            focus value range\n"
+        "      --focus FILE.json        focus file: {\"box\": [...], \"world\": true,\n"
+        "                               \"range\": [lo, hi], \"falloff\": F, \"floor\": f,\n"
+        "                               \"u_focus\": U, \"u_context\": U}; options given on\n"
+        "                               the command line win\n"
+        "      --falloff F              distance at which Imp halves (default: the box's\n"
+        "                               largest side)\n"
+        "      --floor f                smallest importance, (0, 1] (default 1/64)\n"
+        "      --u-focus U              tolerated error in the focus (default: the build u;\n"
+        "                               below it is refused)\n"
+        "      --u-context U            tolerated error far from it (default u_focus + value\n"
+        "                               range / 16)\n"
+        "      --brick N                brick capacity, texels per side with borders (256)\n"
+        "      --border B               replicated border texels per side (1)\n"
+        "      --budget SIZE            total texel bytes: 8MiB, 512KiB, 1GiB or bytes\n"
+        "      --method sweep|exact     budget method: sweep (default) or the bisection\n"
+        "                               reference (same result, slower)\n"
+        "  -o, --output FILE            write the cut as JSON (\"-\": standard output)\n"
+        "      --bricks DIR             build the bricks and write them as NRRD files into\n"
+        "                               DIR (atomically: a new folder replaces an old one)\n"
+        "      --json                   machine-readable summary on stdout\n"
+        "  -h, --help                   this help\n"
+        "\n"
+        "Exit status: 0 ok, 1 failure, 2 usage error.\n"
+        "\n"
+        "Examples:\n"
+        "  hoct cut head.hoct --box 100,80,40,160,140,90 --u-context 200 -o cut.json\n"
+        "  hoct cut head.hoct --range 1200,3000 --budget 8MiB --bricks bricks/ --json\n"
+        "  hoct cut head.hoct --box -20,-30,10,20,10,40 --world --budget 2MiB --brick 64\n"
+        "  hoct cut head.hoct --focus teeth.json --budget 4MiB -o - \n",
+        fp);
+}
+
+/* "8MiB", "8M", "512KiB", "1.5GiB", "1000" (bytes). */
+static int parse_size(const char *s, int64_t *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || errno == ERANGE || !isfinite(v) || v < 0) return 0;
+  while (*end == ' ') end++;
+  double m = 1;
+  if (!*end || !strcmp(end, "B")) m = 1;
+  else if (!strcmp(end, "K") || !strcmp(end, "KiB")) m = 1024.0;
+  else if (!strcmp(end, "M") || !strcmp(end, "MiB")) m = 1048576.0;
+  else if (!strcmp(end, "G") || !strcmp(end, "GiB")) m = 1073741824.0;
+  else return 0;
+  double b = floor(v * m);
+  if (b > 9.0e18) return 0;
+  *out = (int64_t)b;
+  return 1;
+}
+
+int cmd_cut(int argc, char **argv) {
+  enum { OPT_BOX = CLI_OPT_FIRST_FREE, OPT_WORLD, OPT_RANGE, OPT_FOCUS, OPT_UF, OPT_UC,
+         OPT_BRICK, OPT_BORDER, OPT_BUDGET, OPT_BRICKS, OPT_JSON, OPT_METHOD, OPT_FALLOFF,
+         OPT_FLOOR };
+  static const struct option longopts[] = {
+      {"box", required_argument, NULL, OPT_BOX},       {"world", no_argument, NULL, OPT_WORLD},
+      {"range", required_argument, NULL, OPT_RANGE},   {"focus", required_argument, NULL, OPT_FOCUS},
+      {"u-focus", required_argument, NULL, OPT_UF},    {"u-context", required_argument, NULL, OPT_UC},
+      {"brick", required_argument, NULL, OPT_BRICK},   {"border", required_argument, NULL, OPT_BORDER},
+      {"budget", required_argument, NULL, OPT_BUDGET}, {"bricks", required_argument, NULL, OPT_BRICKS},
+      {"json", no_argument, NULL, OPT_JSON},           {"method", required_argument, NULL, OPT_METHOD},
+      {"falloff", required_argument, NULL, OPT_FALLOFF}, {"floor", required_argument, NULL, OPT_FLOOR},
+      {"output", required_argument, NULL, 'o'},        {"help", no_argument, NULL, 'h'},
+      {NULL, 0, NULL, 0}};
+  const char *box = NULL, *range = NULL, *focus_file = NULL, *out = NULL, *bricks_dir = NULL;
+  int world = 0, json = 0, c;
+  double uf = -1, uc = -1, falloff = -1, floor_ = -1;
+  int64_t brick = 0, border = -1, budget = 0;
+  hoct_cut_method method = HOCT_CUT_SWEEP;
+  optind = 1;
+  while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+    switch (c) {
+    case OPT_BOX: box = optarg; break;
+    case OPT_WORLD: world = 1; break;
+    case OPT_RANGE: range = optarg; break;
+    case OPT_FOCUS: focus_file = optarg; break;
+    case OPT_UF:
+      if (!cli_parse_double(optarg, &uf) || uf < 0)
+        return cli_usage("cut", "--u-focus '%s': want a number >= 0", optarg);
+      break;
+    case OPT_UC:
+      if (!cli_parse_double(optarg, &uc) || uc < 0)
+        return cli_usage("cut", "--u-context '%s': want a number >= 0", optarg);
+      break;
+    case OPT_FALLOFF:
+      if (!cli_parse_double(optarg, &falloff) || falloff <= 0)
+        return cli_usage("cut", "--falloff '%s': want a number > 0", optarg);
+      break;
+    case OPT_FLOOR:
+      if (!cli_parse_double(optarg, &floor_) || floor_ <= 0 || floor_ > 1)
+        return cli_usage("cut", "--floor '%s': want a number in (0, 1]", optarg);
+      break;
+    case OPT_BRICK:
+      if (!cli_parse_int64(optarg, &brick) || brick < 2 || brick > 65536)
+        return cli_usage("cut", "--brick '%s': want texels per side, 2 .. 65536", optarg);
+      break;
+    case OPT_BORDER:
+      if (!cli_parse_int64(optarg, &border) || border < 0 || border > 64)
+        return cli_usage("cut", "--border '%s': want 0 .. 64 texels", optarg);
+      break;
+    case OPT_BUDGET:
+      if (!parse_size(optarg, &budget) || budget <= 0)
+        return cli_usage("cut", "--budget '%s': want a size such as 8MiB, 512KiB or bytes",
+                         optarg);
+      break;
+    case OPT_METHOD:
+      if (!strcmp(optarg, "sweep")) method = HOCT_CUT_SWEEP;
+      else if (!strcmp(optarg, "exact")) method = HOCT_CUT_EXACT;
+      else return cli_usage("cut", "--method '%s': want sweep or exact", optarg);
+      break;
+    case OPT_BRICKS: bricks_dir = optarg; break;
+    case OPT_JSON: json = 1; break;
+    case 'o': out = optarg; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("cut");
+    }
+  }
+  if (optind >= argc) return cli_usage("cut", "missing the input IN.hoct");
+  if (optind + 1 < argc) return cli_usage("cut", "one input at a time ('%s' is extra)", argv[optind + 1]);
+  if (world && !box && !focus_file) return cli_usage("cut", "--world needs --box");
+  if (out && !*out) return cli_usage("cut", "-o: empty file name");
+  if (bricks_dir && !*bricks_dir) return cli_usage("cut", "--bricks: empty folder name");
+  const char *in = argv[optind];
+  if (!cli_is_hoct(in))
+    return cli_usage("cut", "'%s' is not a .hoct file (build one with 'hoct build')", in);
+  if (json && out && !strcmp(out, "-"))
+    return cli_usage("cut", "--json and -o - would both write to standard output");
+
+  hoct_error err = {0};
+  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_focus_extra extra = {-1, -1};
+  if (focus_file && hoct_focus_read_json(focus_file, &o.focus, &extra, &err))
+    return cli_fail_err(&err);
+  if (box) {
+    if (hoct_focus_parse_box(box, &o.focus, &err)) return cli_usage("cut", "--box: %s", err.msg);
+    o.focus.world = world;
+  } else if (world) {
+    o.focus.world = 1;
+  }
+  if (range && hoct_focus_parse_range(range, &o.focus, &err))
+    return cli_usage("cut", "--range: %s", err.msg);
+  if (falloff > 0) o.focus.falloff = falloff;
+  if (floor_ > 0) o.focus.floor = floor_;
+  o.u_focus = uf >= 0 ? uf : extra.u_focus;
+  o.u_context = uc >= 0 ? uc : extra.u_context;
+  o.brick = (int)brick;
+  o.border = (int)border;
+  o.budget = budget;
+  o.method = method;
+
+  int rc = CLI_FAIL;
+  hoct_tree *t = NULL;
+  hoct_cut *cut = NULL;
+  hoct_bricks *bricks = NULL;
+  double t0 = cli_now();
+  if (hoct_tree_load(in, &t, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_load = cli_now() - t0;
+  hoct_tree_info info;
+  hoct_tree_get_info(t, &info);
+  o.info = &info;
+  t0 = cli_now();
+  if (hoct_cut_select(t, &o, &cut, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  double t_select = cli_now() - t0, t_bricks = 0, t_write = 0;
+  if (cut->note[0]) fprintf(stderr, "hoct cut: note: %s\n", cut->note);
+  if (bricks_dir) {
+    t0 = cli_now();
+    if (hoct_cut_build_bricks(t, cut, &bricks, &err)) {
+      cli_fail_err(&err);
+      goto done;
+    }
+    t_bricks = cli_now() - t0;
+    t0 = cli_now();
+    if (hoct_bricks_write(bricks, bricks_dir, &err)) {
+      cli_fail_err(&err);
+      goto done;
+    }
+    t_write = cli_now() - t0;
+  }
+  if (out && hoct_cut_write_json(cut, bricks, out, &err)) {
+    cli_fail_err(&err);
+    goto done;
+  }
+  FILE *rep = out && !strcmp(out, "-") ? stderr : stdout;
+  double seam = 0;
+  if (bricks)
+    for (int64_t q = 0; q < bricks->count; q++)
+      if (bricks->seam[q] > seam) seam = bricks->seam[q];
+  const char *mname = !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "sweep";
+  if (json) {
+    cli_json j;
+    json_init(&j, rep);
+    json_object_begin(&j, NULL);
+    json_string(&j, "input", in);
+    json_int(&j, "depth", cut->depth);
+    json_number(&j, "u_build", cut->u_build);
+    json_number(&j, "u_focus", cut->u_focus);
+    json_number(&j, "u_context", cut->u_context);
+    json_int(&j, "brick", cut->brick);
+    json_int(&j, "border", cut->border);
+    json_int(&j, "budget_bytes", cut->budget);
+    json_string(&j, "method", mname);
+    json_string(&j, "note", cut->note);
+    json_int(&j, "nodes", cut->count);
+    json_int(&j, "texels", cut->texels);
+    json_int(&j, "bytes", cut->bytes);
+    json_number(&j, "max_error", cut->max_error);
+    json_number(&j, "max_weighted_error", cut->max_weighted);
+    json_int(&j, "over_tolerance", cut->over_tolerance);
+    if (bricks) {
+      json_string(&j, "bricks", bricks_dir);
+      json_int(&j, "seam_texels", bricks->seam_texels);
+      json_number(&j, "max_seam", seam);
+    }
+    if (out) json_string(&j, "output", out);
+    json_object_begin(&j, "seconds");
+    json_number(&j, "load", t_load);
+    json_number(&j, "select", t_select);
+    json_number(&j, "bricks", t_bricks);
+    json_number(&j, "write_bricks", t_write);
+    json_object_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    char b1[32], b2[32];
+    fprintf(rep, "input     %s: depth %d, built with u = %g\n", in, cut->depth, cut->u_build);
+    fprintf(rep, "settings  u_focus %g, u_context %g, brick %d, border %d, %s%s\n",
+            cut->u_focus, cut->u_context, cut->brick, cut->border,
+            cut->budget ? "budget " : "no budget (paper rule)",
+            cut->budget ? cli_size(cut->budget, b1) : "");
+    fprintf(rep, "cut       %lld nodes, %lld texels, %s (%s)\n", (long long)cut->count,
+            (long long)cut->texels, cli_size(cut->bytes, b2), mname);
+    fprintf(rep, "error     max %g, max Imp-weighted %g, %lld nodes above e*\n", cut->max_error,
+            cut->max_weighted, (long long)cut->over_tolerance);
+    if (bricks)
+      fprintf(rep, "bricks    %s: %lld files, %lld face texels from coarser neighbours (max "
+                   "change %g)\n", bricks_dir, (long long)bricks->count,
+              (long long)bricks->seam_texels, seam);
+    fprintf(rep, "time      load %.3f s, select %.2f ms, bricks %.2f ms, write %.2f s\n", t_load,
+            t_select * 1e3, t_bricks * 1e3, t_write);
+  }
+  rc = CLI_OK;
+done:
+  hoct_bricks_free(bricks);
+  hoct_cut_free(cut);
+  hoct_tree_free(t);
+  return rc;
+}
