@@ -68,24 +68,28 @@ static double typed_get(hoct_type type, const void *arr, int64_t i) {
  * terminal when its nodal error is within u_nodal. Only active nodes need exact e0. */
 static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
                               hoct_error *err) {
+  const int64_t *dims = vol->dims;
   for (int l = 0; l < t->L; l++) {
     hoct_level *lv = &t->lv[l];
+    const hoct_level *p = l > 0 ? &t->lv[l - 1] : NULL;
+    const int64_t s = lv->size;
     if (progress(o, "nodal errors", (double)l / t->L))
       return hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+    int64_t idx = 0;
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
-        for (int64_t i = 0; i < lv->n[0]; i++) {
-          int64_t idx = hoct_node_index(lv, i, j, k);
-          if (l > 0) {
-            const hoct_level *p = &t->lv[l - 1];
+        for (int64_t i = 0; i < lv->n[0]; i++, idx++) {
+          if (p) {
             int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
             if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi)) continue;
           }
           hoct_bit_set(lv->active, idx);
           double e = 0;
           if (typed_get(vol->type, lv->min, idx) != typed_get(vol->type, lv->max, idx)) {
-            hoct_box b;
-            hoct_node_box(t, l, i, j, k, &b);
+            hoct_box b; /* hoct_node_box, inline */
+            b.x0 = i * s; b.x1 = b.x0 + s < dims[0] - 1 ? b.x0 + s : dims[0] - 1;
+            b.y0 = j * s; b.y1 = b.y0 + s < dims[1] - 1 ? b.y0 + s : dims[1] - 1;
+            b.z0 = k * s; b.z1 = b.z0 + s < dims[2] - 1 ? b.z0 + s : dims[2] - 1;
             e = hoct_node_e0(vol, &b);
           }
           int terminal = e <= t->u_nodal;
@@ -127,17 +131,24 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
     return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
   }
   split_u(t, &o);
-  hoct_volume_range(vol, &t->vmin, &t->vmax);
   st = hoct_tree_alloc_levels(t, err);
   if (!st) {
     hoct_tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
+    /* the root holds every sample: its range is the volume's (float32 asks the volume, where
+     * the order of comparisons decides between -0 and +0) */
+    if (t->L > 0 && vol->type != HOCT_FLOAT32) {
+      t->vmin = typed_get(vol->type, t->lv[0].min, 0);
+      t->vmax = typed_get(vol->type, t->lv[0].max, 0);
+    } else hoct_volume_range(vol, &t->vmin, &t->vmax);
     st = select_cut(t, vol, &o, err);
   }
   if (!st && progress(&o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   if (!st) st = hoct_codec_encode(t, vol, o.level, err);
   if (!st) st = hoct_tree_fill(t, err);
   if (!st) {
-    hoct_tree_minmax(t, t->decoded); /* the tree describes what it decodes to */
+    /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
+     * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */
+    if (t->u_nodal != 0 || t->u_quant != 0) hoct_tree_minmax(t, t->decoded);
     if (progress(&o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   }
   if (!st) st = hoct_tree_finish_errors(t, err);

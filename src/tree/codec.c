@@ -264,14 +264,20 @@ static void iquant_init(iquant *e, const coder *c) {
 /* Codes sample o against prediction p into bytes[*nb] (escapes into esc); returns the
  * reconstructed sample. The state lives in the caller's locals: every byte stored may alias
  * anything the compiler would otherwise have to reload. */
-static inline int64_t ienc_put(const iquant *e, int lossless, uint8_t *bytes, size_t *nb,
-                               hoct_wbuf *esc, int64_t o, int64_t p) {
+/* mode 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit samples, where
+ * a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
+static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, int mode,
+                                                              uint8_t *bytes, size_t *nb,
+                                                              hoct_wbuf *esc, int64_t o,
+                                                              int64_t p) {
   int64_t r = o - p, q = r, rec = o;
-  if (!lossless) {
+  if (mode != 0) {
     int64_t a = (r < 0 ? -r : r) + e->h;
-    /* |r| <= 2^32 for every integer type; the multiply only where a < 2^24 */
-    q = e->fast && a < ((int64_t)1 << 24) ? (int64_t)(((uint64_t)a * e->mul) >> e->ksh)
-                                         : a / e->step;
+    /* |r| <= 2^32 for every integer type */
+    if (mode == 1 || (e->fast && a < ((int64_t)1 << 24)))
+      q = (int64_t)(((uint64_t)a * e->mul) >> e->ksh);
+    else
+      q = a / e->step;
     if (r < 0) q = -q;
     rec = p + q * e->step;
     rec = rec < e->tmin ? e->tmin : rec > e->tmax ? e->tmax : rec;
@@ -292,16 +298,23 @@ static inline int64_t ienc_put(const iquant *e, int lossless, uint8_t *bytes, si
     int64_t ix_ = (IX);                                                                  \
     if (!w[ix_]) {                                                                       \
       w[ix_] = 1;                                                                        \
-      dec[ix_] = (elem_t)ienc_put(&qz, lossless_, bytes, &nb, esc, (int64_t)orig[ix_], (PRED));                             \
+      dec[ix_] = (elem_t)ienc_put(&qz, mode_, bytes, &nb, esc, (int64_t)orig[ix_], (PRED));\
     }                                                                                    \
   } while (0)
 
-/* NAME(T, ACC): ACC holds sums of 8 corners; LOSSLESS: step 1, no quantization */
-#define ENC_LEVELS(NAME, T, ACC, LOSSLESS)                                               \
+/* a prediction on the lattice of a node's children */
+static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_t x, int64_t y,
+                              int64_t z) {
+  return k->wide ? hoct_interp_point_i(k, b, x, y, z)
+                 : hoct_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
+}
+
+/* NAME(T, ACC): ACC holds sums of 8 corners; MODE as in ienc_put */
+#define ENC_LEVELS(NAME, T, ACC, MODE)                                                   \
   static size_t NAME(hoct_tree *t, const T *orig, const iquant *quant, uint8_t *bytes,    \
                      hoct_wbuf *esc) {                                                   \
     typedef T elem_t;                                                                    \
-    enum { lossless_ = LOSSLESS };                                                       \
+    enum { mode_ = MODE };                                                               \
     const iquant qz = *quant;                                                            \
     size_t nb = 0;                                                                       \
     elem_t *dec = (elem_t *)t->decoded->data;                                            \
@@ -373,7 +386,7 @@ static inline int64_t ienc_put(const iquant *e, int lossless, uint8_t *bytes, si
                   if (cx != 1 && cy != 1 && cz != 1) continue; /* the node's corners */  \
                   int64_t ix = xs[cx] + nx * ys[cy] + nxy * zs[cz];                      \
                   if (w[ix]) continue;                                                   \
-                  ENC_AT(ix, hoct_interp_point_i(&ki, &b, xs[cx], ys[cy], zs[cz]));      \
+                  ENC_AT(ix, predict(&ki, &b, xs[cx], ys[cy], zs[cz]));                 \
                 }                                                                        \
               }                                                                          \
             }                                                                            \
@@ -383,12 +396,14 @@ static inline int64_t ienc_put(const iquant *e, int lossless, uint8_t *bytes, si
   }
 
 #define ENC_TYPE(T, ACC)                                                                 \
-  ENC_LEVELS(enc_exact_##T, T, ACC, 1)                                                   \
-  ENC_LEVELS(enc_quant_##T, T, ACC, 0)                                                   \
+  ENC_LEVELS(enc_exact_##T, T, ACC, 0)                                                   \
+  ENC_LEVELS(enc_quant_##T, T, ACC, 1)                                                   \
+  ENC_LEVELS(enc_wide_##T, T, ACC, 2)                                                    \
   static size_t enc_levels_##T(hoct_tree *t, const void *orig, const iquant *q,           \
                                uint8_t *bytes, hoct_wbuf *esc) {                         \
-    return q->step == 1 ? enc_exact_##T(t, orig, q, bytes, esc)                          \
-                        : enc_quant_##T(t, orig, q, bytes, esc);                         \
+    if (q->step == 1) return enc_exact_##T(t, orig, q, bytes, esc);                      \
+    if (q->fast && sizeof(T) <= 2) return enc_quant_##T(t, orig, q, bytes, esc);         \
+    return enc_wide_##T(t, orig, q, bytes, esc);                                         \
   }
 ENC_TYPE(uint8_t, int32_t)
 ENC_TYPE(int8_t, int32_t)

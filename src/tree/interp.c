@@ -25,12 +25,7 @@ void hoct_interp_setup_i(hoct_corners_i *k, const hoct_box *b, const int64_t c[8
   }
 }
 
-/* x-face values scaled by sy*sz: bilinear in (dy, dz) of the face's 4 corners */
-static inline int64_t face(const int64_t *c, int side, int64_t sy, int64_t sz, int64_t dy,
-                           int64_t dz) {
-  return (sy - dy) * ((sz - dz) * c[side] + dz * c[side + 4]) +
-         dy * ((sz - dz) * c[side + 2] + dz * c[side + 6]);
-}
+#define face hoct_interp_face
 
 __extension__ typedef __int128 i128;
 
@@ -90,6 +85,7 @@ void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, in
 
 int32_t hoct_interp_point_i(const hoct_corners_i *k, const hoct_box *b, int64_t x, int64_t y,
                             int64_t z) {
+  if (!k->wide) return hoct_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
   int32_t v;
   hoct_interp_row_i(k, b, y, z, x, x, &v);
   return v;

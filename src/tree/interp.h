@@ -45,6 +45,25 @@ void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, in
 void hoct_interp_row_start(const hoct_corners_i *k, const hoct_box *b, int64_t y, int64_t z,
                            int64_t *P, int64_t *S);
 
+/* x-face values scaled by sy*sz: bilinear in (dy, dz) of the face's 4 corners */
+static inline int64_t hoct_interp_face(const int64_t *c, int side, int64_t sy, int64_t sz,
+                                       int64_t dy, int64_t dz) {
+  return (sy - dy) * ((sz - dz) * c[side] + dz * c[side + 4]) +
+         dy * ((sz - dz) * c[side + 2] + dz * c[side + 6]);
+}
+
+/* One point of a non-wide node at offsets (dx, dy, dz) from its low corner, without a call:
+ * the row routine's P + S dx for that row, divided once. hoct_interp_point_i uses it. */
+static inline int32_t hoct_interp_at(const hoct_corners_i *k, int64_t dx, int64_t dy,
+                                     int64_t dz) {
+  int64_t f0 = hoct_interp_face(k->c, 0, k->sy, k->sz, dy, dz);
+  int64_t f1 = hoct_interp_face(k->c, 1, k->sy, k->sz, dy, dz);
+  int64_t n = 2 * k->sx * f0 + k->M / 2 + 2 * (f1 - f0) * dx;
+  if (k->shift >= 0) return (int32_t)(n >> k->shift);
+  int64_t q = n / k->M;
+  return (int32_t)(n % k->M < 0 ? q - 1 : q);
+}
+
 void hoct_interp_setup_f(hoct_corners_f *k, const hoct_box *b, const double c[8]);
 void hoct_interp_row_f(const hoct_corners_f *k, const hoct_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, float *out);

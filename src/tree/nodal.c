@@ -5,6 +5,16 @@
 
 #define CHUNK 512
 
+/* The hot kernels are built twice on x86-64 with GCC, for AVX2 and for the baseline, and
+ * chosen at load time (the same integers either way: only the vector width differs). */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define HOCT_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define HOCT_CLONES
+#endif
+/* kernels inlined into their (cloned) caller, so that they get its vector width */
+#define KERNEL static inline __attribute__((always_inline))
+
 int hoct_type_bits(hoct_type t) {
   switch (t) {
   case HOCT_UINT8: case HOCT_INT8: return 8;
@@ -48,7 +58,7 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * the values at the node's samples, |2N + D| <= D (2 max|c| + 1)), so the row runs in int32
  * lanes that the compiler can keep in vector registers. */
 #define E0_ROWS(T, NAME, N, ACC)                                                          \
-  static int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
                       const hoct_corners_i *k, int64_t n) {                              \
     ACC e = 0;                                                                           \
     const int sh = k->shift;                                                             \
@@ -78,7 +88,7 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * Requires B = D (2 max|c| + 1) < 2^30: every lane value is some 2N + D (|.| <= B) and every
  * increment the difference of two (<= 2B). */
 #define E0_VEC(T, NAME, L)                                                                \
-  static int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
                       const hoct_corners_i *k) {                                         \
     typedef int32_t vi __attribute__((vector_size(4 * (L))));                            \
     typedef T vt __attribute__((vector_size(sizeof(T) * (L))));                          \
@@ -128,7 +138,7 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * (floor(n / M), floor(n / M) + 1): so the truncation gives floor(n / M) + K exactly.
  * Requires M < 2^30, |n| < 2^45 and |value| < 2^19. */
 #define E0_CLIP(T, NAME)                                                                  \
-  static int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
                       const hoct_corners_i *k) {                                         \
     typedef double vd __attribute__((vector_size(32)));                                  \
     typedef int32_t vi __attribute__((vector_size(16)));                                 \
@@ -186,7 +196,7 @@ static int clip_ok(const hoct_corners_i *k) {
   E0_VEC(T, e0_vec8_##T, 8)                                                              \
   E0_ROWS(T, e0_rows64_##T, 0, int64_t)                                                  \
   E0_CLIP(T, e0_clip_##T)                                                                \
-  static double e0_shift_##T(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,     \
+  KERNEL double e0_shift_##T(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,     \
                              const hoct_corners_i *k) {                                  \
     int64_t n = b->x1 - b->x0 + 1, cmax = 0;                                             \
     for (int q = 0; q < 8; q++) {                                                        \
@@ -214,7 +224,7 @@ E0_SHIFT(int32_t)
   } while (0)
 
 #define E0_INT(T, ACC)                                                                   \
-  static double e0_##T(const hoct_volume *vol, const hoct_box *b, int cbits) {          \
+  HOCT_CLONES static double e0_##T(const hoct_volume *vol, const hoct_box *b, int cbits) { \
     typedef ACC acc_t;                                                                  \
     const T *d = (const T *)vol->data;                                                  \
     int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];                                 \

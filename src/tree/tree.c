@@ -313,6 +313,37 @@ static double get_typed(hoct_type type, const void *arr, int64_t i) {
 
 /* ---- error lists ----------------------------------------------------------------------- */
 
+/* parent err[q] = max over the children's err[q - 1], in the error type itself: the maximum
+ * of values already stored is stored exactly (what hoct_err_set would do to it) */
+#define ERR_MAX(E)                                                                       \
+  static void err_max_##E(hoct_level *p, const hoct_level *c, int q) {                  \
+    const E *ce = (const E *)c->err[q - 1];                                              \
+    E *pe = (E *)p->err[q];                                                              \
+    const int64_t cn0 = c->n[0], cn01 = c->n[0] * c->n[1];                               \
+    int64_t idx = 0;                                                                     \
+    for (int64_t k = 0; k < p->n[2]; k++) {                                              \
+      const int64_t nk = 2 * k + 1 < c->n[2] ? 2 : 1;                                    \
+      for (int64_t j = 0; j < p->n[1]; j++) {                                            \
+        const int64_t nj = 2 * j + 1 < c->n[1] ? 2 : 1;                                  \
+        const E *rowc = ce + 2 * j * cn0 + 2 * k * cn01;                                 \
+        for (int64_t i = 0; i < p->n[0]; i++, idx++) {                                   \
+          const int64_t ni = 2 * i + 1 < cn0 ? 2 : 1;                                    \
+          E e = 0;                                                                       \
+          for (int64_t dk = 0; dk < nk; dk++)                                            \
+            for (int64_t dj = 0; dj < nj; dj++)                                          \
+              for (int64_t di = 0; di < ni; di++) {                                      \
+                E v = rowc[2 * i + di + dj * cn0 + dk * cn01];                           \
+                if (v > e) e = v;                                                        \
+              }                                                                          \
+          pe[idx] = e;                                                                   \
+        }                                                                                \
+      }                                                                                  \
+    }                                                                                    \
+  }
+ERR_MAX(uint16_t)
+ERR_MAX(uint32_t)
+ERR_MAX(float)
+
 hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err) {
   (void)err;
   /* below the cut, e0 is the decoded volume's nodal error plus u: an upper bound on the error
@@ -337,18 +368,11 @@ hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err) {
   for (int l = t->L - 2; l >= 0; l--) {
     hoct_level *p = &t->lv[l], *c = &t->lv[l + 1];
     for (int q = 1; q < t->L - l; q++) {
-      for (int64_t k = 0; k < p->n[2]; k++)
-        for (int64_t j = 0; j < p->n[1]; j++)
-          for (int64_t i = 0; i < p->n[0]; i++) {
-            double e = 0;
-            for (int64_t ck = 2 * k; ck <= 2 * k + 1 && ck < c->n[2]; ck++)
-              for (int64_t cj = 2 * j; cj <= 2 * j + 1 && cj < c->n[1]; cj++)
-                for (int64_t ci = 2 * i; ci <= 2 * i + 1 && ci < c->n[0]; ci++) {
-                  double v = hoct_err_get(t, c->err[q - 1], hoct_node_index(c, ci, cj, ck));
-                  if (v > e) e = v;
-                }
-            hoct_err_set(t, p->err[q], hoct_node_index(p, i, j, k), e);
-          }
+      switch (t->geom.type) {
+      case HOCT_INT32: err_max_uint32_t(p, c, q); break;
+      case HOCT_FLOAT32: err_max_float(p, c, q); break;
+      default: err_max_uint16_t(p, c, q); break;
+      }
     }
   }
   return HOCT_OK;
