@@ -2,9 +2,10 @@
  *
  * For each scan in HOCT_DATA_DIR (default ../shared/data): build the tree (u = 0, and u = 8
  * with --u), then at budgets 32, 8, 4, 2 MiB with a focus box around the volume's centre
- * (a quarter of each side), brick capacity 64 and border 1: the selection time of the shipped sweep
- * greedy and of the exact reference (best of 5), texture bytes, the achieved largest
- * weighted error of both and their ratio, and brick building (best of 3) in texels/s. Also
+ * (a quarter of each side), brick capacity 64 and border 1: the selection time of the shipped
+ * sweep and of the exact bisection reference (best of 5 and of 2), texture bytes, the
+ * achieved largest weighted error of both and their ratio, and brick building (best of 3)
+ * in texels/s of wall time and of CPU time (the shared machines are busy). Also
  * the paper's rule without a budget. Targets: selection < 10 ms for a 256^3 volume, bricks
  * >= 1 G texels/s, sweep within 1.5x of the exact error.
  *
@@ -17,6 +18,12 @@
 #include <time.h>
 #include "hoct.h"
 #include "hoct/cut.h"
+
+static double cpu(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 static double now(void) {
   struct timespec ts;
@@ -56,9 +63,9 @@ int main(int argc, char **argv) {
   static const int budgets[] = {32, 8, 4, 2};
   printf("bench_cut: u = %g, brick capacity %d, border 1, focus = centre box of a quarter "
          "of each side, falloff = its largest side\n", u, brick);
-  printf("%-8s %-16s %6s %9s %9s %11s %11s %7s %9s %9s %11s\n", "scan", "dims", "budget",
-         "sweep_ms", "exact_ms", "sweep_err", "exact_err", "ratio", "bytes", "bricks",
-         "Gtexel/s");
+  printf("%-8s %-16s %6s %9s %9s %11s %11s %7s %9s %7s %9s %9s %9s\n", "scan", "dims",
+         "budget", "sweep_ms", "exact_ms", "sweep_err", "exact_err", "ratio", "bytes", "bricks",
+         "Mtexels", "Gtx/s", "Gtx/cpu-s");
   for (int s = 0; scans[s]; s++) {
     if (nonly) {
       int ok = 0;
@@ -109,13 +116,14 @@ int main(int argc, char **argv) {
         o.method = HOCT_CUT_EXACT;
         tx = time_select(t, &o, 2, &x, &err);
       }
-      double best_b = INFINITY;
+      double best_b = INFINITY, best_c = INFINITY;
       hoct_bricks *b = NULL;
       for (int r = 0; r < 3; r++) {
-        double t0 = now();
+        double t0 = now(), c0 = cpu();
         if (hoct_cut_build_bricks(t, g, &b, &err)) break;
-        double dt = now() - t0;
+        double dt = now() - t0, dc = cpu() - c0;
         if (dt < best_b) best_b = dt;
+        if (dc < best_c) best_c = dc;
         if (r < 2) hoct_bricks_free(b), b = NULL;
       }
       double ratio = x ? (x->max_weighted > 0 ? g->max_weighted / x->max_weighted
@@ -124,10 +132,10 @@ int main(int argc, char **argv) {
       char bl[16];
       if (bi < 4) snprintf(bl, sizeof bl, "%dMiB", budgets[bi]);
       else snprintf(bl, sizeof bl, "paper");
-      printf("%-8s %-16s %6s %9.3f %9.3f %11.4g %11.4g %7.3f %9lld %9lld %11.3f\n", scans[s],
-             dims, bl, tg * 1e3, tx * 1e3, g->max_weighted, x ? x->max_weighted : NAN, ratio,
-             (long long)g->bytes, (long long)g->count,
-             b ? (double)b->texels / best_b / 1e9 : 0.0);
+      printf("%-8s %-16s %6s %9.3f %9.3f %11.4g %11.4g %7.3f %9lld %7lld %9.3f %9.3f %9.3f\n",
+             scans[s], dims, bl, tg * 1e3, tx * 1e3, g->max_weighted, x ? x->max_weighted : NAN,
+             ratio, (long long)g->bytes, (long long)g->count, b ? (double)b->texels / 1e6 : 0.0,
+             b ? (double)b->texels / best_b / 1e9 : 0.0, b ? (double)b->texels / best_c / 1e9 : 0.0);
       hoct_bricks_free(b);
       hoct_cut_free(g);
       hoct_cut_free(x);

@@ -177,7 +177,7 @@ typedef struct hoct_bricks {
   hoct_volume **brick;      /* brick[c]: texels of cut node c, with world geometry: origin =
                                the position of texel (0, 0, 0), spacing = stride * spacing */
   double *seam;             /* seam[c]: largest |texel - decoded sample| on the brick's faces */
-  int64_t seam_texels;      /* face texels set from a coarser neighbour, all bricks */
+  int64_t seam_texels;      /* face texels that a coarser neighbour changed, all bricks */
   int64_t texels;           /* all texels */
 } hoct_bricks;
 

@@ -297,45 +297,62 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     free(pos);
     return st;
   }
-  for (int64_t z = 0; z < T[2] && nnb; z++)
-    for (int64_t y = 0; y < T[1]; y++) {
-      int row_shell = z <= lo[2] || z >= hi[2] || y <= lo[1] || y >= hi[1];
-      for (int64_t xx = 0; xx < T[0]; xx++) {
-        if (!row_shell && xx > lo[0] && xx < hi[0]) xx = hi[0];
-        int64_t P[3] = {px[xx], py[y], pz[z]};
-        /* the coarsest cut node holding P */
-        int64_t best = -1, bs = n->stride;
-        for (int64_t q = 0; q < nnb; q++) {
-          const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
-          if (m->stride > bs && P[0] >= m->box[0] && P[0] <= m->box[3] && P[1] >= m->box[1] &&
-              P[1] <= m->box[4] && P[2] >= m->box[2] && P[2] <= m->box[5]) {
-            bs = m->stride;
-            best = x->nb[q];
+  /* coarser neighbours by increasing stride: each overwrites the texels it holds, so the
+   * coarsest one's value is what stays */
+  for (int64_t q = 1; q < nnb; q++)
+    for (int64_t r = q; r > 0 && x->cut->nodes[x->nb[r - 1]].stride >
+                                     x->cut->nodes[x->nb[r]].stride; r--) {
+      int64_t tmp = x->nb[r]; x->nb[r] = x->nb[r - 1]; x->nb[r - 1] = tmp;
+    }
+  int64_t *pa[3] = {px, py, pz};
+  for (int64_t q = 0; q < nnb; q++) {
+    const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
+    int64_t r0[3], r1[3];
+    int empty = 0;
+    for (int a = 0; a < 3; a++) {
+      r0[a] = 0;
+      while (r0[a] < T[a] && pa[a][r0[a]] < m->box[a]) r0[a]++;
+      r1[a] = T[a] - 1;
+      while (r1[a] >= 0 && pa[a][r1[a]] > m->box[a + 3]) r1[a]--;
+      if (r0[a] > r1[a]) empty = 1;
+    }
+    if (empty) continue;
+    for (int64_t z = r0[2]; z <= r1[2]; z++)
+      for (int64_t y = r0[1]; y <= r1[1]; y++)
+        for (int64_t xx = r0[0]; xx <= r1[0]; xx++) {
+          int64_t P[3] = {px[xx], py[y], pz[z]}, ti = xx + T[0] * (y + T[1] * z);
+          if (v->type == HOCT_FLOAT32) {
+            float f;
+            brick_interp(x, x->nb[q], P, NULL, &f);
+            ((float *)v->data)[ti] = f;
+          } else {
+            int64_t iv;
+            brick_interp(x, x->nb[q], P, &iv, NULL);
+            seti(v, ti, iv);
           }
         }
-        if (best < 0) continue;
-        int64_t ti = xx + T[0] * (y + T[1] * z);
-        int inside = xx >= lo[0] && xx <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] &&
-                     z <= hi[2];
-        double before, after;
+  }
+  /* step 4: the seam, over the node box's faces */
+  for (int64_t z = lo[2]; z <= hi[2] && nnb; z++)
+    for (int64_t y = lo[1]; y <= hi[1]; y++) {
+      int face_row = z == lo[2] || z == hi[2] || y == lo[1] || y == hi[1];
+      for (int64_t xx = lo[0]; xx <= hi[0]; xx++) {
+        if (!face_row && xx > lo[0] && xx < hi[0]) xx = hi[0];
+        int64_t ti = xx + T[0] * (y + T[1] * z), di = px[xx] + nx * py[y] + nxy * pz[z];
+        double tv, dv;
         if (v->type == HOCT_FLOAT32) {
-          float f;
-          brick_interp(x, best, P, NULL, &f);
-          before = ((float *)v->data)[ti];
-          ((float *)v->data)[ti] = f;
-          after = f;
+          float f = ((float *)v->data)[ti], g = ((const float *)dec->data)[di];
+          if (!memcmp(&f, &g, sizeof f)) continue;
+          tv = f;
+          dv = g;
         } else {
-          int64_t iv;
-          brick_interp(x, best, P, &iv, NULL);
-          before = (double)geti(v, ti);
-          seti(v, ti, iv);
-          after = (double)iv;
+          int64_t f = geti(v, ti), g = geti(dec, di);
+          if (f == g) continue;
+          tv = (double)f;
+          dv = (double)g;
         }
-        if (inside) {
-          seam_texels++;
-          double dd = fabs(after - before);
-          if (dd > seam) seam = dd;
-        }
+        seam_texels++;
+        if (fabs(tv - dv) > seam) seam = fabs(tv - dv);
       }
     }
   free(pos);
