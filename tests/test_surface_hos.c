@@ -29,7 +29,7 @@ static void check_volume(const char *name, const hoct_volume *vol, double iso, i
   REQUIRE_OK(hoct_discmc_extract(vol, iso, &fl, &err), err);
   hoct_hsurface *raw = NULL, *mer = NULL;
   REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &raw, &err), err);
-  long bad = tsu_check_full(raw, &fl, vol, iso);
+  long bad = tsu_check_full(raw, &fl, vol, iso, global);
   CHECKF(bad == 0, "%s iso %g: octree extraction differs from brute force in %ld places", name, iso, bad);
   int64_t counts[HOCT_CONFIG_COUNT];
   REQUIRE_OK(hoct_discmc_count_configs(vol, iso, counts, &err), err);
@@ -39,14 +39,17 @@ static void check_volume(const char *name, const hoct_volume *vol, double iso, i
     CHECKF(st.nodes_before[c] == counts[c], "%s: %s %lld vs %lld", name, hoct_config_name(c),
            (long long)st.nodes_before[c], (long long)counts[c]);
   REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 1, &mer, &err), err);
-  bad = tsu_check_lossless(mer, &fl);
+  bad = tsu_check_lossless(mer, &fl, global ? NULL : vol, iso);
   CHECKF(bad == 0, "%s iso %g: merge is not lossless in %ld places", name, iso, bad);
   hoct_surface_stats sm;
   hoct_hsurface_get_stats(mer, &sm);
   CHECK(sm.total_before == st.total_before);
   CHECK(sm.total_after <= sm.total_before);
   CHECK(sm.polygons_after <= sm.polygons_before);
-  size_t open_raw = tsu_open_edges(raw, vol->dims), open_mer = tsu_open_edges(mer, vol->dims);
+  /* the unmerged full-resolution surface is closed by the table's construction
+   * (test_surface_extract); check it on the phantoms, the merged one everywhere */
+  size_t open_raw = global ? tsu_open_edges(raw, vol->dims) : 0;
+  size_t open_mer = tsu_open_edges(mer, vol->dims);
   CHECKF(open_raw == 0 && open_mer == 0, "%s: open edges %zu unmerged, %zu merged", name,
          open_raw, open_mer);
   if (global) { /* the same point set, compared globally */

@@ -8,6 +8,20 @@
 #include "hoct/surface.h"
 #include "testutil.h"
 
+static inline int tsu_node_eq(const hoct_surface_node *a, const hoct_surface_node *b) {
+  if (a->config != b->config || a->unions != b->unions) return 0;
+  for (int i = 0; i < hoct_config_planes(a->config); i++)
+    if (hoct_plane_cmp(&a->planes[i], &b->planes[i]) != 0) return 0;
+  return 1;
+}
+
+static inline int tsu_poly_eq(const hoct_xpolygon *a, const hoct_xpolygon *b) {
+  if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
+  for (int i = 0; i < a->n; i++)
+    if (!hoct_xpoint_eq(&a->v[i], &b->v[i])) return 0;
+  return 1;
+}
+
 static inline hoct_xpolygon tsu_facet_poly(const hoct_facet *f) {
   hoct_xpolygon p;
   memset(&p, 0, sizeof p);
@@ -63,8 +77,10 @@ static inline __int128 tsu_area(const hoct_xpolygon *p) {
 /* Lossless check: every crossed leaf cell (from the brute-force facets of the decoded volume)
  * lies in exactly one terminal surface node, that node's surface clipped to the cell equals
  * the cell's facets, and the pieces over crossed cells make up each node's whole surface (by
- * exact area). Returns the number of failures. */
-static inline long tsu_check_lossless(const hoct_hsurface *s, const hoct_facets *fl) {
+ * exact area). With vol (the decoded volume) given, cells owned by an unmerged leaf node are
+ * checked by identity with the cell's table node. Returns the number of failures. */
+static inline long tsu_check_lossless(const hoct_hsurface *s, const hoct_facets *fl,
+                                      const hoct_volume *vol, double iso) {
   hoct_error err;
   int L = hoct_hsurface_depth(s);
   long bad = 0;
@@ -102,6 +118,18 @@ static inline long tsu_check_lossless(const hoct_hsurface *s, const hoct_facets 
     }
     hoct_xpolygon p[4], piece[4];
     int n, k = 0;
+    if (ol == L && vol) {
+      /* an unmerged leaf: its node must be the cell's own (whose rebuild equals the table's
+       * facets for every case, test_surface_rebuild); its area is then all in this cell */
+      double v[8];
+      for (int q = 0; q < 8; q++)
+        v[q] = hoct_volume_get(vol, c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
+      hoct_surface_node ref = hoct_discmc_cell_node(hoct_discmc_case_index(v, iso), c), got;
+      hoct_hsurface_node(s, L, (size_t)oi, NULL, &got);
+      if (!tsu_node_eq(&ref, &got)) bad++;
+      left[base[L] + (size_t)oi] = 0;
+      continue;
+    }
     REQUIRE_OK(hoct_hsurface_node_polygons(s, ol, (size_t)oi, p, &n, &err), err);
     const int64_t lo[3] = {2 * c[0], 2 * c[1], 2 * c[2]};
     for (int q = 0; q < n; q++) {
@@ -134,7 +162,7 @@ static inline long tsu_check_lossless(const hoct_hsurface *s, const hoct_facets 
  * the facet list, in the same order, equal to hoct_discmc_cell_node of the cell and rebuilding
  * to the cell's facets. */
 static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
-                                  const hoct_volume *vol, double iso) {
+                                  const hoct_volume *vol, double iso, int rebuild) {
   hoct_error err;
   int L = hoct_hsurface_depth(s);
   long bad = 0;
@@ -161,7 +189,11 @@ static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
     for (int q = 0; q < 8; q++)
       v[q] = hoct_volume_get(vol, c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
     hoct_surface_node ref = hoct_discmc_cell_node(hoct_discmc_case_index(v, iso), c);
-    if (memcmp(&ref, &node, sizeof ref) != 0) bad++;
+    if (!tsu_node_eq(&ref, &node)) bad++;
+    if (!rebuild) {
+      k++;
+      continue;
+    }
     hoct_xpolygon p[4];
     int np;
     REQUIRE_OK(hoct_hsurface_node_polygons(s, L, k, p, &np, &err), err);

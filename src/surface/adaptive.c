@@ -175,6 +175,7 @@ static void square2(poly2 *p, int64_t x0, int64_t y0, int64_t L) {
 static void emit(actx *a, const poly2 *p, int ax, int64_t X, int normal_sign, int *count) {
   if (p->n < 3) return;
   hoct_xpolygon o;
+  memset(&o, 0, sizeof o);
   o.plane.dir = (uint8_t)ax;
   o.plane.d = X;
   o.plane.sign = (int8_t)normal_sign;

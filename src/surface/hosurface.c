@@ -162,10 +162,35 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
   if (!hos_push(&f->s->lv[f->s->L], &r)) f->failed = 1;
 }
 
+/* the samples of a block of up to 3 x 3 x 3 starting at (i, j, k), as inside bits */
+static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, int ny, int nz,
+                       unsigned char in[27]) {
+  const hoct_volume *v = f->vol;
+  const int64_t sx = v->dims[0], sxy = v->dims[0] * v->dims[1];
+  const int64_t base = i + sx * j + sxy * k;
+  const double iso = f->iso;
+#define BLOCK(T)                                                                     \
+  do {                                                                               \
+    const T *d = (const T *)v->data + base;                                          \
+    for (int z = 0; z < nz; z++)                                                     \
+      for (int y = 0; y < ny; y++)                                                   \
+        for (int x = 0; x < nx; x++) in[x + 3 * y + 9 * z] = (double)d[x + sx * y + sxy * z] >= iso; \
+  } while (0)
+  switch (v->type) {
+    case HOCT_UINT8: BLOCK(uint8_t); break;
+    case HOCT_INT8: BLOCK(int8_t); break;
+    case HOCT_UINT16: BLOCK(uint16_t); break;
+    case HOCT_INT16: BLOCK(int16_t); break;
+    case HOCT_INT32: BLOCK(int32_t); break;
+    default: BLOCK(float); break;
+  }
+#undef BLOCK
+}
+
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   hoct_hsurface *s = f->s;
   if (f->failed) return;
-  if (level == s->L) {
+  if (level == s->L) { /* only when L = 0 */
     leaf(f, i, j, k);
     return;
   }
@@ -174,12 +199,35 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   if (!(mn < f->iso && f->iso <= mx)) return;
   int64_t n[3];
   hos_level_dims(s, level + 1, n);
+  if (level + 1 == s->L) { /* the 8 leaf cells, from one 3 x 3 x 3 block of samples */
+    int nb[3];
+    int64_t c0[3] = {2 * i, 2 * j, 2 * k};
+    for (int a = 0; a < 3; a++) nb[a] = c0[a] + 1 < n[a] ? 3 : 2;
+    unsigned char in[27];
+    block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2], in);
+    for (int z = 0; z + 1 < nb[2]; z++)
+      for (int y = 0; y + 1 < nb[1]; y++)
+        for (int x = 0; x + 1 < nb[0]; x++) {
+          unsigned cs = 0;
+          for (int q = 0; q < 8; q++)
+            cs |= (unsigned)in[(x + (q & 1)) + 3 * (y + ((q >> 1) & 1)) + 9 * (z + ((q >> 2) & 1))] << q;
+          if (cs == 0 || cs == 255) continue;
+          hos_rec r;
+          memset(&r, 0, sizeof r);
+          r.c[0] = c0[0] + x, r.c[1] = c0[1] + y, r.c[2] = c0[2] + z;
+          r.node = hoct_discmc_cell_node(cs, r.c);
+          if (!hos_push(&s->lv[s->L], &r)) {
+            f->failed = 1;
+            return;
+          }
+        }
+    return;
+  }
   for (int c = 0; c < 8; c++) {
     int64_t ci = 2 * i + (c & 1), cj = 2 * j + ((c >> 1) & 1), ck = 2 * k + ((c >> 2) & 1);
     if (ci < n[0] && cj < n[1] && ck < n[2]) descend(f, level + 1, ci, cj, ck);
   }
 }
-
 
 hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
                                 int merge, hoct_hsurface **out, hoct_error *err) {

@@ -51,7 +51,7 @@ typedef struct child {
   hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
 } child;
 
-/* step 3 */
+/* step 3; 1 when the candidate passes */
 static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3],
                           const hoct_surface_node *cand, const child ch[8]) {
   int64_t sp = (int64_t)1 << (s->L - plevel);
@@ -109,7 +109,7 @@ static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned
   return 1;
 }
 
-static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], const child ch[8],
+static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], child ch[8],
                      const hos_rec *const rec[8], hoct_surface_node *res) {
   hoct_plane U[HOCT_SURFACE_MAX_PLANES];
   int nu = 0;
@@ -148,11 +148,31 @@ static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], co
   }
   hoct_surface_node cand;
   int idx[4];
-  if (nu == 1) { /* the F-only case */
+  if (nu == 1) { /* the F-only case: every non-empty child is F(P); the parent F(P) clipped to
+                   * a child is P cut by the child's box, which is that child's surface, so
+                   * the test reduces to: P crosses the interior of exactly the non-empty
+                   * children, and lies in no child's face */
     idx[0] = 0;
-    return make_candidate(HOCT_CONFIG_F, U, idx, 0, cons, res) &&
-           test_candidate(s, plevel, pc, res, ch);
+    make_candidate(HOCT_CONFIG_F, U, idx, 0, cons, res);
+    int u[3];
+    hoct_dir_vector(U[0].dir, u);
+    for (int q = 0; q < 8; q++) {
+      if (!ch[q].exists) continue;
+      __int128 mn = 0, mx = 0;
+      for (int a = 0; a < 3; a++) {
+        __int128 x0 = (__int128)u[a] * ch[q].lo[a], x1 = (__int128)u[a] * ch[q].hi[a];
+        mn += x0 < x1 ? x0 : x1;
+        mx += x0 < x1 ? x1 : x0;
+      }
+      int crosses = mn < U[0].d && U[0].d < mx;
+      if (U[0].dir < 3 && (U[0].d == mn || U[0].d == mx)) return 0; /* in a face */
+      if (crosses != (rec[q] != NULL)) return 0;
+    }
+    return 1;
   }
+  for (int q = 0; q < 8; q++) /* the children's surfaces, for the general test */
+    if (rec[q] && hos_node_polys(s, plevel + 1, ch[q].c, &rec[q]->node, ch[q].p, &ch[q].n, NULL) != HOCT_OK)
+      return -1;
   /* step 2: all orders where a distinguished plane comes first, the rest in U order */
   for (int first = -1; first < nu; first++) {
     int k = 0;
@@ -214,15 +234,12 @@ hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
           if (!ch[q].exists) continue;
           memcpy(ch[q].c, cc, sizeof cc);
           hos_box(s, l, cc, ch[q].lo, ch[q].hi);
-          if (rec[q]) {
-            hoct_status st = hos_node_polys(s, l, cc, &rec[q]->node, ch[q].p, &ch[q].n, err);
-            if (st != HOCT_OK) {
-              free(kept.r);
-              return st;
-            }
-          }
         }
         merged = try_merge(s, l - 1, pc, ch, rec, &parent.node);
+        if (merged < 0) {
+          free(kept.r);
+          return hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
+        }
       }
       if (!merged) {
         parent.flags = HOS_BLOCKED;

@@ -1,0 +1,407 @@
+/* surface_file.c: surface encodings stored in the .hoct file, one 'SURF' section per
+ * (isovalue, mode, merged), added to an existing file atomically (file/container.h).
+ *
+ * Section bytes (little-endian):
+ *   u32 version (1), f64 iso, u8 mode, u8 merged, u16 0, i64 dims[3], u32 depth L,
+ *   f64 build u, u64 body size, then the body as one zstd frame (content size and checksum).
+ * Body (varints are LEB128, signed ones zigzag):
+ *   per level 0..L: varint node count; then per level, per node in (k, j, i) order:
+ *     varint gap of the node's raster index at its level (first: index + 1), u8 config,
+ *     u8 crease bits, per plane u8 (dir | 16 when the outward normal is -u) and signed varint
+ *     d - u . (2 s c): the plane relative to the node's low corner, small numbers;
+ *   varint patch count; per patch u8 vertex count n, u8 (dir | 16 * negative), signed varint
+ *     d, and n vertices of 3 signed varints x and a varint w;
+ *   the "before merging" statistics: 9 + 1 + 1 varints (nodes per configuration, total,
+ *     polygons), stitched faces, visited nodes, cells per level (L + 1 varints).
+ * Decoding allocates only sizes bounded by the dimensions and checks every field: counts
+ * against the level's node count, indices strictly increasing and in range, configurations,
+ * directions, signs, crease bits, offsets within the node's reach, patch vertices inside the
+ * volume box; a damaged or hostile section is refused naming the file. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "file/container.h"
+#include "hosurface_internal.h"
+
+#define TAG_SURF HOCT_TAG('S', 'U', 'R', 'F')
+#define SURF_VERSION 1
+#define HEADER_BYTES (4 + 8 + 4 + 24 + 4 + 8 + 8)
+
+static void put_uv(hoct_wbuf *b, uint64_t v) {
+  while (v >= 0x80) {
+    hoct_wbuf_u8(b, (uint8_t)(v | 0x80));
+    v >>= 7;
+  }
+  hoct_wbuf_u8(b, (uint8_t)v);
+}
+static void put_sv(hoct_wbuf *b, int64_t v) {
+  put_uv(b, ((uint64_t)v << 1) ^ (uint64_t)(v >> 63));
+}
+static uint64_t get_uv(hoct_rbuf *r) {
+  uint64_t v = 0;
+  for (int sh = 0; sh < 64; sh += 7) {
+    uint8_t c = hoct_rbuf_u8(r);
+    if (r->failed) return 0;
+    v |= (uint64_t)(c & 0x7f) << sh;
+    if (!(c & 0x80)) return v;
+  }
+  r->failed = 1;
+  return 0;
+}
+static int64_t get_sv(hoct_rbuf *r) {
+  uint64_t u = get_uv(r);
+  return (int64_t)(u >> 1) ^ -(int64_t)(u & 1);
+}
+
+static int64_t plane_base(const hoct_plane *p, const int64_t c[3], int64_t sz) {
+  int u[3];
+  hoct_dir_vector(p->dir, u);
+  return 2 * sz * (u[0] * c[0] + u[1] * c[1] + u[2] * c[2]);
+}
+
+hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
+                                 hoct_error *err) {
+  *buf = NULL;
+  *len = 0;
+  hoct_wbuf body = {0}, out = {0};
+  for (int l = 0; l <= s->L; l++) put_uv(&body, s->lv[l].n);
+  for (int l = 0; l <= s->L; l++) {
+    int64_t n[3], sz = (int64_t)1 << (s->L - l);
+    hos_level_dims(s, l, n);
+    uint64_t prev = 0;
+    for (size_t i = 0; i < s->lv[l].n; i++) {
+      const hos_rec *r = &s->lv[l].r[i];
+      uint64_t idx = (uint64_t)(r->c[0] + n[0] * (r->c[1] + n[1] * r->c[2])) + 1;
+      put_uv(&body, idx - prev);
+      prev = idx;
+      hoct_wbuf_u8(&body, r->node.config);
+      hoct_wbuf_u8(&body, r->node.unions);
+      for (int p = 0; p < hoct_config_planes(r->node.config); p++) {
+        const hoct_plane *pl = &r->node.planes[p];
+        hoct_wbuf_u8(&body, (uint8_t)(pl->dir | (pl->sign < 0 ? 16 : 0)));
+        put_sv(&body, pl->d - plane_base(pl, r->c, sz));
+      }
+    }
+  }
+  put_uv(&body, s->npatches);
+  for (size_t i = 0; i < s->npatches; i++) {
+    const hoct_xpolygon *p = &s->patches[i];
+    hoct_wbuf_u8(&body, (uint8_t)p->n);
+    hoct_wbuf_u8(&body, (uint8_t)(p->plane.dir | (p->plane.sign < 0 ? 16 : 0)));
+    put_sv(&body, p->plane.d);
+    for (int v = 0; v < p->n; v++) {
+      for (int a = 0; a < 3; a++) put_sv(&body, p->v[v].x[a]);
+      put_uv(&body, (uint64_t)p->v[v].w);
+    }
+  }
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) put_uv(&body, (uint64_t)s->st.nodes_before[c]);
+  put_uv(&body, (uint64_t)s->st.total_before);
+  put_uv(&body, (uint64_t)s->st.polygons_before);
+  put_uv(&body, (uint64_t)s->st.stitched_faces);
+  put_uv(&body, (uint64_t)s->st.visited_nodes);
+  for (int l = 0; l <= s->L; l++) put_uv(&body, (uint64_t)s->st.cells_per_level[l]);
+  hoct_wbuf_u32(&out, SURF_VERSION);
+  hoct_wbuf_f64(&out, s->iso);
+  hoct_wbuf_u8(&out, (uint8_t)s->mode);
+  hoct_wbuf_u8(&out, (uint8_t)s->merged);
+  hoct_wbuf_u16(&out, 0);
+  for (int a = 0; a < 3; a++) hoct_wbuf_u64(&out, (uint64_t)s->dims[a]);
+  hoct_wbuf_u32(&out, (uint32_t)s->L);
+  hoct_wbuf_f64(&out, s->u);
+  hoct_wbuf_u64(&out, body.len);
+  hoct_status st = HOCT_OK;
+  if (body.failed || out.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface section: out of memory");
+  else st = hoct_zstd_compress(&out, body.data, body.len, 3, err);
+  hoct_wbuf_free(&body);
+  if (st == HOCT_OK && out.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface section: out of memory");
+  if (st != HOCT_OK) {
+    hoct_wbuf_free(&out);
+    return st;
+  }
+  *buf = out.data;
+  *len = out.len;
+  return HOCT_OK;
+}
+
+typedef struct shead {
+  uint32_t version;
+  double iso, u;
+  int mode, merged, L;
+  int64_t dims[3];
+  uint64_t body;
+} shead;
+
+static int depth_of(const int64_t dims[3]) {
+  int64_t m = 1;
+  for (int a = 0; a < 3; a++)
+    if (dims[a] - 1 > m) m = dims[a] - 1;
+  int L = 0;
+  while (((int64_t)1 << L) < m) L++;
+  return L;
+}
+
+static hoct_status parse_head(hoct_rbuf *r, const char *what, shead *h, hoct_error *err) {
+  h->version = hoct_rbuf_u32(r);
+  h->iso = hoct_rbuf_f64(r);
+  h->mode = hoct_rbuf_u8(r);
+  h->merged = hoct_rbuf_u8(r);
+  uint16_t z = hoct_rbuf_u16(r);
+  for (int a = 0; a < 3; a++) h->dims[a] = (int64_t)hoct_rbuf_u64(r);
+  h->L = (int)hoct_rbuf_u32(r);
+  h->u = hoct_rbuf_f64(r);
+  h->body = hoct_rbuf_u64(r);
+  if (r->failed) return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: cut short in its header", what);
+  if (h->version != SURF_VERSION)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: version %u is unknown", what, h->version);
+  if (isnan(h->iso) || (h->mode != 0 && h->mode != 1) || (h->merged != 0 && h->merged != 1) || z)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: bad header (isovalue, mode or flags)", what);
+  int64_t total = 1;
+  for (int a = 0; a < 3; a++) {
+    if (h->dims[a] < 2 || h->dims[a] > HOCT_MAX_SAMPLES)
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimension %lld", what, (long long)h->dims[a]);
+    if (total > HOCT_MAX_SAMPLES / h->dims[a])
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimensions too large", what);
+    total *= h->dims[a];
+  }
+  if (h->L != depth_of(h->dims))
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: depth %d does not fit the dimensions", what, h->L);
+  if (!(h->u >= 0) || !isfinite(h->u)) return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: bad u", what);
+  /* nodes <= 8/7 cells, each at most 3 + 4 * 11 bytes; patches <= 12 per cell face pair,
+   * each at most 13 + 16 * 40 bytes: a generous bound, checked before allocating */
+  uint64_t bound = (uint64_t)total * 1024u + 65536u;
+  if (h->body > bound || h->body > ((uint64_t)1 << 40))
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: body of %llu bytes exceeds its bound", what,
+                     (unsigned long long)h->body);
+  return HOCT_OK;
+}
+
+hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
+                                 hoct_hsurface **out, hoct_error *err) {
+  *out = NULL;
+  hoct_rbuf r;
+  hoct_rbuf_init(&r, buf, len);
+  shead h;
+  hoct_status st = parse_head(&r, what, &h, err);
+  if (st != HOCT_OK) return st;
+  unsigned char *body = malloc(h.body ? h.body : 1);
+  if (!body) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", what);
+  st = hoct_zstd_decompress(buf + r.pos, len - r.pos, body, h.body, what, err);
+  if (st != HOCT_OK) {
+    free(body);
+    return st;
+  }
+  hoct_hsurface *s = hos_new();
+  if (!s) {
+    free(body);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", what);
+  }
+  memcpy(s->dims, h.dims, sizeof s->dims);
+  s->L = h.L, s->iso = h.iso, s->u = h.u, s->mode = h.mode, s->merged = h.merged;
+  s->st.iso = h.iso, s->st.mode = h.mode, s->st.merged = h.merged;
+  hoct_rbuf b;
+  hoct_rbuf_init(&b, body, (size_t)h.body);
+  const char *why = NULL;
+  uint64_t counts[HOS_MAX_LEVELS];
+  for (int l = 0; l <= s->L && !why; l++) {
+    int64_t n[3];
+    hos_level_dims(s, l, n);
+    counts[l] = get_uv(&b);
+    if (b.failed) why = "cut short";
+    else if (counts[l] > (uint64_t)(n[0] * n[1] * n[2]) || counts[l] > hoct_rbuf_left(&b))
+      why = "a level holds more nodes than it has";
+  }
+  for (int l = 0; l <= s->L && !why; l++) {
+    int64_t n[3], sz = (int64_t)1 << (s->L - l);
+    hos_level_dims(s, l, n);
+    uint64_t nn = (uint64_t)(n[0] * n[1] * n[2]), idx = 0;
+    s->lv[l].r = malloc((counts[l] ? counts[l] : 1) * sizeof(hos_rec));
+    if (!s->lv[l].r) {
+      why = "out of memory";
+      break;
+    }
+    s->lv[l].cap = counts[l];
+    for (uint64_t i = 0; i < counts[l] && !why; i++) {
+      uint64_t gap = get_uv(&b);
+      if (b.failed || gap == 0 || gap > nn - idx) {
+        why = b.failed ? "cut short" : "node index out of order or out of range";
+        break;
+      }
+      idx += gap;
+      hos_rec rec;
+      memset(&rec, 0, sizeof rec);
+      uint64_t li = idx - 1;
+      rec.c[0] = (int64_t)(li % (uint64_t)n[0]);
+      rec.c[1] = (int64_t)(li / (uint64_t)n[0] % (uint64_t)n[1]);
+      rec.c[2] = (int64_t)(li / (uint64_t)(n[0] * n[1]));
+      rec.node.config = hoct_rbuf_u8(&b);
+      rec.node.unions = hoct_rbuf_u8(&b);
+      if (rec.node.config == 0 || rec.node.config >= HOCT_CONFIG_COUNT ||
+          rec.node.unions >> hoct_config_creases(rec.node.config, NULL)) {
+        why = b.failed ? "cut short" : "bad configuration or crease bits";
+        break;
+      }
+      for (int p = 0; p < hoct_config_planes(rec.node.config); p++) {
+        uint8_t ds = hoct_rbuf_u8(&b);
+        int64_t dr = get_sv(&b);
+        hoct_plane *pl = &rec.node.planes[p];
+        pl->dir = ds & 15;
+        pl->sign = (ds & 16) ? -1 : 1;
+        if (b.failed || (ds & ~31) || pl->dir >= HOCT_DIR_COUNT || dr > 8 * sz || dr < -8 * sz) {
+          why = b.failed ? "cut short" : "bad plane";
+          break;
+        }
+        pl->d = dr + plane_base(pl, rec.c, sz);
+      }
+      s->lv[l].r[s->lv[l].n++] = rec;
+    }
+  }
+  if (!why) {
+    uint64_t np = get_uv(&b);
+    if (b.failed || np > hoct_rbuf_left(&b) / 8) why = "bad patch count";
+    else if (np) {
+      s->patches = malloc(np * sizeof *s->patches);
+      if (!s->patches) why = "out of memory";
+      s->cappatches = np;
+    }
+    for (uint64_t i = 0; i < np && !why; i++) {
+      hoct_xpolygon p;
+      memset(&p, 0, sizeof p);
+      p.n = hoct_rbuf_u8(&b);
+      uint8_t ds = hoct_rbuf_u8(&b);
+      p.plane.dir = ds & 15;
+      p.plane.sign = (ds & 16) ? -1 : 1;
+      p.plane.d = get_sv(&b);
+      if (b.failed || p.n < 3 || p.n > HOCT_XPOLYGON_MAX || (ds & ~31) || p.plane.dir >= 3) {
+        why = b.failed ? "cut short" : "bad patch";
+        break;
+      }
+      for (int v = 0; v < p.n && !why; v++) {
+        for (int a = 0; a < 3; a++) p.v[v].x[a] = get_sv(&b);
+        uint64_t w = get_uv(&b);
+        p.v[v].w = (int64_t)w;
+        if (b.failed || w < 1 || w > 1024) why = "bad patch vertex";
+        for (int a = 0; a < 3 && !why; a++)
+          if (p.v[v].x[a] < 0 || p.v[v].x[a] > 2 * (s->dims[a] - 1) * p.v[v].w) why = "patch vertex outside the volume";
+      }
+      if (!why) s->patches[s->npatches++] = p;
+    }
+  }
+  if (!why) {
+    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->st.nodes_before[c] = (int64_t)get_uv(&b);
+    s->st.total_before = (int64_t)get_uv(&b);
+    s->st.polygons_before = (int64_t)get_uv(&b);
+    s->st.stitched_faces = (int64_t)get_uv(&b);
+    s->st.visited_nodes = (int64_t)get_uv(&b);
+    for (int l = 0; l <= s->L; l++) s->st.cells_per_level[l] = (int64_t)get_uv(&b);
+    if (b.failed) why = "cut short in its statistics";
+    else if (hoct_rbuf_left(&b)) why = "trailing bytes";
+    for (int c = 0; c < HOCT_CONFIG_COUNT && !why; c++)
+      if (s->st.nodes_before[c] < 0) why = "bad statistics";
+    if (!why && (s->st.total_before < 0 || s->st.polygons_before < 0)) why = "bad statistics";
+  }
+  free(body);
+  if (why) {
+    hoct_hsurface_free(s);
+    return hoct_fail(err, strcmp(why, "out of memory") ? HOCT_ERR_CORRUPT : HOCT_ERR_NOMEM,
+                     "%s: %s", what, why);
+  }
+  s->st.explicit_polygons = (int64_t)s->npatches;
+  hos_count_stats(s, 1);
+  *out = s;
+  return HOCT_OK;
+}
+
+/* index of the stored section with this key, or -1; fails on a damaged header */
+static hoct_status find_key(const hoct_container *c, const char *path, double iso, int mode,
+                            int merged, int *index, hoct_error *err) {
+  *index = -1;
+  for (int i = -1; (i = hoct_container_index(c, TAG_SURF, i + 1)) >= 0;) {
+    hoct_rbuf r;
+    hoct_rbuf_init(&r, c->sec[i].data, (size_t)c->sec[i].size);
+    shead h;
+    char what[600];
+    snprintf(what, sizeof what, "%s: surface section %d", path, i);
+    hoct_status st = parse_head(&r, what, &h, err);
+    if (st != HOCT_OK) return st;
+    if (memcmp(&h.iso, &iso, sizeof iso) == 0 && h.mode == mode && (merged < 0 || h.merged == merged)) {
+      if (*index < 0 || h.merged) *index = i; /* prefer a merged one */
+    }
+  }
+  return HOCT_OK;
+}
+
+#define MAX_FILE ((uint64_t)1 << 40)
+
+hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err) {
+  hoct_container c;
+  memset(&c, 0, sizeof c);
+  hoct_status st = hoct_container_read(path, MAX_FILE, &c, err);
+  if (st != HOCT_OK) return st;
+  if (!hoct_container_find(&c, HOCT_TAG('M', 'E', 'T', 'A'))) {
+    hoct_container_free(&c);
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: holds no volume encoding to add a surface to", path);
+  }
+  int idx = -1;
+  st = find_key(&c, path, s->iso, s->mode, s->merged, &idx, err);
+  unsigned char *buf = NULL;
+  size_t len = 0;
+  if (st == HOCT_OK) st = hoct_hsurface_encode(s, &buf, &len, err);
+  if (st == HOCT_OK) {
+    hoct_section sec = {TAG_SURF, 0, buf, len};
+    st = hoct_container_replace(path, &c, idx, &sec, err);
+  }
+  free(buf);
+  hoct_container_free(&c);
+  return st;
+}
+
+hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
+                               hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err) {
+  *out = NULL;
+  if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "%s: isovalue is NaN", path);
+  hoct_container c;
+  memset(&c, 0, sizeof c);
+  hoct_status st = hoct_container_read(path, MAX_FILE, &c, err);
+  if (st != HOCT_OK) return st;
+  int idx = -1;
+  st = find_key(&c, path, iso, (int)mode, -1, &idx, err);
+  if (st == HOCT_OK && idx >= 0) {
+    char what[600];
+    snprintf(what, sizeof what, "%s: surface section %d (isovalue %g)", path, idx, iso);
+    st = hoct_hsurface_decode(c.sec[idx].data, (size_t)c.sec[idx].size, what, out, err);
+    if (st == HOCT_OK && t) {
+      hoct_tree_info info;
+      hoct_tree_get_info(t, &info);
+      if (memcmp(info.dims, (*out)->dims, sizeof info.dims) != 0 || info.depth != (*out)->L ||
+          info.u != (*out)->u) {
+        hoct_hsurface_free(*out);
+        *out = NULL;
+        st = hoct_fail(err, HOCT_ERR_CORRUPT,
+                       "%s: the stored surface was made from another volume encoding", what);
+      }
+    }
+  }
+  hoct_container_free(&c);
+  return st;
+}
+
+hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
+                              hoct_surface_mode mode, hoct_hsurface **out, int *reused,
+                              hoct_error *err) {
+  *reused = 0;
+  hoct_status st = hoct_hsurface_load(path, t, iso, mode, out, err);
+  if (st != HOCT_OK || *out) {
+    *reused = st == HOCT_OK;
+    return st;
+  }
+  st = hoct_hsurface_build(t, iso, mode, 1, out, err);
+  if (st != HOCT_OK) return st;
+  st = hoct_hsurface_save(*out, path, err);
+  if (st != HOCT_OK) {
+    hoct_hsurface_free(*out);
+    *out = NULL;
+  }
+  return st;
+}
