@@ -89,7 +89,8 @@ typedef struct bctx {
   int cbits;
   int64_t *nb, nbcap; /* coarser neighbours of the brick being built */
   /* the last interpolation set up: brick id, cell, corners */
-  int64_t last_id, last_t0[3];
+  int64_t last_id, last_t0[3], last_tin[3];
+  int last_sh;
   hoct_box last_box;
   hoct_corners_i last_ki;
   hoct_corners_f last_kf;
@@ -146,21 +147,30 @@ static void brick_interp(bctx *x, int64_t id, const int64_t P[3], int64_t *vi, f
   const hoct_cut_node *n = &x->cut->nodes[id];
   const hoct_volume *bv = x->out->brick[id];
   int b = x->c.b;
-  int64_t t0[3], lo[3], hi[3];
+  if (x->last_id != id) { /* per-neighbour constants: strides are powers of two */
+    int sh = 0;
+    while (((int64_t)1 << sh) < n->stride) sh++;
+    x->last_sh = sh;
+    for (int a = 0; a < 3; a++)
+      x->last_tin[a] = hoct_cut_lattice(n->box[a], n->box[a + 3], n->stride);
+    x->last_t0[0] = -1;
+  }
+  int64_t t0[3];
   for (int a = 0; a < 3; a++) {
-    int64_t tin = hoct_cut_lattice(n->box[a], n->box[a + 3], n->stride);
-    int64_t t = (P[a] - n->box[a]) / n->stride;
-    if (t > tin - 2) t = tin - 2;
-    t0[a] = t + b;
-    lo[a] = n->box[a] + t * n->stride;
-    int64_t e = lo[a] + n->stride;
-    hi[a] = e < n->box[a + 3] ? e : n->box[a + 3];
+    int64_t t = (P[a] - n->box[a]) >> x->last_sh;
+    t0[a] = (t > x->last_tin[a] - 2 ? x->last_tin[a] - 2 : t) + b;
   }
   if (x->last_id == id && x->last_t0[0] == t0[0] && x->last_t0[1] == t0[1] &&
       x->last_t0[2] == t0[2]) {
     if (bv->type == HOCT_FLOAT32) *vf = hoct_interp_point_f(&x->last_kf, &x->last_box, P[0], P[1], P[2]);
     else *vi = hoct_interp_point_i(&x->last_ki, &x->last_box, P[0], P[1], P[2]);
     return;
+  }
+  int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; a++) {
+    lo[a] = n->box[a] + (t0[a] - b) * n->stride;
+    int64_t e = lo[a] + n->stride;
+    hi[a] = e < n->box[a + 3] ? e : n->box[a + 3];
   }
   hoct_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
   x->last_id = id;
@@ -195,7 +205,9 @@ static hoct_status coarser_neighbours(bctx *x, const hoct_cut_node *n, int64_t *
       int64_t b1 = n->box[b + 3] < ncell[b] ? n->box[b + 3] : ncell[b] - 1;
       int64_t d0 = n->box[d] - 1 < 0 ? 0 : n->box[d] - 1;
       int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
-      for (int64_t cd = d0; cd <= d1; cd++)
+      /* cut nodes are at least min_cells wide and aligned to it: one row per block */
+      int64_t mc = x->cut->min_cells > 0 ? x->cut->min_cells : 1;
+      for (int64_t cd = d0; cd <= d1; cd = (cd / mc + 1) * mc)
         for (int64_t cb = b0; cb <= b1;) {
           int64_t cell[3];
           cell[a] = ca;
