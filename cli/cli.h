@@ -8,7 +8,6 @@
 #include <stdio.h>
 #include "hoct.h"
 
-#define HOCT_CLI_VERSION "0.1.0"
 
 enum { CLI_OK = 0, CLI_FAIL = 1, CLI_USAGE = 2 };
 

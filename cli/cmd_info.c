@@ -180,13 +180,6 @@ static int info_volume(const char *path, const cli_read *rd, int json) {
   return CLI_OK;
 }
 
-/* The encoder fills section_bytes as header+table, META, STRU, ERRS, CORN (src/tree); the
- * public header does not name them yet, so the order is mirrored here. */
-static const char *section_name(int i) {
-  static const char *names[8] = {"header+table", "meta",      "structure", "errors",
-                                 "corners",      "section 5", "section 6", "section 7"};
-  return names[i];
-}
 
 static int info_hoct(const char *path, int json) {
   hoct_error err = {0};
@@ -229,7 +222,7 @@ static int info_hoct(const char *path, int json) {
     json_int(&j, "compressed_bytes", in.compressed_bytes);
     json_object_begin(&j, "section_bytes");
     for (int i = 0; i < 8; i++)
-      if (in.section_bytes[i]) json_int(&j, section_name(i), in.section_bytes[i]);
+      if (in.section_bytes[i] && hoct_tree_section_name(i)) json_int(&j, hoct_tree_section_name(i), in.section_bytes[i]);
     json_object_end(&j);
     json_number(&j, "ratio", ratio);
     json_number(&j, "bits_per_sample", bps);
@@ -256,7 +249,7 @@ static int info_hoct(const char *path, int json) {
            ratio, bps);
     printf("sections   ");
     for (int i = 0; i < 8; i++)
-      if (in.section_bytes[i]) printf(" %s %s;", section_name(i), cli_size(in.section_bytes[i], b1));
+      if (in.section_bytes[i] && hoct_tree_section_name(i)) printf(" %s %s;", hoct_tree_section_name(i), cli_size(in.section_bytes[i], b1));
     printf("\n");
     printf("metadata    %s in memory (%.3f bytes per sample)\n", cli_size(in.metadata_bytes, b1),
            n ? (double)in.metadata_bytes / (double)n : 0);

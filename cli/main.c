@@ -66,7 +66,7 @@ int main(int argc, char **argv) {
     return CLI_OK;
   }
   if (strcmp(c, "--version") == 0 || strcmp(c, "-V") == 0) {
-    printf("hoct %s\n", HOCT_CLI_VERSION);
+    printf("hoct %s\n", hoct_version());
     return CLI_OK;
   }
   if (c[0] == '-') {

@@ -15,6 +15,13 @@
 extern "C" {
 #endif
 
+/* The library's version. */
+#define HOCT_VERSION_MAJOR 0
+#define HOCT_VERSION_MINOR 1
+#define HOCT_VERSION_PATCH 0
+/* "0.1.0": the version of the library actually linked. */
+const char *hoct_version(void);
+
 typedef enum hoct_status {
   HOCT_OK = 0,
   HOCT_ERR_ARG,         /* a bad argument from the caller: negative threshold, dims < 2, ... */

@@ -76,11 +76,14 @@ typedef struct hoct_tree_info {
   int64_t stored_samples;     /* corner samples stored, each once */
   int64_t samples_from_nonleaf; /* samples decoded from a terminal node above the leaves */
   int64_t compressed_bytes;   /* the whole .hoct file */
-  int64_t section_bytes[8];   /* header+table, structure, corners, errors, ... */
+  int64_t section_bytes[8];   /* by section; names from hoct_tree_section_name */
   int64_t metadata_bytes;     /* per-node arrays in memory */
 } hoct_tree_info;
 
 void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
+/* The name of section_bytes[i] ("header+table", "meta", "structure", "errors", "corners"),
+ * or NULL for an unused slot. */
+const char *hoct_tree_section_name(int i);
 
 /* Nodes per axis at a level; level 0 .. depth. */
 void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]);

@@ -338,3 +338,8 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
 }
 
 const hoct_volume *hoct_tree_volume(const hoct_tree *t) { return t->decoded; }
+
+const char *hoct_tree_section_name(int i) {
+  static const char *const names[] = {"header+table", "meta", "structure", "errors", "corners"};
+  return i >= 0 && i < (int)(sizeof names / sizeof names[0]) ? names[i] : NULL;
+}

@@ -26,3 +26,5 @@ const char *hoct_status_name(hoct_status status) {
   }
   return "unknown status";
 }
+
+const char *hoct_version(void) { return "0.1.0"; }
