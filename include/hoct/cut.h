@@ -25,7 +25,8 @@
  *                sample (closer than one stride). It fits the capacity N when every side,
  *                borders included, is <= N.
  *   cut          a set of nodes, each with its p, such that every leaf cell of the volume has
- *                exactly one ancestor-or-self in the cut.
+ *                exactly one ancestor-or-self in the cut; no cut node is narrower than
+ *                min_cells cells (default 8: fewer, larger bricks, a bounded selection).
  *
  * Selection.
  *   No budget (paper): top-down, a node joins the cut when its optimal representation fits
@@ -38,15 +39,16 @@
  *     HOCT_CUT_EXACT (reference): bisection on the weighted-error threshold with the exact
  *       bottom-up minimum-bytes programme over the whole tree (63 passes). The sweep is tested
  *       to give the same error. (A greedy refinement that re-solved one node at a time was
- *       tried and dropped: up to 1.6x and worse, infinitely so where the exact error is 0,
- *       on the tooth scan; docs/multiresolution.md.)
+ *       tried and dropped: 1.3x the exact error at 2 MiB on the tooth scan, and 19.8
+ *       against 0 at 8 MiB; docs/multiresolution.md.)
  *
  * Bricks. Texels are the decoded samples on the node's lattice (x fastest, native type),
  * reading only those samples and the neighbours' texels at the brick's shell. Seams: where
  * a point of a brick's shell (its faces and border texels) also lies in a cut node of a
  * coarser stride, the texel is that coarsest node's interpolation there (the shared
- * hoct_interp_* routine, of that node's own final texels); otherwise it is the decoded
- * sample (the border replicates the neighbour's sample; clamped at the volume's border).
+ * hoct_interp_* routine, of that node's own final texels; for border texels, among the
+ * coarser nodes that touch the brick); otherwise it is the decoded sample (the border
+ * replicates the neighbour's sample; clamped at the volume's border).
  * The guarantee, tested on phantoms and scans: the interpolation of each brick is within
  * E(n, p) + seam(n) of every original sample it covers, where seam(n) (reported per brick)
  * is the largest change a coarser neighbour made to the brick's face texels; seam(n) = 0
