@@ -137,6 +137,36 @@ static void run_case(const char *name, const hoct_volume *vol, double iso, int e
   hoct_facets_free(&fl);
 }
 
+/* a cap on the polygon size: still closed, still the same point set, no polygon larger */
+static void run_capped_size(const hoct_volume *vol, double iso, int maxv) {
+  hoct_error err;
+  hoct_facets fl = {0};
+  REQUIRE_OK(hoct_discmc_extract(vol, iso, &fl, &err), err);
+  hoct_xpolygon *in = facets_to_polys(&fl);
+  hoct_mesh_opts o;
+  hoct_mesh_opts_init(&o);
+  o.vol = vol;
+  o.max_polygon_vertices = maxv;
+  hoct_mesh *m = NULL;
+  REQUIRE_OK(hoct_mesh_build(in, fl.count, NULL, 0, &o, &m, &err), err);
+  hoct_mesh_stats s;
+  REQUIRE_OK(hoct_mesh_check(m, &s, &err), err);
+  check_good("size-capped merge", &s, 0);
+  size_t big = 0;
+  for (size_t p = 0; p < m->npolys; p++)
+    if (m->poly_off[p + 1] - m->poly_off[p] > (size_t)maxv) big++;
+  CHECKF(big == 0, "%zu polygons above %d vertices", big, maxv);
+  hoct_xpolygon *t = mesh_tris(m);
+  int same = 0;
+  REQUIRE_OK(hoct_xpolygons_same(in, fl.count, t, m->ntris, &same, &err), err);
+  CHECK(same);
+  printf("merge capped at %d vertices: %zu facets -> %zu polygons\n", maxv, fl.count, m->npolys);
+  free(t);
+  free(in);
+  hoct_mesh_free(m);
+  hoct_facets_free(&fl);
+}
+
 int main(void) {
   hoct_error err;
   hoct_volume *v = NULL;
@@ -148,6 +178,7 @@ int main(void) {
   REQUIRE_OK(hoct_phantom_sphere(&v, ds, HOCT_FLOAT32, 30.0, &err), err);
   run_case("sphere r=30", v, 1000.0, 2, 4.0 / 3.0 * pi * 30 * 30 * 30, 4 * pi * 30 * 30, &r);
   CHECK(r.merged.components == 1 && r.merged.boundary_edges == 0);
+  run_capped_size(v, 1000.0, 6);
   hoct_volume_free(v);
 
   /* torus, R = 22, r = 9 */
