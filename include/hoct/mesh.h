@@ -34,12 +34,14 @@
  *      dominant axis of its normal, with exact integer orientation tests: every triangle has
  *      strictly positive area (asserted exactly; a failure is an error, never a silent skip).
  *   6. Non-manifold edges (T|T cells, docs/surface.md: four facets along one line, an even
- *      number in general) are paired geometrically: around the edge, each facet is paired
- *      with its neighbour across the INSIDE wedge they bound, so the two inside solids that
- *      touch along the line are separated. Vertices are then duplicated per fan (one copy per
- *      edge-connected umbrella of triangles around a vertex), so every edge of the written
- *      mesh is used by at most two triangles, once in each direction: an oriented 2-manifold
- *      away from the border. Duplicated vertices keep the same exact coordinates.
+ *      number in general) are paired geometrically: sorted by angle around the edge, each
+ *      facet that runs along the edge's direction is paired with the next facet, across the
+ *      OUTSIDE wedge they bound; on a T|T line these are the two facets of one cell (each T
+ *      cell's surface wraps a small outside region, and the two regions touch along the
+ *      line). Vertices are then duplicated per fan (one copy per edge-connected umbrella of
+ *      triangles around a vertex), so every edge of the written mesh is used by at most two
+ *      triangles, once in each direction: an oriented 2-manifold away from the border.
+ *      Duplicated vertices keep the same exact coordinates (two copies per T|T line).
  * Both outputs are kept: the polygons (simple, no holes, counted as written) and their
  * triangles; vertices are shared (indexed) and exact.
  */

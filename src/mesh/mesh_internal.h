@@ -15,7 +15,7 @@ typedef struct mh_table {
   int L;
   int64_t *keys;
   size_t count, kcap;
-  uint32_t *slots; /* id + 1, 0 = empty */
+  uint64_t *slots; /* hash fingerprint << 32 | (id + 1), 0 = empty */
   size_t nslots;   /* power of two */
 } mh_table;
 

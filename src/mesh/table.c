@@ -18,6 +18,16 @@ static uint64_t hash_key(const int64_t *k, int L) {
   return h;
 }
 
+static int key_eq(const int64_t *a, const int64_t *b, int L) {
+  for (int i = 0; i < L; i++)
+    if (a[i] != b[i]) return 0;
+  return 1;
+}
+
+/* a slot holds (fingerprint << 32) | (id + 1); 0 is empty */
+#define SLOT_ID(s) ((size_t)((s) & 0xffffffffu) - 1)
+#define SLOT_FP(s) ((uint32_t)((s) >> 32))
+
 int mh_init(mh_table *t, int L, size_t expect) {
   memset(t, 0, sizeof *t);
   t->L = L;
@@ -42,12 +52,15 @@ void mh_free(mh_table *t) {
 
 static int grow(mh_table *t) {
   size_t n = t->nslots * 2;
-  uint32_t *s = calloc(n, sizeof *s);
+  uint64_t *s = calloc(n, sizeof *s);
   if (!s) return 0;
-  for (size_t id = 0; id < t->count; id++) {
-    size_t i = hash_key(t->keys + id * (size_t)t->L, t->L) & (n - 1);
+  for (size_t j = 0; j < t->nslots; j++) {
+    uint64_t v = t->slots[j];
+    if (!v) continue;
+    uint64_t h = hash_key(t->keys + SLOT_ID(v) * (size_t)t->L, t->L);
+    size_t i = h & (n - 1);
     while (s[i]) i = (i + 1) & (n - 1);
-    s[i] = (uint32_t)(id + 1);
+    s[i] = v;
   }
   free(t->slots);
   t->slots = s;
@@ -56,11 +69,13 @@ static int grow(mh_table *t) {
 }
 
 int64_t mh_find(const mh_table *t, const int64_t *key) {
-  size_t i = hash_key(key, t->L) & (t->nslots - 1);
-  size_t bytes = (size_t)t->L * sizeof *key;
+  uint64_t h = hash_key(key, t->L);
+  uint32_t fp = (uint32_t)(h >> 32);
+  size_t i = h & (t->nslots - 1);
   while (t->slots[i]) {
-    size_t id = t->slots[i] - 1;
-    if (memcmp(t->keys + id * (size_t)t->L, key, bytes) == 0) return (int64_t)id;
+    uint64_t v = t->slots[i];
+    if (SLOT_FP(v) == fp && key_eq(t->keys + SLOT_ID(v) * (size_t)t->L, key, t->L))
+      return (int64_t)SLOT_ID(v);
     i = (i + 1) & (t->nslots - 1);
   }
   return -1;
@@ -68,11 +83,13 @@ int64_t mh_find(const mh_table *t, const int64_t *key) {
 
 int64_t mh_insert(mh_table *t, const int64_t *key, int *added) {
   *added = 0;
-  size_t i = hash_key(key, t->L) & (t->nslots - 1);
-  size_t bytes = (size_t)t->L * sizeof *key;
+  uint64_t h = hash_key(key, t->L);
+  uint32_t fp = (uint32_t)(h >> 32);
+  size_t i = h & (t->nslots - 1);
   while (t->slots[i]) {
-    size_t id = t->slots[i] - 1;
-    if (memcmp(t->keys + id * (size_t)t->L, key, bytes) == 0) return (int64_t)id;
+    uint64_t v = t->slots[i];
+    if (SLOT_FP(v) == fp && key_eq(t->keys + SLOT_ID(v) * (size_t)t->L, key, t->L))
+      return (int64_t)SLOT_ID(v);
     i = (i + 1) & (t->nslots - 1);
   }
   if (t->count >= UINT32_MAX - 1) return -1;
@@ -83,8 +100,8 @@ int64_t mh_insert(mh_table *t, const int64_t *key, int *added) {
     t->keys = k;
     t->kcap = nc;
   }
-  memcpy(t->keys + t->count * (size_t)t->L, key, bytes);
-  t->slots[i] = (uint32_t)(t->count + 1);
+  memcpy(t->keys + t->count * (size_t)t->L, key, (size_t)t->L * sizeof *key);
+  t->slots[i] = (uint64_t)fp << 32 | (uint64_t)(t->count + 1);
   t->count++;
   *added = 1;
   if (2 * t->count > t->nslots && !grow(t)) return -1;
