@@ -107,6 +107,36 @@ static void test_e0(void) {
   CHECKF(bad == 0, "%d of %d nodal errors differ from the exact formula", bad, boxes);
 }
 
+/* the row kernel for size-2 nodes, on every row start and length, against brute force */
+static void test_s2_rows(void) {
+  hoct_error err;
+  int bad = 0, nodes = 0;
+  for (int ti = 0; ti < 4; ti++)
+    for (int mode = 0; mode < 3; mode++)
+      for (int nxi = 0; nxi < 2; nxi++) {
+        int64_t dims[3] = {nxi ? 41 : 600, 7, 6}; /* odd and even nx; rows longer than a pass */
+        hoct_volume *v;
+        REQUIRE_OK(hoct_volume_create(&v, dims, types[ti], &err), err);
+        fill_random(v, mode);
+        int64_t nfull = (dims[0] - 1) / 2;
+        uint32_t out[300];
+        for (int trial = 0; trial < 12; trial++) {
+          int64_t i0 = (int64_t)(next() % (uint64_t)nfull);
+          int64_t cnt = 1 + (int64_t)(next() % (uint64_t)(nfull - i0));
+          if (trial == 0) { i0 = 0; cnt = nfull; }
+          int64_t j = (int64_t)(next() % 3), k = (int64_t)(next() % 2);
+          CHECK(hoct_e0_s2_row(v, i0, cnt, j, k, out) == 1);
+          for (int64_t n = 0; n < cnt; n++) {
+            hoct_box b = {2 * (i0 + n), 2 * j, 2 * k, 2 * (i0 + n) + 2, 2 * j + 2, 2 * k + 2};
+            bad += out[n] != brute_e0(v, &b);
+            nodes++;
+          }
+        }
+        hoct_volume_free(v);
+      }
+  CHECKF(bad == 0, "%d of %d size-2 row errors differ from the exact formula", bad, nodes);
+}
+
 static void test_s2(void) {
   int bad = 0;
   for (int trial = 0; trial < 20000; trial++) {
@@ -177,6 +207,7 @@ static void test_minmax(void) {
 
 int main(void) {
   test_s2();
+  test_s2_rows();
   test_e0();
   test_minmax();
   return hoct_test_done("test_tree_kernels");

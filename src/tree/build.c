@@ -69,15 +69,38 @@ static double typed_get(hoct_type type, const void *arr, int64_t i) {
 static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
                               hoct_error *err) {
   const int64_t *dims = vol->dims;
+  /* size-2 nodes, a row at a time (hoct_e0_s2_row): e0 of the row's full nodes */
+  uint32_t *row_e0 = NULL;
+  int rows = t->L > 0 && hoct_type_bits(vol->type) <= 16 && hoct_type_bits(vol->type) > 0;
+  if (rows && !(row_e0 = malloc((size_t)t->lv[t->L - 1].n[0] * sizeof *row_e0)))
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (int l = 0; l < t->L; l++) {
     hoct_level *lv = &t->lv[l];
     const hoct_level *p = l > 0 ? &t->lv[l - 1] : NULL;
     const int64_t s = lv->size;
-    if (progress(o, "nodal errors", (double)l / t->L))
+    if (progress(o, "nodal errors", (double)l / t->L)) {
+      free(row_e0);
       return hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+    }
     int64_t idx = 0;
     for (int64_t k = 0; k < lv->n[2]; k++)
-      for (int64_t j = 0; j < lv->n[1]; j++)
+      for (int64_t j = 0; j < lv->n[1]; j++) {
+        /* the nodes of this row that need e0 and are full: [ia, ib) gets the row kernel */
+        int64_t ia = 0, ib = 0;
+        if (rows && s == 2 && 2 * j + 2 <= dims[1] - 1 && 2 * k + 2 <= dims[2] - 1) {
+          int64_t nfull = (dims[0] - 1) / 2;
+          ia = -1;
+          for (int64_t i = 0; i < nfull; i++) {
+            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
+            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi) ||
+                typed_get(vol->type, lv->min, ix) == typed_get(vol->type, lv->max, ix))
+              continue;
+            if (ia < 0) ia = i;
+            ib = i + 1;
+          }
+          if (ia < 0) ia = 0;
+          if (ib > ia) hoct_e0_s2_row(vol, ia, ib - ia, j, k, row_e0);
+        }
         for (int64_t i = 0; i < lv->n[0]; i++, idx++) {
           if (p) {
             int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
@@ -86,11 +109,14 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           hoct_bit_set(lv->active, idx);
           double e = 0;
           if (typed_get(vol->type, lv->min, idx) != typed_get(vol->type, lv->max, idx)) {
-            hoct_box b; /* hoct_node_box, inline */
-            b.x0 = i * s; b.x1 = b.x0 + s < dims[0] - 1 ? b.x0 + s : dims[0] - 1;
-            b.y0 = j * s; b.y1 = b.y0 + s < dims[1] - 1 ? b.y0 + s : dims[1] - 1;
-            b.z0 = k * s; b.z1 = b.z0 + s < dims[2] - 1 ? b.z0 + s : dims[2] - 1;
-            e = hoct_node_e0(vol, &b);
+            if (i >= ia && i < ib) e = row_e0[i - ia];
+            else {
+              hoct_box b; /* hoct_node_box, inline */
+              b.x0 = i * s; b.x1 = b.x0 + s < dims[0] - 1 ? b.x0 + s : dims[0] - 1;
+              b.y0 = j * s; b.y1 = b.y0 + s < dims[1] - 1 ? b.y0 + s : dims[1] - 1;
+              b.z0 = k * s; b.z1 = b.z0 + s < dims[2] - 1 ? b.z0 + s : dims[2] - 1;
+              e = hoct_node_e0(vol, &b);
+            }
           }
           int terminal = e <= t->u_nodal;
           if (terminal) hoct_bit_set(lv->terminal, idx);
@@ -102,7 +128,9 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           /* what is stored is the error of the node's decoded corners: e0 + u_quant */
           hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
         }
+      }
   }
+  free(row_e0);
   return HOCT_OK;
 }
 

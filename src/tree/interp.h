@@ -68,36 +68,39 @@ void hoct_interp_setup_f(hoct_corners_f *k, const hoct_box *b, const double c[8]
 void hoct_interp_row_f(const hoct_corners_f *k, const hoct_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, float *out);
 
+/* Written out, without loops, so that a caller's 27 values can live in registers. Every value
+ * is a rounded sum of corners (built from the corner sums, never from rounded values). */
 #define HOCT_INTERP_S2(ACC, c, out)                                                          \
   do {                                                                                       \
-    for (int z_ = 0; z_ < 2; z_++)                                                           \
-      for (int y_ = 0; y_ < 2; y_++) {                                                       \
-        ACC a_ = (c)[2 * y_ + 4 * z_], b_ = (c)[1 + 2 * y_ + 4 * z_];                        \
-        ACC *o_ = (out) + 6 * y_ + 18 * z_;                                                  \
-        o_[0] = a_;                                                                          \
-        o_[1] = (a_ + b_ + 1) >> 1;                                                          \
-        o_[2] = b_;                                                                          \
-      }                                                                                      \
-    /* y midlines (rows y = 1) and the z midplane: every value is a rounded sum of corners,  \
-     * so build it from the corner sums, not from rounded rows */                            \
-    for (int z_ = 0; z_ < 2; z_++) {                                                         \
-      ACC a_ = (c)[4 * z_], b_ = (c)[1 + 4 * z_], d_ = (c)[2 + 4 * z_], e_ = (c)[3 + 4 * z_]; \
-      ACC *o_ = (out) + 3 + 18 * z_;                                                         \
-      o_[0] = (a_ + d_ + 1) >> 1;                                                            \
-      o_[1] = (a_ + b_ + d_ + e_ + 2) >> 2;                                                  \
-      o_[2] = (b_ + e_ + 1) >> 1;                                                            \
-    }                                                                                        \
-    for (int y_ = 0; y_ < 2; y_++) {                                                         \
-      ACC a_ = (c)[2 * y_], b_ = (c)[1 + 2 * y_], d_ = (c)[2 * y_ + 4], e_ = (c)[1 + 2 * y_ + 4]; \
-      ACC *o_ = (out) + 9 + 6 * y_;                                                          \
-      o_[0] = (a_ + d_ + 1) >> 1;                                                            \
-      o_[1] = (a_ + b_ + d_ + e_ + 2) >> 2;                                                  \
-      o_[2] = (b_ + e_ + 1) >> 1;                                                            \
-    }                                                                                        \
-    ACC *o_ = (out) + 12;                                                                    \
-    o_[0] = ((c)[0] + (c)[2] + (c)[4] + (c)[6] + 2) >> 2;                                    \
-    o_[1] = ((c)[0] + (c)[1] + (c)[2] + (c)[3] + (c)[4] + (c)[5] + (c)[6] + (c)[7] + 4) >> 3; \
-    o_[2] = ((c)[1] + (c)[3] + (c)[5] + (c)[7] + 2) >> 2;                                    \
+    const ACC c0_ = (c)[0], c1_ = (c)[1], c2_ = (c)[2], c3_ = (c)[3];                        \
+    const ACC c4_ = (c)[4], c5_ = (c)[5], c6_ = (c)[6], c7_ = (c)[7];                        \
+    (out)[0] = c0_;                                                                          \
+    (out)[1] = (c0_ + c1_ + 1) >> 1;                                                         \
+    (out)[2] = c1_;                                                                          \
+    (out)[3] = (c0_ + c2_ + 1) >> 1;                                                         \
+    (out)[4] = (c0_ + c1_ + c2_ + c3_ + 2) >> 2;                                             \
+    (out)[5] = (c1_ + c3_ + 1) >> 1;                                                         \
+    (out)[6] = c2_;                                                                          \
+    (out)[7] = (c2_ + c3_ + 1) >> 1;                                                         \
+    (out)[8] = c3_;                                                                          \
+    (out)[9] = (c0_ + c4_ + 1) >> 1;                                                         \
+    (out)[10] = (c0_ + c1_ + c4_ + c5_ + 2) >> 2;                                            \
+    (out)[11] = (c1_ + c5_ + 1) >> 1;                                                        \
+    (out)[12] = (c0_ + c2_ + c4_ + c6_ + 2) >> 2;                                            \
+    (out)[13] = (c0_ + c1_ + c2_ + c3_ + c4_ + c5_ + c6_ + c7_ + 4) >> 3;                    \
+    (out)[14] = (c1_ + c3_ + c5_ + c7_ + 2) >> 2;                                            \
+    (out)[15] = (c2_ + c6_ + 1) >> 1;                                                        \
+    (out)[16] = (c2_ + c3_ + c6_ + c7_ + 2) >> 2;                                            \
+    (out)[17] = (c3_ + c7_ + 1) >> 1;                                                        \
+    (out)[18] = c4_;                                                                         \
+    (out)[19] = (c4_ + c5_ + 1) >> 1;                                                        \
+    (out)[20] = c5_;                                                                         \
+    (out)[21] = (c4_ + c6_ + 1) >> 1;                                                        \
+    (out)[22] = (c4_ + c5_ + c6_ + c7_ + 2) >> 2;                                            \
+    (out)[23] = (c5_ + c7_ + 1) >> 1;                                                        \
+    (out)[24] = c6_;                                                                         \
+    (out)[25] = (c6_ + c7_ + 1) >> 1;                                                        \
+    (out)[26] = c7_;                                                                         \
   } while (0)
 
 /* The 27 values (x fastest) of a full size-2 node (2 x 2 x 2 cells), the common case: the

@@ -58,6 +58,11 @@ int hoct_type_bits(hoct_type t);
 /* Nodal error of one node against a volume, with the node's own corners from that volume:
  * max |v - interp(v)| in the type (float32: with -0 != +0, so that u = 0 is bit-exact). */
 double hoct_node_e0(const hoct_volume *vol, const hoct_box *b);
+/* The same for the full size-2 nodes (i0 + n, j, k), n < count, all in one pass (8- and
+ * 16-bit types; returns 0 for others): requires 2 (i0 + count) <= nx - 1, 2j + 2 <= ny - 1,
+ * 2k + 2 <= nz - 1. */
+int hoct_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
+                   uint32_t *out);
 
 /* Fills min/max of every node from a volume, bottom-up. */
 void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol);
