@@ -20,6 +20,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -89,6 +90,7 @@ typedef struct bctx {
   int cbits;
   int64_t *nb, nbcap; /* coarser neighbours of the brick being built */
   /* the last interpolation set up: brick id, cell, corners */
+  int64_t seam_texels, texels; /* this worker's share */
   int64_t last_id, last_t0[3], last_tin[3];
   int last_sh;
   hoct_box last_box;
@@ -369,9 +371,32 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     }
   free(pos);
   x->out->seam[id] = seam;
-  x->out->seam_texels += seam_texels;
-  x->out->texels += T[0] * T[1] * T[2];
+  x->seam_texels += seam_texels;
+  x->texels += T[0] * T[1] * T[2];
   return HOCT_OK;
+}
+
+/* Bricks of one stride only read coarser bricks, which are complete: a group of equal
+ * strides is shared among workers (interleaved, so the result does not depend on timing). */
+typedef struct worker {
+  bctx x;
+  const int64_t *order; /* (stride, id) pairs */
+  int64_t g0, g1, step, first;
+  hoct_status st;
+  hoct_error err;
+  pthread_t th;
+} worker;
+
+static void *work(void *arg) {
+  worker *w = arg;
+  for (int64_t q = w->g0 + w->first; q < w->g1 && !w->st; q += w->step)
+    w->st = build_one(&w->x, w->order[2 * q + 1], &w->err);
+  return NULL;
+}
+
+static int worker_count(void) {
+  long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
 static int cmp_stride(const void *a, const void *b) {
@@ -422,7 +447,56 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     order[2 * q + 1] = q;
   }
   qsort(order, (size_t)n, 2 * sizeof *order, cmp_stride);
-  for (int64_t q = 0; q < n && !st; q++) st = build_one(&x, order[2 * q + 1], err);
+  int nw = worker_count();
+  worker *ws = calloc((size_t)nw, sizeof *ws);
+  if (!ws) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    goto done;
+  }
+  for (int k = 0; k < nw; k++) {
+    ws[k].x = x;
+    ws[k].x.nb = NULL;
+    ws[k].x.nbcap = 0;
+    ws[k].order = order;
+    ws[k].step = nw;
+    ws[k].first = k;
+  }
+  for (int64_t g0 = 0; g0 < n && !st;) {
+    int64_t g1 = g0;
+    while (g1 < n && order[2 * g1] == order[2 * g0]) g1++;
+    /* small groups are not worth a thread */
+    int use = g1 - g0 >= 4 * (int64_t)nw && nw > 1 ? nw : 1;
+    for (int k = 0; k < use; k++) {
+      ws[k].g0 = g0;
+      ws[k].g1 = g1;
+      ws[k].step = use;
+      ws[k].st = HOCT_OK;
+    }
+    int started = 1;
+    for (int k = 1; k < use; k++) {
+      if (pthread_create(&ws[k].th, NULL, work, &ws[k]) != 0) break;
+      started++;
+    }
+    if (started < use) /* fewer threads than asked: the first does the rest */
+      for (int k = started; k < use; k++) {
+        ws[k].g0 = g0;
+        work(&ws[k]);
+      }
+    work(&ws[0]);
+    for (int k = 1; k < started; k++) pthread_join(ws[k].th, NULL);
+    for (int k = 0; k < use && !st; k++)
+      if (ws[k].st) {
+        st = ws[k].st;
+        if (err) *err = ws[k].err;
+      }
+    g0 = g1;
+  }
+  for (int k = 0; k < nw; k++) {
+    bs->seam_texels += ws[k].x.seam_texels;
+    bs->texels += ws[k].x.texels;
+    free(ws[k].x.nb);
+  }
+  free(ws);
 done:
   free(order);
   free(x.nb);
