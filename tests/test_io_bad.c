@@ -244,7 +244,11 @@ static void seeds(void) {
     {"ok_attached.nrrd", 1, HOCT_SPACE_LPS, 0}, {"ok_gzip.nrrd", 0, HOCT_SPACE_UNKNOWN, 0},
     {"ok.nii", 1, HOCT_SPACE_RAS, 0}, {"ok.nii.gz", 1, HOCT_SPACE_RAS, 0},
     {"ok.mha", 1, HOCT_SPACE_LPS, 0}, {"ok_z.mha", 0, HOCT_SPACE_LPS, 0},
-    {"ok.vtk", 0, HOCT_SPACE_UNKNOWN, 0}, {"ok_ascii.vtk", 0, HOCT_SPACE_UNKNOWN, 1}};
+    {"ok.vtk", 0, HOCT_SPACE_UNKNOWN, 0}, {"ok_ascii.vtk", 0, HOCT_SPACE_UNKNOWN, 1},
+    /* HeaderSize and MSB in a detached .mhd (its copies cannot find the data file: they
+     * must fail, or read when only the last newline is cut); ASPECT_RATIO, an empty title,
+     * no LOOKUP_TABLE */
+    {"ok_hs.mhd", 0, HOCT_SPACE_LPS, 1}, {"ok_aspect.vtk", 0, HOCT_SPACE_UNKNOWN, 0}};
   int reads = 0;
   for (size_t s = 0; s < sizeof seed / sizeof seed[0]; s++) {
     char path[1400];
@@ -275,6 +279,9 @@ static void seeds(void) {
              v->direction[0][0], v->direction[0][1], v->direction[0][2], v->spacing[0],
              v->spacing[1], v->spacing[2]);
     }
+    if (strcmp(seed[s].name, "ok_aspect.vtk") == 0)
+      CHECKF(v->spacing[0] == 1 && v->spacing[1] == 1 && v->spacing[2] == 2,
+             "ASPECT_RATIO: spacing %g %g %g", v->spacing[0], v->spacing[1], v->spacing[2]);
     hoct_volume_free(v);
     size_t n;
     unsigned char *b = slurp(path, &n), *c = malloc(n + 1);

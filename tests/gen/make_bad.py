@@ -18,6 +18,11 @@ os.makedirs(OUT, exist_ok=True)
 TABLE = []
 
 
+def GZ(data):
+    """gzip with a fixed time stamp, so that the files do not change from run to run"""
+    return gzip.compress(data, mtime=0)
+
+
 def put(name, data, reason, what):
     with open(os.path.join(OUT, name), "wb") as f:
         f.write(data if isinstance(data, bytes) else data.encode())
@@ -33,7 +38,7 @@ def nrrd(fields, data=b"", ver="NRRD0004"):
 U16 = [("type", "uint16"), ("dimension", "3"), ("sizes", "3 3 3"), ("endian", "little")]
 put("nrrd_truncated.nrrd", nrrd(U16 + [("encoding", "raw")], bytes(10)), "truncated",
     "attached raw data: 10 of 54 bytes")
-put("nrrd_truncated_gzip.nrrd", nrrd(U16 + [("encoding", "gzip")], gzip.compress(bytes(range(54)))[:30]),
+put("nrrd_truncated_gzip.nrrd", nrrd(U16 + [("encoding", "gzip")], GZ(bytes(range(54)))[:30]),
     "truncated", "gzip stream cut after 30 bytes")
 put("nrrd_corrupt_gzip.nrrd", nrrd(U16 + [("encoding", "gzip")], b"\x1f\x8b\x08\x00" + bytes(30)),
     "corrupt", "gzip header followed by garbage")
@@ -105,9 +110,9 @@ def nii(dims=(3, 3, 3), datatype=4, bitpix=16, vox_offset=352.0, magic=b"n+1\0",
 
 put("nii_truncated.nii", nii(data=bytes(30)), "truncated", "data: 30 of 54 bytes")
 put("nii_header.nii", nii()[:200], "truncated", "cut inside the 348-byte header")
-put("nii_truncated.nii.gz", gzip.compress(nii(data=bytes(30))), "truncated",
+put("nii_truncated.nii.gz", GZ(nii(data=bytes(30))), "truncated",
     "gzip: data 30 of 54 bytes")
-put("nii_cut.nii.gz", gzip.compress(nii())[:40], "truncated", "gzip stream cut after 40 bytes")
+put("nii_cut.nii.gz", GZ(nii())[:40], "truncated", "gzip stream cut after 40 bytes")
 put("nii_long.nii", nii(data=bytes(80)), "mismatch", "data: 80 bytes, header needs 54")
 put("nii_huge.nii", nii(dims=(32767, 32767, 32767), data=bytes(16)), "too many samples",
     "32767^3 samples declared")
@@ -223,12 +228,12 @@ put("ok_attached.nrrd", nrrd([("type", "int16"), ("dimension", "3"), ("space", "
                               ("encoding", "raw")], I16), None, None)
 put("ok_gzip.nrrd", nrrd([("type", "int16"), ("dimension", "3"), ("sizes", "3 3 3"),
                           ("spacings", "1 1 2"), ("endian", "big"), ("encoding", "gzip")],
-                         gzip.compress(I16BE)), None, None)
+                         GZ(I16BE)), None, None)
 hdr = bytearray(nii(data=I16))
 struct.pack_into("<hh", hdr, 252, 1, 1)
 struct.pack_into("<12f", hdr, 280, 0.8, -0.6, 0, 1, 0.6, 0.8, 0, 2, 0, 0, 2, 3)
 put("ok.nii", bytes(hdr), None, None)
-put("ok.nii.gz", gzip.compress(bytes(hdr)), None, None)
+put("ok.nii.gz", GZ(bytes(hdr)), None, None)
 put("ok.mha", mha(M16 + [("ElementSpacing", "1 1 2"), ("Offset", "1 2 3"),
                          ("TransformMatrix", "0.8 0.6 0 -0.6 0.8 0 0 0 1"),
                          ("ElementDataFile", "LOCAL")], I16), None, None)
@@ -237,6 +242,13 @@ put("ok_z.mha", mha(M16 + [("CompressedData", "True"), ("ElementDataFile", "LOCA
 put("ok.vtk", vtk("BINARY", data=I16BE), None, None)
 put("ok_ascii.vtk", vtk("ASCII", data=(" ".join(str(i * 1000 - 13000) for i in range(27))
                                        + "\n").encode()), None, None)
+put("ok_hs.mhd", mha([("ObjectType", "Image"), ("NDims", "3"), ("DimSize", "3 3 3"),
+                     ("ElementType", "MET_SHORT"), ("ElementByteOrderMSB", "True"),
+                     ("HeaderSize", "16"), ("ElementDataFile", "ok_hs.raw")]), None, None)
+put("ok_hs.raw", b"sixteen junk b.\n" + I16BE, None, None)
+put("ok_aspect.vtk", ("# vtk DataFile Version 2.0\n\nBINARY\nDATASET STRUCTURED_POINTS\n"
+                      "ORIGIN 0 0 0\nASPECT_RATIO 1 1 2\nDIMENSIONS 3 3 3\nPOINT_DATA 27\n"
+                      "SCALARS v short\n").encode() + I16BE, None, None)
 
 with open(os.path.join(OUT, "README.md"), "w") as f:
     f.write("# Bad input files\n\n"
