@@ -1,3 +1,8 @@
+# bench_cut: cut selection and brick building (no peer: the paper's method is the baseline).
+add_executable(bench_cut bench_cut.c)
+target_compile_definitions(bench_cut PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(bench_cut PRIVATE hoct m)
+
 # Benchmarks. bench_volume: the volume encoding (build, .hoct size, errors) against ZFP 1.0
 # fixed-accuracy compression, both measured in the same run (see bench/README.md).
 find_path(ZFP_INCLUDE_DIR zfp.h)
