@@ -52,6 +52,18 @@ static void split_u(hoct_tree *t, const hoct_build_opts *o) {
   t->u_nodal = u - q;
 }
 
+/* Whether a node's min equals its max. Integers: equal bytes; float32 by value, where -0
+ * equals +0 (as typed_get would compare them). */
+static inline int node_constant(hoct_type type, const hoct_level *lv, int64_t i) {
+  switch (type) {
+  case HOCT_UINT8: case HOCT_INT8: return ((const uint8_t *)lv->min)[i] == ((const uint8_t *)lv->max)[i];
+  case HOCT_UINT16: case HOCT_INT16: return ((const uint16_t *)lv->min)[i] == ((const uint16_t *)lv->max)[i];
+  case HOCT_INT32: return ((const uint32_t *)lv->min)[i] == ((const uint32_t *)lv->max)[i];
+  case HOCT_FLOAT32: return ((const float *)lv->min)[i] == ((const float *)lv->max)[i];
+  }
+  return 0;
+}
+
 static double typed_get(hoct_type type, const void *arr, int64_t i) {
   switch (type) {
   case HOCT_UINT8: return ((const uint8_t *)arr)[i];
@@ -69,6 +81,7 @@ static double typed_get(hoct_type type, const void *arr, int64_t i) {
 static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
                               hoct_error *err) {
   const int64_t *dims = vol->dims;
+  const int err16 = hoct_err_size(vol->type) == 2 && vol->type != HOCT_FLOAT32;
   /* size-2 nodes, a row at a time (hoct_e0_s2_row): e0 of the row's full nodes */
   uint32_t *row_e0 = NULL;
   int rows = t->L > 0 && hoct_type_bits(vol->type) <= 16 && hoct_type_bits(vol->type) > 0;
@@ -93,7 +106,7 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           for (int64_t i = 0; i < nfull; i++) {
             int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
             if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi) ||
-                typed_get(vol->type, lv->min, ix) == typed_get(vol->type, lv->max, ix))
+                node_constant(vol->type, lv, ix))
               continue;
             if (ia < 0) ia = i;
             ib = i + 1;
@@ -108,7 +121,7 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           }
           hoct_bit_set(lv->active, idx);
           double e = 0;
-          if (typed_get(vol->type, lv->min, idx) != typed_get(vol->type, lv->max, idx)) {
+          if (!node_constant(vol->type, lv, idx)) {
             if (i >= ia && i < ib) e = row_e0[i - ia];
             else {
               hoct_box b; /* hoct_node_box, inline */
@@ -125,8 +138,13 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
            * the file. Rounded up, it stays an upper bound. */
           double g = t->u_quant + 1;
           if (!terminal && vol->type != HOCT_FLOAT32) e = g * ceil(e / g);
-          /* what is stored is the error of the node's decoded corners: e0 + u_quant */
-          hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
+          /* what is stored is the error of the node's decoded corners: e0 + u_quant
+           * (8- and 16-bit types: integers, saturated, as hoct_err_set stores them) */
+          if (err16) {
+            double v = e + t->u_quant;
+            ((uint16_t *)lv->err[0])[idx] = v >= 65535.0 ? 65535 : (uint16_t)v;
+          } else
+            hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
         }
       }
   }

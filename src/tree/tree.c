@@ -178,13 +178,18 @@ MINMAX(float)
  * the size-2 nodes' 3 x 3 x 3 boxes separably, planes z0..z1 into one plane, its rows y0..y1
  * into one row, then x0..x1 per node, the first two steps in the compiler's generic vectors
  * (16 bytes of samples). The levels above are as in MINMAX. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
+#define MINMAX_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MINMAX_CLONES
+#endif
 #define VMIN(a, b) (((a) & (vt)((a) < (b))) | ((b) & (vt)((a) >= (b))))
 #define VMAX(a, b) (((a) & (vt)((a) > (b))) | ((b) & (vt)((a) <= (b))))
 #define SMIN(a, b) ((a) < (b) ? (a) : (b))
 #define SMAX(a, b) ((a) > (b) ? (a) : (b))
 /* lo/hi[x] = min/max over the arrays a[x], b[x] and (when c) c[x], x < n */
 #define MINMAX_RANGE(T)                                                                   \
-  static void range3_##T(const T *a, const T *b, const T *c, int64_t n, T *lo, T *hi) {   \
+  static inline __attribute__((always_inline)) void range3_##T(const T *a, const T *b, const T *c, int64_t n, T *lo, T *hi) {   \
     typedef T vt __attribute__((vector_size(16)));                                        \
     const int64_t L = 16 / sizeof(T);                                                     \
     int64_t x = 0;                                                                        \
@@ -213,7 +218,7 @@ MINMAX(float)
     }                                                                                     \
   }                                                                                       \
   /* the same over lo/hi arrays already reduced: lo = min(lo_a, lo_b[, lo_c]) */          \
-  static void reduce3_##T(const T *la, const T *ha, const T *lb, const T *hb,             \
+  static inline __attribute__((always_inline)) void reduce3_##T(const T *la, const T *ha, const T *lb, const T *hb,             \
                           const T *lc, const T *hc, int64_t n, T *lo, T *hi) {            \
     typedef T vt __attribute__((vector_size(16)));                                        \
     const int64_t L = 16 / sizeof(T);                                                     \
@@ -245,7 +250,7 @@ MINMAX(float)
       hi[x] = h;                                                                          \
     }                                                                                     \
   }                                                                                       \
-  static int minmax_fast_##T(hoct_tree *t, const hoct_volume *vol) {                      \
+  MINMAX_CLONES static int minmax_fast_##T(hoct_tree *t, const hoct_volume *vol) {        \
     const T *d = (const T *)vol->data;                                                    \
     const int64_t nx = vol->dims[0], ny = vol->dims[1], nz = vol->dims[2], nxy = nx * ny; \
     hoct_level *lv = &t->lv[t->L - 1];                                                    \
