@@ -53,6 +53,12 @@ static long check_adaptive_lossless(const hoct_hsurface *raw, const hoct_hsurfac
   return bad;
 }
 
+static size_t st_patches(const hoct_hsurface *s) {
+  size_t n;
+  hoct_hsurface_explicit(s, &n);
+  return n;
+}
+
 static void check(const char *name, const hoct_volume *vol, double iso, double u, int hausdorff) {
   hoct_error err;
   hoct_tree *t = NULL;
@@ -65,6 +71,16 @@ static void check(const char *name, const hoct_volume *vol, double iso, double u
   size_t o_raw = tsu_open_edges(raw, vol->dims), o_mer = tsu_open_edges(mer, vol->dims);
   CHECKF(o_raw == 0 && o_mer == 0, "%s iso %g u %g: adaptive surface has %zu / %zu open edges",
          name, iso, u, o_raw, o_mer);
+  if (st_patches(raw) > 0) { /* without its patches the surface is open: they matter */
+    hoct_xpolygon *p;
+    size_t n, open = 0;
+    REQUIRE_OK(hoct_hsurface_polygons(raw, &p, &n, &err), err);
+    const int64_t lo[3] = {0, 0, 0};
+    const int64_t hi[3] = {2 * (vol->dims[0] - 1), 2 * (vol->dims[1] - 1), 2 * (vol->dims[2] - 1)};
+    REQUIRE_OK(hoct_surface_open_edges(p, n, lo, hi, &open, &err), err);
+    CHECKF(open > 0, "%s u %g: closed even without its crack patches", name, u);
+    free(p);
+  }
   long bad = check_adaptive_lossless(raw, mer);
   CHECKF(bad == 0, "%s u %g: adaptive merge not lossless in %ld cells", name, u, bad);
   hoct_surface_stats st;
@@ -106,10 +122,10 @@ int main(void) {
     hoct_volume_free(v);
     const int64_t d3[3] = {30, 33, 28};
     REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_INT16, 5, 0, 1000, 2, &err), err);
-    for (int i = 0; i < 3; i++) check("smooth-noise", v, 500, 4 * us[i], 1);
+    for (int i = 0; i < 3; i++) check("smooth-noise", v, 500, 4 * us[i], 0);
     hoct_volume_free(v);
     REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_UINT8, 9, 0, 255, 0, &err), err);
-    for (int i = 0; i < 3; i++) check("noise", v, 128, 4 * us[i], 1);
+    for (int i = 0; i < 3; i++) check("noise", v, 128, 4 * us[i], 0);
     hoct_volume_free(v);
   }
   static const struct { const char *name; double iso; } scans[] = {

@@ -159,7 +159,7 @@ static inline long tsu_check_lossless(const hoct_hsurface *s, const hoct_facets 
 }
 
 /* Facet for facet: the unmerged full-resolution encoding has one node per crossed cell of
- * the facet list, in the same order, equal to hoct_discmc_cell_node of the cell and rebuilding
+ * the facet list (and no other), equal to hoct_discmc_cell_node of the cell and rebuilding
  * to the cell's facets. */
 static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
                                   const hoct_volume *vol, double iso, int rebuild) {
@@ -171,20 +171,15 @@ static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
   int64_t c[3];
   hoct_xpolygon cellp[HOCT_DISCMC_MAX_FACETS];
   while (tsu_next_cell(fl, &i0, &i1, c)) {
-    if (k >= n) {
-      bad++;
-      break;
-    }
-    int64_t nc[3];
-    hoct_surface_node node;
-    hoct_hsurface_node(s, L, k, nc, &node);
-    if (nc[0] != c[0] || nc[1] != c[1] || nc[2] != c[2]) {
-      if (bad < 5) fprintf(stderr, "node %zu at %lld %lld %lld, cell at %lld %lld %lld\n", k,
-                           (long long)nc[0], (long long)nc[1], (long long)nc[2], (long long)c[0],
+    int64_t at = hoct_hsurface_find_node(s, L, c);
+    if (at < 0) {
+      if (bad < 5) fprintf(stderr, "no node for cell %lld %lld %lld\n", (long long)c[0],
                            (long long)c[1], (long long)c[2]);
       bad++;
-      break;
+      continue;
     }
+    hoct_surface_node node;
+    hoct_hsurface_node(s, L, (size_t)at, NULL, &node);
     double v[8];
     for (int q = 0; q < 8; q++)
       v[q] = hoct_volume_get(vol, c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
@@ -196,7 +191,7 @@ static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
     }
     hoct_xpolygon p[4];
     int np;
-    REQUIRE_OK(hoct_hsurface_node_polygons(s, L, k, p, &np, &err), err);
+    REQUIRE_OK(hoct_hsurface_node_polygons(s, L, (size_t)at, p, &np, &err), err);
     size_t nf = i1 - i0;
     for (size_t t = 0; t < nf; t++) cellp[t] = tsu_facet_poly(&fl->f[i0 + t]);
     int same = 0;

@@ -285,7 +285,7 @@ int hoct_hsurface_depth(const hoct_hsurface *s);
 void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats *st);
 
 /* The terminal surface nodes, as per-level sparse lists (level + integer node coordinates,
- * sorted by (k, j, i)): their number at a level, and one of them. */
+ * in Morton (z-) order, x lowest): their number at a level, and one of them. */
 size_t hoct_hsurface_count(const hoct_hsurface *s, int level);
 void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
                         hoct_surface_node *node);

@@ -319,6 +319,20 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
   return h;
 }
 
+/* about 2 triangles per bucket on average, buckets at least 1 index unit */
+static double cell_size(const tri *t, size_t nt) {
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (size_t i = 0; i < nt; i++)
+    for (int a = 0; a < 3; a++) {
+      lo[a] = fmin(lo[a], fmin(t[i].a[a], fmin(t[i].b[a], t[i].c[a])));
+      hi[a] = fmax(hi[a], fmax(t[i].a[a], fmax(t[i].b[a], t[i].c[a])));
+    }
+  double vol = 1;
+  for (int a = 0; a < 3; a++) vol *= fmax(hi[a] - lo[a], 1.0);
+  double c = cbrt(vol / (0.5 * (double)(nt ? nt : 1)));
+  return c < 1.0 ? 1.0 : c > 8.0 ? 8.0 : c;
+}
+
 hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
                                    size_t nb, double density, double *a_to_b, double *b_to_a,
                                    hoct_error *err) {
@@ -334,8 +348,8 @@ hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct
   memset(&ga, 0, sizeof ga);
   memset(&gb, 0, sizeof gb);
   hoct_status st = HOCT_OK;
-  if (nta == (size_t)-1 || ntb == (size_t)-1 || !grid_build(&ga, ta, nta, 2.0) ||
-      !grid_build(&gb, tb, ntb, 2.0)) {
+  if (nta == (size_t)-1 || ntb == (size_t)-1 || !grid_build(&ga, ta, nta, cell_size(ta, nta)) ||
+      !grid_build(&gb, tb, ntb, cell_size(tb, ntb))) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "Hausdorff distance: out of memory");
   } else {
     *a_to_b = one_way(ta, nta, &gb, density);

@@ -48,15 +48,27 @@ int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
   return 1;
 }
 
-static int rec_cmp(const void *pa, const void *pb) {
+/* Morton (z-order) comparison without computing keys: the axis whose coordinates differ in
+ * the highest bit decides, z before y before x at the same bit. The descent emits nodes in
+ * this order, so the lists need no sorting, and siblings are contiguous. */
+static int less_msb(uint64_t x, uint64_t y) { return x < y && x < (x ^ y); }
+
+int hos_rec_cmp(const void *pa, const void *pb) {
   const hos_rec *a = pa, *b = pb;
-  for (int q = 2; q >= 0; q--)
-    if (a->c[q] != b->c[q]) return a->c[q] < b->c[q] ? -1 : 1;
-  return 0;
+  int axis = 2;
+  uint64_t best = (uint64_t)(a->c[2] ^ b->c[2]);
+  for (int q = 1; q >= 0; q--) {
+    uint64_t x = (uint64_t)(a->c[q] ^ b->c[q]);
+    if (less_msb(best, x)) best = x, axis = q;
+  }
+  if (best == 0) return 0;
+  return a->c[axis] < b->c[axis] ? -1 : 1;
 }
 
 void hos_sort(hos_list *l) {
-  if (l->n > 1) qsort(l->r, l->n, sizeof *l->r, rec_cmp);
+  size_t i = 1;
+  while (i < l->n && hos_rec_cmp(&l->r[i - 1], &l->r[i]) < 0) i++;
+  if (i < l->n) qsort(l->r, l->n, sizeof *l->r, hos_rec_cmp);
 }
 
 void hos_level_dims(const hoct_hsurface *s, int level, int64_t n[3]) {
@@ -267,7 +279,7 @@ hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mod
     hoct_hsurface_free(s);
     return st;
   }
-  for (int l = 0; l <= s->L; l++) hos_sort(&s->lv[l]);
+  /* both descents emit every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
   hos_count_stats(s, 0);
   hos_count_stats(s, 1);
@@ -326,7 +338,7 @@ int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t
   memcpy(key.c, c, sizeof key.c);
   while (a < b) {
     size_t m = a + (b - a) / 2;
-    int r = rec_cmp(&l->r[m], &key);
+    int r = hos_rec_cmp(&l->r[m], &key);
     if (r == 0) return (int64_t)m;
     if (r < 0) a = m + 1;
     else b = m;

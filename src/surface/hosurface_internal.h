@@ -37,6 +37,8 @@ struct hoct_hsurface {
 int hos_push(hos_list *l, const hos_rec *r);
 int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
 void hos_sort(hos_list *l);
+/* the lists' order: Morton (z-order) of the node coordinates */
+int hos_rec_cmp(const void *a, const void *b);
 /* node size in cells and its doubled-coordinate box, clipped; 1 when unclipped (a cube) */
 int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]);
 /* nodes per axis at a level */

@@ -17,21 +17,13 @@
  *      between siblings, docs/surface.md). A child that holds surface but is not a terminal
  *      surface node blocks the merge, and so does its parent, up to the root.
  * The F-only case (all non-empty children F on one plane) is the |U| = 1 candidate. Levels are
- * processed from the leaves up; the per-level lists stay sparse (level + coordinates). */
+ * processed from the leaves up; the per-level lists stay sparse (level + coordinates), in
+ * Morton order, so that siblings are contiguous and parents come out in order. */
 #include <stdlib.h>
 #include <string.h>
 
 #include "hosurface_internal.h"
 #include "surface_internal.h"
-
-static int parent_cmp(const void *pa, const void *pb) {
-  const hos_rec *a = pa, *b = pb;
-  for (int q = 2; q >= 0; q--)
-    if ((a->c[q] >> 1) != (b->c[q] >> 1)) return (a->c[q] >> 1) < (b->c[q] >> 1) ? -1 : 1;
-  for (int q = 2; q >= 0; q--)
-    if (a->c[q] != b->c[q]) return a->c[q] < b->c[q] ? -1 : 1;
-  return 0;
-}
 
 static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
   if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
@@ -204,7 +196,7 @@ static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], ch
 hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
   for (int l = s->L; l >= 1; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
-    if (cur->n > 1) qsort(cur->r, cur->n, sizeof *cur->r, parent_cmp);
+    hos_sort(cur); /* Morton order: siblings are contiguous */
     int64_t n[3];
     hos_level_dims(s, l, n);
     for (size_t g0 = 0; g0 < cur->n;) {

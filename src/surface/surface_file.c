@@ -5,8 +5,8 @@
  *   u32 version (1), f64 iso, u8 mode, u8 merged, u16 0, i64 dims[3], u32 depth L,
  *   f64 build u, u64 body size, then the body as one zstd frame (content size and checksum).
  * Body (varints are LEB128, signed ones zigzag):
- *   per level 0..L: varint node count; then per level, per node in (k, j, i) order:
- *     varint gap of the node's raster index at its level (first: index + 1), u8 config,
+ *   per level 0..L: varint node count; then per level, per node in Morton order:
+ *     3 signed varints, the node's coordinates minus the previous node's, u8 config,
  *     u8 crease bits, per plane u8 (dir | 16 when the outward normal is -u) and signed varint
  *     d - u . (2 s c): the plane relative to the node's low corner, small numbers;
  *   varint patch count; per patch u8 vertex count n, u8 (dir | 16 * negative), signed varint
@@ -70,12 +70,11 @@ hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, si
   for (int l = 0; l <= s->L; l++) {
     int64_t n[3], sz = (int64_t)1 << (s->L - l);
     hos_level_dims(s, l, n);
-    uint64_t prev = 0;
+    int64_t prev[3] = {0, 0, 0};
+    (void)n;
     for (size_t i = 0; i < s->lv[l].n; i++) {
       const hos_rec *r = &s->lv[l].r[i];
-      uint64_t idx = (uint64_t)(r->c[0] + n[0] * (r->c[1] + n[1] * r->c[2])) + 1;
-      put_uv(&body, idx - prev);
-      prev = idx;
+      for (int a = 0; a < 3; a++) put_sv(&body, r->c[a] - prev[a]), prev[a] = r->c[a];
       hoct_wbuf_u8(&body, r->node.config);
       hoct_wbuf_u8(&body, r->node.unions);
       for (int p = 0; p < hoct_config_planes(r->node.config); p++) {
@@ -215,7 +214,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
   for (int l = 0; l <= s->L && !why; l++) {
     int64_t n[3], sz = (int64_t)1 << (s->L - l);
     hos_level_dims(s, l, n);
-    uint64_t nn = (uint64_t)(n[0] * n[1] * n[2]), idx = 0;
+    int64_t prev[3] = {0, 0, 0};
     s->lv[l].r = malloc((counts[l] ? counts[l] : 1) * sizeof(hos_rec));
     if (!s->lv[l].r) {
       why = "out of memory";
@@ -223,18 +222,18 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
     }
     s->lv[l].cap = counts[l];
     for (uint64_t i = 0; i < counts[l] && !why; i++) {
-      uint64_t gap = get_uv(&b);
-      if (b.failed || gap == 0 || gap > nn - idx) {
-        why = b.failed ? "cut short" : "node index out of order or out of range";
-        break;
-      }
-      idx += gap;
       hos_rec rec;
       memset(&rec, 0, sizeof rec);
-      uint64_t li = idx - 1;
-      rec.c[0] = (int64_t)(li % (uint64_t)n[0]);
-      rec.c[1] = (int64_t)(li / (uint64_t)n[0] % (uint64_t)n[1]);
-      rec.c[2] = (int64_t)(li / (uint64_t)(n[0] * n[1]));
+      for (int a = 0; a < 3; a++) {
+        int64_t dlt = get_sv(&b);
+        if (dlt > n[a] || dlt < -n[a]) why = "node coordinates out of range";
+        rec.c[a] = prev[a] + (why ? 0 : dlt);
+        if (rec.c[a] < 0 || rec.c[a] >= n[a]) why = "node coordinates out of range";
+      }
+      if (!why && i > 0 && hos_rec_cmp(&s->lv[l].r[i - 1], &rec) >= 0) why = "nodes out of order";
+      if (b.failed) why = "cut short";
+      if (why) break;
+      memcpy(prev, rec.c, sizeof prev);
       rec.node.config = hoct_rbuf_u8(&b);
       rec.node.unions = hoct_rbuf_u8(&b);
       if (rec.node.config == 0 || rec.node.config >= HOCT_CONFIG_COUNT ||
