@@ -17,8 +17,10 @@ static void help(FILE *fp) {
         "Options:\n"
         "  -u, --max-error U          largest error allowed on any sample (>= 0), required\n"
         "  -o, --output OUT           the .hoct file to write (\"-\" for standard output)\n"
-        "      --q Q                  share of U given to corner quantization, 0 .. 1\n"
-        "                             (default: the encoder chooses)\n"
+        "      --q Q                  the part of U given to corner quantization, in data\n"
+        "                             units, 0 .. U; the rest bounds the octree's nodal error\n"
+        "                             (default: all of U, which made the smallest files on\n"
+        "                             every scan measured)\n"
         "      --level N              entropy coder effort, 1 (fast) .. 19 (default: library's)\n"
         "      --json                 machine-readable report on stdout\n"
         "  -h, --help                 this help\n"
@@ -58,9 +60,8 @@ int cmd_build(int argc, char **argv) {
       break;
     case 'o': out = optarg; break;
     case OPT_Q:
-      if (!cli_parse_double(optarg, &q) || q > 1)
-        return cli_usage("build", "--q '%s': want a share between 0 and 1 (negative: automatic)",
-                         optarg);
+      if (!cli_parse_double(optarg, &q) || q < 0)
+        return cli_usage("build", "--q '%s': want a number from 0 to U (data units)", optarg);
       break;
     case OPT_LEVEL:
       if (!cli_parse_int64(optarg, &level) || level < 1 || level > 19)
@@ -75,6 +76,7 @@ int cmd_build(int argc, char **argv) {
   if (optind + 1 < argc) return cli_usage("build", "one input at a time ('%s' is extra)", argv[optind + 1]);
   if (!have_u) return cli_usage("build", "missing -u U (the largest error allowed; 0 is lossless)");
   if (!out || !*out) return cli_usage("build", "missing -o OUT.hoct");
+  if (q > u) return cli_usage("build", "--q %g exceeds -u %g: the quantization part is a part of u", q, u);
   if (cli_read_check(&rd, "build")) return CLI_USAGE;
   const char *in = argv[optind];
   if (!rd.raw_given && cli_is_hoct(in))

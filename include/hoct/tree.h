@@ -36,7 +36,9 @@ typedef struct hoct_tree hoct_tree; /* opaque */
 
 typedef struct hoct_build_opts {
   double u;            /* largest error allowed on any sample, in data units; >= 0 */
-  double q;            /* share of u given to corner quantization; < 0 chooses it */
+  double q;            /* the part of u given to corner quantization, in data units,
+                          0 <= q <= u (integer types use floor(q)); < 0: the default, all
+                          of u (the smallest files on every scan measured) */
   int level;           /* entropy coder effort, 1 (fast) .. 19; 0 = default */
   hoct_progress_fn progress;
   void *progress_ctx;
