@@ -212,6 +212,81 @@ static int vtk_counts(const char *cls, const char *path, long *np, long *nc) {
   return ok;
 }
 
+
+/* an axis-plane rectangle on axis a at c, u on axis a+1 in [u0,u1], v on axis a+2 in
+   [v0,v1], counter-clockwise around the outward normal sg * e_a */
+static hoct_xpolygon rect(int a, int64_t c, int sg, int64_t u0, int64_t u1, int64_t v0,
+                          int64_t v1) {
+  hoct_xpolygon p;
+  memset(&p, 0, sizeof p);
+  p.plane.dir = (uint8_t)a;
+  p.plane.d = c;
+  p.plane.sign = (int8_t)sg;
+  int b = (a + 1) % 3, cc = (a + 2) % 3;
+  int64_t uv[4][2] = {{u0, v0}, {u1, v0}, {u1, v1}, {u0, v1}};
+  if (sg < 0) { /* (u, v) is counter-clockwise around +a; reverse for -a */
+    int64_t t0 = uv[1][0], t1 = uv[1][1];
+    uv[1][0] = uv[3][0], uv[1][1] = uv[3][1];
+    uv[3][0] = t0, uv[3][1] = t1;
+  }
+  p.n = 4;
+  for (int i = 0; i < 4; i++) {
+    int64_t x[3];
+    x[a] = c;
+    x[b] = uv[i][0];
+    x[cc] = uv[i][1];
+    p.v[i] = hoct_xpoint_int(x[0], x[1], x[2]);
+  }
+  return p;
+}
+
+/* a cube whose y = 0 face is cut into 300 strips: unmerged, its x = 0 face carries their 301
+   points on one edge, a polygon of more than 255 vertices (PLY "list uint int") */
+static void big_polygon_file(void) {
+  hoct_error err;
+  const int64_t L = 600;
+  hoct_xpolygon *c = calloc(320, sizeof *c);
+  int n = 0;
+  c[n++] = rect(0, 0, -1, 0, L, 0, L);
+  c[n++] = rect(0, L, 1, 0, L, 0, L);
+  for (int64_t z = 0; z < L; z += 2) c[n++] = rect(1, 0, -1, z, z + 2, 0, L);
+  c[n++] = rect(1, L, 1, 0, L, 0, L);
+  c[n++] = rect(2, 0, -1, 0, L, 0, L);
+  c[n++] = rect(2, L, 1, 0, L, 0, L);
+  hoct_mesh_opts o;
+  hoct_mesh_opts_init(&o);
+  o.merge = 0;
+  hoct_mesh *m = NULL;
+  REQUIRE_OK(hoct_mesh_build(c, (size_t)n, NULL, 0, &o, &m, &err), err);
+  hoct_mesh_stats st;
+  REQUIRE_OK(hoct_mesh_check(m, &st, &err), err);
+  CHECK(st.boundary_edges == 0 && st.nonmanifold_edges == 0 && st.orientation_ok);
+  CHECK(st.euler == 2 && fabs(st.volume - 300.0 * 300 * 300) < 1e-6);
+  size_t maxn = 0;
+  for (size_t p = 0; p < m->npolys; p++)
+    if (m->poly_off[p + 1] - m->poly_off[p] > maxn) maxn = m->poly_off[p + 1] - m->poly_off[p];
+  CHECKF(maxn > 255, "largest polygon %zu", maxn);
+  char path[1024];
+  snprintf(path, sizeof path, "%s", hoct_test_path("big.ply"));
+  hoct_mesh_write_opts wo = {HOCT_MESH_PLY, 1, 0};
+  REQUIRE_OK(hoct_mesh_write(m, path, &wo, &err), err);
+  rmesh r;
+  CHECK(read_ply(path, &r));
+  CHECK(r.nv == m->nverts && r.nf == m->npolys);
+  for (size_t f = 0; f < r.nf && r.nf == m->npolys; f++) {
+    size_t k = r.foff[f + 1] - r.foff[f];
+    CHECK(k == m->poly_off[f + 1] - m->poly_off[f]);
+    for (size_t i = 0; i < k; i++) CHECK(r.fidx[r.foff[f] + i] == m->poly_verts[m->poly_off[f] + i]);
+  }
+  rfree(&r);
+  long np = 0, nc = 0;
+  if (vtk_counts("vtkPLYReader", path, &np, &nc))
+    CHECKF(np == (long)m->nverts && nc == (long)m->npolys, "vtkPLYReader: %ld %ld", np, nc);
+  printf("a %zu-vertex polygon: written and read back\n", maxn);
+  hoct_mesh_free(m);
+  free(c);
+}
+
 int main(void) {
   hoct_error err;
   hoct_volume *vol = NULL;
@@ -377,5 +452,6 @@ int main(void) {
   free(in);
   hoct_facets_free(&fl);
   hoct_volume_free(vol);
+  big_polygon_file();
   return hoct_test_done("test_mesh_files");
 }
