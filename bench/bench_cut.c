@@ -3,7 +3,8 @@
  * For each scan in HOCT_DATA_DIR (default ../shared/data): build the tree (u = 0, and u = 8
  * with --u), then at budgets 32, 8, 4, 2 MiB with a focus box around the volume's centre
  * (a quarter of each side), brick capacity 64 and border 1: the selection time of the shipped
- * sweep and of the exact bisection reference (best of 5 and of 2), texture bytes, the
+ * sweep (wall and CPU ms, best of 5) and of the exact bisection reference (best of 2),
+ * texture bytes, the
  * achieved largest weighted error of both and their ratio, and brick building (best of 3)
  * in texels/s of wall time and of CPU time (the shared machines are busy). Also
  * the paper's rule without a budget. Targets: selection < 10 ms for a 256^3 volume, bricks
@@ -32,14 +33,16 @@ static double now(void) {
 }
 
 static double time_select(const hoct_tree *t, const hoct_cut_opts *o, int reps, hoct_cut **keep,
-                          hoct_error *err) {
+                          double *best_cpu, hoct_error *err) {
   double best = INFINITY;
+  *best_cpu = INFINITY;
   for (int r = 0; r < reps; r++) {
     hoct_cut *c;
-    double t0 = now();
+    double t0 = now(), c0 = cpu();
     if (hoct_cut_select(t, o, &c, err)) return -1;
-    double dt = now() - t0;
+    double dt = now() - t0, dc = cpu() - c0;
     if (dt < best) best = dt;
+    if (dc < *best_cpu) *best_cpu = dc;
     if (r == reps - 1) *keep = c;
     else hoct_cut_free(c);
   }
@@ -63,8 +66,8 @@ int main(int argc, char **argv) {
   static const int budgets[] = {32, 8, 4, 2};
   printf("bench_cut: u = %g, brick capacity %d, border 1, focus = centre box of a quarter "
          "of each side, falloff = its largest side\n", u, brick);
-  printf("%-8s %-16s %6s %9s %9s %11s %11s %7s %9s %7s %9s %9s %9s\n", "scan", "dims",
-         "budget", "sweep_ms", "exact_ms", "sweep_err", "exact_err", "ratio", "bytes", "bricks",
+  printf("%-8s %-16s %6s %9s %9s %9s %11s %11s %7s %9s %7s %9s %9s %9s\n", "scan", "dims",
+         "budget", "sweep_ms", "sweep_cpu", "exact_ms", "sweep_err", "exact_err", "ratio", "bytes", "bricks",
          "Mtexels", "Gtx/s", "Gtx/cpu-s");
   for (int s = 0; scans[s]; s++) {
     if (nonly) {
@@ -106,7 +109,8 @@ int main(int argc, char **argv) {
       hoct_cut *g = NULL, *x = NULL;
       o.budget = bi < 4 ? (int64_t)budgets[bi] << 20 : 0;
       o.method = HOCT_CUT_SWEEP;
-      double tg = time_select(t, &o, 5, &g, &err);
+      double tgc = 0, txc = 0;
+      double tg = time_select(t, &o, 5, &g, &tgc, &err);
       if (tg < 0) {
         printf("%-8s %-16s %4dMiB %s\n", scans[s], dims, bi < 4 ? budgets[bi] : 0, err.msg);
         continue;
@@ -114,7 +118,7 @@ int main(int argc, char **argv) {
       double tx = 0;
       if (bi < 4) {
         o.method = HOCT_CUT_EXACT;
-        tx = time_select(t, &o, 2, &x, &err);
+        tx = time_select(t, &o, 2, &x, &txc, &err);
       }
       double best_b = INFINITY, best_c = INFINITY;
       hoct_bricks *b = NULL;
@@ -132,8 +136,8 @@ int main(int argc, char **argv) {
       char bl[16];
       if (bi < 4) snprintf(bl, sizeof bl, "%dMiB", budgets[bi]);
       else snprintf(bl, sizeof bl, "paper");
-      printf("%-8s %-16s %6s %9.3f %9.3f %11.4g %11.4g %7.3f %9lld %7lld %9.3f %9.3f %9.3f\n",
-             scans[s], dims, bl, tg * 1e3, tx * 1e3, g->max_weighted, x ? x->max_weighted : NAN,
+      printf("%-8s %-16s %6s %9.3f %9.3f %9.3f %11.4g %11.4g %7.3f %9lld %7lld %9.3f %9.3f %9.3f\n",
+             scans[s], dims, bl, tg * 1e3, tgc * 1e3, tx * 1e3, g->max_weighted, x ? x->max_weighted : NAN,
              ratio, (long long)g->bytes, (long long)g->count, b ? (double)b->texels / 1e6 : 0.0,
              b ? (double)b->texels / best_b / 1e9 : 0.0, b ? (double)b->texels / best_c / 1e9 : 0.0);
       hoct_bricks_free(b);
