@@ -249,8 +249,9 @@ static int orient2(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint
 /* Is p inside or on the closed triangle a, b, c (counter-clockwise, non-degenerate)? */
 static int in_tri(const hoct_xpoint *p, const hoct_xpoint *a, const hoct_xpoint *b,
                   const hoct_xpoint *c, int k, int s) {
-  return orient2(a, b, p, k, s) >= 0 && orient2(b, c, p, k, s) >= 0 &&
-         orient2(c, a, p, k, s) >= 0;
+  /* c-a (the diagonal) first: most vertices lie beyond it */
+  return orient2(c, a, p, k, s) >= 0 && orient2(a, b, p, k, s) >= 0 &&
+         orient2(b, c, p, k, s) >= 0;
 }
 
 /* Ear clipping of one simple loop (counter-clockwise around the normal). Appends n - 2
@@ -275,8 +276,9 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
     int ear = convex[i];
     if (ear) {
       const hoct_xpoint *A = VX(B, v[p]), *Bp = VX(B, v[i]), *C = VX(B, v[q]);
+      /* every other vertex: a non-convex one inside, or any vertex on the diagonal p-q (a
+         convex vertex can touch it from the far side), would leave a pinched remainder */
       for (int j = next[q]; j != p; j = next[j]) {
-        if (convex[j]) continue; /* a vertex in the ear implies a non-convex one in it */
         if (in_tri(VX(B, v[j]), A, Bp, C, k, s)) {
           ear = 0;
           break;
