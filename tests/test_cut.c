@@ -404,6 +404,48 @@ static void test_naive(void) {
   hoct_volume_free(v);
 }
 
+/* World boxes: through origin, spacing and a direction matrix (here a swap of x and y). */
+static void test_world(void) {
+  hoct_error err = {0};
+  hoct_volume *v;
+  int64_t d[3] = {20, 18, 16};
+  REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_UINT8, 5, &err), err);
+  v->spacing[0] = 2;
+  v->spacing[1] = 0.5;
+  v->spacing[2] = 1;
+  v->origin[0] = 10;
+  v->origin[1] = -4;
+  v->origin[2] = 3;
+  /* world = origin + D (index o spacing), with D swapping: world x from index y, y from x */
+  memset(v->direction, 0, sizeof v->direction);
+  v->direction[0][1] = 1;
+  v->direction[1][0] = 1;
+  v->direction[2][2] = 1;
+  hoct_tree *t = make_tree(v, 0);
+  hoct_cut_opts o = hoct_cut_defaults();
+  o.focus.has_box = 1;
+  o.focus.world = 1;
+  /* index box (2..6, 4..8, 1..5) is world x = 10 + 0.5 * (4..8), y = -4 + 2 * (2..6),
+   * z = 3 + (1..5) */
+  double wb[6] = {12, 0, 4, 14, 8, 8};
+  memcpy(o.focus.box, wb, sizeof wb);
+  hoct_cut *c = select_ok(t, &o);
+  double want[6] = {2, 4, 1, 6, 8, 5};
+  for (int a = 0; a < 6; a++)
+    CHECKF(fabs(c->focus.box[a] - want[a]) < 1e-9, "world box axis %d: %g, want %g", a,
+           c->focus.box[a], want[a]);
+  CHECK(c->note[0] == 0);
+  hoct_cut_free(c);
+  double huge[6] = {-1e308, -1e308, -1e308, 1e308, 1e308, 1e308};
+  memcpy(o.focus.box, huge, sizeof huge);
+  c = NULL;
+  hoct_status st = hoct_cut_select(t, &o, &c, &err);
+  CHECK(st == HOCT_ERR_ARG || (st == HOCT_OK && c && c->note[0])); /* refused or clamped */
+  hoct_cut_free(c);
+  hoct_tree_free(t);
+  hoct_volume_free(v);
+}
+
 static void run_volume(hoct_volume *v, double u, const char *what, int heavy) {
   hoct_tree *t = make_tree(v, u);
   hoct_tree_info in;
@@ -474,6 +516,7 @@ int main(void) {
   hoct_error err = {0};
   test_focus_parse();
   test_naive();
+  test_world();
   hoct_volume *v;
   int64_t d1[3] = {33, 30, 27};
   REQUIRE_OK(hoct_phantom_shepp_logan(&v, d1, HOCT_UINT16, &err), err);

@@ -333,6 +333,9 @@ hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cu
     } else {
       memcpy(ib, f->box, sizeof ib);
     }
+    for (int a = 0; a < 6; a++)
+      if (isnan(ib[a]))
+        return hoct_fail(err, HOCT_ERR_ARG, "focus box: not representable in index units");
     int clamped = 0;
     for (int a = 0; a < 3; a++) {
       double hi = (double)(in.dims[a] - 1);
