@@ -268,7 +268,7 @@ int cmd_cut(int argc, char **argv) {
     fprintf(rep, "error     max %g, max Imp-weighted %g, %lld nodes above e*\n", cut->max_error,
             cut->max_weighted, (long long)cut->over_tolerance);
     if (bricks)
-      fprintf(rep, "bricks    %s: %lld files, %lld face texels from coarser neighbours (max "
+      fprintf(rep, "bricks    %s: %lld files, %lld face texels changed by coarser neighbours (max "
                    "change %g)\n", bricks_dir, (long long)bricks->count,
               (long long)bricks->seam_texels, seam);
     fprintf(rep, "time      load %.3f s, select %.2f ms, bricks %.2f ms, write %.2f s\n", t_load,
