@@ -85,8 +85,9 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * of vector v holds 2N + D at dx = v L + i; one row to the next adds a constant per lane, so
  * the row loop is loads, adds, a shift and the error, in the compiler's generic vectors
  * (SSE2 on baseline x86-64, NEON on arm64). The last sample of a row (dx = s) goes scalar.
- * Requires B = D (2 max|c| + 1) < 2^30: every lane value is some 2N + D (|.| <= B) and every
- * increment the difference of two (<= 2B). */
+ * Requires B = D (2 max|c| + 1) < 2^29: every lane value is some 2N + D (|.| <= B), every
+ * increment the difference of two (<= 2B), and the one step past the last row stays within
+ * 3B < 2^31. */
 #define E0_VEC(T, NAME, L)                                                                \
   KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
                       const hoct_corners_i *k) {                                         \
@@ -204,7 +205,7 @@ static int clip_ok(const hoct_corners_i *k) {
       cmax = a > cmax ? a : cmax;                                                        \
     }                                                                                    \
     int64_t D = k->M / 2, s = n - 1;                                                     \
-    int narrow = D < ((int64_t)1 << 30) && D * (2 * cmax + 1) < ((int64_t)1 << 30);      \
+    int narrow = D < ((int64_t)1 << 29) && D * (2 * cmax + 1) < ((int64_t)1 << 29);      \
     if (narrow && s <= 64 && s % 8 == 0) return (double)e0_vec8_##T(d, nx, nxy, b, k);   \
     if (narrow && s == 4) return (double)e0_vec4_##T(d, nx, nxy, b, k);                  \
     return (double)e0_rows64_##T(d, nx, nxy, b, k, n);                                   \
