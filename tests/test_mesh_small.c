@@ -103,6 +103,46 @@ int main(void) {
          s.volume, s.area);
   hoct_mesh_free(m);
 
+  /* the same kind of cube with rational vertices (w = 2): [0,8]^3 with its x = 0 face cut at
+     y = 3.5 and its y = 0 face cut at z = 2.5 */
+  {
+    hoct_xpolygon q[8];
+    int k = 0;
+    q[k++] = rect(0, 0, -1, 0, 7, 0, 16);
+    q[k++] = rect(0, 0, -1, 7, 16, 0, 16);
+    q[k++] = rect(0, 16, 1, 0, 16, 0, 16);
+    q[k++] = rect(1, 0, -1, 0, 5, 0, 16);
+    q[k++] = rect(1, 0, -1, 5, 16, 0, 16);
+    q[k++] = rect(1, 16, 1, 0, 16, 0, 16);
+    q[k++] = rect(2, 0, -1, 0, 16, 0, 16);
+    q[k++] = rect(2, 16, 1, 0, 16, 0, 16);
+    for (int i = 0; i < k; i++) {
+      q[i].plane.d /= 2;
+      for (int j = 0; j < q[i].n; j++) {
+        hoct_xpoint *pt = &q[i].v[j];
+        pt->w = 2;
+        if (pt->x[0] % 2 == 0 && pt->x[1] % 2 == 0 && pt->x[2] % 2 == 0) {
+          for (int c2 = 0; c2 < 3; c2++) pt->x[c2] /= 2;
+          pt->w = 1;
+        }
+      }
+    }
+    for (int mg = 0; mg < 2; mg++) {
+      o.merge = mg;
+      REQUIRE_OK(hoct_mesh_build(q, (size_t)k, NULL, 0, &o, &m, &err), err);
+      good(mg ? "rational cube, merged" : "rational cube", m, 2);
+      hoct_mesh_stats rs;
+      REQUIRE_OK(hoct_mesh_check(m, &rs, &err), err);
+      CHECKF(fabs(rs.volume - 64.0) < 1e-9, "rational cube volume %g", rs.volume);
+      CHECK(m->info.split_vertices > 0);
+      if (mg) CHECKF(m->npolys == 6 && m->nverts == 8, "rational cube: %zu polygons", m->npolys);
+      size_t halves = 0;
+      for (size_t v = 0; v < m->nverts; v++) halves += m->verts[v].w == 2;
+      if (!mg) CHECK(halves == 4);
+      hoct_mesh_free(m);
+    }
+  }
+
   /* tetrahedron (0,0,0) (12,0,0) (0,8,0) (0,0,4): three axis faces, the slanted face free
      (normal (2,3,6): no family); the z=0 face cut at (6,4,0), a point of the free edge */
   hoct_xpolygon t[4];
