@@ -551,12 +551,34 @@ static void sync_parent(const char *dir) {
   }
 }
 
+typedef struct writer {
+  const hoct_bricks *b;
+  const char *dir;
+  int first, step;
+  hoct_status st;
+  int64_t failed_at;
+  hoct_error err;
+  int started;
+  pthread_t th;
+} writer;
+
+static void *write_some(void *arg) {
+  writer *w = arg;
+  char path[4200];
+  for (int64_t q = w->first; q < w->b->count && !w->st; q += w->step) {
+    snprintf(path, sizeof path, "%s/brick_%06lld.nrrd", w->dir, (long long)q);
+    w->st = hoct_volume_write_nrrd(w->b->brick[q], path, 0, &w->err);
+    if (w->st) w->failed_at = q;
+  }
+  return NULL;
+}
+
 hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err) {
   if (!dir || !*dir) return hoct_fail(err, HOCT_ERR_ARG, "no bricks folder given");
   size_t len = strlen(dir);
   while (len > 1 && dir[len - 1] == '/') len--;
   if (len > 3000) return hoct_fail(err, HOCT_ERR_ARG, "bricks folder name too long");
-  char target[3072], tmp[4096], old[4096], path[4200];
+  char target[3072], tmp[4096], old[4096];
   snprintf(target, sizeof target, "%.*s", (int)len, dir);
   struct stat sb;
   int exists = stat(target, &sb) == 0;
@@ -566,11 +588,27 @@ hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error 
   if (!mkdtemp(tmp))
     return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create a temporary folder beside it: %s",
                      target, strerror(errno));
+  /* each file is written (and fsynced) by hoct_volume_write_nrrd: the fsyncs dominate, so
+   * several writers overlap them; the folder's rename below is the commit */
   hoct_status st = HOCT_OK;
-  for (int64_t q = 0; q < b->count && !st; q++) {
-    snprintf(path, sizeof path, "%s/brick_%06lld.nrrd", tmp, (long long)q);
-    st = hoct_volume_write_nrrd(b->brick[q], path, 0, err);
+  int nw = b->count < 8 ? (int)b->count : 8;
+  writer ws[8];
+  for (int k = 0; k < nw; k++) {
+    ws[k] = (writer){b, tmp, k, nw, HOCT_OK, -1, {0}, 0};
+    if (k > 0 && pthread_create(&ws[k].th, NULL, write_some, &ws[k]) == 0) ws[k].started = 1;
   }
+  write_some(&ws[0]);
+  for (int k = 1; k < nw; k++) {
+    if (ws[k].started) pthread_join(ws[k].th, NULL);
+    else write_some(&ws[k]);
+  }
+  int64_t first = -1;
+  for (int k = 0; k < nw; k++)
+    if (ws[k].st && (first < 0 || ws[k].failed_at < first)) {
+      first = ws[k].failed_at;
+      st = ws[k].st;
+      if (err) *err = ws[k].err;
+    }
   if (st) {
     remove_flat(tmp);
     return st;
