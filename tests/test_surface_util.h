@@ -2,11 +2,24 @@
 #ifndef TEST_SURFACE_UTIL_H
 #define TEST_SURFACE_UTIL_H
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "hoct/surface.h"
 #include "testutil.h"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define TSU_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TSU_SANITIZED 1
+#endif
+#endif
+#ifndef TSU_SANITIZED
+#define TSU_SANITIZED 0
+#endif
+
 
 static inline int tsu_node_eq(const hoct_surface_node *a, const hoct_surface_node *b) {
   if (a->config != b->config || a->unions != b->unions) return 0;
@@ -225,6 +238,183 @@ static inline size_t tsu_open_edges(const hoct_hsurface *s, const int64_t dims[3
   REQUIRE_OK(hoct_surface_open_edges(p, n, lo, hi, &open, &err), err);
   free(p);
   return open;
+}
+
+static inline void tsu_check_volume(const char *name, const hoct_volume *vol, double iso, int global) {
+  hoct_error err;
+  hoct_tree *t = NULL;
+  hoct_build_opts o = hoct_build_defaults(0);
+  REQUIRE_OK(hoct_tree_build(vol, &o, &t, &err), err);
+  hoct_facets fl = {0};
+  REQUIRE_OK(hoct_discmc_extract(vol, iso, &fl, &err), err);
+  hoct_hsurface *raw = NULL, *mer = NULL;
+  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &raw, &err), err);
+  long bad = tsu_check_full(raw, &fl, vol, iso, global);
+  CHECKF(bad == 0, "%s iso %g: octree extraction differs from brute force in %ld places", name, iso, bad);
+  int64_t counts[HOCT_CONFIG_COUNT];
+  REQUIRE_OK(hoct_discmc_count_configs(vol, iso, counts, &err), err);
+  hoct_surface_stats st;
+  hoct_hsurface_get_stats(raw, &st);
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++)
+    CHECKF(st.nodes_before[c] == counts[c], "%s: %s %lld vs %lld", name, hoct_config_name(c),
+           (long long)st.nodes_before[c], (long long)counts[c]);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 1, &mer, &err), err);
+  bad = tsu_check_lossless(mer, &fl, global ? NULL : vol, iso);
+  CHECKF(bad == 0, "%s iso %g: merge is not lossless in %ld places", name, iso, bad);
+  hoct_surface_stats sm;
+  hoct_hsurface_get_stats(mer, &sm);
+  CHECK(sm.total_before == st.total_before);
+  CHECK(sm.total_after <= sm.total_before);
+  CHECK(sm.polygons_after <= sm.polygons_before);
+  /* the unmerged full-resolution surface is closed by the table's construction
+   * (test_surface_extract); check it on the phantoms, the merged one everywhere */
+  size_t open_raw = global ? tsu_open_edges(raw, vol->dims) : 0;
+  size_t open_mer = tsu_open_edges(mer, vol->dims);
+  CHECKF(open_raw == 0 && open_mer == 0, "%s: open edges %zu unmerged, %zu merged", name,
+         open_raw, open_mer);
+  if (global) { /* the same point set, compared globally */
+    size_t na, nb;
+    hoct_xpolygon *a = tsu_all_polys(raw, &na), *b = tsu_all_polys(mer, &nb);
+    int same = 0;
+    REQUIRE_OK(hoct_xpolygons_same(a, na, b, nb, &same, &err), err);
+    CHECKF(same, "%s: merged and unmerged surfaces differ", name);
+    free(a);
+    free(b);
+  }
+  printf("%-14s iso %7g: %8lld cells -> %8lld nodes (%.1f %% nodes, %.1f %% polygons), "
+         "extract %.3f s, merge %.3f s, F %lld -> %lld\n",
+         name, iso, (long long)sm.total_before, (long long)sm.total_after, 100 * sm.rate_nodes,
+         100 * sm.rate_polygons, sm.seconds_extract, sm.seconds_merge,
+         (long long)sm.nodes_before[HOCT_CONFIG_F], (long long)sm.nodes_after[HOCT_CONFIG_F]);
+  hoct_hsurface_free(raw);
+  hoct_hsurface_free(mer);
+  hoct_facets_free(&fl);
+  hoct_tree_free(t);
+}
+
+/* lossless against its own cells: the merged adaptive surface, clipped to each unmerged cell's
+ * box, equals that cell's rebuild */
+static inline long tsu_adaptive_lossless(const hoct_hsurface *raw, const hoct_hsurface *mer) {
+  hoct_error err;
+  int L = hoct_hsurface_depth(raw);
+  long bad = 0;
+  for (int l = 0; l <= L; l++)
+    for (size_t i = 0; i < hoct_hsurface_count(raw, l); i++) {
+      int64_t c[3], lo[3], hi[3];
+      hoct_hsurface_node(raw, l, i, c, NULL);
+      hoct_hsurface_node_box(raw, l, c, lo, hi);
+      int owners = 0, ol = -1;
+      int64_t oi = -1;
+      for (int m = l; m >= 0; m--) {
+        int64_t nc[3] = {c[0] >> (l - m), c[1] >> (l - m), c[2] >> (l - m)};
+        int64_t idx = hoct_hsurface_find_node(mer, m, nc);
+        if (idx >= 0) owners++, ol = m, oi = idx;
+      }
+      if (owners != 1) {
+        bad++;
+        continue;
+      }
+      if (ol == l) { /* not merged: the same node */
+        hoct_surface_node x, y;
+        hoct_hsurface_node(raw, l, i, NULL, &x);
+        hoct_hsurface_node(mer, ol, (size_t)oi, NULL, &y);
+        if (!tsu_node_eq(&x, &y)) bad++;
+        continue;
+      }
+      hoct_xpolygon a[4], b[4], piece[4];
+      int na, nb, k = 0;
+      REQUIRE_OK(hoct_hsurface_node_polygons(raw, l, i, a, &na, &err), err);
+      REQUIRE_OK(hoct_hsurface_node_polygons(mer, ol, (size_t)oi, b, &nb, &err), err);
+      for (int q = 0; q < nb; q++) {
+        int r = hoct_xpolygon_clip_aabb(&b[q], lo, hi, &piece[k]);
+        if (r < 0) bad++;
+        if (r > 0) k++;
+      }
+      int same = 0;
+      REQUIRE_OK(hoct_xpolygons_same(a, (size_t)na, piece, (size_t)k, &same, &err), err);
+      if (!same) bad++;
+    }
+  return bad;
+}
+
+static inline size_t tsu_patches(const hoct_hsurface *s) {
+  size_t n;
+  hoct_hsurface_explicit(s, &n);
+  return n;
+}
+
+static inline void tsu_check_adaptive(const char *name, const hoct_volume *vol, double iso, double u, int hausdorff) {
+  hoct_error err;
+  hoct_tree *t = NULL;
+  hoct_build_opts o = hoct_build_defaults(u);
+  o.q = 0;
+  REQUIRE_OK(hoct_tree_build(vol, &o, &t, &err), err);
+  hoct_hsurface *raw = NULL, *mer = NULL, *full = NULL;
+  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_ADAPTIVE, 0, &raw, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_ADAPTIVE, 1, &mer, &err), err);
+  /* phantoms (hausdorff set): both surfaces; scans: the merged one (its union is the
+   * unmerged one's, checked lossless below) */
+  size_t o_raw = hausdorff ? tsu_open_edges(raw, vol->dims) : 0;
+  size_t o_mer = tsu_open_edges(mer, vol->dims);
+  CHECKF(o_raw == 0 && o_mer == 0, "%s iso %g u %g: adaptive surface has %zu / %zu open edges",
+         name, iso, u, o_raw, o_mer);
+  if (hausdorff && tsu_patches(raw) > 0) { /* without its patches the surface is open: they matter */
+    hoct_xpolygon *p;
+    size_t n, open = 0;
+    REQUIRE_OK(hoct_hsurface_polygons(raw, &p, &n, &err), err);
+    const int64_t lo[3] = {0, 0, 0};
+    const int64_t hi[3] = {2 * (vol->dims[0] - 1), 2 * (vol->dims[1] - 1), 2 * (vol->dims[2] - 1)};
+    REQUIRE_OK(hoct_surface_open_edges(p, n, lo, hi, &open, &err), err);
+    CHECKF(open > 0, "%s u %g: closed even without its crack patches", name, u);
+    free(p);
+  }
+  long bad = tsu_adaptive_lossless(raw, mer);
+  CHECKF(bad == 0, "%s u %g: adaptive merge not lossless in %ld cells", name, u, bad);
+  hoct_surface_stats st;
+  hoct_hsurface_get_stats(mer, &st);
+  double hab = 0, hba = 0;
+  if (hausdorff) {
+    REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &full, &err), err);
+    size_t na, nb;
+    hoct_xpolygon *a = tsu_all_polys(mer, &na), *b = tsu_all_polys(full, &nb);
+    REQUIRE_OK(hoct_surface_hausdorff(a, na, b, nb, 1.0, &hab, &hba, &err), err);
+    CHECKF(isfinite(hab) && isfinite(hba), "%s: Hausdorff %g %g", name, hab, hba);
+    if (u == 0 && st.total_before > 0) CHECKF(hab < 64 && hba < 64, "%s: Hausdorff %g %g", name, hab, hba);
+    free(a);
+    free(b);
+    hoct_hsurface_free(full);
+  }
+  printf("%-12s iso %6g u %3g: %7lld cells -> %7lld nodes (%.1f %% nodes, %.1f %% polygons), "
+         "%lld crack patches on %lld faces, Hausdorff %.2f / %.2f, %.3f s + %.3f s\n",
+         name, iso, u, (long long)st.total_before, (long long)st.total_after, 100 * st.rate_nodes,
+         100 * st.rate_polygons, (long long)st.explicit_polygons, (long long)st.stitched_faces,
+         hab, hba, st.seconds_extract, st.seconds_merge);
+  hoct_hsurface_free(raw);
+  hoct_hsurface_free(mer);
+  hoct_tree_free(t);
+}
+
+/* Every check on one shared scan: at u = 0 the octree extraction equals brute force and the
+ * merge is lossless at both README isovalues (one under the sanitizers); the adaptive
+ * extraction is closed for u in {0, 4, 16} at the first (u = 16 only under the sanitizers). */
+static inline int tsu_scan_main(const char *name, double iso0, double iso1) {
+  hoct_error err;
+  char rel[64];
+  const char *scan = strrchr(name, '_') ? strrchr(name, '_') + 1 : name;
+  snprintf(rel, sizeof rel, "%s/%s.nhdr", scan, scan);
+  const char *path = hoct_test_data(rel);
+  if (!path) {
+    int rc = hoct_test_done(name);
+    return rc ? rc : 77;
+  }
+  hoct_volume *v = NULL;
+  REQUIRE_OK(hoct_volume_read(path, NULL, &v, &err), err);
+  tsu_check_volume(name, v, iso0, 0);
+  if (!TSU_SANITIZED) tsu_check_volume(name, v, iso1, 0);
+  static const double us[3] = {0, 4, 16};
+  for (int k = TSU_SANITIZED ? 2 : 0; k < 3; k++) tsu_check_adaptive(name, v, iso0, us[k], 0);
+  hoct_volume_free(v);
+  return hoct_test_done(name);
 }
 
 #endif

@@ -20,6 +20,7 @@
 #include "surface_internal.h"
 
 typedef struct lseg {
+  uint64_t h;              /* hash of the key, compared first */
   __int128 D[3], M[3], mw; /* line key: direction, moment numerator, moment denominator */
   __int128 t0n, t0d, t1n, t1d; /* parameters t = num / den, t0 < t1 */
   int dir;
@@ -39,6 +40,7 @@ static __int128 gcd_i(__int128 a, __int128 b) {
 static int cmp128(__int128 a, __int128 b) { return a < b ? -1 : a > b; }
 
 static int key_cmp(const lseg *a, const lseg *b) {
+  if (a->h != b->h) return a->h < b->h ? -1 : 1;
   int c;
   for (int k = 0; k < 3; k++)
     if ((c = cmp128(a->D[k], b->D[k]))) return c;
@@ -94,6 +96,14 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
       __int128 gm = gcd_i(gcd_i(gcd_i(Mx[0], Mx[1]), Mx[2]), a->w);
       for (int c = 0; c < 3; c++) e->M[c] = Mx[c] / gm;
       e->mw = a->w / gm;
+      uint64_t h = 1469598103934665603ull;
+      const __int128 *kk[7] = {&e->D[0], &e->D[1], &e->D[2], &e->M[0], &e->M[1], &e->M[2], &e->mw};
+      for (int q = 0; q < 7; q++) {
+        h ^= (uint64_t)*kk[q] ^ (uint64_t)(*kk[q] >> 64);
+        h *= 1099511628211ull;
+        h ^= h >> 29;
+      }
+      e->h = h;
       __int128 ta = 0, tb = 0;
       for (int c = 0; c < 3; c++) ta += (__int128)a->x[c] * e->D[c], tb += (__int128)b->x[c] * e->D[c];
       /* ta / a.w < tb / b.w along +D exactly when the edge runs along +D */

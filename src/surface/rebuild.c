@@ -66,6 +66,9 @@ static __int128 heval(const int m[3], __int128 e, const hoct_hpoint_ *p) {
 
 /* returns 0 when the result does not fit (never for a convex polygon that fits before) */
 static int hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
+  int all_in = 1;
+  for (int i = 0; i < poly->n && all_in; i++) all_in = heval(m, e, &poly->v[i]) <= 0;
+  if (all_in) return 1; /* nothing to cut (the common case when clipping to a box) */
   hpoly out;
   int fits = 1;
   out.n = 0;
@@ -238,11 +241,35 @@ int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t
   return 1;
 }
 
+/* 1 when every vertex of in lies in the closed box [lo, hi] */
+static int inside_box(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3]) {
+  for (int q = 0; q < in->n; q++)
+    for (int c = 0; c < 3; c++) {
+      __int128 x = in->v[q].x[c], w = in->v[q].w;
+      if (x < (__int128)lo[c] * w || x > (__int128)hi[c] * w) return 0;
+    }
+  return 1;
+}
+
 int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
                             hoct_xpolygon *out) {
   if (in->n < 3 || in->n > HOCT_XPOLYGON_MAX) return -1;
   for (int c = 0; c < 3; c++)
     if (hi[c] <= lo[c] || hi[c] - lo[c] > ((int64_t)1 << 21)) return -1;
+  if (inside_box(in, lo, hi)) { /* a valid polygon of this module: already clean */
+    if (out != in) *out = *in;
+    return 1;
+  }
+  /* wholly beyond one face plane: nothing */
+  for (int c = 0; c < 3; c++) {
+    int below = 1, above = 1;
+    for (int q = 0; q < in->n && (below || above); q++) {
+      __int128 x = in->v[q].x[c], w = in->v[q].w;
+      if (x >= (__int128)lo[c] * w) below = 0; /* strictly beyond: a polygon lying in a */
+      if (x <= (__int128)hi[c] * w) above = 0; /* face of the closed box is kept */
+    }
+    if (below || above) return 0;
+  }
   hpoly poly;
   poly.n = in->n;
   for (int q = 0; q < in->n; q++) { /* relative to lo */
