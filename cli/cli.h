@@ -20,6 +20,7 @@ int cmd_demo(int argc, char **argv);
 int cmd_compare(int argc, char **argv);
 int cmd_phantom(int argc, char **argv);
 int cmd_cut(int argc, char **argv);
+int cmd_surface(int argc, char **argv);
 
 /* "hoct: <msg>" on one line on stderr; returns CLI_FAIL. */
 int cli_fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

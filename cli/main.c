@@ -13,6 +13,7 @@ static const struct {
     {"decode", cmd_decode, "reconstruct the volume from a .hoct file, as NRRD"},
     {"compare", cmd_compare, "largest and RMS difference between two volumes"},
     {"phantom", cmd_phantom, "write a generated test volume (Shepp-Logan, sphere, ...) as NRRD"},
+    {"surface", cmd_surface, "the isosurface as a closed mesh (PLY, OBJ, STL), with statistics"},
     {"cut", cmd_cut, "choose the octree nodes and texture bricks for a focus and a budget"},
     {"demo", cmd_demo, "build a CT phantom and a real MRI at several u, print a table"},
 };

@@ -67,6 +67,12 @@ typedef struct hoct_mesh_opts {
   const hoct_volume *vol;   /* geometry for the files, the border box for the checks, caps
                                and normals; NULL: identity geometry, unknown space, no box */
   double iso;               /* the isovalue (caps only): inside is v >= iso */
+  int relocate;             /* 1: move every vertex that is a cell-edge midpoint to the
+                               interpolated crossing on that edge (DiscMC's CAGD 2000 step;
+                               needs vol and iso). Only the written coordinates, areas and
+                               volumes change: the exact midpoint vertices, the planes and the
+                               connectivity stay, so the merge remains lossless; the relocated
+                               surface is no longer planar per polygon */
   int max_polygon_vertices; /* a merged polygon stops growing at this many vertices
                                (0: default 1024; keeps ear clipping fast on huge planes) */
 } hoct_mesh_opts;
@@ -90,6 +96,8 @@ typedef struct hoct_mesh {
   size_t nverts;
   hoct_xpoint *verts;      /* exact, doubled index coordinates */
   float (*normals)[3];     /* unit outward normals in WORLD space, or NULL */
+  double (*pos)[3];        /* relocated positions in index units (opts.relocate), or NULL:
+                              then positions are the exact verts */
   size_t ntris;
   uint32_t (*tris)[3];     /* counter-clockwise seen from outside (in index space) */
   uint32_t *tri_poly;      /* the polygon each triangle comes from */

@@ -20,6 +20,7 @@ void hoct_mesh_free(hoct_mesh *m) {
   if (!m) return;
   free(m->verts);
   free(m->normals);
+  free(m->pos);
   free(m->tris);
   free(m->tri_poly);
   free(m->poly_off);
@@ -31,11 +32,41 @@ void hoct_mesh_free(hoct_mesh *m) {
 
 void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
   double idx[3];
-  mh_index(&m->verts[v], idx);
+  if (m->pos) memcpy(idx, m->pos[v], sizeof idx);
+  else mh_index(&m->verts[v], idx);
   for (int r = 0; r < 3; r++) {
     world[r] = m->origin[r];
     for (int c = 0; c < 3; c++) world[r] += m->direction[r][c] * idx[c] * m->spacing[c];
   }
+}
+
+/* DiscMC's accuracy step (Montani et al., CAGD 2000): a vertex at the midpoint of a cell edge
+ * (doubled coordinates with exactly one odd component) moves to where the trilinear
+ * field crosses iso on that edge; other vertices (crease and box points) stay. */
+static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, hoct_error *err) {
+  m->pos = malloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
+  if (!m->pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  for (size_t v = 0; v < m->nverts; v++) {
+    const hoct_xpoint *p = &m->verts[v];
+    mh_index(p, m->pos[v]);
+    if (p->w != 1) continue;
+    int odd = -1, nodd = 0;
+    for (int a = 0; a < 3; a++)
+      if (p->x[a] & 1) odd = a, nodd++;
+    if (nodd != 1) continue;
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; a++) lo[a] = hi[a] = p->x[a] / 2;
+    lo[odd] = (p->x[odd] - 1) / 2;
+    hi[odd] = lo[odd] + 1;
+    if (lo[odd] < 0 || hi[odd] >= vol->dims[odd]) continue;
+    double va = hoct_volume_get(vol, lo[0], lo[1], lo[2]);
+    double vb = hoct_volume_get(vol, hi[0], hi[1], hi[2]);
+    if (va == vb) continue;
+    double t = (iso - va) / (vb - va);
+    if (!(t >= 0 && t <= 1)) continue; /* not a crossed edge: keep the midpoint */
+    m->pos[v][odd] = (double)lo[odd] + t;
+  }
+  return HOCT_OK;
 }
 
 static int64_t gcd64(int64_t a, int64_t b) {
@@ -334,8 +365,8 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   hoct_mesh_opts opts;
   if (opts_in) opts = *opts_in;
   else hoct_mesh_opts_init(&opts);
-  if ((opts.caps || opts.normals) && !opts.vol)
-    return hoct_fail(err, HOCT_ERR_ARG, "mesh: caps and normals need the volume");
+  if ((opts.caps || opts.normals || opts.relocate) && !opts.vol)
+    return hoct_fail(err, HOCT_ERR_ARG, "mesh: caps, normals and relocation need the volume");
   int maxv = opts.max_polygon_vertices > 0 ? opts.max_polygon_vertices : 1024;
   if (maxv < 3) maxv = 3;
 
@@ -1102,6 +1133,10 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   m->info.dropped_vertices = dropped;
   m->info.nonmanifold_edges = nonmanifold;
   m->info.duplicated_vertices = nov - distinct;
+  if (opts.relocate) {
+    st = relocate(m, opts.vol, opts.iso, err);
+    if (st != HOCT_OK) goto done;
+  }
   if (opts.normals) {
     st = hoct_mesh_gradient_normals(m, opts.vol, err);
     if (st != HOCT_OK) goto done;

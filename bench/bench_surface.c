@@ -1,0 +1,145 @@
+/* bench_surface: the surface stage on every shared scan at its isovalues, against VTK's
+ * vtkFlyingEdges3D measured in the same run (../shared/bench/peers/vtk_iso.py).
+ *
+ * For each scan, isovalue and u: the tree is built and saved, then loaded (untimed: the
+ * benchmark starts from a loaded .hoct without surface sections, as a user with a new
+ * isovalue does), and timed: extraction (full resolution, min/max culling), the lossless
+ * octree merge, and the mesh (global coplanar merge + triangulation). Counts: facets as
+ * extracted (DiscMC patches), terminal surface nodes before/after merging, mesh polygons and
+ * triangles. VTK: flying edges (2 TBB threads, warm heap) time and triangle count. Printed
+ * as Markdown plus one RESULT line per row. hoct's surface code runs on one thread. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+#include "hoct.h"
+
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+typedef struct { const char *scan; double iso; } job;
+static const job jobs[] = {{"cthead", 600},  {"cthead", 1500}, {"tooth", 600},
+                           {"tooth", 1000},  {"engine", 70},   {"engine", 190},
+                           {"stent", 156},   {"stent", 656},   {NULL, 0}};
+
+/* flying edges time (s) and triangles from the peer script; 0 when it could not run */
+static int vtk_fe(const char *peers, const char *nhdr, double iso, double *sec, long *tris) {
+  char cmd[4096];
+  snprintf(cmd, sizeof cmd,
+           "/usr/bin/python3 %s/vtk_iso.py %s %g --runs 5 --threads 2 --heap warm "
+           "--no-decimate --no-error 2>/dev/null", peers, nhdr, iso);
+  FILE *p = popen(cmd, "r");
+  if (!p) return 0;
+  char line[4096];
+  int ok = 0;
+  while (fgets(line, sizeof line, p)) {
+    if (strncmp(line, "RESULT", 6) || !strstr(line, "filter=flying_edges")) continue;
+    const char *t = strstr(line, " tris="), *s = strstr(line, " sec=");
+    if (t && s) {
+      *tris = atol(t + 6);
+      *sec = atof(s + 5);
+      ok = 1;
+    }
+  }
+  pclose(p);
+  return ok;
+}
+
+int main(int argc, char **argv) {
+  const char *data = getenv("HOCT_DATA_DIR");
+  if (argc > 1) data = argv[1];
+  if (!data) data = "../shared/data";
+  char peers[1024];
+  snprintf(peers, sizeof peers, "%s/../bench/peers", data);
+  static const double us[] = {0, 4, 16};
+  const char *tmp = "/tmp/bench_surface.hoct";
+  printf("# bench_surface: hoct surface stage (one thread) vs VTK flying edges (2 threads)\n\n");
+  printf("| scan | iso | u | extract ms | merge ms | mesh ms | total ms | FE ms | total/FE | "
+         "cells | nodes after merge | node rate | polygon rate | mesh polygons | triangles | FE "
+         "triangles | polygons/FE | triangles/FE |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  const char *last = "";
+  hoct_volume *vol = NULL;
+  double fe_sec = 0;
+  long fe_tris = 0;
+  int rc = 0;
+  for (int jb = 0; jobs[jb].scan; jb++) {
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s/%s.nhdr", data, jobs[jb].scan, jobs[jb].scan);
+    hoct_error err;
+    if (strcmp(last, jobs[jb].scan)) {
+      hoct_volume_free(vol);
+      vol = NULL;
+      if (hoct_volume_read(path, NULL, &vol, &err)) {
+        printf("| %s | skipped: %s |\n", jobs[jb].scan, err.msg);
+        continue;
+      }
+      last = jobs[jb].scan;
+    }
+    if (!vtk_fe(peers, path, jobs[jb].iso, &fe_sec, &fe_tris)) fe_sec = 0, fe_tris = 0;
+    for (int ui = 0; ui < 3; ui++) {
+      hoct_build_opts bo = hoct_build_defaults(us[ui]);
+      hoct_tree *t = NULL, *lt = NULL;
+      if (hoct_tree_build(vol, &bo, &t, &err) || hoct_tree_save(t, tmp, &err) ||
+          hoct_tree_load(tmp, &lt, &err)) {
+        printf("| %s | %g | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, us[ui], err.msg);
+        hoct_tree_free(t);
+        rc = 1;
+        continue;
+      }
+      hoct_tree_free(t);
+      hoct_hsurface *s = NULL;
+      hoct_mesh *m = NULL;
+      hoct_xpolygon *polys = NULL;
+      size_t np = 0;
+      double t0 = now();
+      hoct_status st = hoct_hsurface_build(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 0, &s, &err);
+      double t1 = now();
+      if (!st) st = hoct_hsurface_merge(s, &err);
+      double t2 = now();
+      if (!st) st = hoct_hsurface_polygons(s, &polys, &np, &err);
+      if (!st) st = hoct_mesh_build(polys, np, NULL, 0, NULL, &m, &err);
+      double t3 = now();
+      if (st) {
+        printf("| %s | %g | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, us[ui], err.msg);
+        rc = 1;
+      } else {
+        hoct_surface_stats ss;
+        hoct_hsurface_get_stats(s, &ss);
+        double tot = t3 - t0;
+        printf("| %s | %g | %g | %.1f | %.1f | %.1f | %.1f | %.2f | %.1f | %lld | %lld | %.1f %% | "
+               "%.1f %% | %zu | %zu | %ld | %.3f | %.3f |\n",
+               jobs[jb].scan, jobs[jb].iso, us[ui], 1e3 * (t1 - t0), 1e3 * (t2 - t1),
+               1e3 * (t3 - t2), 1e3 * tot, 1e3 * fe_sec, fe_sec > 0 ? tot / fe_sec : 0,
+               (long long)ss.total_before, (long long)ss.total_after, 100 * ss.rate_nodes,
+               100 * ss.rate_polygons, m->npolys, m->ntris, fe_tris,
+               fe_tris ? (double)m->npolys / (double)fe_tris : 0,
+               fe_tris ? (double)m->ntris / (double)fe_tris : 0);
+        printf("RESULT tool=hoct bench=surface scan=%s iso=%g u=%g extract_sec=%.6f "
+               "merge_sec=%.6f mesh_sec=%.6f fe_sec=%.6f cells=%lld nodes_after=%lld "
+               "rate_nodes=%.4f rate_polygons=%.4f mesh_polygons=%zu triangles=%zu "
+               "fe_triangles=%ld\n",
+               jobs[jb].scan, jobs[jb].iso, us[ui], t1 - t0, t2 - t1, t3 - t2, fe_sec,
+               (long long)ss.total_before, (long long)ss.total_after, ss.rate_nodes,
+               ss.rate_polygons, m->npolys, m->ntris, fe_tris);
+      }
+      fflush(stdout);
+      free(polys);
+      hoct_mesh_free(m);
+      hoct_hsurface_free(s);
+      hoct_tree_free(lt);
+    }
+  }
+  hoct_volume_free(vol);
+  unlink(tmp);
+  printf("\nTargets: total (extraction + merging) no slower than flying edges (total/FE <= 1);"
+         " mesh polygons <= 0.20 and triangles <= 0.40 of flying edges' triangles, with zero "
+         "geometric error (every facet on its DiscMC plane); the paper's simplification rates "
+         "44, 15, 30 %% (polygon reading).\n");
+  return rc;
+}

@@ -1,0 +1,285 @@
+/* hoct surface: the isosurface of a volume or a .hoct as a mesh file, from the Hybrid
+ * Octree's surface encoding (DiscMC, lossless merge), with the paper's Table 1/2 statistics. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "cli.h"
+#include "hoct/mesh.h"
+
+static void help(FILE *fp) {
+  fputs("Usage: hoct surface IN --iso V -o MESH [-u U] [--adaptive] [--unmerged] [--caps]\n"
+        "                    [--normals] [--polygons] [--stats] [--json] [raw options]\n"
+        "\n"
+        "Extracts the isosurface v = V (inside is v >= V) of IN, a volume or a .hoct file, as a\n"
+        "closed, consistently oriented mesh in world coordinates. Every facet lies on one of\n"
+        "DiscMC's 13 plane families; coplanar facets are merged without any error, first in the\n"
+        "octree (the Hybrid Octree's terminal surface nodes) and then across it for the file.\n"
+        "For a .hoct, a surface encoding stored for V is reused, and a new one is added to the\n"
+        "file (atomically) unless --no-store. A volume is encoded in memory with -u first.\n"
+        "\n"
+        "Options:\n"
+        "  -i, --iso V          the isovalue, in data units (required)\n"
+        "  -o, --output MESH    .ply (binary, default), .obj or .stl, written atomically\n"
+        "  -u, --max-error U    for a volume input: the encoding's largest error (default 0)\n"
+        "      --adaptive       the paper's extraction from the compressed volume: one cell per\n"
+        "                       crossed terminal volume node, cracks closed (default: full\n"
+        "                       resolution over the decoded volume)\n"
+        "      --unmerged       no merging: one facet group per crossed cell\n"
+        "      --caps           close the surface on the volume's border (for 3D printing)\n"
+        "      --normals        vertex normals from the volume's gradient\n"
+        "      --relocate       move vertices from edge midpoints to the interpolated crossing\n"
+        "                       (DiscMC's accuracy step: smoother, closer to marching cubes;\n"
+        "                       polygons are then no longer exactly planar)\n"
+        "      --polygons       PLY/OBJ: write the merged polygons instead of triangles\n"
+        "      --no-store       .hoct input: do not add the encoding to the file\n"
+        "      --stats          the paper's Table 1/2: terminal surface nodes per configuration\n"
+        "                       before and after merging, full resolution and adaptive side by\n"
+        "                       side, polygons, triangles, simplification rates\n"
+        "      --json           machine-readable report on stdout\n"
+        "  -h, --help           this help\n"
+        "\n" CLI_RAW_HELP
+        "\n"
+        "Examples:\n"
+        "  hoct surface cthead.nhdr --iso 1500 -o skull.ply --stats\n"
+        "  hoct build head.nii.gz -u 4 -o head.hoct && hoct surface head.hoct --iso 600 -o skin.stl --caps\n"
+        "  hoct surface head.hoct --iso 600 --adaptive -o skin-adaptive.ply --json\n",
+        fp);
+}
+
+/* Table 1/2 layout for one encoding (before / after merging per configuration). */
+static void print_table(FILE *fp, const char *title, const hoct_surface_stats *st) {
+  fprintf(fp, "%-22s", title);
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) fprintf(fp, " %8s", hoct_config_name(c));
+  fprintf(fp, " %9s %9s\n", "nodes", "polygons");
+  fprintf(fp, "%-22s", "  before merging");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) fprintf(fp, " %8lld", (long long)st->nodes_before[c]);
+  fprintf(fp, " %9lld %9lld\n", (long long)st->total_before, (long long)st->polygons_before);
+  fprintf(fp, "%-22s", "  after merging");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) fprintf(fp, " %8lld", (long long)st->nodes_after[c]);
+  fprintf(fp, " %9lld %9lld\n", (long long)st->total_after, (long long)st->polygons_after);
+  fprintf(fp, "  simplification: %.1f %% of nodes, %.1f %% of polygons (the paper's reading)\n",
+          100 * st->rate_nodes, 100 * st->rate_polygons);
+  if (st->mode == HOCT_SURFACE_ADAPTIVE)
+    fprintf(fp, "  crack patches: %lld polygons (kept explicit, not merged)\n",
+            (long long)st->explicit_polygons);
+  fprintf(fp, "  time: extract %.3f s, merge %.3f s\n", st->seconds_extract, st->seconds_merge);
+}
+
+static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *st) {
+  json_object_begin(j, key);
+  json_string(j, "mode", st->mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : "full");
+  json_object_row_begin(j, "nodes_before");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) json_int(j, hoct_config_name(c), st->nodes_before[c]);
+  json_object_end(j);
+  json_object_row_begin(j, "nodes_after");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) json_int(j, hoct_config_name(c), st->nodes_after[c]);
+  json_object_end(j);
+  json_int(j, "total_before", st->total_before);
+  json_int(j, "total_after", st->total_after);
+  json_int(j, "polygons_before", st->polygons_before);
+  json_int(j, "polygons_after", st->polygons_after);
+  json_number(j, "rate_nodes", st->rate_nodes);
+  json_number(j, "rate_polygons", st->rate_polygons);
+  json_int(j, "explicit_polygons", st->explicit_polygons);
+  json_number(j, "seconds_extract", st->seconds_extract);
+  json_number(j, "seconds_merge", st->seconds_merge);
+  json_object_end(j);
+}
+
+/* The mesh of an encoding: its rebuilt polygons plus, when adaptive, the crack patches. */
+static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoct_mesh **mesh,
+                           hoct_error *err) {
+  hoct_xpolygon *polys = NULL;
+  size_t n = 0, ne = 0;
+  hoct_status st = hoct_hsurface_polygons(s, &polys, &n, err);
+  if (st) return st;
+  const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
+  if (ne) {
+    hoct_xpolygon *all = realloc(polys, (n + ne) * sizeof *all);
+    if (!all) {
+      free(polys);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    }
+    polys = all;
+    memcpy(polys + n, ex, ne * sizeof *ex);
+    n += ne;
+  }
+  st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
+  free(polys);
+  return st;
+}
+
+int cmd_surface(int argc, char **argv) {
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_ADAPTIVE, OPT_UNMERGED, OPT_CAPS, OPT_NORMALS,
+         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE };
+  static const struct option longopts[] = {
+      {"iso", required_argument, NULL, 'i'},       {"output", required_argument, NULL, 'o'},
+      {"max-error", required_argument, NULL, 'u'}, {"adaptive", no_argument, NULL, OPT_ADAPTIVE},
+      {"unmerged", no_argument, NULL, OPT_UNMERGED}, {"caps", no_argument, NULL, OPT_CAPS},
+      {"normals", no_argument, NULL, OPT_NORMALS}, {"polygons", no_argument, NULL, OPT_POLYGONS},
+      {"stats", no_argument, NULL, OPT_STATS},     {"no-store", no_argument, NULL, OPT_NOSTORE},
+      {"relocate", no_argument, NULL, OPT_RELOCATE},
+      {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
+      CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
+  cli_read rd;
+  memset(&rd, 0, sizeof rd);
+  int c, have_iso = 0, adaptive = 0, unmerged = 0, caps = 0, normals = 0, polygons = 0;
+  int stats = 0, nostore = 0, json = 0, relocate = 0;
+  double iso = 0, u = 0;
+  const char *out = NULL;
+  while ((c = getopt_long(argc, argv, "hi:o:u:", longopts, NULL)) != -1) {
+    int r = cli_read_option(&rd, c, optarg, "surface");
+    if (r < 0) return CLI_USAGE;
+    if (r > 0) continue;
+    switch (c) {
+    case 'i':
+      if (!cli_parse_double(optarg, &iso))
+        return cli_usage("surface", "--iso '%s': want a finite number (the isovalue)", optarg);
+      have_iso = 1;
+      break;
+    case 'o': out = optarg; break;
+    case 'u':
+      if (!cli_parse_double(optarg, &u) || u < 0)
+        return cli_usage("surface", "-u '%s': want a number >= 0", optarg);
+      break;
+    case OPT_ADAPTIVE: adaptive = 1; break;
+    case OPT_UNMERGED: unmerged = 1; break;
+    case OPT_CAPS: caps = 1; break;
+    case OPT_NORMALS: normals = 1; break;
+    case OPT_POLYGONS: polygons = 1; break;
+    case OPT_STATS: stats = 1; break;
+    case OPT_NOSTORE: nostore = 1; break;
+    case OPT_RELOCATE: relocate = 1; break;
+    case OPT_JSON: json = 1; break;
+    case 'h': help(stdout); return CLI_OK;
+    default: return cli_usage_getopt("surface");
+    }
+  }
+  if (optind >= argc) return cli_usage("surface", "missing the input IN (a volume or a .hoct)");
+  if (optind + 1 < argc) return cli_usage("surface", "one input at a time ('%s' is extra)", argv[optind + 1]);
+  if (!have_iso) return cli_usage("surface", "missing --iso V");
+  if (!out || !*out) return cli_usage("surface", "missing -o MESH");
+  if (cli_read_check(&rd, "surface")) return CLI_USAGE;
+  const char *in = argv[optind];
+  if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
+  int is_hoct = !rd.raw_given && cli_is_hoct(in);
+  FILE *rep = strcmp(out, "-") == 0 ? stderr : stdout;
+
+  hoct_error err = {0};
+  hoct_tree *tree = NULL;
+  hoct_volume *vol = NULL;
+  hoct_hsurface *surf = NULL, *other = NULL;
+  hoct_mesh *mesh = NULL;
+  int rc = CLI_FAIL, reused = 0;
+  double t0 = cli_now();
+  if (is_hoct) {
+    if (hoct_tree_load(in, &tree, &err)) { cli_fail_err(&err); goto done; }
+  } else {
+    if ((rc = cli_read_volume(&rd, in, &vol))) goto done;
+    rc = CLI_FAIL;
+    hoct_build_opts bo = hoct_build_defaults(u);
+    if (hoct_tree_build(vol, &bo, &tree, &err)) { cli_fail_err(&err); goto done; }
+  }
+  double t_load = cli_now() - t0;
+  hoct_tree_info ti;
+  hoct_tree_get_info(tree, &ti);
+  hoct_surface_mode mode = adaptive ? HOCT_SURFACE_ADAPTIVE : HOCT_SURFACE_FULL;
+  t0 = cli_now();
+  hoct_status st;
+  if (is_hoct && !nostore && !unmerged)
+    st = hoct_hsurface_get(tree, in, iso, mode, &surf, &reused, &err);
+  else
+    st = hoct_hsurface_build(tree, iso, mode, !unmerged, &surf, &err);
+  if (st) { cli_fail_err(&err); goto done; }
+  double t_surface = cli_now() - t0;
+  hoct_surface_stats ss, so;
+  hoct_hsurface_get_stats(surf, &ss);
+  memset(&so, 0, sizeof so);
+  if (stats) { /* the other mode, for the side-by-side table */
+    if (hoct_hsurface_build(tree, iso, adaptive ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
+                            !unmerged, &other, &err)) { cli_fail_err(&err); goto done; }
+    hoct_hsurface_get_stats(other, &so);
+  }
+
+  hoct_mesh_opts mo;
+  hoct_mesh_opts_init(&mo);
+  mo.merge = !unmerged;
+  mo.caps = caps;
+  mo.normals = normals;
+  mo.relocate = relocate;
+  mo.vol = hoct_tree_volume(tree);
+  mo.iso = iso;
+  t0 = cli_now();
+  if (mesh_of(surf, &mo, &mesh, &err)) { cli_fail_err(&err); goto done; }
+  double t_mesh = cli_now() - t0;
+  hoct_mesh_stats ms;
+  if (hoct_mesh_check(mesh, &ms, &err)) { cli_fail_err(&err); goto done; }
+  hoct_mesh_write_opts wo = {HOCT_MESH_AUTO, polygons, 0};
+  t0 = cli_now();
+  if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
+  double t_write = cli_now() - t0;
+  int empty = ms.triangles == 0;
+  const char *why_empty = iso <= ti.value_min ? "the isovalue is at or below every sample"
+                          : iso > ti.value_max ? "the isovalue is above every sample"
+                                                 : "no cell is crossed";
+
+  if (json) {
+    cli_json j;
+    json_init(&j, rep);
+    json_object_begin(&j, NULL);
+    json_string(&j, "input", in);
+    json_string(&j, "output", out);
+    json_number(&j, "iso", iso);
+    json_string(&j, "mode", adaptive ? "adaptive" : "full");
+    json_bool(&j, "merged", !unmerged);
+    json_bool(&j, "reused_stored_encoding", reused);
+    json_number(&j, "u", ti.u);
+    json_bool(&j, "empty", empty);
+    json_int(&j, "vertices", (int64_t)ms.vertices);
+    json_int(&j, "triangles", (int64_t)ms.triangles);
+    json_int(&j, "polygons", (int64_t)ms.polygons);
+    json_int(&j, "boundary_edges", (int64_t)ms.boundary_edges);
+    json_int(&j, "boundary_edges_off_border", (int64_t)ms.boundary_off_box);
+    json_int(&j, "euler", ms.euler);
+    json_number(&j, "area_world", ms.world_area);
+    json_number(&j, "volume_world", ms.world_volume);
+    json_stats(&j, "encoding", &ss);
+    if (stats) json_stats(&j, "other_mode", &so);
+    json_object_begin(&j, "seconds");
+    json_number(&j, "load", t_load);
+    json_number(&j, "surface", t_surface);
+    json_number(&j, "mesh", t_mesh);
+    json_number(&j, "write", t_write);
+    json_object_end(&j);
+    json_object_end(&j);
+    json_finish(&j);
+  } else {
+    fprintf(rep, "input     %s (u = %g)\n", in, ti.u);
+    fprintf(rep, "surface   iso %g, %s, %s%s\n", iso, adaptive ? "adaptive" : "full resolution",
+            unmerged ? "unmerged" : "merged", reused ? ", stored encoding reused" : "");
+    if (empty) fprintf(rep, "empty     %s; an empty mesh was written\n", why_empty);
+    fprintf(rep, "mesh      %s: %zu polygons, %zu triangles, %zu vertices\n", out, ms.polygons,
+            ms.triangles, ms.vertices);
+    fprintf(rep, "closed    %zu boundary edges (%zu off the volume's border), Euler %lld\n",
+            ms.boundary_edges, ms.boundary_off_box, (long long)ms.euler);
+    fprintf(rep, "size      area %.6g, enclosed volume %.6g (world units)\n", ms.world_area,
+            ms.world_volume);
+    fprintf(rep, "time      load %.2f s, surface %.3f s, mesh %.3f s, write %.3f s\n", t_load,
+            t_surface, t_mesh, t_write);
+    if (stats) {
+      fputc('\n', rep);
+      const hoct_surface_stats *full = adaptive ? &so : &ss, *ad = adaptive ? &ss : &so;
+      print_table(rep, "from the original", full);
+      print_table(rep, "from the compressed", ad);
+      fprintf(rep, "(full resolution extracts from the decoded volume: at u = 0 it is the original)\n");
+    }
+  }
+  rc = CLI_OK;
+done:
+  hoct_mesh_free(mesh);
+  hoct_hsurface_free(other);
+  hoct_hsurface_free(surf);
+  hoct_tree_free(tree);
+  hoct_volume_free(vol);
+  return rc;
+}
