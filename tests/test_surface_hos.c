@@ -34,6 +34,19 @@ static void check_empty(void) {
       free(p);
       hoct_hsurface_free(s);
     }
+  {
+    hoct_hsurface *a = NULL;
+    REQUIRE_OK(hoct_hsurface_build(t, 1000, HOCT_SURFACE_FULL, 1, &a, &err), err);
+    hoct_surface_stats st;
+    hoct_hsurface_get_stats(a, &st);
+    char small[16], big[4096];
+    size_t need = hoct_surface_stats_table(&st, &st, small, sizeof small);
+    CHECK(need > sizeof small && strlen(small) == sizeof small - 1);
+    CHECK(hoct_surface_stats_table(&st, &st, big, sizeof big) == need && strlen(big) == need);
+    CHECK(strstr(big, "| F |") && strstr(big, "node count") && strstr(big, "weighted by polygons"));
+    CHECK(hoct_surface_stats_table(&st, NULL, NULL, 0) < need);
+    hoct_hsurface_free(a);
+  }
   hoct_hsurface *s = NULL;
   CHECK(hoct_hsurface_build(t, NAN, HOCT_SURFACE_FULL, 1, &s, &err) == HOCT_ERR_ARG && !s);
   CHECK(strstr(err.msg, "NaN") != NULL);

@@ -269,6 +269,14 @@ typedef struct hoct_surface_stats {
   double seconds_extract, seconds_merge; /* wall clock */
 } hoct_surface_stats;
 
+/* Writes the paper's Table 1 / Table 2 layout for one or two encodings side by side (full
+ * resolution and adaptive; either may be NULL) as a Markdown table into buf (at most n bytes,
+ * always terminated when n > 0): rows F E DE B2 B3 B4 B* T, nodes, polygons, the rate by node
+ * count and the rate by polygons (labelled), crack patches; columns before / after merging.
+ * Returns the length the whole table needs, like snprintf. */
+size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
+                                char *buf, size_t n);
+
 /* Builds the surface encoding of t at iso in the given mode and, when merge is non-zero,
  * merges it bottom-up (lossless). An isovalue outside the data range gives an empty encoding;
  * NaN is refused (HOCT_ERR_ARG). The encoding does not keep t. */

@@ -9,6 +9,8 @@
  * cells, each crossed cell gives hoct_discmc_cell_node. The cost is the number of crossed
  * nodes, in proportion to the surface. */
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -387,4 +389,61 @@ hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys
 const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n) {
   *n = s->npatches;
   return s->patches;
+}
+
+/* ---- the paper's table layout ---------------------------------------------------------- */
+
+typedef struct sbuf {
+  char *p;
+  size_t n, len;
+} sbuf;
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+static void sb_printf(sbuf *b, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  size_t room = b->len < b->n ? b->n - b->len : 0;
+  int k = vsnprintf(room ? b->p + b->len : NULL, room, fmt, ap);
+  va_end(ap);
+  if (k > 0) b->len += (size_t)k;
+}
+
+size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
+                                char *buf, size_t n) {
+  sbuf b = {buf, n, 0};
+  if (buf && n) buf[0] = 0;
+  const hoct_surface_stats *col[2] = {full, adaptive};
+  static const char *const name[2] = {"original volume (Table 1)", "compressed volume (Table 2)"};
+  sb_printf(&b, "| configuration |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " %s, before | after merging |", name[c]);
+  sb_printf(&b, "\n|---|");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, "---:|---:|");
+  sb_printf(&b, "\n");
+  for (int k = HOCT_CONFIG_F; k < HOCT_CONFIG_COUNT; k++) {
+    sb_printf(&b, "| %s |", hoct_config_name(k));
+    for (int c = 0; c < 2; c++)
+      if (col[c]) sb_printf(&b, " %lld | %lld |", (long long)col[c]->nodes_before[k], (long long)col[c]->nodes_after[k]);
+    sb_printf(&b, "\n");
+  }
+  sb_printf(&b, "| terminal surface nodes |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " %lld | %lld |", (long long)col[c]->total_before, (long long)col[c]->total_after);
+  sb_printf(&b, "\n| polygons (rebuilt patches) |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " %lld | %lld |", (long long)col[c]->polygons_before, (long long)col[c]->polygons_after);
+  sb_printf(&b, "\n| simplification rate, node count |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " | %.1f %% |", 100 * col[c]->rate_nodes);
+  sb_printf(&b, "\n| simplification rate, weighted by polygons |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " | %.1f %% |", 100 * col[c]->rate_polygons);
+  sb_printf(&b, "\n| explicit crack patches (faces) |");
+  for (int c = 0; c < 2; c++)
+    if (col[c]) sb_printf(&b, " %lld (%lld) | |", (long long)col[c]->explicit_polygons, (long long)col[c]->stitched_faces);
+  sb_printf(&b, "\n");
+  return b.len;
 }
