@@ -102,6 +102,7 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
         int64_t ia = 0, ib = 0;
         if (rows && s == 2 && 2 * j + 2 <= dims[1] - 1 && 2 * k + 2 <= dims[2] - 1) {
           int64_t nfull = (dims[0] - 1) / 2;
+          int64_t need = 0;
           ia = -1;
           for (int64_t i = 0; i < nfull; i++) {
             int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
@@ -110,8 +111,11 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
               continue;
             if (ia < 0) ia = i;
             ib = i + 1;
+            need++;
           }
           if (ia < 0) ia = 0;
+          /* worth it where the row's needed nodes are dense */
+          if (3 * need < ib - ia) ib = ia;
           if (ib > ia) hoct_e0_s2_row(vol, ia, ib - ia, j, k, row_e0);
         }
         for (int64_t i = 0; i < lv->n[0]; i++, idx++) {

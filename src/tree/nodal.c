@@ -386,7 +386,7 @@ double hoct_node_e0(const hoct_volume *vol, const hoct_box *b) {
     for (int z = 0; z < 3; z++)                                                          \
       for (int y = 0; y < 3; y++) r[z][y] = d + nx * (2 * j + y) + nxy * (2 * k + z);     \
     const vi odd = {0, -1, 0, -1, 0, -1, 0, -1};                                         \
-    int32_t E[S2_CHUNK + 1];                                                             \
+    int32_t E[S2_CHUNK + 9]; /* + lanes past xe that the last vector computes */         \
     for (int64_t n0 = 0; n0 < count; n0 += S2_CHUNK / 2) {                               \
       const int64_t nn = count - n0 < S2_CHUNK / 2 ? count - n0 : S2_CHUNK / 2;          \
       const int64_t xa = 2 * (i0 + n0), xe = xa + 2 * nn; /* E at xa .. xe */            \
@@ -399,8 +399,9 @@ double hoct_node_e0(const hoct_volume *vol, const hoct_box *b) {
         E[x - xa] = s2_err_at_##T(r, x);                                                 \
         x++;                                                                             \
       }                                                                                  \
-      /* lanes x .. x + 7 read x - 1 .. x + 8, all inside the row (xe <= nx - 1) */      \
-      for (; x + 8 <= xe; x += 8) {                                                      \
+      /* lanes x .. x + 7 read x - 1 .. x + 8, inside the row; lanes past xe are        \
+       * computed and not used */                                                        \
+      for (; x <= xe && x + 8 <= nx - 1; x += 8) {                                       \
         vi cc[2][2], ss[2][2], e = {0}, m, mk;                                           \
         for (int z = 0; z < 2; z++)                                                      \
           for (int y = 0; y < 2; y++) {                                                  \
