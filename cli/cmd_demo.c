@@ -101,6 +101,66 @@ typedef struct demo_row {
   double ratio, bps, maxerr, rmse, seconds;
 } demo_row;
 
+/* The surface and multiresolution stages on the u = 4 file of a dataset: a merged isosurface
+ * as PLY, and a cut of the volume into texture bricks for a 2 MiB budget around the centre. */
+static int run_extras(const char *name, const char *dir, double iso, int json) {
+  char path[PATH_MAX], mesh_path[PATH_MAX], cut_path[PATH_MAX];
+  snprintf(path, sizeof path, "%s/%s-u4.hoct", dir, name);
+  snprintf(mesh_path, sizeof mesh_path, "%s/%s-surface-%g.ply", dir, name, iso);
+  snprintf(cut_path, sizeof cut_path, "%s/%s-cut-2MiB.json", dir, name);
+  hoct_error err = {0};
+  hoct_tree *t = NULL;
+  hoct_hsurface *s = NULL;
+  hoct_xpolygon *polys = NULL;
+  size_t np = 0;
+  hoct_mesh *m = NULL;
+  hoct_cut *cut = NULL;
+  int reused = 0;
+  double t0 = cli_now();
+  hoct_status st = hoct_tree_load(path, &t, &err);
+  if (!st) st = hoct_hsurface_get(t, path, iso, HOCT_SURFACE_FULL, &s, &reused, &err);
+  if (!st) st = hoct_hsurface_polygons(s, &polys, &np, &err);
+  hoct_mesh_opts mo;
+  hoct_mesh_opts_init(&mo);
+  if (t) mo.vol = hoct_tree_volume(t);
+  if (!st) st = hoct_mesh_build(polys, np, NULL, 0, &mo, &m, &err);
+  if (!st) st = hoct_mesh_write(m, mesh_path, NULL, &err);
+  double t_surface = cli_now() - t0;
+  hoct_cut_opts co = hoct_cut_defaults();
+  co.budget = 2 << 20;
+  co.brick = 64;
+  hoct_tree_info ti;
+  if (!st) {
+    hoct_tree_get_info(t, &ti);
+    co.info = &ti;
+    co.focus.has_box = 1;
+    for (int a = 0; a < 3; a++) { /* the middle third of the volume */
+      co.focus.box[a] = (double)(ti.dims[a] - 1) / 3;
+      co.focus.box[3 + a] = 2 * (double)(ti.dims[a] - 1) / 3;
+    }
+    st = hoct_cut_select(t, &co, &cut, &err);
+  }
+  if (!st) st = hoct_cut_write_json(cut, NULL, cut_path, &err);
+  if (!st && !json) {
+    hoct_surface_stats ss;
+    hoct_hsurface_get_stats(s, &ss);
+    char b[32];
+    printf("%-22s surface at %g: %lld cells -> %lld terminal surface nodes after the lossless "
+           "merge (%.1f %% fewer polygons), %zu polygons / %zu triangles in %s (%.2f s)\n",
+           name, iso, (long long)ss.total_before, (long long)ss.total_after,
+           100 * ss.rate_polygons, m->npolys, m->ntris, strrchr(mesh_path, '/') + 1, t_surface);
+    printf("%-22s cut for 2 MiB around the centre: %lld bricks, %s, max error %g (weighted "
+           "%g) in %s\n", name, (long long)cut->count, cli_size(cut->bytes, b), cut->max_error,
+           cut->max_weighted, strrchr(cut_path, '/') + 1);
+  }
+  hoct_cut_free(cut);
+  hoct_mesh_free(m);
+  free(polys);
+  hoct_hsurface_free(s);
+  hoct_tree_free(t);
+  return st ? cli_fail_err(&err) : CLI_OK;
+}
+
 /* Builds vol at every u, saves into dir/name-uU.hoct, loads, decodes and measures. */
 static int run_dataset(const char *name, const hoct_volume *vol, const char *dir,
                        demo_row *rows, int *nrows, int json) {
@@ -250,6 +310,10 @@ int cmd_demo(int argc, char **argv) {
 
   rc = run_dataset("shepp-logan-ct", ct, tmp, rows, &nrows, json);
   if (!rc && mri_vol) rc = run_dataset("mri-colin27", mri_vol, tmp, rows, &nrows, json);
+  if (!json) putchar('\n');
+  /* skull of the phantom (brain 1020, bone 2000); the MRI's head at 100.5 */
+  if (!rc) rc = run_extras("shepp-logan-ct", tmp, ct->type == HOCT_INT16 ? 500 : 1500, json);
+  if (!rc && mri_vol) rc = run_extras("mri-colin27", tmp, 100.5, json);
   hoct_volume_free(ct);
   hoct_volume_free(mri_vol);
   if (rc) {
@@ -306,7 +370,8 @@ int cmd_demo(int argc, char **argv) {
     json_object_end(&j);
     json_finish(&j);
   } else {
-    printf("wrote %d .hoct files into %s/\n", nrows, out);
+    printf("wrote %d .hoct files (with their surface encodings), meshes and cuts into %s/\n",
+           nrows, out);
   }
   return CLI_OK;
 }
