@@ -334,6 +334,7 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
       memcpy(r.c, c, sizeof r.c);
       int64_t lo[3] = {c[0] * sz, c[1] * sz, c[2] * sz};
       r.node = hos_scaled_node(cs, lo, sz);
+      r.cs = (uint8_t)cs;
       if (!hos_push(&s->lv[level], &r)) a->failed = 1;
     }
     if (level < s->L) patches(a, level, c);

@@ -173,6 +173,7 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
   memset(&r, 0, sizeof r);
   r.c[0] = i, r.c[1] = j, r.c[2] = k;
   r.node = hoct_discmc_cell_node(cs, r.c);
+  r.cs = (uint8_t)cs;
   if (!hos_push(&f->s->lv[f->s->L], &r)) f->failed = 1;
 }
 
@@ -230,6 +231,7 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
           memset(&r, 0, sizeof r);
           r.c[0] = c0[0] + x, r.c[1] = c0[1] + y, r.c[2] = c0[2] + z;
           r.node = hoct_discmc_cell_node(cs, r.c);
+          r.cs = (uint8_t)cs;
           if (!hos_push(&s->lv[s->L], &r)) {
             f->failed = 1;
             return;

@@ -15,6 +15,8 @@ typedef struct hos_rec {
   int64_t c[3];
   hoct_surface_node node;
   uint8_t flags;
+  uint8_t cs; /* the DiscMC case of an extracted cell (node = the case scaled to it), 0 when
+               * the node is not one (merged, or read from a file) */
 } hos_rec;
 #define HOS_BLOCKED 1
 

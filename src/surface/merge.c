@@ -101,7 +101,45 @@ static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned
   return 1;
 }
 
-static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], child ch[8],
+/* Rebuilt cells, per (level, case), in the cube at the origin: a cell's surface is its case's
+ * moved by 2 s c (adding multiples of w keeps every vertex reduced), so the general test does
+ * not rebuild the same few hundred configurations again and again. */
+typedef struct pcache {
+  int done, n;
+  hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
+} pcache;
+
+typedef struct mctx {
+  pcache *cache[HOS_MAX_LEVELS];
+} mctx;
+
+static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec *r, child *ch) {
+  int64_t lo[3], hi[3];
+  if (!r->cs || !hos_box(s, level, r->c, lo, hi))
+    return hos_node_polys(s, level, r->c, &r->node, ch->p, &ch->n, NULL) == HOCT_OK;
+  if (!m->cache[level] && !(m->cache[level] = calloc(256, sizeof(pcache))))
+    return hos_node_polys(s, level, r->c, &r->node, ch->p, &ch->n, NULL) == HOCT_OK;
+  pcache *pc = &m->cache[level][r->cs];
+  int64_t sz = (int64_t)1 << (s->L - level);
+  if (!pc->done) {
+    const int64_t zero[3] = {0, 0, 0};
+    hoct_surface_node nd = hos_scaled_node(r->cs, zero, sz);
+    if (hoct_surface_rebuild(&nd, zero, sz, pc->p, &pc->n, NULL) != HOCT_OK) return 0;
+    pc->done = 1;
+  }
+  ch->n = pc->n;
+  for (int i = 0; i < pc->n; i++) {
+    ch->p[i] = pc->p[i];
+    ch->p[i].plane = hoct_plane_translate(pc->p[i].plane, lo); /* lo: doubled box corner */
+    for (int v = 0; v < pc->p[i].n; v++)
+      for (int a = 0; a < 3; a++) ch->p[i].v[v].x[a] += lo[a] * pc->p[i].v[v].w;
+  }
+  return 1;
+}
+
+static hoct_status hos_merge_levels(hoct_hsurface *s, mctx *m, hoct_error *err);
+
+static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t pc[3], child ch[8],
                      const hos_rec *const rec[8], hoct_surface_node *res) {
   hoct_plane U[HOCT_SURFACE_MAX_PLANES];
   int nu = 0;
@@ -163,8 +201,7 @@ static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], ch
     return 1;
   }
   for (int q = 0; q < 8; q++) /* the children's surfaces, for the general test */
-    if (rec[q] && hos_node_polys(s, plevel + 1, ch[q].c, &rec[q]->node, ch[q].p, &ch[q].n, NULL) != HOCT_OK)
-      return -1;
+    if (rec[q] && !child_polys(s, m, plevel + 1, rec[q], &ch[q])) return -1;
   /* step 2: all orders where a distinguished plane comes first, the rest in U order */
   for (int first = -1; first < nu; first++) {
     int k = 0;
@@ -194,6 +231,14 @@ static int try_merge(const hoct_hsurface *s, int plevel, const int64_t pc[3], ch
 }
 
 hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
+  mctx m;
+  memset(&m, 0, sizeof m);
+  hoct_status st = hos_merge_levels(s, &m, err);
+  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m.cache[l]);
+  return st;
+}
+
+static hoct_status hos_merge_levels(hoct_hsurface *s, mctx *m, hoct_error *err) {
   for (int l = s->L; l >= 1; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
@@ -227,7 +272,7 @@ hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
           memcpy(ch[q].c, cc, sizeof cc);
           hos_box(s, l, cc, ch[q].lo, ch[q].hi);
         }
-        merged = try_merge(s, l - 1, pc, ch, rec, &parent.node);
+        merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
         if (merged < 0) {
           free(kept.r);
           return hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
