@@ -594,7 +594,7 @@ hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error 
   int nw = b->count < 8 ? (int)b->count : 8;
   writer ws[8];
   for (int k = 0; k < nw; k++) {
-    ws[k] = (writer){b, tmp, k, nw, HOCT_OK, -1, {0}, 0};
+    ws[k] = (writer){.b = b, .dir = tmp, .first = k, .step = nw, .st = HOCT_OK, .failed_at = -1};
     if (k > 0 && pthread_create(&ws[k].th, NULL, write_some, &ws[k]) == 0) ws[k].started = 1;
   }
   write_some(&ws[0]);

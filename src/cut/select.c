@@ -383,7 +383,7 @@ static hoct_status sw_materialise(sweeper *S, int64_t id, double tau) {
   int m = children(S->c, &S->r[id].n, ch);
   S->r[id].kids = 1;
   for (int q = 0; q < m; q++) {
-    int64_t cid;
+    int64_t cid = -1;
     hoct_status st = sw_add(S, &ch[q], id, tau, &cid);
     if (st) return st;
     srec *x = &S->r[id];

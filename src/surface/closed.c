@@ -315,9 +315,10 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
     for (int k = 0; k < 3; k++) ab[k] = t->b[k] - t->a[k], ac[k] = t->c[k] - t->a[k];
     cr[0] = ab[1] * ac[2] - ab[2] * ac[1], cr[1] = ab[2] * ac[0] - ab[0] * ac[2], cr[2] = ab[0] * ac[1] - ab[1] * ac[0];
     double area = 0.5 * sqrt(dot3(cr, cr));
-    int m = (int)ceil(sqrt(area * density));
-    if (m < 1) m = 1;
-    if (m > 64) m = 64;
+    /* samples per edge, 1 .. 64, clamped in double so that no huge or NaN value is
+     * converted to int */
+    double mm = ceil(sqrt(area * density));
+    int m = mm >= 64 ? 64 : mm >= 1 ? (int)mm : 1;
     for (int u = 0; u <= m; u++)
       for (int v = 0; u + v <= m; v++) {
         double p[3], fu = (double)u / m, fv = (double)v / m;

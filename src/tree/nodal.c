@@ -96,19 +96,23 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
     const int sh = k->shift;                                                             \
     const int64_t s = b->x1 - b->x0;                                                     \
     const int nv = (int)(s / (L));                                                       \
-    vi W[64 / (L)], dW[64 / (L)], emax = {0};                                            \
+    vi W[64 / (L)] = {{0}}, dW[64 / (L)] = {{0}}, emax = {0};                              \
     int64_t e = 0;                                                                       \
     for (int64_t z = b->z0; z <= b->z1; z++) {                                           \
       rowgen g;                                                                          \
       rowgen_plane(&g, k, z - b->z0);                                                    \
       const int64_t P = g.sx2 * g.f0 + g.D, S = 2 * (g.f1 - g.f0);                       \
       const int64_t dP = g.sx2 * g.d0, dS = 2 * (g.d1 - g.d0);                           \
-      for (int v = 0; v < nv; v++)                                                       \
+      for (int v = 0; v < nv; v++) {                                                     \
+        int32_t w_[L], dw_[L]; /* whole-vector stores: element writes read the vector */ \
         for (int i = 0; i < (L); i++) {                                                  \
           int64_t dx = v * (L) + i;                                                      \
-          W[v][i] = (int32_t)(P + S * dx);                                               \
-          dW[v][i] = (int32_t)(dP + dS * dx);                                            \
+          w_[i] = (int32_t)(P + S * dx);                                                 \
+          dw_[i] = (int32_t)(dP + dS * dx);                                              \
         }                                                                                \
+        memcpy(&W[v], w_, sizeof w_);                                                    \
+        memcpy(&dW[v], dw_, sizeof dw_);                                                 \
+      }                                                                                  \
       int64_t Wl = P + S * s, dWl = dP + dS * s;                                         \
       const T *row = d + b->x0 + nx * b->y0 + nxy * z;                                   \
       for (int64_t y = b->y0; y <= b->y1; y++, row += nx) {                              \
