@@ -82,20 +82,9 @@ typedef struct hp2 {
   __int128 al, be, de;
 } hp2;
 
-static __int128 g128(__int128 a, __int128 b) {
-  if (a < 0) a = -a;
-  if (b < 0) b = -b;
-  while (b) {
-    __int128 t = a % b;
-    a = b;
-    b = t;
-  }
-  return a;
-}
-
 static void p2_reduce(p2 *p) {
   if (p->w < 0) p->x = -p->x, p->y = -p->y, p->w = -p->w;
-  __int128 g = g128(g128(p->x, p->y), p->w);
+  __int128 g = hoct_gcd128_(hoct_gcd128_(p->x, p->y), p->w);
   if (g > 1) p->x /= g, p->y /= g, p->w /= g;
 }
 

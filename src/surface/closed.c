@@ -26,17 +26,6 @@ typedef struct lseg {
   int dir;
 } lseg;
 
-static __int128 gcd_i(__int128 a, __int128 b) {
-  if (a < 0) a = -a;
-  if (b < 0) b = -b;
-  while (b) {
-    __int128 t = a % b;
-    a = b;
-    b = t;
-  }
-  return a;
-}
-
 static int cmp128(__int128 a, __int128 b) { return a < b ? -1 : a > b; }
 
 static int key_cmp(const lseg *a, const lseg *b) {
@@ -79,7 +68,7 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
       const hoct_xpoint *a = &p[i].v[k], *b = &p[i].v[(k + 1) % p[i].n];
       __int128 D[3], g = 0;
       for (int c = 0; c < 3; c++) D[c] = (__int128)b->x[c] * a->w - (__int128)a->x[c] * b->w;
-      for (int c = 0; c < 3; c++) g = gcd_i(g, D[c]);
+      for (int c = 0; c < 3; c++) g = hoct_gcd128_(g, D[c]);
       if (g == 0) continue;
       int sg = 1;
       for (int c = 0; c < 3; c++)
@@ -93,7 +82,7 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
       __int128 Mx[3] = {(__int128)a->x[1] * e->D[2] - (__int128)a->x[2] * e->D[1],
                         (__int128)a->x[2] * e->D[0] - (__int128)a->x[0] * e->D[2],
                         (__int128)a->x[0] * e->D[1] - (__int128)a->x[1] * e->D[0]};
-      __int128 gm = gcd_i(gcd_i(gcd_i(Mx[0], Mx[1]), Mx[2]), a->w);
+      __int128 gm = hoct_gcd128_(hoct_gcd128_(hoct_gcd128_(Mx[0], Mx[1]), Mx[2]), a->w);
       for (int c = 0; c < 3; c++) e->M[c] = Mx[c] / gm;
       e->mw = a->w / gm;
       uint64_t h = 1469598103934665603ull;

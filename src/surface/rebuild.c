@@ -23,23 +23,12 @@ typedef struct hpoly {
   hoct_hpoint_ v[HOCT_XPOLYGON_MAX + 8];
 } hpoly;
 
-static __int128 gcd128(__int128 a, __int128 b) {
-  if (a < 0) a = -a;
-  if (b < 0) b = -b;
-  while (b) {
-    __int128 t = a % b;
-    a = b;
-    b = t;
-  }
-  return a;
-}
-
 static void hreduce(hoct_hpoint_ *p) {
   if (p->w < 0) {
     for (int k = 0; k < 3; k++) p->x[k] = -p->x[k];
     p->w = -p->w;
   }
-  __int128 g = gcd128(gcd128(p->x[0], p->x[1]), gcd128(p->x[2], p->w));
+  __int128 g = hoct_gcd128_(hoct_gcd128_(p->x[0], p->x[1]), hoct_gcd128_(p->x[2], p->w));
   if (g > 1) {
     for (int k = 0; k < 3; k++) p->x[k] /= g;
     p->w /= g;

@@ -7,6 +7,18 @@
 /* gcd of |a| and |b| (0 when both are 0). */
 int64_t hoct_gcd64_(int64_t a, int64_t b);
 
+/* gcd of |a| and |b| in 128 bits (0 when both are 0). */
+static inline __int128 hoct_gcd128_(__int128 a, __int128 b) {
+  if (a < 0) a = -a;
+  if (b < 0) b = -b;
+  while (b) {
+    __int128 t = a % b;
+    a = b;
+    b = t;
+  }
+  return a;
+}
+
 /* The generated table (discmc_table.c in the build folder, written by gen/discmc_gen.c). */
 extern const hoct_discmc_case hoct_discmc_table_[256];
 

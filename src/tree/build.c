@@ -64,18 +64,6 @@ static inline int node_constant(hoct_type type, const hoct_level *lv, int64_t i)
   return 0;
 }
 
-static double typed_get(hoct_type type, const void *arr, int64_t i) {
-  switch (type) {
-  case HOCT_UINT8: return ((const uint8_t *)arr)[i];
-  case HOCT_INT8: return ((const int8_t *)arr)[i];
-  case HOCT_UINT16: return ((const uint16_t *)arr)[i];
-  case HOCT_INT16: return ((const int16_t *)arr)[i];
-  case HOCT_INT32: return ((const int32_t *)arr)[i];
-  case HOCT_FLOAT32: return ((const float *)arr)[i];
-  }
-  return 0;
-}
-
 /* Top-down: a node is active when its parent is active and not terminal; an active node is
  * terminal when its nodal error is within u_nodal. Only active nodes need exact e0. */
 static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
@@ -187,8 +175,8 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
     /* the root holds every sample: its range is the volume's (float32 asks the volume, where
      * the order of comparisons decides between -0 and +0) */
     if (t->L > 0 && vol->type != HOCT_FLOAT32) {
-      t->vmin = typed_get(vol->type, t->lv[0].min, 0);
-      t->vmax = typed_get(vol->type, t->lv[0].max, 0);
+      t->vmin = hoct_typed_get(vol->type, t->lv[0].min, 0);
+      t->vmax = hoct_typed_get(vol->type, t->lv[0].max, 0);
     } else hoct_volume_range(vol, &t->vmin, &t->vmax);
     st = select_cut(t, vol, &o, err);
   }

@@ -72,18 +72,6 @@ static int64_t get_residual(coder *c) {
 
 
 
-static double sample_get(const hoct_volume *v, int64_t idx) {
-  switch (v->type) {
-  case HOCT_UINT8: return ((const uint8_t *)v->data)[idx];
-  case HOCT_INT8: return ((const int8_t *)v->data)[idx];
-  case HOCT_UINT16: return ((const uint16_t *)v->data)[idx];
-  case HOCT_INT16: return ((const int16_t *)v->data)[idx];
-  case HOCT_INT32: return ((const int32_t *)v->data)[idx];
-  case HOCT_FLOAT32: return ((const float *)v->data)[idx];
-  }
-  return 0;
-}
-
 static void sample_set(hoct_volume *v, int64_t idx, double x) {
   switch (v->type) {
   case HOCT_UINT8: ((uint8_t *)v->data)[idx] = (uint8_t)x; break;
@@ -118,7 +106,7 @@ static void interp_node(const hoct_tree *t, const hoct_box *b, node_interp *ni) 
   }
   int64_t c[8];
   for (int q = 0; q < 8; q++)
-    c[q] = (int64_t)sample_get(d, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
+    c[q] = (int64_t)hoct_typed_get(d->type, d->data, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
                                       nxy * ((q & 4) ? b->z1 : b->z0));
   hoct_interp_setup_i(&ni->ki, b, c, hoct_type_bits(d->type));
 }
@@ -155,7 +143,7 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
   } else {
     int64_t p = (int64_t)pred, qr;
     if (c->orig) {
-      int64_t r = (int64_t)sample_get(c->orig, idx) - p;
+      int64_t r = (int64_t)hoct_typed_get(c->orig->type, c->orig->data, idx) - p;
       int64_t h = (c->step - 1) / 2;
       qr = r >= 0 ? (r + h) / c->step : -((-r + h) / c->step);
       put_residual(c, qr);

@@ -304,7 +304,7 @@ void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol) {
   }
 }
 
-static double get_typed(hoct_type type, const void *arr, int64_t i) {
+double hoct_typed_get(hoct_type type, const void *arr, int64_t i) {
   switch (type) {
   case HOCT_UINT8: return ((const uint8_t *)arr)[i];
   case HOCT_INT8: return ((const int8_t *)arr)[i];
@@ -361,7 +361,7 @@ hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err) {
           int64_t idx = hoct_node_index(lv, i, j, k);
           if (hoct_bit(lv->active, idx)) continue;
           double e = 0;
-          if (get_typed(t->geom.type, lv->min, idx) != get_typed(t->geom.type, lv->max, idx)) {
+          if (hoct_typed_get(t->geom.type, lv->min, idx) != hoct_typed_get(t->geom.type, lv->max, idx)) {
             hoct_box b;
             hoct_node_box(t, l, i, j, k, &b);
             e = hoct_node_e0(t->decoded, &b);
@@ -409,7 +409,7 @@ double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, i
     return m;
   }
   const hoct_level *lv = &t->lv[level];
-  return get_typed(t->geom.type, lv->min, hoct_node_index(lv, i, j, k));
+  return hoct_typed_get(t->geom.type, lv->min, hoct_node_index(lv, i, j, k));
 }
 
 double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
@@ -425,7 +425,7 @@ double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, i
     return m;
   }
   const hoct_level *lv = &t->lv[level];
-  return get_typed(t->geom.type, lv->max, hoct_node_index(lv, i, j, k));
+  return hoct_typed_get(t->geom.type, lv->max, hoct_node_index(lv, i, j, k));
 }
 
 double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,

@@ -33,6 +33,9 @@ struct hoct_tree {
   int64_t section_bytes[8];
 };
 
+/* Element i of an array of the sample type, as a double. */
+double hoct_typed_get(hoct_type type, const void *arr, int64_t i);
+
 /* error element: uint16 for 8- and 16-bit types, uint32 for int32, float for float32 */
 size_t hoct_err_size(hoct_type t);
 double hoct_err_get(const hoct_tree *t, const void *arr, int64_t idx);
