@@ -86,26 +86,49 @@ static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *s
   json_object_end(j);
 }
 
-/* The mesh of an encoding: its rebuilt polygons plus, when adaptive, the crack patches. */
-static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoct_mesh **mesh,
-                           hoct_error *err) {
-  hoct_xpolygon *polys = NULL;
-  size_t n = 0, ne = 0;
-  hoct_status st = hoct_hsurface_polygons(s, &polys, &n, err);
+/* Every polygon of an encoding: its rebuilt polygons plus, when adaptive, the crack patches. */
+static hoct_status polygons_of(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                               hoct_error *err) {
+  size_t ne = 0;
+  hoct_status st = hoct_hsurface_polygons(s, polys, n, err);
   if (st) return st;
   const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
   if (ne) {
-    hoct_xpolygon *all = realloc(polys, (n + ne) * sizeof *all);
+    hoct_xpolygon *all = realloc(*polys, (*n + ne) * sizeof *all);
     if (!all) {
-      free(polys);
+      free(*polys);
+      *polys = NULL;
       return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     }
-    polys = all;
-    memcpy(polys + n, ex, ne * sizeof *ex);
-    n += ne;
+    *polys = all;
+    memcpy(all + *n, ex, ne * sizeof *ex);
+    *n += ne;
   }
-  st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
+  return HOCT_OK;
+}
+
+static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoct_mesh **mesh,
+                           hoct_error *err) {
+  hoct_xpolygon *polys = NULL;
+  size_t n = 0;
+  hoct_status st = polygons_of(s, &polys, &n, err);
+  if (!st) st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
   free(polys);
+  return st;
+}
+
+/* Symmetric Hausdorff distance (sampled, index units) between two encodings. */
+static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, double *hd,
+                            hoct_error *err) {
+  hoct_xpolygon *pa = NULL, *pb = NULL;
+  size_t na = 0, nb = 0;
+  double ab = 0, ba = 0;
+  hoct_status st = polygons_of(a, &pa, &na, err);
+  if (!st) st = polygons_of(b, &pb, &nb, err);
+  if (!st && na && nb) st = hoct_surface_hausdorff(pa, na, pb, nb, 0.25, &ab, &ba, err);
+  free(pa);
+  free(pb);
+  *hd = ab > ba ? ab : ba;
   return st;
 }
 
@@ -193,12 +216,14 @@ int cmd_surface(int argc, char **argv) {
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
   hoct_surface_stats ss, so;
+  double hausdorff = 0;
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
     if (hoct_hsurface_build(tree, iso, adaptive ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
                             !unmerged, &other, &err)) { cli_fail_err(&err); goto done; }
     hoct_hsurface_get_stats(other, &so);
+    if (distance(surf, other, &hausdorff, &err)) { cli_fail_err(&err); goto done; }
   }
 
   hoct_mesh_opts mo;
@@ -244,7 +269,10 @@ int cmd_surface(int argc, char **argv) {
     json_number(&j, "area_world", ms.world_area);
     json_number(&j, "volume_world", ms.world_volume);
     json_stats(&j, "encoding", &ss);
-    if (stats) json_stats(&j, "other_mode", &so);
+    if (stats) {
+      json_stats(&j, "other_mode", &so);
+      json_number(&j, "hausdorff_full_adaptive", hausdorff);
+    }
     json_object_begin(&j, "seconds");
     json_number(&j, "load", t_load);
     json_number(&j, "surface", t_surface);
@@ -269,9 +297,13 @@ int cmd_surface(int argc, char **argv) {
     if (stats) {
       fputc('\n', rep);
       const hoct_surface_stats *full = adaptive ? &so : &ss, *ad = adaptive ? &ss : &so;
-      print_table(rep, "from the original", full);
-      print_table(rep, "from the compressed", ad);
-      fprintf(rep, "(full resolution extracts from the decoded volume: at u = 0 it is the original)\n");
+      print_table(rep, "full resolution", full);
+      print_table(rep, "adaptive (compressed)", ad);
+      fprintf(rep, "symmetric Hausdorff distance, adaptive to full resolution: %.3g (index units,"
+                   " sampled)\n", hausdorff);
+      fprintf(rep, "(full resolution: every leaf cell of the decoded volume, at u = 0 the original,"
+                   " the paper's Table 1; adaptive: one cell per terminal volume node, its Table 2."
+                   " Build with --q 0 to give u to the octree and make the adaptive cells coarser)\n");
     }
   }
   rc = CLI_OK;
