@@ -50,6 +50,40 @@ static int vtk_fe(const char *peers, const char *nhdr, double iso, double *sec, 
   return ok;
 }
 
+/* vtkQuadricDecimation of the flying-edges mesh at several target reductions, with the peer's
+ * sampled Hausdorff distance (voxels): the smallest triangle count whose distance is within
+ * hd. Returns 0 when no reduction qualifies or the peer could not run. */
+static int vtk_quadric_at(const char *peers, const char *nhdr, double iso, double hd,
+                          long *tris, double *got_hd, double *reduction) {
+  char cmd[4096];
+  snprintf(cmd, sizeof cmd,
+           "/usr/bin/python3 %s/vtk_iso.py %s %g --runs 1 --threads 2 --heap warm "
+           "--reductions 0.3,0.5,0.7,0.8,0.9,0.95,0.98 2>/dev/null", peers, nhdr, iso);
+  FILE *p = popen(cmd, "r");
+  if (!p) return 0;
+  char line[4096];
+  int ok = 0;
+  *tris = 0;
+  while (fgets(line, sizeof line, p)) {
+    if (strncmp(line, "RESULT", 6) || !strstr(line, "op=decimate") ||
+        !strstr(line, "filter=quadric"))
+      continue;
+    const char *t = strstr(line, " tris="), *h = strstr(line, " hausdorff_vox="),
+               *r = strstr(line, " target_reduction=");
+    if (!t || !h || !r) continue;
+    long n = atol(t + 6);
+    double d = atof(h + 15);
+    if (d <= hd && (!ok || n < *tris)) {
+      *tris = n;
+      *got_hd = d;
+      *reduction = atof(r + 18);
+      ok = 1;
+    }
+  }
+  pclose(p);
+  return ok;
+}
+
 int main(int argc, char **argv) {
   const char *data = getenv("HOCT_DATA_DIR");
   if (argc > 1) data = argv[1];
@@ -134,6 +168,75 @@ int main(int argc, char **argv) {
       hoct_hsurface_free(s);
       hoct_tree_free(lt);
     }
+  }
+  /* The adaptive extraction (trees built with all of u = 16 given to the octree, q = 0):
+   * its mesh against the full-resolution one, and VTK's quadric decimation of flying edges
+   * at the same Hausdorff distance. */
+  printf("\n| scan | iso | adaptive triangles (u = 16, q = 0) | crack patches | Hausdorff to full "
+         "resolution (vox) | quadric decimation triangles at <= that distance | its distance | "
+         "adaptive / quadric |\n|---|---|---|---|---|---|---|---|\n");
+  last = "";
+  for (int jb = 0; jobs[jb].scan; jb++) {
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s/%s.nhdr", data, jobs[jb].scan, jobs[jb].scan);
+    hoct_error err;
+    if (strcmp(last, jobs[jb].scan)) {
+      hoct_volume_free(vol);
+      vol = NULL;
+      if (hoct_volume_read(path, NULL, &vol, &err)) continue;
+      last = jobs[jb].scan;
+    }
+    hoct_build_opts bo = hoct_build_defaults(16);
+    bo.q = 0;
+    hoct_tree *t = NULL;
+    hoct_hsurface *fs = NULL, *as = NULL;
+    hoct_xpolygon *fp = NULL, *ap = NULL;
+    size_t nf = 0, na = 0, ne = 0;
+    hoct_mesh *m = NULL;
+    double h1 = 0, h2 = 0;
+    hoct_status st = hoct_tree_build(vol, &bo, &t, &err);
+    if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, HOCT_SURFACE_FULL, 1, &fs, &err);
+    if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 1, &as, &err);
+    if (!st) st = hoct_hsurface_polygons(fs, &fp, &nf, &err);
+    if (!st) st = hoct_hsurface_polygons(as, &ap, &na, &err);
+    const hoct_xpolygon *ex = st ? NULL : hoct_hsurface_explicit(as, &ne);
+    if (!st && ne) {
+      hoct_xpolygon *all = realloc(ap, (na + ne) * sizeof *all);
+      if (!all) st = hoct_fail(&err, HOCT_ERR_NOMEM, "out of memory");
+      else {
+        ap = all;
+        memcpy(ap + na, ex, ne * sizeof *ex);
+        na += ne;
+      }
+    }
+    if (!st) st = hoct_surface_hausdorff(ap, na, fp, nf, 0.25, &h1, &h2, &err);
+    if (!st) st = hoct_mesh_build(ap, na, NULL, 0, NULL, &m, &err);
+    if (st) {
+      printf("| %s | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, err.msg);
+      rc = 1;
+    } else {
+      double hd = h1 > h2 ? h1 : h2;
+      long qt = 0;
+      double qhd = 0, qr = 0;
+      int ok = hd > 0 && vtk_quadric_at(peers, path, jobs[jb].iso, hd, &qt, &qhd, &qr);
+      if (ok)
+        printf("| %s | %g | %zu | %zu | %.2f | %ld (target reduction %g) | %.2f | %.3f |\n",
+               jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd, qt, qr, qhd,
+               (double)m->ntris / (double)qt);
+      else
+        printf("| %s | %g | %zu | %zu | %.2f | none within that distance | | |\n",
+               jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd);
+      printf("RESULT tool=hoct bench=surface_adaptive scan=%s iso=%g triangles=%zu patches=%zu "
+             "hausdorff_vox=%.4f quadric_triangles=%ld quadric_hausdorff_vox=%.4f\n",
+             jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd, ok ? qt : 0, ok ? qhd : 0);
+    }
+    fflush(stdout);
+    hoct_mesh_free(m);
+    free(fp);
+    free(ap);
+    hoct_hsurface_free(fs);
+    hoct_hsurface_free(as);
+    hoct_tree_free(t);
   }
   hoct_volume_free(vol);
   unlink(tmp);
