@@ -142,6 +142,8 @@ void json_number(cli_json *j, const char *key, double value); /* non-finite: nul
 void json_int(cli_json *j, const char *key, int64_t value);
 void json_bool(cli_json *j, const char *key, int value);
 void json_null(cli_json *j, const char *key);
+/* The members every report about one volume starts with: input, output, dims, type. */
+void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume *v);
 /* Ends the document with a newline. */
 void json_finish(cli_json *j);
 

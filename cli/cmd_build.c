@@ -155,12 +155,7 @@ int cmd_build(int argc, char **argv) {
     cli_json j;
     json_init(&j, rep);
     json_object_begin(&j, NULL);
-    json_string(&j, "input", in);
-    json_string(&j, "output", out);
-    json_row_begin(&j, "dims");
-    for (int a = 0; a < 3; a++) json_int(&j, NULL, vol->dims[a]);
-    json_array_end(&j);
-    json_string(&j, "type", hoct_type_name(vol->type));
+    cli_json_io(&j, in, out, vol);
     json_number(&j, "u", u);
     json_number(&j, "u_nodal", info.u_nodal);
     json_number(&j, "u_quant", info.u_quant);

@@ -82,12 +82,7 @@ int cmd_decode(int argc, char **argv) {
     cli_json j;
     json_init(&j, rep);
     json_object_begin(&j, NULL);
-    json_string(&j, "input", in);
-    json_string(&j, "output", out);
-    json_row_begin(&j, "dims");
-    for (int a = 0; a < 3; a++) json_int(&j, NULL, v->dims[a]);
-    json_array_end(&j);
-    json_string(&j, "type", hoct_type_name(v->type));
+    cli_json_io(&j, in, out, v);
     json_bool(&j, "gzip", gzip);
     json_object_begin(&j, "seconds");
     json_number(&j, "decode", t_decode);

@@ -487,3 +487,12 @@ void json_finish(cli_json *j) {
   fputc('\n', j->fp);
   fflush(j->fp);
 }
+
+void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume *v) {
+  json_string(j, "input", in);
+  json_string(j, "output", out);
+  json_row_begin(j, "dims");
+  for (int a = 0; a < 3; a++) json_int(j, NULL, v->dims[a]);
+  json_array_end(j);
+  json_string(j, "type", hoct_type_name(v->type));
+}

@@ -41,12 +41,7 @@ static int expect_fail(const char *path, const char *what, long at) {
 }
 
 static uint64_t rng = 0x9e3779b97f4a7c15ull;
-static uint64_t next(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return rng;
-}
+static uint64_t next(void) { return hoct_test_rand(&rng); }
 
 int main(void) {
   hoct_error err;

@@ -7,26 +7,8 @@
 #include "tree/interp.h"
 
 static uint64_t rng = 1234567;
-static uint64_t next(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return rng;
-}
+static uint64_t next(void) { return hoct_test_rand(&rng); }
 
-__extension__ typedef __int128 i128;
-
-/* floor((2N + D) / (2D)) in 128-bit arithmetic, straight from the weights */
-static int64_t exact(const hoct_box *b, const int64_t c[8], int64_t x, int64_t y, int64_t z) {
-  i128 sx = b->x1 - b->x0, sy = b->y1 - b->y0, sz = b->z1 - b->z0;
-  i128 dx = x - b->x0, dy = y - b->y0, dz = z - b->z0, N = 0;
-  for (int q = 0; q < 8; q++)
-    N += (q & 1 ? dx : sx - dx) * (q & 2 ? dy : sy - dy) * (q & 4 ? dz : sz - dz) * c[q];
-  i128 D = sx * sy * sz, P = 2 * N + D, M = 2 * D;
-  i128 qv = P / M;
-  if (P % M < 0) qv--;
-  return (int64_t)qv;
-}
 
 int main(void) {
   static const int bits[] = {8, 16, 32};
@@ -57,7 +39,7 @@ int main(void) {
       int32_t row[16];
       hoct_interp_row_i(&k, &b, y, z, xa, xb, row);
       for (int64_t x = xa; x <= xb; x++) {
-        int64_t e = exact(&b, c, x, y, z);
+        int64_t e = hoct_test_exact_interp(&b, c, x, y, z);
         bad += row[x - xa] != e;
         bad += hoct_interp_point_i(&k, &b, x, y, z) != e;
         if (e < -lim || e >= lim) bad++; /* a convex combination stays in range */
@@ -74,7 +56,7 @@ int main(void) {
     hoct_interp_s2_i(c, out);
     for (int z = 0; z <= 2; z++)
       for (int y = 0; y <= 2; y++)
-        for (int x = 0; x <= 2; x++) bad += out[x + 3 * y + 9 * z] != exact(&b2, c, x, y, z);
+        for (int x = 0; x <= 2; x++) bad += out[x + 3 * y + 9 * z] != hoct_test_exact_interp(&b2, c, x, y, z);
   }
   CHECKF(bad == 0, "%d interpolated values differ from the exact formula", bad);
 

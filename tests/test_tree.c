@@ -5,12 +5,7 @@
 #include "testutil.h"
 
 static uint64_t rng = 88172645463325252ull;
-static uint64_t next(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return rng;
-}
+static uint64_t next(void) { return hoct_test_rand(&rng); }
 
 /* a field with smooth parts, flat parts and noise, so that the cut has every kind of node */
 static hoct_volume *make(const int64_t d[3], hoct_type type, int noise) {

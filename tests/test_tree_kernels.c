@@ -7,26 +7,8 @@
 #include "tree/tree_internal.h"
 
 static uint64_t rng = 88172645463325252ull;
-static uint64_t next(void) {
-  rng ^= rng << 13;
-  rng ^= rng >> 7;
-  rng ^= rng << 17;
-  return rng;
-}
+static uint64_t next(void) { return hoct_test_rand(&rng); }
 
-__extension__ typedef __int128 i128;
-
-/* floor((2N + D) / (2D)) straight from the weights */
-static int64_t exact(const hoct_box *b, const int64_t c[8], int64_t x, int64_t y, int64_t z) {
-  i128 sx = b->x1 - b->x0, sy = b->y1 - b->y0, sz = b->z1 - b->z0;
-  i128 dx = x - b->x0, dy = y - b->y0, dz = z - b->z0, N = 0;
-  for (int q = 0; q < 8; q++)
-    N += (q & 1 ? dx : sx - dx) * (q & 2 ? dy : sy - dy) * (q & 4 ? dz : sz - dz) * c[q];
-  i128 D = sx * sy * sz, P = 2 * N + D, M = 2 * D;
-  i128 qv = P / M;
-  if (P % M < 0) qv--;
-  return (int64_t)qv;
-}
 
 static const hoct_type types[] = {HOCT_UINT8, HOCT_INT8, HOCT_UINT16, HOCT_INT16, HOCT_INT32};
 
@@ -63,7 +45,7 @@ static double brute_e0(const hoct_volume *v, const hoct_box *b) {
   for (int64_t z = b->z0; z <= b->z1; z++)
     for (int64_t y = b->y0; y <= b->y1; y++)
       for (int64_t x = b->x0; x <= b->x1; x++) {
-        double d = hoct_volume_get(v, x, y, z) - (double)exact(b, c, x, y, z);
+        double d = hoct_volume_get(v, x, y, z) - (double)hoct_test_exact_interp(b, c, x, y, z);
         if (d < 0) d = -d;
         if (d > e) e = d;
       }

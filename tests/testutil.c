@@ -1,4 +1,5 @@
 #include "testutil.h"
+#include "tree/interp.h"
 #include <math.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -80,4 +81,26 @@ int hoct_test_system(const char *cmd) {
   int r = system(cmd);
   if (r == -1) return -1;
   return WIFEXITED(r) ? WEXITSTATUS(r) : -1;
+}
+
+uint64_t hoct_test_rand(uint64_t *state) {
+  uint64_t r = *state;
+  r ^= r << 13;
+  r ^= r >> 7;
+  r ^= r << 17;
+  return *state = r;
+}
+
+__extension__ typedef __int128 i128;
+
+int64_t hoct_test_exact_interp(const hoct_box *b, const int64_t c[8], int64_t x, int64_t y,
+                               int64_t z) {
+  i128 sx = b->x1 - b->x0, sy = b->y1 - b->y0, sz = b->z1 - b->z0;
+  i128 dx = x - b->x0, dy = y - b->y0, dz = z - b->z0, N = 0;
+  for (int q = 0; q < 8; q++)
+    N += (q & 1 ? dx : sx - dx) * (q & 2 ? dy : sy - dy) * (q & 4 ? dz : sz - dz) * c[q];
+  i128 D = sx * sy * sz, P = 2 * N + D, M = 2 * D;
+  i128 qv = P / M;
+  if (P % M < 0) qv--;
+  return (int64_t)qv;
 }

@@ -56,6 +56,17 @@ double hoct_test_max_diff(const hoct_volume *a, const hoct_volume *b);
 /* 1 when both volumes hold the same bytes (bit-exact). */
 int hoct_test_same_bits(const hoct_volume *a, const hoct_volume *b);
 
+/* xorshift64: the next pseudo-random number of *state (non-zero); the same sequence on
+ * every machine. */
+uint64_t hoct_test_rand(uint64_t *state);
+
+/* The shared interpolation's value at (x, y, z) in box b with corners c, written out from the
+ * weights in 128-bit arithmetic: floor((2N + D) / (2D)). The reference the kernels are tested
+ * against. */
+struct hoct_box;
+int64_t hoct_test_exact_interp(const struct hoct_box *b, const int64_t c[8], int64_t x,
+                               int64_t y, int64_t z);
+
 /* Runs a shell command, returns its exit status (-1 when it could not run). */
 int hoct_test_system(const char *cmd);
 

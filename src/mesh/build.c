@@ -69,6 +69,21 @@ static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, ho
   return HOCT_OK;
 }
 
+/* Counting sort of items 0 .. n-1 by key[i] < nkeys: start (nkeys + 2 entries, zeroed by the
+ * caller) gets each key's first position, order the items grouped by key, in item order.
+ * Returns 0 when out of memory. */
+static int bucket_by_key(const uint32_t *key, size_t n, size_t nkeys, uint32_t *start,
+                         uint32_t *order) {
+  for (size_t i = 0; i < n; i++) start[key[i] + 1]++;
+  for (size_t k = 0; k < nkeys; k++) start[k + 1] += start[k];
+  uint32_t *fill = malloc((nkeys + 1) * sizeof *fill);
+  if (!fill) return 0;
+  memcpy(fill, start, (nkeys + 1) * sizeof *fill);
+  for (size_t i = 0; i < n; i++) order[fill[key[i]]++] = (uint32_t)i;
+  free(fill);
+  return 1;
+}
+
 static int64_t gcd64(int64_t a, int64_t b) {
   if (a < 0) a = -a;
   if (b < 0) b = -b;
@@ -531,17 +546,9 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  for (size_t h = 0; h < nh; h++) lstart[eline[h] + 1]++;
-  for (size_t l = 0; l < nl; l++) lstart[l + 1] += lstart[l];
-  {
-    uint32_t *fill = malloc((nl + 1) * sizeof *fill);
-    if (!fill) {
-      st = NOMEM(err);
-      goto done;
-    }
-    memcpy(fill, lstart, (nl + 1) * sizeof *fill);
-    for (size_t h = 0; h < nh; h++) lorder[fill[eline[h]]++] = (uint32_t)h;
-    free(fill);
+  if (!bucket_by_key(eline, nh, nl, lstart, lorder)) {
+    st = NOMEM(err);
+    goto done;
   }
   /* per half-edge: the inserted vertices, in order from its start to its end */
   uint32_t *hins_n = calloc(nh + 1, sizeof *hins_n);
@@ -810,17 +817,9 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  for (size_t p = 0; p < np; p++) rstart[region[p] + 1]++;
-  for (size_t r = 0; r < nreg; r++) rstart[r + 1] += rstart[r];
-  {
-    uint32_t *fill = malloc(((size_t)nreg + 1) * sizeof *fill);
-    if (!fill) {
-      st = NOMEM(err);
-      goto done;
-    }
-    memcpy(fill, rstart, ((size_t)nreg + 1) * sizeof *fill);
-    for (size_t p = 0; p < np; p++) rorder[fill[region[p]]++] = (uint32_t)p;
-    free(fill);
+  if (!bucket_by_key(region, np, (size_t)nreg, rstart, rorder)) {
+    st = NOMEM(err);
+    goto done;
   }
   for (size_t v = 0; v < nv; v++) bstamp[v] = UINT32_MAX;
   for (uint32_t r = 0; r < nreg; r++) {
@@ -950,17 +949,9 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  for (size_t h = 0; h < nth; h++) hstart[eid[h] + 1]++;
-  for (size_t e = 0; e < ne; e++) hstart[e + 1] += hstart[e];
-  {
-    uint32_t *fill = malloc((ne + 1) * sizeof *fill);
-    if (!fill) {
-      st = NOMEM(err);
-      goto done;
-    }
-    memcpy(fill, hstart, (ne + 1) * sizeof *fill);
-    for (size_t h = 0; h < nth; h++) horder[fill[eid[h]]++] = (uint32_t)h;
-    free(fill);
+  if (!bucket_by_key(eid, nth, ne, hstart, horder)) {
+    st = NOMEM(err);
+    goto done;
   }
   for (size_t c = 0; c < nth; c++) uf[c] = (uint32_t)c;
   size_t fancap = 0;
