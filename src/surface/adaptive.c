@@ -36,6 +36,8 @@ typedef struct actx {
   const hoct_tree *t;
   const hoct_volume *vol;
   double iso;
+  hos_cell_pred pred; /* NULL: the tree's terminal cut */
+  void *pctx;
   int failed;
 } actx;
 
@@ -60,7 +62,9 @@ static int node_side(const actx *a, int level, const int64_t c[3]) {
 }
 
 static int is_terminal(const actx *a, int level, const int64_t c[3]) {
-  return level == a->s->L ? 1 : hoct_tree_node_terminal(a->t, level, c[0], c[1], c[2]);
+  if (level == a->s->L) return 1;
+  if (a->pred) return a->pred(a->pctx, level, c);
+  return hoct_tree_node_terminal(a->t, level, c[0], c[1], c[2]);
 }
 
 static int is_cube(const actx *a, int level, const int64_t c[3]) {
@@ -337,8 +341,9 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   }
 }
 
-hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hoct_error *err) {
-  actx a = {s, t, hoct_tree_volume(t), s->iso, 0};
+hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
+                                 void *pctx, hoct_error *err) {
+  actx a = {s, t, hoct_tree_volume(t), s->iso, pred, pctx, 0};
   if (!a.vol) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
   const int64_t root[3] = {0, 0, 0};
   adescend(&a, 0, root, 0);

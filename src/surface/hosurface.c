@@ -245,14 +245,14 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   }
 }
 
-hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
-                                int merge, hoct_hsurface **out, hoct_error *err) {
+hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
+                       hoct_error *err) {
   if (!out) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: no output");
   *out = NULL;
   if (!t) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: no tree");
   if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: isovalue is NaN");
-  if (mode != HOCT_SURFACE_FULL && mode != HOCT_SURFACE_ADAPTIVE)
-    return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: unknown mode %d", (int)mode);
+  if (!hoct_tree_volume(t))
+    return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
   hoct_tree_info info;
   hoct_tree_get_info(t, &info);
   if (info.depth + 1 > HOS_MAX_LEVELS)
@@ -266,33 +266,40 @@ hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mod
   s->mode = mode;
   s->st.iso = iso;
   s->st.mode = mode;
-  double t0 = now_s();
-  hoct_status st = HOCT_OK;
-  if (mode == HOCT_SURFACE_FULL) {
-    fctx f = {s, t, hoct_tree_volume(t), iso, 0};
-    if (!f.vol) {
-      hoct_hsurface_free(s);
-      return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
-    }
-    descend(&f, 0, 0, 0, 0);
-    if (f.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
-  } else {
-    st = hos_adaptive_extract(s, t, err);
-  }
-  if (st != HOCT_OK) {
-    hoct_hsurface_free(s);
-    return st;
-  }
-  /* both descents emit every level in Morton order: no sorting */
+  *out = s;
+  return HOCT_OK;
+}
+
+hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err) {
+  /* every descent emits every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
   hos_count_stats(s, 0);
   hos_count_stats(s, 1);
-  if (merge) {
-    st = hoct_hsurface_merge(s, err);
-    if (st != HOCT_OK) {
-      hoct_hsurface_free(s);
-      return st;
-    }
+  return merge ? hoct_hsurface_merge(s, err) : HOCT_OK;
+}
+
+double hos_now(void) { return now_s(); }
+
+hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                int merge, hoct_hsurface **out, hoct_error *err) {
+  if (out) *out = NULL;
+  if (mode != HOCT_SURFACE_FULL && mode != HOCT_SURFACE_ADAPTIVE)
+    return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: unknown mode %d", (int)mode);
+  hoct_hsurface *s;
+  hoct_status st = hos_create(t, iso, mode, &s, err);
+  if (st != HOCT_OK) return st;
+  double t0 = now_s();
+  if (mode == HOCT_SURFACE_FULL) {
+    fctx f = {s, t, hoct_tree_volume(t), iso, 0};
+    descend(&f, 0, 0, 0, 0);
+    if (f.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
+  } else {
+    st = hos_adaptive_extract(s, t, NULL, NULL, err);
+  }
+  if (st == HOCT_OK) st = hos_finish(s, t0, merge, err);
+  if (st != HOCT_OK) {
+    hoct_hsurface_free(s);
+    return st;
   }
   *out = s;
   return HOCT_OK;

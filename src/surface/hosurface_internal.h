@@ -17,6 +17,8 @@ typedef struct hos_rec {
   uint8_t flags;
   uint8_t cs; /* the DiscMC case of an extracted cell (node = the case scaled to it), 0 when
                * the node is not one (merged, or read from a file) */
+  float err;  /* multiresolution: the recorded error of a coarse approximation (index units),
+               * 0 for a leaf cell or a lossless merge */
 } hos_rec;
 #define HOS_BLOCKED 1
 
@@ -53,8 +55,20 @@ hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3]
 hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells);
 void hos_count_stats(hoct_hsurface *s, int after);
 hoct_status hos_merge(hoct_hsurface *s, hoct_error *err);
-/* adaptive crack patches (adaptive.c) */
-hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hoct_error *err);
+/* Which nodes start a cell of an adaptive partition: the first node at or below one where
+ * pred is 1 whose box is a full cube becomes a cell. pred must be a pure function of the node
+ * (it is asked many times); leaves are always cells. */
+typedef int (*hos_cell_pred)(void *ctx, int level, const int64_t c[3]);
+/* cells of a partition and their crack patches (adaptive.c); pred NULL: the tree's terminal
+ * volume nodes (the paper's adaptive extraction) */
+hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
+                                 void *pctx, hoct_error *err);
 hoct_hsurface *hos_new(void);
+/* a new empty encoding of t at iso (validated: tree with a decoded volume, iso not NaN) */
+hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
+                       hoct_error *err);
+/* after extraction (started at hos_now() = t0): timing, statistics, the merge when asked */
+hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err);
+double hos_now(void);
 
 #endif
