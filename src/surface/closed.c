@@ -144,9 +144,8 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
 
 /* ---- Hausdorff ------------------------------------------------------------------------ */
 
-typedef struct tri {
-  double a[3], b[3], c[3];
-} tri;
+typedef hoct_dtri_ tri;
+typedef hoct_dgrid_ grid;
 
 static void xp_to_d(const hoct_xpoint *p, double out[3]) {
   for (int c = 0; c < 3; c++) out[c] = 0.5 * (double)p->x[c] / (double)p->w; /* index units */
@@ -156,7 +155,7 @@ static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1]
 
 /* squared distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5,
  * re-derived: the Voronoi regions of the vertices, edges and face) */
-static double pt_tri2(const double p[3], const tri *t) {
+double hoct_dtri_dist2_(const double p[3], const tri *t) {
   double ab[3], ac[3], ap[3], q[3];
   for (int k = 0; k < 3; k++) ab[k] = t->b[k] - t->a[k], ac[k] = t->c[k] - t->a[k], ap[k] = p[k] - t->a[k];
   double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
@@ -197,13 +196,6 @@ out:;
   return d;
 }
 
-typedef struct grid {
-  double lo[3], cell;
-  int64_t n[3];
-  size_t *start, *idx;
-  tri *t;
-  size_t nt;
-} grid;
 
 static size_t fan(const hoct_xpolygon *p, size_t np, tri **out) {
   size_t nt = 0;
@@ -227,7 +219,7 @@ static int64_t gi(const grid *g, double x, int a) {
   return i < 0 ? 0 : i >= g->n[a] ? g->n[a] - 1 : i;
 }
 
-static int grid_build(grid *g, tri *t, size_t nt, double cell) {
+int hoct_dgrid_build_(grid *g, tri *t, size_t nt, double cell) {
   memset(g, 0, sizeof *g);
   g->t = t, g->nt = nt, g->cell = cell;
   double hi[3];
@@ -268,7 +260,13 @@ static int grid_build(grid *g, tri *t, size_t nt, double cell) {
   return 1;
 }
 
-static double grid_dist(const grid *g, const double p[3]) {
+void hoct_dgrid_free_(grid *g) {
+  free(g->start);
+  free(g->idx);
+  g->start = g->idx = NULL;
+}
+
+double hoct_dgrid_dist_(const grid *g, const double p[3]) {
   int64_t c0[3];
   for (int a = 0; a < 3; a++) c0[a] = gi(g, p[a], a);
   double best = INFINITY;
@@ -286,7 +284,7 @@ static double grid_dist(const grid *g, const double p[3]) {
           if (llabs(x - c0[0]) != r && llabs(y - c0[1]) != r && llabs(z - c0[2]) != r) continue;
           size_t c = (size_t)(x + g->n[0] * (y + g->n[1] * z));
           for (size_t q = g->start[c]; q < g->start[c + 1]; q++) {
-            double d = pt_tri2(p, &g->t[g->idx[q]]);
+            double d = hoct_dtri_dist2_(p, &g->t[g->idx[q]]);
             if (d < best) best = d;
           }
         }
@@ -312,7 +310,7 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
       for (int v = 0; u + v <= m; v++) {
         double p[3], fu = (double)u / m, fv = (double)v / m;
         for (int k = 0; k < 3; k++) p[k] = t->a[k] + fu * ab[k] + fv * ac[k];
-        double d = grid_dist(g, p);
+        double d = hoct_dgrid_dist_(g, p);
         if (d > h) h = d;
       }
   }
@@ -320,7 +318,7 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
 }
 
 /* about 2 triangles per bucket on average, buckets at least 1 index unit */
-static double cell_size(const tri *t, size_t nt) {
+double hoct_dgrid_cell_(const tri *t, size_t nt) {
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (size_t i = 0; i < nt; i++)
     for (int a = 0; a < 3; a++) {
@@ -348,14 +346,15 @@ hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct
   memset(&ga, 0, sizeof ga);
   memset(&gb, 0, sizeof gb);
   hoct_status st = HOCT_OK;
-  if (nta == (size_t)-1 || ntb == (size_t)-1 || !grid_build(&ga, ta, nta, cell_size(ta, nta)) ||
-      !grid_build(&gb, tb, ntb, cell_size(tb, ntb))) {
+  if (nta == (size_t)-1 || ntb == (size_t)-1 || !hoct_dgrid_build_(&ga, ta, nta, hoct_dgrid_cell_(ta, nta)) ||
+      !hoct_dgrid_build_(&gb, tb, ntb, hoct_dgrid_cell_(tb, ntb))) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "Hausdorff distance: out of memory");
   } else {
     *a_to_b = one_way(ta, nta, &gb, density);
     *b_to_a = one_way(tb, ntb, &ga, density);
   }
-  free(ga.start), free(ga.idx), free(gb.start), free(gb.idx);
+  hoct_dgrid_free_(&ga);
+  hoct_dgrid_free_(&gb);
   if (nta != (size_t)-1) free(ta);
   if (ntb != (size_t)-1) free(tb);
   return st;

@@ -32,4 +32,26 @@ typedef struct hoct_hpoint_ {
  * 64 bits. */
 int hoct_hpoint_reduce_(const hoct_hpoint_ *h, hoct_xpoint *out);
 
+/* Distances in index units (closed.c): a triangle, and a uniform bucket grid over triangles
+ * (the Hausdorff distance's, shared with the multiresolution surface's error test). */
+typedef struct hoct_dtri_ {
+  double a[3], b[3], c[3];
+} hoct_dtri_;
+typedef struct hoct_dgrid_ {
+  double lo[3], cell;
+  int64_t n[3];
+  size_t *start, *idx;
+  hoct_dtri_ *t; /* not owned */
+  size_t nt;
+} hoct_dgrid_;
+/* squared distance from p to t */
+double hoct_dtri_dist2_(const double p[3], const hoct_dtri_ *t);
+/* a good bucket size for t (about 2 triangles a bucket, 1 to 8 index units) */
+double hoct_dgrid_cell_(const hoct_dtri_ *t, size_t nt);
+/* 1 on success, 0 out of memory (free with hoct_dgrid_free_ either way); nt >= 1 */
+int hoct_dgrid_build_(hoct_dgrid_ *g, hoct_dtri_ *t, size_t nt, double cell);
+void hoct_dgrid_free_(hoct_dgrid_ *g);
+/* distance from p to the nearest triangle of g */
+double hoct_dgrid_dist_(const hoct_dgrid_ *g, const double p[3]);
+
 #endif
