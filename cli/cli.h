@@ -73,6 +73,46 @@ int cli_read_check(const cli_read *r, const char *cmd);
 /* Reads a volume with these options; on failure prints "hoct: ..." and returns CLI_FAIL. */
 int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out);
 
+/* Focus options, shared by cut and surface (cli/focus.c):
+ *   --box x0,y0,z0,x1,y1,z1 --world --range lo,hi --focus FILE.json --falloff F --floor f */
+enum { CLI_OPT_BOX = 1100, CLI_OPT_WORLD, CLI_OPT_RANGE, CLI_OPT_FOCUS, CLI_OPT_FALLOFF,
+       CLI_OPT_FLOOR };
+#define CLI_FOCUS_LONGOPTS                                                               \
+  {"box", required_argument, NULL, CLI_OPT_BOX},                                         \
+      {"world", no_argument, NULL, CLI_OPT_WORLD},                                       \
+      {"range", required_argument, NULL, CLI_OPT_RANGE},                                 \
+      {"focus", required_argument, NULL, CLI_OPT_FOCUS},                                 \
+      {"falloff", required_argument, NULL, CLI_OPT_FALLOFF},                             \
+      {"floor", required_argument, NULL, CLI_OPT_FLOOR}
+#define CLI_FOCUS_HELP                                                                   \
+  "      --box x0,y0,z0,x1,y1,z1  focus box, sample index units (inclusive)\n"            \
+  "      --world                  the box is in world coordinates (the volume's space);\n" \
+  "                               its index-space bounding box is used\n"               \
+  "      --range lo,hi            focus value range\n"                                   \
+  "      --focus FILE.json        focus file: {\"box\": [...], \"world\": true,\n"       \
+  "                               \"range\": [lo, hi], \"falloff\": F, \"floor\": f,\n"  \
+  "                               \"u_focus\": U, \"u_context\": U}; options given on\n"  \
+  "                               the command line win\n"                                \
+  "      --falloff F              distance at which Imp halves (default: the box's\n"    \
+  "                               largest side)\n"                                      \
+  "      --floor f                smallest importance, in (0, 1] (default 1/64)\n"
+
+typedef struct cli_focus {
+  const char *box, *range, *file;
+  int world;
+  double falloff, floor_; /* <= 0: not given */
+} cli_focus;
+
+/* Handles one of the options above: 1 when opt was one (and ok), 0 when not, -1 after a
+ * usage error (printed). */
+int cli_focus_option(cli_focus *f, int opt, const char *arg, const char *cmd);
+/* 1 when any focus option was given. */
+int cli_focus_given(const cli_focus *f);
+/* The focus (file first, then the options); extra (may be NULL) gets the file's u_focus and
+ * u_context. Returns CLI_OK, or CLI_USAGE / CLI_FAIL after printing why. */
+int cli_focus_resolve(const cli_focus *f, hoct_focus *out, hoct_focus_extra *extra,
+                      const char *cmd);
+
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */
 int cli_known_format(const char *path);

@@ -23,17 +23,7 @@ static void help(FILE *fp) {
         "Imp-weighted error within that many bytes of texels (exact; borders counted).\n"
         "\n"
         "Options:\n"
-        "      --box x0,y0,z0,x1,y1,z1  focus box, sample index units (inclusive)\n"
-        "      --world                  the box is in world coordinates (the volume's space);\n"
-        "                               its index-space bounding box is used\n"
-        "      --range lo,hi            focus value range\n"
-        "      --focus FILE.json        focus file: {\"box\": [...], \"world\": true,\n"
-        "                               \"range\": [lo, hi], \"falloff\": F, \"floor\": f,\n"
-        "                               \"u_focus\": U, \"u_context\": U}; options given on\n"
-        "                               the command line win\n"
-        "      --falloff F              distance at which Imp halves (default: the box's\n"
-        "                               largest side)\n"
-        "      --floor f                smallest importance, (0, 1] (default 1/64)\n"
+        CLI_FOCUS_HELP
         "      --u-focus U              tolerated error in the focus (default: the build u;\n"
         "                               below it is refused)\n"
         "      --u-context U            tolerated error far from it (default u_focus + value\n"
@@ -79,31 +69,29 @@ static int parse_size(const char *s, int64_t *out) {
 }
 
 int cmd_cut(int argc, char **argv) {
-  enum { OPT_BOX = CLI_OPT_FIRST_FREE, OPT_WORLD, OPT_RANGE, OPT_FOCUS, OPT_UF, OPT_UC,
-         OPT_BRICK, OPT_BORDER, OPT_BUDGET, OPT_BRICKS, OPT_JSON, OPT_METHOD, OPT_FALLOFF,
-         OPT_FLOOR };
+  enum { OPT_UF = CLI_OPT_FIRST_FREE, OPT_UC, OPT_BRICK, OPT_BORDER, OPT_BUDGET, OPT_BRICKS,
+         OPT_JSON, OPT_METHOD };
   static const struct option longopts[] = {
-      {"box", required_argument, NULL, OPT_BOX},       {"world", no_argument, NULL, OPT_WORLD},
-      {"range", required_argument, NULL, OPT_RANGE},   {"focus", required_argument, NULL, OPT_FOCUS},
+      CLI_FOCUS_LONGOPTS,
       {"u-focus", required_argument, NULL, OPT_UF},    {"u-context", required_argument, NULL, OPT_UC},
       {"brick", required_argument, NULL, OPT_BRICK},   {"border", required_argument, NULL, OPT_BORDER},
       {"budget", required_argument, NULL, OPT_BUDGET}, {"bricks", required_argument, NULL, OPT_BRICKS},
       {"json", no_argument, NULL, OPT_JSON},           {"method", required_argument, NULL, OPT_METHOD},
-      {"falloff", required_argument, NULL, OPT_FALLOFF}, {"floor", required_argument, NULL, OPT_FLOOR},
       {"output", required_argument, NULL, 'o'},        {"help", no_argument, NULL, 'h'},
       {NULL, 0, NULL, 0}};
-  const char *box = NULL, *range = NULL, *focus_file = NULL, *out = NULL, *bricks_dir = NULL;
-  int world = 0, json = 0, c;
-  double uf = -1, uc = -1, falloff = -1, floor_ = -1;
+  const char *out = NULL, *bricks_dir = NULL;
+  cli_focus fo;
+  memset(&fo, 0, sizeof fo);
+  int json = 0, c;
+  double uf = -1, uc = -1;
   int64_t brick = 0, border = -1, budget = 0;
   hoct_cut_method method = HOCT_CUT_SWEEP;
   optind = 1;
   while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+    int r = cli_focus_option(&fo, c, optarg, "cut");
+    if (r < 0) return CLI_USAGE;
+    if (r > 0) continue;
     switch (c) {
-    case OPT_BOX: box = optarg; break;
-    case OPT_WORLD: world = 1; break;
-    case OPT_RANGE: range = optarg; break;
-    case OPT_FOCUS: focus_file = optarg; break;
     case OPT_UF:
       if (!cli_parse_double(optarg, &uf) || uf < 0)
         return cli_usage("cut", "--u-focus '%s': want a number >= 0", optarg);
@@ -111,14 +99,6 @@ int cmd_cut(int argc, char **argv) {
     case OPT_UC:
       if (!cli_parse_double(optarg, &uc) || uc < 0)
         return cli_usage("cut", "--u-context '%s': want a number >= 0", optarg);
-      break;
-    case OPT_FALLOFF:
-      if (!cli_parse_double(optarg, &falloff) || falloff <= 0)
-        return cli_usage("cut", "--falloff '%s': want a number > 0", optarg);
-      break;
-    case OPT_FLOOR:
-      if (!cli_parse_double(optarg, &floor_) || floor_ <= 0 || floor_ > 1)
-        return cli_usage("cut", "--floor '%s': want a number in (0, 1]", optarg);
       break;
     case OPT_BRICK:
       if (!cli_parse_int64(optarg, &brick) || brick < 2 || brick > 65536)
@@ -147,7 +127,6 @@ int cmd_cut(int argc, char **argv) {
   }
   if (optind >= argc) return cli_usage("cut", "missing the input IN.hoct");
   if (optind + 1 < argc) return cli_usage("cut", "one input at a time ('%s' is extra)", argv[optind + 1]);
-  if (world && !box && !focus_file) return cli_usage("cut", "--world needs --box");
   if (out && !*out) return cli_usage("cut", "-o: empty file name");
   if (bricks_dir && !*bricks_dir) return cli_usage("cut", "--bricks: empty folder name");
   const char *in = argv[optind];
@@ -158,19 +137,9 @@ int cmd_cut(int argc, char **argv) {
 
   hoct_error err = {0};
   hoct_cut_opts o = hoct_cut_defaults();
-  hoct_focus_extra extra = {-1, -1};
-  if (focus_file && hoct_focus_read_json(focus_file, &o.focus, &extra, &err))
-    return cli_fail_err(&err);
-  if (box) {
-    if (hoct_focus_parse_box(box, &o.focus, &err)) return cli_usage("cut", "--box: %s", err.msg);
-    o.focus.world = world;
-  } else if (world) {
-    o.focus.world = 1;
-  }
-  if (range && hoct_focus_parse_range(range, &o.focus, &err))
-    return cli_usage("cut", "--range: %s", err.msg);
-  if (falloff > 0) o.focus.falloff = falloff;
-  if (floor_ > 0) o.focus.floor = floor_;
+  hoct_focus_extra extra;
+  int frc = cli_focus_resolve(&fo, &o.focus, &extra, "cut");
+  if (frc) return frc;
   o.u_focus = uf >= 0 ? uf : extra.u_focus;
   o.u_context = uc >= 0 ? uc : extra.u_context;
   o.brick = (int)brick;

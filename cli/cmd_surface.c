@@ -4,11 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cli.h"
+#include "hoct/cut.h"
 #include "hoct/mesh.h"
 
 static void help(FILE *fp) {
   fputs("Usage: hoct surface IN --iso V -o MESH [-u U] [--adaptive] [--unmerged] [--caps]\n"
         "                    [--normals] [--polygons] [--stats] [--json] [raw options]\n"
+        "                    [--box x0,y0,z0,x1,y1,z1 | --range lo,hi | --focus F] [--u-surface E]\n"
         "\n"
         "Extracts the isosurface v = V (inside is v >= V) of IN, a volume or a .hoct file, as a\n"
         "closed, consistently oriented mesh in world coordinates. Every facet lies on one of\n"
@@ -16,6 +18,10 @@ static void help(FILE *fp) {
         "octree (the Hybrid Octree's terminal surface nodes) and then across it for the file.\n"
         "For a .hoct, a surface encoding stored for V is reused, and a new one is added to the\n"
         "file (atomically) unless --no-store. A volume is encoded in memory with -u first.\n"
+        "With a focus (box and/or value range), a multiresolution surface: full resolution\n"
+        "where the focus is, and outside the coarsest octree node whose approximation (its\n"
+        "corners' DiscMC case) stays within E / Imp of the full-resolution surface, E in\n"
+        "cells; seams are closed on the coarser side. It is not stored in the .hoct.\n"
         "\n"
         "Options:\n"
         "  -i, --iso V          the isovalue, in data units (required)\n"
@@ -36,13 +42,19 @@ static void help(FILE *fp) {
         "                       before and after merging, full resolution and adaptive side by\n"
         "                       side, polygons, triangles, simplification rates\n"
         "      --json           machine-readable report on stdout\n"
+        "\n"
+        "Multiresolution (paper Fig. 5; Imp as in hoct cut):\n"
+        CLI_FOCUS_HELP
+        "      --u-surface E            tolerated surface error where Imp = 1, in cells\n"
+        "                               (default 1); E / Imp elsewhere\n"
         "  -h, --help           this help\n"
         "\n" CLI_RAW_HELP
         "\n"
         "Examples:\n"
         "  hoct surface cthead.nhdr --iso 1500 -o skull.ply --stats\n"
         "  hoct build head.nii.gz -u 4 -o head.hoct && hoct surface head.hoct --iso 600 -o skin.stl --caps\n"
-        "  hoct surface head.hoct --iso 600 --adaptive -o skin-adaptive.ply --json\n",
+        "  hoct surface head.hoct --iso 600 --adaptive -o skin-adaptive.ply --json\n"
+        "  hoct surface head.hoct --iso 1500 --box 60,150,0,200,256,60 -o jaw.ply --stats\n",
         fp);
 }
 
@@ -59,15 +71,24 @@ static void print_table(FILE *fp, const char *title, const hoct_surface_stats *s
   fprintf(fp, " %9lld %9lld\n", (long long)st->total_after, (long long)st->polygons_after);
   fprintf(fp, "  simplification: %.1f %% of nodes, %.1f %% of polygons (the paper's reading)\n",
           100 * st->rate_nodes, 100 * st->rate_polygons);
-  if (st->mode == HOCT_SURFACE_ADAPTIVE)
+  if (st->mode != HOCT_SURFACE_FULL)
     fprintf(fp, "  crack patches: %lld polygons (kept explicit, not merged)\n",
             (long long)st->explicit_polygons);
+  if (st->mode == HOCT_SURFACE_MULTIRES)
+    fprintf(fp, "  cells: %lld in the focus at full resolution, %lld coarse approximations "
+                "(largest recorded error %.3g cells, tolerated %g / Imp)\n",
+            (long long)st->focus_cells, (long long)st->approx_cells, st->max_approx_error,
+            st->u_surface);
   fprintf(fp, "  time: extract %.3f s, merge %.3f s\n", st->seconds_extract, st->seconds_merge);
+}
+
+static const char *mode_name(int mode) {
+  return mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : mode == HOCT_SURFACE_MULTIRES ? "multires" : "full";
 }
 
 static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *st) {
   json_object_begin(j, key);
-  json_string(j, "mode", st->mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : "full");
+  json_string(j, "mode", mode_name(st->mode));
   json_object_row_begin(j, "nodes_before");
   for (int c = 1; c < HOCT_CONFIG_COUNT; c++) json_int(j, hoct_config_name(c), st->nodes_before[c]);
   json_object_end(j);
@@ -81,6 +102,12 @@ static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *s
   json_number(j, "rate_nodes", st->rate_nodes);
   json_number(j, "rate_polygons", st->rate_polygons);
   json_int(j, "explicit_polygons", st->explicit_polygons);
+  if (st->mode == HOCT_SURFACE_MULTIRES) {
+    json_int(j, "focus_cells", st->focus_cells);
+    json_int(j, "approx_cells", st->approx_cells);
+    json_number(j, "max_approx_error", st->max_approx_error);
+    json_number(j, "u_surface", st->u_surface);
+  }
   json_number(j, "seconds_extract", st->seconds_extract);
   json_number(j, "seconds_merge", st->seconds_merge);
   json_object_end(j);
@@ -134,24 +161,30 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, doub
 
 int cmd_surface(int argc, char **argv) {
   enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_ADAPTIVE, OPT_UNMERGED, OPT_CAPS, OPT_NORMALS,
-         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE };
+         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE, OPT_USURF };
   static const struct option longopts[] = {
       {"iso", required_argument, NULL, 'i'},       {"output", required_argument, NULL, 'o'},
       {"max-error", required_argument, NULL, 'u'}, {"adaptive", no_argument, NULL, OPT_ADAPTIVE},
       {"unmerged", no_argument, NULL, OPT_UNMERGED}, {"caps", no_argument, NULL, OPT_CAPS},
       {"normals", no_argument, NULL, OPT_NORMALS}, {"polygons", no_argument, NULL, OPT_POLYGONS},
       {"stats", no_argument, NULL, OPT_STATS},     {"no-store", no_argument, NULL, OPT_NOSTORE},
-      {"relocate", no_argument, NULL, OPT_RELOCATE},
+      {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
+      CLI_FOCUS_LONGOPTS,
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
       CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
   cli_read rd;
   memset(&rd, 0, sizeof rd);
   int c, have_iso = 0, adaptive = 0, unmerged = 0, caps = 0, normals = 0, polygons = 0;
   int stats = 0, nostore = 0, json = 0, relocate = 0;
-  double iso = 0, u = 0;
+  double iso = 0, u = 0, u_surface = -1;
+  cli_focus fo;
+  memset(&fo, 0, sizeof fo);
   const char *out = NULL;
   while ((c = getopt_long(argc, argv, "hi:o:u:", longopts, NULL)) != -1) {
     int r = cli_read_option(&rd, c, optarg, "surface");
+    if (r < 0) return CLI_USAGE;
+    if (r > 0) continue;
+    r = cli_focus_option(&fo, c, optarg, "surface");
     if (r < 0) return CLI_USAGE;
     if (r > 0) continue;
     switch (c) {
@@ -174,6 +207,10 @@ int cmd_surface(int argc, char **argv) {
     case OPT_NOSTORE: nostore = 1; break;
     case OPT_RELOCATE: relocate = 1; break;
     case OPT_JSON: json = 1; break;
+    case OPT_USURF:
+      if (!cli_parse_double(optarg, &u_surface) || u_surface < 0)
+        return cli_usage("surface", "--u-surface '%s': want a number >= 0 (cells)", optarg);
+      break;
     case 'h': help(stdout); return CLI_OK;
     default: return cli_usage_getopt("surface");
     }
@@ -183,6 +220,20 @@ int cmd_surface(int argc, char **argv) {
   if (!have_iso) return cli_usage("surface", "missing --iso V");
   if (!out || !*out) return cli_usage("surface", "missing -o MESH");
   if (cli_read_check(&rd, "surface")) return CLI_USAGE;
+  int multires = cli_focus_given(&fo);
+  if (!multires && (fo.world || fo.falloff > 0 || fo.floor_ > 0 || u_surface >= 0))
+    return cli_usage("surface", "--world, --falloff, --floor and --u-surface need a focus "
+                     "(--box, --range or --focus)");
+  if (multires && adaptive)
+    return cli_usage("surface", "--adaptive and a focus exclude each other (a focus already "
+                     "gives a multiresolution surface)");
+  hoct_msurface_opts mso = hoct_msurface_defaults();
+  if (multires) {
+    int frc = cli_focus_resolve(&fo, &mso.focus, NULL, "surface");
+    if (frc) return frc;
+    mso.u_surface = u_surface;
+    mso.merge = !unmerged;
+  }
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
   int is_hoct = !rd.raw_given && cli_is_hoct(in);
@@ -209,18 +260,22 @@ int cmd_surface(int argc, char **argv) {
   hoct_surface_mode mode = adaptive ? HOCT_SURFACE_ADAPTIVE : HOCT_SURFACE_FULL;
   t0 = cli_now();
   hoct_status st;
-  if (is_hoct && !nostore && !unmerged)
+  char note[256] = "";
+  if (multires)
+    st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
+  else if (is_hoct && !nostore && !unmerged)
     st = hoct_hsurface_get(tree, in, iso, mode, &surf, &reused, &err);
   else
     st = hoct_hsurface_build(tree, iso, mode, !unmerged, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
+  if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
   hoct_surface_stats ss, so;
   double hausdorff = 0;
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
-    if (hoct_hsurface_build(tree, iso, adaptive ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
+    if (hoct_hsurface_build(tree, iso, adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
                             !unmerged, &other, &err)) { cli_fail_err(&err); goto done; }
     hoct_hsurface_get_stats(other, &so);
     if (distance(surf, other, &hausdorff, &err)) { cli_fail_err(&err); goto done; }
@@ -255,7 +310,7 @@ int cmd_surface(int argc, char **argv) {
     json_string(&j, "input", in);
     json_string(&j, "output", out);
     json_number(&j, "iso", iso);
-    json_string(&j, "mode", adaptive ? "adaptive" : "full");
+    json_string(&j, "mode", mode_name(ss.mode));
     json_bool(&j, "merged", !unmerged);
     json_bool(&j, "reused_stored_encoding", reused);
     json_number(&j, "u", ti.u);
@@ -271,7 +326,7 @@ int cmd_surface(int argc, char **argv) {
     json_stats(&j, "encoding", &ss);
     if (stats) {
       json_stats(&j, "other_mode", &so);
-      json_number(&j, "hausdorff_full_adaptive", hausdorff);
+      json_number(&j, multires ? "hausdorff_full_multires" : "hausdorff_full_adaptive", hausdorff);
     }
     json_object_begin(&j, "seconds");
     json_number(&j, "load", t_load);
@@ -283,9 +338,14 @@ int cmd_surface(int argc, char **argv) {
     json_finish(&j);
   } else {
     fprintf(rep, "input     %s (u = %g)\n", in, ti.u);
-    fprintf(rep, "surface   iso %g, %s, %s%s\n", iso, adaptive ? "adaptive" : "full resolution",
+    fprintf(rep, "surface   iso %g, %s, %s%s\n", iso,
+            multires ? "multiresolution" : adaptive ? "adaptive" : "full resolution",
             unmerged ? "unmerged" : "merged", reused ? ", stored encoding reused" : "");
     if (empty) fprintf(rep, "empty     %s; an empty mesh was written\n", why_empty);
+    if (multires)
+      fprintf(rep, "focus     %lld cells at full resolution, %lld coarse cells outside (largest "
+                   "recorded error %.3g cells), %lld crack patches\n", (long long)ss.focus_cells,
+              (long long)ss.approx_cells, ss.max_approx_error, (long long)ss.explicit_polygons);
     fprintf(rep, "mesh      %s: %zu polygons, %zu triangles, %zu vertices\n", out, ms.polygons,
             ms.triangles, ms.vertices);
     fprintf(rep, "closed    %zu boundary edges (%zu off the volume's border), Euler %lld\n",
@@ -294,7 +354,17 @@ int cmd_surface(int argc, char **argv) {
             ms.world_volume);
     fprintf(rep, "time      load %.2f s, surface %.3f s, mesh %.3f s, write %.3f s\n", t_load,
             t_surface, t_mesh, t_write);
-    if (stats) {
+    if (stats && multires) {
+      fputc('\n', rep);
+      int64_t pm = ss.polygons_after + ss.explicit_polygons;
+      print_table(rep, "full resolution", &so);
+      print_table(rep, "multiresolution", &ss);
+      fprintf(rep, "polygons: %lld multiresolution against %lld at full resolution (%.1f %% fewer), "
+                   "symmetric Hausdorff distance %.3g (index units, sampled)\n", (long long)pm,
+              (long long)so.polygons_after,
+              so.polygons_after ? 100.0 * (1.0 - (double)pm / (double)so.polygons_after) : 0.0,
+              hausdorff);
+    } else if (stats) {
       fputc('\n', rep);
       const hoct_surface_stats *full = adaptive ? &so : &ss, *ad = adaptive ? &ss : &so;
       print_table(rep, "full resolution", full);

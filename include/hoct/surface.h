@@ -244,7 +244,13 @@ hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
  *             border is replaced by its largest unclipped descendants), its DiscMC case from
  *             its 8 decoded corners scaled to its box. Cracks between cells of different
  *             levels are closed by explicit crack patches (docs/surface.md). */
-typedef enum hoct_surface_mode { HOCT_SURFACE_FULL = 0, HOCT_SURFACE_ADAPTIVE = 1 } hoct_surface_mode;
+typedef enum hoct_surface_mode {
+  HOCT_SURFACE_FULL = 0,
+  HOCT_SURFACE_ADAPTIVE = 1,
+  HOCT_SURFACE_MULTIRES = 2 /* leaf cells in a focus, coarse approximations outside, with the
+                               same crack patches (hoct/cut.h, hoct_hsurface_build_focus);
+                               never stored in a file: it depends on the focus */
+} hoct_surface_mode;
 
 typedef struct hoct_hsurface hoct_hsurface; /* opaque */
 
@@ -266,6 +272,11 @@ typedef struct hoct_surface_stats {
   int64_t explicit_polygons;             /* crack patches (adaptive; excluded from merging) */
   int64_t stitched_faces;                /* coarse/fine face pieces that needed a patch */
   int64_t visited_nodes;                 /* octree nodes the extraction looked at */
+  /* multiresolution only (0 otherwise) */
+  int64_t focus_cells;                   /* leaf cells that meet the focus (Imp = 1) */
+  int64_t approx_cells;                  /* coarse cells standing for finer surface */
+  double max_approx_error;               /* their largest recorded error, index units */
+  double u_surface;                      /* the tolerated error where Imp = 1 */
   double seconds_extract, seconds_merge; /* wall clock */
 } hoct_surface_stats;
 

@@ -334,6 +334,9 @@ static hoct_status find_key(const hoct_container *c, const char *path, double is
 #define MAX_FILE ((uint64_t)1 << 40)
 
 hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err) {
+  if (s->mode == HOCT_SURFACE_MULTIRES)
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: a multiresolution surface depends on its focus and "
+                     "is not stored", path);
   hoct_container c;
   memset(&c, 0, sizeof c);
   hoct_status st = hoct_container_read(path, MAX_FILE, &c, err);
