@@ -3,6 +3,11 @@ add_executable(bench_cut bench_cut.c)
 target_compile_definitions(bench_cut PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(bench_cut PRIVATE hoct m)
 
+# bench_msurface: multiresolution surfaces (paper Fig. 5) against full resolution.
+add_executable(bench_msurface bench_msurface.c)
+target_compile_definitions(bench_msurface PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(bench_msurface PRIVATE hoct m)
+
 # bench_surface: the surface stage against VTK's flying edges (python3-vtk9), same run.
 add_executable(bench_surface bench_surface.c)
 target_compile_definitions(bench_surface PRIVATE _POSIX_C_SOURCE=200809L)
