@@ -15,8 +15,10 @@
 #include <string.h>
 #include <time.h>
 
+#include "fastclip.h"
 #include "hosurface_internal.h"
 #include "surface_internal.h"
+#include "tree/tree_internal.h"
 
 static double now_s(void) {
   struct timespec ts;
@@ -104,12 +106,15 @@ hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3]
                            int *count, hoct_error *err) {
   int64_t lo[3], hi[3], sz = (int64_t)1 << (s->L - level);
   int cube = hos_box(s, level, c, lo, hi);
-  hoct_status st = hoct_surface_rebuild(node, lo, sz, out, count, err);
+  hoct_status st = HOCT_OK;
+  if (!hos_fast_rebuild(node, lo, sz, out, count))
+    st = hoct_surface_rebuild(node, lo, sz, out, count, err);
   if (st != HOCT_OK || cube) return st;
   int k = 0;
   for (int i = 0; i < *count; i++) {
     hoct_xpolygon p;
-    int r = hoct_xpolygon_clip_aabb(&out[i], lo, hi, &p);
+    int r = hos_fast_clip_aabb(&out[i], lo, hi, &p);
+    if (r == -2) r = hoct_xpolygon_clip_aabb(&out[i], lo, hi, &p);
     if (r < 0) return hoct_fail(err, HOCT_ERR_ARG, "surface: clipping a node to the volume failed");
     if (r) out[k++] = p;
   }
@@ -253,16 +258,16 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
   if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: isovalue is NaN");
   if (!hoct_tree_volume(t))
     return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
-  hoct_tree_info info;
-  hoct_tree_get_info(t, &info);
-  if (info.depth + 1 > HOS_MAX_LEVELS)
-    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", info.depth);
+  /* the tree's fields directly: hoct_tree_get_info also counts every terminal leaf, which
+   * cost more than the whole extraction */
+  if (t->L + 1 > HOS_MAX_LEVELS)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", t->L);
   hoct_hsurface *s = hos_new();
   if (!s) return hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
-  memcpy(s->dims, info.dims, sizeof s->dims);
-  s->L = info.depth;
+  memcpy(s->dims, t->geom.dims, sizeof s->dims);
+  s->L = t->L;
   s->iso = iso;
-  s->u = info.u;
+  s->u = t->u;
   s->mode = mode;
   s->st.iso = iso;
   s->st.mode = mode;

@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fastclip.h"
 #include "hosurface_internal.h"
 #include "surface_internal.h"
 
@@ -50,14 +51,17 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
   int64_t lo[3] = {2 * pc[0] * sp, 2 * pc[1] * sp, 2 * pc[2] * sp};
   hoct_xpolygon pp[HOCT_SURFACE_MAX_PLANES];
   int np = 0;
-  if (hoct_surface_rebuild(cand, lo, sp, pp, &np, NULL) != HOCT_OK) return 0;
+  if (!hos_fast_rebuild(cand, lo, sp, pp, &np) &&
+      hoct_surface_rebuild(cand, lo, sp, pp, &np, NULL) != HOCT_OK)
+    return 0;
   for (int q = 0; q < 8; q++) {
     if (!ch[q].exists) continue;
     int k = 0;
     hoct_xpolygon piece[HOCT_SURFACE_MAX_PLANES];
     for (int i = 0; i < np; i++) {
       hoct_xpolygon o;
-      int r = hoct_xpolygon_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
+      int r = hos_fast_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
+      if (r == -2) r = hoct_xpolygon_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
       if (r < 0) return 0;
       if (r == 0) continue;
       if (o.plane.dir < 3) {
@@ -124,7 +128,9 @@ static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec
   if (!pc->done) {
     const int64_t zero[3] = {0, 0, 0};
     hoct_surface_node nd = hos_scaled_node(r->cs, zero, sz);
-    if (hoct_surface_rebuild(&nd, zero, sz, pc->p, &pc->n, NULL) != HOCT_OK) return 0;
+    if (!hos_fast_rebuild(&nd, zero, sz, pc->p, &pc->n) &&
+        hoct_surface_rebuild(&nd, zero, sz, pc->p, &pc->n, NULL) != HOCT_OK)
+      return 0;
     pc->done = 1;
   }
   ch->n = pc->n;
