@@ -113,6 +113,11 @@ int cli_focus_given(const cli_focus *f);
 int cli_focus_resolve(const cli_focus *f, hoct_focus *out, hoct_focus_extra *extra,
                       const char *cmd);
 
+/* Every polygon of a surface encoding: its rebuilt polygons and then its crack patches
+ * (adaptive and multiresolution), in a new array the caller frees. */
+hoct_status cli_surface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                                 hoct_error *err);
+
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */
 int cli_known_format(const char *path);

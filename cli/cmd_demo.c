@@ -102,12 +102,14 @@ typedef struct demo_row {
 } demo_row;
 
 /* The surface and multiresolution stages on the u = 4 file of a dataset: a merged isosurface
- * as PLY, and a cut of the volume into texture bricks for a 2 MiB budget around the centre. */
+ * as PLY, a cut of the volume into texture bricks for a 2 MiB budget around the centre, and
+ * a multiresolution surface (full resolution in the same centre box, coarser outside). */
 static int run_extras(const char *name, const char *dir, double iso, int json) {
-  char path[PATH_MAX], mesh_path[PATH_MAX], cut_path[PATH_MAX];
+  char path[PATH_MAX], mesh_path[PATH_MAX], cut_path[PATH_MAX], mr_path[PATH_MAX];
   snprintf(path, sizeof path, "%s/%s-u4.hoct", dir, name);
   snprintf(mesh_path, sizeof mesh_path, "%s/%s-surface-%g.ply", dir, name, iso);
   snprintf(cut_path, sizeof cut_path, "%s/%s-cut-2MiB.json", dir, name);
+  snprintf(mr_path, sizeof mr_path, "%s/%s-multires-%g.ply", dir, name, iso);
   hoct_error err = {0};
   hoct_tree *t = NULL;
   hoct_hsurface *s = NULL;
@@ -115,6 +117,10 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   size_t np = 0;
   hoct_mesh *m = NULL;
   hoct_cut *cut = NULL;
+  hoct_hsurface *mr = NULL;
+  hoct_xpolygon *mpolys = NULL;
+  size_t nmp = 0;
+  hoct_mesh *mm = NULL;
   int reused = 0;
   double t0 = cli_now();
   hoct_status st = hoct_tree_load(path, &t, &err);
@@ -141,6 +147,16 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
     st = hoct_cut_select(t, &co, &cut, &err);
   }
   if (!st) st = hoct_cut_write_json(cut, NULL, cut_path, &err);
+  t0 = cli_now();
+  if (!st) {
+    hoct_msurface_opts mo2 = hoct_msurface_defaults();
+    mo2.focus = co.focus;
+    st = hoct_hsurface_build_focus(t, iso, &mo2, &mr, NULL, &err);
+  }
+  if (!st) st = cli_surface_polygons(mr, &mpolys, &nmp, &err);
+  if (!st) st = hoct_mesh_build(mpolys, nmp, NULL, 0, &mo, &mm, &err);
+  if (!st) st = hoct_mesh_write(mm, mr_path, NULL, &err);
+  double t_mr = cli_now() - t0;
   if (!st && !json) {
     hoct_surface_stats ss;
     hoct_hsurface_get_stats(s, &ss);
@@ -152,7 +168,19 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
     printf("%-22s cut for 2 MiB around the centre: %lld bricks, %s, max error %g (weighted "
            "%g) in %s\n", name, (long long)cut->count, cli_size(cut->bytes, b), cut->max_error,
            cut->max_weighted, strrchr(cut_path, '/') + 1);
+    hoct_surface_stats ms;
+    hoct_hsurface_get_stats(mr, &ms);
+    printf("%-22s multiresolution surface, full resolution in the centre: %lld + %lld crack "
+           "patches against %lld polygons (%.1f %% fewer), %zu triangles, outside within %.2g "
+           "cells, in %s (%.2f s)\n", name, (long long)ms.polygons_after,
+           (long long)ms.explicit_polygons, (long long)ss.polygons_after,
+           ss.polygons_after ? 100.0 * (1.0 - (double)(ms.polygons_after + ms.explicit_polygons) /
+                                                  (double)ss.polygons_after) : 0.0,
+           mm->ntris, ms.max_approx_error, strrchr(mr_path, '/') + 1, t_mr);
   }
+  hoct_mesh_free(mm);
+  free(mpolys);
+  hoct_hsurface_free(mr);
   hoct_cut_free(cut);
   hoct_mesh_free(m);
   free(polys);

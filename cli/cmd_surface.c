@@ -113,32 +113,11 @@ static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *s
   json_object_end(j);
 }
 
-/* Every polygon of an encoding: its rebuilt polygons plus, when adaptive, the crack patches. */
-static hoct_status polygons_of(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
-                               hoct_error *err) {
-  size_t ne = 0;
-  hoct_status st = hoct_hsurface_polygons(s, polys, n, err);
-  if (st) return st;
-  const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
-  if (ne) {
-    hoct_xpolygon *all = realloc(*polys, (*n + ne) * sizeof *all);
-    if (!all) {
-      free(*polys);
-      *polys = NULL;
-      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-    }
-    *polys = all;
-    memcpy(all + *n, ex, ne * sizeof *ex);
-    *n += ne;
-  }
-  return HOCT_OK;
-}
-
 static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoct_mesh **mesh,
                            hoct_error *err) {
   hoct_xpolygon *polys = NULL;
   size_t n = 0;
-  hoct_status st = polygons_of(s, &polys, &n, err);
+  hoct_status st = cli_surface_polygons(s, &polys, &n, err);
   if (!st) st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
   free(polys);
   return st;
@@ -150,8 +129,8 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, doub
   hoct_xpolygon *pa = NULL, *pb = NULL;
   size_t na = 0, nb = 0;
   double ab = 0, ba = 0;
-  hoct_status st = polygons_of(a, &pa, &na, err);
-  if (!st) st = polygons_of(b, &pb, &nb, err);
+  hoct_status st = cli_surface_polygons(a, &pa, &na, err);
+  if (!st) st = cli_surface_polygons(b, &pb, &nb, err);
   if (!st && na && nb) st = hoct_surface_hausdorff(pa, na, pb, nb, 0.25, &ab, &ba, err);
   free(pa);
   free(pb);

@@ -496,3 +496,23 @@ void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume
   json_array_end(j);
   json_string(j, "type", hoct_type_name(v->type));
 }
+
+hoct_status cli_surface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                                 hoct_error *err) {
+  size_t ne = 0;
+  hoct_status st = hoct_hsurface_polygons(s, polys, n, err);
+  if (st) return st;
+  const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
+  if (ne) {
+    hoct_xpolygon *all = realloc(*polys, (*n + ne) * sizeof *all);
+    if (!all) {
+      free(*polys);
+      *polys = NULL;
+      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    }
+    *polys = all;
+    memcpy(all + *n, ex, ne * sizeof *ex);
+    *n += ne;
+  }
+  return HOCT_OK;
+}
