@@ -1,6 +1,7 @@
 #!/bin/sh
 # hoct surface through the command line: usage errors, an empty surface that is not an error,
-# atomic outputs, a stored encoding reused and a damaged one refused, and on the shared scans
+# atomic outputs, a stored encoding reused and a damaged one refused, multiresolution surfaces
+# from a focus (closed, smaller, bad foci refused), and on the shared scans
 # the mesh is closed and its area within 10 % of VTK's marching cubes at the same isovalue.
 # Usage: sh cli_surface.sh PATH/TO/hoct   (env: HOCT_DATA_DIR, HOCT_PYTHON, HOCT_REQUIRE_DATA)
 HOCT=${1:?usage: cli_surface.sh PATH/TO/hoct}
@@ -58,6 +59,31 @@ cmp -s "$T/h1.ply" "$T/h2.ply" || fail "the reused encoding gives another mesh"
 "$PY" -c 'import sys; p=sys.argv[1]; b=bytearray(open(p,"rb").read()); b[-3]^=0x40; open(p,"wb").write(b)' "$T/s.hoct"
 expect 1 "$HOCT" surface "$T/s.hoct" --iso 1000 -o "$T/h3.ply"
 grep -q "s.hoct" "$T/err" || fail "the damaged .hoct is not named: $(cat "$T/err")"
+
+# multiresolution (a focus): closed, fewer polygons, not stored; bad foci refused
+expect 0 "$HOCT" build "$T/s.nrrd" -u 0 -o "$T/m.hoct"
+expect 0 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 20,0,0,39,39,39 -o "$T/mr.ply" --json --stats
+json "j['mode'] == 'multires' and j['boundary_edges'] == 0 and j['euler'] == 2 and j['encoding']['approx_cells'] > 0 and j['encoding']['focus_cells'] > 0 and j['encoding']['polygons_after'] + j['encoding']['explicit_polygons'] < j['other_mode']['polygons_after'] and j['hausdorff_full_multires'] < 3"
+expect 0 "$HOCT" surface "$T/m.hoct" --iso 1000 --range 999,1001 --u-surface 0.5 -o "$T/mr2.ply" --json
+json "j['mode'] == 'multires' and j['boundary_edges'] == 0 and not j['reused_stored_encoding']"
+expect 0 "$HOCT" surface "$T/m.hoct" --iso 1000 -o "$T/full.ply" --json
+json "not j['reused_stored_encoding']"
+printf '{"box": [0, 0, 0, 10, 10, 10], "floor": 0.25}' >"$T/focus.json"
+expect 0 "$HOCT" surface "$T/m.hoct" --iso 1000 --focus "$T/focus.json" -o "$T/mr3.ply" --json
+json "j['boundary_edges'] == 0"
+cp "$T/mr.ply" "$T/keep.ply"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 30,0,0,10,39,39 -o "$T/mr.ply"
+grep -q "inverted" "$T/err" || fail "an inverted box is not said: $(cat "$T/err")"
+expect 1 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 100,100,100,120,120,120 -o "$T/mr.ply"
+grep -q "outside" "$T/err" || fail "a box outside the volume is not said: $(cat "$T/err")"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --range 5,1 -o "$T/mr.ply"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 0,0,0,1 -o "$T/mr.ply"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 0,0,0,9,9,9 --adaptive -o "$T/mr.ply"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --u-surface 2 -o "$T/mr.ply"
+expect 2 "$HOCT" surface "$T/m.hoct" --iso 1000 --box 0,0,0,9,9,9 --u-surface -1 -o "$T/mr.ply"
+cmp -s "$T/mr.ply" "$T/keep.ply" || fail "a refused focus changed the existing mesh"
+expect 0 "$HOCT" surface "$T/m.hoct" --iso 1000 --box -10,0,0,20,39,39 -o "$T/mr4.ply"
+grep -q "clamped" "$T/err" || fail "a clamped box is not said: $(cat "$T/err")"
 
 # the shared scans: closed (off the border), area within 10 % of VTK marching cubes; the
 # comparison uses --relocate (vertices at the interpolated crossings, as marching cubes puts
