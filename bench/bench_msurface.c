@@ -1,7 +1,8 @@
 /* bench_msurface: multiresolution surfaces, the paper's Fig. 5. For every shared scan at its
  * README isovalues, box foci (centred on the volume, the volume's proportions) sized so that
  * 35 % and 20 % of the full-resolution terminal surface nodes meet them; for each: polygons
- * (terminal-node patches plus crack patches, the paper's count) and the mesh as written,
+ * (the terminal nodes' planes, the paper's count, then with the crack patches added) and the
+ * mesh as written (after the global coplanar merge),
  * against full resolution, as ratios; the symmetric Hausdorff distance beside; the time.
  * No external peer does this; the paper's own figures (30 % and 53 % fewer polygons with 35 %
  * and 20 % of the nodes inside, CT skull) are printed beside as the reference.
@@ -107,11 +108,13 @@ int main(int argc, char **argv) {
     else if (nonly < 8) only[nonly++] = argv[a];
   }
   printf("bench_msurface: u = 0 trees, u_surface %g cells, default falloff (the box's largest "
-         "side) and floor (1/64); polygons = terminal-node patches + crack patches; the paper "
+         "side) and floor (1/64); planes = the terminal nodes' (the paper's count), polys = planes + "
+         "crack patches; mesh = as written; fr = full resolution, mr = multiresolution; the paper "
          "(Fig. 5, CT skull): 30 %% fewer at 35 %% inside, 53 %% fewer at 20 %%\n", us);
-  printf("%-7s %5s %6s %7s | %8s %8s %6s | %7s %7s %6s | %8s %8s %6s | %7s %7s %7s\n", "scan",
-         "iso", "inside", "patches", "polys_fr", "polys_mr", "fewer", "mesh_fr", "mesh_mr", "ratio",
-         "tris_fr", "tris_mr", "ratio", "hd_vox", "max_err", "time_s");
+  printf("%-7s %5s %6s | %8s %8s %6s %7s %8s %6s | %7s %7s %6s | %8s %8s %6s | %7s %7s %7s\n",
+         "scan", "iso", "inside", "polys_fr", "planes", "fewer", "patches", "polys_mr", "fewer",
+         "mesh_fr", "mesh_mr", "ratio", "tris_fr", "tris_mr", "ratio", "hd_vox", "max_err",
+         "time_s");
   for (const job *j = jobs; j->scan; j++) {
     if (nonly) {
       int want = 0;
@@ -163,10 +166,11 @@ int main(int argc, char **argv) {
       double ab = 0, ba = 0;
       if (hoct_surface_hausdorff(pm, nm, pf, nf, 0.25, &ab, &ba, &err)) die(&err);
       int64_t polys_m = sm.polygons_after + sm.explicit_polygons;
-      printf("%-7s %5g %5.1f%% %7lld | %8lld %8lld %5.1f%% | %7zu %7zu %6.3f | %8zu %8zu %6.3f | "
-             "%7.2f %7.2f %7.2f\n",
-             j->scan, j->iso, 100 * in, (long long)sm.explicit_polygons,
-             (long long)sf.polygons_after, (long long)polys_m,
+      printf("%-7s %5g %5.1f%% | %8lld %8lld %5.1f%% %7lld %8lld %5.1f%% | %7zu %7zu %6.3f | "
+             "%8zu %8zu %6.3f | %7.2f %7.2f %7.2f\n",
+             j->scan, j->iso, 100 * in, (long long)sf.polygons_after, (long long)sm.polygons_after,
+             100.0 * (1.0 - (double)sm.polygons_after / (double)sf.polygons_after),
+             (long long)sm.explicit_polygons, (long long)polys_m,
              100.0 * (1.0 - (double)polys_m / (double)sf.polygons_after), mf_p, mm_p,
              (double)mm_p / (double)mf_p, mf_t, mm_t, (double)mm_t / (double)mf_t, fmax(ab, ba),
              sm.max_approx_error, secs);
