@@ -124,7 +124,11 @@ static void check_focus(const char *name, const hoct_tree *t, double iso, const 
          "%lld crack patches, max error %.2f, Hausdorff %.2f / %.2f\n",
          name, iso, (long long)pm, (long long)sf.polygons_after, (long long)st.approx_cells,
          (long long)st.focus_cells, (long long)sm.explicit_polygons, st.max_approx_error, hab, hba);
-  CHECK(isfinite(hab) && isfinite(hba));
+  /* the surface outside stays near the full-resolution one: the cells within their recorded
+   * error, the crack patches between a coarse and a fine contour on a shared face (observed:
+   * within the largest recorded error; one cell of slack) */
+  CHECKF(fmax(hab, hba) <= st.max_approx_error + 1, "%s: Hausdorff %g / %g, recorded %g", name,
+         hab, hba, st.max_approx_error);
   free(a), free(b), free(ia), free(ib), free(fp);
   hoct_cut_free(cut);
   hoct_hsurface_free(raw);
