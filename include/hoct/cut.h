@@ -228,8 +228,9 @@ hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
 
 typedef struct hoct_msurface_opts {
   hoct_focus focus;         /* a box and/or a value range (required) */
-  double u_surface;         /* tolerated surface error where Imp = 1, index units (cells);
-                               < 0: 1. Outside, the tolerance is u_surface / Imp */
+  double u_surface;         /* tolerated surface error of a coarse node, index units (cells),
+                               divided by its Imp: u_surface / Imp (the focus itself, Imp = 1,
+                               is at full resolution). < 0: 1 */
   int merge;                /* 1 (default): merge bottom-up, losslessly */
 } hoct_msurface_opts;
 

@@ -276,7 +276,7 @@ typedef struct hoct_surface_stats {
   int64_t focus_cells;                   /* leaf cells that meet the focus (Imp = 1) */
   int64_t approx_cells;                  /* coarse cells standing for finer surface */
   double max_approx_error;               /* their largest recorded error, index units */
-  double u_surface;                      /* the tolerated error where Imp = 1 */
+  double u_surface;                      /* the tolerated error is u_surface / Imp */
   double seconds_extract, seconds_merge; /* wall clock */
 } hoct_surface_stats;
 
