@@ -30,10 +30,10 @@
 #include "tree/interp.h"
 #include "util.h"
 
-int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
-                                int a, int64_t ti) {
-  int64_t t = ti - border, x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
-  int64_t tin = hoct_cut_lattice(x0, x1, sp);
+/* Position of texel t (borders excluded: t < 0 is the low border) of a node side [x0, x1] with
+ * tin lattice points at stride sp, along an axis of n samples. */
+static inline int64_t texel_pos(int64_t x0, int64_t x1, int64_t sp, int64_t tin, int64_t n,
+                                int64_t t) {
   if (t < 0) {
     int64_t x = x0 + t * sp;
     return x < 0 ? 0 : x;
@@ -43,7 +43,13 @@ int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_
     return x < x1 ? x : x1;
   }
   int64_t x = x1 + (t - (tin - 1)) * sp;
-  return x < dims[a] - 1 ? x : dims[a] - 1;
+  return x < n - 1 ? x : n - 1;
+}
+
+int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
+                                int a, int64_t ti) {
+  int64_t x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
+  return texel_pos(x0, x1, sp, hoct_cut_lattice(x0, x1, sp), dims[a], ti - border);
 }
 
 /* ---- cut lookup: (level, node) -> cut index, open addressing ------------------------- */
@@ -80,22 +86,38 @@ static void cmap_put(cmap *m, uint64_t key, int64_t v) {
   m->val[h] = v;
 }
 
+/* Leaf cell -> cut index. A dense grid of blocks as wide as the finest cut node where it is
+ * small enough (one load per probe; the probes of the shell were most of the cost of small
+ * bricks), else the hash map above with a small cache. */
+typedef struct cgrid {
+  int32_t *id; /* -1: no node (not reached for a cut that covers the volume) */
+  int gb;      /* log2 of the block side, in cells */
+  int64_t gd[3];
+} cgrid;
+
+/* One run of a brick's texels along an axis that fall into the same cell of a neighbour. */
+typedef struct crun {
+  int64_t t0, t1; /* texel indices in the brick being built */
+  int64_t cell;   /* texel index of the cell's low corner in the neighbour's brick */
+  int64_t lo, ext; /* the cell's low sample and its width */
+} crun;
+
 typedef struct bctx {
   hoct_cut_ctx c;
   const hoct_cut *cut;
   const hoct_volume *dec;
   hoct_bricks *out;
-  cmap map;
-  int64_t cache[4]; /* recent lookups */
+  const cmap *map;
+  const cgrid *grid;
+  int64_t cache[4]; /* recent hash lookups */
   int cbits;
-  int64_t *nb, nbcap; /* coarser neighbours of the brick being built */
-  /* the last interpolation set up: brick id, cell, corners */
+  size_t ts;
+  int64_t *nb, nbcap;   /* coarser neighbours of the brick being built */
+  int64_t *seen;        /* seen[m]: the last brick whose neighbour list took m */
+  int64_t *pos, poscap; /* its texel positions, x then y then z */
+  crun *runs;           /* 3 x poscap */
+  int64_t *dx;          /* poscap */
   int64_t seam_texels, texels; /* this worker's share */
-  int64_t last_id, last_t0[3], last_tin[3];
-  int last_sh;
-  hoct_box last_box;
-  hoct_corners_i last_ki;
-  hoct_corners_f last_kf;
 } bctx;
 
 static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
@@ -104,14 +126,14 @@ static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
   return 1;
 }
 
-/* The cut node holding a leaf cell. */
+/* The cut node holding a leaf cell, without the grid. */
 static int64_t find_cell(bctx *x, const int64_t cell[3]) {
   for (int q = 0; q < 4; q++)
     if (x->cache[q] >= 0 && cell_in(&x->cut->nodes[x->cache[q]], cell)) return x->cache[q];
   int L = x->c.L;
   for (int l = 0; l <= L; l++) {
-    int64_t id = cmap_get(&x->map, ckey(&x->c, l, cell[0] >> (L - l), cell[1] >> (L - l),
-                                        cell[2] >> (L - l)));
+    int64_t id = cmap_get(x->map, ckey(&x->c, l, cell[0] >> (L - l), cell[1] >> (L - l),
+                                       cell[2] >> (L - l)));
     if (id >= 0) {
       memmove(x->cache + 1, x->cache, 3 * sizeof *x->cache);
       x->cache[0] = id;
@@ -121,81 +143,105 @@ static int64_t find_cell(bctx *x, const int64_t cell[3]) {
   return -1; /* not reached for a cut that covers the volume */
 }
 
-static inline int64_t geti(const hoct_volume *v, int64_t idx) {
-  switch (v->type) {
-  case HOCT_UINT8: return ((const uint8_t *)v->data)[idx];
-  case HOCT_INT8: return ((const int8_t *)v->data)[idx];
-  case HOCT_UINT16: return ((const uint16_t *)v->data)[idx];
-  case HOCT_INT16: return ((const int16_t *)v->data)[idx];
-  case HOCT_INT32: return ((const int32_t *)v->data)[idx];
-  default: return 0;
-  }
+/* A region of the brick being built (dst) takes neighbour m's interpolation (src): cell by
+ * cell of m's lattice, the corners loaded once per cell and the shared routine's row form
+ * (hoct_interp_face, as in hoct_interp_at) once per texel row, instead of a point
+ * evaluation with its setup per texel. Same integers: the routine is exact. */
+typedef struct region {
+  const crun *r[3];
+  int64_t nr[3];
+  const int64_t *pos[3];
+  const int64_t *dx;            /* per texel along x: its position minus its cell's low side */
+  int64_t snx, snxy, dnx, dnxy; /* row and slice steps of src and dst */
+  int cbits, wide;              /* wide: some cell needs the 128-bit path */
+} region;
+
+/* Cells too large for the 64-bit row form: the shared routine's 128-bit path, per point. */
+static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, const crun *rz,
+                          int64_t X, int64_t Y, int64_t Z, int cbits) {
+  hoct_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext, rz->lo + rz->ext};
+  hoct_corners_i k;
+  hoct_interp_setup_i(&k, &box, c, cbits);
+  return hoct_interp_point_i(&k, &box, X, Y, Z);
 }
 
-static inline void seti(hoct_volume *v, int64_t idx, int64_t x) {
-  switch (v->type) {
-  case HOCT_UINT8: ((uint8_t *)v->data)[idx] = (uint8_t)x; break;
-  case HOCT_INT8: ((int8_t *)v->data)[idx] = (int8_t)x; break;
-  case HOCT_UINT16: ((uint16_t *)v->data)[idx] = (uint16_t)x; break;
-  case HOCT_INT16: ((int16_t *)v->data)[idx] = (int16_t)x; break;
-  case HOCT_INT32: ((int32_t *)v->data)[idx] = (int32_t)x; break;
-  default: break;
+/* Per cell: the corners once, then per texel layer along z the four z-blends and per row
+ * the two x-faces of hoct_interp_face (the same products, so the same exact integers as
+ * hoct_interp_at), then one multiply-add and a shift per texel. */
+#define REGION_INT(NAME, T)                                                                   \
+  static void NAME(const region *g, const T *src, T *dst) {                                   \
+    const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
+    const int64_t snx = g->snx, snxy = g->snxy;                                               \
+    for (const crun *rz = g->r[2]; rz < g->r[2] + g->nr[2]; rz++)                             \
+      for (const crun *ry = g->r[1]; ry < g->r[1] + g->nr[1]; ry++)                           \
+        for (const crun *rx = g->r[0]; rx < g->r[0] + g->nr[0]; rx++) {                       \
+          const T *s = src + rx->cell + snx * ry->cell + snxy * rz->cell;                     \
+          const int64_t c[8] = {s[0],        s[1],            s[snx],        s[snx + 1],      \
+                                s[snxy],     s[snxy + 1],     s[snxy + snx], s[snxy + snx + 1]}; \
+          const int64_t sx = rx->ext, sy = ry->ext, sz = rz->ext;                             \
+          if (g->wide &&                                                                      \
+              (double)sx * (double)sy * (double)sz >= (double)((int64_t)1 << (60 - g->cbits))) { \
+            for (int64_t z = rz->t0; z <= rz->t1; z++)                                        \
+              for (int64_t y = ry->t0; y <= ry->t1; y++)                                      \
+                for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
+                  dst[xx + g->dnx * y + g->dnxy * z] =                                        \
+                      (T)wide_point(c, rx, ry, rz, px[xx], py[y], pz[z], g->cbits);           \
+            continue;                                                                         \
+          }                                                                                   \
+          const int64_t M = 2 * sx * sy * sz;                                                 \
+          const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);     \
+          for (int64_t z = rz->t0; z <= rz->t1; z++) {                                        \
+            const int64_t dz = pz[z] - rz->lo, ez = sz - dz;                                  \
+            const int64_t e0 = ez * c[0] + dz * c[4], e1 = ez * c[1] + dz * c[5];             \
+            const int64_t e2 = ez * c[2] + dz * c[6], e3 = ez * c[3] + dz * c[7];             \
+            for (int64_t y = ry->t0; y <= ry->t1; y++) {                                      \
+              T *o = dst + g->dnx * y + g->dnxy * z;                                          \
+              const int64_t dy = py[y] - ry->lo, ey = sy - dy;                                \
+              const int64_t f0 = ey * e0 + dy * e2, f1 = ey * e1 + dy * e3;                   \
+              const int64_t P = 2 * sx * f0 + M / 2, S = 2 * (f1 - f0);                       \
+              if (shift >= 0) {                                                               \
+                for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
+                  o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
+              } else {                                                                        \
+                for (int64_t xx = rx->t0; xx <= rx->t1; xx++) {                               \
+                  int64_t n = P + S * dx[xx], q = n / M;                                      \
+                  o[xx] = (T)(int32_t)(n % M < 0 ? q - 1 : q);                                \
+                }                                                                             \
+              }                                                                               \
+            }                                                                                 \
+          }                                                                                   \
+        }                                                                                     \
   }
+
+REGION_INT(region_u8, uint8_t)
+REGION_INT(region_i8, int8_t)
+REGION_INT(region_u16, uint16_t)
+REGION_INT(region_i16, int16_t)
+REGION_INT(region_i32, int32_t)
+
+/* float32: the shared routine per point (its fixed double sequence), set up once per cell. */
+static void region_f32(const region *g, const float *src, float *dst) {
+  for (const crun *rz = g->r[2]; rz < g->r[2] + g->nr[2]; rz++)
+    for (const crun *ry = g->r[1]; ry < g->r[1] + g->nr[1]; ry++)
+      for (const crun *rx = g->r[0]; rx < g->r[0] + g->nr[0]; rx++) {
+        const float *s = src + rx->cell + g->snx * ry->cell + g->snxy * rz->cell;
+        double c[8];
+        for (int q = 0; q < 8; q++) c[q] = s[(q & 1) + g->snx * (q >> 1 & 1) + g->snxy * (q >> 2)];
+        hoct_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext,
+                        rz->lo + rz->ext};
+        hoct_corners_f k;
+        hoct_interp_setup_f(&k, &box, c);
+        for (int64_t z = rz->t0; z <= rz->t1; z++)
+          for (int64_t y = ry->t0; y <= ry->t1; y++)
+            for (int64_t xx = rx->t0; xx <= rx->t1; xx++)
+              dst[xx + g->dnx * y + g->dnxy * z] =
+                  hoct_interp_point_f(&k, &box, g->pos[0][xx], g->pos[1][y], g->pos[2][z]);
+      }
 }
 
-/* Interpolation of built brick `id` at sample point P (which its node box contains). The
- * value is written, in the sample type, into *vi (integers) or *vf (float32). */
-static void brick_interp(bctx *x, int64_t id, const int64_t P[3], int64_t *vi, float *vf) {
+/* In the order of discovery (which decides between equal strides, below). */
+static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_error *err) {
   const hoct_cut_node *n = &x->cut->nodes[id];
-  const hoct_volume *bv = x->out->brick[id];
-  int b = x->c.b;
-  if (x->last_id != id) { /* per-neighbour constants: strides are powers of two */
-    int sh = 0;
-    while (((int64_t)1 << sh) < n->stride) sh++;
-    x->last_sh = sh;
-    for (int a = 0; a < 3; a++)
-      x->last_tin[a] = hoct_cut_lattice(n->box[a], n->box[a + 3], n->stride);
-    x->last_t0[0] = -1;
-  }
-  int64_t t0[3];
-  for (int a = 0; a < 3; a++) {
-    int64_t t = (P[a] - n->box[a]) >> x->last_sh;
-    t0[a] = (t > x->last_tin[a] - 2 ? x->last_tin[a] - 2 : t) + b;
-  }
-  if (x->last_id == id && x->last_t0[0] == t0[0] && x->last_t0[1] == t0[1] &&
-      x->last_t0[2] == t0[2]) {
-    if (bv->type == HOCT_FLOAT32) *vf = hoct_interp_point_f(&x->last_kf, &x->last_box, P[0], P[1], P[2]);
-    else *vi = hoct_interp_point_i(&x->last_ki, &x->last_box, P[0], P[1], P[2]);
-    return;
-  }
-  int64_t lo[3], hi[3];
-  for (int a = 0; a < 3; a++) {
-    lo[a] = n->box[a] + (t0[a] - b) * n->stride;
-    int64_t e = lo[a] + n->stride;
-    hi[a] = e < n->box[a + 3] ? e : n->box[a + 3];
-  }
-  hoct_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
-  x->last_id = id;
-  memcpy(x->last_t0, t0, sizeof t0);
-  x->last_box = box;
-  int64_t nx = bv->dims[0], nxy = nx * bv->dims[1];
-  int64_t base = t0[0] + nx * t0[1] + nxy * t0[2];
-  if (bv->type == HOCT_FLOAT32) {
-    const float *d = bv->data;
-    double c[8];
-    for (int q = 0; q < 8; q++) c[q] = d[base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2)];
-    hoct_interp_setup_f(&x->last_kf, &box, c);
-    *vf = hoct_interp_point_f(&x->last_kf, &box, P[0], P[1], P[2]);
-  } else {
-    int64_t c[8];
-    for (int q = 0; q < 8; q++) c[q] = geti(bv, base + (q & 1) + nx * (q >> 1 & 1) + nxy * (q >> 2));
-    hoct_interp_setup_i(&x->last_ki, &box, c, x->cbits);
-    *vi = hoct_interp_point_i(&x->last_ki, &box, P[0], P[1], P[2]);
-  }
-}
-
-static hoct_status coarser_neighbours(bctx *x, const hoct_cut_node *n, int64_t **list,
-                                      int64_t *cnt, int64_t *cap, hoct_error *err) {
   int64_t ncell[3] = {x->dec->dims[0] - 1, x->dec->dims[1] - 1, x->dec->dims[2] - 1};
   *cnt = 0;
   for (int a = 0; a < 3; a++)
@@ -209,28 +255,32 @@ static hoct_status coarser_neighbours(bctx *x, const hoct_cut_node *n, int64_t *
       int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
       /* cut nodes are at least min_cells wide and aligned to it: one row per block */
       int64_t mc = x->cut->min_cells > 0 ? x->cut->min_cells : 1;
+      const cgrid *g = x->grid;
+      int64_t gs[3] = {1, g ? g->gd[0] : 0, g ? g->gd[0] * g->gd[1] : 0};
       for (int64_t cd = d0; cd <= d1; cd = (cd / mc + 1) * mc)
         for (int64_t cb = b0; cb <= b1;) {
-          int64_t cell[3];
-          cell[a] = ca;
-          cell[b] = cb;
-          cell[d] = cd;
-          int64_t m = find_cell(x, cell);
+          int64_t m;
+          if (g) {
+            m = g->id[gs[a] * (ca >> g->gb) + gs[b] * (cb >> g->gb) + gs[d] * (cd >> g->gb)];
+          } else {
+            int64_t cell[3];
+            cell[a] = ca;
+            cell[b] = cb;
+            cell[d] = cd;
+            m = find_cell(x, cell);
+          }
           if (m < 0) { cb++; continue; }
           const hoct_cut_node *mm = &x->cut->nodes[m];
-          if (mm->stride > n->stride) {
-            int64_t q = 0;
-            while (q < *cnt && (*list)[q] != m) q++;
-            if (q == *cnt) {
-              if (*cnt == *cap) {
-                int64_t nc = *cap ? 2 * *cap : 16;
-                int64_t *l2 = realloc(*list, (size_t)nc * sizeof *l2);
-                if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-                *list = l2;
-                *cap = nc;
-              }
-              (*list)[(*cnt)++] = m;
+          if (mm->stride > n->stride && x->seen[m] != id) {
+            x->seen[m] = id;
+            if (*cnt == x->nbcap) {
+              int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
+              int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
+              if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+              x->nb = l2;
+              x->nbcap = nc;
             }
+            x->nb[(*cnt)++] = m;
           }
           cb = mm->box[b + 3] > cb ? mm->box[b + 3] : cb + 1;
         }
@@ -238,14 +288,22 @@ static hoct_status coarser_neighbours(bctx *x, const hoct_cut_node *n, int64_t *
   return HOCT_OK;
 }
 
-static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
-  const hoct_cut_node *n = &x->cut->nodes[id];
-  const hoct_volume *dec = x->dec;
-  int b = x->c.b;
-  int64_t T[3] = {n->texels[0], n->texels[1], n->texels[2]};
-  hoct_volume *v;
-  hoct_status st = hoct_volume_create(&v, T, dec->type, err);
-  if (st) return st;
+/* The brick's volume, uninitialised (every texel is written below), freed by
+ * hoct_volume_free like any other. */
+static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, int b,
+                               hoct_volume **out, hoct_error *err) {
+  hoct_volume *v = malloc(sizeof *v);
+  size_t bytes = (size_t)(n->texels[0] * n->texels[1] * n->texels[2]) * hoct_type_size(dec->type);
+  void *data = v ? malloc(bytes) : NULL;
+  if (!data) {
+    free(v);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for a brick of %lld x %lld x %lld",
+                     (long long)n->texels[0], (long long)n->texels[1], (long long)n->texels[2]);
+  }
+  memset(v, 0, sizeof *v);
+  memcpy(v->dims, n->texels, sizeof v->dims);
+  v->type = dec->type;
+  v->data = data;
   hoct_volume_copy_geometry(v, dec);
   double idx0[3];
   for (int a = 0; a < 3; a++) {
@@ -253,17 +311,89 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     v->spacing[a] = dec->spacing[a] * (double)n->stride;
   }
   hoct_volume_world(dec, idx0, v->origin);
+  *out = v;
+  return HOCT_OK;
+}
+
+/* seam: the largest |texel - decoded sample| over the node box's faces, and how many differ;
+ * the face texels of each row are the whole row on the first and last rows and slices,
+ * else its two ends. */
+#define SEAM_TEXEL(xx, DIFF)                                                                      \
+  do {                                                                                        \
+    f = ro[xx];                                                                               \
+    e = rd[px[xx]];                                                                           \
+    if (DIFF) {                                                                               \
+      double dv = fabs((double)f - (double)e);                                                \
+      cnt++;                                                                                  \
+      if (dv > seam) seam = dv;                                                               \
+    }                                                                                         \
+  } while (0)
+#define SEAM_PASS(T, DIFF)                                                                    \
+  do {                                                                                        \
+    const T *o = v->data, *d = dec->data;                                                     \
+    T f, e;                                                                                   \
+    for (int64_t z = b; z <= T2 - 1 - b; z++)                                                 \
+      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
+        const T *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];              \
+        if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {                         \
+          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_TEXEL(xx, DIFF);                        \
+        } else {                                                                              \
+          SEAM_TEXEL(b, DIFF);                                                                      \
+          SEAM_TEXEL(T0 - 1 - b, DIFF);                                                             \
+        }                                                                                     \
+      }                                                                                       \
+  } while (0)
+
+static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double *out) {
+  const hoct_volume *dec = x->dec;
+  const int64_t *px = x->pos, *py = x->pos + x->poscap, *pz = x->pos + 2 * x->poscap;
+  const int64_t T0 = T[0], T1 = T[1], T2 = T[2], nx = dec->dims[0], nxy = nx * dec->dims[1];
+  int64_t b = x->c.b, cnt = 0;
+  double seam = 0;
+  switch (v->type) {
+  case HOCT_UINT8: SEAM_PASS(uint8_t, f != e); break;
+  case HOCT_INT8: SEAM_PASS(int8_t, f != e); break;
+  case HOCT_UINT16: SEAM_PASS(uint16_t, f != e); break;
+  case HOCT_INT16: SEAM_PASS(int16_t, f != e); break;
+  case HOCT_INT32: SEAM_PASS(int32_t, f != e); break;
+  case HOCT_FLOAT32: SEAM_PASS(float, memcmp(&f, &e, sizeof f)); break; /* bits, as stored */
+  }
+  *out = seam;
+  x->seam_texels += cnt;
+}
+
+static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
+  const hoct_cut_node *n = &x->cut->nodes[id];
+  const hoct_volume *dec = x->dec;
+  int b = x->c.b;
+  int64_t T[3] = {n->texels[0], n->texels[1], n->texels[2]};
+  hoct_volume *v = NULL;
+  hoct_status st = brick_alloc(dec, n, b, &v, err);
+  if (st) return st;
   x->out->brick[id] = v;
 
-  int64_t *pos = malloc((size_t)(T[0] + T[1] + T[2]) * sizeof *pos);
-  if (!pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  int64_t *px = pos, *py = pos + T[0], *pz = py + T[1];
-  for (int64_t t = 0; t < T[0]; t++) px[t] = hoct_cut_texel_position(n, b, dec->dims, 0, t);
-  for (int64_t t = 0; t < T[1]; t++) py[t] = hoct_cut_texel_position(n, b, dec->dims, 1, t);
-  for (int64_t t = 0; t < T[2]; t++) pz[t] = hoct_cut_texel_position(n, b, dec->dims, 2, t);
+  int64_t need = T[0] > T[1] ? T[0] : T[1];
+  if (T[2] > need) need = T[2];
+  if (need > x->poscap) {
+    int64_t *p2 = realloc(x->pos, (size_t)need * 3 * sizeof *p2);
+    if (p2) x->pos = p2;
+    crun *r2 = p2 ? realloc(x->runs, (size_t)need * 3 * sizeof *r2) : NULL;
+    if (r2) x->runs = r2;
+    int64_t *d2 = r2 ? realloc(x->dx, (size_t)need * sizeof *d2) : NULL;
+    if (d2) x->dx = d2;
+    if (!p2 || !r2 || !d2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    x->poscap = need;
+  }
+  int64_t *pa[3] = {x->pos, x->pos + x->poscap, x->pos + 2 * x->poscap};
+  for (int a = 0; a < 3; a++) {
+    int64_t x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
+    int64_t tin = hoct_cut_lattice(x0, x1, sp);
+    for (int64_t t = 0; t < T[a]; t++) pa[a][t] = texel_pos(x0, x1, sp, tin, dec->dims[a], t - b);
+  }
+  const int64_t *px = pa[0], *py = pa[1], *pz = pa[2];
 
   /* step 2: gather */
-  size_t ts = hoct_type_size(dec->type);
+  size_t ts = x->ts;
   int64_t nx = dec->dims[0], nxy = nx * dec->dims[1];
   int contiguous = n->stride == 1 && px[T[0] - 1] - px[0] == T[0] - 1;
   unsigned char *o = v->data;
@@ -296,20 +426,15 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
       }
       }
     }
+  x->texels += T[0] * T[1] * T[2];
 
   /* step 3: the shell */
-  double seam = 0;
-  int64_t seam_texels = 0;
-  int64_t lo[3], hi[3]; /* texel indices of the node box's faces */
-  for (int a = 0; a < 3; a++) {
-    lo[a] = b;
-    hi[a] = T[a] - 1 - b;
-  }
   int64_t nnb = 0;
-  st = coarser_neighbours(x, n, &x->nb, &nnb, &x->nbcap, err);
-  if (st) {
-    free(pos);
-    return st;
+  st = coarser_neighbours(x, id, &nnb, err);
+  if (st) return st;
+  if (!nnb) {
+    x->out->seam[id] = 0;
+    return HOCT_OK;
   }
   /* coarser neighbours by increasing stride: each overwrites the texels it holds, so the
    * coarsest one's value is what stays */
@@ -318,61 +443,60 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
                                      x->cut->nodes[x->nb[r]].stride; r--) {
       int64_t tmp = x->nb[r]; x->nb[r] = x->nb[r - 1]; x->nb[r - 1] = tmp;
     }
-  int64_t *pa[3] = {px, py, pz};
   for (int64_t q = 0; q < nnb; q++) {
     const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
-    int64_t r0[3], r1[3];
+    const hoct_volume *mv = x->out->brick[x->nb[q]];
+    int sh = 0;
+    while (((int64_t)1 << sh) < m->stride) sh++;
+    region g = {.cbits = x->cbits, .snx = mv->dims[0], .snxy = mv->dims[0] * mv->dims[1],
+                .dnx = T[0], .dnxy = T[0] * T[1]};
     int empty = 0;
-    for (int a = 0; a < 3; a++) {
-      r0[a] = 0;
-      while (r0[a] < T[a] && pa[a][r0[a]] < m->box[a]) r0[a]++;
-      r1[a] = T[a] - 1;
-      while (r1[a] >= 0 && pa[a][r1[a]] > m->box[a + 3]) r1[a]--;
-      if (r0[a] > r1[a]) empty = 1;
+    for (int a = 0; a < 3 && !empty; a++) {
+      /* the texels whose positions lie in m's box (positions never decrease along an axis),
+       * split into runs by the cell of m's lattice holding them: the cell starting at
+       * lattice index min(floor((P - x0) / stride), last - 1), as a point lookup would */
+      const int64_t *p = pa[a];
+      int64_t r0 = 0, r1 = T[a] - 1, m0 = m->box[a], m1 = m->box[a + 3];
+      while (r0 < T[a] && p[r0] < m0) r0++;
+      while (r1 >= 0 && p[r1] > m1) r1--;
+      if (r0 > r1) { empty = 1; break; }
+      int64_t last = hoct_cut_lattice(m0, m1, m->stride) - 2;
+      crun *rr = x->runs + a * x->poscap;
+      int64_t k = 0;
+      for (int64_t t = r0; t <= r1; t++) {
+        int64_t ci = (p[t] - m0) >> sh;
+        if (ci > last) ci = last;
+        if (k && rr[k - 1].cell == ci + b) {
+          rr[k - 1].t1 = t;
+          continue;
+        }
+        int64_t lo = m0 + ci * m->stride, hi = lo + m->stride < m1 ? lo + m->stride : m1;
+        rr[k++] = (crun){t, t, ci + b, lo, hi - lo};
+      }
+      if (!a)
+        for (int64_t q2 = 0; q2 < k; q2++)
+          for (int64_t t = rr[q2].t0; t <= rr[q2].t1; t++) x->dx[t] = p[t] - rr[q2].lo;
+      g.r[a] = rr;
+      g.nr[a] = k;
+      g.pos[a] = p;
     }
     if (empty) continue;
-    for (int64_t z = r0[2]; z <= r1[2]; z++)
-      for (int64_t y = r0[1]; y <= r1[1]; y++)
-        for (int64_t xx = r0[0]; xx <= r1[0]; xx++) {
-          int64_t P[3] = {px[xx], py[y], pz[z]}, ti = xx + T[0] * (y + T[1] * z);
-          if (v->type == HOCT_FLOAT32) {
-            float f;
-            brick_interp(x, x->nb[q], P, NULL, &f);
-            ((float *)v->data)[ti] = f;
-          } else {
-            int64_t iv;
-            brick_interp(x, x->nb[q], P, &iv, NULL);
-            seti(v, ti, iv);
-          }
-        }
-  }
-  /* step 4: the seam, over the node box's faces */
-  for (int64_t z = lo[2]; z <= hi[2] && nnb; z++)
-    for (int64_t y = lo[1]; y <= hi[1]; y++) {
-      int face_row = z == lo[2] || z == hi[2] || y == lo[1] || y == hi[1];
-      for (int64_t xx = lo[0]; xx <= hi[0]; xx++) {
-        if (!face_row && xx > lo[0] && xx < hi[0]) xx = hi[0];
-        int64_t ti = xx + T[0] * (y + T[1] * z), di = px[xx] + nx * py[y] + nxy * pz[z];
-        double tv, dv;
-        if (v->type == HOCT_FLOAT32) {
-          float f = ((float *)v->data)[ti], g = ((const float *)dec->data)[di];
-          if (!memcmp(&f, &g, sizeof f)) continue;
-          tv = f;
-          dv = g;
-        } else {
-          int64_t f = geti(v, ti), g = geti(dec, di);
-          if (f == g) continue;
-          tv = (double)f;
-          dv = (double)g;
-        }
-        seam_texels++;
-        if (fabs(tv - dv) > seam) seam = fabs(tv - dv);
-      }
+    /* cells are at most one stride wide */
+    g.dx = x->dx;
+    g.wide = (double)m->stride * (double)m->stride * (double)m->stride >=
+             (double)((int64_t)1 << (60 - x->cbits));
+    switch (v->type) {
+    case HOCT_UINT8: region_u8(&g, mv->data, v->data); break;
+    case HOCT_INT8: region_i8(&g, mv->data, v->data); break;
+    case HOCT_UINT16: region_u16(&g, mv->data, v->data); break;
+    case HOCT_INT16: region_i16(&g, mv->data, v->data); break;
+    case HOCT_INT32: region_i32(&g, mv->data, v->data); break;
+    case HOCT_FLOAT32: region_f32(&g, mv->data, v->data); break;
     }
-  free(pos);
-  x->out->seam[id] = seam;
-  x->seam_texels += seam_texels;
-  x->texels += T[0] * T[1] * T[2];
+  }
+
+  /* step 4: the seam, over the node box's faces */
+  seam_pass(x, v, T, &x->out->seam[id]);
   return HOCT_OK;
 }
 
@@ -399,10 +523,35 @@ static int worker_count(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-static int cmp_stride(const void *a, const void *b) {
-  const int64_t *x = a, *y = b;
-  if (x[0] != y[0]) return x[0] > y[0] ? -1 : 1;
-  return x[1] < y[1] ? -1 : x[1] > y[1];
+/* The dense grid when it costs little next to the cut itself; 0 when the hash map is used. */
+static int grid_init(cgrid *g, const hoct_cut *cut, const hoct_volume *dec) {
+  int lmax = 0;
+  for (int64_t q = 0; q < cut->count; q++)
+    if (cut->nodes[q].level > lmax) lmax = cut->nodes[q].level;
+  g->gb = cut->depth - lmax;
+  int64_t blocks = 1;
+  for (int a = 0; a < 3; a++) {
+    g->gd[a] = ((dec->dims[a] - 1) + ((int64_t)1 << g->gb) - 1) >> g->gb;
+    blocks *= g->gd[a];
+  }
+  if (cut->count > INT32_MAX || (blocks > ((int64_t)1 << 22) && blocks > 16 * cut->count))
+    return 0;
+  g->id = malloc((size_t)blocks * sizeof *g->id);
+  if (!g->id) return 0;
+  memset(g->id, 0xff, (size_t)blocks * sizeof *g->id);
+  for (int64_t q = 0; q < cut->count; q++) {
+    const int64_t *bx = cut->nodes[q].box;
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+      lo[a] = bx[a] >> g->gb;
+      hi[a] = bx[a + 3] > bx[a] ? (bx[a + 3] - 1) >> g->gb : lo[a] - 1;
+    }
+    for (int64_t k = lo[2]; k <= hi[2]; k++)
+      for (int64_t j = lo[1]; j <= hi[1]; j++)
+        for (int64_t i = lo[0]; i <= hi[0]; i++)
+          g->id[i + g->gd[0] * (j + g->gd[1] * k)] = (int32_t)q;
+  }
+  return 1;
 }
 
 hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
@@ -419,44 +568,63 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   case HOCT_UINT16: case HOCT_INT16: x.cbits = 16; break;
   default: x.cbits = 32; break;
   }
+  x.ts = hoct_type_size(x.dec->type);
   for (int q = 0; q < 4; q++) x.cache[q] = -1;
-  x.last_id = -1;
   hoct_status st = HOCT_OK;
   int64_t *order = NULL;
+  cmap map = {0};
+  cgrid grid = {0};
   hoct_bricks *bs = calloc(1, sizeof *bs);
   if (!bs) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   x.out = bs;
   int64_t n = cut->count;
-  uint64_t cap = 16;
-  while (cap < 2 * (uint64_t)n) cap <<= 1;
   bs->count = n;
   bs->brick = calloc(n ? (size_t)n : 1, sizeof *bs->brick);
   bs->seam = calloc(n ? (size_t)n : 1, sizeof *bs->seam);
-  x.map.key = calloc(cap, sizeof *x.map.key);
-  x.map.val = malloc(cap * sizeof *x.map.val);
   order = malloc((n ? (size_t)n : 1) * 2 * sizeof *order);
-  if (!bs->brick || !bs->seam || !x.map.key || !x.map.val || !order) {
+  if (!bs->brick || !bs->seam || !order) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
     goto done;
   }
-  x.map.mask = cap - 1;
-  for (int64_t q = 0; q < n; q++) {
-    const hoct_cut_node *c = &cut->nodes[q];
-    cmap_put(&x.map, ckey(&x.c, c->level, c->i, c->j, c->k), q);
-    order[2 * q] = c->stride;
-    order[2 * q + 1] = q;
+  if (grid_init(&grid, cut, x.dec)) {
+    x.grid = &grid;
+  } else {
+    uint64_t cap = 16;
+    while (cap < 2 * (uint64_t)n) cap <<= 1;
+    map.key = calloc(cap, sizeof *map.key);
+    map.val = malloc(cap * sizeof *map.val);
+    if (!map.key || !map.val) {
+      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
+      goto done;
+    }
+    map.mask = cap - 1;
+    for (int64_t q = 0; q < n; q++) {
+      const hoct_cut_node *c = &cut->nodes[q];
+      cmap_put(&map, ckey(&x.c, c->level, c->i, c->j, c->k), q);
+    }
+    x.map = &map;
   }
-  qsort(order, (size_t)n, 2 * sizeof *order, cmp_stride);
+  { /* (stride, id) by decreasing stride, then id: strides are powers of two */
+    int64_t start[65] = {0};
+    for (int64_t q = 0; q < n; q++) start[63 - __builtin_ctzll((unsigned long long)cut->nodes[q].stride) + 1]++;
+    for (int k = 1; k < 65; k++) start[k] += start[k - 1];
+    for (int64_t q = 0; q < n; q++) {
+      int64_t *e = order + 2 * start[63 - __builtin_ctzll((unsigned long long)cut->nodes[q].stride)]++;
+      e[0] = cut->nodes[q].stride;
+      e[1] = q;
+    }
+  }
   int nw = worker_count();
   worker *ws = calloc((size_t)nw, sizeof *ws);
   if (!ws) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     goto done;
   }
-  for (int k = 0; k < nw; k++) {
+  for (int k = 0; k < nw && !st; k++) {
     ws[k].x = x;
-    ws[k].x.nb = NULL;
-    ws[k].x.nbcap = 0;
+    ws[k].x.seen = malloc((n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
+    if (!ws[k].x.seen) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    else memset(ws[k].x.seen, 0xff, (n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
     ws[k].order = order;
     ws[k].step = nw;
     ws[k].first = k;
@@ -495,13 +663,17 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     bs->seam_texels += ws[k].x.seam_texels;
     bs->texels += ws[k].x.texels;
     free(ws[k].x.nb);
+    free(ws[k].x.pos);
+    free(ws[k].x.runs);
+    free(ws[k].x.dx);
+    free(ws[k].x.seen);
   }
   free(ws);
 done:
   free(order);
-  free(x.nb);
-  free(x.map.key);
-  free(x.map.val);
+  free(grid.id);
+  free(map.key);
+  free(map.val);
   if (st) {
     hoct_bricks_free(bs);
     return st;
