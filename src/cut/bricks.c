@@ -13,6 +13,10 @@
  *     texels as corners. Otherwise the decoded sample stays: it is also every finer or
  *     equal-stride neighbour's texel there, so equal strides meet exactly.
  *  4. seam = the largest change step 3 made to a face texel (inside the node box).
+ * Step 3 is done per coarser neighbour (found by probing the shell, in increasing stride, the
+ * last writer wins), over the box of texels inside it, cell by cell of its lattice: for
+ * bricks of a few hundred texels, mostly shell, a point evaluation with its own setup per
+ * texel was most of the time.
  * Reads: the lattice samples of the cut's nodes and the shell values of coarser neighbours;
  * nothing else of the volume.
  */
@@ -171,10 +175,11 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
 #define REGION_INT(NAME, T)                                                                   \
   static void NAME(const region *g, const T *src, T *dst) {                                   \
     const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
-    const int64_t snx = g->snx, snxy = g->snxy;                                               \
-    for (const crun *rz = g->r[2]; rz < g->r[2] + g->nr[2]; rz++)                             \
-      for (const crun *ry = g->r[1]; ry < g->r[1] + g->nr[1]; ry++)                           \
-        for (const crun *rx = g->r[0]; rx < g->r[0] + g->nr[0]; rx++) {                       \
+    const int64_t snx = g->snx, snxy = g->snxy, dnx = g->dnx, dnxy = g->dnxy;                 \
+    const crun *rze = g->r[2] + g->nr[2], *rye = g->r[1] + g->nr[1], *rxe = g->r[0] + g->nr[0]; \
+    for (const crun *rz = g->r[2]; rz < rze; rz++)                                            \
+      for (const crun *ry = g->r[1]; ry < rye; ry++)                                          \
+        for (const crun *rx = g->r[0]; rx < rxe; rx++) {                                      \
           const T *s = src + rx->cell + snx * ry->cell + snxy * rz->cell;                     \
           const int64_t c[8] = {s[0],        s[1],            s[snx],        s[snx + 1],      \
                                 s[snxy],     s[snxy + 1],     s[snxy + snx], s[snxy + snx + 1]}; \
@@ -184,26 +189,30 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
             for (int64_t z = rz->t0; z <= rz->t1; z++)                                        \
               for (int64_t y = ry->t0; y <= ry->t1; y++)                                      \
                 for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
-                  dst[xx + g->dnx * y + g->dnxy * z] =                                        \
+                  dst[xx + dnx * y + dnxy * z] =                                              \
                       (T)wide_point(c, rx, ry, rz, px[xx], py[y], pz[z], g->cbits);           \
             continue;                                                                         \
           }                                                                                   \
           const int64_t M = 2 * sx * sy * sz;                                                 \
           const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);     \
-          for (int64_t z = rz->t0; z <= rz->t1; z++) {                                        \
-            const int64_t dz = pz[z] - rz->lo, ez = sz - dz;                                  \
+          /* locals: stores through T (a char type for 8-bit data) may alias the run fields */ \
+          const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                   \
+          const int64_t ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                              \
+          for (int64_t z = rz->t0; z <= z1; z++) {                                            \
+            const int64_t dz = pz[z] - zlo, ez = sz - dz;                                     \
             const int64_t e0 = ez * c[0] + dz * c[4], e1 = ez * c[1] + dz * c[5];             \
             const int64_t e2 = ez * c[2] + dz * c[6], e3 = ez * c[3] + dz * c[7];             \
-            for (int64_t y = ry->t0; y <= ry->t1; y++) {                                      \
-              T *o = dst + g->dnx * y + g->dnxy * z;                                          \
-              const int64_t dy = py[y] - ry->lo, ey = sy - dy;                                \
+            T *oz = dst + dnxy * z;                                                           \
+            for (int64_t y = y0; y <= y1; y++) {                                              \
+              T *o = oz + dnx * y;                                                            \
+              const int64_t dy = py[y] - ylo, ey = sy - dy;                                   \
               const int64_t f0 = ey * e0 + dy * e2, f1 = ey * e1 + dy * e3;                   \
               const int64_t P = 2 * sx * f0 + M / 2, S = 2 * (f1 - f0);                       \
               if (shift >= 0) {                                                               \
-                for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
+                for (int64_t xx = x0; xx <= x1; xx++)                                         \
                   o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
               } else {                                                                        \
-                for (int64_t xx = rx->t0; xx <= rx->t1; xx++) {                               \
+                for (int64_t xx = x0; xx <= x1; xx++) {                                       \
                   int64_t n = P + S * dx[xx], q = n / M;                                      \
                   o[xx] = (T)(int32_t)(n % M < 0 ? q - 1 : q);                                \
                 }                                                                             \
