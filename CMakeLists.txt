@@ -19,6 +19,7 @@ if(HOCT_SANITIZE)
 endif()
 
 find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
 find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
@@ -35,7 +36,7 @@ add_library(hoct STATIC ${HOCT_SOURCES})
 target_include_directories(hoct PUBLIC include PRIVATE src src/util ${ZSTD_INCLUDE_DIR}
   ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
 target_link_libraries(hoct PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY}
-  ${ZNZ_LIBRARY} m)
+  ${ZNZ_LIBRARY} m Threads::Threads)
 target_compile_definitions(hoct PRIVATE _POSIX_C_SOURCE=200809L)
 
 file(GLOB HOCT_CLI_SOURCES CONFIGURE_DEPENDS cli/*.c)

@@ -75,6 +75,8 @@ typedef struct hoct_mesh_opts {
                                surface is no longer planar per polygon */
   int max_polygon_vertices; /* a merged polygon stops growing at this many vertices
                                (0: default 1024; keeps ear clipping fast on huge planes) */
+  int threads;              /* threads for the build (<= 1, the default: the calling thread
+                               only); the mesh is the same, byte for byte, for every count */
 } hoct_mesh_opts;
 
 /* Sets the defaults: merge = 1, everything else 0 / NULL. */

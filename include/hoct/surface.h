@@ -295,6 +295,18 @@ hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mod
                                 int merge, hoct_hsurface **out, hoct_error *err);
 /* Merges an encoding that was built without merging (no-op when already merged). */
 hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
+/* Threads. The same three steps on up to `threads` threads (<= 1: the calling thread only):
+ * the full-resolution extraction (subtrees of the octree), the merge (sibling groups of a
+ * level) and the polygons out (nodes). The results are the same for every thread count:
+ * the same records in the same order, the same polygons in the same order. The adaptive
+ * extraction itself runs on one thread; its merge uses the threads. A thread that cannot be
+ * started is not an error: the others do its share. */
+hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                        int merge, int threads, hoct_hsurface **out,
+                                        hoct_error *err);
+hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err);
+hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
+                                           hoct_xpolygon **polys, size_t *n, hoct_error *err);
 void hoct_hsurface_free(hoct_hsurface *s);
 
 double hoct_hsurface_iso(const hoct_hsurface *s);

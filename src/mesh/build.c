@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "mesh_internal.h"
+#include "par.h"
 
 #define NOMEM(err) hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory")
 
@@ -218,6 +219,7 @@ typedef struct line_pt {
 } line_pt;
 
 static int lp_cmp(const line_pt *a, const line_pt *b) {
+  if (a->w == b->w) return a->num < b->num ? -1 : a->num > b->num; /* most points: w = 1 */
   mh_i128 l = a->num * b->w, r = b->num * a->w;
   return l < r ? -1 : l > r;
 }
@@ -245,16 +247,6 @@ static void lp_sort(line_pt *a, line_pt *tmp, size_t n) {
   memcpy(a, tmp, n * sizeof *a);
 }
 
-static size_t lp_find(const line_pt *a, size_t n, const line_pt *key) {
-  size_t lo = 0, hi = n;
-  while (lo < hi) {
-    size_t mid = (lo + hi) / 2;
-    if (lp_cmp(&a[mid], key) < 0) lo = mid + 1;
-    else hi = mid;
-  }
-  return lo;
-}
-
 /* ---- the build ------------------------------------------------------------------------- */
 
 typedef struct build {
@@ -274,15 +266,30 @@ static const hoct_xpoint *VX(const build *B, uint32_t v) {
   return (const hoct_xpoint *)(const void *)(B->vt.keys + 4 * (size_t)v);
 }
 
-static int64_t add_vertex(build *B, const hoct_xpoint *p) {
+static int64_t add_vertex(build *B, const hoct_xpoint *p, uint64_t h) {
   int added;
   int64_t k[4] = {p->x[0], p->x[1], p->x[2], p->w};
-  return mh_insert(&B->vt, k, &added);
+  return mh_insert_h(&B->vt, k, h, &added);
 }
 
-/* 2D homogeneous orientation of a, b, c in the projection dropping axis k, times s. */
-static int orient2(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, int k,
-                   int s) {
+/* Loops whose coordinates and weights are all below 2^19 in magnitude take the 64-bit
+ * orientation test: each of its three products is below 2^58, so the sum is exact and the
+ * sign the same as the 128-bit one's. */
+#define ORIENT_SMALL ((int64_t)1 << 19)
+
+static inline int orient2_small(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c,
+                                int k, int s) {
+  int i = (k + 1) % 3, j = (k + 2) % 3;
+  int64_t ax = a->x[i], ay = a->x[j], aw = a->w;
+  int64_t bx = b->x[i], by = b->x[j], bw = b->w;
+  int64_t cx = c->x[i], cy = c->x[j], cw = c->w;
+  int64_t d = ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
+  int r = d > 0 ? 1 : d < 0 ? -1 : 0;
+  return r * s;
+}
+
+static int orient2_wide(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, int k,
+                        int s) {
   int i = (k + 1) % 3, j = (k + 2) % 3;
   mh_i128 ax = a->x[i], ay = a->x[j], aw = a->w;
   mh_i128 bx = b->x[i], by = b->x[j], bw = b->w;
@@ -290,6 +297,13 @@ static int orient2(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint
   mh_i128 d = ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
   int r = d > 0 ? 1 : d < 0 ? -1 : 0;
   return r * s;
+}
+
+/* s carries the orientation sign; |s| = 2 marks a loop of small numbers (ORIENT_SMALL) */
+static inline int orient2(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c,
+                          int k, int s) {
+  if (s == 2 || s == -2) return orient2_small(a, b, c, k, s / 2);
+  return orient2_wide(a, b, c, k, s);
 }
 
 /* Is p inside or on the closed triangle a, b, c (counter-clockwise, non-degenerate)? */
@@ -304,6 +318,14 @@ static int in_tri(const hoct_xpoint *p, const hoct_xpoint *a, const hoct_xpoint 
  * triangles to tris. Returns 1, 0 on nomem, -1 when no ear is found. */
 static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u32vec *tris,
                     int *prev, int *next, uint8_t *convex) {
+  int small = 1;
+  for (size_t i = 0; i < n && small; i++) {
+    const hoct_xpoint *X = VX(B, v[i]);
+    for (int c = 0; c < 3; c++)
+      if (X->x[c] >= ORIENT_SMALL || X->x[c] <= -ORIENT_SMALL) small = 0;
+    if (X->w >= ORIENT_SMALL) small = 0;
+  }
+  if (small) s *= 2;
   if (n == 3) {
     if (orient2(VX(B, v[0]), VX(B, v[1]), VX(B, v[2]), k, s) <= 0) return -1;
     return u32_push(tris, v[0]) && u32_push(tris, v[1]) && u32_push(tris, v[2]) ? 1 : 0;
@@ -350,6 +372,370 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
   return u32_push(tris, v[p]) && u32_push(tris, v[i]) && u32_push(tris, v[q]) ? 1 : 0;
 }
 
+/* ---- step 1 per line, in runs of lines ---------------------------------------------- */
+
+/* Each run of lines writes the split vertices of its half-edges into a vector of its own
+ * (hins_o relative to it; every half-edge is on one line, so runs never share a slot); the
+ * vectors are then joined in run order, which is the order one pass over the lines gives. */
+typedef struct split_run {
+  size_t l0, l1;
+  u32vec ins;
+  int fail;
+} split_run;
+
+typedef struct split_scratch {
+  line_pt *lp, *lpt;
+  size_t cap;
+  uint32_t *vstamp, *vpos; /* per vertex: the line that last saw it (+1), its sorted place */
+} split_scratch;
+
+typedef struct split_job {
+  const build *B;
+  const int64_t *lkeys;
+  const uint32_t *lstart, *lorder, *hpos;
+  uint32_t *hins_n, *hins_o;
+  size_t nl;
+  split_run *runs;
+  split_scratch *scr;
+} split_job;
+
+static void split_run_fn(void *ctx, size_t task, int worker) {
+  split_job *J = ctx;
+  const build *B = J->B;
+  split_run *R = &J->runs[task];
+  split_scratch *S = &J->scr[worker];
+  const uint32_t *lorder = J->lorder, *hpos = J->hpos;
+  for (size_t l = R->l0; l < R->l1; l++) {
+    size_t s = J->lstart[l], e = J->lstart[l + 1], ne = e - s;
+    if (ne <= 2) {
+      /* two half-edges: the usual pair; nothing to split unless their ends differ */
+      if (ne == 1) continue;
+      uint32_t h0 = lorder[s], h1 = lorder[s + 1];
+      size_t p0 = hpos[h0], p1 = hpos[h1];
+      uint32_t a0 = B->pv[h0], b0 = B->pv[h0 + 1 == B->off[p0 + 1] ? B->off[p0] : h0 + 1];
+      uint32_t a1 = B->pv[h1], b1 = B->pv[h1 + 1 == B->off[p1 + 1] ? B->off[p1] : h1 + 1];
+      if ((a0 == b1 && b0 == a1) || (a0 == a1 && b0 == b1)) continue;
+    }
+    if (2 * ne > S->cap) {
+      S->cap = 4 * ne;
+      free(S->lp);
+      free(S->lpt);
+      S->lp = malloc(S->cap * sizeof *S->lp);
+      S->lpt = malloc(S->cap * sizeof *S->lpt);
+      if (!S->lp || !S->lpt) {
+        S->cap = 0;
+        R->fail = 1;
+        return;
+      }
+    }
+    line_pt *lp = S->lp;
+    const int64_t *dir = J->lkeys + 7 * l;
+    size_t n = 0;
+    for (size_t q = s; q < e; q++) {
+      uint32_t h = lorder[q];
+      size_t p = hpos[h];
+      uint32_t hv[2] = {B->pv[h], B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1]};
+      for (int t = 0; t < 2; t++) {
+        const hoct_xpoint *X = VX(B, hv[t]);
+        lp[n].v = hv[t];
+        lp[n].num = (mh_i128)X->x[0] * dir[0] + (mh_i128)X->x[1] * dir[1] +
+                    (mh_i128)X->x[2] * dir[2];
+        lp[n].w = X->w;
+        n++;
+      }
+    }
+    lp_sort(lp, S->lpt, n);
+    size_t u = 0;
+    for (size_t i = 0; i < n; i++)
+      if (u == 0 || lp[u - 1].v != lp[i].v) lp[u++] = lp[i];
+    /* a vertex's place in the sorted list: equal parameters are the same vertex, so this is
+     * what a binary search for its parameter finds */
+    uint32_t stamp = (uint32_t)l + 1;
+    for (size_t i = 0; i < u; i++) S->vstamp[lp[i].v] = stamp, S->vpos[lp[i].v] = (uint32_t)i;
+    for (size_t q = s; q < e; q++) {
+      uint32_t h = lorder[q];
+      size_t p = hpos[h];
+      uint32_t va = B->pv[h], vb = B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1];
+      size_t ia = S->vpos[va], ib = S->vpos[vb];
+      if (ia + 1 == ib || ib + 1 == ia) continue;
+      J->hins_o[h] = (uint32_t)R->ins.n;
+      if (ia < ib) {
+        for (size_t i = ia + 1; i < ib; i++)
+          if (!u32_push(&R->ins, lp[i].v)) goto nomem;
+      } else {
+        for (size_t i = ia - 1; i > ib; i--)
+          if (!u32_push(&R->ins, lp[i].v)) goto nomem;
+      }
+      J->hins_n[h] = (uint32_t)(R->ins.n - J->hins_o[h]);
+    }
+  }
+  return;
+nomem:
+  R->fail = 1;
+}
+
+/* lines per run */
+#define SPLIT_RUN 8192
+
+/* Step 1's split pass over all lines into ins (hins_o absolute); 1 ok, 0 out of memory. */
+static int split_lines(split_job *J, int threads, u32vec *ins) {
+  threads = hoct_par_threads(threads);
+  size_t nruns = (J->nl + SPLIT_RUN - 1) / SPLIT_RUN, nv = J->B->vt.count;
+  int ok = 1;
+  J->runs = calloc(nruns + 1, sizeof *J->runs);
+  J->scr = calloc((size_t)threads, sizeof *J->scr);
+  if (!J->runs || !J->scr) ok = 0;
+  for (int w = 0; ok && w < threads; w++) {
+    J->scr[w].vstamp = calloc(nv + 1, sizeof *J->scr[w].vstamp);
+    J->scr[w].vpos = malloc((nv + 1) * sizeof *J->scr[w].vpos);
+    if (!J->scr[w].vstamp || !J->scr[w].vpos) ok = 0;
+  }
+  if (ok) {
+    for (size_t r = 0; r < nruns; r++) {
+      J->runs[r].l0 = r * SPLIT_RUN;
+      J->runs[r].l1 = (r + 1) * SPLIT_RUN < J->nl ? (r + 1) * SPLIT_RUN : J->nl;
+    }
+    hoct_par_run(threads, nruns, split_run_fn, J);
+    for (size_t r = 0; r < nruns && ok; r++) {
+      split_run *R = &J->runs[r];
+      if (R->fail) {
+        ok = 0;
+        break;
+      }
+      uint32_t base = (uint32_t)ins->n;
+      if (base)
+        for (size_t l = R->l0; l < R->l1; l++)
+          for (size_t q = J->lstart[l]; q < J->lstart[l + 1]; q++)
+            if (J->hins_n[J->lorder[q]]) J->hins_o[J->lorder[q]] += base;
+      for (size_t i = 0; i < R->ins.n && ok; i++) ok = u32_push(ins, R->ins.a[i]);
+    }
+  }
+  if (J->runs)
+    for (size_t r = 0; r < nruns; r++) free(J->runs[r].ins.a);
+  if (J->scr)
+    for (int w = 0; w < threads; w++) {
+      free(J->scr[w].lp);
+      free(J->scr[w].lpt);
+      free(J->scr[w].vstamp);
+      free(J->scr[w].vpos);
+    }
+  free(J->runs);
+  free(J->scr);
+  return ok;
+}
+
+/* ---- step 5 in runs of regions ---------------------------------------------------------- */
+
+/* Runs of regions clip into triangle vectors of their own, joined in run order (the order of
+ * one pass); a run stops at its first failing region, and the first failing run in order
+ * names the region one pass would have named. */
+typedef struct ear_run {
+  uint32_t r0, r1;
+  u32vec tri, tpoly;
+  int rc;           /* 1 ok, 0 out of memory, -1 no ear */
+  size_t bad_n;
+  uint32_t bad_p;
+} ear_run;
+
+typedef struct ear_job {
+  const build *B;
+  const uint32_t *lv;
+  const size_t *loff;
+  const uint32_t *lpoly;
+  size_t maxn;
+  ear_run *runs;
+  struct ear_scratch {
+    int *prev, *next;
+    uint8_t *convex;
+  } *scr;
+} ear_job;
+
+static void ear_run_fn(void *ctx, size_t task, int worker) {
+  ear_job *J = ctx;
+  ear_run *R = &J->runs[task];
+  struct ear_scratch *S = &J->scr[worker];
+  R->rc = 1;
+  for (uint32_t r = R->r0; r < R->r1; r++) {
+    size_t o = J->loff[r], n = J->loff[r + 1] - o;
+    uint32_t p = J->lpoly[r];
+    size_t before = R->tri.n;
+    int rc = n < 3 ? -1 : ear_clip(J->B, J->lv + o, n, J->B->axis[p], J->B->psign[p], &R->tri,
+                                   S->prev, S->next, S->convex);
+    if (rc <= 0) {
+      R->rc = rc;
+      R->bad_n = n;
+      R->bad_p = p;
+      return;
+    }
+    for (size_t t = before / 3; t < R->tri.n / 3; t++)
+      if (!u32_push(&R->tpoly, r)) {
+        R->rc = 0;
+        return;
+      }
+  }
+}
+
+#define EAR_RUN 4096
+
+static int ear_all(ear_job *J, uint32_t nreg, int threads, u32vec *tri, u32vec *tpoly,
+                   size_t *bad_n, uint32_t *bad_p) {
+  size_t nruns = ((size_t)nreg + EAR_RUN - 1) / EAR_RUN;
+  int rc = 1;
+  J->runs = calloc(nruns + 1, sizeof *J->runs);
+  J->scr = calloc((size_t)threads, sizeof *J->scr);
+  if (!J->runs || !J->scr) rc = 0;
+  for (int w = 0; rc && w < threads; w++) {
+    J->scr[w].prev = malloc(J->maxn * sizeof(int));
+    J->scr[w].next = malloc(J->maxn * sizeof(int));
+    J->scr[w].convex = malloc(J->maxn);
+    if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex) rc = 0;
+  }
+  if (rc) {
+    for (size_t r = 0; r < nruns; r++) {
+      J->runs[r].r0 = (uint32_t)(r * EAR_RUN);
+      J->runs[r].r1 = (uint32_t)((r + 1) * EAR_RUN < nreg ? (r + 1) * EAR_RUN : nreg);
+    }
+    hoct_par_run(threads, nruns, ear_run_fn, J);
+    for (size_t r = 0; r < nruns && rc == 1; r++) {
+      ear_run *R = &J->runs[r];
+      for (size_t i = 0; i < R->tri.n && rc == 1; i++)
+        if (!u32_push(tri, R->tri.a[i])) rc = 0;
+      for (size_t i = 0; i < R->tpoly.n && rc == 1; i++)
+        if (!u32_push(tpoly, R->tpoly.a[i])) rc = 0;
+      if (rc == 1 && R->rc != 1) {
+        rc = R->rc;
+        *bad_n = R->bad_n;
+        *bad_p = R->bad_p;
+      }
+    }
+  }
+  if (J->runs)
+    for (size_t r = 0; r < nruns; r++) free(J->runs[r].tri.a), free(J->runs[r].tpoly.a);
+  if (J->scr)
+    for (int w = 0; w < threads; w++) free(J->scr[w].prev), free(J->scr[w].next), free(J->scr[w].convex);
+  free(J->runs);
+  free(J->scr);
+  return rc;
+}
+
+/* ---- keys and hashes ahead, on threads ---------------------------------------------------- */
+
+/* Hash tables give ids in insertion order, so inserting stays on one thread; what can run
+ * ahead is computing the keys and their hashes, written per item (no item is shared). */
+typedef void (*range_fn)(void *ctx, size_t a, size_t b);
+typedef struct range_job {
+  range_fn fn;
+  void *ctx;
+  size_t n, chunk;
+} range_job;
+
+static void range_task(void *ctx, size_t task, int worker) {
+  (void)worker;
+  range_job *J = ctx;
+  size_t a = task * J->chunk, b = a + J->chunk < J->n ? a + J->chunk : J->n;
+  J->fn(J->ctx, a, b);
+}
+
+static void par_ranges(int threads, size_t n, range_fn fn, void *ctx) {
+  range_job J = {fn, ctx, n, 16384};
+  hoct_par_run(threads, (n + J.chunk - 1) / J.chunk, range_task, &J);
+}
+
+/* step 0: the hash of every input corner (polygons p in [a, b)) */
+typedef struct vhash_job {
+  const build *B;
+  const hoct_xpolygon *polys, *caps;
+  size_t npolys, ncaps;
+  const hoct_xpoint (*tris)[3];
+  uint64_t *vh;
+} vhash_job;
+
+static void vhash_range(void *ctx, size_t a, size_t b) {
+  vhash_job *J = ctx;
+  for (size_t p = a; p < b; p++) {
+    const hoct_xpoint *pts = p < J->npolys                ? J->polys[p].v
+                             : p < J->npolys + J->ncaps ? J->caps[p - J->npolys].v
+                                                         : J->tris[p - J->npolys - J->ncaps];
+    for (size_t h = J->B->off[p]; h < J->B->off[p + 1]; h++) {
+      const hoct_xpoint *X = &pts[h - J->B->off[p]];
+      int64_t k[4] = {X->x[0], X->x[1], X->x[2], X->w};
+      J->vh[h] = mh_hash(&J->B->vt, k);
+    }
+  }
+}
+
+/* step 1: the line key of every half-edge of polygons [a, b), its hash, and the polygons
+ * that repeat a vertex (bad[p] = 1) */
+typedef struct lkey_job {
+  const build *B;
+  const mh_table *lt;
+  int64_t *keys; /* 7 per half-edge */
+  uint64_t *hash;
+  uint8_t *bad;
+} lkey_job;
+
+static void lkey_range(void *ctx, size_t a0, size_t b0) {
+  lkey_job *J = ctx;
+  const build *B = J->B;
+  for (size_t p = a0; p < b0; p++) {
+    size_t o = B->off[p], n = B->off[p + 1] - o;
+    J->bad[p] = 0;
+    for (size_t i = 0; i < n; i++) {
+      const hoct_xpoint *a = VX(B, B->pv[o + i]), *b = VX(B, B->pv[o + (i + 1) % n]);
+      int64_t *key = J->keys + 7 * (o + i), g = 0;
+      for (int c = 0; c < 3; c++) {
+        key[c] = b->x[c] * a->w - a->x[c] * b->w;
+        g = gcd64(g, key[c]);
+      }
+      if (g == 0) {
+        J->bad[p] = 1;
+        break;
+      }
+      if (g > 1)
+        for (int c = 0; c < 3; c++) key[c] /= g;
+      int c0 = key[0] ? 0 : key[1] ? 1 : 2;
+      if (key[c0] < 0)
+        for (int c = 0; c < 3; c++) key[c] = -key[c];
+      key[3] = a->x[1] * key[2] - a->x[2] * key[1];
+      key[4] = a->x[2] * key[0] - a->x[0] * key[2];
+      key[5] = a->x[0] * key[1] - a->x[1] * key[0];
+      key[6] = a->w;
+      g = gcd64(gcd64(gcd64(key[3], key[4]), key[5]), key[6]);
+      if (g > 1)
+        for (int c = 3; c < 7; c++) key[c] /= g;
+      J->hash[o + i] = mh_hash(J->lt, key);
+    }
+  }
+}
+
+/* steps 2 and 6: the hash of the key (smaller, larger vertex id) of every half-edge h in
+ * [a, b): of the polygon loops (B and hpoly given) or of the triangles v (3 per triangle) */
+typedef struct ekey_job {
+  const mh_table *et;
+  const build *B;
+  const uint32_t *hpoly;
+  const uint32_t *v;
+  uint64_t *hash;
+} ekey_job;
+
+static void ekey_range(void *ctx, size_t a0, size_t b0) {
+  ekey_job *J = ctx;
+  for (size_t h = a0; h < b0; h++) {
+    uint32_t a, b;
+    if (J->B) {
+      const build *B = J->B;
+      size_t p = J->hpoly[h];
+      a = B->pv[h];
+      b = B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1];
+    } else {
+      a = J->v[h];
+      b = J->v[h - h % 3 + (h % 3 + 1) % 3];
+    }
+    int64_t key[2] = {a < b ? a : b, a < b ? b : a};
+    J->hash[h] = mh_hash(J->et, key);
+  }
+}
+
 static void free_build(build *B) {
   mh_free(&B->vt);
   free(B->off);
@@ -383,6 +769,7 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   if ((opts.caps || opts.normals || opts.relocate) && !opts.vol)
     return hoct_fail(err, HOCT_ERR_ARG, "mesh: caps, normals and relocation need the volume");
   int maxv = opts.max_polygon_vertices > 0 ? opts.max_polygon_vertices : 1024;
+  int threads = hoct_par_threads(opts.threads);
   if (maxv < 3) maxv = 3;
 
   build Bs, *B = &Bs;
@@ -403,6 +790,7 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   uint8_t *corner = NULL, *shared = NULL, *convex = NULL;
   int *eprev = NULL, *enext = NULL;
   int32_t *ecnt = NULL;
+  uint64_t *vh = NULL, *eh = NULL;
   mh_table lt = {0}, et = {0};
   fan_item *fan = NULL;
 
@@ -437,6 +825,20 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   size_t pos = 0;
   for (size_t p = 0; p < np; p++) {
     B->off[p] = pos;
+    pos += p < npolys ? (size_t)polys[p].n : p < npolys + caps.n ? (size_t)caps.a[p - npolys].n : 3;
+  }
+  B->off[np] = pos;
+  vh = malloc((nin + 1) * sizeof *vh);
+  if (!vh) {
+    st = NOMEM(err);
+    goto done;
+  }
+  {
+    vhash_job J = {B, polys, caps.a, npolys, caps.n, tris, vh};
+    par_ranges(threads, np, vhash_range, &J);
+  }
+  pos = 0;
+  for (size_t p = 0; p < np; p++) {
     const hoct_xpoint *pts;
     int n;
     if (p < npolys + caps.n) {
@@ -489,7 +891,7 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
       B->plane[p].dir = 255;
     }
     for (int i = 0; i < n; i++) {
-      int64_t id = add_vertex(B, &pts[i]);
+      int64_t id = add_vertex(B, &pts[i], vh[pos]);
       if (id < 0) {
         st = NOMEM(err);
         goto done;
@@ -506,37 +908,34 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  for (size_t p = 0; p < np; p++) {
-    size_t o = B->off[p], n = B->off[p + 1] - o;
-    for (size_t i = 0; i < n; i++) {
-      const hoct_xpoint *a = VX(B, B->pv[o + i]), *b = VX(B, B->pv[o + (i + 1) % n]);
-      int64_t key[7], g = 0;
-      for (int c = 0; c < 3; c++) {
-        key[c] = b->x[c] * a->w - a->x[c] * b->w;
-        g = gcd64(g, key[c]);
-      }
-      if (g == 0) {
-        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", p);
-        goto done;
-      }
-      for (int c = 0; c < 3; c++) key[c] /= g;
-      int c0 = key[0] ? 0 : key[1] ? 1 : 2;
-      if (key[c0] < 0)
-        for (int c = 0; c < 3; c++) key[c] = -key[c];
-      key[3] = a->x[1] * key[2] - a->x[2] * key[1];
-      key[4] = a->x[2] * key[0] - a->x[0] * key[2];
-      key[5] = a->x[0] * key[1] - a->x[1] * key[0];
-      key[6] = a->w;
-      g = gcd64(gcd64(gcd64(key[3], key[4]), key[5]), key[6]);
-      for (int c = 3; c < 7; c++) key[c] /= g;
-      int added;
-      int64_t id = mh_insert(&lt, key, &added);
-      if (id < 0) {
-        st = NOMEM(err);
-        goto done;
-      }
-      eline[o + i] = (uint32_t)id;
+  {
+    int64_t *keys = malloc((nh + 1) * 7 * sizeof *keys);
+    uint64_t *hash = malloc((nh + 1) * sizeof *hash);
+    uint8_t *bad = malloc(np + 1);
+    if (!keys || !hash || !bad) {
+      free(keys), free(hash), free(bad);
+      st = NOMEM(err);
+      goto done;
     }
+    lkey_job J = {B, &lt, keys, hash, bad};
+    par_ranges(threads, np, lkey_range, &J);
+    for (size_t p = 0; p < np && st == HOCT_OK; p++) {
+      if (bad[p]) {
+        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", p);
+        break;
+      }
+      for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
+        int added;
+        int64_t id = mh_insert_h(&lt, keys + 7 * h, hash[h], &added);
+        if (id < 0) {
+          st = NOMEM(err);
+          break;
+        }
+        eline[h] = (uint32_t)id;
+      }
+    }
+    free(keys), free(hash), free(bad);
+    if (st != HOCT_OK) goto done;
   }
   size_t nl = lt.count;
   lstart = calloc(nl + 2, sizeof *lstart);
@@ -562,77 +961,23 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   /* half-edge h's polygon, to find its end vertex */
   for (size_t p = 0; p < np; p++)
     for (size_t h = B->off[p]; h < B->off[p + 1]; h++) hpos[h] = (uint32_t)p;
-  size_t lpcap = 0;
-  for (size_t l = 0; l < nl; l++) {
-    size_t s = lstart[l], e = lstart[l + 1], ne = e - s;
-    if (ne <= 2) {
-      /* two half-edges: the usual pair; nothing to split unless their ends differ */
-      if (ne == 1) continue;
-      uint32_t h0 = lorder[s], h1 = lorder[s + 1];
-      size_t p0 = hpos[h0], p1 = hpos[h1];
-      uint32_t a0 = B->pv[h0], b0 = B->pv[h0 + 1 == B->off[p0 + 1] ? B->off[p0] : h0 + 1];
-      uint32_t a1 = B->pv[h1], b1 = B->pv[h1 + 1 == B->off[p1 + 1] ? B->off[p1] : h1 + 1];
-      if ((a0 == b1 && b0 == a1) || (a0 == a1 && b0 == b1)) continue;
+  {
+    split_job J;
+    memset(&J, 0, sizeof J);
+    J.B = B;
+    J.lkeys = lt.keys;
+    J.lstart = lstart;
+    J.lorder = lorder;
+    J.hpos = hpos;
+    J.hins_n = hins_n;
+    J.hins_o = hins_o;
+    J.nl = nl;
+    int ok = split_lines(&J, threads, &ins);
+    if (!ok) {
+      free(hins_n), free(hins_o), free(hpos);
+      st = NOMEM(err);
+      goto done;
     }
-    if (2 * ne > lpcap) {
-      lpcap = 4 * ne;
-      free(lp);
-      free(lpt);
-      lp = malloc(lpcap * sizeof *lp);
-      lpt = malloc(lpcap * sizeof *lpt);
-      if (!lp || !lpt) {
-        free(hins_n), free(hins_o), free(hpos);
-        st = NOMEM(err);
-        goto done;
-      }
-    }
-    const int64_t *dir = lt.keys + 7 * l;
-    size_t n = 0;
-    for (size_t q = s; q < e; q++) {
-      uint32_t h = lorder[q];
-      size_t p = hpos[h];
-      uint32_t hv[2] = {B->pv[h], B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1]};
-      for (int t = 0; t < 2; t++) {
-        const hoct_xpoint *X = VX(B, hv[t]);
-        lp[n].v = hv[t];
-        lp[n].num = (mh_i128)X->x[0] * dir[0] + (mh_i128)X->x[1] * dir[1] +
-                    (mh_i128)X->x[2] * dir[2];
-        lp[n].w = X->w;
-        n++;
-      }
-    }
-    lp_sort(lp, lpt, n);
-    size_t u = 0;
-    for (size_t i = 0; i < n; i++)
-      if (u == 0 || lp[u - 1].v != lp[i].v) lp[u++] = lp[i];
-    for (size_t q = s; q < e; q++) {
-      uint32_t h = lorder[q];
-      size_t p = hpos[h];
-      line_pt ka, kb;
-      const hoct_xpoint *A = VX(B, B->pv[h]);
-      const hoct_xpoint *Bb = VX(B, B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1]);
-      ka.num = (mh_i128)A->x[0] * dir[0] + (mh_i128)A->x[1] * dir[1] + (mh_i128)A->x[2] * dir[2];
-      ka.w = A->w;
-      kb.num = (mh_i128)Bb->x[0] * dir[0] + (mh_i128)Bb->x[1] * dir[1] +
-               (mh_i128)Bb->x[2] * dir[2];
-      kb.w = Bb->w;
-      size_t ia = lp_find(lp, u, &ka), ib = lp_find(lp, u, &kb);
-      if (ia + 1 == ib || ib + 1 == ia) continue;
-      hins_o[h] = (uint32_t)ins.n;
-      if (ia < ib) {
-        for (size_t i = ia + 1; i < ib; i++)
-          if (!u32_push(&ins, lp[i].v)) goto nomem_split;
-      } else {
-        for (size_t i = ia - 1; i > ib; i--)
-          if (!u32_push(&ins, lp[i].v)) goto nomem_split;
-      }
-      hins_n[h] = (uint32_t)(ins.n - hins_o[h]);
-    }
-    continue;
-  nomem_split:
-    free(hins_n), free(hins_o), free(hpos);
-    st = NOMEM(err);
-    goto done;
   }
   free(hpos);
   size_t nh2 = nh + ins.n;
@@ -686,11 +1031,20 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
+  eh = malloc((nh + 1) * sizeof *eh);
+  if (!eh) {
+    st = NOMEM(err);
+    goto done;
+  }
+  {
+    ekey_job J = {&et, B, hpoly, NULL, eh};
+    par_ranges(threads, nh, ekey_range, &J);
+  }
   for (size_t h = 0; h < nh; h++) {
     uint32_t a = B->pv[h], b = B->pv[HNEXT(h)];
     int64_t key[2] = {a < b ? a : b, a < b ? b : a};
     int added;
-    int64_t id = mh_insert(&et, key, &added);
+    int64_t id = mh_insert_h(&et, key, eh[h], &added);
     if (id < 0) {
       st = NOMEM(err);
       goto done;
@@ -891,19 +1245,11 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   size_t maxn = 3;
   for (uint32_t r = 0; r < nreg; r++)
     if (loff[r + 1] - loff[r] > maxn) maxn = loff[r + 1] - loff[r];
-  eprev = malloc(maxn * sizeof *eprev);
-  enext = malloc(maxn * sizeof *enext);
-  convex = malloc(maxn);
-  if (!eprev || !enext || !convex) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (uint32_t r = 0; r < nreg; r++) {
-    size_t o = loff[r], n = loff[r + 1] - o;
-    uint32_t p = lpoly[r];
-    size_t before = ntri.n;
-    int rc = n < 3 ? -1 : ear_clip(B, lv.a + o, n, B->axis[p], B->psign[p], &ntri, eprev, enext,
-                                   convex);
+  {
+    ear_job J = {B, lv.a, loff, lpoly, maxn, NULL, NULL};
+    size_t bad_n = 0;
+    uint32_t bad_p = 0;
+    int rc = ear_all(&J, nreg, threads, &ntri, &tpoly, &bad_n, &bad_p);
     if (rc == 0) {
       st = NOMEM(err);
       goto done;
@@ -911,14 +1257,9 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     if (rc < 0) {
       st = hoct_fail(err, HOCT_ERR_ARG,
                      "mesh: no ear in the %zu-vertex polygon of input polygon %u "
-                     "(not a simple planar loop)", n, p);
+                     "(not a simple planar loop)", bad_n, bad_p);
       goto done;
     }
-    for (size_t t = before / 3; t < ntri.n / 3; t++)
-      if (!u32_push(&tpoly, r)) {
-        st = NOMEM(err);
-        goto done;
-      }
   }
   size_t nt = ntri.n / 3;
 
@@ -930,11 +1271,21 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
+  free(eh);
+  eh = malloc((nth + 1) * sizeof *eh);
+  if (!eh) {
+    st = NOMEM(err);
+    goto done;
+  }
+  {
+    ekey_job J = {&et, NULL, NULL, ntri.a, eh};
+    par_ranges(threads, nth, ekey_range, &J);
+  }
   for (size_t h = 0; h < nth; h++) {
     uint32_t a = ntri.a[h], b = ntri.a[h - h % 3 + (h % 3 + 1) % 3];
     int64_t key[2] = {a < b ? a : b, a < b ? b : a};
     int added;
-    int64_t id = mh_insert(&et, key, &added);
+    int64_t id = mh_insert_h(&et, key, eh[h], &added);
     if (id < 0) {
       st = NOMEM(err);
       goto done;
@@ -1144,6 +1495,7 @@ done:
   free(queue), free(bcount), free(bstamp), free(rorder), free(rstart), free(nextb), free(lpoly);
   free(uf), free(newid), free(src), free(vstamp), free(vmap), free(hstart), free(horder);
   free(corner), free(shared), free(convex), free(eprev), free(enext), free(ecnt), free(fan);
+  free(vh), free(eh);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);
     return st;

@@ -23,6 +23,9 @@ int mh_init(mh_table *t, int L, size_t expect); /* 1 ok, 0 nomem */
 /* Returns the id of key, inserting it when new (*added = 1); -1 on nomem. */
 int64_t mh_insert(mh_table *t, const int64_t *key, int *added);
 int64_t mh_find(const mh_table *t, const int64_t *key);
+/* The hash of a key, and mh_insert with it given (computed ahead, e.g. on other threads). */
+uint64_t mh_hash(const mh_table *t, const int64_t *key);
+int64_t mh_insert_h(mh_table *t, const int64_t *key, uint64_t h, int *added);
 void mh_free(mh_table *t);
 
 /* Union-find with path halving. */

@@ -12,13 +12,19 @@ static uint64_t mix(uint64_t h) {
   return h;
 }
 
-static uint64_t hash_key(const int64_t *k, int L) {
-  uint64_t h = 0x9e3779b97f4a7c15ULL;
-  for (int i = 0; i < L; i++) h = mix(h ^ (uint64_t)k[i]) + 0x9e3779b97f4a7c15ULL * (uint64_t)(i + 1);
-  return h;
+/* One multiply per word and one final mix: ids depend only on insertion order, never on the
+ * hash, so a cheaper hash changes nothing but the time (the per-word mix was a fifth of the
+ * mesh stage). */
+static inline __attribute__((always_inline)) uint64_t hash_key(const int64_t *k, int L) {
+  static const uint64_t C[8] = {0x9e3779b97f4a7c15ULL, 0xc2b2ae3d27d4eb4fULL, 0x165667b19e3779f9ULL,
+                                0xd6e8feb86659fd93ULL, 0xff51afd7ed558ccdULL, 0xc4ceb9fe1a85ec53ULL,
+                                0x85ebca77c2b2ae63ULL, 0x27d4eb2f165667c5ULL};
+  uint64_t h = (uint64_t)L;
+  for (int i = 0; i < L; i++) h += (uint64_t)k[i] * C[i & 7] + (h << 7 | h >> 57);
+  return mix(h);
 }
 
-static int key_eq(const int64_t *a, const int64_t *b, int L) {
+static inline int key_eq(const int64_t *a, const int64_t *b, int L) {
   for (int i = 0; i < L; i++)
     if (a[i] != b[i]) return 0;
   return 1;
@@ -81,31 +87,55 @@ int64_t mh_find(const mh_table *t, const int64_t *key) {
   return -1;
 }
 
+uint64_t mh_hash(const mh_table *t, const int64_t *key) {
+  switch (t->L) { /* constant lengths: the loop unrolls */
+    case 2: return hash_key(key, 2);
+    case 4: return hash_key(key, 4);
+    case 7: return hash_key(key, 7);
+    default: return hash_key(key, t->L);
+  }
+}
+
 int64_t mh_insert(mh_table *t, const int64_t *key, int *added) {
+  return mh_insert_h(t, key, hash_key(key, t->L), added);
+}
+
+/* The body, for a key length known at compile time (the three the mesh uses) or not. */
+static inline __attribute__((always_inline)) int64_t insert_l(mh_table *t, const int64_t *key,
+                                                              uint64_t h, int *added, int L) {
   *added = 0;
-  uint64_t h = hash_key(key, t->L);
   uint32_t fp = (uint32_t)(h >> 32);
   size_t i = h & (t->nslots - 1);
   while (t->slots[i]) {
     uint64_t v = t->slots[i];
-    if (SLOT_FP(v) == fp && key_eq(t->keys + SLOT_ID(v) * (size_t)t->L, key, t->L))
+    if (SLOT_FP(v) == fp && key_eq(t->keys + SLOT_ID(v) * (size_t)L, key, L))
       return (int64_t)SLOT_ID(v);
     i = (i + 1) & (t->nslots - 1);
   }
   if (t->count >= UINT32_MAX - 1) return -1;
   if (t->count == t->kcap) {
     size_t nc = t->kcap * 2;
-    int64_t *k = realloc(t->keys, nc * (size_t)t->L * sizeof *k);
+    int64_t *k = realloc(t->keys, nc * (size_t)L * sizeof *k);
     if (!k) return -1;
     t->keys = k;
     t->kcap = nc;
   }
-  memcpy(t->keys + t->count * (size_t)t->L, key, (size_t)t->L * sizeof *key);
+  int64_t *dst = t->keys + t->count * (size_t)L;
+  for (int q = 0; q < L; q++) dst[q] = key[q];
   t->slots[i] = (uint64_t)fp << 32 | (uint64_t)(t->count + 1);
   t->count++;
   *added = 1;
   if (2 * t->count > t->nslots && !grow(t)) return -1;
   return (int64_t)(t->count - 1);
+}
+
+int64_t mh_insert_h(mh_table *t, const int64_t *key, uint64_t h, int *added) {
+  switch (t->L) { /* constant lengths: the compare and copy unroll */
+    case 2: return insert_l(t, key, h, added, 2);
+    case 4: return insert_l(t, key, h, added, 4);
+    case 7: return insert_l(t, key, h, added, 7);
+    default: return insert_l(t, key, h, added, t->L);
+  }
 }
 
 void mh_cross(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, mh_i128 n[3]) {

@@ -250,3 +250,77 @@ int hos_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64
   if (!fout(&poly, &pl, lo, out)) return -2;
   return 1;
 }
+
+int hos_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int64_t hi[3], int nh,
+                            const int m[][3], const int64_t e[]) {
+  if (p->dir >= HOCT_DIR_COUNT) return -1;
+  const int *u = dirv[p->dir];
+  int64_t ext[3];
+  for (int c = 0; c < 3; c++) {
+    ext[c] = hi[c] - lo[c];
+    if (ext[c] <= 0 || ext[c] > ((int64_t)1 << 21)) return -1;
+    if (lo[c] > ((int64_t)1 << 50) || lo[c] < -((int64_t)1 << 50)) return -1;
+  }
+  int64_t dl = p->d - (u[0] * lo[0] + u[1] * lo[1] + u[2] * lo[2]);
+  if (dl >= FC_LIM / 8 || dl <= -FC_LIM / 8) return -1;
+  /* Half-spaces first, over the whole box: one that holds everywhere cuts nothing; one that
+   * fails everywhere (f >= 0 on the box) leaves at most a line of p, unless its plane is
+   * parallel to p (then the clip decides). */
+  int keep[HOCT_SURFACE_MAX_CREASES + 1], nk = 0;
+  int64_t er[HOCT_SURFACE_MAX_CREASES + 1];
+  for (int h = 0; h < nh; h++) {
+    int64_t r = e[h] - (m[h][0] * lo[0] + m[h][1] * lo[1] + m[h][2] * lo[2]);
+    if (r >= FC_LIM || r <= -FC_LIM) return -1;
+    int64_t fmin = -r, fmax = -r;
+    for (int c = 0; c < 3; c++) {
+      int64_t x = m[h][c] * ext[c];
+      if (x < 0) fmin += x;
+      else fmax += x;
+    }
+    if (fmax <= 0) continue; /* holds on the whole box */
+    int parallel = (m[h][0] == u[0] && m[h][1] == u[1] && m[h][2] == u[2]) ||
+                   (m[h][0] == -u[0] && m[h][1] == -u[1] && m[h][2] == -u[2]);
+    if (fmin >= 0 && !parallel) return 0;
+    er[nk] = r;
+    keep[nk++] = h;
+  }
+  /* p cut by the box alone has positive area exactly when p crosses the box's interior or
+   * is an axis plane on one of its faces */
+  int64_t pmin = 0, pmax = 0;
+  for (int c = 0; c < 3; c++) {
+    int64_t x = u[c] * ext[c];
+    if (x < 0) pmin += x;
+    else pmax += x;
+  }
+  int cross = (pmin < dl && dl < pmax) || (p->dir < 3 && (dl == pmin || dl == pmax));
+  if (!cross) return 0;
+  if (nk == 0) return 1;
+  int k = u[0] ? 0 : u[1] ? 1 : 2, a = (k + 1) % 3, b = (k + 2) % 3;
+  static const int corner[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  fpoly poly;
+  poly.n = 4;
+  for (int q = 0; q < 4; q++) { /* the plane over the box's rectangle along axis k */
+    fpt *v = &poly.v[q];
+    v->x[a] = corner[q][0] * ext[a];
+    v->x[b] = corner[q][1] * ext[b];
+    v->x[k] = (dl - u[a] * v->x[a] - u[b] * v->x[b]) * u[k];
+    v->w = 1;
+  }
+  int mk[3] = {0, 0, 0};
+  mk[k] = -1;
+  if (!fclip(&poly, mk, 0)) return -1;
+  mk[k] = 1;
+  if (!fclip(&poly, mk, ext[k])) return -1;
+  if (nk > 1) { /* rare: all but the last, then its area */
+    for (int h = 0; h + 1 < nk; h++)
+      if (!fclip(&poly, m[keep[h]], er[h])) return -1;
+    fclean(&poly);
+    if (poly.n < 3) return 0;
+  }
+  /* the last half-space: a convex polygon of positive area keeps positive area exactly when
+   * one of its vertices lies strictly inside */
+  const int *ml = m[keep[nk - 1]];
+  for (int q = 0; q < poly.n; q++)
+    if (feval(ml, er[nk - 1], &poly.v[q]) < 0) return 1;
+  return 0;
+}

@@ -18,6 +18,7 @@
 #include "fastclip.h"
 #include "hosurface_internal.h"
 #include "surface_internal.h"
+#include "surface_par.h"
 #include "tree/tree_internal.h"
 
 static double now_s(void) {
@@ -160,11 +161,16 @@ void hos_count_stats(hoct_hsurface *s, int after) {
 
 /* ---- full-resolution extraction ----------------------------------------------------- */
 
+/* One descent writes the leaf cells it finds to out, in Morton order, and counts the nodes
+ * it looks at. The threaded extraction runs one descent per subtree below a split level and
+ * joins their lists in subtree order, which is the order one descent from the root gives. */
 typedef struct fctx {
-  hoct_hsurface *s;
+  const hoct_hsurface *s;
   const hoct_tree *t;
   const hoct_volume *vol;
   double iso;
+  hos_list *out;
+  int64_t visited;
   int failed;
 } fctx;
 
@@ -179,7 +185,7 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
   r.c[0] = i, r.c[1] = j, r.c[2] = k;
   r.node = hoct_discmc_cell_node(cs, r.c);
   r.cs = (uint8_t)cs;
-  if (!hos_push(&f->s->lv[f->s->L], &r)) f->failed = 1;
+  if (!hos_push(f->out, &r)) f->failed = 1;
 }
 
 /* the samples of a block of up to 3 x 3 x 3 starting at (i, j, k), as inside bits */
@@ -208,13 +214,13 @@ static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, i
 }
 
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
-  hoct_hsurface *s = f->s;
+  const hoct_hsurface *s = f->s;
   if (f->failed) return;
   if (level == s->L) { /* only when L = 0 */
     leaf(f, i, j, k);
     return;
   }
-  s->st.visited_nodes++;
+  f->visited++;
   double mn = hoct_tree_node_min(f->t, level, i, j, k), mx = hoct_tree_node_max(f->t, level, i, j, k);
   if (!(mn < f->iso && f->iso <= mx)) return;
   int64_t n[3];
@@ -237,7 +243,7 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
           r.c[0] = c0[0] + x, r.c[1] = c0[1] + y, r.c[2] = c0[2] + z;
           r.node = hoct_discmc_cell_node(cs, r.c);
           r.cs = (uint8_t)cs;
-          if (!hos_push(&s->lv[s->L], &r)) {
+          if (!hos_push(f->out, &r)) {
             f->failed = 1;
             return;
           }
@@ -248,6 +254,117 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     int64_t ci = 2 * i + (c & 1), cj = 2 * j + ((c >> 1) & 1), ck = 2 * k + ((c >> 2) & 1);
     if (ci < n[0] && cj < n[1] && ck < n[2]) descend(f, level + 1, ci, cj, ck);
   }
+}
+
+/* The nodes at level `split` that a descent from the root reaches (crossed parents), in the
+ * order it reaches them; the nodes above it are counted as the descent counts them. */
+typedef struct subtree {
+  int64_t c[3];
+} subtree;
+
+static int collect(fctx *f, int level, int split, const int64_t c[3], subtree **v, size_t *n,
+                   size_t *cap) {
+  if (level == split) {
+    if (*n == *cap) {
+      size_t nc = *cap ? 2 * *cap : 256;
+      subtree *nv = realloc(*v, nc * sizeof *nv);
+      if (!nv) return 0;
+      *v = nv;
+      *cap = nc;
+    }
+    memcpy((*v)[(*n)++].c, c, sizeof (*v)->c);
+    return 1;
+  }
+  f->visited++;
+  double mn = hoct_tree_node_min(f->t, level, c[0], c[1], c[2]);
+  double mx = hoct_tree_node_max(f->t, level, c[0], c[1], c[2]);
+  if (!(mn < f->iso && f->iso <= mx)) return 1;
+  int64_t nd[3];
+  hos_level_dims(f->s, level + 1, nd);
+  for (int q = 0; q < 8; q++) {
+    int64_t cc[3] = {2 * c[0] + (q & 1), 2 * c[1] + ((q >> 1) & 1), 2 * c[2] + ((q >> 2) & 1)};
+    if (cc[0] < nd[0] && cc[1] < nd[1] && cc[2] < nd[2] && !collect(f, level + 1, split, cc, v, n, cap))
+      return 0;
+  }
+  return 1;
+}
+
+typedef struct xjob {
+  fctx base;
+  int split;
+  const subtree *sub;
+  hos_list *lists;
+  int64_t *visited;
+  int *failed;
+} xjob;
+
+static void extract_subtree(void *ctx, size_t task, int worker) {
+  (void)worker;
+  xjob *J = ctx;
+  fctx f = J->base;
+  f.out = &J->lists[task];
+  f.visited = 0;
+  f.failed = 0;
+  descend(&f, J->split, J->sub[task].c[0], J->sub[task].c[1], J->sub[task].c[2]);
+  J->visited[task] = f.visited;
+  J->failed[task] = f.failed;
+}
+
+/* subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume */
+static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso, int threads,
+                                hoct_error *err) {
+  fctx f = {s, t, hoct_tree_volume(t), iso, &s->lv[s->L], 0, 0};
+  int split = s->L - 3 < 4 ? s->L - 3 : 4;
+  if (threads <= 1 || split < 1) {
+    descend(&f, 0, 0, 0, 0);
+    s->st.visited_nodes += f.visited;
+    return f.failed ? hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory") : HOCT_OK;
+  }
+  subtree *sub = NULL;
+  size_t nsub = 0, capsub = 0;
+  const int64_t root[3] = {0, 0, 0};
+  hoct_status st = HOCT_OK;
+  hos_list *lists = NULL;
+  int64_t *visited = NULL;
+  int *failed = NULL;
+  if (!collect(&f, 0, split, root, &sub, &nsub, &capsub)) goto nomem;
+  lists = calloc(nsub + 1, sizeof *lists);
+  visited = calloc(nsub + 1, sizeof *visited);
+  failed = calloc(nsub + 1, sizeof *failed);
+  if (!lists || !visited || !failed) goto nomem;
+  xjob J = {f, split, sub, lists, visited, failed};
+  hoct_par_run(threads, nsub, extract_subtree, &J);
+  s->st.visited_nodes += f.visited;
+  size_t total = s->lv[s->L].n;
+  for (size_t i = 0; i < nsub; i++) {
+    if (failed[i]) goto nomem;
+    s->st.visited_nodes += visited[i];
+    total += lists[i].n;
+  }
+  {
+    hos_list *out = &s->lv[s->L];
+    if (total > out->cap) {
+      hos_rec *nr = realloc(out->r, (total ? total : 1) * sizeof *nr);
+      if (!nr) goto nomem;
+      out->r = nr;
+      out->cap = total;
+    }
+    for (size_t i = 0; i < nsub; i++) {
+      if (lists[i].n) memcpy(out->r + out->n, lists[i].r, lists[i].n * sizeof *out->r);
+      out->n += lists[i].n;
+    }
+  }
+  goto done;
+nomem:
+  st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
+done:
+  if (lists)
+    for (size_t i = 0; i < nsub; i++) free(lists[i].r);
+  free(lists);
+  free(visited);
+  free(failed);
+  free(sub);
+  return st;
 }
 
 hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
@@ -285,8 +402,9 @@ hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err) 
 
 double hos_now(void) { return now_s(); }
 
-hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
-                                int merge, hoct_hsurface **out, hoct_error *err) {
+hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                        int merge, int threads, hoct_hsurface **out,
+                                        hoct_error *err) {
   if (out) *out = NULL;
   if (mode != HOCT_SURFACE_FULL && mode != HOCT_SURFACE_ADAPTIVE)
     return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: unknown mode %d", (int)mode);
@@ -294,14 +412,10 @@ hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mod
   hoct_status st = hos_create(t, iso, mode, &s, err);
   if (st != HOCT_OK) return st;
   double t0 = now_s();
-  if (mode == HOCT_SURFACE_FULL) {
-    fctx f = {s, t, hoct_tree_volume(t), iso, 0};
-    descend(&f, 0, 0, 0, 0);
-    if (f.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
-  } else {
-    st = hos_adaptive_extract(s, t, NULL, NULL, err);
-  }
-  if (st == HOCT_OK) st = hos_finish(s, t0, merge, err);
+  if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, err);
+  else st = hos_adaptive_extract(s, t, NULL, NULL, err);
+  if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
+  if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);
   if (st != HOCT_OK) {
     hoct_hsurface_free(s);
     return st;
@@ -310,11 +424,20 @@ hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mod
   return HOCT_OK;
 }
 
+hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
+                                int merge, hoct_hsurface **out, hoct_error *err) {
+  return hoct_hsurface_build_threads(t, iso, mode, merge, 1, out, err);
+}
+
 hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err) {
+  return hoct_hsurface_merge_threads(s, 1, err);
+}
+
+hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   if (!s) return hoct_fail(err, HOCT_ERR_ARG, "surface merge: no encoding");
   if (s->merged) return HOCT_OK;
   double t0 = now_s();
-  hoct_status st = hos_merge(s, err);
+  hoct_status st = hos_merge_threads(s, threads, err);
   if (st != HOCT_OK) return st;
   s->merged = 1;
   s->st.merged = 1;
@@ -377,27 +500,141 @@ hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_
   return hos_node_polys(s, level, r->c, &r->node, out, count, err);
 }
 
-hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
-                                   hoct_error *err) {
+/* Polygons out: runs of nodes (in level, list order) rebuilt into buffers of their own, then
+ * copied to their places; extracted cells go through the per-(level, case) cache. */
+typedef struct prun {
+  int level;
+  size_t a, b;      /* nodes [a, b) of the level */
+  hoct_xpolygon *p; /* up to 4 per node */
+  size_t n, off;
+  int fail;
+} prun;
+
+typedef struct pjob {
+  const hoct_hsurface *s;
+  prun *runs;
+  hos_pcache **cache; /* per worker */
+  hoct_xpolygon *out;
+} pjob;
+
+static void polys_run(void *ctx, size_t task, int worker) {
+  pjob *J = ctx;
+  prun *R = &J->runs[task];
+  const hos_list *l = &J->s->lv[R->level];
+  R->p = malloc((R->b - R->a) * HOCT_SURFACE_MAX_PLANES * sizeof *R->p);
+  if (!R->p) {
+    R->fail = 1;
+    return;
+  }
+  for (size_t i = R->a; i < R->b; i++) {
+    int k = 0;
+    if (!hos_polys_cached(J->s, J->cache[worker], R->level, &l->r[i], R->p + R->n, &k)) {
+      R->fail = 2;
+      return;
+    }
+    R->n += (size_t)k;
+  }
+}
+
+static void polys_copy(void *ctx, size_t task, int worker) {
+  (void)worker;
+  pjob *J = ctx;
+  prun *R = &J->runs[task];
+  if (R->n) memcpy(J->out + R->off, R->p, R->n * sizeof *R->p);
+}
+
+#define POLY_RUN 2048
+
+hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
+                                           hoct_xpolygon **polys, size_t *n, hoct_error *err) {
   *polys = NULL;
   *n = 0;
-  size_t cap = 0, cnt = 0;
-  for (int l = 0; l <= s->L; l++) cap += s->lv[l].n * HOCT_SURFACE_MAX_PLANES;
-  hoct_xpolygon *p = malloc((cap ? cap : 1) * sizeof *p);
-  if (!p) return hoct_fail(err, HOCT_ERR_NOMEM, "surface polygons: out of memory");
-  for (int l = 0; l <= s->L; l++)
-    for (size_t i = 0; i < s->lv[l].n; i++) {
-      int k = 0;
-      hoct_status st = hos_node_polys(s, l, s->lv[l].r[i].c, &s->lv[l].r[i].node, p + cnt, &k, err);
-      if (st != HOCT_OK) {
-        free(p);
-        return st;
+  threads = hoct_par_threads(threads);
+  size_t nruns = 0;
+  for (int l = 0; l <= s->L; l++) nruns += (s->lv[l].n + POLY_RUN - 1) / POLY_RUN;
+  prun *runs = calloc(nruns + 1, sizeof *runs);
+  hos_pcache **cache = calloc((size_t)threads, sizeof *cache);
+  hoct_status st = HOCT_OK;
+  hoct_xpolygon *p = NULL;
+  if (!runs || !cache) goto nomem;
+  for (int w = 0; w < threads; w++)
+    if (!(cache[w] = hos_pcache_new())) goto nomem;
+  {
+    size_t r = 0;
+    for (int l = 0; l <= s->L; l++)
+      for (size_t a = 0; a < s->lv[l].n; a += POLY_RUN) {
+        runs[r].level = l;
+        runs[r].a = a;
+        runs[r].b = a + POLY_RUN < s->lv[l].n ? a + POLY_RUN : s->lv[l].n;
+        r++;
       }
-      cnt += (size_t)k;
+  }
+  if (threads == 1) { /* straight into the result: no run buffers, no copy */
+    size_t cap = 0, cnt = 0;
+    for (int l = 0; l <= s->L; l++) cap += s->lv[l].n * HOCT_SURFACE_MAX_PLANES;
+    p = malloc((cap ? cap : 1) * sizeof *p);
+    if (!p) goto nomem;
+    for (int l = 0; l <= s->L && st == HOCT_OK; l++)
+      for (size_t i = 0; i < s->lv[l].n; i++) {
+        int k = 0;
+        const hos_rec *rec = &s->lv[l].r[i];
+        if (!hos_polys_cached(s, cache[0], l, rec, p + cnt, &k)) {
+          st = hos_node_polys(s, l, rec->c, &rec->node, p + cnt, &k, err);
+          if (st == HOCT_OK) st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
+          break;
+        }
+        cnt += (size_t)k;
+      }
+    if (st != HOCT_OK) {
+      free(p);
+      goto done;
     }
+    *polys = p;
+    *n = cnt;
+    goto done;
+  }
+  pjob J = {s, runs, cache, NULL};
+  hoct_par_run(threads, nruns, polys_run, &J);
+  size_t total = 0;
+  for (size_t r = 0; r < nruns; r++) {
+    if (runs[r].fail == 1) goto nomem;
+    if (runs[r].fail) {
+      /* the general path, for its message */
+      const prun *R = &runs[r];
+      for (size_t i = R->a; i < R->b && st == HOCT_OK; i++) {
+        hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
+        int k = 0;
+        const hos_rec *rec = &s->lv[R->level].r[i];
+        st = hos_node_polys(s, R->level, rec->c, &rec->node, tmp, &k, err);
+      }
+      if (st == HOCT_OK) st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
+      goto done;
+    }
+    runs[r].off = total;
+    total += runs[r].n;
+  }
+  p = malloc((total ? total : 1) * sizeof *p);
+  if (!p) goto nomem;
+  J.out = p;
+  hoct_par_run(threads, nruns, polys_copy, &J);
   *polys = p;
-  *n = cnt;
-  return HOCT_OK;
+  *n = total;
+  goto done;
+nomem:
+  st = hoct_fail(err, HOCT_ERR_NOMEM, "surface polygons: out of memory");
+done:
+  if (runs)
+    for (size_t r = 0; r < nruns; r++) free(runs[r].p);
+  free(runs);
+  if (cache)
+    for (int w = 0; w < threads; w++) hos_pcache_free(cache[w]);
+  free(cache);
+  return st;
+}
+
+hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+                                   hoct_error *err) {
+  return hoct_hsurface_polygons_threads(s, 1, polys, n, err);
 }
 
 const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n) {

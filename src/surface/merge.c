@@ -25,6 +25,7 @@
 #include "fastclip.h"
 #include "hosurface_internal.h"
 #include "surface_internal.h"
+#include "surface_par.h"
 
 static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
   if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
@@ -80,6 +81,76 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
   return 1;
 }
 
+/* Step 3 without rebuilding the parent. Within a child's box, the candidate's patch on plane P
+ * is P cut by the box and by the candidate's crease half-spaces on P; the child's patch on P is
+ * P cut by the same box and by the child's crease half-spaces on P, a subset of the
+ * candidate's (make_candidate keeps only candidates carrying every child crease). So they are
+ * equal exactly when every vertex of the child's patch lies in all the candidate's half-spaces
+ * on P, and a plane the child has no patch on must give the candidate zero area there (plane
+ * range over the box first; a clip only when it crosses the box). The same accept/refuse as
+ * test_candidate, which remains the reference and the fallback (-1: out of bounds). */
+static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
+                               const hos_rec *const rec[8]) {
+  int np = hoct_config_planes(cand->config);
+  int pairs[HOCT_SURFACE_MAX_CREASES][2];
+  int nc = hoct_config_creases(cand->config, pairs);
+  int nh[HOCT_SURFACE_MAX_PLANES] = {0};
+  int hm[HOCT_SURFACE_MAX_PLANES][HOCT_SURFACE_MAX_CREASES][3];
+  int64_t he[HOCT_SURFACE_MAX_PLANES][HOCT_SURFACE_MAX_CREASES];
+  for (int c = 0; c < nc; c++)
+    for (int side = 0; side < 2; side++) {
+      int i = pairs[c][side], j = pairs[c][!side];
+      const hoct_plane *pj = &cand->planes[j];
+      int u[3];
+      hoct_dir_vector(pj->dir, u);
+      int sg = pj->sign * (((cand->unions >> c) & 1) ? -1 : 1);
+      for (int a = 0; a < 3; a++) hm[i][nh[i]][a] = sg * u[a];
+      he[i][nh[i]] = sg * pj->d;
+      nh[i]++;
+    }
+  for (int q = 0; q < 8; q++) {
+    if (!ch[q].exists) continue;
+    int n = rec[q] ? ch[q].n : 0;
+    int matched = 0;
+    for (int i = 0; i < np; i++) {
+      const hoct_plane *P = &cand->planes[i];
+      const hoct_xpolygon *cp = NULL;
+      for (int j = 0; j < n; j++)
+        if (hoct_plane_cmp(&ch[q].p[j].plane, P) == 0) {
+          if (cp) return -1; /* two patches on one plane: leave it to the reference */
+          cp = &ch[q].p[j];
+        }
+      if (cp) {
+        matched++;
+        if (P->dir < 3 && (P->d == ch[q].lo[P->dir] || P->d == ch[q].hi[P->dir])) return 0;
+        for (int h = 0; h < nh[i]; h++)
+          for (int v = 0; v < cp->n; v++) {
+            const hoct_xpoint *X = &cp->v[v];
+            __int128 f = (__int128)hm[i][h][0] * X->x[0] + (__int128)hm[i][h][1] * X->x[1] +
+                         (__int128)hm[i][h][2] * X->x[2] - (__int128)he[i][h] * X->w;
+            if (f > 0) return 0;
+          }
+        continue;
+      }
+      int u[3];
+      hoct_dir_vector(P->dir, u);
+      int64_t mn = 0, mx = 0;
+      for (int a = 0; a < 3; a++) {
+        int64_t x0 = u[a] * ch[q].lo[a], x1 = u[a] * ch[q].hi[a];
+        mn += x0 < x1 ? x0 : x1;
+        mx += x0 < x1 ? x1 : x0;
+      }
+      if (P->d < mn || P->d > mx) continue;            /* misses the box */
+      if (P->dir >= 3 && (P->d == mn || P->d == mx)) continue; /* an edge or a corner */
+      int r = hos_fast_patch_nonempty(P, ch[q].lo, ch[q].hi, nh[i], hm[i], he[i]);
+      if (r < 0) return -1;
+      if (r) return 0;
+    }
+    if (matched != n) return -1; /* a child plane outside the candidate: cannot happen */
+  }
+  return 1;
+}
+
 /* builds a candidate of config cfg with U indices idx[0..np-1] (in node order) and crease bits
  * `bits`; checks the children's crease constraints cons[a][b] (-1 free, else the bit) */
 static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned bits,
@@ -113,16 +184,26 @@ typedef struct pcache {
   hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
 } pcache;
 
-typedef struct mctx {
+struct hos_pcache {
   pcache *cache[HOS_MAX_LEVELS];
-} mctx;
+};
+typedef hos_pcache mctx;
 
-static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec *r, child *ch) {
+hos_pcache *hos_pcache_new(void) { return calloc(1, sizeof(hos_pcache)); }
+
+void hos_pcache_free(hos_pcache *m) {
+  if (!m) return;
+  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m->cache[l]);
+  free(m);
+}
+
+int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos_rec *r,
+                     hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count) {
   int64_t lo[3], hi[3];
   if (!r->cs || !hos_box(s, level, r->c, lo, hi))
-    return hos_node_polys(s, level, r->c, &r->node, ch->p, &ch->n, NULL) == HOCT_OK;
+    return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   if (!m->cache[level] && !(m->cache[level] = calloc(256, sizeof(pcache))))
-    return hos_node_polys(s, level, r->c, &r->node, ch->p, &ch->n, NULL) == HOCT_OK;
+    return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   pcache *pc = &m->cache[level][r->cs];
   int64_t sz = (int64_t)1 << (s->L - level);
   if (!pc->done) {
@@ -133,17 +214,23 @@ static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec
       return 0;
     pc->done = 1;
   }
-  ch->n = pc->n;
+  *count = pc->n;
   for (int i = 0; i < pc->n; i++) {
-    ch->p[i] = pc->p[i];
-    ch->p[i].plane = hoct_plane_translate(pc->p[i].plane, lo); /* lo: doubled box corner */
-    for (int v = 0; v < pc->p[i].n; v++)
-      for (int a = 0; a < 3; a++) ch->p[i].v[v].x[a] += lo[a] * pc->p[i].v[v].w;
+    hoct_xpolygon *o = &out[i];
+    const hoct_xpolygon *c = &pc->p[i];
+    o->plane = hoct_plane_translate(c->plane, lo); /* lo: doubled box corner */
+    o->n = c->n;
+    for (int v = 0; v < c->n; v++) {
+      for (int a = 0; a < 3; a++) o->v[v].x[a] = c->v[v].x[a] + lo[a] * c->v[v].w;
+      o->v[v].w = c->v[v].w;
+    }
   }
   return 1;
 }
 
-static hoct_status hos_merge_levels(hoct_hsurface *s, mctx *m, hoct_error *err);
+static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec *r, child *ch) {
+  return hos_polys_cached(s, m, level, r, ch->p, &ch->n);
+}
 
 static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t pc[3], child ch[8],
                      const hos_rec *const rec[8], hoct_surface_node *res) {
@@ -226,7 +313,12 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
       int nc = hoct_config_creases(cfg, NULL);
       for (unsigned bits = 0; bits < (1u << nc); bits++) {
         if (!make_candidate(cfg, U, idx, bits, cons, &cand)) continue;
-        if (test_candidate(s, plevel, pc, &cand, ch)) {
+        int ok = test_candidate_fast(&cand, ch, rec);
+        if (ok < 0) ok = test_candidate(s, plevel, pc, &cand, ch);
+#ifdef HOS_MERGE_CHECK /* -DHOS_MERGE_CHECK: every shortcut decision against the reference */
+        if (ok != test_candidate(s, plevel, pc, &cand, ch)) abort();
+#endif
+        if (ok) {
           *res = cand;
           return 1;
         }
@@ -236,71 +328,159 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
   return 0;
 }
 
-hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) {
-  mctx m;
-  memset(&m, 0, sizeof m);
-  hoct_status st = hos_merge_levels(s, &m, err);
-  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m.cache[l]);
-  return st;
+/* One run of whole sibling groups of a level: parents (merged or blocked markers) and the
+ * children kept, in list order. Runs are independent, so threads take runs and the results
+ * are joined in run order: the same lists as one thread makes. */
+typedef struct mrun {
+  size_t a, b;         /* records [a, b) of the level, whole groups */
+  hos_list par, kept;
+  int fail;            /* 1 out of memory, 2 a child's rebuild failed */
+} mrun;
+
+typedef struct mjob {
+  const hoct_hsurface *s;
+  const hos_list *cur;
+  int l;
+  int64_t n[3];
+  mrun *runs;
+  mctx *m; /* one per worker: the rebuilt-cell caches */
+} mjob;
+
+static void merge_run(void *ctx, size_t task, int worker) {
+  mjob *J = ctx;
+  const hoct_hsurface *s = J->s;
+  const hos_list *cur = J->cur;
+  mrun *R = &J->runs[task];
+  mctx *m = &J->m[worker];
+  int l = J->l;
+  for (size_t g0 = R->a; g0 < R->b;) {
+    size_t g1 = g0 + 1;
+    int64_t pc[3] = {cur->r[g0].c[0] >> 1, cur->r[g0].c[1] >> 1, cur->r[g0].c[2] >> 1};
+    while (g1 < R->b && (cur->r[g1].c[0] >> 1) == pc[0] && (cur->r[g1].c[1] >> 1) == pc[1] &&
+           (cur->r[g1].c[2] >> 1) == pc[2])
+      g1++;
+    int blocked = 0;
+    const hos_rec *rec[8] = {0};
+    for (size_t i = g0; i < g1; i++) {
+      const hos_rec *r = &cur->r[i];
+      if (r->flags & HOS_BLOCKED) blocked = 1;
+      int q = (int)((r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2));
+      rec[q] = r;
+    }
+    hos_rec parent;
+    memset(&parent, 0, sizeof parent);
+    memcpy(parent.c, pc, sizeof pc);
+    int merged = 0;
+    if (!blocked) {
+      child ch[8];
+      for (int q = 0; q < 8; q++) {
+        int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
+        ch[q].exists = cc[0] < J->n[0] && cc[1] < J->n[1] && cc[2] < J->n[2];
+        ch[q].n = 0;
+        if (!ch[q].exists) continue;
+        memcpy(ch[q].c, cc, sizeof cc);
+        hos_box(s, l, cc, ch[q].lo, ch[q].hi);
+      }
+      merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
+      if (merged < 0) {
+        R->fail = 2;
+        return;
+      }
+    }
+    if (!merged) {
+      parent.flags = HOS_BLOCKED;
+      memset(&parent.node, 0, sizeof parent.node);
+      for (size_t i = g0; i < g1; i++)
+        if (!(cur->r[i].flags & HOS_BLOCKED) && !hos_push(&R->kept, &cur->r[i])) {
+          R->fail = 1;
+          return;
+        }
+    }
+    if (!hos_push(&R->par, &parent)) {
+      R->fail = 1;
+      return;
+    }
+    g0 = g1;
+  }
 }
 
-static hoct_status hos_merge_levels(hoct_hsurface *s, mctx *m, hoct_error *err) {
-  for (int l = s->L; l >= 1; l--) {
+static int append_list(hos_list *dst, const hos_list *src) {
+  if (!src->n) return 1;
+  if (dst->n + src->n > dst->cap) {
+    size_t nc = dst->cap ? dst->cap : 256;
+    while (nc < dst->n + src->n) nc *= 2;
+    hos_rec *nr = realloc(dst->r, nc * sizeof *nr);
+    if (!nr) return 0;
+    dst->r = nr;
+    dst->cap = nc;
+  }
+  memcpy(dst->r + dst->n, src->r, src->n * sizeof *src->r);
+  dst->n += src->n;
+  return 1;
+}
+
+/* records per run: large enough that a run is real work, small enough to balance threads */
+#define MERGE_RUN 4096
+
+hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
+  threads = hoct_par_threads(threads);
+  mctx *m = calloc((size_t)threads, sizeof *m); /* one cache per worker */
+  if (!m) return hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
+  hoct_status st = HOCT_OK;
+  mrun *runs = NULL;
+  size_t capruns = 0;
+  for (int l = s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
-    int64_t n[3];
-    hos_level_dims(s, l, n);
-    for (size_t g0 = 0; g0 < cur->n;) {
-      size_t g1 = g0 + 1;
-      int64_t pc[3] = {cur->r[g0].c[0] >> 1, cur->r[g0].c[1] >> 1, cur->r[g0].c[2] >> 1};
-      while (g1 < cur->n && (cur->r[g1].c[0] >> 1) == pc[0] && (cur->r[g1].c[1] >> 1) == pc[1] &&
-             (cur->r[g1].c[2] >> 1) == pc[2])
-        g1++;
-      int blocked = 0;
-      const hos_rec *rec[8] = {0};
-      for (size_t i = g0; i < g1; i++) {
-        const hos_rec *r = &cur->r[i];
-        if (r->flags & HOS_BLOCKED) blocked = 1;
-        int q = (int)((r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2));
-        rec[q] = r;
-      }
-      hos_rec parent;
-      memset(&parent, 0, sizeof parent);
-      memcpy(parent.c, pc, sizeof pc);
-      int merged = 0;
-      if (!blocked) {
-        child ch[8];
-        for (int q = 0; q < 8; q++) {
-          int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
-          ch[q].exists = cc[0] < n[0] && cc[1] < n[1] && cc[2] < n[2];
-          ch[q].n = 0;
-          if (!ch[q].exists) continue;
-          memcpy(ch[q].c, cc, sizeof cc);
-          hos_box(s, l, cc, ch[q].lo, ch[q].hi);
+    /* cut the level into runs at group boundaries */
+    size_t nruns = 0;
+    for (size_t a = 0; a < cur->n;) {
+      size_t b = a + MERGE_RUN < cur->n ? a + MERGE_RUN : cur->n;
+      while (b < cur->n && (cur->r[b].c[0] >> 1) == (cur->r[b - 1].c[0] >> 1) &&
+             (cur->r[b].c[1] >> 1) == (cur->r[b - 1].c[1] >> 1) &&
+             (cur->r[b].c[2] >> 1) == (cur->r[b - 1].c[2] >> 1))
+        b++;
+      if (nruns == capruns) {
+        size_t nc = capruns ? 2 * capruns : 64;
+        mrun *nr = realloc(runs, nc * sizeof *nr);
+        if (!nr) {
+          st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
+          break;
         }
-        merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
-        if (merged < 0) {
-          free(kept.r);
-          return hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
-        }
+        runs = nr;
+        capruns = nc;
       }
-      if (!merged) {
-        parent.flags = HOS_BLOCKED;
-        memset(&parent.node, 0, sizeof parent.node);
-        for (size_t i = g0; i < g1; i++)
-          if (!(cur->r[i].flags & HOS_BLOCKED) && !hos_push(&kept, &cur->r[i])) goto nomem;
-      }
-      if (!hos_push(&s->lv[l - 1], &parent)) goto nomem;
-      g0 = g1;
+      memset(&runs[nruns], 0, sizeof runs[nruns]);
+      runs[nruns].a = a;
+      runs[nruns].b = b;
+      nruns++;
+      a = b;
+    }
+    if (st != HOCT_OK) break;
+    mjob J = {s, cur, l, {0, 0, 0}, runs, m};
+    hos_level_dims(s, l, J.n);
+    hoct_par_run(threads, nruns, merge_run, &J);
+    for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
+      if (runs[r].fail == 2)
+        st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
+      else if (runs[r].fail || !append_list(&s->lv[l - 1], &runs[r].par) ||
+               !append_list(&kept, &runs[r].kept))
+        st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
+    }
+    for (size_t r = 0; r < nruns; r++) free(runs[r].par.r), free(runs[r].kept.r);
+    if (st != HOCT_OK) {
+      free(kept.r);
+      break;
     }
     free(cur->r);
     *cur = kept;
     hos_sort(cur);
-    continue;
-  nomem:
-    free(kept.r);
-    return hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
   }
+  free(runs);
+  for (int w = 0; w < threads; w++)
+    for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m[w].cache[l]);
+  free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */
+  if (st != HOCT_OK) return st;
   /* the root level keeps no blocked markers */
   hos_list *r0 = &s->lv[0];
   size_t k = 0;
@@ -310,3 +490,5 @@ static hoct_status hos_merge_levels(hoct_hsurface *s, mctx *m, hoct_error *err) 
   hos_sort(r0);
   return HOCT_OK;
 }
+
+hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) { return hos_merge_threads(s, 1, err); }

@@ -1,0 +1,20 @@
+/* par.h: a tiny fork-join helper over pthreads for the surface and mesh stages. Tasks write
+ * their results into slots of their own (by task index) and the caller joins them in task
+ * order, so results never depend on the thread count or on scheduling. */
+#ifndef HOCT_PAR_H
+#define HOCT_PAR_H
+
+#include <stddef.h>
+
+/* fn(ctx, task, worker): worker is 0 .. threads-1, for per-thread scratch. */
+typedef void (*hoct_par_fn)(void *ctx, size_t task, int worker);
+
+/* Runs fn for every task 0 .. ntasks-1 on up to `threads` threads, the calling thread being
+ * worker 0; tasks are claimed in increasing order. When a thread cannot be started the
+ * others do its share. Returns when every task is done. */
+void hoct_par_run(int threads, size_t ntasks, hoct_par_fn fn, void *ctx);
+
+/* The thread count to use for a request: <= 0 means 1; capped at 64. */
+int hoct_par_threads(int requested);
+
+#endif
