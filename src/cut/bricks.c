@@ -20,6 +20,11 @@
  * Reads: the lattice samples of the cut's nodes and the shell values of coarser neighbours;
  * nothing else of the volume.
  */
+/* The loops here run over a few texels (rows of 2-7): GCC's vectoriser (64-bit multiplies,
+ * emulated below AVX-512, and prologues) made them 3 % more instructions at -O3 and slower. */
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("no-tree-vectorize")
+#endif
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -174,6 +179,7 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
   hoct_interp_setup_i(&k, &box, c, cbits);
   return hoct_interp_point_i(&k, &box, X, Y, Z);
 }
+
 
 /* Per cell: the corners once, then per texel layer along z the four z-blends and per row
  * the two x-faces of hoct_interp_face (the same products, so the same exact integers as
