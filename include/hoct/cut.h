@@ -178,16 +178,10 @@ int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau);
 typedef struct hoct_bricks {
   int64_t count;            /* = cut->count, same order */
   hoct_volume **brick;      /* brick[c]: texels of cut node c, with world geometry: origin =
-                               the position of texel (0, 0, 0), spacing = stride * spacing.
-                               Owned by the bricks (headers and texels live in the two blocks
-                               below): never hoct_volume_free one; hoct_bricks_free frees all */
+                               the position of texel (0, 0, 0), spacing = stride * spacing */
   double *seam;             /* seam[c]: largest |texel - decoded sample| on the brick's faces */
   int64_t seam_texels;      /* face texels that a coarser neighbour changed, all bricks */
   int64_t texels;           /* all texels */
-  hoct_volume *vol_block;   /* the brick headers, brick[c] = &vol_block[c] (internal) */
-  void *data_block;         /* every brick's texels, in cut order (internal): one allocation
-                               instead of two per brick, which cost as much as building a
-                               small brick's texels */
 } hoct_bricks;
 
 /* Builds every brick of the cut from the tree's decoded volume. */

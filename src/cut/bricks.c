@@ -20,11 +20,6 @@
  * Reads: the lattice samples of the cut's nodes and the shell values of coarser neighbours;
  * nothing else of the volume.
  */
-/* The loops here run over a few texels (rows of 2-7): GCC's vectoriser (64-bit multiplies,
- * emulated below AVX-512, and prologues) made them 3 % more instructions at -O3 and slower. */
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC optimize("no-tree-vectorize")
-#endif
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -109,9 +104,6 @@ typedef struct crun {
   int64_t t0, t1; /* texel indices in the brick being built */
   int64_t cell;   /* texel index of the cell's low corner in the neighbour's brick */
   int64_t lo, ext; /* the cell's low sample and its width */
-  int64_t hb;      /* lo in brick strides, times the axis' step among 27 values (1, 3, 9) */
-  int half;        /* the cell is two brick strides wide and every texel of the run lies at
-                      lo + {0, 1, 2} strides: its values are among the cell's 27 (S2) */
 } crun;
 
 typedef struct bctx {
@@ -128,11 +120,8 @@ typedef struct bctx {
   int64_t *seen;        /* seen[m]: the last brick whose neighbour list took m */
   int64_t *pos, poscap; /* its texel positions, x then y then z */
   crun *runs;           /* 3 x poscap */
-  int64_t *hu;          /* 3 x poscap: a texel's position in brick strides times 1, 3, 9:
-                           its index among a half cell's 27 values, less the cell's hb */
-  int32_t *offl;        /* 3 x (poscap + 1): texels before t off the brick's lattice */
+  int64_t *dx;          /* poscap */
   int64_t seam_texels, texels; /* this worker's share */
-  const int64_t *offset;       /* offset[c]: brick c's bytes in the one block */
 } bctx;
 
 static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
@@ -166,7 +155,7 @@ typedef struct region {
   const crun *r[3];
   int64_t nr[3];
   const int64_t *pos[3];
-  const int64_t *hu[3];
+  const int64_t *dx;            /* per texel along x: its position minus its cell's low side */
   int64_t snx, snxy, dnx, dnxy; /* row and slice steps of src and dst */
   int cbits, wide;              /* wide: some cell needs the 128-bit path */
 } region;
@@ -180,14 +169,12 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
   return hoct_interp_point_i(&k, &box, X, Y, Z);
 }
 
-
 /* Per cell: the corners once, then per texel layer along z the four z-blends and per row
  * the two x-faces of hoct_interp_face (the same products, so the same exact integers as
  * hoct_interp_at), then one multiply-add and a shift per texel. */
-#define REGION_INT(NAME, T, ACC)                                                              \
+#define REGION_INT(NAME, T)                                                                   \
   static void NAME(const region *g, const T *src, T *dst) {                                   \
-    const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2];                          \
-    const int64_t *hx = g->hu[0], *hy = g->hu[1], *hz = g->hu[2];                             \
+    const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
     const int64_t snx = g->snx, snxy = g->snxy, dnx = g->dnx, dnxy = g->dnxy;                 \
     const crun *rze = g->r[2] + g->nr[2], *rye = g->r[1] + g->nr[1], *rxe = g->r[0] + g->nr[0]; \
     for (const crun *rz = g->r[2]; rz < rze; rz++)                                            \
@@ -196,20 +183,6 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
           const T *s = src + rx->cell + snx * ry->cell + snxy * rz->cell;                     \
           const int64_t c[8] = {s[0],        s[1],            s[snx],        s[snx + 1],      \
                                 s[snxy],     s[snxy + 1],     s[snxy + snx], s[snxy + snx + 1]}; \
-          if (rx->half & ry->half & rz->half) {                                               \
-            /* a neighbour of twice the stride (the common case): the 27 values, no setup */  \
-            ACC v[27];                                                                        \
-            HOCT_INTERP_S2(ACC, c, v);                                                        \
-            const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                 \
-            const int64_t z0 = rz->t0, z1 = rz->t1, hb = rx->hb + ry->hb + rz->hb;            \
-            for (int64_t z = z0; z <= z1; z++)                                                \
-              for (int64_t y = y0; y <= y1; y++) {                                            \
-                const int64_t hr = hz[z] + hy[y] - hb;                                        \
-                T *o = dst + dnx * y + dnxy * z;                                              \
-                for (int64_t xx = x0; xx <= x1; xx++) o[xx] = (T)v[hr + hx[xx]];              \
-              }                                                                               \
-            continue;                                                                         \
-          }                                                                                   \
           const int64_t sx = rx->ext, sy = ry->ext, sz = rz->ext;                             \
           if (g->wide &&                                                                      \
               (double)sx * (double)sy * (double)sz >= (double)((int64_t)1 << (60 - g->cbits))) { \
@@ -224,7 +197,7 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
           const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);     \
           /* locals: stores through T (a char type for 8-bit data) may alias the run fields */ \
           const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                   \
-          const int64_t xlo = rx->lo, ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                \
+          const int64_t ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                              \
           for (int64_t z = rz->t0; z <= z1; z++) {                                            \
             const int64_t dz = pz[z] - zlo, ez = sz - dz;                                     \
             const int64_t e0 = ez * c[0] + dz * c[4], e1 = ez * c[1] + dz * c[5];             \
@@ -237,10 +210,10 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
               const int64_t P = 2 * sx * f0 + M / 2, S = 2 * (f1 - f0);                       \
               if (shift >= 0) {                                                               \
                 for (int64_t xx = x0; xx <= x1; xx++)                                         \
-                  o[xx] = (T)(int32_t)((P + S * (px[xx] - xlo)) >> shift);                    \
+                  o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
               } else {                                                                        \
                 for (int64_t xx = x0; xx <= x1; xx++) {                                       \
-                  int64_t n = P + S * (px[xx] - xlo), q = n / M;                              \
+                  int64_t n = P + S * dx[xx], q = n / M;                                      \
                   o[xx] = (T)(int32_t)(n % M < 0 ? q - 1 : q);                                \
                 }                                                                             \
               }                                                                               \
@@ -249,12 +222,11 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
         }                                                                                     \
   }
 
-/* int32 sums for 8- and 16-bit corners (8 x 2^16 fits), int64 for 32-bit ones */
-REGION_INT(region_u8, uint8_t, int32_t)
-REGION_INT(region_i8, int8_t, int32_t)
-REGION_INT(region_u16, uint16_t, int32_t)
-REGION_INT(region_i16, int16_t, int32_t)
-REGION_INT(region_i32, int32_t, int64_t)
+REGION_INT(region_u8, uint8_t)
+REGION_INT(region_i8, int8_t)
+REGION_INT(region_u16, uint16_t)
+REGION_INT(region_i16, int16_t)
+REGION_INT(region_i32, int32_t)
 
 /* float32: the shared routine per point (its fixed double sequence), set up once per cell. */
 static void region_f32(const region *g, const float *src, float *dst) {
@@ -325,10 +297,18 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
   return HOCT_OK;
 }
 
-/* The brick's volume header; its texels (uninitialised: every one is written below) lie in
- * the bricks' one block, at the offset hoct_cut_build_bricks gave it. */
-static void brick_init(const hoct_volume *dec, const hoct_cut_node *n, int b, hoct_volume *v,
-                       void *data) {
+/* The brick's volume, uninitialised (every texel is written below), freed by
+ * hoct_volume_free like any other. */
+static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, int b,
+                               hoct_volume **out, hoct_error *err) {
+  hoct_volume *v = malloc(sizeof *v);
+  size_t bytes = (size_t)(n->texels[0] * n->texels[1] * n->texels[2]) * hoct_type_size(dec->type);
+  void *data = v ? malloc(bytes) : NULL;
+  if (!data) {
+    free(v);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for a brick of %lld x %lld x %lld",
+                     (long long)n->texels[0], (long long)n->texels[1], (long long)n->texels[2]);
+  }
   memset(v, 0, sizeof *v);
   memcpy(v->dims, n->texels, sizeof v->dims);
   v->type = dec->type;
@@ -340,12 +320,14 @@ static void brick_init(const hoct_volume *dec, const hoct_cut_node *n, int b, ho
     v->spacing[a] = dec->spacing[a] * (double)n->stride;
   }
   hoct_volume_world(dec, idx0, v->origin);
+  *out = v;
+  return HOCT_OK;
 }
 
 /* seam: the largest |texel - decoded sample| over the node box's faces, and how many differ;
  * the face texels of each row are the whole row on the first and last rows and slices,
  * else its two ends. */
-#define SEAM_TEXEL(xx, DIFF)                                                                  \
+#define SEAM_TEXEL(xx, DIFF)                                                                      \
   do {                                                                                        \
     f = ro[xx];                                                                               \
     e = rd[px[xx]];                                                                           \
@@ -363,10 +345,10 @@ static void brick_init(const hoct_volume *dec, const hoct_cut_node *n, int b, ho
       for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
         const T *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];              \
         if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {                         \
-          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_TEXEL(xx, DIFF);                  \
+          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_TEXEL(xx, DIFF);                        \
         } else {                                                                              \
-          SEAM_TEXEL(b, DIFF);                                                                \
-          SEAM_TEXEL(T0 - 1 - b, DIFF);                                                       \
+          SEAM_TEXEL(b, DIFF);                                                                      \
+          SEAM_TEXEL(T0 - 1 - b, DIFF);                                                             \
         }                                                                                     \
       }                                                                                       \
   } while (0)
@@ -394,9 +376,10 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
   const hoct_volume *dec = x->dec;
   int b = x->c.b;
   int64_t T[3] = {n->texels[0], n->texels[1], n->texels[2]};
-  hoct_volume *v = x->out->brick[id];
-  brick_init(dec, n, b, v, (unsigned char *)x->out->data_block + x->offset[id]);
-  hoct_status st = HOCT_OK;
+  hoct_volume *v = NULL;
+  hoct_status st = brick_alloc(dec, n, b, &v, err);
+  if (st) return st;
+  x->out->brick[id] = v;
 
   int64_t need = T[0] > T[1] ? T[0] : T[1];
   if (T[2] > need) need = T[2];
@@ -405,11 +388,9 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     if (p2) x->pos = p2;
     crun *r2 = p2 ? realloc(x->runs, (size_t)need * 3 * sizeof *r2) : NULL;
     if (r2) x->runs = r2;
-    int64_t *d2 = r2 ? realloc(x->hu, (size_t)need * 3 * sizeof *d2) : NULL;
-    if (d2) x->hu = d2;
-    int32_t *h2 = d2 ? realloc(x->offl, (size_t)(need + 1) * 3 * sizeof *h2) : NULL;
-    if (h2) x->offl = h2;
-    if (!p2 || !r2 || !d2 || !h2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    int64_t *d2 = r2 ? realloc(x->dx, (size_t)need * sizeof *d2) : NULL;
+    if (d2) x->dx = d2;
+    if (!p2 || !r2 || !d2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     x->poscap = need;
   }
   int64_t *pa[3] = {x->pos, x->pos + x->poscap, x->pos + 2 * x->poscap};
@@ -464,16 +445,6 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     x->out->seam[id] = 0;
     return HOCT_OK;
   }
-  int ls = __builtin_ctzll((unsigned long long)n->stride);
-  for (int a = 0; a < 3; a++) { /* for the runs of step 3 */
-    int64_t mul = a == 0 ? 1 : a == 1 ? 3 : 9, *hu = x->hu + a * x->poscap;
-    int32_t *off = x->offl + a * (x->poscap + 1);
-    off[0] = 0;
-    for (int64_t t = 0; t < T[a]; t++) {
-      hu[t] = (pa[a][t] >> ls) * mul;
-      off[t + 1] = off[t] + ((pa[a][t] & (n->stride - 1)) != 0);
-    }
-  }
   /* coarser neighbours by increasing stride: each overwrites the texels it holds, so the
    * coarsest one's value is what stays */
   for (int64_t q = 1; q < nnb; q++)
@@ -494,46 +465,33 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
        * split into runs by the cell of m's lattice holding them: the cell starting at
        * lattice index min(floor((P - x0) / stride), last - 1), as a point lookup would */
       const int64_t *p = pa[a];
-      int64_t m0 = m->box[a], m1 = m->box[a + 3], S = m->stride;
-      int64_t r0 = 0, r1 = T[a];
-      while (r0 < r1) { /* first texel at or after m0 */
-        int64_t h = (r0 + r1) / 2;
-        if (p[h] < m0) r0 = h + 1;
-        else r1 = h;
-      }
-      int64_t e = T[a];
-      while (r1 < e) { /* first texel after m1 */
-        int64_t h = (r1 + e) / 2;
-        if (p[h] <= m1) r1 = h + 1;
-        else e = h;
-      }
-      r1--;
+      int64_t r0 = 0, r1 = T[a] - 1, m0 = m->box[a], m1 = m->box[a + 3];
+      while (r0 < T[a] && p[r0] < m0) r0++;
+      while (r1 >= 0 && p[r1] > m1) r1--;
       if (r0 > r1) { empty = 1; break; }
-      int64_t last = hoct_cut_lattice(m0, m1, S) - 2, mul = a == 0 ? 1 : a == 1 ? 3 : 9;
-      const int32_t *off = x->offl + a * (x->poscap + 1);
+      int64_t last = hoct_cut_lattice(m0, m1, m->stride) - 2;
       crun *rr = x->runs + a * x->poscap;
       int64_t k = 0;
-      for (int64_t t = r0; t <= r1;) {
-        int64_t ci = (p[t] - m0) >> sh, t1 = t;
-        if (ci >= last) {
-          ci = last;
-          t1 = r1;
-        } else {
-          while (t1 < r1 && p[t1 + 1] < m0 + (ci + 1) * S) t1++;
+      for (int64_t t = r0; t <= r1; t++) {
+        int64_t ci = (p[t] - m0) >> sh;
+        if (ci > last) ci = last;
+        if (k && rr[k - 1].cell == ci + b) {
+          rr[k - 1].t1 = t;
+          continue;
         }
-        int64_t lo = m0 + ci * S, hi = lo + S < m1 ? lo + S : m1;
-        /* half: positions on the brick's lattice are lo + {0, 1, 2} strides in such a cell */
-        int half = hi - lo == 2 * n->stride && off[t1 + 1] == off[t];
-        rr[k++] = (crun){t, t1, ci + b, lo, hi - lo, (lo >> ls) * mul, half};
-        t = t1 + 1;
+        int64_t lo = m0 + ci * m->stride, hi = lo + m->stride < m1 ? lo + m->stride : m1;
+        rr[k++] = (crun){t, t, ci + b, lo, hi - lo};
       }
+      if (!a)
+        for (int64_t q2 = 0; q2 < k; q2++)
+          for (int64_t t = rr[q2].t0; t <= rr[q2].t1; t++) x->dx[t] = p[t] - rr[q2].lo;
       g.r[a] = rr;
       g.nr[a] = k;
       g.pos[a] = p;
     }
     if (empty) continue;
     /* cells are at most one stride wide */
-    for (int a = 0; a < 3; a++) g.hu[a] = x->hu + a * x->poscap;
+    g.dx = x->dx;
     g.wide = (double)m->stride * (double)m->stride * (double)m->stride >=
              (double)((int64_t)1 << (60 - x->cbits));
     switch (v->type) {
@@ -630,29 +588,12 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   x.out = bs;
   int64_t n = cut->count;
   bs->count = n;
-  bs->brick = malloc((n ? (size_t)n : 1) * sizeof *bs->brick);
+  bs->brick = calloc(n ? (size_t)n : 1, sizeof *bs->brick);
   bs->seam = calloc(n ? (size_t)n : 1, sizeof *bs->seam);
-  bs->vol_block = malloc((n ? (size_t)n : 1) * sizeof *bs->vol_block);
-  order = malloc((n ? (size_t)n : 1) * 3 * sizeof *order);
-  if (!bs->brick || !bs->seam || !bs->vol_block || !order) {
+  order = malloc((n ? (size_t)n : 1) * 2 * sizeof *order);
+  if (!bs->brick || !bs->seam || !order) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
     goto done;
-  }
-  { /* one block for all texels (one allocation instead of two per brick) */
-    int64_t *offset = order + 2 * n, total = 0;
-    for (int64_t q = 0; q < n; q++) {
-      const int64_t *tx = cut->nodes[q].texels;
-      offset[q] = total;
-      total += tx[0] * tx[1] * tx[2] * (int64_t)x.ts;
-      bs->brick[q] = &bs->vol_block[q];
-    }
-    bs->data_block = (uint64_t)total < SIZE_MAX ? malloc(total ? (size_t)total : 1) : NULL;
-    if (!bs->data_block) {
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for %lld bytes of bricks",
-                     (long long)total);
-      goto done;
-    }
-    x.offset = offset;
   }
   if (grid_init(&grid, cut, x.dec)) {
     x.grid = &grid;
@@ -733,8 +674,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     free(ws[k].x.nb);
     free(ws[k].x.pos);
     free(ws[k].x.runs);
-    free(ws[k].x.hu);
-    free(ws[k].x.offl);
+    free(ws[k].x.dx);
     free(ws[k].x.seen);
   }
   free(ws);
@@ -753,8 +693,8 @@ done:
 
 void hoct_bricks_free(hoct_bricks *b) {
   if (!b) return;
-  free(b->data_block);
-  free(b->vol_block);
+  if (b->brick)
+    for (int64_t q = 0; q < b->count; q++) hoct_volume_free(b->brick[q]);
   free(b->brick);
   free(b->seam);
   free(b);
