@@ -29,7 +29,25 @@
 #include <string.h>
 
 #include "hosurface_internal.h"
+#include "par.h"
 #include "surface_internal.h"
+
+/* Where a descent writes: one piece of the output in DFS order. A threaded run cuts the
+ * descent at a fixed level into subtree tasks; the pieces before, between and after them
+ * (cells above that level) and the tasks' own are joined in DFS order, so every list comes
+ * out as one thread would write it. */
+typedef struct aout {
+  hos_list lv[HOS_MAX_LEVELS];
+  hoct_xpolygon *p;
+  size_t np, cap;
+  int64_t visited, stitched;
+} aout;
+
+typedef struct atask {
+  int level, below;
+  int64_t c[3];
+  size_t seg; /* its output piece */
+} atask;
 
 typedef struct actx {
   hoct_hsurface *s;
@@ -39,6 +57,13 @@ typedef struct actx {
   hos_cell_pred pred; /* NULL: the tree's terminal cut */
   void *pctx;
   int failed;
+  aout *out;
+  /* cutting into tasks (the sequential top of a threaded run): at level split */
+  int split;
+  atask *tasks;
+  size_t ntasks, captasks;
+  aout *segs;
+  size_t nsegs;
 } actx;
 
 static int inside_at(const actx *a, int64_t x, int64_t y, int64_t z) {
@@ -53,7 +78,7 @@ static int node_side(const actx *a, int level, const int64_t c[3]) {
       in += inside_at(a, c[0] + (q & 1), c[1] + ((q >> 1) & 1), c[2] + ((q >> 2) & 1));
     return in == 0 ? -1 : in == 8 ? 1 : 0;
   }
-  a->s->st.visited_nodes++;
+  a->out->visited++;
   double mn = hoct_tree_node_min(a->t, level, c[0], c[1], c[2]);
   double mx = hoct_tree_node_max(a->t, level, c[0], c[1], c[2]);
   if (mx < a->iso) return -1;
@@ -186,7 +211,17 @@ static void emit(actx *a, const poly2 *p, int ax, int64_t X, int normal_sign, in
       return;
     }
   }
-  if (!hos_push_patch(a->s, &o)) a->failed = 1;
+  aout *w = a->out;
+  if (w->np == w->cap) {
+    size_t nc = w->cap ? 2 * w->cap : 64;
+    hoct_xpolygon *np = realloc(w->p, nc * sizeof *np);
+    if (!np) {
+      a->failed = 1;
+      return;
+    }
+    w->p = np, w->cap = nc;
+  }
+  w->p[w->np++] = o;
   (*count)++;
 }
 
@@ -257,7 +292,7 @@ static void residual(actx *a, const mface *m, int nlevel, const int64_t nc[3]) {
       emit(a, &p, m->ax, m->X, m_to_n, &count);
     }
   }
-  if (count) a->s->st.stitched_faces++;
+  if (count) a->out->stitched++;
 }
 
 /* the finer cells across m's face, below node (level, c) whose partition status is `below` */
@@ -313,6 +348,27 @@ static void patches(actx *a, int level, const int64_t c[3]) {
 static void adescend(actx *a, int level, const int64_t c[3], int below) {
   hoct_hsurface *s = a->s;
   if (a->failed) return;
+  if (a->tasks && level == a->split) { /* a subtree task, and a new piece after it */
+    if (a->ntasks == a->captasks) {
+      size_t nc = 2 * a->captasks;
+      atask *nt = realloc(a->tasks, nc * sizeof *nt);
+      aout *ns = realloc(a->segs, (2 * nc + 1) * sizeof *ns);
+      if (ns) a->segs = ns;
+      if (!nt || !ns) {
+        if (nt) a->tasks = nt;
+        a->failed = 1;
+        return;
+      }
+      a->tasks = nt, a->captasks = nc;
+    }
+    atask *k = &a->tasks[a->ntasks++];
+    k->level = level, k->below = below, k->seg = a->nsegs;
+    memcpy(k->c, c, sizeof k->c);
+    memset(&a->segs[a->nsegs], 0, 2 * sizeof *a->segs);
+    a->nsegs += 2;
+    a->out = &a->segs[a->nsegs - 1];
+    return;
+  }
   if (level < s->L && node_side(a, level, c) != 0) return;
   int b = below || is_terminal(a, level, c);
   if (b && is_cube(a, level, c)) { /* a cell */
@@ -328,7 +384,7 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
       int64_t lo[3] = {c[0] * sz, c[1] * sz, c[2] * sz};
       r.node = hos_scaled_node(cs, lo, sz);
       r.cs = (uint8_t)cs;
-      if (!hos_push(&s->lv[level], &r)) a->failed = 1;
+      if (!hos_push(&a->out->lv[level], &r)) a->failed = 1;
     }
     if (level < s->L) patches(a, level, c);
     return;
@@ -341,13 +397,96 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   }
 }
 
+typedef struct arun {
+  const actx *proto;
+  int *failed; /* per task */
+} arun;
+
+static void run_task(void *vp, size_t i, int worker) {
+  (void)worker;
+  const arun *r = vp;
+  actx a = *r->proto;
+  a.tasks = NULL; /* no further cutting */
+  const atask *k = &r->proto->tasks[i];
+  a.out = &r->proto->segs[k->seg];
+  adescend(&a, k->level, k->c, k->below);
+  r->failed[i] = a.failed;
+}
+
+static void aout_free(aout *o) {
+  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(o->lv[l].r);
+  free(o->p);
+}
+
+/* the pieces, joined in order into s */
+static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
+  for (int l = 0; l <= s->L; l++) {
+    size_t n = s->lv[l].n;
+    for (size_t g = 0; g < nsegs; g++) n += segs[g].lv[l].n;
+    if (n > s->lv[l].cap) {
+      hos_rec *nr = realloc(s->lv[l].r, n * sizeof *nr);
+      if (!nr) return 0;
+      s->lv[l].r = nr, s->lv[l].cap = n;
+    }
+    for (size_t g = 0; g < nsegs; g++) {
+      if (!segs[g].lv[l].n) continue;
+      memcpy(s->lv[l].r + s->lv[l].n, segs[g].lv[l].r, segs[g].lv[l].n * sizeof(hos_rec));
+      s->lv[l].n += segs[g].lv[l].n;
+    }
+  }
+  for (size_t g = 0; g < nsegs; g++) {
+    for (size_t i = 0; i < segs[g].np; i++)
+      if (!hos_push_patch(s, &segs[g].p[i])) return 0;
+    s->st.visited_nodes += segs[g].visited;
+    s->st.stitched_faces += segs[g].stitched;
+  }
+  return 1;
+}
+
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
                                  void *pctx, hoct_error *err) {
-  actx a = {s, t, hoct_tree_volume(t), s->iso, pred, pctx, 0};
+  return hos_adaptive_extract_threads(s, t, pred, pctx, 1, err);
+}
+
+hoct_status hos_adaptive_extract_threads(hoct_hsurface *s, const hoct_tree *t,
+                                         hos_cell_pred pred, void *pctx, int threads,
+                                         hoct_error *err) {
+  actx a;
+  memset(&a, 0, sizeof a);
+  a.s = s, a.t = t, a.vol = hoct_tree_volume(t), a.iso = s->iso, a.pred = pred, a.pctx = pctx;
   if (!a.vol) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
-  const int64_t root[3] = {0, 0, 0};
-  adescend(&a, 0, root, 0);
-  if (a.failed) return hoct_fail(err, HOCT_ERR_NOMEM, "adaptive surface: out of memory");
+  /* 3 levels down: up to 512 subtrees, enough to share among threads */
+  a.split = s->L < 3 ? s->L : 3;
+  a.captasks = 64;
+  a.tasks = malloc(a.captasks * sizeof *a.tasks);
+  a.segs = calloc(2 * a.captasks + 1, sizeof *a.segs);
+  int *failed = NULL;
+  hoct_status st = HOCT_OK;
+  if (!a.tasks || !a.segs) {
+    a.failed = 1;
+  } else {
+    a.nsegs = 1;
+    a.out = &a.segs[0];
+    const int64_t root[3] = {0, 0, 0};
+    adescend(&a, 0, root, 0);
+  }
+  if (!a.failed && a.ntasks) {
+    failed = calloc(a.ntasks, sizeof *failed);
+    if (!failed) {
+      a.failed = 1;
+    } else {
+      arun r = {&a, failed};
+      /* a stateful predicate (the multiresolution memo) runs on the calling thread */
+      hoct_par_run(pred ? 1 : hoct_par_threads(threads), a.ntasks, run_task, &r);
+      for (size_t i = 0; i < a.ntasks; i++) a.failed |= failed[i];
+    }
+  }
+  if (!a.failed && !join(s, a.segs, a.nsegs)) a.failed = 1;
+  if (a.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "adaptive surface: out of memory");
+  for (size_t g = 0; a.segs && g < a.nsegs; g++) aout_free(&a.segs[g]);
+  free(a.segs);
+  free(a.tasks);
+  free(failed);
   s->st.explicit_polygons = (int64_t)s->npatches;
-  return HOCT_OK;
+  return st;
 }

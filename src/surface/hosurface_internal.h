@@ -63,6 +63,11 @@ typedef int (*hos_cell_pred)(void *ctx, int level, const int64_t c[3]);
  * volume nodes (the paper's adaptive extraction) */
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
                                  void *pctx, hoct_error *err);
+/* the same on up to `threads` threads (subtrees; the same lists in the same order). A
+ * predicate may keep state: with one, the run stays on the calling thread. */
+hoct_status hos_adaptive_extract_threads(hoct_hsurface *s, const hoct_tree *t,
+                                         hos_cell_pred pred, void *pctx, int threads,
+                                         hoct_error *err);
 hoct_hsurface *hos_new(void);
 /* a new empty encoding of t at iso (validated: tree with a decoded volume, iso not NaN) */
 hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
