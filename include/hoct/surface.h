@@ -298,9 +298,9 @@ hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
 /* Threads. The same three steps on up to `threads` threads (<= 1: the calling thread only):
  * the full-resolution extraction (subtrees of the octree), the merge (sibling groups of a
  * level) and the polygons out (nodes). The results are the same for every thread count:
- * the same records in the same order, the same polygons in the same order. The adaptive
- * extraction itself runs on one thread; its merge uses the threads. A thread that cannot be
- * started is not an error: the others do its share. */
+ * the same records in the same order, the same polygons in the same order; the adaptive
+ * extraction is shared by subtrees too, its crack patches joined in order. A thread that
+ * cannot be started is not an error: the others do its share. */
 hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
                                         int merge, int threads, hoct_hsurface **out,
                                         hoct_error *err);
