@@ -114,9 +114,11 @@ int cli_focus_resolve(const cli_focus *f, hoct_focus *out, hoct_focus_extra *ext
                       const char *cmd);
 
 /* Every polygon of a surface encoding: its rebuilt polygons and then its crack patches
- * (adaptive and multiresolution), in a new array the caller frees. */
-hoct_status cli_surface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
-                                 hoct_error *err);
+ * (adaptive and multiresolution), in a new array the caller frees; on up to `threads`. */
+hoct_status cli_surface_polygons(const hoct_hsurface *s, int threads, hoct_xpolygon **polys,
+                                 size_t *n, hoct_error *err);
+/* Threads to use by default: the online processors, 1 to 16. */
+int cli_default_threads(void);
 
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */

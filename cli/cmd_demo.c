@@ -127,11 +127,13 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   int reused = 0;
   double t0 = cli_now();
   hoct_status st = hoct_tree_load(path, &t, &err);
-  if (!st) st = hoct_hsurface_get(t, path, iso, HOCT_SURFACE_FULL, &s, &reused, &err);
-  if (!st) st = hoct_hsurface_polygons(s, &polys, &np, &err);
+  int threads = cli_default_threads();
+  if (!st) st = hoct_hsurface_get_threads(t, path, iso, HOCT_SURFACE_FULL, threads, &s, &reused, &err);
+  if (!st) st = hoct_hsurface_polygons_threads(s, threads, &polys, &np, &err);
   hoct_mesh_opts mo;
   hoct_mesh_opts_init(&mo);
   if (t) mo.vol = hoct_tree_volume(t);
+  mo.threads = threads;
   if (!st) st = hoct_mesh_build(polys, np, NULL, 0, &mo, &m, &err);
   if (!st) st = hoct_mesh_write(m, mesh_path, NULL, &err);
   double t_surface = cli_now() - t0;
@@ -154,9 +156,10 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   if (!st) {
     hoct_msurface_opts mo2 = hoct_msurface_defaults();
     mo2.focus = co.focus;
+    mo2.threads = threads;
     st = hoct_hsurface_build_focus(t, iso, &mo2, &mr, NULL, &err);
   }
-  if (!st) st = cli_surface_polygons(mr, &mpolys, &nmp, &err);
+  if (!st) st = cli_surface_polygons(mr, threads, &mpolys, &nmp, &err);
   if (!st) st = hoct_mesh_build(mpolys, nmp, NULL, 0, &mo, &mm, &err);
   if (!st) st = hoct_mesh_write(mm, mr_path, NULL, &err);
   double t_mr = cli_now() - t0;

@@ -43,6 +43,8 @@ static void help(FILE *fp) {
         "                       focus: multiresolution) side by side, polygons, triangles,\n"
         "                       simplification rates, Hausdorff distance\n"
         "      --json           machine-readable report on stdout\n"
+        "      --threads N      threads (default: the processors, at most 16); the output is\n"
+        "                       the same for every count\n"
         "\n"
         "Multiresolution (paper Fig. 5; Imp as in hoct cut):\n"
         CLI_FOCUS_HELP
@@ -119,20 +121,20 @@ static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoc
                            hoct_error *err) {
   hoct_xpolygon *polys = NULL;
   size_t n = 0;
-  hoct_status st = cli_surface_polygons(s, &polys, &n, err);
+  hoct_status st = cli_surface_polygons(s, mo->threads, &polys, &n, err);
   if (!st) st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
   free(polys);
   return st;
 }
 
 /* Symmetric Hausdorff distance (sampled, index units) between two encodings. */
-static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, double *hd,
-                            hoct_error *err) {
+static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, int threads,
+                            double *hd, hoct_error *err) {
   hoct_xpolygon *pa = NULL, *pb = NULL;
   size_t na = 0, nb = 0;
   double ab = 0, ba = 0;
-  hoct_status st = cli_surface_polygons(a, &pa, &na, err);
-  if (!st) st = cli_surface_polygons(b, &pb, &nb, err);
+  hoct_status st = cli_surface_polygons(a, threads, &pa, &na, err);
+  if (!st) st = cli_surface_polygons(b, threads, &pb, &nb, err);
   if (!st && na && nb) st = hoct_surface_hausdorff(pa, na, pb, nb, 0.25, &ab, &ba, err);
   free(pa);
   free(pb);
@@ -142,7 +144,7 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, doub
 
 int cmd_surface(int argc, char **argv) {
   enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_ADAPTIVE, OPT_UNMERGED, OPT_CAPS, OPT_NORMALS,
-         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE, OPT_USURF };
+         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE, OPT_USURF, OPT_THREADS };
   static const struct option longopts[] = {
       {"iso", required_argument, NULL, 'i'},       {"output", required_argument, NULL, 'o'},
       {"max-error", required_argument, NULL, 'u'}, {"adaptive", no_argument, NULL, OPT_ADAPTIVE},
@@ -150,6 +152,7 @@ int cmd_surface(int argc, char **argv) {
       {"normals", no_argument, NULL, OPT_NORMALS}, {"polygons", no_argument, NULL, OPT_POLYGONS},
       {"stats", no_argument, NULL, OPT_STATS},     {"no-store", no_argument, NULL, OPT_NOSTORE},
       {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
+      {"threads", required_argument, NULL, OPT_THREADS},
       CLI_FOCUS_LONGOPTS,
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
       CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
@@ -158,6 +161,7 @@ int cmd_surface(int argc, char **argv) {
   int c, have_iso = 0, adaptive = 0, unmerged = 0, caps = 0, normals = 0, polygons = 0;
   int stats = 0, nostore = 0, json = 0, relocate = 0;
   double iso = 0, u = 0, u_surface = -1;
+  int64_t threads = cli_default_threads();
   cli_focus fo;
   memset(&fo, 0, sizeof fo);
   const char *out = NULL;
@@ -188,6 +192,10 @@ int cmd_surface(int argc, char **argv) {
     case OPT_NOSTORE: nostore = 1; break;
     case OPT_RELOCATE: relocate = 1; break;
     case OPT_JSON: json = 1; break;
+    case OPT_THREADS:
+      if (!cli_parse_int64(optarg, &threads) || threads < 1 || threads > 64)
+        return cli_usage("surface", "--threads '%s': want 1 .. 64", optarg);
+      break;
     case OPT_USURF:
       if (!cli_parse_double(optarg, &u_surface) || u_surface < 0)
         return cli_usage("surface", "--u-surface '%s': want a number >= 0 (cells)", optarg);
@@ -214,6 +222,7 @@ int cmd_surface(int argc, char **argv) {
     if (frc) return frc;
     mso.u_surface = u_surface;
     mso.merge = !unmerged;
+    mso.threads = (int)threads;
   }
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
@@ -245,9 +254,9 @@ int cmd_surface(int argc, char **argv) {
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
   else if (is_hoct && !nostore && !unmerged)
-    st = hoct_hsurface_get(tree, in, iso, mode, &surf, &reused, &err);
+    st = hoct_hsurface_get_threads(tree, in, iso, mode, (int)threads, &surf, &reused, &err);
   else
-    st = hoct_hsurface_build(tree, iso, mode, !unmerged, &surf, &err);
+    st = hoct_hsurface_build_threads(tree, iso, mode, !unmerged, (int)threads, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
   if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
@@ -256,10 +265,14 @@ int cmd_surface(int argc, char **argv) {
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
-    if (hoct_hsurface_build(tree, iso, adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
-                            !unmerged, &other, &err)) { cli_fail_err(&err); goto done; }
+    if (hoct_hsurface_build_threads(tree, iso,
+                                    adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
+                                    !unmerged, (int)threads, &other, &err)) {
+      cli_fail_err(&err);
+      goto done;
+    }
     hoct_hsurface_get_stats(other, &so);
-    if (distance(surf, other, &hausdorff, &err)) { cli_fail_err(&err); goto done; }
+    if (distance(surf, other, (int)threads, &hausdorff, &err)) { cli_fail_err(&err); goto done; }
   }
 
   hoct_mesh_opts mo;
@@ -268,6 +281,7 @@ int cmd_surface(int argc, char **argv) {
   mo.caps = caps;
   mo.normals = normals;
   mo.relocate = relocate;
+  mo.threads = (int)threads;
   mo.vol = hoct_tree_volume(tree);
   mo.iso = iso;
   t0 = cli_now();

@@ -497,10 +497,15 @@ void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume
   json_string(j, "type", hoct_type_name(v->type));
 }
 
-hoct_status cli_surface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
-                                 hoct_error *err) {
+int cli_default_threads(void) {
+  long n = sysconf(_SC_NPROCESSORS_ONLN);
+  return n < 1 ? 1 : n > 16 ? 16 : (int)n;
+}
+
+hoct_status cli_surface_polygons(const hoct_hsurface *s, int threads, hoct_xpolygon **polys,
+                                 size_t *n, hoct_error *err) {
   size_t ne = 0;
-  hoct_status st = hoct_hsurface_polygons(s, polys, n, err);
+  hoct_status st = hoct_hsurface_polygons_threads(s, threads, polys, n, err);
   if (st) return st;
   const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
   if (ne) {

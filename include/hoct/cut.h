@@ -232,6 +232,9 @@ typedef struct hoct_msurface_opts {
                                divided by its Imp: u_surface / Imp (the focus itself, Imp = 1,
                                is at full resolution). < 0: 1 */
   int merge;                /* 1 (default): merge bottom-up, losslessly */
+  int threads;              /* for the full-resolution encoding it measures against and the
+                               merge (<= 1, the default: the calling thread); the choice of
+                               cells runs on the calling thread. Same result for any count */
 } hoct_msurface_opts;
 
 /* Defaults: no focus (must be set), u_surface 1, merge on. */

@@ -373,6 +373,10 @@ hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
 hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
                               hoct_surface_mode mode, hoct_hsurface **out, int *reused,
                               hoct_error *err);
+/* The same, building (when it must) on up to `threads` threads. */
+hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
+                                      hoct_surface_mode mode, int threads, hoct_hsurface **out,
+                                      int *reused, hoct_error *err);
 /* Serialised form (what the section holds) and its parser, for tests and tools. */
 hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
                                  hoct_error *err);

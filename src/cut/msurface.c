@@ -335,7 +335,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   m.L = m.s->L;
   double t0 = hos_now();
   hoct_hsurface *full = NULL;
-  st = hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &full, err);
+  st = hoct_hsurface_build_threads(t, iso, HOCT_SURFACE_FULL, 0, o->threads, &full, err);
   if (!st) {
     m.leaf = full->lv[m.L].r;
     m.nleaf = full->lv[m.L].n;
@@ -357,7 +357,8 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
     record_errors(&m); /* on the cells, before merging moves them */
-    st = hos_finish(m.s, t0, o->merge, err);
+    st = hos_finish(m.s, t0, 0, err);
+    if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
     if (!st && o->merge) record_errors(&m);
   }
   hoct_hsurface_free(full);

@@ -392,13 +392,19 @@ hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
 hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
                               hoct_surface_mode mode, hoct_hsurface **out, int *reused,
                               hoct_error *err) {
+  return hoct_hsurface_get_threads(t, path, iso, mode, 1, out, reused, err);
+}
+
+hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
+                                      hoct_surface_mode mode, int threads, hoct_hsurface **out,
+                                      int *reused, hoct_error *err) {
   *reused = 0;
   hoct_status st = hoct_hsurface_load(path, t, iso, mode, out, err);
   if (st != HOCT_OK || *out) {
     *reused = st == HOCT_OK;
     return st;
   }
-  st = hoct_hsurface_build(t, iso, mode, 1, out, err);
+  st = hoct_hsurface_build_threads(t, iso, mode, 1, threads, out, err);
   if (st != HOCT_OK) return st;
   st = hoct_hsurface_save(*out, path, err);
   if (st != HOCT_OK) {
