@@ -4,10 +4,13 @@
  * For each scan, isovalue and u: the tree is built and saved, then loaded (untimed: the
  * benchmark starts from a loaded .hoct without surface sections, as a user with a new
  * isovalue does), and timed: extraction (full resolution, min/max culling), the lossless
- * octree merge, and the mesh (global coplanar merge + triangulation). Counts: facets as
+ * octree merge, and the mesh (polygons rebuilt a window at a time, global coplanar merge,
+ * triangulation: hoct_mesh_build_hsurface). Counts: facets as
  * extracted (DiscMC patches), terminal surface nodes before/after merging, mesh polygons and
  * triangles. VTK: flying edges (2 TBB threads, warm heap) time and triangle count. Printed
- * as Markdown plus one RESULT line per row. hoct's surface code runs on one thread. */
+ * as Markdown plus one RESULT line per row. hoct runs on BENCH_THREADS (2) threads
+ * (extraction, merge, polygons and mesh all threaded), and once on one thread for the
+ * speed-up; the adaptive table times the same pipeline from a u = 16, q = 0 tree. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,6 +18,8 @@
 #include <time.h>
 #include <unistd.h>
 #include "hoct.h"
+
+#define BENCH_THREADS 2
 
 static double now(void) {
   struct timespec t;
@@ -92,14 +97,16 @@ int main(int argc, char **argv) {
   snprintf(peers, sizeof peers, "%s/../bench/peers", data);
   static const double us[] = {0, 4, 16};
   const char *tmp = "/tmp/bench_surface.hoct";
-  printf("# bench_surface: hoct surface stage (one thread) vs VTK flying edges (2 threads)\n\n");
-  printf("| scan | iso | u | extract ms | merge ms | mesh ms | total ms | FE ms | total/FE | "
-         "cells | nodes after merge | node rate | polygon rate | mesh polygons | triangles | FE "
-         "triangles | polygons/FE | triangles/FE |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  printf("# bench_surface: hoct surface stage (%d threads) vs VTK flying edges (2 threads)\n\n",
+         BENCH_THREADS);
+  printf("| scan | iso | u | extract ms | merge ms | polygons + mesh ms | total ms | one thread "
+         "ms | speed-up | FE ms | (extract + merge)/FE | total/FE | cells | of all cells | nodes "
+         "after merge | node rate | polygon rate | mesh polygons | triangles | FE triangles | "
+         "polygons/FE | triangles/FE |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const char *last = "";
   hoct_volume *vol = NULL;
-  double fe_sec = 0;
+  double fe_sec = 0, fe_of[sizeof jobs / sizeof jobs[0]] = {0};
   long fe_tris = 0;
   int rc = 0;
   for (int jb = 0; jobs[jb].scan; jb++) {
@@ -116,6 +123,8 @@ int main(int argc, char **argv) {
       last = jobs[jb].scan;
     }
     if (!vtk_fe(peers, path, jobs[jb].iso, &fe_sec, &fe_tris)) fe_sec = 0, fe_tris = 0;
+    fe_of[jb] = fe_sec;
+    double ncells = (double)(vol->dims[0] - 1) * (double)(vol->dims[1] - 1) * (double)(vol->dims[2] - 1);
     for (int ui = 0; ui < 3; ui++) {
       hoct_build_opts bo = hoct_build_defaults(us[ui]);
       hoct_tree *t = NULL, *lt = NULL;
@@ -129,15 +138,29 @@ int main(int argc, char **argv) {
       hoct_tree_free(t);
       hoct_hsurface *s = NULL;
       hoct_mesh *m = NULL;
-      hoct_xpolygon *polys = NULL;
-      size_t np = 0;
+      /* one thread first (the reference for the speed-up), then the timed 2-thread run */
+      double one = 0;
+      {
+        hoct_hsurface *s1 = NULL;
+        hoct_mesh *m1 = NULL;
+        double a = now();
+        hoct_status st1 = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1, 1,
+                                                      &s1, &err);
+        if (!st1) st1 = hoct_mesh_build_hsurface(s1, NULL, &m1, &err);
+        one = st1 ? 0 : now() - a;
+        hoct_mesh_free(m1);
+        hoct_hsurface_free(s1);
+      }
+      hoct_mesh_opts mo;
+      hoct_mesh_opts_init(&mo);
+      mo.threads = BENCH_THREADS;
       double t0 = now();
-      hoct_status st = hoct_hsurface_build(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 0, &s, &err);
+      hoct_status st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 0,
+                                                   BENCH_THREADS, &s, &err);
       double t1 = now();
-      if (!st) st = hoct_hsurface_merge(s, &err);
+      if (!st) st = hoct_hsurface_merge_threads(s, BENCH_THREADS, &err);
       double t2 = now();
-      if (!st) st = hoct_hsurface_polygons(s, &polys, &np, &err);
-      if (!st) st = hoct_mesh_build(polys, np, NULL, 0, NULL, &m, &err);
+      if (!st) st = hoct_mesh_build_hsurface(s, &mo, &m, &err);
       double t3 = now();
       if (st) {
         printf("| %s | %g | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, us[ui], err.msg);
@@ -145,25 +168,25 @@ int main(int argc, char **argv) {
       } else {
         hoct_surface_stats ss;
         hoct_hsurface_get_stats(s, &ss);
-        double tot = t3 - t0;
-        printf("| %s | %g | %g | %.1f | %.1f | %.1f | %.1f | %.2f | %.1f | %lld | %lld | %.1f %% | "
-               "%.1f %% | %zu | %zu | %ld | %.3f | %.3f |\n",
+        double tot = t3 - t0, em = t2 - t0;
+        printf("| %s | %g | %g | %.1f | %.1f | %.1f | %.1f | %.1f | %.1fx | %.2f | %.1f | %.1f | "
+               "%lld | %.1f %% | %lld | %.1f %% | %.1f %% | %zu | %zu | %ld | %.3f | %.3f |\n",
                jobs[jb].scan, jobs[jb].iso, us[ui], 1e3 * (t1 - t0), 1e3 * (t2 - t1),
-               1e3 * (t3 - t2), 1e3 * tot, 1e3 * fe_sec, fe_sec > 0 ? tot / fe_sec : 0,
-               (long long)ss.total_before, (long long)ss.total_after, 100 * ss.rate_nodes,
-               100 * ss.rate_polygons, m->npolys, m->ntris, fe_tris,
-               fe_tris ? (double)m->npolys / (double)fe_tris : 0,
+               1e3 * (t3 - t2), 1e3 * tot, 1e3 * one, tot > 0 ? one / tot : 0, 1e3 * fe_sec,
+               fe_sec > 0 ? em / fe_sec : 0, fe_sec > 0 ? tot / fe_sec : 0,
+               (long long)ss.total_before, 100.0 * (double)ss.total_before / (double)ncells,
+               (long long)ss.total_after, 100 * ss.rate_nodes, 100 * ss.rate_polygons, m->npolys,
+               m->ntris, fe_tris, fe_tris ? (double)m->npolys / (double)fe_tris : 0,
                fe_tris ? (double)m->ntris / (double)fe_tris : 0);
-        printf("RESULT tool=hoct bench=surface scan=%s iso=%g u=%g extract_sec=%.6f "
-               "merge_sec=%.6f mesh_sec=%.6f fe_sec=%.6f cells=%lld nodes_after=%lld "
-               "rate_nodes=%.4f rate_polygons=%.4f mesh_polygons=%zu triangles=%zu "
-               "fe_triangles=%ld\n",
-               jobs[jb].scan, jobs[jb].iso, us[ui], t1 - t0, t2 - t1, t3 - t2, fe_sec,
-               (long long)ss.total_before, (long long)ss.total_after, ss.rate_nodes,
-               ss.rate_polygons, m->npolys, m->ntris, fe_tris);
+        printf("RESULT tool=hoct bench=surface scan=%s iso=%g u=%g threads=%d extract_sec=%.6f "
+               "merge_sec=%.6f mesh_sec=%.6f total_sec=%.6f one_thread_sec=%.6f fe_sec=%.6f "
+               "cells=%lld nodes_after=%lld rate_nodes=%.4f rate_polygons=%.4f "
+               "mesh_polygons=%zu triangles=%zu fe_triangles=%ld\n",
+               jobs[jb].scan, jobs[jb].iso, us[ui], BENCH_THREADS, t1 - t0, t2 - t1, t3 - t2,
+               tot, one, fe_sec, (long long)ss.total_before, (long long)ss.total_after,
+               ss.rate_nodes, ss.rate_polygons, m->npolys, m->ntris, fe_tris);
       }
       fflush(stdout);
-      free(polys);
       hoct_mesh_free(m);
       hoct_hsurface_free(s);
       hoct_tree_free(lt);
@@ -172,9 +195,10 @@ int main(int argc, char **argv) {
   /* The adaptive extraction (trees built with all of u = 16 given to the octree, q = 0):
    * its mesh against the full-resolution one, and VTK's quadric decimation of flying edges
    * at the same Hausdorff distance. */
-  printf("\n| scan | iso | adaptive triangles (u = 16, q = 0) | crack patches | Hausdorff to full "
-         "resolution (vox) | quadric decimation triangles at <= that distance | its distance | "
-         "adaptive / quadric |\n|---|---|---|---|---|---|---|---|\n");
+  printf("\n| scan | iso | adaptive extract ms | merge ms | polygons + mesh ms | total ms | FE ms "
+         "| (extract + merge)/FE | total/FE | adaptive triangles (u = 16, q = 0) | crack patches "
+         "| Hausdorff to full resolution (vox) | quadric decimation triangles at <= that distance "
+         "| its distance | adaptive / quadric |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   last = "";
   for (int jb = 0; jobs[jb].scan; jb++) {
     char path[1200];
@@ -194,11 +218,26 @@ int main(int argc, char **argv) {
     size_t nf = 0, na = 0, ne = 0;
     hoct_mesh *m = NULL;
     double h1 = 0, h2 = 0;
+    hoct_tree *lt = NULL;
     hoct_status st = hoct_tree_build(vol, &bo, &t, &err);
+    if (!st) st = hoct_tree_save(t, tmp, &err);
+    if (!st) st = hoct_tree_load(tmp, &lt, &err);
     if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, HOCT_SURFACE_FULL, 1, &fs, &err);
-    if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 1, &as, &err);
     if (!st) st = hoct_hsurface_polygons(fs, &fp, &nf, &err);
-    if (!st) st = hoct_hsurface_polygons(as, &ap, &na, &err);
+    /* timed, from the loaded .hoct: adaptive extraction, merge, polygons and mesh */
+    hoct_mesh_opts mo;
+    hoct_mesh_opts_init(&mo);
+    mo.threads = BENCH_THREADS;
+    double t0 = now(), t1 = t0, t2 = t0, t3 = t0;
+    if (!st) st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 0,
+                                              BENCH_THREADS, &as, &err);
+    t1 = now();
+    if (!st) st = hoct_hsurface_merge_threads(as, BENCH_THREADS, &err);
+    t2 = now();
+    if (!st) st = hoct_mesh_build_hsurface(as, &mo, &m, &err);
+    t3 = now();
+    /* the polygons again, untimed, for the Hausdorff distance */
+    if (!st) st = hoct_hsurface_polygons_threads(as, BENCH_THREADS, &ap, &na, &err);
     const hoct_xpolygon *ex = st ? NULL : hoct_hsurface_explicit(as, &ne);
     if (!st && ne) {
       hoct_xpolygon *all = realloc(ap, (na + ne) * sizeof *all);
@@ -210,7 +249,6 @@ int main(int argc, char **argv) {
       }
     }
     if (!st) st = hoct_surface_hausdorff(ap, na, fp, nf, 0.25, &h1, &h2, &err);
-    if (!st) st = hoct_mesh_build(ap, na, NULL, 0, NULL, &m, &err);
     if (st) {
       printf("| %s | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, err.msg);
       rc = 1;
@@ -219,16 +257,20 @@ int main(int argc, char **argv) {
       long qt = 0;
       double qhd = 0, qr = 0;
       int ok = hd > 0 && vtk_quadric_at(peers, path, jobs[jb].iso, hd, &qt, &qhd, &qr);
+      double fe = fe_of[jb];
+      printf("| %s | %g | %.1f | %.1f | %.1f | %.1f | %.2f | %.1f | %.1f ", jobs[jb].scan,
+             jobs[jb].iso, 1e3 * (t1 - t0), 1e3 * (t2 - t1), 1e3 * (t3 - t2), 1e3 * (t3 - t0),
+             1e3 * fe, fe > 0 ? (t2 - t0) / fe : 0, fe > 0 ? (t3 - t0) / fe : 0);
       if (ok)
-        printf("| %s | %g | %zu | %zu | %.2f | %ld (target reduction %g) | %.2f | %.3f |\n",
-               jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd, qt, qr, qhd,
-               (double)m->ntris / (double)qt);
+        printf("| %zu | %zu | %.2f | %ld (target reduction %g) | %.2f | %.3f |\n", m->ntris, ne,
+               hd, qt, qr, qhd, (double)m->ntris / (double)qt);
       else
-        printf("| %s | %g | %zu | %zu | %.2f | none within that distance | | |\n",
-               jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd);
-      printf("RESULT tool=hoct bench=surface_adaptive scan=%s iso=%g triangles=%zu patches=%zu "
+        printf("| %zu | %zu | %.2f | none within that distance | | |\n", m->ntris, ne, hd);
+      printf("RESULT tool=hoct bench=surface_adaptive scan=%s iso=%g threads=%d extract_sec=%.6f "
+             "merge_sec=%.6f mesh_sec=%.6f total_sec=%.6f fe_sec=%.6f triangles=%zu patches=%zu "
              "hausdorff_vox=%.4f quadric_triangles=%ld quadric_hausdorff_vox=%.4f\n",
-             jobs[jb].scan, jobs[jb].iso, m->ntris, ne, hd, ok ? qt : 0, ok ? qhd : 0);
+             jobs[jb].scan, jobs[jb].iso, BENCH_THREADS, t1 - t0, t2 - t1, t3 - t2, t3 - t0, fe,
+             m->ntris, ne, hd, ok ? qt : 0, ok ? qhd : 0);
     }
     fflush(stdout);
     hoct_mesh_free(m);
@@ -237,10 +279,13 @@ int main(int argc, char **argv) {
     hoct_hsurface_free(fs);
     hoct_hsurface_free(as);
     hoct_tree_free(t);
+    hoct_tree_free(lt);
   }
   hoct_volume_free(vol);
   unlink(tmp);
-  printf("\nTargets: total (extraction + merging) no slower than flying edges (total/FE <= 1);"
+  printf("\nTargets: extraction + merging no slower than flying edges ((extract + merge)/FE <= 1);"
+         " a new isovalue (total) at least 5x faster than flying edges (total/FE <= 0.2) where the"
+         " surface crosses under 10 %% of the cells;"
          " mesh polygons <= 0.20 and triangles <= 0.40 of flying edges' triangles, with zero "
          "geometric error (every facet on its DiscMC plane); the paper's simplification rates "
          "44, 15, 30 %% (polygon reading).\n");

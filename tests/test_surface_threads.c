@@ -1,6 +1,7 @@
 /* test_surface_threads: the threaded surface and mesh paths give the one-thread results,
  * exactly: the same records in the same order, the same statistics (timings aside), the same
- * polygons, the same mesh arrays, for 1, 2, 3 and 8 threads. Phantoms (smooth, noisy, clipped
+ * polygons, the same mesh arrays, for 1, 2, 3 and 8 threads; and hoct_mesh_build_hsurface
+ * (no polygon array) gives the mesh of the polygon array, on every thread count. Phantoms (smooth, noisy, clipped
  * by the border, adaptive with crack patches) and, when present, the CT head at both README
  * isovalues. */
 #include <string.h>
@@ -18,7 +19,7 @@ typedef struct run {
   hoct_hsurface *s;
   hoct_xpolygon *p;
   size_t np;
-  hoct_mesh *m;
+  hoct_mesh *m, *m2; /* from the array, and straight from the encoding */
 } run;
 
 static void make(const hoct_tree *t, double iso, hoct_surface_mode mode, int threads, run *r) {
@@ -39,12 +40,29 @@ static void make(const hoct_tree *t, double iso, hoct_surface_mode mode, int thr
   hoct_mesh_opts_init(&mo);
   mo.threads = threads;
   REQUIRE_OK(hoct_mesh_build(r->p, r->np, NULL, 0, &mo, &r->m, &err), err);
+  REQUIRE_OK(hoct_mesh_build_hsurface(r->s, &mo, &r->m2, &err), err);
 }
 
 static void drop(run *r) {
   hoct_mesh_free(r->m);
+  hoct_mesh_free(r->m2);
   free(r->p);
   hoct_hsurface_free(r->s);
+}
+
+static int mesh_same(const hoct_mesh *x, const hoct_mesh *y) {
+  int same = x->nverts == y->nverts && x->ntris == y->ntris && x->npolys == y->npolys;
+  if (same)
+    same = !memcmp(x->verts, y->verts, x->nverts * sizeof *x->verts) &&
+           !memcmp(x->tris, y->tris, x->ntris * sizeof *x->tris) &&
+           !memcmp(x->tri_poly, y->tri_poly, x->ntris * sizeof *x->tri_poly) &&
+           !memcmp(x->poly_off, y->poly_off, (x->npolys + 1) * sizeof *x->poly_off) &&
+           !memcmp(x->poly_verts, y->poly_verts, x->poly_off[x->npolys] * sizeof *x->poly_verts) &&
+           !memcmp(x->poly_free, y->poly_free, x->npolys) &&
+           !memcmp(&x->info, &y->info, sizeof x->info);
+  for (size_t i = 0; same && i < x->npolys; i++)
+    same = !hoct_plane_cmp(&x->poly_plane[i], &y->poly_plane[i]);
+  return same;
 }
 
 static void compare(const run *a, const run *b, const char *what, int threads) {
@@ -75,19 +93,9 @@ static void compare(const run *a, const run *b, const char *what, int threads) {
   size_t bad = 0;
   for (size_t i = 0; i < a->np && i < b->np; i++) bad += !poly_eq(&a->p[i], &b->p[i]);
   CHECKF(bad == 0, "%s, %d threads: %zu polygons differ", what, threads, bad);
-  const hoct_mesh *x = a->m, *y = b->m;
-  int same = x->nverts == y->nverts && x->ntris == y->ntris && x->npolys == y->npolys;
-  if (same)
-    same = !memcmp(x->verts, y->verts, x->nverts * sizeof *x->verts) &&
-           !memcmp(x->tris, y->tris, x->ntris * sizeof *x->tris) &&
-           !memcmp(x->tri_poly, y->tri_poly, x->ntris * sizeof *x->tri_poly) &&
-           !memcmp(x->poly_off, y->poly_off, (x->npolys + 1) * sizeof *x->poly_off) &&
-           !memcmp(x->poly_verts, y->poly_verts, x->poly_off[x->npolys] * sizeof *x->poly_verts) &&
-           !memcmp(x->poly_free, y->poly_free, x->npolys) &&
-           !memcmp(&x->info, &y->info, sizeof x->info);
-  for (size_t i = 0; same && i < x->npolys; i++)
-    same = !hoct_plane_cmp(&x->poly_plane[i], &y->poly_plane[i]);
-  CHECKF(same, "%s, %d threads: the mesh differs", what, threads);
+  CHECKF(mesh_same(a->m, b->m), "%s, %d threads: the mesh differs", what, threads);
+  CHECKF(mesh_same(a->m, b->m2), "%s, %d threads: the mesh from the encoding differs", what,
+         threads);
 }
 
 static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, const char *what) {
@@ -95,6 +103,7 @@ static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, c
   run one;
   make(t, iso, mode, 1, &one);
   CHECKF(one.m->ntris > 0, "%s: empty mesh", what);
+  CHECKF(mesh_same(one.m, one.m2), "%s: the mesh from the encoding differs", what);
   for (int c = 0; c < 3; c++) {
     run r;
     make(t, iso, mode, counts[c], &r);

@@ -115,6 +115,21 @@ static int u32_push(u32vec *v, uint32_t x) {
   return 1;
 }
 
+/* appends all of src to v; 0 when out of memory */
+static int u32_append(u32vec *v, const u32vec *src) {
+  if (v->n + src->n > v->cap) {
+    size_t nc = v->cap ? v->cap : 1024;
+    while (nc < v->n + src->n) nc *= 2;
+    uint32_t *a = realloc(v->a, nc * sizeof *a);
+    if (!a) return 0;
+    v->a = a;
+    v->cap = nc;
+  }
+  if (src->n) memcpy(v->a + v->n, src->a, src->n * sizeof *src->a);
+  v->n += src->n;
+  return 1;
+}
+
 typedef struct xpvec {
   hoct_xpolygon *a;
   size_t n, cap;
@@ -507,7 +522,7 @@ static int split_lines(split_job *J, int threads, u32vec *ins) {
         for (size_t l = R->l0; l < R->l1; l++)
           for (size_t q = J->lstart[l]; q < J->lstart[l + 1]; q++)
             if (J->hins_n[J->lorder[q]]) J->hins_o[J->lorder[q]] += base;
-      for (size_t i = 0; i < R->ins.n && ok; i++) ok = u32_push(ins, R->ins.a[i]);
+      ok = u32_append(ins, &R->ins);
     }
   }
   if (J->runs)
@@ -598,10 +613,7 @@ static int ear_all(ear_job *J, uint32_t nreg, int threads, u32vec *tri, u32vec *
     hoct_par_run(threads, nruns, ear_run_fn, J);
     for (size_t r = 0; r < nruns && rc == 1; r++) {
       ear_run *R = &J->runs[r];
-      for (size_t i = 0; i < R->tri.n && rc == 1; i++)
-        if (!u32_push(tri, R->tri.a[i])) rc = 0;
-      for (size_t i = 0; i < R->tpoly.n && rc == 1; i++)
-        if (!u32_push(tpoly, R->tpoly.a[i])) rc = 0;
+      if (!u32_append(tri, &R->tri) || !u32_append(tpoly, &R->tpoly)) rc = 0;
       if (rc == 1 && R->rc != 1) {
         rc = R->rc;
         *bad_n = R->bad_n;
@@ -626,40 +638,49 @@ typedef void (*range_fn)(void *ctx, size_t a, size_t b);
 typedef struct range_job {
   range_fn fn;
   void *ctx;
-  size_t n, chunk;
+  size_t a, b, chunk;
 } range_job;
 
 static void range_task(void *ctx, size_t task, int worker) {
   (void)worker;
   range_job *J = ctx;
-  size_t a = task * J->chunk, b = a + J->chunk < J->n ? a + J->chunk : J->n;
+  size_t a = J->a + task * J->chunk, b = a + J->chunk < J->b ? a + J->chunk : J->b;
   J->fn(J->ctx, a, b);
 }
 
-static void par_ranges(int threads, size_t n, range_fn fn, void *ctx) {
-  range_job J = {fn, ctx, n, 16384};
-  hoct_par_run(threads, (n + J.chunk - 1) / J.chunk, range_task, &J);
+/* fn over [a, b) in chunks, on threads */
+static void par_ranges(int threads, size_t a, size_t b, range_fn fn, void *ctx) {
+  range_job J = {fn, ctx, a, b, 4096};
+  hoct_par_run(threads, (b - a + J.chunk - 1) / J.chunk, range_task, &J);
 }
+
+/* Keys and hashes go through windows of WIN items into buffers used again and again: fresh
+ * memory costs a page fault per 4 KiB (on the developers' VM about as much as the work), so
+ * the working set stays small instead of one array over all items. */
+#define WIN MH_VIEW_MAX
 
 /* step 0: the hash of every input corner (polygons p in [a, b)) */
 typedef struct vhash_job {
   const build *B;
-  const hoct_xpolygon *polys, *caps;
+  const hoct_xpolygon *win; /* the source's polygons from w0 on */
+  size_t w0;
+  const hoct_xpolygon *caps;
   size_t npolys, ncaps;
   const hoct_xpoint (*tris)[3];
-  uint64_t *vh;
+  uint64_t *vh; /* indexed by corner - base */
+  size_t base;
 } vhash_job;
 
 static void vhash_range(void *ctx, size_t a, size_t b) {
   vhash_job *J = ctx;
   for (size_t p = a; p < b; p++) {
-    const hoct_xpoint *pts = p < J->npolys                ? J->polys[p].v
+    const hoct_xpoint *pts = p < J->npolys                ? J->win[p - J->w0].v
                              : p < J->npolys + J->ncaps ? J->caps[p - J->npolys].v
                                                          : J->tris[p - J->npolys - J->ncaps];
     for (size_t h = J->B->off[p]; h < J->B->off[p + 1]; h++) {
       const hoct_xpoint *X = &pts[h - J->B->off[p]];
       int64_t k[4] = {X->x[0], X->x[1], X->x[2], X->w};
-      J->vh[h] = mh_hash(&J->B->vt, k);
+      J->vh[h - J->base] = mh_hash(&J->B->vt, k);
     }
   }
 }
@@ -669,9 +690,10 @@ static void vhash_range(void *ctx, size_t a, size_t b) {
 typedef struct lkey_job {
   const build *B;
   const mh_table *lt;
-  int64_t *keys; /* 7 per half-edge */
+  int64_t *keys; /* 7 per half-edge, indexed by half-edge - base */
   uint64_t *hash;
-  uint8_t *bad;
+  uint8_t *bad;  /* by polygon - pbase */
+  size_t base, pbase;
 } lkey_job;
 
 static void lkey_range(void *ctx, size_t a0, size_t b0) {
@@ -679,16 +701,16 @@ static void lkey_range(void *ctx, size_t a0, size_t b0) {
   const build *B = J->B;
   for (size_t p = a0; p < b0; p++) {
     size_t o = B->off[p], n = B->off[p + 1] - o;
-    J->bad[p] = 0;
+    J->bad[p - J->pbase] = 0;
     for (size_t i = 0; i < n; i++) {
       const hoct_xpoint *a = VX(B, B->pv[o + i]), *b = VX(B, B->pv[o + (i + 1) % n]);
-      int64_t *key = J->keys + 7 * (o + i), g = 0;
+      int64_t *key = J->keys + 7 * (o + i - J->base), g = 0;
       for (int c = 0; c < 3; c++) {
         key[c] = b->x[c] * a->w - a->x[c] * b->w;
         g = gcd64(g, key[c]);
       }
       if (g == 0) {
-        J->bad[p] = 1;
+        J->bad[p - J->pbase] = 1;
         break;
       }
       if (g > 1)
@@ -703,7 +725,7 @@ static void lkey_range(void *ctx, size_t a0, size_t b0) {
       g = gcd64(gcd64(gcd64(key[3], key[4]), key[5]), key[6]);
       if (g > 1)
         for (int c = 3; c < 7; c++) key[c] /= g;
-      J->hash[o + i] = mh_hash(J->lt, key);
+      J->hash[o + i - J->base] = mh_hash(J->lt, key);
     }
   }
 }
@@ -715,7 +737,8 @@ typedef struct ekey_job {
   const build *B;
   const uint32_t *hpoly;
   const uint32_t *v;
-  uint64_t *hash;
+  uint64_t *hash; /* indexed by half-edge - base */
+  size_t base;
 } ekey_job;
 
 static void ekey_range(void *ctx, size_t a0, size_t b0) {
@@ -732,7 +755,7 @@ static void ekey_range(void *ctx, size_t a0, size_t b0) {
       b = J->v[h - h % 3 + (h % 3 + 1) % 3];
     }
     int64_t key[2] = {a < b ? a : b, a < b ? b : a};
-    J->hash[h] = mh_hash(J->et, key);
+    J->hash[h - J->base] = mh_hash(J->et, key);
   }
 }
 
@@ -759,10 +782,40 @@ static int fan_cmp(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+/* The array source of hoct_mesh_build: views straight into the caller's array. */
+static hoct_status array_view(void *ctx, size_t a, size_t b, int threads,
+                              const hoct_xpolygon **out, hoct_error *err) {
+  (void)b, (void)threads, (void)err;
+  *out = (const hoct_xpolygon *)ctx + a;
+  return HOCT_OK;
+}
+
 hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
                             const hoct_xpoint (*tris)[3], size_t ntris,
                             const hoct_mesh_opts *opts_in, hoct_mesh **out, hoct_error *err) {
   *out = NULL;
+  uint8_t *nv = malloc(npolys + 1);
+  if (!nv) return NOMEM(err);
+  size_t nverts = 0;
+  for (size_t p = 0; p < npolys; p++) {
+    if (polys[p].n < 3 || polys[p].n > HOCT_XPOLYGON_MAX) {
+      free(nv);
+      return hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu has %d vertices", p, polys[p].n);
+    }
+    nv[p] = (uint8_t)polys[p].n;
+    nverts += (size_t)polys[p].n;
+  }
+  mh_source src = {npolys, nverts, nv, array_view, (void *)polys};
+  hoct_status st = hoct_mesh_build_source(&src, tris, ntris, opts_in, out, err);
+  free(nv);
+  return st;
+}
+
+hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris)[3],
+                                   size_t ntris, const hoct_mesh_opts *opts_in, hoct_mesh **out,
+                                   hoct_error *err) {
+  *out = NULL;
+  const size_t npolys = in->npolys;
   hoct_mesh_opts opts;
   if (opts_in) opts = *opts_in;
   else hoct_mesh_opts_init(&opts);
@@ -779,16 +832,14 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   xpvec caps = {0};
   hoct_mesh *m = NULL;
   /* everything allocated below is freed at done */
-  uint32_t *eline = NULL, *lstart = NULL, *lorder = NULL, *ins_off = NULL;
-  line_pt *lp = NULL, *lpt = NULL;
+  uint32_t *eline = NULL, *lstart = NULL, *lorder = NULL;
   u32vec ins = {0}, ntri = {0}, lv = {0}, tpoly = {0};
   size_t *noff = NULL, *loff = NULL;
   uint32_t *npv = NULL, *hpoly = NULL, *eid = NULL, *twin = NULL, *region = NULL,
            *queue = NULL, *bcount = NULL, *bstamp = NULL, *rorder = NULL, *rstart = NULL,
            *nextb = NULL, *lpoly = NULL, *uf = NULL, *newid = NULL, *src = NULL,
            *vstamp = NULL, *vmap = NULL, *hstart = NULL, *horder = NULL;
-  uint8_t *corner = NULL, *shared = NULL, *convex = NULL;
-  int *eprev = NULL, *enext = NULL;
+  uint8_t *corner = NULL, *shared = NULL;
   int32_t *ecnt = NULL;
   uint64_t *vh = NULL, *eh = NULL;
   mh_table lt = {0}, et = {0};
@@ -800,14 +851,7 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   }
   size_t np = npolys + caps.n + ntris;
   B->np = np;
-  size_t nin = 0;
-  for (size_t p = 0; p < npolys; p++) {
-    if (polys[p].n < 3 || polys[p].n > HOCT_XPOLYGON_MAX) {
-      st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu has %d vertices", p, polys[p].n);
-      goto done;
-    }
-    nin += (size_t)polys[p].n;
-  }
+  size_t nin = in->nverts;
   for (size_t p = 0; p < caps.n; p++) nin += (size_t)caps.a[p].n;
   nin += 3 * ntris;
   B->off = malloc((np + 1) * sizeof *B->off);
@@ -825,24 +869,37 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   size_t pos = 0;
   for (size_t p = 0; p < np; p++) {
     B->off[p] = pos;
-    pos += p < npolys ? (size_t)polys[p].n : p < npolys + caps.n ? (size_t)caps.a[p - npolys].n : 3;
+    pos += p < npolys ? (size_t)in->nv[p] : p < npolys + caps.n ? (size_t)caps.a[p - npolys].n : 3;
   }
   B->off[np] = pos;
-  vh = malloc((nin + 1) * sizeof *vh);
+  size_t wmax = 1; /* corners in the largest window of WIN polygons */
+  for (size_t p0 = 0; p0 < np; p0 += WIN) {
+    size_t p1 = p0 + WIN < np ? p0 + WIN : np;
+    if (B->off[p1] - B->off[p0] > wmax) wmax = B->off[p1] - B->off[p0];
+  }
+  vh = malloc(7 * wmax * sizeof *vh); /* step 0 uses wmax of them, step 1 all 7 wmax */
   if (!vh) {
     st = NOMEM(err);
     goto done;
   }
-  {
-    vhash_job J = {B, polys, caps.a, npolys, caps.n, tris, vh};
-    par_ranges(threads, np, vhash_range, &J);
-  }
   pos = 0;
+  const hoct_xpolygon *win = NULL; /* the source's polygons from w0 on */
+  size_t w0 = 0;
   for (size_t p = 0; p < np; p++) {
+    if (p % WIN == 0) {
+      size_t p1 = p + WIN < np ? p + WIN : np;
+      if (p < npolys) {
+        w0 = p;
+        st = in->view(in->ctx, p, p1 < npolys ? p1 : npolys, threads, &win, err);
+        if (st != HOCT_OK) goto done;
+      }
+      vhash_job J = {B, win, w0, caps.a, npolys, caps.n, tris, vh, B->off[p]};
+      par_ranges(threads, p, p1, vhash_range, &J);
+    }
     const hoct_xpoint *pts;
     int n;
     if (p < npolys + caps.n) {
-      const hoct_xpolygon *P = p < npolys ? &polys[p] : &caps.a[p - npolys];
+      const hoct_xpolygon *P = p < npolys ? &win[p - w0] : &caps.a[p - npolys];
       if (P->plane.dir >= HOCT_DIR_COUNT || (P->plane.sign != 1 && P->plane.sign != -1)) {
         st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu has a bad plane", p);
         goto done;
@@ -891,7 +948,7 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
       B->plane[p].dir = 255;
     }
     for (int i = 0; i < n; i++) {
-      int64_t id = add_vertex(B, &pts[i], vh[pos]);
+      int64_t id = add_vertex(B, &pts[i], vh[pos - B->off[p - p % WIN]]);
       if (id < 0) {
         st = NOMEM(err);
         goto done;
@@ -909,39 +966,42 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     goto done;
   }
   {
-    int64_t *keys = malloc((nh + 1) * 7 * sizeof *keys);
-    uint64_t *hash = malloc((nh + 1) * sizeof *hash);
-    uint8_t *bad = malloc(np + 1);
-    if (!keys || !hash || !bad) {
-      free(keys), free(hash), free(bad);
+    /* the window's keys in vh (7 words per half-edge), their hashes and flags beside */
+    int64_t *keys = (int64_t *)vh;
+    uint64_t *hash = malloc(wmax * sizeof *hash);
+    uint8_t *bad = malloc(WIN);
+    if (!hash || !bad) {
+      free(hash), free(bad);
       st = NOMEM(err);
       goto done;
     }
-    lkey_job J = {B, &lt, keys, hash, bad};
-    par_ranges(threads, np, lkey_range, &J);
-    for (size_t p = 0; p < np && st == HOCT_OK; p++) {
-      if (bad[p]) {
-        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", p);
-        break;
-      }
-      for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
-        int added;
-        int64_t id = mh_insert_h(&lt, keys + 7 * h, hash[h], &added);
-        if (id < 0) {
-          st = NOMEM(err);
+    for (size_t p0 = 0; p0 < np && st == HOCT_OK; p0 += WIN) {
+      size_t p1 = p0 + WIN < np ? p0 + WIN : np, h0 = B->off[p0];
+      lkey_job J = {B, &lt, keys, hash, bad, h0, p0};
+      par_ranges(threads, p0, p1, lkey_range, &J);
+      for (size_t p = p0; p < p1 && st == HOCT_OK; p++) {
+        if (bad[p - p0]) {
+          st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", p);
           break;
         }
-        eline[h] = (uint32_t)id;
+        for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
+          int added;
+          int64_t id = mh_insert_h(&lt, keys + 7 * (h - h0), hash[h - h0], &added);
+          if (id < 0) {
+            st = NOMEM(err);
+            break;
+          }
+          eline[h] = (uint32_t)id;
+        }
       }
     }
-    free(keys), free(hash), free(bad);
+    free(hash), free(bad);
     if (st != HOCT_OK) goto done;
   }
   size_t nl = lt.count;
   lstart = calloc(nl + 2, sizeof *lstart);
   lorder = malloc((nh + 1) * sizeof *lorder);
-  ins_off = malloc((nh + 2) * sizeof *ins_off);
-  if (!lstart || !lorder || !ins_off) {
+  if (!lstart || !lorder) {
     st = NOMEM(err);
     goto done;
   }
@@ -1031,20 +1091,20 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  eh = malloc((nh + 1) * sizeof *eh);
+  eh = malloc(WIN * sizeof *eh);
   if (!eh) {
     st = NOMEM(err);
     goto done;
   }
-  {
-    ekey_job J = {&et, B, hpoly, NULL, eh};
-    par_ranges(threads, nh, ekey_range, &J);
-  }
   for (size_t h = 0; h < nh; h++) {
+    if (h % WIN == 0) {
+      ekey_job J = {&et, B, hpoly, NULL, eh, h};
+      par_ranges(threads, h, h + WIN < nh ? h + WIN : nh, ekey_range, &J);
+    }
     uint32_t a = B->pv[h], b = B->pv[HNEXT(h)];
     int64_t key[2] = {a < b ? a : b, a < b ? b : a};
     int added;
-    int64_t id = mh_insert_h(&et, key, eh[h], &added);
+    int64_t id = mh_insert_h(&et, key, eh[h % WIN], &added);
     if (id < 0) {
       st = NOMEM(err);
       goto done;
@@ -1271,21 +1331,15 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     st = NOMEM(err);
     goto done;
   }
-  free(eh);
-  eh = malloc((nth + 1) * sizeof *eh);
-  if (!eh) {
-    st = NOMEM(err);
-    goto done;
-  }
-  {
-    ekey_job J = {&et, NULL, NULL, ntri.a, eh};
-    par_ranges(threads, nth, ekey_range, &J);
-  }
   for (size_t h = 0; h < nth; h++) {
+    if (h % WIN == 0) {
+      ekey_job J = {&et, NULL, NULL, ntri.a, eh, h};
+      par_ranges(threads, h, h + WIN < nth ? h + WIN : nth, ekey_range, &J);
+    }
     uint32_t a = ntri.a[h], b = ntri.a[h - h % 3 + (h % 3 + 1) % 3];
     int64_t key[2] = {a < b ? a : b, a < b ? b : a};
     int added;
-    int64_t id = mh_insert_h(&et, key, eh[h], &added);
+    int64_t id = mh_insert_h(&et, key, eh[h % WIN], &added);
     if (id < 0) {
       st = NOMEM(err);
       goto done;
@@ -1489,12 +1543,12 @@ done:
   free_build(B);
   mh_free(&lt);
   mh_free(&et);
-  free(eline), free(lstart), free(lorder), free(ins_off), free(lp), free(lpt);
+  free(eline), free(lstart), free(lorder);
   free(ins.a), free(ntri.a), free(lv.a), free(tpoly.a);
   free(noff), free(loff), free(npv), free(hpoly), free(eid), free(twin), free(region);
   free(queue), free(bcount), free(bstamp), free(rorder), free(rstart), free(nextb), free(lpoly);
   free(uf), free(newid), free(src), free(vstamp), free(vmap), free(hstart), free(horder);
-  free(corner), free(shared), free(convex), free(eprev), free(enext), free(ecnt), free(fan);
+  free(corner), free(shared), free(ecnt), free(fan);
   free(vh), free(eh);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);

@@ -56,6 +56,25 @@ static inline void mh_index(const hoct_xpoint *p, double o[3]) {
 
 
 
+/* Where hoct_mesh_build's family-plane polygons come from: a caller's array, or polygons
+ * made on demand (a surface encoding's, without an array of all of them). view gives
+ * polygons [a, b) of the npolys, at most MH_VIEW_MAX at a time, valid until its next call;
+ * nv[p] is polygon p's vertex count (3 .. HOCT_XPOLYGON_MAX, checked by the source), nverts
+ * their sum. */
+#define MH_VIEW_MAX 8192
+typedef struct mh_source {
+  size_t npolys, nverts;
+  const uint8_t *nv;
+  hoct_status (*view)(void *ctx, size_t a, size_t b, int threads, const hoct_xpolygon **out,
+                      hoct_error *err);
+  void *ctx;
+} mh_source;
+
+/* hoct_mesh_build from a source: the same mesh as from an array of the same polygons. */
+hoct_status hoct_mesh_build_source(const mh_source *src, const hoct_xpoint (*tris)[3],
+                                   size_t ntris, const hoct_mesh_opts *opts, hoct_mesh **out,
+                                   hoct_error *err);
+
 /* Fills mesh->normals from vol's gradient (normals.c). */
 hoct_status hoct_mesh_gradient_normals(hoct_mesh *mesh, const hoct_volume *vol,
                                        hoct_error *err);

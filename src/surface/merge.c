@@ -228,6 +228,26 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos
   return 1;
 }
 
+int hos_polys_shape(const hoct_hsurface *s, hos_pcache *m, int level, const hos_rec *r,
+                    int *count, uint32_t *nvpack) {
+  int64_t lo[3], hi[3];
+  const hoct_xpolygon *p;
+  hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
+  if (r->cs && hos_box(s, level, r->c, lo, hi) &&
+      (m->cache[level] || (m->cache[level] = calloc(256, sizeof(pcache))))) {
+    pcache *pc = &m->cache[level][r->cs];
+    if (!pc->done && !hos_polys_cached(s, m, level, r, tmp, count)) return 0;
+    *count = pc->n;
+    p = pc->p;
+  } else {
+    if (hos_node_polys(s, level, r->c, &r->node, tmp, count, NULL) != HOCT_OK) return 0;
+    p = tmp;
+  }
+  *nvpack = 0;
+  for (int i = 0; i < *count; i++) *nvpack |= (uint32_t)(p[i].n & 31) << (5 * i);
+  return 1;
+}
+
 static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec *r, child *ch) {
   return hos_polys_cached(s, m, level, r, ch->p, &ch->n);
 }

@@ -17,4 +17,9 @@ void hos_pcache_free(hos_pcache *c);
 int hos_polys_cached(const hoct_hsurface *s, hos_pcache *c, int level, const hos_rec *r,
                      hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count);
 
+/* How many polygons hos_polys_cached gives for r and their vertex counts (5 bits each, the
+ * first in the lowest bits), without making them where the cache knows; 1 done, 0 failed. */
+int hos_polys_shape(const hoct_hsurface *s, hos_pcache *c, int level, const hos_rec *r,
+                    int *count, uint32_t *nvpack);
+
 #endif
