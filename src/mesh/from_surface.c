@@ -25,7 +25,7 @@ typedef struct fsrc {
   hoct_xpolygon *buf;  /* the current window */
   hos_pcache **cache;  /* per worker */
   int threads;
-  int fail;            /* set by a task: 1 out of memory, 2 a rebuild failed */
+  int *fail;           /* per worker: set when a rebuild failed (no flag shared by threads) */
   size_t a, b;         /* the window being filled, for the tasks */
 } fsrc;
 
@@ -46,7 +46,7 @@ static void count_task(void *ctx, size_t task, int worker) {
     uint32_t pack = 0;
     const hos_list *l = &F->s->lv[F->lv_of[k]];
     if (!hos_polys_shape(F->s, F->cache[worker], F->lv_of[k], &l->r[F->idx_of[k]], &n, &pack)) {
-      F->fail = 2;
+      F->fail[worker] = 1;
       return;
     }
     F->cnt[k] = (uint8_t)n;
@@ -75,7 +75,7 @@ static void fill_task(void *ctx, size_t task, int worker) {
     hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
     int n = 0;
     if (!node_polys(F, worker, k, tmp, &n) || (size_t)n != F->cnt[k]) {
-      F->fail = 2;
+      F->fail[worker] = 1;
       return;
     }
     for (; p < b && p < F->poff[k + 1]; p++) copy_poly(&F->buf[p - F->a], &tmp[p - F->poff[k]]);
@@ -93,7 +93,8 @@ static hoct_status fsrc_view(void *ctx, size_t a, size_t b, int threads,
   F->a = a;
   F->b = b;
   hoct_par_run(F->threads, (b - a + FILL_RUN - 1) / FILL_RUN, fill_task, F);
-  if (F->fail) return hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
+  for (int w = 0; w < F->threads; w++)
+    if (F->fail[w]) return hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
   *out = F->buf;
   return HOCT_OK;
 }
@@ -118,7 +119,9 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
   F.poff = malloc((F.nnodes + 2) * sizeof *F.poff);
   F.buf = malloc(MH_VIEW_MAX * sizeof *F.buf);
   F.cache = calloc((size_t)F.threads, sizeof *F.cache);
-  if (!F.lv_of || !F.idx_of || !F.cnt || !F.nvpack || !F.poff || !F.buf || !F.cache) goto nomem;
+  F.fail = calloc((size_t)F.threads, sizeof *F.fail);
+  if (!F.lv_of || !F.idx_of || !F.cnt || !F.nvpack || !F.poff || !F.buf || !F.cache || !F.fail)
+    goto nomem;
   for (int w = 0; w < F.threads; w++)
     if (!(F.cache[w] = hos_pcache_new())) goto nomem;
   {
@@ -127,10 +130,11 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
       for (size_t i = 0; i < s->lv[l].n; i++, k++) F.lv_of[k] = l, F.idx_of[k] = i;
   }
   hoct_par_run(F.threads, (F.nnodes + COUNT_RUN - 1) / COUNT_RUN, count_task, &F);
-  if (F.fail) {
-    st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
-    goto done;
-  }
+  for (int w = 0; w < F.threads; w++)
+    if (F.fail[w]) {
+      st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
+      goto done;
+    }
   F.poff[0] = 0;
   for (size_t k = 0; k < F.nnodes; k++) F.poff[k + 1] = F.poff[k] + F.cnt[k];
   F.poff[F.nnodes + 1] = F.poff[F.nnodes]; /* a sentinel for the fill's scan */
@@ -160,6 +164,7 @@ done:
   if (F.cache)
     for (int w = 0; w < F.threads; w++) hos_pcache_free(F.cache[w]);
   free(F.cache);
+  free(F.fail);
   free(F.lv_of), free(F.idx_of), free(F.cnt), free(F.nvpack), free(F.poff), free(F.buf);
   free(nv);
   return st;
