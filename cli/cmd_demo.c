@@ -116,25 +116,20 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   hoct_error err = {0};
   hoct_tree *t = NULL;
   hoct_hsurface *s = NULL;
-  hoct_xpolygon *polys = NULL;
-  size_t np = 0;
   hoct_mesh *m = NULL;
   hoct_cut *cut = NULL;
   hoct_hsurface *mr = NULL;
-  hoct_xpolygon *mpolys = NULL;
-  size_t nmp = 0;
   hoct_mesh *mm = NULL;
   int reused = 0;
   double t0 = cli_now();
   hoct_status st = hoct_tree_load(path, &t, &err);
   int threads = cli_default_threads();
   if (!st) st = hoct_hsurface_get_threads(t, path, iso, HOCT_SURFACE_FULL, threads, &s, &reused, &err);
-  if (!st) st = hoct_hsurface_polygons_threads(s, threads, &polys, &np, &err);
   hoct_mesh_opts mo;
   hoct_mesh_opts_init(&mo);
   if (t) mo.vol = hoct_tree_volume(t);
   mo.threads = threads;
-  if (!st) st = hoct_mesh_build(polys, np, NULL, 0, &mo, &m, &err);
+  if (!st) st = hoct_mesh_build_hsurface(s, &mo, &m, &err);
   if (!st) st = hoct_mesh_write(m, mesh_path, NULL, &err);
   double t_surface = cli_now() - t0;
   hoct_cut_opts co = hoct_cut_defaults();
@@ -159,8 +154,7 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
     mo2.threads = threads;
     st = hoct_hsurface_build_focus(t, iso, &mo2, &mr, NULL, &err);
   }
-  if (!st) st = cli_surface_polygons(mr, threads, &mpolys, &nmp, &err);
-  if (!st) st = hoct_mesh_build(mpolys, nmp, NULL, 0, &mo, &mm, &err);
+  if (!st) st = hoct_mesh_build_hsurface(mr, &mo, &mm, &err);
   if (!st) st = hoct_mesh_write(mm, mr_path, NULL, &err);
   double t_mr = cli_now() - t0;
   if (!st && !json) {
@@ -185,11 +179,9 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
            mm->ntris, ms.max_approx_error, strrchr(mr_path, '/') + 1, t_mr);
   }
   hoct_mesh_free(mm);
-  free(mpolys);
   hoct_hsurface_free(mr);
   hoct_cut_free(cut);
   hoct_mesh_free(m);
-  free(polys);
   hoct_hsurface_free(s);
   hoct_tree_free(t);
   return st ? cli_fail_err(&err) : CLI_OK;

@@ -117,15 +117,6 @@ static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *s
   json_object_end(j);
 }
 
-static hoct_status mesh_of(const hoct_hsurface *s, const hoct_mesh_opts *mo, hoct_mesh **mesh,
-                           hoct_error *err) {
-  hoct_xpolygon *polys = NULL;
-  size_t n = 0;
-  hoct_status st = cli_surface_polygons(s, mo->threads, &polys, &n, err);
-  if (!st) st = hoct_mesh_build(polys, n, NULL, 0, mo, mesh, err);
-  free(polys);
-  return st;
-}
 
 /* Symmetric Hausdorff distance (sampled, index units) between two encodings. */
 static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, int threads,
@@ -285,7 +276,7 @@ int cmd_surface(int argc, char **argv) {
   mo.vol = hoct_tree_volume(tree);
   mo.iso = iso;
   t0 = cli_now();
-  if (mesh_of(surf, &mo, &mesh, &err)) { cli_fail_err(&err); goto done; }
+  if (hoct_mesh_build_hsurface(surf, &mo, &mesh, &err)) { cli_fail_err(&err); goto done; }
   double t_mesh = cli_now() - t0;
   hoct_mesh_stats ms;
   if (hoct_mesh_check(mesh, &ms, &err)) { cli_fail_err(&err); goto done; }

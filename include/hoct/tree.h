@@ -83,6 +83,9 @@ typedef struct hoct_tree_info {
 } hoct_tree_info;
 
 void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
+/* The tree's shape at no cost (hoct_tree_get_info walks every leaf cell to count the terminal
+ * ones): sample dims, depth L and the build u; any pointer may be NULL. */
+void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u);
 /* The name of section_bytes[i] ("header+table", "meta", "structure", "errors", "corners"),
  * or NULL for an unused slot. */
 const char *hoct_tree_section_name(int i);

@@ -19,7 +19,6 @@
 #include "hosurface_internal.h"
 #include "surface_internal.h"
 #include "surface_par.h"
-#include "tree/tree_internal.h"
 
 static double now_s(void) {
   struct timespec ts;
@@ -375,16 +374,20 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
   if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: isovalue is NaN");
   if (!hoct_tree_volume(t))
     return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
-  /* the tree's fields directly: hoct_tree_get_info also counts every terminal leaf, which
-   * cost more than the whole extraction */
-  if (t->L + 1 > HOS_MAX_LEVELS)
-    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", t->L);
+  /* not hoct_tree_get_info: it also counts every terminal leaf, which cost more than the
+   * whole extraction */
+  int64_t dims[3];
+  int L;
+  double u;
+  hoct_tree_shape(t, dims, &L, &u);
+  if (L + 1 > HOS_MAX_LEVELS)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", L);
   hoct_hsurface *s = hos_new();
   if (!s) return hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
-  memcpy(s->dims, t->geom.dims, sizeof s->dims);
-  s->L = t->L;
+  memcpy(s->dims, dims, sizeof s->dims);
+  s->L = L;
   s->iso = iso;
-  s->u = t->u;
+  s->u = u;
   s->mode = mode;
   s->st.iso = iso;
   s->st.mode = mode;

@@ -448,6 +448,12 @@ int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j,
   return hoct_bit(lv->terminal, hoct_node_index(lv, i, j, k));
 }
 
+void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u) {
+  if (dims) memcpy(dims, t->geom.dims, 3 * sizeof *dims);
+  if (depth) *depth = t->L;
+  if (u) *u = t->u;
+}
+
 void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *in) {
   memset(in, 0, sizeof *in);
   memcpy(in->dims, t->geom.dims, sizeof in->dims);
