@@ -166,35 +166,6 @@ static double dist_to(const double p[3], const hoct_dtri_ *t, size_t n, size_t *
   return sqrt(best);
 }
 
-/* 1 when some triangle of g lies within r of p (r >= 0): rings of buckets from p's outwards,
- * stopping at the first such triangle or once a ring lies farther than r */
-static int grid_within(const hoct_dgrid_ *g, const double p[3], double r) {
-  int64_t c0[3];
-  for (int a = 0; a < 3; a++) {
-    double x = floor((p[a] - g->lo[a]) / g->cell);
-    c0[a] = x < 0 ? 0 : x >= (double)g->n[a] ? g->n[a] - 1 : (int64_t)x;
-  }
-  double r2 = r * r;
-  int64_t maxr = g->n[0] + g->n[1] + g->n[2];
-  for (int64_t k = 0; k <= maxr; k++) {
-    if (k > 0 && (double)(k - 1) * g->cell > r) break;
-    for (int64_t z = c0[2] - k; z <= c0[2] + k; z++) {
-      if (z < 0 || z >= g->n[2]) continue;
-      for (int64_t y = c0[1] - k; y <= c0[1] + k; y++) {
-        if (y < 0 || y >= g->n[1]) continue;
-        for (int64_t x = c0[0] - k; x <= c0[0] + k; x++) {
-          if (x < 0 || x >= g->n[0]) continue;
-          if (llabs(x - c0[0]) != k && llabs(y - c0[1]) != k && llabs(z - c0[2]) != k) continue;
-          size_t c = (size_t)(x + g->n[0] * (y + g->n[1] * z));
-          for (size_t q = g->start[c]; q < g->start[c + 1]; q++)
-            if (hoct_dtri_dist2_(p, &g->t[g->idx[q]]) <= r2) return 1;
-        }
-      }
-    }
-  }
-  return 0;
-}
-
 /* The error of approximating the full-resolution surface in node (level, c) by the scaled
  * DiscMC case of its corners, or a value > tol as soon as one sample exceeds tol. */
 static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
@@ -250,8 +221,7 @@ static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
       for (int v = 0; u + v <= n; v++) {
         double p[3];
         for (int a = 0; a < 3; a++) p[a] = t->a[a] + (u * ab[a] + v * ac[a]) / n;
-        if (grid_within(&m->grid, p, e)) continue;
-        double d = hoct_dgrid_dist_(&m->grid, p);
+        double d = hoct_dgrid_dist_(&m->grid, p, e);
         if (d > e) e = d;
         if (e > tol) return e;
       }

@@ -266,7 +266,8 @@ void hoct_dgrid_free_(grid *g) {
   g->start = g->idx = NULL;
 }
 
-double hoct_dgrid_dist_(const grid *g, const double p[3]) {
+double hoct_dgrid_dist_(const grid *g, const double p[3], double enough) {
+  double e2 = enough * enough;
   int64_t c0[3];
   for (int a = 0; a < 3; a++) c0[a] = gi(g, p[a], a);
   double best = INFINITY;
@@ -285,6 +286,7 @@ double hoct_dgrid_dist_(const grid *g, const double p[3]) {
           size_t c = (size_t)(x + g->n[0] * (y + g->n[1] * z));
           for (size_t q = g->start[c]; q < g->start[c + 1]; q++) {
             double d = hoct_dtri_dist2_(p, &g->t[g->idx[q]]);
+            if (d <= e2) return sqrt(d); /* close enough: the caller keeps a maximum */
             if (d < best) best = d;
           }
         }
@@ -310,7 +312,7 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
       for (int v = 0; u + v <= m; v++) {
         double p[3], fu = (double)u / m, fv = (double)v / m;
         for (int k = 0; k < 3; k++) p[k] = t->a[k] + fu * ab[k] + fv * ac[k];
-        double d = hoct_dgrid_dist_(g, p);
+        double d = hoct_dgrid_dist_(g, p, h);
         if (d > h) h = d;
       }
   }

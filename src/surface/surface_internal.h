@@ -51,7 +51,8 @@ double hoct_dgrid_cell_(const hoct_dtri_ *t, size_t nt);
 /* 1 on success, 0 out of memory (free with hoct_dgrid_free_ either way); nt >= 1 */
 int hoct_dgrid_build_(hoct_dgrid_ *g, hoct_dtri_ *t, size_t nt, double cell);
 void hoct_dgrid_free_(hoct_dgrid_ *g);
-/* distance from p to the nearest triangle of g */
-double hoct_dgrid_dist_(const hoct_dgrid_ *g, const double p[3]);
+/* distance from p to the nearest triangle of g, or any distance <= enough as soon as one
+ * triangle is that close (for callers that keep a running maximum; 0: always the nearest) */
+double hoct_dgrid_dist_(const hoct_dgrid_ *g, const double p[3], double enough);
 
 #endif
