@@ -353,7 +353,7 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
       size_t nc = 2 * a->captasks;
       atask *nt = realloc(a->tasks, nc * sizeof *nt);
       aout *ns = realloc(a->segs, (2 * nc + 1) * sizeof *ns);
-      if (ns) a->segs = ns;
+      if (ns) a->segs = ns, a->out = &a->segs[a->nsegs - 1]; /* the piece being written moved */
       if (!nt || !ns) {
         if (nt) a->tasks = nt;
         a->failed = 1;
