@@ -9,6 +9,7 @@
 #include <string.h>
 #include "mesh_internal.h"
 #include "par.h"
+#include "surface/surface_internal.h"
 
 #define NOMEM(err) hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory")
 
@@ -85,16 +86,6 @@ static int bucket_by_key(const uint32_t *key, size_t n, size_t nkeys, uint32_t *
   return 1;
 }
 
-static int64_t gcd64(int64_t a, int64_t b) {
-  if (a < 0) a = -a;
-  if (b < 0) b = -b;
-  while (b) {
-    int64_t t = a % b;
-    a = b;
-    b = t;
-  }
-  return a;
-}
 
 /* ---- growable arrays ------------------------------------------------------------------- */
 
@@ -707,7 +698,7 @@ static void lkey_range(void *ctx, size_t a0, size_t b0) {
       int64_t *key = J->keys + 7 * (o + i - J->base), g = 0;
       for (int c = 0; c < 3; c++) {
         key[c] = b->x[c] * a->w - a->x[c] * b->w;
-        g = gcd64(g, key[c]);
+        g = hoct_gcd64_(g, key[c]);
       }
       if (g == 0) {
         J->bad[p - J->pbase] = 1;
@@ -722,7 +713,7 @@ static void lkey_range(void *ctx, size_t a0, size_t b0) {
       key[4] = a->x[2] * key[0] - a->x[0] * key[2];
       key[5] = a->x[0] * key[1] - a->x[1] * key[0];
       key[6] = a->w;
-      g = gcd64(gcd64(gcd64(key[3], key[4]), key[5]), key[6]);
+      g = hoct_gcd64_(hoct_gcd64_(hoct_gcd64_(key[3], key[4]), key[5]), key[6]);
       if (g > 1)
         for (int c = 3; c < 7; c++) key[c] /= g;
       J->hash[o + i - J->base] = mh_hash(J->lt, key);

@@ -40,6 +40,21 @@ int hos_push(hos_list *l, const hos_rec *r) {
   return 1;
 }
 
+int hos_append(hos_list *dst, const hos_list *src) {
+  if (!src->n) return 1;
+  if (dst->n + src->n > dst->cap) {
+    size_t nc = dst->cap ? dst->cap : 256;
+    while (nc < dst->n + src->n) nc *= 2;
+    hos_rec *nr = realloc(dst->r, nc * sizeof *nr);
+    if (!nr) return 0;
+    dst->r = nr;
+    dst->cap = nc;
+  }
+  memcpy(dst->r + dst->n, src->r, src->n * sizeof *src->r);
+  dst->n += src->n;
+  return 1;
+}
+
 int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
   if (s->npatches == s->cappatches) {
     size_t nc = s->cappatches ? 2 * s->cappatches : 256;
@@ -334,24 +349,9 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   xjob J = {f, split, sub, lists, visited, failed};
   hoct_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
-  size_t total = s->lv[s->L].n;
   for (size_t i = 0; i < nsub; i++) {
-    if (failed[i]) goto nomem;
+    if (failed[i] || !hos_append(&s->lv[s->L], &lists[i])) goto nomem;
     s->st.visited_nodes += visited[i];
-    total += lists[i].n;
-  }
-  {
-    hos_list *out = &s->lv[s->L];
-    if (total > out->cap) {
-      hos_rec *nr = realloc(out->r, (total ? total : 1) * sizeof *nr);
-      if (!nr) goto nomem;
-      out->r = nr;
-      out->cap = total;
-    }
-    for (size_t i = 0; i < nsub; i++) {
-      if (lists[i].n) memcpy(out->r + out->n, lists[i].r, lists[i].n * sizeof *out->r);
-      out->n += lists[i].n;
-    }
   }
   goto done;
 nomem:

@@ -40,6 +40,8 @@ struct hoct_hsurface {
 
 int hos_push(hos_list *l, const hos_rec *r);
 int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
+/* appends all of src to dst; 0 when out of memory */
+int hos_append(hos_list *dst, const hos_list *src);
 void hos_sort(hos_list *l);
 /* the lists' order: Morton (z-order) of the node coordinates */
 int hos_rec_cmp(const void *a, const void *b);

@@ -424,20 +424,6 @@ static void merge_run(void *ctx, size_t task, int worker) {
   }
 }
 
-static int append_list(hos_list *dst, const hos_list *src) {
-  if (!src->n) return 1;
-  if (dst->n + src->n > dst->cap) {
-    size_t nc = dst->cap ? dst->cap : 256;
-    while (nc < dst->n + src->n) nc *= 2;
-    hos_rec *nr = realloc(dst->r, nc * sizeof *nr);
-    if (!nr) return 0;
-    dst->r = nr;
-    dst->cap = nc;
-  }
-  memcpy(dst->r + dst->n, src->r, src->n * sizeof *src->r);
-  dst->n += src->n;
-  return 1;
-}
 
 /* records per run: large enough that a run is real work, small enough to balance threads */
 #define MERGE_RUN 4096
@@ -483,8 +469,8 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
       if (runs[r].fail == 2)
         st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
-      else if (runs[r].fail || !append_list(&s->lv[l - 1], &runs[r].par) ||
-               !append_list(&kept, &runs[r].kept))
+      else if (runs[r].fail || !hos_append(&s->lv[l - 1], &runs[r].par) ||
+               !hos_append(&kept, &runs[r].kept))
         st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
     }
     for (size_t r = 0; r < nruns; r++) free(runs[r].par.r), free(runs[r].kept.r);
