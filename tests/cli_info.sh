@@ -2,15 +2,9 @@
 # hoct info on the shared scans gives the value statistics that shared/data/README.md states
 # (found there with independent tools), and the geometry of their headers.
 # Usage: sh cli_info.sh PATH/TO/hoct   (env: HOCT_DATA_DIR, HOCT_PYTHON, HOCT_REQUIRE_DATA)
-HOCT=${1:?usage: cli_info.sh PATH/TO/hoct}
-[ -x "$HOCT" ] || { echo "FAIL: $HOCT is not an executable" >&2; exit 1; }
-PY=${HOCT_PYTHON:-/usr/bin/python3}
-[ -x "$PY" ] || PY=/usr/bin/python3
-DATA=${HOCT_DATA_DIR:-../shared/data}
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-info-XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-fails=0 checked=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
+NAME=info
+. "$(dirname "$0")/lib_cli.sh"
+checked=0
 
 # scan NAME PYTHON-CONDITION: info --json of NAME/NAME.nhdr satisfies the condition (j)
 scan() {

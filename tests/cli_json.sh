@@ -1,20 +1,13 @@
 #!/bin/sh
 # Every --json output of hoct parses as JSON and carries its main fields.
 # Usage: sh cli_json.sh PATH/TO/hoct   (env: HOCT_PYTHON)
-HOCT=${1:?usage: cli_json.sh PATH/TO/hoct}
-[ -x "$HOCT" ] || { echo "FAIL: $HOCT is not an executable" >&2; exit 1; }
-PY=${HOCT_PYTHON:-/usr/bin/python3}
-[ -x "$PY" ] || PY=/usr/bin/python3
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-json-XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-fails=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
+NAME=json
+. "$(dirname "$0")/lib_cli.sh"
 # check EXPR CMD...: CMD exits 0 and its stdout is JSON (j) for which EXPR holds
 check() {
   expr=$1; shift
   "$@" >"$T/out" 2>"$T/err" || { fail "'$*' exited $?: $(head -c 300 "$T/err")"; return; }
-  "$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if eval(sys.argv[2]) else 1)' \
-    "$T/out" "$expr" 2>"$T/pyerr" || fail "'$*': JSON check '$expr' failed: $(tail -n 1 "$T/pyerr") $(head -c 300 "$T/out")"
+  json "$expr"
 }
 
 if ! "$HOCT" phantom torus -o "$T/torus.nrrd" --dims 24,24,12 --type int16 2>"$T/err"; then

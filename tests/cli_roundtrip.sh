@@ -3,25 +3,8 @@
 # on the shared tooth CT: u = 0 decodes to the input exactly, u = 4 within 4; geometry kept;
 # every --json output parses.
 # Usage: sh cli_roundtrip.sh PATH/TO/hoct   (env: HOCT_DATA_DIR, HOCT_PYTHON, HOCT_REQUIRE_DATA)
-HOCT=${1:?usage: cli_roundtrip.sh PATH/TO/hoct}
-[ -x "$HOCT" ] || { echo "FAIL: $HOCT is not an executable" >&2; exit 1; }
-PY=${HOCT_PYTHON:-/usr/bin/python3}
-[ -x "$PY" ] || PY=/usr/bin/python3
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-roundtrip-XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-fails=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-expect() {
-  want=$1; shift
-  "$@" >"$T/out" 2>"$T/err"
-  got=$?
-  [ "$got" = "$want" ] || fail "'$*' exited $got, want $want: $(head -c 400 "$T/err")"
-}
-# json EXPR: evaluates a Python expression over the last command's stdout parsed as JSON (j)
-json() {
-  "$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if eval(sys.argv[2]) else 1)' \
-    "$T/out" "$1" 2>"$T/pyerr" || fail "JSON check '$1' failed: $(tail -n 1 "$T/pyerr") $(head -c 400 "$T/out")"
-}
+NAME=roundtrip
+. "$(dirname "$0")/lib_cli.sh"
 json_parses() {
   "$PY" -c 'import json,sys; json.load(sys.stdin)' <"$T/out" 2>"$T/pyerr" ||
     fail "$1: --json output does not parse: $(tail -n 1 "$T/pyerr")"

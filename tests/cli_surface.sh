@@ -4,24 +4,8 @@
 # from a focus (closed, smaller, bad foci refused), and on the shared scans
 # the mesh is closed and its area within 10 % of VTK's marching cubes at the same isovalue.
 # Usage: sh cli_surface.sh PATH/TO/hoct   (env: HOCT_DATA_DIR, HOCT_PYTHON, HOCT_REQUIRE_DATA)
-HOCT=${1:?usage: cli_surface.sh PATH/TO/hoct}
-PY=${HOCT_PYTHON:-/usr/bin/python3}
-[ -x "$PY" ] || PY=/usr/bin/python3
-DATA=${HOCT_DATA_DIR:-../shared/data}
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-surface-XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-fails=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-expect() {
-  want=$1; shift
-  "$@" >"$T/out" 2>"$T/err"
-  got=$?
-  [ "$got" = "$want" ] || fail "'$*' exited $got, want $want: $(head -c 400 "$T/err")"
-}
-json() {
-  "$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if eval(sys.argv[2]) else 1)' \
-    "$T/out" "$1" 2>"$T/pyerr" || fail "JSON check '$1' failed: $(tail -n 1 "$T/pyerr") $(head -c 300 "$T/out")"
-}
+NAME=surface
+. "$(dirname "$0")/lib_cli.sh"
 
 "$HOCT" phantom sphere -o "$T/s.nrrd" --dims 40,40,40 >/dev/null 2>&1 || fail "phantom"
 expect 0 "$HOCT" surface --help

@@ -1,20 +1,8 @@
 #!/bin/sh
 # The hoct command line without the encoder: help, exit status 0/1/2, messages.
 # Usage: sh cli_usage.sh PATH/TO/hoct
-HOCT=${1:?usage: cli_usage.sh PATH/TO/hoct}
-[ -x "$HOCT" ] || { echo "FAIL: $HOCT is not an executable" >&2; exit 1; }
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-usage-XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-fails=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-
-# expect STATUS CMD...: runs CMD, keeps stdout in $T/out and stderr in $T/err
-expect() {
-  want=$1; shift
-  "$@" >"$T/out" 2>"$T/err"
-  got=$?
-  [ "$got" = "$want" ] || fail "'$*' exited $got, want $want: $(head -c 300 "$T/err")"
-}
+NAME=usage
+. "$(dirname "$0")/lib_cli.sh"
 # err_has TEXT: the last command's stderr contains TEXT
 err_has() { grep -F -q -- "$1" "$T/err" || fail "stderr lacks '$1': $(head -c 300 "$T/err")"; }
 one_line_error() {
