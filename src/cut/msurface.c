@@ -313,7 +313,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     if (r == 0) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
     if (r < 0) st = hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: leaf cells out of order");
   }
-  if (!st && m.nleaf) st = hos_adaptive_extract(m.s, t, starts_cell, &m, err);
+  if (!st && m.nleaf) st = hos_adaptive_extract(m.s, t, starts_cell, &m, 1, err);
   if (!st && m.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
   if (!st) {
     hoct_surface_stats *ss = &m.s->st;
@@ -326,10 +326,9 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     for (size_t i = 0; i < m.memo.cap; i++)
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
-    record_errors(&m); /* on the cells, before merging moves them */
     st = hos_finish(m.s, t0, 0, err);
     if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
-    if (!st && o->merge) record_errors(&m);
+    if (!st) record_errors(&m); /* on each cell, or the node it was merged into */
   }
   hoct_hsurface_free(full);
   free(m.key);

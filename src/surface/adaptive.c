@@ -433,13 +433,7 @@ static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
 }
 
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
-                                 void *pctx, hoct_error *err) {
-  return hos_adaptive_extract_threads(s, t, pred, pctx, 1, err);
-}
-
-hoct_status hos_adaptive_extract_threads(hoct_hsurface *s, const hoct_tree *t,
-                                         hos_cell_pred pred, void *pctx, int threads,
-                                         hoct_error *err) {
+                                 void *pctx, int threads, hoct_error *err) {
   actx a;
   memset(&a, 0, sizeof a);
   a.s = s, a.t = t, a.vol = hoct_tree_volume(t), a.iso = s->iso, a.pred = pred, a.pctx = pctx;

@@ -416,7 +416,7 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   if (st != HOCT_OK) return st;
   double t0 = now_s();
   if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, err);
-  else st = hos_adaptive_extract_threads(s, t, NULL, NULL, threads, err);
+  else st = hos_adaptive_extract(s, t, NULL, NULL, threads, err);
   if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
   if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);
   if (st != HOCT_OK) {

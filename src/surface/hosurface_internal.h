@@ -62,14 +62,11 @@ hoct_status hos_merge(hoct_hsurface *s, hoct_error *err);
  * (it is asked many times); leaves are always cells. */
 typedef int (*hos_cell_pred)(void *ctx, int level, const int64_t c[3]);
 /* cells of a partition and their crack patches (adaptive.c); pred NULL: the tree's terminal
- * volume nodes (the paper's adaptive extraction) */
+ * volume nodes (the paper's adaptive extraction). Subtrees on up to `threads` threads, the
+ * same lists in the same order; a predicate may keep state, so with one the run stays on the
+ * calling thread. */
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
-                                 void *pctx, hoct_error *err);
-/* the same on up to `threads` threads (subtrees; the same lists in the same order). A
- * predicate may keep state: with one, the run stays on the calling thread. */
-hoct_status hos_adaptive_extract_threads(hoct_hsurface *s, const hoct_tree *t,
-                                         hos_cell_pred pred, void *pctx, int threads,
-                                         hoct_error *err);
+                                 void *pctx, int threads, hoct_error *err);
 hoct_hsurface *hos_new(void);
 /* a new empty encoding of t at iso (validated: tree with a decoded volume, iso not NaN) */
 hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
