@@ -357,13 +357,34 @@ typedef struct mrun {
   int fail;            /* 1 out of memory, 2 a child's rebuild failed */
 } mrun;
 
+/* The merge of 8 sibling leaf cells is a function of their 8 DiscMC cases alone (every test
+ * is exact and moves with the parent's corner), and scans repeat a few thousand such groups
+ * hundreds of thousands of times: each worker remembers the answers, the parent's node kept
+ * relative to its corner. Open addressing on the 8 case bytes (0 = no child, so key 0 is
+ * never a group); when the table is full, further groups are decided as before. */
+#define GMEMO_BITS 16
+typedef struct gmemo {
+  uint64_t key[1u << GMEMO_BITS];
+  int8_t merged[1u << GMEMO_BITS];
+  hoct_surface_node node[1u << GMEMO_BITS];
+  size_t n;
+} gmemo;
+
+static size_t gmemo_slot(const gmemo *g, uint64_t key) {
+  uint64_t h = key * 0x9E3779B97F4A7C15ull;
+  size_t i = (size_t)(h >> (64 - GMEMO_BITS)), mask = (1u << GMEMO_BITS) - 1;
+  while (g->key[i] && g->key[i] != key) i = (i + 1) & mask;
+  return i;
+}
+
 typedef struct mjob {
   const hoct_hsurface *s;
   const hos_list *cur;
   int l;
   int64_t n[3];
   mrun *runs;
-  mctx *m; /* one per worker: the rebuilt-cell caches */
+  mctx *m;      /* one per worker: the rebuilt-cell caches */
+  gmemo **memo; /* one per worker (NULL: none), leaf level only */
 } mjob;
 
 static void merge_run(void *ctx, size_t task, int worker) {
@@ -401,7 +422,48 @@ static void merge_run(void *ctx, size_t task, int worker) {
         memcpy(ch[q].c, cc, sizeof cc);
         hos_box(s, l, cc, ch[q].lo, ch[q].hi);
       }
-      merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
+      /* the key of a group of leaf cells that all lie inside the volume */
+      uint64_t key = 0;
+      if (l == s->L && J->memo && J->memo[worker]) {
+        int ok = 1;
+        for (int q = 0; q < 8 && ok; q++) {
+          if (!ch[q].exists || (rec[q] && !rec[q]->cs)) ok = 0;
+          else if (rec[q]) key |= (uint64_t)rec[q]->cs << (8 * q);
+        }
+        if (!ok) key = 0;
+      }
+      gmemo *g = key ? J->memo[worker] : NULL;
+      size_t slot = g ? gmemo_slot(g, key) : 0;
+      const int64_t plo[3] = {4 * pc[0], 4 * pc[1], 4 * pc[2]}; /* doubled corner, 2 cells */
+      if (g && g->key[slot] == key) {
+        merged = g->merged[slot];
+        if (merged) {
+          parent.node = g->node[slot];
+          for (int i = 0; i < hoct_config_planes(parent.node.config); i++)
+            parent.node.planes[i] = hoct_plane_translate(parent.node.planes[i], plo);
+        }
+#ifdef HOS_MERGE_CHECK
+        hoct_surface_node fresh;
+        if (try_merge(s, m, l - 1, pc, ch, rec, &fresh) != merged ||
+            (merged && (fresh.config != parent.node.config || fresh.unions != parent.node.unions)))
+          abort();
+        for (int i = 0; merged && i < hoct_config_planes(fresh.config); i++)
+          if (hoct_plane_cmp(&fresh.planes[i], &parent.node.planes[i]))
+          abort();
+#endif
+      } else {
+        merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
+        if (g && merged >= 0 && g->n < (1u << GMEMO_BITS) / 2) {
+          const int64_t back[3] = {-plo[0], -plo[1], -plo[2]};
+          g->key[slot] = key;
+          g->merged[slot] = (int8_t)merged;
+          g->node[slot] = parent.node;
+          if (merged)
+            for (int i = 0; i < hoct_config_planes(parent.node.config); i++)
+              g->node[slot].planes[i] = hoct_plane_translate(parent.node.planes[i], back);
+          g->n++;
+        }
+      }
       if (merged < 0) {
         R->fail = 2;
         return;
@@ -435,6 +497,8 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   hoct_status st = HOCT_OK;
   mrun *runs = NULL;
   size_t capruns = 0;
+  gmemo **memo = calloc((size_t)threads, sizeof *memo); /* a worker without one goes without */
+  for (int w = 0; memo && w < threads; w++) memo[w] = calloc(1, sizeof **memo);
   for (int l = s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
@@ -463,7 +527,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
       a = b;
     }
     if (st != HOCT_OK) break;
-    mjob J = {s, cur, l, {0, 0, 0}, runs, m};
+    mjob J = {s, cur, l, {0, 0, 0}, runs, m, l == s->L ? memo : NULL};
     hos_level_dims(s, l, J.n);
     hoct_par_run(threads, nruns, merge_run, &J);
     for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
@@ -483,6 +547,8 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     hos_sort(cur);
   }
   free(runs);
+  for (int w = 0; memo && w < threads; w++) free(memo[w]);
+  free(memo);
   for (int w = 0; w < threads; w++)
     for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m[w].cache[l]);
   free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */
