@@ -1,6 +1,7 @@
 /* test_surface_threads: the threaded surface and mesh paths give the one-thread results,
  * exactly: the same records in the same order, the same statistics (timings aside), the same
- * polygons, the same mesh arrays, for 1, 2, 3 and 8 threads; and hoct_mesh_build_hsurface
+ * polygons, the same mesh arrays, for 1, 2, 3 and 8 threads, and whether the leaf level is
+ * merged during extraction (a build that merges) or after it; and hoct_mesh_build_hsurface
  * (no polygon array) gives the mesh of the polygon array, on every thread count. Phantoms (smooth, noisy, clipped
  * by the border, adaptive with crack patches) and, when present, the CT head at both README
  * isovalues. */
@@ -22,9 +23,13 @@ typedef struct run {
   hoct_mesh *m, *m2; /* from the array, and straight from the encoding */
 } run;
 
-static void make(const hoct_tree *t, double iso, hoct_surface_mode mode, int threads, run *r) {
+/* fused: merged by the build (which merges the leaf level during extraction), otherwise
+ * built unmerged and merged afterwards */
+static void make(const hoct_tree *t, double iso, hoct_surface_mode mode, int threads, int fused,
+                 run *r) {
   hoct_error err;
-  REQUIRE_OK(hoct_hsurface_build_threads(t, iso, mode, 1, threads, &r->s, &err), err);
+  REQUIRE_OK(hoct_hsurface_build_threads(t, iso, mode, fused, threads, &r->s, &err), err);
+  if (!fused) REQUIRE_OK(hoct_hsurface_merge_threads(r->s, threads, &err), err);
   REQUIRE_OK(hoct_hsurface_polygons_threads(r->s, threads, &r->p, &r->np, &err), err);
   size_t ne = 0;
   const hoct_xpolygon *ex = hoct_hsurface_explicit(r->s, &ne);
@@ -101,17 +106,25 @@ static void compare(const run *a, const run *b, const char *what, int threads) {
 static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, const char *what) {
   static const int counts[] = {2, 3, 8};
   run one;
-  make(t, iso, mode, 1, &one);
+  make(t, iso, mode, 1, 1, &one);
   CHECKF(one.m->ntris > 0, "%s: empty mesh", what);
   CHECKF(mesh_same(one.m, one.m2), "%s: the mesh from the encoding differs", what);
   for (int c = 0; c < 3; c++) {
     run r;
-    make(t, iso, mode, counts[c], &r);
+    make(t, iso, mode, counts[c], 1, &r);
     compare(&one, &r, what, counts[c]);
     drop(&r);
   }
-  printf("%s: %zu polygons, %zu triangles, identical on 2, 3 and 8 threads\n", what, one.np,
-         one.m->ntris);
+  for (int threads = 1; threads <= 2; threads++) { /* merged on the way = merged after */
+    run r;
+    make(t, iso, mode, threads, 0, &r);
+    char name[300];
+    snprintf(name, sizeof name, "%s, merged after extraction", what);
+    compare(&one, &r, name, threads);
+    drop(&r);
+  }
+  printf("%s: %zu polygons, %zu triangles, identical on 2, 3 and 8 threads and when merged "
+         "after extraction\n", what, one.np, one.m->ntris);
   drop(&one);
 }
 

@@ -185,7 +185,15 @@ typedef struct fctx {
   double iso;
   hos_list *out;
   int64_t visited;
-  int failed;
+  int failed; /* 1 out of memory, 2 a rebuild failed */
+  /* Merging on the way (fuse): each group of 8 leaf cells is merged as it is found, so that
+   * the cells a merge replaces are never stored; out gets the cells kept, pout the parents
+   * (merged nodes and blocked markers), cells counts the cells per configuration. */
+  int fuse;
+  hos_pcache *m;
+  hos_gmemo *g;
+  hos_list *pout;
+  int64_t cells[HOCT_CONFIG_COUNT];
 } fctx;
 
 static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
@@ -227,6 +235,56 @@ static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, i
 #undef BLOCK
 }
 
+/* one group of leaf cells (parent (i, j, k) at level L - 1) found and merged at once */
+static void fused_group(fctx *f, int64_t i, int64_t j, int64_t k, const int nb[3],
+                        const unsigned char in[27]) {
+  const hoct_hsurface *s = f->s;
+  unsigned char cs[8] = {0};
+  int any = 0, whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
+  for (int q = 0; q < 8; q++) {
+    int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
+    if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
+    unsigned c = 0;
+    for (int v = 0; v < 8; v++)
+      c |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
+    if (c == 0 || c == 255) continue;
+    cs[q] = (unsigned char)c;
+    f->cells[hoct_discmc_case_get(c)->node.config]++;
+    any = 1;
+  }
+  if (!any) return;
+  const int64_t pc[3] = {i, j, k};
+  uint64_t key = whole ? hos_leaf_key(cs) : 0;
+  hos_rec parent;
+  memset(&parent, 0, sizeof parent);
+  memcpy(parent.c, pc, sizeof pc);
+#ifndef HOS_MERGE_CHECK /* (the check wants every group through hos_merge_group) */
+  if (hos_gmemo_peek(f->g, key, pc, &parent.node) == 1) { /* the common case: no cells made */
+    if (!hos_push(f->pout, &parent)) f->failed = 1;
+    return;
+  }
+#endif
+  hos_rec cells[8];
+  const hos_rec *rec[8] = {0};
+  for (int q = 0; q < 8; q++) {
+    if (!cs[q]) continue;
+    memset(&cells[q], 0, sizeof cells[q]);
+    cells[q].c[0] = 2 * i + (q & 1), cells[q].c[1] = 2 * j + ((q >> 1) & 1);
+    cells[q].c[2] = 2 * k + ((q >> 2) & 1);
+    cells[q].node = hoct_discmc_cell_node(cs[q], cells[q].c);
+    cells[q].cs = cs[q];
+    rec[q] = &cells[q];
+  }
+  int merged = hos_merge_group(s, f->m, f->g, s->L, pc, rec, key, &parent);
+  if (merged < 0) {
+    f->failed = 2;
+    return;
+  }
+  for (int q = 0; q < 8 && !merged; q++) /* octant order is Morton order */
+    if (rec[q] && !hos_push(f->out, rec[q])) f->failed = 1;
+  if (!hos_push(f->pout, &parent)) f->failed = 1;
+}
+
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   const hoct_hsurface *s = f->s;
   if (f->failed) return;
@@ -245,6 +303,10 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     for (int a = 0; a < 3; a++) nb[a] = c0[a] + 1 < n[a] ? 3 : 2;
     unsigned char in[27];
     block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2], in);
+    if (f->fuse) {
+      fused_group(f, i, j, k, nb, in);
+      return;
+    }
     for (int z = 0; z + 1 < nb[2]; z++)
       for (int y = 0; y + 1 < nb[1]; y++)
         for (int x = 0; x + 1 < nb[0]; x++) {
@@ -307,62 +369,116 @@ typedef struct xjob {
   fctx base;
   int split;
   const subtree *sub;
-  hos_list *lists;
-  int64_t *visited;
-  int *failed;
+  hos_list *lists, *plists;
+  fctx *res; /* per task: counts and failure */
+  hos_pcache **m;
+  hos_gmemo **g; /* per worker */
 } xjob;
 
 static void extract_subtree(void *ctx, size_t task, int worker) {
-  (void)worker;
   xjob *J = ctx;
   fctx f = J->base;
   f.out = &J->lists[task];
+  f.pout = &J->plists[task];
+  f.m = J->m ? J->m[worker] : NULL;
+  f.g = J->g ? J->g[worker] : NULL;
   f.visited = 0;
   f.failed = 0;
+  memset(f.cells, 0, sizeof f.cells);
   descend(&f, J->split, J->sub[task].c[0], J->sub[task].c[1], J->sub[task].c[2]);
-  J->visited[task] = f.visited;
-  J->failed[task] = f.failed;
+  J->res[task] = f;
 }
 
-/* subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume */
-static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso, int threads,
-                                hoct_error *err) {
-  fctx f = {s, t, hoct_tree_volume(t), iso, &s->lv[s->L], 0, 0};
-  int split = s->L - 3 < 4 ? s->L - 3 : 4;
-  if (threads <= 1 || split < 1) {
-    descend(&f, 0, 0, 0, 0);
-    s->st.visited_nodes += f.visited;
-    return f.failed ? hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory") : HOCT_OK;
+/* What the counts of a fused extraction give the statistics (hos_count_stats cannot: the
+ * cells merged on the way were never stored). Every leaf cell is a full cube. */
+static void fused_stats(hoct_hsurface *s, const int64_t cells[HOCT_CONFIG_COUNT]) {
+  int64_t total = 0, polys = 0;
+  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) {
+    s->st.nodes_before[c] = cells[c];
+    total += cells[c];
+    polys += cells[c] * hoct_config_planes(c);
   }
+  s->st.total_before = total;
+  s->st.polygons_before = polys;
+  if (s->L < 64) s->st.cells_per_level[s->L] = total;
+}
+
+/* Subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume. fuse: merge
+ * the leaf level on the way (the same lists as extracting everything, then merging). */
+static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso, int threads,
+                                int fuse, hoct_error *err) {
+  fctx f;
+  memset(&f, 0, sizeof f);
+  f.s = s, f.t = t, f.vol = hoct_tree_volume(t), f.iso = iso, f.out = &s->lv[s->L];
+  f.fuse = fuse && s->L >= 1;
+  f.pout = f.fuse ? &s->lv[s->L - 1] : NULL;
+  int split = s->L - 3 < 4 ? s->L - 3 : 4;
+  threads = hoct_par_threads(threads);
+  if (threads <= 1 || split < 1) threads = 1;
   subtree *sub = NULL;
   size_t nsub = 0, capsub = 0;
   const int64_t root[3] = {0, 0, 0};
   hoct_status st = HOCT_OK;
-  hos_list *lists = NULL;
-  int64_t *visited = NULL;
-  int *failed = NULL;
+  hos_list *lists = NULL, *plists = NULL;
+  fctx *res = NULL;
+  hos_pcache **m = NULL;
+  hos_gmemo **g = NULL;
+  if (f.fuse) {
+    m = calloc((size_t)threads, sizeof *m);
+    g = calloc((size_t)threads, sizeof *g);
+    if (!m || !g) goto nomem;
+    for (int w = 0; w < threads; w++)
+      if (!(m[w] = hos_pcache_new()) || !(g[w] = hos_gmemo_new())) goto nomem;
+  }
+  if (threads == 1) {
+    f.m = m ? m[0] : NULL;
+    f.g = g ? g[0] : NULL;
+    descend(&f, 0, 0, 0, 0);
+    s->st.visited_nodes += f.visited;
+    if (f.failed) goto failed;
+    if (f.fuse) fused_stats(s, f.cells);
+    goto done;
+  }
   if (!collect(&f, 0, split, root, &sub, &nsub, &capsub)) goto nomem;
   lists = calloc(nsub + 1, sizeof *lists);
-  visited = calloc(nsub + 1, sizeof *visited);
-  failed = calloc(nsub + 1, sizeof *failed);
-  if (!lists || !visited || !failed) goto nomem;
-  xjob J = {f, split, sub, lists, visited, failed};
+  plists = calloc(nsub + 1, sizeof *plists);
+  res = calloc(nsub + 1, sizeof *res);
+  if (!lists || !plists || !res) goto nomem;
+  xjob J = {f, split, sub, lists, plists, res, m, g};
   hoct_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
+  int64_t cells[HOCT_CONFIG_COUNT] = {0};
   for (size_t i = 0; i < nsub; i++) {
-    if (failed[i] || !hos_append(&s->lv[s->L], &lists[i])) goto nomem;
-    s->st.visited_nodes += visited[i];
+    if (res[i].failed) {
+      f.failed = res[i].failed;
+      goto failed;
+    }
+    if (!hos_append(&s->lv[s->L], &lists[i]) || (f.fuse && !hos_append(f.pout, &plists[i])))
+      goto nomem;
+    s->st.visited_nodes += res[i].visited;
+    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) cells[c] += res[i].cells[c];
   }
+  if (f.fuse) fused_stats(s, cells);
   goto done;
+failed:
+  if (f.failed == 2) {
+    st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
+    goto done;
+  }
 nomem:
   st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
 done:
   if (lists)
-    for (size_t i = 0; i < nsub; i++) free(lists[i].r);
+    for (size_t i = 0; i < nsub; i++) free(lists[i].r), free(plists[i].r);
   free(lists);
-  free(visited);
-  free(failed);
+  free(plists);
+  free(res);
+  for (int w = 0; m && w < threads; w++) hos_pcache_free(m[w]);
+  for (int w = 0; g && w < threads; w++) hos_gmemo_free(g[w]);
+  free(m);
+  free(g);
   free(sub);
+  if (st == HOCT_OK && f.fuse) s->leaf_merged = 1;
   return st;
 }
 
@@ -398,8 +514,10 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
 hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err) {
   /* every descent emits every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
-  hos_count_stats(s, 0);
-  hos_count_stats(s, 1);
+  if (!s->leaf_merged) { /* a fused extraction counted its cells itself */
+    hos_count_stats(s, 0);
+    hos_count_stats(s, 1);
+  }
   return merge ? hoct_hsurface_merge(s, err) : HOCT_OK;
 }
 
@@ -415,7 +533,7 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   hoct_status st = hos_create(t, iso, mode, &s, err);
   if (st != HOCT_OK) return st;
   double t0 = now_s();
-  if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, err);
+  if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, merge, err);
   else st = hos_adaptive_extract(s, t, NULL, NULL, threads, err);
   if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
   if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);

@@ -32,6 +32,7 @@ struct hoct_hsurface {
   int L;           /* depth */
   double iso, u;
   int mode, merged;
+  int leaf_merged; /* the leaf level was merged during extraction: the merge starts above it */
   hos_list lv[HOS_MAX_LEVELS];
   hoct_xpolygon *patches; /* explicit crack patches */
   size_t npatches, cappatches;

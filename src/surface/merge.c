@@ -361,20 +361,101 @@ typedef struct mrun {
  * is exact and moves with the parent's corner), and scans repeat a few thousand such groups
  * hundreds of thousands of times: each worker remembers the answers, the parent's node kept
  * relative to its corner. Open addressing on the 8 case bytes (0 = no child, so key 0 is
- * never a group); when the table is full, further groups are decided as before. */
+ * never a group); when the table is half full, further groups are decided as before. */
 #define GMEMO_BITS 16
-typedef struct gmemo {
+struct hos_gmemo {
   uint64_t key[1u << GMEMO_BITS];
   int8_t merged[1u << GMEMO_BITS];
   hoct_surface_node node[1u << GMEMO_BITS];
   size_t n;
-} gmemo;
+};
 
-static size_t gmemo_slot(const gmemo *g, uint64_t key) {
+hos_gmemo *hos_gmemo_new(void) { return calloc(1, sizeof(hos_gmemo)); }
+void hos_gmemo_free(hos_gmemo *g) { free(g); }
+
+static size_t gmemo_slot(const hos_gmemo *g, uint64_t key) {
   uint64_t h = key * 0x9E3779B97F4A7C15ull;
   size_t i = (size_t)(h >> (64 - GMEMO_BITS)), mask = (1u << GMEMO_BITS) - 1;
   while (g->key[i] && g->key[i] != key) i = (i + 1) & mask;
   return i;
+}
+
+/* the doubled-coordinate corner of a parent of leaf cells (2 cells a side) */
+static void leaf_parent_lo(const int64_t pc[3], int64_t lo[3], int sign) {
+  for (int a = 0; a < 3; a++) lo[a] = sign * 4 * pc[a];
+}
+
+int hos_gmemo_peek(const hos_gmemo *g, uint64_t key, const int64_t pc[3],
+                   hoct_surface_node *node) {
+  if (!g || !key) return -1;
+  size_t slot = gmemo_slot(g, key);
+  if (g->key[slot] != key) return -1;
+  if (!g->merged[slot]) return 0;
+  int64_t lo[3];
+  leaf_parent_lo(pc, lo, 1);
+  *node = g->node[slot];
+  for (int i = 0; i < hoct_config_planes(node->config); i++)
+    node->planes[i] = hoct_plane_translate(node->planes[i], lo);
+  return 1;
+}
+
+static void gmemo_put(hos_gmemo *g, uint64_t key, const int64_t pc[3], int merged,
+                      const hoct_surface_node *node) {
+  size_t slot = gmemo_slot(g, key);
+  if (g->key[slot] == key || g->n >= (1u << GMEMO_BITS) / 2) return;
+  int64_t back[3];
+  leaf_parent_lo(pc, back, -1);
+  g->key[slot] = key;
+  g->merged[slot] = (int8_t)merged;
+  g->node[slot] = *node;
+  for (int i = 0; merged && i < hoct_config_planes(node->config); i++)
+    g->node[slot].planes[i] = hoct_plane_translate(node->planes[i], back);
+  g->n++;
+}
+
+int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
+                    const int64_t pc[3], const hos_rec *const rec[8], uint64_t key,
+                    hos_rec *parent) {
+  memset(parent, 0, sizeof *parent);
+  memcpy(parent->c, pc, sizeof parent->c);
+  parent->flags = HOS_BLOCKED;
+  for (int q = 0; q < 8; q++)
+    if (rec[q] && (rec[q]->flags & HOS_BLOCKED)) return 0;
+  if (!g) key = 0;
+  int merged = hos_gmemo_peek(g, key, pc, &parent->node);
+#ifdef HOS_MERGE_CHECK /* every remembered answer against a fresh one */
+  int known = merged;
+  hoct_surface_node kept = parent->node;
+  merged = -1;
+#endif
+  if (merged < 0) {
+    int64_t n[3];
+    hos_level_dims(s, l, n);
+    child ch[8];
+    for (int q = 0; q < 8; q++) {
+      int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
+      ch[q].exists = cc[0] < n[0] && cc[1] < n[1] && cc[2] < n[2];
+      ch[q].n = 0;
+      if (!ch[q].exists) continue;
+      memcpy(ch[q].c, cc, sizeof cc);
+      hos_box(s, l, cc, ch[q].lo, ch[q].hi);
+    }
+    merged = try_merge(s, m, l - 1, pc, ch, rec, &parent->node);
+    if (merged < 0) return -1;
+    if (key) gmemo_put(g, key, pc, merged, &parent->node);
+  }
+#ifdef HOS_MERGE_CHECK
+  if (known >= 0) {
+    if (known != merged) abort();
+    if (merged && (kept.config != parent->node.config || kept.unions != parent->node.unions))
+      abort();
+    for (int i = 0; merged && i < hoct_config_planes(kept.config); i++)
+      if (hoct_plane_cmp(&kept.planes[i], &parent->node.planes[i])) abort();
+  }
+#endif
+  if (merged) parent->flags = 0;
+  else memset(&parent->node, 0, sizeof parent->node);
+  return merged;
 }
 
 typedef struct mjob {
@@ -383,8 +464,8 @@ typedef struct mjob {
   int l;
   int64_t n[3];
   mrun *runs;
-  mctx *m;      /* one per worker: the rebuilt-cell caches */
-  gmemo **memo; /* one per worker (NULL: none), leaf level only */
+  mctx *m;          /* one per worker: the rebuilt-cell caches */
+  hos_gmemo **memo; /* one per worker (NULL: none), leaf level only */
 } mjob;
 
 static void merge_run(void *ctx, size_t task, int worker) {
@@ -400,84 +481,35 @@ static void merge_run(void *ctx, size_t task, int worker) {
     while (g1 < R->b && (cur->r[g1].c[0] >> 1) == pc[0] && (cur->r[g1].c[1] >> 1) == pc[1] &&
            (cur->r[g1].c[2] >> 1) == pc[2])
       g1++;
-    int blocked = 0;
     const hos_rec *rec[8] = {0};
     for (size_t i = g0; i < g1; i++) {
       const hos_rec *r = &cur->r[i];
-      if (r->flags & HOS_BLOCKED) blocked = 1;
-      int q = (int)((r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2));
-      rec[q] = r;
+      rec[(r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2)] = r;
     }
-    hos_rec parent;
-    memset(&parent, 0, sizeof parent);
-    memcpy(parent.c, pc, sizeof pc);
-    int merged = 0;
-    if (!blocked) {
-      child ch[8];
+    /* the key of a group of leaf cells that all lie inside the volume */
+    uint64_t key = 0;
+    if (l == s->L) {
       for (int q = 0; q < 8; q++) {
         int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
-        ch[q].exists = cc[0] < J->n[0] && cc[1] < J->n[1] && cc[2] < J->n[2];
-        ch[q].n = 0;
-        if (!ch[q].exists) continue;
-        memcpy(ch[q].c, cc, sizeof cc);
-        hos_box(s, l, cc, ch[q].lo, ch[q].hi);
-      }
-      /* the key of a group of leaf cells that all lie inside the volume */
-      uint64_t key = 0;
-      if (l == s->L && J->memo && J->memo[worker]) {
-        int ok = 1;
-        for (int q = 0; q < 8 && ok; q++) {
-          if (!ch[q].exists || (rec[q] && !rec[q]->cs)) ok = 0;
-          else if (rec[q]) key |= (uint64_t)rec[q]->cs << (8 * q);
+        if (cc[0] >= J->n[0] || cc[1] >= J->n[1] || cc[2] >= J->n[2] || (rec[q] && !rec[q]->cs)) {
+          key = 0;
+          break;
         }
-        if (!ok) key = 0;
-      }
-      gmemo *g = key ? J->memo[worker] : NULL;
-      size_t slot = g ? gmemo_slot(g, key) : 0;
-      const int64_t plo[3] = {4 * pc[0], 4 * pc[1], 4 * pc[2]}; /* doubled corner, 2 cells */
-      if (g && g->key[slot] == key) {
-        merged = g->merged[slot];
-        if (merged) {
-          parent.node = g->node[slot];
-          for (int i = 0; i < hoct_config_planes(parent.node.config); i++)
-            parent.node.planes[i] = hoct_plane_translate(parent.node.planes[i], plo);
-        }
-#ifdef HOS_MERGE_CHECK
-        hoct_surface_node fresh;
-        if (try_merge(s, m, l - 1, pc, ch, rec, &fresh) != merged ||
-            (merged && (fresh.config != parent.node.config || fresh.unions != parent.node.unions)))
-          abort();
-        for (int i = 0; merged && i < hoct_config_planes(fresh.config); i++)
-          if (hoct_plane_cmp(&fresh.planes[i], &parent.node.planes[i]))
-          abort();
-#endif
-      } else {
-        merged = try_merge(s, m, l - 1, pc, ch, rec, &parent.node);
-        if (g && merged >= 0 && g->n < (1u << GMEMO_BITS) / 2) {
-          const int64_t back[3] = {-plo[0], -plo[1], -plo[2]};
-          g->key[slot] = key;
-          g->merged[slot] = (int8_t)merged;
-          g->node[slot] = parent.node;
-          if (merged)
-            for (int i = 0; i < hoct_config_planes(parent.node.config); i++)
-              g->node[slot].planes[i] = hoct_plane_translate(parent.node.planes[i], back);
-          g->n++;
-        }
-      }
-      if (merged < 0) {
-        R->fail = 2;
-        return;
+        if (rec[q]) key |= (uint64_t)rec[q]->cs << (8 * q);
       }
     }
-    if (!merged) {
-      parent.flags = HOS_BLOCKED;
-      memset(&parent.node, 0, sizeof parent.node);
+    hos_rec parent;
+    int merged = hos_merge_group(s, m, J->memo ? J->memo[worker] : NULL, l, pc, rec, key, &parent);
+    if (merged < 0) {
+      R->fail = 2;
+      return;
+    }
+    if (!merged)
       for (size_t i = g0; i < g1; i++)
         if (!(cur->r[i].flags & HOS_BLOCKED) && !hos_push(&R->kept, &cur->r[i])) {
           R->fail = 1;
           return;
         }
-    }
     if (!hos_push(&R->par, &parent)) {
       R->fail = 1;
       return;
@@ -497,9 +529,9 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   hoct_status st = HOCT_OK;
   mrun *runs = NULL;
   size_t capruns = 0;
-  gmemo **memo = calloc((size_t)threads, sizeof *memo); /* a worker without one goes without */
-  for (int w = 0; memo && w < threads; w++) memo[w] = calloc(1, sizeof **memo);
-  for (int l = s->L; l >= 1 && st == HOCT_OK; l--) {
+  hos_gmemo **memo = calloc((size_t)threads, sizeof *memo); /* a worker without one goes without */
+  for (int w = 0; memo && w < threads; w++) memo[w] = hos_gmemo_new();
+  for (int l = s->leaf_merged ? s->L - 1 : s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
     /* cut the level into runs at group boundaries */
@@ -547,7 +579,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     hos_sort(cur);
   }
   free(runs);
-  for (int w = 0; memo && w < threads; w++) free(memo[w]);
+  for (int w = 0; memo && w < threads; w++) hos_gmemo_free(memo[w]);
   free(memo);
   for (int w = 0; w < threads; w++)
     for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m[w].cache[l]);

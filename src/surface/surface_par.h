@@ -22,4 +22,26 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *c, int level, const hos
 int hos_polys_shape(const hoct_hsurface *s, hos_pcache *c, int level, const hos_rec *r,
                     int *count, uint32_t *nvpack);
 
+/* Remembered merges of groups of 8 leaf cells, keyed by their cases (merge.c), per thread. */
+typedef struct hos_gmemo hos_gmemo;
+hos_gmemo *hos_gmemo_new(void);
+void hos_gmemo_free(hos_gmemo *g);
+/* The key of a group of leaf cells whose 8 cells all lie in the volume: case q (0 for an
+ * uncrossed cell) in byte q, octant q = x | y << 1 | z << 2; 0 stands for "no key". */
+static inline uint64_t hos_leaf_key(const unsigned char cs[8]) {
+  uint64_t k = 0;
+  for (int q = 0; q < 8; q++) k |= (uint64_t)cs[q] << (8 * q);
+  return k;
+}
+/* A remembered answer for the group of parent pc: 1 merged (node set), 0 not merged, -1 not
+ * known (or no memo, or key 0). */
+int hos_gmemo_peek(const hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node);
+/* The merge of one sibling group at level l (children at l, parent pc at l - 1): rec[q] the
+ * child in octant q or NULL. Sets *parent to the merged node, or to a blocked marker, and
+ * returns 1 merged, 0 not, -1 when a child's rebuild failed. key: hos_leaf_key of a leaf
+ * group, or 0; with a memo g the answer is remembered. */
+int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
+                    const int64_t pc[3], const hos_rec *const rec[8], uint64_t key,
+                    hos_rec *parent);
+
 #endif
