@@ -3,8 +3,8 @@
  *
  * For each scan, isovalue and u: the tree is built and saved, then loaded (untimed: the
  * benchmark starts from a loaded .hoct without surface sections, as a user with a new
- * isovalue does), and timed: extraction (full resolution, min/max culling), the lossless
- * octree merge, and the mesh (polygons rebuilt a window at a time, global coplanar merge,
+ * isovalue does), and timed: extraction (full resolution, min/max culling) with the leaf
+ * level's lossless merge done on the way, the merge of the levels above, and the mesh (polygons rebuilt a window at a time, global coplanar merge,
  * triangulation: hoct_mesh_build_hsurface). Counts: facets as
  * extracted (DiscMC patches), terminal surface nodes before/after merging, mesh polygons and
  * triangles. VTK: flying edges (2 TBB threads, warm heap) time and triangle count. Printed
@@ -99,7 +99,7 @@ int main(int argc, char **argv) {
   const char *tmp = "/tmp/bench_surface.hoct";
   printf("# bench_surface: hoct surface stage (%d threads) vs VTK flying edges (2 threads)\n\n",
          BENCH_THREADS);
-  printf("| scan | iso | u | extract ms | merge ms | polygons + mesh ms | total ms | one thread "
+  printf("| scan | iso | u | extract + leaf merge ms | merge above ms | polygons + mesh ms | total ms | one thread "
          "ms | speed-up | FE ms | (extract + merge)/FE | total/FE | cells | of all cells | nodes "
          "after merge | node rate | polygon rate | mesh polygons | triangles | FE triangles | "
          "polygons/FE | triangles/FE |\n");
@@ -154,12 +154,17 @@ int main(int argc, char **argv) {
       hoct_mesh_opts mo;
       hoct_mesh_opts_init(&mo);
       mo.threads = BENCH_THREADS;
+      /* a build that merges, as the CLI does: the leaf level merges during extraction, the
+       * levels above after it (the encoding's own clock splits the two) */
       double t0 = now();
-      hoct_status st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 0,
+      hoct_status st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1,
                                                    BENCH_THREADS, &s, &err);
-      double t1 = now();
-      if (!st) st = hoct_hsurface_merge_threads(s, BENCH_THREADS, &err);
-      double t2 = now();
+      double t2 = now(), t1 = t0;
+      if (!st) {
+        hoct_surface_stats ts;
+        hoct_hsurface_get_stats(s, &ts);
+        t1 = t0 + ts.seconds_extract;
+      }
       if (!st) st = hoct_mesh_build_hsurface(s, &mo, &m, &err);
       double t3 = now();
       if (st) {
