@@ -25,6 +25,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -122,7 +123,40 @@ typedef struct bctx {
   crun *runs;           /* 3 x poscap */
   int64_t *dx;          /* poscap */
   int64_t seam_texels, texels; /* this worker's share */
+  struct bsync *sync;
+  int aborted;                 /* this worker stopped waiting for a brick that will not come */
 } bctx;
+
+/* Completion of bricks across workers: a flag per brick, and a condition variable for the
+ * (rare) wait, signalled only when someone waits (seq_cst on both sides: either the finisher
+ * sees the waiter or the waiter sees the flag). */
+typedef struct bsync {
+  atomic_uchar *done;          /* done[m]: brick m is final */
+  atomic_int failed, waiting;
+  pthread_mutex_t mu;
+  pthread_cond_t cv;
+} bsync;
+
+static void bsync_post(bsync *y, int64_t id, int failed) {
+  if (failed) atomic_store(&y->failed, 1);
+  else atomic_store(&y->done[id], 1);
+  if (atomic_load(&y->waiting)) {
+    pthread_mutex_lock(&y->mu);
+    pthread_cond_broadcast(&y->cv);
+    pthread_mutex_unlock(&y->mu);
+  }
+}
+
+/* 0 when brick m is final, 1 when a worker failed (it will never be) */
+static int bsync_wait(bsync *y, int64_t m) {
+  if (atomic_load_explicit(&y->done[m], memory_order_acquire)) return 0;
+  atomic_fetch_add(&y->waiting, 1);
+  pthread_mutex_lock(&y->mu);
+  while (!atomic_load(&y->done[m]) && !atomic_load(&y->failed)) pthread_cond_wait(&y->cv, &y->mu);
+  pthread_mutex_unlock(&y->mu);
+  atomic_fetch_sub(&y->waiting, 1);
+  return !atomic_load(&y->done[m]);
+}
 
 static int cell_in(const hoct_cut_node *n, const int64_t cell[3]) {
   for (int a = 0; a < 3; a++)
@@ -445,6 +479,13 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     x->out->seam[id] = 0;
     return HOCT_OK;
   }
+  /* another worker may still be building a coarser neighbour (the order only puts it
+   * earlier): wait for it; it never waits for this brick, so this cannot deadlock */
+  for (int64_t q = 0; q < nnb; q++)
+    if (bsync_wait(x->sync, x->nb[q])) {
+      x->aborted = 1;
+      return HOCT_OK;
+    }
   /* coarser neighbours by increasing stride: each overwrites the texels it holds, so the
    * coarsest one's value is what stays */
   for (int64_t q = 1; q < nnb; q++)
@@ -509,12 +550,15 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
   return HOCT_OK;
 }
 
-/* Bricks of one stride only read coarser bricks, which are complete: a group of equal
- * strides is shared among workers (interleaved, so the result does not depend on timing). */
+/* Bricks only read coarser bricks, which come earlier in the order: workers take the next
+ * brick from a shared counter and wait (rarely, near a change of stride) for coarser
+ * neighbours still in progress, instead of a thread start and a join per stride. The bricks
+ * do not depend on who built them or when. */
 typedef struct worker {
   bctx x;
   const int64_t *order; /* (stride, id) pairs */
-  int64_t g0, g1, step, first;
+  int64_t n;
+  atomic_llong *next;
   hoct_status st;
   hoct_error err;
   pthread_t th;
@@ -522,8 +566,13 @@ typedef struct worker {
 
 static void *work(void *arg) {
   worker *w = arg;
-  for (int64_t q = w->g0 + w->first; q < w->g1 && !w->st; q += w->step)
-    w->st = build_one(&w->x, w->order[2 * q + 1], &w->err);
+  while (!w->st && !w->x.aborted) {
+    int64_t q = atomic_fetch_add_explicit(w->next, 1, memory_order_relaxed);
+    if (q >= w->n) break;
+    int64_t id = w->order[2 * q + 1];
+    w->st = build_one(&w->x, id, &w->err);
+    if (w->st || !w->x.aborted) bsync_post(w->x.sync, id, w->st != HOCT_OK);
+  }
   return NULL;
 }
 
@@ -623,50 +672,46 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
       e[1] = q;
     }
   }
-  int nw = worker_count();
+  /* small cuts are not worth a thread */
+  int nw = n >= 32 ? worker_count() : 1;
   worker *ws = calloc((size_t)nw, sizeof *ws);
-  if (!ws) {
+  bsync sy = {.done = malloc(n ? (size_t)n : 1)};
+  atomic_llong next;
+  atomic_init(&sy.failed, 0);
+  atomic_init(&sy.waiting, 0);
+  atomic_init(&next, 0);
+  if (!ws || !sy.done) {
+    free(ws);
+    free(sy.done);
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     goto done;
   }
+  for (int64_t q = 0; q < n; q++) atomic_init(&sy.done[q], 0);
+  pthread_mutex_init(&sy.mu, NULL);
+  pthread_cond_init(&sy.cv, NULL);
+  x.sync = &sy;
   for (int k = 0; k < nw && !st; k++) {
     ws[k].x = x;
     ws[k].x.seen = malloc((n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
     if (!ws[k].x.seen) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     else memset(ws[k].x.seen, 0xff, (n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
     ws[k].order = order;
-    ws[k].step = nw;
-    ws[k].first = k;
+    ws[k].n = n;
+    ws[k].next = &next;
   }
-  for (int64_t g0 = 0; g0 < n && !st;) {
-    int64_t g1 = g0;
-    while (g1 < n && order[2 * g1] == order[2 * g0]) g1++;
-    /* small groups are not worth a thread */
-    int use = g1 - g0 >= 4 * (int64_t)nw && nw > 1 ? nw : 1;
-    for (int k = 0; k < use; k++) {
-      ws[k].g0 = g0;
-      ws[k].g1 = g1;
-      ws[k].step = use;
-      ws[k].st = HOCT_OK;
-    }
+  if (!st) {
     int started = 1;
-    for (int k = 1; k < use; k++) {
+    for (int k = 1; k < nw; k++) {
       if (pthread_create(&ws[k].th, NULL, work, &ws[k]) != 0) break;
       started++;
     }
-    if (started < use) /* fewer threads than asked: the first does the rest */
-      for (int k = started; k < use; k++) {
-        ws[k].g0 = g0;
-        work(&ws[k]);
-      }
-    work(&ws[0]);
+    work(&ws[0]); /* with fewer threads than asked, the counter hands the rest to these */
     for (int k = 1; k < started; k++) pthread_join(ws[k].th, NULL);
-    for (int k = 0; k < use && !st; k++)
+    for (int k = 0; k < nw && !st; k++)
       if (ws[k].st) {
         st = ws[k].st;
         if (err) *err = ws[k].err;
       }
-    g0 = g1;
   }
   for (int k = 0; k < nw; k++) {
     bs->seam_texels += ws[k].x.seam_texels;
@@ -678,6 +723,9 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     free(ws[k].x.seen);
   }
   free(ws);
+  pthread_cond_destroy(&sy.cv);
+  pthread_mutex_destroy(&sy.mu);
+  free(sy.done);
 done:
   free(order);
   free(grid.id);
