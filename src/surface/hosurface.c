@@ -40,6 +40,15 @@ int hos_push(hos_list *l, const hos_rec *r) {
   return 1;
 }
 
+int hos_reserve(hos_list *l, size_t n) {
+  if (n <= l->cap) return 1;
+  hos_rec *nr = realloc(l->r, n * sizeof *nr);
+  if (!nr) return 0;
+  l->r = nr;
+  l->cap = n;
+  return 1;
+}
+
 int hos_append(hos_list *dst, const hos_list *src) {
   if (!src->n) return 1;
   if (dst->n + src->n > dst->cap) {
@@ -448,6 +457,9 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   hoct_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
   int64_t cells[HOCT_CONFIG_COUNT] = {0};
+  size_t nkept = s->lv[s->L].n, npar = f.fuse ? f.pout->n : 0;
+  for (size_t i = 0; i < nsub; i++) nkept += lists[i].n, npar += plists[i].n;
+  if (!hos_reserve(&s->lv[s->L], nkept) || (f.fuse && !hos_reserve(f.pout, npar))) goto nomem;
   for (size_t i = 0; i < nsub; i++) {
     if (res[i].failed) {
       f.failed = res[i].failed;

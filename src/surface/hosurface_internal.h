@@ -41,6 +41,8 @@ struct hoct_hsurface {
 
 int hos_push(hos_list *l, const hos_rec *r);
 int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
+/* room for n records in all (one allocation before a join); 0 when out of memory */
+int hos_reserve(hos_list *l, size_t n);
 /* appends all of src to dst; 0 when out of memory */
 int hos_append(hos_list *dst, const hos_list *src);
 void hos_sort(hos_list *l);

@@ -562,6 +562,10 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     mjob J = {s, cur, l, {0, 0, 0}, runs, m, l == s->L ? memo : NULL};
     hos_level_dims(s, l, J.n);
     hoct_par_run(threads, nruns, merge_run, &J);
+    size_t npar = s->lv[l - 1].n, nkept = 0;
+    for (size_t r = 0; r < nruns; r++) npar += runs[r].par.n, nkept += runs[r].kept.n;
+    if (!hos_reserve(&s->lv[l - 1], npar) || !hos_reserve(&kept, nkept))
+      st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
     for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
       if (runs[r].fail == 2)
         st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
