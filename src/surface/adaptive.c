@@ -420,13 +420,9 @@ static void aout_free(aout *o) {
 
 /* the pieces, joined in order into s */
 static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
-  for (int l = 0; l <= s->L; l++) {
-    size_t n = s->lv[l].n;
-    for (size_t g = 0; g < nsegs; g++) n += segs[g].lv[l].n;
-    if (!hos_reserve(&s->lv[l], n)) return 0;
+  for (int l = 0; l <= s->L; l++)
     for (size_t g = 0; g < nsegs; g++)
       if (!hos_append(&s->lv[l], &segs[g].lv[l])) return 0;
-  }
   for (size_t g = 0; g < nsegs; g++) {
     for (size_t i = 0; i < segs[g].np; i++)
       if (!hos_push_patch(s, &segs[g].p[i])) return 0;

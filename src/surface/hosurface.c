@@ -374,28 +374,47 @@ static int collect(fctx *f, int level, int split, const int64_t c[3], subtree **
   return 1;
 }
 
+/* Each worker writes every task it takes into its own two lists (thousands of small lists,
+ * allocated and freed in the workers' arenas, cost more in page faults than the extraction),
+ * and each task records where its records lie; the join copies them in task order. */
+typedef struct xres {
+  fctx f; /* counts and failure */
+  int worker;
+  size_t k0, k1, p0, p1; /* its records in the worker's kept and parent lists */
+} xres;
+
 typedef struct xjob {
   fctx base;
   int split;
   const subtree *sub;
-  hos_list *lists, *plists;
-  fctx *res; /* per task: counts and failure */
-  hos_pcache **m;
-  hos_gmemo **g; /* per worker */
+  hos_list *kept, *par; /* per worker */
+  xres *res;            /* per task */
+  hos_pcache **m;       /* per worker */
+  hos_gmemo *g;         /* shared */
 } xjob;
 
 static void extract_subtree(void *ctx, size_t task, int worker) {
   xjob *J = ctx;
   fctx f = J->base;
-  f.out = &J->lists[task];
-  f.pout = &J->plists[task];
+  f.out = &J->kept[worker];
+  f.pout = &J->par[worker];
   f.m = J->m ? J->m[worker] : NULL;
-  f.g = J->g ? J->g[worker] : NULL;
+  f.g = J->g;
   f.visited = 0;
   f.failed = 0;
   memset(f.cells, 0, sizeof f.cells);
+  xres *r = &J->res[task];
+  r->worker = worker;
+  r->k0 = f.out->n, r->p0 = f.pout->n;
   descend(&f, J->split, J->sub[task].c[0], J->sub[task].c[1], J->sub[task].c[2]);
-  J->res[task] = f;
+  r->k1 = f.out->n, r->p1 = f.pout->n;
+  r->f = f;
+}
+
+/* appends records [a, b) of src to dst, which has room */
+static void copy_range(hos_list *dst, const hos_list *src, size_t a, size_t b) {
+  if (b > a) memcpy(dst->r + dst->n, src->r + a, (b - a) * sizeof *src->r);
+  dst->n += b - a;
 }
 
 /* What the counts of a fused extraction give the statistics (hos_count_stats cannot: the
@@ -428,20 +447,19 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   size_t nsub = 0, capsub = 0;
   const int64_t root[3] = {0, 0, 0};
   hoct_status st = HOCT_OK;
-  hos_list *lists = NULL, *plists = NULL;
-  fctx *res = NULL;
+  hos_list *kept = NULL, *par = NULL;
+  xres *res = NULL;
   hos_pcache **m = NULL;
-  hos_gmemo **g = NULL;
+  hos_gmemo *g = NULL;
   if (f.fuse) {
     m = calloc((size_t)threads, sizeof *m);
-    g = calloc((size_t)threads, sizeof *g);
-    if (!m || !g) goto nomem;
+    if (!m || !(g = hos_gmemo_new())) goto nomem;
     for (int w = 0; w < threads; w++)
-      if (!(m[w] = hos_pcache_new()) || !(g[w] = hos_gmemo_new())) goto nomem;
+      if (!(m[w] = hos_pcache_new())) goto nomem;
   }
   if (threads == 1) {
     f.m = m ? m[0] : NULL;
-    f.g = g ? g[0] : NULL;
+    f.g = g;
     descend(&f, 0, 0, 0, 0);
     s->st.visited_nodes += f.visited;
     if (f.failed) goto failed;
@@ -449,26 +467,30 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
     goto done;
   }
   if (!collect(&f, 0, split, root, &sub, &nsub, &capsub)) goto nomem;
-  lists = calloc(nsub + 1, sizeof *lists);
-  plists = calloc(nsub + 1, sizeof *plists);
+  kept = calloc((size_t)threads, sizeof *kept);
+  par = calloc((size_t)threads, sizeof *par);
   res = calloc(nsub + 1, sizeof *res);
-  if (!lists || !plists || !res) goto nomem;
-  xjob J = {f, split, sub, lists, plists, res, m, g};
+  if (!kept || !par || !res) goto nomem;
+  xjob J = {f, split, sub, kept, par, res, m, g};
   hoct_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
   int64_t cells[HOCT_CONFIG_COUNT] = {0};
-  size_t nkept = s->lv[s->L].n, npar = f.fuse ? f.pout->n : 0;
-  for (size_t i = 0; i < nsub; i++) nkept += lists[i].n, npar += plists[i].n;
-  if (!hos_reserve(&s->lv[s->L], nkept) || (f.fuse && !hos_reserve(f.pout, npar))) goto nomem;
+  size_t nk = 0, np = 0;
   for (size_t i = 0; i < nsub; i++) {
-    if (res[i].failed) {
-      f.failed = res[i].failed;
+    if (res[i].f.failed) {
+      f.failed = res[i].f.failed;
       goto failed;
     }
-    if (!hos_append(&s->lv[s->L], &lists[i]) || (f.fuse && !hos_append(f.pout, &plists[i])))
-      goto nomem;
-    s->st.visited_nodes += res[i].visited;
-    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) cells[c] += res[i].cells[c];
+    nk += res[i].k1 - res[i].k0, np += res[i].p1 - res[i].p0;
+  }
+  hos_list *lk = &s->lv[s->L];
+  if (!hos_reserve(lk, lk->n + nk) || (f.fuse && !hos_reserve(f.pout, f.pout->n + np)))
+    goto nomem;
+  for (size_t i = 0; i < nsub; i++) {
+    copy_range(lk, &kept[res[i].worker], res[i].k0, res[i].k1);
+    if (f.fuse) copy_range(f.pout, &par[res[i].worker], res[i].p0, res[i].p1);
+    s->st.visited_nodes += res[i].f.visited;
+    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) cells[c] += res[i].f.cells[c];
   }
   if (f.fuse) fused_stats(s, cells);
   goto done;
@@ -480,15 +502,14 @@ failed:
 nomem:
   st = hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
 done:
-  if (lists)
-    for (size_t i = 0; i < nsub; i++) free(lists[i].r), free(plists[i].r);
-  free(lists);
-  free(plists);
+  for (int w = 0; kept && w < threads; w++) free(kept[w].r);
+  for (int w = 0; par && w < threads; w++) free(par[w].r);
+  free(kept);
+  free(par);
   free(res);
   for (int w = 0; m && w < threads; w++) hos_pcache_free(m[w]);
-  for (int w = 0; g && w < threads; w++) hos_gmemo_free(g[w]);
+  hos_gmemo_free(g);
   free(m);
-  free(g);
   free(sub);
   if (st == HOCT_OK && f.fuse) s->leaf_merged = 1;
   return st;

@@ -19,6 +19,7 @@
  * The F-only case (all non-empty children F on one plane) is the |U| = 1 candidate. Levels are
  * processed from the leaves up; the per-level lists stay sparse (level + coordinates), in
  * Morton order, so that siblings are contiguous and parents come out in order. */
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -359,25 +360,33 @@ typedef struct mrun {
 
 /* The merge of 8 sibling leaf cells is a function of their 8 DiscMC cases alone (every test
  * is exact and moves with the parent's corner), and scans repeat a few thousand such groups
- * hundreds of thousands of times: each worker remembers the answers, the parent's node kept
- * relative to its corner. Open addressing on the 8 case bytes (0 = no child, so key 0 is
- * never a group); when the table is half full, further groups are decided as before. */
+ * hundreds of thousands of times: the answers are remembered, the parent's node kept relative
+ * to its corner. Open addressing on the 8 case bytes (0 = no child, so key 0 is never a
+ * group); when the table is half full, further groups are decided as before. The workers
+ * share one table: a slot's key is claimed once (compare-and-swap) and its answer published
+ * by `ready`; a reader that finds a claimed slot not yet ready decides for itself. */
 #define GMEMO_BITS 16
+#define GMEMO_SIZE (1u << GMEMO_BITS)
 struct hos_gmemo {
-  uint64_t key[1u << GMEMO_BITS];
-  int8_t merged[1u << GMEMO_BITS];
-  hoct_surface_node node[1u << GMEMO_BITS];
-  size_t n;
+  _Atomic uint64_t key[GMEMO_SIZE];
+  _Atomic uint8_t ready[GMEMO_SIZE];
+  int8_t merged[GMEMO_SIZE];
+  hoct_surface_node node[GMEMO_SIZE];
+  atomic_size_t n;
 };
 
 hos_gmemo *hos_gmemo_new(void) { return calloc(1, sizeof(hos_gmemo)); }
 void hos_gmemo_free(hos_gmemo *g) { free(g); }
 
-static size_t gmemo_slot(const hos_gmemo *g, uint64_t key) {
+/* the slot holding key, or the empty slot where it would go */
+static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
   uint64_t h = key * 0x9E3779B97F4A7C15ull;
-  size_t i = (size_t)(h >> (64 - GMEMO_BITS)), mask = (1u << GMEMO_BITS) - 1;
-  while (g->key[i] && g->key[i] != key) i = (i + 1) & mask;
-  return i;
+  size_t i = (size_t)(h >> (64 - GMEMO_BITS));
+  for (;;) {
+    uint64_t k = atomic_load_explicit(&g->key[i], memory_order_relaxed);
+    if (!k || k == key) return i;
+    i = (i + 1) & (GMEMO_SIZE - 1);
+  }
 }
 
 /* the doubled-coordinate corner of a parent of leaf cells (2 cells a side) */
@@ -385,11 +394,12 @@ static void leaf_parent_lo(const int64_t pc[3], int64_t lo[3], int sign) {
   for (int a = 0; a < 3; a++) lo[a] = sign * 4 * pc[a];
 }
 
-int hos_gmemo_peek(const hos_gmemo *g, uint64_t key, const int64_t pc[3],
-                   hoct_surface_node *node) {
+int hos_gmemo_peek(hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node) {
   if (!g || !key) return -1;
   size_t slot = gmemo_slot(g, key);
-  if (g->key[slot] != key) return -1;
+  if (atomic_load_explicit(&g->key[slot], memory_order_relaxed) != key ||
+      !atomic_load_explicit(&g->ready[slot], memory_order_acquire))
+    return -1;
   if (!g->merged[slot]) return 0;
   int64_t lo[3];
   leaf_parent_lo(pc, lo, 1);
@@ -401,16 +411,24 @@ int hos_gmemo_peek(const hos_gmemo *g, uint64_t key, const int64_t pc[3],
 
 static void gmemo_put(hos_gmemo *g, uint64_t key, const int64_t pc[3], int merged,
                       const hoct_surface_node *node) {
-  size_t slot = gmemo_slot(g, key);
-  if (g->key[slot] == key || g->n >= (1u << GMEMO_BITS) / 2) return;
+  if (atomic_load_explicit(&g->n, memory_order_relaxed) >= GMEMO_SIZE / 2) return;
+  size_t slot;
+  for (;;) { /* claim an empty slot, unless another worker has the key already */
+    slot = gmemo_slot(g, key);
+    uint64_t empty = 0;
+    if (atomic_load_explicit(&g->key[slot], memory_order_relaxed) == key) return;
+    if (atomic_compare_exchange_strong_explicit(&g->key[slot], &empty, key,
+                                                memory_order_relaxed, memory_order_relaxed))
+      break;
+  }
+  atomic_fetch_add_explicit(&g->n, 1, memory_order_relaxed);
   int64_t back[3];
   leaf_parent_lo(pc, back, -1);
-  g->key[slot] = key;
   g->merged[slot] = (int8_t)merged;
   g->node[slot] = *node;
   for (int i = 0; merged && i < hoct_config_planes(node->config); i++)
     g->node[slot].planes[i] = hoct_plane_translate(node->planes[i], back);
-  g->n++;
+  atomic_store_explicit(&g->ready[slot], 1, memory_order_release);
 }
 
 int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
@@ -465,7 +483,7 @@ typedef struct mjob {
   int64_t n[3];
   mrun *runs;
   mctx *m;          /* one per worker: the rebuilt-cell caches */
-  hos_gmemo **memo; /* one per worker (NULL: none), leaf level only */
+  hos_gmemo *memo;  /* shared by the workers (NULL: none), leaf level only */
 } mjob;
 
 static void merge_run(void *ctx, size_t task, int worker) {
@@ -499,7 +517,7 @@ static void merge_run(void *ctx, size_t task, int worker) {
       }
     }
     hos_rec parent;
-    int merged = hos_merge_group(s, m, J->memo ? J->memo[worker] : NULL, l, pc, rec, key, &parent);
+    int merged = hos_merge_group(s, m, J->memo, l, pc, rec, key, &parent);
     if (merged < 0) {
       R->fail = 2;
       return;
@@ -529,8 +547,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   hoct_status st = HOCT_OK;
   mrun *runs = NULL;
   size_t capruns = 0;
-  hos_gmemo **memo = calloc((size_t)threads, sizeof *memo); /* a worker without one goes without */
-  for (int w = 0; memo && w < threads; w++) memo[w] = hos_gmemo_new();
+  hos_gmemo *memo = hos_gmemo_new(); /* none (out of memory): every group decided afresh */
   for (int l = s->leaf_merged ? s->L - 1 : s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
@@ -562,10 +579,6 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     mjob J = {s, cur, l, {0, 0, 0}, runs, m, l == s->L ? memo : NULL};
     hos_level_dims(s, l, J.n);
     hoct_par_run(threads, nruns, merge_run, &J);
-    size_t npar = s->lv[l - 1].n, nkept = 0;
-    for (size_t r = 0; r < nruns; r++) npar += runs[r].par.n, nkept += runs[r].kept.n;
-    if (!hos_reserve(&s->lv[l - 1], npar) || !hos_reserve(&kept, nkept))
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
     for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
       if (runs[r].fail == 2)
         st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
@@ -583,8 +596,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     hos_sort(cur);
   }
   free(runs);
-  for (int w = 0; memo && w < threads; w++) hos_gmemo_free(memo[w]);
-  free(memo);
+  hos_gmemo_free(memo);
   for (int w = 0; w < threads; w++)
     for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m[w].cache[l]);
   free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */

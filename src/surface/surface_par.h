@@ -22,7 +22,8 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *c, int level, const hos
 int hos_polys_shape(const hoct_hsurface *s, hos_pcache *c, int level, const hos_rec *r,
                     int *count, uint32_t *nvpack);
 
-/* Remembered merges of groups of 8 leaf cells, keyed by their cases (merge.c), per thread. */
+/* Remembered merges of groups of 8 leaf cells, keyed by their cases (merge.c), shared by
+ * threads. */
 typedef struct hos_gmemo hos_gmemo;
 hos_gmemo *hos_gmemo_new(void);
 void hos_gmemo_free(hos_gmemo *g);
@@ -35,7 +36,7 @@ static inline uint64_t hos_leaf_key(const unsigned char cs[8]) {
 }
 /* A remembered answer for the group of parent pc: 1 merged (node set), 0 not merged, -1 not
  * known (or no memo, or key 0). */
-int hos_gmemo_peek(const hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node);
+int hos_gmemo_peek(hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node);
 /* The merge of one sibling group at level l (children at l, parent pc at l - 1): rec[q] the
  * child in octant q or NULL. Sets *parent to the merged node, or to a blocked marker, and
  * returns 1 merged, 0 not, -1 when a child's rebuild failed. key: hos_leaf_key of a leaf
