@@ -46,7 +46,7 @@ void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
  * (doubled coordinates with exactly one odd component) moves to where the trilinear
  * field crosses iso on that edge; other vertices (crease and box points) stay. */
 static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, hoct_error *err) {
-  m->pos = malloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
+  m->pos = mh_alloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
   if (!m->pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (size_t v = 0; v < m->nverts; v++) {
     const hoct_xpoint *p = &m->verts[v];
@@ -78,7 +78,7 @@ static int bucket_by_key(const uint32_t *key, size_t n, size_t nkeys, uint32_t *
                          uint32_t *order) {
   for (size_t i = 0; i < n; i++) start[key[i] + 1]++;
   for (size_t k = 0; k < nkeys; k++) start[k + 1] += start[k];
-  uint32_t *fill = malloc((nkeys + 1) * sizeof *fill);
+  uint32_t *fill = mh_alloc((nkeys + 1) * sizeof *fill);
   if (!fill) return 0;
   memcpy(fill, start, (nkeys + 1) * sizeof *fill);
   for (size_t i = 0; i < n; i++) order[fill[key[i]]++] = (uint32_t)i;
@@ -97,27 +97,12 @@ typedef struct u32vec {
 static int u32_push(u32vec *v, uint32_t x) {
   if (v->n == v->cap) {
     size_t nc = v->cap ? v->cap * 2 : 1024;
-    uint32_t *a = realloc(v->a, nc * sizeof *a);
+    uint32_t *a = mh_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
     if (!a) return 0;
     v->a = a;
     v->cap = nc;
   }
   v->a[v->n++] = x;
-  return 1;
-}
-
-/* appends all of src to v; 0 when out of memory */
-static int u32_append(u32vec *v, const u32vec *src) {
-  if (v->n + src->n > v->cap) {
-    size_t nc = v->cap ? v->cap : 1024;
-    while (nc < v->n + src->n) nc *= 2;
-    uint32_t *a = realloc(v->a, nc * sizeof *a);
-    if (!a) return 0;
-    v->a = a;
-    v->cap = nc;
-  }
-  if (src->n) memcpy(v->a + v->n, src->a, src->n * sizeof *src->a);
-  v->n += src->n;
   return 1;
 }
 
@@ -129,7 +114,7 @@ typedef struct xpvec {
 static int xp_push(xpvec *v, const hoct_xpolygon *p) {
   if (v->n == v->cap) {
     size_t nc = v->cap ? v->cap * 2 : 256;
-    hoct_xpolygon *a = realloc(v->a, nc * sizeof *a);
+    hoct_xpolygon *a = mh_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
     if (!a) return 0;
     v->a = a;
     v->cap = nc;
@@ -255,27 +240,242 @@ static void lp_sort(line_pt *a, line_pt *tmp, size_t n) {
 
 /* ---- the build ------------------------------------------------------------------------- */
 
+/* Vertices with integer coordinates (w = 1) in [0, 2^21), every sample point and edge
+ * midpoint of a volume up to a million samples a side, are keyed by one packed word in a
+ * table of their own; the others by their four words in an mh_table. The key sets are
+ * disjoint and the ids shared, in order of first appearance, as with one table. */
+#define VK_BITS 21
+#define VK_EMPTY UINT64_MAX
+#define VK_MUL 0x9e3779b97f4a7c15ULL
+
 typedef struct build {
   hoct_error *err;
-  mh_table vt; /* vertices: x0 x1 x2 w */
+  /* vertices: X[id], exact */
+  hoct_xpoint *X;
+  size_t nv, xcap;
+  uint64_t *vkey; /* packed keys, VK_EMPTY in free slots */
+  uint32_t *vid;
+  size_t vmask, nfast;
+  int vshift;
+  mh_table slow;
+  uint32_t *slow_id;
+  size_t slow_cap;
+  uint8_t *vsmall; /* 1: a packed-key vertex, so 64-bit arithmetic on it is exact */
   /* polygons */
-  size_t np;
-  size_t *off;     /* np + 1 */
+  size_t np, pcap;
+  uint32_t *off;   /* np + 1 */
   uint32_t *pv;    /* vertex ids */
+  size_t pvcap;
   hoct_plane *plane;
   uint8_t *isfree;
   uint8_t *axis;   /* projection: dropped axis */
   int8_t *psign;   /* sign of the normal along that axis */
 } build;
 
-static const hoct_xpoint *VX(const build *B, uint32_t v) {
-  return (const hoct_xpoint *)(const void *)(B->vt.keys + 4 * (size_t)v);
+static inline const hoct_xpoint *VX(const build *B, uint32_t v) { return &B->X[v]; }
+
+static int vt_init(build *B, size_t expect) {
+  size_t n = 1024;
+  int bits = 10;
+  while (n < 2 * expect) n *= 2, bits++;
+  B->vkey = mh_alloc(n * sizeof *B->vkey);
+  B->vid = mh_alloc(n * sizeof *B->vid);
+  B->xcap = expect + 16;
+  B->X = mh_alloc(B->xcap * sizeof *B->X);
+  if (!B->vkey || !B->vid || !B->X || !mh_init(&B->slow, 4, 16)) return 0;
+  memset(B->vkey, 0xff, n * sizeof *B->vkey);
+  B->vmask = n - 1;
+  B->vshift = 64 - bits;
+  return 1;
 }
 
-static int64_t add_vertex(build *B, const hoct_xpoint *p, uint64_t h) {
+static int vt_grow(build *B) {
+  size_t n = 2 * (B->vmask + 1);
+  int shift = B->vshift - 1;
+  uint64_t *k = mh_alloc(n * sizeof *k);
+  uint32_t *id = mh_alloc(n * sizeof *id);
+  if (!k || !id) {
+    free(k), free(id);
+    return 0;
+  }
+  memset(k, 0xff, n * sizeof *k);
+  for (size_t j = 0; j <= B->vmask; j++) {
+    uint64_t key = B->vkey[j];
+    if (key == VK_EMPTY) continue;
+    size_t i = (size_t)((key * VK_MUL) >> shift);
+    while (k[i] != VK_EMPTY) i = (i + 1) & (n - 1);
+    k[i] = key;
+    id[i] = B->vid[j];
+  }
+  free(B->vkey), free(B->vid);
+  B->vkey = k;
+  B->vid = id;
+  B->vmask = n - 1;
+  B->vshift = shift;
+  return 1;
+}
+
+static int push_x(build *B, const hoct_xpoint *p) {
+  if (B->nv >= UINT32_MAX - 1) return 0;
+  if (B->nv == B->xcap) {
+    size_t nc = 2 * B->xcap;
+    hoct_xpoint *x = mh_realloc(B->X, B->xcap * sizeof *x, nc * sizeof *x);
+    if (!x) return 0;
+    B->X = x;
+    B->xcap = nc;
+  }
+  B->X[B->nv++] = *p;
+  return 1;
+}
+
+/* The id of point p (a new one is the next number); -1 when out of memory. */
+static int64_t vertex_id(build *B, const hoct_xpoint *p) {
+  const uint64_t lim = (uint64_t)1 << VK_BITS;
+  if (p->w == 1 && (uint64_t)p->x[0] < lim && (uint64_t)p->x[1] < lim &&
+      (uint64_t)p->x[2] < lim) {
+    uint64_t k = (uint64_t)p->x[0] | (uint64_t)p->x[1] << VK_BITS |
+                 (uint64_t)p->x[2] << (2 * VK_BITS);
+    size_t i = (size_t)((k * VK_MUL) >> B->vshift);
+    for (;;) {
+      uint64_t s = B->vkey[i];
+      if (s == k) return B->vid[i];
+      if (s == VK_EMPTY) break;
+      i = (i + 1) & B->vmask;
+    }
+    uint32_t id = (uint32_t)B->nv;
+    if (!push_x(B, p)) return -1;
+    B->vkey[i] = k;
+    B->vid[i] = id;
+    if (2 * ++B->nfast > B->vmask + 1 && !vt_grow(B)) return -1;
+    return id;
+  }
+  int64_t k4[4] = {p->x[0], p->x[1], p->x[2], p->w};
   int added;
-  int64_t k[4] = {p->x[0], p->x[1], p->x[2], p->w};
-  return mh_insert_h(&B->vt, k, h, &added);
+  int64_t l = mh_insert(&B->slow, k4, &added);
+  if (l < 0) return -1;
+  if (added) {
+    if ((size_t)l >= B->slow_cap) {
+      size_t nc = B->slow_cap ? 2 * B->slow_cap : 256;
+      uint32_t *a = mh_realloc(B->slow_id, B->slow_cap * sizeof *a, nc * sizeof *a);
+      if (!a) return -1;
+      B->slow_id = a;
+      B->slow_cap = nc;
+    }
+    B->slow_id[l] = (uint32_t)B->nv;
+    if (!push_x(B, p)) return -1;
+  }
+  return B->slow_id[l];
+}
+
+/* room for polygon B->np and its n vertex ids; 0 when out of memory */
+static int reserve_poly(build *B, size_t n) {
+  if (B->np + 2 > B->pcap) {
+    size_t nc = B->pcap ? 2 * B->pcap : 1024;
+    uint32_t *off = mh_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
+    if (off) B->off = off;
+    hoct_plane *pl = mh_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
+    if (pl) B->plane = pl;
+    uint8_t *fr = mh_realloc(B->isfree, B->pcap, nc);
+    if (fr) B->isfree = fr;
+    uint8_t *ax = mh_realloc(B->axis, B->pcap, nc);
+    if (ax) B->axis = ax;
+    int8_t *ps = mh_realloc(B->psign, B->pcap, nc);
+    if (ps) B->psign = ps;
+    if (!off || !pl || !fr || !ax || !ps) return 0;
+    B->pcap = nc;
+  }
+  size_t pos = B->off[B->np];
+  if (pos + n >= UINT32_MAX) return 0;
+  if (pos + n > B->pvcap) {
+    size_t nc = B->pvcap ? 2 * B->pvcap : 4096;
+    while (nc < pos + n) nc *= 2;
+    uint32_t *pv = mh_realloc(B->pv, B->pvcap * sizeof *pv, nc * sizeof *pv);
+    if (!pv) return 0;
+    B->pv = pv;
+    B->pvcap = nc;
+  }
+  return 1;
+}
+
+/* ids of a polygon's vertices, appended; the polygon is then B->np - 1. 0: out of memory */
+static int add_ids(build *B, const hoct_xpoint *pts, int n) {
+  uint32_t pos = B->off[B->np];
+  for (int i = 0; i < n; i++) {
+    int64_t id = vertex_id(B, &pts[i]);
+    if (id < 0) return 0;
+    B->pv[pos++] = (uint32_t)id;
+  }
+  B->off[++B->np] = pos;
+  return 1;
+}
+
+/* Step 0 for family-plane polygon p: the checks, its plane and projection, its vertices. */
+static hoct_status add_family(build *B, const hoct_plane *pl, int n, const hoct_xpoint *pts) {
+  size_t p = B->np;
+  if (n < 3 || n > HOCT_XPOLYGON_MAX)
+    return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: polygon %zu has %d vertices", p, n);
+  if (!reserve_poly(B, (size_t)n)) return NOMEM(B->err);
+  if (pl->dir >= HOCT_DIR_COUNT || (pl->sign != 1 && pl->sign != -1))
+    return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: polygon %zu has a bad plane", p);
+  B->plane[p] = *pl;
+  B->isfree[p] = 0;
+  int u[3];
+  hoct_dir_vector(pl->dir, u);
+  int k = u[0] ? 0 : u[1] ? 1 : 2;
+  B->axis[p] = (uint8_t)k;
+  B->psign[p] = (int8_t)(u[k] * pl->sign > 0 ? 1 : -1);
+  const int64_t lim = (int64_t)1 << 60;
+  for (int i = 0; i < n; i++) {
+    const int64_t *x = pts[i].x;
+    if (pts[i].w == 1 && x[0] > -lim && x[0] < lim && x[1] > -lim && x[1] < lim && x[2] > -lim &&
+        x[2] < lim) { /* |u| <= 1: the sum is exact in 64 bits */
+      if (u[0] * x[0] + u[1] * x[1] + u[2] * x[2] == pl->d) continue;
+    }
+    mh_i128 dot = 0;
+    for (int c = 0; c < 3; c++) dot += (mh_i128)u[c] * pts[i].x[c];
+    if (pts[i].w <= 0 || dot != (mh_i128)pl->d * pts[i].w)
+      return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: polygon %zu: vertex %d is not on its plane",
+                       p, i);
+  }
+  return add_ids(B, pts, n) ? HOCT_OK : NOMEM(B->err);
+}
+
+/* Step 0 for free triangle t (polygon B->np). */
+static hoct_status add_free(build *B, size_t t, const hoct_xpoint pts[3]) {
+  size_t p = B->np;
+  if (!reserve_poly(B, 3)) return NOMEM(B->err);
+  B->isfree[p] = 1;
+  for (int i = 0; i < 3; i++)
+    if (pts[i].w <= 0) return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: free triangle %zu: w <= 0", t);
+  mh_i128 nn[3];
+  mh_cross(&pts[0], &pts[1], &pts[2], nn);
+  int k = 0;
+  double best = -1;
+  for (int c = 0; c < 3; c++) {
+    double a = fabs((double)nn[c]);
+    if (nn[c] != 0 && a > best) best = a, k = c;
+  }
+  if (best < 0) return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: free triangle %zu is degenerate", t);
+  B->axis[p] = (uint8_t)k;
+  B->psign[p] = (int8_t)(nn[k] > 0 ? 1 : -1);
+  memset(&B->plane[p], 0, sizeof B->plane[p]);
+  B->plane[p].dir = 255;
+  return add_ids(B, pts, 3) ? HOCT_OK : NOMEM(B->err);
+}
+
+static void free_build(build *B) {
+  free(B->X);
+  free(B->vsmall);
+  free(B->vkey);
+  free(B->vid);
+  mh_free(&B->slow);
+  free(B->slow_id);
+  free(B->off);
+  free(B->pv);
+  free(B->plane);
+  free(B->isfree);
+  free(B->axis);
+  free(B->psign);
 }
 
 /* Loops whose coordinates and weights are all below 2^19 in magnitude take the 64-bit
@@ -320,9 +520,9 @@ static int in_tri(const hoct_xpoint *p, const hoct_xpoint *a, const hoct_xpoint 
          orient2(b, c, p, k, s) >= 0;
 }
 
-/* Ear clipping of one simple loop (counter-clockwise around the normal). Appends n - 2
- * triangles to tris. Returns 1, 0 on nomem, -1 when no ear is found. */
-static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u32vec *tris,
+/* Ear clipping of one simple loop (counter-clockwise around the normal). Writes its n - 2
+ * triangles to out. Returns 1, -1 when no ear is found. */
+static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, uint32_t *out,
                     int *prev, int *next, uint8_t *convex) {
   int small = 1;
   for (size_t i = 0; i < n && small; i++) {
@@ -334,7 +534,8 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
   if (small) s *= 2;
   if (n == 3) {
     if (orient2(VX(B, v[0]), VX(B, v[1]), VX(B, v[2]), k, s) <= 0) return -1;
-    return u32_push(tris, v[0]) && u32_push(tris, v[1]) && u32_push(tris, v[2]) ? 1 : 0;
+    out[0] = v[0], out[1] = v[1], out[2] = v[2];
+    return 1;
   }
   for (size_t i = 0; i < n; i++) {
     prev[i] = (int)((i + n - 1) % n);
@@ -364,7 +565,8 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
       if (++fails > left) return -1;
       continue;
     }
-    if (!u32_push(tris, v[p]) || !u32_push(tris, v[i]) || !u32_push(tris, v[q])) return 0;
+    out[0] = v[p], out[1] = v[i], out[2] = v[q];
+    out += 3;
     next[p] = q;
     prev[q] = p;
     left--;
@@ -375,170 +577,547 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
   }
   int p = prev[i], q = next[i];
   if (orient2(VX(B, v[p]), VX(B, v[i]), VX(B, v[q]), k, s) <= 0) return -1;
-  return u32_push(tris, v[p]) && u32_push(tris, v[i]) && u32_push(tris, v[q]) ? 1 : 0;
+  out[0] = v[p], out[1] = v[i], out[2] = v[q];
+  return 1;
 }
 
-/* ---- step 1 per line, in runs of lines ---------------------------------------------- */
+/* ---- step 1: the lines of the half-edges --------------------------------------------------- */
 
-/* Each run of lines writes the split vertices of its half-edges into a vector of its own
- * (hins_o relative to it; every half-edge is on one line, so runs never share a slot); the
- * vectors are then joined in run order, which is the order one pass over the lines gives. */
-typedef struct split_run {
-  size_t l0, l1;
-  u32vec ins;
-  int fail;
-} split_run;
-
-typedef struct split_scratch {
-  line_pt *lp, *lpt;
-  size_t cap;
-  uint32_t *vstamp, *vpos; /* per vertex: the line that last saw it (+1), its sorted place */
-} split_scratch;
-
-typedef struct split_job {
-  const build *B;
-  const int64_t *lkeys;
-  const uint32_t *lstart, *lorder, *hpos;
-  uint32_t *hins_n, *hins_o;
-  size_t nl;
-  split_run *runs;
-  split_scratch *scr;
-} split_job;
-
-static void split_run_fn(void *ctx, size_t task, int worker) {
-  split_job *J = ctx;
-  const build *B = J->B;
-  split_run *R = &J->runs[task];
-  split_scratch *S = &J->scr[worker];
-  const uint32_t *lorder = J->lorder, *hpos = J->hpos;
-  for (size_t l = R->l0; l < R->l1; l++) {
-    size_t s = J->lstart[l], e = J->lstart[l + 1], ne = e - s;
-    if (ne <= 2) {
-      /* two half-edges: the usual pair; nothing to split unless their ends differ */
-      if (ne == 1) continue;
-      uint32_t h0 = lorder[s], h1 = lorder[s + 1];
-      size_t p0 = hpos[h0], p1 = hpos[h1];
-      uint32_t a0 = B->pv[h0], b0 = B->pv[h0 + 1 == B->off[p0 + 1] ? B->off[p0] : h0 + 1];
-      uint32_t a1 = B->pv[h1], b1 = B->pv[h1 + 1 == B->off[p1 + 1] ? B->off[p1] : h1 + 1];
-      if ((a0 == b1 && b0 == a1) || (a0 == a1 && b0 == b1)) continue;
+static inline uint64_t gcd_u64(uint64_t a, uint64_t b) {
+  if (!a) return b;
+  if (!b) return a;
+  int s = __builtin_ctzll(a | b);
+  a >>= __builtin_ctzll(a);
+  do {
+    b >>= __builtin_ctzll(b);
+    if (a > b) {
+      uint64_t t = a;
+      a = b;
+      b = t;
     }
-    if (2 * ne > S->cap) {
-      S->cap = 4 * ne;
-      free(S->lp);
-      free(S->lpt);
-      S->lp = malloc(S->cap * sizeof *S->lp);
-      S->lpt = malloc(S->cap * sizeof *S->lpt);
-      if (!S->lp || !S->lpt) {
+    b -= a;
+  } while (b);
+  return a << s;
+}
+
+static inline uint64_t uabs64(int64_t a) { return a < 0 ? 0 - (uint64_t)a : (uint64_t)a; }
+
+/* The key of the straight line through half-edge a -> b: its primitive direction (first
+ * non-zero component positive), the moment a x dir and a's weight, reduced by their gcd.
+ * Returns 0 when a and b are the same point. */
+static int line_key(const build *B, uint32_t ia, uint32_t ib, int64_t key[7]) {
+  const hoct_xpoint *a = VX(B, ia), *b = VX(B, ib);
+  if (B->vsmall[ia] & B->vsmall[ib]) {
+    /* integer points below 2^21 (nearly all): no overflow, no reduction of the moment (its
+       weight is 1), and the direction's gcd is mostly a power of two (doubled coordinates) */
+    int64_t d[3] = {b->x[0] - a->x[0], b->x[1] - a->x[1], b->x[2] - a->x[2]};
+    uint64_t g = gcd_u64(gcd_u64(uabs64(d[0]), uabs64(d[1])), uabs64(d[2]));
+    if (!g) return 0;
+    if (!(g & (g - 1))) {
+      int sh = __builtin_ctzll(g);
+      for (int c = 0; c < 3; c++) d[c] >>= sh; /* exact: gcc shifts negatives arithmetically */
+    } else {
+      for (int c = 0; c < 3; c++) d[c] /= (int64_t)g;
+    }
+    int c0 = d[0] ? 0 : d[1] ? 1 : 2;
+    if (d[c0] < 0)
+      for (int c = 0; c < 3; c++) d[c] = -d[c];
+    key[0] = d[0], key[1] = d[1], key[2] = d[2];
+    key[3] = a->x[1] * d[2] - a->x[2] * d[1];
+    key[4] = a->x[2] * d[0] - a->x[0] * d[2];
+    key[5] = a->x[0] * d[1] - a->x[1] * d[0];
+    key[6] = 1;
+    return 1;
+  }
+  int64_t g = 0;
+  for (int c = 0; c < 3; c++) {
+    key[c] = b->x[c] * a->w - a->x[c] * b->w;
+    g = hoct_gcd64_(g, key[c]);
+  }
+  if (g == 0) return 0;
+  if (g > 1)
+    for (int c = 0; c < 3; c++) key[c] /= g;
+  int c0 = key[0] ? 0 : key[1] ? 1 : 2;
+  if (key[c0] < 0)
+    for (int c = 0; c < 3; c++) key[c] = -key[c];
+  key[3] = a->x[1] * key[2] - a->x[2] * key[1];
+  key[4] = a->x[2] * key[0] - a->x[0] * key[2];
+  key[5] = a->x[0] * key[1] - a->x[1] * key[0];
+  key[6] = a->w;
+  g = hoct_gcd64_(hoct_gcd64_(hoct_gcd64_(key[3], key[4]), key[5]), key[6]);
+  if (g > 1)
+    for (int c = 3; c < 7; c++) key[c] /= g;
+  return 1;
+}
+
+static inline uint64_t line_hash(const int64_t k[7]) {
+  uint64_t h = (uint64_t)k[0] * 0x9e3779b97f4a7c15ULL + (uint64_t)k[1] * 0xc2b2ae3d27d4eb4fULL +
+               (uint64_t)k[2] * 0x165667b19e3779f9ULL + (uint64_t)k[3] * 0xd6e8feb86659fd93ULL +
+               (uint64_t)k[4] * 0xff51afd7ed558ccdULL + (uint64_t)k[5] * 0xc4ceb9fe1a85ec53ULL +
+               (uint64_t)k[6] * 0x85ebca77c2b2ae63ULL;
+  h ^= h >> 31;
+  h *= 0x7fb5d329728ea185ULL;
+  h ^= h >> 27;
+  h *= 0x81dadef4bc2dd44dULL;
+  h ^= h >> 33;
+  return h;
+}
+
+/* Half-edges are grouped by line without a table of all lines: they are scattered by the
+ * top bits of their line's hash into partitions of a few hundred (stably, so each partition
+ * lists its half-edges in index order), and each partition groups its own by the low 32
+ * bits, then by the exact key where a group is not simply a half-edge and its twin. The
+ * groups are exactly the lines of a table keyed by the exact line, so every half-edge gets
+ * the same split vertices as from one pass over such a table. */
+typedef struct lent {
+  uint32_t h, fp; /* half-edge, low hash bits */
+} lent;
+
+/* a split: half-edge h gets ins[o .. o + n) of its task */
+typedef struct lsplit {
+  uint32_t h, o, n;
+} lsplit;
+
+typedef struct line_out {
+  u32vec ins;
+  lsplit *rec;
+  size_t nrec, caprec;
+  int fail;
+} line_out;
+
+typedef struct line_scr {
+  uint32_t *slot;  /* grouping table: item + 1, 0 = free */
+  uint32_t *nxt, *tail, *grp;
+  int64_t *keys;
+  size_t cap, scap;
+  line_pt *lp, *lpt;
+  size_t lcap;
+  uint32_t *vpos; /* per vertex: its place on the line being split */
+  uint32_t *vstamp, stamp; /* split_small: the line that last saw a vertex */
+  uint64_t *kk;   /* split_small: packed ends, their ranks, the ranked vertices */
+  uint32_t *pos, *uv;
+  size_t kcap;
+} line_scr;
+
+#define LINE_TASKS 64
+
+typedef struct line_job {
+  const build *B;
+  size_t np, ptask;    /* polygons, polygons per task (passes A and B) */
+  int pbits;
+  size_t nparts, qtask; /* partitions, partitions per task (pass C) */
+  uint32_t *hist;      /* LINE_TASKS x nparts */
+  uint32_t *pstart;    /* nparts + 1 */
+  uint32_t *hend;      /* end vertex of each half-edge */
+  uint64_t *hash;      /* its line's hash */
+  lent *ent;
+  size_t bad[LINE_TASKS]; /* first polygon repeating a vertex; SIZE_MAX: none */
+  line_out *out;       /* per pass-C task */
+  line_scr *scr;       /* per worker */
+} line_job;
+
+static void line_count(void *ctx, size_t t, int worker) {
+  (void)worker;
+  line_job *J = ctx;
+  const build *B = J->B;
+  uint32_t *hist = J->hist + t * J->nparts;
+  size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
+  J->bad[t] = SIZE_MAX;
+  for (size_t p = p0; p < p1; p++) {
+    uint32_t o = B->off[p], e = B->off[p + 1];
+    for (uint32_t h = o; h < e; h++) {
+      uint32_t b = B->pv[h + 1 == e ? o : h + 1];
+      int64_t key[7];
+      if (!line_key(B, B->pv[h], b, key)) {
+        J->bad[t] = p;
+        return;
+      }
+      uint64_t hs = line_hash(key);
+      J->hend[h] = b;
+      J->hash[h] = hs;
+      hist[hs >> (64 - J->pbits)]++;
+    }
+  }
+}
+
+static void line_scatter(void *ctx, size_t t, int worker) {
+  (void)worker;
+  line_job *J = ctx;
+  const build *B = J->B;
+  uint32_t *pos = J->hist + t * J->nparts;
+  size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
+  for (size_t p = p0; p < p1; p++)
+    for (uint32_t h = B->off[p]; h < B->off[p + 1]; h++) {
+      uint64_t hs = J->hash[h];
+      lent *e = &J->ent[pos[hs >> (64 - J->pbits)]++];
+      e->h = h;
+      e->fp = (uint32_t)hs;
+    }
+}
+
+static int out_split(line_out *O, uint32_t h, uint32_t o, uint32_t n) {
+  if (O->nrec == O->caprec) {
+    size_t nc = O->caprec ? 2 * O->caprec : 256;
+    lsplit *r = mh_realloc(O->rec, O->caprec * sizeof *r, nc * sizeof *r);
+    if (!r) return 0;
+    O->rec = r;
+    O->caprec = nc;
+  }
+  O->rec[O->nrec++] = (lsplit){h, o, n};
+  return 1;
+}
+
+static int u64_cmp(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* split_line for integer points (below 2^21) whose parameters x . dir are below 2^31: each
+ * end as one word (parameter, its place in the list) sorted, and the places ranked. Equal
+ * parameters are one vertex, so the ranks are the places in split_line's list without
+ * duplicates, whatever the order of ties. Returns 1, 0 on nomem, -1 when a parameter is too
+ * large. */
+static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32_t *hs,
+                       size_t ne, const int64_t *dir) {
+  const build *B = J->B;
+  const int64_t lim = (int64_t)1 << 31;
+  size_t n = 2 * ne;
+  if (n > S->kcap) {
+    free(S->kk), free(S->pos), free(S->uv);
+    S->kcap = 2 * n;
+    S->kk = malloc(S->kcap * sizeof *S->kk);
+    S->pos = malloc(S->kcap * sizeof *S->pos);
+    S->uv = malloc(S->kcap * sizeof *S->uv);
+    if (!S->kk || !S->pos || !S->uv) {
+      S->kcap = 0;
+      return 0;
+    }
+  }
+  uint64_t *kk = S->kk;
+  /* the distinct vertices (most appear twice: a half-edge and its twin), each with its place
+     in order of first appearance (vpos), sorted by parameter */
+  uint32_t stamp = ++S->stamp, nd = 0;
+  for (size_t i = 0; i < n; i++) {
+    uint32_t v = i & 1 ? J->hend[hs[i / 2]] : B->pv[hs[i / 2]];
+    if (S->vstamp[v] == stamp) continue;
+    S->vstamp[v] = stamp;
+    S->vpos[v] = nd;
+    S->uv[nd] = v;
+    const hoct_xpoint *X = VX(B, v);
+    int64_t t = X->x[0] * dir[0] + X->x[1] * dir[1] + X->x[2] * dir[2];
+    if (t <= -lim || t >= lim) return -1;
+    uint64_t x = (uint64_t)(t + lim) << 32 | nd;
+    size_t j = nd++;
+    if (n <= 64)
+      while (j > 0 && kk[j - 1] > x) kk[j] = kk[j - 1], j--;
+    kk[j] = x;
+  }
+  if (n > 64) qsort(kk, nd, sizeof *kk, u64_cmp);
+  /* distinct points of one line have distinct parameters: the rank is split_line's place */
+  for (uint32_t i = 0; i < nd; i++) S->pos[(uint32_t)kk[i]] = i;
+  for (uint32_t i = 0; i < nd; i++) kk[i] = S->uv[(uint32_t)kk[i]];
+  for (uint32_t i = 0; i < nd; i++) S->uv[i] = (uint32_t)kk[i];
+  for (size_t q = 0; q < ne; q++) {
+    uint32_t ia = S->pos[S->vpos[B->pv[hs[q]]]], ib = S->pos[S->vpos[J->hend[hs[q]]]];
+    if (ia + 1 == ib || ib + 1 == ia) continue;
+    uint32_t o = (uint32_t)O->ins.n;
+    if (ia < ib) {
+      for (uint32_t i = ia + 1; i < ib; i++)
+        if (!u32_push(&O->ins, S->uv[i])) return 0;
+    } else {
+      for (uint32_t i = ia - 1; i > ib; i--)
+        if (!u32_push(&O->ins, S->uv[i])) return 0;
+    }
+    if (!out_split(O, hs[q], o, (uint32_t)(O->ins.n - o))) return 0;
+  }
+  return 1;
+}
+
+/* One line's half-edges hs (increasing), dir its direction: the split of each. 0: nomem */
+static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_t *hs,
+                      size_t ne, const int64_t *dir) {
+  const build *B = J->B;
+  if (ne <= 2) {
+    /* two half-edges: the usual pair; nothing to split unless their ends differ */
+    if (ne == 1) return 1;
+    uint32_t a0 = B->pv[hs[0]], b0 = J->hend[hs[0]], a1 = B->pv[hs[1]], b1 = J->hend[hs[1]];
+    if ((a0 == b1 && b0 == a1) || (a0 == a1 && b0 == b1)) return 1;
+  }
+  if (2 * ne > S->lcap) {
+    S->lcap = 4 * ne;
+    free(S->lp);
+    free(S->lpt);
+    S->lp = mh_alloc(S->lcap * sizeof *S->lp);
+    S->lpt = mh_alloc(S->lcap * sizeof *S->lpt);
+    if (!S->lp || !S->lpt) {
+      S->lcap = 0;
+      return 0;
+    }
+  }
+  int small = 1;
+  for (size_t q = 0; q < ne && small; q++)
+    small = B->vsmall[B->pv[hs[q]]] & B->vsmall[J->hend[hs[q]]] & B->vsmall[B->pv[hs[0]]];
+  if (small) {
+    int rc = split_small(J, S, O, hs, ne, dir);
+    if (rc >= 0) return rc;
+  }
+  line_pt *lp = S->lp;
+  size_t n = 0;
+  for (size_t q = 0; q < ne; q++) {
+    uint32_t hv[2] = {B->pv[hs[q]], J->hend[hs[q]]};
+    for (int t = 0; t < 2; t++) {
+      const hoct_xpoint *X = VX(B, hv[t]);
+      lp[n].v = hv[t];
+      lp[n].num = (mh_i128)X->x[0] * dir[0] + (mh_i128)X->x[1] * dir[1] +
+                  (mh_i128)X->x[2] * dir[2];
+      lp[n].w = X->w;
+      n++;
+    }
+  }
+  lp_sort(lp, S->lpt, n);
+  size_t u = 0;
+  for (size_t i = 0; i < n; i++)
+    if (u == 0 || lp[u - 1].v != lp[i].v) lp[u++] = lp[i];
+  /* a vertex's place in the sorted list: equal parameters are the same vertex, so this is
+   * what a binary search for its parameter finds */
+  for (size_t i = 0; i < u; i++) S->vpos[lp[i].v] = (uint32_t)i;
+  for (size_t q = 0; q < ne; q++) {
+    uint32_t h = hs[q];
+    size_t ia = S->vpos[B->pv[h]], ib = S->vpos[J->hend[h]];
+    if (ia + 1 == ib || ib + 1 == ia) continue;
+    uint32_t o = (uint32_t)O->ins.n;
+    if (ia < ib) {
+      for (size_t i = ia + 1; i < ib; i++)
+        if (!u32_push(&O->ins, lp[i].v)) return 0;
+    } else {
+      for (size_t i = ia - 1; i > ib; i--)
+        if (!u32_push(&O->ins, lp[i].v)) return 0;
+    }
+    if (!out_split(O, h, o, (uint32_t)(O->ins.n - o))) return 0;
+  }
+  return 1;
+}
+
+/* Exact: is vertex v on the line through a and b (direction dir, from its key)? */
+static int on_line(const build *B, uint32_t a, uint32_t b, const int64_t *dir, uint32_t v) {
+  if (v == a || v == b) return 1;
+  if (B->vsmall[a] & B->vsmall[b] & B->vsmall[v]) {
+    const hoct_xpoint *A = VX(B, a), *P = VX(B, v);
+    int64_t e0 = P->x[0] - A->x[0], e1 = P->x[1] - A->x[1], e2 = P->x[2] - A->x[2];
+    return e1 * dir[2] == e2 * dir[1] && e2 * dir[0] == e0 * dir[2] &&
+           e0 * dir[1] == e1 * dir[0];
+  }
+  return mh_collinear(VX(B, a), VX(B, b), VX(B, v));
+}
+
+/* One hash group (members g[0 .. k), increasing): its exact lines. 0: nomem */
+static int split_group(const line_job *J, line_scr *S, line_out *O, uint32_t *g, size_t k) {
+  const build *B = J->B;
+  if (k == 1) return 1;
+  if (k == 2) {
+    uint32_t a0 = B->pv[g[0]], b0 = J->hend[g[0]], a1 = B->pv[g[1]], b1 = J->hend[g[1]];
+    if ((a0 == b1 && b0 == a1) || (a0 == a1 && b0 == b1)) return 1; /* one line, no split */
+  }
+  if (k > S->scap) {
+    S->scap = 2 * k;
+    free(S->keys);
+    S->keys = mh_alloc(S->scap * 7 * sizeof *S->keys);
+    if (!S->keys) {
+      S->scap = 0;
+      return 0;
+    }
+  }
+  int64_t *K = S->keys;
+  /* nearly always one line: every member's ends on the first member's line */
+  uint32_t a0 = B->pv[g[0]], b0 = J->hend[g[0]];
+  line_key(B, a0, b0, K);
+  int same = 1;
+  for (size_t i = 1; i < k && same; i++)
+    same = on_line(B, a0, b0, K, B->pv[g[i]]) && on_line(B, a0, b0, K, J->hend[g[i]]);
+  if (same) return split_line(J, S, O, g, k, K);
+  for (size_t i = 1; i < k; i++) line_key(B, B->pv[g[i]], J->hend[g[i]], K + 7 * i);
+  /* a collision of 42 hash bits: the exact lines, each in increasing order */
+  size_t done = 0;
+  while (done < k) {
+    size_t m = done + 1;
+    for (size_t i = done + 1; i < k; i++)
+      if (!memcmp(K + 7 * i, K + 7 * done, 7 * sizeof *K)) {
+        /* move member i to position m, keeping both parts in order */
+        uint32_t gi = g[i];
+        int64_t ki[7];
+        memcpy(ki, K + 7 * i, sizeof ki);
+        memmove(g + m + 1, g + m, (i - m) * sizeof *g);
+        memmove(K + 7 * (m + 1), K + 7 * m, (i - m) * 7 * sizeof *K);
+        g[m] = gi;
+        memcpy(K + 7 * m, ki, sizeof ki);
+        m++;
+      }
+    if (!split_line(J, S, O, g + done, m - done, K + 7 * done)) return 0;
+    done = m;
+  }
+  return 1;
+}
+
+static void line_split(void *ctx, size_t t, int worker) {
+  line_job *J = ctx;
+  line_scr *S = &J->scr[worker];
+  line_out *O = &J->out[t];
+  size_t q0 = t * J->qtask, q1 = q0 + J->qtask < J->nparts ? q0 + J->qtask : J->nparts;
+  for (size_t q = q0; q < q1; q++) {
+    const lent *e = J->ent + J->pstart[q];
+    size_t k = J->pstart[q + 1] - J->pstart[q];
+    if (k == 0) continue;
+    if (2 * k > S->cap) {
+      size_t nc = 1024;
+      while (nc < 2 * k) nc *= 2;
+      free(S->slot), free(S->nxt), free(S->tail), free(S->grp);
+      S->slot = mh_calloc(nc, sizeof *S->slot);
+      S->nxt = mh_alloc(nc * sizeof *S->nxt);
+      S->tail = mh_alloc(nc * sizeof *S->tail);
+      S->grp = mh_alloc(nc * sizeof *S->grp);
+      S->cap = nc;
+      if (!S->slot || !S->nxt || !S->tail || !S->grp) {
         S->cap = 0;
-        R->fail = 1;
+        O->fail = 1;
         return;
       }
     }
-    line_pt *lp = S->lp;
-    const int64_t *dir = J->lkeys + 7 * l;
-    size_t n = 0;
-    for (size_t q = s; q < e; q++) {
-      uint32_t h = lorder[q];
-      size_t p = hpos[h];
-      uint32_t hv[2] = {B->pv[h], B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1]};
-      for (int t = 0; t < 2; t++) {
-        const hoct_xpoint *X = VX(B, hv[t]);
-        lp[n].v = hv[t];
-        lp[n].num = (mh_i128)X->x[0] * dir[0] + (mh_i128)X->x[1] * dir[1] +
-                    (mh_i128)X->x[2] * dir[2];
-        lp[n].w = X->w;
-        n++;
+    size_t mask = 1;
+    while (mask < 2 * k) mask *= 2;
+    mask--;
+    /* groups by fp, members chained in order; heads marked by tail != UINT32_MAX */
+    for (size_t i = 0; i < k; i++) {
+      size_t j = e[i].fp & mask;
+      while (S->slot[j] && e[S->slot[j] - 1].fp != e[i].fp) j = (j + 1) & mask;
+      S->nxt[i] = UINT32_MAX;
+      if (!S->slot[j]) {
+        S->slot[j] = (uint32_t)i + 1;
+        S->tail[i] = (uint32_t)i;
+      } else {
+        uint32_t hd = S->slot[j] - 1;
+        S->nxt[S->tail[hd]] = (uint32_t)i;
+        S->tail[hd] = (uint32_t)i;
+        S->tail[i] = UINT32_MAX;
       }
     }
-    lp_sort(lp, S->lpt, n);
-    size_t u = 0;
-    for (size_t i = 0; i < n; i++)
-      if (u == 0 || lp[u - 1].v != lp[i].v) lp[u++] = lp[i];
-    /* a vertex's place in the sorted list: equal parameters are the same vertex, so this is
-     * what a binary search for its parameter finds */
-    uint32_t stamp = (uint32_t)l + 1;
-    for (size_t i = 0; i < u; i++) S->vstamp[lp[i].v] = stamp, S->vpos[lp[i].v] = (uint32_t)i;
-    for (size_t q = s; q < e; q++) {
-      uint32_t h = lorder[q];
-      size_t p = hpos[h];
-      uint32_t va = B->pv[h], vb = B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1];
-      size_t ia = S->vpos[va], ib = S->vpos[vb];
-      if (ia + 1 == ib || ib + 1 == ia) continue;
-      J->hins_o[h] = (uint32_t)R->ins.n;
-      if (ia < ib) {
-        for (size_t i = ia + 1; i < ib; i++)
-          if (!u32_push(&R->ins, lp[i].v)) goto nomem;
-      } else {
-        for (size_t i = ia - 1; i > ib; i--)
-          if (!u32_push(&R->ins, lp[i].v)) goto nomem;
-      }
-      J->hins_n[h] = (uint32_t)(R->ins.n - J->hins_o[h]);
+    for (size_t i = 0; i < k && !O->fail; i++) {
+      if (S->tail[i] == UINT32_MAX) continue;
+      size_t n = 0;
+      for (uint32_t j = (uint32_t)i; j != UINT32_MAX; j = S->nxt[j]) S->grp[n++] = e[j].h;
+      if (!split_group(J, S, O, S->grp, n)) O->fail = 1;
+    }
+    for (size_t i = 0; i < k; i++) { /* clear the slots used */
+      size_t j = e[i].fp & mask;
+      while (S->slot[j]) S->slot[j] = 0, j = (j + 1) & mask;
     }
   }
-  return;
-nomem:
-  R->fail = 1;
 }
 
-/* lines per run */
-#define SPLIT_RUN 8192
+static int lsplit_cmp(const void *a, const void *b) {
+  uint32_t x = ((const lsplit *)a)->h, y = ((const lsplit *)b)->h;
+  return x < y ? -1 : x > y;
+}
 
-/* Step 1's split pass over all lines into ins (hins_o absolute); 1 ok, 0 out of memory. */
-static int split_lines(split_job *J, int threads, u32vec *ins) {
-  threads = hoct_par_threads(threads);
-  size_t nruns = (J->nl + SPLIT_RUN - 1) / SPLIT_RUN, nv = J->B->vt.count;
-  int ok = 1;
-  J->runs = calloc(nruns + 1, sizeof *J->runs);
-  J->scr = calloc((size_t)threads, sizeof *J->scr);
-  if (!J->runs || !J->scr) ok = 0;
-  for (int w = 0; ok && w < threads; w++) {
-    J->scr[w].vstamp = calloc(nv + 1, sizeof *J->scr[w].vstamp);
-    J->scr[w].vpos = malloc((nv + 1) * sizeof *J->scr[w].vpos);
-    if (!J->scr[w].vstamp || !J->scr[w].vpos) ok = 0;
+/* ---- steps 2 and 6: half-edges grouped by vertex pair --------------------------------------- */
+
+/* Counting sort of half-edges by their smaller vertex (stable: each bucket lists its
+ * half-edges in increasing order): after it, bucket v is ord[v ? vend[v - 1] : 0 .. vend[v]).
+ * Each bucket is small (a vertex's edges), so grouping it by the larger vertex is cheap. */
+static void pair_sort(size_t nh, size_t nv, const uint32_t *start, const uint32_t *end,
+                      uint32_t *vend, uint32_t *ord) {
+  memset(vend, 0, (nv + 1) * sizeof *vend);
+  for (size_t h = 0; h < nh; h++) vend[start[h] < end[h] ? start[h] : end[h]]++;
+  uint32_t s = 0;
+  for (size_t v = 0; v < nv; v++) {
+    uint32_t c = vend[v];
+    vend[v] = s;
+    s += c;
   }
-  if (ok) {
-    for (size_t r = 0; r < nruns; r++) {
-      J->runs[r].l0 = r * SPLIT_RUN;
-      J->runs[r].l1 = (r + 1) * SPLIT_RUN < J->nl ? (r + 1) * SPLIT_RUN : J->nl;
+  for (size_t h = 0; h < nh; h++) ord[vend[start[h] < end[h] ? start[h] : end[h]]++] = (uint32_t)h;
+}
+
+/* the bucket's half-edges as (larger vertex << 32 | half-edge), sorted: groups of one edge,
+ * each in increasing half-edge order */
+
+static void pair_group(const uint32_t *ord, size_t k, const uint32_t *start,
+                       const uint32_t *end, uint64_t *g) {
+  for (size_t i = 0; i < k; i++) {
+    uint32_t h = ord[i], m = start[h] > end[h] ? start[h] : end[h];
+    uint64_t x = (uint64_t)m << 32 | h;
+    size_t j = i;
+    if (k > 32) { /* a vertex of high degree */
+      g[i] = x;
+      continue;
     }
-    hoct_par_run(threads, nruns, split_run_fn, J);
-    for (size_t r = 0; r < nruns && ok; r++) {
-      split_run *R = &J->runs[r];
-      if (R->fail) {
-        ok = 0;
-        break;
+    while (j > 0 && g[j - 1] > x) g[j] = g[j - 1], j--;
+    g[j] = x;
+  }
+  if (k > 32) qsort(g, k, sizeof *g, u64_cmp);
+}
+
+typedef struct twin_job {
+  const build *B;
+  const uint32_t *hpoly, *hend, *vend, *ord;
+  uint32_t *twin;
+  size_t nv, vtask;
+  int merge;
+  size_t nonmanifold[LINE_TASKS];
+  uint64_t **g;   /* per worker */
+  size_t *gcap;
+  int fail;
+} twin_job;
+
+static void twin_task(void *ctx, size_t t, int worker) {
+  twin_job *J = ctx;
+  const build *B = J->B;
+  size_t v0 = t * J->vtask, v1 = v0 + J->vtask < J->nv ? v0 + J->vtask : J->nv, nm = 0;
+  for (size_t v = v0; v < v1; v++) {
+    size_t s = v ? J->vend[v - 1] : 0, k = J->vend[v] - s;
+    if (k > J->gcap[worker]) {
+      free(J->g[worker]);
+      J->gcap[worker] = 2 * k;
+      J->g[worker] = mh_alloc(J->gcap[worker] * sizeof **J->g);
+      if (!J->g[worker]) {
+        J->gcap[worker] = 0;
+        J->fail = 1;
+        return;
       }
-      uint32_t base = (uint32_t)ins->n;
-      if (base)
-        for (size_t l = R->l0; l < R->l1; l++)
-          for (size_t q = J->lstart[l]; q < J->lstart[l + 1]; q++)
-            if (J->hins_n[J->lorder[q]]) J->hins_o[J->lorder[q]] += base;
-      ok = u32_append(ins, &R->ins);
+    }
+    uint64_t *g = J->g[worker];
+    pair_group(J->ord + s, k, B->pv, J->hend, g);
+    for (size_t i = 0; i < k;) {
+      size_t j = i + 1;
+      while (j < k && g[j] >> 32 == g[i] >> 32) j++;
+      /* one edge: [fwd count, bwd count] and one half-edge of each direction */
+      uint32_t c[2] = {0, 0}, hh[2] = {0, 0};
+      for (size_t q = i; q < j; q++) {
+        uint32_t h = (uint32_t)g[q];
+        int f = B->pv[h] < J->hend[h] ? 0 : 1;
+        c[f]++;
+        hh[f] = h;
+      }
+      if (c[0] + c[1] > 2) nm++;
+      for (size_t q = i; q < j; q++) J->twin[(uint32_t)g[q]] = UINT32_MAX;
+      if (c[0] == 1 && c[1] == 1) {
+        uint32_t p = J->hpoly[hh[0]], q = J->hpoly[hh[1]];
+        if (J->merge && !B->isfree[p] && !B->isfree[q] &&
+            hoct_plane_cmp(&B->plane[p], &B->plane[q]) == 0)
+          J->twin[hh[0]] = hh[1], J->twin[hh[1]] = hh[0];
+      }
+      i = j;
     }
   }
-  if (J->runs)
-    for (size_t r = 0; r < nruns; r++) free(J->runs[r].ins.a);
-  if (J->scr)
-    for (int w = 0; w < threads; w++) {
-      free(J->scr[w].lp);
-      free(J->scr[w].lpt);
-      free(J->scr[w].vstamp);
-      free(J->scr[w].vpos);
-    }
-  free(J->runs);
-  free(J->scr);
-  return ok;
+  J->nonmanifold[t] = nm;
 }
 
 /* ---- step 5 in runs of regions ---------------------------------------------------------- */
 
-/* Runs of regions clip into triangle vectors of their own, joined in run order (the order of
- * one pass); a run stops at its first failing region, and the first failing run in order
- * names the region one pass would have named. */
+/* Runs of regions clip straight into the triangle array (each region's first triangle is
+ * known from the loop sizes); a run stops at its first failing region, and the first failing
+ * run in order names the region one pass would have named. */
 typedef struct ear_run {
   uint32_t r0, r1;
-  u32vec tri, tpoly;
-  int rc;           /* 1 ok, 0 out of memory, -1 no ear */
+  int rc;           /* 1 ok, -1 no ear */
   size_t bad_n;
   uint32_t bad_p;
 } ear_run;
@@ -548,6 +1127,8 @@ typedef struct ear_job {
   const uint32_t *lv;
   const size_t *loff;
   const uint32_t *lpoly;
+  const size_t *toff; /* first triangle of each region */
+  uint32_t *tri, *tpoly;
   size_t maxn;
   ear_run *runs;
   struct ear_scratch {
@@ -564,36 +1145,32 @@ static void ear_run_fn(void *ctx, size_t task, int worker) {
   for (uint32_t r = R->r0; r < R->r1; r++) {
     size_t o = J->loff[r], n = J->loff[r + 1] - o;
     uint32_t p = J->lpoly[r];
-    size_t before = R->tri.n;
-    int rc = n < 3 ? -1 : ear_clip(J->B, J->lv + o, n, J->B->axis[p], J->B->psign[p], &R->tri,
-                                   S->prev, S->next, S->convex);
+    int rc = n < 3 ? -1 : ear_clip(J->B, J->lv + o, n, J->B->axis[p], J->B->psign[p],
+                                   J->tri + 3 * J->toff[r], S->prev, S->next, S->convex);
     if (rc <= 0) {
       R->rc = rc;
       R->bad_n = n;
       R->bad_p = p;
       return;
     }
-    for (size_t t = before / 3; t < R->tri.n / 3; t++)
-      if (!u32_push(&R->tpoly, r)) {
-        R->rc = 0;
-        return;
-      }
+    for (size_t t = J->toff[r]; t < J->toff[r + 1]; t++) J->tpoly[t] = r;
   }
 }
 
 #define EAR_RUN 4096
 
-static int ear_all(ear_job *J, uint32_t nreg, int threads, u32vec *tri, u32vec *tpoly,
-                   size_t *bad_n, uint32_t *bad_p) {
+static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n,
+                   uint32_t *bad_p) {
+  int threads = hoct_par_pool_threads(pool);
   size_t nruns = ((size_t)nreg + EAR_RUN - 1) / EAR_RUN;
   int rc = 1;
-  J->runs = calloc(nruns + 1, sizeof *J->runs);
-  J->scr = calloc((size_t)threads, sizeof *J->scr);
+  J->runs = mh_calloc(nruns + 1, sizeof *J->runs);
+  J->scr = mh_calloc((size_t)threads, sizeof *J->scr);
   if (!J->runs || !J->scr) rc = 0;
   for (int w = 0; rc && w < threads; w++) {
-    J->scr[w].prev = malloc(J->maxn * sizeof(int));
-    J->scr[w].next = malloc(J->maxn * sizeof(int));
-    J->scr[w].convex = malloc(J->maxn);
+    J->scr[w].prev = mh_alloc(J->maxn * sizeof(int));
+    J->scr[w].next = mh_alloc(J->maxn * sizeof(int));
+    J->scr[w].convex = mh_alloc(J->maxn);
     if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex) rc = 0;
   }
   if (rc) {
@@ -601,163 +1178,22 @@ static int ear_all(ear_job *J, uint32_t nreg, int threads, u32vec *tri, u32vec *
       J->runs[r].r0 = (uint32_t)(r * EAR_RUN);
       J->runs[r].r1 = (uint32_t)((r + 1) * EAR_RUN < nreg ? (r + 1) * EAR_RUN : nreg);
     }
-    hoct_par_run(threads, nruns, ear_run_fn, J);
-    for (size_t r = 0; r < nruns && rc == 1; r++) {
+    hoct_par_pool_run(pool, nruns, ear_run_fn, J);
+    for (size_t r = 0; r < nruns; r++) {
       ear_run *R = &J->runs[r];
-      if (!u32_append(tri, &R->tri) || !u32_append(tpoly, &R->tpoly)) rc = 0;
-      if (rc == 1 && R->rc != 1) {
+      if (R->rc != 1) {
         rc = R->rc;
         *bad_n = R->bad_n;
         *bad_p = R->bad_p;
+        break;
       }
     }
   }
-  if (J->runs)
-    for (size_t r = 0; r < nruns; r++) free(J->runs[r].tri.a), free(J->runs[r].tpoly.a);
   if (J->scr)
     for (int w = 0; w < threads; w++) free(J->scr[w].prev), free(J->scr[w].next), free(J->scr[w].convex);
   free(J->runs);
   free(J->scr);
   return rc;
-}
-
-/* ---- keys and hashes ahead, on threads ---------------------------------------------------- */
-
-/* Hash tables give ids in insertion order, so inserting stays on one thread; what can run
- * ahead is computing the keys and their hashes, written per item (no item is shared). */
-typedef void (*range_fn)(void *ctx, size_t a, size_t b);
-typedef struct range_job {
-  range_fn fn;
-  void *ctx;
-  size_t a, b, chunk;
-} range_job;
-
-static void range_task(void *ctx, size_t task, int worker) {
-  (void)worker;
-  range_job *J = ctx;
-  size_t a = J->a + task * J->chunk, b = a + J->chunk < J->b ? a + J->chunk : J->b;
-  J->fn(J->ctx, a, b);
-}
-
-/* fn over [a, b) in chunks, on threads */
-static void par_ranges(int threads, size_t a, size_t b, range_fn fn, void *ctx) {
-  range_job J = {fn, ctx, a, b, 4096};
-  hoct_par_run(threads, (b - a + J.chunk - 1) / J.chunk, range_task, &J);
-}
-
-/* Keys and hashes go through windows of WIN items into buffers used again and again: fresh
- * memory costs a page fault per 4 KiB (on the developers' VM about as much as the work), so
- * the working set stays small instead of one array over all items. */
-#define WIN MH_VIEW_MAX
-
-/* step 0: the hash of every input corner (polygons p in [a, b)) */
-typedef struct vhash_job {
-  const build *B;
-  const hoct_xpolygon *win; /* the source's polygons from w0 on */
-  size_t w0;
-  const hoct_xpolygon *caps;
-  size_t npolys, ncaps;
-  const hoct_xpoint (*tris)[3];
-  uint64_t *vh; /* indexed by corner - base */
-  size_t base;
-} vhash_job;
-
-static void vhash_range(void *ctx, size_t a, size_t b) {
-  vhash_job *J = ctx;
-  for (size_t p = a; p < b; p++) {
-    const hoct_xpoint *pts = p < J->npolys                ? J->win[p - J->w0].v
-                             : p < J->npolys + J->ncaps ? J->caps[p - J->npolys].v
-                                                         : J->tris[p - J->npolys - J->ncaps];
-    for (size_t h = J->B->off[p]; h < J->B->off[p + 1]; h++) {
-      const hoct_xpoint *X = &pts[h - J->B->off[p]];
-      int64_t k[4] = {X->x[0], X->x[1], X->x[2], X->w};
-      J->vh[h - J->base] = mh_hash(&J->B->vt, k);
-    }
-  }
-}
-
-/* step 1: the line key of every half-edge of polygons [a, b), its hash, and the polygons
- * that repeat a vertex (bad[p] = 1) */
-typedef struct lkey_job {
-  const build *B;
-  const mh_table *lt;
-  int64_t *keys; /* 7 per half-edge, indexed by half-edge - base */
-  uint64_t *hash;
-  uint8_t *bad;  /* by polygon - pbase */
-  size_t base, pbase;
-} lkey_job;
-
-static void lkey_range(void *ctx, size_t a0, size_t b0) {
-  lkey_job *J = ctx;
-  const build *B = J->B;
-  for (size_t p = a0; p < b0; p++) {
-    size_t o = B->off[p], n = B->off[p + 1] - o;
-    J->bad[p - J->pbase] = 0;
-    for (size_t i = 0; i < n; i++) {
-      const hoct_xpoint *a = VX(B, B->pv[o + i]), *b = VX(B, B->pv[o + (i + 1) % n]);
-      int64_t *key = J->keys + 7 * (o + i - J->base), g = 0;
-      for (int c = 0; c < 3; c++) {
-        key[c] = b->x[c] * a->w - a->x[c] * b->w;
-        g = hoct_gcd64_(g, key[c]);
-      }
-      if (g == 0) {
-        J->bad[p - J->pbase] = 1;
-        break;
-      }
-      if (g > 1)
-        for (int c = 0; c < 3; c++) key[c] /= g;
-      int c0 = key[0] ? 0 : key[1] ? 1 : 2;
-      if (key[c0] < 0)
-        for (int c = 0; c < 3; c++) key[c] = -key[c];
-      key[3] = a->x[1] * key[2] - a->x[2] * key[1];
-      key[4] = a->x[2] * key[0] - a->x[0] * key[2];
-      key[5] = a->x[0] * key[1] - a->x[1] * key[0];
-      key[6] = a->w;
-      g = hoct_gcd64_(hoct_gcd64_(hoct_gcd64_(key[3], key[4]), key[5]), key[6]);
-      if (g > 1)
-        for (int c = 3; c < 7; c++) key[c] /= g;
-      J->hash[o + i - J->base] = mh_hash(J->lt, key);
-    }
-  }
-}
-
-/* steps 2 and 6: the hash of the key (smaller, larger vertex id) of every half-edge h in
- * [a, b): of the polygon loops (B and hpoly given) or of the triangles v (3 per triangle) */
-typedef struct ekey_job {
-  const mh_table *et;
-  const build *B;
-  const uint32_t *hpoly;
-  const uint32_t *v;
-  uint64_t *hash; /* indexed by half-edge - base */
-  size_t base;
-} ekey_job;
-
-static void ekey_range(void *ctx, size_t a0, size_t b0) {
-  ekey_job *J = ctx;
-  for (size_t h = a0; h < b0; h++) {
-    uint32_t a, b;
-    if (J->B) {
-      const build *B = J->B;
-      size_t p = J->hpoly[h];
-      a = B->pv[h];
-      b = B->pv[h + 1 == B->off[p + 1] ? B->off[p] : h + 1];
-    } else {
-      a = J->v[h];
-      b = J->v[h - h % 3 + (h % 3 + 1) % 3];
-    }
-    int64_t key[2] = {a < b ? a : b, a < b ? b : a};
-    J->hash[h - J->base] = mh_hash(J->et, key);
-  }
-}
-
-static void free_build(build *B) {
-  mh_free(&B->vt);
-  free(B->off);
-  free(B->pv);
-  free(B->plane);
-  free(B->isfree);
-  free(B->axis);
-  free(B->psign);
 }
 
 /* angle of the facet of half-edge (tri t, corner i) around its edge; used to pair
@@ -773,11 +1209,26 @@ static int fan_cmp(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
-/* The array source of hoct_mesh_build: views straight into the caller's array. */
-static hoct_status array_view(void *ctx, size_t a, size_t b, int threads,
-                              const hoct_xpolygon **out, hoct_error *err) {
-  (void)b, (void)threads, (void)err;
-  *out = (const hoct_xpolygon *)ctx + a;
+/* The array source of hoct_mesh_build: the caller's array as one chunk. */
+typedef struct array_src {
+  const hoct_xpolygon *polys;
+  size_t n;
+  int done;
+  mh_chunk c;
+} array_src;
+
+static hoct_status array_next(void *ctx, hoct_par_pool *pool, const mh_chunk **chunks,
+                              size_t *nchunks, hoct_error *err) {
+  (void)pool, (void)err;
+  array_src *A = ctx;
+  *nchunks = 0;
+  if (A->done || !A->n) return HOCT_OK;
+  A->done = 1;
+  memset(&A->c, 0, sizeof A->c);
+  A->c.n = A->n;
+  A->c.polys = A->polys;
+  *chunks = &A->c;
+  *nchunks = 1;
   return HOCT_OK;
 }
 
@@ -785,37 +1236,104 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
                             const hoct_xpoint (*tris)[3], size_t ntris,
                             const hoct_mesh_opts *opts_in, hoct_mesh **out, hoct_error *err) {
   *out = NULL;
-  uint8_t *nv = malloc(npolys + 1);
-  if (!nv) return NOMEM(err);
   size_t nverts = 0;
   for (size_t p = 0; p < npolys; p++) {
-    if (polys[p].n < 3 || polys[p].n > HOCT_XPOLYGON_MAX) {
-      free(nv);
+    if (polys[p].n < 3 || polys[p].n > HOCT_XPOLYGON_MAX)
       return hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu has %d vertices", p, polys[p].n);
-    }
-    nv[p] = (uint8_t)polys[p].n;
     nverts += (size_t)polys[p].n;
   }
-  mh_source src = {npolys, nverts, nv, array_view, (void *)polys};
-  hoct_status st = hoct_mesh_build_source(&src, tris, ntris, opts_in, out, err);
-  free(nv);
-  return st;
+  array_src A = {polys, npolys, 0, {0}};
+  mh_source src = {npolys, nverts, array_next, &A};
+  return hoct_mesh_build_source(&src, tris, ntris, opts_in, out, err);
+}
+
+/* Large scratch arrays are given back to a cache of the build's own and reused by later
+ * steps: fresh memory costs its page faults and the kernel's zeroing (about as much as the
+ * work on the developers' VMs), so the build zeroes about its peak instead of the sum of its
+ * arrays. Pointers the cache did not make are freed. */
+#define BLK_MAX 64
+#define BLK_MIN ((size_t)1 << 20)
+typedef struct blocks {
+  void *p[BLK_MAX];
+  size_t cap[BLK_MAX];
+  uint8_t used[BLK_MAX];
+  int n;
+} blocks;
+
+static void *blk_get(blocks *c, size_t n) {
+  if (n < BLK_MIN) return malloc(n ? n : 1);
+  int best = -1;
+  for (int i = 0; i < c->n; i++)
+    if (!c->used[i] && c->cap[i] >= n && (best < 0 || c->cap[i] < c->cap[best])) best = i;
+  if (best >= 0) {
+    c->used[best] = 1;
+    return c->p[best];
+  }
+  size_t cap = (n + BLK_MIN - 1) & ~(BLK_MIN - 1); /* what mh_alloc takes anyway */
+  void *q = mh_alloc(cap);
+  if (!q || c->n == BLK_MAX) return q;
+  c->p[c->n] = q;
+  c->cap[c->n] = cap;
+  c->used[c->n++] = 1;
+  return q;
+}
+
+static void *blk_calloc(blocks *c, size_t n, size_t size) {
+  if (size && n > SIZE_MAX / size) return NULL;
+  void *q = blk_get(c, n * size);
+  if (q) memset(q, 0, n * size);
+  return q;
+}
+
+static void blk_put(blocks *c, void *q) {
+  if (!q) return;
+  for (int i = 0; i < c->n; i++)
+    if (c->p[i] == q) {
+      c->used[i] = 0;
+      return;
+    }
+  free(q);
+}
+
+static void blk_done(blocks *c) {
+  for (int i = 0; i < c->n; i++) free(c->p[i]);
+  c->n = 0;
+}
+
+static void free_line_job(line_job *J, blocks *bk, int nthr) {
+  if (J->out) {
+    size_t nct = (J->nparts + J->qtask - 1) / (J->qtask ? J->qtask : 1);
+    for (size_t t = 0; t < nct; t++) free(J->out[t].ins.a), free(J->out[t].rec);
+  }
+  if (J->scr)
+    for (int w = 0; w < nthr; w++) {
+      line_scr *S = &J->scr[w];
+      free(S->slot), free(S->nxt), free(S->tail), free(S->grp), free(S->keys);
+      free(S->lp), free(S->lpt), blk_put(bk, S->vpos), blk_put(bk, S->vstamp), free(S->kk), free(S->pos), free(S->uv);
+    }
+  blk_put(bk, J->out), blk_put(bk, J->scr), blk_put(bk, J->hist), blk_put(bk, J->pstart);
+  blk_put(bk, J->hend), blk_put(bk, J->ent), blk_put(bk, J->hash);
+  J->out = NULL, J->scr = NULL, J->hist = J->pstart = J->hend = NULL, J->ent = NULL;
+  J->hash = NULL;
 }
 
 hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris)[3],
                                    size_t ntris, const hoct_mesh_opts *opts_in, hoct_mesh **out,
                                    hoct_error *err) {
   *out = NULL;
-  const size_t npolys = in->npolys;
   hoct_mesh_opts opts;
   if (opts_in) opts = *opts_in;
   else hoct_mesh_opts_init(&opts);
   if ((opts.caps || opts.normals || opts.relocate) && !opts.vol)
     return hoct_fail(err, HOCT_ERR_ARG, "mesh: caps, normals and relocation need the volume");
   int maxv = opts.max_polygon_vertices > 0 ? opts.max_polygon_vertices : 1024;
-  int threads = hoct_par_threads(opts.threads);
   if (maxv < 3) maxv = 3;
+  /* one set of threads for every pass (and the source's) */
+  hoct_par_pool *pool = hoct_par_pool_new(opts.threads);
+  int nthr = hoct_par_pool_threads(pool);
 
+  blocks bk;
+  memset(&bk, 0, sizeof bk);
   build Bs, *B = &Bs;
   memset(B, 0, sizeof *B);
   B->err = err;
@@ -823,321 +1341,234 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   xpvec caps = {0};
   hoct_mesh *m = NULL;
   /* everything allocated below is freed at done */
-  uint32_t *eline = NULL, *lstart = NULL, *lorder = NULL;
-  u32vec ins = {0}, ntri = {0}, lv = {0}, tpoly = {0};
-  size_t *noff = NULL, *loff = NULL;
-  uint32_t *npv = NULL, *hpoly = NULL, *eid = NULL, *twin = NULL, *region = NULL,
-           *queue = NULL, *bcount = NULL, *bstamp = NULL, *rorder = NULL, *rstart = NULL,
-           *nextb = NULL, *lpoly = NULL, *uf = NULL, *newid = NULL, *src = NULL,
-           *vstamp = NULL, *vmap = NULL, *hstart = NULL, *horder = NULL;
+  line_job LJ;
+  memset(&LJ, 0, sizeof LJ);
+  size_t nltasks = 0;
+  twin_job TJ;
+  memset(&TJ, 0, sizeof TJ);
+  lsplit *rec = NULL;
+  u32vec lv = {0};
+  size_t *loff = NULL, *toff = NULL;
+  uint32_t *ins = NULL, *noff = NULL, *npv = NULL, *hpoly = NULL, *hend = NULL, *twin = NULL,
+           *ord = NULL, *vend = NULL, *region = NULL, *queue = NULL, *bcount = NULL,
+           *bstamp = NULL, *rorder = NULL, *rstart = NULL, *nextb = NULL, *lpoly = NULL,
+           *uf = NULL, *newid = NULL, *src = NULL, *vstamp = NULL, *vmap = NULL, *tri = NULL,
+           *tpoly = NULL;
   uint8_t *corner = NULL, *shared = NULL;
-  int32_t *ecnt = NULL;
-  uint64_t *vh = NULL, *eh = NULL;
-  mh_table lt = {0}, et = {0};
+  uint64_t *grp = NULL;
   fan_item *fan = NULL;
 
   if (opts.caps && !make_caps(opts.vol, opts.iso, &caps)) {
     st = NOMEM(err);
     goto done;
   }
-  size_t np = npolys + caps.n + ntris;
-  B->np = np;
-  size_t nin = in->nverts;
-  for (size_t p = 0; p < caps.n; p++) nin += (size_t)caps.a[p].n;
-  nin += 3 * ntris;
-  B->off = malloc((np + 1) * sizeof *B->off);
-  B->pv = malloc((nin + 1) * sizeof *B->pv);
-  B->plane = calloc(np + 1, sizeof *B->plane);
-  B->isfree = calloc(np + 1, 1);
-  B->axis = calloc(np + 1, 1);
-  B->psign = calloc(np + 1, 1);
-  if (!B->off || !B->pv || !B->plane || !B->isfree || !B->axis || !B->psign ||
-      !mh_init(&B->vt, 4, nin / 4 + 16)) {
-    st = NOMEM(err);
-    goto done;
-  }
   /* ---- 0. vertices and input polygons ---- */
-  size_t pos = 0;
-  for (size_t p = 0; p < np; p++) {
-    B->off[p] = pos;
-    pos += p < npolys ? (size_t)in->nv[p] : p < npolys + caps.n ? (size_t)caps.a[p - npolys].n : 3;
-  }
-  B->off[np] = pos;
-  size_t wmax = 1; /* corners in the largest window of WIN polygons */
-  for (size_t p0 = 0; p0 < np; p0 += WIN) {
-    size_t p1 = p0 + WIN < np ? p0 + WIN : np;
-    if (B->off[p1] - B->off[p0] > wmax) wmax = B->off[p1] - B->off[p0];
-  }
-  vh = malloc(7 * wmax * sizeof *vh); /* step 0 uses wmax of them, step 1 all 7 wmax */
-  if (!vh) {
+  B->pcap = in->est_polys + caps.n + ntris + 2;
+  B->off = mh_alloc(B->pcap * sizeof *B->off);
+  B->plane = mh_alloc(B->pcap * sizeof *B->plane);
+  B->isfree = mh_alloc(B->pcap);
+  B->axis = mh_alloc(B->pcap);
+  B->psign = mh_alloc(B->pcap);
+  B->pvcap = in->est_verts + 5 * caps.n + 3 * ntris + 16;
+  B->pv = mh_alloc(B->pvcap * sizeof *B->pv);
+  if (!B->off || !B->plane || !B->isfree || !B->axis || !B->psign || !B->pv ||
+      !vt_init(B, B->pvcap / 4 + 16)) {
     st = NOMEM(err);
     goto done;
   }
-  pos = 0;
-  const hoct_xpolygon *win = NULL; /* the source's polygons from w0 on */
-  size_t w0 = 0;
-  for (size_t p = 0; p < np; p++) {
-    if (p % WIN == 0) {
-      size_t p1 = p + WIN < np ? p + WIN : np;
-      if (p < npolys) {
-        w0 = p;
-        st = in->view(in->ctx, p, p1 < npolys ? p1 : npolys, threads, &win, err);
+  B->off[0] = 0;
+  for (;;) {
+    const mh_chunk *ch = NULL;
+    size_t nch = 0;
+    st = in->next(in->ctx, pool, &ch, &nch, err);
+    if (st != HOCT_OK) goto done;
+    if (!nch) break;
+    for (size_t c = 0; c < nch; c++) {
+      const hoct_xpoint *pts = ch[c].pts;
+      for (size_t i = 0; i < ch[c].n; i++) {
+        if (ch[c].polys) {
+          const hoct_xpolygon *P = &ch[c].polys[i];
+          st = add_family(B, &P->plane, P->n, P->v);
+        } else {
+          st = add_family(B, &ch[c].plane[i], ch[c].nv[i], pts);
+          pts += ch[c].nv[i];
+        }
         if (st != HOCT_OK) goto done;
       }
-      vhash_job J = {B, win, w0, caps.a, npolys, caps.n, tris, vh, B->off[p]};
-      par_ranges(threads, p, p1, vhash_range, &J);
-    }
-    const hoct_xpoint *pts;
-    int n;
-    if (p < npolys + caps.n) {
-      const hoct_xpolygon *P = p < npolys ? &win[p - w0] : &caps.a[p - npolys];
-      if (P->plane.dir >= HOCT_DIR_COUNT || (P->plane.sign != 1 && P->plane.sign != -1)) {
-        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu has a bad plane", p);
-        goto done;
-      }
-      B->plane[p] = P->plane;
-      int u[3];
-      hoct_dir_vector(P->plane.dir, u);
-      int k = u[0] ? 0 : u[1] ? 1 : 2;
-      B->axis[p] = (uint8_t)k;
-      B->psign[p] = (int8_t)(u[k] * P->plane.sign > 0 ? 1 : -1);
-      pts = P->v;
-      n = P->n;
-      for (int i = 0; i < n; i++) {
-        mh_i128 dot = 0;
-        for (int c = 0; c < 3; c++) dot += (mh_i128)u[c] * pts[i].x[c];
-        if (pts[i].w <= 0 || dot != (mh_i128)P->plane.d * pts[i].w) {
-          st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu: vertex %d is not on its plane",
-                         p, i);
-          goto done;
-        }
-      }
-    } else {
-      size_t t = p - npolys - caps.n;
-      pts = tris[t];
-      n = 3;
-      B->isfree[p] = 1;
-      for (int i = 0; i < 3; i++)
-        if (pts[i].w <= 0) {
-          st = hoct_fail(err, HOCT_ERR_ARG, "mesh: free triangle %zu: w <= 0", t);
-          goto done;
-        }
-      mh_i128 nn[3];
-      mh_cross(&pts[0], &pts[1], &pts[2], nn);
-      int k = 0;
-      double best = -1;
-      for (int c = 0; c < 3; c++) {
-        double a = fabs((double)nn[c]);
-        if (nn[c] != 0 && a > best) best = a, k = c;
-      }
-      if (best < 0) {
-        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: free triangle %zu is degenerate", t);
-        goto done;
-      }
-      B->axis[p] = (uint8_t)k;
-      B->psign[p] = (int8_t)(nn[k] > 0 ? 1 : -1);
-      B->plane[p].dir = 255;
-    }
-    for (int i = 0; i < n; i++) {
-      int64_t id = add_vertex(B, &pts[i], vh[pos - B->off[p - p % WIN]]);
-      if (id < 0) {
-        st = NOMEM(err);
-        goto done;
-      }
-      B->pv[pos++] = (uint32_t)id;
     }
   }
-  B->off[np] = pos;
-  size_t nh = pos; /* half-edges of the input */
+  const size_t npolys = B->np;
+  for (size_t i = 0; i < caps.n; i++)
+    if ((st = add_family(B, &caps.a[i].plane, caps.a[i].n, caps.a[i].v)) != HOCT_OK) goto done;
+  for (size_t t = 0; t < ntris; t++)
+    if ((st = add_free(B, t, tris[t])) != HOCT_OK) goto done;
+  free(B->vkey), B->vkey = NULL;
+  free(B->vid), B->vid = NULL;
+  mh_free(&B->slow);
+  const size_t np = B->np, nv = B->nv;
+  if (!(B->vsmall = mh_alloc(nv + 1))) {
+    st = NOMEM(err);
+    goto done;
+  }
+  for (size_t v = 0; v < nv; v++) {
+    const hoct_xpoint *X = &B->X[v];
+    const uint64_t lim = (uint64_t)1 << VK_BITS;
+    B->vsmall[v] = X->w == 1 && (uint64_t)X->x[0] < lim && (uint64_t)X->x[1] < lim &&
+                   (uint64_t)X->x[2] < lim;
+  }
+  size_t nh = B->off[np]; /* half-edges of the input */
 
   /* ---- 1. split every edge at the surface's vertices lying on it, line by line ---- */
-  eline = malloc((nh + 1) * sizeof *eline);
-  if (!eline || !mh_init(&lt, 7, nh / 2 + 16)) {
-    st = NOMEM(err);
-    goto done;
-  }
+  size_t split_vertices = 0;
   {
-    /* the window's keys in vh (7 words per half-edge), their hashes and flags beside */
-    int64_t *keys = (int64_t *)vh;
-    uint64_t *hash = malloc(wmax * sizeof *hash);
-    uint8_t *bad = malloc(WIN);
-    if (!hash || !bad) {
-      free(hash), free(bad);
+    LJ.B = B;
+    LJ.np = np;
+    LJ.ptask = np / LINE_TASKS + 1;
+    nltasks = (np + LJ.ptask - 1) / LJ.ptask;
+    LJ.pbits = 1;
+    while (LJ.pbits < 16 && ((size_t)1 << LJ.pbits) * 256 < nh) LJ.pbits++;
+    LJ.nparts = (size_t)1 << LJ.pbits;
+    LJ.hist = blk_calloc(&bk, LINE_TASKS * LJ.nparts, sizeof *LJ.hist);
+    LJ.pstart = blk_get(&bk, (LJ.nparts + 1) * sizeof *LJ.pstart);
+    LJ.hend = blk_get(&bk, (nh + 1) * sizeof *LJ.hend);
+    LJ.hash = blk_get(&bk, (nh + 1) * sizeof *LJ.hash);
+    LJ.ent = blk_get(&bk, (nh + 1) * sizeof *LJ.ent);
+    size_t nct = LJ.nparts < 256 ? LJ.nparts : 256;
+    LJ.qtask = (LJ.nparts + nct - 1) / nct;
+    nct = (LJ.nparts + LJ.qtask - 1) / LJ.qtask;
+    LJ.out = blk_calloc(&bk, nct, sizeof *LJ.out);
+    LJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *LJ.scr);
+    if (!LJ.hist || !LJ.pstart || !LJ.hend || !LJ.hash || !LJ.ent || !LJ.out || !LJ.scr) {
       st = NOMEM(err);
       goto done;
     }
-    for (size_t p0 = 0; p0 < np && st == HOCT_OK; p0 += WIN) {
-      size_t p1 = p0 + WIN < np ? p0 + WIN : np, h0 = B->off[p0];
-      lkey_job J = {B, &lt, keys, hash, bad, h0, p0};
-      par_ranges(threads, p0, p1, lkey_range, &J);
-      for (size_t p = p0; p < p1 && st == HOCT_OK; p++) {
-        if (bad[p - p0]) {
-          st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", p);
-          break;
-        }
-        for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
-          int added;
-          int64_t id = mh_insert_h(&lt, keys + 7 * (h - h0), hash[h - h0], &added);
-          if (id < 0) {
-            st = NOMEM(err);
-            break;
-          }
-          eline[h] = (uint32_t)id;
-        }
-      }
-    }
-    free(hash), free(bad);
-    if (st != HOCT_OK) goto done;
-  }
-  size_t nl = lt.count;
-  lstart = calloc(nl + 2, sizeof *lstart);
-  lorder = malloc((nh + 1) * sizeof *lorder);
-  if (!lstart || !lorder) {
-    st = NOMEM(err);
-    goto done;
-  }
-  if (!bucket_by_key(eline, nh, nl, lstart, lorder)) {
-    st = NOMEM(err);
-    goto done;
-  }
-  /* per half-edge: the inserted vertices, in order from its start to its end */
-  uint32_t *hins_n = calloc(nh + 1, sizeof *hins_n);
-  uint32_t *hins_o = calloc(nh + 1, sizeof *hins_o);
-  uint32_t *hpos = malloc((nh + 1) * sizeof *hpos);
-  if (!hins_n || !hins_o || !hpos) {
-    free(hins_n), free(hins_o), free(hpos);
-    st = NOMEM(err);
-    goto done;
-  }
-  /* half-edge h's polygon, to find its end vertex */
-  for (size_t p = 0; p < np; p++)
-    for (size_t h = B->off[p]; h < B->off[p + 1]; h++) hpos[h] = (uint32_t)p;
-  {
-    split_job J;
-    memset(&J, 0, sizeof J);
-    J.B = B;
-    J.lkeys = lt.keys;
-    J.lstart = lstart;
-    J.lorder = lorder;
-    J.hpos = hpos;
-    J.hins_n = hins_n;
-    J.hins_o = hins_o;
-    J.nl = nl;
-    int ok = split_lines(&J, threads, &ins);
-    if (!ok) {
-      free(hins_n), free(hins_o), free(hpos);
-      st = NOMEM(err);
-      goto done;
-    }
-  }
-  free(hpos);
-  size_t nh2 = nh + ins.n;
-  noff = malloc((np + 1) * sizeof *noff);
-  npv = malloc((nh2 + 1) * sizeof *npv);
-  if (!noff || !npv) {
-    free(hins_n), free(hins_o);
-    st = NOMEM(err);
-    goto done;
-  }
-  pos = 0;
-  for (size_t p = 0; p < np; p++) {
-    noff[p] = pos;
-    for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
-      npv[pos++] = B->pv[h];
-      for (uint32_t i = 0; i < hins_n[h]; i++) npv[pos++] = ins.a[hins_o[h] + i];
-    }
-  }
-  noff[np] = pos;
-  free(hins_n), free(hins_o);
-  size_t split_vertices = ins.n;
-  free(B->off);
-  free(B->pv);
-  B->off = noff;
-  B->pv = npv;
-  noff = NULL;
-  npv = NULL;
-  nh = pos;
-  mh_free(&lt);
-  free(eline), eline = NULL;
-  free(lstart), lstart = NULL;
-  free(lorder), lorder = NULL;
-
-  /* ---- 2. half-edges and their twins ---- */
-  size_t nv = B->vt.count;
-  hpoly = malloc((nh + 1) * sizeof *hpoly);
-  eid = malloc((nh + 1) * sizeof *eid);
-  twin = malloc((nh + 1) * sizeof *twin);
-  if (!hpoly || !eid || !twin || !mh_init(&et, 2, nh / 2 + 16)) {
-    st = NOMEM(err);
-    goto done;
-  }
-#define HNEXT(h) ((h) + 1 == B->off[hpoly[h] + 1] ? B->off[hpoly[h]] : (h) + 1)
-#define HPREV(h) ((h) == B->off[hpoly[h]] ? B->off[hpoly[h] + 1] - 1 : (h) - 1)
-  for (size_t p = 0; p < np; p++)
-    for (size_t h = B->off[p]; h < B->off[p + 1]; h++) hpoly[h] = (uint32_t)p;
-  /* ecnt per edge: [fwd count, bwd count, a fwd half-edge, a bwd half-edge] */
-  size_t ecap = nh / 2 + 16;
-  ecnt = malloc(ecap * 4 * sizeof *ecnt);
-  if (!ecnt) {
-    st = NOMEM(err);
-    goto done;
-  }
-  eh = malloc(WIN * sizeof *eh);
-  if (!eh) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (size_t h = 0; h < nh; h++) {
-    if (h % WIN == 0) {
-      ekey_job J = {&et, B, hpoly, NULL, eh, h};
-      par_ranges(threads, h, h + WIN < nh ? h + WIN : nh, ekey_range, &J);
-    }
-    uint32_t a = B->pv[h], b = B->pv[HNEXT(h)];
-    int64_t key[2] = {a < b ? a : b, a < b ? b : a};
-    int added;
-    int64_t id = mh_insert_h(&et, key, eh[h % WIN], &added);
-    if (id < 0) {
-      st = NOMEM(err);
-      goto done;
-    }
-    if ((size_t)id >= ecap) {
-      ecap *= 2;
-      int32_t *ne = realloc(ecnt, ecap * 4 * sizeof *ne);
-      if (!ne) {
+    for (int w = 0; w < nthr; w++)
+      if (!(LJ.scr[w].vpos = blk_get(&bk, (nv + 1) * sizeof *LJ.scr[w].vpos)) ||
+          !(LJ.scr[w].vstamp = blk_calloc(&bk, nv + 1, sizeof *LJ.scr[w].vstamp))) {
         st = NOMEM(err);
         goto done;
       }
-      ecnt = ne;
+    hoct_par_pool_run(pool, nltasks, line_count, &LJ);
+    for (size_t t = 0; t < nltasks; t++)
+      if (LJ.bad[t] != SIZE_MAX) {
+        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", LJ.bad[t]);
+        goto done;
+      }
+    uint32_t run = 0;
+    for (size_t q = 0; q < LJ.nparts; q++) {
+      LJ.pstart[q] = run;
+      for (size_t t = 0; t < nltasks; t++) {
+        uint32_t c = LJ.hist[t * LJ.nparts + q];
+        LJ.hist[t * LJ.nparts + q] = run;
+        run += c;
+      }
     }
-    if (added) ecnt[4 * id] = ecnt[4 * id + 1] = 0;
-    int f = a < b ? 0 : 1;
-    ecnt[4 * id + f]++;
-    ecnt[4 * id + 2 + f] = (int32_t)h;
-    eid[h] = (uint32_t)id;
+    LJ.pstart[LJ.nparts] = run;
+    hoct_par_pool_run(pool, nltasks, line_scatter, &LJ);
+    hoct_par_pool_run(pool, nct, line_split, &LJ);
+    size_t nrec = 0, nins = 0;
+    for (size_t t = 0; t < nct; t++) {
+      if (LJ.out[t].fail) {
+        st = NOMEM(err);
+        goto done;
+      }
+      nrec += LJ.out[t].nrec;
+      nins += LJ.out[t].ins.n;
+    }
+    split_vertices = nins;
+    rec = blk_get(&bk, (nrec + 1) * sizeof *rec);
+    ins = blk_get(&bk, (nins + 1) * sizeof *ins);
+    if (!rec || !ins || nh + nins >= UINT32_MAX) {
+      st = NOMEM(err);
+      goto done;
+    }
+    for (size_t t = 0, r = 0, base = 0; t < nct; t++) {
+      line_out *O = &LJ.out[t];
+      for (size_t i = 0; i < O->nrec; i++, r++) {
+        rec[r] = O->rec[i];
+        rec[r].o += (uint32_t)base;
+      }
+      if (O->ins.n) memcpy(ins + base, O->ins.a, O->ins.n * sizeof *ins);
+      base += O->ins.n;
+    }
+    qsort(rec, nrec, sizeof *rec, lsplit_cmp);
+    /* the polygons with their split edges */
+    size_t nh2 = nh + nins;
+    noff = mh_alloc((np + 1) * sizeof *noff);
+    npv = mh_alloc((nh2 + 1) * sizeof *npv);
+    if (!noff || !npv) {
+      st = NOMEM(err);
+      goto done;
+    }
+    uint32_t pos = 0;
+    size_t ri = 0;
+    for (size_t p = 0; p < np; p++) {
+      noff[p] = pos;
+      for (uint32_t h = B->off[p]; h < B->off[p + 1]; h++) {
+        npv[pos++] = B->pv[h];
+        if (ri < nrec && rec[ri].h == h) {
+          memcpy(npv + pos, ins + rec[ri].o, rec[ri].n * sizeof *npv);
+          pos += rec[ri].n;
+          ri++;
+        }
+      }
+    }
+    noff[np] = pos;
+    free(B->off);
+    free(B->pv);
+    B->off = noff;
+    B->pv = npv;
+    noff = npv = NULL;
+    nh = pos;
+  }
+  free_line_job(&LJ, &bk, nthr);
+
+  blk_put(&bk, rec), rec = NULL;
+  blk_put(&bk, ins), ins = NULL;
+
+  /* ---- 2. half-edges and their twins ---- */
+  hpoly = blk_get(&bk, (nh + 1) * sizeof *hpoly);
+  hend = blk_get(&bk, (nh + 1) * sizeof *hend);
+  twin = blk_get(&bk, (nh + 1) * sizeof *twin);
+  ord = blk_get(&bk, (nh + 1) * sizeof *ord);
+  vend = blk_get(&bk, (nv + 1) * sizeof *vend);
+  TJ.g = blk_calloc(&bk, (size_t)nthr, sizeof *TJ.g);
+  TJ.gcap = blk_calloc(&bk, (size_t)nthr, sizeof *TJ.gcap);
+  if (!hpoly || !hend || !twin || !ord || !vend || !TJ.g || !TJ.gcap) {
+    st = NOMEM(err);
+    goto done;
+  }
+  for (size_t p = 0; p < np; p++) {
+    uint32_t o = B->off[p], e = B->off[p + 1];
+    for (uint32_t h = o; h < e; h++) {
+      hpoly[h] = (uint32_t)p;
+      hend[h] = B->pv[h + 1 == e ? o : h + 1];
+    }
+  }
+  pair_sort(nh, nv, B->pv, hend, vend, ord);
+  TJ.B = B;
+  TJ.hpoly = hpoly;
+  TJ.hend = hend;
+  TJ.vend = vend;
+  TJ.ord = ord;
+  TJ.twin = twin;
+  TJ.nv = nv;
+  TJ.vtask = nv / LINE_TASKS + 1;
+  TJ.merge = opts.merge;
+  size_t ntt = (nv + TJ.vtask - 1) / TJ.vtask;
+  hoct_par_pool_run(pool, ntt, twin_task, &TJ);
+  if (TJ.fail) {
+    st = NOMEM(err);
+    goto done;
   }
   size_t nonmanifold = 0;
-  for (size_t e = 0; e < et.count; e++)
-    if (ecnt[4 * e] + ecnt[4 * e + 1] > 2) nonmanifold++;
-  for (size_t h = 0; h < nh; h++) {
-    int32_t *c = ecnt + 4 * (size_t)eid[h];
-    twin[h] = UINT32_MAX;
-    if (c[0] == 1 && c[1] == 1) {
-      uint32_t a = B->pv[h], b = B->pv[HNEXT(h)];
-      uint32_t t = (uint32_t)c[2 + (a < b ? 1 : 0)];
-      size_t p = hpoly[h], q = hpoly[t];
-      if (opts.merge && !B->isfree[p] && !B->isfree[q] &&
-          hoct_plane_cmp(&B->plane[p], &B->plane[q]) == 0)
-        twin[h] = t;
-    }
-  }
-  mh_free(&et);
-  free(ecnt), ecnt = NULL;
+  for (size_t t = 0; t < ntt; t++) nonmanifold += TJ.nonmanifold[t];
 
   /* ---- 3. regions: grow disks ---- */
-  region = malloc((np + 1) * sizeof *region);
-  queue = malloc((nh + 1) * sizeof *queue);
-  bcount = calloc(nv + 1, sizeof *bcount);
-  bstamp = malloc((nv + 1) * sizeof *bstamp);
+  region = blk_get(&bk, (np + 1) * sizeof *region);
+  queue = blk_get(&bk, (nh + 1) * sizeof *queue);
+  bcount = blk_calloc(&bk, nv + 1, sizeof *bcount);
+  bstamp = blk_get(&bk, (nv + 1) * sizeof *bstamp);
   if (!region || !queue || !bcount || !bstamp) {
     st = NOMEM(err);
     goto done;
@@ -1145,7 +1576,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   size_t maxpn = 0;
   for (size_t p = 0; p < np; p++)
     if (B->off[p + 1] - B->off[p] > maxpn) maxpn = B->off[p + 1] - B->off[p];
-  shared = malloc(maxpn + 1);
+  shared = blk_get(&bk, maxpn + 1);
   if (!shared) {
     st = NOMEM(err);
     goto done;
@@ -1208,16 +1639,16 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
 #undef BC
 #undef BUMP
-  free(queue), queue = NULL;
-  free(bcount), bcount = NULL;
+  blk_put(&bk, queue), queue = NULL;
+  blk_put(&bk, bcount), bcount = NULL;
 
   /* ---- 4. region boundaries: one simple loop each ---- */
-  rstart = calloc((size_t)nreg + 2, sizeof *rstart);
-  rorder = malloc((np + 1) * sizeof *rorder);
-  nextb = malloc((nv + 1) * sizeof *nextb);
-  loff = malloc(((size_t)nreg + 1) * sizeof *loff);
-  lpoly = malloc(((size_t)nreg + 1) * sizeof *lpoly);
-  corner = calloc(nv + 1, 1);
+  rstart = blk_calloc(&bk, (size_t)nreg + 2, sizeof *rstart);
+  rorder = blk_get(&bk, (np + 1) * sizeof *rorder);
+  nextb = blk_get(&bk, (nv + 1) * sizeof *nextb);
+  loff = blk_get(&bk, ((size_t)nreg + 1) * sizeof *loff);
+  lpoly = blk_get(&bk, ((size_t)nreg + 1) * sizeof *lpoly);
+  corner = blk_calloc(&bk, nv + 1, 1);
   if (!rstart || !rorder || !nextb || !loff || !lpoly || !corner) {
     st = NOMEM(err);
     goto done;
@@ -1256,7 +1687,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
         goto done;
       }
       cnt++;
-      uint32_t v = B->pv[HNEXT(h)];
+      uint32_t v = hend[h];
       if (bstamp[v] != r || cnt > nb) break;
       h = nextb[v];
     } while (h != first);
@@ -1267,8 +1698,6 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     }
   }
   loff[nreg] = lv.n;
-#undef HNEXT
-#undef HPREV
   /* corners: vertices that are not collinear with their neighbours in some loop */
   for (uint32_t r = 0; r < nreg; r++) {
     size_t o = loff[r], n = loff[r + 1] - o;
@@ -1292,15 +1721,42 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     lv.n = w;
   }
 
+  /* what the later steps do not need goes back for them to reuse */
+  blk_put(&bk, twin), twin = NULL;
+  blk_put(&bk, hpoly), hpoly = NULL;
+  blk_put(&bk, region), region = NULL;
+  blk_put(&bk, bstamp), bstamp = NULL;
+  blk_put(&bk, rorder), rorder = NULL;
+  blk_put(&bk, rstart), rstart = NULL;
+  blk_put(&bk, nextb), nextb = NULL;
+  blk_put(&bk, corner), corner = NULL;
+
   /* ---- 5. ear clipping ---- */
   size_t maxn = 3;
-  for (uint32_t r = 0; r < nreg; r++)
-    if (loff[r + 1] - loff[r] > maxn) maxn = loff[r + 1] - loff[r];
+  toff = blk_get(&bk, ((size_t)nreg + 1) * sizeof *toff);
+  if (!toff) {
+    st = NOMEM(err);
+    goto done;
+  }
+  size_t nt = 0;
+  for (uint32_t r = 0; r < nreg; r++) {
+    size_t n = loff[r + 1] - loff[r];
+    if (n > maxn) maxn = n;
+    toff[r] = nt;
+    if (n >= 3) nt += n - 2;
+  }
+  toff[nreg] = nt;
+  tri = blk_get(&bk, (3 * nt + 1) * sizeof *tri);
+  tpoly = blk_get(&bk, (nt + 1) * sizeof *tpoly);
+  if (!tri || !tpoly) {
+    st = NOMEM(err);
+    goto done;
+  }
   {
-    ear_job J = {B, lv.a, loff, lpoly, maxn, NULL, NULL};
+    ear_job J = {B, lv.a, loff, lpoly, toff, tri, tpoly, maxn, NULL, NULL};
     size_t bad_n = 0;
     uint32_t bad_p = 0;
-    int rc = ear_all(&J, nreg, threads, &ntri, &tpoly, &bad_n, &bad_p);
+    int rc = ear_all(&J, nreg, pool, &bad_n, &bad_p);
     if (rc == 0) {
       st = NOMEM(err);
       goto done;
@@ -1312,118 +1768,112 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       goto done;
     }
   }
-  size_t nt = ntri.n / 3;
 
   /* ---- 6. pair the half-edges of the triangles; split non-manifold fans ---- */
   size_t nth = 3 * nt;
-  free(eid);
-  eid = malloc((nth + 1) * sizeof *eid);
-  if (!eid || !mh_init(&et, 2, nth / 2 + 16)) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (size_t h = 0; h < nth; h++) {
-    if (h % WIN == 0) {
-      ekey_job J = {&et, NULL, NULL, ntri.a, eh, h};
-      par_ranges(threads, h, h + WIN < nth ? h + WIN : nth, ekey_range, &J);
-    }
-    uint32_t a = ntri.a[h], b = ntri.a[h - h % 3 + (h % 3 + 1) % 3];
-    int64_t key[2] = {a < b ? a : b, a < b ? b : a};
-    int added;
-    int64_t id = mh_insert_h(&et, key, eh[h % WIN], &added);
-    if (id < 0) {
-      st = NOMEM(err);
-      goto done;
-    }
-    eid[h] = (uint32_t)id;
-  }
-  size_t ne = et.count;
-  hstart = calloc(ne + 2, sizeof *hstart);
-  horder = malloc((nth + 1) * sizeof *horder);
-  uf = malloc((nth + 1) * sizeof *uf);
-  if (!hstart || !horder || !uf) {
-    st = NOMEM(err);
-    goto done;
-  }
-  if (!bucket_by_key(eid, nth, ne, hstart, horder)) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (size_t c = 0; c < nth; c++) uf[c] = (uint32_t)c;
-  size_t fancap = 0;
 #define HEND(h) ((h) - (h) % 3 + ((h) % 3 + 1) % 3)
-  for (size_t e = 0; e < ne; e++) {
-    size_t s = hstart[e], cnt = hstart[e + 1] - s;
-    if (cnt < 2) continue;
-    if (cnt == 2) {
-      uint32_t h1 = horder[s], h2 = horder[s + 1];
-      if (ntri.a[h1] != ntri.a[HEND(h2)]) continue; /* same direction: leave unpaired */
-      mh_union(uf, h1, HEND(h2));
-      mh_union(uf, HEND(h1), h2);
-      continue;
-    }
-    /* non-manifold: sort the facets around the edge, pair across the inside wedges */
-    if (cnt > fancap) {
-      fancap = 2 * cnt;
-      free(fan);
-      fan = malloc(fancap * sizeof *fan);
-      if (!fan) {
+  if (nth > nh) {
+    blk_put(&bk, hend), blk_put(&bk, ord);
+    hend = blk_get(&bk, (nth + 1) * sizeof *hend);
+    ord = blk_get(&bk, (nth + 1) * sizeof *ord);
+  }
+  uf = blk_get(&bk, (nth + 1) * sizeof *uf);
+  if (!hend || !ord || !uf) {
+    st = NOMEM(err);
+    goto done;
+  }
+  for (size_t h = 0; h < nth; h++) hend[h] = tri[HEND(h)];
+  pair_sort(nth, nv, tri, hend, vend, ord);
+  for (size_t c = 0; c < nth; c++) uf[c] = (uint32_t)c;
+  size_t fancap = 0, gcap = 0;
+  for (size_t v = 0; v < nv; v++) {
+    size_t s = v ? vend[v - 1] : 0, k = vend[v] - s;
+    if (k < 2) continue;
+    if (k > gcap) {
+      blk_put(&bk, grp);
+      gcap = 2 * k;
+      if (!(grp = blk_get(&bk, gcap * sizeof *grp))) {
         st = NOMEM(err);
         goto done;
       }
     }
-    uint32_t va = (uint32_t)et.keys[2 * e], vb = (uint32_t)et.keys[2 * e + 1];
-    double A[3], Bv[3], E[3], a1[3], b1[3];
-    mh_index(VX(B, va), A);
-    mh_index(VX(B, vb), Bv);
-    for (int k = 0; k < 3; k++) E[k] = Bv[k] - A[k];
-    double el = sqrt(E[0] * E[0] + E[1] * E[1] + E[2] * E[2]);
-    for (int k = 0; k < 3; k++) E[k] /= el;
-    int mk = fabs(E[0]) < fabs(E[1]) ? (fabs(E[0]) < fabs(E[2]) ? 0 : 2)
-                                      : (fabs(E[1]) < fabs(E[2]) ? 1 : 2);
-    double t[3] = {0, 0, 0};
-    t[mk] = 1;
-    double dt = t[0] * E[0] + t[1] * E[1] + t[2] * E[2];
-    for (int k = 0; k < 3; k++) a1[k] = t[k] - dt * E[k];
-    double al = sqrt(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2]);
-    for (int k = 0; k < 3; k++) a1[k] /= al;
-    b1[0] = E[1] * a1[2] - E[2] * a1[1];
-    b1[1] = E[2] * a1[0] - E[0] * a1[2];
-    b1[2] = E[0] * a1[1] - E[1] * a1[0];
-    size_t nf = 0, nfw = 0;
-    for (size_t q = s; q < s + cnt; q++) {
-      uint32_t h = horder[q];
-      uint32_t third = ntri.a[h - h % 3 + (h % 3 + 2) % 3];
-      double C[3], d[3];
-      mh_index(VX(B, third), C);
-      for (int k = 0; k < 3; k++) d[k] = C[k] - A[k];
-      fan[nf].theta = atan2(d[0] * b1[0] + d[1] * b1[1] + d[2] * b1[2],
-                            d[0] * a1[0] + d[1] * a1[1] + d[2] * a1[2]);
-      fan[nf].h = h;
-      fan[nf].fwd = ntri.a[h] == va;
-      nfw += (size_t)fan[nf].fwd;
-      nf++;
-    }
-    if (2 * nfw != nf) continue;
-    qsort(fan, nf, sizeof *fan, fan_cmp);
-    int alt = 1;
-    for (size_t i = 0; i < nf; i++)
-      if (fan[i].fwd == fan[(i + 1) % nf].fwd) alt = 0;
-    if (!alt) continue;
-    for (size_t i = 0; i < nf; i++) {
-      if (!fan[i].fwd) continue;
-      /* a forward facet and the next (backward) one bound an outside wedge: for T|T lines
-         these are the two facets of one cell, and pairing them lets the fans separate */
-      uint32_t hf = fan[i].h, hb = fan[(i + 1) % nf].h;
-      mh_union(uf, hb, HEND(hf));
-      mh_union(uf, HEND(hb), hf);
+    uint64_t *g = grp;
+    pair_group(ord + s, k, tri, hend, g);
+    for (size_t gi = 0, gj; gi < k; gi = gj) {
+      gj = gi + 1;
+      while (gj < k && g[gj] >> 32 == g[gi] >> 32) gj++;
+      size_t cnt = gj - gi;
+      if (cnt < 2) continue;
+      if (cnt == 2) {
+        uint32_t h1 = (uint32_t)g[gi], h2 = (uint32_t)g[gi + 1];
+        if (tri[h1] != tri[HEND(h2)]) continue; /* same direction: leave unpaired */
+        mh_union(uf, h1, HEND(h2));
+        mh_union(uf, HEND(h1), h2);
+        continue;
+      }
+        /* non-manifold: sort the facets around the edge, pair across the inside wedges */
+        if (cnt > fancap) {
+          fancap = 2 * cnt;
+          blk_put(&bk, fan);
+          fan = blk_get(&bk, fancap * sizeof *fan);
+          if (!fan) {
+            st = NOMEM(err);
+            goto done;
+          }
+        }
+        uint32_t va = (uint32_t)v, vb = (uint32_t)(g[gi] >> 32);
+        double A[3], Bv[3], E[3], a1[3], b1[3];
+        mh_index(VX(B, va), A);
+        mh_index(VX(B, vb), Bv);
+        for (int k = 0; k < 3; k++) E[k] = Bv[k] - A[k];
+        double el = sqrt(E[0] * E[0] + E[1] * E[1] + E[2] * E[2]);
+        for (int k = 0; k < 3; k++) E[k] /= el;
+        int mk = fabs(E[0]) < fabs(E[1]) ? (fabs(E[0]) < fabs(E[2]) ? 0 : 2)
+                                          : (fabs(E[1]) < fabs(E[2]) ? 1 : 2);
+        double t[3] = {0, 0, 0};
+        t[mk] = 1;
+        double dt = t[0] * E[0] + t[1] * E[1] + t[2] * E[2];
+        for (int k = 0; k < 3; k++) a1[k] = t[k] - dt * E[k];
+        double al = sqrt(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2]);
+        for (int k = 0; k < 3; k++) a1[k] /= al;
+        b1[0] = E[1] * a1[2] - E[2] * a1[1];
+        b1[1] = E[2] * a1[0] - E[0] * a1[2];
+        b1[2] = E[0] * a1[1] - E[1] * a1[0];
+        size_t nf = 0, nfw = 0;
+        for (size_t q = gi; q < gj; q++) {
+          uint32_t h = (uint32_t)g[q];
+          uint32_t third = tri[h - h % 3 + (h % 3 + 2) % 3];
+          double C[3], d[3];
+          mh_index(VX(B, third), C);
+          for (int k = 0; k < 3; k++) d[k] = C[k] - A[k];
+          fan[nf].theta = atan2(d[0] * b1[0] + d[1] * b1[1] + d[2] * b1[2],
+                                d[0] * a1[0] + d[1] * a1[1] + d[2] * a1[2]);
+          fan[nf].h = h;
+          fan[nf].fwd = tri[h] == va;
+          nfw += (size_t)fan[nf].fwd;
+          nf++;
+        }
+        if (2 * nfw != nf) continue;
+        qsort(fan, nf, sizeof *fan, fan_cmp);
+        int alt = 1;
+        for (size_t i = 0; i < nf; i++)
+          if (fan[i].fwd == fan[(i + 1) % nf].fwd) alt = 0;
+        if (!alt) continue;
+        for (size_t i = 0; i < nf; i++) {
+          if (!fan[i].fwd) continue;
+          /* a forward facet and the next (backward) one bound an outside wedge: for T|T lines
+             these are the two facets of one cell, and pairing them lets the fans separate */
+          uint32_t hf = fan[i].h, hb = fan[(i + 1) % nf].h;
+          mh_union(uf, hb, HEND(hf));
+          mh_union(uf, HEND(hb), hf);
+        }
+
     }
   }
 #undef HEND
-  mh_free(&et);
   /* one output vertex per (vertex, umbrella) */
-  newid = malloc((nth + 1) * sizeof *newid);
-  src = malloc((nth + 1) * sizeof *src);
+  newid = blk_get(&bk, (nth + 1) * sizeof *newid);
+  src = blk_get(&bk, (nth + 1) * sizeof *src);
   if (!newid || !src) {
     st = NOMEM(err);
     goto done;
@@ -1434,23 +1884,23 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     uint32_t rt = mh_root(uf, (uint32_t)c);
     if (newid[rt] == UINT32_MAX) {
       newid[rt] = (uint32_t)nov;
-      src[nov++] = ntri.a[rt];
+      src[nov++] = tri[rt];
     }
   }
   size_t distinct = 0;
   {
-    uint8_t *seen = calloc(nv + 1, 1);
+    uint8_t *seen = blk_calloc(&bk, nv + 1, 1);
     if (!seen) {
       st = NOMEM(err);
       goto done;
     }
     for (size_t i = 0; i < nov; i++)
       if (!seen[src[i]]) seen[src[i]] = 1, distinct++;
-    free(seen);
+    blk_put(&bk, seen);
   }
 
   /* ---- 7. the mesh ---- */
-  m = calloc(1, sizeof *m);
+  m = mh_calloc(1, sizeof *m);
   if (!m) {
     st = NOMEM(err);
     goto done;
@@ -1458,15 +1908,15 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   m->nverts = nov;
   m->ntris = nt;
   m->npolys = nreg;
-  m->verts = malloc((nov + 1) * sizeof *m->verts);
-  m->tris = malloc((nt + 1) * sizeof *m->tris);
-  m->tri_poly = malloc((nt + 1) * sizeof *m->tri_poly);
-  m->poly_off = malloc(((size_t)nreg + 1) * sizeof *m->poly_off);
-  m->poly_verts = malloc((lv.n + 1) * sizeof *m->poly_verts);
-  m->poly_plane = malloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
-  m->poly_free = malloc((size_t)nreg + 1);
-  vstamp = malloc((nv + 1) * sizeof *vstamp);
-  vmap = malloc((nv + 1) * sizeof *vmap);
+  m->verts = mh_alloc((nov + 1) * sizeof *m->verts);
+  m->tris = mh_alloc((nt + 1) * sizeof *m->tris);
+  m->tri_poly = mh_alloc((nt + 1) * sizeof *m->tri_poly);
+  m->poly_off = mh_alloc(((size_t)nreg + 1) * sizeof *m->poly_off);
+  m->poly_verts = mh_alloc((lv.n + 1) * sizeof *m->poly_verts);
+  m->poly_plane = mh_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
+  m->poly_free = mh_alloc((size_t)nreg + 1);
+  vstamp = blk_get(&bk, (nv + 1) * sizeof *vstamp);
+  vmap = blk_get(&bk, (nv + 1) * sizeof *vmap);
   if (!m->verts || !m->tris || !m->tri_poly || !m->poly_off || !m->poly_verts ||
       !m->poly_plane || !m->poly_free || !vstamp || !vmap) {
     st = NOMEM(err);
@@ -1478,17 +1928,17 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
   for (size_t t = 0; t < nt; t++) {
     for (int k = 0; k < 3; k++) m->tris[t][k] = newid[mh_root(uf, (uint32_t)(3 * t + (size_t)k))];
-    m->tri_poly[t] = tpoly.a[t];
+    m->tri_poly[t] = tpoly[t];
   }
   for (size_t v = 0; v < nv; v++) vstamp[v] = UINT32_MAX;
   {
     size_t t = 0;
     for (uint32_t r = 0; r < nreg; r++) {
       size_t t0 = t;
-      while (t < nt && tpoly.a[t] == r) t++;
+      while (t < nt && tpoly[t] == r) t++;
       for (size_t q = t0; q < t; q++)
         for (int k = 0; k < 3; k++) {
-          uint32_t v = ntri.a[3 * q + (size_t)k];
+          uint32_t v = tri[3 * q + (size_t)k];
           vstamp[v] = r;
           vmap[v] = m->tris[q][k];
         }
@@ -1530,17 +1980,19 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
 
 done:
+  hoct_par_pool_free(pool);
   free(caps.a);
   free_build(B);
-  mh_free(&lt);
-  mh_free(&et);
-  free(eline), free(lstart), free(lorder);
-  free(ins.a), free(ntri.a), free(lv.a), free(tpoly.a);
-  free(noff), free(loff), free(npv), free(hpoly), free(eid), free(twin), free(region);
-  free(queue), free(bcount), free(bstamp), free(rorder), free(rstart), free(nextb), free(lpoly);
-  free(uf), free(newid), free(src), free(vstamp), free(vmap), free(hstart), free(horder);
-  free(corner), free(shared), free(ecnt), free(fan);
-  free(vh), free(eh);
+  free_line_job(&LJ, &bk, nthr);
+  if (TJ.g)
+    for (int w = 0; w < nthr; w++) blk_put(&bk, TJ.g[w]);
+  blk_put(&bk, TJ.g), blk_put(&bk, TJ.gcap);
+  blk_put(&bk, rec), blk_put(&bk, ins), blk_put(&bk, lv.a), blk_put(&bk, loff), blk_put(&bk, toff);
+  blk_put(&bk, noff), blk_put(&bk, npv), blk_put(&bk, hpoly), blk_put(&bk, hend), blk_put(&bk, twin), blk_put(&bk, ord), blk_put(&bk, vend);
+  blk_put(&bk, region), blk_put(&bk, queue), blk_put(&bk, bcount), blk_put(&bk, bstamp), blk_put(&bk, rorder), blk_put(&bk, rstart);
+  blk_put(&bk, nextb), blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src), blk_put(&bk, vstamp), blk_put(&bk, vmap);
+  blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared), blk_put(&bk, grp), blk_put(&bk, fan);
+  blk_done(&bk);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);
     return st;

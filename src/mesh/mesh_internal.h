@@ -9,6 +9,12 @@
 
 typedef __int128 mh_i128;
 
+/* malloc, calloc and realloc for arrays that may be large (then on huge pages); free()
+ * frees them. */
+void *mh_alloc(size_t n);
+void *mh_calloc(size_t n, size_t size);
+void *mh_realloc(void *p, size_t old, size_t n); /* old: the bytes to keep */
+
 /* Open-addressing table from keys of L int64 each to dense ids 0, 1, 2, ... in order of
  * first insertion. Keys are kept in keys[id * L]. */
 typedef struct mh_table {
@@ -56,17 +62,27 @@ static inline void mh_index(const hoct_xpoint *p, double o[3]) {
 
 
 
-/* Where hoct_mesh_build's family-plane polygons come from: a caller's array, or polygons
- * made on demand (a surface encoding's, without an array of all of them). view gives
- * polygons [a, b) of the npolys, at most MH_VIEW_MAX at a time, valid until its next call;
- * nv[p] is polygon p's vertex count (3 .. HOCT_XPOLYGON_MAX, checked by the source), nverts
- * their sum. */
-#define MH_VIEW_MAX 8192
-typedef struct mh_source {
-  size_t npolys, nverts;
+/* A run of family-plane polygons, given either as an array of hoct_xpolygon (polys) or
+ * compactly: polygon i on plane[i] with nv[i] vertices, pts holding them one polygon after
+ * the other (the surface encoding's rebuilt polygons, without the 16-vertex slots). */
+typedef struct mh_chunk {
+  size_t n;
+  const hoct_xpolygon *polys;
+  const hoct_plane *plane;
   const uint8_t *nv;
-  hoct_status (*view)(void *ctx, size_t a, size_t b, int threads, const hoct_xpolygon **out,
-                      hoct_error *err);
+  const hoct_xpoint *pts;
+} mh_chunk;
+
+struct hoct_par_pool;
+
+/* Where hoct_mesh_build's family-plane polygons come from: a caller's array, or polygons
+ * made on demand (a surface encoding's, without an array of all of them). next gives the
+ * following polygons as *nchunks chunks, in order, valid until its next call (*nchunks = 0:
+ * no more); it may use the pool. est_polys / est_verts: expected totals, for sizing only. */
+typedef struct mh_source {
+  size_t est_polys, est_verts;
+  hoct_status (*next)(void *ctx, struct hoct_par_pool *pool, const mh_chunk **chunks,
+                      size_t *nchunks, hoct_error *err);
   void *ctx;
 } mh_source;
 

@@ -1,6 +1,7 @@
 /* par.c: see par.h. Tasks are claimed through one mutex-protected counter: tasks here are
  * coarse (thousands of nodes or polygons each), so the lock is never contended. */
 #include <pthread.h>
+#include <stdlib.h>
 
 #include "par.h"
 
@@ -57,4 +58,107 @@ void hoct_par_run(int threads, size_t ntasks, hoct_par_fn fn, void *ctx) {
   work(&st, 0);
   for (int i = 1; i <= started; i++) pthread_join(tid[i], NULL);
   pthread_mutex_destroy(&st.mu);
+}
+
+/* ---- the pool ---------------------------------------------------------------------------- */
+
+typedef struct pool_worker {
+  hoct_par_pool *p;
+  int id;
+} pool_worker;
+
+struct hoct_par_pool {
+  pthread_mutex_t mu;
+  pthread_cond_t go, done;
+  unsigned long gen; /* one per run: a worker joins each run once */
+  int quit, started, busy;
+  size_t next, ntasks;
+  hoct_par_fn fn;
+  void *ctx;
+  pthread_t tid[64];
+  pool_worker w[64];
+};
+
+/* claims and runs the current run's tasks; called and returns with mu held */
+static void pool_work(hoct_par_pool *p, int id) {
+  while (p->next < p->ntasks) {
+    size_t t = p->next++;
+    pthread_mutex_unlock(&p->mu);
+    p->fn(p->ctx, t, id);
+    pthread_mutex_lock(&p->mu);
+  }
+}
+
+static void *pool_main(void *arg) {
+  pool_worker *w = arg;
+  hoct_par_pool *p = w->p;
+  unsigned long seen = 0;
+  pthread_mutex_lock(&p->mu);
+  for (;;) {
+    while (!p->quit && p->gen == seen) pthread_cond_wait(&p->go, &p->mu);
+    if (p->quit) break;
+    seen = p->gen;
+    pool_work(p, w->id);
+    if (--p->busy == 0) pthread_cond_signal(&p->done);
+  }
+  pthread_mutex_unlock(&p->mu);
+  return NULL;
+}
+
+hoct_par_pool *hoct_par_pool_new(int threads) {
+  threads = hoct_par_threads(threads);
+  if (threads == 1) return NULL;
+  hoct_par_pool *p = calloc(1, sizeof *p);
+  if (!p) return NULL;
+  if (pthread_mutex_init(&p->mu, NULL)) goto fail_mu;
+  if (pthread_cond_init(&p->go, NULL)) goto fail_go;
+  if (pthread_cond_init(&p->done, NULL)) goto fail_done;
+  for (int i = 1; i < threads; i++) {
+    p->w[i].p = p;
+    p->w[i].id = i;
+    if (pthread_create(&p->tid[i], NULL, pool_main, &p->w[i]) != 0) break;
+    p->started = i;
+  }
+  if (p->started) return p;
+  pthread_cond_destroy(&p->done);
+fail_done:
+  pthread_cond_destroy(&p->go);
+fail_go:
+  pthread_mutex_destroy(&p->mu);
+fail_mu:
+  free(p);
+  return NULL;
+}
+
+int hoct_par_pool_threads(const hoct_par_pool *p) { return p ? p->started + 1 : 1; }
+
+void hoct_par_pool_run(hoct_par_pool *p, size_t ntasks, hoct_par_fn fn, void *ctx) {
+  if (!p || ntasks <= 1) {
+    for (size_t t = 0; t < ntasks; t++) fn(ctx, t, 0);
+    return;
+  }
+  pthread_mutex_lock(&p->mu);
+  p->fn = fn;
+  p->ctx = ctx;
+  p->next = 0;
+  p->ntasks = ntasks;
+  p->busy = p->started;
+  p->gen++;
+  pthread_cond_broadcast(&p->go);
+  pool_work(p, 0);
+  while (p->busy) pthread_cond_wait(&p->done, &p->mu);
+  pthread_mutex_unlock(&p->mu);
+}
+
+void hoct_par_pool_free(hoct_par_pool *p) {
+  if (!p) return;
+  pthread_mutex_lock(&p->mu);
+  p->quit = 1;
+  pthread_cond_broadcast(&p->go);
+  pthread_mutex_unlock(&p->mu);
+  for (int i = 1; i <= p->started; i++) pthread_join(p->tid[i], NULL);
+  pthread_cond_destroy(&p->done);
+  pthread_cond_destroy(&p->go);
+  pthread_mutex_destroy(&p->mu);
+  free(p);
 }
