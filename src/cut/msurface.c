@@ -313,7 +313,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     if (r == 0) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
     if (r < 0) st = hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: leaf cells out of order");
   }
-  if (!st && m.nleaf) st = hos_adaptive_extract(m.s, t, starts_cell, &m, 1, err);
+  if (!st && m.nleaf) st = hos_adaptive_extract(m.s, t, starts_cell, &m, 1, 0, err);
   if (!st && m.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
   if (!st) {
     hoct_surface_stats *ss = &m.s->st;

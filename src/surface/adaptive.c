@@ -29,8 +29,8 @@
 #include <string.h>
 
 #include "hosurface_internal.h"
-#include "par.h"
 #include "surface_internal.h"
+#include "surface_par.h"
 
 /* Where a descent writes: one piece of the output in DFS order. A threaded run cuts the
  * descent at a fixed level into subtree tasks; the pieces before, between and after them
@@ -41,6 +41,7 @@ typedef struct aout {
   hoct_xpolygon *p;
   size_t np, cap;
   int64_t visited, stitched;
+  int64_t fused[HOCT_CONFIG_COUNT]; /* leaf cells merged away on the way */
 } aout;
 
 typedef struct atask {
@@ -64,6 +65,11 @@ typedef struct actx {
   size_t ntasks, captasks;
   aout *segs;
   size_t nsegs;
+  /* merging groups of leaf cells on the way (hos_fuse_group) */
+  int fuse;
+  hos_pcache *m;     /* this worker's */
+  hos_pcache **mall; /* per worker */
+  hos_gmemo *g;      /* shared */
 } actx;
 
 static int inside_at(const actx *a, int64_t x, int64_t y, int64_t z) {
@@ -391,6 +397,27 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   }
   int64_t n[3];
   hos_level_dims(s, level + 1, n);
+  if (a->fuse && level + 1 == s->L) { /* 8 leaf cells, merged as they are found */
+    unsigned char cs[8] = {0}, in[27] = {0};
+    int nb[3]; /* samples per axis in the group's block: 3, or 2 at the volume's far side */
+    for (int d = 0; d < 3; d++) nb[d] = 2 * c[d] + 1 < n[d] ? 3 : 2;
+    for (int z = 0; z < nb[2]; z++)
+      for (int y = 0; y < nb[1]; y++)
+        for (int x = 0; x < nb[0]; x++)
+          in[x + 3 * y + 9 * z] = (unsigned char)inside_at(a, 2 * c[0] + x, 2 * c[1] + y, 2 * c[2] + z);
+    for (int q = 0; q < 8; q++) {
+      int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
+      if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
+      unsigned k = 0;
+      for (int v = 0; v < 8; v++)
+        k |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
+      if (k != 0 && k != 255) cs[q] = (unsigned char)k;
+    }
+    int whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
+    a->failed |= hos_fuse_group(s, a->m, a->g, c, cs, whole, &a->out->lv[s->L],
+                                &a->out->lv[s->L - 1], a->out->fused);
+    return;
+  }
   for (int q = 0; q < 8; q++) {
     int64_t cc[3] = {2 * c[0] + (q & 1), 2 * c[1] + ((q >> 1) & 1), 2 * c[2] + ((q >> 2) & 1)};
     if (cc[0] < n[0] && cc[1] < n[1] && cc[2] < n[2]) adescend(a, level + 1, cc, b);
@@ -407,6 +434,7 @@ static void run_task(void *vp, size_t i, int worker) {
   const arun *r = vp;
   actx a = *r->proto;
   a.tasks = NULL; /* no further cutting */
+  a.m = a.mall ? a.mall[worker] : NULL;
   const atask *k = &r->proto->tasks[i];
   a.out = &r->proto->segs[k->seg];
   adescend(&a, k->level, k->c, k->below);
@@ -428,16 +456,29 @@ static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
       if (!hos_push_patch(s, &segs[g].p[i])) return 0;
     s->st.visited_nodes += segs[g].visited;
     s->st.stitched_faces += segs[g].stitched;
+    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->fused[c] += segs[g].fused[c];
   }
   return 1;
 }
 
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
-                                 void *pctx, int threads, hoct_error *err) {
+                                 void *pctx, int threads, int fuse, hoct_error *err) {
   actx a;
   memset(&a, 0, sizeof a);
   a.s = s, a.t = t, a.vol = hoct_tree_volume(t), a.iso = s->iso, a.pred = pred, a.pctx = pctx;
   if (!a.vol) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
+  /* a stateful predicate (the multiresolution memo) runs on the calling thread */
+  threads = pred ? 1 : hoct_par_threads(threads);
+  a.fuse = fuse && s->L >= 1;
+  if (a.fuse) {
+    a.mall = calloc((size_t)threads, sizeof *a.mall);
+    a.g = hos_gmemo_new();
+    for (int w = 0; a.mall && w < threads; w++) a.mall[w] = hos_pcache_new();
+    for (int w = 0; a.mall && w < threads; w++)
+      if (!a.mall[w]) a.failed = 1;
+    if (!a.mall || !a.g) a.failed = 1;
+    a.m = a.mall ? a.mall[0] : NULL; /* the sequential top runs as worker 0 */
+  }
   /* 3 levels down: up to 512 subtrees, enough to share among threads */
   a.split = s->L < 3 ? s->L : 3;
   a.captasks = 64;
@@ -447,7 +488,7 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
   hoct_status st = HOCT_OK;
   if (!a.tasks || !a.segs) {
     a.failed = 1;
-  } else {
+  } else if (!a.failed) {
     a.nsegs = 1;
     a.out = &a.segs[0];
     const int64_t root[3] = {0, 0, 0};
@@ -459,17 +500,21 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
       a.failed = 1;
     } else {
       arun r = {&a, failed};
-      /* a stateful predicate (the multiresolution memo) runs on the calling thread */
-      hoct_par_run(pred ? 1 : hoct_par_threads(threads), a.ntasks, run_task, &r);
+      hoct_par_run(threads, a.ntasks, run_task, &r);
       for (size_t i = 0; i < a.ntasks; i++) a.failed |= failed[i];
     }
   }
   if (!a.failed && !join(s, a.segs, a.nsegs)) a.failed = 1;
-  if (a.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "adaptive surface: out of memory");
+  if (a.failed & 2) st = hoct_fail(err, HOCT_ERR_ARG, "adaptive surface: a cell's rebuild failed");
+  else if (a.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "adaptive surface: out of memory");
   for (size_t g = 0; a.segs && g < a.nsegs; g++) aout_free(&a.segs[g]);
   free(a.segs);
   free(a.tasks);
   free(failed);
+  for (int w = 0; a.mall && w < threads; w++) hos_pcache_free(a.mall[w]);
+  free(a.mall);
+  hos_gmemo_free(a.g);
+  if (st == HOCT_OK && a.fuse) s->leaf_merged = 1;
   s->st.explicit_polygons = (int64_t)s->npatches;
   return st;
 }

@@ -152,9 +152,15 @@ void hos_count_stats(hoct_hsurface *s, int after) {
   for (int c = 0; c < HOCT_CONFIG_COUNT; c++) nodes[c] = 0;
   for (int l = 0; l <= s->L; l++) {
     int64_t nl = 0;
+    if (!after && l == s->L) /* the cells merged away during extraction */
+      for (int c = 0; c < HOCT_CONFIG_COUNT; c++) {
+        nodes[c] += s->fused[c];
+        nl += s->fused[c];
+        polys += s->fused[c] * hoct_config_planes(c);
+      }
     for (size_t i = 0; i < s->lv[l].n; i++) {
       const hos_rec *r = &s->lv[l].r[i];
-      if (r->flags & HOS_BLOCKED) continue;
+      if ((r->flags & HOS_BLOCKED) || (!after && (r->flags & HOS_FUSED))) continue;
       nodes[r->node.config]++;
       nl++;
       int64_t lo[3], hi[3];
@@ -197,7 +203,8 @@ typedef struct fctx {
   int failed; /* 1 out of memory, 2 a rebuild failed */
   /* Merging on the way (fuse): each group of 8 leaf cells is merged as it is found, so that
    * the cells a merge replaces are never stored; out gets the cells kept, pout the parents
-   * (merged nodes and blocked markers), cells counts the cells per configuration. */
+   * (merged nodes and blocked markers), cells counts the cells merged away per
+   * configuration. */
   int fuse;
   hos_pcache *m;
   hos_gmemo *g;
@@ -244,54 +251,60 @@ static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, i
 #undef BLOCK
 }
 
-/* one group of leaf cells (parent (i, j, k) at level L - 1) found and merged at once */
+int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
+                   const unsigned char cs[8], int whole, hos_list *kept, hos_list *par,
+                   int64_t consumed[HOCT_CONFIG_COUNT]) {
+  int any = 0;
+  for (int q = 0; q < 8; q++) any |= cs[q];
+  if (!any) return 0;
+  uint64_t key = whole ? hos_leaf_key(cs) : 0;
+  hos_rec parent;
+  memset(&parent, 0, sizeof parent);
+  memcpy(parent.c, pc, sizeof parent.c);
+  int merged = -1;
+#ifndef HOS_MERGE_CHECK /* (the check wants every group through hos_merge_group) */
+  if (hos_gmemo_peek(g, key, pc, &parent.node) == 1) merged = 1; /* no cells made */
+#endif
+  hos_rec cells[8];
+  const hos_rec *rec[8] = {0};
+  if (merged < 0) {
+    for (int q = 0; q < 8; q++) {
+      if (!cs[q]) continue;
+      memset(&cells[q], 0, sizeof cells[q]);
+      cells[q].c[0] = 2 * pc[0] + (q & 1), cells[q].c[1] = 2 * pc[1] + ((q >> 1) & 1);
+      cells[q].c[2] = 2 * pc[2] + ((q >> 2) & 1);
+      cells[q].node = hoct_discmc_cell_node(cs[q], cells[q].c);
+      cells[q].cs = cs[q];
+      rec[q] = &cells[q];
+    }
+    merged = hos_merge_group(s, m, g, s->L, pc, rec, key, &parent);
+    if (merged < 0) return 2;
+  }
+  for (int q = 0; q < 8; q++) {
+    if (!cs[q]) continue;
+    if (merged) consumed[hoct_discmc_case_get(cs[q])->node.config]++;
+    else if (!hos_push(kept, rec[q])) return 1; /* octant order is Morton order */
+  }
+  parent.flags |= HOS_FUSED;
+  return hos_push(par, &parent) ? 0 : 1;
+}
+
+/* one group of leaf cells (parent (i, j, k) at level L - 1) from its 3 x 3 x 3 samples */
 static void fused_group(fctx *f, int64_t i, int64_t j, int64_t k, const int nb[3],
                         const unsigned char in[27]) {
-  const hoct_hsurface *s = f->s;
   unsigned char cs[8] = {0};
-  int any = 0, whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
   for (int q = 0; q < 8; q++) {
     int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
     if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
     unsigned c = 0;
     for (int v = 0; v < 8; v++)
       c |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
-    if (c == 0 || c == 255) continue;
-    cs[q] = (unsigned char)c;
-    f->cells[hoct_discmc_case_get(c)->node.config]++;
-    any = 1;
+    if (c != 0 && c != 255) cs[q] = (unsigned char)c;
   }
-  if (!any) return;
   const int64_t pc[3] = {i, j, k};
-  uint64_t key = whole ? hos_leaf_key(cs) : 0;
-  hos_rec parent;
-  memset(&parent, 0, sizeof parent);
-  memcpy(parent.c, pc, sizeof pc);
-#ifndef HOS_MERGE_CHECK /* (the check wants every group through hos_merge_group) */
-  if (hos_gmemo_peek(f->g, key, pc, &parent.node) == 1) { /* the common case: no cells made */
-    if (!hos_push(f->pout, &parent)) f->failed = 1;
-    return;
-  }
-#endif
-  hos_rec cells[8];
-  const hos_rec *rec[8] = {0};
-  for (int q = 0; q < 8; q++) {
-    if (!cs[q]) continue;
-    memset(&cells[q], 0, sizeof cells[q]);
-    cells[q].c[0] = 2 * i + (q & 1), cells[q].c[1] = 2 * j + ((q >> 1) & 1);
-    cells[q].c[2] = 2 * k + ((q >> 2) & 1);
-    cells[q].node = hoct_discmc_cell_node(cs[q], cells[q].c);
-    cells[q].cs = cs[q];
-    rec[q] = &cells[q];
-  }
-  int merged = hos_merge_group(s, f->m, f->g, s->L, pc, rec, key, &parent);
-  if (merged < 0) {
-    f->failed = 2;
-    return;
-  }
-  for (int q = 0; q < 8 && !merged; q++) /* octant order is Morton order */
-    if (rec[q] && !hos_push(f->out, rec[q])) f->failed = 1;
-  if (!hos_push(f->pout, &parent)) f->failed = 1;
+  int whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
+  int r = hos_fuse_group(f->s, f->m, f->g, pc, cs, whole, f->out, f->pout, f->cells);
+  if (r) f->failed = r;
 }
 
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
@@ -417,20 +430,6 @@ static void copy_range(hos_list *dst, const hos_list *src, size_t a, size_t b) {
   dst->n += b - a;
 }
 
-/* What the counts of a fused extraction give the statistics (hos_count_stats cannot: the
- * cells merged on the way were never stored). Every leaf cell is a full cube. */
-static void fused_stats(hoct_hsurface *s, const int64_t cells[HOCT_CONFIG_COUNT]) {
-  int64_t total = 0, polys = 0;
-  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) {
-    s->st.nodes_before[c] = cells[c];
-    total += cells[c];
-    polys += cells[c] * hoct_config_planes(c);
-  }
-  s->st.total_before = total;
-  s->st.polygons_before = polys;
-  if (s->L < 64) s->st.cells_per_level[s->L] = total;
-}
-
 /* Subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume. fuse: merge
  * the leaf level on the way (the same lists as extracting everything, then merging). */
 static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso, int threads,
@@ -463,7 +462,7 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
     descend(&f, 0, 0, 0, 0);
     s->st.visited_nodes += f.visited;
     if (f.failed) goto failed;
-    if (f.fuse) fused_stats(s, f.cells);
+    memcpy(s->fused, f.cells, sizeof s->fused);
     goto done;
   }
   if (!collect(&f, 0, split, root, &sub, &nsub, &capsub)) goto nomem;
@@ -474,7 +473,6 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   xjob J = {f, split, sub, kept, par, res, m, g};
   hoct_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
-  int64_t cells[HOCT_CONFIG_COUNT] = {0};
   size_t nk = 0, np = 0;
   for (size_t i = 0; i < nsub; i++) {
     if (res[i].f.failed) {
@@ -490,9 +488,8 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
     copy_range(lk, &kept[res[i].worker], res[i].k0, res[i].k1);
     if (f.fuse) copy_range(f.pout, &par[res[i].worker], res[i].p0, res[i].p1);
     s->st.visited_nodes += res[i].f.visited;
-    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) cells[c] += res[i].f.cells[c];
+    for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->fused[c] += res[i].f.cells[c];
   }
-  if (f.fuse) fused_stats(s, cells);
   goto done;
 failed:
   if (f.failed == 2) {
@@ -547,10 +544,8 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
 hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err) {
   /* every descent emits every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
-  if (!s->leaf_merged) { /* a fused extraction counted its cells itself */
-    hos_count_stats(s, 0);
-    hos_count_stats(s, 1);
-  }
+  hos_count_stats(s, 0);
+  if (!s->leaf_merged) hos_count_stats(s, 1); /* (the merge that follows counts it) */
   return merge ? hoct_hsurface_merge(s, err) : HOCT_OK;
 }
 
@@ -567,7 +562,7 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   if (st != HOCT_OK) return st;
   double t0 = now_s();
   if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, merge, err);
-  else st = hos_adaptive_extract(s, t, NULL, NULL, threads, err);
+  else st = hos_adaptive_extract(s, t, NULL, NULL, threads, merge, err);
   if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
   if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);
   if (st != HOCT_OK) {

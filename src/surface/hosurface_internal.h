@@ -21,6 +21,7 @@ typedef struct hos_rec {
                * 0 for a leaf cell or a lossless merge */
 } hos_rec;
 #define HOS_BLOCKED 1
+#define HOS_FUSED 2 /* a parent made by the merge during extraction, not an extracted cell */
 
 typedef struct hos_list {
   hos_rec *r;
@@ -33,6 +34,7 @@ struct hoct_hsurface {
   double iso, u;
   int mode, merged;
   int leaf_merged; /* the leaf level was merged during extraction: the merge starts above it */
+  int64_t fused[HOCT_CONFIG_COUNT]; /* the leaf cells that merge replaced, never stored */
   hos_list lv[HOS_MAX_LEVELS];
   hoct_xpolygon *patches; /* explicit crack patches */
   size_t npatches, cappatches;
@@ -67,9 +69,10 @@ typedef int (*hos_cell_pred)(void *ctx, int level, const int64_t c[3]);
 /* cells of a partition and their crack patches (adaptive.c); pred NULL: the tree's terminal
  * volume nodes (the paper's adaptive extraction). Subtrees on up to `threads` threads, the
  * same lists in the same order; a predicate may keep state, so with one the run stays on the
- * calling thread. */
+ * calling thread. fuse: merge the groups of leaf cells on the way, as the full-resolution
+ * extraction does (hos_fuse_group), and start the merge one level up. */
 hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
-                                 void *pctx, int threads, hoct_error *err);
+                                 void *pctx, int threads, int fuse, hoct_error *err);
 hoct_hsurface *hos_new(void);
 /* a new empty encoding of t at iso (validated: tree with a decoded volume, iso not NaN) */
 hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
