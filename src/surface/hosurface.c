@@ -10,6 +10,7 @@
  * nodes, in proportion to the surface. */
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -19,6 +20,7 @@
 #include "hosurface_internal.h"
 #include "surface_internal.h"
 #include "surface_par.h"
+#include "util.h"
 
 static double now_s(void) {
   struct timespec ts;
@@ -28,36 +30,31 @@ static double now_s(void) {
 
 hoct_hsurface *hos_new(void) { return calloc(1, sizeof(hoct_hsurface)); }
 
-int hos_push(hos_list *l, const hos_rec *r) {
-  if (l->n == l->cap) {
-    size_t nc = l->cap ? 2 * l->cap : 256;
-    hos_rec *nr = realloc(l->r, nc * sizeof *nr);
-    if (!nr) return 0;
-    l->r = nr;
-    l->cap = nc;
-  }
-  l->r[l->n++] = *r;
-  return 1;
-}
-
-int hos_reserve(hos_list *l, size_t n) {
+/* room for n records; lists grow on huge pages (util.h: fresh pages are most of the cost) */
+static int list_grow(hos_list *l, size_t n) {
   if (n <= l->cap) return 1;
-  hos_rec *nr = realloc(l->r, n * sizeof *nr);
+  if (n > SIZE_MAX / sizeof *l->r) return 0;
+  hos_rec *nr = hoct_big_realloc(l->r, l->n * sizeof *l->r, n * sizeof *l->r);
   if (!nr) return 0;
   l->r = nr;
   l->cap = n;
   return 1;
 }
 
+int hos_push(hos_list *l, const hos_rec *r) {
+  if (l->n == l->cap && !list_grow(l, l->cap ? 2 * l->cap : 256)) return 0;
+  l->r[l->n++] = *r;
+  return 1;
+}
+
+int hos_reserve(hos_list *l, size_t n) { return list_grow(l, n); }
+
 int hos_append(hos_list *dst, const hos_list *src) {
   if (!src->n) return 1;
   if (dst->n + src->n > dst->cap) {
     size_t nc = dst->cap ? dst->cap : 256;
     while (nc < dst->n + src->n) nc *= 2;
-    hos_rec *nr = realloc(dst->r, nc * sizeof *nr);
-    if (!nr) return 0;
-    dst->r = nr;
-    dst->cap = nc;
+    if (!list_grow(dst, nc)) return 0;
   }
   memcpy(dst->r + dst->n, src->r, src->n * sizeof *src->r);
   dst->n += src->n;

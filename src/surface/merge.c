@@ -27,6 +27,7 @@
 #include "hosurface_internal.h"
 #include "surface_internal.h"
 #include "surface_par.h"
+#include "util.h"
 
 static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
   if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
@@ -375,7 +376,7 @@ struct hos_gmemo {
   atomic_size_t n;
 };
 
-hos_gmemo *hos_gmemo_new(void) { return calloc(1, sizeof(hos_gmemo)); }
+hos_gmemo *hos_gmemo_new(void) { return hoct_big_calloc(1, sizeof(hos_gmemo)); }
 void hos_gmemo_free(hos_gmemo *g) { free(g); }
 
 /* the slot holding key, or the empty slot where it would go */
