@@ -23,7 +23,7 @@ hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_ty
                      (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   hoct_volume *v = calloc(1, sizeof *v);
   if (!v) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  v->data = calloc((size_t)n, ts);
+  v->data = hoct_big_calloc((size_t)n, ts); /* huge pages: decoding writes every sample */
   if (!v->data) {
     free(v);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for %lld samples", (long long)n);
