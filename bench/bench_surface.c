@@ -200,7 +200,7 @@ int main(int argc, char **argv) {
   /* The adaptive extraction (trees built with all of u = 16 given to the octree, q = 0):
    * its mesh against the full-resolution one, and VTK's quadric decimation of flying edges
    * at the same Hausdorff distance. */
-  printf("\n| scan | iso | adaptive extract ms | merge ms | polygons + mesh ms | total ms | FE ms "
+  printf("\n| scan | iso | adaptive extract + leaf merge ms | merge above ms | polygons + mesh ms | total ms | FE ms "
          "| (extract + merge)/FE | total/FE | adaptive triangles (u = 16, q = 0) | crack patches "
          "| Hausdorff to full resolution (vox) | quadric decimation triangles at <= that distance "
          "| its distance | adaptive / quadric |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -234,11 +234,14 @@ int main(int argc, char **argv) {
     hoct_mesh_opts_init(&mo);
     mo.threads = BENCH_THREADS;
     double t0 = now(), t1 = t0, t2 = t0, t3 = t0;
-    if (!st) st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 0,
+    if (!st) st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 1,
                                               BENCH_THREADS, &as, &err);
-    t1 = now();
-    if (!st) st = hoct_hsurface_merge_threads(as, BENCH_THREADS, &err);
     t2 = now();
+    if (!st) { /* the leaf level merged during extraction, the rest after (its own clock) */
+      hoct_surface_stats ts;
+      hoct_hsurface_get_stats(as, &ts);
+      t1 = t0 + ts.seconds_extract;
+    }
     if (!st) st = hoct_mesh_build_hsurface(as, &mo, &m, &err);
     t3 = now();
     /* the polygons again, untimed, for the Hausdorff distance */
