@@ -46,7 +46,7 @@ void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
  * (doubled coordinates with exactly one odd component) moves to where the trilinear
  * field crosses iso on that edge; other vertices (crease and box points) stay. */
 static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, hoct_error *err) {
-  m->pos = mh_alloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
+  m->pos = hoct_big_alloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
   if (!m->pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (size_t v = 0; v < m->nverts; v++) {
     const hoct_xpoint *p = &m->verts[v];
@@ -78,7 +78,7 @@ static int bucket_by_key(const uint32_t *key, size_t n, size_t nkeys, uint32_t *
                          uint32_t *order) {
   for (size_t i = 0; i < n; i++) start[key[i] + 1]++;
   for (size_t k = 0; k < nkeys; k++) start[k + 1] += start[k];
-  uint32_t *fill = mh_alloc((nkeys + 1) * sizeof *fill);
+  uint32_t *fill = hoct_big_alloc((nkeys + 1) * sizeof *fill);
   if (!fill) return 0;
   memcpy(fill, start, (nkeys + 1) * sizeof *fill);
   for (size_t i = 0; i < n; i++) order[fill[key[i]]++] = (uint32_t)i;
@@ -97,7 +97,7 @@ typedef struct u32vec {
 static int u32_push(u32vec *v, uint32_t x) {
   if (v->n == v->cap) {
     size_t nc = v->cap ? v->cap * 2 : 1024;
-    uint32_t *a = mh_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
+    uint32_t *a = hoct_big_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
     if (!a) return 0;
     v->a = a;
     v->cap = nc;
@@ -114,7 +114,7 @@ typedef struct xpvec {
 static int xp_push(xpvec *v, const hoct_xpolygon *p) {
   if (v->n == v->cap) {
     size_t nc = v->cap ? v->cap * 2 : 256;
-    hoct_xpolygon *a = mh_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
+    hoct_xpolygon *a = hoct_big_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
     if (!a) return 0;
     v->a = a;
     v->cap = nc;
@@ -278,10 +278,10 @@ static int vt_init(build *B, size_t expect) {
   size_t n = 1024;
   int bits = 10;
   while (n < 2 * expect) n *= 2, bits++;
-  B->vkey = mh_alloc(n * sizeof *B->vkey);
-  B->vid = mh_alloc(n * sizeof *B->vid);
+  B->vkey = hoct_big_alloc(n * sizeof *B->vkey);
+  B->vid = hoct_big_alloc(n * sizeof *B->vid);
   B->xcap = expect + 16;
-  B->X = mh_alloc(B->xcap * sizeof *B->X);
+  B->X = hoct_big_alloc(B->xcap * sizeof *B->X);
   if (!B->vkey || !B->vid || !B->X || !mh_init(&B->slow, 4, 16)) return 0;
   memset(B->vkey, 0xff, n * sizeof *B->vkey);
   B->vmask = n - 1;
@@ -292,8 +292,8 @@ static int vt_init(build *B, size_t expect) {
 static int vt_grow(build *B) {
   size_t n = 2 * (B->vmask + 1);
   int shift = B->vshift - 1;
-  uint64_t *k = mh_alloc(n * sizeof *k);
-  uint32_t *id = mh_alloc(n * sizeof *id);
+  uint64_t *k = hoct_big_alloc(n * sizeof *k);
+  uint32_t *id = hoct_big_alloc(n * sizeof *id);
   if (!k || !id) {
     free(k), free(id);
     return 0;
@@ -319,7 +319,7 @@ static int push_x(build *B, const hoct_xpoint *p) {
   if (B->nv >= UINT32_MAX - 1) return 0;
   if (B->nv == B->xcap) {
     size_t nc = 2 * B->xcap;
-    hoct_xpoint *x = mh_realloc(B->X, B->xcap * sizeof *x, nc * sizeof *x);
+    hoct_xpoint *x = hoct_big_realloc(B->X, B->xcap * sizeof *x, nc * sizeof *x);
     if (!x) return 0;
     B->X = x;
     B->xcap = nc;
@@ -356,7 +356,7 @@ static int64_t vertex_id(build *B, const hoct_xpoint *p) {
   if (added) {
     if ((size_t)l >= B->slow_cap) {
       size_t nc = B->slow_cap ? 2 * B->slow_cap : 256;
-      uint32_t *a = mh_realloc(B->slow_id, B->slow_cap * sizeof *a, nc * sizeof *a);
+      uint32_t *a = hoct_big_realloc(B->slow_id, B->slow_cap * sizeof *a, nc * sizeof *a);
       if (!a) return -1;
       B->slow_id = a;
       B->slow_cap = nc;
@@ -371,15 +371,15 @@ static int64_t vertex_id(build *B, const hoct_xpoint *p) {
 static int reserve_poly(build *B, size_t n) {
   if (B->np + 2 > B->pcap) {
     size_t nc = B->pcap ? 2 * B->pcap : 1024;
-    uint32_t *off = mh_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
+    uint32_t *off = hoct_big_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
     if (off) B->off = off;
-    hoct_plane *pl = mh_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
+    hoct_plane *pl = hoct_big_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
     if (pl) B->plane = pl;
-    uint8_t *fr = mh_realloc(B->isfree, B->pcap, nc);
+    uint8_t *fr = hoct_big_realloc(B->isfree, B->pcap, nc);
     if (fr) B->isfree = fr;
-    uint8_t *ax = mh_realloc(B->axis, B->pcap, nc);
+    uint8_t *ax = hoct_big_realloc(B->axis, B->pcap, nc);
     if (ax) B->axis = ax;
-    int8_t *ps = mh_realloc(B->psign, B->pcap, nc);
+    int8_t *ps = hoct_big_realloc(B->psign, B->pcap, nc);
     if (ps) B->psign = ps;
     if (!off || !pl || !fr || !ax || !ps) return 0;
     B->pcap = nc;
@@ -389,7 +389,7 @@ static int reserve_poly(build *B, size_t n) {
   if (pos + n > B->pvcap) {
     size_t nc = B->pvcap ? 2 * B->pvcap : 4096;
     while (nc < pos + n) nc *= 2;
-    uint32_t *pv = mh_realloc(B->pv, B->pvcap * sizeof *pv, nc * sizeof *pv);
+    uint32_t *pv = hoct_big_realloc(B->pv, B->pvcap * sizeof *pv, nc * sizeof *pv);
     if (!pv) return 0;
     B->pv = pv;
     B->pvcap = nc;
@@ -758,7 +758,7 @@ static void line_scatter(void *ctx, size_t t, int worker) {
 static int out_split(line_out *O, uint32_t h, uint32_t o, uint32_t n) {
   if (O->nrec == O->caprec) {
     size_t nc = O->caprec ? 2 * O->caprec : 256;
-    lsplit *r = mh_realloc(O->rec, O->caprec * sizeof *r, nc * sizeof *r);
+    lsplit *r = hoct_big_realloc(O->rec, O->caprec * sizeof *r, nc * sizeof *r);
     if (!r) return 0;
     O->rec = r;
     O->caprec = nc;
@@ -847,8 +847,8 @@ static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_
     S->lcap = 4 * ne;
     free(S->lp);
     free(S->lpt);
-    S->lp = mh_alloc(S->lcap * sizeof *S->lp);
-    S->lpt = mh_alloc(S->lcap * sizeof *S->lpt);
+    S->lp = hoct_big_alloc(S->lcap * sizeof *S->lp);
+    S->lpt = hoct_big_alloc(S->lcap * sizeof *S->lpt);
     if (!S->lp || !S->lpt) {
       S->lcap = 0;
       return 0;
@@ -921,7 +921,7 @@ static int split_group(const line_job *J, line_scr *S, line_out *O, uint32_t *g,
   if (k > S->scap) {
     S->scap = 2 * k;
     free(S->keys);
-    S->keys = mh_alloc(S->scap * 7 * sizeof *S->keys);
+    S->keys = hoct_big_alloc(S->scap * 7 * sizeof *S->keys);
     if (!S->keys) {
       S->scap = 0;
       return 0;
@@ -971,10 +971,10 @@ static void line_split(void *ctx, size_t t, int worker) {
       size_t nc = 1024;
       while (nc < 2 * k) nc *= 2;
       free(S->slot), free(S->nxt), free(S->tail), free(S->grp);
-      S->slot = mh_calloc(nc, sizeof *S->slot);
-      S->nxt = mh_alloc(nc * sizeof *S->nxt);
-      S->tail = mh_alloc(nc * sizeof *S->tail);
-      S->grp = mh_alloc(nc * sizeof *S->grp);
+      S->slot = hoct_big_calloc(nc, sizeof *S->slot);
+      S->nxt = hoct_big_alloc(nc * sizeof *S->nxt);
+      S->tail = hoct_big_alloc(nc * sizeof *S->tail);
+      S->grp = hoct_big_alloc(nc * sizeof *S->grp);
       S->cap = nc;
       if (!S->slot || !S->nxt || !S->tail || !S->grp) {
         S->cap = 0;
@@ -1076,7 +1076,7 @@ static void twin_task(void *ctx, size_t t, int worker) {
     if (k > J->gcap[worker]) {
       free(J->g[worker]);
       J->gcap[worker] = 2 * k;
-      J->g[worker] = mh_alloc(J->gcap[worker] * sizeof **J->g);
+      J->g[worker] = hoct_big_alloc(J->gcap[worker] * sizeof **J->g);
       if (!J->g[worker]) {
         J->gcap[worker] = 0;
         J->fail = 1;
@@ -1164,13 +1164,13 @@ static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n
   int threads = hoct_par_pool_threads(pool);
   size_t nruns = ((size_t)nreg + EAR_RUN - 1) / EAR_RUN;
   int rc = 1;
-  J->runs = mh_calloc(nruns + 1, sizeof *J->runs);
-  J->scr = mh_calloc((size_t)threads, sizeof *J->scr);
+  J->runs = hoct_big_calloc(nruns + 1, sizeof *J->runs);
+  J->scr = hoct_big_calloc((size_t)threads, sizeof *J->scr);
   if (!J->runs || !J->scr) rc = 0;
   for (int w = 0; rc && w < threads; w++) {
-    J->scr[w].prev = mh_alloc(J->maxn * sizeof(int));
-    J->scr[w].next = mh_alloc(J->maxn * sizeof(int));
-    J->scr[w].convex = mh_alloc(J->maxn);
+    J->scr[w].prev = hoct_big_alloc(J->maxn * sizeof(int));
+    J->scr[w].next = hoct_big_alloc(J->maxn * sizeof(int));
+    J->scr[w].convex = hoct_big_alloc(J->maxn);
     if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex) rc = 0;
   }
   if (rc) {
@@ -1270,7 +1270,7 @@ static void *blk_get(blocks *c, size_t n) {
     return c->p[best];
   }
   size_t cap = (n + BLK_MIN - 1) & ~(BLK_MIN - 1); /* what mh_alloc takes anyway */
-  void *q = mh_alloc(cap);
+  void *q = hoct_big_alloc(cap);
   if (!q || c->n == BLK_MAX) return q;
   c->p[c->n] = q;
   c->cap[c->n] = cap;
@@ -1364,13 +1364,13 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
   /* ---- 0. vertices and input polygons ---- */
   B->pcap = in->est_polys + caps.n + ntris + 2;
-  B->off = mh_alloc(B->pcap * sizeof *B->off);
-  B->plane = mh_alloc(B->pcap * sizeof *B->plane);
-  B->isfree = mh_alloc(B->pcap);
-  B->axis = mh_alloc(B->pcap);
-  B->psign = mh_alloc(B->pcap);
+  B->off = hoct_big_alloc(B->pcap * sizeof *B->off);
+  B->plane = hoct_big_alloc(B->pcap * sizeof *B->plane);
+  B->isfree = hoct_big_alloc(B->pcap);
+  B->axis = hoct_big_alloc(B->pcap);
+  B->psign = hoct_big_alloc(B->pcap);
   B->pvcap = in->est_verts + 5 * caps.n + 3 * ntris + 16;
-  B->pv = mh_alloc(B->pvcap * sizeof *B->pv);
+  B->pv = hoct_big_alloc(B->pvcap * sizeof *B->pv);
   if (!B->off || !B->plane || !B->isfree || !B->axis || !B->psign || !B->pv ||
       !vt_init(B, B->pvcap / 4 + 16)) {
     st = NOMEM(err);
@@ -1406,7 +1406,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   free(B->vid), B->vid = NULL;
   mh_free(&B->slow);
   const size_t np = B->np, nv = B->nv;
-  if (!(B->vsmall = mh_alloc(nv + 1))) {
+  if (!(B->vsmall = hoct_big_alloc(nv + 1))) {
     st = NOMEM(err);
     goto done;
   }
@@ -1494,8 +1494,8 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     qsort(rec, nrec, sizeof *rec, lsplit_cmp);
     /* the polygons with their split edges */
     size_t nh2 = nh + nins;
-    noff = mh_alloc((np + 1) * sizeof *noff);
-    npv = mh_alloc((nh2 + 1) * sizeof *npv);
+    noff = hoct_big_alloc((np + 1) * sizeof *noff);
+    npv = hoct_big_alloc((nh2 + 1) * sizeof *npv);
     if (!noff || !npv) {
       st = NOMEM(err);
       goto done;
@@ -1900,7 +1900,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
 
   /* ---- 7. the mesh ---- */
-  m = mh_calloc(1, sizeof *m);
+  m = hoct_big_calloc(1, sizeof *m);
   if (!m) {
     st = NOMEM(err);
     goto done;
@@ -1908,13 +1908,13 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   m->nverts = nov;
   m->ntris = nt;
   m->npolys = nreg;
-  m->verts = mh_alloc((nov + 1) * sizeof *m->verts);
-  m->tris = mh_alloc((nt + 1) * sizeof *m->tris);
-  m->tri_poly = mh_alloc((nt + 1) * sizeof *m->tri_poly);
-  m->poly_off = mh_alloc(((size_t)nreg + 1) * sizeof *m->poly_off);
-  m->poly_verts = mh_alloc((lv.n + 1) * sizeof *m->poly_verts);
-  m->poly_plane = mh_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
-  m->poly_free = mh_alloc((size_t)nreg + 1);
+  m->verts = hoct_big_alloc((nov + 1) * sizeof *m->verts);
+  m->tris = hoct_big_alloc((nt + 1) * sizeof *m->tris);
+  m->tri_poly = hoct_big_alloc((nt + 1) * sizeof *m->tri_poly);
+  m->poly_off = hoct_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_off);
+  m->poly_verts = hoct_big_alloc((lv.n + 1) * sizeof *m->poly_verts);
+  m->poly_plane = hoct_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
+  m->poly_free = hoct_big_alloc((size_t)nreg + 1);
   vstamp = blk_get(&bk, (nv + 1) * sizeof *vstamp);
   vmap = blk_get(&bk, (nv + 1) * sizeof *vmap);
   if (!m->verts || !m->tris || !m->tri_poly || !m->poly_off || !m->poly_verts ||

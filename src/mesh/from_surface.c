@@ -43,9 +43,9 @@ static int fbuf_room(fbuf *b, int npolys, int npts) {
   if (b->n + (size_t)npolys > b->cap) {
     size_t nc = b->cap ? 2 * b->cap : 2048;
     while (nc < b->n + (size_t)npolys) nc *= 2;
-    hoct_plane *pl = mh_realloc(b->plane, b->cap * sizeof *pl, nc * sizeof *pl);
+    hoct_plane *pl = hoct_big_realloc(b->plane, b->cap * sizeof *pl, nc * sizeof *pl);
     if (pl) b->plane = pl;
-    uint8_t *nv = mh_realloc(b->nv, b->cap, nc);
+    uint8_t *nv = hoct_big_realloc(b->nv, b->cap, nc);
     if (nv) b->nv = nv;
     if (!pl || !nv) return 0;
     b->cap = nc;
@@ -53,7 +53,7 @@ static int fbuf_room(fbuf *b, int npolys, int npts) {
   if (b->npts + (size_t)npts > b->ptcap) {
     size_t nc = b->ptcap ? 2 * b->ptcap : 8192;
     while (nc < b->npts + (size_t)npts) nc *= 2;
-    hoct_xpoint *p = mh_realloc(b->pts, b->ptcap * sizeof *p, nc * sizeof *p);
+    hoct_xpoint *p = hoct_big_realloc(b->pts, b->ptcap * sizeof *p, nc * sizeof *p);
     if (!p) return 0;
     b->pts = p;
     b->ptcap = nc;
@@ -112,7 +112,7 @@ static hoct_status fsrc_next(void *ctx, hoct_par_pool *pool, const mh_chunk **ch
   }
   if (!F->cache) { /* one polygon cache per worker of the build's pool */
     F->threads = hoct_par_pool_threads(pool);
-    F->cache = mh_calloc((size_t)F->threads, sizeof *F->cache);
+    F->cache = hoct_big_calloc((size_t)F->threads, sizeof *F->cache);
     if (!F->cache) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
     for (int w = 0; w < F->threads; w++)
       if (!(F->cache[w] = hos_pcache_new())) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
@@ -145,7 +145,7 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
   F.s = s;
   F.depth = hoct_hsurface_depth(s);
   hoct_status st = HOCT_OK;
-  F.lofs = mh_alloc(((size_t)F.depth + 2) * sizeof *F.lofs);
+  F.lofs = hoct_big_alloc(((size_t)F.depth + 2) * sizeof *F.lofs);
   if (!F.lofs) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
   for (int l = 0; l <= F.depth; l++) F.lofs[l] = F.nnodes, F.nnodes += s->lv[l].n;
   F.lofs[F.depth + 1] = F.nnodes;

@@ -6,14 +6,11 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "hoct/mesh.h"
+#include "util.h"
 
 typedef __int128 mh_i128;
 
-/* malloc, calloc and realloc for arrays that may be large (then on huge pages); free()
- * frees them. */
-void *mh_alloc(size_t n);
-void *mh_calloc(size_t n, size_t size);
-void *mh_realloc(void *p, size_t old, size_t n); /* old: the bytes to keep */
+/* Arrays that may be large come from hoct_big_alloc and friends (util.h: huge pages). */
 
 /* Open-addressing table from keys of L int64 each to dense ids 0, 1, 2, ... in order of
  * first insertion. Keys are kept in keys[id * L]. */

@@ -1,53 +1,8 @@
-/* The mesh stage's hash table (ids for exact keys), exact predicates and large arrays. */
-#define _DEFAULT_SOURCE /* MADV_HUGEPAGE */
+/* The mesh stage's hash table (ids for exact keys) and exact predicates. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include "mesh_internal.h"
-
-/* Large arrays go on transparent huge pages where the kernel offers them on request: each
- * fresh 4 KiB page costs a fault (about 10 us on the developers' VMs, where the mesh stage
- * writes some 40 MB of fresh memory: about as long as its work), a 2 MiB page about as much
- * as one small one. */
-#define MH_HUGE ((size_t)2 << 20)
-
-static void huge_hint(void *p, size_t n) {
-#ifdef MADV_HUGEPAGE
-  uintptr_t a = ((uintptr_t)p + MH_HUGE - 1) & ~(uintptr_t)(MH_HUGE - 1);
-  uintptr_t b = ((uintptr_t)p + n) & ~(uintptr_t)(MH_HUGE - 1);
-  if (b > a) (void)madvise((void *)a, b - a, MADV_HUGEPAGE);
-#else
-  (void)p, (void)n;
-#endif
-}
-
-void *mh_alloc(size_t n) {
-  if (n < MH_HUGE / 2) return malloc(n ? n : 1);
-  if (n > SIZE_MAX - MH_HUGE) return NULL;
-  size_t r = (n + MH_HUGE - 1) & ~(MH_HUGE - 1);
-  void *p = NULL;
-  if (posix_memalign(&p, MH_HUGE, r)) return NULL;
-  huge_hint(p, r);
-  return p;
-}
-
-void *mh_calloc(size_t n, size_t size) {
-  if (size && n > SIZE_MAX / size) return NULL;
-  void *p = mh_alloc(n * size);
-  if (p) memset(p, 0, n * size);
-  return p;
-}
-
-/* a large block is moved by hand: realloc would copy it into pages not yet hinted */
-void *mh_realloc(void *p, size_t old, size_t n) {
-  if (n < MH_HUGE / 2) return realloc(p, n ? n : 1);
-  void *q = mh_alloc(n);
-  if (!q) return NULL;
-  if (p) memcpy(q, p, old < n ? old : n);
-  free(p);
-  return q;
-}
 
 static uint64_t mix(uint64_t h) {
   h ^= h >> 31;
@@ -86,9 +41,9 @@ int mh_init(mh_table *t, int L, size_t expect) {
   size_t n = 16;
   while (n < 2 * expect + 16) n *= 2;
   t->nslots = n;
-  t->slots = mh_calloc(n, sizeof *t->slots);
+  t->slots = hoct_big_calloc(n, sizeof *t->slots);
   t->kcap = expect + 16;
-  t->keys = mh_alloc(t->kcap * (size_t)L * sizeof *t->keys);
+  t->keys = hoct_big_alloc(t->kcap * (size_t)L * sizeof *t->keys);
   if (!t->slots || !t->keys) {
     mh_free(t);
     return 0;
@@ -104,7 +59,7 @@ void mh_free(mh_table *t) {
 
 static int grow(mh_table *t) {
   size_t n = t->nslots * 2;
-  uint64_t *s = mh_calloc(n, sizeof *s);
+  uint64_t *s = hoct_big_calloc(n, sizeof *s);
   if (!s) return 0;
   for (size_t j = 0; j < t->nslots; j++) {
     uint64_t v = t->slots[j];
@@ -161,7 +116,7 @@ static inline __attribute__((always_inline)) int64_t insert_l(mh_table *t, const
   if (t->count >= UINT32_MAX - 1) return -1;
   if (t->count == t->kcap) {
     size_t nc = t->kcap * 2;
-    int64_t *k = mh_realloc(t->keys, t->kcap * (size_t)L * sizeof *k, nc * (size_t)L * sizeof *k);
+    int64_t *k = hoct_big_realloc(t->keys, t->kcap * (size_t)L * sizeof *k, nc * (size_t)L * sizeof *k);
     if (!k) return -1;
     t->keys = k;
     t->kcap = nc;
