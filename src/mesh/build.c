@@ -655,12 +655,7 @@ static inline uint64_t line_hash(const int64_t k[7]) {
                (uint64_t)k[2] * 0x165667b19e3779f9ULL + (uint64_t)k[3] * 0xd6e8feb86659fd93ULL +
                (uint64_t)k[4] * 0xff51afd7ed558ccdULL + (uint64_t)k[5] * 0xc4ceb9fe1a85ec53ULL +
                (uint64_t)k[6] * 0x85ebca77c2b2ae63ULL;
-  h ^= h >> 31;
-  h *= 0x7fb5d329728ea185ULL;
-  h ^= h >> 27;
-  h *= 0x81dadef4bc2dd44dULL;
-  h ^= h >> 33;
-  return h;
+  return mh_mix(h);
 }
 
 /* Half-edges are grouped by line without a table of all lines: they are scattered by the

@@ -12,6 +12,16 @@ typedef __int128 mh_i128;
 
 /* Arrays that may be large come from hoct_big_alloc and friends (util.h: huge pages). */
 
+/* the finaliser of the stage's hashes (a 64-bit avalanche mix) */
+static inline uint64_t mh_mix(uint64_t h) {
+  h ^= h >> 31;
+  h *= 0x7fb5d329728ea185ULL;
+  h ^= h >> 27;
+  h *= 0x81dadef4bc2dd44dULL;
+  h ^= h >> 33;
+  return h;
+}
+
 /* Open-addressing table from keys of L int64 each to dense ids 0, 1, 2, ... in order of
  * first insertion. Keys are kept in keys[id * L]. */
 typedef struct mh_table {

@@ -4,14 +4,6 @@
 #include <string.h>
 #include "mesh_internal.h"
 
-static uint64_t mix(uint64_t h) {
-  h ^= h >> 31;
-  h *= 0x7fb5d329728ea185ULL;
-  h ^= h >> 27;
-  h *= 0x81dadef4bc2dd44dULL;
-  h ^= h >> 33;
-  return h;
-}
 
 /* One multiply per word and one final mix: ids depend only on insertion order, never on the
  * hash, so a cheaper hash changes nothing but the time (the per-word mix was a fifth of the
@@ -22,7 +14,7 @@ static inline __attribute__((always_inline)) uint64_t hash_key(const int64_t *k,
                                 0x85ebca77c2b2ae63ULL, 0x27d4eb2f165667c5ULL};
   uint64_t h = (uint64_t)L;
   for (int i = 0; i < L; i++) h += (uint64_t)k[i] * C[i & 7] + (h << 7 | h >> 57);
-  return mix(h);
+  return mh_mix(h);
 }
 
 static inline int key_eq(const int64_t *a, const int64_t *b, int L) {

@@ -398,23 +398,14 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   int64_t n[3];
   hos_level_dims(s, level + 1, n);
   if (a->fuse && level + 1 == s->L) { /* 8 leaf cells, merged as they are found */
-    unsigned char cs[8] = {0}, in[27] = {0};
+    unsigned char in[27] = {0};
     int nb[3]; /* samples per axis in the group's block: 3, or 2 at the volume's far side */
     for (int d = 0; d < 3; d++) nb[d] = 2 * c[d] + 1 < n[d] ? 3 : 2;
     for (int z = 0; z < nb[2]; z++)
       for (int y = 0; y < nb[1]; y++)
         for (int x = 0; x < nb[0]; x++)
           in[x + 3 * y + 9 * z] = (unsigned char)inside_at(a, 2 * c[0] + x, 2 * c[1] + y, 2 * c[2] + z);
-    for (int q = 0; q < 8; q++) {
-      int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
-      if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
-      unsigned k = 0;
-      for (int v = 0; v < 8; v++)
-        k |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
-      if (k != 0 && k != 255) cs[q] = (unsigned char)k;
-    }
-    int whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
-    a->failed |= hos_fuse_group(s, a->m, a->g, c, cs, whole, &a->out->lv[s->L],
+    a->failed |= hos_fuse_group(s, a->m, a->g, c, in, nb, &a->out->lv[s->L],
                                 &a->out->lv[s->L - 1], a->out->fused);
     return;
   }

@@ -249,10 +249,18 @@ static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, i
 }
 
 int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
-                   const unsigned char cs[8], int whole, hos_list *kept, hos_list *par,
+                   const unsigned char in[27], const int nb[3], hos_list *kept, hos_list *par,
                    int64_t consumed[HOCT_CONFIG_COUNT]) {
-  int any = 0;
-  for (int q = 0; q < 8; q++) any |= cs[q];
+  unsigned char cs[8] = {0};
+  int any = 0, whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
+  for (int q = 0; q < 8; q++) {
+    int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
+    if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
+    unsigned c = 0;
+    for (int v = 0; v < 8; v++)
+      c |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
+    if (c != 0 && c != 255) cs[q] = (unsigned char)c, any = 1;
+  }
   if (!any) return 0;
   uint64_t key = whole ? hos_leaf_key(cs) : 0;
   hos_rec parent;
@@ -286,24 +294,6 @@ int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const in
   return hos_push(par, &parent) ? 0 : 1;
 }
 
-/* one group of leaf cells (parent (i, j, k) at level L - 1) from its 3 x 3 x 3 samples */
-static void fused_group(fctx *f, int64_t i, int64_t j, int64_t k, const int nb[3],
-                        const unsigned char in[27]) {
-  unsigned char cs[8] = {0};
-  for (int q = 0; q < 8; q++) {
-    int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
-    if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
-    unsigned c = 0;
-    for (int v = 0; v < 8; v++)
-      c |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
-    if (c != 0 && c != 255) cs[q] = (unsigned char)c;
-  }
-  const int64_t pc[3] = {i, j, k};
-  int whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
-  int r = hos_fuse_group(f->s, f->m, f->g, pc, cs, whole, f->out, f->pout, f->cells);
-  if (r) f->failed = r;
-}
-
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   const hoct_hsurface *s = f->s;
   if (f->failed) return;
@@ -322,8 +312,10 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     for (int a = 0; a < 3; a++) nb[a] = c0[a] + 1 < n[a] ? 3 : 2;
     unsigned char in[27];
     block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2], in);
-    if (f->fuse) {
-      fused_group(f, i, j, k, nb, in);
+    if (f->fuse) { /* the group merged as it is found */
+      const int64_t pc[3] = {i, j, k};
+      int r = hos_fuse_group(s, f->m, f->g, pc, in, nb, f->out, f->pout, f->cells);
+      if (r) f->failed = r;
       return;
     }
     for (int z = 0; z + 1 < nb[2]; z++)

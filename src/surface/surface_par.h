@@ -46,13 +46,13 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
                     hos_rec *parent);
 
 /* The merge of a group of leaf cells as an extraction finds it (parent pc at level L - 1;
- * cs[q] the case of the cell in octant q, 0 when uncrossed or outside the volume; whole: all
- * 8 inside the volume): the parent (merged, or a blocked marker; flagged HOS_FUSED) goes to
- * par, the cells to kept when they do not merge, and the cells merged away are counted per
- * configuration in consumed. The same records as extracting the cells and merging them
- * after. Returns 0, 1 out of memory, 2 a rebuild failed. */
+ * in[x + 3y + 9z]: 1 where sample 2 pc + (x, y, z) is inside; nb[a]: 3 samples along axis a,
+ * or 2 where the volume ends after the first cell): the parent (merged, or a blocked marker;
+ * flagged HOS_FUSED) goes to par, the cells to kept when they do not merge, and the cells
+ * merged away are counted per configuration in consumed. The same records as extracting the
+ * cells and merging them after. Returns 0, 1 out of memory, 2 a rebuild failed. */
 int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
-                   const unsigned char cs[8], int whole, hos_list *kept, hos_list *par,
+                   const unsigned char in[27], const int nb[3], hos_list *kept, hos_list *par,
                    int64_t consumed[HOCT_CONFIG_COUNT]);
 
 #endif
