@@ -277,7 +277,8 @@ typedef struct hoct_surface_stats {
   int64_t approx_cells;                  /* coarse cells standing for finer surface */
   double max_approx_error;               /* their largest recorded error, index units */
   double u_surface;                      /* the tolerated error is u_surface / Imp */
-  double seconds_extract, seconds_merge; /* wall clock */
+  double seconds_extract, seconds_merge; /* wall clock; a build that merges merges the leaf
+                                          * level during extraction, in seconds_extract */
 } hoct_surface_stats;
 
 /* Writes the paper's Table 1 / Table 2 layout for one or two encodings side by side (full
