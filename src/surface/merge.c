@@ -548,7 +548,9 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   hoct_status st = HOCT_OK;
   mrun *runs = NULL;
   size_t capruns = 0;
-  hos_gmemo *memo = hos_gmemo_new(); /* none (out of memory): every group decided afresh */
+  /* for the leaf level (none when it merged during extraction, or out of memory: every group
+   * is then decided afresh) */
+  hos_gmemo *memo = s->leaf_merged ? NULL : hos_gmemo_new();
   for (int l = s->leaf_merged ? s->L - 1 : s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
