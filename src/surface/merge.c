@@ -186,23 +186,135 @@ typedef struct pcache {
   hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
 } pcache;
 
+/* Rebuilt merged nodes in full cubes, keyed by the node moved to the origin (level,
+ * configuration, crease bits, planes), for the polygon export: a scan's merged nodes repeat
+ * (cthead at 1500: 35,536 merged nodes above the leaves, 4,289 distinct). The polygons are
+ * kept at the origin, their vertices in one growing array; moved back by 2 s c they are the
+ * rebuild's, vertex for vertex. */
+typedef struct nkey {
+  int64_t d[HOCT_SURFACE_MAX_PLANES];
+  uint8_t level, config, unions, dir[HOCT_SURFACE_MAX_PLANES];
+  int8_t sign[HOCT_SURFACE_MAX_PLANES];
+} nkey;
+
+typedef struct nentry {
+  nkey k;
+  int used, np;
+  hoct_plane plane[HOCT_SURFACE_MAX_PLANES];
+  uint8_t nv[HOCT_SURFACE_MAX_PLANES];
+  size_t voff;
+} nentry;
+
+#define NCACHE_SIZE 8192 /* entries; filled to half at most */
+
+typedef struct ncache {
+  nentry *e; /* NCACHE_SIZE, allocated on first use */
+  size_t n;
+  hoct_xpoint *v;
+  size_t nv, capv;
+} ncache;
+
 struct hos_pcache {
   pcache *cache[HOS_MAX_LEVELS];
+  ncache nc;
 };
 typedef hos_pcache mctx;
 
 hos_pcache *hos_pcache_new(void) { return calloc(1, sizeof(hos_pcache)); }
 
+/* frees what the cache holds, not the cache itself */
+static void pcache_clear(hos_pcache *m) {
+  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m->cache[l]);
+  free(m->nc.e);
+  free(m->nc.v);
+}
+
 void hos_pcache_free(hos_pcache *m) {
   if (!m) return;
-  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m->cache[l]);
+  pcache_clear(m);
   free(m);
+}
+
+/* copies polygons at the origin to the box whose doubled low corner is lo */
+static void polys_moved(const hoct_plane *plane, const uint8_t *nv, const hoct_xpoint *const *v,
+                        int np, const int64_t lo[3], hoct_xpolygon *out) {
+  for (int i = 0; i < np; i++) {
+    hoct_xpolygon *o = &out[i];
+    o->plane = hoct_plane_translate(plane[i], lo);
+    o->n = nv[i];
+    for (int q = 0; q < nv[i]; q++) {
+      for (int a = 0; a < 3; a++) o->v[q].x[a] = v[i][q].x[a] + lo[a] * v[i][q].w;
+      o->v[q].w = v[i][q].w;
+    }
+  }
+}
+
+/* a merged node in a full cube through the node cache; 1 done, 0 failed */
+static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos_rec *r,
+                        const int64_t lo[3], hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                        int *count) {
+  const hoct_surface_node *nd = &r->node;
+  int np = hoct_config_planes(nd->config);
+  nkey k;
+  memset(&k, 0, sizeof k); /* the padding too: keys compare as bytes */
+  k.level = (uint8_t)level, k.config = nd->config, k.unions = nd->unions;
+  const int64_t back[3] = {-lo[0], -lo[1], -lo[2]};
+  for (int i = 0; i < np; i++) {
+    k.d[i] = hoct_plane_translate(nd->planes[i], back).d;
+    k.dir[i] = nd->planes[i].dir, k.sign[i] = nd->planes[i].sign;
+  }
+  if (!nc->e && !(nc->e = calloc(NCACHE_SIZE, sizeof *nc->e)))
+    return hos_node_polys(s, level, r->c, nd, out, count, NULL) == HOCT_OK;
+  uint64_t h = 0xcbf29ce484222325ull;
+  const unsigned char *b = (const unsigned char *)&k;
+  for (size_t i = 0; i < sizeof k; i++) h = (h ^ b[i]) * 0x100000001b3ull;
+  size_t slot = (size_t)(h >> 40) & (NCACHE_SIZE - 1);
+  while (nc->e[slot].used && memcmp(&nc->e[slot].k, &k, sizeof k))
+    slot = (slot + 1) & (NCACHE_SIZE - 1);
+  nentry *e = &nc->e[slot];
+  const hoct_xpoint *vp[HOCT_SURFACE_MAX_PLANES];
+  if (e->used) { /* seen: move it here */
+    size_t off = e->voff;
+    for (int i = 0; i < e->np; i++) vp[i] = nc->v + off, off += e->nv[i];
+    polys_moved(e->plane, e->nv, vp, e->np, lo, out);
+    *count = e->np;
+    return 1;
+  }
+  if (hos_node_polys(s, level, r->c, nd, out, count, NULL) != HOCT_OK) return 0;
+  size_t need = 0;
+  for (int i = 0; i < *count; i++) need += (size_t)out[i].n;
+  if (nc->n >= NCACHE_SIZE / 2) return 1; /* full: rebuild from now on */
+  if (nc->nv + need > nc->capv) {
+    size_t c = nc->capv ? 2 * nc->capv : 4096;
+    while (c < nc->nv + need) c *= 2;
+    hoct_xpoint *nv = realloc(nc->v, c * sizeof *nv);
+    if (!nv) return 1;
+    nc->v = nv, nc->capv = c;
+  }
+  e->k = k;
+  e->used = 1;
+  e->np = *count;
+  e->voff = nc->nv;
+  for (int i = 0; i < *count; i++) {
+    e->plane[i] = hoct_plane_translate(out[i].plane, back);
+    e->nv[i] = (uint8_t)out[i].n;
+    for (int q = 0; q < out[i].n; q++) {
+      hoct_xpoint *x = &nc->v[nc->nv++];
+      for (int a = 0; a < 3; a++) x->x[a] = out[i].v[q].x[a] - lo[a] * out[i].v[q].w;
+      x->w = out[i].v[q].w;
+    }
+  }
+  nc->n++;
+  return 1;
 }
 
 int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos_rec *r,
                      hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count) {
   int64_t lo[3], hi[3];
-  if (!r->cs || !hos_box(s, level, r->c, lo, hi))
+  int cube = hos_box(s, level, r->c, lo, hi);
+  if (!r->cs && cube && r->node.config != HOCT_CONFIG_NONE && r->node.config < HOCT_CONFIG_COUNT)
+    return merged_polys(s, &m->nc, level, r, lo, out, count);
+  if (!r->cs || !cube)
     return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   if (!m->cache[level] && !(m->cache[level] = calloc(256, sizeof(pcache))))
     return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
@@ -217,16 +329,11 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos
     pc->done = 1;
   }
   *count = pc->n;
-  for (int i = 0; i < pc->n; i++) {
-    hoct_xpolygon *o = &out[i];
-    const hoct_xpolygon *c = &pc->p[i];
-    o->plane = hoct_plane_translate(c->plane, lo); /* lo: doubled box corner */
-    o->n = c->n;
-    for (int v = 0; v < c->n; v++) {
-      for (int a = 0; a < 3; a++) o->v[v].x[a] = c->v[v].x[a] + lo[a] * c->v[v].w;
-      o->v[v].w = c->v[v].w;
-    }
-  }
+  hoct_plane pl[HOCT_SURFACE_MAX_PLANES];
+  uint8_t nv[HOCT_SURFACE_MAX_PLANES];
+  const hoct_xpoint *vp[HOCT_SURFACE_MAX_PLANES];
+  for (int i = 0; i < pc->n; i++) pl[i] = pc->p[i].plane, nv[i] = (uint8_t)pc->p[i].n, vp[i] = pc->p[i].v;
+  polys_moved(pl, nv, vp, pc->n, lo, out); /* lo: doubled box corner */
   return 1;
 }
 
@@ -600,8 +707,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   }
   free(runs);
   hos_gmemo_free(memo);
-  for (int w = 0; w < threads; w++)
-    for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m[w].cache[l]);
+  for (int w = 0; w < threads; w++) pcache_clear(&m[w]);
   free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */
   if (st != HOCT_OK) return st;
   /* the root level keeps no blocked markers */
