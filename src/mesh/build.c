@@ -512,37 +512,61 @@ static inline int orient2(const hoct_xpoint *a, const hoct_xpoint *b, const hoct
   return orient2_wide(a, b, c, k, s);
 }
 
-/* Is p inside or on the closed triangle a, b, c (counter-clockwise, non-degenerate)? */
-static int in_tri(const hoct_xpoint *p, const hoct_xpoint *a, const hoct_xpoint *b,
-                  const hoct_xpoint *c, int k, int s) {
-  /* c-a (the diagonal) first: most vertices lie beyond it */
-  return orient2(c, a, p, k, s) >= 0 && orient2(a, b, p, k, s) >= 0 &&
-         orient2(b, c, p, k, s) >= 0;
+/* The loop being clipped: its vertex ids, and the projection. Loops of integer points
+ * (w = 1) below ORIENT_SMALL, nearly all, are clipped on a copy of their projected
+ * coordinates (xy, the second axis negated when s < 0 so that every test is a plain 2D cross
+ * product of the same sign as orient2's); the others through orient2 on the exact points. */
+typedef struct ear_loop {
+  const build *B;
+  const uint32_t *v;
+  int k, s;
+  const int32_t *xy; /* 2 per vertex */
+} ear_loop;
+
+__attribute__((always_inline)) static inline int ear_orient(const ear_loop *E, int a, int b,
+                                                             int c, int flat) {
+  if (flat) {
+    const int32_t *A = E->xy + 2 * a, *P = E->xy + 2 * b, *C = E->xy + 2 * c;
+    int64_t d = (int64_t)(P[0] - A[0]) * (C[1] - A[1]) - (int64_t)(P[1] - A[1]) * (C[0] - A[0]);
+    return d > 0 ? 1 : d < 0 ? -1 : 0;
+  }
+  return orient2(VX(E->B, E->v[a]), VX(E->B, E->v[b]), VX(E->B, E->v[c]), E->k, E->s);
 }
 
-/* Ear clipping of one simple loop (counter-clockwise around the normal). Writes its n - 2
- * triangles to out. Returns 1, -1 when no ear is found. */
-static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, uint32_t *out,
-                    int *prev, int *next, uint8_t *convex) {
-  int small = 1;
-  for (size_t i = 0; i < n && small; i++) {
-    const hoct_xpoint *X = VX(B, v[i]);
-    for (int c = 0; c < 3; c++)
-      if (X->x[c] >= ORIENT_SMALL || X->x[c] <= -ORIENT_SMALL) small = 0;
-    if (X->w >= ORIENT_SMALL) small = 0;
-  }
-  if (small) s *= 2;
-  if (n == 3) {
-    if (orient2(VX(B, v[0]), VX(B, v[1]), VX(B, v[2]), k, s) <= 0) return -1;
-    out[0] = v[0], out[1] = v[1], out[2] = v[2];
-    return 1;
-  }
+/* Ear clipping on loop places 0 .. n-1 (n >= 4); see ear_clip. */
+__attribute__((always_inline)) static inline int ear_core(const ear_loop *E, size_t n,
+                                                           uint32_t *out, int *prev, int *next,
+                                                           uint8_t *convex, int flat) {
+  const uint32_t *v = E->v;
   for (size_t i = 0; i < n; i++) {
     prev[i] = (int)((i + n - 1) % n);
     next[i] = (int)((i + 1) % n);
   }
-  for (size_t i = 0; i < n; i++)
-    convex[i] = orient2(VX(B, v[prev[i]]), VX(B, v[i]), VX(B, v[next[i]]), k, s) > 0;
+  int allconvex = 1;
+  for (size_t i = 0; i < n; i++) {
+    convex[i] = ear_orient(E, prev[i], (int)i, next[i], flat) > 0;
+    allconvex &= convex[i];
+  }
+  if (allconvex) {
+    /* Every turn left and v[1 .. n-1] strictly increasing in angle around v[0] inside the
+       half-plane left of v[0] -> v[1]: a simple, strictly convex loop (no three vertices
+       collinear). No vertex then lies in the closed triangle of three others, so the clipping
+       below takes the first ear it tries every time: (n-1, 0, 1), then (i-1, i, 1) for
+       i = n-1 down to 3, the fan written here at O(n) tests instead of O(n^2). */
+    int fan = 1;
+    for (size_t i = 2; i < n && fan; i++)
+      fan = ear_orient(E, 0, (int)i - 1, (int)i, flat) > 0 &&
+            (i == 2 || ear_orient(E, 0, 1, (int)i, flat) > 0);
+    if (fan) {
+      out[0] = v[n - 1], out[1] = v[0], out[2] = v[1];
+      out += 3;
+      for (size_t i = n - 1; i >= 3; i--) {
+        out[0] = v[i - 1], out[1] = v[i], out[2] = v[1];
+        out += 3;
+      }
+      return 1;
+    }
+  }
   size_t left = n;
   int i = 0;
   size_t fails = 0;
@@ -550,11 +574,12 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
     int p = prev[i], q = next[i];
     int ear = convex[i];
     if (ear) {
-      const hoct_xpoint *A = VX(B, v[p]), *Bp = VX(B, v[i]), *C = VX(B, v[q]);
       /* every other vertex: a non-convex one inside, or any vertex on the diagonal p-q (a
-         convex vertex can touch it from the far side), would leave a pinched remainder */
+         convex vertex can touch it from the far side), would leave a pinched remainder.
+         The closed triangle p, i, q; the diagonal q-p first: most vertices lie beyond it */
       for (int j = next[q]; j != p; j = next[j]) {
-        if (in_tri(VX(B, v[j]), A, Bp, C, k, s)) {
+        if (ear_orient(E, q, p, j, flat) >= 0 && ear_orient(E, p, i, j, flat) >= 0 &&
+            ear_orient(E, i, q, j, flat) >= 0) {
           ear = 0;
           break;
         }
@@ -571,14 +596,45 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
     prev[q] = p;
     left--;
     fails = 0;
-    convex[p] = orient2(VX(B, v[prev[p]]), VX(B, v[p]), VX(B, v[q]), k, s) > 0;
-    convex[q] = orient2(VX(B, v[p]), VX(B, v[q]), VX(B, v[next[q]]), k, s) > 0;
+    convex[p] = ear_orient(E, prev[p], p, q, flat) > 0;
+    convex[q] = ear_orient(E, p, q, next[q], flat) > 0;
     i = p;
   }
   int p = prev[i], q = next[i];
-  if (orient2(VX(B, v[p]), VX(B, v[i]), VX(B, v[q]), k, s) <= 0) return -1;
+  if (ear_orient(E, p, i, q, flat) <= 0) return -1;
   out[0] = v[p], out[1] = v[i], out[2] = v[q];
   return 1;
+}
+
+/* Ear clipping of one simple loop (counter-clockwise around the normal). Writes its n - 2
+ * triangles to out. Returns 1, -1 when no ear is found. xy: room for 2 n coordinates. */
+static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, uint32_t *out,
+                    int *prev, int *next, uint8_t *convex, int32_t *xy) {
+  int small = 1, unit = 1;
+  for (size_t i = 0; i < n && small; i++) {
+    const hoct_xpoint *X = VX(B, v[i]);
+    for (int c = 0; c < 3; c++)
+      if (X->x[c] >= ORIENT_SMALL || X->x[c] <= -ORIENT_SMALL) small = 0;
+    if (X->w >= ORIENT_SMALL) small = 0;
+    unit &= X->w == 1;
+  }
+  if (small) s *= 2;
+  if (n == 3) {
+    if (orient2(VX(B, v[0]), VX(B, v[1]), VX(B, v[2]), k, s) <= 0) return -1;
+    out[0] = v[0], out[1] = v[1], out[2] = v[2];
+    return 1;
+  }
+  ear_loop E = {B, v, k, s, xy};
+  if (small && unit) {
+    int a = (k + 1) % 3, b = (k + 2) % 3;
+    for (size_t i = 0; i < n; i++) {
+      const hoct_xpoint *X = VX(B, v[i]);
+      xy[2 * i] = (int32_t)X->x[a];
+      xy[2 * i + 1] = (int32_t)(s > 0 ? X->x[b] : -X->x[b]);
+    }
+    return ear_core(&E, n, out, prev, next, convex, 1);
+  }
+  return ear_core(&E, n, out, prev, next, convex, 0);
 }
 
 /* ---- step 1: the lines of the half-edges --------------------------------------------------- */
@@ -905,6 +961,16 @@ static int on_line(const build *B, uint32_t a, uint32_t b, const int64_t *dir, u
   return mh_collinear(VX(B, a), VX(B, b), VX(B, v));
 }
 
+/* Exact: are vertices a, b, c collinear? Packed-key vertices in 64 bits (differences below
+ * 2^22, products below 2^44), the others through mh_collinear's 128-bit cross product. */
+static int collinear_v(const build *B, uint32_t a, uint32_t b, uint32_t c) {
+  const hoct_xpoint *A = VX(B, a), *P = VX(B, b), *C = VX(B, c);
+  if (!(B->vsmall[a] & B->vsmall[b] & B->vsmall[c])) return mh_collinear(A, P, C);
+  int64_t u0 = P->x[0] - A->x[0], u1 = P->x[1] - A->x[1], u2 = P->x[2] - A->x[2];
+  int64_t e0 = C->x[0] - A->x[0], e1 = C->x[1] - A->x[1], e2 = C->x[2] - A->x[2];
+  return u1 * e2 == u2 * e1 && u2 * e0 == u0 * e2 && u0 * e1 == u1 * e0;
+}
+
 /* One hash group (members g[0 .. k), increasing): its exact lines. 0: nomem */
 static int split_group(const line_job *J, line_scr *S, line_out *O, uint32_t *g, size_t k) {
   const build *B = J->B;
@@ -1008,9 +1074,26 @@ static void line_split(void *ctx, size_t t, int worker) {
   }
 }
 
-static int lsplit_cmp(const void *a, const void *b) {
-  uint32_t x = ((const lsplit *)a)->h, y = ((const lsplit *)b)->h;
-  return x < y ? -1 : x > y;
+/* The splits in half-edge order: an LSD radix sort on h (< nh, 11 bits a pass), linear where
+ * a qsort on the one thread was 2 % of the build. Half-edges are distinct, so any sort gives
+ * this order. Returns the sorted array (a or tmp). */
+static lsplit *lsplit_sort(lsplit *a, lsplit *tmp, size_t n, size_t nh) {
+  uint32_t cnt[1 << 11];
+  for (int sh = 0; sh < 32 && (nh - 1) >> sh; sh += 11) {
+    memset(cnt, 0, sizeof cnt);
+    for (size_t i = 0; i < n; i++) cnt[(a[i].h >> sh) & 2047]++;
+    uint32_t s = 0;
+    for (int d = 0; d < 2048; d++) {
+      uint32_t c = cnt[d];
+      cnt[d] = s;
+      s += c;
+    }
+    for (size_t i = 0; i < n; i++) tmp[cnt[(a[i].h >> sh) & 2047]++] = a[i];
+    lsplit *t = a;
+    a = tmp;
+    tmp = t;
+  }
+  return a;
 }
 
 /* ---- steps 2 and 6: half-edges grouped by vertex pair --------------------------------------- */
@@ -1129,6 +1212,7 @@ typedef struct ear_job {
   struct ear_scratch {
     int *prev, *next;
     uint8_t *convex;
+    int32_t *xy;
   } *scr;
 } ear_job;
 
@@ -1141,7 +1225,7 @@ static void ear_run_fn(void *ctx, size_t task, int worker) {
     size_t o = J->loff[r], n = J->loff[r + 1] - o;
     uint32_t p = J->lpoly[r];
     int rc = n < 3 ? -1 : ear_clip(J->B, J->lv + o, n, J->B->axis[p], J->B->psign[p],
-                                   J->tri + 3 * J->toff[r], S->prev, S->next, S->convex);
+                                   J->tri + 3 * J->toff[r], S->prev, S->next, S->convex, S->xy);
     if (rc <= 0) {
       R->rc = rc;
       R->bad_n = n;
@@ -1166,7 +1250,8 @@ static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n
     J->scr[w].prev = hoct_big_alloc(J->maxn * sizeof(int));
     J->scr[w].next = hoct_big_alloc(J->maxn * sizeof(int));
     J->scr[w].convex = hoct_big_alloc(J->maxn);
-    if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex) rc = 0;
+    J->scr[w].xy = hoct_big_alloc(2 * J->maxn * sizeof(int32_t));
+    if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex || !J->scr[w].xy) rc = 0;
   }
   if (rc) {
     for (size_t r = 0; r < nruns; r++) {
@@ -1185,7 +1270,7 @@ static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n
     }
   }
   if (J->scr)
-    for (int w = 0; w < threads; w++) free(J->scr[w].prev), free(J->scr[w].next), free(J->scr[w].convex);
+    for (int w = 0; w < threads; w++) free(J->scr[w].prev), free(J->scr[w].next), free(J->scr[w].convex), free(J->scr[w].xy);
   free(J->runs);
   free(J->scr);
   return rc;
@@ -1486,7 +1571,14 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       if (O->ins.n) memcpy(ins + base, O->ins.a, O->ins.n * sizeof *ins);
       base += O->ins.n;
     }
-    qsort(rec, nrec, sizeof *rec, lsplit_cmp);
+    lsplit *rtmp = blk_get(&bk, (nrec + 1) * sizeof *rtmp);
+    if (!rtmp) {
+      st = NOMEM(err);
+      goto done;
+    }
+    lsplit *rs = lsplit_sort(rec, rtmp, nrec, nh);
+    if (rs != rec) rtmp = rec, rec = rs;
+    blk_put(&bk, rtmp);
     /* the polygons with their split edges */
     size_t nh2 = nh + nins;
     noff = hoct_big_alloc((np + 1) * sizeof *noff);
@@ -1698,7 +1790,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     size_t o = loff[r], n = loff[r + 1] - o;
     for (size_t i = 0; i < n; i++) {
       uint32_t a = lv.a[o + (i + n - 1) % n], b = lv.a[o + i], c = lv.a[o + (i + 1) % n];
-      if (!corner[b] && !mh_collinear(VX(B, a), VX(B, b), VX(B, c))) corner[b] = 1;
+      if (!corner[b] && !collinear_v(B, a, b, c)) corner[b] = 1;
     }
   }
   size_t dropped = 0;
