@@ -91,6 +91,10 @@ static int vtk_quadric_at(const char *peers, const char *nhdr, double iso, doubl
 
 int main(int argc, char **argv) {
   const char *data = getenv("HOCT_DATA_DIR");
+  if (argc > 1 && argv[1][0] == '-') {
+    printf("usage: bench_surface [DATA_DIR]   (default $HOCT_DATA_DIR or ../shared/data)\n");
+    return strcmp(argv[1], "--help") && strcmp(argv[1], "-h") ? 2 : 0;
+  }
   if (argc > 1) data = argv[1];
   if (!data) data = "../shared/data";
   char peers[1024];
