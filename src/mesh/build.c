@@ -1289,6 +1289,32 @@ static int fan_cmp(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+/* Step 0 for a source's chunks, in order; a side job of the source's next call. */
+typedef struct add_job {
+  build *B;
+  const mh_chunk *ch;
+  size_t nch;
+  hoct_status st;
+} add_job;
+
+static void add_chunks(void *ctx) {
+  add_job *J = ctx;
+  build *B = J->B;
+  for (size_t c = 0; c < J->nch; c++) {
+    const mh_chunk *C = &J->ch[c];
+    const hoct_xpoint *pts = C->pts;
+    for (size_t i = 0; i < C->n; i++) {
+      if (C->polys) {
+        J->st = add_family(B, &C->polys[i].plane, C->polys[i].n, C->polys[i].v);
+      } else {
+        J->st = add_family(B, &C->plane[i], C->nv[i], pts);
+        pts += C->nv[i];
+      }
+      if (J->st != HOCT_OK) return;
+    }
+  }
+}
+
 /* The array source of hoct_mesh_build: the caller's array as one chunk. */
 typedef struct array_src {
   const hoct_xpolygon *polys;
@@ -1298,9 +1324,11 @@ typedef struct array_src {
 } array_src;
 
 static hoct_status array_next(void *ctx, hoct_par_pool *pool, const mh_chunk **chunks,
-                              size_t *nchunks, hoct_error *err) {
+                              size_t *nchunks, void (*side)(void *), void *side_ctx,
+                              hoct_error *err) {
   (void)pool, (void)err;
   array_src *A = ctx;
+  if (side) side(side_ctx);
   *nchunks = 0;
   if (A->done || !A->n) return HOCT_OK;
   A->done = 1;
@@ -1457,24 +1485,30 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     goto done;
   }
   B->off[0] = 0;
-  for (;;) {
-    const mh_chunk *ch = NULL;
-    size_t nch = 0;
-    st = in->next(in->ctx, pool, &ch, &nch, err);
-    if (st != HOCT_OK) goto done;
-    if (!nch) break;
-    for (size_t c = 0; c < nch; c++) {
-      const hoct_xpoint *pts = ch[c].pts;
-      for (size_t i = 0; i < ch[c].n; i++) {
-        if (ch[c].polys) {
-          const hoct_xpolygon *P = &ch[c].polys[i];
-          st = add_family(B, &P->plane, P->n, P->v);
-        } else {
-          st = add_family(B, &ch[c].plane[i], ch[c].nv[i], pts);
-          pts += ch[c].nv[i];
-        }
-        if (st != HOCT_OK) goto done;
+  {
+    /* Each call's chunks get their vertex ids (in order: ids follow first appearance) in the
+       side job of the next call, while the source makes the following chunks on the other
+       threads. The side job reports into an error of its own: it comes first in input
+       order, so its failure is the one to report. */
+    add_job AJ = {B, NULL, 0, HOCT_OK};
+    hoct_error aerr;
+    memset(&aerr, 0, sizeof aerr);
+    for (;;) {
+      const mh_chunk *ch = NULL;
+      size_t nch = 0, had = AJ.nch;
+      AJ.st = HOCT_OK;
+      B->err = &aerr;
+      st = in->next(in->ctx, pool, &ch, &nch, had ? add_chunks : NULL, &AJ, err);
+      B->err = err;
+      if (had && AJ.st != HOCT_OK) {
+        if (err) *err = aerr;
+        st = AJ.st;
+        goto done;
       }
+      if (st != HOCT_OK) goto done;
+      AJ.ch = ch;
+      AJ.nch = nch;
+      if (!nch) break;
     }
   }
   const size_t npolys = B->np;

@@ -34,9 +34,13 @@ typedef struct fsrc {
   size_t *lofs;        /* first node of each level (flattened), depth + 2 */
   hos_pcache **cache;  /* per worker */
   int threads, explicit_done;
-  fbuf buf[FILL_TASKS];
-  mh_chunk chunk[FILL_TASKS];
+  /* two sets of buffers, alternating: the build reads one window's while the next is made */
+  fbuf buf[2][FILL_TASKS];
+  mh_chunk chunk[2][FILL_TASKS];
+  int cur;             /* the set being filled */
   size_t a;            /* the window's first node */
+  void (*side)(void *); /* the build's job for this call (task 0), or NULL */
+  void *side_ctx;
 } fsrc;
 
 static int fbuf_room(fbuf *b, int npolys, int npts) {
@@ -63,7 +67,7 @@ static int fbuf_room(fbuf *b, int npolys, int npts) {
 
 static void fill_task(void *ctx, size_t task, int worker) {
   fsrc *F = ctx;
-  fbuf *b = &F->buf[task];
+  fbuf *b = &F->buf[F->cur][task];
   b->n = b->npts = 0;
   b->fail = 0;
   size_t k0 = F->a + task * FILL_RUN, k1 = k0 + FILL_RUN < F->nnodes ? k0 + FILL_RUN : F->nnodes;
@@ -93,20 +97,37 @@ static void fill_task(void *ctx, size_t task, int worker) {
   }
 }
 
+/* a window's tasks: the build's side job first (claimed first, so the fill tasks run beside
+ * it on the other threads), then the fills */
+static void window_task(void *ctx, size_t task, int worker) {
+  fsrc *F = ctx;
+  if (F->side) {
+    if (task == 0) {
+      F->side(F->side_ctx);
+      return;
+    }
+    task--;
+  }
+  fill_task(F, task, worker);
+}
+
 static hoct_status fsrc_next(void *ctx, hoct_par_pool *pool, const mh_chunk **chunks,
-                             size_t *nchunks, hoct_error *err) {
+                             size_t *nchunks, void (*side)(void *), void *side_ctx,
+                             hoct_error *err) {
   fsrc *F = ctx;
   *nchunks = 0;
   if (F->next >= F->nnodes) {
+    if (side) side(side_ctx);
     if (F->explicit_done) return HOCT_OK;
     F->explicit_done = 1;
     size_t ne = 0;
     const hoct_xpolygon *ex = hoct_hsurface_explicit(F->s, &ne);
     if (!ne) return HOCT_OK;
-    memset(&F->chunk[0], 0, sizeof F->chunk[0]);
-    F->chunk[0].n = ne;
-    F->chunk[0].polys = ex;
-    *chunks = F->chunk;
+    mh_chunk *c = &F->chunk[F->cur][0];
+    memset(c, 0, sizeof *c);
+    c->n = ne;
+    c->polys = ex;
+    *chunks = c;
     *nchunks = 1;
     return HOCT_OK;
   }
@@ -121,19 +142,25 @@ static hoct_status fsrc_next(void *ctx, hoct_par_pool *pool, const mh_chunk **ch
   size_t left = F->nnodes - F->a, ntasks = (left + FILL_RUN - 1) / FILL_RUN;
   if (ntasks > FILL_TASKS) ntasks = FILL_TASKS;
   F->next = F->a + ntasks * FILL_RUN < F->nnodes ? F->a + ntasks * FILL_RUN : F->nnodes;
-  hoct_par_pool_run(pool, ntasks, fill_task, F);
+  F->side = side;
+  F->side_ctx = side_ctx;
+  hoct_par_pool_run(pool, ntasks + (side != NULL), window_task, F);
+  F->side = NULL;
+  fbuf *buf = F->buf[F->cur];
+  mh_chunk *ch = F->chunk[F->cur];
   for (size_t t = 0; t < ntasks; t++) {
-    if (F->buf[t].fail == 1) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
-    if (F->buf[t].fail) return hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
-    mh_chunk *c = &F->chunk[t];
+    if (buf[t].fail == 1) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
+    if (buf[t].fail) return hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
+    mh_chunk *c = &ch[t];
     memset(c, 0, sizeof *c);
-    c->n = F->buf[t].n;
-    c->plane = F->buf[t].plane;
-    c->nv = F->buf[t].nv;
-    c->pts = F->buf[t].pts;
+    c->n = buf[t].n;
+    c->plane = buf[t].plane;
+    c->nv = buf[t].nv;
+    c->pts = buf[t].pts;
   }
-  *chunks = F->chunk;
+  *chunks = ch;
   *nchunks = ntasks;
+  F->cur ^= 1;
   return HOCT_OK;
 }
 
@@ -175,7 +202,9 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
   if (F.cache)
     for (int w = 0; w < F.threads; w++) hos_pcache_free(F.cache[w]);
   free(F.cache);
-  for (int t = 0; t < FILL_TASKS; t++) free(F.buf[t].plane), free(F.buf[t].nv), free(F.buf[t].pts);
+  for (int b = 0; b < 2; b++)
+    for (int t = 0; t < FILL_TASKS; t++)
+      free(F.buf[b][t].plane), free(F.buf[b][t].nv), free(F.buf[b][t].pts);
   free(F.lofs);
   return st;
 }

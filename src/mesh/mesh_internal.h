@@ -84,12 +84,15 @@ struct hoct_par_pool;
 
 /* Where hoct_mesh_build's family-plane polygons come from: a caller's array, or polygons
  * made on demand (a surface encoding's, without an array of all of them). next gives the
- * following polygons as *nchunks chunks, in order, valid until its next call (*nchunks = 0:
- * no more); it may use the pool. est_polys / est_verts: expected totals, for sizing only. */
+ * following polygons as *nchunks chunks, in order (*nchunks = 0: no more); it may use the
+ * pool. It also runs side(side_ctx) once, when side is not NULL, on one of the pool's threads
+ * while it makes the new chunks: the build consumes the previous call's chunks there, so
+ * those stay valid until the call after the one that returned them ends. est_polys /
+ * est_verts: expected totals, for sizing only. */
 typedef struct mh_source {
   size_t est_polys, est_verts;
   hoct_status (*next)(void *ctx, struct hoct_par_pool *pool, const mh_chunk **chunks,
-                      size_t *nchunks, hoct_error *err);
+                      size_t *nchunks, void (*side)(void *), void *side_ctx, hoct_error *err);
   void *ctx;
 } mh_source;
 
