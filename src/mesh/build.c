@@ -667,13 +667,16 @@ static int line_key(const build *B, uint32_t ia, uint32_t ib, int64_t key[7]) {
     /* integer points below 2^21 (nearly all): no overflow, no reduction of the moment (its
        weight is 1), and the direction's gcd is mostly a power of two (doubled coordinates) */
     int64_t d[3] = {b->x[0] - a->x[0], b->x[1] - a->x[1], b->x[2] - a->x[2]};
-    uint64_t g = gcd_u64(gcd_u64(uabs64(d[0]), uabs64(d[1])), uabs64(d[2]));
-    if (!g) return 0;
-    if (!(g & (g - 1))) {
-      int sh = __builtin_ctzll(g);
-      for (int c = 0; c < 3; c++) d[c] >>= sh; /* exact: gcc shifts negatives arithmetically */
-    } else {
-      for (int c = 0; c < 3; c++) d[c] /= (int64_t)g;
+    uint64_t u0 = uabs64(d[0]), u1 = uabs64(d[1]), u2 = uabs64(d[2]), any = u0 | u1 | u2;
+    if (!any) return 0;
+    /* the gcd's power of two is the lowest bit set in any component */
+    int sh = __builtin_ctzll(any);
+    for (int c = 0; c < 3; c++) d[c] >>= sh; /* exact: gcc shifts negatives arithmetically */
+    u0 >>= sh, u1 >>= sh, u2 >>= sh;
+    if (u0 != 1 && u1 != 1 && u2 != 1) { /* else the odd part is 1: nearly every edge */
+      uint64_t g = gcd_u64(gcd_u64(u0, u1), u2);
+      if (g > 1)
+        for (int c = 0; c < 3; c++) d[c] /= (int64_t)g;
     }
     int c0 = d[0] ? 0 : d[1] ? 1 : 2;
     if (d[c0] < 0)
@@ -2001,8 +2004,11 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
   for (size_t c = 0; c < nth; c++) newid[c] = UINT32_MAX;
   size_t nov = 0;
+  /* A parent is never above its child (the smaller root wins a union, halving only shortens
+     paths), so in increasing order uf[uf[c]] is already c's root: one pass makes every entry
+     its root, and the class roots are their smallest corners whatever the order of unions. */
   for (size_t c = 0; c < nth; c++) {
-    uint32_t rt = mh_root(uf, (uint32_t)c);
+    uint32_t rt = uf[c] = uf[uf[c]];
     if (newid[rt] == UINT32_MAX) {
       newid[rt] = (uint32_t)nov;
       src[nov++] = tri[rt];
@@ -2048,7 +2054,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     m->verts[i] = *X;
   }
   for (size_t t = 0; t < nt; t++) {
-    for (int k = 0; k < 3; k++) m->tris[t][k] = newid[mh_root(uf, (uint32_t)(3 * t + (size_t)k))];
+    for (int k = 0; k < 3; k++) m->tris[t][k] = newid[uf[3 * t + (size_t)k]];
     m->tri_poly[t] = tpoly[t];
   }
   for (size_t v = 0; v < nv; v++) vstamp[v] = UINT32_MAX;
