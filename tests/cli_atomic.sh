@@ -2,19 +2,9 @@
 # Failed builds, decodes and demos leave no file under the target name and leave an existing
 # one byte-identical; a successful demo replaces its folder as a whole.
 # Usage: sh cli_atomic.sh PATH/TO/hoct
-HOCT=${1:?usage: cli_atomic.sh PATH/TO/hoct}
-[ -x "$HOCT" ] || { echo "FAIL: $HOCT is not an executable" >&2; exit 1; }
-T=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-atomic-XXXXXX") || exit 1
-W=$(mktemp -d "${TMPDIR:-/tmp}/hoct-cli-atomic-w-XXXXXX") || exit 1 # bookkeeping, outside T
-trap 'rm -rf "$T" "$W"' EXIT
-fails=0
-fail() { echo "FAIL: $*" >&2; fails=$((fails + 1)); }
-expect() {
-  want=$1; shift
-  "$@" >"$W/out" 2>"$W/err"
-  got=$?
-  [ "$got" = "$want" ] || fail "'$*' exited $got, want $want: $(head -c 300 "$W/err")"
-}
+NAME=atomic
+APART=1 # bookkeeping outside T: the checks below list what T holds
+. "$(dirname "$0")/lib_cli.sh"
 # same FILE: FILE still holds what it held at the start
 same() { cmp -s "$1" "$1.orig" || fail "$1 changed"; }
 # no_strays: the folder holds only what it held (no temporary files left behind)
