@@ -306,6 +306,12 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
                                         int merge, int threads, hoct_hsurface **out,
                                         hoct_error *err);
 hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err);
+/* The merge of a group of 8 leaf cells depends on their DiscMC cases alone, so its answers
+ * are remembered for the whole process (about 10 MiB at most, made on first use): a second
+ * surface, of any tree and isovalue, reuses the groups the first one decided. This frees
+ * that memory and forgets them (for a cold start in a benchmark); not while a surface is
+ * being built or merged. */
+void hoct_hsurface_forget_merges(void);
 hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
                                            hoct_xpolygon **polys, size_t *n, hoct_error *err);
 void hoct_hsurface_free(hoct_hsurface *s);

@@ -398,13 +398,13 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   int64_t n[3];
   hos_level_dims(s, level + 1, n);
   if (a->fuse && level + 1 == s->L) { /* 8 leaf cells, merged as they are found */
-    unsigned char in[27] = {0};
+    uint32_t in = 0;
     int nb[3]; /* samples per axis in the group's block: 3, or 2 at the volume's far side */
     for (int d = 0; d < 3; d++) nb[d] = 2 * c[d] + 1 < n[d] ? 3 : 2;
     for (int z = 0; z < nb[2]; z++)
       for (int y = 0; y < nb[1]; y++)
         for (int x = 0; x < nb[0]; x++)
-          in[x + 3 * y + 9 * z] = (unsigned char)inside_at(a, 2 * c[0] + x, 2 * c[1] + y, 2 * c[2] + z);
+          in |= (uint32_t)inside_at(a, 2 * c[0] + x, 2 * c[1] + y, 2 * c[2] + z) << (x + 3 * y + 9 * z);
     a->failed |= hos_fuse_group(s, a->m, a->g, c, in, nb, &a->out->lv[s->L],
                                 &a->out->lv[s->L - 1], a->out->fused);
     return;
@@ -463,11 +463,11 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
   a.fuse = fuse && s->L >= 1;
   if (a.fuse) {
     a.mall = calloc((size_t)threads, sizeof *a.mall);
-    a.g = hos_gmemo_new();
+    a.g = hos_gmemo_shared();
     for (int w = 0; a.mall && w < threads; w++) a.mall[w] = hos_pcache_new();
     for (int w = 0; a.mall && w < threads; w++)
       if (!a.mall[w]) a.failed = 1;
-    if (!a.mall || !a.g) a.failed = 1;
+    if (!a.mall) a.failed = 1;
     a.m = a.mall ? a.mall[0] : NULL; /* the sequential top runs as worker 0 */
   }
   /* 3 levels down: up to 512 subtrees, enough to share among threads */
@@ -504,7 +504,6 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
   free(failed);
   for (int w = 0; a.mall && w < threads; w++) hos_pcache_free(a.mall[w]);
   free(a.mall);
-  hos_gmemo_free(a.g);
   if (st == HOCT_OK && a.fuse) s->leaf_merged = 1;
   s->st.explicit_polygons = (int64_t)s->npatches;
   return st;

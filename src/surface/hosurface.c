@@ -223,42 +223,46 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
   if (!hos_push(f->out, &r)) f->failed = 1;
 }
 
-/* the samples of a block of up to 3 x 3 x 3 starting at (i, j, k), as inside bits */
-static void block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, int ny, int nz,
-                       unsigned char in[27]) {
+/* the samples of a block of up to 3 x 3 x 3 starting at (i, j, k), as inside bits (bit
+ * x + 3y + 9z); integer samples are compared with ceil(iso), which is the same test */
+static uint32_t block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, int ny,
+                           int nz) {
   const hoct_volume *v = f->vol;
   const int64_t sx = v->dims[0], sxy = v->dims[0] * v->dims[1];
   const int64_t base = i + sx * j + sxy * k;
-  const double iso = f->iso;
-#define BLOCK(T)                                                                     \
-  do {                                                                               \
-    const T *d = (const T *)v->data + base;                                          \
-    for (int z = 0; z < nz; z++)                                                     \
-      for (int y = 0; y < ny; y++)                                                   \
-        for (int x = 0; x < nx; x++) in[x + 3 * y + 9 * z] = (double)d[x + sx * y + sxy * z] >= iso; \
+  const double ci = ceil(f->iso);
+  const int64_t thr = !(ci <= 4294967296.0) ? 4294967296  /* NaN too: nothing inside */
+                      : ci < -4294967296.0 ? -4294967296 : (int64_t)ci;
+  uint32_t in = 0;
+#define BLOCK(T, V, X)                                                                \
+  do {                                                                                \
+    const T *d = (const T *)v->data + base;                                           \
+    for (int z = 0; z < nz; z++)                                                      \
+      for (int y = 0; y < ny; y++)                                                    \
+        for (int x = 0; x < nx; x++)                                                  \
+          in |= (uint32_t)((V)d[x + sx * y + sxy * z] >= (X)) << (x + 3 * y + 9 * z); \
   } while (0)
   switch (v->type) {
-    case HOCT_UINT8: BLOCK(uint8_t); break;
-    case HOCT_INT8: BLOCK(int8_t); break;
-    case HOCT_UINT16: BLOCK(uint16_t); break;
-    case HOCT_INT16: BLOCK(int16_t); break;
-    case HOCT_INT32: BLOCK(int32_t); break;
-    default: BLOCK(float); break;
+    case HOCT_UINT8: BLOCK(uint8_t, int64_t, thr); break;
+    case HOCT_INT8: BLOCK(int8_t, int64_t, thr); break;
+    case HOCT_UINT16: BLOCK(uint16_t, int64_t, thr); break;
+    case HOCT_INT16: BLOCK(int16_t, int64_t, thr); break;
+    case HOCT_INT32: BLOCK(int32_t, int64_t, thr); break;
+    default: BLOCK(float, double, f->iso); break;
   }
 #undef BLOCK
+  return in;
 }
 
 int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
-                   const unsigned char in[27], const int nb[3], hos_list *kept, hos_list *par,
+                   uint32_t in, const int nb[3], hos_list *kept, hos_list *par,
                    int64_t consumed[HOCT_CONFIG_COUNT]) {
   unsigned char cs[8] = {0};
   int any = 0, whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
   for (int q = 0; q < 8; q++) {
     int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
     if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
-    unsigned c = 0;
-    for (int v = 0; v < 8; v++)
-      c |= (unsigned)in[(x + (v & 1)) + 3 * (y + ((v >> 1) & 1)) + 9 * (z + ((v >> 2) & 1))] << v;
+    unsigned c = hos_block_case(in, x, y, z);
     if (c != 0 && c != 255) cs[q] = (unsigned char)c, any = 1;
   }
   if (!any) return 0;
@@ -310,8 +314,7 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     int nb[3];
     int64_t c0[3] = {2 * i, 2 * j, 2 * k};
     for (int a = 0; a < 3; a++) nb[a] = c0[a] + 1 < n[a] ? 3 : 2;
-    unsigned char in[27];
-    block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2], in);
+    uint32_t in = block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2]);
     if (f->fuse) { /* the group merged as it is found */
       const int64_t pc[3] = {i, j, k};
       int r = hos_fuse_group(s, f->m, f->g, pc, in, nb, f->out, f->pout, f->cells);
@@ -321,9 +324,7 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     for (int z = 0; z + 1 < nb[2]; z++)
       for (int y = 0; y + 1 < nb[1]; y++)
         for (int x = 0; x + 1 < nb[0]; x++) {
-          unsigned cs = 0;
-          for (int q = 0; q < 8; q++)
-            cs |= (unsigned)in[(x + (q & 1)) + 3 * (y + ((q >> 1) & 1)) + 9 * (z + ((q >> 2) & 1))] << q;
+          unsigned cs = hos_block_case(in, x, y, z);
           if (cs == 0 || cs == 255) continue;
           hos_rec r;
           memset(&r, 0, sizeof r);
@@ -441,7 +442,8 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   hos_gmemo *g = NULL;
   if (f.fuse) {
     m = calloc((size_t)threads, sizeof *m);
-    if (!m || !(g = hos_gmemo_new())) goto nomem;
+    if (!m) goto nomem;
+    g = hos_gmemo_shared();
     for (int w = 0; w < threads; w++)
       if (!(m[w] = hos_pcache_new())) goto nomem;
   }
@@ -494,7 +496,6 @@ done:
   free(par);
   free(res);
   for (int w = 0; m && w < threads; w++) hos_pcache_free(m[w]);
-  hos_gmemo_free(g);
   free(m);
   free(sub);
   if (st == HOCT_OK && f.fuse) s->leaf_merged = 1;

@@ -469,11 +469,13 @@ typedef struct mrun {
 /* The merge of 8 sibling leaf cells is a function of their 8 DiscMC cases alone (every test
  * is exact and moves with the parent's corner), and scans repeat a few thousand such groups
  * hundreds of thousands of times: the answers are remembered, the parent's node kept relative
- * to its corner. Open addressing on the 8 case bytes (0 = no child, so key 0 is never a
- * group); when the table is half full, further groups are decided as before. The workers
- * share one table: a slot's key is claimed once (compare-and-swap) and its answer published
- * by `ready`; a reader that finds a claimed slot not yet ready decides for itself. */
-#define GMEMO_BITS 16
+ * to its corner. Since the answers hold for any scan and isovalue, one table serves the whole
+ * process (a user exploring isovalues pays for a group once), and the threads share it: a
+ * slot's key is claimed once (compare-and-swap) and its answer published by `ready`; a reader
+ * that finds a claimed slot not yet ready decides for itself. Open addressing on the 8 case
+ * bytes (0 = no child, so key 0 is never a group); when the table is half full, further
+ * groups are decided as before. */
+#define GMEMO_BITS 17
 #define GMEMO_SIZE (1u << GMEMO_BITS)
 struct hos_gmemo {
   _Atomic uint64_t key[GMEMO_SIZE];
@@ -483,8 +485,23 @@ struct hos_gmemo {
   atomic_size_t n;
 };
 
-hos_gmemo *hos_gmemo_new(void) { return hoct_big_calloc(1, sizeof(hos_gmemo)); }
-void hos_gmemo_free(hos_gmemo *g) { free(g); }
+static _Atomic(hos_gmemo *) gmemo_process;
+
+hos_gmemo *hos_gmemo_shared(void) {
+  hos_gmemo *g = atomic_load_explicit(&gmemo_process, memory_order_acquire);
+  if (g) return g;
+  hos_gmemo *fresh = hoct_big_calloc(1, sizeof(hos_gmemo)), *none = NULL;
+  if (!fresh) return NULL; /* out of memory: every group is decided afresh */
+  if (atomic_compare_exchange_strong_explicit(&gmemo_process, &none, fresh, memory_order_acq_rel,
+                                              memory_order_acquire))
+    return fresh;
+  free(fresh); /* another thread made it first */
+  return none;
+}
+
+void hoct_hsurface_forget_merges(void) {
+  free(atomic_exchange_explicit(&gmemo_process, NULL, memory_order_acq_rel));
+}
 
 /* the slot holding key, or the empty slot where it would go */
 static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
@@ -657,7 +674,7 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   size_t capruns = 0;
   /* for the leaf level (none when it merged during extraction, or out of memory: every group
    * is then decided afresh) */
-  hos_gmemo *memo = s->leaf_merged ? NULL : hos_gmemo_new();
+  hos_gmemo *memo = s->leaf_merged ? NULL : hos_gmemo_shared();
   for (int l = s->leaf_merged ? s->L - 1 : s->L; l >= 1 && st == HOCT_OK; l--) {
     hos_list *cur = &s->lv[l], kept = {0};
     hos_sort(cur); /* Morton order: siblings are contiguous */
@@ -706,7 +723,6 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     hos_sort(cur);
   }
   free(runs);
-  hos_gmemo_free(memo);
   for (int w = 0; w < threads; w++) pcache_clear(&m[w]);
   free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */
   if (st != HOCT_OK) return st;

@@ -22,11 +22,10 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *c, int level, const hos
 int hos_polys_shape(const hoct_hsurface *s, hos_pcache *c, int level, const hos_rec *r,
                     int *count, uint32_t *nvpack);
 
-/* Remembered merges of groups of 8 leaf cells, keyed by their cases (merge.c), shared by
- * threads. */
+/* Remembered merges of groups of 8 leaf cells, keyed by their cases (merge.c): one table for
+ * the process, shared by threads, made on first use (NULL: out of memory, no memo). */
 typedef struct hos_gmemo hos_gmemo;
-hos_gmemo *hos_gmemo_new(void);
-void hos_gmemo_free(hos_gmemo *g);
+hos_gmemo *hos_gmemo_shared(void);
 /* The key of a group of leaf cells whose 8 cells all lie in the volume: case q (0 for an
  * uncrossed cell) in byte q, octant q = x | y << 1 | z << 2; 0 stands for "no key". */
 static inline uint64_t hos_leaf_key(const unsigned char cs[8]) {
@@ -46,13 +45,20 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
                     hos_rec *parent);
 
 /* The merge of a group of leaf cells as an extraction finds it (parent pc at level L - 1;
- * in[x + 3y + 9z]: 1 where sample 2 pc + (x, y, z) is inside; nb[a]: 3 samples along axis a,
+ * bit x + 3y + 9z of in: 1 where sample 2 pc + (x, y, z) is inside; nb[a]: 3 samples along axis a,
  * or 2 where the volume ends after the first cell): the parent (merged, or a blocked marker;
  * flagged HOS_FUSED) goes to par, the cells to kept when they do not merge, and the cells
  * merged away are counted per configuration in consumed. The same records as extracting the
  * cells and merging them after. Returns 0, 1 out of memory, 2 a rebuild failed. */
 int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
-                   const unsigned char in[27], const int nb[3], hos_list *kept, hos_list *par,
+                   uint32_t in, const int nb[3], hos_list *kept, hos_list *par,
                    int64_t consumed[HOCT_CONFIG_COUNT]);
+
+/* The DiscMC case of the cell at (x, y, z) of a 3 x 3 x 3 block of inside bits (bit
+ * x + 3y + 9z): its 8 corners are bits b, b + 1, b + 3, b + 4, b + 9, ... with b its own. */
+static inline unsigned hos_block_case(uint32_t in, int x, int y, int z) {
+  uint32_t t = in >> (x + 3 * y + 9 * z);
+  return (t & 3u) | ((t >> 1) & 0xCu) | ((t >> 5) & 0x30u) | ((t >> 6) & 0xC0u);
+}
 
 #endif
