@@ -296,22 +296,46 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
       int64_t b1 = n->box[b + 3] < ncell[b] ? n->box[b + 3] : ncell[b] - 1;
       int64_t d0 = n->box[d] - 1 < 0 ? 0 : n->box[d] - 1;
       int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
+      const cgrid *g = x->grid;
+      if (g) {
+        /* the blocks of the cell walk below in its order, each probed once (a block is at
+         * least min_cells wide): one load per block, skipping along each node found */
+        int gb = g->gb;
+        const int64_t gs[3] = {1, g->gd[0], g->gd[0] * g->gd[1]};
+        const int32_t *ga = g->id + gs[a] * (ca >> gb);
+        const int64_t sb = gs[b], kb1 = b1 >> gb, kd1 = d1 >> gb;
+        for (int64_t kd = d0 >> gb; kd <= kd1; kd++) {
+          const int32_t *gd = ga + gs[d] * kd;
+          for (int64_t kb = b0 >> gb; kb <= kb1;) {
+            int64_t m = gd[sb * kb];
+            if (m < 0) { kb++; continue; }
+            const hoct_cut_node *mm = &x->cut->nodes[m];
+            if (mm->stride > n->stride && x->seen[m] != id) {
+              x->seen[m] = id;
+              if (*cnt == x->nbcap) {
+                int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
+                int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
+                if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+                x->nb = l2;
+                x->nbcap = nc;
+              }
+              x->nb[(*cnt)++] = m;
+            }
+            int64_t nk = mm->box[b + 3] >> gb;
+            kb = nk > kb ? nk : kb + 1;
+          }
+        }
+        continue;
+      }
       /* cut nodes are at least min_cells wide and aligned to it: one row per block */
       int64_t mc = x->cut->min_cells > 0 ? x->cut->min_cells : 1;
-      const cgrid *g = x->grid;
-      int64_t gs[3] = {1, g ? g->gd[0] : 0, g ? g->gd[0] * g->gd[1] : 0};
       for (int64_t cd = d0; cd <= d1; cd = (cd / mc + 1) * mc)
         for (int64_t cb = b0; cb <= b1;) {
-          int64_t m;
-          if (g) {
-            m = g->id[gs[a] * (ca >> g->gb) + gs[b] * (cb >> g->gb) + gs[d] * (cd >> g->gb)];
-          } else {
-            int64_t cell[3];
-            cell[a] = ca;
-            cell[b] = cb;
-            cell[d] = cd;
-            m = find_cell(x, cell);
-          }
+          int64_t cell[3];
+          cell[a] = ca;
+          cell[b] = cb;
+          cell[d] = cd;
+          int64_t m = find_cell(x, cell);
           if (m < 0) { cb++; continue; }
           const hoct_cut_node *mm = &x->cut->nodes[m];
           if (mm->stride > n->stride && x->seen[m] != id) {
