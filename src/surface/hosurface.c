@@ -195,6 +195,7 @@ typedef struct fctx {
   const hoct_tree *t;
   const hoct_volume *vol;
   double iso;
+  int64_t thr; /* int_threshold(iso) */
   hos_list *out;
   int64_t visited;
   int failed; /* 1 out of memory, 2 a rebuild failed */
@@ -223,24 +224,34 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
   if (!hos_push(f->out, &r)) f->failed = 1;
 }
 
+/* ceil(iso) for integer samples: v >= iso exactly when v >= ceil(iso) */
+static int64_t int_threshold(double iso) {
+  const double c = ceil(iso);
+  return !(c <= 4294967296.0) ? 4294967296 /* NaN too: nothing inside */
+         : c < -4294967296.0 ? -4294967296 : (int64_t)c;
+}
+
 /* the samples of a block of up to 3 x 3 x 3 starting at (i, j, k), as inside bits (bit
- * x + 3y + 9z); integer samples are compared with ceil(iso), which is the same test */
+ * x + 3y + 9z); the whole block (the common case) with constant bounds, unrolled */
 static uint32_t block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int nx, int ny,
                            int nz) {
   const hoct_volume *v = f->vol;
   const int64_t sx = v->dims[0], sxy = v->dims[0] * v->dims[1];
   const int64_t base = i + sx * j + sxy * k;
-  const double ci = ceil(f->iso);
-  const int64_t thr = !(ci <= 4294967296.0) ? 4294967296  /* NaN too: nothing inside */
-                      : ci < -4294967296.0 ? -4294967296 : (int64_t)ci;
+  const int64_t thr = f->thr;
   uint32_t in = 0;
-#define BLOCK(T, V, X)                                                                \
+#define BLOCK_N(T, V, X, NX, NY, NZ)                                                  \
   do {                                                                                \
     const T *d = (const T *)v->data + base;                                           \
-    for (int z = 0; z < nz; z++)                                                      \
-      for (int y = 0; y < ny; y++)                                                    \
-        for (int x = 0; x < nx; x++)                                                  \
+    for (int z = 0; z < (NZ); z++)                                                    \
+      for (int y = 0; y < (NY); y++)                                                  \
+        for (int x = 0; x < (NX); x++)                                                \
           in |= (uint32_t)((V)d[x + sx * y + sxy * z] >= (X)) << (x + 3 * y + 9 * z); \
+  } while (0)
+#define BLOCK(T, V, X)                                               \
+  do {                                                               \
+    if (nx == 3 && ny == 3 && nz == 3) BLOCK_N(T, V, X, 3, 3, 3);    \
+    else BLOCK_N(T, V, X, nx, ny, nz);                               \
   } while (0)
   switch (v->type) {
     case HOCT_UINT8: BLOCK(uint8_t, int64_t, thr); break;
@@ -251,6 +262,7 @@ static uint32_t block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int n
     default: BLOCK(float, double, f->iso); break;
   }
 #undef BLOCK
+#undef BLOCK_N
   return in;
 }
 
@@ -426,7 +438,8 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
                                 int fuse, hoct_error *err) {
   fctx f;
   memset(&f, 0, sizeof f);
-  f.s = s, f.t = t, f.vol = hoct_tree_volume(t), f.iso = iso, f.out = &s->lv[s->L];
+  f.s = s, f.t = t, f.vol = hoct_tree_volume(t), f.iso = iso, f.thr = int_threshold(iso);
+  f.out = &s->lv[s->L];
   f.fuse = fuse && s->L >= 1;
   f.pout = f.fuse ? &s->lv[s->L - 1] : NULL;
   int split = s->L - 3 < 4 ? s->L - 3 : 4;
