@@ -89,6 +89,73 @@ static int vtk_quadric_at(const char *peers, const char *nhdr, double iso, doubl
   return ok;
 }
 
+/* Lower bounds that hold for ANY exact mesh of this surface (every triangle on the surface,
+ * closed where the surface is, no T-junction gaps), from the mesh itself:
+ * - polygons: one at least per maximal edge-connected region of one oriented plane;
+ * - triangles: a vertex where three or more regions meet (three oriented planes among its
+ *   triangles) is a vertex of every conforming triangulation, and so is a point on the
+ *   volume's border where the border passes from one plane to another. A triangle mesh
+ *   whose boundary is closed loops has F = 2 V_interior + V_border - 2 chi triangles, chi
+ *   being the surface's Euler characteristic, so F >= 2 V3 + B2 - 2 chi with V3, B2 the
+ *   interior and border vertices so counted.
+ * Returns 0 when the mesh has free triangles (no plane) or memory runs out. */
+typedef struct { int64_t d; int dir, sign; } bplane;
+static int bplane_eq(bplane a, bplane b) { return a.d == b.d && a.dir == b.dir && a.sign == b.sign; }
+static size_t uf_find(size_t *uf, size_t x) {
+  while (uf[x] != x) x = uf[x] = uf[uf[x]];
+  return x;
+}
+static int exact_bounds(const hoct_mesh *m, size_t *min_polys, long *min_tris) {
+  size_t nt = m->ntris, nv = m->nverts, cap = 1;
+  for (size_t p = 0; p < m->npolys; p++)
+    if (m->poly_free[p]) return 0;
+  while (cap < 4 * nt) cap <<= 1;
+  uint64_t *key = calloc(cap, sizeof *key);
+  size_t *first = malloc(cap * sizeof *first), *uf = malloc((nt + 1) * sizeof *uf);
+  uint8_t *uses = calloc(cap, 1), *np = calloc(nv + 1, 1), *border = calloc(nv + 1, 1);
+  bplane(*vp)[2] = malloc((nv + 1) * sizeof *vp);
+  int ok = key && first && uf && uses && np && border && vp;
+  size_t edges = 0;
+  for (size_t t = 0; ok && t < nt; t++) {
+    uf[t] = t;
+    const hoct_plane *pl = &m->poly_plane[m->tri_poly[t]];
+    bplane b = {pl->d, pl->dir, pl->sign};
+    for (int c = 0; c < 3; c++) {
+      uint32_t v = m->tris[t][c], w = m->tris[t][(c + 1) % 3];
+      if (np[v] < 3) { /* the distinct planes at v, up to three */
+        int seen = 0;
+        for (int i = 0; i < np[v]; i++) seen |= bplane_eq(vp[v][i], b);
+        if (!seen && np[v] < 2) vp[v][np[v]] = b;
+        if (!seen) np[v]++;
+      }
+      uint64_t k = v < w ? (uint64_t)v << 32 | w : (uint64_t)w << 32 | v;
+      size_t h = (size_t)((k * 0x9E3779B97F4A7C15ull) >> 20) & (cap - 1);
+      while (key[h] && key[h] != k + 1) h = (h + 1) & (cap - 1);
+      if (!key[h]) key[h] = k + 1, first[h] = t, edges++;
+      else { /* the second triangle of the edge: one region when on the same plane */
+        const hoct_plane *q = &m->poly_plane[m->tri_poly[first[h]]];
+        if (!hoct_plane_cmp(pl, q)) uf[uf_find(uf, t)] = uf_find(uf, first[h]);
+      }
+      if (uses[h] < 2) uses[h]++;
+    }
+  }
+  for (size_t h = 0; ok && h < cap; h++)
+    if (key[h] && uses[h] == 1) border[(key[h] - 1) >> 32] = border[(uint32_t)(key[h] - 1)] = 1;
+  if (ok) {
+    size_t regions = 0, v3 = 0, b2 = 0;
+    for (size_t t = 0; t < nt; t++) regions += uf_find(uf, t) == t;
+    for (size_t v = 0; v < nv; v++) {
+      if (border[v]) b2 += np[v] >= 2;
+      else v3 += np[v] >= 3;
+    }
+    long chi = (long)nv - (long)edges + (long)nt;
+    *min_polys = regions;
+    *min_tris = 2 * (long)v3 + (long)b2 - 2 * chi;
+  }
+  free(key), free(first), free(uf), free(uses), free(np), free(border), free(vp);
+  return ok;
+}
+
 int main(int argc, char **argv) {
   const char *data = getenv("HOCT_DATA_DIR");
   if (argc > 1 && argv[1][0] == '-') {
@@ -106,8 +173,10 @@ int main(int argc, char **argv) {
   printf("| scan | iso | u | extract + leaf merge ms | merge above ms | polygons + mesh ms | total ms | one thread "
          "ms | speed-up | FE ms | (extract + merge)/FE | total/FE | cells | of all cells | nodes "
          "after merge | node rate | polygon rate | mesh polygons | triangles | FE triangles | "
-         "polygons/FE | triangles/FE |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+         "polygons/FE | triangles/FE | any exact mesh: polygons/FE >= | triangles/FE >= | extract + "
+         "merge, warm ms | warm/FE |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+         "---|---|---|---|\n");
   const char *last = "";
   hoct_volume *vol = NULL;
   double fe_sec = 0, fe_of[sizeof jobs / sizeof jobs[0]] = {0};
@@ -144,6 +213,7 @@ int main(int argc, char **argv) {
       hoct_mesh *m = NULL;
       /* one thread first (the reference for the speed-up), then the timed 2-thread run */
       double one = 0;
+      hoct_hsurface_forget_merges(); /* cold: no group decided before (a new isovalue) */
       {
         hoct_hsurface *s1 = NULL;
         hoct_mesh *m1 = NULL;
@@ -160,6 +230,7 @@ int main(int argc, char **argv) {
       mo.threads = BENCH_THREADS;
       /* a build that merges, as the CLI does: the leaf level merges during extraction, the
        * levels above after it (the encoding's own clock splits the two) */
+      hoct_hsurface_forget_merges();
       double t0 = now();
       hoct_status st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1,
                                                    BENCH_THREADS, &s, &err);
@@ -178,22 +249,48 @@ int main(int argc, char **argv) {
         hoct_surface_stats ss;
         hoct_hsurface_get_stats(s, &ss);
         double tot = t3 - t0, em = t2 - t0;
+        size_t lb_polys = 0;
+        long lb_tris = 0;
+        int lb = exact_bounds(m, &lb_polys, &lb_tris);
+        /* warm: the merges the scan's other isovalue decided remembered (a user's second
+         * isovalue), extraction and merge only */
+        double warm = 0;
+        {
+          double other = jobs[jb ^ 1].iso;
+          hoct_hsurface *w = NULL;
+          hoct_hsurface_forget_merges();
+          if (!hoct_hsurface_build_threads(lt, other, HOCT_SURFACE_FULL, 1, BENCH_THREADS, &w, &err)) {
+            hoct_hsurface_free(w);
+            w = NULL;
+            double a = now();
+            if (!hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1, BENCH_THREADS,
+                                             &w, &err))
+              warm = now() - a;
+          }
+          hoct_hsurface_free(w);
+        }
         printf("| %s | %g | %g | %.1f | %.1f | %.1f | %.1f | %.1f | %.1fx | %.2f | %.1f | %.1f | "
-               "%lld | %.1f %% | %lld | %.1f %% | %.1f %% | %zu | %zu | %ld | %.3f | %.3f |\n",
+               "%lld | %.1f %% | %lld | %.1f %% | %.1f %% | %zu | %zu | %ld | %.3f | %.3f | %.3f | %.3f | "
+               "%.1f | %.1f |\n",
                jobs[jb].scan, jobs[jb].iso, us[ui], 1e3 * (t1 - t0), 1e3 * (t2 - t1),
                1e3 * (t3 - t2), 1e3 * tot, 1e3 * one, tot > 0 ? one / tot : 0, 1e3 * fe_sec,
                fe_sec > 0 ? em / fe_sec : 0, fe_sec > 0 ? tot / fe_sec : 0,
                (long long)ss.total_before, 100.0 * (double)ss.total_before / (double)ncells,
                (long long)ss.total_after, 100 * ss.rate_nodes, 100 * ss.rate_polygons, m->npolys,
                m->ntris, fe_tris, fe_tris ? (double)m->npolys / (double)fe_tris : 0,
-               fe_tris ? (double)m->ntris / (double)fe_tris : 0);
+               fe_tris ? (double)m->ntris / (double)fe_tris : 0,
+               lb && fe_tris ? (double)lb_polys / (double)fe_tris : 0,
+               lb && fe_tris ? (double)lb_tris / (double)fe_tris : 0, 1e3 * warm,
+               fe_sec > 0 ? warm / fe_sec : 0);
         printf("RESULT tool=hoct bench=surface scan=%s iso=%g u=%g threads=%d extract_sec=%.6f "
                "merge_sec=%.6f mesh_sec=%.6f total_sec=%.6f one_thread_sec=%.6f fe_sec=%.6f "
                "cells=%lld nodes_after=%lld rate_nodes=%.4f rate_polygons=%.4f "
-               "mesh_polygons=%zu triangles=%zu fe_triangles=%ld\n",
+               "mesh_polygons=%zu triangles=%zu fe_triangles=%ld min_polygons=%zu min_triangles=%ld "
+               "warm_extract_merge_sec=%.6f\n",
                jobs[jb].scan, jobs[jb].iso, us[ui], BENCH_THREADS, t1 - t0, t2 - t1, t3 - t2,
                tot, one, fe_sec, (long long)ss.total_before, (long long)ss.total_after,
-               ss.rate_nodes, ss.rate_polygons, m->npolys, m->ntris, fe_tris);
+               ss.rate_nodes, ss.rate_polygons, m->npolys, m->ntris, fe_tris, lb_polys, lb_tris,
+               warm);
       }
       fflush(stdout);
       hoct_mesh_free(m);
@@ -237,6 +334,7 @@ int main(int argc, char **argv) {
     hoct_mesh_opts mo;
     hoct_mesh_opts_init(&mo);
     mo.threads = BENCH_THREADS;
+    hoct_hsurface_forget_merges();
     double t0 = now(), t1 = t0, t2 = t0, t3 = t0;
     if (!st) st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 1,
                                               BENCH_THREADS, &as, &err);
@@ -300,6 +398,9 @@ int main(int argc, char **argv) {
          " surface crosses under 10 %% of the cells;"
          " mesh polygons <= 0.20 and triangles <= 0.40 of flying edges' triangles, with zero "
          "geometric error (every facet on its DiscMC plane); the paper's simplification rates "
-         "44, 15, 30 %% (polygon reading).\n");
+         "44, 15, 30 %% (polygon reading). Timed builds start cold (hoct_hsurface_forget_merges);"
+         " 'warm' remembers the merges of the scan's other isovalue. The 'any exact mesh' columns"
+         " are lower bounds for every zero-error closed mesh of this DiscMC surface (regions of one"
+         " plane; vertices where 3 planes meet, F >= 2 V3 + B2 - 2 chi).\n");
   return rc;
 }
