@@ -299,10 +299,14 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
       const cgrid *g = x->grid;
       if (g) {
         /* the blocks of the cell walk below in its order, each probed once (a block is at
-         * least min_cells wide): one load per block, skipping along each node found */
+         * least min_cells wide): one load per block, skipping along each node found; the
+         * rows outside the box on an earlier face's axis were that face's (the first finds
+         * stay in the same order) */
         int gb = g->gb;
         const int64_t gs[3] = {1, g->gd[0], g->gd[0] * g->gd[1]};
         const int32_t *ga = g->id + gs[a] * (ca >> gb);
+        if (b < a) b0 = n->box[b], b1 = n->box[b + 3] - 1;
+        if (d < a) d0 = n->box[d], d1 = n->box[d + 3] - 1;
         const int64_t sb = gs[b], kb1 = b1 >> gb, kd1 = d1 >> gb;
         for (int64_t kd = d0 >> gb; kd <= kd1; kd++) {
           const int32_t *gd = ga + gs[d] * kd;
