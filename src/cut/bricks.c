@@ -228,20 +228,24 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
             continue;                                                                         \
           }                                                                                   \
           const int64_t M = 2 * sx * sy * sz;                                                 \
-          const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);     \
-          /* locals: stores through T (a char type for 8-bit data) may alias the run fields */ \
+          const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);      \
+          /* locals: stores through T (a char type for 8-bit data) may alias the run fields */\
           const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                   \
           const int64_t ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                              \
+          /* the same sums, linear in dz and then dy: e_i = sz c_i + dz (c_{i+4} - c_i),      \
+           * f0 = sy e0 + dy (e2 - e0), f1 - f0 likewise, P = 2 sx f0 + M / 2 */              \
+          const int64_t g0 = c[4] - c[0], g1 = c[5] - c[1], g2 = c[6] - c[2], g3 = c[7] - c[3];\
           for (int64_t z = rz->t0; z <= z1; z++) {                                            \
-            const int64_t dz = pz[z] - zlo, ez = sz - dz;                                     \
-            const int64_t e0 = ez * c[0] + dz * c[4], e1 = ez * c[1] + dz * c[5];             \
-            const int64_t e2 = ez * c[2] + dz * c[6], e3 = ez * c[3] + dz * c[7];             \
+            const int64_t dz = pz[z] - zlo;                                                   \
+            const int64_t e0 = sz * c[0] + dz * g0, e1 = sz * c[1] + dz * g1;                 \
+            const int64_t e2 = sz * c[2] + dz * g2, e3 = sz * c[3] + dz * g3;                 \
+            const int64_t P0 = 2 * sx * sy * e0 + M / 2, Pd = 2 * sx * (e2 - e0);             \
+            const int64_t S0 = 2 * sy * (e1 - e0), Sd = 2 * (e3 - e2 - e1 + e0);              \
             T *oz = dst + dnxy * z;                                                           \
             for (int64_t y = y0; y <= y1; y++) {                                              \
               T *o = oz + dnx * y;                                                            \
-              const int64_t dy = py[y] - ylo, ey = sy - dy;                                   \
-              const int64_t f0 = ey * e0 + dy * e2, f1 = ey * e1 + dy * e3;                   \
-              const int64_t P = 2 * sx * f0 + M / 2, S = 2 * (f1 - f0);                       \
+              const int64_t dy = py[y] - ylo;                                                 \
+              const int64_t P = P0 + dy * Pd, S = S0 + dy * Sd;                               \
               if (shift >= 0) {                                                               \
                 for (int64_t xx = x0; xx <= x1; xx++)                                         \
                   o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
@@ -538,22 +542,21 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
       while (r0 < T[a] && p[r0] < m0) r0++;
       while (r1 >= 0 && p[r1] > m1) r1--;
       if (r0 > r1) { empty = 1; break; }
-      int64_t last = hoct_cut_lattice(m0, m1, m->stride) - 2;
+      int64_t last = ((m1 - m0 + m->stride - 1) >> sh) - 1; /* lattice points - 2 */
       crun *rr = x->runs + a * x->poscap;
       int64_t k = 0;
-      for (int64_t t = r0; t <= r1; t++) {
+      for (int64_t t = r0; t <= r1;) {
+        /* a run: the texels before the cell's far side (all the rest in the last cell) */
         int64_t ci = (p[t] - m0) >> sh;
         if (ci > last) ci = last;
-        if (k && rr[k - 1].cell == ci + b) {
-          rr[k - 1].t1 = t;
-          continue;
-        }
         int64_t lo = m0 + ci * m->stride, hi = lo + m->stride < m1 ? lo + m->stride : m1;
-        rr[k++] = (crun){t, t, ci + b, lo, hi - lo};
+        int64_t lim = ci == last ? INT64_MAX : hi, t0 = t;
+        if (!a)
+          for (; t <= r1 && p[t] < lim; t++) x->dx[t] = p[t] - lo;
+        else
+          while (t <= r1 && p[t] < lim) t++;
+        rr[k++] = (crun){t0, t - 1, ci + b, lo, hi - lo};
       }
-      if (!a)
-        for (int64_t q2 = 0; q2 < k; q2++)
-          for (int64_t t = rr[q2].t0; t <= rr[q2].t1; t++) x->dx[t] = p[t] - rr[q2].lo;
       g.r[a] = rr;
       g.nr[a] = k;
       g.pos[a] = p;
