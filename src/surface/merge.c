@@ -110,6 +110,10 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
       he[i][nh[i]] = sg * pj->d;
       nh[i]++;
     }
+  /* the vertex tests of every child first, the clips after: a candidate that fails is
+   * mostly refused by a vertex, and then no clip is made */
+  int nclip = 0;
+  struct { int8_t q, i; } clip[8 * HOCT_SURFACE_MAX_PLANES];
   for (int q = 0; q < 8; q++) {
     if (!ch[q].exists) continue;
     int n = rec[q] ? ch[q].n : 0;
@@ -144,11 +148,15 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
       }
       if (P->d < mn || P->d > mx) continue;            /* misses the box */
       if (P->dir >= 3 && (P->d == mn || P->d == mx)) continue; /* an edge or a corner */
-      int r = hos_fast_patch_nonempty(P, ch[q].lo, ch[q].hi, nh[i], hm[i], he[i]);
-      if (r < 0) return -1;
-      if (r) return 0;
+      clip[nclip].q = (int8_t)q, clip[nclip].i = (int8_t)i, nclip++;
     }
     if (matched != n) return -1; /* a child plane outside the candidate: cannot happen */
+  }
+  for (int c = 0; c < nclip; c++) {
+    int q = clip[c].q, i = clip[c].i;
+    int r = hos_fast_patch_nonempty(&cand->planes[i], ch[q].lo, ch[q].hi, nh[i], hm[i], he[i]);
+    if (r < 0) return -1;
+    if (r) return 0;
   }
   return 1;
 }
@@ -157,11 +165,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
  * `bits`; checks the children's crease constraints cons[a][b] (-1 free, else the bit) */
 static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned bits,
                           const int cons[4][4], hoct_surface_node *out) {
-  memset(out, 0, sizeof *out);
-  out->config = (uint8_t)cfg;
-  out->unions = (uint8_t)bits;
-  int np = hoct_config_planes(cfg);
-  for (int i = 0; i < np; i++) out->planes[i] = U[idx[i]];
+  /* the constraints first: most candidates fail them, and need not be built */
   int pairs[HOCT_SURFACE_MAX_CREASES][2];
   int nc = hoct_config_creases(cfg, pairs);
   int covered[4][4] = {{0}};
@@ -175,6 +179,11 @@ static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned
   for (int a = 0; a < 4; a++)
     for (int b = a + 1; b < 4; b++)
       if (cons[a][b] >= 0 && !covered[a][b]) return 0;
+  memset(out, 0, sizeof *out);
+  out->config = (uint8_t)cfg;
+  out->unions = (uint8_t)bits;
+  int np = hoct_config_planes(cfg);
+  for (int i = 0; i < np; i++) out->planes[i] = U[idx[i]];
   return 1;
 }
 
@@ -470,38 +479,58 @@ typedef struct mrun {
  * is exact and moves with the parent's corner), and scans repeat a few thousand such groups
  * hundreds of thousands of times: the answers are remembered, the parent's node kept relative
  * to its corner. Since the answers hold for any scan and isovalue, one table serves the whole
- * process (a user exploring isovalues pays for a group once), and the threads share it: a
- * slot's key is claimed once (compare-and-swap) and its answer published by `ready`; a reader
- * that finds a claimed slot not yet ready decides for itself. Open addressing on the 8 case
- * bytes (0 = no child, so key 0 is never a group); when the table is half full, further
- * groups are decided as before. */
+ * process (a user exploring isovalues pays for a group once), and the threads share it.
+ * Open addressing on the 8 case bytes (0 = no child, so key 0 is never a group): a slot's key
+ * is claimed once (compare-and-swap), its answer written to the next free entry and published
+ * by the entry's number; a reader that finds a claimed slot not yet published decides for
+ * itself. The answers are a dense array written as they come, so a cold start clears only
+ * the keys (about 1.5 MiB); when the entries run out, further groups are decided as before. */
 #define GMEMO_BITS 17
 #define GMEMO_SIZE (1u << GMEMO_BITS)
+#define GMEMO_ENTRIES (GMEMO_SIZE / 2)
+typedef struct gentry {
+  int8_t merged;
+  hoct_surface_node node;
+} gentry;
 struct hos_gmemo {
   _Atomic uint64_t key[GMEMO_SIZE];
-  _Atomic uint8_t ready[GMEMO_SIZE];
-  int8_t merged[GMEMO_SIZE];
-  hoct_surface_node node[GMEMO_SIZE];
+  _Atomic uint32_t entry[GMEMO_SIZE]; /* 0: not published, else the entry's index + 1 */
   atomic_size_t n;
+  gentry *e; /* GMEMO_ENTRIES, written before they are published */
 };
 
-static _Atomic(hos_gmemo *) gmemo_process;
+/* A process-wide table, made on first use (NULL when out of memory: no memo). */
+#define SHARED_TABLE(name, type, make)                                                         \
+  static _Atomic(type *) name##_process;                                                       \
+  static type *name##_shared(void) {                                                           \
+    type *t = atomic_load_explicit(&name##_process, memory_order_acquire), *none = NULL;       \
+    if (t) return t;                                                                           \
+    type *fresh = make();                                                                      \
+    if (!fresh) return NULL;                                                                   \
+    if (atomic_compare_exchange_strong_explicit(&name##_process, &none, fresh,                 \
+                                                memory_order_acq_rel, memory_order_acquire))   \
+      return fresh;                                                                            \
+    name##_free(fresh); /* another thread made it first */                                     \
+    return none;                                                                               \
+  }                                                                                            \
+  static void name##_forget(void) {                                                            \
+    name##_free(atomic_exchange_explicit(&name##_process, NULL, memory_order_acq_rel));        \
+  }
 
-hos_gmemo *hos_gmemo_shared(void) {
-  hos_gmemo *g = atomic_load_explicit(&gmemo_process, memory_order_acquire);
-  if (g) return g;
-  hos_gmemo *fresh = hoct_big_calloc(1, sizeof(hos_gmemo)), *none = NULL;
-  if (!fresh) return NULL; /* out of memory: every group is decided afresh */
-  if (atomic_compare_exchange_strong_explicit(&gmemo_process, &none, fresh, memory_order_acq_rel,
-                                              memory_order_acquire))
-    return fresh;
-  free(fresh); /* another thread made it first */
-  return none;
+static void gmemo_free(hos_gmemo *g) {
+  if (g) free(g->e);
+  free(g);
 }
-
-void hoct_hsurface_forget_merges(void) {
-  free(atomic_exchange_explicit(&gmemo_process, NULL, memory_order_acq_rel));
+static hos_gmemo *gmemo_make(void) {
+  hos_gmemo *g = hoct_big_calloc(1, sizeof(hos_gmemo));
+  if (g && !(g->e = hoct_big_alloc(GMEMO_ENTRIES * sizeof(gentry)))) {
+    free(g);
+    g = NULL;
+  }
+  return g;
 }
+SHARED_TABLE(gmemo, hos_gmemo, gmemo_make)
+hos_gmemo *hos_gmemo_shared(void) { return gmemo_shared(); }
 
 /* the slot holding key, or the empty slot where it would go */
 static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
@@ -514,29 +543,34 @@ static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
   }
 }
 
+static void node_move(hoct_surface_node *n, const int64_t t[3], int sign) {
+  const int64_t v[3] = {sign * t[0], sign * t[1], sign * t[2]};
+  for (int i = 0; i < hoct_config_planes(n->config); i++)
+    n->planes[i] = hoct_plane_translate(n->planes[i], v);
+}
+
 /* the doubled-coordinate corner of a parent of leaf cells (2 cells a side) */
-static void leaf_parent_lo(const int64_t pc[3], int64_t lo[3], int sign) {
-  for (int a = 0; a < 3; a++) lo[a] = sign * 4 * pc[a];
+static void leaf_parent_lo(const int64_t pc[3], int64_t lo[3]) {
+  for (int a = 0; a < 3; a++) lo[a] = 4 * pc[a];
 }
 
 int hos_gmemo_peek(hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node) {
   if (!g || !key) return -1;
   size_t slot = gmemo_slot(g, key);
-  if (atomic_load_explicit(&g->key[slot], memory_order_relaxed) != key ||
-      !atomic_load_explicit(&g->ready[slot], memory_order_acquire))
-    return -1;
-  if (!g->merged[slot]) return 0;
+  if (atomic_load_explicit(&g->key[slot], memory_order_relaxed) != key) return -1;
+  uint32_t e = atomic_load_explicit(&g->entry[slot], memory_order_acquire);
+  if (!e) return -1;
+  if (!g->e[e - 1].merged) return 0;
   int64_t lo[3];
-  leaf_parent_lo(pc, lo, 1);
-  *node = g->node[slot];
-  for (int i = 0; i < hoct_config_planes(node->config); i++)
-    node->planes[i] = hoct_plane_translate(node->planes[i], lo);
+  leaf_parent_lo(pc, lo);
+  *node = g->e[e - 1].node;
+  node_move(node, lo, 1);
   return 1;
 }
 
 static void gmemo_put(hos_gmemo *g, uint64_t key, const int64_t pc[3], int merged,
                       const hoct_surface_node *node) {
-  if (atomic_load_explicit(&g->n, memory_order_relaxed) >= GMEMO_SIZE / 2) return;
+  if (atomic_load_explicit(&g->n, memory_order_relaxed) >= GMEMO_ENTRIES) return;
   size_t slot;
   for (;;) { /* claim an empty slot, unless another worker has the key already */
     slot = gmemo_slot(g, key);
@@ -546,14 +580,134 @@ static void gmemo_put(hos_gmemo *g, uint64_t key, const int64_t pc[3], int merge
                                                 memory_order_relaxed, memory_order_relaxed))
       break;
   }
-  atomic_fetch_add_explicit(&g->n, 1, memory_order_relaxed);
-  int64_t back[3];
-  leaf_parent_lo(pc, back, -1);
-  g->merged[slot] = (int8_t)merged;
-  g->node[slot] = *node;
-  for (int i = 0; merged && i < hoct_config_planes(node->config); i++)
-    g->node[slot].planes[i] = hoct_plane_translate(node->planes[i], back);
-  atomic_store_explicit(&g->ready[slot], 1, memory_order_release);
+  size_t e = atomic_fetch_add_explicit(&g->n, 1, memory_order_relaxed);
+  if (e >= GMEMO_ENTRIES) return; /* full: the key stays unpublished */
+  g->e[e].merged = (int8_t)merged;
+  memset(&g->e[e].node, 0, sizeof g->e[e].node);
+  if (merged) {
+    int64_t lo[3];
+    leaf_parent_lo(pc, lo);
+    g->e[e].node = *node;
+    node_move(&g->e[e].node, lo, -1);
+  }
+  atomic_store_explicit(&g->entry[slot], (uint32_t)e + 1, memory_order_release);
+}
+
+/* Above the leaves, a group's merge is a function of its 8 children's nodes moved to the
+ * parent's corner and of their size, as long as the parent is a whole cube inside the volume
+ * (at the far faces boxes are clipped). Those groups repeat too (cthead at 1500: 35,536
+ * merged nodes above the leaves, 4,289 distinct), so they are remembered the same way, in a
+ * second process-wide table keyed by the whole moved group: slots hold the key's hash
+ * (claimed by compare-and-swap) and, once published, its entry, whose full key is compared.
+ * An answer found by two workers at once is stored twice, harmlessly. */
+typedef struct ukey {
+  uint8_t depth; /* L - l: the children are cubes of 2^depth cells */
+  uint8_t config[8], unions[8];
+  struct { int64_t d; uint8_t dir; int8_t sign; } plane[8][HOCT_SURFACE_MAX_PLANES];
+} ukey;
+
+#define UMEMO_BITS 14
+#define UMEMO_SIZE (1u << UMEMO_BITS)
+#define UMEMO_ENTRIES (UMEMO_SIZE / 2)
+typedef struct uentry {
+  ukey key;
+  int8_t merged;
+  hoct_surface_node node; /* relative to the parent's corner */
+} uentry;
+typedef struct umemo {
+  _Atomic uint64_t hash[UMEMO_SIZE];
+  _Atomic uint32_t entry[UMEMO_SIZE];
+  atomic_size_t n;
+  uentry *e;
+} umemo;
+
+static void umemo_free(umemo *u) {
+  if (u) free(u->e);
+  free(u);
+}
+static umemo *umemo_make(void) {
+  umemo *u = hoct_big_calloc(1, sizeof(umemo));
+  if (u && !(u->e = hoct_big_alloc(UMEMO_ENTRIES * sizeof(uentry)))) {
+    free(u);
+    u = NULL;
+  }
+  return u;
+}
+SHARED_TABLE(umemo, umemo, umemo_make)
+
+void hoct_hsurface_forget_merges(void) {
+  gmemo_forget();
+  umemo_forget();
+}
+
+/* the key of the group, with its hash; 0 when the table does not take the group */
+static int ukey_make(const hoct_hsurface *s, int l, const int64_t pc[3],
+                     const hos_rec *const rec[8], int64_t plo[3], ukey *k, uint64_t *hash) {
+  int64_t phi[3];
+  if (l >= s->L || !hos_box(s, l - 1, pc, plo, phi)) return 0; /* a clipped parent */
+  memset(k, 0, sizeof *k); /* padding too: the key is hashed and compared as bytes */
+  k->depth = (uint8_t)(s->L - l);
+  for (int q = 0; q < 8; q++) {
+    if (!rec[q]) continue;
+    hoct_surface_node n = rec[q]->node;
+    node_move(&n, plo, -1);
+    k->config[q] = n.config;
+    k->unions[q] = n.unions;
+    for (int i = 0; i < hoct_config_planes(n.config); i++)
+      k->plane[q][i].d = n.planes[i].d, k->plane[q][i].dir = n.planes[i].dir,
+      k->plane[q][i].sign = n.planes[i].sign;
+  }
+  const unsigned char *b = (const unsigned char *)k;
+  uint64_t h = 0x9E3779B97F4A7C15ull;
+  for (size_t i = 0; i + 8 <= sizeof *k; i += 8) {
+    uint64_t w;
+    memcpy(&w, b + i, 8);
+    h = (h ^ w) * 0xff51afd7ed558ccdull;
+    h ^= h >> 32;
+  }
+  *hash = h | 1; /* never 0 */
+  return 1;
+}
+
+/* 1 merged (node set, moved to the parent at plo), 0 not, -1 not known */
+static int umemo_peek(umemo *u, const ukey *k, uint64_t hash, const int64_t plo[3],
+                      hoct_surface_node *node) {
+  for (size_t i = (size_t)(hash >> (64 - UMEMO_BITS)), tries = 0; tries < UMEMO_SIZE;
+       i = (i + 1) & (UMEMO_SIZE - 1), tries++) {
+    uint64_t h = atomic_load_explicit(&u->hash[i], memory_order_relaxed);
+    if (!h) return -1;
+    if (h != hash) continue;
+    uint32_t e = atomic_load_explicit(&u->entry[i], memory_order_acquire);
+    if (!e || memcmp(&u->e[e - 1].key, k, sizeof *k)) continue; /* being written, or a collision */
+    if (!u->e[e - 1].merged) return 0;
+    *node = u->e[e - 1].node;
+    node_move(node, plo, 1);
+    return 1;
+  }
+  return -1;
+}
+
+static void umemo_put(umemo *u, const ukey *k, uint64_t hash, const int64_t plo[3], int merged,
+                      const hoct_surface_node *node) {
+  if (atomic_load_explicit(&u->n, memory_order_relaxed) >= UMEMO_ENTRIES) return;
+  size_t i = (size_t)(hash >> (64 - UMEMO_BITS));
+  for (;; i = (i + 1) & (UMEMO_SIZE - 1)) {
+    uint64_t empty = 0;
+    if (atomic_compare_exchange_strong_explicit(&u->hash[i], &empty, hash, memory_order_relaxed,
+                                                memory_order_relaxed))
+      break;
+  }
+  size_t e = atomic_fetch_add_explicit(&u->n, 1, memory_order_relaxed);
+  if (e >= UMEMO_ENTRIES) return;
+  uentry *x = &u->e[e];
+  memcpy(&x->key, k, sizeof *k); /* padding included: keys are compared as bytes */
+  x->merged = (int8_t)merged;
+  memset(&x->node, 0, sizeof x->node);
+  if (merged) {
+    x->node = *node;
+    node_move(&x->node, plo, -1);
+  }
+  atomic_store_explicit(&u->entry[i], (uint32_t)e + 1, memory_order_release);
 }
 
 int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
@@ -566,6 +720,12 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
     if (rec[q] && (rec[q]->flags & HOS_BLOCKED)) return 0;
   if (!g) key = 0;
   int merged = hos_gmemo_peek(g, key, pc, &parent->node);
+  umemo *um = key ? NULL : umemo_shared(); /* above the leaves */
+  ukey uk;
+  uint64_t uh = 0;
+  int64_t plo[3] = {0, 0, 0};
+  if (um && ukey_make(s, l, pc, rec, plo, &uk, &uh)) merged = umemo_peek(um, &uk, uh, plo, &parent->node);
+  else um = NULL;
 #ifdef HOS_MERGE_CHECK /* every remembered answer against a fresh one */
   int known = merged;
   hoct_surface_node kept = parent->node;
@@ -586,6 +746,7 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
     merged = try_merge(s, m, l - 1, pc, ch, rec, &parent->node);
     if (merged < 0) return -1;
     if (key) gmemo_put(g, key, pc, merged, &parent->node);
+    if (um) umemo_put(um, &uk, uh, plo, merged, &parent->node);
   }
 #ifdef HOS_MERGE_CHECK
   if (known >= 0) {
