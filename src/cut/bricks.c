@@ -403,7 +403,7 @@ static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, i
       if (dv > seam) seam = dv;                                                               \
     }                                                                                         \
   } while (0)
-#define SEAM_PASS(T, DIFF)                                                                    \
+#define SEAM_PASS(T, DIFF) /* float32 */                                                                    \
   do {                                                                                        \
     const T *o = v->data, *d = dec->data;                                                     \
     T f, e;                                                                                   \
@@ -419,6 +419,36 @@ static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, i
       }                                                                                       \
   } while (0)
 
+/* Integer types: the differences as integers (exact in double too, so the same seam). */
+#define SEAM_INT_TEXEL(xx)                                                                    \
+  do {                                                                                        \
+    int64_t dd = (int64_t)ro[xx] - (int64_t)rd[px[xx]];                                       \
+    if (dd) {                                                                                 \
+      cnt++;                                                                                  \
+      dd = dd < 0 ? -dd : dd;                                                                 \
+      mx = dd > mx ? dd : mx;                                                                 \
+    }                                                                                         \
+  } while (0)
+#define SEAM_INT(T)                                                                           \
+  do {                                                                                        \
+    const T *o = v->data, *d = dec->data;                                                     \
+    int64_t mx = 0;                                                                           \
+    for (int64_t z = b; z <= T2 - 1 - b; z++) {                                               \
+      const T *oz = o + T0 * T1 * z, *dz = d + nxy * pz[z];                                   \
+      const int zf = z == b || z == T2 - 1 - b;                                               \
+      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
+        const T *ro = oz + T0 * y, *rd = dz + nx * py[y];                                     \
+        if (zf || y == b || y == T1 - 1 - b) {                                                \
+          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_INT_TEXEL(xx);                    \
+        } else {                                                                              \
+          SEAM_INT_TEXEL(b);                                                                  \
+          SEAM_INT_TEXEL(T0 - 1 - b);                                                         \
+        }                                                                                     \
+      }                                                                                       \
+    }                                                                                         \
+    seam = (double)mx;                                                                        \
+  } while (0)
+
 static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double *out) {
   const hoct_volume *dec = x->dec;
   const int64_t *px = x->pos, *py = x->pos + x->poscap, *pz = x->pos + 2 * x->poscap;
@@ -426,11 +456,11 @@ static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double 
   int64_t b = x->c.b, cnt = 0;
   double seam = 0;
   switch (v->type) {
-  case HOCT_UINT8: SEAM_PASS(uint8_t, f != e); break;
-  case HOCT_INT8: SEAM_PASS(int8_t, f != e); break;
-  case HOCT_UINT16: SEAM_PASS(uint16_t, f != e); break;
-  case HOCT_INT16: SEAM_PASS(int16_t, f != e); break;
-  case HOCT_INT32: SEAM_PASS(int32_t, f != e); break;
+  case HOCT_UINT8: SEAM_INT(uint8_t); break;
+  case HOCT_INT8: SEAM_INT(int8_t); break;
+  case HOCT_UINT16: SEAM_INT(uint16_t); break;
+  case HOCT_INT16: SEAM_INT(int16_t); break;
+  case HOCT_INT32: SEAM_INT(int32_t); break;
   case HOCT_FLOAT32: SEAM_PASS(float, memcmp(&f, &e, sizeof f)); break; /* bits, as stored */
   }
   *out = seam;
@@ -477,8 +507,19 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     for (int64_t y = 0; y < T[1]; y++) {
       const unsigned char *row = d + (size_t)(nx * py[y] + nxy * pz[z]) * ts;
       if (contiguous) {
-        memcpy(o, row + (size_t)px[0] * ts, (size_t)T[0] * ts);
-        o += (size_t)T[0] * ts;
+        /* rows of small bricks: two overlapping fixed-size moves instead of a call */
+        const unsigned char *r = row + (size_t)px[0] * ts;
+        size_t nb = (size_t)T[0] * ts;
+        if (nb >= 16 && nb <= 32) {
+          memcpy(o, r, 16);
+          memcpy(o + nb - 16, r + nb - 16, 16);
+        } else if (nb >= 8 && nb < 16) {
+          memcpy(o, r, 8);
+          memcpy(o + nb - 8, r + nb - 8, 8);
+        } else {
+          memcpy(o, r, nb);
+        }
+        o += nb;
         continue;
       }
       switch (ts) {
@@ -528,8 +569,7 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
   for (int64_t q = 0; q < nnb; q++) {
     const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
     const hoct_volume *mv = x->out->brick[x->nb[q]];
-    int sh = 0;
-    while (((int64_t)1 << sh) < m->stride) sh++;
+    int sh = __builtin_ctzll((unsigned long long)m->stride); /* strides are powers of two */
     region g = {.cbits = x->cbits, .snx = mv->dims[0], .snxy = mv->dims[0] * mv->dims[1],
                 .dnx = T[0], .dnxy = T[0] * T[1]};
     int empty = 0;
