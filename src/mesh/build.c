@@ -1411,6 +1411,384 @@ static void blk_done(blocks *c) {
   c->n = 0;
 }
 
+/* ---- a stable counting sort on the pool ------------------------------------------------- */
+
+/* Items 0 .. n-1 by key[i] < nkeys: start[k] (nkeys + 1 entries) the first place of key k,
+ * order the items grouped by key, each group in item order (so the same as one pass). Each
+ * of up to PSORT_TASKS tasks counts and scatters a contiguous range of items with a
+ * histogram of its own. */
+#define PSORT_TASKS 8
+typedef struct psort_job {
+  const uint32_t *key;
+  size_t n, nkeys, step;
+  uint32_t *hist; /* tasks x nkeys */
+  uint32_t *order;
+} psort_job;
+
+static void psort_count(void *ctx, size_t t, int worker) {
+  (void)worker;
+  psort_job *J = ctx;
+  uint32_t *h = J->hist + t * J->nkeys;
+  size_t i0 = t * J->step, i1 = i0 + J->step < J->n ? i0 + J->step : J->n;
+  for (size_t i = i0; i < i1; i++) h[J->key[i]]++;
+}
+
+static void psort_scatter(void *ctx, size_t t, int worker) {
+  (void)worker;
+  psort_job *J = ctx;
+  uint32_t *h = J->hist + t * J->nkeys;
+  size_t i0 = t * J->step, i1 = i0 + J->step < J->n ? i0 + J->step : J->n;
+  for (size_t i = i0; i < i1; i++) J->order[h[J->key[i]]++] = (uint32_t)i;
+}
+
+static int psort(hoct_par_pool *pool, blocks *bk, const uint32_t *key, size_t n, size_t nkeys,
+                 uint32_t *start, uint32_t *order) {
+  size_t nt = (size_t)hoct_par_pool_threads(pool);
+  if (nt > PSORT_TASKS) nt = PSORT_TASKS;
+  if (n < 65536) nt = 1;
+  psort_job J = {key, n, nkeys ? nkeys : 1, (n + nt - 1) / nt, NULL, order};
+  if (!J.step) J.step = 1;
+  J.hist = blk_calloc(bk, nt * J.nkeys, sizeof *J.hist);
+  if (!J.hist) return 0;
+  hoct_par_pool_run(pool, nt, psort_count, &J);
+  uint32_t run = 0;
+  for (size_t k = 0; k < nkeys; k++) {
+    start[k] = run;
+    for (size_t t = 0; t < nt; t++) {
+      uint32_t c = J.hist[t * J.nkeys + k];
+      J.hist[t * J.nkeys + k] = run;
+      run += c;
+    }
+  }
+  start[nkeys] = run;
+  hoct_par_pool_run(pool, nt, psort_scatter, &J);
+  blk_put(bk, J.hist);
+  return 1;
+}
+
+/* ---- step 6 per vertex ---------------------------------------------------------------------- */
+
+/* Every union of step 6 joins two corners of one vertex (the corners at v of the two
+ * triangles paired along an edge at v), and every triangle using an edge {v, w} has a corner
+ * at v. So each vertex's classes follow from its own corners alone: its edge ends grouped by
+ * the other vertex give each edge's use count and directions, and the facets of an edge used
+ * 2k times are sorted around it from its smaller vertex, the same computation from either
+ * end. The classes, and so their smallest corners (croot), are those of a union-find over
+ * all corners; vertices are shared out among tasks. */
+typedef struct fan_job {
+  const build *B;
+  const uint32_t *tri, *cstart, *cord;
+  uint32_t *croot;
+  size_t nv, vtask;
+  struct fan_scr {
+    uint64_t *g;
+    uint32_t *par;
+    size_t cap;
+    fan_item *fan;
+    size_t fancap;
+  } *scr;
+  size_t used[LINE_TASKS]; /* vertices with a corner */
+  int fail;
+} fan_job;
+
+#define HEND3(h) ((h) - (h) % 3 + ((h) % 3 + 1) % 3)
+
+/* the corner at vertex v of the triangle of half-edge h (which starts or ends at v) */
+static inline uint32_t corner_at(const uint32_t *tri, uint32_t h, uint32_t v) {
+  return tri[h] == v ? h : HEND3(h);
+}
+
+/* local index of corner c in the bucket cs[0 .. k) (increasing) */
+static inline uint32_t local_of(const uint32_t *cs, size_t k, uint32_t c) {
+  size_t lo = 0, hi = k;
+  while (hi - lo > 1) {
+    size_t mid = (lo + hi) / 2;
+    if (cs[mid] <= c) lo = mid;
+    else hi = mid;
+  }
+  return (uint32_t)lo;
+}
+
+static inline uint32_t lroot(uint32_t *p, uint32_t a) {
+  while (p[a] != a) a = p[a] = p[p[a]];
+  return a;
+}
+
+static inline void lunion(uint32_t *p, uint32_t a, uint32_t b) {
+  a = lroot(p, a), b = lroot(p, b);
+  if (a < b) p[b] = a;
+  else if (b < a) p[a] = b;
+}
+
+/* Pairs the facets of non-manifold edge {va, vb} (half-edges hs, increasing) around it;
+ * calls back with each pair (forward half-edge, the next backward one). Returns the number
+ * of pairs written to pairs (0: left unpaired). */
+static size_t fan_pairs(const build *B, const uint32_t *tri, uint32_t va, uint32_t vb,
+                        const uint64_t *hs, size_t nf, fan_item *fan, uint32_t *pairs) {
+  double A[3], Bv[3], E[3], a1[3], b1[3];
+  mh_index(VX(B, va), A);
+  mh_index(VX(B, vb), Bv);
+  for (int k = 0; k < 3; k++) E[k] = Bv[k] - A[k];
+  double el = sqrt(E[0] * E[0] + E[1] * E[1] + E[2] * E[2]);
+  for (int k = 0; k < 3; k++) E[k] /= el;
+  int mk = fabs(E[0]) < fabs(E[1]) ? (fabs(E[0]) < fabs(E[2]) ? 0 : 2)
+                                    : (fabs(E[1]) < fabs(E[2]) ? 1 : 2);
+  double t[3] = {0, 0, 0};
+  t[mk] = 1;
+  double dt = t[0] * E[0] + t[1] * E[1] + t[2] * E[2];
+  for (int k = 0; k < 3; k++) a1[k] = t[k] - dt * E[k];
+  double al = sqrt(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2]);
+  for (int k = 0; k < 3; k++) a1[k] /= al;
+  b1[0] = E[1] * a1[2] - E[2] * a1[1];
+  b1[1] = E[2] * a1[0] - E[0] * a1[2];
+  b1[2] = E[0] * a1[1] - E[1] * a1[0];
+  size_t nfw = 0;
+  for (size_t q = 0; q < nf; q++) {
+    uint32_t h = (uint32_t)hs[q];
+    uint32_t third = tri[h - h % 3 + (h % 3 + 2) % 3];
+    double C[3], d[3];
+    mh_index(VX(B, third), C);
+    for (int k = 0; k < 3; k++) d[k] = C[k] - A[k];
+    fan[q].theta = atan2(d[0] * b1[0] + d[1] * b1[1] + d[2] * b1[2],
+                         d[0] * a1[0] + d[1] * a1[1] + d[2] * a1[2]);
+    fan[q].h = h;
+    fan[q].fwd = tri[h] == va;
+    nfw += (size_t)fan[q].fwd;
+  }
+  if (2 * nfw != nf) return 0;
+  qsort(fan, nf, sizeof *fan, fan_cmp);
+  for (size_t i = 0; i < nf; i++)
+    if (fan[i].fwd == fan[(i + 1) % nf].fwd) return 0;
+  size_t np = 0;
+  for (size_t i = 0; i < nf; i++) {
+    if (!fan[i].fwd) continue;
+    /* a forward facet and the next (backward) one bound an outside wedge: for T|T lines
+       these are the two facets of one cell, and pairing them lets the fans separate */
+    pairs[2 * np] = fan[i].h, pairs[2 * np + 1] = fan[(i + 1) % nf].h;
+    np++;
+  }
+  return np;
+}
+
+#define FAN_SMALL 32 /* a bit mask of corners */
+
+/* The unions at v for non-manifold edge {v, w}, its half-edges hs (increasing): the facets
+ * sorted around the edge from its smaller vertex. 0: out of memory. */
+static int fan_union(fan_job *J, struct fan_scr *S, uint32_t v, uint32_t w, const uint64_t *hs,
+                     size_t cnt, const uint32_t *cs, size_t k, uint32_t *par) {
+  if (cnt > S->fancap) {
+    free(S->fan);
+    S->fancap = 2 * cnt;
+    S->fan = malloc(S->fancap * (sizeof *S->fan + 2 * sizeof(uint32_t)));
+    if (!S->fan) {
+      S->fancap = 0;
+      J->fail = 1;
+      return 0;
+    }
+  }
+  uint32_t *pairs = (uint32_t *)(S->fan + S->fancap);
+  size_t np = fan_pairs(J->B, J->tri, v < w ? v : w, v < w ? w : v, hs, cnt, S->fan, pairs);
+  for (size_t q = 0; q < np; q++)
+    lunion(par, local_of(cs, k, corner_at(J->tri, pairs[2 * q], v)),
+           local_of(cs, k, corner_at(J->tri, pairs[2 * q + 1], v)));
+  return 1;
+}
+
+static void fan_task(void *ctx, size_t t, int worker) {
+  fan_job *J = ctx;
+  const uint32_t *tri = J->tri;
+  struct fan_scr *S = &J->scr[worker];
+  size_t v0 = t * J->vtask, v1 = v0 + J->vtask < J->nv ? v0 + J->vtask : J->nv, used = 0;
+  for (size_t v = v0; v < v1; v++) {
+    const uint32_t *cs = J->cord + J->cstart[v];
+    size_t k = J->cstart[v + 1] - J->cstart[v];
+    if (!k) continue;
+    used++;
+    if (2 * k > S->cap) {
+      free(S->g), free(S->par);
+      S->cap = 4 * k;
+      S->g = malloc(S->cap * sizeof *S->g);
+      S->par = malloc(S->cap * sizeof *S->par);
+      if (!S->g || !S->par) {
+        S->cap = 0;
+        J->fail = 1;
+        return;
+      }
+    }
+    uint64_t *g = S->g;
+    uint32_t *par = S->par;
+    if (k <= FAN_SMALL) {
+      /* a vertex of usual degree: each out-edge v -> w matched against every corner's
+         in-edge and out-edge to w directly, cheaper than sorting its 2k ends */
+      uint32_t ow[FAN_SMALL], iw[FAN_SMALL], match[FAN_SMALL], taken = 0;
+      for (size_t i = 0; i < k; i++) {
+        uint32_t c = cs[i], b = c - c % 3;
+        ow[i] = tri[b + (c % 3 + 1) % 3];
+        iw[i] = tri[b + (c % 3 + 2) % 3];
+      }
+      /* Nearly always every edge at v is used twice, once each way: then the first in-edge
+         matching each out-edge is a different corner for each (the in-edges are the
+         out-edges' ends, without repeats), and conversely a repeat on either side makes two
+         out-edges find one in-edge, or one find none. */
+      size_t i = 0;
+      for (; i < k; i++) {
+        size_t j = 0;
+        while (j < k && iw[j] != ow[i]) j++;
+        if (j == k || (taken >> j & 1)) break;
+        taken |= 1u << j;
+        match[i] = (uint32_t)j;
+      }
+      if (i == k) {
+        /* the classes are the cycles of the matching, each found first at its smallest */
+        uint32_t seen = 0;
+        for (i = 0; i < k; i++) {
+          if (seen >> i & 1) continue;
+          uint32_t j = (uint32_t)i;
+          do {
+            seen |= 1u << j;
+            J->croot[cs[j]] = cs[i];
+            j = match[j];
+          } while (j != i);
+        }
+        continue;
+      }
+      for (size_t i = 0; i < k; i++) par[i] = (uint32_t)i;
+      for (size_t i = 0; i < k; i++) {
+        uint32_t w = ow[i], co = 0, ci = 0, jin = 0, first = 1;
+        for (size_t j = 0; j < k; j++) {
+          co += ow[j] == w;
+          if (ow[j] == w && j < i) first = 0;
+          if (iw[j] == w) ci++, jin = (uint32_t)j;
+        }
+        if (co == 1 && ci == 1) {
+          lunion(par, (uint32_t)i, jin); /* used twice, once each way */
+          continue;
+        }
+        if (co + ci <= 2 || !first) continue; /* twice the same way; or done */
+        /* non-manifold: its half-edges in increasing order, as the sorted path has them */
+        size_t cnt = 0;
+        for (size_t j = 0; j < k; j++) {
+          uint32_t c = cs[j];
+          if (ow[j] == w) g[cnt++] = (uint64_t)w << 32 | c;
+          if (iw[j] == w) g[cnt++] = (uint64_t)w << 32 | (c - c % 3 + (c % 3 + 2) % 3);
+        }
+        for (size_t a = 1; a < cnt; a++) {
+          uint64_t x = g[a];
+          size_t j = a;
+          while (j > 0 && g[j - 1] > x) g[j] = g[j - 1], j--;
+          g[j] = x;
+        }
+        if (!fan_union(J, S, (uint32_t)v, w, g, cnt, cs, k, par)) return;
+      }
+      for (size_t i = 0; i < k; i++) J->croot[cs[i]] = cs[lroot(par, (uint32_t)i)];
+      continue;
+    }
+    /* the edge ends at v: (other vertex << 32 | half-edge), sorted */
+    size_t n = 2 * k;
+    for (size_t i = 0; i < k; i++) {
+      uint32_t c = cs[i], b = c - c % 3, nx = b + (c % 3 + 1) % 3, pv = b + (c % 3 + 2) % 3;
+      g[2 * i] = (uint64_t)tri[nx] << 32 | c;
+      g[2 * i + 1] = (uint64_t)tri[pv] << 32 | pv;
+      par[i] = (uint32_t)i;
+    }
+    if (n <= 64) {
+      for (size_t i = 1; i < n; i++) {
+        uint64_t x = g[i];
+        size_t j = i;
+        while (j > 0 && g[j - 1] > x) g[j] = g[j - 1], j--;
+        g[j] = x;
+      }
+    } else {
+      qsort(g, n, sizeof *g, u64_cmp);
+    }
+    for (size_t i = 0, j; i < n; i = j) {
+      j = i + 1;
+      while (j < n && g[j] >> 32 == g[i] >> 32) j++;
+      size_t cnt = j - i;
+      if (cnt < 2) continue;
+      if (cnt == 2) {
+        uint32_t h1 = (uint32_t)g[i], h2 = (uint32_t)g[i + 1];
+        if (tri[h1] != tri[HEND3(h2)]) continue; /* same direction: leave unpaired */
+        lunion(par, local_of(cs, k, corner_at(tri, h1, (uint32_t)v)),
+               local_of(cs, k, corner_at(tri, h2, (uint32_t)v)));
+        continue;
+      }
+      if (!fan_union(J, S, (uint32_t)v, (uint32_t)(g[i] >> 32), g + i, cnt, cs, k, par)) return;
+    }
+    for (size_t i = 0; i < k; i++) J->croot[cs[i]] = cs[lroot(par, (uint32_t)i)];
+  }
+  J->used[t] = used;
+}
+
+/* ---- steps 6 and 7: output vertices and the mesh, on the pool ---------------------------- */
+
+/* Output vertices are the classes in order of their smallest corner: each task counts the
+ * class roots in its range of corners, then numbers them from its prefix. */
+typedef struct root_job {
+  const uint32_t *croot, *tri;
+  uint32_t *newid, *src;
+  size_t nc, ctask;
+  size_t cnt[LINE_TASKS];
+} root_job;
+
+static void root_count(void *ctx, size_t t, int worker) {
+  (void)worker;
+  root_job *J = ctx;
+  size_t c0 = t * J->ctask, c1 = c0 + J->ctask < J->nc ? c0 + J->ctask : J->nc, n = 0;
+  for (size_t c = c0; c < c1; c++) n += J->croot[c] == c;
+  J->cnt[t] = n;
+}
+
+static void root_number(void *ctx, size_t t, int worker) {
+  (void)worker;
+  root_job *J = ctx;
+  size_t c0 = t * J->ctask, c1 = c0 + J->ctask < J->nc ? c0 + J->ctask : J->nc;
+  uint32_t id = (uint32_t)J->cnt[t];
+  for (size_t c = c0; c < c1; c++)
+    if (J->croot[c] == c) {
+      J->newid[c] = id;
+      J->src[id++] = J->tri[c];
+    }
+}
+
+/* The mesh's arrays by runs of regions (with their triangles) and runs of vertices. A loop
+ * vertex takes the id of the last corner at it among its region's triangles, through a
+ * per-worker stamp (regions share vertices). */
+typedef struct out_job {
+  const build *B;
+  hoct_mesh *m;
+  const uint32_t *newid, *croot, *tri, *tpoly, *src, *lv, *lpoly;
+  const size_t *loff, *toff;
+  size_t nreg, rtask, nov, vtask;
+  uint32_t **vstamp, **vmap; /* per worker */
+} out_job;
+
+static void out_task(void *ctx, size_t task, int worker) {
+  out_job *J = ctx;
+  hoct_mesh *m = J->m;
+  const build *B = J->B;
+  size_t v0 = task * J->vtask, v1 = v0 + J->vtask < J->nov ? v0 + J->vtask : J->nov;
+  for (size_t i = v0; i < v1; i++) m->verts[i] = *VX(B, J->src[i]);
+  size_t r0 = task * J->rtask, r1 = r0 + J->rtask < J->nreg ? r0 + J->rtask : J->nreg;
+  uint32_t *vstamp = J->vstamp[worker], *vmap = J->vmap[worker];
+  for (size_t r = r0; r < r1; r++) {
+    for (size_t q = J->toff[r]; q < J->toff[r + 1]; q++) {
+      for (int k = 0; k < 3; k++) {
+        uint32_t id = J->newid[J->croot[3 * q + (size_t)k]], v = J->tri[3 * q + (size_t)k];
+        m->tris[q][k] = id;
+        vstamp[v] = (uint32_t)r;
+        vmap[v] = id;
+      }
+      m->tri_poly[q] = J->tpoly[q];
+    }
+    m->poly_off[r] = J->loff[r];
+    for (size_t i = J->loff[r]; i < J->loff[r + 1]; i++)
+      m->poly_verts[i] = vstamp[J->lv[i]] == r ? vmap[J->lv[i]] : 0;
+    m->poly_plane[r] = B->plane[J->lpoly[r]];
+    m->poly_free[r] = B->isfree[J->lpoly[r]];
+  }
+}
+
 static void free_line_job(line_job *J, blocks *bk, int nthr) {
   if (J->out) {
     size_t nct = (J->nparts + J->qtask - 1) / (J->qtask ? J->qtask : 1);
@@ -1463,11 +1841,9 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   uint32_t *ins = NULL, *noff = NULL, *npv = NULL, *hpoly = NULL, *hend = NULL, *twin = NULL,
            *ord = NULL, *vend = NULL, *region = NULL, *queue = NULL, *bcount = NULL,
            *bstamp = NULL, *rorder = NULL, *rstart = NULL, *nextb = NULL, *lpoly = NULL,
-           *uf = NULL, *newid = NULL, *src = NULL, *vstamp = NULL, *vmap = NULL, *tri = NULL,
+           *uf = NULL, *newid = NULL, *src = NULL, *tri = NULL,
            *tpoly = NULL;
   uint8_t *corner = NULL, *shared = NULL;
-  uint64_t *grp = NULL;
-  fan_item *fan = NULL;
 
   if (opts.caps && !make_caps(opts.vol, opts.iso, &caps)) {
     st = NOMEM(err);
@@ -1894,136 +2270,48 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
 
   /* ---- 6. pair the half-edges of the triangles; split non-manifold fans ---- */
-  size_t nth = 3 * nt;
-#define HEND(h) ((h) - (h) % 3 + ((h) % 3 + 1) % 3)
+  size_t nth = 3 * nt, nov = 0, distinct = 0;
   if (nth > nh) {
-    blk_put(&bk, hend), blk_put(&bk, ord);
-    hend = blk_get(&bk, (nth + 1) * sizeof *hend);
+    blk_put(&bk, ord);
     ord = blk_get(&bk, (nth + 1) * sizeof *ord);
   }
   uf = blk_get(&bk, (nth + 1) * sizeof *uf);
-  if (!hend || !ord || !uf) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (size_t h = 0; h < nth; h++) hend[h] = tri[HEND(h)];
-  pair_sort(nth, nv, tri, hend, vend, ord);
-  for (size_t c = 0; c < nth; c++) uf[c] = (uint32_t)c;
-  size_t fancap = 0, gcap = 0;
-  for (size_t v = 0; v < nv; v++) {
-    size_t s = v ? vend[v - 1] : 0, k = vend[v] - s;
-    if (k < 2) continue;
-    if (k > gcap) {
-      blk_put(&bk, grp);
-      gcap = 2 * k;
-      if (!(grp = blk_get(&bk, gcap * sizeof *grp))) {
-        st = NOMEM(err);
-        goto done;
-      }
-    }
-    uint64_t *g = grp;
-    pair_group(ord + s, k, tri, hend, g);
-    for (size_t gi = 0, gj; gi < k; gi = gj) {
-      gj = gi + 1;
-      while (gj < k && g[gj] >> 32 == g[gi] >> 32) gj++;
-      size_t cnt = gj - gi;
-      if (cnt < 2) continue;
-      if (cnt == 2) {
-        uint32_t h1 = (uint32_t)g[gi], h2 = (uint32_t)g[gi + 1];
-        if (tri[h1] != tri[HEND(h2)]) continue; /* same direction: leave unpaired */
-        mh_union(uf, h1, HEND(h2));
-        mh_union(uf, HEND(h1), h2);
-        continue;
-      }
-        /* non-manifold: sort the facets around the edge, pair across the inside wedges */
-        if (cnt > fancap) {
-          fancap = 2 * cnt;
-          blk_put(&bk, fan);
-          fan = blk_get(&bk, fancap * sizeof *fan);
-          if (!fan) {
-            st = NOMEM(err);
-            goto done;
-          }
-        }
-        uint32_t va = (uint32_t)v, vb = (uint32_t)(g[gi] >> 32);
-        double A[3], Bv[3], E[3], a1[3], b1[3];
-        mh_index(VX(B, va), A);
-        mh_index(VX(B, vb), Bv);
-        for (int k = 0; k < 3; k++) E[k] = Bv[k] - A[k];
-        double el = sqrt(E[0] * E[0] + E[1] * E[1] + E[2] * E[2]);
-        for (int k = 0; k < 3; k++) E[k] /= el;
-        int mk = fabs(E[0]) < fabs(E[1]) ? (fabs(E[0]) < fabs(E[2]) ? 0 : 2)
-                                          : (fabs(E[1]) < fabs(E[2]) ? 1 : 2);
-        double t[3] = {0, 0, 0};
-        t[mk] = 1;
-        double dt = t[0] * E[0] + t[1] * E[1] + t[2] * E[2];
-        for (int k = 0; k < 3; k++) a1[k] = t[k] - dt * E[k];
-        double al = sqrt(a1[0] * a1[0] + a1[1] * a1[1] + a1[2] * a1[2]);
-        for (int k = 0; k < 3; k++) a1[k] /= al;
-        b1[0] = E[1] * a1[2] - E[2] * a1[1];
-        b1[1] = E[2] * a1[0] - E[0] * a1[2];
-        b1[2] = E[0] * a1[1] - E[1] * a1[0];
-        size_t nf = 0, nfw = 0;
-        for (size_t q = gi; q < gj; q++) {
-          uint32_t h = (uint32_t)g[q];
-          uint32_t third = tri[h - h % 3 + (h % 3 + 2) % 3];
-          double C[3], d[3];
-          mh_index(VX(B, third), C);
-          for (int k = 0; k < 3; k++) d[k] = C[k] - A[k];
-          fan[nf].theta = atan2(d[0] * b1[0] + d[1] * b1[1] + d[2] * b1[2],
-                                d[0] * a1[0] + d[1] * a1[1] + d[2] * a1[2]);
-          fan[nf].h = h;
-          fan[nf].fwd = tri[h] == va;
-          nfw += (size_t)fan[nf].fwd;
-          nf++;
-        }
-        if (2 * nfw != nf) continue;
-        qsort(fan, nf, sizeof *fan, fan_cmp);
-        int alt = 1;
-        for (size_t i = 0; i < nf; i++)
-          if (fan[i].fwd == fan[(i + 1) % nf].fwd) alt = 0;
-        if (!alt) continue;
-        for (size_t i = 0; i < nf; i++) {
-          if (!fan[i].fwd) continue;
-          /* a forward facet and the next (backward) one bound an outside wedge: for T|T lines
-             these are the two facets of one cell, and pairing them lets the fans separate */
-          uint32_t hf = fan[i].h, hb = fan[(i + 1) % nf].h;
-          mh_union(uf, hb, HEND(hf));
-          mh_union(uf, HEND(hb), hf);
-        }
-
-    }
-  }
-#undef HEND
-  /* one output vertex per (vertex, umbrella) */
   newid = blk_get(&bk, (nth + 1) * sizeof *newid);
   src = blk_get(&bk, (nth + 1) * sizeof *src);
-  if (!newid || !src) {
+  if (!ord || !uf || !newid || !src || !psort(pool, &bk, tri, nth, nv, vend, ord)) {
     st = NOMEM(err);
     goto done;
   }
-  for (size_t c = 0; c < nth; c++) newid[c] = UINT32_MAX;
-  size_t nov = 0;
-  /* A parent is never above its child (the smaller root wins a union, halving only shortens
-     paths), so in increasing order uf[uf[c]] is already c's root: one pass makes every entry
-     its root, and the class roots are their smallest corners whatever the order of unions. */
-  for (size_t c = 0; c < nth; c++) {
-    uint32_t rt = uf[c] = uf[uf[c]];
-    if (newid[rt] == UINT32_MAX) {
-      newid[rt] = (uint32_t)nov;
-      src[nov++] = tri[rt];
-    }
-  }
-  size_t distinct = 0;
   {
-    uint8_t *seen = blk_calloc(&bk, nv + 1, 1);
-    if (!seen) {
+    /* the corners by vertex (vend: each vertex's first), their classes (uf: the smallest
+       corner of each) */
+    fan_job FJ;
+    memset(&FJ, 0, sizeof FJ);
+    FJ.B = B, FJ.tri = tri, FJ.cstart = vend, FJ.cord = ord, FJ.croot = uf, FJ.nv = nv;
+    FJ.vtask = nv / LINE_TASKS + 1;
+    FJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *FJ.scr);
+    if (FJ.scr) hoct_par_pool_run(pool, (nv + FJ.vtask - 1) / FJ.vtask, fan_task, &FJ);
+    if (FJ.scr)
+      for (int w = 0; w < nthr; w++) free(FJ.scr[w].g), free(FJ.scr[w].par), free(FJ.scr[w].fan);
+    blk_put(&bk, FJ.scr);
+    if (!FJ.scr || FJ.fail) {
       st = NOMEM(err);
       goto done;
     }
-    for (size_t i = 0; i < nov; i++)
-      if (!seen[src[i]]) seen[src[i]] = 1, distinct++;
-    blk_put(&bk, seen);
+    for (size_t t = 0; t < LINE_TASKS; t++) distinct += FJ.used[t];
+    /* one output vertex per (vertex, umbrella) */
+    root_job RJ;
+    memset(&RJ, 0, sizeof RJ);
+    RJ.croot = uf, RJ.tri = tri, RJ.newid = newid, RJ.src = src, RJ.nc = nth;
+    RJ.ctask = nth / LINE_TASKS + 1;
+    size_t nrt = (nth + RJ.ctask - 1) / RJ.ctask;
+    hoct_par_pool_run(pool, nrt, root_count, &RJ);
+    for (size_t t = 0; t < nrt; t++) {
+      size_t c = RJ.cnt[t];
+      RJ.cnt[t] = nov;
+      nov += c;
+    }
+    hoct_par_pool_run(pool, nrt, root_number, &RJ);
   }
 
   /* ---- 7. the mesh ---- */
@@ -2042,38 +2330,35 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   m->poly_verts = hoct_big_alloc((lv.n + 1) * sizeof *m->poly_verts);
   m->poly_plane = hoct_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
   m->poly_free = hoct_big_alloc((size_t)nreg + 1);
-  vstamp = blk_get(&bk, (nv + 1) * sizeof *vstamp);
-  vmap = blk_get(&bk, (nv + 1) * sizeof *vmap);
   if (!m->verts || !m->tris || !m->tri_poly || !m->poly_off || !m->poly_verts ||
-      !m->poly_plane || !m->poly_free || !vstamp || !vmap) {
+      !m->poly_plane || !m->poly_free) {
     st = NOMEM(err);
     goto done;
   }
-  for (size_t i = 0; i < nov; i++) {
-    const hoct_xpoint *X = VX(B, src[i]);
-    m->verts[i] = *X;
-  }
-  for (size_t t = 0; t < nt; t++) {
-    for (int k = 0; k < 3; k++) m->tris[t][k] = newid[uf[3 * t + (size_t)k]];
-    m->tri_poly[t] = tpoly[t];
-  }
-  for (size_t v = 0; v < nv; v++) vstamp[v] = UINT32_MAX;
   {
-    size_t t = 0;
-    for (uint32_t r = 0; r < nreg; r++) {
-      size_t t0 = t;
-      while (t < nt && tpoly[t] == r) t++;
-      for (size_t q = t0; q < t; q++)
-        for (int k = 0; k < 3; k++) {
-          uint32_t v = tri[3 * q + (size_t)k];
-          vstamp[v] = r;
-          vmap[v] = m->tris[q][k];
-        }
-      m->poly_off[r] = loff[r];
-      for (size_t i = loff[r]; i < loff[r + 1]; i++)
-        m->poly_verts[i] = vstamp[lv.a[i]] == r ? vmap[lv.a[i]] : 0;
-      m->poly_plane[r] = B->plane[lpoly[r]];
-      m->poly_free[r] = B->isfree[lpoly[r]];
+    out_job OJ;
+    memset(&OJ, 0, sizeof OJ);
+    OJ.B = B, OJ.m = m, OJ.newid = newid, OJ.croot = uf, OJ.tri = tri, OJ.tpoly = tpoly;
+    OJ.src = src, OJ.lv = lv.a, OJ.lpoly = lpoly, OJ.loff = loff, OJ.toff = toff;
+    OJ.nreg = nreg, OJ.rtask = nreg / LINE_TASKS + 1, OJ.nov = nov;
+    OJ.vtask = nov / LINE_TASKS + 1;
+    size_t nout = (nreg + OJ.rtask - 1) / OJ.rtask, nvt = (nov + OJ.vtask - 1) / OJ.vtask;
+    if (nvt > nout) nout = nvt;
+    OJ.vstamp = blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vstamp);
+    OJ.vmap = blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vmap);
+    int ok = OJ.vstamp && OJ.vmap;
+    for (int w = 0; ok && w < nthr; w++) {
+      OJ.vstamp[w] = blk_get(&bk, (nv + 1) * sizeof **OJ.vstamp);
+      OJ.vmap[w] = blk_get(&bk, (nv + 1) * sizeof **OJ.vmap);
+      ok = OJ.vstamp[w] && OJ.vmap[w];
+      if (ok) memset(OJ.vstamp[w], 0xff, (nv + 1) * sizeof **OJ.vstamp);
+    }
+    if (ok) hoct_par_pool_run(pool, nout, out_task, &OJ);
+    for (int w = 0; w < nthr && OJ.vstamp; w++) blk_put(&bk, OJ.vstamp[w]), blk_put(&bk, OJ.vmap[w]);
+    blk_put(&bk, OJ.vstamp), blk_put(&bk, OJ.vmap);
+    if (!ok) {
+      st = NOMEM(err);
+      goto done;
     }
     m->poly_off[nreg] = loff[nreg];
   }
@@ -2117,8 +2402,8 @@ done:
   blk_put(&bk, rec), blk_put(&bk, ins), blk_put(&bk, lv.a), blk_put(&bk, loff), blk_put(&bk, toff);
   blk_put(&bk, noff), blk_put(&bk, npv), blk_put(&bk, hpoly), blk_put(&bk, hend), blk_put(&bk, twin), blk_put(&bk, ord), blk_put(&bk, vend);
   blk_put(&bk, region), blk_put(&bk, queue), blk_put(&bk, bcount), blk_put(&bk, bstamp), blk_put(&bk, rorder), blk_put(&bk, rstart);
-  blk_put(&bk, nextb), blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src), blk_put(&bk, vstamp), blk_put(&bk, vmap);
-  blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared), blk_put(&bk, grp), blk_put(&bk, fan);
+  blk_put(&bk, nextb), blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src);
+  blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared);
   blk_done(&bk);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);
