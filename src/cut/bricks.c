@@ -570,17 +570,32 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
     const hoct_cut_node *m = &x->cut->nodes[x->nb[q]];
     const hoct_volume *mv = x->out->brick[x->nb[q]];
     int sh = __builtin_ctzll((unsigned long long)m->stride); /* strides are powers of two */
-    region g = {.cbits = x->cbits, .snx = mv->dims[0], .snxy = mv->dims[0] * mv->dims[1],
-                .dnx = T[0], .dnxy = T[0] * T[1]};
+    region g; /* every field is set below: no zeroing per neighbour */
+    g.cbits = x->cbits, g.snx = mv->dims[0], g.snxy = mv->dims[0] * mv->dims[1];
+    g.dnx = T[0], g.dnxy = T[0] * T[1];
     int empty = 0;
     for (int a = 0; a < 3 && !empty; a++) {
       /* the texels whose positions lie in m's box (positions never decrease along an axis),
        * split into runs by the cell of m's lattice holding them: the cell starting at
        * lattice index min(floor((P - x0) / stride), last - 1), as a point lookup would */
       const int64_t *p = pa[a];
-      int64_t r0 = 0, r1 = T[a] - 1, m0 = m->box[a], m1 = m->box[a + 3];
-      while (r0 < T[a] && p[r0] < m0) r0++;
-      while (r1 >= 0 && p[r1] > m1) r1--;
+      int64_t r0, r1, m0 = m->box[a], m1 = m->box[a + 3];
+      /* scans from the near end: a neighbour beyond one side holds a few texels there */
+      if (m0 >= n->box[a + 3]) {
+        r1 = T[a] - 1;
+        while (r1 >= 0 && p[r1] > m1) r1--;
+        r0 = r1 + 1;
+        while (r0 > 0 && p[r0 - 1] >= m0) r0--;
+      } else if (m1 <= n->box[a]) {
+        r0 = 0;
+        while (r0 < T[a] && p[r0] < m0) r0++;
+        r1 = r0 - 1;
+        while (r1 + 1 < T[a] && p[r1 + 1] <= m1) r1++;
+      } else {
+        r0 = 0, r1 = T[a] - 1;
+        while (r0 < T[a] && p[r0] < m0) r0++;
+        while (r1 >= 0 && p[r1] > m1) r1--;
+      }
       if (r0 > r1) { empty = 1; break; }
       int64_t last = ((m1 - m0 + m->stride - 1) >> sh) - 1; /* lattice points - 2 */
       crun *rr = x->runs + a * x->poscap;
