@@ -106,6 +106,9 @@ static void compare(const run *a, const run *b, const char *what, int threads) {
 static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, const char *what) {
   static const int counts[] = {2, 3, 8};
   run one;
+  /* the reference from a cold start; the runs after it find its merges remembered (the
+   * process-wide tables), and must give the same records, polygons and meshes */
+  hoct_hsurface_forget_merges();
   make(t, iso, mode, 1, 1, &one);
   CHECKF(one.m->ntris > 0, "%s: empty mesh", what);
   CHECKF(mesh_same(one.m, one.m2), "%s: the mesh from the encoding differs", what);
@@ -123,8 +126,8 @@ static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, c
     compare(&one, &r, name, threads);
     drop(&r);
   }
-  printf("%s: %zu polygons, %zu triangles, identical on 2, 3 and 8 threads and when merged "
-         "after extraction\n", what, one.np, one.m->ntris);
+  printf("%s: %zu polygons, %zu triangles, identical on 2, 3 and 8 threads, when merged "
+         "after extraction, and with the merges remembered\n", what, one.np, one.m->ntris);
   drop(&one);
 }
 

@@ -427,9 +427,23 @@ static void extract_subtree(void *ctx, size_t task, int worker) {
 }
 
 /* appends records [a, b) of src to dst, which has room */
-static void copy_range(hos_list *dst, const hos_list *src, size_t a, size_t b) {
-  if (b > a) memcpy(dst->r + dst->n, src->r + a, (b - a) * sizeof *src->r);
-  dst->n += b - a;
+/* The join of the tasks' records, in task order, on the threads: tens of MiB into fresh
+ * pages, which one thread alone made a tenth of the build. */
+typedef struct jjob {
+  hos_list *lk, *lp;             /* destinations */
+  const hos_list *kept, *par;    /* per worker */
+  const xres *res;
+  const size_t *ko, *po;         /* each task's first destination record */
+} jjob;
+
+static void join_task(void *ctx, size_t i, int worker) {
+  (void)worker;
+  const jjob *J = ctx;
+  const xres *r = &J->res[i];
+  if (r->k1 > r->k0)
+    memcpy(J->lk->r + J->ko[i], J->kept[r->worker].r + r->k0, (r->k1 - r->k0) * sizeof(hos_rec));
+  if (J->lp && r->p1 > r->p0)
+    memcpy(J->lp->r + J->po[i], J->par[r->worker].r + r->p0, (r->p1 - r->p0) * sizeof(hos_rec));
 }
 
 /* Subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume. fuse: merge
@@ -451,6 +465,7 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   hoct_status st = HOCT_OK;
   hos_list *kept = NULL, *par = NULL;
   xres *res = NULL;
+  size_t *offs = NULL;
   hos_pcache **m = NULL;
   hos_gmemo *g = NULL;
   if (f.fuse) {
@@ -488,12 +503,17 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   hos_list *lk = &s->lv[s->L];
   if (!hos_reserve(lk, lk->n + nk) || (f.fuse && !hos_reserve(f.pout, f.pout->n + np)))
     goto nomem;
+  offs = malloc(2 * nsub * sizeof *offs);
+  if (!offs) goto nomem;
   for (size_t i = 0; i < nsub; i++) {
-    copy_range(lk, &kept[res[i].worker], res[i].k0, res[i].k1);
-    if (f.fuse) copy_range(f.pout, &par[res[i].worker], res[i].p0, res[i].p1);
+    offs[i] = lk->n, offs[nsub + i] = f.fuse ? f.pout->n : 0;
+    lk->n += res[i].k1 - res[i].k0;
+    if (f.fuse) f.pout->n += res[i].p1 - res[i].p0;
     s->st.visited_nodes += res[i].f.visited;
     for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->fused[c] += res[i].f.cells[c];
   }
+  jjob JJ = {lk, f.fuse ? f.pout : NULL, kept, par, res, offs, offs + nsub};
+  hoct_par_run(threads, nsub, join_task, &JJ);
   goto done;
 failed:
   if (f.failed == 2) {
@@ -508,6 +528,7 @@ done:
   free(kept);
   free(par);
   free(res);
+  free(offs);
   for (int w = 0; m && w < threads; w++) hos_pcache_free(m[w]);
   free(m);
   free(sub);
