@@ -71,22 +71,6 @@ static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, ho
   return HOCT_OK;
 }
 
-/* Counting sort of items 0 .. n-1 by key[i] < nkeys: start (nkeys + 2 entries, zeroed by the
- * caller) gets each key's first position, order the items grouped by key, in item order.
- * Returns 0 when out of memory. */
-static int bucket_by_key(const uint32_t *key, size_t n, size_t nkeys, uint32_t *start,
-                         uint32_t *order) {
-  for (size_t i = 0; i < n; i++) start[key[i] + 1]++;
-  for (size_t k = 0; k < nkeys; k++) start[k + 1] += start[k];
-  uint32_t *fill = hoct_big_alloc((nkeys + 1) * sizeof *fill);
-  if (!fill) return 0;
-  memcpy(fill, start, (nkeys + 1) * sizeof *fill);
-  for (size_t i = 0; i < n; i++) order[fill[key[i]]++] = (uint32_t)i;
-  free(fill);
-  return 1;
-}
-
-
 /* ---- growable arrays ------------------------------------------------------------------- */
 
 typedef struct u32vec {
@@ -1101,22 +1085,6 @@ static lsplit *lsplit_sort(lsplit *a, lsplit *tmp, size_t n, size_t nh) {
 
 /* ---- steps 2 and 6: half-edges grouped by vertex pair --------------------------------------- */
 
-/* Counting sort of half-edges by their smaller vertex (stable: each bucket lists its
- * half-edges in increasing order): after it, bucket v is ord[v ? vend[v - 1] : 0 .. vend[v]).
- * Each bucket is small (a vertex's edges), so grouping it by the larger vertex is cheap. */
-static void pair_sort(size_t nh, size_t nv, const uint32_t *start, const uint32_t *end,
-                      uint32_t *vend, uint32_t *ord) {
-  memset(vend, 0, (nv + 1) * sizeof *vend);
-  for (size_t h = 0; h < nh; h++) vend[start[h] < end[h] ? start[h] : end[h]]++;
-  uint32_t s = 0;
-  for (size_t v = 0; v < nv; v++) {
-    uint32_t c = vend[v];
-    vend[v] = s;
-    s += c;
-  }
-  for (size_t h = 0; h < nh; h++) ord[vend[start[h] < end[h] ? start[h] : end[h]]++] = (uint32_t)h;
-}
-
 /* the bucket's half-edges as (larger vertex << 32 | half-edge), sorted: groups of one edge,
  * each in increasing half-edge order */
 
@@ -1789,6 +1757,142 @@ static void out_task(void *ctx, size_t task, int worker) {
   }
 }
 
+/* ---- steps 2 and 4 on the pool ----------------------------------------------------------- */
+
+/* Step 2's half-edge arrays, by runs of polygons: polygon, end vertex, and the smaller
+ * vertex (the key of the sort by vertex). */
+typedef struct hedge_job {
+  const build *B;
+  uint32_t *hpoly, *hend, *hkey;
+  size_t np, ptask;
+} hedge_job;
+
+static void hedge_task(void *ctx, size_t t, int worker) {
+  (void)worker;
+  hedge_job *J = ctx;
+  const build *B = J->B;
+  size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
+  for (size_t p = p0; p < p1; p++) {
+    uint32_t o = B->off[p], e = B->off[p + 1];
+    for (uint32_t h = o; h < e; h++) {
+      uint32_t a = B->pv[h], b = B->pv[h + 1 == e ? o : h + 1];
+      J->hpoly[h] = (uint32_t)p;
+      J->hend[h] = b;
+      J->hkey[h] = a < b ? a : b;
+    }
+  }
+}
+
+/* Step 4 by runs of regions: each task chains its regions' boundaries into a buffer of its
+ * own (per-worker vertex stamps: regions share vertices) and marks each loop place whose
+ * vertex is not collinear with its neighbours; the buffers are then joined in order. A task
+ * stops at its first failing region; the first one in order is the one reported. */
+typedef struct loop_out {
+  u32vec lv;
+  uint8_t *fl;  /* per place: a corner of this loop */
+  size_t kept;  /* places whose vertex is kept */
+  uint32_t bad_r, bad_p;
+  int bad;      /* 0 ok, 1 not simple, 2 not one loop, 3 out of memory */
+} loop_out;
+
+typedef struct loop_job {
+  const build *B;
+  const uint32_t *region, *twin, *hpoly, *hend, *rstart, *rorder;
+  const uint8_t *corner;
+  uint32_t nreg;
+  size_t rtask;
+  uint32_t *lpoly, *lvout;
+  size_t *loff;
+  loop_out *out;
+  uint32_t **bstamp, **nextb; /* per worker */
+} loop_job;
+
+static void loop_task(void *ctx, size_t t, int worker) {
+  loop_job *J = ctx;
+  const build *B = J->B;
+  loop_out *O = &J->out[t];
+  uint32_t *bstamp = J->bstamp[worker], *nextb = J->nextb[worker];
+  size_t r0 = t * J->rtask, r1 = r0 + J->rtask < J->nreg ? r0 + J->rtask : J->nreg;
+  O->bad = 0;
+  for (size_t rr = r0; rr < r1; rr++) {
+    uint32_t r = (uint32_t)rr;
+    J->loff[r] = O->lv.n;
+    size_t nb = 0;
+    uint32_t first = UINT32_MAX;
+    for (size_t q = J->rstart[r]; q < J->rstart[r + 1]; q++) {
+      uint32_t p = J->rorder[q];
+      J->lpoly[r] = p;
+      for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
+        if (J->twin[h] != UINT32_MAX && J->region[J->hpoly[J->twin[h]]] == r) continue;
+        uint32_t v = B->pv[h];
+        if (bstamp[v] == r) {
+          O->bad = 1, O->bad_r = r, O->bad_p = p;
+          return;
+        }
+        bstamp[v] = r;
+        nextb[v] = (uint32_t)h;
+        if (first == UINT32_MAX) first = (uint32_t)h;
+        nb++;
+      }
+    }
+    uint32_t h = first;
+    size_t cnt = 0;
+    do {
+      if (!u32_push(&O->lv, B->pv[h])) {
+        O->bad = 3, O->bad_r = r;
+        return;
+      }
+      cnt++;
+      uint32_t v = J->hend[h];
+      if (bstamp[v] != r || cnt > nb) break;
+      h = nextb[v];
+    } while (h != first);
+    if (cnt != nb || h != first) {
+      O->bad = 2, O->bad_r = r, O->bad_p = J->lpoly[r];
+      return;
+    }
+  }
+  /* corners: vertices that are not collinear with their neighbours in some loop */
+  O->fl = malloc(O->lv.n + 1);
+  if (!O->fl) {
+    O->bad = 3, O->bad_r = (uint32_t)r0;
+    return;
+  }
+  for (size_t rr = r0; rr < r1; rr++) {
+    size_t o = J->loff[rr], n = (rr + 1 < r1 ? J->loff[rr + 1] : O->lv.n) - o;
+    const uint32_t *L = O->lv.a + o;
+    for (size_t i = 0; i < n; i++) {
+      uint32_t a = L[i ? i - 1 : n - 1], b = L[i], c = L[i + 1 < n ? i + 1 : 0];
+      O->fl[o + i] = !collinear_v(B, a, b, c);
+    }
+  }
+}
+
+/* the kept places of a task's regions, counted, then written from the task's prefix (loff
+ * is still per task when counting, global when writing) */
+static void keep_count(void *ctx, size_t t, int worker) {
+  (void)worker;
+  loop_job *J = ctx;
+  loop_out *O = &J->out[t];
+  size_t k = 0;
+  for (size_t i = 0; i < O->lv.n; i++) k += J->corner[O->lv.a[i]];
+  O->kept = k;
+}
+
+static void keep_write(void *ctx, size_t t, int worker) {
+  (void)worker;
+  loop_job *J = ctx;
+  loop_out *O = &J->out[t];
+  size_t r0 = t * J->rtask, r1 = r0 + J->rtask < J->nreg ? r0 + J->rtask : J->nreg;
+  size_t w = O->kept;
+  for (size_t r = r0; r < r1; r++) {
+    size_t o = J->loff[r], e = r + 1 < r1 ? J->loff[r + 1] : O->lv.n;
+    J->loff[r] = w;
+    for (size_t i = o; i < e; i++)
+      if (J->corner[O->lv.a[i]]) J->lvout[w++] = O->lv.a[i];
+  }
+}
+
 static void free_line_job(line_job *J, blocks *bk, int nthr) {
   if (J->out) {
     size_t nct = (J->nparts + J->qtask - 1) / (J->qtask ? J->qtask : 1);
@@ -1840,7 +1944,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   size_t *loff = NULL, *toff = NULL;
   uint32_t *ins = NULL, *noff = NULL, *npv = NULL, *hpoly = NULL, *hend = NULL, *twin = NULL,
            *ord = NULL, *vend = NULL, *region = NULL, *queue = NULL, *bcount = NULL,
-           *bstamp = NULL, *rorder = NULL, *rstart = NULL, *nextb = NULL, *lpoly = NULL,
+           *bstamp = NULL, *rorder = NULL, *rstart = NULL, *lpoly = NULL,
            *uf = NULL, *newid = NULL, *src = NULL, *tri = NULL,
            *tpoly = NULL;
   uint8_t *corner = NULL, *shared = NULL;
@@ -2038,18 +2142,19 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     st = NOMEM(err);
     goto done;
   }
-  for (size_t p = 0; p < np; p++) {
-    uint32_t o = B->off[p], e = B->off[p + 1];
-    for (uint32_t h = o; h < e; h++) {
-      hpoly[h] = (uint32_t)p;
-      hend[h] = B->pv[h + 1 == e ? o : h + 1];
+  {
+    /* twin holds the sort keys until the twins are found */
+    hedge_job HJ = {B, hpoly, hend, twin, np, np / LINE_TASKS + 1};
+    hoct_par_pool_run(pool, (np + HJ.ptask - 1) / HJ.ptask, hedge_task, &HJ);
+    if (!psort(pool, &bk, twin, nh, nv, vend, ord)) {
+      st = NOMEM(err);
+      goto done;
     }
   }
-  pair_sort(nh, nv, B->pv, hend, vend, ord);
   TJ.B = B;
   TJ.hpoly = hpoly;
   TJ.hend = hend;
-  TJ.vend = vend;
+  TJ.vend = vend + 1; /* the end of each vertex's bucket */
   TJ.ord = ord;
   TJ.twin = twin;
   TJ.nv = nv;
@@ -2145,80 +2250,74 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   /* ---- 4. region boundaries: one simple loop each ---- */
   rstart = blk_calloc(&bk, (size_t)nreg + 2, sizeof *rstart);
   rorder = blk_get(&bk, (np + 1) * sizeof *rorder);
-  nextb = blk_get(&bk, (nv + 1) * sizeof *nextb);
   loff = blk_get(&bk, ((size_t)nreg + 1) * sizeof *loff);
   lpoly = blk_get(&bk, ((size_t)nreg + 1) * sizeof *lpoly);
   corner = blk_calloc(&bk, nv + 1, 1);
-  if (!rstart || !rorder || !nextb || !loff || !lpoly || !corner) {
+  if (!rstart || !rorder || !loff || !lpoly || !corner ||
+      !psort(pool, &bk, region, np, (size_t)nreg, rstart, rorder)) {
     st = NOMEM(err);
     goto done;
-  }
-  if (!bucket_by_key(region, np, (size_t)nreg, rstart, rorder)) {
-    st = NOMEM(err);
-    goto done;
-  }
-  for (size_t v = 0; v < nv; v++) bstamp[v] = UINT32_MAX;
-  for (uint32_t r = 0; r < nreg; r++) {
-    loff[r] = lv.n;
-    size_t nb = 0;
-    uint32_t first = UINT32_MAX;
-    for (size_t q = rstart[r]; q < rstart[r + 1]; q++) {
-      uint32_t p = rorder[q];
-      lpoly[r] = p;
-      for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
-        if (twin[h] != UINT32_MAX && region[hpoly[twin[h]]] == r) continue;
-        uint32_t v = B->pv[h];
-        if (bstamp[v] == r) {
-          st = hoct_fail(err, HOCT_ERR_ARG, "mesh: merged region of polygon %u is not simple",
-                         p);
-          goto done;
-        }
-        bstamp[v] = r;
-        nextb[v] = (uint32_t)h;
-        if (first == UINT32_MAX) first = (uint32_t)h;
-        nb++;
-      }
-    }
-    uint32_t h = first;
-    size_t cnt = 0;
-    do {
-      if (!u32_push(&lv, B->pv[h])) {
-        st = NOMEM(err);
-        goto done;
-      }
-      cnt++;
-      uint32_t v = hend[h];
-      if (bstamp[v] != r || cnt > nb) break;
-      h = nextb[v];
-    } while (h != first);
-    if (cnt != nb || h != first) {
-      st = hoct_fail(err, HOCT_ERR_ARG, "mesh: boundary of polygon %u's region is not one loop",
-                     lpoly[r]);
-      goto done;
-    }
-  }
-  loff[nreg] = lv.n;
-  /* corners: vertices that are not collinear with their neighbours in some loop */
-  for (uint32_t r = 0; r < nreg; r++) {
-    size_t o = loff[r], n = loff[r + 1] - o;
-    for (size_t i = 0; i < n; i++) {
-      uint32_t a = lv.a[o + (i + n - 1) % n], b = lv.a[o + i], c = lv.a[o + (i + 1) % n];
-      if (!corner[b] && !collinear_v(B, a, b, c)) corner[b] = 1;
-    }
   }
   size_t dropped = 0;
   {
-    size_t w = 0;
-    for (uint32_t r = 0; r < nreg; r++) {
-      size_t o = loff[r], n = loff[r + 1] - o;
-      loff[r] = w;
-      for (size_t i = 0; i < n; i++) {
-        if (corner[lv.a[o + i]]) lv.a[w++] = lv.a[o + i];
-        else dropped++;
+    loop_job LP;
+    memset(&LP, 0, sizeof LP);
+    LP.B = B, LP.region = region, LP.twin = twin, LP.hpoly = hpoly, LP.hend = hend;
+    LP.rstart = rstart, LP.rorder = rorder, LP.corner = corner, LP.nreg = nreg;
+    LP.rtask = nreg / LINE_TASKS + 1, LP.lpoly = lpoly, LP.loff = loff;
+    size_t nlt = ((size_t)nreg + LP.rtask - 1) / LP.rtask;
+    LP.out = blk_calloc(&bk, nlt + 1, sizeof *LP.out);
+    LP.bstamp = blk_calloc(&bk, (size_t)nthr, sizeof *LP.bstamp);
+    LP.nextb = blk_calloc(&bk, (size_t)nthr, sizeof *LP.nextb);
+    int ok = LP.out && LP.bstamp && LP.nextb;
+    for (int w = 0; ok && w < nthr; w++) {
+      /* worker 0 reuses step 3's stamps */
+      LP.bstamp[w] = w ? blk_get(&bk, (nv + 1) * sizeof **LP.bstamp) : bstamp;
+      LP.nextb[w] = blk_get(&bk, (nv + 1) * sizeof **LP.nextb);
+      ok = LP.bstamp[w] && LP.nextb[w];
+      if (ok) memset(LP.bstamp[w], 0xff, (nv + 1) * sizeof **LP.bstamp);
+    }
+    if (ok) hoct_par_pool_run(pool, nlt, loop_task, &LP);
+    size_t total = 0;
+    for (size_t t = 0; ok && t < nlt; t++) {
+      loop_out *O = &LP.out[t];
+      if (O->bad == 3) ok = 0;
+      else if (O->bad == 1)
+        st = hoct_fail(err, HOCT_ERR_ARG, "mesh: merged region of polygon %u is not simple",
+                       O->bad_p);
+      else if (O->bad == 2)
+        st = hoct_fail(err, HOCT_ERR_ARG,
+                       "mesh: boundary of polygon %u's region is not one loop", O->bad_p);
+      if (O->bad) break;
+      for (size_t i = 0; i < O->lv.n; i++) corner[O->lv.a[i]] |= O->fl[i];
+      total += O->lv.n;
+    }
+    if (ok && st == HOCT_OK) {
+      hoct_par_pool_run(pool, nlt, keep_count, &LP);
+      size_t kept = 0;
+      for (size_t t = 0; t < nlt; t++) {
+        size_t k = LP.out[t].kept;
+        LP.out[t].kept = kept;
+        kept += k;
+      }
+      lv.a = LP.lvout = blk_get(&bk, (kept + 1) * sizeof *lv.a);
+      if (lv.a) {
+        lv.n = kept, lv.cap = kept + 1;
+        hoct_par_pool_run(pool, nlt, keep_write, &LP);
+        loff[nreg] = kept;
+        dropped = total - kept;
+      } else {
+        ok = 0;
       }
     }
-    loff[nreg] = w;
-    lv.n = w;
+    for (size_t t = 0; LP.out && t < nlt; t++) free(LP.out[t].lv.a), free(LP.out[t].fl);
+    for (int w = 0; w < nthr && LP.bstamp; w++) {
+      if (w) blk_put(&bk, LP.bstamp[w]);
+      blk_put(&bk, LP.nextb[w]);
+    }
+    blk_put(&bk, LP.out), blk_put(&bk, LP.bstamp), blk_put(&bk, LP.nextb);
+    if (!ok) st = NOMEM(err);
+    if (st != HOCT_OK) goto done;
   }
 
   /* what the later steps do not need goes back for them to reuse */
@@ -2228,7 +2327,6 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   blk_put(&bk, bstamp), bstamp = NULL;
   blk_put(&bk, rorder), rorder = NULL;
   blk_put(&bk, rstart), rstart = NULL;
-  blk_put(&bk, nextb), nextb = NULL;
   blk_put(&bk, corner), corner = NULL;
 
   /* ---- 5. ear clipping ---- */
@@ -2402,7 +2500,7 @@ done:
   blk_put(&bk, rec), blk_put(&bk, ins), blk_put(&bk, lv.a), blk_put(&bk, loff), blk_put(&bk, toff);
   blk_put(&bk, noff), blk_put(&bk, npv), blk_put(&bk, hpoly), blk_put(&bk, hend), blk_put(&bk, twin), blk_put(&bk, ord), blk_put(&bk, vend);
   blk_put(&bk, region), blk_put(&bk, queue), blk_put(&bk, bcount), blk_put(&bk, bstamp), blk_put(&bk, rorder), blk_put(&bk, rstart);
-  blk_put(&bk, nextb), blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src);
+  blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src);
   blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared);
   blk_done(&bk);
   if (st != HOCT_OK) {
