@@ -143,36 +143,84 @@ hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3]
   return HOCT_OK;
 }
 
+/* The statistics walk every record (tens of MiB): chunks of a level on the threads, summed
+ * in order after. */
+#define STATS_CHUNK 16384
+typedef struct schunk {
+  int l;
+  size_t a, b;
+  int64_t nodes[HOCT_CONFIG_COUNT], n, polys;
+} schunk;
+typedef struct sjob {
+  const hoct_hsurface *s;
+  int after;
+  schunk *c;
+} sjob;
+
+static void stats_task(void *ctx, size_t t, int worker) {
+  (void)worker;
+  const sjob *J = ctx;
+  const hoct_hsurface *s = J->s;
+  schunk *c = &J->c[t];
+  for (size_t i = c->a; i < c->b; i++) {
+    const hos_rec *r = &s->lv[c->l].r[i];
+    if ((r->flags & HOS_BLOCKED) || (!J->after && (r->flags & HOS_FUSED))) continue;
+    c->nodes[r->node.config]++;
+    c->n++;
+    int64_t lo[3], hi[3];
+    if (hos_box(s, c->l, r->c, lo, hi)) {
+      c->polys += hoct_config_planes(r->node.config);
+    } else {
+      hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
+      int n = 0;
+      if (hos_node_polys(s, c->l, r->c, &r->node, p, &n, NULL) == HOCT_OK) c->polys += n;
+    }
+  }
+}
+
 void hos_count_stats(hoct_hsurface *s, int after) {
   int64_t *nodes = after ? s->st.nodes_after : s->st.nodes_before;
   int64_t total = 0, polys = 0;
-  for (int c = 0; c < HOCT_CONFIG_COUNT; c++) nodes[c] = 0;
+  size_t nc = 0;
+  for (int l = 0; l <= s->L; l++) nc += (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
+  schunk *c = calloc(nc ? nc : 1, sizeof *c); /* NULL: each level in turn, on this thread */
+  sjob J = {s, after, c};
+  if (c) {
+    size_t k = 0;
+    for (int l = 0; l <= s->L; l++)
+      for (size_t a = 0; a < s->lv[l].n; a += STATS_CHUNK, k++) {
+        c[k].l = l, c[k].a = a;
+        c[k].b = a + STATS_CHUNK < s->lv[l].n ? a + STATS_CHUNK : s->lv[l].n;
+      }
+    hoct_par_run(s->threads > 1 ? s->threads : 1, nc, stats_task, &J);
+  }
+  for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] = 0;
+  const schunk *x = c;
   for (int l = 0; l <= s->L; l++) {
     int64_t nl = 0;
     if (!after && l == s->L) /* the cells merged away during extraction */
-      for (int c = 0; c < HOCT_CONFIG_COUNT; c++) {
-        nodes[c] += s->fused[c];
-        nl += s->fused[c];
-        polys += s->fused[c] * hoct_config_planes(c);
+      for (int q = 0; q < HOCT_CONFIG_COUNT; q++) {
+        nodes[q] += s->fused[q];
+        nl += s->fused[q];
+        polys += s->fused[q] * hoct_config_planes(q);
       }
-    for (size_t i = 0; i < s->lv[l].n; i++) {
-      const hos_rec *r = &s->lv[l].r[i];
-      if ((r->flags & HOS_BLOCKED) || (!after && (r->flags & HOS_FUSED))) continue;
-      nodes[r->node.config]++;
-      nl++;
-      int64_t lo[3], hi[3];
-      if (hos_box(s, l, r->c, lo, hi)) {
-        polys += hoct_config_planes(r->node.config);
-      } else {
-        hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
-        int n = 0;
-        if (hos_node_polys(s, l, r->c, &r->node, p, &n, NULL) == HOCT_OK) polys += n;
-      }
+    size_t m = (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
+    schunk one = {.l = l, .b = s->lv[l].n};
+    if (!c) {
+      sjob J1 = {s, after, &one};
+      stats_task(&J1, 0, 0);
+      x = &one, m = 1;
+    }
+    for (size_t j = 0; j < m; j++, x++) {
+      for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] += x->nodes[q];
+      nl += x->n;
+      polys += x->polys;
     }
     if (after && l < 64) s->st.nodes_per_level[l] = nl;
     if (!after && l < 64) s->st.cells_per_level[l] = nl;
     total += nl;
   }
+  free(c);
   if (after) {
     s->st.total_after = total;
     s->st.polygons_after = polys;
@@ -585,6 +633,7 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   hoct_status st = hos_create(t, iso, mode, &s, err);
   if (st != HOCT_OK) return st;
   double t0 = now_s();
+  s->threads = threads;
   if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, merge, err);
   else st = hos_adaptive_extract(s, t, NULL, NULL, threads, merge, err);
   if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
@@ -610,6 +659,7 @@ hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_erro
   if (!s) return hoct_fail(err, HOCT_ERR_ARG, "surface merge: no encoding");
   if (s->merged) return HOCT_OK;
   double t0 = now_s();
+  s->threads = threads;
   hoct_status st = hos_merge_threads(s, threads, err);
   if (st != HOCT_OK) return st;
   s->merged = 1;

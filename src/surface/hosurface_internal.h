@@ -39,6 +39,7 @@ struct hoct_hsurface {
   hoct_xpolygon *patches; /* explicit crack patches */
   size_t npatches, cappatches;
   hoct_surface_stats st;
+  int threads; /* of the build or merge in progress, for the statistics pass */
 };
 
 int hos_push(hos_list *l, const hos_rec *r);
