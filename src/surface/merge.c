@@ -499,13 +499,27 @@ struct hos_gmemo {
   gentry *e; /* GMEMO_ENTRIES, written before they are published */
 };
 
-/* A process-wide table, made on first use (NULL when out of memory: no memo). */
-#define SHARED_TABLE(name, type, make)                                                         \
+/* A process-wide table `type` (fields e, an array of `entries` entry_type written before
+ * they are published, and zeroed slots), made on first use by name_shared() (NULL when out
+ * of memory: no memo) and freed by name_forget(). */
+#define SHARED_TABLE(name, type, entry_type, entries)                                          \
+  static void name##_free(type *t) {                                                           \
+    if (t) free(t->e);                                                                         \
+    free(t);                                                                                   \
+  }                                                                                            \
+  static type *name##_make(void) {                                                             \
+    type *t = hoct_big_calloc(1, sizeof(type));                                                \
+    if (t && !(t->e = hoct_big_alloc((entries) * sizeof(entry_type)))) {                       \
+      free(t);                                                                                 \
+      t = NULL;                                                                                \
+    }                                                                                          \
+    return t;                                                                                  \
+  }                                                                                            \
   static _Atomic(type *) name##_process;                                                       \
   static type *name##_shared(void) {                                                           \
     type *t = atomic_load_explicit(&name##_process, memory_order_acquire), *none = NULL;       \
     if (t) return t;                                                                           \
-    type *fresh = make();                                                                      \
+    type *fresh = name##_make();                                                               \
     if (!fresh) return NULL;                                                                   \
     if (atomic_compare_exchange_strong_explicit(&name##_process, &none, fresh,                 \
                                                 memory_order_acq_rel, memory_order_acquire))   \
@@ -517,19 +531,7 @@ struct hos_gmemo {
     name##_free(atomic_exchange_explicit(&name##_process, NULL, memory_order_acq_rel));        \
   }
 
-static void gmemo_free(hos_gmemo *g) {
-  if (g) free(g->e);
-  free(g);
-}
-static hos_gmemo *gmemo_make(void) {
-  hos_gmemo *g = hoct_big_calloc(1, sizeof(hos_gmemo));
-  if (g && !(g->e = hoct_big_alloc(GMEMO_ENTRIES * sizeof(gentry)))) {
-    free(g);
-    g = NULL;
-  }
-  return g;
-}
-SHARED_TABLE(gmemo, hos_gmemo, gmemo_make)
+SHARED_TABLE(gmemo, hos_gmemo, gentry, GMEMO_ENTRIES)
 hos_gmemo *hos_gmemo_shared(void) { return gmemo_shared(); }
 
 /* the slot holding key, or the empty slot where it would go */
@@ -621,19 +623,7 @@ typedef struct umemo {
   uentry *e;
 } umemo;
 
-static void umemo_free(umemo *u) {
-  if (u) free(u->e);
-  free(u);
-}
-static umemo *umemo_make(void) {
-  umemo *u = hoct_big_calloc(1, sizeof(umemo));
-  if (u && !(u->e = hoct_big_alloc(UMEMO_ENTRIES * sizeof(uentry)))) {
-    free(u);
-    u = NULL;
-  }
-  return u;
-}
-SHARED_TABLE(umemo, umemo, umemo_make)
+SHARED_TABLE(umemo, umemo, uentry, UMEMO_ENTRIES)
 
 void hoct_hsurface_forget_merges(void) {
   gmemo_forget();
