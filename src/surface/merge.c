@@ -245,6 +245,19 @@ void hos_pcache_free(hos_pcache *m) {
 }
 
 /* copies polygons at the origin to the box whose doubled low corner is lo */
+/* a hash of a key compared as bytes (padding zeroed), a word at a time */
+static uint64_t key_hash(const void *key, size_t n) {
+  const unsigned char *b = key;
+  uint64_t h = 0x9E3779B97F4A7C15ull;
+  for (size_t i = 0; i < n; i += 8) {
+    uint64_t w = 0;
+    memcpy(&w, b + i, n - i < 8 ? n - i : 8);
+    h = (h ^ w) * 0xff51afd7ed558ccdull;
+    h ^= h >> 32;
+  }
+  return h;
+}
+
 static void polys_moved(const hoct_plane *plane, const uint8_t *nv, const hoct_xpoint *const *v,
                         int np, const int64_t lo[3], hoct_xpolygon *out) {
   for (int i = 0; i < np; i++) {
@@ -274,10 +287,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
   }
   if (!nc->e && !(nc->e = calloc(NCACHE_SIZE, sizeof *nc->e)))
     return hos_node_polys(s, level, r->c, nd, out, count, NULL) == HOCT_OK;
-  uint64_t h = 0xcbf29ce484222325ull;
-  const unsigned char *b = (const unsigned char *)&k;
-  for (size_t i = 0; i < sizeof k; i++) h = (h ^ b[i]) * 0x100000001b3ull;
-  size_t slot = (size_t)(h >> 40) & (NCACHE_SIZE - 1);
+  size_t slot = (size_t)(key_hash(&k, sizeof k) >> 40) & (NCACHE_SIZE - 1);
   while (nc->e[slot].used && memcmp(&nc->e[slot].k, &k, sizeof k))
     slot = (slot + 1) & (NCACHE_SIZE - 1);
   nentry *e = &nc->e[slot];
@@ -647,15 +657,7 @@ static int ukey_make(const hoct_hsurface *s, int l, const int64_t pc[3],
       k->plane[q][i].d = n.planes[i].d, k->plane[q][i].dir = n.planes[i].dir,
       k->plane[q][i].sign = n.planes[i].sign;
   }
-  const unsigned char *b = (const unsigned char *)k;
-  uint64_t h = 0x9E3779B97F4A7C15ull;
-  for (size_t i = 0; i + 8 <= sizeof *k; i += 8) {
-    uint64_t w;
-    memcpy(&w, b + i, 8);
-    h = (h ^ w) * 0xff51afd7ed558ccdull;
-    h ^= h >> 32;
-  }
-  *hash = h | 1; /* never 0 */
+  *hash = key_hash(k, sizeof *k) | 1; /* never 0 */
   return 1;
 }
 
