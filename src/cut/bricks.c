@@ -287,6 +287,21 @@ static void region_f32(const region *g, const float *src, float *dst) {
 }
 
 /* In the order of discovery (which decides between equal strides, below). */
+/* appends cut node m to brick id's neighbour list unless it is there already; 0 out of memory */
+static int take_neighbour(bctx *x, int64_t id, int64_t m, int64_t *cnt) {
+  if (x->seen[m] == id) return 1;
+  x->seen[m] = id;
+  if (*cnt == x->nbcap) {
+    int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
+    int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
+    if (!l2) return 0;
+    x->nb = l2;
+    x->nbcap = nc;
+  }
+  x->nb[(*cnt)++] = m;
+  return 1;
+}
+
 static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_error *err) {
   const hoct_cut_node *n = &x->cut->nodes[id];
   int64_t ncell[3] = {x->dec->dims[0] - 1, x->dec->dims[1] - 1, x->dec->dims[2] - 1};
@@ -318,17 +333,8 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
             int64_t m = gd[sb * kb];
             if (m < 0) { kb++; continue; }
             const hoct_cut_node *mm = &x->cut->nodes[m];
-            if (mm->stride > n->stride && x->seen[m] != id) {
-              x->seen[m] = id;
-              if (*cnt == x->nbcap) {
-                int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
-                int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
-                if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-                x->nb = l2;
-                x->nbcap = nc;
-              }
-              x->nb[(*cnt)++] = m;
-            }
+            if (mm->stride > n->stride && !take_neighbour(x, id, m, cnt))
+              return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
             int64_t nk = mm->box[b + 3] >> gb;
             kb = nk > kb ? nk : kb + 1;
           }
@@ -346,17 +352,8 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
           int64_t m = find_cell(x, cell);
           if (m < 0) { cb++; continue; }
           const hoct_cut_node *mm = &x->cut->nodes[m];
-          if (mm->stride > n->stride && x->seen[m] != id) {
-            x->seen[m] = id;
-            if (*cnt == x->nbcap) {
-              int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
-              int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
-              if (!l2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-              x->nb = l2;
-              x->nbcap = nc;
-            }
-            x->nb[(*cnt)++] = m;
-          }
+          if (mm->stride > n->stride && !take_neighbour(x, id, m, cnt))
+            return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
           cb = mm->box[b + 3] > cb ? mm->box[b + 3] : cb + 1;
         }
     }
