@@ -228,8 +228,8 @@ static void lp_sort(line_pt *a, line_pt *tmp, size_t n) {
  * midpoint of a volume up to a million samples a side, are keyed by one packed word in a
  * table of their own; the others by their four words in an mh_table. The key sets are
  * disjoint and the ids shared, in order of first appearance, as with one table. */
-#define VK_BITS 21
-#define VK_EMPTY UINT64_MAX
+#define VK_BITS MH_VK_BITS
+#define VK_EMPTY MH_VK_NONE
 #define VK_MUL 0x9e3779b97f4a7c15ULL
 
 typedef struct build {
@@ -254,6 +254,8 @@ typedef struct build {
   uint8_t *isfree;
   uint8_t *axis;   /* projection: dropped axis */
   int8_t *psign;   /* sign of the normal along that axis */
+  uint8_t dir_axis[HOCT_DIR_COUNT]; /* per plane family: the dropped axis, and the sign of */
+  int8_t dir_sign[HOCT_DIR_COUNT];  /* the direction's component along it */
 } build;
 
 static inline const hoct_xpoint *VX(const build *B, uint32_t v) { return &B->X[v]; }
@@ -312,13 +314,9 @@ static int push_x(build *B, const hoct_xpoint *p) {
   return 1;
 }
 
-/* The id of point p (a new one is the next number); -1 when out of memory. */
-static int64_t vertex_id(build *B, const hoct_xpoint *p) {
-  const uint64_t lim = (uint64_t)1 << VK_BITS;
-  if (p->w == 1 && (uint64_t)p->x[0] < lim && (uint64_t)p->x[1] < lim &&
-      (uint64_t)p->x[2] < lim) {
-    uint64_t k = (uint64_t)p->x[0] | (uint64_t)p->x[1] << VK_BITS |
-                 (uint64_t)p->x[2] << (2 * VK_BITS);
+/* The id of point p, k its mh_vkey (a new one is the next number); -1 when out of memory. */
+static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
+  if (k != VK_EMPTY) {
     size_t i = (size_t)((k * VK_MUL) >> B->vshift);
     for (;;) {
       uint64_t s = B->vkey[i];
@@ -351,10 +349,13 @@ static int64_t vertex_id(build *B, const hoct_xpoint *p) {
   return B->slow_id[l];
 }
 
-/* room for polygon B->np and its n vertex ids; 0 when out of memory */
-static int reserve_poly(build *B, size_t n) {
-  if (B->np + 2 > B->pcap) {
+static int64_t vertex_id(build *B, const hoct_xpoint *p) { return vertex_id_k(B, p, mh_vkey(p)); }
+
+/* room for polygons B->np .. B->np + m - 1 and their n vertex ids; 0 when out of memory */
+static int reserve_polys(build *B, size_t m, size_t n) {
+  if (B->np + m + 1 > B->pcap) {
     size_t nc = B->pcap ? 2 * B->pcap : 1024;
+    while (nc < B->np + m + 1) nc *= 2;
     uint32_t *off = hoct_big_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
     if (off) B->off = off;
     hoct_plane *pl = hoct_big_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
@@ -381,11 +382,51 @@ static int reserve_poly(build *B, size_t n) {
   return 1;
 }
 
+static int reserve_poly(build *B, size_t n) { return reserve_polys(B, 1, n); }
+
 /* ids of a polygon's vertices, appended; the polygon is then B->np - 1. 0: out of memory */
 static int add_ids(build *B, const hoct_xpoint *pts, int n) {
   uint32_t pos = B->off[B->np];
   for (int i = 0; i < n; i++) {
     int64_t id = vertex_id(B, &pts[i]);
+    if (id < 0) return 0;
+    B->pv[pos++] = (uint32_t)id;
+  }
+  B->off[++B->np] = pos;
+  return 1;
+}
+
+int mh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts) {
+  if (n < 3 || n > HOCT_XPOLYGON_MAX) return 0;
+  if (pl->dir >= HOCT_DIR_COUNT || (pl->sign != 1 && pl->sign != -1)) return 0;
+  int u[3];
+  hoct_dir_vector(pl->dir, u);
+  const int64_t lim = (int64_t)1 << 60;
+  for (int i = 0; i < n; i++) {
+    const int64_t *x = pts[i].x;
+    if (pts[i].w == 1 && x[0] > -lim && x[0] < lim && x[1] > -lim && x[1] < lim && x[2] > -lim &&
+        x[2] < lim) { /* |u| <= 1: the sum is exact in 64 bits */
+      if (u[0] * x[0] + u[1] * x[1] + u[2] * x[2] == pl->d) continue;
+    }
+    mh_i128 dot = 0;
+    for (int c = 0; c < 3; c++) dot += (mh_i128)u[c] * pts[i].x[c];
+    if (pts[i].w <= 0 || dot != (mh_i128)pl->d * pts[i].w) return 0;
+  }
+  return 1;
+}
+
+/* Step 0 for polygons that passed mh_family_ok (room reserved): the plane and projection
+ * and the vertex ids (vk: their keys, or NULL). 0: out of memory */
+static int add_checked(build *B, const hoct_plane *pl, int n, const hoct_xpoint *pts,
+                       const uint64_t *vk) {
+  size_t p = B->np;
+  B->plane[p] = *pl;
+  B->isfree[p] = 0;
+  B->axis[p] = B->dir_axis[pl->dir];
+  B->psign[p] = (int8_t)(B->dir_sign[pl->dir] * pl->sign > 0 ? 1 : -1);
+  uint32_t pos = B->off[p];
+  for (int i = 0; i < n; i++) {
+    int64_t id = vertex_id_k(B, &pts[i], vk ? vk[i] : mh_vkey(&pts[i]));
     if (id < 0) return 0;
     B->pv[pos++] = (uint32_t)id;
   }
@@ -1274,7 +1315,26 @@ static void add_chunks(void *ctx) {
   for (size_t c = 0; c < J->nch; c++) {
     const mh_chunk *C = &J->ch[c];
     const hoct_xpoint *pts = C->pts;
-    for (size_t i = 0; i < C->n; i++) {
+    size_t i = 0;
+    if (!C->polys && C->nchecked) {
+      /* checked where the chunk was made: room for all at once, ids from the keys given */
+      size_t npts = 0;
+      for (size_t q = 0; q < C->nchecked; q++) npts += C->nv[q];
+      if (!reserve_polys(B, C->nchecked, npts)) {
+        J->st = NOMEM(B->err);
+        return;
+      }
+      const uint64_t *vk = C->vk;
+      for (; i < C->nchecked; i++) {
+        if (!add_checked(B, &C->plane[i], C->nv[i], pts, vk)) {
+          J->st = NOMEM(B->err);
+          return;
+        }
+        pts += C->nv[i];
+        if (vk) vk += C->nv[i];
+      }
+    }
+    for (; i < C->n; i++) {
       if (C->polys) {
         J->st = add_family(B, &C->polys[i].plane, C->polys[i].n, C->polys[i].v);
       } else {
@@ -1930,6 +1990,13 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   build Bs, *B = &Bs;
   memset(B, 0, sizeof *B);
   B->err = err;
+  for (int d = 0; d < HOCT_DIR_COUNT; d++) {
+    int u[3];
+    hoct_dir_vector(d, u);
+    int k = u[0] ? 0 : u[1] ? 1 : 2;
+    B->dir_axis[d] = (uint8_t)k;
+    B->dir_sign[d] = (int8_t)u[k];
+  }
   hoct_status st = HOCT_OK;
   xpvec caps = {0};
   hoct_mesh *m = NULL;

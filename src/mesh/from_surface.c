@@ -20,7 +20,9 @@ typedef struct fbuf {
   hoct_plane *plane;
   uint8_t *nv;
   hoct_xpoint *pts;
+  uint64_t *vk;    /* mh_vkey of each point */
   size_t n, cap, npts, ptcap;
+  size_t nchecked; /* leading polygons that passed mh_family_ok */
   int fail; /* 1 out of memory, 2 a rebuild failed */
 } fbuf;
 
@@ -58,8 +60,10 @@ static int fbuf_room(fbuf *b, int npolys, int npts) {
     size_t nc = b->ptcap ? 2 * b->ptcap : 8192;
     while (nc < b->npts + (size_t)npts) nc *= 2;
     hoct_xpoint *p = hoct_big_realloc(b->pts, b->ptcap * sizeof *p, nc * sizeof *p);
-    if (!p) return 0;
-    b->pts = p;
+    if (p) b->pts = p;
+    uint64_t *vk = hoct_big_realloc(b->vk, b->ptcap * sizeof *vk, nc * sizeof *vk);
+    if (vk) b->vk = vk;
+    if (!p || !vk) return 0;
     b->ptcap = nc;
   }
   return 1;
@@ -68,7 +72,7 @@ static int fbuf_room(fbuf *b, int npolys, int npts) {
 static void fill_task(void *ctx, size_t task, int worker) {
   fsrc *F = ctx;
   fbuf *b = &F->buf[F->cur][task];
-  b->n = b->npts = 0;
+  b->n = b->npts = b->nchecked = 0;
   b->fail = 0;
   size_t k0 = F->a + task * FILL_RUN, k1 = k0 + FILL_RUN < F->nnodes ? k0 + FILL_RUN : F->nnodes;
   int l = 0;
@@ -88,6 +92,10 @@ static void fill_task(void *ctx, size_t task, int worker) {
     }
     for (int i = 0; i < n; i++) {
       int nv = tmp[i].n < 0 ? 0 : tmp[i].n > HOCT_XPOLYGON_MAX ? HOCT_XPOLYGON_MAX : tmp[i].n;
+      /* the build's checks and vertex keys here, on the pool, for the polygons before the
+         first that fails (the build then checks that one and the rest itself) */
+      if (b->nchecked == b->n && mh_family_ok(&tmp[i].plane, tmp[i].n, tmp[i].v)) b->nchecked++;
+      for (int j = 0; j < nv; j++) b->vk[b->npts + (size_t)j] = mh_vkey(&tmp[i].v[j]);
       b->plane[b->n] = tmp[i].plane;
       /* the build rejects a count outside 3 .. HOCT_XPOLYGON_MAX, naming the polygon */
       b->nv[b->n++] = (uint8_t)(tmp[i].n < 0 || tmp[i].n > 255 ? 255 : tmp[i].n);
@@ -157,6 +165,8 @@ static hoct_status fsrc_next(void *ctx, hoct_par_pool *pool, const mh_chunk **ch
     c->plane = buf[t].plane;
     c->nv = buf[t].nv;
     c->pts = buf[t].pts;
+    c->nchecked = buf[t].nchecked;
+    c->vk = buf[t].vk;
   }
   *chunks = ch;
   *nchunks = ntasks;
@@ -204,7 +214,7 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
   free(F.cache);
   for (int b = 0; b < 2; b++)
     for (int t = 0; t < FILL_TASKS; t++)
-      free(F.buf[b][t].plane), free(F.buf[b][t].nv), free(F.buf[b][t].pts);
+      free(F.buf[b][t].plane), free(F.buf[b][t].nv), free(F.buf[b][t].pts), free(F.buf[b][t].vk);
   free(F.lofs);
   return st;
 }

@@ -78,7 +78,30 @@ typedef struct mh_chunk {
   const hoct_plane *plane;
   const uint8_t *nv;
   const hoct_xpoint *pts;
+  /* Optional, compact chunks only, made where the chunk is made (on the pool) so that the
+   * build's one-thread vertex ids do less: the first nchecked polygons passed
+   * mh_family_ok, and vk (or NULL) holds mh_vkey of each point. */
+  size_t nchecked;
+  const uint64_t *vk;
 } mh_chunk;
+
+/* Vertices with integer coordinates (w = 1) in [0, 2^21), every sample point and edge
+ * midpoint of a volume up to a million samples a side, are keyed by one packed word;
+ * MH_VK_NONE for the others. */
+#define MH_VK_BITS 21
+#define MH_VK_NONE UINT64_MAX
+static inline uint64_t mh_vkey(const hoct_xpoint *p) {
+  const uint64_t lim = (uint64_t)1 << MH_VK_BITS;
+  if (p->w == 1 && (uint64_t)p->x[0] < lim && (uint64_t)p->x[1] < lim &&
+      (uint64_t)p->x[2] < lim)
+    return (uint64_t)p->x[0] | (uint64_t)p->x[1] << MH_VK_BITS |
+           (uint64_t)p->x[2] << (2 * MH_VK_BITS);
+  return MH_VK_NONE;
+}
+
+/* 1 when family-plane polygon (pl, n, pts) passes the build's input checks: 3 .. 16
+ * vertices, a valid plane, every vertex on it (exactly) with w > 0. */
+int mh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts);
 
 struct hoct_par_pool;
 
