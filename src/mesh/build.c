@@ -564,8 +564,8 @@ __attribute__((always_inline)) static inline int ear_core(const ear_loop *E, siz
                                                            uint8_t *convex, int flat) {
   const uint32_t *v = E->v;
   for (size_t i = 0; i < n; i++) {
-    prev[i] = (int)((i + n - 1) % n);
-    next[i] = (int)((i + 1) % n);
+    prev[i] = (int)(i ? i - 1 : n - 1);
+    next[i] = (int)(i + 1 < n ? i + 1 : 0);
   }
   int allconvex = 1;
   for (size_t i = 0; i < n; i++) {
@@ -1124,6 +1124,60 @@ static lsplit *lsplit_sort(lsplit *a, lsplit *tmp, size_t n, size_t nh) {
   return a;
 }
 
+/* The polygons with their split edges, by runs of polygons: each run counts its vertices
+ * (its half-edges and their splits, found by binary search in the sorted splits), then
+ * writes them from its prefix. */
+typedef struct respl_job {
+  const build *B;
+  const lsplit *rec;
+  const uint32_t *ins;
+  size_t nrec, np, ptask;
+  uint32_t *noff, *npv;
+  size_t base[LINE_TASKS];
+} respl_job;
+
+/* the first split at half-edge h or after it */
+static size_t rec_lower(const lsplit *rec, size_t n, uint32_t h) {
+  size_t lo = 0, hi = n;
+  while (lo < hi) {
+    size_t mid = lo + (hi - lo) / 2;
+    if (rec[mid].h < h) lo = mid + 1;
+    else hi = mid;
+  }
+  return lo;
+}
+
+static void respl_count(void *ctx, size_t t, int worker) {
+  (void)worker;
+  respl_job *J = ctx;
+  size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
+  uint32_t h0 = J->B->off[p0], h1 = J->B->off[p1];
+  size_t n = h1 - h0;
+  for (size_t ri = rec_lower(J->rec, J->nrec, h0); ri < J->nrec && J->rec[ri].h < h1; ri++)
+    n += J->rec[ri].n;
+  J->base[t] = n;
+}
+
+static void respl_write(void *ctx, size_t t, int worker) {
+  (void)worker;
+  respl_job *J = ctx;
+  const build *B = J->B;
+  size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
+  uint32_t pos = (uint32_t)J->base[t];
+  size_t ri = rec_lower(J->rec, J->nrec, B->off[p0]);
+  for (size_t p = p0; p < p1; p++) {
+    J->noff[p] = pos;
+    for (uint32_t h = B->off[p]; h < B->off[p + 1]; h++) {
+      J->npv[pos++] = B->pv[h];
+      if (ri < J->nrec && J->rec[ri].h == h) {
+        const uint32_t *a = J->ins + J->rec[ri].o;
+        for (uint32_t i = 0; i < J->rec[ri].n; i++) J->npv[pos++] = a[i];
+        ri++;
+      }
+    }
+  }
+}
+
 /* ---- steps 2 and 6: half-edges grouped by vertex pair --------------------------------------- */
 
 /* the bucket's half-edges as (larger vertex << 32 | half-edge), sorted: groups of one edge,
@@ -1148,7 +1202,7 @@ static void pair_group(const uint32_t *ord, size_t k, const uint32_t *start,
 typedef struct twin_job {
   const build *B;
   const uint32_t *hpoly, *hend, *vend, *ord;
-  uint32_t *twin;
+  uint32_t *twin;  /* per half-edge: its twin's polygon (UINT32_MAX: none) */
   size_t nv, vtask;
   int merge;
   size_t nonmanifold[LINE_TASKS];
@@ -1192,7 +1246,7 @@ static void twin_task(void *ctx, size_t t, int worker) {
         uint32_t p = J->hpoly[hh[0]], q = J->hpoly[hh[1]];
         if (J->merge && !B->isfree[p] && !B->isfree[q] &&
             hoct_plane_cmp(&B->plane[p], &B->plane[q]) == 0)
-          J->twin[hh[0]] = hh[1], J->twin[hh[1]] = hh[0];
+          J->twin[hh[0]] = q, J->twin[hh[1]] = p; /* each one's twin's polygon */
       }
       i = j;
     }
@@ -1883,7 +1937,7 @@ static void loop_task(void *ctx, size_t t, int worker) {
       uint32_t p = J->rorder[q];
       J->lpoly[r] = p;
       for (size_t h = B->off[p]; h < B->off[p + 1]; h++) {
-        if (J->twin[h] != UINT32_MAX && J->region[J->hpoly[J->twin[h]]] == r) continue;
+        if (J->twin[h] != UINT32_MAX && J->region[J->twin[h]] == r) continue;
         uint32_t v = B->pv[h];
         if (bstamp[v] == r) {
           O->bad = 1, O->bad_r = r, O->bad_p = p;
@@ -2171,19 +2225,16 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       st = NOMEM(err);
       goto done;
     }
+    respl_job RJ = {B, rec, ins, nrec, np, np / LINE_TASKS + 1, noff, npv, {0}};
+    size_t nrt = (np + RJ.ptask - 1) / RJ.ptask;
+    hoct_par_pool_run(pool, nrt, respl_count, &RJ);
     uint32_t pos = 0;
-    size_t ri = 0;
-    for (size_t p = 0; p < np; p++) {
-      noff[p] = pos;
-      for (uint32_t h = B->off[p]; h < B->off[p + 1]; h++) {
-        npv[pos++] = B->pv[h];
-        if (ri < nrec && rec[ri].h == h) {
-          memcpy(npv + pos, ins + rec[ri].o, rec[ri].n * sizeof *npv);
-          pos += rec[ri].n;
-          ri++;
-        }
-      }
+    for (size_t t = 0; t < nrt; t++) {
+      size_t c = RJ.base[t];
+      RJ.base[t] = pos;
+      pos += (uint32_t)c;
     }
+    hoct_par_pool_run(pool, nrt, respl_write, &RJ);
     noff[np] = pos;
     free(B->off);
     free(B->pv);
@@ -2270,7 +2321,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     size_t bsize = B->off[seed + 1] - B->off[seed];
     for (size_t h = B->off[seed]; h < B->off[seed + 1]; h++) {
       BUMP(B->pv[h], 1);
-      if (twin[h] != UINT32_MAX && region[hpoly[twin[h]]] == UINT32_MAX) queue[qt++] = hpoly[twin[h]];
+      if (twin[h] != UINT32_MAX && region[twin[h]] == UINT32_MAX) queue[qt++] = twin[h];
     }
     while (qh < qt) {
       uint32_t q = queue[qh++];
@@ -2278,19 +2329,20 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       size_t o = B->off[q], n = B->off[q + 1] - o, ns = 0;
       for (size_t i = 0; i < n; i++) {
         uint32_t t = twin[o + i];
-        shared[i] = t != UINT32_MAX && region[hpoly[t]] == r;
+        shared[i] = t != UINT32_MAX && region[t] == r;
         ns += shared[i];
       }
       if (ns == 0 || ns == n) continue;
       size_t runs = 0, s0 = 0;
       for (size_t i = 0; i < n; i++)
-        if (shared[i] && !shared[(i + n - 1) % n]) runs++, s0 = i;
+        if (shared[i] && !shared[i ? i - 1 : n - 1]) runs++, s0 = i;
       if (runs != 1) continue;
       if (bsize - ns + (n - ns) > (size_t)maxv || bsize - ns + (n - ns) < 3) continue;
       /* vertices after the run's end vertex, up to the vertex before its start */
-      size_t e0 = (s0 + ns - 1) % n; /* last shared edge */
+      /* (no divisions: these indices stay below 2 n) */
+      size_t e0 = s0 + ns - 1 < n ? s0 + ns - 1 : s0 + ns - 1 - n; /* last shared edge */
       int ok = 1;
-      for (size_t i = (e0 + 2) % n; i != s0; i = (i + 1) % n)
+      for (size_t i = e0 + 2 < n ? e0 + 2 : e0 + 2 - n; i != s0; i = i + 1 < n ? i + 1 : 0)
         if (BC(B->pv[o + i])) {
           ok = 0;
           break;
@@ -2300,11 +2352,11 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       bsize = bsize - ns + (n - ns);
       for (size_t i = 0; i < n; i++) {
         if (shared[i]) {
-          BUMP(B->pv[o + (i + 1) % n], -1);
+          BUMP(B->pv[o + (i + 1 < n ? i + 1 : 0)], -1);
         } else {
           BUMP(B->pv[o + i], 1);
           uint32_t t = twin[o + i];
-          if (t != UINT32_MAX && region[hpoly[t]] == UINT32_MAX) queue[qt++] = hpoly[t];
+          if (t != UINT32_MAX && region[t] == UINT32_MAX) queue[qt++] = t;
         }
       }
     }
