@@ -28,7 +28,7 @@ unsigned hoct_discmc_case_index(const double v[8], double iso) {
 hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]) {
   hoct_surface_node n = hoct_discmc_table_[case_index & 255u].node;
   const int64_t t[3] = {2 * cell[0], 2 * cell[1], 2 * cell[2]};
-  for (int i = 0; i < hoct_config_planes(n.config); i++)
-    n.planes[i] = hoct_plane_translate(n.planes[i], t);
+  for (int i = 0; i < hos_nplanes(n.config); i++)
+    n.planes[i] = hos_translate(n.planes[i], t);
   return n;
 }

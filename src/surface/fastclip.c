@@ -139,7 +139,7 @@ int hos_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t
   if (cells < 1 || cells > ((int64_t)1 << 20)) return 0;
   for (int k = 0; k < 3; k++)
     if ((lo[k] & 1) != 0 || lo[k] > ((int64_t)1 << 50) || lo[k] < -((int64_t)1 << 50)) return 0;
-  int np = hoct_config_planes(node->config);
+  int np = hos_nplanes(node->config);
   const int *u[HOCT_SURFACE_MAX_PLANES];
   int64_t dl[HOCT_SURFACE_MAX_PLANES];
   for (int i = 0; i < np; i++) {

@@ -6,14 +6,14 @@
 
 #include "surface_internal.h"
 
-static const int dir_vec[HOCT_DIR_COUNT][3] = {
+const int hoct_dir_vec_[HOCT_DIR_COUNT][3] = {
     {1, 0, 0}, {0, 1, 0}, {0, 0, 1},                                       /* axis */
     {1, 1, 0}, {1, -1, 0}, {1, 0, 1}, {1, 0, -1}, {0, 1, 1}, {0, 1, -1},   /* face diagonal */
     {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {1, -1, -1},                        /* body diagonal */
 };
 
 void hoct_dir_vector(int dir, int u[3]) {
-  for (int a = 0; a < 3; a++) u[a] = (dir >= 0 && dir < HOCT_DIR_COUNT) ? dir_vec[dir][a] : 0;
+  for (int a = 0; a < 3; a++) u[a] = (dir >= 0 && dir < HOCT_DIR_COUNT) ? hoct_dir_vec_[dir][a] : 0;
 }
 
 int64_t hoct_gcd64_(int64_t a, int64_t b) {
@@ -39,8 +39,8 @@ int hoct_dir_of(const int64_t n[3], int *sign) {
     }
   }
   for (int dir = 0; dir < HOCT_DIR_COUNT; dir++) {
-    if (r[0] == s * dir_vec[dir][0] && r[1] == s * dir_vec[dir][1] &&
-        r[2] == s * dir_vec[dir][2]) {
+    if (r[0] == s * hoct_dir_vec_[dir][0] && r[1] == s * hoct_dir_vec_[dir][1] &&
+        r[2] == s * hoct_dir_vec_[dir][2]) {
       if (sign) *sign = s;
       return dir;
     }
@@ -55,12 +55,7 @@ int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b) {
   return 0;
 }
 
-hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]) {
-  int u[3];
-  hoct_dir_vector(p.dir, u);
-  p.d += u[0] * t[0] + u[1] * t[1] + u[2] * t[2];
-  return p;
-}
+hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]) { return hos_translate(p, t); }
 
 hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z) {
   hoct_xpoint p = {{x, y, z}, 1};
@@ -79,10 +74,9 @@ const char *hoct_config_name(int config) {
   return config >= 0 && config < HOCT_CONFIG_COUNT ? names[config] : "unknown";
 }
 
-int hoct_config_planes(int config) {
-  static const int np[HOCT_CONFIG_COUNT] = {0, 1, 2, 3, 2, 3, 4, 3, 4};
-  return config >= 0 && config < HOCT_CONFIG_COUNT ? np[config] : 0;
-}
+const int hoct_config_nplanes_[HOCT_CONFIG_COUNT] = {0, 1, 2, 3, 2, 3, 4, 3, 4};
+
+int hoct_config_planes(int config) { return hos_nplanes(config); }
 
 int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]) {
   int n = 0, first = 0;

@@ -115,9 +115,9 @@ int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3]
 hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells) {
   hoct_surface_node n = hoct_discmc_case_get(case_index)->node;
   const int64_t t[3] = {2 * lo[0], 2 * lo[1], 2 * lo[2]};
-  for (int i = 0; i < hoct_config_planes(n.config); i++) {
+  for (int i = 0; i < hos_nplanes(n.config); i++) {
     n.planes[i].d *= cells;
-    n.planes[i] = hoct_plane_translate(n.planes[i], t);
+    n.planes[i] = hos_translate(n.planes[i], t);
   }
   return n;
 }
@@ -169,7 +169,7 @@ static void stats_task(void *ctx, size_t t, int worker) {
     c->n++;
     int64_t lo[3], hi[3];
     if (hos_box(s, c->l, r->c, lo, hi)) {
-      c->polys += hoct_config_planes(r->node.config);
+      c->polys += hos_nplanes(r->node.config);
     } else {
       hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
       int n = 0;
@@ -202,7 +202,7 @@ void hos_count_stats(hoct_hsurface *s, int after) {
       for (int q = 0; q < HOCT_CONFIG_COUNT; q++) {
         nodes[q] += s->fused[q];
         nl += s->fused[q];
-        polys += s->fused[q] * hoct_config_planes(q);
+        polys += s->fused[q] * hos_nplanes(q);
       }
     size_t m = (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
     schunk one = {.l = l, .b = s->lv[l].n};

@@ -93,7 +93,7 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
  * test_candidate, which remains the reference and the fallback (-1: out of bounds). */
 static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
                                const hos_rec *const rec[8]) {
-  int np = hoct_config_planes(cand->config);
+  int np = hos_nplanes(cand->config);
   int pairs[HOCT_SURFACE_MAX_CREASES][2];
   int nc = hoct_config_creases(cand->config, pairs);
   int nh[HOCT_SURFACE_MAX_PLANES] = {0};
@@ -182,7 +182,7 @@ static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned
   memset(out, 0, sizeof *out);
   out->config = (uint8_t)cfg;
   out->unions = (uint8_t)bits;
-  int np = hoct_config_planes(cfg);
+  int np = hos_nplanes(cfg);
   for (int i = 0; i < np; i++) out->planes[i] = U[idx[i]];
   return 1;
 }
@@ -262,7 +262,7 @@ static void polys_moved(const hoct_plane *plane, const uint8_t *nv, const hoct_x
                         int np, const int64_t lo[3], hoct_xpolygon *out) {
   for (int i = 0; i < np; i++) {
     hoct_xpolygon *o = &out[i];
-    o->plane = hoct_plane_translate(plane[i], lo);
+    o->plane = hos_translate(plane[i], lo);
     o->n = nv[i];
     for (int q = 0; q < nv[i]; q++) {
       for (int a = 0; a < 3; a++) o->v[q].x[a] = v[i][q].x[a] + lo[a] * v[i][q].w;
@@ -276,13 +276,13 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
                         const int64_t lo[3], hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                         int *count) {
   const hoct_surface_node *nd = &r->node;
-  int np = hoct_config_planes(nd->config);
+  int np = hos_nplanes(nd->config);
   nkey k;
   memset(&k, 0, sizeof k); /* the padding too: keys compare as bytes */
   k.level = (uint8_t)level, k.config = nd->config, k.unions = nd->unions;
   const int64_t back[3] = {-lo[0], -lo[1], -lo[2]};
   for (int i = 0; i < np; i++) {
-    k.d[i] = hoct_plane_translate(nd->planes[i], back).d;
+    k.d[i] = hos_translate(nd->planes[i], back).d;
     k.dir[i] = nd->planes[i].dir, k.sign[i] = nd->planes[i].sign;
   }
   if (!nc->e && !(nc->e = calloc(NCACHE_SIZE, sizeof *nc->e)))
@@ -315,7 +315,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
   e->np = *count;
   e->voff = nc->nv;
   for (int i = 0; i < *count; i++) {
-    e->plane[i] = hoct_plane_translate(out[i].plane, back);
+    e->plane[i] = hos_translate(out[i].plane, back);
     e->nv[i] = (uint8_t)out[i].n;
     for (int q = 0; q < out[i].n; q++) {
       hoct_xpoint *x = &nc->v[nc->nv++];
@@ -386,7 +386,7 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
   int nu = 0;
   for (int q = 0; q < 8; q++) { /* step 1 */
     if (!rec[q]) continue;
-    for (int i = 0; i < hoct_config_planes(rec[q]->node.config); i++) {
+    for (int i = 0; i < hos_nplanes(rec[q]->node.config); i++) {
       const hoct_plane *p = &rec[q]->node.planes[i];
       int j = 0;
       while (j < nu && hoct_plane_cmp(&U[j], p) < 0) j++;
@@ -557,8 +557,8 @@ static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
 
 static void node_move(hoct_surface_node *n, const int64_t t[3], int sign) {
   const int64_t v[3] = {sign * t[0], sign * t[1], sign * t[2]};
-  for (int i = 0; i < hoct_config_planes(n->config); i++)
-    n->planes[i] = hoct_plane_translate(n->planes[i], v);
+  for (int i = 0; i < hos_nplanes(n->config); i++)
+    n->planes[i] = hos_translate(n->planes[i], v);
 }
 
 /* the doubled-coordinate corner of a parent of leaf cells (2 cells a side) */
@@ -653,7 +653,7 @@ static int ukey_make(const hoct_hsurface *s, int l, const int64_t pc[3],
     node_move(&n, plo, -1);
     k->config[q] = n.config;
     k->unions[q] = n.unions;
-    for (int i = 0; i < hoct_config_planes(n.config); i++)
+    for (int i = 0; i < hos_nplanes(n.config); i++)
       k->plane[q][i].d = n.planes[i].d, k->plane[q][i].dir = n.planes[i].dir,
       k->plane[q][i].sign = n.planes[i].sign;
   }
@@ -745,7 +745,7 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
     if (known != merged) abort();
     if (merged && (kept.config != parent->node.config || kept.unions != parent->node.unions))
       abort();
-    for (int i = 0; merged && i < hoct_config_planes(kept.config); i++)
+    for (int i = 0; merged && i < hos_nplanes(kept.config); i++)
       if (hoct_plane_cmp(&kept.planes[i], &parent->node.planes[i])) abort();
   }
 #endif

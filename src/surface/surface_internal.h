@@ -4,6 +4,21 @@
 
 #include "hoct/surface.h"
 
+/* Inline twins of hoct_config_planes and hoct_plane_translate (the same results) for the
+ * extraction's and the merge's inner loops, where a call per plane was a tenth of the work. */
+extern const int hoct_dir_vec_[HOCT_DIR_COUNT][3];
+extern const int hoct_config_nplanes_[HOCT_CONFIG_COUNT];
+static inline int hos_nplanes(int config) {
+  return config >= 0 && config < HOCT_CONFIG_COUNT ? hoct_config_nplanes_[config] : 0;
+}
+static inline hoct_plane hos_translate(hoct_plane p, const int64_t t[3]) {
+  if (p.dir < HOCT_DIR_COUNT) {
+    const int *u = hoct_dir_vec_[p.dir];
+    p.d += u[0] * t[0] + u[1] * t[1] + u[2] * t[2];
+  }
+  return p;
+}
+
 /* gcd of |a| and |b| (0 when both are 0). */
 int64_t hoct_gcd64_(int64_t a, int64_t b);
 
