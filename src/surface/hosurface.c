@@ -162,13 +162,16 @@ static void stats_task(void *ctx, size_t t, int worker) {
   const sjob *J = ctx;
   const hoct_hsurface *s = J->s;
   schunk *c = &J->c[t];
+  int64_t whole[3]; /* nodes of the level with a coordinate below this are cubes */
+  for (int a = 0; a < 3; a++) whole[a] = (s->dims[a] - 1) >> (s->L - c->l);
   for (size_t i = c->a; i < c->b; i++) {
     const hos_rec *r = &s->lv[c->l].r[i];
     if ((r->flags & HOS_BLOCKED) || (!J->after && (r->flags & HOS_FUSED))) continue;
     c->nodes[r->node.config]++;
     c->n++;
     int64_t lo[3], hi[3];
-    if (hos_box(s, c->l, r->c, lo, hi)) {
+    if ((r->c[0] < whole[0] && r->c[1] < whole[1] && r->c[2] < whole[2]) ||
+        hos_box(s, c->l, r->c, lo, hi)) {
       c->polys += hos_nplanes(r->node.config);
     } else {
       hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];

@@ -104,7 +104,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
       int i = pairs[c][side], j = pairs[c][!side];
       const hoct_plane *pj = &cand->planes[j];
       int u[3];
-      hoct_dir_vector(pj->dir, u);
+      hos_dir(pj->dir, u);
       int sg = pj->sign * (((cand->unions >> c) & 1) ? -1 : 1);
       for (int a = 0; a < 3; a++) hm[i][nh[i]][a] = sg * u[a];
       he[i][nh[i]] = sg * pj->d;
@@ -139,7 +139,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
         continue;
       }
       int u[3];
-      hoct_dir_vector(P->dir, u);
+      hos_dir(P->dir, u);
       int64_t mn = 0, mx = 0;
       for (int a = 0; a < 3; a++) {
         int64_t x0 = u[a] * ch[q].lo[a], x1 = u[a] * ch[q].hi[a];
@@ -426,7 +426,7 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
     idx[0] = 0;
     make_candidate(HOCT_CONFIG_F, U, idx, 0, cons, res);
     int u[3];
-    hoct_dir_vector(U[0].dir, u);
+    hos_dir(U[0].dir, u);
     for (int q = 0; q < 8; q++) {
       if (!ch[q].exists) continue;
       __int128 mn = 0, mx = 0;

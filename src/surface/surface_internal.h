@@ -4,12 +4,15 @@
 
 #include "hoct/surface.h"
 
-/* Inline twins of hoct_config_planes and hoct_plane_translate (the same results) for the
+/* Inline twins of hoct_config_planes, hoct_plane_translate and hoct_dir_vector (the same results) for the
  * extraction's and the merge's inner loops, where a call per plane was a tenth of the work. */
 extern const int hoct_dir_vec_[HOCT_DIR_COUNT][3];
 extern const int hoct_config_nplanes_[HOCT_CONFIG_COUNT];
 static inline int hos_nplanes(int config) {
   return config >= 0 && config < HOCT_CONFIG_COUNT ? hoct_config_nplanes_[config] : 0;
+}
+static inline void hos_dir(int dir, int u[3]) {
+  for (int a = 0; a < 3; a++) u[a] = dir >= 0 && dir < HOCT_DIR_COUNT ? hoct_dir_vec_[dir][a] : 0;
 }
 static inline hoct_plane hos_translate(hoct_plane p, const int64_t t[3]) {
   if (p.dir < HOCT_DIR_COUNT) {
