@@ -686,7 +686,8 @@ static inline uint64_t uabs64(int64_t a) { return a < 0 ? 0 - (uint64_t)a : (uin
 /* The key of the straight line through half-edge a -> b: its primitive direction (first
  * non-zero component positive), the moment a x dir and a's weight, reduced by their gcd.
  * Returns 0 when a and b are the same point. */
-static int line_key(const build *B, uint32_t ia, uint32_t ib, int64_t key[7]) {
+__attribute__((always_inline)) static inline int line_key(const build *B, uint32_t ia,
+                                                            uint32_t ib, int64_t key[7]) {
   const hoct_xpoint *a = VX(B, ia), *b = VX(B, ib);
   if (B->vsmall[ia] & B->vsmall[ib]) {
     /* integer points below 2^21 (nearly all): no overflow, no reduction of the moment (its
@@ -874,13 +875,12 @@ static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32
   }
   uint64_t *kk = S->kk;
   /* the distinct vertices (most appear twice: a half-edge and its twin), each with its place
-     in order of first appearance (vpos), sorted by parameter */
+     in order of first appearance (uv), sorted by parameter */
   uint32_t stamp = ++S->stamp, nd = 0;
   for (size_t i = 0; i < n; i++) {
     uint32_t v = i & 1 ? J->hend[hs[i / 2]] : B->pv[hs[i / 2]];
     if (S->vstamp[v] == stamp) continue;
     S->vstamp[v] = stamp;
-    S->vpos[v] = nd;
     S->uv[nd] = v;
     const hoct_xpoint *X = VX(B, v);
     int64_t t = X->x[0] * dir[0] + X->x[1] * dir[1] + X->x[2] * dir[2];
@@ -892,20 +892,23 @@ static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32
     kk[j] = x;
   }
   if (n > 64) qsort(kk, nd, sizeof *kk, u64_cmp);
-  /* distinct points of one line have distinct parameters: the rank is split_line's place */
-  for (uint32_t i = 0; i < nd; i++) S->pos[(uint32_t)kk[i]] = i;
-  for (uint32_t i = 0; i < nd; i++) kk[i] = S->uv[(uint32_t)kk[i]];
-  for (uint32_t i = 0; i < nd; i++) S->uv[i] = (uint32_t)kk[i];
+  /* distinct points of one line have distinct parameters: the rank is split_line's place;
+     vpos now holds each vertex's rank, pos the vertices by rank */
+  for (uint32_t i = 0; i < nd; i++) {
+    uint32_t v = S->uv[(uint32_t)kk[i]];
+    S->vpos[v] = i;
+    S->pos[i] = v;
+  }
   for (size_t q = 0; q < ne; q++) {
-    uint32_t ia = S->pos[S->vpos[B->pv[hs[q]]]], ib = S->pos[S->vpos[J->hend[hs[q]]]];
+    uint32_t ia = S->vpos[B->pv[hs[q]]], ib = S->vpos[J->hend[hs[q]]];
     if (ia + 1 == ib || ib + 1 == ia) continue;
     uint32_t o = (uint32_t)O->ins.n;
     if (ia < ib) {
       for (uint32_t i = ia + 1; i < ib; i++)
-        if (!u32_push(&O->ins, S->uv[i])) return 0;
+        if (!u32_push(&O->ins, S->pos[i])) return 0;
     } else {
       for (uint32_t i = ia - 1; i > ib; i--)
-        if (!u32_push(&O->ins, S->uv[i])) return 0;
+        if (!u32_push(&O->ins, S->pos[i])) return 0;
     }
     if (!out_split(O, hs[q], o, (uint32_t)(O->ins.n - o))) return 0;
   }
@@ -978,7 +981,8 @@ static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_
 }
 
 /* Exact: is vertex v on the line through a and b (direction dir, from its key)? */
-static int on_line(const build *B, uint32_t a, uint32_t b, const int64_t *dir, uint32_t v) {
+__attribute__((always_inline)) static inline int on_line(const build *B, uint32_t a, uint32_t b,
+                                                          const int64_t *dir, uint32_t v) {
   if (v == a || v == b) return 1;
   if (B->vsmall[a] & B->vsmall[b] & B->vsmall[v]) {
     const hoct_xpoint *A = VX(B, a), *P = VX(B, v);
