@@ -1883,7 +1883,19 @@ typedef struct hedge_job {
   const build *B;
   uint32_t *hpoly, *hend, *hkey;
   size_t np, ptask;
+  uint32_t *pkey; /* per polygon: its step 3 bucket (grow_key) */
 } hedge_job;
+
+/* Regions never leave their oriented plane, so polygons on different planes grow
+ * independently: step 3 runs buckets of planes (family, side, d mod GROW_MOD; free
+ * triangles, never merged, apart) on the pool. */
+#define GROW_MOD 64
+#define GROW_KEYS ((2 * HOCT_DIR_COUNT + 1) * GROW_MOD)
+static inline uint32_t grow_key(const build *B, size_t p) {
+  if (B->isfree[p]) return 2 * HOCT_DIR_COUNT * GROW_MOD;
+  const hoct_plane *pl = &B->plane[p];
+  return (uint32_t)(2 * pl->dir + (pl->sign > 0)) * GROW_MOD + (uint32_t)((uint64_t)pl->d % GROW_MOD);
+}
 
 static void hedge_task(void *ctx, size_t t, int worker) {
   (void)worker;
@@ -1892,6 +1904,7 @@ static void hedge_task(void *ctx, size_t t, int worker) {
   size_t p0 = t * J->ptask, p1 = p0 + J->ptask < J->np ? p0 + J->ptask : J->np;
   for (size_t p = p0; p < p1; p++) {
     uint32_t o = B->off[p], e = B->off[p + 1];
+    J->pkey[p] = grow_key(B, p);
     for (uint32_t h = o; h < e; h++) {
       uint32_t a = B->pv[h], b = B->pv[h + 1 == e ? o : h + 1];
       J->hpoly[h] = (uint32_t)p;
@@ -1899,6 +1912,87 @@ static void hedge_task(void *ctx, size_t t, int worker) {
       J->hkey[h] = a < b ? a : b;
     }
   }
+}
+
+/* Step 3 by runs of plane buckets: in each, seeds in polygon order, regions labelled by
+ * their seed polygon (renumbered after, in seed order, so as one pass over all polygons). */
+typedef struct grow_job {
+  const build *B;
+  const uint32_t *twin, *kstart, *korder;
+  uint32_t *region;
+  size_t maxv, ktask;
+  struct grow_scr {
+    uint32_t *queue, *bcount, *bstamp;
+    uint8_t *shared;
+  } *scr; /* per worker */
+} grow_job;
+
+static void grow_task(void *ctx, size_t task, int worker) {
+  grow_job *J = ctx;
+  const build *B = J->B;
+  const uint32_t *twin = J->twin;
+  uint32_t *region = J->region, *queue = J->scr[worker].queue;
+  uint32_t *bcount = J->scr[worker].bcount, *bstamp = J->scr[worker].bstamp;
+  uint8_t *shared = J->scr[worker].shared;
+  size_t k0 = task * J->ktask, k1 = k0 + J->ktask < GROW_KEYS ? k0 + J->ktask : GROW_KEYS;
+  const size_t maxv = J->maxv;
+#define BC(v) (bstamp[v] == r ? bcount[v] : 0u)
+#define BUMP(v, d)                                                  \
+  do {                                                              \
+    if (bstamp[v] != r) bstamp[v] = r, bcount[v] = 0;               \
+    bcount[v] += (uint32_t)(d);                                     \
+  } while (0)
+  for (size_t ix = J->kstart[k0]; ix < J->kstart[k1]; ix++) {
+    uint32_t seed = J->korder[ix];
+    if (region[seed] != UINT32_MAX) continue;
+    uint32_t r = seed;
+    region[seed] = r;
+    size_t qh = 0, qt = 0;
+    size_t bsize = B->off[seed + 1] - B->off[seed];
+    for (size_t h = B->off[seed]; h < B->off[seed + 1]; h++) {
+      BUMP(B->pv[h], 1);
+      if (twin[h] != UINT32_MAX && region[twin[h]] == UINT32_MAX) queue[qt++] = twin[h];
+    }
+    while (qh < qt) {
+      uint32_t q = queue[qh++];
+      if (region[q] != UINT32_MAX) continue;
+      size_t o = B->off[q], n = B->off[q + 1] - o, ns = 0;
+      for (size_t i = 0; i < n; i++) {
+        uint32_t t = twin[o + i];
+        shared[i] = t != UINT32_MAX && region[t] == r;
+        ns += shared[i];
+      }
+      if (ns == 0 || ns == n) continue;
+      size_t runs = 0, s0 = 0;
+      for (size_t i = 0; i < n; i++)
+        if (shared[i] && !shared[i ? i - 1 : n - 1]) runs++, s0 = i;
+      if (runs != 1) continue;
+      if (bsize - ns + (n - ns) > maxv || bsize - ns + (n - ns) < 3) continue;
+      /* vertices after the run's end vertex, up to the vertex before its start (no
+         divisions: these indices stay below 2 n) */
+      size_t e0 = s0 + ns - 1 < n ? s0 + ns - 1 : s0 + ns - 1 - n; /* last shared edge */
+      int ok = 1;
+      for (size_t i = e0 + 2 < n ? e0 + 2 : e0 + 2 - n; i != s0; i = i + 1 < n ? i + 1 : 0)
+        if (BC(B->pv[o + i])) {
+          ok = 0;
+          break;
+        }
+      if (!ok) continue;
+      region[q] = r;
+      bsize = bsize - ns + (n - ns);
+      for (size_t i = 0; i < n; i++) {
+        if (shared[i]) {
+          BUMP(B->pv[o + (i + 1 < n ? i + 1 : 0)], -1);
+        } else {
+          BUMP(B->pv[o + i], 1);
+          uint32_t t = twin[o + i];
+          if (t != UINT32_MAX && region[t] == UINT32_MAX) queue[qt++] = t;
+        }
+      }
+    }
+  }
+#undef BC
+#undef BUMP
 }
 
 /* Step 4 by runs of regions: each task chains its regions' boundaries into a buffer of its
@@ -2070,7 +2164,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   uint32_t *ins = NULL, *noff = NULL, *npv = NULL, *hpoly = NULL, *hend = NULL, *twin = NULL,
            *ord = NULL, *vend = NULL, *region = NULL, *queue = NULL, *bcount = NULL,
            *bstamp = NULL, *rorder = NULL, *rstart = NULL, *lpoly = NULL,
-           *uf = NULL, *newid = NULL, *src = NULL, *tri = NULL,
+           *uf = NULL, *newid = NULL, *src = NULL, *tri = NULL, *pkey = NULL,
            *tpoly = NULL;
   uint8_t *corner = NULL, *shared = NULL;
 
@@ -2266,7 +2360,12 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
   {
     /* twin holds the sort keys until the twins are found */
-    hedge_job HJ = {B, hpoly, hend, twin, np, np / LINE_TASKS + 1};
+    pkey = blk_get(&bk, (np + 1) * sizeof *pkey);
+    if (!pkey) {
+      st = NOMEM(err);
+      goto done;
+    }
+    hedge_job HJ = {B, hpoly, hend, twin, np, np / LINE_TASKS + 1, pkey};
     hoct_par_pool_run(pool, (np + HJ.ptask - 1) / HJ.ptask, hedge_task, &HJ);
     if (!psort(pool, &bk, twin, nh, nv, vend, ord)) {
       st = NOMEM(err);
@@ -2309,66 +2408,43 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     goto done;
   }
   for (size_t p = 0; p < np; p++) region[p] = UINT32_MAX;
-  for (size_t v = 0; v < nv; v++) bstamp[v] = UINT32_MAX;
-#define BC(v) (bstamp[v] == r ? bcount[v] : 0u)
-#define BUMP(v, d)                                                  \
-  do {                                                              \
-    if (bstamp[v] != r) bstamp[v] = r, bcount[v] = 0;               \
-    bcount[v] += (uint32_t)(d);                                     \
-  } while (0)
   uint32_t nreg = 0;
-  for (size_t seed = 0; seed < np; seed++) {
-    if (region[seed] != UINT32_MAX) continue;
-    uint32_t r = nreg++;
-    region[seed] = r;
-    size_t qh = 0, qt = 0;
-    size_t bsize = B->off[seed + 1] - B->off[seed];
-    for (size_t h = B->off[seed]; h < B->off[seed + 1]; h++) {
-      BUMP(B->pv[h], 1);
-      if (twin[h] != UINT32_MAX && region[twin[h]] == UINT32_MAX) queue[qt++] = twin[h];
+  {
+    grow_job GJ;
+    memset(&GJ, 0, sizeof GJ);
+    GJ.B = B, GJ.twin = twin, GJ.region = region, GJ.maxv = (size_t)maxv;
+    GJ.ktask = GROW_KEYS / LINE_TASKS + 1;
+    uint32_t *kstart = blk_get(&bk, (GROW_KEYS + 1) * sizeof *kstart);
+    uint32_t *korder = blk_get(&bk, (np + 1) * sizeof *korder);
+    GJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *GJ.scr);
+    int ok = kstart && korder && GJ.scr && psort(pool, &bk, pkey, np, GROW_KEYS, kstart, korder);
+    for (int w = 0; ok && w < nthr; w++) {
+      struct grow_scr *S = &GJ.scr[w];
+      S->queue = w ? blk_get(&bk, (nh + 1) * sizeof *S->queue) : queue;
+      S->bcount = w ? blk_get(&bk, (nv + 1) * sizeof *S->bcount) : bcount;
+      S->bstamp = w ? blk_get(&bk, (nv + 1) * sizeof *S->bstamp) : bstamp;
+      S->shared = w ? blk_get(&bk, maxpn + 1) : shared;
+      ok = S->queue && S->bcount && S->bstamp && S->shared;
+      if (ok) memset(S->bstamp, 0xff, (nv + 1) * sizeof *S->bstamp);
     }
-    while (qh < qt) {
-      uint32_t q = queue[qh++];
-      if (region[q] != UINT32_MAX) continue;
-      size_t o = B->off[q], n = B->off[q + 1] - o, ns = 0;
-      for (size_t i = 0; i < n; i++) {
-        uint32_t t = twin[o + i];
-        shared[i] = t != UINT32_MAX && region[t] == r;
-        ns += shared[i];
-      }
-      if (ns == 0 || ns == n) continue;
-      size_t runs = 0, s0 = 0;
-      for (size_t i = 0; i < n; i++)
-        if (shared[i] && !shared[i ? i - 1 : n - 1]) runs++, s0 = i;
-      if (runs != 1) continue;
-      if (bsize - ns + (n - ns) > (size_t)maxv || bsize - ns + (n - ns) < 3) continue;
-      /* vertices after the run's end vertex, up to the vertex before its start */
-      /* (no divisions: these indices stay below 2 n) */
-      size_t e0 = s0 + ns - 1 < n ? s0 + ns - 1 : s0 + ns - 1 - n; /* last shared edge */
-      int ok = 1;
-      for (size_t i = e0 + 2 < n ? e0 + 2 : e0 + 2 - n; i != s0; i = i + 1 < n ? i + 1 : 0)
-        if (BC(B->pv[o + i])) {
-          ok = 0;
-          break;
-        }
-      if (!ok) continue;
-      region[q] = r;
-      bsize = bsize - ns + (n - ns);
-      for (size_t i = 0; i < n; i++) {
-        if (shared[i]) {
-          BUMP(B->pv[o + (i + 1 < n ? i + 1 : 0)], -1);
-        } else {
-          BUMP(B->pv[o + i], 1);
-          uint32_t t = twin[o + i];
-          if (t != UINT32_MAX && region[t] == UINT32_MAX) queue[qt++] = t;
-        }
-      }
+    GJ.kstart = kstart, GJ.korder = korder;
+    if (ok) hoct_par_pool_run(pool, (GROW_KEYS + GJ.ktask - 1) / GJ.ktask, grow_task, &GJ);
+    for (int w = 1; w < nthr && GJ.scr; w++) {
+      struct grow_scr *S = &GJ.scr[w];
+      blk_put(&bk, S->queue), blk_put(&bk, S->bcount), blk_put(&bk, S->bstamp), blk_put(&bk, S->shared);
     }
+    blk_put(&bk, GJ.scr), blk_put(&bk, kstart), blk_put(&bk, korder);
+    if (!ok) {
+      st = NOMEM(err);
+      goto done;
+    }
+    /* regions numbered in seed order; a member's seed comes before it */
+    for (size_t p = 0; p < np; p++)
+      region[p] = region[p] == p ? nreg++ : region[region[p]];
   }
-#undef BC
-#undef BUMP
   blk_put(&bk, queue), queue = NULL;
   blk_put(&bk, bcount), bcount = NULL;
+  blk_put(&bk, pkey), pkey = NULL;
 
   /* ---- 4. region boundaries: one simple loop each ---- */
   rstart = blk_calloc(&bk, (size_t)nreg + 2, sizeof *rstart);
@@ -2624,7 +2700,7 @@ done:
   blk_put(&bk, noff), blk_put(&bk, npv), blk_put(&bk, hpoly), blk_put(&bk, hend), blk_put(&bk, twin), blk_put(&bk, ord), blk_put(&bk, vend);
   blk_put(&bk, region), blk_put(&bk, queue), blk_put(&bk, bcount), blk_put(&bk, bstamp), blk_put(&bk, rorder), blk_put(&bk, rstart);
   blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src);
-  blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared);
+  blk_put(&bk, pkey), blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared);
   blk_done(&bk);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);
