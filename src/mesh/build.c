@@ -1923,16 +1923,32 @@ typedef struct grow_job {
   size_t maxv, ktask;
   struct grow_scr {
     uint32_t *queue, *bcount, *bstamp;
+    size_t qcap; /* worker 0's holds every half-edge (a region pushes each at most once,
+                    so it never grows); the others grow theirs */
     uint8_t *shared;
   } *scr; /* per worker */
+  int fail;
 } grow_job;
+
+/* room for m more entries in a worker's queue; 0 when out of memory */
+static int grow_room(struct grow_scr *S, size_t qt, size_t m) {
+  if (qt + m <= S->qcap) return 1;
+  size_t nc = S->qcap ? 2 * S->qcap : 4096;
+  while (nc < qt + m) nc *= 2;
+  uint32_t *q = hoct_big_realloc(S->queue, S->qcap * sizeof *q, nc * sizeof *q);
+  if (!q) return 0;
+  S->queue = q;
+  S->qcap = nc;
+  return 1;
+}
 
 static void grow_task(void *ctx, size_t task, int worker) {
   grow_job *J = ctx;
   const build *B = J->B;
   const uint32_t *twin = J->twin;
-  uint32_t *region = J->region, *queue = J->scr[worker].queue;
-  uint32_t *bcount = J->scr[worker].bcount, *bstamp = J->scr[worker].bstamp;
+  struct grow_scr *S = &J->scr[worker];
+  uint32_t *region = J->region, *queue = S->queue;
+  uint32_t *bcount = S->bcount, *bstamp = S->bstamp;
   uint8_t *shared = J->scr[worker].shared;
   size_t k0 = task * J->ktask, k1 = k0 + J->ktask < GROW_KEYS ? k0 + J->ktask : GROW_KEYS;
   const size_t maxv = J->maxv;
@@ -1942,6 +1958,15 @@ static void grow_task(void *ctx, size_t task, int worker) {
     if (bstamp[v] != r) bstamp[v] = r, bcount[v] = 0;               \
     bcount[v] += (uint32_t)(d);                                     \
   } while (0)
+#define ROOM(m)                                                     \
+  do {                                                              \
+    if (!grow_room(S, qt, m)) {                                     \
+      J->fail = 1;                                                  \
+      return;                                                       \
+    }                                                               \
+    queue = S->queue;                                               \
+  } while (0)
+#define PUSH(x) (queue[qt++] = (x))
   for (size_t ix = J->kstart[k0]; ix < J->kstart[k1]; ix++) {
     uint32_t seed = J->korder[ix];
     if (region[seed] != UINT32_MAX) continue;
@@ -1949,9 +1974,10 @@ static void grow_task(void *ctx, size_t task, int worker) {
     region[seed] = r;
     size_t qh = 0, qt = 0;
     size_t bsize = B->off[seed + 1] - B->off[seed];
+    ROOM(bsize);
     for (size_t h = B->off[seed]; h < B->off[seed + 1]; h++) {
       BUMP(B->pv[h], 1);
-      if (twin[h] != UINT32_MAX && region[twin[h]] == UINT32_MAX) queue[qt++] = twin[h];
+      if (twin[h] != UINT32_MAX && region[twin[h]] == UINT32_MAX) PUSH(twin[h]);
     }
     while (qh < qt) {
       uint32_t q = queue[qh++];
@@ -1980,19 +2006,22 @@ static void grow_task(void *ctx, size_t task, int worker) {
       if (!ok) continue;
       region[q] = r;
       bsize = bsize - ns + (n - ns);
+      ROOM(n);
       for (size_t i = 0; i < n; i++) {
         if (shared[i]) {
           BUMP(B->pv[o + (i + 1 < n ? i + 1 : 0)], -1);
         } else {
           BUMP(B->pv[o + i], 1);
           uint32_t t = twin[o + i];
-          if (t != UINT32_MAX && region[t] == UINT32_MAX) queue[qt++] = t;
+          if (t != UINT32_MAX && region[t] == UINT32_MAX) PUSH(t);
         }
       }
     }
   }
 #undef BC
 #undef BUMP
+#undef ROOM
+#undef PUSH
 }
 
 /* Step 4 by runs of regions: each task chains its regions' boundaries into a buffer of its
@@ -2420,21 +2449,22 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     int ok = kstart && korder && GJ.scr && psort(pool, &bk, pkey, np, GROW_KEYS, kstart, korder);
     for (int w = 0; ok && w < nthr; w++) {
       struct grow_scr *S = &GJ.scr[w];
-      S->queue = w ? blk_get(&bk, (nh + 1) * sizeof *S->queue) : queue;
+      S->queue = w ? NULL : queue;
+      S->qcap = w ? 0 : nh + 1;
       S->bcount = w ? blk_get(&bk, (nv + 1) * sizeof *S->bcount) : bcount;
       S->bstamp = w ? blk_get(&bk, (nv + 1) * sizeof *S->bstamp) : bstamp;
       S->shared = w ? blk_get(&bk, maxpn + 1) : shared;
-      ok = S->queue && S->bcount && S->bstamp && S->shared;
+      ok = (S->queue || w) && S->bcount && S->bstamp && S->shared;
       if (ok) memset(S->bstamp, 0xff, (nv + 1) * sizeof *S->bstamp);
     }
     GJ.kstart = kstart, GJ.korder = korder;
     if (ok) hoct_par_pool_run(pool, (GROW_KEYS + GJ.ktask - 1) / GJ.ktask, grow_task, &GJ);
     for (int w = 1; w < nthr && GJ.scr; w++) {
       struct grow_scr *S = &GJ.scr[w];
-      blk_put(&bk, S->queue), blk_put(&bk, S->bcount), blk_put(&bk, S->bstamp), blk_put(&bk, S->shared);
+      free(S->queue), blk_put(&bk, S->bcount), blk_put(&bk, S->bstamp), blk_put(&bk, S->shared);
     }
     blk_put(&bk, GJ.scr), blk_put(&bk, kstart), blk_put(&bk, korder);
-    if (!ok) {
+    if (!ok || GJ.fail) {
       st = NOMEM(err);
       goto done;
     }
