@@ -173,8 +173,10 @@ static void test_minmax(void) {
                       lo = s < lo ? s : lo;
                       hi = s > hi ? s : hi;
                     }
+                double rlo, rhi;
+                hoct_tree_node_range(t, l, i, j, k, &rlo, &rhi);
                 bad += hoct_tree_node_min(t, l, i, j, k) != lo ||
-                       hoct_tree_node_max(t, l, i, j, k) != hi;
+                       hoct_tree_node_max(t, l, i, j, k) != hi || rlo != lo || rhi != hi;
               }
         }
         double vlo, vhi;

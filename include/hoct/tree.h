@@ -95,6 +95,10 @@ void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]);
 /* Per-node queries (level < depth). Out-of-range nodes return 0 / -1. */
 double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
 double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+/* Both at once (the extraction's test at every node it visits): min and max of the node's
+ * samples, or 0 and 0 for an out-of-range node. */
+void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+                          double *min, double *max);
 /* e_p(n) for p = 0 .. depth - level. */
 double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                             int p);

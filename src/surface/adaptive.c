@@ -85,8 +85,8 @@ static int node_side(const actx *a, int level, const int64_t c[3]) {
     return in == 0 ? -1 : in == 8 ? 1 : 0;
   }
   a->out->visited++;
-  double mn = hoct_tree_node_min(a->t, level, c[0], c[1], c[2]);
-  double mx = hoct_tree_node_max(a->t, level, c[0], c[1], c[2]);
+  double mn, mx;
+  hoct_tree_node_range(a->t, level, c[0], c[1], c[2], &mn, &mx);
   if (mx < a->iso) return -1;
   if (mn >= a->iso) return 1;
   return 0;

@@ -369,7 +369,8 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     return;
   }
   f->visited++;
-  double mn = hoct_tree_node_min(f->t, level, i, j, k), mx = hoct_tree_node_max(f->t, level, i, j, k);
+  double mn, mx;
+  hoct_tree_node_range(f->t, level, i, j, k, &mn, &mx);
   if (!(mn < f->iso && f->iso <= mx)) return;
   int64_t n[3];
   hos_level_dims(s, level + 1, n);
@@ -427,8 +428,8 @@ static int collect(fctx *f, int level, int split, const int64_t c[3], subtree **
     return 1;
   }
   f->visited++;
-  double mn = hoct_tree_node_min(f->t, level, c[0], c[1], c[2]);
-  double mx = hoct_tree_node_max(f->t, level, c[0], c[1], c[2]);
+  double mn, mx;
+  hoct_tree_node_range(f->t, level, c[0], c[1], c[2], &mn, &mx);
   if (!(mn < f->iso && f->iso <= mx)) return 1;
   int64_t nd[3];
   hos_level_dims(f->s, level + 1, nd);

@@ -428,6 +428,18 @@ double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, i
   return hoct_typed_get(t->geom.type, lv->max, hoct_node_index(lv, i, j, k));
 }
 
+void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+                          double *min, double *max) {
+  if (!node_ok(t, level, i, j, k) || level == t->L) {
+    *min = hoct_tree_node_min(t, level, i, j, k), *max = hoct_tree_node_max(t, level, i, j, k);
+    return;
+  }
+  const hoct_level *lv = &t->lv[level];
+  const int64_t at = hoct_node_index(lv, i, j, k);
+  *min = hoct_typed_get(t->geom.type, lv->min, at);
+  *max = hoct_typed_get(t->geom.type, lv->max, at);
+}
+
 double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                             int p) {
   if (!node_ok(t, level, i, j, k) || p < 0 || p > t->L - level) return -1;
