@@ -396,22 +396,24 @@ static int add_ids(build *B, const hoct_xpoint *pts, int n) {
   return 1;
 }
 
+/* 1 when point x lies on the family plane pl (direction vector u), exactly */
+static int on_family_plane(const hoct_plane *pl, const int u[3], const hoct_xpoint *x) {
+  const int64_t lim = (int64_t)1 << 60, *c = x->x;
+  if (x->w == 1 && c[0] > -lim && c[0] < lim && c[1] > -lim && c[1] < lim && c[2] > -lim &&
+      c[2] < lim) /* |u| <= 1: the sum is exact in 64 bits */
+    if (u[0] * c[0] + u[1] * c[1] + u[2] * c[2] == pl->d) return 1;
+  mh_i128 dot = 0;
+  for (int a = 0; a < 3; a++) dot += (mh_i128)u[a] * c[a];
+  return x->w > 0 && dot == (mh_i128)pl->d * x->w;
+}
+
 int mh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts) {
   if (n < 3 || n > HOCT_XPOLYGON_MAX) return 0;
   if (pl->dir >= HOCT_DIR_COUNT || (pl->sign != 1 && pl->sign != -1)) return 0;
   int u[3];
   hoct_dir_vector(pl->dir, u);
-  const int64_t lim = (int64_t)1 << 60;
-  for (int i = 0; i < n; i++) {
-    const int64_t *x = pts[i].x;
-    if (pts[i].w == 1 && x[0] > -lim && x[0] < lim && x[1] > -lim && x[1] < lim && x[2] > -lim &&
-        x[2] < lim) { /* |u| <= 1: the sum is exact in 64 bits */
-      if (u[0] * x[0] + u[1] * x[1] + u[2] * x[2] == pl->d) continue;
-    }
-    mh_i128 dot = 0;
-    for (int c = 0; c < 3; c++) dot += (mh_i128)u[c] * pts[i].x[c];
-    if (pts[i].w <= 0 || dot != (mh_i128)pl->d * pts[i].w) return 0;
-  }
+  for (int i = 0; i < n; i++)
+    if (!on_family_plane(pl, u, &pts[i])) return 0;
   return 1;
 }
 
@@ -449,19 +451,10 @@ static hoct_status add_family(build *B, const hoct_plane *pl, int n, const hoct_
   int k = u[0] ? 0 : u[1] ? 1 : 2;
   B->axis[p] = (uint8_t)k;
   B->psign[p] = (int8_t)(u[k] * pl->sign > 0 ? 1 : -1);
-  const int64_t lim = (int64_t)1 << 60;
-  for (int i = 0; i < n; i++) {
-    const int64_t *x = pts[i].x;
-    if (pts[i].w == 1 && x[0] > -lim && x[0] < lim && x[1] > -lim && x[1] < lim && x[2] > -lim &&
-        x[2] < lim) { /* |u| <= 1: the sum is exact in 64 bits */
-      if (u[0] * x[0] + u[1] * x[1] + u[2] * x[2] == pl->d) continue;
-    }
-    mh_i128 dot = 0;
-    for (int c = 0; c < 3; c++) dot += (mh_i128)u[c] * pts[i].x[c];
-    if (pts[i].w <= 0 || dot != (mh_i128)pl->d * pts[i].w)
+  for (int i = 0; i < n; i++)
+    if (!on_family_plane(pl, u, &pts[i]))
       return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: polygon %zu: vertex %d is not on its plane",
                        p, i);
-  }
   return add_ids(B, pts, n) ? HOCT_OK : NOMEM(B->err);
 }
 
