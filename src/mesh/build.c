@@ -73,19 +73,27 @@ static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, ho
 
 /* ---- growable arrays ------------------------------------------------------------------- */
 
+/* p grown (doubling, from `first` elements) to hold at least `need` elements of `elem`
+ * bytes; p itself when it already does. NULL when out of memory: p is then still valid and
+ * *cap unchanged. */
+static void *big_grow(void *p, size_t *cap, size_t need, size_t elem, size_t first) {
+  if (need <= *cap) return p;
+  size_t nc = *cap ? 2 * *cap : first;
+  while (nc < need) nc *= 2;
+  void *q = hoct_big_realloc(p, *cap * elem, nc * elem);
+  if (q) *cap = nc;
+  return q;
+}
+
 typedef struct u32vec {
   uint32_t *a;
   size_t n, cap;
 } u32vec;
 
 static int u32_push(u32vec *v, uint32_t x) {
-  if (v->n == v->cap) {
-    size_t nc = v->cap ? v->cap * 2 : 1024;
-    uint32_t *a = hoct_big_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
-    if (!a) return 0;
-    v->a = a;
-    v->cap = nc;
-  }
+  uint32_t *a = big_grow(v->a, &v->cap, v->n + 1, sizeof *a, 1024);
+  if (!a) return 0;
+  v->a = a;
   v->a[v->n++] = x;
   return 1;
 }
@@ -96,13 +104,9 @@ typedef struct xpvec {
 } xpvec;
 
 static int xp_push(xpvec *v, const hoct_xpolygon *p) {
-  if (v->n == v->cap) {
-    size_t nc = v->cap ? v->cap * 2 : 256;
-    hoct_xpolygon *a = hoct_big_realloc(v->a, v->cap * sizeof *a, nc * sizeof *a);
-    if (!a) return 0;
-    v->a = a;
-    v->cap = nc;
-  }
+  hoct_xpolygon *a = big_grow(v->a, &v->cap, v->n + 1, sizeof *a, 256);
+  if (!a) return 0;
+  v->a = a;
   v->a[v->n++] = *p;
   return 1;
 }
@@ -303,13 +307,9 @@ static int vt_grow(build *B) {
 
 static int push_x(build *B, const hoct_xpoint *p) {
   if (B->nv >= UINT32_MAX - 1) return 0;
-  if (B->nv == B->xcap) {
-    size_t nc = 2 * B->xcap;
-    hoct_xpoint *x = hoct_big_realloc(B->X, B->xcap * sizeof *x, nc * sizeof *x);
-    if (!x) return 0;
-    B->X = x;
-    B->xcap = nc;
-  }
+  hoct_xpoint *x = big_grow(B->X, &B->xcap, B->nv + 1, sizeof *x, 4096);
+  if (!x) return 0;
+  B->X = x;
   B->X[B->nv++] = *p;
   return 1;
 }
@@ -336,13 +336,9 @@ static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
   int64_t l = mh_insert(&B->slow, k4, &added);
   if (l < 0) return -1;
   if (added) {
-    if ((size_t)l >= B->slow_cap) {
-      size_t nc = B->slow_cap ? 2 * B->slow_cap : 256;
-      uint32_t *a = hoct_big_realloc(B->slow_id, B->slow_cap * sizeof *a, nc * sizeof *a);
-      if (!a) return -1;
-      B->slow_id = a;
-      B->slow_cap = nc;
-    }
+    uint32_t *a = big_grow(B->slow_id, &B->slow_cap, (size_t)l + 1, sizeof *a, 256);
+    if (!a) return -1;
+    B->slow_id = a;
     B->slow_id[l] = (uint32_t)B->nv;
     if (!push_x(B, p)) return -1;
   }
@@ -371,14 +367,9 @@ static int reserve_polys(build *B, size_t m, size_t n) {
   }
   size_t pos = B->off[B->np];
   if (pos + n >= UINT32_MAX) return 0;
-  if (pos + n > B->pvcap) {
-    size_t nc = B->pvcap ? 2 * B->pvcap : 4096;
-    while (nc < pos + n) nc *= 2;
-    uint32_t *pv = hoct_big_realloc(B->pv, B->pvcap * sizeof *pv, nc * sizeof *pv);
-    if (!pv) return 0;
-    B->pv = pv;
-    B->pvcap = nc;
-  }
+  uint32_t *pv = big_grow(B->pv, &B->pvcap, pos + n, sizeof *pv, 4096);
+  if (!pv) return 0;
+  B->pv = pv;
   return 1;
 }
 
@@ -829,13 +820,9 @@ static void line_scatter(void *ctx, size_t t, int worker) {
 }
 
 static int out_split(line_out *O, uint32_t h, uint32_t o, uint32_t n) {
-  if (O->nrec == O->caprec) {
-    size_t nc = O->caprec ? 2 * O->caprec : 256;
-    lsplit *r = hoct_big_realloc(O->rec, O->caprec * sizeof *r, nc * sizeof *r);
-    if (!r) return 0;
-    O->rec = r;
-    O->caprec = nc;
-  }
+  lsplit *r = big_grow(O->rec, &O->caprec, O->nrec + 1, sizeof *r, 256);
+  if (!r) return 0;
+  O->rec = r;
   O->rec[O->nrec++] = (lsplit){h, o, n};
   return 1;
 }
@@ -1925,13 +1912,9 @@ typedef struct grow_job {
 
 /* room for m more entries in a worker's queue; 0 when out of memory */
 static int grow_room(struct grow_scr *S, size_t qt, size_t m) {
-  if (qt + m <= S->qcap) return 1;
-  size_t nc = S->qcap ? 2 * S->qcap : 4096;
-  while (nc < qt + m) nc *= 2;
-  uint32_t *q = hoct_big_realloc(S->queue, S->qcap * sizeof *q, nc * sizeof *q);
+  uint32_t *q = big_grow(S->queue, &S->qcap, qt + m, sizeof *q, 4096);
   if (!q) return 0;
   S->queue = q;
-  S->qcap = nc;
   return 1;
 }
 
