@@ -326,7 +326,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     for (size_t i = 0; i < m.memo.cap; i++)
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
-    st = hos_finish(m.s, t0, 0, err);
+    st = hos_finish(m.s, t0, 0, 1, err);
     if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
     if (!st) record_errors(&m); /* on each cell, or the node it was merged into */
   }

@@ -181,24 +181,28 @@ static void stats_task(void *ctx, size_t t, int worker) {
   }
 }
 
-void hos_count_stats(hoct_hsurface *s, int after) {
+void hos_count_stats(hoct_hsurface *s, int after, int threads) {
   int64_t *nodes = after ? s->st.nodes_after : s->st.nodes_before;
   int64_t total = 0, polys = 0;
   size_t nc = 0;
   for (int l = 0; l <= s->L; l++) nc += (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
-  schunk *c = calloc(nc ? nc : 1, sizeof *c); /* NULL: each level in turn, on this thread */
-  sjob J = {s, after, c};
+  schunk whole[HOS_MAX_LEVELS], *c = calloc(nc ? nc : 1, sizeof *c);
   if (c) {
-    size_t k = 0;
+    nc = 0;
     for (int l = 0; l <= s->L; l++)
-      for (size_t a = 0; a < s->lv[l].n; a += STATS_CHUNK, k++) {
-        c[k].l = l, c[k].a = a;
-        c[k].b = a + STATS_CHUNK < s->lv[l].n ? a + STATS_CHUNK : s->lv[l].n;
+      for (size_t a = 0; a < s->lv[l].n; a += STATS_CHUNK, nc++) {
+        c[nc].l = l, c[nc].a = a;
+        c[nc].b = a + STATS_CHUNK < s->lv[l].n ? a + STATS_CHUNK : s->lv[l].n;
       }
-    hoct_par_run(s->threads > 1 ? s->threads : 1, nc, stats_task, &J);
+  } else { /* out of memory: a chunk per level */
+    c = whole, nc = 0;
+    memset(whole, 0, sizeof whole);
+    for (int l = 0; l <= s->L; l++, nc++) c[nc].l = l, c[nc].b = s->lv[l].n;
   }
+  sjob J = {s, after, c};
+  hoct_par_run(threads > 1 ? threads : 1, nc, stats_task, &J);
   for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] = 0;
-  const schunk *x = c;
+  size_t k = 0;
   for (int l = 0; l <= s->L; l++) {
     int64_t nl = 0;
     if (!after && l == s->L) /* the cells merged away during extraction */
@@ -207,23 +211,16 @@ void hos_count_stats(hoct_hsurface *s, int after) {
         nl += s->fused[q];
         polys += s->fused[q] * hos_nplanes(q);
       }
-    size_t m = (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
-    schunk one = {.l = l, .b = s->lv[l].n};
-    if (!c) {
-      sjob J1 = {s, after, &one};
-      stats_task(&J1, 0, 0);
-      x = &one, m = 1;
-    }
-    for (size_t j = 0; j < m; j++, x++) {
-      for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] += x->nodes[q];
-      nl += x->n;
-      polys += x->polys;
+    for (; k < nc && c[k].l == l; k++) { /* chunks are in level order */
+      for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] += c[k].nodes[q];
+      nl += c[k].n;
+      polys += c[k].polys;
     }
     if (after && l < 64) s->st.nodes_per_level[l] = nl;
     if (!after && l < 64) s->st.cells_per_level[l] = nl;
     total += nl;
   }
-  free(c);
+  if (c != whole) free(c);
   if (after) {
     s->st.total_after = total;
     s->st.polygons_after = polys;
@@ -617,11 +614,11 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
   return HOCT_OK;
 }
 
-hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err) {
+hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err) {
   /* every descent emits every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
-  hos_count_stats(s, 0);
-  if (!s->leaf_merged) hos_count_stats(s, 1); /* (the merge that follows counts it) */
+  hos_count_stats(s, 0, threads);
+  if (!s->leaf_merged) hos_count_stats(s, 1, threads); /* (the merge that follows counts it) */
   return merge ? hoct_hsurface_merge(s, err) : HOCT_OK;
 }
 
@@ -637,10 +634,9 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   hoct_status st = hos_create(t, iso, mode, &s, err);
   if (st != HOCT_OK) return st;
   double t0 = now_s();
-  s->threads = threads;
   if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, merge, err);
   else st = hos_adaptive_extract(s, t, NULL, NULL, threads, merge, err);
-  if (st == HOCT_OK) st = hos_finish(s, t0, 0, err);
+  if (st == HOCT_OK) st = hos_finish(s, t0, 0, threads, err);
   if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);
   if (st != HOCT_OK) {
     hoct_hsurface_free(s);
@@ -663,13 +659,12 @@ hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_erro
   if (!s) return hoct_fail(err, HOCT_ERR_ARG, "surface merge: no encoding");
   if (s->merged) return HOCT_OK;
   double t0 = now_s();
-  s->threads = threads;
   hoct_status st = hos_merge_threads(s, threads, err);
   if (st != HOCT_OK) return st;
   s->merged = 1;
   s->st.merged = 1;
   s->st.seconds_merge = now_s() - t0;
-  hos_count_stats(s, 1);
+  hos_count_stats(s, 1, threads);
   return HOCT_OK;
 }
 

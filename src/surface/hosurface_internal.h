@@ -39,7 +39,6 @@ struct hoct_hsurface {
   hoct_xpolygon *patches; /* explicit crack patches */
   size_t npatches, cappatches;
   hoct_surface_stats st;
-  int threads; /* of the build or merge in progress, for the statistics pass */
 };
 
 int hos_push(hos_list *l, const hos_rec *r);
@@ -61,7 +60,8 @@ hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3]
                            int *count, hoct_error *err);
 /* the DiscMC node of a case scaled to a cube of `cells` cells whose low sample is lo */
 hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells);
-void hos_count_stats(hoct_hsurface *s, int after);
+/* the statistics before (after = 0) or after merging, in chunks on up to `threads` threads */
+void hos_count_stats(hoct_hsurface *s, int after, int threads);
 hoct_status hos_merge(hoct_hsurface *s, hoct_error *err);
 /* Which nodes start a cell of an adaptive partition: the first node at or below one where
  * pred is 1 whose box is a full cube becomes a cell. pred must be a pure function of the node
@@ -79,7 +79,7 @@ hoct_hsurface *hos_new(void);
 hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
                        hoct_error *err);
 /* after extraction (started at hos_now() = t0): timing, statistics, the merge when asked */
-hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, hoct_error *err);
+hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err);
 double hos_now(void);
 
 #endif

@@ -307,7 +307,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
                      "%s: %s", what, why);
   }
   s->st.explicit_polygons = (int64_t)s->npatches;
-  hos_count_stats(s, 1);
+  hos_count_stats(s, 1, 1);
   *out = s;
   return HOCT_OK;
 }
