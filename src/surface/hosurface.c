@@ -332,11 +332,12 @@ int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const in
   memcpy(parent.c, pc, sizeof parent.c);
   int merged = -1;
 #ifndef HOS_MERGE_CHECK /* (the check wants every group through hos_merge_group) */
-  if (hos_gmemo_peek(g, key, pc, &parent.node) == 1) merged = 1; /* no cells made */
+  merged = hos_gmemo_peek(g, key, pc, &parent.node); /* merged: no cells made */
+  if (merged == 0) parent.flags = HOS_BLOCKED; /* hos_merge_group's marker */
 #endif
   hos_rec cells[8];
   const hos_rec *rec[8] = {0};
-  if (merged < 0) {
+  if (merged != 1) {
     for (int q = 0; q < 8; q++) {
       if (!cs[q]) continue;
       memset(&cells[q], 0, sizeof cells[q]);
@@ -346,9 +347,8 @@ int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const in
       cells[q].cs = cs[q];
       rec[q] = &cells[q];
     }
-    merged = hos_merge_group(s, m, g, s->L, pc, rec, key, &parent);
-    if (merged < 0) return 2;
   }
+  if (merged < 0 && (merged = hos_merge_group(s, m, g, s->L, pc, rec, key, &parent)) < 0) return 2;
   for (int q = 0; q < 8; q++) {
     if (!cs[q]) continue;
     if (merged) consumed[hoct_discmc_case_get(cs[q])->node.config]++;
