@@ -5,7 +5,7 @@ set -eu
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 export DEBIAN_FRONTEND=noninteractive
-PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev libniftiio-dev
+PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev libniftiio-dev libnifti2-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev"
 missing=""
 for p in $PKGS; do
