@@ -5,7 +5,10 @@ set -eu
 SUDO=""
 [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 export DEBIAN_FRONTEND=noninteractive
-PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev libniftiio-dev libnifti2-dev
+# NIfTI: CMake finds libniftiio (libniftiio-dev), libznz (libznz-dev) and nifti1.h
+# (libnifti2-dev; libniftiio-dev pulls in neither of the last two).
+PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
+      libniftiio-dev libznz-dev libnifti2-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev"
 missing=""
 for p in $PKGS; do
