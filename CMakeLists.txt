@@ -28,16 +28,27 @@ find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_LIBRARY niftiio REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
 
-# One folder per pipeline stage.
-file(GLOB HOCT_SOURCES CONFIGURE_DEPENDS
-  src/util/*.c src/io/*.c src/gen/*.c src/tree/*.c src/file/*.c src/surface/*.c src/mesh/*.c
-  src/cut/*.c)
-add_library(hoct STATIC ${HOCT_SOURCES})
-target_include_directories(hoct PUBLIC include PRIVATE src src/util ${ZSTD_INCLUDE_DIR}
+# One folder per pipeline stage (src/surface/gen/ is a build-time generator, not library code).
+file(GLOB_RECURSE HOCT_SOURCES CONFIGURE_DEPENDS src/*.c)
+list(FILTER HOCT_SOURCES EXCLUDE REGEX "/src/surface/gen/")
+# The objects are built once, position independent and with hidden visibility (HOCT_API marks
+# the public API), and make both libhoct.a and libhoct.so.
+add_library(hoct_objects OBJECT ${HOCT_SOURCES})
+set_target_properties(hoct_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
+  C_VISIBILITY_PRESET hidden)
+target_include_directories(hoct_objects PUBLIC include PRIVATE src ${ZSTD_INCLUDE_DIR}
   ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
-target_link_libraries(hoct PRIVATE ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY}
-  ${ZNZ_LIBRARY} m Threads::Threads)
-target_compile_definitions(hoct PRIVATE _POSIX_C_SOURCE=200809L)
+target_compile_definitions(hoct_objects PRIVATE _POSIX_C_SOURCE=200809L)
+set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} m
+  Threads::Threads)
+add_library(hoct STATIC $<TARGET_OBJECTS:hoct_objects>)
+add_library(hoct_shared SHARED $<TARGET_OBJECTS:hoct_objects>)
+set_target_properties(hoct_shared PROPERTIES OUTPUT_NAME hoct VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR})
+foreach(lib hoct hoct_shared)
+  target_include_directories(${lib} PUBLIC include)
+  target_link_libraries(${lib} PRIVATE ${HOCT_DEPS})
+endforeach()
 
 file(GLOB HOCT_CLI_SOURCES CONFIGURE_DEPENDS cli/*.c)
 if(HOCT_CLI_SOURCES)

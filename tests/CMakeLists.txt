@@ -5,7 +5,7 @@ set(HOCT_DATA_DIR "${HOCT_DEFAULT_DATA}" CACHE PATH "the shared scans")
 find_program(HOCT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
 add_library(hoct_testutil STATIC testutil.c)
-target_include_directories(hoct_testutil PUBLIC . ../src ../src/util)
+target_include_directories(hoct_testutil PUBLIC . ../src)
 target_link_libraries(hoct_testutil PUBLIC hoct m)
 target_compile_definitions(hoct_testutil PUBLIC _POSIX_C_SOURCE=200809L)
 

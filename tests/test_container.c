@@ -10,12 +10,12 @@
 #include <zstd.h>
 #include "file/container.h"
 #include "testutil.h"
-#include "util.h"
+#include "util/util.h"
 
-#define T_TREE HOCT_TAG('T', 'R', 'E', 'E')
-#define T_CORN HOCT_TAG('C', 'O', 'R', 'N')
-#define T_EMPT HOCT_TAG('E', 'M', 'P', 'T')
-#define T_SURF HOCT_TAG('S', 'U', 'R', 'F')
+#define T_TREE FILE_TAG('T', 'R', 'E', 'E')
+#define T_CORN FILE_TAG('C', 'O', 'R', 'N')
+#define T_EMPT FILE_TAG('E', 'M', 'P', 'T')
+#define T_SURF FILE_TAG('S', 'U', 'R', 'F')
 #define MAXB ((uint64_t)1 << 30)
 
 static void write_raw(const char *path, const void *p, size_t n) {
@@ -29,7 +29,7 @@ static void write_raw(const char *path, const void *p, size_t n) {
 static unsigned char *slurp(const char *path, size_t *n) {
   unsigned char *b;
   hoct_error err;
-  REQUIRE_OK(hoct_read_file(path, MAXB, &b, n, &err), err);
+  REQUIRE_OK(util_read_file(path, MAXB, &b, n, &err), err);
   return b;
 }
 
@@ -52,25 +52,25 @@ static int file_exists(const char *path) {
 
 /* Expects reading `path` to fail as damage (CORRUPT or FORMAT) with a message naming it. */
 static int expect_bad(const char *path, const char *what, size_t where) {
-  hoct_container c;
+  file_container c;
   hoct_error err = {0};
-  hoct_status st = hoct_container_read(path, MAXB, &c, &err);
+  hoct_status st = file_container_read(path, MAXB, &c, &err);
   int ok = (st == HOCT_ERR_CORRUPT || st == HOCT_ERR_FORMAT) &&
            strncmp(err.msg, path, strlen(path)) == 0 && err.msg[strlen(path)] == ':' &&
            c.buf == NULL && c.count == 0;
   CHECKF(ok, "%s at %zu: status %d, message \"%s\"", what, where, (int)st, err.msg);
-  hoct_container_free(&c);
+  file_container_free(&c);
   return ok;
 }
 
 /* Recomputes the table and header checksums after a hand edit, so that only the structural
  * checks stand between the reader and the edit. */
 static void reseal(unsigned char *b, size_t len, uint32_t count_for_table) {
-  size_t tl = (size_t)count_for_table * HOCT_CONTAINER_ENTRY_SIZE;
-  if (HOCT_CONTAINER_HEADER_SIZE + tl > len) tl = len - HOCT_CONTAINER_HEADER_SIZE;
-  uint32_t t = hoct_crc32(b + HOCT_CONTAINER_HEADER_SIZE, tl);
+  size_t tl = (size_t)count_for_table * FILE_CONTAINER_ENTRY_SIZE;
+  if (FILE_CONTAINER_HEADER_SIZE + tl > len) tl = len - FILE_CONTAINER_HEADER_SIZE;
+  uint32_t t = file_crc32(b + FILE_CONTAINER_HEADER_SIZE, tl);
   for (int i = 0; i < 4; i++) b[24 + i] = (unsigned char)(t >> (8 * i));
-  uint32_t h = hoct_crc32(b, 28);
+  uint32_t h = file_crc32(b, 28);
   for (int i = 0; i < 4; i++) b[28 + i] = (unsigned char)(h >> (8 * i));
 }
 
@@ -87,12 +87,12 @@ static void write_small(const char *path) {
   for (size_t i = 0; i < sizeof small_a; i++) small_a[i] = (unsigned char)(i * 7 + 3);
   for (size_t i = 0; i < sizeof small_c; i++) small_c[i] = (unsigned char)(255 - i);
   memcpy(small_d, "surface", 7);
-  hoct_section s[4] = {{T_TREE, 0, small_a, sizeof small_a},
+  file_section s[4] = {{T_TREE, 0, small_a, sizeof small_a},
                        {T_EMPT, 5, NULL, 0},
                        {T_CORN, 1, small_c, sizeof small_c},
                        {T_SURF, 0xffffffffu, small_d, sizeof small_d}};
   hoct_error err;
-  REQUIRE_OK(hoct_container_write(path, HOCT_CONTAINER_VERSION, s, 4, &err), err);
+  REQUIRE_OK(file_container_write(path, FILE_CONTAINER_VERSION, s, 4, &err), err);
 }
 
 static void test_roundtrip(void) {
@@ -101,20 +101,20 @@ static void test_roundtrip(void) {
   static unsigned char big[100000];
   for (size_t i = 0; i < sizeof big; i++) big[i] = (unsigned char)((i * 2654435761u) >> 13);
   unsigned char one = 42, empty_but_here[1] = {9};
-  hoct_section s[N] = {{T_EMPT, 0, NULL, 0},
+  file_section s[N] = {{T_EMPT, 0, NULL, 0},
                        {T_TREE, 7, big, sizeof big},
                        {T_EMPT, 1, empty_but_here, 0},
                        {T_CORN, 0, &one, 1},
                        {T_SURF, 2, big, 333},
                        {T_SURF, 3, big + 1000, 17}};
   hoct_error err;
-  REQUIRE_OK(hoct_container_write(p, HOCT_CONTAINER_VERSION, s, N, &err), err);
+  REQUIRE_OK(file_container_write(p, FILE_CONTAINER_VERSION, s, N, &err), err);
   CHECK(hidden_entries(hoct_test_tmpdir()) == 0);
-  hoct_container c;
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
-  CHECK(c.version == HOCT_CONTAINER_VERSION);
+  file_container c;
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
+  CHECK(c.version == FILE_CONTAINER_VERSION);
   CHECK(c.count == N);
-  uint64_t total = HOCT_CONTAINER_HEADER_SIZE + N * HOCT_CONTAINER_ENTRY_SIZE;
+  uint64_t total = FILE_CONTAINER_HEADER_SIZE + N * FILE_CONTAINER_ENTRY_SIZE;
   for (int i = 0; i < N && i < c.count; i++) {
     CHECKF(c.sec[i].tag == s[i].tag && c.sec[i].flags == s[i].flags && c.sec[i].size == s[i].size,
            "section %d", i);
@@ -123,62 +123,62 @@ static void test_roundtrip(void) {
     total += s[i].size;
   }
   CHECK(c.len == total);
-  CHECK(hoct_container_find(&c, T_CORN) == &c.sec[3]);
-  CHECK(hoct_container_find(&c, T_EMPT) == &c.sec[0]);
-  CHECK(hoct_container_find(&c, HOCT_TAG('N', 'O', 'N', 'E')) == NULL);
-  CHECK(hoct_container_index(&c, T_SURF, 0) == 4);
-  CHECK(hoct_container_index(&c, T_SURF, 5) == 5);
-  CHECK(hoct_container_index(&c, T_SURF, 6) == -1);
+  CHECK(file_container_find(&c, T_CORN) == &c.sec[3]);
+  CHECK(file_container_find(&c, T_EMPT) == &c.sec[0]);
+  CHECK(file_container_find(&c, FILE_TAG('N', 'O', 'N', 'E')) == NULL);
+  CHECK(file_container_index(&c, T_SURF, 0) == 4);
+  CHECK(file_container_index(&c, T_SURF, 5) == 5);
+  CHECK(file_container_index(&c, T_SURF, 6) == -1);
   int walked = 0;
-  for (int i = -1; (i = hoct_container_index(&c, T_EMPT, i + 1)) >= 0;) walked++;
+  for (int i = -1; (i = file_container_index(&c, T_EMPT, i + 1)) >= 0;) walked++;
   CHECK(walked == 2);
   /* the tag reads in order in the file */
-  CHECK(memcmp(c.buf + HOCT_CONTAINER_HEADER_SIZE + HOCT_CONTAINER_ENTRY_SIZE, "TREE", 4) == 0);
+  CHECK(memcmp(c.buf + FILE_CONTAINER_HEADER_SIZE + FILE_CONTAINER_ENTRY_SIZE, "TREE", 4) == 0);
   CHECK(memcmp(c.buf, "HOCT\r\n\x1a\n", 8) == 0);
-  hoct_container_free(&c);
+  file_container_free(&c);
   CHECK(c.buf == NULL && c.count == 0);
-  hoct_container_free(&c); /* twice is fine */
+  file_container_free(&c); /* twice is fine */
 
   /* no sections at all */
-  REQUIRE_OK(hoct_container_write(p, HOCT_CONTAINER_VERSION, NULL, 0, &err), err);
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
-  CHECK(c.count == 0 && c.len == HOCT_CONTAINER_HEADER_SIZE);
-  hoct_container_free(&c);
+  REQUIRE_OK(file_container_write(p, FILE_CONTAINER_VERSION, NULL, 0, &err), err);
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
+  CHECK(c.count == 0 && c.len == FILE_CONTAINER_HEADER_SIZE);
+  file_container_free(&c);
 
   /* max_bytes below the file's size is refused before anything is read */
   write_small(p);
-  CHECK(hoct_container_read(p, 100, &c, &err) == HOCT_ERR_FORMAT);
+  CHECK(file_container_read(p, 100, &c, &err) == HOCT_ERR_FORMAT);
   CHECK(strstr(err.msg, p) == err.msg);
   CHECK(c.buf == NULL);
 
   /* a missing file is an I/O error naming the path */
   const char *missing = hoct_test_path("missing.hoct");
-  CHECK(hoct_container_read(missing, MAXB, &c, &err) == HOCT_ERR_IO);
+  CHECK(file_container_read(missing, MAXB, &c, &err) == HOCT_ERR_IO);
   CHECK(strstr(err.msg, missing) == err.msg);
 
   /* bad arguments to write */
-  CHECK(hoct_container_write(p, 0, s, N, &err) == HOCT_ERR_ARG);
-  CHECK(hoct_container_write(p, HOCT_CONTAINER_VERSION + 1, s, N, &err) == HOCT_ERR_ARG);
-  CHECK(hoct_container_write(p, HOCT_CONTAINER_VERSION, s, -1, &err) == HOCT_ERR_ARG);
-  CHECK(hoct_container_write(p, HOCT_CONTAINER_VERSION, s, HOCT_CONTAINER_MAX_SECTIONS + 1, &err) ==
+  CHECK(file_container_write(p, 0, s, N, &err) == HOCT_ERR_ARG);
+  CHECK(file_container_write(p, FILE_CONTAINER_VERSION + 1, s, N, &err) == HOCT_ERR_ARG);
+  CHECK(file_container_write(p, FILE_CONTAINER_VERSION, s, -1, &err) == HOCT_ERR_ARG);
+  CHECK(file_container_write(p, FILE_CONTAINER_VERSION, s, FILE_CONTAINER_MAX_SECTIONS + 1, &err) ==
         HOCT_ERR_ARG);
-  hoct_section nodata = {T_TREE, 0, NULL, 5};
-  CHECK(hoct_container_write(p, HOCT_CONTAINER_VERSION, &nodata, 1, &err) == HOCT_ERR_ARG);
+  file_section nodata = {T_TREE, 0, NULL, 5};
+  CHECK(file_container_write(p, FILE_CONTAINER_VERSION, &nodata, 1, &err) == HOCT_ERR_ARG);
   CHECK(strstr(err.msg, p) == err.msg);
   /* ... leave the file as it was */
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
   CHECK(c.count == 4);
-  hoct_container_free(&c);
+  file_container_free(&c);
 
   /* the most sections allowed */
-  hoct_section many[HOCT_CONTAINER_MAX_SECTIONS];
-  for (int i = 0; i < HOCT_CONTAINER_MAX_SECTIONS; i++)
-    many[i] = (hoct_section){(uint32_t)i, 0, big + i, (uint64_t)i};
-  REQUIRE_OK(hoct_container_write(p, HOCT_CONTAINER_VERSION, many, HOCT_CONTAINER_MAX_SECTIONS, &err), err);
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
-  CHECK(c.count == HOCT_CONTAINER_MAX_SECTIONS);
+  file_section many[FILE_CONTAINER_MAX_SECTIONS];
+  for (int i = 0; i < FILE_CONTAINER_MAX_SECTIONS; i++)
+    many[i] = (file_section){(uint32_t)i, 0, big + i, (uint64_t)i};
+  REQUIRE_OK(file_container_write(p, FILE_CONTAINER_VERSION, many, FILE_CONTAINER_MAX_SECTIONS, &err), err);
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
+  CHECK(c.count == FILE_CONTAINER_MAX_SECTIONS);
   CHECK(c.sec[63].size == 63 && memcmp(c.sec[63].data, big + 63, 63) == 0);
-  hoct_container_free(&c);
+  file_container_free(&c);
 }
 
 /* Every bit of every byte flipped, every byte inverted, every truncation, trailing bytes. */
@@ -209,18 +209,18 @@ static void test_damage(void) {
   }
   /* a cut after the header says how much is missing */
   write_raw(bad, orig, 100);
-  hoct_container c;
+  file_container c;
   hoct_error err;
   char want[64];
   snprintf(want, sizeof want, "file cut short: 100 of %zu bytes", n);
-  CHECK(hoct_container_read(bad, MAXB, &c, &err) == HOCT_ERR_FORMAT);
+  CHECK(file_container_read(bad, MAXB, &c, &err) == HOCT_ERR_FORMAT);
   CHECKF(strstr(err.msg, want) != NULL, "%s", err.msg);
   for (size_t extra = 1; extra <= 64; extra *= 2) {
     memcpy(b, orig, n);
     memset(b + n, 0, extra);
     write_raw(bad, b, n + extra);
     expect_bad(bad, "trailing bytes", extra);
-    hoct_container_read(bad, MAXB, &c, &err);
+    file_container_read(bad, MAXB, &c, &err);
     CHECKF(strstr(err.msg, "trailing bytes") != NULL, "%s", err.msg);
   }
   /* a text-mode copy: \r\n became \n */
@@ -228,7 +228,7 @@ static void test_damage(void) {
   memcpy(b + 4, orig + 5, n - 5);
   write_raw(bad, b, n - 1);
   expect_bad(bad, "line endings", 0);
-  hoct_container_read(bad, MAXB, &c, &err);
+  file_container_read(bad, MAXB, &c, &err);
   CHECKF(strstr(err.msg, "line endings") != NULL, "%s", err.msg);
   /* not a .hoct file at all */
   write_raw(bad, "P6\n1 1\n255\nabc", 14);
@@ -245,16 +245,16 @@ static void check_sealed(const char *path, const unsigned char *orig, size_t n,
   memcpy(b, orig, n);
   edit(b, n);
   write_raw(path, b, n);
-  hoct_container c;
+  file_container c;
   hoct_error err = {0};
-  hoct_status st = hoct_container_read(path, MAXB, &c, &err);
+  hoct_status st = file_container_read(path, MAXB, &c, &err);
   CHECKF(st == want_st && strstr(err.msg, path) == err.msg && strstr(err.msg, want_msg),
          "want %d \"%s\", got %d \"%s\"", (int)want_st, want_msg, (int)st, err.msg);
   CHECK(c.buf == NULL);
   free(b);
 }
 
-#define ENTRY(b, i) ((b) + HOCT_CONTAINER_HEADER_SIZE + (size_t)(i) * HOCT_CONTAINER_ENTRY_SIZE)
+#define ENTRY(b, i) ((b) + FILE_CONTAINER_HEADER_SIZE + (size_t)(i) * FILE_CONTAINER_ENTRY_SIZE)
 static void ed_newer(unsigned char *b, size_t n) { set_u32(b + 8, 2); reseal(b, n, 4); }
 static void ed_v0(unsigned char *b, size_t n) { set_u32(b + 8, 0); reseal(b, n, 4); }
 static void ed_count65(unsigned char *b, size_t n) { set_u32(b + 12, 65); reseal(b, n, 65); }
@@ -262,14 +262,14 @@ static void ed_counthuge(unsigned char *b, size_t n) { set_u32(b + 12, 0xfffffff
 static void ed_count9(unsigned char *b, size_t n) { set_u32(b + 12, 9); reseal(b, n, 9); }
 static void ed_count3(unsigned char *b, size_t n) { set_u32(b + 12, 3); reseal(b, n, 3); }
 static void ed_overlap(unsigned char *b, size_t n) {
-  uint32_t off = (uint32_t)(HOCT_CONTAINER_HEADER_SIZE + 4 * HOCT_CONTAINER_ENTRY_SIZE + 100);
+  uint32_t off = (uint32_t)(FILE_CONTAINER_HEADER_SIZE + 4 * FILE_CONTAINER_ENTRY_SIZE + 100);
   set_u64(ENTRY(b, 2) + 8, off); /* inside section 0 */
   reseal(b, n, 4);
 }
 static void ed_intable(unsigned char *b, size_t n) { set_u64(ENTRY(b, 0) + 8, 40); reseal(b, n, 4); }
 static void ed_gap(unsigned char *b, size_t n) {
   set_u64(ENTRY(b, 0) + 16, 100); /* section 0 shrinks: a gap before section 1 */
-  set_u32(ENTRY(b, 0) + 24, hoct_crc32(ENTRY(b, 4), 100));
+  set_u32(ENTRY(b, 0) + 24, file_crc32(ENTRY(b, 4), 100));
   reseal(b, n, 4);
 }
 static void ed_past_end(unsigned char *b, size_t n) { set_u64(ENTRY(b, 3) + 16, 1000); reseal(b, n, 4); }
@@ -282,7 +282,7 @@ static void ed_declared_big(unsigned char *b, size_t n) { set_u64(b + 16, UINT64
 static void ed_short_last(unsigned char *b, size_t n) {
   /* the last section loses 2 bytes: they belong to no section */
   set_u64(ENTRY(b, 3) + 16, 5);
-  set_u32(ENTRY(b, 3) + 24, hoct_crc32(b + n - 7, 5));
+  set_u32(ENTRY(b, 3) + 24, file_crc32(b + n - 7, 5));
   reseal(b, n, 4);
 }
 
@@ -329,7 +329,7 @@ static void test_sealed_fuzz(void) {
     int edits = 1 + (int)(rng >> 61);
     for (int e = 0; e < edits; e++) {
       rng = rng * 6364136223846793005ull + 1442695040888963407ull;
-      size_t at = 8 + (size_t)((rng >> 33) % (HOCT_CONTAINER_HEADER_SIZE + 4 * HOCT_CONTAINER_ENTRY_SIZE - 8));
+      size_t at = 8 + (size_t)((rng >> 33) % (FILE_CONTAINER_HEADER_SIZE + 4 * FILE_CONTAINER_ENTRY_SIZE - 8));
       if (at >= 24 && at < 32) at -= 8; /* the checksums are recomputed anyway */
       unsigned char v = (unsigned char)(rng >> 17);
       if ((rng >> 40) & 1) v = (rng >> 41) & 1 ? 0xff : 0; /* extreme values too */
@@ -338,19 +338,19 @@ static void test_sealed_fuzz(void) {
     uint32_t count = (uint32_t)b[12] | ((uint32_t)b[13] << 8) | ((uint32_t)b[14] << 16) | ((uint32_t)b[15] << 24);
     reseal(b, n, count > 64 ? 0 : count);
     write_raw(p, b, n);
-    hoct_container c;
+    file_container c;
     hoct_error err = {0};
-    hoct_status st = hoct_container_read(p, MAXB, &c, &err);
+    hoct_status st = file_container_read(p, MAXB, &c, &err);
     if (st == HOCT_OK) {
       accepted++;
-      size_t pos = HOCT_CONTAINER_HEADER_SIZE + (size_t)c.count * HOCT_CONTAINER_ENTRY_SIZE;
+      size_t pos = FILE_CONTAINER_HEADER_SIZE + (size_t)c.count * FILE_CONTAINER_ENTRY_SIZE;
       for (int i = 0; i < c.count; i++) {
         size_t off = (size_t)(c.sec[i].data - c.buf);
         if (off != pos || c.sec[i].size > n - off) bad++;
         pos = off + (size_t)c.sec[i].size;
       }
       if (pos != n) bad++;
-      hoct_container_free(&c);
+      file_container_free(&c);
     } else {
       int ok = (st == HOCT_ERR_CORRUPT || st == HOCT_ERR_FORMAT || st == HOCT_ERR_UNSUPPORTED) &&
                strncmp(err.msg, p, strlen(p)) == 0 && c.buf == NULL;
@@ -370,39 +370,39 @@ static void test_zstd(void) {
   enum { N = 50000 };
   unsigned char *src = malloc(N), *dst = malloc(N + 16);
   for (int i = 0; i < N; i++) src[i] = (unsigned char)((i / 7) ^ (i % 13));
-  hoct_wbuf w = {0};
-  hoct_wbuf_bytes(&w, "pre", 3); /* compress appends */
-  REQUIRE_OK(hoct_zstd_compress(&w, src, N, 3, &err), err);
+  file_wbuf w = {0};
+  file_wbuf_bytes(&w, "pre", 3); /* compress appends */
+  REQUIRE_OK(file_zstd_compress(&w, src, N, 3, &err), err);
   CHECK(!w.failed && w.len > 3 && w.len < N / 4);
   CHECK(memcmp(w.data, "pre", 3) == 0);
   const unsigned char *f = w.data + 3;
   size_t fn = w.len - 3;
   memset(dst, 0xa5, N + 16);
-  REQUIRE_OK(hoct_zstd_decompress(f, fn, dst, N, "test frame", &err), err);
+  REQUIRE_OK(file_zstd_decompress(f, fn, dst, N, "test frame", &err), err);
   CHECK(memcmp(dst, src, N) == 0);
   /* wrong expected sizes: nothing written beyond expected */
   size_t wrong[] = {0, 1, N - 1, N + 1, N * 2};
   for (size_t k = 0; k < sizeof wrong / sizeof wrong[0]; k++) {
     if (wrong[k] <= N) {
       memset(dst, 0xa5, N + 16);
-      CHECK(hoct_zstd_decompress(f, fn, dst, wrong[k], "corner samples of x.hoct", &err) == HOCT_ERR_CORRUPT);
+      CHECK(file_zstd_decompress(f, fn, dst, wrong[k], "corner samples of x.hoct", &err) == HOCT_ERR_CORRUPT);
       int untouched = 1;
       for (size_t i = wrong[k]; i < N + 16; i++) untouched &= dst[i] == 0xa5;
       CHECK(untouched);
     } else {
       unsigned char *big = malloc(wrong[k]);
-      CHECK(hoct_zstd_decompress(f, fn, big, wrong[k], "corner samples of x.hoct", &err) == HOCT_ERR_CORRUPT);
+      CHECK(file_zstd_decompress(f, fn, big, wrong[k], "corner samples of x.hoct", &err) == HOCT_ERR_CORRUPT);
       free(big);
     }
     CHECKF(strstr(err.msg, "corner samples of x.hoct") == err.msg, "%s", err.msg);
   }
   /* empty input round trip */
-  hoct_wbuf e = {0};
-  REQUIRE_OK(hoct_zstd_compress(&e, NULL, 0, 3, &err), err);
-  REQUIRE_OK(hoct_zstd_decompress(e.data, e.len, NULL, 0, "empty", &err), err);
-  CHECK(hoct_zstd_decompress(e.data, e.len, dst, 1, "empty", &err) == HOCT_ERR_CORRUPT);
-  CHECK(hoct_zstd_decompress(e.data, 0, dst, 0, "empty", &err) == HOCT_ERR_CORRUPT);
-  hoct_wbuf_free(&e);
+  file_wbuf e = {0};
+  REQUIRE_OK(file_zstd_compress(&e, NULL, 0, 3, &err), err);
+  REQUIRE_OK(file_zstd_decompress(e.data, e.len, NULL, 0, "empty", &err), err);
+  CHECK(file_zstd_decompress(e.data, e.len, dst, 1, "empty", &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_zstd_decompress(e.data, 0, dst, 0, "empty", &err) == HOCT_ERR_CORRUPT);
+  file_wbuf_free(&e);
 
   /* a frame without content size (made by zstd's streaming API) is refused */
   {
@@ -416,14 +416,14 @@ static void test_zstd(void) {
     size_t r = ZSTD_compressStream2(cc, &ob, &ib, ZSTD_e_end);
     CHECK(r == 0);
     CHECK(ZSTD_getFrameContentSize(z, ob.pos) == ZSTD_CONTENTSIZE_UNKNOWN);
-    CHECK(hoct_zstd_decompress(z, ob.pos, dst, N, "nosize", &err) == HOCT_ERR_CORRUPT);
+    CHECK(file_zstd_decompress(z, ob.pos, dst, N, "nosize", &err) == HOCT_ERR_CORRUPT);
     CHECKF(strstr(err.msg, "size") != NULL, "%s", err.msg);
     /* and one without checksum */
     ZSTD_CCtx_reset(cc, ZSTD_reset_session_and_parameters);
     ZSTD_CCtx_setParameter(cc, ZSTD_c_checksumFlag, 0);
     r = ZSTD_compress2(cc, z, cap, src, N);
     CHECK(!ZSTD_isError(r));
-    CHECK(hoct_zstd_decompress(z, r, dst, N, "nosum", &err) == HOCT_ERR_CORRUPT);
+    CHECK(file_zstd_decompress(z, r, dst, N, "nosum", &err) == HOCT_ERR_CORRUPT);
     free(z);
     ZSTD_freeCCtx(cc);
   }
@@ -433,8 +433,8 @@ static void test_zstd(void) {
    * bits of the entropy-coded body do not change the output at all (unused table bits), and
    * such a frame decodes to the original bytes. Every flip in the frame header is refused.
    * Inside a .hoct file the section CRC catches those too (test_damage). */
-  hoct_wbuf s = {0};
-  REQUIRE_OK(hoct_zstd_compress(&s, src, 3000, 19, &err), err);
+  file_wbuf s = {0};
+  REQUIRE_OK(file_zstd_compress(&s, src, 3000, 19, &err), err);
   unsigned char *d = malloc(2 * s.len + 64);
   int accepted = 0;
   for (size_t i = 0; i < s.len; i++)
@@ -442,7 +442,7 @@ static void test_zstd(void) {
       memcpy(d, s.data, s.len);
       d[i] ^= (unsigned char)(1u << bit);
       memset(dst, 0xa5, N + 16);
-      hoct_status st = hoct_zstd_decompress(d, s.len, dst, 3000, "flip", &err);
+      hoct_status st = file_zstd_decompress(d, s.len, dst, 3000, "flip", &err);
       if (st == HOCT_OK) {
         accepted++;
         CHECKF(i >= 12, "bit %d of header byte %zu accepted", bit, i);
@@ -458,19 +458,19 @@ static void test_zstd(void) {
   printf("zstd: %d of %zu bit flips decode to the same bytes, all others refused\n", accepted,
          s.len * 8);
   for (size_t len = 0; len < s.len; len++)
-    CHECKF(hoct_zstd_decompress(s.data, len, dst, 3000, "cut", &err) == HOCT_ERR_CORRUPT, "cut at %zu", len);
+    CHECKF(file_zstd_decompress(s.data, len, dst, 3000, "cut", &err) == HOCT_ERR_CORRUPT, "cut at %zu", len);
   memcpy(d, s.data, s.len);
   memcpy(d + s.len, s.data, s.len); /* two frames */
-  CHECK(hoct_zstd_decompress(d, 2 * s.len, dst, 3000, "two", &err) == HOCT_ERR_CORRUPT);
-  CHECK(hoct_zstd_decompress(d, 2 * s.len, dst, 6000, "two", &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_zstd_decompress(d, 2 * s.len, dst, 3000, "two", &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_zstd_decompress(d, 2 * s.len, dst, 6000, "two", &err) == HOCT_ERR_CORRUPT);
   d[s.len] = 0;
-  CHECK(hoct_zstd_decompress(d, s.len + 1, dst, 3000, "trail", &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_zstd_decompress(d, s.len + 1, dst, 3000, "trail", &err) == HOCT_ERR_CORRUPT);
   /* garbage */
   memset(d, 0x28, 64);
-  CHECK(hoct_zstd_decompress(d, 64, dst, 3000, "junk", &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_zstd_decompress(d, 64, dst, 3000, "junk", &err) == HOCT_ERR_CORRUPT);
   free(d);
-  hoct_wbuf_free(&s);
-  hoct_wbuf_free(&w);
+  file_wbuf_free(&s);
+  file_wbuf_free(&w);
   free(src);
   free(dst);
 }
@@ -479,11 +479,11 @@ static void test_write_failures(void) {
   hoct_error err;
   const char *dir = hoct_test_tmpdir();
   unsigned char data[64] = {1, 2, 3};
-  hoct_section s = {T_TREE, 0, data, sizeof data};
+  file_section s = {T_TREE, 0, data, sizeof data};
 
   /* the target's folder does not exist: fails, nothing appears */
   const char *nowhere = hoct_test_path("no/such/folder/x.hoct");
-  CHECK(hoct_container_write(nowhere, HOCT_CONTAINER_VERSION, &s, 1, &err) == HOCT_ERR_IO);
+  CHECK(file_container_write(nowhere, FILE_CONTAINER_VERSION, &s, 1, &err) == HOCT_ERR_IO);
   CHECKF(strstr(err.msg, nowhere) == err.msg, "%s", err.msg);
   CHECK(!file_exists(hoct_test_path("no")));
   CHECK(hidden_entries(dir) == 0);
@@ -496,14 +496,14 @@ static void test_write_failures(void) {
   unsigned char *before = slurp(keep, &n0);
   size_t bign = 4u << 20;
   unsigned char *big = calloc(1, bign);
-  hoct_section bs = {T_CORN, 0, big, bign};
+  file_section bs = {T_CORN, 0, big, bign};
   struct rlimit old, lim;
   getrlimit(RLIMIT_FSIZE, &old);
   lim = old;
   lim.rlim_cur = 1u << 20;
   void (*oldsig)(int) = signal(SIGXFSZ, SIG_IGN);
   if (setrlimit(RLIMIT_FSIZE, &lim) == 0) {
-    hoct_status st = hoct_container_write(keep, HOCT_CONTAINER_VERSION, &bs, 1, &err);
+    hoct_status st = file_container_write(keep, FILE_CONTAINER_VERSION, &bs, 1, &err);
     setrlimit(RLIMIT_FSIZE, &old);
     CHECKF(st == HOCT_ERR_IO, "status %d: %s", (int)st, err.msg);
     CHECKF(strstr(err.msg, keep) == err.msg, "%s", err.msg);
@@ -523,7 +523,7 @@ static void test_write_failures(void) {
   char inner[1100];
   snprintf(inner, sizeof inner, "%s/inside", sub);
   write_raw(inner, "x", 1);
-  CHECK(hoct_container_write(sub, HOCT_CONTAINER_VERSION, &s, 1, &err) == HOCT_ERR_IO);
+  CHECK(file_container_write(sub, FILE_CONTAINER_VERSION, &s, 1, &err) == HOCT_ERR_IO);
   CHECKF(strstr(err.msg, sub) == err.msg, "%s", err.msg);
   CHECK(file_exists(inner));
   CHECK(hidden_entries(dir) == 0);
@@ -536,7 +536,7 @@ static void test_write_failures(void) {
     snprintf(target, sizeof target, "%s/k.hoct", ro);
     write_small(target);
     CHECK(chmod(ro, 0555) == 0);
-    CHECK(hoct_container_write(target, HOCT_CONTAINER_VERSION, &bs, 1, &err) == HOCT_ERR_IO);
+    CHECK(file_container_write(target, FILE_CONTAINER_VERSION, &bs, 1, &err) == HOCT_ERR_IO);
     size_t n2;
     unsigned char *kept = slurp(target, &n2);
     CHECK(n2 == n0 && memcmp(before, kept, n0) == 0);
@@ -546,11 +546,11 @@ static void test_write_failures(void) {
   }
 
   /* success over an existing file replaces it and leaves no temporary */
-  REQUIRE_OK(hoct_container_write(keep, HOCT_CONTAINER_VERSION, &bs, 1, &err), err);
-  hoct_container c;
-  REQUIRE_OK(hoct_container_read(keep, MAXB, &c, &err), err);
+  REQUIRE_OK(file_container_write(keep, FILE_CONTAINER_VERSION, &bs, 1, &err), err);
+  file_container c;
+  REQUIRE_OK(file_container_read(keep, MAXB, &c, &err), err);
   CHECK(c.count == 1 && c.sec[0].size == bign);
-  hoct_container_free(&c);
+  file_container_free(&c);
   CHECK(hidden_entries(dir) == 0);
   free(before);
   free(big);
@@ -562,36 +562,36 @@ static void test_put(void) {
   write_small(p);
   unsigned char s1[] = "isosurface at 500";
   unsigned char s2[] = "another surface";
-  hoct_section add = {HOCT_TAG('I', 'S', 'O', '1'), 3, s1, sizeof s1};
-  REQUIRE_OK(hoct_container_put(p, MAXB, &add, &err), err); /* appends */
-  hoct_container c;
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
+  file_section add = {FILE_TAG('I', 'S', 'O', '1'), 3, s1, sizeof s1};
+  REQUIRE_OK(file_container_put(p, MAXB, &add, &err), err); /* appends */
+  file_container c;
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
   CHECK(c.count == 5);
   CHECK(c.sec[4].tag == add.tag && c.sec[4].flags == 3 && c.sec[4].size == sizeof s1);
   CHECK(c.sec[0].size == sizeof small_a && memcmp(c.sec[0].data, small_a, sizeof small_a) == 0);
   CHECK(c.sec[1].size == 0 && c.sec[1].flags == 5);
   CHECK(c.sec[3].flags == 0xffffffffu);
-  hoct_container_free(&c);
-  hoct_section repl = {T_CORN, 9, s2, sizeof s2};
-  REQUIRE_OK(hoct_container_put(p, MAXB, &repl, &err), err); /* replaces section 2 in place */
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
+  file_container_free(&c);
+  file_section repl = {T_CORN, 9, s2, sizeof s2};
+  REQUIRE_OK(file_container_put(p, MAXB, &repl, &err), err); /* replaces section 2 in place */
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
   CHECK(c.count == 5);
   CHECK(c.sec[2].tag == T_CORN && c.sec[2].flags == 9 && c.sec[2].size == sizeof s2 &&
         memcmp(c.sec[2].data, s2, sizeof s2) == 0);
   CHECK(c.sec[3].tag == T_SURF && memcmp(c.sec[3].data, "surface", 7) == 0);
   /* replace by index from a container read from the same path */
-  hoct_section rs = {T_SURF, 0, NULL, 0};
-  REQUIRE_OK(hoct_container_replace(p, &c, 3, &rs, &err), err);
-  CHECK(hoct_container_replace(p, &c, 7, &rs, &err) == HOCT_ERR_ARG);
-  CHECK(hoct_container_replace(p, &c, -2, &rs, &err) == HOCT_ERR_ARG);
-  hoct_container_free(&c);
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
+  file_section rs = {T_SURF, 0, NULL, 0};
+  REQUIRE_OK(file_container_replace(p, &c, 3, &rs, &err), err);
+  CHECK(file_container_replace(p, &c, 7, &rs, &err) == HOCT_ERR_ARG);
+  CHECK(file_container_replace(p, &c, -2, &rs, &err) == HOCT_ERR_ARG);
+  file_container_free(&c);
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
   CHECK(c.count == 5 && c.sec[3].size == 0 && c.sec[4].size == sizeof s1);
-  REQUIRE_OK(hoct_container_replace(p, &c, -1, &add, &err), err);
-  hoct_container_free(&c);
-  REQUIRE_OK(hoct_container_read(p, MAXB, &c, &err), err);
-  CHECK(c.count == 6 && hoct_container_index(&c, add.tag, 5) == 5);
-  hoct_container_free(&c);
+  REQUIRE_OK(file_container_replace(p, &c, -1, &add, &err), err);
+  file_container_free(&c);
+  REQUIRE_OK(file_container_read(p, MAXB, &c, &err), err);
+  CHECK(c.count == 6 && file_container_index(&c, add.tag, 5) == 5);
+  file_container_free(&c);
   CHECK(hidden_entries(hoct_test_tmpdir()) == 0);
 
   /* a damaged file is refused and left as it is */
@@ -599,7 +599,7 @@ static void test_put(void) {
   unsigned char *b = slurp(p, &n);
   b[n - 1] ^= 0x40;
   write_raw(p, b, n);
-  CHECK(hoct_container_put(p, MAXB, &add, &err) == HOCT_ERR_CORRUPT);
+  CHECK(file_container_put(p, MAXB, &add, &err) == HOCT_ERR_CORRUPT);
   CHECKF(strstr(err.msg, p) == err.msg, "%s", err.msg);
   size_t n2;
   unsigned char *b2 = slurp(p, &n2);
@@ -608,73 +608,73 @@ static void test_put(void) {
   free(b2);
 
   /* a full container cannot grow */
-  hoct_section many[HOCT_CONTAINER_MAX_SECTIONS];
-  for (int i = 0; i < HOCT_CONTAINER_MAX_SECTIONS; i++) many[i] = (hoct_section){(uint32_t)i, 0, NULL, 0};
-  REQUIRE_OK(hoct_container_write(p, HOCT_CONTAINER_VERSION, many, HOCT_CONTAINER_MAX_SECTIONS, &err), err);
-  CHECK(hoct_container_put(p, MAXB, &add, &err) == HOCT_ERR_ARG);
-  hoct_section same = {5, 1, s1, 3};
-  REQUIRE_OK(hoct_container_put(p, MAXB, &same, &err), err); /* replacing still works */
+  file_section many[FILE_CONTAINER_MAX_SECTIONS];
+  for (int i = 0; i < FILE_CONTAINER_MAX_SECTIONS; i++) many[i] = (file_section){(uint32_t)i, 0, NULL, 0};
+  REQUIRE_OK(file_container_write(p, FILE_CONTAINER_VERSION, many, FILE_CONTAINER_MAX_SECTIONS, &err), err);
+  CHECK(file_container_put(p, MAXB, &add, &err) == HOCT_ERR_ARG);
+  file_section same = {5, 1, s1, 3};
+  REQUIRE_OK(file_container_put(p, MAXB, &same, &err), err); /* replacing still works */
 }
 
 static void test_buffers(void) {
-  hoct_wbuf w = {0};
-  hoct_wbuf_u8(&w, 0xab);
-  hoct_wbuf_u16(&w, 0x1234);
-  hoct_wbuf_u32(&w, 0xdeadbeefu);
-  hoct_wbuf_u64(&w, 0x0102030405060708ull);
-  hoct_wbuf_f32(&w, -1.5f);
-  hoct_wbuf_f64(&w, 0.1);
-  hoct_wbuf_bytes(&w, "xyz", 3);
-  hoct_wbuf_bytes(&w, NULL, 0);
-  for (int i = 0; i < 1000; i++) hoct_wbuf_u32(&w, (uint32_t)i); /* growth */
+  file_wbuf w = {0};
+  file_wbuf_u8(&w, 0xab);
+  file_wbuf_u16(&w, 0x1234);
+  file_wbuf_u32(&w, 0xdeadbeefu);
+  file_wbuf_u64(&w, 0x0102030405060708ull);
+  file_wbuf_f32(&w, -1.5f);
+  file_wbuf_f64(&w, 0.1);
+  file_wbuf_bytes(&w, "xyz", 3);
+  file_wbuf_bytes(&w, NULL, 0);
+  for (int i = 0; i < 1000; i++) file_wbuf_u32(&w, (uint32_t)i); /* growth */
   CHECK(!w.failed && w.len == 1 + 2 + 4 + 8 + 4 + 8 + 3 + 4000);
   static const unsigned char head[] = {0xab, 0x34, 0x12, 0xef, 0xbe, 0xad, 0xde,
                                        8, 7, 6, 5, 4, 3, 2, 1, 0x00, 0x00, 0xc0, 0xbf};
   CHECK(memcmp(w.data, head, sizeof head) == 0);
-  hoct_rbuf r;
-  hoct_rbuf_init(&r, w.data, w.len);
-  CHECK(hoct_rbuf_u8(&r) == 0xab);
-  CHECK(hoct_rbuf_u16(&r) == 0x1234);
-  CHECK(hoct_rbuf_u32(&r) == 0xdeadbeefu);
-  CHECK(hoct_rbuf_u64(&r) == 0x0102030405060708ull);
-  CHECK(hoct_rbuf_f32(&r) == -1.5f);
-  CHECK(hoct_rbuf_f64(&r) == 0.1);
-  const unsigned char *xyz = hoct_rbuf_bytes(&r, 3);
+  file_rbuf r;
+  file_rbuf_init(&r, w.data, w.len);
+  CHECK(file_rbuf_u8(&r) == 0xab);
+  CHECK(file_rbuf_u16(&r) == 0x1234);
+  CHECK(file_rbuf_u32(&r) == 0xdeadbeefu);
+  CHECK(file_rbuf_u64(&r) == 0x0102030405060708ull);
+  CHECK(file_rbuf_f32(&r) == -1.5f);
+  CHECK(file_rbuf_f64(&r) == 0.1);
+  const unsigned char *xyz = file_rbuf_bytes(&r, 3);
   CHECK(xyz && memcmp(xyz, "xyz", 3) == 0);
   int seq = 1;
-  for (int i = 0; i < 1000; i++) seq &= hoct_rbuf_u32(&r) == (uint32_t)i;
-  CHECK(seq && !r.failed && hoct_rbuf_left(&r) == 0);
-  CHECK(hoct_rbuf_bytes(&r, 0) != NULL);
-  CHECK(hoct_rbuf_u8(&r) == 0 && r.failed);
-  CHECK(hoct_rbuf_bytes(&r, 0) == NULL); /* failure sticks */
+  for (int i = 0; i < 1000; i++) seq &= file_rbuf_u32(&r) == (uint32_t)i;
+  CHECK(seq && !r.failed && file_rbuf_left(&r) == 0);
+  CHECK(file_rbuf_bytes(&r, 0) != NULL);
+  CHECK(file_rbuf_u8(&r) == 0 && r.failed);
+  CHECK(file_rbuf_bytes(&r, 0) == NULL); /* failure sticks */
 
   /* a short read fails without moving, and later reads fail too */
-  hoct_rbuf_init(&r, w.data, 5);
-  CHECK(hoct_rbuf_u32(&r) == 0xef1234abu); /* bytes 0..3 */
+  file_rbuf_init(&r, w.data, 5);
+  CHECK(file_rbuf_u32(&r) == 0xef1234abu); /* bytes 0..3 */
   CHECK(r.pos == 4);
-  CHECK(hoct_rbuf_u32(&r) == 0 && r.failed && r.pos == 4);
-  CHECK(hoct_rbuf_u8(&r) == 0); /* one byte is there, but the reader has failed */
-  CHECK(hoct_rbuf_left(&r) == 0);
-  hoct_rbuf_init(&r, w.data, 8);
-  CHECK(hoct_rbuf_bytes(&r, SIZE_MAX) == NULL && r.failed);
-  hoct_rbuf_init(&r, NULL, 100); /* no data: nothing to read */
-  CHECK(hoct_rbuf_left(&r) == 0 && hoct_rbuf_bytes(&r, 0) != NULL && hoct_rbuf_u8(&r) == 0 && r.failed);
+  CHECK(file_rbuf_u32(&r) == 0 && r.failed && r.pos == 4);
+  CHECK(file_rbuf_u8(&r) == 0); /* one byte is there, but the reader has failed */
+  CHECK(file_rbuf_left(&r) == 0);
+  file_rbuf_init(&r, w.data, 8);
+  CHECK(file_rbuf_bytes(&r, SIZE_MAX) == NULL && r.failed);
+  file_rbuf_init(&r, NULL, 100); /* no data: nothing to read */
+  CHECK(file_rbuf_left(&r) == 0 && file_rbuf_bytes(&r, 0) != NULL && file_rbuf_u8(&r) == 0 && r.failed);
 
   /* an impossible size marks the buffer failed and later writes do nothing */
   size_t len = w.len;
-  hoct_wbuf_bytes(&w, w.data, SIZE_MAX - 2);
+  file_wbuf_bytes(&w, w.data, SIZE_MAX - 2);
   CHECK(w.failed && w.len == len);
-  hoct_wbuf_u32(&w, 1);
+  file_wbuf_u32(&w, 1);
   CHECK(w.len == len);
   hoct_error err;
-  CHECK(hoct_zstd_compress(&w, "abc", 3, 1, &err) == HOCT_ERR_NOMEM);
-  hoct_wbuf_free(&w);
+  CHECK(file_zstd_compress(&w, "abc", 3, 1, &err) == HOCT_ERR_NOMEM);
+  file_wbuf_free(&w);
   CHECK(w.data == NULL && w.len == 0 && w.cap == 0 && !w.failed);
-  hoct_wbuf_free(&w);
+  file_wbuf_free(&w);
 
   /* zlib's CRC-32 of the standard check string */
-  CHECK(hoct_crc32("123456789", 9) == 0xcbf43926u);
-  CHECK(hoct_crc32(NULL, 0) == 0);
+  CHECK(file_crc32("123456789", 9) == 0xcbf43926u);
+  CHECK(file_crc32(NULL, 0) == 0);
 }
 
 int main(void) {

@@ -219,24 +219,24 @@ static double brick_value(const hoct_cut *c, const hoct_bricks *b, const int64_t
     lo[a] = hoct_cut_texel_position(n, c->border, dims, a, t0[a]);
     hi[a] = hoct_cut_texel_position(n, c->border, dims, a, t0[a] + 1);
   }
-  hoct_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+  tree_box box = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
   int64_t nx = v->dims[0], nxy = nx * v->dims[1];
   if (v->type == HOCT_FLOAT32) {
     double cc[8];
     for (int k = 0; k < 8; k++)
       cc[k] = hoct_volume_get(v, t0[0] + (k & 1), t0[1] + (k >> 1 & 1), t0[2] + (k >> 2));
-    hoct_corners_f kk;
-    hoct_interp_setup_f(&kk, &box, cc);
-    return hoct_interp_point_f(&kk, &box, P[0], P[1], P[2]);
+    tree_corners_f kk;
+    tree_interp_setup_f(&kk, &box, cc);
+    return tree_interp_point_f(&kk, &box, P[0], P[1], P[2]);
   }
   (void)nxy;
   int64_t cc[8];
   for (int k = 0; k < 8; k++)
     cc[k] = (int64_t)hoct_volume_get(v, t0[0] + (k & 1), t0[1] + (k >> 1 & 1), t0[2] + (k >> 2));
   int bits = hoct_type_size(v->type) == 1 ? 8 : hoct_type_size(v->type) == 2 ? 16 : 32;
-  hoct_corners_i kk;
-  hoct_interp_setup_i(&kk, &box, cc, bits);
-  return hoct_interp_point_i(&kk, &box, P[0], P[1], P[2]);
+  tree_corners_i kk;
+  tree_interp_setup_i(&kk, &box, cc, bits);
+  return tree_interp_point_i(&kk, &box, P[0], P[1], P[2]);
 }
 
 /* Bricks: error against the ORIGINAL within E + seam (within e* when no seam and the cut

@@ -80,8 +80,8 @@ int main(void) {
     CHECKF(fails == 0, "%d damaged files were not refused properly", fails);
 
     /* hostile: a section changed and sealed again with correct checksums */
-    hoct_container c;
-    REQUIRE_OK(hoct_container_read(good, 1 << 20, &c, &err), err);
+    file_container c;
+    REQUIRE_OK(file_container_read(good, 1 << 20, &c, &err), err);
     int loaded = 0, refused = 0;
     for (int trial = 0; trial < 3000; trial++) {
       int s = trial % c.count;
@@ -93,11 +93,11 @@ int main(void) {
       if (mode == 0 && sz) copy[next() % sz] ^= (unsigned char)(1 + next() % 255);
       else if (mode == 1 && sz) nsz = next() % sz;
       else { nsz = sz + 1 + next() % 7; for (size_t q = sz; q < nsz; q++) copy[q] = (unsigned char)next(); }
-      hoct_section secs[HOCT_CONTAINER_MAX_SECTIONS];
-      memcpy(secs, c.sec, sizeof(hoct_section) * (size_t)c.count);
+      file_section secs[FILE_CONTAINER_MAX_SECTIONS];
+      memcpy(secs, c.sec, sizeof(file_section) * (size_t)c.count);
       secs[s].data = copy;
       secs[s].size = nsz;
-      REQUIRE_OK(hoct_container_write(bad, c.version, secs, c.count, &err), err);
+      REQUIRE_OK(file_container_write(bad, c.version, secs, c.count, &err), err);
       hoct_tree *h = NULL;
       hoct_error e2 = {0};
       if (hoct_tree_load(bad, &h, &e2) == HOCT_OK) {
@@ -114,7 +114,7 @@ int main(void) {
       free(copy);
     }
     printf("u=%d: hostile sections: %d refused, %d consistent and decoded\n", u, refused, loaded);
-    hoct_container_free(&c);
+    file_container_free(&c);
     free(b);
   }
   hoct_volume_free(v);

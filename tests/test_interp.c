@@ -18,7 +18,7 @@ int main(void) {
     int64_t lim = (int64_t)1 << (cb - 1);
     int64_t c[8];
     for (int q = 0; q < 8; q++) c[q] = (int64_t)(next() % (uint64_t)(2 * lim)) - lim;
-    hoct_box b;
+    tree_box b;
     int big = trial % 7 == 0;
     int64_t s[3];
     for (int a = 0; a < 3; a++) {
@@ -28,8 +28,8 @@ int main(void) {
     b.x0 = (int64_t)(next() % 100); b.x1 = b.x0 + s[0];
     b.y0 = (int64_t)(next() % 100); b.y1 = b.y0 + s[1];
     b.z0 = (int64_t)(next() % 100); b.z1 = b.z0 + s[2];
-    hoct_corners_i k;
-    hoct_interp_setup_i(&k, &b, c, cb);
+    tree_corners_i k;
+    tree_interp_setup_i(&k, &b, c, cb);
     for (int p = 0; p < 20; p++) {
       int64_t y = b.y0 + (int64_t)(next() % (uint64_t)(s[1] + 1));
       int64_t z = b.z0 + (int64_t)(next() % (uint64_t)(s[2] + 1));
@@ -37,23 +37,23 @@ int main(void) {
       int64_t xb = xa + (int64_t)(next() % 16);
       if (xb > b.x1) xb = b.x1;
       int32_t row[16];
-      hoct_interp_row_i(&k, &b, y, z, xa, xb, row);
+      tree_interp_row_i(&k, &b, y, z, xa, xb, row);
       for (int64_t x = xa; x <= xb; x++) {
         int64_t e = hoct_test_exact_interp(&b, c, x, y, z);
         bad += row[x - xa] != e;
-        bad += hoct_interp_point_i(&k, &b, x, y, z) != e;
+        bad += tree_interp_point_i(&k, &b, x, y, z) != e;
         if (e < -lim || e >= lim) bad++; /* a convex combination stays in range */
       }
     }
     /* corners come back exactly */
     for (int q = 0; q < 8; q++)
-      bad += hoct_interp_point_i(&k, &b, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0,
+      bad += tree_interp_point_i(&k, &b, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0,
                                  q & 4 ? b.z1 : b.z0) != c[q];
     /* the size-2 kernel */
-    hoct_box b2 = {0, 0, 0, 2, 2, 2};
-    hoct_interp_setup_i(&k, &b2, c, cb);
+    tree_box b2 = {0, 0, 0, 2, 2, 2};
+    tree_interp_setup_i(&k, &b2, c, cb);
     int64_t out[27];
-    hoct_interp_s2_i(c, out);
+    tree_interp_s2_i(c, out);
     for (int z = 0; z <= 2; z++)
       for (int y = 0; y <= 2; y++)
         for (int x = 0; x <= 2; x++) bad += out[x + 3 * y + 9 * z] != hoct_test_exact_interp(&b2, c, x, y, z);
@@ -66,20 +66,20 @@ int main(void) {
     double c[8];
     for (int q = 0; q < 8; q++) c[q] = (float)(((double)(next() % 2000001) - 1e6) * 1e-3);
     if (trial % 5 == 0) c[trial % 8] = -0.0;
-    hoct_box b = {0, 0, 0, 1 + (int64_t)(next() % 33), 1 + (int64_t)(next() % 33),
+    tree_box b = {0, 0, 0, 1 + (int64_t)(next() % 33), 1 + (int64_t)(next() % 33),
                   1 + (int64_t)(next() % 33)};
-    hoct_corners_f k;
-    hoct_interp_setup_f(&k, &b, c);
+    tree_corners_f k;
+    tree_interp_setup_f(&k, &b, c);
     double lo = c[0], hi = c[0];
     for (int q = 0; q < 8; q++) {
-      float f = hoct_interp_point_f(&k, &b, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0,
+      float f = tree_interp_point_f(&k, &b, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0,
                                     q & 4 ? b.z1 : b.z0);
       float want = (float)c[q];
       fbad += memcmp(&f, &want, 4) != 0 && !(want == 0 && f == 0);
       if (c[q] < lo) lo = c[q];
       if (c[q] > hi) hi = c[q];
     }
-    float f = hoct_interp_point_f(&k, &b, (b.x1 + b.x0) / 2, b.y1 / 3, b.z1 / 2);
+    float f = tree_interp_point_f(&k, &b, (b.x1 + b.x0) / 2, b.y1 / 3, b.z1 / 2);
     fbad += f < (float)lo || f > (float)hi;
   }
   CHECKF(fbad == 0, "%d float interpolations wrong", fbad);

@@ -37,23 +37,23 @@ static int same_encoding(const hoct_hsurface *a, const hoct_hsurface *b) {
   return same;
 }
 
-static void put_uv(hoct_wbuf *b, uint64_t v) {
-  while (v >= 0x80) hoct_wbuf_u8(b, (uint8_t)(v | 0x80)), v >>= 7;
-  hoct_wbuf_u8(b, (uint8_t)v);
+static void put_uv(file_wbuf *b, uint64_t v) {
+  while (v >= 0x80) file_wbuf_u8(b, (uint8_t)(v | 0x80)), v >>= 7;
+  file_wbuf_u8(b, (uint8_t)v);
 }
 
 /* a section with the header of `good` and a hand-made body */
-static int decode_body(const unsigned char *good, const hoct_wbuf *body) {
+static int decode_body(const unsigned char *good, const file_wbuf *body) {
   hoct_error err;
-  hoct_wbuf sec = {0};
-  hoct_wbuf_bytes(&sec, good, 52);
+  file_wbuf sec = {0};
+  file_wbuf_bytes(&sec, good, 52);
   memcpy(sec.data + 52 - 8, &body->len, 8); /* little-endian hosts only (as CI) */
-  REQUIRE_OK(hoct_zstd_compress(&sec, body->data, body->len, 1, &err), err);
+  REQUIRE_OK(file_zstd_compress(&sec, body->data, body->len, 1, &err), err);
   hoct_hsurface *s = NULL;
   hoct_status st = hoct_hsurface_decode(sec.data, sec.len, "hostile.hoct: surface", &s, &err);
   int refused = st != HOCT_OK && !s && strstr(err.msg, "hostile.hoct") != NULL;
   hoct_hsurface_free(s);
-  hoct_wbuf_free(&sec);
+  file_wbuf_free(&sec);
   return refused;
 }
 
@@ -86,14 +86,14 @@ int main(void) {
   hoct_hsurface_free(back);
   /* the same key replaces; a new isovalue appends; the volume part still loads */
   REQUIRE_OK(hoct_hsurface_save(full, path, &err), err);
-  hoct_container c;
+  file_container c;
   memset(&c, 0, sizeof c);
-  REQUIRE_OK(hoct_container_read(path, 1 << 30, &c, &err), err);
+  REQUIRE_OK(file_container_read(path, 1 << 30, &c, &err), err);
   int nsurf = 0, first = -1;
-  for (int i = -1; (i = hoct_container_index(&c, HOCT_TAG('S', 'U', 'R', 'F'), i + 1)) >= 0;)
+  for (int i = -1; (i = file_container_index(&c, FILE_TAG('S', 'U', 'R', 'F'), i + 1)) >= 0;)
     nsurf++, first = first < 0 ? i : first;
   CHECK(nsurf == 2);
-  hoct_container_free(&c);
+  file_container_free(&c);
   hoct_hsurface *other = NULL;
   int reused = -1;
   REQUIRE_OK(hoct_hsurface_get(t, path, 990, HOCT_SURFACE_FULL, &other, &reused, &err), err);
@@ -114,12 +114,12 @@ int main(void) {
     hoct_tree_free(t3);
   }
   /* damaged file: flip bytes inside the first surface section */
-  REQUIRE_OK(hoct_container_read(path, 1 << 30, &c, &err), err);
+  REQUIRE_OK(file_container_read(path, 1 << 30, &c, &err), err);
   size_t off = (size_t)(c.sec[first].data - c.buf), size = (size_t)c.sec[first].size;
   unsigned char *bytes = malloc(c.len);
   memcpy(bytes, c.buf, c.len);
   size_t flen = c.len;
-  hoct_container_free(&c);
+  file_container_free(&c);
   const char *bad = hoct_test_path("bad.hoct");
   for (size_t k = 0; k < size; k += size / 7 + 1) {
     bytes[off + k] ^= 0x5a;
@@ -153,49 +153,49 @@ int main(void) {
   /* hostile bodies with valid framing */
   int L = hoct_hsurface_depth(ad);
   {
-    hoct_wbuf b = {0}; /* a level claiming more nodes than it has */
+    file_wbuf b = {0}; /* a level claiming more nodes than it has */
     put_uv(&b, 1000);
     CHECK(decode_body(enc, &b));
-    hoct_wbuf_free(&b);
+    file_wbuf_free(&b);
   }
   {
-    hoct_wbuf b = {0}; /* one leaf node with index out of range */
+    file_wbuf b = {0}; /* one leaf node with index out of range */
     for (int l = 0; l < L; l++) put_uv(&b, 0);
     put_uv(&b, 1);
     put_uv(&b, 1u << 30);
-    hoct_wbuf_u8(&b, 1), hoct_wbuf_u8(&b, 0), hoct_wbuf_u8(&b, 0), put_uv(&b, 2);
+    file_wbuf_u8(&b, 1), file_wbuf_u8(&b, 0), file_wbuf_u8(&b, 0), put_uv(&b, 2);
     CHECK(decode_body(enc, &b));
-    hoct_wbuf_free(&b);
+    file_wbuf_free(&b);
   }
   {
-    hoct_wbuf b = {0}; /* a bad direction, then a bad configuration */
+    file_wbuf b = {0}; /* a bad direction, then a bad configuration */
     for (int bad_kind = 0; bad_kind < 3; bad_kind++) {
       b.len = 0;
       for (int l = 0; l < L; l++) put_uv(&b, 0);
       put_uv(&b, 1);
       put_uv(&b, 1);
-      hoct_wbuf_u8(&b, bad_kind == 1 ? 9 : 1);
-      hoct_wbuf_u8(&b, bad_kind == 2 ? 1 : 0);
-      hoct_wbuf_u8(&b, bad_kind == 0 ? 13 : 0);
+      file_wbuf_u8(&b, bad_kind == 1 ? 9 : 1);
+      file_wbuf_u8(&b, bad_kind == 2 ? 1 : 0);
+      file_wbuf_u8(&b, bad_kind == 0 ? 13 : 0);
       put_uv(&b, 2);
       put_uv(&b, 0);
       for (int q = 0; q < 15 + L; q++) put_uv(&b, 0);
       CHECK(decode_body(enc, &b));
     }
-    hoct_wbuf_free(&b);
+    file_wbuf_free(&b);
   }
   {
-    hoct_wbuf b = {0}; /* a patch vertex outside the volume; a huge patch count */
+    file_wbuf b = {0}; /* a patch vertex outside the volume; a huge patch count */
     for (int bad_kind = 0; bad_kind < 2; bad_kind++) {
       b.len = 0;
       for (int l = 0; l <= L; l++) put_uv(&b, 0);
       put_uv(&b, bad_kind ? (uint64_t)1 << 40 : 1);
-      hoct_wbuf_u8(&b, 3), hoct_wbuf_u8(&b, 0), put_uv(&b, 4);
+      file_wbuf_u8(&b, 3), file_wbuf_u8(&b, 0), put_uv(&b, 4);
       for (int q = 0; q < 3; q++) put_uv(&b, 8), put_uv(&b, 4000), put_uv(&b, 8), put_uv(&b, 1);
       for (int q = 0; q < 15 + L; q++) put_uv(&b, 0);
       CHECK(decode_body(enc, &b));
     }
-    hoct_wbuf_free(&b);
+    file_wbuf_free(&b);
   }
   free(enc);
   hoct_hsurface_free(full);

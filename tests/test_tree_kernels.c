@@ -36,7 +36,7 @@ static void fill_random(hoct_volume *v, int mode) {
   }
 }
 
-static double brute_e0(const hoct_volume *v, const hoct_box *b) {
+static double brute_e0(const hoct_volume *v, const tree_box *b) {
   int64_t c[8];
   for (int q = 0; q < 8; q++)
     c[q] = (int64_t)hoct_volume_get(v, q & 1 ? b->x1 : b->x0, q & 2 ? b->y1 : b->y0,
@@ -62,7 +62,7 @@ static void test_e0(void) {
       REQUIRE_OK(hoct_volume_create(&v, dims, types[ti], &err), err);
       fill_random(v, mode);
       for (int trial = 0; trial < 150; trial++) {
-        hoct_box b;
+        tree_box b;
         int64_t s[3];
         int pow2 = trial % 3 != 0;
         int lg = 1 + (int)(next() % 6); /* 2 .. 64 */
@@ -78,7 +78,7 @@ static void test_e0(void) {
         b.x1 = b.x0 + s[0];
         b.y1 = b.y0 + s[1];
         b.z1 = b.z0 + s[2];
-        double got = hoct_node_e0(v, &b), want = brute_e0(v, &b);
+        double got = tree_node_e0(v, &b), want = brute_e0(v, &b);
         if (got != want && bad++ < 5)
           fprintf(stderr, "type %d mode %d box %lldx%lldx%lld: e0 %g, exact %g\n", ti, mode,
                   (long long)s[0], (long long)s[1], (long long)s[2], got, want);
@@ -107,9 +107,9 @@ static void test_s2_rows(void) {
           int64_t cnt = 1 + (int64_t)(next() % (uint64_t)(nfull - i0));
           if (trial == 0) { i0 = 0; cnt = nfull; }
           int64_t j = (int64_t)(next() % 3), k = (int64_t)(next() % 2);
-          CHECK(hoct_e0_s2_row(v, i0, cnt, j, k, out) == 1);
+          CHECK(tree_e0_s2_row(v, i0, cnt, j, k, out) == 1);
           for (int64_t n = 0; n < cnt; n++) {
-            hoct_box b = {2 * (i0 + n), 2 * j, 2 * k, 2 * (i0 + n) + 2, 2 * j + 2, 2 * k + 2};
+            tree_box b = {2 * (i0 + n), 2 * j, 2 * k, 2 * (i0 + n) + 2, 2 * j + 2, 2 * k + 2};
             bad += out[n] != brute_e0(v, &b);
             nodes++;
           }
@@ -130,8 +130,8 @@ static void test_s2(void) {
       c[q] = r;
       c32[q] = (int32_t)r;
     }
-    hoct_interp_s2_i(c, o64);
-    hoct_interp_s2_i32(c32, o32);
+    tree_interp_s2_i(c, o64);
+    tree_interp_s2_i32(c32, o32);
     for (int p = 0; p < 27; p++) bad += o64[p] != o32[p];
   }
   CHECKF(bad == 0, "%d values of the int32 size-2 kernel differ", bad);
@@ -163,8 +163,8 @@ static void test_minmax(void) {
           for (int64_t k = 0; k < n[2]; k++)
             for (int64_t j = 0; j < n[1]; j++)
               for (int64_t i = 0; i < n[0]; i++) {
-                hoct_box b;
-                hoct_node_box(t, l, i, j, k, &b);
+                tree_box b;
+                tree_node_box(t, l, i, j, k, &b);
                 double lo = 1e300, hi = -1e300;
                 for (int64_t z = b.z0; z <= b.z1; z++)
                   for (int64_t y = b.y0; y <= b.y1; y++)

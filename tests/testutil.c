@@ -93,7 +93,7 @@ uint64_t hoct_test_rand(uint64_t *state) {
 
 __extension__ typedef __int128 i128;
 
-int64_t hoct_test_exact_interp(const hoct_box *b, const int64_t c[8], int64_t x, int64_t y,
+int64_t hoct_test_exact_interp(const tree_box *b, const int64_t c[8], int64_t x, int64_t y,
                                int64_t z) {
   i128 sx = b->x1 - b->x0, sy = b->y1 - b->y0, sz = b->z1 - b->z0;
   i128 dx = x - b->x0, dy = y - b->y0, dz = z - b->z0, N = 0;

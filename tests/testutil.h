@@ -63,8 +63,8 @@ uint64_t hoct_test_rand(uint64_t *state);
 /* The shared interpolation's value at (x, y, z) in box b with corners c, written out from the
  * weights in 128-bit arithmetic: floor((2N + D) / (2D)). The reference the kernels are tested
  * against. */
-struct hoct_box;
-int64_t hoct_test_exact_interp(const struct hoct_box *b, const int64_t c[8], int64_t x,
+struct tree_box;
+int64_t hoct_test_exact_interp(const struct tree_box *b, const int64_t c[8], int64_t x,
                                int64_t y, int64_t z);
 
 /* Runs a shell command, returns its exit status (-1 when it could not run). */

@@ -15,12 +15,20 @@
 extern "C" {
 #endif
 
+/* Marks the public API: the library is built with hidden visibility (-fvisibility=hidden), so
+ * that only what these headers declare is exported from libhoct.so. */
+#if defined(__GNUC__)
+#define HOCT_API __attribute__((visibility("default")))
+#else
+#define HOCT_API
+#endif
+
 /* The library's version. */
 #define HOCT_VERSION_MAJOR 0
 #define HOCT_VERSION_MINOR 1
 #define HOCT_VERSION_PATCH 0
 /* "0.1.0": the version of the library actually linked. */
-const char *hoct_version(void);
+HOCT_API const char *hoct_version(void);
 
 typedef enum hoct_status {
   HOCT_OK = 0,
@@ -42,14 +50,14 @@ typedef struct hoct_error {
 
 /* Sets err (when not NULL) to status and a printf-style message; returns status, so that
  * failure paths read `return hoct_fail(err, HOCT_ERR_FORMAT, "%s: ...", path);`. */
-hoct_status hoct_fail(hoct_error *err, hoct_status status, const char *fmt, ...)
+HOCT_API hoct_status hoct_fail(hoct_error *err, hoct_status status, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 3, 4)))
 #endif
     ;
 
 /* A short English name for a status ("format error", ...). */
-const char *hoct_status_name(hoct_status status);
+HOCT_API const char *hoct_status_name(hoct_status status);
 
 /* Sample types. Values are stable: they are written into .hoct files. */
 typedef enum hoct_type {
@@ -62,15 +70,15 @@ typedef enum hoct_type {
 } hoct_type;
 
 /* Bytes per sample of a type; 0 for an unknown one. */
-size_t hoct_type_size(hoct_type type);
+HOCT_API size_t hoct_type_size(hoct_type type);
 /* "uint8", "int16", ... ; "unknown" for an unknown one. */
-const char *hoct_type_name(hoct_type type);
+HOCT_API const char *hoct_type_name(hoct_type type);
 /* Parses a type name (also accepts the NRRD spellings "uchar", "short", "float", ...);
  * returns 0 when the name is not a type. */
-hoct_type hoct_type_from_name(const char *name);
+HOCT_API hoct_type hoct_type_from_name(const char *name);
 /* Smallest and largest value a type holds (float32: -FLT_MAX, FLT_MAX). */
-double hoct_type_min(hoct_type type);
-double hoct_type_max(hoct_type type);
+HOCT_API double hoct_type_min(hoct_type type);
+HOCT_API double hoct_type_max(hoct_type type);
 
 /* Progress: called now and then during long steps with done in [0, 1] and the step's name.
  * Returning non-zero asks the library to stop; the call then fails with HOCT_ERR_ARG

@@ -80,9 +80,9 @@ typedef struct hoct_focus {
 } hoct_focus;
 
 /* Parses "x0,y0,z0,x1,y1,z1" into f->box and sets has_box (world is left as it is). */
-hoct_status hoct_focus_parse_box(const char *s, hoct_focus *f, hoct_error *err);
+HOCT_API hoct_status hoct_focus_parse_box(const char *s, hoct_focus *f, hoct_error *err);
 /* Parses "lo,hi" into f->lo, f->hi and sets has_range. Refuses lo > hi and NaN. */
-hoct_status hoct_focus_parse_range(const char *s, hoct_focus *f, hoct_error *err);
+HOCT_API hoct_status hoct_focus_parse_range(const char *s, hoct_focus *f, hoct_error *err);
 
 /* Values a focus file may also carry; negative when absent. */
 typedef struct hoct_focus_extra {
@@ -96,7 +96,7 @@ typedef struct hoct_focus_extra {
  * Unknown members, other value types, duplicate members and trailing data are refused with
  * the file name and the byte offset. Members present overwrite those of f; extra (may be
  * NULL) receives u_focus and u_context. */
-hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_extra *extra,
+HOCT_API hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_extra *extra,
                                  hoct_error *err);
 
 /* ---- cut selection (src/cut/select.c) ------------------------------------------------- */
@@ -123,7 +123,7 @@ typedef struct hoct_cut_opts {
 } hoct_cut_opts;
 
 /* Defaults: no focus, u_focus = build u, default u_context, N = 256, b = 1, no budget. */
-hoct_cut_opts hoct_cut_defaults(void);
+HOCT_API hoct_cut_opts hoct_cut_defaults(void);
 
 typedef struct hoct_cut_node {
   int level;                /* 0 .. depth */
@@ -161,17 +161,17 @@ typedef struct hoct_cut {
  * below the coarsest cut (the message gives the minimum in bytes). A box partly outside the
  * volume is clamped and said so in cut->note. *out is NULL on failure; free with
  * hoct_cut_free. */
-hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
+HOCT_API hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
                             hoct_error *err);
-void hoct_cut_free(hoct_cut *cut);
+HOCT_API void hoct_cut_free(hoct_cut *cut);
 
 /* Imp(n, f) of one node for the resolved focus of a cut (cut->focus); 1 without a focus. */
-double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
+HOCT_API double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
                            int64_t j, int64_t k);
 
 /* The fewest texel bytes of any cut whose every node has Imp * E <= tau under the cut's
  * settings (the exact programme); INT64_MAX when none. For tests and benchmarks. */
-int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau);
+HOCT_API int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau);
 
 /* ---- bricks (src/cut/bricks.c) -------------------------------------------------------- */
 
@@ -185,25 +185,25 @@ typedef struct hoct_bricks {
 } hoct_bricks;
 
 /* Builds every brick of the cut from the tree's decoded volume. */
-hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
+HOCT_API hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
                                   hoct_error *err);
-void hoct_bricks_free(hoct_bricks *b);
+HOCT_API void hoct_bricks_free(hoct_bricks *b);
 
 /* Sample position (index units, along axis a) of brick texel index ti (0 .. texels[a]-1,
  * borders included) of cut node n: the lattice, clamped to the node box inside and to the
  * volume outside. */
-int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
+HOCT_API int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
                                 int a, int64_t ti);
 
 /* Writes the bricks as NRRD files brick_000000.nrrd ... into the folder dir, atomically:
  * they are written into a temporary sibling folder which is then renamed to dir (an
  * existing dir is replaced only after the new one is complete). */
-hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err);
+HOCT_API hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err);
 
 /* Writes the cut as JSON (atomically; "-" for standard output): settings, totals and per
  * node level, i, j, k, p, box, stride, texels, bytes, imp, error, tolerated, and, when
  * bricks is not NULL, seam and the brick file name. */
-hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
+HOCT_API hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
                                 const char *path, hoct_error *err);
 
 /* ---- multiresolution surfaces (src/cut/msurface.c; paper Fig. 5) ---------------------- *
@@ -238,19 +238,19 @@ typedef struct hoct_msurface_opts {
 } hoct_msurface_opts;
 
 /* Defaults: no focus (must be set), u_surface 1, merge on. */
-hoct_msurface_opts hoct_msurface_defaults(void);
+HOCT_API hoct_msurface_opts hoct_msurface_defaults(void);
 
 /* Builds the multiresolution surface encoding of t at iso (mode HOCT_SURFACE_MULTIRES). The
  * focus is validated as for hoct_cut_select (inverted or outside box, empty range: HOCT_ERR_ARG);
  * a box partly outside the volume is clamped and note (when not NULL, 256 bytes) says so, else
  * it gets "". NaN iso or u_surface: HOCT_ERR_ARG. Free with hoct_hsurface_free. */
-hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
+HOCT_API hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
                                       hoct_hsurface **out, char *note, hoct_error *err);
 
 /* The recorded error (index units) of terminal surface node idx at level: for a coarse
  * approximation its error, for a node merged from several the largest of theirs, 0 for a
  * full-resolution node. */
-double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx);
+HOCT_API double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx);
 
 #ifdef __cplusplus
 }

@@ -80,7 +80,7 @@ typedef struct hoct_mesh_opts {
 } hoct_mesh_opts;
 
 /* Sets the defaults: merge = 1, everything else 0 / NULL. */
-void hoct_mesh_opts_init(hoct_mesh_opts *opts);
+HOCT_API void hoct_mesh_opts_init(hoct_mesh_opts *opts);
 
 /* What the build did (counts). */
 typedef struct hoct_mesh_info {
@@ -122,7 +122,7 @@ typedef struct hoct_mesh {
  * triangle), an input that is not a surface the steps can handle (a merged loop that is not
  * simple, an ear clipping that finds no ear: the message says which polygon), and
  * HOCT_ERR_NOMEM. On failure *out is NULL. */
-hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
+HOCT_API hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
                             const hoct_xpoint (*tris)[3], size_t ntris,
                             const hoct_mesh_opts *opts, hoct_mesh **out, hoct_error *err);
 
@@ -131,14 +131,14 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
  * array (the polygons are rebuilt a window at a time into one buffer, on opts->threads
  * threads): the fastest way from an encoding to triangles. Fails as hoct_mesh_build does,
  * and with HOCT_ERR_ARG when a node's rebuild fails. */
-hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opts *opts,
+HOCT_API hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opts *opts,
                                      hoct_mesh **out, hoct_error *err);
 
 /* Frees a mesh; NULL is ignored. */
-void hoct_mesh_free(hoct_mesh *mesh);
+HOCT_API void hoct_mesh_free(hoct_mesh *mesh);
 
 /* World coordinates of vertex v (index = X / 2, then the volume's geometry). */
-void hoct_mesh_vertex_world(const hoct_mesh *mesh, size_t v, double world[3]);
+HOCT_API void hoct_mesh_vertex_world(const hoct_mesh *mesh, size_t v, double world[3]);
 
 /* ---- checks (src/mesh/check.c) --------------------------------------------------------- */
 
@@ -160,7 +160,7 @@ typedef struct hoct_mesh_stats {
 } hoct_mesh_stats;
 
 /* Computes the statistics of a mesh. Fails with HOCT_ERR_NOMEM only. */
-hoct_status hoct_mesh_check(const hoct_mesh *mesh, hoct_mesh_stats *st, hoct_error *err);
+HOCT_API hoct_status hoct_mesh_check(const hoct_mesh *mesh, hoct_mesh_stats *st, hoct_error *err);
 
 /* ---- files (src/mesh/write.c) ---------------------------------------------------------- */
 
@@ -184,7 +184,7 @@ typedef struct hoct_mesh_write_opts {
  * has a negative determinant, faces are written with reversed winding so that they stay
  * counter-clockwise around the outward normal in world space. opts may be NULL (triangles,
  * normals when present, format from the name). */
-hoct_status hoct_mesh_write(const hoct_mesh *mesh, const char *path,
+HOCT_API hoct_status hoct_mesh_write(const hoct_mesh *mesh, const char *path,
                             const hoct_mesh_write_opts *opts, hoct_error *err);
 
 #ifdef __cplusplus

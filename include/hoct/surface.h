@@ -40,11 +40,11 @@ extern "C" {
 #define HOCT_DIR_COUNT 13
 
 /* The integer vector of direction dir (0..12). */
-void hoct_dir_vector(int dir, int u[3]);
+HOCT_API void hoct_dir_vector(int dir, int u[3]);
 /* The direction of the integer vector n (any non-zero multiple of a direction, either sign):
  * returns its id and sets *sign to +1 when n points along the direction, -1 when against it.
  * Returns -1 when n is zero or outside the 13 families. */
-int hoct_dir_of(const int64_t n[3], int *sign);
+HOCT_API int hoct_dir_of(const int64_t n[3], int *sign);
 
 typedef struct hoct_plane {
   int64_t d;   /* offset: the plane is u . X = d, X in doubled coordinates */
@@ -54,9 +54,9 @@ typedef struct hoct_plane {
 
 /* Orders oriented planes by (dir, d, sign); returns <0, 0, >0. Equal means the same plane with
  * the same orientation: coplanarity is this test. */
-int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b);
+HOCT_API int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b);
 /* The plane moved by the doubled-coordinate vector t (d += u . t). */
-hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]);
+HOCT_API hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]);
 
 /* ---- exact points and convex polygons (geom.c; comparison in compare.c) ---------------- */
 
@@ -68,9 +68,9 @@ typedef struct hoct_xpoint {
 } hoct_xpoint;
 
 /* The point of an integer position (w = 1). */
-hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z);
+HOCT_API hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z);
 /* 1 when a and b are the same point. */
-int hoct_xpoint_eq(const hoct_xpoint *a, const hoct_xpoint *b);
+HOCT_API int hoct_xpoint_eq(const hoct_xpoint *a, const hoct_xpoint *b);
 
 /* Most vertices a polygon of this module holds (a rebuilt patch has at most 9: a plane cut by
  * a box has at most 6, and each of at most 3 crease clips adds one; clipping a patch to a box
@@ -92,14 +92,14 @@ typedef struct hoct_xpolygon {
  * other (a tiling), that is "cover the same point set". Polygons may be any simple polygons
  * given counter-clockwise around their plane's outward normal; triangles are fine. Fails with
  * HOCT_ERR_NOMEM only. */
-hoct_status hoct_xpolygons_same(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
+HOCT_API hoct_status hoct_xpolygons_same(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
                                 size_t nb, int *same, hoct_error *err);
 
 /* Boundary of a surface: sets *open_edges to the number of elementary edges (each polygon edge
  * split at every vertex of the set lying on it) that are left after opposite edges cancel and
  * that do not lie in a face of the box [lo, lo + 2 cells] (doubled coordinates). 0 means the
  * surface is closed against the box boundary. */
-hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
+HOCT_API hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
                                       int64_t cells, size_t *open_edges, hoct_error *err);
 
 /* ---- terminal surface configurations (names in geom.c, the rebuild in rebuild.c) ------- */
@@ -137,11 +137,11 @@ typedef struct hoct_surface_node {
 } hoct_surface_node;
 
 /* Short name: "none", "F", "E", "DE", "B2", "B3", "B4", "B*", "T". */
-const char *hoct_config_name(int config);
+HOCT_API const char *hoct_config_name(int config);
 /* Number of planes of a configuration (0 for NONE or an unknown value). */
-int hoct_config_planes(int config);
+HOCT_API int hoct_config_planes(int config);
 /* Number of creases of a configuration and, when pairs is not NULL, their plane pairs. */
-int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]);
+HOCT_API int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]);
 
 /* The exact surface of a node in the box [lo, lo + 2 * cells] (doubled coordinates, lo even,
  * 1 <= cells <= 2^20). Patch i is plane i cut by the box and by the half-space of each plane
@@ -149,7 +149,7 @@ int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]);
  * its outside half-space when it is a union. Patches of zero area are dropped. Writes
  * *count <= HOCT_SURFACE_MAX_PLANES polygons to out, in plane order (out[k].plane says which).
  * Fails with HOCT_ERR_ARG on a bad configuration, direction, sign or box. */
-hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
+HOCT_API hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
                                  int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                                  int *count, hoct_error *err);
 
@@ -161,7 +161,7 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
  * polygon lying in one of its faces is kept whole, so a parent's axis-plane polygon on the
  * face between two children goes to both (the caller decides whose it is). For the merge test
  * "the parent's surface clipped to each child's cube equals the child's surface". */
-int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
+HOCT_API int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
                            hoct_xpolygon *out);
 
 /* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------- */
@@ -195,15 +195,15 @@ typedef struct hoct_discmc_case {
 } hoct_discmc_case;
 
 /* The table entry of a case index (0..255). */
-const hoct_discmc_case *hoct_discmc_case_get(unsigned case_index);
+HOCT_API const hoct_discmc_case *hoct_discmc_case_get(unsigned case_index);
 /* Doubled local coordinates of the midpoint of edge e (0..11) in a cell at X = 0. */
-void hoct_discmc_edge_point(int e, int64_t p[3]);
+HOCT_API void hoct_discmc_edge_point(int e, int64_t p[3]);
 /* The case index of 8 corner values (v[c] for corner c) at isovalue iso (inside: v >= iso). */
-unsigned hoct_discmc_case_index(const double v[8], double iso);
+HOCT_API unsigned hoct_discmc_case_index(const double v[8], double iso);
 /* The terminal surface node of the leaf cell whose lowest sample is at index cell[] with
  * the given case: the table's node with its planes moved to the cell (d += u . 2 cell).
  * Cases 0 and 255 give config NONE. */
-hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]);
+HOCT_API hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]);
 
 /* ---- full-resolution extraction (extract.c) -------------------------------------------- */
 
@@ -220,16 +220,16 @@ typedef struct hoct_facets {
   size_t count, cap;
 } hoct_facets;
 
-void hoct_facets_free(hoct_facets *fl);
+HOCT_API void hoct_facets_free(hoct_facets *fl);
 
 /* DiscMC over every cell of vol at iso, brute force (no octree): appends the facets of every
  * crossed cell to out. Fails with HOCT_ERR_NOMEM (out keeps what it had) or HOCT_ERR_ARG. */
-hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
+HOCT_API hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
                                 hoct_error *err);
 
 /* Counts the leaf cells of vol in each terminal configuration at iso (counts[HOCT_CONFIG_NONE]
  * gets the cells that are not crossed), brute force. Fails with HOCT_ERR_ARG only. */
-hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
+HOCT_API hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
                                       int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
 
 /* ==== the surface encoding on the Hybrid Octree (hosurface.c, merge.c, adaptive.c,
@@ -286,81 +286,81 @@ typedef struct hoct_surface_stats {
  * always terminated when n > 0): rows F E DE B2 B3 B4 B* T, nodes, polygons, the rate by node
  * count and the rate by polygons (labelled), crack patches; columns before / after merging.
  * Returns the length the whole table needs, like snprintf. */
-size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
+HOCT_API size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
                                 char *buf, size_t n);
 
 /* Builds the surface encoding of t at iso in the given mode and, when merge is non-zero,
  * merges it bottom-up (lossless). An isovalue outside the data range gives an empty encoding;
  * NaN is refused (HOCT_ERR_ARG). The encoding does not keep t. */
-hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
+HOCT_API hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
                                 int merge, hoct_hsurface **out, hoct_error *err);
 /* Merges an encoding that was built without merging (no-op when already merged). */
-hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
+HOCT_API hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
 /* Threads. The same three steps on up to `threads` threads (<= 1: the calling thread only):
  * the full-resolution extraction (subtrees of the octree), the merge (sibling groups of a
  * level) and the polygons out (nodes). The results are the same for every thread count:
  * the same records in the same order, the same polygons in the same order; the adaptive
  * extraction is shared by subtrees too, its crack patches joined in order. A thread that
  * cannot be started is not an error: the others do its share. */
-hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
+HOCT_API hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
                                         int merge, int threads, hoct_hsurface **out,
                                         hoct_error *err);
-hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err);
+HOCT_API hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err);
 /* The merge of a group of 8 leaf cells depends on their DiscMC cases alone, so its answers
  * are remembered for the whole process (about 10 MiB at most, made on first use): a second
  * surface, of any tree and isovalue, reuses the groups the first one decided. This frees
  * that memory and forgets them (for a cold start in a benchmark); not while a surface is
  * being built or merged. */
-void hoct_hsurface_forget_merges(void);
-hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
+HOCT_API void hoct_hsurface_forget_merges(void);
+HOCT_API hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
                                            hoct_xpolygon **polys, size_t *n, hoct_error *err);
-void hoct_hsurface_free(hoct_hsurface *s);
+HOCT_API void hoct_hsurface_free(hoct_hsurface *s);
 
-double hoct_hsurface_iso(const hoct_hsurface *s);
-hoct_surface_mode hoct_hsurface_mode(const hoct_hsurface *s);
+HOCT_API double hoct_hsurface_iso(const hoct_hsurface *s);
+HOCT_API hoct_surface_mode hoct_hsurface_mode(const hoct_hsurface *s);
 /* Depth L of the tree it was built on (levels 0 .. L, leaf cells at L). */
-int hoct_hsurface_depth(const hoct_hsurface *s);
-void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats *st);
+HOCT_API int hoct_hsurface_depth(const hoct_hsurface *s);
+HOCT_API void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats *st);
 
 /* The terminal surface nodes, as per-level sparse lists (level + integer node coordinates,
  * in Morton (z-) order, x lowest): their number at a level, and one of them. */
-size_t hoct_hsurface_count(const hoct_hsurface *s, int level);
-void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
+HOCT_API size_t hoct_hsurface_count(const hoct_hsurface *s, int level);
+HOCT_API void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
                         hoct_surface_node *node);
 /* Index of the node at (level, c) or -1. */
-int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]);
+HOCT_API int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]);
 /* The box of a node in doubled coordinates, clipped to the volume: [lo, hi]. */
-void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
+HOCT_API void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
                             int64_t hi[3]);
 /* The rebuilt surface of one node (rebuild in its cube, clipped to the volume). */
-hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
+HOCT_API hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
                                         hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count,
                                         hoct_error *err);
 
 /* For the mesh stage: every rebuilt polygon of the encoding (one per plane of every terminal
  * surface node), in a new array the caller frees with free(). Exact, convex, oriented. */
-hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
+HOCT_API hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
                                    hoct_error *err);
 /* The explicit crack patches of an adaptive encoding (exact convex polygons lying in node
  * faces; they are not terminal surface nodes and take no part in merging). Owned by s. */
-const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n);
+HOCT_API const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n);
 
 /* The part of convex polygon in inside the axis-aligned box [lo, hi] (doubled coordinates,
  * hi > lo on every axis, extents up to 2^21): like hoct_xpolygon_clip_box for any box. */
-int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
+HOCT_API int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
                             hoct_xpolygon *out);
 
 /* Exact boundary of a large polygon set, in O(E log E): sets *open_edges to the number of line
  * intervals (every edge split at every endpoint of the set on its line) whose directed
  * multiplicities do not cancel, leaving out those lying in a face of the box [lo, hi]. */
-hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
+HOCT_API hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
                                     const int64_t hi[3], size_t *open_edges, hoct_error *err);
 
 /* Symmetric Hausdorff distance between two polygon sets, sampled: points on every polygon of
  * one set (vertices, centroid, and a grid of about `density` points per unit of area), the
  * distance of each to the nearest polygon of the other set, exact point-triangle distances in
  * double; results in index units (half the doubled coordinates). */
-hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
+HOCT_API hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
                                    size_t nb, double density, double *a_to_b, double *b_to_a,
                                    hoct_error *err);
 
@@ -369,25 +369,25 @@ hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct
 /* Adds the encoding to an existing .hoct file (saved from the tree it was built on) as a
  * checksummed 'SURF' section, atomically; one section per (isovalue, mode, merged): a stored
  * one with the same key is replaced. */
-hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err);
+HOCT_API hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err);
 /* Finds the stored encoding for (iso, mode) in path: *out is NULL (and HOCT_OK) when none is
  * stored. When t is not NULL, the stored one must match its dimensions, depth and u. A damaged
  * or hostile section is refused with a message naming the file (HOCT_ERR_CORRUPT). */
-hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
+HOCT_API hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
                                hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err);
 /* The stored encoding for (iso, mode) when there is one, else built (and merged) from t and
  * saved into path; *reused says which. */
-hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
+HOCT_API hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
                               hoct_surface_mode mode, hoct_hsurface **out, int *reused,
                               hoct_error *err);
 /* The same, building (when it must) on up to `threads` threads. */
-hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
+HOCT_API hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
                                       hoct_surface_mode mode, int threads, hoct_hsurface **out,
                                       int *reused, hoct_error *err);
 /* Serialised form (what the section holds) and its parser, for tests and tools. */
-hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
+HOCT_API hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
                                  hoct_error *err);
-hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
+HOCT_API hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
                                  hoct_hsurface **out, hoct_error *err);
 
 #ifdef __cplusplus

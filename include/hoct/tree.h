@@ -45,23 +45,23 @@ typedef struct hoct_build_opts {
 } hoct_build_opts;
 
 /* Default options for a threshold u. */
-hoct_build_opts hoct_build_defaults(double u);
+HOCT_API hoct_build_opts hoct_build_defaults(double u);
 
 /* Encodes a volume. The tree keeps its own copy of everything it needs. */
-hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
+HOCT_API hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
                             hoct_tree **out, hoct_error *err);
-void hoct_tree_free(hoct_tree *t);
+HOCT_API void hoct_tree_free(hoct_tree *t);
 
 /* Reconstructs the volume from the tree (type, dims and geometry of the original). */
-hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err);
+HOCT_API hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err);
 
 /* The decoded volume the tree holds (owned by the tree, valid until hoct_tree_free): what
  * isosurfaces and bricks are cut from. */
-const hoct_volume *hoct_tree_volume(const hoct_tree *t);
+HOCT_API const hoct_volume *hoct_tree_volume(const hoct_tree *t);
 
 /* Saves to / loads from a .hoct file (see hoct/file.h for the layout). Saving is atomic. */
-hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
-hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);
+HOCT_API hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
+HOCT_API hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);
 
 /* ---- inspection ---------------------------------------------------------------------- */
 
@@ -82,29 +82,29 @@ typedef struct hoct_tree_info {
   int64_t metadata_bytes;     /* per-node arrays in memory */
 } hoct_tree_info;
 
-void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
+HOCT_API void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
 /* The tree's shape at no cost (hoct_tree_get_info walks every leaf cell to count the terminal
  * ones): sample dims, depth L and the build u; any pointer may be NULL. */
-void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u);
+HOCT_API void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u);
 /* The name of section_bytes[i] ("header+table", "meta", "structure", "errors", "corners"),
  * or NULL for an unused slot. */
-const char *hoct_tree_section_name(int i);
+HOCT_API const char *hoct_tree_section_name(int i);
 
 /* Nodes per axis at a level; level 0 .. depth. */
-void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]);
+HOCT_API void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]);
 /* Per-node queries (level < depth). Out-of-range nodes return 0 / -1. */
-double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
-double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+HOCT_API double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+HOCT_API double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
 /* Both at once (the extraction's test at every node it visits): min and max of the node's
  * samples, or 0 and 0 for an out-of-range node. */
-void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+HOCT_API void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                           double *min, double *max);
 /* e_p(n) for p = 0 .. depth - level. */
-double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
+HOCT_API double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                             int p);
 /* 1 when the node is a terminal volume node, 0 when above or below the cut. Leaf cells
  * (level == depth) are terminal unless an ancestor is. */
-int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+HOCT_API int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
 
 #ifdef __cplusplus
 }

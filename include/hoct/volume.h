@@ -40,22 +40,22 @@ typedef struct hoct_volume {
 
 /* Allocates a volume of the given size and type with zeroed samples, unit spacing, zero origin,
  * identity direction and unknown space. Fails on dims < 2 or too many samples. */
-hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_type type,
+HOCT_API hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                hoct_error *err);
 /* Frees the volume and its samples; NULL is ignored. */
-void hoct_volume_free(hoct_volume *vol);
+HOCT_API void hoct_volume_free(hoct_volume *vol);
 /* Number of samples. */
-int64_t hoct_volume_count(const hoct_volume *vol);
+HOCT_API int64_t hoct_volume_count(const hoct_volume *vol);
 /* Sample (i, j, k) converted to double (no bounds check). */
-double hoct_volume_get(const hoct_volume *vol, int64_t i, int64_t j, int64_t k);
+HOCT_API double hoct_volume_get(const hoct_volume *vol, int64_t i, int64_t j, int64_t k);
 /* Smallest and largest sample. */
-void hoct_volume_range(const hoct_volume *vol, double *min, double *max);
+HOCT_API void hoct_volume_range(const hoct_volume *vol, double *min, double *max);
 /* World coordinates of a (possibly fractional) index position. */
-void hoct_volume_world(const hoct_volume *vol, const double index[3], double world[3]);
+HOCT_API void hoct_volume_world(const hoct_volume *vol, const double index[3], double world[3]);
 /* Copies geometry (spacing, origin, direction, space) from src to dst. */
-void hoct_volume_copy_geometry(hoct_volume *dst, const hoct_volume *src);
+HOCT_API void hoct_volume_copy_geometry(hoct_volume *dst, const hoct_volume *src);
 /* "LPS", "RAS" or "unknown". */
-const char *hoct_space_name(hoct_space space);
+HOCT_API const char *hoct_space_name(hoct_space space);
 
 /* ---- reading ------------------------------------------------------------------------- */
 
@@ -85,14 +85,14 @@ typedef struct hoct_read_opts {
  *   anything else       raw, only with opts->raw
  * Types: uint8, int8, uint16, int16, int32, float32. Float data with NaN or Inf is rejected
  * with the count and the first position. On failure *out is NULL. */
-hoct_status hoct_volume_read(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+HOCT_API hoct_status hoct_volume_read(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err);
 
 /* Writes a NRRD file (.nrrd attached, gzip encoded when gzip is non-zero; or a .nhdr with a
  * detached .raw beside it), with sizes, type, spacing, origin, direction and space. Writes
  * are atomic: the target either ends complete or keeps what it held before. path "-" writes
  * an attached NRRD to standard output. */
-hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
+HOCT_API hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
                                    hoct_error *err);
 
 /* ---- generated volumes (phantoms), for tests and the demo ----------------------------- */
@@ -100,24 +100,24 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
 /* The 3D Shepp-Logan head phantom (Kak and Slaney's ellipsoids, with the contrasts scaled to
  * CT-like numbers: 0 air, about 1000 soft tissue, 2000 bone), sampled on an n[0] x n[1] x n[2]
  * grid spanning [-1, 1]^3, as uint16 or int16 (int16: HU-like, air at -1000) or float32. */
-hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], hoct_type type,
+HOCT_API hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                      hoct_error *err);
 /* The Marschner-Lobb test signal (f_M = 6, alpha = 0.25) on [-1, 1]^3, scaled to [0, 255]
  * for integer types, [0, 1] for float32. */
-hoct_status hoct_phantom_marschner_lobb(hoct_volume **out, const int64_t dims[3],
+HOCT_API hoct_status hoct_phantom_marschner_lobb(hoct_volume **out, const int64_t dims[3],
                                         hoct_type type, hoct_error *err);
 /* Signed-distance-like fields with analytic isosurfaces, in index units, value
  * 1000 - 10 * distance (so iso = 1000 is the surface; inside is >= iso):
  * a sphere of radius r around the volume's centre, and a torus of radii R (ring) and r (tube)
  * around the centre, in the x-y plane. */
-hoct_status hoct_phantom_sphere(hoct_volume **out, const int64_t dims[3], hoct_type type,
+HOCT_API hoct_status hoct_phantom_sphere(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                 double r, hoct_error *err);
-hoct_status hoct_phantom_torus(hoct_volume **out, const int64_t dims[3], hoct_type type,
+HOCT_API hoct_status hoct_phantom_torus(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                double R, double r, hoct_error *err);
 /* Seeded random field: white noise in [lo, hi] blurred `smooth` times by a 3-tap box filter
  * (smooth = 0 gives pure noise), rounded for integer types. Same seed, same volume, on every
  * machine. */
-hoct_status hoct_phantom_random(hoct_volume **out, const int64_t dims[3], hoct_type type,
+HOCT_API hoct_status hoct_phantom_random(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                 uint64_t seed, double lo, double hi, int smooth,
                                 hoct_error *err);
 

@@ -31,9 +31,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include "cut_internal.h"
+#include "cut/cut_internal.h"
 #include "tree/interp.h"
-#include "util.h"
+#include "util/util.h"
 
 /* Position of texel t (borders excluded: t < 0 is the low border) of a node side [x0, x1] with
  * tin lattice points at stride sp, along an axis of n samples. */
@@ -54,7 +54,7 @@ static inline int64_t texel_pos(int64_t x0, int64_t x1, int64_t sp, int64_t tin,
 int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
                                 int a, int64_t ti) {
   int64_t x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
-  return texel_pos(x0, x1, sp, hoct_cut_lattice(x0, x1, sp), dims[a], ti - border);
+  return texel_pos(x0, x1, sp, cut_lattice(x0, x1, sp), dims[a], ti - border);
 }
 
 /* ---- cut lookup: (level, node) -> cut index, open addressing ------------------------- */
@@ -73,7 +73,7 @@ static uint64_t mix(uint64_t x) {
   return x ^ (x >> 33);
 }
 
-static uint64_t ckey(const hoct_cut_ctx *c, int l, int64_t i, int64_t j, int64_t k) {
+static uint64_t ckey(const cut_ctx *c, int l, int64_t i, int64_t j, int64_t k) {
   return ((uint64_t)l << 58 | (uint64_t)(i + c->ln[l][0] * (j + c->ln[l][1] * k))) + 1;
 }
 
@@ -108,7 +108,7 @@ typedef struct crun {
 } crun;
 
 typedef struct bctx {
-  hoct_cut_ctx c;
+  cut_ctx c;
   const hoct_cut *cut;
   const hoct_volume *dec;
   hoct_bricks *out;
@@ -183,7 +183,7 @@ static int64_t find_cell(bctx *x, const int64_t cell[3]) {
 
 /* A region of the brick being built (dst) takes neighbour m's interpolation (src): cell by
  * cell of m's lattice, the corners loaded once per cell and the shared routine's row form
- * (hoct_interp_face, as in hoct_interp_at) once per texel row, instead of a point
+ * (tree_interp_face, as in tree_interp_at) once per texel row, instead of a point
  * evaluation with its setup per texel. Same integers: the routine is exact. */
 typedef struct region {
   const crun *r[3];
@@ -197,15 +197,15 @@ typedef struct region {
 /* Cells too large for the 64-bit row form: the shared routine's 128-bit path, per point. */
 static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, const crun *rz,
                           int64_t X, int64_t Y, int64_t Z, int cbits) {
-  hoct_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext, rz->lo + rz->ext};
-  hoct_corners_i k;
-  hoct_interp_setup_i(&k, &box, c, cbits);
-  return hoct_interp_point_i(&k, &box, X, Y, Z);
+  tree_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext, rz->lo + rz->ext};
+  tree_corners_i k;
+  tree_interp_setup_i(&k, &box, c, cbits);
+  return tree_interp_point_i(&k, &box, X, Y, Z);
 }
 
 /* Per cell: the corners once, then per texel layer along z the four z-blends and per row
- * the two x-faces of hoct_interp_face (the same products, so the same exact integers as
- * hoct_interp_at), then one multiply-add and a shift per texel. */
+ * the two x-faces of tree_interp_face (the same products, so the same exact integers as
+ * tree_interp_at), then one multiply-add and a shift per texel. */
 #define REGION_INT(NAME, T)                                                                   \
   static void NAME(const region *g, const T *src, T *dst) {                                   \
     const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
@@ -274,15 +274,15 @@ static void region_f32(const region *g, const float *src, float *dst) {
         const float *s = src + rx->cell + g->snx * ry->cell + g->snxy * rz->cell;
         double c[8];
         for (int q = 0; q < 8; q++) c[q] = s[(q & 1) + g->snx * (q >> 1 & 1) + g->snxy * (q >> 2)];
-        hoct_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext,
+        tree_box box = {rx->lo, ry->lo, rz->lo, rx->lo + rx->ext, ry->lo + ry->ext,
                         rz->lo + rz->ext};
-        hoct_corners_f k;
-        hoct_interp_setup_f(&k, &box, c);
+        tree_corners_f k;
+        tree_interp_setup_f(&k, &box, c);
         for (int64_t z = rz->t0; z <= rz->t1; z++)
           for (int64_t y = ry->t0; y <= ry->t1; y++)
             for (int64_t xx = rx->t0; xx <= rx->t1; xx++)
               dst[xx + g->dnx * y + g->dnxy * z] =
-                  hoct_interp_point_f(&k, &box, g->pos[0][xx], g->pos[1][y], g->pos[2][z]);
+                  tree_interp_point_f(&k, &box, g->pos[0][xx], g->pos[1][y], g->pos[2][z]);
       }
 }
 
@@ -489,7 +489,7 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
   int64_t *pa[3] = {x->pos, x->pos + x->poscap, x->pos + 2 * x->poscap};
   for (int a = 0; a < 3; a++) {
     int64_t x0 = n->box[a], x1 = n->box[a + 3], sp = n->stride;
-    int64_t tin = hoct_cut_lattice(x0, x1, sp);
+    int64_t tin = cut_lattice(x0, x1, sp);
     for (int64_t t = 0; t < T[a]; t++) pa[a][t] = texel_pos(x0, x1, sp, tin, dec->dims[a], t - b);
   }
   const int64_t *px = pa[0], *py = pa[1], *pz = pa[2];
@@ -700,7 +700,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   *out = NULL;
   bctx x;
   memset(&x, 0, sizeof x);
-  hoct_cut_ctx_from_cut(&x.c, t, cut);
+  cut_ctx_from_cut(&x.c, t, cut);
   x.cut = cut;
   x.dec = hoct_tree_volume(t);
   if (!x.dec) return hoct_fail(err, HOCT_ERR_ARG, "the tree holds no decoded volume");
@@ -956,8 +956,8 @@ static void jnum(FILE *fp, double v) {
 
 hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
                                 const char *path, hoct_error *err) {
-  hoct_atomic a;
-  hoct_status st = hoct_atomic_open(&a, path, err);
+  util_atomic a;
+  hoct_status st = util_atomic_open(&a, path, err);
   if (st) return st;
   FILE *fp = a.fp;
   fprintf(fp, "{\n  \"depth\": %d,\n  \"u_build\": ", cut->depth);
@@ -1036,8 +1036,8 @@ hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
   }
   fputs("\n  ]\n}\n", fp);
   if (ferror(fp)) {
-    hoct_atomic_abort(&a);
+    util_atomic_abort(&a);
     return hoct_fail(err, HOCT_ERR_IO, "%s: write failed", path);
   }
-  return hoct_atomic_commit(&a, err);
+  return util_atomic_commit(&a, err);
 }

@@ -5,7 +5,7 @@
 
 #include "hoct/cut.h"
 
-typedef struct hoct_cut_ctx {
+typedef struct cut_ctx {
   const hoct_tree *t;
   int L;
   int64_t dims[3];
@@ -17,17 +17,17 @@ typedef struct hoct_cut_ctx {
   int have_focus, has_box, has_range;
   double fb[6];           /* focus box, index units, clamped */
   double lo, hi, falloff, floor;
-} hoct_cut_ctx;
+} cut_ctx;
 
 /* Fills ctx from the tree and opts (validated); cut receives the resolved settings. */
-hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
+hoct_status cut_ctx_init(cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
                               hoct_cut *cut, hoct_error *err);
 /* The same context rebuilt from a cut's resolved settings. */
-void hoct_cut_ctx_from_cut(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut *cut);
+void cut_ctx_from_cut(cut_ctx *c, const hoct_tree *t, const hoct_cut *cut);
 
-double hoct_cut_ctx_imp(const hoct_cut_ctx *c, int level, int64_t i, int64_t j, int64_t k);
+double cut_ctx_imp(const cut_ctx *c, int level, int64_t i, int64_t j, int64_t k);
 
-static inline void hoct_cut_node_box(const hoct_cut_ctx *c, int level, int64_t i, int64_t j,
+static inline void cut_node_box(const cut_ctx *c, int level, int64_t i, int64_t j,
                                      int64_t k, int64_t box[6]) {
   int64_t s = (int64_t)1 << (c->L - level), q[3] = {i, j, k};
   for (int a = 0; a < 3; a++) {
@@ -37,7 +37,7 @@ static inline void hoct_cut_node_box(const hoct_cut_ctx *c, int level, int64_t i
 }
 
 /* Lattice points along one axis of a node box side [x0, x1] at stride sp. */
-static inline int64_t hoct_cut_lattice(int64_t x0, int64_t x1, int64_t sp) {
+static inline int64_t cut_lattice(int64_t x0, int64_t x1, int64_t sp) {
   return (x1 - x0 + sp - 1) / sp + 1;
 }
 

@@ -13,8 +13,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "cut_internal.h"
-#include "util.h"
+#include "cut/cut_internal.h"
+#include "util/util.h"
 
 static int parse_list(const char *s, double *v, int n) {
   const char *p = s;
@@ -121,7 +121,7 @@ hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_ext
                                  hoct_error *err) {
   unsigned char *buf = NULL;
   size_t len = 0;
-  hoct_status st = hoct_read_file(path, 64 * 1024, &buf, &len, err);
+  hoct_status st = util_read_file(path, 64 * 1024, &buf, &len, err);
   if (st) return st;
   jr r = {(const char *)buf, path, len, 0, err};
   hoct_focus g = *f;
@@ -250,7 +250,7 @@ hoct_cut_opts hoct_cut_defaults(void) {
   return o;
 }
 
-static void fill_ctx(hoct_cut_ctx *c, const hoct_tree *t, int depth, double u) {
+static void fill_ctx(cut_ctx *c, const hoct_tree *t, int depth, double u) {
   memset(c, 0, sizeof *c);
   const hoct_volume *v = hoct_tree_volume(t);
   c->t = t;
@@ -261,7 +261,7 @@ static void fill_ctx(hoct_cut_ctx *c, const hoct_tree *t, int depth, double u) {
   c->u = u;
 }
 
-hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
+hoct_status cut_ctx_init(cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
                               hoct_cut *cut, hoct_error *err) {
   hoct_tree_info own;
   const hoct_tree_info *ip = o->info;
@@ -387,7 +387,7 @@ hoct_status hoct_cut_ctx_init(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cu
   return HOCT_OK;
 }
 
-void hoct_cut_ctx_from_cut(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut *cut) {
+void cut_ctx_from_cut(cut_ctx *c, const hoct_tree *t, const hoct_cut *cut) {
   fill_ctx(c, t, cut->depth, cut->u_build);
   c->uf = cut->u_focus;
   c->uc = cut->u_context;
@@ -406,12 +406,12 @@ void hoct_cut_ctx_from_cut(hoct_cut_ctx *c, const hoct_tree *t, const hoct_cut *
   c->hi = cut->focus.hi;
 }
 
-double hoct_cut_ctx_imp(const hoct_cut_ctx *c, int level, int64_t i, int64_t j, int64_t k) {
+double cut_ctx_imp(const cut_ctx *c, int level, int64_t i, int64_t j, int64_t k) {
   if (!c->have_focus) return 1;
   double imp = 1;
   if (c->has_box) {
     int64_t nb[6];
-    hoct_cut_node_box(c, level, i, j, k, nb);
+    cut_node_box(c, level, i, j, k, nb);
     double d2 = 0;
     for (int a = 0; a < 3; a++) {
       double g = 0;

@@ -17,7 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cut_internal.h"
+#include "cut/cut_internal.h"
 #include "surface/hosurface_internal.h"
 #include "surface/surface_internal.h"
 
@@ -81,15 +81,15 @@ typedef struct mctx {
   const hoct_volume *vol;
   double iso, u_surface;
   hoct_hsurface *s; /* being built */
-  hoct_cut_ctx cc;  /* the resolved focus */
+  cut_ctx cc;  /* the resolved focus */
   int L;
   /* full resolution: leaf cells in Morton order, their Morton keys, their facets */
-  const hos_rec *leaf;
+  const surf_rec *leaf;
   size_t nleaf;
   uint64_t *key;
   size_t *tri0;     /* facets of leaf i: tri[tri0[i] .. tri0[i + 1]) */
-  hoct_dtri_ *tri;
-  hoct_dgrid_ grid; /* over tri */
+  surf_dtri *tri;
+  surf_dgrid grid; /* over tri */
   memo memo;
   int failed;
 } mctx;
@@ -125,7 +125,7 @@ static int fine_facets(mctx *m) {
   if (!m->key || !m->tri0 || !m->tri) return 0;
   size_t k = 0;
   for (size_t i = 0; i < m->nleaf; i++) {
-    const hos_rec *r = &m->leaf[i];
+    const surf_rec *r = &m->leaf[i];
     m->key[i] = morton(r->c);
     m->tri0[i] = k;
     const hoct_discmc_case *cs = hoct_discmc_case_get(r->cs);
@@ -143,20 +143,20 @@ static int fine_facets(mctx *m) {
   m->tri0[m->nleaf] = k;
   for (size_t i = 1; i < m->nleaf; i++)
     if (m->key[i - 1] >= m->key[i]) return -1; /* the lists are in Morton order */
-  if (k && !hoct_dgrid_build_(&m->grid, m->tri, k, hoct_dgrid_cell_(m->tri, k))) return 0;
+  if (k && !surf_dgrid_build(&m->grid, m->tri, k, surf_dgrid_cell(m->tri, k))) return 0;
   return 1;
 }
 
 /* The distance from p to the triangles t (starting with *hint, the last nearest), or any
  * value <= enough as soon as one triangle is that close: only distances above the running
  * maximum matter. */
-static double dist_to(const double p[3], const hoct_dtri_ *t, size_t n, size_t *hint,
+static double dist_to(const double p[3], const surf_dtri *t, size_t n, size_t *hint,
                       double enough) {
-  double best = hoct_dtri_dist2_(p, &t[*hint]), e2 = enough * enough;
+  double best = surf_dtri_dist2(p, &t[*hint]), e2 = enough * enough;
   if (best <= e2) return sqrt(best);
   for (size_t i = 0; i < n; i++) {
     if (i == *hint) continue;
-    double d = hoct_dtri_dist2_(p, &t[i]);
+    double d = surf_dtri_dist2(p, &t[i]);
     if (d < best) {
       best = d;
       *hint = i;
@@ -177,11 +177,11 @@ static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
       cs |= 1u << q;
   if (cs == 0 || cs == 255) return INFINITY; /* the node holds surface (it is crossed) */
   int64_t lo[3] = {c[0] * sz, c[1] * sz, c[2] * sz};
-  hoct_surface_node node = hos_scaled_node(cs, lo, sz);
+  hoct_surface_node node = surf_scaled_node(cs, lo, sz);
   hoct_xpolygon poly[HOCT_SURFACE_MAX_PLANES];
   int np = 0;
-  if (hos_node_polys(m->s, level, c, &node, poly, &np, NULL) != HOCT_OK || np == 0) return INFINITY;
-  hoct_dtri_ at[HOCT_SURFACE_MAX_PLANES * HOCT_XPOLYGON_MAX];
+  if (surf_node_polys(m->s, level, c, &node, poly, &np, NULL) != HOCT_OK || np == 0) return INFINITY;
+  surf_dtri at[HOCT_SURFACE_MAX_PLANES * HOCT_XPOLYGON_MAX];
   size_t nat = 0;
   for (int i = 0; i < np; i++)
     for (int j = 1; j + 1 < poly[i].n; j++) {
@@ -198,7 +198,7 @@ static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
   size_t i0 = lower(m->key, m->nleaf, k0), i1 = lower(m->key, m->nleaf, k1);
   if (i0 == i1) return INFINITY;
   for (size_t f = m->tri0[i0]; f < m->tri0[i1]; f++) {
-    const hoct_dtri_ *t = &m->tri[f];
+    const surf_dtri *t = &m->tri[f];
     double g[3];
     for (int a = 0; a < 3; a++) g[a] = (t->a[a] + t->b[a] + t->c[a]) / 3;
     const double *p[4] = {t->a, t->b, t->c, g};
@@ -210,7 +210,7 @@ static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
   }
   /* approximation -> full resolution: a barycentric grid of about one point per unit area */
   for (size_t i = 0; i < nat; i++) {
-    const hoct_dtri_ *t = &at[i];
+    const surf_dtri *t = &at[i];
     double ab[3], ac[3], cr[3];
     for (int a = 0; a < 3; a++) ab[a] = t->b[a] - t->a[a], ac[a] = t->c[a] - t->a[a];
     cr[0] = ab[1] * ac[2] - ab[2] * ac[1], cr[1] = ab[2] * ac[0] - ab[0] * ac[2];
@@ -221,7 +221,7 @@ static double approx_error(mctx *m, int level, const int64_t c[3], double tol) {
       for (int v = 0; u + v <= n; v++) {
         double p[3];
         for (int a = 0; a < 3; a++) p[a] = t->a[a] + (u * ab[a] + v * ac[a]) / n;
-        double d = hoct_dgrid_dist_(&m->grid, p, e);
+        double d = surf_dgrid_dist(&m->grid, p, e);
         if (d > e) e = d;
         if (e > tol) return e;
       }
@@ -236,8 +236,8 @@ static int starts_cell(void *vp, int level, const int64_t c[3]) {
   double mx = hoct_tree_node_max(m->t, level, c[0], c[1], c[2]);
   if (mx < m->iso || mn >= m->iso) return 1; /* no surface at any resolution */
   int64_t lo[3], hi[3];
-  if (!hos_box(m->s, level, c, lo, hi)) return 0;
-  double imp = hoct_cut_ctx_imp(&m->cc, level, c[0], c[1], c[2]);
+  if (!surf_box(m->s, level, c, lo, hi)) return 0;
+  double imp = cut_ctx_imp(&m->cc, level, c[0], c[1], c[2]);
   if (imp >= 1) return 0;
   mslot *q = memo_find(&m->memo, level, c);
   if (q) return q->ok;
@@ -267,8 +267,8 @@ static void record_errors(mctx *m) {
       int64_t a[3] = {q->c[0] >> (q->level - l), q->c[1] >> (q->level - l), q->c[2] >> (q->level - l)};
       int64_t idx = hoct_hsurface_find_node(s, l, a);
       if (idx < 0) continue;
-      hos_rec *r = &s->lv[l].r[idx];
-      if (!(r->flags & HOS_BLOCKED) && q->err > r->err) r->err = q->err;
+      surf_rec *r = &s->lv[l].r[idx];
+      if (!(r->flags & SURF_BLOCKED) && q->err > r->err) r->err = q->err;
       break;
     }
   }
@@ -293,9 +293,9 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   co.focus = o->focus;
   hoct_cut resolved;
   memset(&resolved, 0, sizeof resolved);
-  hoct_status st = hos_create(t, iso, HOCT_SURFACE_MULTIRES, &m.s, err);
+  hoct_status st = surf_create(t, iso, HOCT_SURFACE_MULTIRES, &m.s, err);
   if (st) return st;
-  st = hoct_cut_ctx_init(&m.cc, t, &co, &resolved, err);
+  st = cut_ctx_init(&m.cc, t, &co, &resolved, err);
   if (st) {
     hoct_hsurface_free(m.s);
     return st;
@@ -303,7 +303,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   if (note) memcpy(note, resolved.note, sizeof resolved.note);
   m.vol = hoct_tree_volume(t);
   m.L = m.s->L;
-  double t0 = hos_now();
+  double t0 = surf_now();
   hoct_hsurface *full = NULL;
   st = hoct_hsurface_build_threads(t, iso, HOCT_SURFACE_FULL, 0, o->threads, &full, err);
   if (!st) {
@@ -313,7 +313,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     if (r == 0) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
     if (r < 0) st = hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: leaf cells out of order");
   }
-  if (!st && m.nleaf) st = hos_adaptive_extract(m.s, t, starts_cell, &m, 1, 0, err);
+  if (!st && m.nleaf) st = surf_adaptive_extract(m.s, t, starts_cell, &m, 1, 0, err);
   if (!st && m.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "multiresolution surface: out of memory");
   if (!st) {
     hoct_surface_stats *ss = &m.s->st;
@@ -321,12 +321,12 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     for (int l = 0; l < m.L; l++) ss->approx_cells += (int64_t)m.s->lv[l].n;
     for (size_t i = 0; i < m.s->lv[m.L].n; i++) {
       const int64_t *c = m.s->lv[m.L].r[i].c;
-      if (hoct_cut_ctx_imp(&m.cc, m.L, c[0], c[1], c[2]) >= 1) ss->focus_cells++;
+      if (cut_ctx_imp(&m.cc, m.L, c[0], c[1], c[2]) >= 1) ss->focus_cells++;
     }
     for (size_t i = 0; i < m.memo.cap; i++)
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
-    st = hos_finish(m.s, t0, 0, 1, err);
+    st = surf_finish(m.s, t0, 0, 1, err);
     if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
     if (!st) record_errors(&m); /* on each cell, or the node it was merged into */
   }
@@ -334,7 +334,7 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   free(m.key);
   free(m.tri0);
   free(m.tri);
-  hoct_dgrid_free_(&m.grid);
+  surf_dgrid_free(&m.grid);
   free(m.memo.s);
   if (st) {
     hoct_hsurface_free(m.s);

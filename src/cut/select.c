@@ -32,7 +32,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "cut_internal.h"
+#include "cut/cut_internal.h"
 
 #define INF INT64_MAX
 
@@ -41,17 +41,17 @@ typedef struct nd {
   int64_t i, j, k;
 } nd;
 
-static double node_E(const hoct_cut_ctx *c, const nd *n, int p) {
+static double node_E(const cut_ctx *c, const nd *n, int p) {
   double e = hoct_tree_node_error(c->t, n->level, n->i, n->j, n->k, p);
   return e > c->u ? e : c->u;
 }
 
 /* Bytes of n's brick at p, or INF when it does not fit the capacity. */
-static int64_t brick_bytes(const hoct_cut_ctx *c, const int64_t box[6], int level, int p,
+static int64_t brick_bytes(const cut_ctx *c, const int64_t box[6], int level, int p,
                            int64_t tex[3]) {
   int64_t sp = (int64_t)1 << (c->L - level - p), bytes = (int64_t)c->ts;
   for (int a = 0; a < 3; a++) {
-    int64_t t = hoct_cut_lattice(box[a], box[a + 3], sp) + 2 * c->b;
+    int64_t t = cut_lattice(box[a], box[a + 3], sp) + 2 * c->b;
     if (t > c->N) return INF;
     if (tex) tex[a] = t;
     bytes *= t;
@@ -60,10 +60,10 @@ static int64_t brick_bytes(const hoct_cut_ctx *c, const int64_t box[6], int leve
 }
 
 /* The cheapest own representation with w <= tau: its bytes (INF when none), p and w. */
-static int64_t best_own(const hoct_cut_ctx *c, const nd *n, double tau, int *pp, double *ww) {
+static int64_t best_own(const cut_ctx *c, const nd *n, double tau, int *pp, double *ww) {
   int64_t box[6];
-  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
-  double imp = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k);
+  cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  double imp = cut_ctx_imp(c, n->level, n->i, n->j, n->k);
   if (imp * c->u > tau) return INF; /* no representation beats the floor */
   for (int p = 0; p <= c->L - n->level; p++) {
     int64_t by = brick_bytes(c, box, n->level, p, NULL);
@@ -78,7 +78,7 @@ static int64_t best_own(const hoct_cut_ctx *c, const nd *n, double tau, int *pp,
   return INF;
 }
 
-static int children(const hoct_cut_ctx *c, const nd *n, nd out[8]) {
+static int children(const cut_ctx *c, const nd *n, nd out[8]) {
   int m = 0, l = n->level + 1;
   for (int q = 0; q < 8; q++) {
     int64_t i = 2 * n->i + (q & 1), j = 2 * n->j + (q >> 1 & 1), k = 2 * n->k + (q >> 2);
@@ -87,13 +87,13 @@ static int children(const hoct_cut_ctx *c, const nd *n, nd out[8]) {
   return m;
 }
 
-static int64_t min_child_bytes(const hoct_cut_ctx *c) {
+static int64_t min_child_bytes(const cut_ctx *c) {
   int64_t t = 2 + 2 * (int64_t)c->b;
   return t * t * t * (int64_t)c->ts;
 }
 
 /* ALGO DP: exact when the result is <= limit; otherwise some value > limit. */
-static int64_t dp(const hoct_cut_ctx *c, const nd *n, double tau, int64_t limit) {
+static int64_t dp(const cut_ctx *c, const nd *n, double tau, int64_t limit) {
   int64_t own = best_own(c, n, tau, NULL, NULL);
   if (n->level >= c->Lc) return own;
   nd ch[8];
@@ -128,7 +128,7 @@ typedef struct pool {
   int64_t n, cap;
 } pool;
 
-static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
+static hoct_status pool_add(pool *P, const cut_ctx *c, const nd *n, int p,
                             int64_t *out, hoct_error *err) {
   if (P->n == P->cap) {
     int64_t nc = P->cap ? 2 * P->cap : 256;
@@ -142,9 +142,9 @@ static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
   x->n = *n;
   x->p = p;
   int64_t box[6];
-  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  cut_node_box(c, n->level, n->i, n->j, n->k, box);
   x->bytes = brick_bytes(c, box, n->level, p, NULL);
-  x->w = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k) * node_E(c, n, p);
+  x->w = cut_ctx_imp(c, n->level, n->i, n->j, n->k) * node_E(c, n, p);
   x->alive = 1;
   if (out) *out = P->n;
   P->n++;
@@ -152,7 +152,7 @@ static hoct_status pool_add(pool *P, const hoct_cut_ctx *c, const nd *n, int p,
 }
 
 /* Materialises the programme's solution for n at tau (which must be finite). */
-static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P,
+static hoct_status emit(const cut_ctx *c, const nd *n, double tau, pool *P,
                         hoct_error *err) {
   int p = 0;
   int64_t own = best_own(c, n, tau, &p, NULL), sum = INF;
@@ -177,11 +177,11 @@ static hoct_status emit(const hoct_cut_ctx *c, const nd *n, double tau, pool *P,
 }
 
 /* The paper: top-down, join when the optimal representation fits, else descend. */
-static hoct_status paper(const hoct_cut_ctx *c, const nd *n, pool *P, hoct_error *err) {
-  double imp = hoct_cut_ctx_imp(c, n->level, n->i, n->j, n->k);
+static hoct_status paper(const cut_ctx *c, const nd *n, pool *P, hoct_error *err) {
+  double imp = cut_ctx_imp(c, n->level, n->i, n->j, n->k);
   double tol = imp * c->uf + (1 - imp) * c->uc;
   int64_t box[6];
-  hoct_cut_node_box(c, n->level, n->i, n->j, n->k, box);
+  cut_node_box(c, n->level, n->i, n->j, n->k, box);
   int p = 0;
   while (p < c->L - n->level && node_E(c, n, p) > tol) p++;
   if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level >= c->Lc)
@@ -233,7 +233,7 @@ static void sort_morton(ent *e, int64_t n, int L) {
   if (n > 1) qsort(e, (size_t)n, sizeof *e, cmp_morton);
 }
 
-static hoct_status finish(const hoct_cut_ctx *c, pool *P, hoct_cut *cut, hoct_error *err) {
+static hoct_status finish(const cut_ctx *c, pool *P, hoct_cut *cut, hoct_error *err) {
   int64_t m = 0;
   for (int64_t q = 0; q < P->n; q++)
     if (P->e[q].alive) P->e[m++] = P->e[q];
@@ -249,10 +249,10 @@ static hoct_status finish(const hoct_cut_ctx *c, pool *P, hoct_cut *cut, hoct_er
     o->j = e->n.j;
     o->k = e->n.k;
     o->p = e->p;
-    hoct_cut_node_box(c, o->level, o->i, o->j, o->k, o->box);
+    cut_node_box(c, o->level, o->i, o->j, o->k, o->box);
     o->stride = (int64_t)1 << (c->L - o->level - o->p);
     o->bytes = brick_bytes(c, o->box, o->level, o->p, o->texels);
-    o->imp = hoct_cut_ctx_imp(c, o->level, o->i, o->j, o->k);
+    o->imp = cut_ctx_imp(c, o->level, o->i, o->j, o->k);
     o->error = node_E(c, &e->n, o->p);
     o->tolerated = o->imp * c->uf + (1 - o->imp) * c->uc;
     cut->bytes += o->bytes;
@@ -280,7 +280,7 @@ typedef struct srec {
 } srec;
 
 typedef struct sweeper {
-  const hoct_cut_ctx *c;
+  const cut_ctx *c;
   srec *r;
   int64_t n, cap;
   int64_t *heap, hn, hcap; /* max-heap of record indices on w */
@@ -320,9 +320,9 @@ static void sw_heap_pop(sweeper *S) {
 }
 
 /* The smallest option p >= from with w <= tau: sets own, p, w. */
-static void sw_option(const hoct_cut_ctx *c, srec *x, int from, double tau) {
+static void sw_option(const cut_ctx *c, srec *x, int from, double tau) {
   int64_t box[6];
-  hoct_cut_node_box(c, x->n.level, x->n.i, x->n.j, x->n.k, box);
+  cut_node_box(c, x->n.level, x->n.i, x->n.j, x->n.k, box);
   x->own = INF;
   x->p = -1;
   if (x->imp * c->u <= tau)
@@ -360,7 +360,7 @@ static hoct_status sw_add(sweeper *S, const nd *n, int64_t parent, double tau, i
   memset(x, 0, sizeof *x);
   x->n = *n;
   x->parent = parent;
-  x->imp = hoct_cut_ctx_imp(S->c, n->level, n->i, n->j, n->k);
+  x->imp = cut_ctx_imp(S->c, n->level, n->i, n->j, n->k);
   sw_option(S->c, x, 0, tau);
   if (x->p >= 0 && x->w > 0 && !sw_heap_push(S, id))
     return hoct_fail(S->err, HOCT_ERR_NOMEM, "out of memory");
@@ -410,7 +410,7 @@ static void sw_propagate(sweeper *S, int64_t id) {
   }
 }
 
-static hoct_status sweep(const hoct_cut_ctx *c, int64_t B, double *tau_out, hoct_error *err) {
+static hoct_status sweep(const cut_ctx *c, int64_t B, double *tau_out, hoct_error *err) {
   sweeper S;
   memset(&S, 0, sizeof S);
   S.c = c;
@@ -456,10 +456,10 @@ hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_
   hoct_cut_opts o = opts ? *opts : hoct_cut_defaults();
   hoct_cut *cut = calloc(1, sizeof *cut);
   if (!cut) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  hoct_cut_ctx c;
+  cut_ctx c;
   pool P;
   memset(&P, 0, sizeof P);
-  hoct_status st = hoct_cut_ctx_init(&c, t, &o, cut, err);
+  hoct_status st = cut_ctx_init(&c, t, &o, cut, err);
   if (st) goto fail;
   nd root = {0, 0, 0, 0};
   if (!o.budget) {
@@ -510,14 +510,14 @@ void hoct_cut_free(hoct_cut *cut) {
 
 double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
                            int64_t j, int64_t k) {
-  hoct_cut_ctx c;
-  hoct_cut_ctx_from_cut(&c, t, cut);
-  return hoct_cut_ctx_imp(&c, level, i, j, k);
+  cut_ctx c;
+  cut_ctx_from_cut(&c, t, cut);
+  return cut_ctx_imp(&c, level, i, j, k);
 }
 
 int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau) {
-  hoct_cut_ctx c;
-  hoct_cut_ctx_from_cut(&c, t, cut);
+  cut_ctx c;
+  cut_ctx_from_cut(&c, t, cut);
   nd root = {0, 0, 0, 0};
   return dp(&c, &root, tau, INF);
 }

@@ -12,7 +12,7 @@
 #include <zlib.h>
 #include <zstd.h>
 #include "file/container.h"
-#include "util.h"
+#include "util/util.h"
 
 static const unsigned char magic[8] = {'H', 'O', 'C', 'T', '\r', '\n', 0x1a, '\n'};
 
@@ -35,7 +35,7 @@ static void put_u64(unsigned char *p, uint64_t v) {
   for (int i = 0; i < 8; i++) p[i] = (unsigned char)(v >> (8 * i));
 }
 
-uint32_t hoct_crc32(const void *p, size_t n) {
+uint32_t file_crc32(const void *p, size_t n) {
   const unsigned char *b = p;
   uLong crc = crc32(0L, Z_NULL, 0);
   /* zlib takes uInt lengths: feed large buffers in pieces */
@@ -70,76 +70,76 @@ static const char *tag_text(uint32_t tag, char *buf) {
 
 /* "version 1" or "versions 1 to 3", for messages */
 static const char *known_versions(char *buf, size_t n) {
-  if (HOCT_CONTAINER_VERSION_MIN == HOCT_CONTAINER_VERSION)
-    snprintf(buf, n, "version %d", HOCT_CONTAINER_VERSION);
+  if (FILE_CONTAINER_VERSION_MIN == FILE_CONTAINER_VERSION)
+    snprintf(buf, n, "version %d", FILE_CONTAINER_VERSION);
   else
-    snprintf(buf, n, "versions %d to %d", HOCT_CONTAINER_VERSION_MIN, HOCT_CONTAINER_VERSION);
+    snprintf(buf, n, "versions %d to %d", FILE_CONTAINER_VERSION_MIN, FILE_CONTAINER_VERSION);
   return buf;
 }
 
 static int version_known(uint32_t v) {
-  return v >= HOCT_CONTAINER_VERSION_MIN && v <= HOCT_CONTAINER_VERSION;
+  return v >= FILE_CONTAINER_VERSION_MIN && v <= FILE_CONTAINER_VERSION;
 }
 
-hoct_status hoct_container_write(const char *path, uint32_t version, const hoct_section *secs,
+hoct_status file_container_write(const char *path, uint32_t version, const file_section *secs,
                                  int count, hoct_error *err) {
   if (!path) return hoct_fail(err, HOCT_ERR_ARG, "container write: no path");
   char vb[48];
   if (!version_known(version))
     return hoct_fail(err, HOCT_ERR_ARG, "%s: cannot write format version %u (this hoct writes %s)",
                      path, (unsigned)version, known_versions(vb, sizeof vb));
-  if (count < 0 || count > HOCT_CONTAINER_MAX_SECTIONS)
+  if (count < 0 || count > FILE_CONTAINER_MAX_SECTIONS)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: %d sections, a container holds 0 to %d", path, count,
-                     HOCT_CONTAINER_MAX_SECTIONS);
+                     FILE_CONTAINER_MAX_SECTIONS);
   if (count > 0 && !secs) return hoct_fail(err, HOCT_ERR_ARG, "%s: no sections given", path);
 
-  unsigned char header[HOCT_CONTAINER_HEADER_SIZE];
-  unsigned char table[HOCT_CONTAINER_MAX_SECTIONS * HOCT_CONTAINER_ENTRY_SIZE];
-  uint64_t pos = HOCT_CONTAINER_HEADER_SIZE + (uint64_t)count * HOCT_CONTAINER_ENTRY_SIZE;
+  unsigned char header[FILE_CONTAINER_HEADER_SIZE];
+  unsigned char table[FILE_CONTAINER_MAX_SECTIONS * FILE_CONTAINER_ENTRY_SIZE];
+  uint64_t pos = FILE_CONTAINER_HEADER_SIZE + (uint64_t)count * FILE_CONTAINER_ENTRY_SIZE;
   char tb[16];
   for (int i = 0; i < count; i++) {
-    const hoct_section *s = &secs[i];
+    const file_section *s = &secs[i];
     if (s->size > 0 && !s->data)
       return hoct_fail(err, HOCT_ERR_ARG, "%s: section %d (tag %s) has %llu bytes but no data", path,
                        i, tag_text(s->tag, tb), (unsigned long long)s->size);
     if (s->size > (uint64_t)SIZE_MAX || s->size > UINT64_MAX - pos)
       return hoct_fail(err, HOCT_ERR_ARG, "%s: section %d (tag %s) is too large", path, i,
                        tag_text(s->tag, tb));
-    unsigned char *e = table + (size_t)i * HOCT_CONTAINER_ENTRY_SIZE;
+    unsigned char *e = table + (size_t)i * FILE_CONTAINER_ENTRY_SIZE;
     put_u32(e, s->tag);
     put_u32(e + 4, s->flags);
     put_u64(e + 8, pos);
     put_u64(e + 16, s->size);
-    put_u32(e + 24, s->size ? hoct_crc32(s->data, (size_t)s->size) : hoct_crc32(NULL, 0));
+    put_u32(e + 24, s->size ? file_crc32(s->data, (size_t)s->size) : file_crc32(NULL, 0));
     put_u32(e + 28, 0);
     pos += s->size;
   }
-  size_t table_len = (size_t)count * HOCT_CONTAINER_ENTRY_SIZE;
+  size_t table_len = (size_t)count * FILE_CONTAINER_ENTRY_SIZE;
   memcpy(header, magic, 8);
   put_u32(header + 8, version);
   put_u32(header + 12, (uint32_t)count);
   put_u64(header + 16, pos);
-  put_u32(header + 24, hoct_crc32(table, table_len));
-  put_u32(header + 28, hoct_crc32(header, 28));
+  put_u32(header + 24, file_crc32(table, table_len));
+  put_u32(header + 28, file_crc32(header, 28));
 
-  hoct_atomic a;
-  hoct_status st = hoct_atomic_open(&a, path, err);
+  util_atomic a;
+  hoct_status st = util_atomic_open(&a, path, err);
   if (st != HOCT_OK) return st;
-  st = hoct_atomic_write(&a, header, sizeof header, err);
-  if (st == HOCT_OK) st = hoct_atomic_write(&a, table, table_len, err);
+  st = util_atomic_write(&a, header, sizeof header, err);
+  if (st == HOCT_OK) st = util_atomic_write(&a, table, table_len, err);
   for (int i = 0; st == HOCT_OK && i < count; i++)
-    if (secs[i].size) st = hoct_atomic_write(&a, secs[i].data, (size_t)secs[i].size, err);
+    if (secs[i].size) st = util_atomic_write(&a, secs[i].data, (size_t)secs[i].size, err);
   if (st != HOCT_OK) {
-    hoct_atomic_abort(&a);
+    util_atomic_abort(&a);
     return st;
   }
-  return hoct_atomic_commit(&a, err); /* aborts by itself on failure */
+  return util_atomic_commit(&a, err); /* aborts by itself on failure */
 }
 
 /* ---- reading ---- */
 
 /* Checks the bytes of a whole file; c->buf and c->len are set, fills the rest. */
-static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) {
+static hoct_status verify(const char *path, file_container *c, hoct_error *err) {
   const unsigned char *b = c->buf;
   size_t len = c->len;
   char tb[16];
@@ -156,7 +156,7 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: damaged .hoct signature", path);
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: not a .hoct file (no HOCT signature)", path);
   }
-  if (len < HOCT_CONTAINER_HEADER_SIZE) {
+  if (len < FILE_CONTAINER_HEADER_SIZE) {
     if (len >= 24) {
       uint64_t declared = get_u64(b + 16);
       if (declared > len)
@@ -165,21 +165,21 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
     }
     return hoct_fail(err, HOCT_ERR_FORMAT,
                      "%s: file cut short: %zu bytes, the header alone needs %d", path, len,
-                     HOCT_CONTAINER_HEADER_SIZE);
+                     FILE_CONTAINER_HEADER_SIZE);
   }
   uint32_t version = get_u32(b + 8);
   uint32_t count = get_u32(b + 12);
   uint64_t declared = get_u64(b + 16);
   uint32_t table_crc = get_u32(b + 24);
-  if (get_u32(b + 28) != hoct_crc32(b, 28))
+  if (get_u32(b + 28) != file_crc32(b, 28))
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: header checksum mismatch: the file is damaged",
                      path);
   char vb[48];
-  if (version > HOCT_CONTAINER_VERSION)
+  if (version > FILE_CONTAINER_VERSION)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED,
                      "%s: made by a newer hoct, format version %u (this one reads %s)", path,
                      (unsigned)version, known_versions(vb, sizeof vb));
-  if (version < HOCT_CONTAINER_VERSION_MIN)
+  if (version < FILE_CONTAINER_VERSION_MIN)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: unknown format version %u (this hoct reads %s)",
                      path, (unsigned)version, known_versions(vb, sizeof vb));
   if (declared > len)
@@ -189,22 +189,22 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
     return hoct_fail(err, HOCT_ERR_FORMAT,
                      "%s: %llu trailing bytes after the declared end of the file at byte %llu",
                      path, (unsigned long long)(len - declared), (unsigned long long)declared);
-  if (count > HOCT_CONTAINER_MAX_SECTIONS)
+  if (count > FILE_CONTAINER_MAX_SECTIONS)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: declares %u sections, at most %d are allowed",
-                     path, (unsigned)count, HOCT_CONTAINER_MAX_SECTIONS);
-  size_t table_len = (size_t)count * HOCT_CONTAINER_ENTRY_SIZE;
-  if (table_len > len - HOCT_CONTAINER_HEADER_SIZE)
+                     path, (unsigned)count, FILE_CONTAINER_MAX_SECTIONS);
+  size_t table_len = (size_t)count * FILE_CONTAINER_ENTRY_SIZE;
+  if (table_len > len - FILE_CONTAINER_HEADER_SIZE)
     return hoct_fail(err, HOCT_ERR_CORRUPT,
                      "%s: section table of %u entries does not fit in the file's %zu bytes", path,
                      (unsigned)count, len);
-  const unsigned char *table = b + HOCT_CONTAINER_HEADER_SIZE;
-  if (hoct_crc32(table, table_len) != table_crc)
+  const unsigned char *table = b + FILE_CONTAINER_HEADER_SIZE;
+  if (file_crc32(table, table_len) != table_crc)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: section table checksum mismatch: the file is damaged",
                      path);
 
-  uint64_t pos = HOCT_CONTAINER_HEADER_SIZE + (uint64_t)table_len;
+  uint64_t pos = FILE_CONTAINER_HEADER_SIZE + (uint64_t)table_len;
   for (uint32_t i = 0; i < count; i++) {
-    const unsigned char *e = table + (size_t)i * HOCT_CONTAINER_ENTRY_SIZE;
+    const unsigned char *e = table + (size_t)i * FILE_CONTAINER_ENTRY_SIZE;
     uint32_t tag = get_u32(e), flags = get_u32(e + 4);
     uint64_t off = get_u64(e + 8), size = get_u64(e + 16);
     uint32_t crc = get_u32(e + 24), reserved = get_u32(e + 28);
@@ -227,7 +227,7 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
                        "%s: section %u (tag %s) of %llu bytes at byte %llu runs past the end of the file (%zu bytes)",
                        path, (unsigned)i, tag_text(tag, tb), (unsigned long long)size,
                        (unsigned long long)off, len);
-    if (hoct_crc32(b + off, (size_t)size) != crc)
+    if (file_crc32(b + off, (size_t)size) != crc)
       return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: section %u (tag %s) checksum mismatch: the file is damaged",
                        path, (unsigned)i, tag_text(tag, tb));
     c->sec[i].tag = tag;
@@ -245,72 +245,72 @@ static hoct_status verify(const char *path, hoct_container *c, hoct_error *err) 
   return HOCT_OK;
 }
 
-hoct_status hoct_container_read(const char *path, uint64_t max_bytes, hoct_container *c,
+hoct_status file_container_read(const char *path, uint64_t max_bytes, file_container *c,
                                 hoct_error *err) {
   memset(c, 0, sizeof *c);
   if (!path) return hoct_fail(err, HOCT_ERR_ARG, "container read: no path");
   size_t limit = max_bytes > (uint64_t)SIZE_MAX ? SIZE_MAX : (size_t)max_bytes;
-  hoct_status st = hoct_read_file(path, limit, &c->buf, &c->len, err);
+  hoct_status st = util_read_file(path, limit, &c->buf, &c->len, err);
   if (st != HOCT_OK) {
     memset(c, 0, sizeof *c);
     return st;
   }
   st = verify(path, c, err);
-  if (st != HOCT_OK) hoct_container_free(c);
+  if (st != HOCT_OK) file_container_free(c);
   return st;
 }
 
-int hoct_container_index(const hoct_container *c, uint32_t tag, int from) {
+int file_container_index(const file_container *c, uint32_t tag, int from) {
   if (!c) return -1;
   for (int i = from < 0 ? 0 : from; i < c->count; i++)
     if (c->sec[i].tag == tag) return i;
   return -1;
 }
 
-const hoct_section *hoct_container_find(const hoct_container *c, uint32_t tag) {
-  int i = hoct_container_index(c, tag, 0);
+const file_section *file_container_find(const file_container *c, uint32_t tag) {
+  int i = file_container_index(c, tag, 0);
   return i < 0 ? NULL : &c->sec[i];
 }
 
-void hoct_container_free(hoct_container *c) {
+void file_container_free(file_container *c) {
   if (!c) return;
   free(c->buf);
   memset(c, 0, sizeof *c);
 }
 
-hoct_status hoct_container_replace(const char *path, const hoct_container *c, int index,
-                                   const hoct_section *sec, hoct_error *err) {
+hoct_status file_container_replace(const char *path, const file_container *c, int index,
+                                   const file_section *sec, hoct_error *err) {
   if (!path || !c || !sec) return hoct_fail(err, HOCT_ERR_ARG, "container rewrite: missing argument");
-  if (c->count < 0 || c->count > HOCT_CONTAINER_MAX_SECTIONS || index < -1 || index > c->count)
+  if (c->count < 0 || c->count > FILE_CONTAINER_MAX_SECTIONS || index < -1 || index > c->count)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: no section %d to replace (the container has %d)",
                      path, index, c->count);
   if (index == -1) index = c->count;
-  if (index == c->count && c->count == HOCT_CONTAINER_MAX_SECTIONS)
+  if (index == c->count && c->count == FILE_CONTAINER_MAX_SECTIONS)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: cannot add a section, the container already has %d",
-                     path, HOCT_CONTAINER_MAX_SECTIONS);
-  hoct_section secs[HOCT_CONTAINER_MAX_SECTIONS];
+                     path, FILE_CONTAINER_MAX_SECTIONS);
+  file_section secs[FILE_CONTAINER_MAX_SECTIONS];
   int n = c->count;
   memcpy(secs, c->sec, (size_t)n * sizeof secs[0]);
   secs[index] = *sec;
   if (index == n) n++;
-  return hoct_container_write(path, c->version, secs, n, err);
+  return file_container_write(path, c->version, secs, n, err);
 }
 
-hoct_status hoct_container_put(const char *path, uint64_t max_bytes, const hoct_section *sec,
+hoct_status file_container_put(const char *path, uint64_t max_bytes, const file_section *sec,
                                hoct_error *err) {
   if (!path || !sec) return hoct_fail(err, HOCT_ERR_ARG, "container rewrite: missing argument");
-  hoct_container c;
-  hoct_status st = hoct_container_read(path, max_bytes, &c, err);
+  file_container c;
+  hoct_status st = file_container_read(path, max_bytes, &c, err);
   if (st != HOCT_OK) return st;
-  st = hoct_container_replace(path, &c, hoct_container_index(&c, sec->tag, 0), sec, err);
-  hoct_container_free(&c);
+  st = file_container_replace(path, &c, file_container_index(&c, sec->tag, 0), sec, err);
+  file_container_free(&c);
   return st;
 }
 
 /* ---- growing write buffer ---- */
 
 /* Room for n more bytes; returns 0 (and marks the buffer failed) when there is none. */
-static int wbuf_reserve(hoct_wbuf *b, size_t n) {
+static int wbuf_reserve(file_wbuf *b, size_t n) {
   if (b->failed) return 0;
   if (n > SIZE_MAX - b->len) {
     b->failed = 1;
@@ -330,44 +330,44 @@ static int wbuf_reserve(hoct_wbuf *b, size_t n) {
   return 1;
 }
 
-void hoct_wbuf_bytes(hoct_wbuf *b, const void *p, size_t n) {
+void file_wbuf_bytes(file_wbuf *b, const void *p, size_t n) {
   if (n == 0 || !wbuf_reserve(b, n)) return;
   memcpy(b->data + b->len, p, n);
   b->len += n;
 }
 
-void hoct_wbuf_u8(hoct_wbuf *b, uint8_t v) { hoct_wbuf_bytes(b, &v, 1); }
+void file_wbuf_u8(file_wbuf *b, uint8_t v) { file_wbuf_bytes(b, &v, 1); }
 
-void hoct_wbuf_u16(hoct_wbuf *b, uint16_t v) {
+void file_wbuf_u16(file_wbuf *b, uint16_t v) {
   unsigned char p[2] = {(unsigned char)v, (unsigned char)(v >> 8)};
-  hoct_wbuf_bytes(b, p, 2);
+  file_wbuf_bytes(b, p, 2);
 }
 
-void hoct_wbuf_u32(hoct_wbuf *b, uint32_t v) {
+void file_wbuf_u32(file_wbuf *b, uint32_t v) {
   unsigned char p[4];
   put_u32(p, v);
-  hoct_wbuf_bytes(b, p, 4);
+  file_wbuf_bytes(b, p, 4);
 }
 
-void hoct_wbuf_u64(hoct_wbuf *b, uint64_t v) {
+void file_wbuf_u64(file_wbuf *b, uint64_t v) {
   unsigned char p[8];
   put_u64(p, v);
-  hoct_wbuf_bytes(b, p, 8);
+  file_wbuf_bytes(b, p, 8);
 }
 
-void hoct_wbuf_f32(hoct_wbuf *b, float v) {
+void file_wbuf_f32(file_wbuf *b, float v) {
   uint32_t u;
   memcpy(&u, &v, 4);
-  hoct_wbuf_u32(b, u);
+  file_wbuf_u32(b, u);
 }
 
-void hoct_wbuf_f64(hoct_wbuf *b, double v) {
+void file_wbuf_f64(file_wbuf *b, double v) {
   uint64_t u;
   memcpy(&u, &v, 8);
-  hoct_wbuf_u64(b, u);
+  file_wbuf_u64(b, u);
 }
 
-void hoct_wbuf_free(hoct_wbuf *b) {
+void file_wbuf_free(file_wbuf *b) {
   if (!b) return;
   free(b->data);
   memset(b, 0, sizeof *b);
@@ -377,14 +377,14 @@ void hoct_wbuf_free(hoct_wbuf *b) {
 
 static const unsigned char empty_bytes[1];
 
-void hoct_rbuf_init(hoct_rbuf *r, const unsigned char *data, size_t len) {
+void file_rbuf_init(file_rbuf *r, const unsigned char *data, size_t len) {
   r->data = data ? data : empty_bytes;
   r->len = data ? len : 0;
   r->pos = 0;
   r->failed = 0;
 }
 
-const unsigned char *hoct_rbuf_bytes(hoct_rbuf *r, size_t n) {
+const unsigned char *file_rbuf_bytes(file_rbuf *r, size_t n) {
   if (r->failed || r->pos > r->len || n > r->len - r->pos) {
     r->failed = 1;
     return NULL;
@@ -394,47 +394,47 @@ const unsigned char *hoct_rbuf_bytes(hoct_rbuf *r, size_t n) {
   return p;
 }
 
-uint8_t hoct_rbuf_u8(hoct_rbuf *r) {
-  const unsigned char *p = hoct_rbuf_bytes(r, 1);
+uint8_t file_rbuf_u8(file_rbuf *r) {
+  const unsigned char *p = file_rbuf_bytes(r, 1);
   return p ? p[0] : 0;
 }
 
-uint16_t hoct_rbuf_u16(hoct_rbuf *r) {
-  const unsigned char *p = hoct_rbuf_bytes(r, 2);
+uint16_t file_rbuf_u16(file_rbuf *r) {
+  const unsigned char *p = file_rbuf_bytes(r, 2);
   return p ? (uint16_t)(p[0] | (p[1] << 8)) : 0;
 }
 
-uint32_t hoct_rbuf_u32(hoct_rbuf *r) {
-  const unsigned char *p = hoct_rbuf_bytes(r, 4);
+uint32_t file_rbuf_u32(file_rbuf *r) {
+  const unsigned char *p = file_rbuf_bytes(r, 4);
   return p ? get_u32(p) : 0;
 }
 
-uint64_t hoct_rbuf_u64(hoct_rbuf *r) {
-  const unsigned char *p = hoct_rbuf_bytes(r, 8);
+uint64_t file_rbuf_u64(file_rbuf *r) {
+  const unsigned char *p = file_rbuf_bytes(r, 8);
   return p ? get_u64(p) : 0;
 }
 
-float hoct_rbuf_f32(hoct_rbuf *r) {
-  uint32_t u = hoct_rbuf_u32(r);
+float file_rbuf_f32(file_rbuf *r) {
+  uint32_t u = file_rbuf_u32(r);
   float v;
   memcpy(&v, &u, 4);
   return v;
 }
 
-double hoct_rbuf_f64(hoct_rbuf *r) {
-  uint64_t u = hoct_rbuf_u64(r);
+double file_rbuf_f64(file_rbuf *r) {
+  uint64_t u = file_rbuf_u64(r);
   double v;
   memcpy(&v, &u, 8);
   return v;
 }
 
-size_t hoct_rbuf_left(const hoct_rbuf *r) {
+size_t file_rbuf_left(const file_rbuf *r) {
   return r->failed || r->pos > r->len ? 0 : r->len - r->pos;
 }
 
 /* ---- zstd ---- */
 
-hoct_status hoct_zstd_compress(hoct_wbuf *out, const void *src, size_t n, int level,
+hoct_status file_zstd_compress(file_wbuf *out, const void *src, size_t n, int level,
                                hoct_error *err) {
   static const unsigned char nothing[1];
   if (!out || (n > 0 && !src)) return hoct_fail(err, HOCT_ERR_ARG, "zstd: missing argument");
@@ -457,7 +457,7 @@ hoct_status hoct_zstd_compress(hoct_wbuf *out, const void *src, size_t n, int le
   return HOCT_OK;
 }
 
-hoct_status hoct_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
+hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
                                  const char *what, hoct_error *err) {
   if (!what) what = "compressed data";
   if (!src || n == 0) return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: compressed data is empty", what);

@@ -27,42 +27,42 @@
 /* The format versions this build reads; it writes any of them (the caller picks, normally the
  * newest). A file with a larger version is refused with HOCT_ERR_UNSUPPORTED ("made by a newer
  * hoct, format version N"). */
-#define HOCT_CONTAINER_VERSION_MIN 1
-#define HOCT_CONTAINER_VERSION 1
+#define FILE_CONTAINER_VERSION_MIN 1
+#define FILE_CONTAINER_VERSION 1
 
-#define HOCT_CONTAINER_MAX_SECTIONS 64
-#define HOCT_CONTAINER_HEADER_SIZE 32
-#define HOCT_CONTAINER_ENTRY_SIZE 32
-/* A tag is four characters, stored so that the file shows them in order: HOCT_TAG('T','R','E','E'). */
-#define HOCT_TAG(a, b, c, d) \
+#define FILE_CONTAINER_MAX_SECTIONS 64
+#define FILE_CONTAINER_HEADER_SIZE 32
+#define FILE_CONTAINER_ENTRY_SIZE 32
+/* A tag is four characters, stored so that the file shows them in order: FILE_TAG('T','R','E','E'). */
+#define FILE_TAG(a, b, c, d) \
   ((uint32_t)(a) | ((uint32_t)(b) << 8) | ((uint32_t)(c) << 16) | ((uint32_t)(d) << 24))
 
 /* One section. flags belong to whoever defines the tag; the container stores them verbatim.
  * data may be NULL when size is 0. A tag may occur several times (e.g. one surface section per
  * isovalue). */
-typedef struct hoct_section {
+typedef struct file_section {
   uint32_t tag;
   uint32_t flags;
   const unsigned char *data;
   uint64_t size;
-} hoct_section;
+} file_section;
 
 /* A container read into memory. sec[i].data points into buf (never NULL, also for empty
- * sections), so it lives until hoct_container_free. */
-typedef struct hoct_container {
+ * sections), so it lives until file_container_free. */
+typedef struct file_container {
   unsigned char *buf; /* the whole file, owned */
   size_t len;
   uint32_t version;
   int count;
-  hoct_section sec[HOCT_CONTAINER_MAX_SECTIONS];
-} hoct_container;
+  file_section sec[FILE_CONTAINER_MAX_SECTIONS];
+} file_container;
 
 /* Writes the sections atomically to path (see util.h: temporary file, fsync, rename; "-" is
  * standard output). Fails with HOCT_ERR_ARG for an unknown version, count outside
- * 0..HOCT_CONTAINER_MAX_SECTIONS or a non-empty section without data; on any failure a file
+ * 0..FILE_CONTAINER_MAX_SECTIONS or a non-empty section without data; on any failure a file
  * that existed under path is unchanged and no temporary file remains. The sections may point
  * into a container read from the same path (the old file stays in place until the rename). */
-hoct_status hoct_container_write(const char *path, uint32_t version, const hoct_section *secs,
+hoct_status file_container_write(const char *path, uint32_t version, const file_section *secs,
                                  int count, hoct_error *err);
 /* Reads and verifies a whole container; files larger than max_bytes are refused. Allocates
  * only the file's bytes. Errors name the path and say what is wrong ("section table checksum
@@ -71,66 +71,66 @@ hoct_status hoct_container_write(const char *path, uint32_t version, const hoct_
  * unknown version or is larger than max_bytes, HOCT_ERR_UNSUPPORTED when it was made by a
  * newer hoct, HOCT_ERR_CORRUPT when a checksum or the table's structure does not hold.
  * On failure *c is left empty (safe to free). */
-hoct_status hoct_container_read(const char *path, uint64_t max_bytes, hoct_container *c,
+hoct_status file_container_read(const char *path, uint64_t max_bytes, file_container *c,
                                 hoct_error *err);
 /* The first section with this tag, or NULL. */
-const hoct_section *hoct_container_find(const hoct_container *c, uint32_t tag);
+const file_section *file_container_find(const file_container *c, uint32_t tag);
 /* Index of the first section with this tag at index >= from, or -1 (to walk repeated tags:
- * for (int i = -1; (i = hoct_container_index(c, tag, i + 1)) >= 0;) ...). */
-int hoct_container_index(const hoct_container *c, uint32_t tag, int from);
+ * for (int i = -1; (i = file_container_index(c, tag, i + 1)) >= 0;) ...). */
+int file_container_index(const file_container *c, uint32_t tag, int from);
 /* Frees the buffer and empties *c; safe on an empty or already freed container. */
-void hoct_container_free(hoct_container *c);
+void file_container_free(file_container *c);
 
 /* Rewrites c (normally read from path) to path atomically with sec put at index: 0..count-1
  * replaces that section, -1 or count appends one (HOCT_ERR_ARG when that would exceed
- * HOCT_CONTAINER_MAX_SECTIONS). The other sections keep their order, tags, flags and bytes;
+ * FILE_CONTAINER_MAX_SECTIONS). The other sections keep their order, tags, flags and bytes;
  * the version stays c->version. c itself is not changed. */
-hoct_status hoct_container_replace(const char *path, const hoct_container *c, int index,
-                                   const hoct_section *sec, hoct_error *err);
+hoct_status file_container_replace(const char *path, const file_container *c, int index,
+                                   const file_section *sec, hoct_error *err);
 /* Reads and verifies path (at most max_bytes), then replaces the first section with sec's tag
  * or, when there is none, appends sec; atomic. A damaged file is refused and left as it is. */
-hoct_status hoct_container_put(const char *path, uint64_t max_bytes, const hoct_section *sec,
+hoct_status file_container_put(const char *path, uint64_t max_bytes, const file_section *sec,
                                hoct_error *err);
 
 /* CRC-32 (zlib's) of n bytes, any n. */
-uint32_t hoct_crc32(const void *p, size_t n);
+uint32_t file_crc32(const void *p, size_t n);
 
 /* Growing little-endian byte buffer for building sections; start from {0} (all zero). On
  * allocation failure (or a size that would overflow) `failed` is set and later writes do
  * nothing; check it once at the end. */
-typedef struct hoct_wbuf {
+typedef struct file_wbuf {
   unsigned char *data;
   size_t len, cap;
   int failed;
-} hoct_wbuf;
-void hoct_wbuf_bytes(hoct_wbuf *b, const void *p, size_t n);
-void hoct_wbuf_u8(hoct_wbuf *b, uint8_t v);
-void hoct_wbuf_u16(hoct_wbuf *b, uint16_t v);
-void hoct_wbuf_u32(hoct_wbuf *b, uint32_t v);
-void hoct_wbuf_u64(hoct_wbuf *b, uint64_t v);
-void hoct_wbuf_f32(hoct_wbuf *b, float v);  /* IEEE 754 bits, little-endian */
-void hoct_wbuf_f64(hoct_wbuf *b, double v); /* IEEE 754 bits, little-endian */
+} file_wbuf;
+void file_wbuf_bytes(file_wbuf *b, const void *p, size_t n);
+void file_wbuf_u8(file_wbuf *b, uint8_t v);
+void file_wbuf_u16(file_wbuf *b, uint16_t v);
+void file_wbuf_u32(file_wbuf *b, uint32_t v);
+void file_wbuf_u64(file_wbuf *b, uint64_t v);
+void file_wbuf_f32(file_wbuf *b, float v);  /* IEEE 754 bits, little-endian */
+void file_wbuf_f64(file_wbuf *b, double v); /* IEEE 754 bits, little-endian */
 /* Frees the bytes and resets *b to all zero (ready for reuse). */
-void hoct_wbuf_free(hoct_wbuf *b);
+void file_wbuf_free(file_wbuf *b);
 
 /* Bounds-checked reader over a section. Reading past the end sets `failed` and yields 0 (NULL
  * for bytes); once failed, every later read fails too and pos stays where it was, so a parser
  * may read a whole record and check `failed` once. */
-typedef struct hoct_rbuf {
+typedef struct file_rbuf {
   const unsigned char *data;
   size_t len, pos;
   int failed;
-} hoct_rbuf;
-void hoct_rbuf_init(hoct_rbuf *r, const unsigned char *data, size_t len);
-const unsigned char *hoct_rbuf_bytes(hoct_rbuf *r, size_t n); /* NULL when short */
-uint8_t hoct_rbuf_u8(hoct_rbuf *r);
-uint16_t hoct_rbuf_u16(hoct_rbuf *r);
-uint32_t hoct_rbuf_u32(hoct_rbuf *r);
-uint64_t hoct_rbuf_u64(hoct_rbuf *r);
-float hoct_rbuf_f32(hoct_rbuf *r);
-double hoct_rbuf_f64(hoct_rbuf *r);
+} file_rbuf;
+void file_rbuf_init(file_rbuf *r, const unsigned char *data, size_t len);
+const unsigned char *file_rbuf_bytes(file_rbuf *r, size_t n); /* NULL when short */
+uint8_t file_rbuf_u8(file_rbuf *r);
+uint16_t file_rbuf_u16(file_rbuf *r);
+uint32_t file_rbuf_u32(file_rbuf *r);
+uint64_t file_rbuf_u64(file_rbuf *r);
+float file_rbuf_f32(file_rbuf *r);
+double file_rbuf_f64(file_rbuf *r);
 /* Bytes left to read (0 once failed). */
-size_t hoct_rbuf_left(const hoct_rbuf *r);
+size_t file_rbuf_left(const file_rbuf *r);
 
 /* zstd wrappers. compress appends one compressed frame of src to out; the frame records its
  * content size and carries zstd's content checksum. decompress requires src to be exactly one
@@ -142,9 +142,9 @@ size_t hoct_rbuf_left(const hoct_rbuf *r);
  * the decoded bytes (zstd's content checksum, 32 bits). A few body bits (unused bits of the
  * entropy tables) can change without changing the output; such a frame yields the original
  * bytes. Stored in a .hoct section, every changed bit is caught by the section's CRC first. */
-hoct_status hoct_zstd_compress(hoct_wbuf *out, const void *src, size_t n, int level,
+hoct_status file_zstd_compress(file_wbuf *out, const void *src, size_t n, int level,
                                hoct_error *err);
-hoct_status hoct_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
+hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
                                  const char *what, hoct_error *err);
 
 #endif

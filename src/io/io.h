@@ -2,72 +2,72 @@
  *
  * Every reader follows the same steps: parse and bound the header, check every size against
  * HOCT_MAX_SAMPLES and the size of the file before allocating, read the samples into a
- * hoct_volume, then hand it to hoct_io_finish, which sets the geometry from the axis vectors
+ * hoct_volume, then hand it to io_finish, which sets the geometry from the axis vectors
  * and checks float data for NaN and Inf. Every message starts with the path as given. */
 #ifndef HOCT_IO_H
 #define HOCT_IO_H
 
 #include <stdio.h>
 #include "hoct/volume.h"
-#include "util.h"
+#include "util/util.h"
 
 /* Largest header (text or binary) any reader accepts, in bytes. */
-#define HOCT_IO_MAX_HEADER ((int64_t)1 << 20)
+#define IO_MAX_HEADER ((int64_t)1 << 20)
 /* deflate expands at most about 1032:1, so a compressed stream of c bytes cannot hold more
  * than this many bytes: used to refuse absurd sizes before allocating. */
-#define HOCT_IO_MAX_INFLATE(c) ((c) * 1040 + 4096)
+#define IO_MAX_INFLATE(c) ((c) * 1040 + 4096)
 
-/* What every reader collects before hoct_io_finish. axes[a] is the world vector of one index
+/* What every reader collects before io_finish. axes[a] is the world vector of one index
  * step along axis a (direction times spacing); origin is the world position of (0, 0, 0). */
-typedef struct hoct_io_geom {
+typedef struct io_geom {
   double axes[3][3];
   double origin[3];
   hoct_space space;
-} hoct_io_geom;
+} io_geom;
 
 /* Identity axes with the given spacings, zero origin, unknown space. */
-void hoct_io_geom_default(hoct_io_geom *g, const double spacing[3]);
+void io_geom_default(io_geom *g, const double spacing[3]);
 
 /* Checks dims (>= 2, product <= HOCT_MAX_SAMPLES) and returns the data size in bytes. */
-hoct_status hoct_io_check_dims(const char *path, const int64_t dims[3], hoct_type type,
+hoct_status io_check_dims(const char *path, const int64_t dims[3], hoct_type type,
                                int64_t *bytes, hoct_error *err);
 
 /* Sets spacing (column norms), direction (normalised columns), origin and space of vol from
  * g, rejecting zero, non-finite or degenerate axes; then checks float samples for NaN/Inf
  * (NaN replaced by the smallest finite value when opts->nan_as_min). */
-hoct_status hoct_io_finish(hoct_volume *vol, const char *path, const hoct_io_geom *g,
+hoct_status io_finish(hoct_volume *vol, const char *path, const io_geom *g,
                            const hoct_read_opts *opts, hoct_error *err);
 
 /* Size of a regular file (fails on a missing file, a folder, a FIFO, ...). */
-hoct_status hoct_io_file_size(const char *path, const char *what, int64_t *size,
+hoct_status io_file_size(const char *path, const char *what, int64_t *size,
                               hoct_error *err);
 
 /* Reads bytes [offset, offset + n) of the file `datapath` into dst; a short file is a format
  * error ("truncated"). When zlib is non-zero the bytes from offset on are a zlib or gzip
  * stream that must inflate to at least n bytes. `path` names the file for messages. */
-hoct_status hoct_io_read_block(const char *path, const char *datapath, int64_t offset,
+hoct_status io_read_block(const char *path, const char *datapath, int64_t offset,
                                int zlib, void *dst, int64_t n, hoct_error *err);
 
 /* In-place byte swap of n elements of size 2 or 4. */
-void hoct_io_swap(void *data, int64_t n, size_t size);
+void io_swap(void *data, int64_t n, size_t size);
 /* 1 when this machine is big-endian. */
-int hoct_io_host_big(void);
+int io_host_big(void);
 
 /* Case-insensitive "path ends with ext". */
-int hoct_io_ends_with(const char *path, const char *ext);
+int io_ends_with(const char *path, const char *ext);
 /* Joins the folder of `header` with `rel` (unless rel is absolute); malloc'd, NULL on OOM. */
-char *hoct_io_sibling(const char *header, const char *rel);
+char *io_sibling(const char *header, const char *rel);
 
 /* The readers (opts is never NULL here). */
-hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err);
-hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
+hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
                                hoct_volume **out, hoct_error *err);
-hoct_status hoct_io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err);
-hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err);
-hoct_status hoct_io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err);
 
 #endif

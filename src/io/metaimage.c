@@ -15,7 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-#include "io.h"
+#include "io/io.h"
 
 typedef struct meta_hdr {
   int ndims;
@@ -173,12 +173,12 @@ static hoct_status parse_header(const char *path, char *buf, size_t n, int whole
                    path);
 }
 
-hoct_status hoct_io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err) {
   int64_t fsize;
-  hoct_status st = hoct_io_file_size(path, path, &fsize, err);
+  hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
-  size_t cap = (size_t)(fsize < HOCT_IO_MAX_HEADER ? fsize : HOCT_IO_MAX_HEADER);
+  size_t cap = (size_t)(fsize < IO_MAX_HEADER ? fsize : IO_MAX_HEADER);
   char *buf = malloc(cap + 1);
   if (!buf) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   FILE *fp = fopen(path, "rb");
@@ -206,15 +206,15 @@ hoct_status hoct_io_read_meta(const char *path, const hoct_read_opts *opts, hoct
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: unsupported encoding: ASCII data "
                      "(BinaryData = False)", path);
   int64_t bytes;
-  if ((st = hoct_io_check_dims(path, m.dims, type, &bytes, err))) return st;
+  if ((st = io_check_dims(path, m.dims, type, &bytes, err))) return st;
 
   int local = strcasecmp(m.datafile, "LOCAL") == 0;
-  char *datapath = local ? NULL : hoct_io_sibling(path, m.datafile);
+  char *datapath = local ? NULL : io_sibling(path, m.datafile);
   if (!local && !datapath) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   const char *dp = local ? path : datapath;
   int64_t dsize, start;
   hoct_volume *v = NULL;
-  if ((st = hoct_io_file_size(path, dp, &dsize, err))) goto done;
+  if ((st = io_file_size(path, dp, &dsize, err))) goto done;
   start = local ? data_at : 0;
   if (m.header_size > 0) start += m.header_size;
   if (m.header_size == -1) {
@@ -243,19 +243,19 @@ hoct_status hoct_io_read_meta(const char *path, const hoct_read_opts *opts, hoct
                    (long long)avail);
     goto done;
   }
-  if (m.compressed && HOCT_IO_MAX_INFLATE(avail) < bytes) {
+  if (m.compressed && IO_MAX_INFLATE(avail) < bytes) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
                    "the %lld bytes the header needs", path, (long long)avail, (long long)bytes);
     goto done;
   }
   if ((st = hoct_volume_create(&v, m.dims, type, err))) goto done;
-  if ((st = hoct_io_read_block(path, dp, start, m.compressed, v->data, bytes, err))) goto done;
+  if ((st = io_read_block(path, dp, start, m.compressed, v->data, bytes, err))) goto done;
   size_t ts = hoct_type_size(type);
-  if (ts > 1 && (m.msb != 0) != hoct_io_host_big())
-    hoct_io_swap(v->data, hoct_volume_count(v), ts);
+  if (ts > 1 && (m.msb != 0) != io_host_big())
+    io_swap(v->data, hoct_volume_count(v), ts);
 
-  hoct_io_geom g;
-  hoct_io_geom_default(&g, NULL);
+  io_geom g;
+  io_geom_default(&g, NULL);
   const double *sp = (!m.have_spacing && m.have_size) ? m.size : m.spacing;
   for (int a = 0; a < 3; a++) {
     double norm = sqrt(m.tm[3 * a] * m.tm[3 * a] + m.tm[3 * a + 1] * m.tm[3 * a + 1] +
@@ -273,7 +273,7 @@ hoct_status hoct_io_read_meta(const char *path, const hoct_read_opts *opts, hoct
     g.origin[a] = m.origin[a];
   }
   g.space = HOCT_SPACE_LPS;
-  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
+  if ((st = io_finish(v, path, &g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:

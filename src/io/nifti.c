@@ -24,10 +24,10 @@
 #include <zlib.h>
 #include <nifti1.h>
 #include <nifti1_io.h>
-#include "io.h"
+#include "io/io.h"
 
-static void swap2(void *p) { hoct_io_swap(p, 1, 2); }
-static void swap4(void *p) { hoct_io_swap(p, 1, 4); }
+static void swap2(void *p) { io_swap(p, 1, 2); }
+static void swap4(void *p) { io_swap(p, 1, 4); }
 
 static void swap_header(nifti_1_header *h) {
   swap4(&h->sizeof_hdr);
@@ -74,7 +74,7 @@ static int gz_read_all(gzFile gz, void *dst, int64_t n) {
 
 /* Rotation from the quaternion (b, c, d), a = sqrt(1 - b^2 - c^2 - d^2), as the NIfTI-1
  * standard defines it (method 2), in double. */
-static void quatern_axes(const nifti_1_header *h, hoct_io_geom *g) {
+static void quatern_axes(const nifti_1_header *h, io_geom *g) {
   double b = h->quatern_b, c = h->quatern_c, d = h->quatern_d;
   double a = 1.0 - (b * b + c * c + d * d);
   if (a < 1e-7) { /* not a unit quaternion: take (b, c, d) as the axis of a 180° turn */
@@ -168,10 +168,10 @@ static hoct_status apply_scaling(hoct_volume **vp, const char *path, double slop
   return HOCT_OK;
 }
 
-hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
+hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
                                hoct_volume **out, hoct_error *err) {
   int64_t fsize;
-  hoct_status st = hoct_io_file_size(path, path, &fsize, err);
+  hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
   int gzipped = 0;
   {
@@ -238,7 +238,7 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
     goto done;
   }
   int64_t dims[3] = {h.dim[1], h.dim[2], h.dim[3]}, bytes;
-  if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
+  if ((st = io_check_dims(path, dims, type, &bytes, err))) goto done;
   double off = h.vox_offset;
   if (!isfinite(off) || off < 352 || off != floor(off)) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: bad vox_offset %g (must be a whole number of "
@@ -246,7 +246,7 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
     goto done;
   }
   /* the extensions before vox_offset are skipped, never allocated; bound them by the file */
-  if (off > (double)(gzipped ? HOCT_IO_MAX_INFLATE(fsize) : fsize)) {
+  if (off > (double)(gzipped ? IO_MAX_INFLATE(fsize) : fsize)) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: vox_offset %.0f lies beyond the end of the "
                    "file (%lld bytes%s)", path, off, (long long)fsize,
                    gzipped ? " compressed" : "");
@@ -259,7 +259,7 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
                    (long long)need);
     goto done;
   }
-  if (gzipped && HOCT_IO_MAX_INFLATE(fsize) < need) {
+  if (gzipped && IO_MAX_INFLATE(fsize) < need) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
                    "the %lld bytes the header needs", path, (long long)fsize, (long long)need);
     goto done;
@@ -301,10 +301,10 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
     }
   }
   if (swapped && hoct_type_size(type) > 1)
-    hoct_io_swap(v->data, hoct_volume_count(v), hoct_type_size(type));
+    io_swap(v->data, hoct_volume_count(v), hoct_type_size(type));
 
-  hoct_io_geom g;
-  hoct_io_geom_default(&g, NULL);
+  io_geom g;
+  io_geom_default(&g, NULL);
   if (h.sform_code > 0) {
     const float *row[3] = {h.srow_x, h.srow_y, h.srow_z};
     for (int r = 0; r < 3; r++) {
@@ -322,7 +322,7 @@ hoct_status hoct_io_read_nifti(const char *path, const hoct_read_opts *opts,
   if (!isfinite(inter)) inter = 0;
   if (slope != 0 && isfinite(slope) && !(slope == 1 && inter == 0))
     if ((st = apply_scaling(&v, path, slope, inter, err))) goto done;
-  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
+  if ((st = io_finish(v, path, &g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:

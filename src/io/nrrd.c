@@ -11,7 +11,7 @@
  * checks the magic, so that Teem's other formats (PNG, VTK, plain text) are not read under a
  * .nrrd name.
  *
- * Writing is done here rather than with nrrdSave so that it goes through hoct_atomic (temp
+ * Writing is done here rather than with nrrdSave so that it goes through util_atomic (temp
  * file + fsync + rename): header, then raw or gzip (zlib) data. */
 #include <math.h>
 #include <stdlib.h>
@@ -19,7 +19,7 @@
 #include <unistd.h>
 #include <zlib.h>
 #include <teem/nrrd.h>
-#include "io.h"
+#include "io/io.h"
 
 /* Teem reports through biff: one line per level of its call stack, innermost last. The
  * innermost says what is wrong ("couldn't parse type \"quaternion\""), so that one goes into
@@ -59,12 +59,12 @@ static hoct_type from_teem(int t) {
 }
 
 /* Reads the start of the file: checks the magic and finds where an attached header ends
- * (*data_at, or -1 when no blank line ends it within HOCT_IO_MAX_HEADER bytes). */
+ * (*data_at, or -1 when no blank line ends it within IO_MAX_HEADER bytes). */
 static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
                            hoct_error *err) {
   FILE *fp = fopen(path, "rb");
   if (!fp) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open", path);
-  size_t cap = (size_t)(fsize < HOCT_IO_MAX_HEADER ? fsize : HOCT_IO_MAX_HEADER);
+  size_t cap = (size_t)(fsize < IO_MAX_HEADER ? fsize : IO_MAX_HEADER);
   char *b = malloc(cap + 1);
   if (!b) {
     fclose(fp);
@@ -104,10 +104,10 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
       if (strncmp(val, "LIST", 4) == 0 || strpbrk(val, " \t%"))
         st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
       else {
-        char *dp = hoct_io_sibling(path, val);
+        char *dp = io_sibling(path, val);
         int64_t ds;
         if (!dp) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-        else st = hoct_io_file_size(path, dp, &ds, err);
+        else st = io_file_size(path, dp, &ds, err);
         free(dp);
       }
     }
@@ -117,16 +117,16 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
   return st;
 }
 
-hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err) {
   char bmsg[400];
   int64_t fsize, attached_at = -1;
-  hoct_status st = hoct_io_file_size(path, path, &fsize, err);
+  hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
   if ((st = prescan(path, fsize, &attached_at, err))) return st;
-  if (attached_at < 0 && fsize > HOCT_IO_MAX_HEADER)
+  if (attached_at < 0 && fsize > IO_MAX_HEADER)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: header longer than %lld bytes", path,
-                     (long long)HOCT_IO_MAX_HEADER);
+                     (long long)IO_MAX_HEADER);
 
   /* pass 1: the header only */
   Nrrd *nrrd = nrrdNew();
@@ -168,7 +168,7 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
   int64_t dims[3], bytes;
   for (int a = 0; a < 3; a++)
     dims[a] = nrrd->axis[a].size > (size_t)INT64_MAX ? INT64_MAX : (int64_t)nrrd->axis[a].size;
-  if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
+  if ((st = io_check_dims(path, dims, type, &bytes, err))) goto done;
 
   /* where the data lies, bounded by the file that holds it */
   unsigned nfiles = nio->dataFNArr ? nio->dataFNArr->len : 0;
@@ -178,8 +178,8 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
   }
   int64_t dsize, base;
   if (nfiles == 1) {
-    datapath = hoct_io_sibling(path, nio->dataFN[0]);
-    if (datapath && (st = hoct_io_file_size(path, datapath, &dsize, err))) goto done;
+    datapath = io_sibling(path, nio->dataFN[0]);
+    if (datapath && (st = io_file_size(path, datapath, &dsize, err))) goto done;
     base = 0;
   } else {
     if (attached_at < 0) {
@@ -219,7 +219,7 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
       st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: byte skip with gzip encoding", path);
       goto done;
     }
-    if (HOCT_IO_MAX_INFLATE(dsize - base) < bytes) {
+    if (IO_MAX_INFLATE(dsize - base) < bytes) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
                      "the %lld bytes the header needs", path, (long long)(dsize - base),
                      (long long)bytes);
@@ -248,8 +248,8 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
   }
 
   /* geometry, from the header */
-  hoct_io_geom g;
-  hoct_io_geom_default(&g, NULL);
+  io_geom g;
+  io_geom_default(&g, NULL);
   if (nrrd->spaceDim > 0) {
     if (nrrd->spaceDim != 3) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: space dimension %u: hoct needs 3", path,
@@ -280,10 +280,10 @@ hoct_status hoct_io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct
   nrrdIoStateNix(nio);
   nio = NULL;
   if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
-  if ((st = hoct_io_read_block(path, datapath, start, gz, v->data, bytes, err))) goto done;
+  if ((st = io_read_block(path, datapath, start, gz, v->data, bytes, err))) goto done;
   size_t ts = hoct_type_size(type);
-  if (ts > 1 && file_big != hoct_io_host_big()) hoct_io_swap(v->data, hoct_volume_count(v), ts);
-  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
+  if (ts > 1 && file_big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if ((st = io_finish(v, path, &g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:
@@ -309,10 +309,10 @@ static const char *nrrd_type_name(hoct_type t) {
 }
 
 /* Writes the samples, little-endian, raw or through deflate with a gzip wrapper. */
-static hoct_status write_data(hoct_atomic *a, const hoct_volume *v, int gzip, hoct_error *err) {
+static hoct_status write_data(util_atomic *a, const hoct_volume *v, int gzip, hoct_error *err) {
   size_t ts = hoct_type_size(v->type);
   int64_t n = hoct_volume_count(v);
-  int swap = hoct_io_host_big() && ts > 1;
+  int swap = io_host_big() && ts > 1;
   const unsigned char *src = v->data;
   int64_t total = n * (int64_t)ts;
   const int64_t chunk = 1 << 20;
@@ -334,12 +334,12 @@ static hoct_status write_data(hoct_atomic *a, const hoct_volume *v, int gzip, ho
     const unsigned char *p = src + off;
     if (swap && len) {
       memcpy(buf, p, (size_t)len);
-      hoct_io_swap(buf, len / (int64_t)ts, ts);
+      io_swap(buf, len / (int64_t)ts, ts);
       p = buf;
     }
     off += len;
     if (!gzip) {
-      if ((st = hoct_atomic_write(a, p, (size_t)len, err))) break;
+      if ((st = util_atomic_write(a, p, (size_t)len, err))) break;
       continue;
     }
     int flush = off == total ? Z_FINISH : Z_NO_FLUSH;
@@ -354,7 +354,7 @@ static hoct_status write_data(hoct_atomic *a, const hoct_volume *v, int gzip, ho
         st = hoct_fail(err, HOCT_ERR_IO, "%s: zlib failed", a->target);
         break;
       }
-      if ((st = hoct_atomic_write(a, zout, (size_t)chunk - zs.avail_out, err))) break;
+      if ((st = util_atomic_write(a, zout, (size_t)chunk - zs.avail_out, err))) break;
     } while (zs.avail_out == 0 || (flush == Z_FINISH && r != Z_STREAM_END));
     if (st || flush == Z_FINISH) break;
   }
@@ -364,7 +364,7 @@ static hoct_status write_data(hoct_atomic *a, const hoct_volume *v, int gzip, ho
   return st;
 }
 
-static hoct_status write_header(hoct_atomic *a, const hoct_volume *v, int gzip,
+static hoct_status write_header(util_atomic *a, const hoct_volume *v, int gzip,
                                 const char *datafile, hoct_error *err) {
   char h[2048];
   int o = 0;
@@ -399,7 +399,7 @@ static hoct_status write_header(hoct_atomic *a, const hoct_volume *v, int gzip,
   PUT("\n");
 #undef PUT
   if (o >= (int)sizeof h) return hoct_fail(err, HOCT_ERR_ARG, "%s: header too long", a->target);
-  return hoct_atomic_write(a, h, (size_t)o, err);
+  return util_atomic_write(a, h, (size_t)o, err);
 }
 
 hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
@@ -408,7 +408,7 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
   if (!vol || !vol->data || !nrrd_type_name(vol->type))
     return hoct_fail(err, HOCT_ERR_ARG, "%s: no volume or unknown sample type", path);
   int64_t bytes;
-  hoct_status st = hoct_io_check_dims(path, vol->dims, vol->type, &bytes, err);
+  hoct_status st = io_check_dims(path, vol->dims, vol->type, &bytes, err);
   if (st) return st;
   for (int a = 0; a < 3; a++) {
     if (!(vol->spacing[a] > 0) || !isfinite(vol->spacing[a]) || !isfinite(vol->origin[a]))
@@ -419,15 +419,15 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
         return hoct_fail(err, HOCT_ERR_ARG, "%s: direction is not finite", path);
   }
   gzip = gzip != 0;
-  int detached = strcmp(path, "-") != 0 && hoct_io_ends_with(path, ".nhdr");
+  int detached = strcmp(path, "-") != 0 && io_ends_with(path, ".nhdr");
   if (!detached) {
-    hoct_atomic a;
-    if ((st = hoct_atomic_open(&a, path, err))) return st;
+    util_atomic a;
+    if ((st = util_atomic_open(&a, path, err))) return st;
     if ((st = write_header(&a, vol, gzip, NULL, err)) || (st = write_data(&a, vol, gzip, err))) {
-      hoct_atomic_abort(&a);
+      util_atomic_abort(&a);
       return st;
     }
-    return hoct_atomic_commit(&a, err);
+    return util_atomic_commit(&a, err);
   }
 
   /* .nhdr: data beside it as NAME.raw (or NAME.raw.gz). Both go to temporaries first; the
@@ -440,12 +440,12 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
   strcpy(dpath + n, gzip ? ".raw.gz" : ".raw");
   const char *slash = strrchr(dpath, '/');
   const char *dname = slash ? slash + 1 : dpath;
-  hoct_atomic ad, ah;
-  if ((st = hoct_atomic_open(&ad, dpath, err))) { free(dpath); return st; }
-  if ((st = hoct_atomic_open(&ah, path, err))) { hoct_atomic_abort(&ad); free(dpath); return st; }
+  util_atomic ad, ah;
+  if ((st = util_atomic_open(&ad, dpath, err))) { free(dpath); return st; }
+  if ((st = util_atomic_open(&ah, path, err))) { util_atomic_abort(&ad); free(dpath); return st; }
   if ((st = write_data(&ad, vol, gzip, err)) || (st = write_header(&ah, vol, gzip, dname, err))) {
-    hoct_atomic_abort(&ad);
-    hoct_atomic_abort(&ah);
+    util_atomic_abort(&ad);
+    util_atomic_abort(&ah);
     free(dpath);
     return st;
   }
@@ -460,9 +460,9 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
       backup = NULL;
     }
   }
-  if ((st = hoct_atomic_commit(&ad, err))) {
-    hoct_atomic_abort(&ah);
-  } else if ((st = hoct_atomic_commit(&ah, err))) {
+  if ((st = util_atomic_commit(&ad, err))) {
+    util_atomic_abort(&ah);
+  } else if ((st = util_atomic_commit(&ah, err))) {
     if (backup) rename(backup, dpath);
     else if (!had_old) unlink(dpath);
   }

@@ -7,9 +7,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <zlib.h>
-#include "io.h"
+#include "io/io.h"
 
-int hoct_io_ends_with(const char *path, const char *ext) {
+int io_ends_with(const char *path, const char *ext) {
   size_t n = strlen(path), m = strlen(ext);
   if (m > n) return 0;
   for (size_t i = 0; i < m; i++)
@@ -17,7 +17,7 @@ int hoct_io_ends_with(const char *path, const char *ext) {
   return 1;
 }
 
-char *hoct_io_sibling(const char *header, const char *rel) {
+char *io_sibling(const char *header, const char *rel) {
   const char *slash = strrchr(header, '/');
   size_t dirlen = (rel[0] == '/' || !slash) ? 0 : (size_t)(slash - header + 1);
   size_t n = strlen(rel);
@@ -28,14 +28,14 @@ char *hoct_io_sibling(const char *header, const char *rel) {
   return p;
 }
 
-int hoct_io_host_big(void) {
+int io_host_big(void) {
   const uint16_t one = 1;
   unsigned char b;
   memcpy(&b, &one, 1);
   return b == 0;
 }
 
-void hoct_io_swap(void *data, int64_t n, size_t size) {
+void io_swap(void *data, int64_t n, size_t size) {
   unsigned char *p = data;
   if (size == 2) {
     for (int64_t i = 0; i < n; i++, p += 2) {
@@ -49,13 +49,13 @@ void hoct_io_swap(void *data, int64_t n, size_t size) {
   }
 }
 
-void hoct_io_geom_default(hoct_io_geom *g, const double spacing[3]) {
+void io_geom_default(io_geom *g, const double spacing[3]) {
   memset(g, 0, sizeof *g);
   for (int a = 0; a < 3; a++) g->axes[a][a] = spacing ? spacing[a] : 1;
   g->space = HOCT_SPACE_UNKNOWN;
 }
 
-hoct_status hoct_io_check_dims(const char *path, const int64_t dims[3], hoct_type type,
+hoct_status io_check_dims(const char *path, const int64_t dims[3], hoct_type type,
                                int64_t *bytes, hoct_error *err) {
   for (int a = 0; a < 3; a++)
     if (dims[a] < 2)
@@ -63,19 +63,19 @@ hoct_status hoct_io_check_dims(const char *path, const int64_t dims[3], hoct_typ
                        "%s: dimensions %lld x %lld x %lld: every dimension must be at least 2",
                        path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   int64_t n;
-  if (!hoct_mul_ok(dims[0], dims[1], HOCT_MAX_SAMPLES, &n) ||
-      !hoct_mul_ok(n, dims[2], HOCT_MAX_SAMPLES, &n))
+  if (!util_mul_ok(dims[0], dims[1], HOCT_MAX_SAMPLES, &n) ||
+      !util_mul_ok(n, dims[2], HOCT_MAX_SAMPLES, &n))
     return hoct_fail(err, HOCT_ERR_FORMAT,
                      "%s: dimensions %lld x %lld x %lld: too many samples (more than 2^40)",
                      path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   size_t ts = hoct_type_size(type);
-  if (!hoct_mul_ok(n, (int64_t)ts, INT64_MAX, bytes) || (uint64_t)*bytes > SIZE_MAX)
+  if (!util_mul_ok(n, (int64_t)ts, INT64_MAX, bytes) || (uint64_t)*bytes > SIZE_MAX)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: dimensions %lld x %lld x %lld: too large",
                      path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   return HOCT_OK;
 }
 
-hoct_status hoct_io_file_size(const char *path, const char *what, int64_t *size,
+hoct_status io_file_size(const char *path, const char *what, int64_t *size,
                               hoct_error *err) {
   struct stat sb;
   if (stat(what, &sb) != 0) {
@@ -173,10 +173,10 @@ static hoct_status inflate_into(const char *path, FILE *fp, unsigned char *dst, 
   return st;
 }
 
-hoct_status hoct_io_read_block(const char *path, const char *datapath, int64_t offset,
+hoct_status io_read_block(const char *path, const char *datapath, int64_t offset,
                                int zlib, void *dst, int64_t n, hoct_error *err) {
   int64_t fsize;
-  hoct_status st = hoct_io_file_size(path, datapath, &fsize, err);
+  hoct_status st = io_file_size(path, datapath, &fsize, err);
   if (st) return st;
   const char *dname = strcmp(path, datapath) == 0 ? "file" : "data file";
   if (offset < 0 || offset > fsize)
@@ -186,7 +186,7 @@ hoct_status hoct_io_read_block(const char *path, const char *datapath, int64_t o
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %s holds %lld bytes of data, "
                      "header needs %lld", path, dname, (long long)(fsize - offset),
                      (long long)n);
-  if (zlib && HOCT_IO_MAX_INFLATE(fsize - offset) < n)
+  if (zlib && IO_MAX_INFLATE(fsize - offset) < n)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
                      "the %lld bytes the header needs", path, (long long)(fsize - offset),
                      (long long)n);
@@ -219,7 +219,7 @@ hoct_status hoct_io_read_block(const char *path, const char *datapath, int64_t o
   return st;
 }
 
-hoct_status hoct_io_finish(hoct_volume *v, const char *path, const hoct_io_geom *g,
+hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
                            const hoct_read_opts *opts, hoct_error *err) {
   for (int a = 0; a < 3; a++) {
     double s = 0;
@@ -285,7 +285,7 @@ hoct_status hoct_io_finish(hoct_volume *v, const char *path, const hoct_io_geom 
   return HOCT_OK;
 }
 
-hoct_status hoct_io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err) {
   const hoct_raw_desc *d = opts->raw;
   size_t ts = hoct_type_size(d->type);
@@ -293,7 +293,7 @@ hoct_status hoct_io_read_raw(const char *path, const hoct_read_opts *opts, hoct_
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: unsupported type %d in the raw "
                      "description", path, (int)d->type);
   int64_t bytes, fsize;
-  hoct_status st = hoct_io_check_dims(path, d->dims, d->type, &bytes, err);
+  hoct_status st = io_check_dims(path, d->dims, d->type, &bytes, err);
   if (st) return st;
   if (d->offset < 0)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: negative offset %lld in the raw description",
@@ -305,7 +305,7 @@ hoct_status hoct_io_read_raw(const char *path, const hoct_read_opts *opts, hoct_
       return hoct_fail(err, HOCT_ERR_ARG, "%s: spacing %g of axis %d must be positive", path,
                        d->spacing[a], a);
   }
-  if ((st = hoct_io_file_size(path, path, &fsize, err))) return st;
+  if ((st = io_file_size(path, path, &fsize, err))) return st;
   if (fsize < d->offset || fsize - d->offset != bytes)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: %s: file holds %lld bytes after offset %lld, "
                      "the raw description needs %lld", path,
@@ -313,12 +313,12 @@ hoct_status hoct_io_read_raw(const char *path, const hoct_read_opts *opts, hoct_
                      (long long)(fsize - d->offset), (long long)d->offset, (long long)bytes);
   hoct_volume *v;
   if ((st = hoct_volume_create(&v, d->dims, d->type, err))) return st;
-  if ((st = hoct_io_read_block(path, path, d->offset, 0, v->data, bytes, err))) goto fail;
-  if (ts > 1 && (d->big_endian != 0) != hoct_io_host_big())
-    hoct_io_swap(v->data, hoct_volume_count(v), ts);
-  hoct_io_geom g;
-  hoct_io_geom_default(&g, sp);
-  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto fail;
+  if ((st = io_read_block(path, path, d->offset, 0, v->data, bytes, err))) goto fail;
+  if (ts > 1 && (d->big_endian != 0) != io_host_big())
+    io_swap(v->data, hoct_volume_count(v), ts);
+  io_geom g;
+  io_geom_default(&g, sp);
+  if ((st = io_finish(v, path, &g, opts, err))) goto fail;
   *out = v;
   return HOCT_OK;
 fail:
@@ -335,15 +335,15 @@ hoct_status hoct_volume_read(const char *path, const hoct_read_opts *opts, hoct_
   hoct_status st;
   hoct_volume *v = NULL;
   if (opts->raw)
-    st = hoct_io_read_raw(path, opts, &v, err);
-  else if (hoct_io_ends_with(path, ".nrrd") || hoct_io_ends_with(path, ".nhdr"))
-    st = hoct_io_read_nrrd(path, opts, &v, err);
-  else if (hoct_io_ends_with(path, ".nii") || hoct_io_ends_with(path, ".nii.gz"))
-    st = hoct_io_read_nifti(path, opts, &v, err);
-  else if (hoct_io_ends_with(path, ".mha") || hoct_io_ends_with(path, ".mhd"))
-    st = hoct_io_read_meta(path, opts, &v, err);
-  else if (hoct_io_ends_with(path, ".vtk"))
-    st = hoct_io_read_vtk(path, opts, &v, err);
+    st = io_read_raw(path, opts, &v, err);
+  else if (io_ends_with(path, ".nrrd") || io_ends_with(path, ".nhdr"))
+    st = io_read_nrrd(path, opts, &v, err);
+  else if (io_ends_with(path, ".nii") || io_ends_with(path, ".nii.gz"))
+    st = io_read_nifti(path, opts, &v, err);
+  else if (io_ends_with(path, ".mha") || io_ends_with(path, ".mhd"))
+    st = io_read_meta(path, opts, &v, err);
+  else if (io_ends_with(path, ".vtk"))
+    st = io_read_vtk(path, opts, &v, err);
   else
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED,
                      "%s: unknown file type (expected .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd "

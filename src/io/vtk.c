@@ -14,7 +14,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "io.h"
+#include "io/io.h"
 
 typedef struct reader {
   FILE *fp;
@@ -27,7 +27,7 @@ static int get_line(reader *r, char *buf, size_t cap) {
   size_t n = 0;
   int c;
   while ((c = getc(r->fp)) != EOF) {
-    if (++r->header_bytes > HOCT_IO_MAX_HEADER) return -1;
+    if (++r->header_bytes > IO_MAX_HEADER) return -1;
     if (c == '\n') break;
     if (c == 0) return -1;
     if (n + 1 >= cap) return -1;
@@ -149,10 +149,10 @@ static hoct_status read_ascii(reader *r, hoct_volume *v, int color, hoct_error *
   return HOCT_OK;
 }
 
-hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err) {
   int64_t fsize;
-  hoct_status st = hoct_io_file_size(path, path, &fsize, err);
+  hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
   reader r = {fopen(path, "rb"), path, 0};
   if (!r.fp) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
@@ -253,7 +253,7 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
     goto done;
   }
   int64_t dims[3] = {d[0], d[1], d[2]}, bytes;
-  if ((st = hoct_io_check_dims(path, dims, type, &bytes, err))) goto done;
+  if ((st = io_check_dims(path, dims, type, &bytes, err))) goto done;
   if (npoints != dims[0] * dims[1] * dims[2]) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: POINT_DATA %lld disagrees with DIMENSIONS "
                    "(%lld samples)", path, npoints, (long long)(dims[0] * dims[1] * dims[2]));
@@ -290,22 +290,22 @@ hoct_status hoct_io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_
   if (binary) {
     fclose(r.fp);
     r.fp = NULL;
-    if ((st = hoct_io_read_block(path, path, data_at, 0, v->data, bytes, err))) goto done;
+    if ((st = io_read_block(path, path, data_at, 0, v->data, bytes, err))) goto done;
     size_t ts = hoct_type_size(type);
-    if (ts > 1 && !hoct_io_host_big()) hoct_io_swap(v->data, hoct_volume_count(v), ts);
+    if (ts > 1 && !io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
   } else if ((st = read_ascii(&r, v, color, err))) {
     goto done;
   }
-  hoct_io_geom g;
+  io_geom g;
   for (int a = 0; a < 3; a++)
     if (!(sp[a] > 0) || !isfinite(sp[a]) || !isfinite(org[a])) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: spacing must be positive and origin finite",
                      path);
       goto done;
     }
-  hoct_io_geom_default(&g, sp);
+  io_geom_default(&g, sp);
   memcpy(g.origin, org, sizeof org);
-  if ((st = hoct_io_finish(v, path, &g, opts, err))) goto done;
+  if ((st = io_finish(v, path, &g, opts, err))) goto done;
   *out = v;
   v = NULL;
   goto done;

@@ -7,9 +7,8 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "mesh_internal.h"
-#include "par.h"
-#include "surface/surface_internal.h"
+#include "mesh/mesh_internal.h"
+#include "util/par.h"
 
 #define NOMEM(err) hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory")
 
@@ -35,7 +34,7 @@ void hoct_mesh_free(hoct_mesh *m) {
 void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
   double idx[3];
   if (m->pos) memcpy(idx, m->pos[v], sizeof idx);
-  else mh_index(&m->verts[v], idx);
+  else mesh_index(&m->verts[v], idx);
   for (int r = 0; r < 3; r++) {
     world[r] = m->origin[r];
     for (int c = 0; c < 3; c++) world[r] += m->direction[r][c] * idx[c] * m->spacing[c];
@@ -46,11 +45,11 @@ void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
  * (doubled coordinates with exactly one odd component) moves to where the trilinear
  * field crosses iso on that edge; other vertices (crease and box points) stay. */
 static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, hoct_error *err) {
-  m->pos = hoct_big_alloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
+  m->pos = util_big_alloc((m->nverts ? m->nverts : 1) * sizeof *m->pos);
   if (!m->pos) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (size_t v = 0; v < m->nverts; v++) {
     const hoct_xpoint *p = &m->verts[v];
-    mh_index(p, m->pos[v]);
+    mesh_index(p, m->pos[v]);
     if (p->w != 1) continue;
     int odd = -1, nodd = 0;
     for (int a = 0; a < 3; a++)
@@ -80,7 +79,7 @@ static void *big_grow(void *p, size_t *cap, size_t need, size_t elem, size_t fir
   if (need <= *cap) return p;
   size_t nc = *cap ? 2 * *cap : first;
   while (nc < need) nc *= 2;
-  void *q = hoct_big_realloc(p, *cap * elem, nc * elem);
+  void *q = util_big_realloc(p, *cap * elem, nc * elem);
   if (q) *cap = nc;
   return q;
 }
@@ -193,13 +192,13 @@ static int make_caps(const hoct_volume *vol, double iso, xpvec *out) {
 
 typedef struct line_pt {
   uint32_t v;
-  mh_i128 num; /* x . dir */
+  mesh_i128 num; /* x . dir */
   int64_t w;
 } line_pt;
 
 static int lp_cmp(const line_pt *a, const line_pt *b) {
   if (a->w == b->w) return a->num < b->num ? -1 : a->num > b->num; /* most points: w = 1 */
-  mh_i128 l = a->num * b->w, r = b->num * a->w;
+  mesh_i128 l = a->num * b->w, r = b->num * a->w;
   return l < r ? -1 : l > r;
 }
 
@@ -230,10 +229,10 @@ static void lp_sort(line_pt *a, line_pt *tmp, size_t n) {
 
 /* Vertices with integer coordinates (w = 1) in [0, 2^21), every sample point and edge
  * midpoint of a volume up to a million samples a side, are keyed by one packed word in a
- * table of their own; the others by their four words in an mh_table. The key sets are
+ * table of their own; the others by their four words in an mesh_table. The key sets are
  * disjoint and the ids shared, in order of first appearance, as with one table. */
-#define VK_BITS MH_VK_BITS
-#define VK_EMPTY MH_VK_NONE
+#define VK_BITS MESH_VK_BITS
+#define VK_EMPTY MESH_VK_NONE
 #define VK_MUL 0x9e3779b97f4a7c15ULL
 
 typedef struct build {
@@ -245,7 +244,7 @@ typedef struct build {
   uint32_t *vid;
   size_t vmask, nfast;
   int vshift;
-  mh_table slow;
+  mesh_table slow;
   uint32_t *slow_id;
   size_t slow_cap;
   uint8_t *vsmall; /* 1: a packed-key vertex, so 64-bit arithmetic on it is exact */
@@ -268,11 +267,11 @@ static int vt_init(build *B, size_t expect) {
   size_t n = 1024;
   int bits = 10;
   while (n < 2 * expect) n *= 2, bits++;
-  B->vkey = hoct_big_alloc(n * sizeof *B->vkey);
-  B->vid = hoct_big_alloc(n * sizeof *B->vid);
+  B->vkey = util_big_alloc(n * sizeof *B->vkey);
+  B->vid = util_big_alloc(n * sizeof *B->vid);
   B->xcap = expect + 16;
-  B->X = hoct_big_alloc(B->xcap * sizeof *B->X);
-  if (!B->vkey || !B->vid || !B->X || !mh_init(&B->slow, 4, 16)) return 0;
+  B->X = util_big_alloc(B->xcap * sizeof *B->X);
+  if (!B->vkey || !B->vid || !B->X || !mesh_table_init(&B->slow, 4, 16)) return 0;
   memset(B->vkey, 0xff, n * sizeof *B->vkey);
   B->vmask = n - 1;
   B->vshift = 64 - bits;
@@ -282,8 +281,8 @@ static int vt_init(build *B, size_t expect) {
 static int vt_grow(build *B) {
   size_t n = 2 * (B->vmask + 1);
   int shift = B->vshift - 1;
-  uint64_t *k = hoct_big_alloc(n * sizeof *k);
-  uint32_t *id = hoct_big_alloc(n * sizeof *id);
+  uint64_t *k = util_big_alloc(n * sizeof *k);
+  uint32_t *id = util_big_alloc(n * sizeof *id);
   if (!k || !id) {
     free(k), free(id);
     return 0;
@@ -314,7 +313,7 @@ static int push_x(build *B, const hoct_xpoint *p) {
   return 1;
 }
 
-/* The id of point p, k its mh_vkey (a new one is the next number); -1 when out of memory. */
+/* The id of point p, k its mesh_vkey (a new one is the next number); -1 when out of memory. */
 static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
   if (k != VK_EMPTY) {
     size_t i = (size_t)((k * VK_MUL) >> B->vshift);
@@ -333,7 +332,7 @@ static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
   }
   int64_t k4[4] = {p->x[0], p->x[1], p->x[2], p->w};
   int added;
-  int64_t l = mh_insert(&B->slow, k4, &added);
+  int64_t l = mesh_table_insert(&B->slow, k4, &added);
   if (l < 0) return -1;
   if (added) {
     uint32_t *a = big_grow(B->slow_id, &B->slow_cap, (size_t)l + 1, sizeof *a, 256);
@@ -345,22 +344,22 @@ static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
   return B->slow_id[l];
 }
 
-static int64_t vertex_id(build *B, const hoct_xpoint *p) { return vertex_id_k(B, p, mh_vkey(p)); }
+static int64_t vertex_id(build *B, const hoct_xpoint *p) { return vertex_id_k(B, p, mesh_vkey(p)); }
 
 /* room for polygons B->np .. B->np + m - 1 and their n vertex ids; 0 when out of memory */
 static int reserve_polys(build *B, size_t m, size_t n) {
   if (B->np + m + 1 > B->pcap) {
     size_t nc = B->pcap ? 2 * B->pcap : 1024;
     while (nc < B->np + m + 1) nc *= 2;
-    uint32_t *off = hoct_big_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
+    uint32_t *off = util_big_realloc(B->off, B->pcap * sizeof *off, nc * sizeof *off);
     if (off) B->off = off;
-    hoct_plane *pl = hoct_big_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
+    hoct_plane *pl = util_big_realloc(B->plane, B->pcap * sizeof *pl, nc * sizeof *pl);
     if (pl) B->plane = pl;
-    uint8_t *fr = hoct_big_realloc(B->isfree, B->pcap, nc);
+    uint8_t *fr = util_big_realloc(B->isfree, B->pcap, nc);
     if (fr) B->isfree = fr;
-    uint8_t *ax = hoct_big_realloc(B->axis, B->pcap, nc);
+    uint8_t *ax = util_big_realloc(B->axis, B->pcap, nc);
     if (ax) B->axis = ax;
-    int8_t *ps = hoct_big_realloc(B->psign, B->pcap, nc);
+    int8_t *ps = util_big_realloc(B->psign, B->pcap, nc);
     if (ps) B->psign = ps;
     if (!off || !pl || !fr || !ax || !ps) return 0;
     B->pcap = nc;
@@ -393,12 +392,12 @@ static int on_family_plane(const hoct_plane *pl, const int u[3], const hoct_xpoi
   if (x->w == 1 && c[0] > -lim && c[0] < lim && c[1] > -lim && c[1] < lim && c[2] > -lim &&
       c[2] < lim) /* |u| <= 1: the sum is exact in 64 bits */
     if (u[0] * c[0] + u[1] * c[1] + u[2] * c[2] == pl->d) return 1;
-  mh_i128 dot = 0;
-  for (int a = 0; a < 3; a++) dot += (mh_i128)u[a] * c[a];
-  return x->w > 0 && dot == (mh_i128)pl->d * x->w;
+  mesh_i128 dot = 0;
+  for (int a = 0; a < 3; a++) dot += (mesh_i128)u[a] * c[a];
+  return x->w > 0 && dot == (mesh_i128)pl->d * x->w;
 }
 
-int mh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts) {
+int mesh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts) {
   if (n < 3 || n > HOCT_XPOLYGON_MAX) return 0;
   if (pl->dir >= HOCT_DIR_COUNT || (pl->sign != 1 && pl->sign != -1)) return 0;
   int u[3];
@@ -408,7 +407,7 @@ int mh_family_ok(const hoct_plane *pl, int n, const hoct_xpoint *pts) {
   return 1;
 }
 
-/* Step 0 for polygons that passed mh_family_ok (room reserved): the plane and projection
+/* Step 0 for polygons that passed mesh_family_ok (room reserved): the plane and projection
  * and the vertex ids (vk: their keys, or NULL). 0: out of memory */
 static int add_checked(build *B, const hoct_plane *pl, int n, const hoct_xpoint *pts,
                        const uint64_t *vk) {
@@ -419,7 +418,7 @@ static int add_checked(build *B, const hoct_plane *pl, int n, const hoct_xpoint 
   B->psign[p] = (int8_t)(B->dir_sign[pl->dir] * pl->sign > 0 ? 1 : -1);
   uint32_t pos = B->off[p];
   for (int i = 0; i < n; i++) {
-    int64_t id = vertex_id_k(B, &pts[i], vk ? vk[i] : mh_vkey(&pts[i]));
+    int64_t id = vertex_id_k(B, &pts[i], vk ? vk[i] : mesh_vkey(&pts[i]));
     if (id < 0) return 0;
     B->pv[pos++] = (uint32_t)id;
   }
@@ -456,8 +455,8 @@ static hoct_status add_free(build *B, size_t t, const hoct_xpoint pts[3]) {
   B->isfree[p] = 1;
   for (int i = 0; i < 3; i++)
     if (pts[i].w <= 0) return hoct_fail(B->err, HOCT_ERR_ARG, "mesh: free triangle %zu: w <= 0", t);
-  mh_i128 nn[3];
-  mh_cross(&pts[0], &pts[1], &pts[2], nn);
+  mesh_i128 nn[3];
+  mesh_cross(&pts[0], &pts[1], &pts[2], nn);
   int k = 0;
   double best = -1;
   for (int c = 0; c < 3; c++) {
@@ -477,7 +476,7 @@ static void free_build(build *B) {
   free(B->vsmall);
   free(B->vkey);
   free(B->vid);
-  mh_free(&B->slow);
+  mesh_table_free(&B->slow);
   free(B->slow_id);
   free(B->off);
   free(B->pv);
@@ -506,10 +505,10 @@ static inline int orient2_small(const hoct_xpoint *a, const hoct_xpoint *b, cons
 static int orient2_wide(const hoct_xpoint *a, const hoct_xpoint *b, const hoct_xpoint *c, int k,
                         int s) {
   int i = (k + 1) % 3, j = (k + 2) % 3;
-  mh_i128 ax = a->x[i], ay = a->x[j], aw = a->w;
-  mh_i128 bx = b->x[i], by = b->x[j], bw = b->w;
-  mh_i128 cx = c->x[i], cy = c->x[j], cw = c->w;
-  mh_i128 d = ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
+  mesh_i128 ax = a->x[i], ay = a->x[j], aw = a->w;
+  mesh_i128 bx = b->x[i], by = b->x[j], bw = b->w;
+  mesh_i128 cx = c->x[i], cy = c->x[j], cw = c->w;
+  mesh_i128 d = ax * (by * cw - bw * cy) - ay * (bx * cw - bw * cx) + aw * (bx * cy - by * cx);
   int r = d > 0 ? 1 : d < 0 ? -1 : 0;
   return r * s;
 }
@@ -648,23 +647,6 @@ static int ear_clip(const build *B, const uint32_t *v, size_t n, int k, int s, u
 
 /* ---- step 1: the lines of the half-edges --------------------------------------------------- */
 
-static inline uint64_t gcd_u64(uint64_t a, uint64_t b) {
-  if (!a) return b;
-  if (!b) return a;
-  int s = __builtin_ctzll(a | b);
-  a >>= __builtin_ctzll(a);
-  do {
-    b >>= __builtin_ctzll(b);
-    if (a > b) {
-      uint64_t t = a;
-      a = b;
-      b = t;
-    }
-    b -= a;
-  } while (b);
-  return a << s;
-}
-
 static inline uint64_t uabs64(int64_t a) { return a < 0 ? 0 - (uint64_t)a : (uint64_t)a; }
 
 /* The key of the straight line through half-edge a -> b: its primitive direction (first
@@ -684,7 +666,7 @@ __attribute__((always_inline)) static inline int line_key(const build *B, uint32
     for (int c = 0; c < 3; c++) d[c] >>= sh; /* exact: gcc shifts negatives arithmetically */
     u0 >>= sh, u1 >>= sh, u2 >>= sh;
     if (u0 != 1 && u1 != 1 && u2 != 1) { /* else the odd part is 1: nearly every edge */
-      uint64_t g = gcd_u64(gcd_u64(u0, u1), u2);
+      uint64_t g = util_gcd_u64(util_gcd_u64(u0, u1), u2);
       if (g > 1)
         for (int c = 0; c < 3; c++) d[c] /= (int64_t)g;
     }
@@ -701,7 +683,7 @@ __attribute__((always_inline)) static inline int line_key(const build *B, uint32
   int64_t g = 0;
   for (int c = 0; c < 3; c++) {
     key[c] = b->x[c] * a->w - a->x[c] * b->w;
-    g = hoct_gcd64_(g, key[c]);
+    g = util_gcd64(g, key[c]);
   }
   if (g == 0) return 0;
   if (g > 1)
@@ -713,7 +695,7 @@ __attribute__((always_inline)) static inline int line_key(const build *B, uint32
   key[4] = a->x[2] * key[0] - a->x[0] * key[2];
   key[5] = a->x[0] * key[1] - a->x[1] * key[0];
   key[6] = a->w;
-  g = hoct_gcd64_(hoct_gcd64_(hoct_gcd64_(key[3], key[4]), key[5]), key[6]);
+  g = util_gcd64(util_gcd64(util_gcd64(key[3], key[4]), key[5]), key[6]);
   if (g > 1)
     for (int c = 3; c < 7; c++) key[c] /= g;
   return 1;
@@ -724,7 +706,7 @@ static inline uint64_t line_hash(const int64_t k[7]) {
                (uint64_t)k[2] * 0x165667b19e3779f9ULL + (uint64_t)k[3] * 0xd6e8feb86659fd93ULL +
                (uint64_t)k[4] * 0xff51afd7ed558ccdULL + (uint64_t)k[5] * 0xc4ceb9fe1a85ec53ULL +
                (uint64_t)k[6] * 0x85ebca77c2b2ae63ULL;
-  return mh_mix(h);
+  return mesh_mix(h);
 }
 
 /* Half-edges are grouped by line without a table of all lines: they are scattered by the
@@ -909,8 +891,8 @@ static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_
     S->lcap = 4 * ne;
     free(S->lp);
     free(S->lpt);
-    S->lp = hoct_big_alloc(S->lcap * sizeof *S->lp);
-    S->lpt = hoct_big_alloc(S->lcap * sizeof *S->lpt);
+    S->lp = util_big_alloc(S->lcap * sizeof *S->lp);
+    S->lpt = util_big_alloc(S->lcap * sizeof *S->lpt);
     if (!S->lp || !S->lpt) {
       S->lcap = 0;
       return 0;
@@ -930,8 +912,8 @@ static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_
     for (int t = 0; t < 2; t++) {
       const hoct_xpoint *X = VX(B, hv[t]);
       lp[n].v = hv[t];
-      lp[n].num = (mh_i128)X->x[0] * dir[0] + (mh_i128)X->x[1] * dir[1] +
-                  (mh_i128)X->x[2] * dir[2];
+      lp[n].num = (mesh_i128)X->x[0] * dir[0] + (mesh_i128)X->x[1] * dir[1] +
+                  (mesh_i128)X->x[2] * dir[2];
       lp[n].w = X->w;
       n++;
     }
@@ -970,14 +952,14 @@ __attribute__((always_inline)) static inline int on_line(const build *B, uint32_
     return e1 * dir[2] == e2 * dir[1] && e2 * dir[0] == e0 * dir[2] &&
            e0 * dir[1] == e1 * dir[0];
   }
-  return mh_collinear(VX(B, a), VX(B, b), VX(B, v));
+  return mesh_collinear(VX(B, a), VX(B, b), VX(B, v));
 }
 
 /* Exact: are vertices a, b, c collinear? Packed-key vertices in 64 bits (differences below
- * 2^22, products below 2^44), the others through mh_collinear's 128-bit cross product. */
+ * 2^22, products below 2^44), the others through mesh_collinear's 128-bit cross product. */
 static int collinear_v(const build *B, uint32_t a, uint32_t b, uint32_t c) {
   const hoct_xpoint *A = VX(B, a), *P = VX(B, b), *C = VX(B, c);
-  if (!(B->vsmall[a] & B->vsmall[b] & B->vsmall[c])) return mh_collinear(A, P, C);
+  if (!(B->vsmall[a] & B->vsmall[b] & B->vsmall[c])) return mesh_collinear(A, P, C);
   int64_t u0 = P->x[0] - A->x[0], u1 = P->x[1] - A->x[1], u2 = P->x[2] - A->x[2];
   int64_t e0 = C->x[0] - A->x[0], e1 = C->x[1] - A->x[1], e2 = C->x[2] - A->x[2];
   return u1 * e2 == u2 * e1 && u2 * e0 == u0 * e2 && u0 * e1 == u1 * e0;
@@ -994,7 +976,7 @@ static int split_group(const line_job *J, line_scr *S, line_out *O, uint32_t *g,
   if (k > S->scap) {
     S->scap = 2 * k;
     free(S->keys);
-    S->keys = hoct_big_alloc(S->scap * 7 * sizeof *S->keys);
+    S->keys = util_big_alloc(S->scap * 7 * sizeof *S->keys);
     if (!S->keys) {
       S->scap = 0;
       return 0;
@@ -1044,10 +1026,10 @@ static void line_split(void *ctx, size_t t, int worker) {
       size_t nc = 1024;
       while (nc < 2 * k) nc *= 2;
       free(S->slot), free(S->nxt), free(S->tail), free(S->grp);
-      S->slot = hoct_big_calloc(nc, sizeof *S->slot);
-      S->nxt = hoct_big_alloc(nc * sizeof *S->nxt);
-      S->tail = hoct_big_alloc(nc * sizeof *S->tail);
-      S->grp = hoct_big_alloc(nc * sizeof *S->grp);
+      S->slot = util_big_calloc(nc, sizeof *S->slot);
+      S->nxt = util_big_alloc(nc * sizeof *S->nxt);
+      S->tail = util_big_alloc(nc * sizeof *S->tail);
+      S->grp = util_big_alloc(nc * sizeof *S->grp);
       S->cap = nc;
       if (!S->slot || !S->nxt || !S->tail || !S->grp) {
         S->cap = 0;
@@ -1204,7 +1186,7 @@ static void twin_task(void *ctx, size_t t, int worker) {
     if (k > J->gcap[worker]) {
       free(J->g[worker]);
       J->gcap[worker] = 2 * k;
-      J->g[worker] = hoct_big_alloc(J->gcap[worker] * sizeof **J->g);
+      J->g[worker] = util_big_alloc(J->gcap[worker] * sizeof **J->g);
       if (!J->g[worker]) {
         J->gcap[worker] = 0;
         J->fail = 1;
@@ -1288,19 +1270,19 @@ static void ear_run_fn(void *ctx, size_t task, int worker) {
 
 #define EAR_RUN 4096
 
-static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n,
+static int ear_all(ear_job *J, uint32_t nreg, util_par_pool *pool, size_t *bad_n,
                    uint32_t *bad_p) {
-  int threads = hoct_par_pool_threads(pool);
+  int threads = util_par_pool_threads(pool);
   size_t nruns = ((size_t)nreg + EAR_RUN - 1) / EAR_RUN;
   int rc = 1;
-  J->runs = hoct_big_calloc(nruns + 1, sizeof *J->runs);
-  J->scr = hoct_big_calloc((size_t)threads, sizeof *J->scr);
+  J->runs = util_big_calloc(nruns + 1, sizeof *J->runs);
+  J->scr = util_big_calloc((size_t)threads, sizeof *J->scr);
   if (!J->runs || !J->scr) rc = 0;
   for (int w = 0; rc && w < threads; w++) {
-    J->scr[w].prev = hoct_big_alloc(J->maxn * sizeof(int));
-    J->scr[w].next = hoct_big_alloc(J->maxn * sizeof(int));
-    J->scr[w].convex = hoct_big_alloc(J->maxn);
-    J->scr[w].xy = hoct_big_alloc(2 * J->maxn * sizeof(int32_t));
+    J->scr[w].prev = util_big_alloc(J->maxn * sizeof(int));
+    J->scr[w].next = util_big_alloc(J->maxn * sizeof(int));
+    J->scr[w].convex = util_big_alloc(J->maxn);
+    J->scr[w].xy = util_big_alloc(2 * J->maxn * sizeof(int32_t));
     if (!J->scr[w].prev || !J->scr[w].next || !J->scr[w].convex || !J->scr[w].xy) rc = 0;
   }
   if (rc) {
@@ -1308,7 +1290,7 @@ static int ear_all(ear_job *J, uint32_t nreg, hoct_par_pool *pool, size_t *bad_n
       J->runs[r].r0 = (uint32_t)(r * EAR_RUN);
       J->runs[r].r1 = (uint32_t)((r + 1) * EAR_RUN < nreg ? (r + 1) * EAR_RUN : nreg);
     }
-    hoct_par_pool_run(pool, nruns, ear_run_fn, J);
+    util_par_pool_run(pool, nruns, ear_run_fn, J);
     for (size_t r = 0; r < nruns; r++) {
       ear_run *R = &J->runs[r];
       if (R->rc != 1) {
@@ -1342,7 +1324,7 @@ static int fan_cmp(const void *a, const void *b) {
 /* Step 0 for a source's chunks, in order; a side job of the source's next call. */
 typedef struct add_job {
   build *B;
-  const mh_chunk *ch;
+  const mesh_chunk *ch;
   size_t nch;
   hoct_status st;
 } add_job;
@@ -1351,7 +1333,7 @@ static void add_chunks(void *ctx) {
   add_job *J = ctx;
   build *B = J->B;
   for (size_t c = 0; c < J->nch; c++) {
-    const mh_chunk *C = &J->ch[c];
+    const mesh_chunk *C = &J->ch[c];
     const hoct_xpoint *pts = C->pts;
     size_t i = 0;
     if (!C->polys && C->nchecked) {
@@ -1389,10 +1371,10 @@ typedef struct array_src {
   const hoct_xpolygon *polys;
   size_t n;
   int done;
-  mh_chunk c;
+  mesh_chunk c;
 } array_src;
 
-static hoct_status array_next(void *ctx, hoct_par_pool *pool, const mh_chunk **chunks,
+static hoct_status array_next(void *ctx, util_par_pool *pool, const mesh_chunk **chunks,
                               size_t *nchunks, void (*side)(void *), void *side_ctx,
                               hoct_error *err) {
   (void)pool, (void)err;
@@ -1420,8 +1402,8 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
     nverts += (size_t)polys[p].n;
   }
   array_src A = {polys, npolys, 0, {0}};
-  mh_source src = {npolys, nverts, array_next, &A};
-  return hoct_mesh_build_source(&src, tris, ntris, opts_in, out, err);
+  mesh_source src = {npolys, nverts, array_next, &A};
+  return mesh_build_source(&src, tris, ntris, opts_in, out, err);
 }
 
 /* Large scratch arrays are given back to a cache of the build's own and reused by later
@@ -1446,8 +1428,8 @@ static void *blk_get(blocks *c, size_t n) {
     c->used[best] = 1;
     return c->p[best];
   }
-  size_t cap = (n + BLK_MIN - 1) & ~(BLK_MIN - 1); /* what mh_alloc takes anyway */
-  void *q = hoct_big_alloc(cap);
+  size_t cap = (n + BLK_MIN - 1) & ~(BLK_MIN - 1); /* what mesh_alloc takes anyway */
+  void *q = util_big_alloc(cap);
   if (!q || c->n == BLK_MAX) return q;
   c->p[c->n] = q;
   c->cap[c->n] = cap;
@@ -1507,16 +1489,16 @@ static void psort_scatter(void *ctx, size_t t, int worker) {
   for (size_t i = i0; i < i1; i++) J->order[h[J->key[i]]++] = (uint32_t)i;
 }
 
-static int psort(hoct_par_pool *pool, blocks *bk, const uint32_t *key, size_t n, size_t nkeys,
+static int psort(util_par_pool *pool, blocks *bk, const uint32_t *key, size_t n, size_t nkeys,
                  uint32_t *start, uint32_t *order) {
-  size_t nt = (size_t)hoct_par_pool_threads(pool);
+  size_t nt = (size_t)util_par_pool_threads(pool);
   if (nt > PSORT_TASKS) nt = PSORT_TASKS;
   if (n < 65536) nt = 1;
   psort_job J = {key, n, nkeys ? nkeys : 1, (n + nt - 1) / nt, NULL, order};
   if (!J.step) J.step = 1;
   J.hist = blk_calloc(bk, nt * J.nkeys, sizeof *J.hist);
   if (!J.hist) return 0;
-  hoct_par_pool_run(pool, nt, psort_count, &J);
+  util_par_pool_run(pool, nt, psort_count, &J);
   uint32_t run = 0;
   for (size_t k = 0; k < nkeys; k++) {
     start[k] = run;
@@ -1527,7 +1509,7 @@ static int psort(hoct_par_pool *pool, blocks *bk, const uint32_t *key, size_t n,
     }
   }
   start[nkeys] = run;
-  hoct_par_pool_run(pool, nt, psort_scatter, &J);
+  util_par_pool_run(pool, nt, psort_scatter, &J);
   blk_put(bk, J.hist);
   return 1;
 }
@@ -1592,8 +1574,8 @@ static inline void lunion(uint32_t *p, uint32_t a, uint32_t b) {
 static size_t fan_pairs(const build *B, const uint32_t *tri, uint32_t va, uint32_t vb,
                         const uint64_t *hs, size_t nf, fan_item *fan, uint32_t *pairs) {
   double A[3], Bv[3], E[3], a1[3], b1[3];
-  mh_index(VX(B, va), A);
-  mh_index(VX(B, vb), Bv);
+  mesh_index(VX(B, va), A);
+  mesh_index(VX(B, vb), Bv);
   for (int k = 0; k < 3; k++) E[k] = Bv[k] - A[k];
   double el = sqrt(E[0] * E[0] + E[1] * E[1] + E[2] * E[2]);
   for (int k = 0; k < 3; k++) E[k] /= el;
@@ -1613,7 +1595,7 @@ static size_t fan_pairs(const build *B, const uint32_t *tri, uint32_t va, uint32
     uint32_t h = (uint32_t)hs[q];
     uint32_t third = tri[h - h % 3 + (h % 3 + 2) % 3];
     double C[3], d[3];
-    mh_index(VX(B, third), C);
+    mesh_index(VX(B, third), C);
     for (int k = 0; k < 3; k++) d[k] = C[k] - A[k];
     fan[q].theta = atan2(d[0] * b1[0] + d[1] * b1[1] + d[2] * b1[2],
                          d[0] * a1[0] + d[1] * a1[1] + d[2] * a1[2]);
@@ -2127,7 +2109,7 @@ static void free_line_job(line_job *J, blocks *bk, int nthr) {
   J->hash = NULL;
 }
 
-hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris)[3],
+hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3],
                                    size_t ntris, const hoct_mesh_opts *opts_in, hoct_mesh **out,
                                    hoct_error *err) {
   *out = NULL;
@@ -2139,8 +2121,8 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   int maxv = opts.max_polygon_vertices > 0 ? opts.max_polygon_vertices : 1024;
   if (maxv < 3) maxv = 3;
   /* one set of threads for every pass (and the source's) */
-  hoct_par_pool *pool = hoct_par_pool_new(opts.threads);
-  int nthr = hoct_par_pool_threads(pool);
+  util_par_pool *pool = util_par_pool_new(opts.threads);
+  int nthr = util_par_pool_threads(pool);
 
   blocks bk;
   memset(&bk, 0, sizeof bk);
@@ -2179,13 +2161,13 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   }
   /* ---- 0. vertices and input polygons ---- */
   B->pcap = in->est_polys + caps.n + ntris + 2;
-  B->off = hoct_big_alloc(B->pcap * sizeof *B->off);
-  B->plane = hoct_big_alloc(B->pcap * sizeof *B->plane);
-  B->isfree = hoct_big_alloc(B->pcap);
-  B->axis = hoct_big_alloc(B->pcap);
-  B->psign = hoct_big_alloc(B->pcap);
+  B->off = util_big_alloc(B->pcap * sizeof *B->off);
+  B->plane = util_big_alloc(B->pcap * sizeof *B->plane);
+  B->isfree = util_big_alloc(B->pcap);
+  B->axis = util_big_alloc(B->pcap);
+  B->psign = util_big_alloc(B->pcap);
   B->pvcap = in->est_verts + 5 * caps.n + 3 * ntris + 16;
-  B->pv = hoct_big_alloc(B->pvcap * sizeof *B->pv);
+  B->pv = util_big_alloc(B->pvcap * sizeof *B->pv);
   if (!B->off || !B->plane || !B->isfree || !B->axis || !B->psign || !B->pv ||
       !vt_init(B, B->pvcap / 4 + 16)) {
     st = NOMEM(err);
@@ -2201,7 +2183,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     hoct_error aerr;
     memset(&aerr, 0, sizeof aerr);
     for (;;) {
-      const mh_chunk *ch = NULL;
+      const mesh_chunk *ch = NULL;
       size_t nch = 0, had = AJ.nch;
       AJ.st = HOCT_OK;
       B->err = &aerr;
@@ -2225,9 +2207,9 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     if ((st = add_free(B, t, tris[t])) != HOCT_OK) goto done;
   free(B->vkey), B->vkey = NULL;
   free(B->vid), B->vid = NULL;
-  mh_free(&B->slow);
+  mesh_table_free(&B->slow);
   const size_t np = B->np, nv = B->nv;
-  if (!(B->vsmall = hoct_big_alloc(nv + 1))) {
+  if (!(B->vsmall = util_big_alloc(nv + 1))) {
     st = NOMEM(err);
     goto done;
   }
@@ -2269,7 +2251,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
         st = NOMEM(err);
         goto done;
       }
-    hoct_par_pool_run(pool, nltasks, line_count, &LJ);
+    util_par_pool_run(pool, nltasks, line_count, &LJ);
     for (size_t t = 0; t < nltasks; t++)
       if (LJ.bad[t] != SIZE_MAX) {
         st = hoct_fail(err, HOCT_ERR_ARG, "mesh: polygon %zu repeats a vertex", LJ.bad[t]);
@@ -2285,8 +2267,8 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       }
     }
     LJ.pstart[LJ.nparts] = run;
-    hoct_par_pool_run(pool, nltasks, line_scatter, &LJ);
-    hoct_par_pool_run(pool, nct, line_split, &LJ);
+    util_par_pool_run(pool, nltasks, line_scatter, &LJ);
+    util_par_pool_run(pool, nct, line_split, &LJ);
     size_t nrec = 0, nins = 0;
     for (size_t t = 0; t < nct; t++) {
       if (LJ.out[t].fail) {
@@ -2322,22 +2304,22 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     blk_put(&bk, rtmp);
     /* the polygons with their split edges */
     size_t nh2 = nh + nins;
-    noff = hoct_big_alloc((np + 1) * sizeof *noff);
-    npv = hoct_big_alloc((nh2 + 1) * sizeof *npv);
+    noff = util_big_alloc((np + 1) * sizeof *noff);
+    npv = util_big_alloc((nh2 + 1) * sizeof *npv);
     if (!noff || !npv) {
       st = NOMEM(err);
       goto done;
     }
     respl_job RJ = {B, rec, ins, nrec, np, np / LINE_TASKS + 1, noff, npv, {0}};
     size_t nrt = (np + RJ.ptask - 1) / RJ.ptask;
-    hoct_par_pool_run(pool, nrt, respl_count, &RJ);
+    util_par_pool_run(pool, nrt, respl_count, &RJ);
     uint32_t pos = 0;
     for (size_t t = 0; t < nrt; t++) {
       size_t c = RJ.base[t];
       RJ.base[t] = pos;
       pos += (uint32_t)c;
     }
-    hoct_par_pool_run(pool, nrt, respl_write, &RJ);
+    util_par_pool_run(pool, nrt, respl_write, &RJ);
     noff[np] = pos;
     free(B->off);
     free(B->pv);
@@ -2371,7 +2353,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       goto done;
     }
     hedge_job HJ = {B, hpoly, hend, twin, np, np / LINE_TASKS + 1, pkey};
-    hoct_par_pool_run(pool, (np + HJ.ptask - 1) / HJ.ptask, hedge_task, &HJ);
+    util_par_pool_run(pool, (np + HJ.ptask - 1) / HJ.ptask, hedge_task, &HJ);
     if (!psort(pool, &bk, twin, nh, nv, vend, ord)) {
       st = NOMEM(err);
       goto done;
@@ -2387,7 +2369,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   TJ.vtask = nv / LINE_TASKS + 1;
   TJ.merge = opts.merge;
   size_t ntt = (nv + TJ.vtask - 1) / TJ.vtask;
-  hoct_par_pool_run(pool, ntt, twin_task, &TJ);
+  util_par_pool_run(pool, ntt, twin_task, &TJ);
   if (TJ.fail) {
     st = NOMEM(err);
     goto done;
@@ -2434,7 +2416,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       if (ok) memset(S->bstamp, 0xff, (nv + 1) * sizeof *S->bstamp);
     }
     GJ.kstart = kstart, GJ.korder = korder;
-    if (ok) hoct_par_pool_run(pool, (GROW_KEYS + GJ.ktask - 1) / GJ.ktask, grow_task, &GJ);
+    if (ok) util_par_pool_run(pool, (GROW_KEYS + GJ.ktask - 1) / GJ.ktask, grow_task, &GJ);
     for (int w = 1; w < nthr && GJ.scr; w++) {
       struct grow_scr *S = &GJ.scr[w];
       free(S->queue), blk_put(&bk, S->bcount), blk_put(&bk, S->bstamp), blk_put(&bk, S->shared);
@@ -2482,7 +2464,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       ok = LP.bstamp[w] && LP.nextb[w];
       if (ok) memset(LP.bstamp[w], 0xff, (nv + 1) * sizeof **LP.bstamp);
     }
-    if (ok) hoct_par_pool_run(pool, nlt, loop_task, &LP);
+    if (ok) util_par_pool_run(pool, nlt, loop_task, &LP);
     size_t total = 0;
     for (size_t t = 0; ok && t < nlt; t++) {
       loop_out *O = &LP.out[t];
@@ -2498,7 +2480,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       total += O->lv.n;
     }
     if (ok && st == HOCT_OK) {
-      hoct_par_pool_run(pool, nlt, keep_count, &LP);
+      util_par_pool_run(pool, nlt, keep_count, &LP);
       size_t kept = 0;
       for (size_t t = 0; t < nlt; t++) {
         size_t k = LP.out[t].kept;
@@ -2508,7 +2490,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       lv.a = LP.lvout = blk_get(&bk, (kept + 1) * sizeof *lv.a);
       if (lv.a) {
         lv.n = kept, lv.cap = kept + 1;
-        hoct_par_pool_run(pool, nlt, keep_write, &LP);
+        util_par_pool_run(pool, nlt, keep_write, &LP);
         loff[nreg] = kept;
         dropped = total - kept;
       } else {
@@ -2593,7 +2575,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     FJ.B = B, FJ.tri = tri, FJ.cstart = vend, FJ.cord = ord, FJ.croot = uf, FJ.nv = nv;
     FJ.vtask = nv / LINE_TASKS + 1;
     FJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *FJ.scr);
-    if (FJ.scr) hoct_par_pool_run(pool, (nv + FJ.vtask - 1) / FJ.vtask, fan_task, &FJ);
+    if (FJ.scr) util_par_pool_run(pool, (nv + FJ.vtask - 1) / FJ.vtask, fan_task, &FJ);
     if (FJ.scr)
       for (int w = 0; w < nthr; w++) free(FJ.scr[w].g), free(FJ.scr[w].par), free(FJ.scr[w].fan);
     blk_put(&bk, FJ.scr);
@@ -2608,17 +2590,17 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     RJ.croot = uf, RJ.tri = tri, RJ.newid = newid, RJ.src = src, RJ.nc = nth;
     RJ.ctask = nth / LINE_TASKS + 1;
     size_t nrt = (nth + RJ.ctask - 1) / RJ.ctask;
-    hoct_par_pool_run(pool, nrt, root_count, &RJ);
+    util_par_pool_run(pool, nrt, root_count, &RJ);
     for (size_t t = 0; t < nrt; t++) {
       size_t c = RJ.cnt[t];
       RJ.cnt[t] = nov;
       nov += c;
     }
-    hoct_par_pool_run(pool, nrt, root_number, &RJ);
+    util_par_pool_run(pool, nrt, root_number, &RJ);
   }
 
   /* ---- 7. the mesh ---- */
-  m = hoct_big_calloc(1, sizeof *m);
+  m = util_big_calloc(1, sizeof *m);
   if (!m) {
     st = NOMEM(err);
     goto done;
@@ -2626,13 +2608,13 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
   m->nverts = nov;
   m->ntris = nt;
   m->npolys = nreg;
-  m->verts = hoct_big_alloc((nov + 1) * sizeof *m->verts);
-  m->tris = hoct_big_alloc((nt + 1) * sizeof *m->tris);
-  m->tri_poly = hoct_big_alloc((nt + 1) * sizeof *m->tri_poly);
-  m->poly_off = hoct_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_off);
-  m->poly_verts = hoct_big_alloc((lv.n + 1) * sizeof *m->poly_verts);
-  m->poly_plane = hoct_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
-  m->poly_free = hoct_big_alloc((size_t)nreg + 1);
+  m->verts = util_big_alloc((nov + 1) * sizeof *m->verts);
+  m->tris = util_big_alloc((nt + 1) * sizeof *m->tris);
+  m->tri_poly = util_big_alloc((nt + 1) * sizeof *m->tri_poly);
+  m->poly_off = util_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_off);
+  m->poly_verts = util_big_alloc((lv.n + 1) * sizeof *m->poly_verts);
+  m->poly_plane = util_big_alloc(((size_t)nreg + 1) * sizeof *m->poly_plane);
+  m->poly_free = util_big_alloc((size_t)nreg + 1);
   if (!m->verts || !m->tris || !m->tri_poly || !m->poly_off || !m->poly_verts ||
       !m->poly_plane || !m->poly_free) {
     st = NOMEM(err);
@@ -2656,7 +2638,7 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
       ok = OJ.vstamp[w] && OJ.vmap[w];
       if (ok) memset(OJ.vstamp[w], 0xff, (nv + 1) * sizeof **OJ.vstamp);
     }
-    if (ok) hoct_par_pool_run(pool, nout, out_task, &OJ);
+    if (ok) util_par_pool_run(pool, nout, out_task, &OJ);
     for (int w = 0; w < nthr && OJ.vstamp; w++) blk_put(&bk, OJ.vstamp[w]), blk_put(&bk, OJ.vmap[w]);
     blk_put(&bk, OJ.vstamp), blk_put(&bk, OJ.vmap);
     if (!ok) {
@@ -2690,12 +2672,12 @@ hoct_status hoct_mesh_build_source(const mh_source *in, const hoct_xpoint (*tris
     if (st != HOCT_OK) goto done;
   }
   if (opts.normals) {
-    st = hoct_mesh_gradient_normals(m, opts.vol, err);
+    st = mesh_gradient_normals(m, opts.vol, err);
     if (st != HOCT_OK) goto done;
   }
 
 done:
-  hoct_par_pool_free(pool);
+  util_par_pool_free(pool);
   free(caps.a);
   free_build(B);
   free_line_job(&LJ, &bk, nthr);

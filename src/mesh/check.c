@@ -3,7 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "mesh_internal.h"
+#include "mesh/mesh_internal.h"
 
 static int on_box_face(const hoct_mesh *m, const hoct_xpoint *a, const hoct_xpoint *b) {
   if (!m->has_box) return 0;
@@ -21,12 +21,12 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
   st->polygons = m->npolys;
   st->orientation_ok = 1;
   st->min_area = m->ntris ? INFINITY : 0;
-  mh_table et;
+  mesh_table et;
   size_t nth = 3 * m->ntris;
   int32_t *cnt = NULL;
   uint32_t *uf = malloc((m->nverts + 1) * sizeof *uf);
   uint8_t *used = calloc(m->nverts + 1, 1);
-  if (!uf || !used || !mh_init(&et, 2, nth / 2 + 16)) {
+  if (!uf || !used || !mesh_table_init(&et, 2, nth / 2 + 16)) {
     free(uf), free(used);
     return hoct_fail(err, HOCT_ERR_NOMEM, "mesh check: out of memory");
   }
@@ -35,16 +35,16 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
   if (!cnt) goto nomem;
   for (size_t v = 0; v < m->nverts; v++) uf[v] = (uint32_t)v;
   double M[3][3];
-  hoct_mesh_matrix(m, M);
+  mesh_matrix(m, M);
   for (size_t t = 0; t < m->ntris; t++) {
     const uint32_t *T = m->tris[t];
     for (int k = 0; k < 3; k++) {
       uint32_t a = T[k], b = T[(k + 1) % 3];
       used[a] = 1;
-      mh_union(uf, a, b);
+      mesh_union(uf, a, b);
       int64_t key[2] = {a < b ? a : b, a < b ? b : a};
       int added;
-      int64_t id = mh_insert(&et, key, &added);
+      int64_t id = mesh_table_insert(&et, key, &added);
       if (id < 0) goto nomem;
       if ((size_t)id >= ccap) {
         ccap *= 2;
@@ -56,13 +56,13 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
       cnt[2 * id + (a < b ? 0 : 1)]++;
     }
     const hoct_xpoint *A = &m->verts[T[0]], *B = &m->verts[T[1]], *C = &m->verts[T[2]];
-    mh_i128 n[3];
-    mh_cross(A, B, C, n);
+    mesh_i128 n[3];
+    mesh_cross(A, B, C, n);
     if (n[0] == 0 && n[1] == 0 && n[2] == 0) st->zero_area_triangles++;
     double p[3][3], w[3][3];
-    mh_index(A, p[0]);
-    mh_index(B, p[1]);
-    mh_index(C, p[2]);
+    mesh_index(A, p[0]);
+    mesh_index(B, p[1]);
+    mesh_index(C, p[2]);
     for (int k = 0; k < 3; k++) hoct_mesh_vertex_world(m, T[k], w[k]);
     double e[3], f[3], c[3];
     for (int k = 0; k < 3; k++) e[k] = p[1][k] - p[0][k], f[k] = p[2][k] - p[0][k];
@@ -108,16 +108,16 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
   for (size_t v = 0; v < m->nverts; v++)
     if (used[v]) {
       nv++;
-      if (mh_root(uf, (uint32_t)v) == v) comps++;
+      if (mesh_root(uf, (uint32_t)v) == v) comps++;
     }
   st->vertices = nv;
   st->components = comps;
   st->euler = (int64_t)nv - (int64_t)et.count + (int64_t)m->ntris;
-  mh_free(&et);
+  mesh_table_free(&et);
   free(cnt), free(uf), free(used);
   return HOCT_OK;
 nomem:
-  mh_free(&et);
+  mesh_table_free(&et);
   free(cnt), free(uf), free(used);
   return hoct_fail(err, HOCT_ERR_NOMEM, "mesh check: out of memory");
 }

@@ -4,9 +4,9 @@
  * the gradient vanishes takes the area-weighted normal of its triangles. */
 #include <math.h>
 #include <stdlib.h>
-#include "mesh_internal.h"
+#include "mesh/mesh_internal.h"
 
-double hoct_mesh_matrix(const hoct_mesh *m, double M[3][3]) {
+double mesh_matrix(const hoct_mesh *m, double M[3][3]) {
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++) M[r][c] = m->direction[r][c] * m->spacing[c];
   return M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
@@ -26,7 +26,7 @@ static void sample_grad(const hoct_volume *v, int64_t i, int64_t j, int64_t k, d
   }
 }
 
-hoct_status hoct_mesh_gradient_normals(hoct_mesh *m, const hoct_volume *vol, hoct_error *err) {
+hoct_status mesh_gradient_normals(hoct_mesh *m, const hoct_volume *vol, hoct_error *err) {
   m->normals = calloc(m->nverts + 1, sizeof *m->normals);
   double (*acc)[3] = calloc(m->nverts + 1, sizeof *acc);
   if (!m->normals || !acc) {
@@ -34,7 +34,7 @@ hoct_status hoct_mesh_gradient_normals(hoct_mesh *m, const hoct_volume *vol, hoc
     return hoct_fail(err, HOCT_ERR_NOMEM, "mesh normals: out of memory");
   }
   double M[3][3], Wt[3][3];
-  double det = hoct_mesh_matrix(m, M);
+  double det = mesh_matrix(m, M);
   /* inverse transpose: cofactor matrix / det */
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++) {
@@ -56,7 +56,7 @@ hoct_status hoct_mesh_gradient_normals(hoct_mesh *m, const hoct_volume *vol, hoc
   }
   for (size_t v = 0; v < m->nverts; v++) {
     double p[3], g[3] = {0, 0, 0};
-    mh_index(&m->verts[v], p);
+    mesh_index(&m->verts[v], p);
     int64_t i0[3];
     double f[3];
     for (int a = 0; a < 3; a++) {

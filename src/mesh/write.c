@@ -4,11 +4,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "mesh_internal.h"
-#include "util.h"
+#include "mesh/mesh_internal.h"
+#include "util/util.h"
 
 typedef struct wbuf {
-  hoct_atomic *a;
+  util_atomic *a;
   unsigned char *b;
   size_t n, cap;
   hoct_status st;
@@ -16,13 +16,13 @@ typedef struct wbuf {
 } wbuf;
 
 static void wflush(wbuf *w) {
-  if (w->st == HOCT_OK && w->n) w->st = hoct_atomic_write(w->a, w->b, w->n, w->err);
+  if (w->st == HOCT_OK && w->n) w->st = util_atomic_write(w->a, w->b, w->n, w->err);
   w->n = 0;
 }
 static void wput(wbuf *w, const void *p, size_t n) {
   if (w->n + n > w->cap) wflush(w);
   if (n > w->cap) {
-    if (w->st == HOCT_OK) w->st = hoct_atomic_write(w->a, p, n, w->err);
+    if (w->st == HOCT_OK) w->st = util_atomic_write(w->a, p, n, w->err);
     return;
   }
   memcpy(w->b + w->n, p, n);
@@ -95,14 +95,14 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   int normals = m->normals && !o.no_normals && fmt != HOCT_MESH_STL;
   int polys = o.polygons && fmt != HOCT_MESH_STL;
   double M[3][3];
-  int flip = hoct_mesh_matrix(m, M) < 0;
+  int flip = mesh_matrix(m, M) < 0;
   const char *space = hoct_space_name(m->space);
-  hoct_atomic a;
-  hoct_status st = hoct_atomic_open(&a, path, err);
+  util_atomic a;
+  hoct_status st = util_atomic_open(&a, path, err);
   if (st != HOCT_OK) return st;
   wbuf w = {&a, malloc(1 << 20), 0, 1 << 20, HOCT_OK, err};
   if (!w.b) {
-    hoct_atomic_abort(&a);
+    util_atomic_abort(&a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   }
   size_t nf = polys ? m->npolys : m->ntris;
@@ -182,8 +182,8 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   wflush(&w);
   free(w.b);
   if (w.st != HOCT_OK) {
-    hoct_atomic_abort(&a);
+    util_atomic_abort(&a);
     return w.st;
   }
-  return hoct_atomic_commit(&a, err);
+  return util_atomic_commit(&a, err);
 }

@@ -28,16 +28,16 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "hosurface_internal.h"
-#include "surface_internal.h"
-#include "surface_par.h"
+#include "surface/hosurface_internal.h"
+#include "surface/surface_internal.h"
+#include "surface/surface_par.h"
 
 /* Where a descent writes: one piece of the output in DFS order. A threaded run cuts the
  * descent at a fixed level into subtree tasks; the pieces before, between and after them
  * (cells above that level) and the tasks' own are joined in DFS order, so every list comes
  * out as one thread would write it. */
 typedef struct aout {
-  hos_list lv[HOS_MAX_LEVELS];
+  surf_list lv[SURF_MAX_LEVELS];
   hoct_xpolygon *p;
   size_t np, cap;
   int64_t visited, stitched;
@@ -55,7 +55,7 @@ typedef struct actx {
   const hoct_tree *t;
   const hoct_volume *vol;
   double iso;
-  hos_cell_pred pred; /* NULL: the tree's terminal cut */
+  surf_cell_pred pred; /* NULL: the tree's terminal cut */
   void *pctx;
   int failed;
   aout *out;
@@ -65,11 +65,11 @@ typedef struct actx {
   size_t ntasks, captasks;
   aout *segs;
   size_t nsegs;
-  /* merging groups of leaf cells on the way (hos_fuse_group) */
+  /* merging groups of leaf cells on the way (surf_fuse_group) */
   int fuse;
-  hos_pcache *m;     /* this worker's */
-  hos_pcache **mall; /* per worker */
-  hos_gmemo *g;      /* shared */
+  surf_pcache *m;     /* this worker's */
+  surf_pcache **mall; /* per worker */
+  surf_gmemo *g;      /* shared */
 } actx;
 
 static int inside_at(const actx *a, int64_t x, int64_t y, int64_t z) {
@@ -100,7 +100,7 @@ static int is_terminal(const actx *a, int level, const int64_t c[3]) {
 
 static int is_cube(const actx *a, int level, const int64_t c[3]) {
   int64_t lo[3], hi[3];
-  return hos_box(a->s, level, c, lo, hi);
+  return surf_box(a->s, level, c, lo, hi);
 }
 
 /* ---- 2D exact polygons on a face ---------------------------------------------------- */
@@ -119,7 +119,7 @@ typedef struct hp2 {
 
 static void p2_reduce(p2 *p) {
   if (p->w < 0) p->x = -p->x, p->y = -p->y, p->w = -p->w;
-  __int128 g = hoct_gcd128_(hoct_gcd128_(p->x, p->y), p->w);
+  __int128 g = util_gcd128(util_gcd128(p->x, p->y), p->w);
   if (g > 1) p->x /= g, p->y /= g, p->w /= g;
 }
 
@@ -207,12 +207,12 @@ static void emit(actx *a, const poly2 *p, int ax, int64_t X, int normal_sign, in
   int b = (ax + 1) % 3, e = (ax + 2) % 3;
   for (int i = 0; i < p->n; i++) {
     const p2 *q = normal_sign > 0 ? &p->v[i] : &p->v[p->n - 1 - i];
-    hoct_hpoint_ h;
+    surf_hpoint h;
     h.x[ax] = (__int128)X * q->w;
     h.x[b] = q->x;
     h.x[e] = q->y;
     h.w = q->w;
-    if (!hoct_hpoint_reduce_(&h, &o.v[i])) {
+    if (!surf_hpoint_reduce(&h, &o.v[i])) {
       a->failed = 1;
       return;
     }
@@ -304,7 +304,7 @@ static void residual(actx *a, const mface *m, int nlevel, const int64_t nc[3]) {
 /* the finer cells across m's face, below node (level, c) whose partition status is `below` */
 static void across(actx *a, const mface *m, int level, const int64_t c[3], int below) {
   int64_t n[3];
-  hos_level_dims(a->s, level + 1, n);
+  surf_level_dims(a->s, level + 1, n);
   int touch = m->sd ? 0 : 1; /* the children's bit along ax that touches the face */
   for (int q = 0; q < 8 && !a->failed; q++) {
     int bits[3] = {q & 1, (q >> 1) & 1, (q >> 2) & 1};
@@ -324,7 +324,7 @@ static void across(actx *a, const mface *m, int level, const int64_t c[3], int b
 
 static void patches(actx *a, int level, const int64_t c[3]) {
   int64_t n[3], sz = (int64_t)1 << (a->s->L - level);
-  hos_level_dims(a->s, level, n);
+  surf_level_dims(a->s, level, n);
   for (int f = 0; f < 6 && !a->failed; f++) {
     int ax = f / 2, sd = f % 2;
     int64_t nc[3] = {c[0], c[1], c[2]};
@@ -384,19 +384,19 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
       if (inside_at(a, (c[0] + (q & 1)) * sz, (c[1] + ((q >> 1) & 1)) * sz, (c[2] + ((q >> 2) & 1)) * sz))
         cs |= 1u << q;
     if (cs != 0 && cs != 255) {
-      hos_rec r;
+      surf_rec r;
       memset(&r, 0, sizeof r);
       memcpy(r.c, c, sizeof r.c);
       int64_t lo[3] = {c[0] * sz, c[1] * sz, c[2] * sz};
-      r.node = hos_scaled_node(cs, lo, sz);
+      r.node = surf_scaled_node(cs, lo, sz);
       r.cs = (uint8_t)cs;
-      if (!hos_push(&a->out->lv[level], &r)) a->failed = 1;
+      if (!surf_push(&a->out->lv[level], &r)) a->failed = 1;
     }
     if (level < s->L) patches(a, level, c);
     return;
   }
   int64_t n[3];
-  hos_level_dims(s, level + 1, n);
+  surf_level_dims(s, level + 1, n);
   if (a->fuse && level + 1 == s->L) { /* 8 leaf cells, merged as they are found */
     uint32_t in = 0;
     int nb[3]; /* samples per axis in the group's block: 3, or 2 at the volume's far side */
@@ -405,7 +405,7 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
       for (int y = 0; y < nb[1]; y++)
         for (int x = 0; x < nb[0]; x++)
           in |= (uint32_t)inside_at(a, 2 * c[0] + x, 2 * c[1] + y, 2 * c[2] + z) << (x + 3 * y + 9 * z);
-    a->failed |= hos_fuse_group(s, a->m, a->g, c, in, nb, &a->out->lv[s->L],
+    a->failed |= surf_fuse_group(s, a->m, a->g, c, in, nb, &a->out->lv[s->L],
                                 &a->out->lv[s->L - 1], a->out->fused);
     return;
   }
@@ -433,7 +433,7 @@ static void run_task(void *vp, size_t i, int worker) {
 }
 
 static void aout_free(aout *o) {
-  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(o->lv[l].r);
+  for (int l = 0; l < SURF_MAX_LEVELS; l++) free(o->lv[l].r);
   free(o->p);
 }
 
@@ -441,10 +441,10 @@ static void aout_free(aout *o) {
 static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
   for (int l = 0; l <= s->L; l++)
     for (size_t g = 0; g < nsegs; g++)
-      if (!hos_append(&s->lv[l], &segs[g].lv[l])) return 0;
+      if (!surf_append(&s->lv[l], &segs[g].lv[l])) return 0;
   for (size_t g = 0; g < nsegs; g++) {
     for (size_t i = 0; i < segs[g].np; i++)
-      if (!hos_push_patch(s, &segs[g].p[i])) return 0;
+      if (!surf_push_patch(s, &segs[g].p[i])) return 0;
     s->st.visited_nodes += segs[g].visited;
     s->st.stitched_faces += segs[g].stitched;
     for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->fused[c] += segs[g].fused[c];
@@ -452,19 +452,19 @@ static int join(hoct_hsurface *s, aout *segs, size_t nsegs) {
   return 1;
 }
 
-hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
+hoct_status surf_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, surf_cell_pred pred,
                                  void *pctx, int threads, int fuse, hoct_error *err) {
   actx a;
   memset(&a, 0, sizeof a);
   a.s = s, a.t = t, a.vol = hoct_tree_volume(t), a.iso = s->iso, a.pred = pred, a.pctx = pctx;
   if (!a.vol) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: the tree holds no decoded volume");
   /* a stateful predicate (the multiresolution memo) runs on the calling thread */
-  threads = pred ? 1 : hoct_par_threads(threads);
+  threads = pred ? 1 : util_par_threads(threads);
   a.fuse = fuse && s->L >= 1;
   if (a.fuse) {
     a.mall = calloc((size_t)threads, sizeof *a.mall);
-    a.g = hos_gmemo_shared();
-    for (int w = 0; a.mall && w < threads; w++) a.mall[w] = hos_pcache_new();
+    a.g = surf_gmemo_shared();
+    for (int w = 0; a.mall && w < threads; w++) a.mall[w] = surf_pcache_new();
     for (int w = 0; a.mall && w < threads; w++)
       if (!a.mall[w]) a.failed = 1;
     if (!a.mall) a.failed = 1;
@@ -491,7 +491,7 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
       a.failed = 1;
     } else {
       arun r = {&a, failed};
-      hoct_par_run(threads, a.ntasks, run_task, &r);
+      util_par_run(threads, a.ntasks, run_task, &r);
       for (size_t i = 0; i < a.ntasks; i++) a.failed |= failed[i];
     }
   }
@@ -502,7 +502,7 @@ hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_
   free(a.segs);
   free(a.tasks);
   free(failed);
-  for (int w = 0; a.mall && w < threads; w++) hos_pcache_free(a.mall[w]);
+  for (int w = 0; a.mall && w < threads; w++) surf_pcache_free(a.mall[w]);
   free(a.mall);
   if (st == HOCT_OK && a.fuse) s->leaf_merged = 1;
   s->st.explicit_polygons = (int64_t)s->npatches;

@@ -17,7 +17,7 @@
 
 #include "hoct/surface.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
 typedef struct lseg {
   uint64_t h;              /* hash of the key, compared first */
@@ -68,7 +68,7 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
       const hoct_xpoint *a = &p[i].v[k], *b = &p[i].v[(k + 1) % p[i].n];
       __int128 D[3], g = 0;
       for (int c = 0; c < 3; c++) D[c] = (__int128)b->x[c] * a->w - (__int128)a->x[c] * b->w;
-      for (int c = 0; c < 3; c++) g = hoct_gcd128_(g, D[c]);
+      for (int c = 0; c < 3; c++) g = util_gcd128(g, D[c]);
       if (g == 0) continue;
       int sg = 1;
       for (int c = 0; c < 3; c++)
@@ -82,7 +82,7 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
       __int128 Mx[3] = {(__int128)a->x[1] * e->D[2] - (__int128)a->x[2] * e->D[1],
                         (__int128)a->x[2] * e->D[0] - (__int128)a->x[0] * e->D[2],
                         (__int128)a->x[0] * e->D[1] - (__int128)a->x[1] * e->D[0]};
-      __int128 gm = hoct_gcd128_(hoct_gcd128_(hoct_gcd128_(Mx[0], Mx[1]), Mx[2]), a->w);
+      __int128 gm = util_gcd128(util_gcd128(util_gcd128(Mx[0], Mx[1]), Mx[2]), a->w);
       for (int c = 0; c < 3; c++) e->M[c] = Mx[c] / gm;
       e->mw = a->w / gm;
       uint64_t h = 1469598103934665603ull;
@@ -144,8 +144,8 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
 
 /* ---- Hausdorff ------------------------------------------------------------------------ */
 
-typedef hoct_dtri_ tri;
-typedef hoct_dgrid_ grid;
+typedef surf_dtri tri;
+typedef surf_dgrid grid;
 
 static void xp_to_d(const hoct_xpoint *p, double out[3]) {
   for (int c = 0; c < 3; c++) out[c] = 0.5 * (double)p->x[c] / (double)p->w; /* index units */
@@ -155,7 +155,7 @@ static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1]
 
 /* squared distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5,
  * re-derived: the Voronoi regions of the vertices, edges and face) */
-double hoct_dtri_dist2_(const double p[3], const tri *t) {
+double surf_dtri_dist2(const double p[3], const tri *t) {
   double ab[3], ac[3], ap[3], q[3];
   for (int k = 0; k < 3; k++) ab[k] = t->b[k] - t->a[k], ac[k] = t->c[k] - t->a[k], ap[k] = p[k] - t->a[k];
   double d1 = dot3(ab, ap), d2 = dot3(ac, ap);
@@ -219,7 +219,7 @@ static int64_t gi(const grid *g, double x, int a) {
   return i < 0 ? 0 : i >= g->n[a] ? g->n[a] - 1 : i;
 }
 
-int hoct_dgrid_build_(grid *g, tri *t, size_t nt, double cell) {
+int surf_dgrid_build(grid *g, tri *t, size_t nt, double cell) {
   memset(g, 0, sizeof *g);
   g->t = t, g->nt = nt, g->cell = cell;
   double hi[3];
@@ -260,13 +260,13 @@ int hoct_dgrid_build_(grid *g, tri *t, size_t nt, double cell) {
   return 1;
 }
 
-void hoct_dgrid_free_(grid *g) {
+void surf_dgrid_free(grid *g) {
   free(g->start);
   free(g->idx);
   g->start = g->idx = NULL;
 }
 
-double hoct_dgrid_dist_(const grid *g, const double p[3], double enough) {
+double surf_dgrid_dist(const grid *g, const double p[3], double enough) {
   double e2 = enough * enough;
   int64_t c0[3];
   for (int a = 0; a < 3; a++) c0[a] = gi(g, p[a], a);
@@ -285,7 +285,7 @@ double hoct_dgrid_dist_(const grid *g, const double p[3], double enough) {
           if (llabs(x - c0[0]) != r && llabs(y - c0[1]) != r && llabs(z - c0[2]) != r) continue;
           size_t c = (size_t)(x + g->n[0] * (y + g->n[1] * z));
           for (size_t q = g->start[c]; q < g->start[c + 1]; q++) {
-            double d = hoct_dtri_dist2_(p, &g->t[g->idx[q]]);
+            double d = surf_dtri_dist2(p, &g->t[g->idx[q]]);
             if (d <= e2) return sqrt(d); /* close enough: the caller keeps a maximum */
             if (d < best) best = d;
           }
@@ -312,7 +312,7 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
       for (int v = 0; u + v <= m; v++) {
         double p[3], fu = (double)u / m, fv = (double)v / m;
         for (int k = 0; k < 3; k++) p[k] = t->a[k] + fu * ab[k] + fv * ac[k];
-        double d = hoct_dgrid_dist_(g, p, h);
+        double d = surf_dgrid_dist(g, p, h);
         if (d > h) h = d;
       }
   }
@@ -320,7 +320,7 @@ static double one_way(const tri *ta, size_t na, const grid *g, double density) {
 }
 
 /* about 2 triangles per bucket on average, buckets at least 1 index unit */
-double hoct_dgrid_cell_(const tri *t, size_t nt) {
+double surf_dgrid_cell(const tri *t, size_t nt) {
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (size_t i = 0; i < nt; i++)
     for (int a = 0; a < 3; a++) {
@@ -348,15 +348,15 @@ hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct
   memset(&ga, 0, sizeof ga);
   memset(&gb, 0, sizeof gb);
   hoct_status st = HOCT_OK;
-  if (nta == (size_t)-1 || ntb == (size_t)-1 || !hoct_dgrid_build_(&ga, ta, nta, hoct_dgrid_cell_(ta, nta)) ||
-      !hoct_dgrid_build_(&gb, tb, ntb, hoct_dgrid_cell_(tb, ntb))) {
+  if (nta == (size_t)-1 || ntb == (size_t)-1 || !surf_dgrid_build(&ga, ta, nta, surf_dgrid_cell(ta, nta)) ||
+      !surf_dgrid_build(&gb, tb, ntb, surf_dgrid_cell(tb, ntb))) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "Hausdorff distance: out of memory");
   } else {
     *a_to_b = one_way(ta, nta, &gb, density);
     *b_to_a = one_way(tb, ntb, &ga, density);
   }
-  hoct_dgrid_free_(&ga);
-  hoct_dgrid_free_(&gb);
+  surf_dgrid_free(&ga);
+  surf_dgrid_free(&gb);
   if (nta != (size_t)-1) free(ta);
   if (ntb != (size_t)-1) free(tb);
   return st;

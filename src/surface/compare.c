@@ -15,7 +15,7 @@
 
 #include "hoct/surface.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
 typedef struct xedge {
   hoct_plane pl;

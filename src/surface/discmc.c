@@ -5,10 +5,10 @@
  * described in gen/discmc_gen.c and docs/surface.md. */
 #include "hoct/surface.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
 const hoct_discmc_case *hoct_discmc_case_get(unsigned case_index) {
-  return &hoct_discmc_table_[case_index & 255u];
+  return &surf_discmc_table[case_index & 255u];
 }
 
 void hoct_discmc_edge_point(int e, int64_t p[3]) {
@@ -26,9 +26,9 @@ unsigned hoct_discmc_case_index(const double v[8], double iso) {
 }
 
 hoct_surface_node hoct_discmc_cell_node(unsigned case_index, const int64_t cell[3]) {
-  hoct_surface_node n = hoct_discmc_table_[case_index & 255u].node;
+  hoct_surface_node n = surf_discmc_table[case_index & 255u].node;
   const int64_t t[3] = {2 * cell[0], 2 * cell[1], 2 * cell[2]};
-  for (int i = 0; i < hos_nplanes(n.config); i++)
-    n.planes[i] = hos_translate(n.planes[i], t);
+  for (int i = 0; i < surf_nplanes(n.config); i++)
+    n.planes[i] = surf_translate(n.planes[i], t);
   return n;
 }

@@ -9,7 +9,7 @@
 #include "hoct/surface.h"
 #include "hoct/volume.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
 void hoct_facets_free(hoct_facets *fl) {
   if (!fl) return;

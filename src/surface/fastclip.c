@@ -14,8 +14,8 @@
  * 2^20 cells and planes within reach of them). */
 #include <string.h>
 
-#include "fastclip.h"
-#include "surface_internal.h"
+#include "surface/fastclip.h"
+#include "surface/surface_internal.h"
 
 #define FC_LIM ((int64_t)1 << 25)
 
@@ -44,7 +44,7 @@ static int freduce(fpt *p) {
     int64_t c = W / d;
     if (p->x[0] % c == 0 && p->x[1] % c == 0 && p->x[2] % c == 0) g = c;
   }
-  if (!g) g = hoct_gcd64_(hoct_gcd64_(p->x[0], p->x[1]), hoct_gcd64_(p->x[2], W));
+  if (!g) g = util_gcd64(util_gcd64(p->x[0], p->x[1]), util_gcd64(p->x[2], W));
   if (g > 1) {
     for (int k = 0; k < 3; k++) p->x[k] /= g;
     p->w /= g;
@@ -132,14 +132,14 @@ static const int dirv[HOCT_DIR_COUNT][3] = {
     {1, 0, 0}, {0, 1, 0}, {0, 0, 1},  {1, 1, 0},  {1, -1, 0},  {1, 0, 1},  {1, 0, -1},
     {0, 1, 1}, {0, 1, -1}, {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {1, -1, -1}};
 
-int hos_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t cells,
+int surf_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t cells,
                      hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count) {
   *count = 0;
   if (!node || node->config == HOCT_CONFIG_NONE || node->config >= HOCT_CONFIG_COUNT) return 0;
   if (cells < 1 || cells > ((int64_t)1 << 20)) return 0;
   for (int k = 0; k < 3; k++)
     if ((lo[k] & 1) != 0 || lo[k] > ((int64_t)1 << 50) || lo[k] < -((int64_t)1 << 50)) return 0;
-  int np = hos_nplanes(node->config);
+  int np = surf_nplanes(node->config);
   const int *u[HOCT_SURFACE_MAX_PLANES];
   int64_t dl[HOCT_SURFACE_MAX_PLANES];
   for (int i = 0; i < np; i++) {
@@ -199,7 +199,7 @@ int hos_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t
   return 1;
 }
 
-int hos_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
+int surf_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
                        hoct_xpolygon *out) {
   if (in->n < 3 || in->n > HOCT_XPOLYGON_MAX) return -1;
   for (int c = 0; c < 3; c++) {
@@ -251,7 +251,7 @@ int hos_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64
   return 1;
 }
 
-int hos_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int64_t hi[3], int nh,
+int surf_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int64_t hi[3], int nh,
                             const int m[][3], const int64_t e[]) {
   if (p->dir >= HOCT_DIR_COUNT) return -1;
   const int *u = dirv[p->dir];

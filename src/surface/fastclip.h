@@ -9,14 +9,14 @@
 
 /* hoct_surface_rebuild without the error message: 1 done (same output), 0 use the general
  * version (bounds, or an input it would refuse). */
-int hos_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t cells,
+int surf_fast_rebuild(const hoct_surface_node *node, const int64_t lo[3], int64_t cells,
                      hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count);
 /* hoct_xpolygon_clip_aabb: 1, 0 or -1 as it returns them, or -2: use the general version. */
-int hos_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
+int surf_fast_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
                        hoct_xpolygon *out);
 /* 1 when plane p cut by the box [lo, hi] and by the half-spaces m[h] . X <= e[h] w
  * (h < nh) has positive area, 0 when it has none, -1 out of bounds (decide otherwise). */
-int hos_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int64_t hi[3], int nh,
+int surf_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int64_t hi[3], int nh,
                             const int m[][3], const int64_t e[]);
 
 #endif

@@ -4,31 +4,20 @@
  * generator and the library agree on direction ids by construction. */
 #include "hoct/surface.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
-const int hoct_dir_vec_[HOCT_DIR_COUNT][3] = {
+const int surf_dir_vec[HOCT_DIR_COUNT][3] = {
     {1, 0, 0}, {0, 1, 0}, {0, 0, 1},                                       /* axis */
     {1, 1, 0}, {1, -1, 0}, {1, 0, 1}, {1, 0, -1}, {0, 1, 1}, {0, 1, -1},   /* face diagonal */
     {1, 1, 1}, {1, 1, -1}, {1, -1, 1}, {1, -1, -1},                        /* body diagonal */
 };
 
 void hoct_dir_vector(int dir, int u[3]) {
-  for (int a = 0; a < 3; a++) u[a] = (dir >= 0 && dir < HOCT_DIR_COUNT) ? hoct_dir_vec_[dir][a] : 0;
-}
-
-int64_t hoct_gcd64_(int64_t a, int64_t b) {
-  if (a < 0) a = -a;
-  if (b < 0) b = -b;
-  while (b) {
-    int64_t t = a % b;
-    a = b;
-    b = t;
-  }
-  return a;
+  for (int a = 0; a < 3; a++) u[a] = (dir >= 0 && dir < HOCT_DIR_COUNT) ? surf_dir_vec[dir][a] : 0;
 }
 
 int hoct_dir_of(const int64_t n[3], int *sign) {
-  int64_t g = hoct_gcd64_(hoct_gcd64_(n[0], n[1]), n[2]);
+  int64_t g = util_gcd64(util_gcd64(n[0], n[1]), n[2]);
   if (g == 0) return -1;
   int64_t r[3] = {n[0] / g, n[1] / g, n[2] / g};
   int s = 1;
@@ -39,8 +28,8 @@ int hoct_dir_of(const int64_t n[3], int *sign) {
     }
   }
   for (int dir = 0; dir < HOCT_DIR_COUNT; dir++) {
-    if (r[0] == s * hoct_dir_vec_[dir][0] && r[1] == s * hoct_dir_vec_[dir][1] &&
-        r[2] == s * hoct_dir_vec_[dir][2]) {
+    if (r[0] == s * surf_dir_vec[dir][0] && r[1] == s * surf_dir_vec[dir][1] &&
+        r[2] == s * surf_dir_vec[dir][2]) {
       if (sign) *sign = s;
       return dir;
     }
@@ -55,7 +44,7 @@ int hoct_plane_cmp(const hoct_plane *a, const hoct_plane *b) {
   return 0;
 }
 
-hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]) { return hos_translate(p, t); }
+hoct_plane hoct_plane_translate(hoct_plane p, const int64_t t[3]) { return surf_translate(p, t); }
 
 hoct_xpoint hoct_xpoint_int(int64_t x, int64_t y, int64_t z) {
   hoct_xpoint p = {{x, y, z}, 1};
@@ -74,9 +63,9 @@ const char *hoct_config_name(int config) {
   return config >= 0 && config < HOCT_CONFIG_COUNT ? names[config] : "unknown";
 }
 
-const int hoct_config_nplanes_[HOCT_CONFIG_COUNT] = {0, 1, 2, 3, 2, 3, 4, 3, 4};
+const int surf_config_nplanes[HOCT_CONFIG_COUNT] = {0, 1, 2, 3, 2, 3, 4, 3, 4};
 
-int hoct_config_planes(int config) { return hos_nplanes(config); }
+int hoct_config_planes(int config) { return surf_nplanes(config); }
 
 int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES][2]) {
   int n = 0, first = 0;

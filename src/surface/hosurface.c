@@ -16,11 +16,11 @@
 #include <string.h>
 #include <time.h>
 
-#include "fastclip.h"
-#include "hosurface_internal.h"
-#include "surface_internal.h"
-#include "surface_par.h"
-#include "util.h"
+#include "surface/fastclip.h"
+#include "surface/hosurface_internal.h"
+#include "surface/surface_internal.h"
+#include "surface/surface_par.h"
+#include "util/util.h"
 
 static double now_s(void) {
   struct timespec ts;
@@ -28,28 +28,28 @@ static double now_s(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-hoct_hsurface *hos_new(void) { return calloc(1, sizeof(hoct_hsurface)); }
+hoct_hsurface *surf_new(void) { return calloc(1, sizeof(hoct_hsurface)); }
 
 /* room for n records; lists grow on huge pages (util.h: fresh pages are most of the cost) */
-static int list_grow(hos_list *l, size_t n) {
+static int list_grow(surf_list *l, size_t n) {
   if (n <= l->cap) return 1;
   if (n > SIZE_MAX / sizeof *l->r) return 0;
-  hos_rec *nr = hoct_big_realloc(l->r, l->n * sizeof *l->r, n * sizeof *l->r);
+  surf_rec *nr = util_big_realloc(l->r, l->n * sizeof *l->r, n * sizeof *l->r);
   if (!nr) return 0;
   l->r = nr;
   l->cap = n;
   return 1;
 }
 
-int hos_push(hos_list *l, const hos_rec *r) {
+int surf_push(surf_list *l, const surf_rec *r) {
   if (l->n == l->cap && !list_grow(l, l->cap ? 2 * l->cap : 256)) return 0;
   l->r[l->n++] = *r;
   return 1;
 }
 
-int hos_reserve(hos_list *l, size_t n) { return list_grow(l, n); }
+int surf_reserve(surf_list *l, size_t n) { return list_grow(l, n); }
 
-int hos_append(hos_list *dst, const hos_list *src) {
+int surf_append(surf_list *dst, const surf_list *src) {
   if (!src->n) return 1;
   if (dst->n + src->n > dst->cap) {
     size_t nc = dst->cap ? dst->cap : 256;
@@ -61,7 +61,7 @@ int hos_append(hos_list *dst, const hos_list *src) {
   return 1;
 }
 
-int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
+int surf_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
   if (s->npatches == s->cappatches) {
     size_t nc = s->cappatches ? 2 * s->cappatches : 256;
     hoct_xpolygon *np = realloc(s->patches, nc * sizeof *np);
@@ -78,8 +78,8 @@ int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
  * this order, so the lists need no sorting, and siblings are contiguous. */
 static int less_msb(uint64_t x, uint64_t y) { return x < y && x < (x ^ y); }
 
-int hos_rec_cmp(const void *pa, const void *pb) {
-  const hos_rec *a = pa, *b = pb;
+int surf_rec_cmp(const void *pa, const void *pb) {
+  const surf_rec *a = pa, *b = pb;
   int axis = 2;
   uint64_t best = (uint64_t)(a->c[2] ^ b->c[2]);
   for (int q = 1; q >= 0; q--) {
@@ -90,18 +90,18 @@ int hos_rec_cmp(const void *pa, const void *pb) {
   return a->c[axis] < b->c[axis] ? -1 : 1;
 }
 
-void hos_sort(hos_list *l) {
+void surf_sort(surf_list *l) {
   size_t i = 1;
-  while (i < l->n && hos_rec_cmp(&l->r[i - 1], &l->r[i]) < 0) i++;
-  if (i < l->n) qsort(l->r, l->n, sizeof *l->r, hos_rec_cmp);
+  while (i < l->n && surf_rec_cmp(&l->r[i - 1], &l->r[i]) < 0) i++;
+  if (i < l->n) qsort(l->r, l->n, sizeof *l->r, surf_rec_cmp);
 }
 
-void hos_level_dims(const hoct_hsurface *s, int level, int64_t n[3]) {
+void surf_level_dims(const hoct_hsurface *s, int level, int64_t n[3]) {
   int64_t sz = (int64_t)1 << (s->L - level);
   for (int a = 0; a < 3; a++) n[a] = (s->dims[a] - 1 + sz - 1) / sz;
 }
 
-int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]) {
+int surf_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]) {
   int64_t sz = (int64_t)1 << (s->L - level);
   int cube = 1;
   for (int a = 0; a < 3; a++) {
@@ -112,29 +112,29 @@ int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3]
   return cube;
 }
 
-hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells) {
+hoct_surface_node surf_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells) {
   hoct_surface_node n = hoct_discmc_case_get(case_index)->node;
   const int64_t t[3] = {2 * lo[0], 2 * lo[1], 2 * lo[2]};
-  for (int i = 0; i < hos_nplanes(n.config); i++) {
+  for (int i = 0; i < surf_nplanes(n.config); i++) {
     n.planes[i].d *= cells;
-    n.planes[i] = hos_translate(n.planes[i], t);
+    n.planes[i] = surf_translate(n.planes[i], t);
   }
   return n;
 }
 
-hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
+hoct_status surf_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
                            const hoct_surface_node *node, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                            int *count, hoct_error *err) {
   int64_t lo[3], hi[3], sz = (int64_t)1 << (s->L - level);
-  int cube = hos_box(s, level, c, lo, hi);
+  int cube = surf_box(s, level, c, lo, hi);
   hoct_status st = HOCT_OK;
-  if (!hos_fast_rebuild(node, lo, sz, out, count))
+  if (!surf_fast_rebuild(node, lo, sz, out, count))
     st = hoct_surface_rebuild(node, lo, sz, out, count, err);
   if (st != HOCT_OK || cube) return st;
   int k = 0;
   for (int i = 0; i < *count; i++) {
     hoct_xpolygon p;
-    int r = hos_fast_clip_aabb(&out[i], lo, hi, &p);
+    int r = surf_fast_clip_aabb(&out[i], lo, hi, &p);
     if (r == -2) r = hoct_xpolygon_clip_aabb(&out[i], lo, hi, &p);
     if (r < 0) return hoct_fail(err, HOCT_ERR_ARG, "surface: clipping a node to the volume failed");
     if (r) out[k++] = p;
@@ -165,28 +165,28 @@ static void stats_task(void *ctx, size_t t, int worker) {
   int64_t whole[3]; /* nodes of the level with a coordinate below this are cubes */
   for (int a = 0; a < 3; a++) whole[a] = (s->dims[a] - 1) >> (s->L - c->l);
   for (size_t i = c->a; i < c->b; i++) {
-    const hos_rec *r = &s->lv[c->l].r[i];
-    if ((r->flags & HOS_BLOCKED) || (!J->after && (r->flags & HOS_FUSED))) continue;
+    const surf_rec *r = &s->lv[c->l].r[i];
+    if ((r->flags & SURF_BLOCKED) || (!J->after && (r->flags & SURF_FUSED))) continue;
     c->nodes[r->node.config]++;
     c->n++;
     int64_t lo[3], hi[3];
     if ((r->c[0] < whole[0] && r->c[1] < whole[1] && r->c[2] < whole[2]) ||
-        hos_box(s, c->l, r->c, lo, hi)) {
-      c->polys += hos_nplanes(r->node.config);
+        surf_box(s, c->l, r->c, lo, hi)) {
+      c->polys += surf_nplanes(r->node.config);
     } else {
       hoct_xpolygon p[HOCT_SURFACE_MAX_PLANES];
       int n = 0;
-      if (hos_node_polys(s, c->l, r->c, &r->node, p, &n, NULL) == HOCT_OK) c->polys += n;
+      if (surf_node_polys(s, c->l, r->c, &r->node, p, &n, NULL) == HOCT_OK) c->polys += n;
     }
   }
 }
 
-void hos_count_stats(hoct_hsurface *s, int after, int threads) {
+void surf_count_stats(hoct_hsurface *s, int after, int threads) {
   int64_t *nodes = after ? s->st.nodes_after : s->st.nodes_before;
   int64_t total = 0, polys = 0;
   size_t nc = 0;
   for (int l = 0; l <= s->L; l++) nc += (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
-  schunk whole[HOS_MAX_LEVELS], *c = calloc(nc ? nc : 1, sizeof *c);
+  schunk whole[SURF_MAX_LEVELS], *c = calloc(nc ? nc : 1, sizeof *c);
   if (c) {
     nc = 0;
     for (int l = 0; l <= s->L; l++)
@@ -200,7 +200,7 @@ void hos_count_stats(hoct_hsurface *s, int after, int threads) {
     for (int l = 0; l <= s->L; l++, nc++) c[nc].l = l, c[nc].b = s->lv[l].n;
   }
   sjob J = {s, after, c};
-  hoct_par_run(threads > 1 ? threads : 1, nc, stats_task, &J);
+  util_par_run(threads > 1 ? threads : 1, nc, stats_task, &J);
   for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] = 0;
   size_t k = 0;
   for (int l = 0; l <= s->L; l++) {
@@ -209,7 +209,7 @@ void hos_count_stats(hoct_hsurface *s, int after, int threads) {
       for (int q = 0; q < HOCT_CONFIG_COUNT; q++) {
         nodes[q] += s->fused[q];
         nl += s->fused[q];
-        polys += s->fused[q] * hos_nplanes(q);
+        polys += s->fused[q] * surf_nplanes(q);
       }
     for (; k < nc && c[k].l == l; k++) { /* chunks are in level order */
       for (int q = 0; q < HOCT_CONFIG_COUNT; q++) nodes[q] += c[k].nodes[q];
@@ -244,7 +244,7 @@ typedef struct fctx {
   const hoct_volume *vol;
   double iso;
   int64_t thr; /* int_threshold(iso) */
-  hos_list *out;
+  surf_list *out;
   int64_t visited;
   int failed; /* 1 out of memory, 2 a rebuild failed */
   /* Merging on the way (fuse): each group of 8 leaf cells is merged as it is found, so that
@@ -252,9 +252,9 @@ typedef struct fctx {
    * (merged nodes and blocked markers), cells counts the cells merged away per
    * configuration. */
   int fuse;
-  hos_pcache *m;
-  hos_gmemo *g;
-  hos_list *pout;
+  surf_pcache *m;
+  surf_gmemo *g;
+  surf_list *pout;
   int64_t cells[HOCT_CONFIG_COUNT];
 } fctx;
 
@@ -264,12 +264,12 @@ static void leaf(fctx *f, int64_t i, int64_t j, int64_t k) {
     if (hoct_volume_get(f->vol, i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)) >= f->iso)
       cs |= 1u << c;
   if (cs == 0 || cs == 255) return;
-  hos_rec r;
+  surf_rec r;
   memset(&r, 0, sizeof r);
   r.c[0] = i, r.c[1] = j, r.c[2] = k;
   r.node = hoct_discmc_cell_node(cs, r.c);
   r.cs = (uint8_t)cs;
-  if (!hos_push(f->out, &r)) f->failed = 1;
+  if (!surf_push(f->out, &r)) f->failed = 1;
 }
 
 /* ceil(iso) for integer samples: v >= iso exactly when v >= ceil(iso) */
@@ -314,29 +314,29 @@ static uint32_t block_bits(const fctx *f, int64_t i, int64_t j, int64_t k, int n
   return in;
 }
 
-int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const int64_t pc[3],
-                   uint32_t in, const int nb[3], hos_list *kept, hos_list *par,
+int surf_fuse_group(const hoct_hsurface *s, surf_pcache *m, surf_gmemo *g, const int64_t pc[3],
+                   uint32_t in, const int nb[3], surf_list *kept, surf_list *par,
                    int64_t consumed[HOCT_CONFIG_COUNT]) {
   unsigned char cs[8] = {0};
   int any = 0, whole = nb[0] == 3 && nb[1] == 3 && nb[2] == 3;
   for (int q = 0; q < 8; q++) {
     int x = q & 1, y = (q >> 1) & 1, z = (q >> 2) & 1;
     if (x + 1 >= nb[0] || y + 1 >= nb[1] || z + 1 >= nb[2]) continue;
-    unsigned c = hos_block_case(in, x, y, z);
+    unsigned c = surf_block_case(in, x, y, z);
     if (c != 0 && c != 255) cs[q] = (unsigned char)c, any = 1;
   }
   if (!any) return 0;
-  uint64_t key = whole ? hos_leaf_key(cs) : 0;
-  hos_rec parent;
+  uint64_t key = whole ? surf_leaf_key(cs) : 0;
+  surf_rec parent;
   memset(&parent, 0, sizeof parent);
   memcpy(parent.c, pc, sizeof parent.c);
   int merged = -1;
-#ifndef HOS_MERGE_CHECK /* (the check wants every group through hos_merge_group) */
-  merged = hos_gmemo_peek(g, key, pc, &parent.node); /* merged: no cells made */
-  if (merged == 0) parent.flags = HOS_BLOCKED; /* hos_merge_group's marker */
+#ifndef SURF_MERGE_CHECK /* (the check wants every group through surf_merge_group) */
+  merged = surf_gmemo_peek(g, key, pc, &parent.node); /* merged: no cells made */
+  if (merged == 0) parent.flags = SURF_BLOCKED; /* surf_merge_group's marker */
 #endif
-  hos_rec cells[8];
-  const hos_rec *rec[8] = {0};
+  surf_rec cells[8];
+  const surf_rec *rec[8] = {0};
   if (merged != 1) {
     for (int q = 0; q < 8; q++) {
       if (!cs[q]) continue;
@@ -348,14 +348,14 @@ int hos_fuse_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, const in
       rec[q] = &cells[q];
     }
   }
-  if (merged < 0 && (merged = hos_merge_group(s, m, g, s->L, pc, rec, key, &parent)) < 0) return 2;
+  if (merged < 0 && (merged = surf_merge_group(s, m, g, s->L, pc, rec, key, &parent)) < 0) return 2;
   for (int q = 0; q < 8; q++) {
     if (!cs[q]) continue;
     if (merged) consumed[hoct_discmc_case_get(cs[q])->node.config]++;
-    else if (!hos_push(kept, rec[q])) return 1; /* octant order is Morton order */
+    else if (!surf_push(kept, rec[q])) return 1; /* octant order is Morton order */
   }
-  parent.flags |= HOS_FUSED;
-  return hos_push(par, &parent) ? 0 : 1;
+  parent.flags |= SURF_FUSED;
+  return surf_push(par, &parent) ? 0 : 1;
 }
 
 static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
@@ -370,7 +370,7 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
   hoct_tree_node_range(f->t, level, i, j, k, &mn, &mx);
   if (!(mn < f->iso && f->iso <= mx)) return;
   int64_t n[3];
-  hos_level_dims(s, level + 1, n);
+  surf_level_dims(s, level + 1, n);
   if (level + 1 == s->L) { /* the 8 leaf cells, from one 3 x 3 x 3 block of samples */
     int nb[3];
     int64_t c0[3] = {2 * i, 2 * j, 2 * k};
@@ -378,21 +378,21 @@ static void descend(fctx *f, int level, int64_t i, int64_t j, int64_t k) {
     uint32_t in = block_bits(f, c0[0], c0[1], c0[2], nb[0], nb[1], nb[2]);
     if (f->fuse) { /* the group merged as it is found */
       const int64_t pc[3] = {i, j, k};
-      int r = hos_fuse_group(s, f->m, f->g, pc, in, nb, f->out, f->pout, f->cells);
+      int r = surf_fuse_group(s, f->m, f->g, pc, in, nb, f->out, f->pout, f->cells);
       if (r) f->failed = r;
       return;
     }
     for (int z = 0; z + 1 < nb[2]; z++)
       for (int y = 0; y + 1 < nb[1]; y++)
         for (int x = 0; x + 1 < nb[0]; x++) {
-          unsigned cs = hos_block_case(in, x, y, z);
+          unsigned cs = surf_block_case(in, x, y, z);
           if (cs == 0 || cs == 255) continue;
-          hos_rec r;
+          surf_rec r;
           memset(&r, 0, sizeof r);
           r.c[0] = c0[0] + x, r.c[1] = c0[1] + y, r.c[2] = c0[2] + z;
           r.node = hoct_discmc_cell_node(cs, r.c);
           r.cs = (uint8_t)cs;
-          if (!hos_push(f->out, &r)) {
+          if (!surf_push(f->out, &r)) {
             f->failed = 1;
             return;
           }
@@ -429,7 +429,7 @@ static int collect(fctx *f, int level, int split, const int64_t c[3], subtree **
   hoct_tree_node_range(f->t, level, c[0], c[1], c[2], &mn, &mx);
   if (!(mn < f->iso && f->iso <= mx)) return 1;
   int64_t nd[3];
-  hos_level_dims(f->s, level + 1, nd);
+  surf_level_dims(f->s, level + 1, nd);
   for (int q = 0; q < 8; q++) {
     int64_t cc[3] = {2 * c[0] + (q & 1), 2 * c[1] + ((q >> 1) & 1), 2 * c[2] + ((q >> 2) & 1)};
     if (cc[0] < nd[0] && cc[1] < nd[1] && cc[2] < nd[2] && !collect(f, level + 1, split, cc, v, n, cap))
@@ -451,10 +451,10 @@ typedef struct xjob {
   fctx base;
   int split;
   const subtree *sub;
-  hos_list *kept, *par; /* per worker */
+  surf_list *kept, *par; /* per worker */
   xres *res;            /* per task */
-  hos_pcache **m;       /* per worker */
-  hos_gmemo *g;         /* shared */
+  surf_pcache **m;       /* per worker */
+  surf_gmemo *g;         /* shared */
 } xjob;
 
 static void extract_subtree(void *ctx, size_t task, int worker) {
@@ -479,8 +479,8 @@ static void extract_subtree(void *ctx, size_t task, int worker) {
 /* The join of the tasks' records, in task order, on the threads: tens of MiB into fresh
  * pages, which one thread alone made a tenth of the build. */
 typedef struct jjob {
-  hos_list *lk, *lp;             /* destinations */
-  const hos_list *kept, *par;    /* per worker */
+  surf_list *lk, *lp;             /* destinations */
+  const surf_list *kept, *par;    /* per worker */
   const xres *res;
   const size_t *ko, *po;         /* each task's first destination record */
 } jjob;
@@ -490,9 +490,9 @@ static void join_task(void *ctx, size_t i, int worker) {
   const jjob *J = ctx;
   const xres *r = &J->res[i];
   if (r->k1 > r->k0)
-    memcpy(J->lk->r + J->ko[i], J->kept[r->worker].r + r->k0, (r->k1 - r->k0) * sizeof(hos_rec));
+    memcpy(J->lk->r + J->ko[i], J->kept[r->worker].r + r->k0, (r->k1 - r->k0) * sizeof(surf_rec));
   if (J->lp && r->p1 > r->p0)
-    memcpy(J->lp->r + J->po[i], J->par[r->worker].r + r->p0, (r->p1 - r->p0) * sizeof(hos_rec));
+    memcpy(J->lp->r + J->po[i], J->par[r->worker].r + r->p0, (r->p1 - r->p0) * sizeof(surf_rec));
 }
 
 /* Subtrees at split level 4 or deeper: thousands of tasks for a 256^3 volume. fuse: merge
@@ -506,23 +506,23 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   f.fuse = fuse && s->L >= 1;
   f.pout = f.fuse ? &s->lv[s->L - 1] : NULL;
   int split = s->L - 3 < 4 ? s->L - 3 : 4;
-  threads = hoct_par_threads(threads);
+  threads = util_par_threads(threads);
   if (threads <= 1 || split < 1) threads = 1;
   subtree *sub = NULL;
   size_t nsub = 0, capsub = 0;
   const int64_t root[3] = {0, 0, 0};
   hoct_status st = HOCT_OK;
-  hos_list *kept = NULL, *par = NULL;
+  surf_list *kept = NULL, *par = NULL;
   xres *res = NULL;
   size_t *offs = NULL;
-  hos_pcache **m = NULL;
-  hos_gmemo *g = NULL;
+  surf_pcache **m = NULL;
+  surf_gmemo *g = NULL;
   if (f.fuse) {
     m = calloc((size_t)threads, sizeof *m);
     if (!m) goto nomem;
-    g = hos_gmemo_shared();
+    g = surf_gmemo_shared();
     for (int w = 0; w < threads; w++)
-      if (!(m[w] = hos_pcache_new())) goto nomem;
+      if (!(m[w] = surf_pcache_new())) goto nomem;
   }
   if (threads == 1) {
     f.m = m ? m[0] : NULL;
@@ -539,7 +539,7 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
   res = calloc(nsub + 1, sizeof *res);
   if (!kept || !par || !res) goto nomem;
   xjob J = {f, split, sub, kept, par, res, m, g};
-  hoct_par_run(threads, nsub, extract_subtree, &J);
+  util_par_run(threads, nsub, extract_subtree, &J);
   s->st.visited_nodes += f.visited;
   size_t nk = 0, np = 0;
   for (size_t i = 0; i < nsub; i++) {
@@ -549,8 +549,8 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
     }
     nk += res[i].k1 - res[i].k0, np += res[i].p1 - res[i].p0;
   }
-  hos_list *lk = &s->lv[s->L];
-  if (!hos_reserve(lk, lk->n + nk) || (f.fuse && !hos_reserve(f.pout, f.pout->n + np)))
+  surf_list *lk = &s->lv[s->L];
+  if (!surf_reserve(lk, lk->n + nk) || (f.fuse && !surf_reserve(f.pout, f.pout->n + np)))
     goto nomem;
   offs = malloc(2 * nsub * sizeof *offs);
   if (!offs) goto nomem;
@@ -562,7 +562,7 @@ static hoct_status extract_full(hoct_hsurface *s, const hoct_tree *t, double iso
     for (int c = 0; c < HOCT_CONFIG_COUNT; c++) s->fused[c] += res[i].f.cells[c];
   }
   jjob JJ = {lk, f.fuse ? f.pout : NULL, kept, par, res, offs, offs + nsub};
-  hoct_par_run(threads, nsub, join_task, &JJ);
+  util_par_run(threads, nsub, join_task, &JJ);
   goto done;
 failed:
   if (f.failed == 2) {
@@ -578,14 +578,14 @@ done:
   free(par);
   free(res);
   free(offs);
-  for (int w = 0; m && w < threads; w++) hos_pcache_free(m[w]);
+  for (int w = 0; m && w < threads; w++) surf_pcache_free(m[w]);
   free(m);
   free(sub);
   if (st == HOCT_OK && f.fuse) s->leaf_merged = 1;
   return st;
 }
 
-hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
+hoct_status surf_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
                        hoct_error *err) {
   if (!out) return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: no output");
   *out = NULL;
@@ -599,9 +599,9 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
   int L;
   double u;
   hoct_tree_shape(t, dims, &L, &u);
-  if (L + 1 > HOS_MAX_LEVELS)
+  if (L + 1 > SURF_MAX_LEVELS)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "surface encoding: depth %d", L);
-  hoct_hsurface *s = hos_new();
+  hoct_hsurface *s = surf_new();
   if (!s) return hoct_fail(err, HOCT_ERR_NOMEM, "surface encoding: out of memory");
   memcpy(s->dims, dims, sizeof s->dims);
   s->L = L;
@@ -614,15 +614,15 @@ hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface *
   return HOCT_OK;
 }
 
-hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err) {
+hoct_status surf_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err) {
   /* every descent emits every level in Morton order: no sorting */
   s->st.seconds_extract = now_s() - t0;
-  hos_count_stats(s, 0, threads);
-  if (!s->leaf_merged) hos_count_stats(s, 1, threads); /* (the merge that follows counts it) */
+  surf_count_stats(s, 0, threads);
+  if (!s->leaf_merged) surf_count_stats(s, 1, threads); /* (the merge that follows counts it) */
   return merge ? hoct_hsurface_merge(s, err) : HOCT_OK;
 }
 
-double hos_now(void) { return now_s(); }
+double surf_now(void) { return now_s(); }
 
 hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
                                         int merge, int threads, hoct_hsurface **out,
@@ -631,12 +631,12 @@ hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_sur
   if (mode != HOCT_SURFACE_FULL && mode != HOCT_SURFACE_ADAPTIVE)
     return hoct_fail(err, HOCT_ERR_ARG, "surface encoding: unknown mode %d", (int)mode);
   hoct_hsurface *s;
-  hoct_status st = hos_create(t, iso, mode, &s, err);
+  hoct_status st = surf_create(t, iso, mode, &s, err);
   if (st != HOCT_OK) return st;
   double t0 = now_s();
   if (mode == HOCT_SURFACE_FULL) st = extract_full(s, t, iso, threads, merge, err);
-  else st = hos_adaptive_extract(s, t, NULL, NULL, threads, merge, err);
-  if (st == HOCT_OK) st = hos_finish(s, t0, 0, threads, err);
+  else st = surf_adaptive_extract(s, t, NULL, NULL, threads, merge, err);
+  if (st == HOCT_OK) st = surf_finish(s, t0, 0, threads, err);
   if (st == HOCT_OK && merge) st = hoct_hsurface_merge_threads(s, threads, err);
   if (st != HOCT_OK) {
     hoct_hsurface_free(s);
@@ -659,18 +659,18 @@ hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_erro
   if (!s) return hoct_fail(err, HOCT_ERR_ARG, "surface merge: no encoding");
   if (s->merged) return HOCT_OK;
   double t0 = now_s();
-  hoct_status st = hos_merge_threads(s, threads, err);
+  hoct_status st = surf_merge_threads(s, threads, err);
   if (st != HOCT_OK) return st;
   s->merged = 1;
   s->st.merged = 1;
   s->st.seconds_merge = now_s() - t0;
-  hos_count_stats(s, 1, threads);
+  surf_count_stats(s, 1, threads);
   return HOCT_OK;
 }
 
 void hoct_hsurface_free(hoct_hsurface *s) {
   if (!s) return;
-  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(s->lv[l].r);
+  for (int l = 0; l < SURF_MAX_LEVELS; l++) free(s->lv[l].r);
   free(s->patches);
   free(s);
 }
@@ -686,20 +686,20 @@ size_t hoct_hsurface_count(const hoct_hsurface *s, int level) {
 
 void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
                         hoct_surface_node *node) {
-  const hos_rec *r = &s->lv[level].r[idx];
+  const surf_rec *r = &s->lv[level].r[idx];
   if (c) memcpy(c, r->c, sizeof r->c);
   if (node) *node = r->node;
 }
 
 int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]) {
   if (level < 0 || level > s->L) return -1;
-  const hos_list *l = &s->lv[level];
+  const surf_list *l = &s->lv[level];
   size_t a = 0, b = l->n;
-  hos_rec key;
+  surf_rec key;
   memcpy(key.c, c, sizeof key.c);
   while (a < b) {
     size_t m = a + (b - a) / 2;
-    int r = hos_rec_cmp(&l->r[m], &key);
+    int r = surf_rec_cmp(&l->r[m], &key);
     if (r == 0) return (int64_t)m;
     if (r < 0) a = m + 1;
     else b = m;
@@ -709,7 +709,7 @@ int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t
 
 void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
                             int64_t hi[3]) {
-  hos_box(s, level, c, lo, hi);
+  surf_box(s, level, c, lo, hi);
 }
 
 hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
@@ -718,8 +718,8 @@ hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_
   *count = 0;
   if (level < 0 || level > s->L || idx >= s->lv[level].n)
     return hoct_fail(err, HOCT_ERR_ARG, "surface: no node %zu at level %d", idx, level);
-  const hos_rec *r = &s->lv[level].r[idx];
-  return hos_node_polys(s, level, r->c, &r->node, out, count, err);
+  const surf_rec *r = &s->lv[level].r[idx];
+  return surf_node_polys(s, level, r->c, &r->node, out, count, err);
 }
 
 /* Polygons out: runs of nodes (in level, list order) rebuilt into buffers of their own, then
@@ -735,14 +735,14 @@ typedef struct prun {
 typedef struct pjob {
   const hoct_hsurface *s;
   prun *runs;
-  hos_pcache **cache; /* per worker */
+  surf_pcache **cache; /* per worker */
   hoct_xpolygon *out;
 } pjob;
 
 static void polys_run(void *ctx, size_t task, int worker) {
   pjob *J = ctx;
   prun *R = &J->runs[task];
-  const hos_list *l = &J->s->lv[R->level];
+  const surf_list *l = &J->s->lv[R->level];
   R->p = malloc((R->b - R->a) * HOCT_SURFACE_MAX_PLANES * sizeof *R->p);
   if (!R->p) {
     R->fail = 1;
@@ -750,7 +750,7 @@ static void polys_run(void *ctx, size_t task, int worker) {
   }
   for (size_t i = R->a; i < R->b; i++) {
     int k = 0;
-    if (!hos_polys_cached(J->s, J->cache[worker], R->level, &l->r[i], R->p + R->n, &k)) {
+    if (!surf_polys_cached(J->s, J->cache[worker], R->level, &l->r[i], R->p + R->n, &k)) {
       R->fail = 2;
       return;
     }
@@ -771,16 +771,16 @@ hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
                                            hoct_xpolygon **polys, size_t *n, hoct_error *err) {
   *polys = NULL;
   *n = 0;
-  threads = hoct_par_threads(threads);
+  threads = util_par_threads(threads);
   size_t nruns = 0;
   for (int l = 0; l <= s->L; l++) nruns += (s->lv[l].n + POLY_RUN - 1) / POLY_RUN;
   prun *runs = calloc(nruns + 1, sizeof *runs);
-  hos_pcache **cache = calloc((size_t)threads, sizeof *cache);
+  surf_pcache **cache = calloc((size_t)threads, sizeof *cache);
   hoct_status st = HOCT_OK;
   hoct_xpolygon *p = NULL;
   if (!runs || !cache) goto nomem;
   for (int w = 0; w < threads; w++)
-    if (!(cache[w] = hos_pcache_new())) goto nomem;
+    if (!(cache[w] = surf_pcache_new())) goto nomem;
   {
     size_t r = 0;
     for (int l = 0; l <= s->L; l++)
@@ -799,9 +799,9 @@ hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
     for (int l = 0; l <= s->L && st == HOCT_OK; l++)
       for (size_t i = 0; i < s->lv[l].n; i++) {
         int k = 0;
-        const hos_rec *rec = &s->lv[l].r[i];
-        if (!hos_polys_cached(s, cache[0], l, rec, p + cnt, &k)) {
-          st = hos_node_polys(s, l, rec->c, &rec->node, p + cnt, &k, err);
+        const surf_rec *rec = &s->lv[l].r[i];
+        if (!surf_polys_cached(s, cache[0], l, rec, p + cnt, &k)) {
+          st = surf_node_polys(s, l, rec->c, &rec->node, p + cnt, &k, err);
           if (st == HOCT_OK) st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
           break;
         }
@@ -816,7 +816,7 @@ hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
     goto done;
   }
   pjob J = {s, runs, cache, NULL};
-  hoct_par_run(threads, nruns, polys_run, &J);
+  util_par_run(threads, nruns, polys_run, &J);
   size_t total = 0;
   for (size_t r = 0; r < nruns; r++) {
     if (runs[r].fail == 1) goto nomem;
@@ -826,8 +826,8 @@ hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
       for (size_t i = R->a; i < R->b && st == HOCT_OK; i++) {
         hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
         int k = 0;
-        const hos_rec *rec = &s->lv[R->level].r[i];
-        st = hos_node_polys(s, R->level, rec->c, &rec->node, tmp, &k, err);
+        const surf_rec *rec = &s->lv[R->level].r[i];
+        st = surf_node_polys(s, R->level, rec->c, &rec->node, tmp, &k, err);
       }
       if (st == HOCT_OK) st = hoct_fail(err, HOCT_ERR_ARG, "surface polygons: a rebuild failed");
       goto done;
@@ -838,7 +838,7 @@ hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
   p = malloc((total ? total : 1) * sizeof *p);
   if (!p) goto nomem;
   J.out = p;
-  hoct_par_run(threads, nruns, polys_copy, &J);
+  util_par_run(threads, nruns, polys_copy, &J);
   *polys = p;
   *n = total;
   goto done;
@@ -849,7 +849,7 @@ done:
     for (size_t r = 0; r < nruns; r++) free(runs[r].p);
   free(runs);
   if (cache)
-    for (int w = 0; w < threads; w++) hos_pcache_free(cache[w]);
+    for (int w = 0; w < threads; w++) surf_pcache_free(cache[w]);
   free(cache);
   return st;
 }

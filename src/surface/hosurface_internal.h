@@ -6,12 +6,12 @@
 #include "hoct/surface.h"
 #include "hoct/tree.h"
 
-#define HOS_MAX_LEVELS 64
+#define SURF_MAX_LEVELS 64
 
 /* One node of a per-level sparse list: integer node coordinates at its level, its terminal
- * surface node (planes in global doubled coordinates). flags: HOS_BLOCKED marks a node that
+ * surface node (planes in global doubled coordinates). flags: SURF_BLOCKED marks a node that
  * holds surface below it but is not a terminal surface node (merging only). */
-typedef struct hos_rec {
+typedef struct surf_rec {
   int64_t c[3];
   hoct_surface_node node;
   uint8_t flags;
@@ -19,14 +19,14 @@ typedef struct hos_rec {
                * the node is not one (merged, or read from a file) */
   float err;  /* multiresolution: the recorded error of a coarse approximation (index units),
                * 0 for a leaf cell or a lossless merge */
-} hos_rec;
-#define HOS_BLOCKED 1
-#define HOS_FUSED 2 /* a parent made by the merge during extraction, not an extracted cell */
+} surf_rec;
+#define SURF_BLOCKED 1
+#define SURF_FUSED 2 /* a parent made by the merge during extraction, not an extracted cell */
 
-typedef struct hos_list {
-  hos_rec *r;
+typedef struct surf_list {
+  surf_rec *r;
   size_t n, cap;
-} hos_list;
+} surf_list;
 
 struct hoct_hsurface {
   int64_t dims[3]; /* sample dims of the volume */
@@ -35,51 +35,51 @@ struct hoct_hsurface {
   int mode, merged;
   int leaf_merged; /* the leaf level was merged during extraction: the merge starts above it */
   int64_t fused[HOCT_CONFIG_COUNT]; /* the leaf cells that merge replaced, never stored */
-  hos_list lv[HOS_MAX_LEVELS];
+  surf_list lv[SURF_MAX_LEVELS];
   hoct_xpolygon *patches; /* explicit crack patches */
   size_t npatches, cappatches;
   hoct_surface_stats st;
 };
 
-int hos_push(hos_list *l, const hos_rec *r);
-int hos_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
+int surf_push(surf_list *l, const surf_rec *r);
+int surf_push_patch(hoct_hsurface *s, const hoct_xpolygon *p);
 /* room for n records in all (one allocation before a join); 0 when out of memory */
-int hos_reserve(hos_list *l, size_t n);
+int surf_reserve(surf_list *l, size_t n);
 /* appends all of src to dst; 0 when out of memory */
-int hos_append(hos_list *dst, const hos_list *src);
-void hos_sort(hos_list *l);
+int surf_append(surf_list *dst, const surf_list *src);
+void surf_sort(surf_list *l);
 /* the lists' order: Morton (z-order) of the node coordinates */
-int hos_rec_cmp(const void *a, const void *b);
+int surf_rec_cmp(const void *a, const void *b);
 /* node size in cells and its doubled-coordinate box, clipped; 1 when unclipped (a cube) */
-int hos_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]);
+int surf_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3], int64_t hi[3]);
 /* nodes per axis at a level */
-void hos_level_dims(const hoct_hsurface *s, int level, int64_t n[3]);
+void surf_level_dims(const hoct_hsurface *s, int level, int64_t n[3]);
 /* rebuild of a node clipped to its box */
-hoct_status hos_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
+hoct_status surf_node_polys(const hoct_hsurface *s, int level, const int64_t c[3],
                            const hoct_surface_node *node, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                            int *count, hoct_error *err);
 /* the DiscMC node of a case scaled to a cube of `cells` cells whose low sample is lo */
-hoct_surface_node hos_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells);
+hoct_surface_node surf_scaled_node(unsigned case_index, const int64_t lo[3], int64_t cells);
 /* the statistics before (after = 0) or after merging, in chunks on up to `threads` threads */
-void hos_count_stats(hoct_hsurface *s, int after, int threads);
-hoct_status hos_merge(hoct_hsurface *s, hoct_error *err);
+void surf_count_stats(hoct_hsurface *s, int after, int threads);
+hoct_status surf_merge(hoct_hsurface *s, hoct_error *err);
 /* Which nodes start a cell of an adaptive partition: the first node at or below one where
  * pred is 1 whose box is a full cube becomes a cell. pred must be a pure function of the node
  * (it is asked many times); leaves are always cells. */
-typedef int (*hos_cell_pred)(void *ctx, int level, const int64_t c[3]);
+typedef int (*surf_cell_pred)(void *ctx, int level, const int64_t c[3]);
 /* cells of a partition and their crack patches (adaptive.c); pred NULL: the tree's terminal
  * volume nodes (the paper's adaptive extraction). Subtrees on up to `threads` threads, the
  * same lists in the same order; a predicate may keep state, so with one the run stays on the
  * calling thread. fuse: merge the groups of leaf cells on the way, as the full-resolution
- * extraction does (hos_fuse_group), and start the merge one level up. */
-hoct_status hos_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, hos_cell_pred pred,
+ * extraction does (surf_fuse_group), and start the merge one level up. */
+hoct_status surf_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, surf_cell_pred pred,
                                  void *pctx, int threads, int fuse, hoct_error *err);
-hoct_hsurface *hos_new(void);
+hoct_hsurface *surf_new(void);
 /* a new empty encoding of t at iso (validated: tree with a decoded volume, iso not NaN) */
-hoct_status hos_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
+hoct_status surf_create(const hoct_tree *t, double iso, int mode, hoct_hsurface **out,
                        hoct_error *err);
-/* after extraction (started at hos_now() = t0): timing, statistics, the merge when asked */
-hoct_status hos_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err);
-double hos_now(void);
+/* after extraction (started at surf_now() = t0): timing, statistics, the merge when asked */
+hoct_status surf_finish(hoct_hsurface *s, double t0, int merge, int threads, hoct_error *err);
+double surf_now(void);
 
 #endif

@@ -23,11 +23,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fastclip.h"
-#include "hosurface_internal.h"
-#include "surface_internal.h"
-#include "surface_par.h"
-#include "util.h"
+#include "surface/fastclip.h"
+#include "surface/hosurface_internal.h"
+#include "surface/surface_internal.h"
+#include "surface/surface_par.h"
+#include "util/util.h"
 
 static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
   if (a->n != b->n || hoct_plane_cmp(&a->plane, &b->plane) != 0) return 0;
@@ -54,7 +54,7 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
   int64_t lo[3] = {2 * pc[0] * sp, 2 * pc[1] * sp, 2 * pc[2] * sp};
   hoct_xpolygon pp[HOCT_SURFACE_MAX_PLANES];
   int np = 0;
-  if (!hos_fast_rebuild(cand, lo, sp, pp, &np) &&
+  if (!surf_fast_rebuild(cand, lo, sp, pp, &np) &&
       hoct_surface_rebuild(cand, lo, sp, pp, &np, NULL) != HOCT_OK)
     return 0;
   for (int q = 0; q < 8; q++) {
@@ -63,7 +63,7 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
     hoct_xpolygon piece[HOCT_SURFACE_MAX_PLANES];
     for (int i = 0; i < np; i++) {
       hoct_xpolygon o;
-      int r = hos_fast_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
+      int r = surf_fast_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
       if (r == -2) r = hoct_xpolygon_clip_aabb(&pp[i], ch[q].lo, ch[q].hi, &o);
       if (r < 0) return 0;
       if (r == 0) continue;
@@ -92,8 +92,8 @@ static int test_candidate(const hoct_hsurface *s, int plevel, const int64_t pc[3
  * range over the box first; a clip only when it crosses the box). The same accept/refuse as
  * test_candidate, which remains the reference and the fallback (-1: out of bounds). */
 static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
-                               const hos_rec *const rec[8]) {
-  int np = hos_nplanes(cand->config);
+                               const surf_rec *const rec[8]) {
+  int np = surf_nplanes(cand->config);
   int pairs[HOCT_SURFACE_MAX_CREASES][2];
   int nc = hoct_config_creases(cand->config, pairs);
   int nh[HOCT_SURFACE_MAX_PLANES] = {0};
@@ -104,7 +104,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
       int i = pairs[c][side], j = pairs[c][!side];
       const hoct_plane *pj = &cand->planes[j];
       int u[3];
-      hos_dir(pj->dir, u);
+      surf_dir(pj->dir, u);
       int sg = pj->sign * (((cand->unions >> c) & 1) ? -1 : 1);
       for (int a = 0; a < 3; a++) hm[i][nh[i]][a] = sg * u[a];
       he[i][nh[i]] = sg * pj->d;
@@ -139,7 +139,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
         continue;
       }
       int u[3];
-      hos_dir(P->dir, u);
+      surf_dir(P->dir, u);
       int64_t mn = 0, mx = 0;
       for (int a = 0; a < 3; a++) {
         int64_t x0 = u[a] * ch[q].lo[a], x1 = u[a] * ch[q].hi[a];
@@ -154,7 +154,7 @@ static int test_candidate_fast(const hoct_surface_node *cand, const child ch[8],
   }
   for (int c = 0; c < nclip; c++) {
     int q = clip[c].q, i = clip[c].i;
-    int r = hos_fast_patch_nonempty(&cand->planes[i], ch[q].lo, ch[q].hi, nh[i], hm[i], he[i]);
+    int r = surf_fast_patch_nonempty(&cand->planes[i], ch[q].lo, ch[q].hi, nh[i], hm[i], he[i]);
     if (r < 0) return -1;
     if (r) return 0;
   }
@@ -182,7 +182,7 @@ static int make_candidate(int cfg, const hoct_plane *U, const int *idx, unsigned
   memset(out, 0, sizeof *out);
   out->config = (uint8_t)cfg;
   out->unions = (uint8_t)bits;
-  int np = hos_nplanes(cfg);
+  int np = surf_nplanes(cfg);
   for (int i = 0; i < np; i++) out->planes[i] = U[idx[i]];
   return 1;
 }
@@ -223,22 +223,22 @@ typedef struct ncache {
   size_t nv, capv;
 } ncache;
 
-struct hos_pcache {
-  pcache *cache[HOS_MAX_LEVELS];
+struct surf_pcache {
+  pcache *cache[SURF_MAX_LEVELS];
   ncache nc;
 };
-typedef hos_pcache mctx;
+typedef surf_pcache mctx;
 
-hos_pcache *hos_pcache_new(void) { return calloc(1, sizeof(hos_pcache)); }
+surf_pcache *surf_pcache_new(void) { return calloc(1, sizeof(surf_pcache)); }
 
 /* frees what the cache holds, not the cache itself */
-static void pcache_clear(hos_pcache *m) {
-  for (int l = 0; l < HOS_MAX_LEVELS; l++) free(m->cache[l]);
+static void pcache_clear(surf_pcache *m) {
+  for (int l = 0; l < SURF_MAX_LEVELS; l++) free(m->cache[l]);
   free(m->nc.e);
   free(m->nc.v);
 }
 
-void hos_pcache_free(hos_pcache *m) {
+void surf_pcache_free(surf_pcache *m) {
   if (!m) return;
   pcache_clear(m);
   free(m);
@@ -262,7 +262,7 @@ static void polys_moved(const hoct_plane *plane, const uint8_t *nv, const hoct_x
                         int np, const int64_t lo[3], hoct_xpolygon *out) {
   for (int i = 0; i < np; i++) {
     hoct_xpolygon *o = &out[i];
-    o->plane = hos_translate(plane[i], lo);
+    o->plane = surf_translate(plane[i], lo);
     o->n = nv[i];
     for (int q = 0; q < nv[i]; q++) {
       for (int a = 0; a < 3; a++) o->v[q].x[a] = v[i][q].x[a] + lo[a] * v[i][q].w;
@@ -272,21 +272,21 @@ static void polys_moved(const hoct_plane *plane, const uint8_t *nv, const hoct_x
 }
 
 /* a merged node in a full cube through the node cache; 1 done, 0 failed */
-static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos_rec *r,
+static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const surf_rec *r,
                         const int64_t lo[3], hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
                         int *count) {
   const hoct_surface_node *nd = &r->node;
-  int np = hos_nplanes(nd->config);
+  int np = surf_nplanes(nd->config);
   nkey k;
   memset(&k, 0, sizeof k); /* the padding too: keys compare as bytes */
   k.level = (uint8_t)level, k.config = nd->config, k.unions = nd->unions;
   const int64_t back[3] = {-lo[0], -lo[1], -lo[2]};
   for (int i = 0; i < np; i++) {
-    k.d[i] = hos_translate(nd->planes[i], back).d;
+    k.d[i] = surf_translate(nd->planes[i], back).d;
     k.dir[i] = nd->planes[i].dir, k.sign[i] = nd->planes[i].sign;
   }
   if (!nc->e && !(nc->e = calloc(NCACHE_SIZE, sizeof *nc->e)))
-    return hos_node_polys(s, level, r->c, nd, out, count, NULL) == HOCT_OK;
+    return surf_node_polys(s, level, r->c, nd, out, count, NULL) == HOCT_OK;
   size_t slot = (size_t)(key_hash(&k, sizeof k) >> 40) & (NCACHE_SIZE - 1);
   while (nc->e[slot].used && memcmp(&nc->e[slot].k, &k, sizeof k))
     slot = (slot + 1) & (NCACHE_SIZE - 1);
@@ -299,7 +299,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
     *count = e->np;
     return 1;
   }
-  if (hos_node_polys(s, level, r->c, nd, out, count, NULL) != HOCT_OK) return 0;
+  if (surf_node_polys(s, level, r->c, nd, out, count, NULL) != HOCT_OK) return 0;
   size_t need = 0;
   for (int i = 0; i < *count; i++) need += (size_t)out[i].n;
   if (nc->n >= NCACHE_SIZE / 2) return 1; /* full: rebuild from now on */
@@ -315,7 +315,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
   e->np = *count;
   e->voff = nc->nv;
   for (int i = 0; i < *count; i++) {
-    e->plane[i] = hos_translate(out[i].plane, back);
+    e->plane[i] = surf_translate(out[i].plane, back);
     e->nv[i] = (uint8_t)out[i].n;
     for (int q = 0; q < out[i].n; q++) {
       hoct_xpoint *x = &nc->v[nc->nv++];
@@ -327,22 +327,22 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const hos
   return 1;
 }
 
-int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos_rec *r,
+int surf_polys_cached(const hoct_hsurface *s, surf_pcache *m, int level, const surf_rec *r,
                      hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count) {
   int64_t lo[3], hi[3];
-  int cube = hos_box(s, level, r->c, lo, hi);
+  int cube = surf_box(s, level, r->c, lo, hi);
   if (!r->cs && cube && r->node.config != HOCT_CONFIG_NONE && r->node.config < HOCT_CONFIG_COUNT)
     return merged_polys(s, &m->nc, level, r, lo, out, count);
   if (!r->cs || !cube)
-    return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
+    return surf_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   if (!m->cache[level] && !(m->cache[level] = calloc(256, sizeof(pcache))))
-    return hos_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
+    return surf_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   pcache *pc = &m->cache[level][r->cs];
   int64_t sz = (int64_t)1 << (s->L - level);
   if (!pc->done) {
     const int64_t zero[3] = {0, 0, 0};
-    hoct_surface_node nd = hos_scaled_node(r->cs, zero, sz);
-    if (!hos_fast_rebuild(&nd, zero, sz, pc->p, &pc->n) &&
+    hoct_surface_node nd = surf_scaled_node(r->cs, zero, sz);
+    if (!surf_fast_rebuild(&nd, zero, sz, pc->p, &pc->n) &&
         hoct_surface_rebuild(&nd, zero, sz, pc->p, &pc->n, NULL) != HOCT_OK)
       return 0;
     pc->done = 1;
@@ -356,19 +356,19 @@ int hos_polys_cached(const hoct_hsurface *s, hos_pcache *m, int level, const hos
   return 1;
 }
 
-int hos_polys_shape(const hoct_hsurface *s, hos_pcache *m, int level, const hos_rec *r,
+int surf_polys_shape(const hoct_hsurface *s, surf_pcache *m, int level, const surf_rec *r,
                     int *count, uint32_t *nvpack) {
   int64_t lo[3], hi[3];
   const hoct_xpolygon *p;
   hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
-  if (r->cs && hos_box(s, level, r->c, lo, hi) &&
+  if (r->cs && surf_box(s, level, r->c, lo, hi) &&
       (m->cache[level] || (m->cache[level] = calloc(256, sizeof(pcache))))) {
     pcache *pc = &m->cache[level][r->cs];
-    if (!pc->done && !hos_polys_cached(s, m, level, r, tmp, count)) return 0;
+    if (!pc->done && !surf_polys_cached(s, m, level, r, tmp, count)) return 0;
     *count = pc->n;
     p = pc->p;
   } else {
-    if (hos_node_polys(s, level, r->c, &r->node, tmp, count, NULL) != HOCT_OK) return 0;
+    if (surf_node_polys(s, level, r->c, &r->node, tmp, count, NULL) != HOCT_OK) return 0;
     p = tmp;
   }
   *nvpack = 0;
@@ -376,17 +376,17 @@ int hos_polys_shape(const hoct_hsurface *s, hos_pcache *m, int level, const hos_
   return 1;
 }
 
-static int child_polys(const hoct_hsurface *s, mctx *m, int level, const hos_rec *r, child *ch) {
-  return hos_polys_cached(s, m, level, r, ch->p, &ch->n);
+static int child_polys(const hoct_hsurface *s, mctx *m, int level, const surf_rec *r, child *ch) {
+  return surf_polys_cached(s, m, level, r, ch->p, &ch->n);
 }
 
 static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t pc[3], child ch[8],
-                     const hos_rec *const rec[8], hoct_surface_node *res) {
+                     const surf_rec *const rec[8], hoct_surface_node *res) {
   hoct_plane U[HOCT_SURFACE_MAX_PLANES];
   int nu = 0;
   for (int q = 0; q < 8; q++) { /* step 1 */
     if (!rec[q]) continue;
-    for (int i = 0; i < hos_nplanes(rec[q]->node.config); i++) {
+    for (int i = 0; i < surf_nplanes(rec[q]->node.config); i++) {
       const hoct_plane *p = &rec[q]->node.planes[i];
       int j = 0;
       while (j < nu && hoct_plane_cmp(&U[j], p) < 0) j++;
@@ -426,7 +426,7 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
     idx[0] = 0;
     make_candidate(HOCT_CONFIG_F, U, idx, 0, cons, res);
     int u[3];
-    hos_dir(U[0].dir, u);
+    surf_dir(U[0].dir, u);
     for (int q = 0; q < 8; q++) {
       if (!ch[q].exists) continue;
       __int128 mn = 0, mx = 0;
@@ -463,7 +463,7 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
         if (!make_candidate(cfg, U, idx, bits, cons, &cand)) continue;
         int ok = test_candidate_fast(&cand, ch, rec);
         if (ok < 0) ok = test_candidate(s, plevel, pc, &cand, ch);
-#ifdef HOS_MERGE_CHECK /* -DHOS_MERGE_CHECK: every shortcut decision against the reference */
+#ifdef SURF_MERGE_CHECK /* -DHOS_MERGE_CHECK: every shortcut decision against the reference */
         if (ok != test_candidate(s, plevel, pc, &cand, ch)) abort();
 #endif
         if (ok) {
@@ -481,7 +481,7 @@ static int try_merge(const hoct_hsurface *s, mctx *m, int plevel, const int64_t 
  * are joined in run order: the same lists as one thread makes. */
 typedef struct mrun {
   size_t a, b;         /* records [a, b) of the level, whole groups */
-  hos_list par, kept;
+  surf_list par, kept;
   int fail;            /* 1 out of memory, 2 a child's rebuild failed */
 } mrun;
 
@@ -502,7 +502,7 @@ typedef struct gentry {
   int8_t merged;
   hoct_surface_node node;
 } gentry;
-struct hos_gmemo {
+struct surf_gmemo {
   _Atomic uint64_t key[GMEMO_SIZE];
   _Atomic uint32_t entry[GMEMO_SIZE]; /* 0: not published, else the entry's index + 1 */
   atomic_size_t n;
@@ -518,8 +518,8 @@ struct hos_gmemo {
     free(t);                                                                                   \
   }                                                                                            \
   static type *name##_make(void) {                                                             \
-    type *t = hoct_big_calloc(1, sizeof(type));                                                \
-    if (t && !(t->e = hoct_big_alloc((entries) * sizeof(entry_type)))) {                       \
+    type *t = util_big_calloc(1, sizeof(type));                                                \
+    if (t && !(t->e = util_big_alloc((entries) * sizeof(entry_type)))) {                       \
       free(t);                                                                                 \
       t = NULL;                                                                                \
     }                                                                                          \
@@ -541,11 +541,11 @@ struct hos_gmemo {
     name##_free(atomic_exchange_explicit(&name##_process, NULL, memory_order_acq_rel));        \
   }
 
-SHARED_TABLE(gmemo, hos_gmemo, gentry, GMEMO_ENTRIES)
-hos_gmemo *hos_gmemo_shared(void) { return gmemo_shared(); }
+SHARED_TABLE(gmemo, surf_gmemo, gentry, GMEMO_ENTRIES)
+surf_gmemo *surf_gmemo_shared(void) { return gmemo_shared(); }
 
 /* the slot holding key, or the empty slot where it would go */
-static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
+static size_t gmemo_slot(surf_gmemo *g, uint64_t key) {
   uint64_t h = key * 0x9E3779B97F4A7C15ull;
   size_t i = (size_t)(h >> (64 - GMEMO_BITS));
   for (;;) {
@@ -557,8 +557,8 @@ static size_t gmemo_slot(hos_gmemo *g, uint64_t key) {
 
 static void node_move(hoct_surface_node *n, const int64_t t[3], int sign) {
   const int64_t v[3] = {sign * t[0], sign * t[1], sign * t[2]};
-  for (int i = 0; i < hos_nplanes(n->config); i++)
-    n->planes[i] = hos_translate(n->planes[i], v);
+  for (int i = 0; i < surf_nplanes(n->config); i++)
+    n->planes[i] = surf_translate(n->planes[i], v);
 }
 
 /* the doubled-coordinate corner of a parent of leaf cells (2 cells a side) */
@@ -566,7 +566,7 @@ static void leaf_parent_lo(const int64_t pc[3], int64_t lo[3]) {
   for (int a = 0; a < 3; a++) lo[a] = 4 * pc[a];
 }
 
-int hos_gmemo_peek(hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node) {
+int surf_gmemo_peek(surf_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface_node *node) {
   if (!g || !key) return -1;
   size_t slot = gmemo_slot(g, key);
   if (atomic_load_explicit(&g->key[slot], memory_order_relaxed) != key) return -1;
@@ -580,7 +580,7 @@ int hos_gmemo_peek(hos_gmemo *g, uint64_t key, const int64_t pc[3], hoct_surface
   return 1;
 }
 
-static void gmemo_put(hos_gmemo *g, uint64_t key, const int64_t pc[3], int merged,
+static void gmemo_put(surf_gmemo *g, uint64_t key, const int64_t pc[3], int merged,
                       const hoct_surface_node *node) {
   if (atomic_load_explicit(&g->n, memory_order_relaxed) >= GMEMO_ENTRIES) return;
   size_t slot;
@@ -642,9 +642,9 @@ void hoct_hsurface_forget_merges(void) {
 
 /* the key of the group, with its hash; 0 when the table does not take the group */
 static int ukey_make(const hoct_hsurface *s, int l, const int64_t pc[3],
-                     const hos_rec *const rec[8], int64_t plo[3], ukey *k, uint64_t *hash) {
+                     const surf_rec *const rec[8], int64_t plo[3], ukey *k, uint64_t *hash) {
   int64_t phi[3];
-  if (l >= s->L || !hos_box(s, l - 1, pc, plo, phi)) return 0; /* a clipped parent */
+  if (l >= s->L || !surf_box(s, l - 1, pc, plo, phi)) return 0; /* a clipped parent */
   memset(k, 0, sizeof *k); /* padding too: the key is hashed and compared as bytes */
   k->depth = (uint8_t)(s->L - l);
   for (int q = 0; q < 8; q++) {
@@ -653,7 +653,7 @@ static int ukey_make(const hoct_hsurface *s, int l, const int64_t pc[3],
     node_move(&n, plo, -1);
     k->config[q] = n.config;
     k->unions[q] = n.unions;
-    for (int i = 0; i < hos_nplanes(n.config); i++)
+    for (int i = 0; i < surf_nplanes(n.config); i++)
       k->plane[q][i].d = n.planes[i].d, k->plane[q][i].dir = n.planes[i].dir,
       k->plane[q][i].sign = n.planes[i].sign;
   }
@@ -702,30 +702,30 @@ static void umemo_put(umemo *u, const ukey *k, uint64_t hash, const int64_t plo[
   atomic_store_explicit(&u->entry[i], (uint32_t)e + 1, memory_order_release);
 }
 
-int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
-                    const int64_t pc[3], const hos_rec *const rec[8], uint64_t key,
-                    hos_rec *parent) {
+int surf_merge_group(const hoct_hsurface *s, surf_pcache *m, surf_gmemo *g, int l,
+                    const int64_t pc[3], const surf_rec *const rec[8], uint64_t key,
+                    surf_rec *parent) {
   memset(parent, 0, sizeof *parent);
   memcpy(parent->c, pc, sizeof parent->c);
-  parent->flags = HOS_BLOCKED;
+  parent->flags = SURF_BLOCKED;
   for (int q = 0; q < 8; q++)
-    if (rec[q] && (rec[q]->flags & HOS_BLOCKED)) return 0;
+    if (rec[q] && (rec[q]->flags & SURF_BLOCKED)) return 0;
   if (!g) key = 0;
-  int merged = hos_gmemo_peek(g, key, pc, &parent->node);
+  int merged = surf_gmemo_peek(g, key, pc, &parent->node);
   umemo *um = key ? NULL : umemo_shared(); /* above the leaves */
   ukey uk;
   uint64_t uh = 0;
   int64_t plo[3] = {0, 0, 0};
   if (um && ukey_make(s, l, pc, rec, plo, &uk, &uh)) merged = umemo_peek(um, &uk, uh, plo, &parent->node);
   else um = NULL;
-#ifdef HOS_MERGE_CHECK /* every remembered answer against a fresh one */
+#ifdef SURF_MERGE_CHECK /* every remembered answer against a fresh one */
   int known = merged;
   hoct_surface_node kept = parent->node;
   merged = -1;
 #endif
   if (merged < 0) {
     int64_t n[3];
-    hos_level_dims(s, l, n);
+    surf_level_dims(s, l, n);
     child ch[8];
     for (int q = 0; q < 8; q++) {
       int64_t cc[3] = {2 * pc[0] + (q & 1), 2 * pc[1] + ((q >> 1) & 1), 2 * pc[2] + ((q >> 2) & 1)};
@@ -733,19 +733,19 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
       ch[q].n = 0;
       if (!ch[q].exists) continue;
       memcpy(ch[q].c, cc, sizeof cc);
-      hos_box(s, l, cc, ch[q].lo, ch[q].hi);
+      surf_box(s, l, cc, ch[q].lo, ch[q].hi);
     }
     merged = try_merge(s, m, l - 1, pc, ch, rec, &parent->node);
     if (merged < 0) return -1;
     if (key) gmemo_put(g, key, pc, merged, &parent->node);
     if (um) umemo_put(um, &uk, uh, plo, merged, &parent->node);
   }
-#ifdef HOS_MERGE_CHECK
+#ifdef SURF_MERGE_CHECK
   if (known >= 0) {
     if (known != merged) abort();
     if (merged && (kept.config != parent->node.config || kept.unions != parent->node.unions))
       abort();
-    for (int i = 0; merged && i < hos_nplanes(kept.config); i++)
+    for (int i = 0; merged && i < surf_nplanes(kept.config); i++)
       if (hoct_plane_cmp(&kept.planes[i], &parent->node.planes[i])) abort();
   }
 #endif
@@ -756,18 +756,18 @@ int hos_merge_group(const hoct_hsurface *s, hos_pcache *m, hos_gmemo *g, int l,
 
 typedef struct mjob {
   const hoct_hsurface *s;
-  const hos_list *cur;
+  const surf_list *cur;
   int l;
   int64_t n[3];
   mrun *runs;
   mctx *m;          /* one per worker: the rebuilt-cell caches */
-  hos_gmemo *memo;  /* shared by the workers (NULL: none), leaf level only */
+  surf_gmemo *memo;  /* shared by the workers (NULL: none), leaf level only */
 } mjob;
 
 static void merge_run(void *ctx, size_t task, int worker) {
   mjob *J = ctx;
   const hoct_hsurface *s = J->s;
-  const hos_list *cur = J->cur;
+  const surf_list *cur = J->cur;
   mrun *R = &J->runs[task];
   mctx *m = &J->m[worker];
   int l = J->l;
@@ -777,9 +777,9 @@ static void merge_run(void *ctx, size_t task, int worker) {
     while (g1 < R->b && (cur->r[g1].c[0] >> 1) == pc[0] && (cur->r[g1].c[1] >> 1) == pc[1] &&
            (cur->r[g1].c[2] >> 1) == pc[2])
       g1++;
-    const hos_rec *rec[8] = {0};
+    const surf_rec *rec[8] = {0};
     for (size_t i = g0; i < g1; i++) {
-      const hos_rec *r = &cur->r[i];
+      const surf_rec *r = &cur->r[i];
       rec[(r->c[0] & 1) | ((r->c[1] & 1) << 1) | ((r->c[2] & 1) << 2)] = r;
     }
     /* the key of a group of leaf cells that all lie inside the volume */
@@ -794,19 +794,19 @@ static void merge_run(void *ctx, size_t task, int worker) {
         if (rec[q]) key |= (uint64_t)rec[q]->cs << (8 * q);
       }
     }
-    hos_rec parent;
-    int merged = hos_merge_group(s, m, J->memo, l, pc, rec, key, &parent);
+    surf_rec parent;
+    int merged = surf_merge_group(s, m, J->memo, l, pc, rec, key, &parent);
     if (merged < 0) {
       R->fail = 2;
       return;
     }
     if (!merged)
       for (size_t i = g0; i < g1; i++)
-        if (!(cur->r[i].flags & HOS_BLOCKED) && !hos_push(&R->kept, &cur->r[i])) {
+        if (!(cur->r[i].flags & SURF_BLOCKED) && !surf_push(&R->kept, &cur->r[i])) {
           R->fail = 1;
           return;
         }
-    if (!hos_push(&R->par, &parent)) {
+    if (!surf_push(&R->par, &parent)) {
       R->fail = 1;
       return;
     }
@@ -818,8 +818,8 @@ static void merge_run(void *ctx, size_t task, int worker) {
 /* records per run: large enough that a run is real work, small enough to balance threads */
 #define MERGE_RUN 4096
 
-hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
-  threads = hoct_par_threads(threads);
+hoct_status surf_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
+  threads = util_par_threads(threads);
   mctx *m = calloc((size_t)threads, sizeof *m); /* one cache per worker */
   if (!m) return hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
   hoct_status st = HOCT_OK;
@@ -827,10 +827,10 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
   size_t capruns = 0;
   /* for the leaf level (none when it merged during extraction, or out of memory: every group
    * is then decided afresh) */
-  hos_gmemo *memo = s->leaf_merged ? NULL : hos_gmemo_shared();
+  surf_gmemo *memo = s->leaf_merged ? NULL : surf_gmemo_shared();
   for (int l = s->leaf_merged ? s->L - 1 : s->L; l >= 1 && st == HOCT_OK; l--) {
-    hos_list *cur = &s->lv[l], kept = {0};
-    hos_sort(cur); /* Morton order: siblings are contiguous */
+    surf_list *cur = &s->lv[l], kept = {0};
+    surf_sort(cur); /* Morton order: siblings are contiguous */
     /* cut the level into runs at group boundaries */
     size_t nruns = 0;
     for (size_t a = 0; a < cur->n;) {
@@ -857,13 +857,13 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     }
     if (st != HOCT_OK) break;
     mjob J = {s, cur, l, {0, 0, 0}, runs, m, l == s->L ? memo : NULL};
-    hos_level_dims(s, l, J.n);
-    hoct_par_run(threads, nruns, merge_run, &J);
+    surf_level_dims(s, l, J.n);
+    util_par_run(threads, nruns, merge_run, &J);
     for (size_t r = 0; r < nruns && st == HOCT_OK; r++) {
       if (runs[r].fail == 2)
         st = hoct_fail(err, HOCT_ERR_ARG, "surface merge: a child's rebuild failed");
-      else if (runs[r].fail || !hos_append(&s->lv[l - 1], &runs[r].par) ||
-               !hos_append(&kept, &runs[r].kept))
+      else if (runs[r].fail || !surf_append(&s->lv[l - 1], &runs[r].par) ||
+               !surf_append(&kept, &runs[r].kept))
         st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
     }
     for (size_t r = 0; r < nruns; r++) free(runs[r].par.r), free(runs[r].kept.r);
@@ -873,20 +873,20 @@ hoct_status hos_merge_threads(hoct_hsurface *s, int threads, hoct_error *err) {
     }
     free(cur->r);
     *cur = kept;
-    hos_sort(cur);
+    surf_sort(cur);
   }
   free(runs);
   for (int w = 0; w < threads; w++) pcache_clear(&m[w]);
-  free(m); /* the array itself, not hos_pcache_free: the caches were allocated inline */
+  free(m); /* the array itself, not surf_pcache_free: the caches were allocated inline */
   if (st != HOCT_OK) return st;
   /* the root level keeps no blocked markers */
-  hos_list *r0 = &s->lv[0];
+  surf_list *r0 = &s->lv[0];
   size_t k = 0;
   for (size_t i = 0; i < r0->n; i++)
-    if (!(r0->r[i].flags & HOS_BLOCKED)) r0->r[k++] = r0->r[i];
+    if (!(r0->r[i].flags & SURF_BLOCKED)) r0->r[k++] = r0->r[i];
   r0->n = k;
-  hos_sort(r0);
+  surf_sort(r0);
   return HOCT_OK;
 }
 
-hoct_status hos_merge(hoct_hsurface *s, hoct_error *err) { return hos_merge_threads(s, 1, err); }
+hoct_status surf_merge(hoct_hsurface *s, hoct_error *err) { return surf_merge_threads(s, 1, err); }

@@ -16,27 +16,27 @@
 
 #include "hoct/surface.h"
 
-#include "surface_internal.h"
+#include "surface/surface_internal.h"
 
 typedef struct hpoly {
   int n;
-  hoct_hpoint_ v[HOCT_XPOLYGON_MAX + 8];
+  surf_hpoint v[HOCT_XPOLYGON_MAX + 8];
 } hpoly;
 
-static void hreduce(hoct_hpoint_ *p) {
+static void hreduce(surf_hpoint *p) {
   if (p->w < 0) {
     for (int k = 0; k < 3; k++) p->x[k] = -p->x[k];
     p->w = -p->w;
   }
-  __int128 g = hoct_gcd128_(hoct_gcd128_(p->x[0], p->x[1]), hoct_gcd128_(p->x[2], p->w));
+  __int128 g = util_gcd128(util_gcd128(p->x[0], p->x[1]), util_gcd128(p->x[2], p->w));
   if (g > 1) {
     for (int k = 0; k < 3; k++) p->x[k] /= g;
     p->w /= g;
   }
 }
 
-int hoct_hpoint_reduce_(const hoct_hpoint_ *h, hoct_xpoint *out) {
-  hoct_hpoint_ p = *h;
+int surf_hpoint_reduce(const surf_hpoint *h, hoct_xpoint *out) {
+  surf_hpoint p = *h;
   if (p.w == 0) return 0;
   hreduce(&p);
   const __int128 lim = (__int128)INT64_MAX;
@@ -49,7 +49,7 @@ int hoct_hpoint_reduce_(const hoct_hpoint_ *h, hoct_xpoint *out) {
 }
 
 /* f(P) = m . x - e w: the clip keeps f <= 0 */
-static __int128 heval(const int m[3], __int128 e, const hoct_hpoint_ *p) {
+static __int128 heval(const int m[3], __int128 e, const surf_hpoint *p) {
   return m[0] * p->x[0] + m[1] * p->x[1] + m[2] * p->x[2] - e * p->w;
 }
 
@@ -62,14 +62,14 @@ static int hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
   int fits = 1;
   out.n = 0;
   for (int i = 0; i < poly->n; i++) {
-    const hoct_hpoint_ *P = &poly->v[i], *Q = &poly->v[(i + 1) % poly->n];
+    const surf_hpoint *P = &poly->v[i], *Q = &poly->v[(i + 1) % poly->n];
     __int128 fp = heval(m, e, P), fq = heval(m, e, Q);
     if (fp <= 0) {
       if (out.n == HOCT_XPOLYGON_MAX + 8) fits = 0;
       else out.v[out.n++] = *P;
     }
     if ((fp < 0 && fq > 0) || (fp > 0 && fq < 0)) {
-      hoct_hpoint_ R;
+      surf_hpoint R;
       for (int k = 0; k < 3; k++) R.x[k] = fq * P->x[k] - fp * Q->x[k];
       R.w = fq * P->w - fp * Q->w;
       hreduce(&R);
@@ -81,12 +81,12 @@ static int hclip(hpoly *poly, const int m[3], __int128 e) { /* step 2 */
   return fits;
 }
 
-static int heq(const hoct_hpoint_ *a, const hoct_hpoint_ *b) {
+static int heq(const surf_hpoint *a, const surf_hpoint *b) {
   return a->w == b->w && a->x[0] == b->x[0] && a->x[1] == b->x[1] && a->x[2] == b->x[2];
 }
 
 /* 1 when b lies on the line through a and c (exactly) */
-static int hcollinear(const hoct_hpoint_ *a, const hoct_hpoint_ *b, const hoct_hpoint_ *c) {
+static int hcollinear(const surf_hpoint *a, const surf_hpoint *b, const surf_hpoint *c) {
   __int128 u[3], v[3];
   for (int k = 0; k < 3; k++) {
     u[k] = b->x[k] * a->w - a->x[k] * b->w;
@@ -151,7 +151,7 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
     hpoly poly;
     poly.n = 4;
     for (int q = 0; q < 4; q++) {
-      hoct_hpoint_ *v = &poly.v[q];
+      surf_hpoint *v = &poly.v[q];
       v->x[a] = corner[q][0] * L;
       v->x[b] = corner[q][1] * L;
       v->x[k] = (dl[i] - u[i][a] * v->x[a] - u[i][b] * v->x[b]) * u[i][k];
@@ -164,7 +164,7 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
                    u[i][1] * (e1[2] * e2[0] - e1[0] * e2[2]) +
                    u[i][2] * (e1[0] * e2[1] - e1[1] * e2[0]);
     if (nrm * p->sign < 0) {
-      hoct_hpoint_ t = poly.v[1];
+      surf_hpoint t = poly.v[1];
       poly.v[1] = poly.v[3];
       poly.v[3] = t;
     }
@@ -188,9 +188,9 @@ hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo
     o->plane = *p;
     o->n = poly.n;
     for (int q = 0; q < poly.n; q++) {
-      hoct_hpoint_ g = poly.v[q];
+      surf_hpoint g = poly.v[q];
       for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
-      if (!hoct_hpoint_reduce_(&g, &o->v[q]))
+      if (!surf_hpoint_reduce(&g, &o->v[q]))
         return hoct_fail(err, HOCT_ERR_ARG, "surface rebuild: vertex out of range");
     }
     (*count)++;
@@ -223,9 +223,9 @@ int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t
   out->plane = in->plane;
   out->n = poly.n;
   for (int q = 0; q < poly.n; q++) {
-    hoct_hpoint_ g = poly.v[q];
+    surf_hpoint g = poly.v[q];
     for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
-    if (!hoct_hpoint_reduce_(&g, &out->v[q])) return -1;
+    if (!surf_hpoint_reduce(&g, &out->v[q])) return -1;
   }
   return 1;
 }
@@ -279,9 +279,9 @@ int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const 
   out->plane = in->plane;
   out->n = poly.n;
   for (int q = 0; q < poly.n; q++) {
-    hoct_hpoint_ g = poly.v[q];
+    surf_hpoint g = poly.v[q];
     for (int c = 0; c < 3; c++) g.x[c] += (__int128)lo[c] * g.w;
-    if (!hoct_hpoint_reduce_(&g, &out->v[q])) return -1;
+    if (!surf_hpoint_reduce(&g, &out->v[q])) return -1;
   }
   return 1;
 }

@@ -3,7 +3,7 @@
 add_executable(hoct_discmc_gen ${CMAKE_CURRENT_LIST_DIR}/gen/discmc_gen.c
   ${CMAKE_CURRENT_LIST_DIR}/geom.c)
 target_include_directories(hoct_discmc_gen PRIVATE ${CMAKE_SOURCE_DIR}/include
-  ${CMAKE_CURRENT_LIST_DIR})
+  ${CMAKE_SOURCE_DIR}/src)
 set(HOCT_DISCMC_TABLE ${CMAKE_BINARY_DIR}/generated/discmc_table.c)
 add_custom_command(OUTPUT ${HOCT_DISCMC_TABLE}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/generated
@@ -11,5 +11,4 @@ add_custom_command(OUTPUT ${HOCT_DISCMC_TABLE}
   DEPENDS hoct_discmc_gen
   COMMENT "Generating the DiscMC case table"
   VERBATIM)
-target_sources(hoct PRIVATE ${HOCT_DISCMC_TABLE})
-target_include_directories(hoct PRIVATE ${CMAKE_CURRENT_LIST_DIR})
+target_sources(hoct_objects PRIVATE ${HOCT_DISCMC_TABLE})

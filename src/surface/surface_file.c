@@ -23,26 +23,26 @@
 #include <string.h>
 
 #include "file/container.h"
-#include "hosurface_internal.h"
+#include "surface/hosurface_internal.h"
 
-#define TAG_SURF HOCT_TAG('S', 'U', 'R', 'F')
+#define TAG_SURF FILE_TAG('S', 'U', 'R', 'F')
 #define SURF_VERSION 1
 #define HEADER_BYTES (4 + 8 + 4 + 24 + 4 + 8 + 8)
 
-static void put_uv(hoct_wbuf *b, uint64_t v) {
+static void put_uv(file_wbuf *b, uint64_t v) {
   while (v >= 0x80) {
-    hoct_wbuf_u8(b, (uint8_t)(v | 0x80));
+    file_wbuf_u8(b, (uint8_t)(v | 0x80));
     v >>= 7;
   }
-  hoct_wbuf_u8(b, (uint8_t)v);
+  file_wbuf_u8(b, (uint8_t)v);
 }
-static void put_sv(hoct_wbuf *b, int64_t v) {
+static void put_sv(file_wbuf *b, int64_t v) {
   put_uv(b, ((uint64_t)v << 1) ^ (uint64_t)(v >> 63));
 }
-static uint64_t get_uv(hoct_rbuf *r) {
+static uint64_t get_uv(file_rbuf *r) {
   uint64_t v = 0;
   for (int sh = 0; sh < 64; sh += 7) {
-    uint8_t c = hoct_rbuf_u8(r);
+    uint8_t c = file_rbuf_u8(r);
     if (r->failed) return 0;
     v |= (uint64_t)(c & 0x7f) << sh;
     if (!(c & 0x80)) return v;
@@ -50,7 +50,7 @@ static uint64_t get_uv(hoct_rbuf *r) {
   r->failed = 1;
   return 0;
 }
-static int64_t get_sv(hoct_rbuf *r) {
+static int64_t get_sv(file_rbuf *r) {
   uint64_t u = get_uv(r);
   return (int64_t)(u >> 1) ^ -(int64_t)(u & 1);
 }
@@ -65,21 +65,21 @@ hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, si
                                  hoct_error *err) {
   *buf = NULL;
   *len = 0;
-  hoct_wbuf body = {0}, out = {0};
+  file_wbuf body = {0}, out = {0};
   for (int l = 0; l <= s->L; l++) put_uv(&body, s->lv[l].n);
   for (int l = 0; l <= s->L; l++) {
     int64_t n[3], sz = (int64_t)1 << (s->L - l);
-    hos_level_dims(s, l, n);
+    surf_level_dims(s, l, n);
     int64_t prev[3] = {0, 0, 0};
     (void)n;
     for (size_t i = 0; i < s->lv[l].n; i++) {
-      const hos_rec *r = &s->lv[l].r[i];
+      const surf_rec *r = &s->lv[l].r[i];
       for (int a = 0; a < 3; a++) put_sv(&body, r->c[a] - prev[a]), prev[a] = r->c[a];
-      hoct_wbuf_u8(&body, r->node.config);
-      hoct_wbuf_u8(&body, r->node.unions);
+      file_wbuf_u8(&body, r->node.config);
+      file_wbuf_u8(&body, r->node.unions);
       for (int p = 0; p < hoct_config_planes(r->node.config); p++) {
         const hoct_plane *pl = &r->node.planes[p];
-        hoct_wbuf_u8(&body, (uint8_t)(pl->dir | (pl->sign < 0 ? 16 : 0)));
+        file_wbuf_u8(&body, (uint8_t)(pl->dir | (pl->sign < 0 ? 16 : 0)));
         put_sv(&body, pl->d - plane_base(pl, r->c, sz));
       }
     }
@@ -87,8 +87,8 @@ hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, si
   put_uv(&body, s->npatches);
   for (size_t i = 0; i < s->npatches; i++) {
     const hoct_xpolygon *p = &s->patches[i];
-    hoct_wbuf_u8(&body, (uint8_t)p->n);
-    hoct_wbuf_u8(&body, (uint8_t)(p->plane.dir | (p->plane.sign < 0 ? 16 : 0)));
+    file_wbuf_u8(&body, (uint8_t)p->n);
+    file_wbuf_u8(&body, (uint8_t)(p->plane.dir | (p->plane.sign < 0 ? 16 : 0)));
     put_sv(&body, p->plane.d);
     for (int v = 0; v < p->n; v++) {
       for (int a = 0; a < 3; a++) put_sv(&body, p->v[v].x[a]);
@@ -101,22 +101,22 @@ hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, si
   put_uv(&body, (uint64_t)s->st.stitched_faces);
   put_uv(&body, (uint64_t)s->st.visited_nodes);
   for (int l = 0; l <= s->L; l++) put_uv(&body, (uint64_t)s->st.cells_per_level[l]);
-  hoct_wbuf_u32(&out, SURF_VERSION);
-  hoct_wbuf_f64(&out, s->iso);
-  hoct_wbuf_u8(&out, (uint8_t)s->mode);
-  hoct_wbuf_u8(&out, (uint8_t)s->merged);
-  hoct_wbuf_u16(&out, 0);
-  for (int a = 0; a < 3; a++) hoct_wbuf_u64(&out, (uint64_t)s->dims[a]);
-  hoct_wbuf_u32(&out, (uint32_t)s->L);
-  hoct_wbuf_f64(&out, s->u);
-  hoct_wbuf_u64(&out, body.len);
+  file_wbuf_u32(&out, SURF_VERSION);
+  file_wbuf_f64(&out, s->iso);
+  file_wbuf_u8(&out, (uint8_t)s->mode);
+  file_wbuf_u8(&out, (uint8_t)s->merged);
+  file_wbuf_u16(&out, 0);
+  for (int a = 0; a < 3; a++) file_wbuf_u64(&out, (uint64_t)s->dims[a]);
+  file_wbuf_u32(&out, (uint32_t)s->L);
+  file_wbuf_f64(&out, s->u);
+  file_wbuf_u64(&out, body.len);
   hoct_status st = HOCT_OK;
   if (body.failed || out.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface section: out of memory");
-  else st = hoct_zstd_compress(&out, body.data, body.len, 3, err);
-  hoct_wbuf_free(&body);
+  else st = file_zstd_compress(&out, body.data, body.len, 3, err);
+  file_wbuf_free(&body);
   if (st == HOCT_OK && out.failed) st = hoct_fail(err, HOCT_ERR_NOMEM, "surface section: out of memory");
   if (st != HOCT_OK) {
-    hoct_wbuf_free(&out);
+    file_wbuf_free(&out);
     return st;
   }
   *buf = out.data;
@@ -141,16 +141,16 @@ static int depth_of(const int64_t dims[3]) {
   return L;
 }
 
-static hoct_status parse_head(hoct_rbuf *r, const char *what, shead *h, hoct_error *err) {
-  h->version = hoct_rbuf_u32(r);
-  h->iso = hoct_rbuf_f64(r);
-  h->mode = hoct_rbuf_u8(r);
-  h->merged = hoct_rbuf_u8(r);
-  uint16_t z = hoct_rbuf_u16(r);
-  for (int a = 0; a < 3; a++) h->dims[a] = (int64_t)hoct_rbuf_u64(r);
-  h->L = (int)hoct_rbuf_u32(r);
-  h->u = hoct_rbuf_f64(r);
-  h->body = hoct_rbuf_u64(r);
+static hoct_status parse_head(file_rbuf *r, const char *what, shead *h, hoct_error *err) {
+  h->version = file_rbuf_u32(r);
+  h->iso = file_rbuf_f64(r);
+  h->mode = file_rbuf_u8(r);
+  h->merged = file_rbuf_u8(r);
+  uint16_t z = file_rbuf_u16(r);
+  for (int a = 0; a < 3; a++) h->dims[a] = (int64_t)file_rbuf_u64(r);
+  h->L = (int)file_rbuf_u32(r);
+  h->u = file_rbuf_f64(r);
+  h->body = file_rbuf_u64(r);
   if (r->failed) return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: cut short in its header", what);
   if (h->version != SURF_VERSION)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: version %u is unknown", what, h->version);
@@ -179,19 +179,19 @@ static hoct_status parse_head(hoct_rbuf *r, const char *what, shead *h, hoct_err
 hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
                                  hoct_hsurface **out, hoct_error *err) {
   *out = NULL;
-  hoct_rbuf r;
-  hoct_rbuf_init(&r, buf, len);
+  file_rbuf r;
+  file_rbuf_init(&r, buf, len);
   shead h;
   hoct_status st = parse_head(&r, what, &h, err);
   if (st != HOCT_OK) return st;
   unsigned char *body = malloc(h.body ? h.body : 1);
   if (!body) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", what);
-  st = hoct_zstd_decompress(buf + r.pos, len - r.pos, body, h.body, what, err);
+  st = file_zstd_decompress(buf + r.pos, len - r.pos, body, h.body, what, err);
   if (st != HOCT_OK) {
     free(body);
     return st;
   }
-  hoct_hsurface *s = hos_new();
+  hoct_hsurface *s = surf_new();
   if (!s) {
     free(body);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", what);
@@ -199,30 +199,30 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
   memcpy(s->dims, h.dims, sizeof s->dims);
   s->L = h.L, s->iso = h.iso, s->u = h.u, s->mode = h.mode, s->merged = h.merged;
   s->st.iso = h.iso, s->st.mode = h.mode, s->st.merged = h.merged;
-  hoct_rbuf b;
-  hoct_rbuf_init(&b, body, (size_t)h.body);
+  file_rbuf b;
+  file_rbuf_init(&b, body, (size_t)h.body);
   const char *why = NULL;
-  uint64_t counts[HOS_MAX_LEVELS];
+  uint64_t counts[SURF_MAX_LEVELS];
   for (int l = 0; l <= s->L && !why; l++) {
     int64_t n[3];
-    hos_level_dims(s, l, n);
+    surf_level_dims(s, l, n);
     counts[l] = get_uv(&b);
     if (b.failed) why = "cut short";
-    else if (counts[l] > (uint64_t)(n[0] * n[1] * n[2]) || counts[l] > hoct_rbuf_left(&b))
+    else if (counts[l] > (uint64_t)(n[0] * n[1] * n[2]) || counts[l] > file_rbuf_left(&b))
       why = "a level holds more nodes than it has";
   }
   for (int l = 0; l <= s->L && !why; l++) {
     int64_t n[3], sz = (int64_t)1 << (s->L - l);
-    hos_level_dims(s, l, n);
+    surf_level_dims(s, l, n);
     int64_t prev[3] = {0, 0, 0};
-    s->lv[l].r = malloc((counts[l] ? counts[l] : 1) * sizeof(hos_rec));
+    s->lv[l].r = malloc((counts[l] ? counts[l] : 1) * sizeof(surf_rec));
     if (!s->lv[l].r) {
       why = "out of memory";
       break;
     }
     s->lv[l].cap = counts[l];
     for (uint64_t i = 0; i < counts[l] && !why; i++) {
-      hos_rec rec;
+      surf_rec rec;
       memset(&rec, 0, sizeof rec);
       for (int a = 0; a < 3; a++) {
         int64_t dlt = get_sv(&b);
@@ -230,19 +230,19 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
         rec.c[a] = prev[a] + (why ? 0 : dlt);
         if (rec.c[a] < 0 || rec.c[a] >= n[a]) why = "node coordinates out of range";
       }
-      if (!why && i > 0 && hos_rec_cmp(&s->lv[l].r[i - 1], &rec) >= 0) why = "nodes out of order";
+      if (!why && i > 0 && surf_rec_cmp(&s->lv[l].r[i - 1], &rec) >= 0) why = "nodes out of order";
       if (b.failed) why = "cut short";
       if (why) break;
       memcpy(prev, rec.c, sizeof prev);
-      rec.node.config = hoct_rbuf_u8(&b);
-      rec.node.unions = hoct_rbuf_u8(&b);
+      rec.node.config = file_rbuf_u8(&b);
+      rec.node.unions = file_rbuf_u8(&b);
       if (rec.node.config == 0 || rec.node.config >= HOCT_CONFIG_COUNT ||
           rec.node.unions >> hoct_config_creases(rec.node.config, NULL)) {
         why = b.failed ? "cut short" : "bad configuration or crease bits";
         break;
       }
       for (int p = 0; p < hoct_config_planes(rec.node.config); p++) {
-        uint8_t ds = hoct_rbuf_u8(&b);
+        uint8_t ds = file_rbuf_u8(&b);
         int64_t dr = get_sv(&b);
         hoct_plane *pl = &rec.node.planes[p];
         pl->dir = ds & 15;
@@ -258,7 +258,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
   }
   if (!why) {
     uint64_t np = get_uv(&b);
-    if (b.failed || np > hoct_rbuf_left(&b) / 8) why = "bad patch count";
+    if (b.failed || np > file_rbuf_left(&b) / 8) why = "bad patch count";
     else if (np) {
       s->patches = malloc(np * sizeof *s->patches);
       if (!s->patches) why = "out of memory";
@@ -267,8 +267,8 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
     for (uint64_t i = 0; i < np && !why; i++) {
       hoct_xpolygon p;
       memset(&p, 0, sizeof p);
-      p.n = hoct_rbuf_u8(&b);
-      uint8_t ds = hoct_rbuf_u8(&b);
+      p.n = file_rbuf_u8(&b);
+      uint8_t ds = file_rbuf_u8(&b);
       p.plane.dir = ds & 15;
       p.plane.sign = (ds & 16) ? -1 : 1;
       p.plane.d = get_sv(&b);
@@ -295,7 +295,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
     s->st.visited_nodes = (int64_t)get_uv(&b);
     for (int l = 0; l <= s->L; l++) s->st.cells_per_level[l] = (int64_t)get_uv(&b);
     if (b.failed) why = "cut short in its statistics";
-    else if (hoct_rbuf_left(&b)) why = "trailing bytes";
+    else if (file_rbuf_left(&b)) why = "trailing bytes";
     for (int c = 0; c < HOCT_CONFIG_COUNT && !why; c++)
       if (s->st.nodes_before[c] < 0) why = "bad statistics";
     if (!why && (s->st.total_before < 0 || s->st.polygons_before < 0)) why = "bad statistics";
@@ -307,18 +307,18 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
                      "%s: %s", what, why);
   }
   s->st.explicit_polygons = (int64_t)s->npatches;
-  hos_count_stats(s, 1, 1);
+  surf_count_stats(s, 1, 1);
   *out = s;
   return HOCT_OK;
 }
 
 /* index of the stored section with this key, or -1; fails on a damaged header */
-static hoct_status find_key(const hoct_container *c, const char *path, double iso, int mode,
+static hoct_status find_key(const file_container *c, const char *path, double iso, int mode,
                             int merged, int *index, hoct_error *err) {
   *index = -1;
-  for (int i = -1; (i = hoct_container_index(c, TAG_SURF, i + 1)) >= 0;) {
-    hoct_rbuf r;
-    hoct_rbuf_init(&r, c->sec[i].data, (size_t)c->sec[i].size);
+  for (int i = -1; (i = file_container_index(c, TAG_SURF, i + 1)) >= 0;) {
+    file_rbuf r;
+    file_rbuf_init(&r, c->sec[i].data, (size_t)c->sec[i].size);
     shead h;
     char what[600];
     snprintf(what, sizeof what, "%s: surface section %d", path, i);
@@ -337,12 +337,12 @@ hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_er
   if (s->mode == HOCT_SURFACE_MULTIRES)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: a multiresolution surface depends on its focus and "
                      "is not stored", path);
-  hoct_container c;
+  file_container c;
   memset(&c, 0, sizeof c);
-  hoct_status st = hoct_container_read(path, MAX_FILE, &c, err);
+  hoct_status st = file_container_read(path, MAX_FILE, &c, err);
   if (st != HOCT_OK) return st;
-  if (!hoct_container_find(&c, HOCT_TAG('M', 'E', 'T', 'A'))) {
-    hoct_container_free(&c);
+  if (!file_container_find(&c, FILE_TAG('M', 'E', 'T', 'A'))) {
+    file_container_free(&c);
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: holds no volume encoding to add a surface to", path);
   }
   int idx = -1;
@@ -351,11 +351,11 @@ hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_er
   size_t len = 0;
   if (st == HOCT_OK) st = hoct_hsurface_encode(s, &buf, &len, err);
   if (st == HOCT_OK) {
-    hoct_section sec = {TAG_SURF, 0, buf, len};
-    st = hoct_container_replace(path, &c, idx, &sec, err);
+    file_section sec = {TAG_SURF, 0, buf, len};
+    st = file_container_replace(path, &c, idx, &sec, err);
   }
   free(buf);
-  hoct_container_free(&c);
+  file_container_free(&c);
   return st;
 }
 
@@ -363,9 +363,9 @@ hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
                                hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err) {
   *out = NULL;
   if (isnan(iso)) return hoct_fail(err, HOCT_ERR_ARG, "%s: isovalue is NaN", path);
-  hoct_container c;
+  file_container c;
   memset(&c, 0, sizeof c);
-  hoct_status st = hoct_container_read(path, MAX_FILE, &c, err);
+  hoct_status st = file_container_read(path, MAX_FILE, &c, err);
   if (st != HOCT_OK) return st;
   int idx = -1;
   st = find_key(&c, path, iso, (int)mode, -1, &idx, err);
@@ -385,7 +385,7 @@ hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
       }
     }
   }
-  hoct_container_free(&c);
+  file_container_free(&c);
   return st;
 }
 

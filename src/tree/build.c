@@ -2,7 +2,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "tree_internal.h"
+#include "tree/tree_internal.h"
 
 hoct_build_opts hoct_build_defaults(double u) {
   hoct_build_opts o;
@@ -54,7 +54,7 @@ static void split_u(hoct_tree *t, const hoct_build_opts *o) {
 
 /* Whether a node's min equals its max. Integers: equal bytes; float32 by value, where -0
  * equals +0 (as typed_get would compare them). */
-static inline int node_constant(hoct_type type, const hoct_level *lv, int64_t i) {
+static inline int node_constant(hoct_type type, const tree_level *lv, int64_t i) {
   switch (type) {
   case HOCT_UINT8: case HOCT_INT8: return ((const uint8_t *)lv->min)[i] == ((const uint8_t *)lv->max)[i];
   case HOCT_UINT16: case HOCT_INT16: return ((const uint16_t *)lv->min)[i] == ((const uint16_t *)lv->max)[i];
@@ -69,15 +69,15 @@ static inline int node_constant(hoct_type type, const hoct_level *lv, int64_t i)
 static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
                               hoct_error *err) {
   const int64_t *dims = vol->dims;
-  const int err16 = hoct_err_size(vol->type) == 2 && vol->type != HOCT_FLOAT32;
-  /* size-2 nodes, a row at a time (hoct_e0_s2_row): e0 of the row's full nodes */
+  const int err16 = tree_err_size(vol->type) == 2 && vol->type != HOCT_FLOAT32;
+  /* size-2 nodes, a row at a time (tree_e0_s2_row): e0 of the row's full nodes */
   uint32_t *row_e0 = NULL;
-  int rows = t->L > 0 && hoct_type_bits(vol->type) <= 16 && hoct_type_bits(vol->type) > 0;
+  int rows = t->L > 0 && tree_type_bits(vol->type) <= 16 && tree_type_bits(vol->type) > 0;
   if (rows && !(row_e0 = malloc((size_t)t->lv[t->L - 1].n[0] * sizeof *row_e0)))
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (int l = 0; l < t->L; l++) {
-    hoct_level *lv = &t->lv[l];
-    const hoct_level *p = l > 0 ? &t->lv[l - 1] : NULL;
+    tree_level *lv = &t->lv[l];
+    const tree_level *p = l > 0 ? &t->lv[l - 1] : NULL;
     const int64_t s = lv->size;
     if (progress(o, "nodal errors", (double)l / t->L)) {
       free(row_e0);
@@ -93,8 +93,8 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           int64_t need = 0;
           ia = -1;
           for (int64_t i = 0; i < nfull; i++) {
-            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
-            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi) ||
+            int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
+            if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi) ||
                 node_constant(vol->type, lv, ix))
               continue;
             if (ia < 0) ia = i;
@@ -104,39 +104,39 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           if (ia < 0) ia = 0;
           /* worth it where the row's needed nodes are dense */
           if (3 * need < ib - ia) ib = ia;
-          if (ib > ia) hoct_e0_s2_row(vol, ia, ib - ia, j, k, row_e0);
+          if (ib > ia) tree_e0_s2_row(vol, ia, ib - ia, j, k, row_e0);
         }
         for (int64_t i = 0; i < lv->n[0]; i++, idx++) {
           if (p) {
-            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
-            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi)) continue;
+            int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1);
+            if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi)) continue;
           }
-          hoct_bit_set(lv->active, idx);
+          tree_bit_set(lv->active, idx);
           double e = 0;
           if (!node_constant(vol->type, lv, idx)) {
             if (i >= ia && i < ib) e = row_e0[i - ia];
             else {
-              hoct_box b; /* hoct_node_box, inline */
+              tree_box b; /* tree_node_box, inline */
               b.x0 = i * s; b.x1 = b.x0 + s < dims[0] - 1 ? b.x0 + s : dims[0] - 1;
               b.y0 = j * s; b.y1 = b.y0 + s < dims[1] - 1 ? b.y0 + s : dims[1] - 1;
               b.z0 = k * s; b.z1 = b.z0 + s < dims[2] - 1 ? b.z0 + s : dims[2] - 1;
-              e = hoct_node_e0(vol, &b);
+              e = tree_node_e0(vol, &b);
             }
           }
           int terminal = e <= t->u_nodal;
-          if (terminal) hoct_bit_set(lv->terminal, idx);
+          if (terminal) tree_bit_set(lv->terminal, idx);
           /* Above the cut an integer e0 is kept to a grid of step q + 1: the decoded samples
            * are only known within q anyway, and the coarser value costs far fewer bits in
            * the file. Rounded up, it stays an upper bound. */
           double g = t->u_quant + 1;
           if (!terminal && vol->type != HOCT_FLOAT32) e = g * ceil(e / g);
           /* what is stored is the error of the node's decoded corners: e0 + u_quant
-           * (8- and 16-bit types: integers, saturated, as hoct_err_set stores them) */
+           * (8- and 16-bit types: integers, saturated, as tree_err_set stores them) */
           if (err16) {
             double v = e + t->u_quant;
             ((uint16_t *)lv->err[0])[idx] = v >= 65535.0 ? 65535 : (uint16_t)v;
           } else
-            hoct_err_set(t, lv->err[0], idx, e + t->u_quant);
+            tree_err_set(t, lv->err[0], idx, e + t->u_quant);
         }
       }
   }
@@ -163,34 +163,34 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
 
   hoct_tree *t = calloc(1, sizeof *t);
   if (!t) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  hoct_tree_init_geometry(t, vol);
-  if (t->L >= HOCT_MAX_DEPTH) {
+  tree_init_geometry(t, vol);
+  if (t->L >= TREE_MAX_DEPTH) {
     free(t);
     return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
   }
   split_u(t, &o);
-  st = hoct_tree_alloc_levels(t, err);
+  st = tree_alloc_levels(t, err);
   if (!st) {
-    hoct_tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
+    tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
     /* the root holds every sample: its range is the volume's (float32 asks the volume, where
      * the order of comparisons decides between -0 and +0) */
     if (t->L > 0 && vol->type != HOCT_FLOAT32) {
-      t->vmin = hoct_typed_get(vol->type, t->lv[0].min, 0);
-      t->vmax = hoct_typed_get(vol->type, t->lv[0].max, 0);
+      t->vmin = tree_typed_get(vol->type, t->lv[0].min, 0);
+      t->vmax = tree_typed_get(vol->type, t->lv[0].max, 0);
     } else hoct_volume_range(vol, &t->vmin, &t->vmax);
     st = select_cut(t, vol, &o, err);
   }
   if (!st && progress(&o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
-  if (!st) st = hoct_codec_encode(t, vol, o.level, err);
-  if (!st) st = hoct_tree_fill(t, err);
+  if (!st) st = tree_codec_encode(t, vol, o.level, err);
+  if (!st) st = tree_fill(t, err);
   if (!st) {
     /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
      * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */
-    if (t->u_nodal != 0 || t->u_quant != 0) hoct_tree_minmax(t, t->decoded);
+    if (t->u_nodal != 0 || t->u_quant != 0) tree_minmax(t, t->decoded);
     if (progress(&o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   }
-  if (!st) st = hoct_tree_finish_errors(t, err);
-  if (!st) st = hoct_tree_encode_sections(t, o.level, err);
+  if (!st) st = tree_finish_errors(t, err);
+  if (!st) st = tree_encode_sections(t, o.level, err);
   if (st) {
     hoct_tree_free(t);
     return st;

@@ -10,12 +10,12 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "tree_internal.h"
+#include "tree/tree_internal.h"
 
 typedef struct coder {
   hoct_tree *t;
   const hoct_volume *orig; /* NULL when decoding */
-  hoct_wbuf bytes, esc;    /* encoding */
+  file_wbuf bytes, esc;    /* encoding */
   const unsigned char *bp, *ep; /* decoding */
   size_t bn, en, bi, ei;
   int64_t step;
@@ -40,16 +40,16 @@ static float f_unord(uint32_t o) {
 static void put_residual(coder *c, int64_t r) {
   uint64_t z = ((uint64_t)r << 1) ^ (uint64_t)(r >> 63);
   if (z < 255) {
-    hoct_wbuf_u8(&c->bytes, (uint8_t)z);
+    file_wbuf_u8(&c->bytes, (uint8_t)z);
     return;
   }
-  hoct_wbuf_u8(&c->bytes, 255);
+  file_wbuf_u8(&c->bytes, 255);
   z -= 255;
   while (z >= 0x80) {
-    hoct_wbuf_u8(&c->esc, (uint8_t)(z | 0x80));
+    file_wbuf_u8(&c->esc, (uint8_t)(z | 0x80));
     z >>= 7;
   }
-  hoct_wbuf_u8(&c->esc, (uint8_t)z);
+  file_wbuf_u8(&c->esc, (uint8_t)z);
 }
 
 static int64_t get_residual(coder *c) {
@@ -85,13 +85,13 @@ static void sample_set(hoct_volume *v, int64_t idx, double x) {
 
 /* A node's interpolation over its decoded corners, set up once per node. */
 typedef struct node_interp {
-  hoct_box b;
+  tree_box b;
   int isfloat;
-  hoct_corners_i ki;
-  hoct_corners_f kf;
+  tree_corners_i ki;
+  tree_corners_f kf;
 } node_interp;
 
-static void interp_node(const hoct_tree *t, const hoct_box *b, node_interp *ni) {
+static void interp_node(const hoct_tree *t, const tree_box *b, node_interp *ni) {
   const hoct_volume *d = t->decoded;
   int64_t nx = d->dims[0], nxy = nx * d->dims[1];
   ni->b = *b;
@@ -101,19 +101,19 @@ static void interp_node(const hoct_tree *t, const hoct_box *b, node_interp *ni) 
     for (int q = 0; q < 8; q++)
       c[q] = ((const float *)d->data)[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
                                       nxy * ((q & 4) ? b->z1 : b->z0)];
-    hoct_interp_setup_f(&ni->kf, b, c);
+    tree_interp_setup_f(&ni->kf, b, c);
     return;
   }
   int64_t c[8];
   for (int q = 0; q < 8; q++)
-    c[q] = (int64_t)hoct_typed_get(d->type, d->data, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
+    c[q] = (int64_t)tree_typed_get(d->type, d->data, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
                                       nxy * ((q & 4) ? b->z1 : b->z0));
-  hoct_interp_setup_i(&ni->ki, b, c, hoct_type_bits(d->type));
+  tree_interp_setup_i(&ni->ki, b, c, tree_type_bits(d->type));
 }
 
 static double interp_at(const node_interp *ni, int64_t x, int64_t y, int64_t z) {
-  return ni->isfloat ? hoct_interp_point_f(&ni->kf, &ni->b, x, y, z)
-                     : hoct_interp_point_i(&ni->ki, &ni->b, x, y, z);
+  return ni->isfloat ? tree_interp_point_f(&ni->kf, &ni->b, x, y, z)
+                     : tree_interp_point_i(&ni->ki, &ni->b, x, y, z);
 }
 
 /* Codes (or decodes) one point, predicted by pred; skips points already coded. */
@@ -143,7 +143,7 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
   } else {
     int64_t p = (int64_t)pred, qr;
     if (c->orig) {
-      int64_t r = (int64_t)hoct_typed_get(c->orig->type, c->orig->data, idx) - p;
+      int64_t r = (int64_t)tree_typed_get(c->orig->type, c->orig->data, idx) - p;
       int64_t h = (c->step - 1) / 2;
       qr = r >= 0 ? (r + h) / c->step : -((-r + h) / c->step);
       put_residual(c, qr);
@@ -166,20 +166,20 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
  * and nothing else, once. */
 static void run_levels(coder *c) {
   hoct_tree *t = c->t;
-  hoct_box r;
-  hoct_node_box(t, 0, 0, 0, 0, &r);
+  tree_box r;
+  tree_node_box(t, 0, 0, 0, 0, &r);
   for (int q = 0; q < 8; q++)
     code_point(c, q & 1 ? r.x1 : r.x0, q & 2 ? r.y1 : r.y0, q & 4 ? r.z1 : r.z0, 0);
   for (int l = 0; l < t->L && !c->failed; l++) {
-    const hoct_level *lv = &t->lv[l];
+    const tree_level *lv = &t->lv[l];
     int64_t half = lv->size / 2;
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
-          int64_t idx = hoct_node_index(lv, i, j, k);
-          if (!hoct_bit(lv->active, idx) || hoct_bit(lv->terminal, idx)) continue;
-          hoct_box b;
-          hoct_node_box(t, l, i, j, k, &b);
+          int64_t idx = tree_node_index(lv, i, j, k);
+          if (!tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;
+          tree_box b;
+          tree_node_box(t, l, i, j, k, &b);
           node_interp ni;
           if (!c->counting) interp_node(t, &b, &ni);
           if (!ni.isfloat && !c->counting && b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 &&
@@ -188,7 +188,7 @@ static void run_levels(coder *c) {
             static const signed char pts[19] = {1, 3, 4, 5, 7, 9, 10, 11, 12, 13,
                                                 14, 15, 16, 17, 19, 21, 22, 23, 25};
             int64_t v[27];
-            hoct_interp_s2_i(ni.ki.c, v);
+            tree_interp_s2_i(ni.ki.c, v);
             const int64_t nx = t->geom.dims[0], nxy = nx * t->geom.dims[1];
             const int64_t base = b.x0 + nx * b.y0 + nxy * b.z0;
             for (int q = 0; q < 19; q++) {
@@ -256,7 +256,7 @@ static void iquant_init(iquant *e, const coder *c) {
  * a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
 static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, int mode,
                                                               uint8_t *bytes, size_t *nb,
-                                                              hoct_wbuf *esc, int64_t o,
+                                                              file_wbuf *esc, int64_t o,
                                                               int64_t p) {
   int64_t r = o - p, q = r, rec = o;
   if (mode != 0) {
@@ -274,8 +274,8 @@ static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, i
   if (z < 255) bytes[(*nb)++] = (uint8_t)z;
   else {
     bytes[(*nb)++] = 255;
-    for (z -= 255; z >= 0x80; z >>= 7) hoct_wbuf_u8(esc, (uint8_t)(z | 0x80));
-    hoct_wbuf_u8(esc, (uint8_t)z);
+    for (z -= 255; z >= 0x80; z >>= 7) file_wbuf_u8(esc, (uint8_t)(z | 0x80));
+    file_wbuf_u8(esc, (uint8_t)z);
   }
   return rec;
 }
@@ -291,16 +291,16 @@ static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, i
   } while (0)
 
 /* a prediction on the lattice of a node's children */
-static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_t x, int64_t y,
+static inline int64_t predict(const tree_corners_i *k, const tree_box *b, int64_t x, int64_t y,
                               int64_t z) {
-  return k->wide ? hoct_interp_point_i(k, b, x, y, z)
-                 : hoct_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
+  return k->wide ? tree_interp_point_i(k, b, x, y, z)
+                 : tree_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
 }
 
 /* NAME(T, ACC): ACC holds sums of 8 corners; MODE as in ienc_put */
 #define ENC_LEVELS(NAME, T, ACC, MODE)                                                   \
   static size_t NAME(hoct_tree *t, const T *orig, const iquant *quant, uint8_t *bytes,    \
-                     hoct_wbuf *esc) {                                                   \
+                     file_wbuf *esc) {                                                   \
     typedef T elem_t;                                                                    \
     enum { mode_ = MODE };                                                               \
     const iquant qz = *quant;                                                            \
@@ -309,21 +309,21 @@ static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_
     uint8_t *w = t->written;                                                             \
     const int64_t nx = t->geom.dims[0], ny = t->geom.dims[1], nz = t->geom.dims[2];      \
     const int64_t nxy = nx * ny;                                                         \
-    const int cbits = hoct_type_bits(t->geom.type);                                      \
-    hoct_box r;                                                                          \
-    hoct_node_box(t, 0, 0, 0, 0, &r);                                                    \
+    const int cbits = tree_type_bits(t->geom.type);                                      \
+    tree_box r;                                                                          \
+    tree_node_box(t, 0, 0, 0, 0, &r);                                                    \
     for (int q = 0; q < 8; q++)                                                          \
       ENC_AT((q & 1 ? r.x1 : r.x0) + nx * (q & 2 ? r.y1 : r.y0) +                        \
                  nxy * (q & 4 ? r.z1 : r.z0), 0);                                        \
     for (int l = 0; l < t->L; l++) {                                                     \
-      const hoct_level *lv = &t->lv[l];                                                  \
+      const tree_level *lv = &t->lv[l];                                                  \
       const int64_t s = lv->size, half = s / 2;                                          \
       int64_t idx = 0;                                                                   \
       for (int64_t k = 0; k < lv->n[2]; k++)                                             \
         for (int64_t j = 0; j < lv->n[1]; j++)                                           \
           for (int64_t i = 0; i < lv->n[0]; i++, idx++) {                                \
-            if (!hoct_bit(lv->active, idx) || hoct_bit(lv->terminal, idx)) continue;     \
-            hoct_box b;                                                                  \
+            if (!tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;     \
+            tree_box b;                                                                  \
             b.x0 = i * s; b.x1 = b.x0 + s < nx - 1 ? b.x0 + s : nx - 1;                  \
             b.y0 = j * s; b.y1 = b.y0 + s < ny - 1 ? b.y0 + s : ny - 1;                  \
             b.z0 = k * s; b.z1 = b.z0 + s < nz - 1 ? b.z0 + s : nz - 1;                  \
@@ -335,7 +335,7 @@ static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_
               ACC cc[8] = {dec[p0], dec[p0 + 2], dec[p0 + o2], dec[p0 + o2 + 2],         \
                            dec[p2], dec[p2 + 2], dec[p2 + o2], dec[p2 + o2 + 2]};        \
               ACC v[27];                                                                 \
-              HOCT_INTERP_S2(ACC, cc, v);                                                \
+              TREE_INTERP_S2(ACC, cc, v);                                                \
               ENC_AT(p0 + 1, v[1]);                                                      \
               ENC_AT(p0 + o1, v[3]);                                                     \
               ENC_AT(p0 + o1 + 1, v[4]);                                                 \
@@ -361,8 +361,8 @@ static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_
             for (int q = 0; q < 8; q++)                                                  \
               c[q] = dec[(q & 1 ? b.x1 : b.x0) + nx * (q & 2 ? b.y1 : b.y0) +            \
                          nxy * (q & 4 ? b.z1 : b.z0)];                                   \
-            hoct_corners_i ki;                                                           \
-            hoct_interp_setup_i(&ki, &b, c, cbits);                                      \
+            tree_corners_i ki;                                                           \
+            tree_interp_setup_i(&ki, &b, c, cbits);                                      \
             int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1}, \
                     zs[3] = {b.z0, b.z0 + half, b.z1};                                   \
             for (int cz = 0; cz < 3; cz++) {                                             \
@@ -388,7 +388,7 @@ static inline int64_t predict(const hoct_corners_i *k, const hoct_box *b, int64_
   ENC_LEVELS(enc_quant_##T, T, ACC, 1)                                                   \
   ENC_LEVELS(enc_wide_##T, T, ACC, 2)                                                    \
   static size_t enc_levels_##T(hoct_tree *t, const void *orig, const iquant *q,           \
-                               uint8_t *bytes, hoct_wbuf *esc) {                         \
+                               uint8_t *bytes, file_wbuf *esc) {                         \
     if (q->step == 1) return enc_exact_##T(t, orig, q, bytes, esc);                      \
     if (q->fast && sizeof(T) <= 2) return enc_quant_##T(t, orig, q, bytes, esc);         \
     return enc_wide_##T(t, orig, q, bytes, esc);                                         \
@@ -415,7 +415,7 @@ static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   return HOCT_OK;
 }
 
-hoct_status hoct_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err) {
+hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err) {
   coder c;
   hoct_status st = coder_init(&c, t, err);
   if (st) return st;
@@ -442,25 +442,25 @@ hoct_status hoct_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
     bytes = c.bytes.data;
     nbytes = c.bytes.len;
   }
-  hoct_wbuf *out = &t->sec_corners;
-  hoct_wbuf_u64(out, (uint64_t)t->stored_samples);
-  hoct_wbuf_u64(out, (uint64_t)c.esc.len);
-  hoct_wbuf tmp = {0};
-  st = hoct_zstd_compress(&tmp, bytes, nbytes, level, err);
+  file_wbuf *out = &t->sec_corners;
+  file_wbuf_u64(out, (uint64_t)t->stored_samples);
+  file_wbuf_u64(out, (uint64_t)c.esc.len);
+  file_wbuf tmp = {0};
+  st = file_zstd_compress(&tmp, bytes, nbytes, level, err);
   if (!st) {
-    hoct_wbuf_u64(out, (uint64_t)tmp.len);
-    hoct_wbuf_bytes(out, tmp.data, tmp.len);
+    file_wbuf_u64(out, (uint64_t)tmp.len);
+    file_wbuf_bytes(out, tmp.data, tmp.len);
     tmp.len = 0;
-    st = hoct_zstd_compress(&tmp, c.esc.data, c.esc.len, level, err);
+    st = file_zstd_compress(&tmp, c.esc.data, c.esc.len, level, err);
   }
   if (!st) {
-    hoct_wbuf_u64(out, (uint64_t)tmp.len);
-    hoct_wbuf_bytes(out, tmp.data, tmp.len);
+    file_wbuf_u64(out, (uint64_t)tmp.len);
+    file_wbuf_bytes(out, tmp.data, tmp.len);
   }
   int failed = c.bytes.failed || c.esc.failed || out->failed;
-  hoct_wbuf_free(&tmp);
-  hoct_wbuf_free(&c.bytes);
-  hoct_wbuf_free(&c.esc);
+  file_wbuf_free(&tmp);
+  file_wbuf_free(&c.bytes);
+  file_wbuf_free(&c.esc);
   free(ibytes);
   if (st) return st;
   if (failed) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
@@ -482,15 +482,15 @@ static int64_t count_corners(hoct_tree *t) {
   return c.count;
 }
 
-hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
+hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err) {
-  hoct_rbuf r;
-  hoct_rbuf_init(&r, data, n);
-  uint64_t count = hoct_rbuf_u64(&r), esc_len = hoct_rbuf_u64(&r);
-  uint64_t blen = hoct_rbuf_u64(&r);
-  const unsigned char *bz = hoct_rbuf_bytes(&r, r.failed ? 0 : (size_t)(blen <= n ? blen : n + 1));
-  uint64_t elen = hoct_rbuf_u64(&r);
-  const unsigned char *ez = hoct_rbuf_bytes(&r, r.failed ? 0 : (size_t)(elen <= n ? elen : n + 1));
+  file_rbuf r;
+  file_rbuf_init(&r, data, n);
+  uint64_t count = file_rbuf_u64(&r), esc_len = file_rbuf_u64(&r);
+  uint64_t blen = file_rbuf_u64(&r);
+  const unsigned char *bz = file_rbuf_bytes(&r, r.failed ? 0 : (size_t)(blen <= n ? blen : n + 1));
+  uint64_t elen = file_rbuf_u64(&r);
+  const unsigned char *ez = file_rbuf_bytes(&r, r.failed ? 0 : (size_t)(elen <= n ? elen : n + 1));
   if (r.failed || !bz || !ez || r.pos != n)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
   int64_t expect = count_corners(t);
@@ -510,8 +510,8 @@ hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     free(esc);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  st = hoct_zstd_decompress(bz, blen, bytes, count, what, err);
-  if (!st) st = hoct_zstd_decompress(ez, elen, esc, esc_len, what, err);
+  st = file_zstd_decompress(bz, blen, bytes, count, what, err);
+  if (!st) st = file_zstd_decompress(ez, elen, esc, esc_len, what, err);
   if (!st) {
     c.bp = bytes; c.bn = count; c.ep = esc; c.en = esc_len;
     run_levels(&c);
@@ -530,8 +530,8 @@ hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     hoct_volume *d = t->decoded;                                                          \
     T *p = (T *)d->data;                                                                  \
     int64_t nx = d->dims[0], nxy = nx * d->dims[1], n = 0;                                \
-    hoct_box b;                                                                           \
-    hoct_node_box(t, l, i, j, k, &b);                                                     \
+    tree_box b;                                                                           \
+    tree_node_box(t, l, i, j, k, &b);                                                     \
     CTYPE c[8];                                                                           \
     for (int q = 0; q < 8; q++)                                                           \
       c[q] = (CTYPE)p[((q & 1) ? b.x1 : b.x0) + nx * ((q & 2) ? b.y1 : b.y0) +            \
@@ -558,27 +558,27 @@ hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     return n;                                                                             \
   }
 
-#define ISETUP hoct_corners_i kk; hoct_interp_setup_i(&kk, &b, c, hoct_type_bits(d->type))
-#define IROW hoct_interp_row_i(&kk, &b, y, z, xa, xb, buf)
+#define ISETUP tree_corners_i kk; tree_interp_setup_i(&kk, &b, c, tree_type_bits(d->type))
+#define IROW tree_interp_row_i(&kk, &b, y, z, xa, xb, buf)
 FILL(uint8_t, int32_t, ISETUP, IROW, int64_t)
 FILL(int8_t, int32_t, ISETUP, IROW, int64_t)
 FILL(uint16_t, int32_t, ISETUP, IROW, int64_t)
 FILL(int16_t, int32_t, ISETUP, IROW, int64_t)
 FILL(int32_t, int32_t, ISETUP, IROW, int64_t)
-FILL(float, float, hoct_corners_f kk; hoct_interp_setup_f(&kk, &b, c),
-     hoct_interp_row_f(&kk, &b, y, z, xa, xb, buf), double)
+FILL(float, float, tree_corners_f kk; tree_interp_setup_f(&kk, &b, c),
+     tree_interp_row_f(&kk, &b, y, z, xa, xb, buf), double)
 
-hoct_status hoct_tree_fill(hoct_tree *t, hoct_error *err) {
+hoct_status tree_fill(hoct_tree *t, hoct_error *err) {
   (void)err;
   int64_t n = 0;
   /* finest first: a sample on a face shared by terminal nodes of different levels takes the
    * finer node's value */
   for (int l = t->L - 1; l >= 0; l--) {
-    const hoct_level *lv = &t->lv[l];
+    const tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
-          if (!hoct_bit(lv->terminal, hoct_node_index(lv, i, j, k))) continue;
+          if (!tree_bit(lv->terminal, tree_node_index(lv, i, j, k))) continue;
           switch (t->geom.type) {
           case HOCT_UINT8: n += fill_uint8_t(t, l, i, j, k); break;
           case HOCT_INT8: n += fill_int8_t(t, l, i, j, k); break;

@@ -1,4 +1,4 @@
-#include "interp.h"
+#include "tree/interp.h"
 
 /* floor(a / m) for m > 0, any sign of a; also returns the remainder in [0, m). */
 static inline int64_t floordiv(int64_t a, int64_t m, int64_t *r) {
@@ -8,7 +8,7 @@ static inline int64_t floordiv(int64_t a, int64_t m, int64_t *r) {
   return q;
 }
 
-void hoct_interp_setup_i(hoct_corners_i *k, const hoct_box *b, const int64_t c[8], int cbits) {
+void tree_interp_setup_i(tree_corners_i *k, const tree_box *b, const int64_t c[8], int cbits) {
   for (int i = 0; i < 8; i++) k->c[i] = c[i];
   k->sx = b->x1 - b->x0;
   k->sy = b->y1 - b->y0;
@@ -25,11 +25,11 @@ void hoct_interp_setup_i(hoct_corners_i *k, const hoct_box *b, const int64_t c[8
   }
 }
 
-#define face hoct_interp_face
+#define face tree_interp_face
 
 __extension__ typedef __int128 i128;
 
-static void row_wide(const hoct_corners_i *k, int64_t dy, int64_t dz, int64_t dxa, int64_t n,
+static void row_wide(const tree_corners_i *k, int64_t dy, int64_t dz, int64_t dxa, int64_t n,
                      int32_t *out) {
   const int64_t *c = k->c;
   i128 sy = k->sy, sz = k->sz, sx = k->sx;
@@ -47,7 +47,7 @@ static void row_wide(const hoct_corners_i *k, int64_t dy, int64_t dz, int64_t dx
   }
 }
 
-void hoct_interp_row_start(const hoct_corners_i *k, const hoct_box *b, int64_t y, int64_t z,
+void tree_interp_row_start(const tree_corners_i *k, const tree_box *b, int64_t y, int64_t z,
                            int64_t *P, int64_t *S) {
   int64_t dy = y - b->y0, dz = z - b->z0;
   int64_t f0 = face(k->c, 0, k->sy, k->sz, dy, dz);
@@ -57,7 +57,7 @@ void hoct_interp_row_start(const hoct_corners_i *k, const hoct_box *b, int64_t y
   *S = 2 * (f1 - f0);
 }
 
-void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, int64_t z,
+void tree_interp_row_i(const tree_corners_i *k, const tree_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, int32_t *out) {
   int64_t dy = y - b->y0, dz = z - b->z0, dxa = xa - b->x0, n = xb - xa + 1;
   if (k->wide) {
@@ -65,7 +65,7 @@ void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, in
     return;
   }
   int64_t P, S;
-  hoct_interp_row_start(k, b, y, z, &P, &S);
+  tree_interp_row_start(k, b, y, z, &P, &S);
   P += S * dxa;
   if (k->shift >= 0) {
     /* arithmetic right shift is floor division (gcc and clang guarantee it) */
@@ -83,15 +83,15 @@ void hoct_interp_row_i(const hoct_corners_i *k, const hoct_box *b, int64_t y, in
   }
 }
 
-int32_t hoct_interp_point_i(const hoct_corners_i *k, const hoct_box *b, int64_t x, int64_t y,
+int32_t tree_interp_point_i(const tree_corners_i *k, const tree_box *b, int64_t x, int64_t y,
                             int64_t z) {
-  if (!k->wide) return hoct_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
+  if (!k->wide) return tree_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
   int32_t v;
-  hoct_interp_row_i(k, b, y, z, x, x, &v);
+  tree_interp_row_i(k, b, y, z, x, x, &v);
   return v;
 }
 
-void hoct_interp_setup_f(hoct_corners_f *k, const hoct_box *b, const double c[8]) {
+void tree_interp_setup_f(tree_corners_f *k, const tree_box *b, const double c[8]) {
   for (int i = 0; i < 8; i++) k->c[i] = c[i];
   k->sx = (double)(b->x1 - b->x0);
   k->sy = (double)(b->y1 - b->y0);
@@ -99,7 +99,7 @@ void hoct_interp_setup_f(hoct_corners_f *k, const hoct_box *b, const double c[8]
   k->D = k->sx * k->sy * k->sz;
 }
 
-void hoct_interp_row_f(const hoct_corners_f *k, const hoct_box *b, int64_t y, int64_t z,
+void tree_interp_row_f(const tree_corners_f *k, const tree_box *b, int64_t y, int64_t z,
                        int64_t xa, int64_t xb, float *out) {
   const double *c = k->c;
   double dy = (double)(y - b->y0), dz = (double)(z - b->z0);
@@ -112,9 +112,9 @@ void hoct_interp_row_f(const hoct_corners_f *k, const hoct_box *b, int64_t y, in
   }
 }
 
-float hoct_interp_point_f(const hoct_corners_f *k, const hoct_box *b, int64_t x, int64_t y,
+float tree_interp_point_f(const tree_corners_f *k, const tree_box *b, int64_t x, int64_t y,
                           int64_t z) {
   float v;
-  hoct_interp_row_f(k, b, y, z, x, x, &v);
+  tree_interp_row_f(k, b, y, z, x, x, &v);
   return v;
 }

@@ -1,21 +1,21 @@
 /* Nodal errors: how far a node's samples lie from the interpolation of its corners. */
 #include <math.h>
 #include <string.h>
-#include "tree_internal.h"
+#include "tree/tree_internal.h"
 
 #define CHUNK 512
 
 /* The hot kernels are built twice on x86-64 with GCC, for AVX2 and for the baseline, and
  * chosen at load time (the same integers either way: only the vector width differs). */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
-#define HOCT_CLONES __attribute__((target_clones("avx2", "default")))
+#define TREE_CLONES __attribute__((target_clones("avx2", "default")))
 #else
-#define HOCT_CLONES
+#define TREE_CLONES
 #endif
 /* kernels inlined into their (cloned) caller, so that they get its vector width */
 #define KERNEL static inline __attribute__((always_inline))
 
-int hoct_type_bits(hoct_type t) {
+int tree_type_bits(hoct_type t) {
   switch (t) {
   case HOCT_UINT8: case HOCT_INT8: return 8;
   case HOCT_UINT16: case HOCT_INT16: return 16;
@@ -26,14 +26,14 @@ int hoct_type_bits(hoct_type t) {
 }
 
 /* Row starts of a node's interpolation, incrementally: with the x-face values of
- * hoct_interp_row_start written as f(dy) = (sy - dy) A + dy B per z plane, one row to the
+ * tree_interp_row_start written as f(dy) = (sy - dy) A + dy B per z plane, one row to the
  * next adds B - A; P = 2 sx f0 + D and S = 2 (f1 - f0) as there (exact integers, so the same
  * values). */
 typedef struct rowgen {
   int64_t f0, f1, d0, d1, sx2, D;
 } rowgen;
 
-static inline void rowgen_plane(rowgen *g, const hoct_corners_i *k, int64_t dz) {
+static inline void rowgen_plane(rowgen *g, const tree_corners_i *k, int64_t dz) {
   const int64_t *c = k->c, ez = k->sz - dz;
   int64_t a0 = ez * c[0] + dz * c[4], b0 = ez * c[2] + dz * c[6];
   int64_t a1 = ez * c[1] + dz * c[5], b1 = ez * c[3] + dz * c[7];
@@ -53,13 +53,13 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
 }
 
 /* Power-of-two boxes (all but the clipped ones): the interpolation along a row is
- * (P + S dx) >> shift, fused with the comparison; the same integers as hoct_interp_row_i.
+ * (P + S dx) >> shift, fused with the comparison; the same integers as tree_interp_row_i.
  * N = s + 1 samples per row; NARROW: every 2N + D of the node fits int32 (it lies between
  * the values at the node's samples, |2N + D| <= D (2 max|c| + 1)), so the row runs in int32
  * lanes that the compiler can keep in vector registers. */
 #define E0_ROWS(T, NAME, N, ACC)                                                          \
-  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
-                      const hoct_corners_i *k, int64_t n) {                              \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const tree_box *b,            \
+                      const tree_corners_i *k, int64_t n) {                              \
     ACC e = 0;                                                                           \
     const int sh = k->shift;                                                             \
     const int64_t cnt = (N) ? (N) : n;                                                   \
@@ -89,8 +89,8 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * increment the difference of two (<= 2B), and the one step past the last row stays within
  * 3B < 2^31. */
 #define E0_VEC(T, NAME, L)                                                                \
-  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
-                      const hoct_corners_i *k) {                                         \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const tree_box *b,            \
+                      const tree_corners_i *k) {                                         \
     typedef int32_t vi __attribute__((vector_size(4 * (L))));                            \
     typedef T vt __attribute__((vector_size(sizeof(T) * (L))));                          \
     const int sh = k->shift;                                                             \
@@ -143,8 +143,8 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
  * (floor(n / M), floor(n / M) + 1): so the truncation gives floor(n / M) + K exactly.
  * Requires M < 2^30, |n| < 2^45 and |value| < 2^19. */
 #define E0_CLIP(T, NAME)                                                                  \
-  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,            \
-                      const hoct_corners_i *k) {                                         \
+  KERNEL int64_t NAME(const T *d, int64_t nx, int64_t nxy, const tree_box *b,            \
+                      const tree_corners_i *k) {                                         \
     typedef double vd __attribute__((vector_size(32)));                                  \
     typedef int32_t vi __attribute__((vector_size(16)));                                 \
     typedef T vt __attribute__((vector_size(sizeof(T) * 4)));                            \
@@ -186,7 +186,7 @@ static inline void rowgen_next(rowgen *g, int64_t *P, int64_t *S) {
   }
 
 /* Whether e0_clip's bounds hold for a box (see there). */
-static int clip_ok(const hoct_corners_i *k) {
+static int clip_ok(const tree_corners_i *k) {
   if (k->wide || k->M >= ((int64_t)1 << 30)) return 0;
   int64_t cmax = 0;
   for (int q = 0; q < 8; q++) {
@@ -201,8 +201,8 @@ static int clip_ok(const hoct_corners_i *k) {
   E0_VEC(T, e0_vec8_##T, 8)                                                              \
   E0_ROWS(T, e0_rows64_##T, 0, int64_t)                                                  \
   E0_CLIP(T, e0_clip_##T)                                                                \
-  KERNEL double e0_shift_##T(const T *d, int64_t nx, int64_t nxy, const hoct_box *b,     \
-                             const hoct_corners_i *k) {                                  \
+  KERNEL double e0_shift_##T(const T *d, int64_t nx, int64_t nxy, const tree_box *b,     \
+                             const tree_corners_i *k) {                                  \
     int64_t n = b->x1 - b->x0 + 1, cmax = 0;                                             \
     for (int q = 0; q < 8; q++) {                                                        \
       int64_t a = k->c[q] < 0 ? -k->c[q] : k->c[q];                                      \
@@ -229,7 +229,7 @@ E0_SHIFT(int32_t)
   } while (0)
 
 #define E0_INT(T, ACC)                                                                   \
-  HOCT_CLONES static double e0_##T(const hoct_volume *vol, const hoct_box *b, int cbits) { \
+  TREE_CLONES static double e0_##T(const hoct_volume *vol, const tree_box *b, int cbits) { \
     typedef ACC acc_t;                                                                  \
     const T *d = (const T *)vol->data;                                                  \
     int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];                                 \
@@ -239,7 +239,7 @@ E0_SHIFT(int32_t)
       ACC c[8] = {r0[0], r0[2], r2[0], r2[2],                                           \
                   r0[2 * nxy], r0[2 * nxy + 2], r2[2 * nxy], r2[2 * nxy + 2]};          \
       ACC v[27], e = 0;                                                                 \
-      HOCT_INTERP_S2(ACC, c, v);                                                        \
+      TREE_INTERP_S2(ACC, c, v);                                                        \
       /* the corners are exact; the other 19 samples, written out so that the offsets and \
        * the values stay in registers */                                                \
       const T *s0 = r0, *s1 = r0 + nxy, *s2 = r0 + 2 * nxy;                             \
@@ -257,8 +257,8 @@ E0_SHIFT(int32_t)
     for (int q = 0; q < 8; q++)                                                         \
       c[q] = d[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +             \
                nxy * ((q & 4) ? b->z1 : b->z0)];                                        \
-    hoct_corners_i k;                                                                   \
-    hoct_interp_setup_i(&k, b, c, cbits);                                               \
+    tree_corners_i k;                                                                   \
+    tree_interp_setup_i(&k, b, c, cbits);                                               \
     if (k.shift >= 0) return e0_shift_##T(d, nx, nxy, b, &k);                           \
     if (clip_ok(&k)) return (double)e0_clip_##T(d, nx, nxy, b, &k);                     \
     int32_t buf[CHUNK];                                                                 \
@@ -268,7 +268,7 @@ E0_SHIFT(int32_t)
         const T *row = d + nx * y + nxy * z;                                            \
         for (int64_t xa = b->x0; xa <= b->x1; xa += CHUNK) {                            \
           int64_t xb = xa + CHUNK - 1 < b->x1 ? xa + CHUNK - 1 : b->x1;                 \
-          hoct_interp_row_i(&k, b, y, z, xa, xb, buf);                                  \
+          tree_interp_row_i(&k, b, y, z, xa, xb, buf);                                  \
           for (int64_t x = xa; x <= xb; x++) {                                          \
             int64_t diff = (int64_t)row[x] - buf[x - xa];                               \
             if (diff < 0) diff = -diff;                                                 \
@@ -293,15 +293,15 @@ static inline double fdiff(float a, float b) {
   return d;
 }
 
-static double e0_float(const hoct_volume *vol, const hoct_box *b) {
+static double e0_float(const hoct_volume *vol, const tree_box *b) {
   const float *d = (const float *)vol->data;
   int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];
   double c[8];
   for (int q = 0; q < 8; q++)
     c[q] = d[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
              nxy * ((q & 4) ? b->z1 : b->z0)];
-  hoct_corners_f k;
-  hoct_interp_setup_f(&k, b, c);
+  tree_corners_f k;
+  tree_interp_setup_f(&k, b, c);
   float buf[CHUNK];
   double e = 0;
   for (int64_t z = b->z0; z <= b->z1; z++)
@@ -309,7 +309,7 @@ static double e0_float(const hoct_volume *vol, const hoct_box *b) {
       const float *row = d + nx * y + nxy * z;
       for (int64_t xa = b->x0; xa <= b->x1; xa += CHUNK) {
         int64_t xb = xa + CHUNK - 1 < b->x1 ? xa + CHUNK - 1 : b->x1;
-        hoct_interp_row_f(&k, b, y, z, xa, xb, buf);
+        tree_interp_row_f(&k, b, y, z, xa, xb, buf);
         for (int64_t x = xa; x <= xb; x++) {
           double diff = fdiff(row[x], buf[x - xa]);
           if (diff > e) e = diff;
@@ -319,8 +319,8 @@ static double e0_float(const hoct_volume *vol, const hoct_box *b) {
   return e;
 }
 
-double hoct_node_e0(const hoct_volume *vol, const hoct_box *b) {
-  int cb = hoct_type_bits(vol->type);
+double tree_node_e0(const hoct_volume *vol, const tree_box *b) {
+  int cb = tree_type_bits(vol->type);
   switch (vol->type) {
   case HOCT_UINT8: return e0_uint8_t(vol, b, cb);
   case HOCT_INT8: return e0_int8_t(vol, b, cb);
@@ -337,7 +337,7 @@ double hoct_node_e0(const hoct_volume *vol, const hoct_box *b) {
  * at x = 2i .. 2i + 2. On a shared face or edge both nodes interpolate the same corners, so
  * each sample has one error whichever node it is seen from: E(x) is computed once per sample
  * of the 9 rows, along x in vector lanes (even x: lattice x of the corners, odd x: midpoints),
- * with the formulas of HOCT_INTERP_S2 (pair sums of corners, rounded once), and
+ * with the formulas of TREE_INTERP_S2 (pair sums of corners, rounded once), and
  * e0(i) = max of max_rows E at x = 2i, 2i + 1, 2i + 2. */
 #define S2_CHUNK 256 /* samples of x per pass, even */
 
@@ -380,7 +380,7 @@ double hoct_node_e0(const hoct_volume *vol, const hoct_box *b) {
     }                                                                                    \
     return e;                                                                            \
   }                                                                                      \
-  HOCT_CLONES static void e0_s2row_##T(const hoct_volume *vol, int64_t i0, int64_t count, \
+  TREE_CLONES static void e0_s2row_##T(const hoct_volume *vol, int64_t i0, int64_t count, \
                                        int64_t j, int64_t k, uint32_t *out) {            \
     typedef int32_t vi __attribute__((vector_size(32)));                                 \
     typedef T vt __attribute__((vector_size(sizeof(T) * 8)));                            \
@@ -459,7 +459,7 @@ E0_S2ROW(int8_t)
 E0_S2ROW(uint16_t)
 E0_S2ROW(int16_t)
 
-int hoct_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
+int tree_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
                    uint32_t *out) {
   switch (vol->type) {
   case HOCT_UINT8: e0_s2row_uint8_t(vol, i0, count, j, k, out); return 1;

@@ -2,14 +2,14 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include "tree_internal.h"
+#include "tree/tree_internal.h"
 
-size_t hoct_err_size(hoct_type t) {
+size_t tree_err_size(hoct_type t) {
   if (t == HOCT_INT32 || t == HOCT_FLOAT32) return 4;
   return 2;
 }
 
-double hoct_err_get(const hoct_tree *t, const void *arr, int64_t i) {
+double tree_err_get(const hoct_tree *t, const void *arr, int64_t i) {
   switch (t->geom.type) {
   case HOCT_INT32: return ((const uint32_t *)arr)[i];
   case HOCT_FLOAT32: return ((const float *)arr)[i];
@@ -19,7 +19,7 @@ double hoct_err_get(const hoct_tree *t, const void *arr, int64_t i) {
 
 /* Errors are upper bounds: integers saturate at the type's range (no error can exceed it),
  * floats round up. */
-void hoct_err_set(const hoct_tree *t, void *arr, int64_t i, double v) {
+void tree_err_set(const hoct_tree *t, void *arr, int64_t i, double v) {
   switch (t->geom.type) {
   case HOCT_INT32: ((uint32_t *)arr)[i] = v >= 4294967295.0 ? 4294967295u : (uint32_t)ceil(v); break;
   case HOCT_FLOAT32: {
@@ -32,7 +32,7 @@ void hoct_err_set(const hoct_tree *t, void *arr, int64_t i, double v) {
   }
 }
 
-void hoct_tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
+void tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
   t->geom = *vol;
   t->geom.data = NULL;
   int64_t m = 1;
@@ -41,8 +41,8 @@ void hoct_tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
   int L = 0;
   while (((int64_t)1 << L) < m) L++;
   t->L = L;
-  for (int k = 0; k <= L && k < HOCT_MAX_DEPTH; k++) {
-    hoct_level *lv = &t->lv[k];
+  for (int k = 0; k <= L && k < TREE_MAX_DEPTH; k++) {
+    tree_level *lv = &t->lv[k];
     lv->size = (int64_t)1 << (L - k);
     lv->count = 1;
     for (int a = 0; a < 3; a++) {
@@ -52,10 +52,10 @@ void hoct_tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
   }
 }
 
-hoct_status hoct_tree_alloc_levels(hoct_tree *t, hoct_error *err) {
-  size_t ts = hoct_type_size(t->geom.type), es = hoct_err_size(t->geom.type);
+hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
+  size_t ts = hoct_type_size(t->geom.type), es = tree_err_size(t->geom.type);
   for (int k = 0; k < t->L; k++) {
-    hoct_level *lv = &t->lv[k];
+    tree_level *lv = &t->lv[k];
     size_t n = (size_t)lv->count;
     lv->min = malloc(n * ts);
     lv->max = malloc(n * ts);
@@ -74,8 +74,8 @@ hoct_status hoct_tree_alloc_levels(hoct_tree *t, hoct_error *err) {
 
 void hoct_tree_free(hoct_tree *t) {
   if (!t) return;
-  for (int k = 0; k < t->L && k < HOCT_MAX_DEPTH; k++) {
-    hoct_level *lv = &t->lv[k];
+  for (int k = 0; k < t->L && k < TREE_MAX_DEPTH; k++) {
+    tree_level *lv = &t->lv[k];
     free(lv->min);
     free(lv->max);
     free(lv->terminal);
@@ -85,14 +85,14 @@ void hoct_tree_free(hoct_tree *t) {
     free(lv->err);
   }
   hoct_volume_free(t->decoded);
-  hoct_wbuf_free(&t->sec_meta);
-  hoct_wbuf_free(&t->sec_struct);
-  hoct_wbuf_free(&t->sec_corners);
-  hoct_wbuf_free(&t->sec_errors);
+  file_wbuf_free(&t->sec_meta);
+  file_wbuf_free(&t->sec_struct);
+  file_wbuf_free(&t->sec_corners);
+  file_wbuf_free(&t->sec_errors);
   free(t);
 }
 
-void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, hoct_box *b) {
+void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, tree_box *b) {
   int64_t s = (int64_t)1 << (t->L - level);
   const int64_t *d = t->geom.dims;
   b->x0 = i * s; b->x1 = b->x0 + s < d[0] - 1 ? b->x0 + s : d[0] - 1;
@@ -107,13 +107,13 @@ void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
     const T *d = (const T *)vol->data;                                                   \
     int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];                                  \
     int L = t->L;                                                                        \
-    hoct_level *lv = &t->lv[L - 1];                                                      \
+    tree_level *lv = &t->lv[L - 1];                                                      \
     T *mn = (T *)lv->min, *mx = (T *)lv->max;                                            \
     for (int64_t k = 0; k < lv->n[2] && !leaf_done; k++)                                 \
       for (int64_t j = 0; j < lv->n[1]; j++)                                             \
         for (int64_t i = 0; i < lv->n[0]; i++) {                                         \
-          hoct_box b;                                                                    \
-          hoct_node_box(t, L - 1, i, j, k, &b);                                          \
+          tree_box b;                                                                    \
+          tree_node_box(t, L - 1, i, j, k, &b);                                          \
           const T *p0 = d + b.x0 + nx * b.y0 + nxy * b.z0;                               \
           T lo = p0[0], hi = lo;                                                         \
           if (b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {                \
@@ -127,7 +127,7 @@ void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
                 lo = lo < m0 ? lo : m0;                                                  \
                 hi = hi > m1 ? hi : m1;                                                  \
               }                                                                          \
-            int64_t idx = hoct_node_index(lv, i, j, k);                                  \
+            int64_t idx = tree_node_index(lv, i, j, k);                                  \
             mn[idx] = lo;                                                                \
             mx[idx] = hi;                                                                \
             continue;                                                                    \
@@ -139,12 +139,12 @@ void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
                 if (v < lo) lo = v;                                                      \
                 if (v > hi) hi = v;                                                      \
               }                                                                          \
-          int64_t idx = hoct_node_index(lv, i, j, k);                                    \
+          int64_t idx = tree_node_index(lv, i, j, k);                                    \
           mn[idx] = lo;                                                                  \
           mx[idx] = hi;                                                                  \
         }                                                                                \
     for (int l = L - 2; l >= 0; l--) {                                                   \
-      hoct_level *p = &t->lv[l], *c = &t->lv[l + 1];                                     \
+      tree_level *p = &t->lv[l], *c = &t->lv[l + 1];                                     \
       const T *cmn = (const T *)c->min, *cmx = (const T *)c->max;                        \
       T *pmn = (T *)p->min, *pmx = (T *)p->max;                                          \
       for (int64_t k = 0; k < p->n[2]; k++)                                              \
@@ -155,12 +155,12 @@ void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
             for (int64_t ck = 2 * k; ck <= 2 * k + 1 && ck < c->n[2]; ck++)              \
               for (int64_t cj = 2 * j; cj <= 2 * j + 1 && cj < c->n[1]; cj++)            \
                 for (int64_t ci = 2 * i; ci <= 2 * i + 1 && ci < c->n[0]; ci++) {        \
-                  int64_t ix = hoct_node_index(c, ci, cj, ck);                           \
+                  int64_t ix = tree_node_index(c, ci, cj, ck);                           \
                   if (first || cmn[ix] < lo) lo = cmn[ix];                               \
                   if (first || cmx[ix] > hi) hi = cmx[ix];                               \
                   first = 0;                                                             \
                 }                                                                        \
-            int64_t idx = hoct_node_index(p, i, j, k);                                   \
+            int64_t idx = tree_node_index(p, i, j, k);                                   \
             pmn[idx] = lo;                                                               \
             pmx[idx] = hi;                                                               \
           }                                                                              \
@@ -253,7 +253,7 @@ MINMAX(float)
   MINMAX_CLONES static int minmax_fast_##T(hoct_tree *t, const hoct_volume *vol) {        \
     const T *d = (const T *)vol->data;                                                    \
     const int64_t nx = vol->dims[0], ny = vol->dims[1], nz = vol->dims[2], nxy = nx * ny; \
-    hoct_level *lv = &t->lv[t->L - 1];                                                    \
+    tree_level *lv = &t->lv[t->L - 1];                                                    \
     if (lv->size != 2) return 0;                                                          \
     T *buf = malloc((size_t)(2 * nxy + 2 * nx) * sizeof(T));                              \
     if (!buf) return 0;                                                                   \
@@ -292,7 +292,7 @@ MINMAX_RANGE(uint16_t)
 MINMAX_RANGE(int16_t)
 MINMAX_RANGE(int32_t)
 
-void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol) {
+void tree_minmax(hoct_tree *t, const hoct_volume *vol) {
   if (t->L == 0) return;
   switch (t->geom.type) {
   case HOCT_UINT8: minmax_uint8_t(t, vol, minmax_fast_uint8_t(t, vol)); break;
@@ -304,7 +304,7 @@ void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol) {
   }
 }
 
-double hoct_typed_get(hoct_type type, const void *arr, int64_t i) {
+double tree_typed_get(hoct_type type, const void *arr, int64_t i) {
   switch (type) {
   case HOCT_UINT8: return ((const uint8_t *)arr)[i];
   case HOCT_INT8: return ((const int8_t *)arr)[i];
@@ -319,9 +319,9 @@ double hoct_typed_get(hoct_type type, const void *arr, int64_t i) {
 /* ---- error lists ----------------------------------------------------------------------- */
 
 /* parent err[q] = max over the children's err[q - 1], in the error type itself: the maximum
- * of values already stored is stored exactly (what hoct_err_set would do to it) */
+ * of values already stored is stored exactly (what tree_err_set would do to it) */
 #define ERR_MAX(E)                                                                       \
-  static void err_max_##E(hoct_level *p, const hoct_level *c, int q) {                  \
+  static void err_max_##E(tree_level *p, const tree_level *c, int q) {                  \
     const E *ce = (const E *)c->err[q - 1];                                              \
     E *pe = (E *)p->err[q];                                                              \
     const int64_t cn0 = c->n[0], cn01 = c->n[0] * c->n[1];                               \
@@ -349,29 +349,29 @@ ERR_MAX(uint16_t)
 ERR_MAX(uint32_t)
 ERR_MAX(float)
 
-hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err) {
+hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err) {
   (void)err;
   /* below the cut, e0 is the decoded volume's nodal error plus u: an upper bound on the error
    * against the original that the loaded file can recompute */
   for (int l = 0; l < t->L; l++) {
-    hoct_level *lv = &t->lv[l];
+    tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
-          int64_t idx = hoct_node_index(lv, i, j, k);
-          if (hoct_bit(lv->active, idx)) continue;
+          int64_t idx = tree_node_index(lv, i, j, k);
+          if (tree_bit(lv->active, idx)) continue;
           double e = 0;
-          if (hoct_typed_get(t->geom.type, lv->min, idx) != hoct_typed_get(t->geom.type, lv->max, idx)) {
-            hoct_box b;
-            hoct_node_box(t, l, i, j, k, &b);
-            e = hoct_node_e0(t->decoded, &b);
+          if (tree_typed_get(t->geom.type, lv->min, idx) != tree_typed_get(t->geom.type, lv->max, idx)) {
+            tree_box b;
+            tree_node_box(t, l, i, j, k, &b);
+            e = tree_node_e0(t->decoded, &b);
           }
-          hoct_err_set(t, lv->err[0], idx, e + t->u);
+          tree_err_set(t, lv->err[0], idx, e + t->u);
         }
   }
   /* e_p(n) = max over children of e_(p-1)(c), bottom-up; leaf cells have e_0 = 0 */
   for (int l = t->L - 2; l >= 0; l--) {
-    hoct_level *p = &t->lv[l], *c = &t->lv[l + 1];
+    tree_level *p = &t->lv[l], *c = &t->lv[l + 1];
     for (int q = 1; q < t->L - l; q++) {
       switch (t->geom.type) {
       case HOCT_INT32: err_max_uint32_t(p, c, q); break;
@@ -392,15 +392,15 @@ void hoct_tree_level_dims(const hoct_tree *t, int level, int64_t n[3]) {
 
 static int node_ok(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
   if (level < 0 || level > t->L) return 0;
-  const hoct_level *lv = &t->lv[level];
+  const tree_level *lv = &t->lv[level];
   return i >= 0 && j >= 0 && k >= 0 && i < lv->n[0] && j < lv->n[1] && k < lv->n[2];
 }
 
 double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
   if (!node_ok(t, level, i, j, k)) return 0;
   if (level == t->L) {
-    hoct_box b;
-    hoct_node_box(t, level, i, j, k, &b);
+    tree_box b;
+    tree_node_box(t, level, i, j, k, &b);
     double m = INFINITY;
     for (int q = 0; q < 8; q++) {
       double v = hoct_volume_get(t->decoded, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0, q & 4 ? b.z1 : b.z0);
@@ -408,15 +408,15 @@ double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, i
     }
     return m;
   }
-  const hoct_level *lv = &t->lv[level];
-  return hoct_typed_get(t->geom.type, lv->min, hoct_node_index(lv, i, j, k));
+  const tree_level *lv = &t->lv[level];
+  return tree_typed_get(t->geom.type, lv->min, tree_node_index(lv, i, j, k));
 }
 
 double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
   if (!node_ok(t, level, i, j, k)) return 0;
   if (level == t->L) {
-    hoct_box b;
-    hoct_node_box(t, level, i, j, k, &b);
+    tree_box b;
+    tree_node_box(t, level, i, j, k, &b);
     double m = -INFINITY;
     for (int q = 0; q < 8; q++) {
       double v = hoct_volume_get(t->decoded, q & 1 ? b.x1 : b.x0, q & 2 ? b.y1 : b.y0, q & 4 ? b.z1 : b.z0);
@@ -424,8 +424,8 @@ double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, i
     }
     return m;
   }
-  const hoct_level *lv = &t->lv[level];
-  return hoct_typed_get(t->geom.type, lv->max, hoct_node_index(lv, i, j, k));
+  const tree_level *lv = &t->lv[level];
+  return tree_typed_get(t->geom.type, lv->max, tree_node_index(lv, i, j, k));
 }
 
 void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
@@ -434,30 +434,30 @@ void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, i
     *min = hoct_tree_node_min(t, level, i, j, k), *max = hoct_tree_node_max(t, level, i, j, k);
     return;
   }
-  const hoct_level *lv = &t->lv[level];
-  const int64_t at = hoct_node_index(lv, i, j, k);
-  *min = hoct_typed_get(t->geom.type, lv->min, at);
-  *max = hoct_typed_get(t->geom.type, lv->max, at);
+  const tree_level *lv = &t->lv[level];
+  const int64_t at = tree_node_index(lv, i, j, k);
+  *min = tree_typed_get(t->geom.type, lv->min, at);
+  *max = tree_typed_get(t->geom.type, lv->max, at);
 }
 
 double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                             int p) {
   if (!node_ok(t, level, i, j, k) || p < 0 || p > t->L - level) return -1;
   if (p == t->L - level) return 0;
-  const hoct_level *lv = &t->lv[level];
-  return hoct_err_get(t, lv->err[p], hoct_node_index(lv, i, j, k));
+  const tree_level *lv = &t->lv[level];
+  return tree_err_get(t, lv->err[p], tree_node_index(lv, i, j, k));
 }
 
 int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
   if (!node_ok(t, level, i, j, k)) return 0;
   if (level == t->L) {
     if (t->L == 0) return 1;
-    const hoct_level *p = &t->lv[t->L - 1];
-    int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
-    return hoct_bit(p->active, pi) && !hoct_bit(p->terminal, pi);
+    const tree_level *p = &t->lv[t->L - 1];
+    int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1);
+    return tree_bit(p->active, pi) && !tree_bit(p->terminal, pi);
   }
-  const hoct_level *lv = &t->lv[level];
-  return hoct_bit(lv->terminal, hoct_node_index(lv, i, j, k));
+  const tree_level *lv = &t->lv[level];
+  return tree_bit(lv->terminal, tree_node_index(lv, i, j, k));
 }
 
 void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u) {
@@ -480,13 +480,13 @@ void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *in) {
   in->u_quant = t->u_quant;
   in->value_min = t->vmin;
   in->value_max = t->vmax;
-  size_t ts = hoct_type_size(t->geom.type), es = hoct_err_size(t->geom.type);
+  size_t ts = hoct_type_size(t->geom.type), es = tree_err_size(t->geom.type);
   for (int l = 0; l <= t->L && l < 64; l++) {
-    const hoct_level *lv = &t->lv[l];
+    const tree_level *lv = &t->lv[l];
     in->nodes[l] = lv->count;
     int64_t nt = 0;
     if (l < t->L) {
-      for (int64_t i = 0; i < lv->count; i++) nt += hoct_bit(lv->terminal, i);
+      for (int64_t i = 0; i < lv->count; i++) nt += tree_bit(lv->terminal, i);
       in->metadata_bytes += lv->count * (int64_t)(2 * ts + (size_t)(t->L - l) * es) +
                             2 * (lv->count / 8 + 1);
     } else {

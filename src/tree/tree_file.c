@@ -6,29 +6,29 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include "tree_internal.h"
+#include "tree/tree_internal.h"
 
-#define HOCT_FILE_VERSION 1
+#define TREE_FILE_VERSION 1
 #define META_VERSION 1
-#define TAG_META HOCT_TAG('M', 'E', 'T', 'A')
-#define TAG_STRU HOCT_TAG('S', 'T', 'R', 'U')
-#define TAG_ERRS HOCT_TAG('E', 'R', 'R', 'S')
-#define TAG_CORN HOCT_TAG('C', 'O', 'R', 'N')
+#define TAG_META FILE_TAG('M', 'E', 'T', 'A')
+#define TAG_STRU FILE_TAG('S', 'T', 'R', 'U')
+#define TAG_ERRS FILE_TAG('E', 'R', 'R', 'S')
+#define TAG_CORN FILE_TAG('C', 'O', 'R', 'N')
 /* the container's fixed parts, for reporting the file size before it is written */
 #define CONTAINER_HEADER 32
 #define CONTAINER_ENTRY 32
 
-static void put_err_value(hoct_wbuf *b, const hoct_tree *t, double v) {
+static void put_err_value(file_wbuf *b, const hoct_tree *t, double v) {
   switch (t->geom.type) {
-  case HOCT_INT32: hoct_wbuf_u32(b, (uint32_t)v); break;
+  case HOCT_INT32: file_wbuf_u32(b, (uint32_t)v); break;
   case HOCT_FLOAT32: {
     float f = (float)v;
     uint32_t u;
     memcpy(&u, &f, 4);
-    hoct_wbuf_u32(b, u);
+    file_wbuf_u32(b, u);
     break;
   }
-  default: hoct_wbuf_u16(b, (uint16_t)v); break;
+  default: file_wbuf_u16(b, (uint16_t)v); break;
   }
 }
 
@@ -49,59 +49,59 @@ static void planes(unsigned char *p, size_t n, int inverse) {
   free(tmp);
 }
 
-static double err_code(const hoct_tree *t, const hoct_level *lv, int64_t i) {
-  double e = hoct_err_get(t, lv->err[0], i) - t->u_quant;
-  if (t->geom.type != HOCT_FLOAT32 && !hoct_bit(lv->terminal, i)) e /= t->u_quant + 1;
+static double err_code(const hoct_tree *t, const tree_level *lv, int64_t i) {
+  double e = tree_err_get(t, lv->err[0], i) - t->u_quant;
+  if (t->geom.type != HOCT_FLOAT32 && !tree_bit(lv->terminal, i)) e /= t->u_quant + 1;
   return e;
 }
 
-static double err_uncode(const hoct_tree *t, const hoct_level *lv, int64_t i, double code) {
-  if (t->geom.type != HOCT_FLOAT32 && !hoct_bit(lv->terminal, i)) code *= t->u_quant + 1;
+static double err_uncode(const hoct_tree *t, const tree_level *lv, int64_t i, double code) {
+  if (t->geom.type != HOCT_FLOAT32 && !tree_bit(lv->terminal, i)) code *= t->u_quant + 1;
   return code + t->u_quant;
 }
 
-hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
-  hoct_wbuf *m = &t->sec_meta;
+hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
+  file_wbuf *m = &t->sec_meta;
   const hoct_volume *g = &t->geom;
-  hoct_wbuf_u32(m, META_VERSION);
-  for (int a = 0; a < 3; a++) hoct_wbuf_u64(m, (uint64_t)g->dims[a]);
-  hoct_wbuf_u32(m, (uint32_t)g->type);
-  for (int a = 0; a < 3; a++) hoct_wbuf_f64(m, g->spacing[a]);
-  for (int a = 0; a < 3; a++) hoct_wbuf_f64(m, g->origin[a]);
+  file_wbuf_u32(m, META_VERSION);
+  for (int a = 0; a < 3; a++) file_wbuf_u64(m, (uint64_t)g->dims[a]);
+  file_wbuf_u32(m, (uint32_t)g->type);
+  for (int a = 0; a < 3; a++) file_wbuf_f64(m, g->spacing[a]);
+  for (int a = 0; a < 3; a++) file_wbuf_f64(m, g->origin[a]);
   for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++) hoct_wbuf_f64(m, g->direction[r][c]);
-  hoct_wbuf_u32(m, (uint32_t)g->space);
-  hoct_wbuf_u32(m, (uint32_t)t->L);
-  hoct_wbuf_f64(m, t->u);
-  hoct_wbuf_f64(m, t->u_nodal);
-  hoct_wbuf_f64(m, t->u_quant);
-  hoct_wbuf_f64(m, t->vmin);
-  hoct_wbuf_f64(m, t->vmax);
+    for (int c = 0; c < 3; c++) file_wbuf_f64(m, g->direction[r][c]);
+  file_wbuf_u32(m, (uint32_t)g->space);
+  file_wbuf_u32(m, (uint32_t)t->L);
+  file_wbuf_f64(m, t->u);
+  file_wbuf_f64(m, t->u_nodal);
+  file_wbuf_f64(m, t->u_quant);
+  file_wbuf_f64(m, t->vmin);
+  file_wbuf_f64(m, t->vmax);
 
-  hoct_wbuf bits = {0}, errs = {0};
+  file_wbuf bits = {0}, errs = {0};
   uint64_t nbits = 0;
   uint8_t acc = 0;
   for (int l = 0; l < t->L; l++) {
-    const hoct_level *lv = &t->lv[l];
+    const tree_level *lv = &t->lv[l];
     for (int64_t i = 0; i < lv->count; i++) {
-      if (!hoct_bit(lv->active, i)) continue;
-      if (hoct_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
-      if ((++nbits & 7) == 0) { hoct_wbuf_u8(&bits, acc); acc = 0; }
+      if (!tree_bit(lv->active, i)) continue;
+      if (tree_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
+      if ((++nbits & 7) == 0) { file_wbuf_u8(&bits, acc); acc = 0; }
       if (t->u > 0) put_err_value(&errs, t, err_code(t, lv, i));
     }
   }
-  if (nbits & 7) hoct_wbuf_u8(&bits, acc);
-  if (hoct_err_size(t->geom.type) == 2 && !errs.failed) planes(errs.data, errs.len / 2, 0);
-  hoct_wbuf_u64(&t->sec_struct, nbits);
-  hoct_status st = hoct_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
+  if (nbits & 7) file_wbuf_u8(&bits, acc);
+  if (tree_err_size(t->geom.type) == 2 && !errs.failed) planes(errs.data, errs.len / 2, 0);
+  file_wbuf_u64(&t->sec_struct, nbits);
+  hoct_status st = file_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
   if (!st) {
-    hoct_wbuf_u64(&t->sec_errors, t->u > 0 ? nbits : 0);
-    st = hoct_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
+    file_wbuf_u64(&t->sec_errors, t->u > 0 ? nbits : 0);
+    st = file_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
   }
   int failed = bits.failed || errs.failed || m->failed || t->sec_struct.failed ||
                t->sec_errors.failed;
-  hoct_wbuf_free(&bits);
-  hoct_wbuf_free(&errs);
+  file_wbuf_free(&bits);
+  file_wbuf_free(&errs);
   if (st) return st;
   if (failed) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   t->section_bytes[0] = CONTAINER_HEADER + 4 * CONTAINER_ENTRY;
@@ -115,40 +115,40 @@ hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err) 
 }
 
 hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err) {
-  hoct_section s[4] = {
+  file_section s[4] = {
     {TAG_META, 0, t->sec_meta.data, t->sec_meta.len},
     {TAG_STRU, 0, t->sec_struct.data, t->sec_struct.len},
     {TAG_ERRS, 0, t->sec_errors.data, t->sec_errors.len},
     {TAG_CORN, 0, t->sec_corners.data, t->sec_corners.len},
   };
-  return hoct_container_write(path, HOCT_FILE_VERSION, s, 4, err);
+  return file_container_write(path, TREE_FILE_VERSION, s, 4, err);
 }
 
 /* ---- loading ------------------------------------------------------------------------- */
 
-static hoct_status parse_meta(hoct_tree *t, const hoct_section *s, const char *path,
+static hoct_status parse_meta(hoct_tree *t, const file_section *s, const char *path,
                               hoct_error *err) {
-  hoct_rbuf r;
-  hoct_rbuf_init(&r, s->data, s->size);
-  uint32_t ver = hoct_rbuf_u32(&r);
+  file_rbuf r;
+  file_rbuf_init(&r, s->data, s->size);
+  uint32_t ver = file_rbuf_u32(&r);
   if (!r.failed && ver != META_VERSION)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: volume section version %u is unknown", path,
                      ver);
   hoct_volume *g = &t->geom;
   memset(g, 0, sizeof *g);
-  for (int a = 0; a < 3; a++) g->dims[a] = (int64_t)hoct_rbuf_u64(&r);
-  g->type = (hoct_type)hoct_rbuf_u32(&r);
-  for (int a = 0; a < 3; a++) g->spacing[a] = hoct_rbuf_f64(&r);
-  for (int a = 0; a < 3; a++) g->origin[a] = hoct_rbuf_f64(&r);
+  for (int a = 0; a < 3; a++) g->dims[a] = (int64_t)file_rbuf_u64(&r);
+  g->type = (hoct_type)file_rbuf_u32(&r);
+  for (int a = 0; a < 3; a++) g->spacing[a] = file_rbuf_f64(&r);
+  for (int a = 0; a < 3; a++) g->origin[a] = file_rbuf_f64(&r);
   for (int rr = 0; rr < 3; rr++)
-    for (int c = 0; c < 3; c++) g->direction[rr][c] = hoct_rbuf_f64(&r);
-  g->space = (hoct_space)hoct_rbuf_u32(&r);
-  uint32_t L = hoct_rbuf_u32(&r);
-  t->u = hoct_rbuf_f64(&r);
-  t->u_nodal = hoct_rbuf_f64(&r);
-  t->u_quant = hoct_rbuf_f64(&r);
-  t->vmin = hoct_rbuf_f64(&r);
-  t->vmax = hoct_rbuf_f64(&r);
+    for (int c = 0; c < 3; c++) g->direction[rr][c] = file_rbuf_f64(&r);
+  g->space = (hoct_space)file_rbuf_u32(&r);
+  uint32_t L = file_rbuf_u32(&r);
+  t->u = file_rbuf_f64(&r);
+  t->u_nodal = file_rbuf_f64(&r);
+  t->u_quant = file_rbuf_f64(&r);
+  t->vmin = file_rbuf_f64(&r);
+  t->vmax = file_rbuf_f64(&r);
   if (r.failed || r.pos != r.len)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: volume section has the wrong size", path);
   int64_t n = 1;
@@ -173,42 +173,42 @@ static hoct_status parse_meta(hoct_tree *t, const hoct_section *s, const char *p
       (isint && (t->u_quant != floor(t->u_quant) || t->u_quant > 1e9)) ||
       (!isint && t->u_quant != 0))
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: thresholds u, u_nodal, u_quant disagree", path);
-  hoct_tree_init_geometry(t, g);
+  tree_init_geometry(t, g);
   if (L != (uint32_t)t->L)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: depth %u does not fit the dimensions", path, L);
   return HOCT_OK;
 }
 
-static const hoct_section *need(const hoct_container *c, uint32_t tag, const char *name,
+static const file_section *need(const file_container *c, uint32_t tag, const char *name,
                                 const char *path, hoct_error *err) {
-  const hoct_section *s = hoct_container_find(c, tag);
+  const file_section *s = file_container_find(c, tag);
   if (!s) hoct_fail(err, HOCT_ERR_CORRUPT, "%s: the %s section is missing", path, name);
   return s;
 }
 
-static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_section *es,
+static hoct_status parse_cut(hoct_tree *t, const file_section *ss, const file_section *es,
                              const char *path, hoct_error *err) {
-  hoct_rbuf r;
-  hoct_rbuf_init(&r, ss->data, ss->size);
-  uint64_t nbits = hoct_rbuf_u64(&r);
+  file_rbuf r;
+  file_rbuf_init(&r, ss->data, ss->size);
+  uint64_t nbits = file_rbuf_u64(&r);
   uint64_t total = 0;
   for (int l = 0; l < t->L; l++) total += (uint64_t)t->lv[l].count;
   if (r.failed || nbits > total)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section is malformed", path);
   size_t nbytes = (size_t)((nbits + 7) / 8);
-  size_t es_size = hoct_err_size(t->geom.type);
+  size_t es_size = tree_err_size(t->geom.type);
   unsigned char *bits = malloc(nbytes ? nbytes : 1);
   unsigned char *errs = malloc(nbits ? (size_t)nbits * es_size : 1);
   hoct_status st = HOCT_OK;
   if (!bits || !errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  if (!st) st = hoct_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
+  if (!st) st = file_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
                                      "structure section", err);
-  hoct_rbuf e;
-  hoct_rbuf_init(&e, es->data, es->size);
+  file_rbuf e;
+  file_rbuf_init(&e, es->data, es->size);
   uint64_t nerr = t->u > 0 ? nbits : 0;
-  if (!st && hoct_rbuf_u64(&e) != nerr)
+  if (!st && file_rbuf_u64(&e) != nerr)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
-  if (!st) st = hoct_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
+  if (!st) st = file_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
                                      (size_t)nerr * es_size, "error section", err);
   if (!st && es_size == 2) planes(errs, (size_t)nerr, 1);
   if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
@@ -218,22 +218,22 @@ static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_se
   }
   uint64_t used = 0;
   for (int l = 0; l < t->L && !st; l++) {
-    hoct_level *lv = &t->lv[l];
+    tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
           if (l > 0) {
-            const hoct_level *p = &t->lv[l - 1];
-            int64_t pi = hoct_node_index(p, i >> 1, j >> 1, k >> 1);
-            if (!hoct_bit(p->active, pi) || hoct_bit(p->terminal, pi)) continue;
+            const tree_level *p = &t->lv[l - 1];
+            int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1);
+            if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi)) continue;
           }
           if (used >= nbits) {
             st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section is too short", path);
             goto done;
           }
-          int64_t idx = hoct_node_index(lv, i, j, k);
-          hoct_bit_set(lv->active, idx);
-          if ((bits[used >> 3] >> (used & 7)) & 1) hoct_bit_set(lv->terminal, idx);
+          int64_t idx = tree_node_index(lv, i, j, k);
+          tree_bit_set(lv->active, idx);
+          if ((bits[used >> 3] >> (used & 7)) & 1) tree_bit_set(lv->terminal, idx);
           used++;
           if (!nerr) continue; /* u = 0: recomputed from the decoded volume */
           const unsigned char *p = errs + (used - 1) * es_size;
@@ -252,7 +252,7 @@ static hoct_status parse_cut(hoct_tree *t, const hoct_section *ss, const hoct_se
               v = f;
             } else v = u;
           }
-          hoct_err_set(t, lv->err[0], idx, err_uncode(t, lv, idx, v));
+          tree_err_set(t, lv->err[0], idx, err_uncode(t, lv, idx, v));
         }
   }
   if (!st && used != nbits)
@@ -267,55 +267,55 @@ done:
 /* At u = 0 the decoded volume is the original, so the active nodes' e0 is recomputed. */
 static void exact_active_errors(hoct_tree *t) {
   for (int l = 0; l < t->L; l++) {
-    hoct_level *lv = &t->lv[l];
+    tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
-          int64_t idx = hoct_node_index(lv, i, j, k);
-          if (!hoct_bit(lv->active, idx)) continue;
+          int64_t idx = tree_node_index(lv, i, j, k);
+          if (!tree_bit(lv->active, idx)) continue;
           double e = 0;
           if (memcmp((const char *)lv->min + idx * hoct_type_size(t->geom.type),
                      (const char *)lv->max + idx * hoct_type_size(t->geom.type),
                      hoct_type_size(t->geom.type)) != 0) {
-            hoct_box b;
-            hoct_node_box(t, l, i, j, k, &b);
-            e = hoct_node_e0(t->decoded, &b);
+            tree_box b;
+            tree_node_box(t, l, i, j, k, &b);
+            e = tree_node_e0(t->decoded, &b);
           }
-          hoct_err_set(t, lv->err[0], idx, e);
+          tree_err_set(t, lv->err[0], idx, e);
         }
   }
 }
 
 hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   *out = NULL;
-  hoct_container c;
-  hoct_status st = hoct_container_read(path, (uint64_t)1 << 40, &c, err);
+  file_container c;
+  hoct_status st = file_container_read(path, (uint64_t)1 << 40, &c, err);
   if (st) return st;
   hoct_tree *t = calloc(1, sizeof *t);
   if (!t) {
-    hoct_container_free(&c);
+    file_container_free(&c);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  const hoct_section *sm = need(&c, TAG_META, "volume", path, err);
-  const hoct_section *ss = sm ? need(&c, TAG_STRU, "structure", path, err) : NULL;
-  const hoct_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
-  const hoct_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
+  const file_section *sm = need(&c, TAG_META, "volume", path, err);
+  const file_section *ss = sm ? need(&c, TAG_STRU, "structure", path, err) : NULL;
+  const file_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
+  const file_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
   st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
-  if (!st) st = hoct_tree_alloc_levels(t, err);
+  if (!st) st = tree_alloc_levels(t, err);
   if (!st) st = parse_cut(t, ss, se, path, err);
-  if (!st) st = hoct_codec_decode(t, sc->data, sc->size, path, err);
-  if (!st) st = hoct_tree_fill(t, err);
+  if (!st) st = tree_codec_decode(t, sc->data, sc->size, path, err);
+  if (!st) st = tree_fill(t, err);
   if (!st) {
-    hoct_tree_minmax(t, t->decoded);
+    tree_minmax(t, t->decoded);
     if (t->u == 0) exact_active_errors(t);
-    st = hoct_tree_finish_errors(t, err);
+    st = tree_finish_errors(t, err);
   }
   if (!st) {
     /* keep the sections so that the loaded tree saves to the same bytes */
-    hoct_wbuf_bytes(&t->sec_meta, sm->data, sm->size);
-    hoct_wbuf_bytes(&t->sec_struct, ss->data, ss->size);
-    hoct_wbuf_bytes(&t->sec_errors, se->data, se->size);
-    hoct_wbuf_bytes(&t->sec_corners, sc->data, sc->size);
+    file_wbuf_bytes(&t->sec_meta, sm->data, sm->size);
+    file_wbuf_bytes(&t->sec_struct, ss->data, ss->size);
+    file_wbuf_bytes(&t->sec_errors, se->data, se->size);
+    file_wbuf_bytes(&t->sec_corners, sc->data, sc->size);
     t->section_bytes[0] = (int64_t)(c.len - sm->size - ss->size - se->size - sc->size);
     t->section_bytes[1] = (int64_t)sm->size;
     t->section_bytes[2] = (int64_t)ss->size;
@@ -326,7 +326,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
         t->sec_corners.failed)
       st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  hoct_container_free(&c);
+  file_container_free(&c);
   if (st) {
     if (t->written) free(t->written);
     t->written = NULL;

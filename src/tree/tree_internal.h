@@ -3,13 +3,13 @@
 #define HOCT_TREE_INTERNAL_H
 
 #include "hoct/tree.h"
-#include "interp.h"
+#include "tree/interp.h"
 #include "file/container.h"
 
-#define HOCT_MAX_DEPTH 40
+#define TREE_MAX_DEPTH 40
 
 /* One level of per-node arrays, nodes in raster order (i fastest). */
-typedef struct hoct_level {
+typedef struct tree_level {
   int64_t n[3];       /* nodes per axis */
   int64_t count;
   int64_t size;       /* cells per axis of a full node: 2^(L - k) */
@@ -17,16 +17,16 @@ typedef struct hoct_level {
   void **err;         /* err[p], p = 0 .. L-k-1, of the error type; e_(L-k) = 0 implied */
   uint8_t *terminal;  /* bit set: terminal volume node */
   uint8_t *active;    /* bit set: at or above the terminal cut */
-} hoct_level;
+} tree_level;
 
 struct hoct_tree {
   hoct_volume geom;   /* dims, type, geometry; data is NULL */
   int L;              /* depth: leaves at level L */
-  hoct_level lv[HOCT_MAX_DEPTH];
+  tree_level lv[TREE_MAX_DEPTH];
   double u, u_nodal, u_quant;
   double vmin, vmax;  /* of the original */
   hoct_volume *decoded;
-  hoct_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
+  file_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
   uint8_t *written;   /* during encode/decode: one byte per sample, 1 once it is final */
   int64_t stored_samples, from_nonleaf;
   int64_t file_bytes;
@@ -34,53 +34,53 @@ struct hoct_tree {
 };
 
 /* Element i of an array of the sample type, as a double. */
-double hoct_typed_get(hoct_type type, const void *arr, int64_t i);
+double tree_typed_get(hoct_type type, const void *arr, int64_t i);
 
 /* error element: uint16 for 8- and 16-bit types, uint32 for int32, float for float32 */
-size_t hoct_err_size(hoct_type t);
-double hoct_err_get(const hoct_tree *t, const void *arr, int64_t idx);
-void hoct_err_set(const hoct_tree *t, void *arr, int64_t idx, double v);
+size_t tree_err_size(hoct_type t);
+double tree_err_get(const hoct_tree *t, const void *arr, int64_t idx);
+void tree_err_set(const hoct_tree *t, void *arr, int64_t idx, double v);
 
-static inline int hoct_bit(const uint8_t *s, int64_t i) { return (s[i >> 3] >> (i & 7)) & 1; }
-static inline void hoct_bit_set(uint8_t *s, int64_t i) { s[i >> 3] |= (uint8_t)(1u << (i & 7)); }
+static inline int tree_bit(const uint8_t *s, int64_t i) { return (s[i >> 3] >> (i & 7)) & 1; }
+static inline void tree_bit_set(uint8_t *s, int64_t i) { s[i >> 3] |= (uint8_t)(1u << (i & 7)); }
 
-static inline int64_t hoct_node_index(const hoct_level *lv, int64_t i, int64_t j, int64_t k) {
+static inline int64_t tree_node_index(const tree_level *lv, int64_t i, int64_t j, int64_t k) {
   return i + lv->n[0] * (j + lv->n[1] * k);
 }
 /* The node's sample box, clipped to the volume. */
-void hoct_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, hoct_box *b);
+void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, tree_box *b);
 
 /* Allocates the per-level arrays for a tree whose geom and L are set. */
-hoct_status hoct_tree_alloc_levels(hoct_tree *t, hoct_error *err);
+hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err);
 /* Computes the depth and level sizes from the dims. */
-void hoct_tree_init_geometry(hoct_tree *t, const hoct_volume *vol);
+void tree_init_geometry(hoct_tree *t, const hoct_volume *vol);
 
 /* Bits of the largest magnitude of a type's values (8, 16 or 32); 0 for float32. */
-int hoct_type_bits(hoct_type t);
+int tree_type_bits(hoct_type t);
 
 /* Nodal error of one node against a volume, with the node's own corners from that volume:
  * max |v - interp(v)| in the type (float32: with -0 != +0, so that u = 0 is bit-exact). */
-double hoct_node_e0(const hoct_volume *vol, const hoct_box *b);
+double tree_node_e0(const hoct_volume *vol, const tree_box *b);
 /* The same for the full size-2 nodes (i0 + n, j, k), n < count, all in one pass (8- and
  * 16-bit types; returns 0 for others): requires 2 (i0 + count) <= nx - 1, 2j + 2 <= ny - 1,
  * 2k + 2 <= nz - 1. */
-int hoct_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
+int tree_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
                    uint32_t *out);
 
 /* Fills min/max of every node from a volume, bottom-up. */
-void hoct_tree_minmax(hoct_tree *t, const hoct_volume *vol);
+void tree_minmax(hoct_tree *t, const hoct_volume *vol);
 /* Completes e0 below the cut (from the decoded volume, + u) and the error lists e_p. */
-hoct_status hoct_tree_finish_errors(hoct_tree *t, hoct_error *err);
+hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err);
 
 /* Corner coding (codec.c). encode: fills t->decoded's corner samples, the sec_corners
  * payload and stored_samples, given the cut. decode: the inverse. Both then fill the
- * remaining samples from the terminal nodes (hoct_tree_fill). */
-hoct_status hoct_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err);
-hoct_status hoct_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
+ * remaining samples from the terminal nodes (tree_fill). */
+hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err);
+hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err);
-hoct_status hoct_tree_fill(hoct_tree *t, hoct_error *err);
+hoct_status tree_fill(hoct_tree *t, hoct_error *err);
 
 /* Serialises geometry, cut and errors into the sections (tree_file.c). */
-hoct_status hoct_tree_encode_sections(hoct_tree *t, int level, hoct_error *err);
+hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err);
 
 #endif

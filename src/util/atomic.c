@@ -8,15 +8,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include "util.h"
-
-int hoct_mul_ok(int64_t a, int64_t b, int64_t limit, int64_t *out) {
-  if (a < 0 || b < 0) return 0;
-  if (a != 0 && b > limit / a) return 0;
-  if (a * b > limit) return 0;
-  *out = a * b;
-  return 1;
-}
+#include "util/util.h"
 
 static char *dup_str(const char *s) {
   size_t n = strlen(s) + 1;
@@ -25,7 +17,7 @@ static char *dup_str(const char *s) {
   return d;
 }
 
-hoct_status hoct_atomic_open(hoct_atomic *a, const char *path, hoct_error *err) {
+hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) {
   memset(a, 0, sizeof *a);
   if (strcmp(path, "-") == 0) {
     a->fp = stdout;
@@ -63,13 +55,13 @@ hoct_status hoct_atomic_open(hoct_atomic *a, const char *path, hoct_error *err) 
   return HOCT_OK;
 }
 
-hoct_status hoct_atomic_write(hoct_atomic *a, const void *buf, size_t n, hoct_error *err) {
+hoct_status util_atomic_write(util_atomic *a, const void *buf, size_t n, hoct_error *err) {
   if (n && fwrite(buf, 1, n, a->fp) != n)
     return hoct_fail(err, HOCT_ERR_IO, "%s: write failed: %s", a->target, strerror(errno));
   return HOCT_OK;
 }
 
-void hoct_atomic_abort(hoct_atomic *a) {
+void util_atomic_abort(util_atomic *a) {
   if (a->tmp) {
     if (a->fp) fclose(a->fp);
     unlink(a->tmp);
@@ -79,7 +71,7 @@ void hoct_atomic_abort(hoct_atomic *a) {
   memset(a, 0, sizeof *a);
 }
 
-hoct_status hoct_atomic_commit(hoct_atomic *a, hoct_error *err) {
+hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
   hoct_status st = HOCT_OK;
   if (!a->tmp) { /* stdout */
     if (fflush(a->fp) != 0)
@@ -94,12 +86,12 @@ hoct_status hoct_atomic_commit(hoct_atomic *a, hoct_error *err) {
   a->fp = NULL;
   if (!ok) {
     st = hoct_fail(err, HOCT_ERR_IO, "%s: write failed: %s", a->target, strerror(e));
-    hoct_atomic_abort(a);
+    util_atomic_abort(a);
     return st;
   }
   if (rename(a->tmp, a->target) != 0) {
     st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot replace file: %s", a->target, strerror(errno));
-    hoct_atomic_abort(a);
+    util_atomic_abort(a);
     return st;
   }
   /* make the rename itself durable */
@@ -117,7 +109,7 @@ hoct_status hoct_atomic_commit(hoct_atomic *a, hoct_error *err) {
   return HOCT_OK;
 }
 
-hoct_status hoct_read_file(const char *path, size_t max_bytes, unsigned char **buf, size_t *len,
+hoct_status util_read_file(const char *path, size_t max_bytes, unsigned char **buf, size_t *len,
                            hoct_error *err) {
   *buf = NULL;
   *len = 0;

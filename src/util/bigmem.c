@@ -5,7 +5,7 @@
 #include <string.h>
 #include <sys/mman.h>
 
-#include "util.h"
+#include "util/util.h"
 
 #define BIG ((size_t)2 << 20)
 
@@ -19,7 +19,7 @@ static void huge_hint(void *p, size_t n) {
 #endif
 }
 
-void *hoct_big_alloc(size_t n) {
+void *util_big_alloc(size_t n) {
   if (n < BIG / 2) return malloc(n ? n : 1);
   if (n > SIZE_MAX - BIG) return NULL;
   size_t r = (n + BIG - 1) & ~(BIG - 1);
@@ -29,17 +29,17 @@ void *hoct_big_alloc(size_t n) {
   return p;
 }
 
-void *hoct_big_calloc(size_t n, size_t size) {
+void *util_big_calloc(size_t n, size_t size) {
   if (size && n > SIZE_MAX / size) return NULL;
-  void *p = hoct_big_alloc(n * size);
+  void *p = util_big_alloc(n * size);
   if (p) memset(p, 0, n * size);
   return p;
 }
 
 /* a large block is moved by hand: realloc would copy it into pages not yet hinted */
-void *hoct_big_realloc(void *p, size_t old, size_t n) {
+void *util_big_realloc(void *p, size_t old, size_t n) {
   if (n < BIG / 2) return realloc(p, n ? n : 1);
-  void *q = hoct_big_alloc(n);
+  void *q = util_big_alloc(n);
   if (!q) return NULL;
   if (p) memcpy(q, p, old < n ? old : n);
   free(p);

@@ -3,12 +3,12 @@
 #include <pthread.h>
 #include <stdlib.h>
 
-#include "par.h"
+#include "util/par.h"
 
 typedef struct par_state {
   pthread_mutex_t mu;
   size_t next, ntasks;
-  hoct_par_fn fn;
+  util_par_fn fn;
   void *ctx;
 } par_state;
 
@@ -33,13 +33,13 @@ static void *thread_main(void *arg) {
   return NULL;
 }
 
-int hoct_par_threads(int requested) {
+int util_par_threads(int requested) {
   if (requested <= 1) return 1;
   return requested > 64 ? 64 : requested;
 }
 
-void hoct_par_run(int threads, size_t ntasks, hoct_par_fn fn, void *ctx) {
-  threads = hoct_par_threads(threads);
+void util_par_run(int threads, size_t ntasks, util_par_fn fn, void *ctx) {
+  threads = util_par_threads(threads);
   if ((size_t)threads > ntasks) threads = ntasks ? (int)ntasks : 1;
   if (threads == 1) {
     for (size_t t = 0; t < ntasks; t++) fn(ctx, t, 0);
@@ -63,24 +63,24 @@ void hoct_par_run(int threads, size_t ntasks, hoct_par_fn fn, void *ctx) {
 /* ---- the pool ---------------------------------------------------------------------------- */
 
 typedef struct pool_worker {
-  hoct_par_pool *p;
+  util_par_pool *p;
   int id;
 } pool_worker;
 
-struct hoct_par_pool {
+struct util_par_pool {
   pthread_mutex_t mu;
   pthread_cond_t go, done;
   unsigned long gen; /* one per run: a worker joins each run once */
   int quit, started, busy;
   size_t next, ntasks;
-  hoct_par_fn fn;
+  util_par_fn fn;
   void *ctx;
   pthread_t tid[64];
   pool_worker w[64];
 };
 
 /* claims and runs the current run's tasks; called and returns with mu held */
-static void pool_work(hoct_par_pool *p, int id) {
+static void pool_work(util_par_pool *p, int id) {
   while (p->next < p->ntasks) {
     size_t t = p->next++;
     pthread_mutex_unlock(&p->mu);
@@ -91,7 +91,7 @@ static void pool_work(hoct_par_pool *p, int id) {
 
 static void *pool_main(void *arg) {
   pool_worker *w = arg;
-  hoct_par_pool *p = w->p;
+  util_par_pool *p = w->p;
   unsigned long seen = 0;
   pthread_mutex_lock(&p->mu);
   for (;;) {
@@ -105,10 +105,10 @@ static void *pool_main(void *arg) {
   return NULL;
 }
 
-hoct_par_pool *hoct_par_pool_new(int threads) {
-  threads = hoct_par_threads(threads);
+util_par_pool *util_par_pool_new(int threads) {
+  threads = util_par_threads(threads);
   if (threads == 1) return NULL;
-  hoct_par_pool *p = calloc(1, sizeof *p);
+  util_par_pool *p = calloc(1, sizeof *p);
   if (!p) return NULL;
   if (pthread_mutex_init(&p->mu, NULL)) goto fail_mu;
   if (pthread_cond_init(&p->go, NULL)) goto fail_go;
@@ -130,9 +130,9 @@ fail_mu:
   return NULL;
 }
 
-int hoct_par_pool_threads(const hoct_par_pool *p) { return p ? p->started + 1 : 1; }
+int util_par_pool_threads(const util_par_pool *p) { return p ? p->started + 1 : 1; }
 
-void hoct_par_pool_run(hoct_par_pool *p, size_t ntasks, hoct_par_fn fn, void *ctx) {
+void util_par_pool_run(util_par_pool *p, size_t ntasks, util_par_fn fn, void *ctx) {
   if (!p || ntasks <= 1) {
     for (size_t t = 0; t < ntasks; t++) fn(ctx, t, 0);
     return;
@@ -150,7 +150,7 @@ void hoct_par_pool_run(hoct_par_pool *p, size_t ntasks, hoct_par_fn fn, void *ct
   pthread_mutex_unlock(&p->mu);
 }
 
-void hoct_par_pool_free(hoct_par_pool *p) {
+void util_par_pool_free(util_par_pool *p) {
   if (!p) return;
   pthread_mutex_lock(&p->mu);
   p->quit = 1;

@@ -3,7 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "hoct/volume.h"
-#include "util.h"
+#include "util/util.h"
 
 hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_type type,
                                hoct_error *err) {
@@ -16,14 +16,14 @@ hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_ty
                        "dimensions %lld x %lld x %lld: every dimension must be at least 2",
                        (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   int64_t n, bytes;
-  if (!hoct_mul_ok(dims[0], dims[1], HOCT_MAX_SAMPLES, &n) ||
-      !hoct_mul_ok(n, dims[2], HOCT_MAX_SAMPLES, &n) ||
-      !hoct_mul_ok(n, (int64_t)ts, INT64_MAX, &bytes) || (uint64_t)bytes > SIZE_MAX)
+  if (!util_mul_ok(dims[0], dims[1], HOCT_MAX_SAMPLES, &n) ||
+      !util_mul_ok(n, dims[2], HOCT_MAX_SAMPLES, &n) ||
+      !util_mul_ok(n, (int64_t)ts, INT64_MAX, &bytes) || (uint64_t)bytes > SIZE_MAX)
     return hoct_fail(err, HOCT_ERR_ARG, "dimensions %lld x %lld x %lld: too many samples",
                      (long long)dims[0], (long long)dims[1], (long long)dims[2]);
   hoct_volume *v = calloc(1, sizeof *v);
   if (!v) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  v->data = hoct_big_calloc((size_t)n, ts); /* huge pages: decoding writes every sample */
+  v->data = util_big_calloc((size_t)n, ts); /* huge pages: decoding writes every sample */
   if (!v->data) {
     free(v);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for %lld samples", (long long)n);

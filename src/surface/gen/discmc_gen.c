@@ -492,8 +492,8 @@ int main(int argc, char **argv) {
              " * Counts over the 256 cases:");
   for (int k = 0; k < HOCT_CONFIG_COUNT; k++) fprintf(f, " [%d]=%d", k, counts[k]);
   fprintf(f, "; loops with a non-unique optimal plane set: %d. */\n", ties);
-  fprintf(f, "#include \"hoct/surface.h\"\n#include \"surface_internal.h\"\n\n");
-  fprintf(f, "const hoct_discmc_case hoct_discmc_table_[256] = {\n");
+  fprintf(f, "#include \"hoct/surface.h\"\n#include \"surface/surface_internal.h\"\n\n");
+  fprintf(f, "const hoct_discmc_case surf_discmc_table[256] = {\n");
   for (int cs = 0; cs < 256; cs++) {
     gen_case *g = &G[cs];
     fprintf(f, "  /* case %3d */ {%d, %d, %d, %d, {", cs, g->nt, g->nloops, g->nreg,
