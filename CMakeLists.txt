@@ -18,6 +18,7 @@ if(HOCT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
@@ -46,9 +47,13 @@ add_library(hoct_shared SHARED $<TARGET_OBJECTS:hoct_objects>)
 set_target_properties(hoct_shared PROPERTIES OUTPUT_NAME hoct VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR})
 foreach(lib hoct hoct_shared)
-  target_include_directories(${lib} PUBLIC include)
+  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${lib} PRIVATE ${HOCT_DEPS})
 endforeach()
+# Installed as hoct::hoct (shared) and hoct::static.
+set_target_properties(hoct_shared PROPERTIES EXPORT_NAME hoct)
+set_target_properties(hoct PROPERTIES EXPORT_NAME static)
 
 file(GLOB HOCT_CLI_SOURCES CONFIGURE_DEPENDS cli/*.c)
 if(HOCT_CLI_SOURCES)
@@ -61,6 +66,28 @@ endif()
 
 # Stages that generate code at build time add their rules here.
 include(src/surface/surface.cmake OPTIONAL)
+
+# cmake --install: headers, libhoct.a and libhoct.so, the hoct program, a CMake package
+# (find_package(hoct), targets hoct::hoct and hoct::static) and a pkg-config file (hoct.pc).
+include(CMakePackageConfigHelpers)
+install(TARGETS hoct hoct_shared EXPORT hoctTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(TARGET hoct-cli)
+  install(TARGETS hoct-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(EXPORT hoctTargets NAMESPACE hoct:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
+configure_package_config_file(cmake/hoctConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/hoctConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/hoctConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/hoctConfig.cmake ${CMAKE_BINARY_DIR}/hoctConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
+# The .pc finds its prefix from its own place, so that an installed tree can be moved.
+file(RELATIVE_PATH HOCT_PC_UP "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
+configure_file(cmake/hoct.pc.in ${CMAKE_BINARY_DIR}/hoct.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/hoct.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 enable_testing()
 add_subdirectory(tests)
