@@ -17,30 +17,6 @@ void hoct_mesh_opts_init(hoct_mesh_opts *opts) {
   opts->merge = 1;
 }
 
-void hoct_mesh_free(hoct_mesh *m) {
-  if (!m) return;
-  free(m->verts);
-  free(m->normals);
-  free(m->pos);
-  free(m->tris);
-  free(m->tri_poly);
-  free(m->poly_off);
-  free(m->poly_verts);
-  free(m->poly_plane);
-  free(m->poly_free);
-  free(m);
-}
-
-void hoct_mesh_vertex_world(const hoct_mesh *m, size_t v, double world[3]) {
-  double idx[3];
-  if (m->pos) memcpy(idx, m->pos[v], sizeof idx);
-  else mesh_index(&m->verts[v], idx);
-  for (int r = 0; r < 3; r++) {
-    world[r] = m->origin[r];
-    for (int c = 0; c < 3; c++) world[r] += m->direction[r][c] * idx[c] * m->spacing[c];
-  }
-}
-
 /* DiscMC's accuracy step (Montani et al., CAGD 2000): a vertex at the midpoint of a cell edge
  * (doubled coordinates with exactly one odd component) moves to where the trilinear
  * field crosses iso on that edge; other vertices (crease and box points) stay. */

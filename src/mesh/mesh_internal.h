@@ -127,6 +127,6 @@ hoct_status mesh_build_source(const mesh_source *src, const hoct_xpoint (*tris)[
 /* Fills mesh->normals from vol's gradient (normals.c). */
 hoct_status mesh_gradient_normals(hoct_mesh *mesh, const hoct_volume *vol,
                                        hoct_error *err);
-/* The 3x3 index-to-world matrix D * diag(spacing) of a mesh and its determinant. */
+/* The 3x3 index-to-world matrix D * diag(spacing) of a mesh and its determinant (mesh.c). */
 double mesh_matrix(const hoct_mesh *mesh, double M[3][3]);
 #endif

@@ -6,14 +6,6 @@
 #include <stdlib.h>
 #include "mesh/mesh_internal.h"
 
-double mesh_matrix(const hoct_mesh *m, double M[3][3]) {
-  for (int r = 0; r < 3; r++)
-    for (int c = 0; c < 3; c++) M[r][c] = m->direction[r][c] * m->spacing[c];
-  return M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
-         M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
-         M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]);
-}
-
 static void sample_grad(const hoct_volume *v, int64_t i, int64_t j, int64_t k, double g[3]) {
   int64_t p[3] = {i, j, k};
   for (int a = 0; a < 3; a++) {
