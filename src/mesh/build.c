@@ -8,7 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include "mesh/mesh_internal.h"
+#include "util/array.h"
 #include "util/par.h"
+#include "util/sort.h"
 
 #define NOMEM(err) hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory")
 
@@ -46,40 +48,13 @@ static hoct_status relocate(hoct_mesh *m, const hoct_volume *vol, double iso, ho
   return HOCT_OK;
 }
 
-/* ---- growable arrays ------------------------------------------------------------------- */
-
-/* p grown (doubling, from `first` elements) to hold at least `need` elements of `elem`
- * bytes; p itself when it already does. NULL when out of memory: p is then still valid and
- * *cap unchanged. */
-static void *big_grow(void *p, size_t *cap, size_t need, size_t elem, size_t first) {
-  if (need <= *cap) return p;
-  size_t nc = *cap ? 2 * *cap : first;
-  while (nc < need) nc *= 2;
-  void *q = util_big_realloc(p, *cap * elem, nc * elem);
-  if (q) *cap = nc;
-  return q;
-}
-
-typedef struct u32vec {
-  uint32_t *a;
-  size_t n, cap;
-} u32vec;
-
-static int u32_push(u32vec *v, uint32_t x) {
-  uint32_t *a = big_grow(v->a, &v->cap, v->n + 1, sizeof *a, 1024);
-  if (!a) return 0;
-  v->a = a;
-  v->a[v->n++] = x;
-  return 1;
-}
-
 typedef struct xpvec {
   hoct_xpolygon *a;
   size_t n, cap;
 } xpvec;
 
 static int xp_push(xpvec *v, const hoct_xpolygon *p) {
-  hoct_xpolygon *a = big_grow(v->a, &v->cap, v->n + 1, sizeof *a, 256);
+  hoct_xpolygon *a = util_grow(v->a, &v->cap, v->n + 1, sizeof *a, 256);
   if (!a) return 0;
   v->a = a;
   v->a[v->n++] = *p;
@@ -282,7 +257,7 @@ static int vt_grow(build *B) {
 
 static int push_x(build *B, const hoct_xpoint *p) {
   if (B->nv >= UINT32_MAX - 1) return 0;
-  hoct_xpoint *x = big_grow(B->X, &B->xcap, B->nv + 1, sizeof *x, 4096);
+  hoct_xpoint *x = util_grow(B->X, &B->xcap, B->nv + 1, sizeof *x, 4096);
   if (!x) return 0;
   B->X = x;
   B->X[B->nv++] = *p;
@@ -311,7 +286,7 @@ static inline int64_t vertex_id_k(build *B, const hoct_xpoint *p, uint64_t k) {
   int64_t l = mesh_table_insert(&B->slow, k4, &added);
   if (l < 0) return -1;
   if (added) {
-    uint32_t *a = big_grow(B->slow_id, &B->slow_cap, (size_t)l + 1, sizeof *a, 256);
+    uint32_t *a = util_grow(B->slow_id, &B->slow_cap, (size_t)l + 1, sizeof *a, 256);
     if (!a) return -1;
     B->slow_id = a;
     B->slow_id[l] = (uint32_t)B->nv;
@@ -342,7 +317,7 @@ static int reserve_polys(build *B, size_t m, size_t n) {
   }
   size_t pos = B->off[B->np];
   if (pos + n >= UINT32_MAX) return 0;
-  uint32_t *pv = big_grow(B->pv, &B->pvcap, pos + n, sizeof *pv, 4096);
+  uint32_t *pv = util_grow(B->pv, &B->pvcap, pos + n, sizeof *pv, 4096);
   if (!pv) return 0;
   B->pv = pv;
   return 1;
@@ -701,7 +676,7 @@ typedef struct lsplit {
 } lsplit;
 
 typedef struct line_out {
-  u32vec ins;
+  util_u32vec ins;
   lsplit *rec;
   size_t nrec, caprec;
   int fail;
@@ -778,16 +753,11 @@ static void line_scatter(void *ctx, size_t t, int worker) {
 }
 
 static int out_split(line_out *O, uint32_t h, uint32_t o, uint32_t n) {
-  lsplit *r = big_grow(O->rec, &O->caprec, O->nrec + 1, sizeof *r, 256);
+  lsplit *r = util_grow(O->rec, &O->caprec, O->nrec + 1, sizeof *r, 256);
   if (!r) return 0;
   O->rec = r;
   O->rec[O->nrec++] = (lsplit){h, o, n};
   return 1;
-}
-
-static int u64_cmp(const void *a, const void *b) {
-  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-  return x < y ? -1 : x > y;
 }
 
 /* split_line for integer points (below 2^21) whose parameters x . dir are below 2^31: each
@@ -829,7 +799,7 @@ static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32
       while (j > 0 && kk[j - 1] > x) kk[j] = kk[j - 1], j--;
     kk[j] = x;
   }
-  if (n > 64) qsort(kk, nd, sizeof *kk, u64_cmp);
+  if (n > 64) qsort(kk, nd, sizeof *kk, util_u64_cmp);
   /* distinct points of one line have distinct parameters: the rank is split_line's place;
      vpos now holds each vertex's rank, pos the vertices by rank */
   for (uint32_t i = 0; i < nd; i++) {
@@ -843,10 +813,10 @@ static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32
     uint32_t o = (uint32_t)O->ins.n;
     if (ia < ib) {
       for (uint32_t i = ia + 1; i < ib; i++)
-        if (!u32_push(&O->ins, S->pos[i])) return 0;
+        if (!util_u32_push(&O->ins, S->pos[i])) return 0;
     } else {
       for (uint32_t i = ia - 1; i > ib; i--)
-        if (!u32_push(&O->ins, S->pos[i])) return 0;
+        if (!util_u32_push(&O->ins, S->pos[i])) return 0;
     }
     if (!out_split(O, hs[q], o, (uint32_t)(O->ins.n - o))) return 0;
   }
@@ -908,10 +878,10 @@ static int split_line(const line_job *J, line_scr *S, line_out *O, const uint32_
     uint32_t o = (uint32_t)O->ins.n;
     if (ia < ib) {
       for (size_t i = ia + 1; i < ib; i++)
-        if (!u32_push(&O->ins, lp[i].v)) return 0;
+        if (!util_u32_push(&O->ins, lp[i].v)) return 0;
     } else {
       for (size_t i = ia - 1; i > ib; i--)
-        if (!u32_push(&O->ins, lp[i].v)) return 0;
+        if (!util_u32_push(&O->ins, lp[i].v)) return 0;
     }
     if (!out_split(O, h, o, (uint32_t)(O->ins.n - o))) return 0;
   }
@@ -1138,7 +1108,7 @@ static void pair_group(const uint32_t *ord, size_t k, const uint32_t *start,
     while (j > 0 && g[j - 1] > x) g[j] = g[j - 1], j--;
     g[j] = x;
   }
-  if (k > 32) qsort(g, k, sizeof *g, u64_cmp);
+  if (k > 32) qsort(g, k, sizeof *g, util_u64_cmp);
 }
 
 typedef struct twin_job {
@@ -1382,114 +1352,6 @@ hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
   return mesh_build_source(&src, tris, ntris, opts_in, out, err);
 }
 
-/* Large scratch arrays are given back to a cache of the build's own and reused by later
- * steps: fresh memory costs its page faults and the kernel's zeroing (about as much as the
- * work on the developers' VMs), so the build zeroes about its peak instead of the sum of its
- * arrays. Pointers the cache did not make are freed. */
-#define BLK_MAX 64
-#define BLK_MIN ((size_t)1 << 20)
-typedef struct blocks {
-  void *p[BLK_MAX];
-  size_t cap[BLK_MAX];
-  uint8_t used[BLK_MAX];
-  int n;
-} blocks;
-
-static void *blk_get(blocks *c, size_t n) {
-  if (n < BLK_MIN) return malloc(n ? n : 1);
-  int best = -1;
-  for (int i = 0; i < c->n; i++)
-    if (!c->used[i] && c->cap[i] >= n && (best < 0 || c->cap[i] < c->cap[best])) best = i;
-  if (best >= 0) {
-    c->used[best] = 1;
-    return c->p[best];
-  }
-  size_t cap = (n + BLK_MIN - 1) & ~(BLK_MIN - 1); /* what mesh_alloc takes anyway */
-  void *q = util_big_alloc(cap);
-  if (!q || c->n == BLK_MAX) return q;
-  c->p[c->n] = q;
-  c->cap[c->n] = cap;
-  c->used[c->n++] = 1;
-  return q;
-}
-
-static void *blk_calloc(blocks *c, size_t n, size_t size) {
-  if (size && n > SIZE_MAX / size) return NULL;
-  void *q = blk_get(c, n * size);
-  if (q) memset(q, 0, n * size);
-  return q;
-}
-
-static void blk_put(blocks *c, void *q) {
-  if (!q) return;
-  for (int i = 0; i < c->n; i++)
-    if (c->p[i] == q) {
-      c->used[i] = 0;
-      return;
-    }
-  free(q);
-}
-
-static void blk_done(blocks *c) {
-  for (int i = 0; i < c->n; i++) free(c->p[i]);
-  c->n = 0;
-}
-
-/* ---- a stable counting sort on the pool ------------------------------------------------- */
-
-/* Items 0 .. n-1 by key[i] < nkeys: start[k] (nkeys + 1 entries) the first place of key k,
- * order the items grouped by key, each group in item order (so the same as one pass). Each
- * of up to PSORT_TASKS tasks counts and scatters a contiguous range of items with a
- * histogram of its own. */
-#define PSORT_TASKS 8
-typedef struct psort_job {
-  const uint32_t *key;
-  size_t n, nkeys, step;
-  uint32_t *hist; /* tasks x nkeys */
-  uint32_t *order;
-} psort_job;
-
-static void psort_count(void *ctx, size_t t, int worker) {
-  (void)worker;
-  psort_job *J = ctx;
-  uint32_t *h = J->hist + t * J->nkeys;
-  size_t i0 = t * J->step, i1 = i0 + J->step < J->n ? i0 + J->step : J->n;
-  for (size_t i = i0; i < i1; i++) h[J->key[i]]++;
-}
-
-static void psort_scatter(void *ctx, size_t t, int worker) {
-  (void)worker;
-  psort_job *J = ctx;
-  uint32_t *h = J->hist + t * J->nkeys;
-  size_t i0 = t * J->step, i1 = i0 + J->step < J->n ? i0 + J->step : J->n;
-  for (size_t i = i0; i < i1; i++) J->order[h[J->key[i]]++] = (uint32_t)i;
-}
-
-static int psort(util_par_pool *pool, blocks *bk, const uint32_t *key, size_t n, size_t nkeys,
-                 uint32_t *start, uint32_t *order) {
-  size_t nt = (size_t)util_par_pool_threads(pool);
-  if (nt > PSORT_TASKS) nt = PSORT_TASKS;
-  if (n < 65536) nt = 1;
-  psort_job J = {key, n, nkeys ? nkeys : 1, (n + nt - 1) / nt, NULL, order};
-  if (!J.step) J.step = 1;
-  J.hist = blk_calloc(bk, nt * J.nkeys, sizeof *J.hist);
-  if (!J.hist) return 0;
-  util_par_pool_run(pool, nt, psort_count, &J);
-  uint32_t run = 0;
-  for (size_t k = 0; k < nkeys; k++) {
-    start[k] = run;
-    for (size_t t = 0; t < nt; t++) {
-      uint32_t c = J.hist[t * J.nkeys + k];
-      J.hist[t * J.nkeys + k] = run;
-      run += c;
-    }
-  }
-  start[nkeys] = run;
-  util_par_pool_run(pool, nt, psort_scatter, &J);
-  blk_put(bk, J.hist);
-  return 1;
-}
-
 /* ---- step 6 per vertex ---------------------------------------------------------------------- */
 
 /* Every union of step 6 joins two corners of one vertex (the corners at v of the two
@@ -1723,7 +1585,7 @@ static void fan_task(void *ctx, size_t t, int worker) {
         g[j] = x;
       }
     } else {
-      qsort(g, n, sizeof *g, u64_cmp);
+      qsort(g, n, sizeof *g, util_u64_cmp);
     }
     for (size_t i = 0, j; i < n; i = j) {
       j = i + 1;
@@ -1870,7 +1732,7 @@ typedef struct grow_job {
 
 /* room for m more entries in a worker's queue; 0 when out of memory */
 static int grow_room(struct grow_scr *S, size_t qt, size_t m) {
-  uint32_t *q = big_grow(S->queue, &S->qcap, qt + m, sizeof *q, 4096);
+  uint32_t *q = util_grow(S->queue, &S->qcap, qt + m, sizeof *q, 4096);
   if (!q) return 0;
   S->queue = q;
   return 1;
@@ -1963,7 +1825,7 @@ static void grow_task(void *ctx, size_t task, int worker) {
  * vertex is not collinear with its neighbours; the buffers are then joined in order. A task
  * stops at its first failing region; the first one in order is the one reported. */
 typedef struct loop_out {
-  u32vec lv;
+  util_u32vec lv;
   uint8_t *fl;  /* per place: a corner of this loop */
   size_t kept;  /* places whose vertex is kept */
   uint32_t bad_r, bad_p;
@@ -2013,7 +1875,7 @@ static void loop_task(void *ctx, size_t t, int worker) {
     uint32_t h = first;
     size_t cnt = 0;
     do {
-      if (!u32_push(&O->lv, B->pv[h])) {
+      if (!util_u32_push(&O->lv, B->pv[h])) {
         O->bad = 3, O->bad_r = r;
         return;
       }
@@ -2068,7 +1930,7 @@ static void keep_write(void *ctx, size_t t, int worker) {
   }
 }
 
-static void free_line_job(line_job *J, blocks *bk, int nthr) {
+static void free_line_job(line_job *J, util_blocks *bk, int nthr) {
   if (J->out) {
     size_t nct = (J->nparts + J->qtask - 1) / (J->qtask ? J->qtask : 1);
     for (size_t t = 0; t < nct; t++) free(J->out[t].ins.a), free(J->out[t].rec);
@@ -2077,10 +1939,10 @@ static void free_line_job(line_job *J, blocks *bk, int nthr) {
     for (int w = 0; w < nthr; w++) {
       line_scr *S = &J->scr[w];
       free(S->slot), free(S->nxt), free(S->tail), free(S->grp), free(S->keys);
-      free(S->lp), free(S->lpt), blk_put(bk, S->vpos), blk_put(bk, S->vstamp), free(S->kk), free(S->pos), free(S->uv);
+      free(S->lp), free(S->lpt), util_blk_put(bk, S->vpos), util_blk_put(bk, S->vstamp), free(S->kk), free(S->pos), free(S->uv);
     }
-  blk_put(bk, J->out), blk_put(bk, J->scr), blk_put(bk, J->hist), blk_put(bk, J->pstart);
-  blk_put(bk, J->hend), blk_put(bk, J->ent), blk_put(bk, J->hash);
+  util_blk_put(bk, J->out), util_blk_put(bk, J->scr), util_blk_put(bk, J->hist), util_blk_put(bk, J->pstart);
+  util_blk_put(bk, J->hend), util_blk_put(bk, J->ent), util_blk_put(bk, J->hash);
   J->out = NULL, J->scr = NULL, J->hist = J->pstart = J->hend = NULL, J->ent = NULL;
   J->hash = NULL;
 }
@@ -2100,7 +1962,7 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   util_par_pool *pool = util_par_pool_new(opts.threads);
   int nthr = util_par_pool_threads(pool);
 
-  blocks bk;
+  util_blocks bk;
   memset(&bk, 0, sizeof bk);
   build Bs, *B = &Bs;
   memset(B, 0, sizeof *B);
@@ -2122,7 +1984,7 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   twin_job TJ;
   memset(&TJ, 0, sizeof TJ);
   lsplit *rec = NULL;
-  u32vec lv = {0};
+  util_u32vec lv = {0};
   size_t *loff = NULL, *toff = NULL;
   uint32_t *ins = NULL, *noff = NULL, *npv = NULL, *hpoly = NULL, *hend = NULL, *twin = NULL,
            *ord = NULL, *vend = NULL, *region = NULL, *queue = NULL, *bcount = NULL,
@@ -2207,23 +2069,23 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     LJ.pbits = 1;
     while (LJ.pbits < 16 && ((size_t)1 << LJ.pbits) * 256 < nh) LJ.pbits++;
     LJ.nparts = (size_t)1 << LJ.pbits;
-    LJ.hist = blk_calloc(&bk, LINE_TASKS * LJ.nparts, sizeof *LJ.hist);
-    LJ.pstart = blk_get(&bk, (LJ.nparts + 1) * sizeof *LJ.pstart);
-    LJ.hend = blk_get(&bk, (nh + 1) * sizeof *LJ.hend);
-    LJ.hash = blk_get(&bk, (nh + 1) * sizeof *LJ.hash);
-    LJ.ent = blk_get(&bk, (nh + 1) * sizeof *LJ.ent);
+    LJ.hist = util_blk_calloc(&bk, LINE_TASKS * LJ.nparts, sizeof *LJ.hist);
+    LJ.pstart = util_blk_get(&bk, (LJ.nparts + 1) * sizeof *LJ.pstart);
+    LJ.hend = util_blk_get(&bk, (nh + 1) * sizeof *LJ.hend);
+    LJ.hash = util_blk_get(&bk, (nh + 1) * sizeof *LJ.hash);
+    LJ.ent = util_blk_get(&bk, (nh + 1) * sizeof *LJ.ent);
     size_t nct = LJ.nparts < 256 ? LJ.nparts : 256;
     LJ.qtask = (LJ.nparts + nct - 1) / nct;
     nct = (LJ.nparts + LJ.qtask - 1) / LJ.qtask;
-    LJ.out = blk_calloc(&bk, nct, sizeof *LJ.out);
-    LJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *LJ.scr);
+    LJ.out = util_blk_calloc(&bk, nct, sizeof *LJ.out);
+    LJ.scr = util_blk_calloc(&bk, (size_t)nthr, sizeof *LJ.scr);
     if (!LJ.hist || !LJ.pstart || !LJ.hend || !LJ.hash || !LJ.ent || !LJ.out || !LJ.scr) {
       st = NOMEM(err);
       goto done;
     }
     for (int w = 0; w < nthr; w++)
-      if (!(LJ.scr[w].vpos = blk_get(&bk, (nv + 1) * sizeof *LJ.scr[w].vpos)) ||
-          !(LJ.scr[w].vstamp = blk_calloc(&bk, nv + 1, sizeof *LJ.scr[w].vstamp))) {
+      if (!(LJ.scr[w].vpos = util_blk_get(&bk, (nv + 1) * sizeof *LJ.scr[w].vpos)) ||
+          !(LJ.scr[w].vstamp = util_blk_calloc(&bk, nv + 1, sizeof *LJ.scr[w].vstamp))) {
         st = NOMEM(err);
         goto done;
       }
@@ -2255,8 +2117,8 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
       nins += LJ.out[t].ins.n;
     }
     split_vertices = nins;
-    rec = blk_get(&bk, (nrec + 1) * sizeof *rec);
-    ins = blk_get(&bk, (nins + 1) * sizeof *ins);
+    rec = util_blk_get(&bk, (nrec + 1) * sizeof *rec);
+    ins = util_blk_get(&bk, (nins + 1) * sizeof *ins);
     if (!rec || !ins || nh + nins >= UINT32_MAX) {
       st = NOMEM(err);
       goto done;
@@ -2270,14 +2132,14 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
       if (O->ins.n) memcpy(ins + base, O->ins.a, O->ins.n * sizeof *ins);
       base += O->ins.n;
     }
-    lsplit *rtmp = blk_get(&bk, (nrec + 1) * sizeof *rtmp);
+    lsplit *rtmp = util_blk_get(&bk, (nrec + 1) * sizeof *rtmp);
     if (!rtmp) {
       st = NOMEM(err);
       goto done;
     }
     lsplit *rs = lsplit_sort(rec, rtmp, nrec, nh);
     if (rs != rec) rtmp = rec, rec = rs;
-    blk_put(&bk, rtmp);
+    util_blk_put(&bk, rtmp);
     /* the polygons with their split edges */
     size_t nh2 = nh + nins;
     noff = util_big_alloc((np + 1) * sizeof *noff);
@@ -2306,31 +2168,31 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   }
   free_line_job(&LJ, &bk, nthr);
 
-  blk_put(&bk, rec), rec = NULL;
-  blk_put(&bk, ins), ins = NULL;
+  util_blk_put(&bk, rec), rec = NULL;
+  util_blk_put(&bk, ins), ins = NULL;
 
   /* ---- 2. half-edges and their twins ---- */
-  hpoly = blk_get(&bk, (nh + 1) * sizeof *hpoly);
-  hend = blk_get(&bk, (nh + 1) * sizeof *hend);
-  twin = blk_get(&bk, (nh + 1) * sizeof *twin);
-  ord = blk_get(&bk, (nh + 1) * sizeof *ord);
-  vend = blk_get(&bk, (nv + 1) * sizeof *vend);
-  TJ.g = blk_calloc(&bk, (size_t)nthr, sizeof *TJ.g);
-  TJ.gcap = blk_calloc(&bk, (size_t)nthr, sizeof *TJ.gcap);
+  hpoly = util_blk_get(&bk, (nh + 1) * sizeof *hpoly);
+  hend = util_blk_get(&bk, (nh + 1) * sizeof *hend);
+  twin = util_blk_get(&bk, (nh + 1) * sizeof *twin);
+  ord = util_blk_get(&bk, (nh + 1) * sizeof *ord);
+  vend = util_blk_get(&bk, (nv + 1) * sizeof *vend);
+  TJ.g = util_blk_calloc(&bk, (size_t)nthr, sizeof *TJ.g);
+  TJ.gcap = util_blk_calloc(&bk, (size_t)nthr, sizeof *TJ.gcap);
   if (!hpoly || !hend || !twin || !ord || !vend || !TJ.g || !TJ.gcap) {
     st = NOMEM(err);
     goto done;
   }
   {
     /* twin holds the sort keys until the twins are found */
-    pkey = blk_get(&bk, (np + 1) * sizeof *pkey);
+    pkey = util_blk_get(&bk, (np + 1) * sizeof *pkey);
     if (!pkey) {
       st = NOMEM(err);
       goto done;
     }
     hedge_job HJ = {B, hpoly, hend, twin, np, np / LINE_TASKS + 1, pkey};
     util_par_pool_run(pool, (np + HJ.ptask - 1) / HJ.ptask, hedge_task, &HJ);
-    if (!psort(pool, &bk, twin, nh, nv, vend, ord)) {
+    if (!util_psort(pool, &bk, twin, nh, nv, vend, ord)) {
       st = NOMEM(err);
       goto done;
     }
@@ -2354,10 +2216,10 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   for (size_t t = 0; t < ntt; t++) nonmanifold += TJ.nonmanifold[t];
 
   /* ---- 3. regions: grow disks ---- */
-  region = blk_get(&bk, (np + 1) * sizeof *region);
-  queue = blk_get(&bk, (nh + 1) * sizeof *queue);
-  bcount = blk_calloc(&bk, nv + 1, sizeof *bcount);
-  bstamp = blk_get(&bk, (nv + 1) * sizeof *bstamp);
+  region = util_blk_get(&bk, (np + 1) * sizeof *region);
+  queue = util_blk_get(&bk, (nh + 1) * sizeof *queue);
+  bcount = util_blk_calloc(&bk, nv + 1, sizeof *bcount);
+  bstamp = util_blk_get(&bk, (nv + 1) * sizeof *bstamp);
   if (!region || !queue || !bcount || !bstamp) {
     st = NOMEM(err);
     goto done;
@@ -2365,7 +2227,7 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   size_t maxpn = 0;
   for (size_t p = 0; p < np; p++)
     if (B->off[p + 1] - B->off[p] > maxpn) maxpn = B->off[p + 1] - B->off[p];
-  shared = blk_get(&bk, maxpn + 1);
+  shared = util_blk_get(&bk, maxpn + 1);
   if (!shared) {
     st = NOMEM(err);
     goto done;
@@ -2377,17 +2239,17 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     memset(&GJ, 0, sizeof GJ);
     GJ.B = B, GJ.twin = twin, GJ.region = region, GJ.maxv = (size_t)maxv;
     GJ.ktask = GROW_KEYS / LINE_TASKS + 1;
-    uint32_t *kstart = blk_get(&bk, (GROW_KEYS + 1) * sizeof *kstart);
-    uint32_t *korder = blk_get(&bk, (np + 1) * sizeof *korder);
-    GJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *GJ.scr);
-    int ok = kstart && korder && GJ.scr && psort(pool, &bk, pkey, np, GROW_KEYS, kstart, korder);
+    uint32_t *kstart = util_blk_get(&bk, (GROW_KEYS + 1) * sizeof *kstart);
+    uint32_t *korder = util_blk_get(&bk, (np + 1) * sizeof *korder);
+    GJ.scr = util_blk_calloc(&bk, (size_t)nthr, sizeof *GJ.scr);
+    int ok = kstart && korder && GJ.scr && util_psort(pool, &bk, pkey, np, GROW_KEYS, kstart, korder);
     for (int w = 0; ok && w < nthr; w++) {
       struct grow_scr *S = &GJ.scr[w];
       S->queue = w ? NULL : queue;
       S->qcap = w ? 0 : nh + 1;
-      S->bcount = w ? blk_get(&bk, (nv + 1) * sizeof *S->bcount) : bcount;
-      S->bstamp = w ? blk_get(&bk, (nv + 1) * sizeof *S->bstamp) : bstamp;
-      S->shared = w ? blk_get(&bk, maxpn + 1) : shared;
+      S->bcount = w ? util_blk_get(&bk, (nv + 1) * sizeof *S->bcount) : bcount;
+      S->bstamp = w ? util_blk_get(&bk, (nv + 1) * sizeof *S->bstamp) : bstamp;
+      S->shared = w ? util_blk_get(&bk, maxpn + 1) : shared;
       ok = (S->queue || w) && S->bcount && S->bstamp && S->shared;
       if (ok) memset(S->bstamp, 0xff, (nv + 1) * sizeof *S->bstamp);
     }
@@ -2395,9 +2257,9 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     if (ok) util_par_pool_run(pool, (GROW_KEYS + GJ.ktask - 1) / GJ.ktask, grow_task, &GJ);
     for (int w = 1; w < nthr && GJ.scr; w++) {
       struct grow_scr *S = &GJ.scr[w];
-      free(S->queue), blk_put(&bk, S->bcount), blk_put(&bk, S->bstamp), blk_put(&bk, S->shared);
+      free(S->queue), util_blk_put(&bk, S->bcount), util_blk_put(&bk, S->bstamp), util_blk_put(&bk, S->shared);
     }
-    blk_put(&bk, GJ.scr), blk_put(&bk, kstart), blk_put(&bk, korder);
+    util_blk_put(&bk, GJ.scr), util_blk_put(&bk, kstart), util_blk_put(&bk, korder);
     if (!ok || GJ.fail) {
       st = NOMEM(err);
       goto done;
@@ -2406,18 +2268,18 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     for (size_t p = 0; p < np; p++)
       region[p] = region[p] == p ? nreg++ : region[region[p]];
   }
-  blk_put(&bk, queue), queue = NULL;
-  blk_put(&bk, bcount), bcount = NULL;
-  blk_put(&bk, pkey), pkey = NULL;
+  util_blk_put(&bk, queue), queue = NULL;
+  util_blk_put(&bk, bcount), bcount = NULL;
+  util_blk_put(&bk, pkey), pkey = NULL;
 
   /* ---- 4. region boundaries: one simple loop each ---- */
-  rstart = blk_calloc(&bk, (size_t)nreg + 2, sizeof *rstart);
-  rorder = blk_get(&bk, (np + 1) * sizeof *rorder);
-  loff = blk_get(&bk, ((size_t)nreg + 1) * sizeof *loff);
-  lpoly = blk_get(&bk, ((size_t)nreg + 1) * sizeof *lpoly);
-  corner = blk_calloc(&bk, nv + 1, 1);
+  rstart = util_blk_calloc(&bk, (size_t)nreg + 2, sizeof *rstart);
+  rorder = util_blk_get(&bk, (np + 1) * sizeof *rorder);
+  loff = util_blk_get(&bk, ((size_t)nreg + 1) * sizeof *loff);
+  lpoly = util_blk_get(&bk, ((size_t)nreg + 1) * sizeof *lpoly);
+  corner = util_blk_calloc(&bk, nv + 1, 1);
   if (!rstart || !rorder || !loff || !lpoly || !corner ||
-      !psort(pool, &bk, region, np, (size_t)nreg, rstart, rorder)) {
+      !util_psort(pool, &bk, region, np, (size_t)nreg, rstart, rorder)) {
     st = NOMEM(err);
     goto done;
   }
@@ -2429,14 +2291,14 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     LP.rstart = rstart, LP.rorder = rorder, LP.corner = corner, LP.nreg = nreg;
     LP.rtask = nreg / LINE_TASKS + 1, LP.lpoly = lpoly, LP.loff = loff;
     size_t nlt = ((size_t)nreg + LP.rtask - 1) / LP.rtask;
-    LP.out = blk_calloc(&bk, nlt + 1, sizeof *LP.out);
-    LP.bstamp = blk_calloc(&bk, (size_t)nthr, sizeof *LP.bstamp);
-    LP.nextb = blk_calloc(&bk, (size_t)nthr, sizeof *LP.nextb);
+    LP.out = util_blk_calloc(&bk, nlt + 1, sizeof *LP.out);
+    LP.bstamp = util_blk_calloc(&bk, (size_t)nthr, sizeof *LP.bstamp);
+    LP.nextb = util_blk_calloc(&bk, (size_t)nthr, sizeof *LP.nextb);
     int ok = LP.out && LP.bstamp && LP.nextb;
     for (int w = 0; ok && w < nthr; w++) {
       /* worker 0 reuses step 3's stamps */
-      LP.bstamp[w] = w ? blk_get(&bk, (nv + 1) * sizeof **LP.bstamp) : bstamp;
-      LP.nextb[w] = blk_get(&bk, (nv + 1) * sizeof **LP.nextb);
+      LP.bstamp[w] = w ? util_blk_get(&bk, (nv + 1) * sizeof **LP.bstamp) : bstamp;
+      LP.nextb[w] = util_blk_get(&bk, (nv + 1) * sizeof **LP.nextb);
       ok = LP.bstamp[w] && LP.nextb[w];
       if (ok) memset(LP.bstamp[w], 0xff, (nv + 1) * sizeof **LP.bstamp);
     }
@@ -2463,7 +2325,7 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
         LP.out[t].kept = kept;
         kept += k;
       }
-      lv.a = LP.lvout = blk_get(&bk, (kept + 1) * sizeof *lv.a);
+      lv.a = LP.lvout = util_blk_get(&bk, (kept + 1) * sizeof *lv.a);
       if (lv.a) {
         lv.n = kept, lv.cap = kept + 1;
         util_par_pool_run(pool, nlt, keep_write, &LP);
@@ -2475,26 +2337,26 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     }
     for (size_t t = 0; LP.out && t < nlt; t++) free(LP.out[t].lv.a), free(LP.out[t].fl);
     for (int w = 0; w < nthr && LP.bstamp; w++) {
-      if (w) blk_put(&bk, LP.bstamp[w]);
-      blk_put(&bk, LP.nextb[w]);
+      if (w) util_blk_put(&bk, LP.bstamp[w]);
+      util_blk_put(&bk, LP.nextb[w]);
     }
-    blk_put(&bk, LP.out), blk_put(&bk, LP.bstamp), blk_put(&bk, LP.nextb);
+    util_blk_put(&bk, LP.out), util_blk_put(&bk, LP.bstamp), util_blk_put(&bk, LP.nextb);
     if (!ok) st = NOMEM(err);
     if (st != HOCT_OK) goto done;
   }
 
   /* what the later steps do not need goes back for them to reuse */
-  blk_put(&bk, twin), twin = NULL;
-  blk_put(&bk, hpoly), hpoly = NULL;
-  blk_put(&bk, region), region = NULL;
-  blk_put(&bk, bstamp), bstamp = NULL;
-  blk_put(&bk, rorder), rorder = NULL;
-  blk_put(&bk, rstart), rstart = NULL;
-  blk_put(&bk, corner), corner = NULL;
+  util_blk_put(&bk, twin), twin = NULL;
+  util_blk_put(&bk, hpoly), hpoly = NULL;
+  util_blk_put(&bk, region), region = NULL;
+  util_blk_put(&bk, bstamp), bstamp = NULL;
+  util_blk_put(&bk, rorder), rorder = NULL;
+  util_blk_put(&bk, rstart), rstart = NULL;
+  util_blk_put(&bk, corner), corner = NULL;
 
   /* ---- 5. ear clipping ---- */
   size_t maxn = 3;
-  toff = blk_get(&bk, ((size_t)nreg + 1) * sizeof *toff);
+  toff = util_blk_get(&bk, ((size_t)nreg + 1) * sizeof *toff);
   if (!toff) {
     st = NOMEM(err);
     goto done;
@@ -2507,8 +2369,8 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     if (n >= 3) nt += n - 2;
   }
   toff[nreg] = nt;
-  tri = blk_get(&bk, (3 * nt + 1) * sizeof *tri);
-  tpoly = blk_get(&bk, (nt + 1) * sizeof *tpoly);
+  tri = util_blk_get(&bk, (3 * nt + 1) * sizeof *tri);
+  tpoly = util_blk_get(&bk, (nt + 1) * sizeof *tpoly);
   if (!tri || !tpoly) {
     st = NOMEM(err);
     goto done;
@@ -2533,13 +2395,13 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
   /* ---- 6. pair the half-edges of the triangles; split non-manifold fans ---- */
   size_t nth = 3 * nt, nov = 0, distinct = 0;
   if (nth > nh) {
-    blk_put(&bk, ord);
-    ord = blk_get(&bk, (nth + 1) * sizeof *ord);
+    util_blk_put(&bk, ord);
+    ord = util_blk_get(&bk, (nth + 1) * sizeof *ord);
   }
-  uf = blk_get(&bk, (nth + 1) * sizeof *uf);
-  newid = blk_get(&bk, (nth + 1) * sizeof *newid);
-  src = blk_get(&bk, (nth + 1) * sizeof *src);
-  if (!ord || !uf || !newid || !src || !psort(pool, &bk, tri, nth, nv, vend, ord)) {
+  uf = util_blk_get(&bk, (nth + 1) * sizeof *uf);
+  newid = util_blk_get(&bk, (nth + 1) * sizeof *newid);
+  src = util_blk_get(&bk, (nth + 1) * sizeof *src);
+  if (!ord || !uf || !newid || !src || !util_psort(pool, &bk, tri, nth, nv, vend, ord)) {
     st = NOMEM(err);
     goto done;
   }
@@ -2550,11 +2412,11 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     memset(&FJ, 0, sizeof FJ);
     FJ.B = B, FJ.tri = tri, FJ.cstart = vend, FJ.cord = ord, FJ.croot = uf, FJ.nv = nv;
     FJ.vtask = nv / LINE_TASKS + 1;
-    FJ.scr = blk_calloc(&bk, (size_t)nthr, sizeof *FJ.scr);
+    FJ.scr = util_blk_calloc(&bk, (size_t)nthr, sizeof *FJ.scr);
     if (FJ.scr) util_par_pool_run(pool, (nv + FJ.vtask - 1) / FJ.vtask, fan_task, &FJ);
     if (FJ.scr)
       for (int w = 0; w < nthr; w++) free(FJ.scr[w].g), free(FJ.scr[w].par), free(FJ.scr[w].fan);
-    blk_put(&bk, FJ.scr);
+    util_blk_put(&bk, FJ.scr);
     if (!FJ.scr || FJ.fail) {
       st = NOMEM(err);
       goto done;
@@ -2605,18 +2467,18 @@ hoct_status mesh_build_source(const mesh_source *in, const hoct_xpoint (*tris)[3
     OJ.vtask = nov / LINE_TASKS + 1;
     size_t nout = (nreg + OJ.rtask - 1) / OJ.rtask, nvt = (nov + OJ.vtask - 1) / OJ.vtask;
     if (nvt > nout) nout = nvt;
-    OJ.vstamp = blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vstamp);
-    OJ.vmap = blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vmap);
+    OJ.vstamp = util_blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vstamp);
+    OJ.vmap = util_blk_calloc(&bk, (size_t)nthr, sizeof *OJ.vmap);
     int ok = OJ.vstamp && OJ.vmap;
     for (int w = 0; ok && w < nthr; w++) {
-      OJ.vstamp[w] = blk_get(&bk, (nv + 1) * sizeof **OJ.vstamp);
-      OJ.vmap[w] = blk_get(&bk, (nv + 1) * sizeof **OJ.vmap);
+      OJ.vstamp[w] = util_blk_get(&bk, (nv + 1) * sizeof **OJ.vstamp);
+      OJ.vmap[w] = util_blk_get(&bk, (nv + 1) * sizeof **OJ.vmap);
       ok = OJ.vstamp[w] && OJ.vmap[w];
       if (ok) memset(OJ.vstamp[w], 0xff, (nv + 1) * sizeof **OJ.vstamp);
     }
     if (ok) util_par_pool_run(pool, nout, out_task, &OJ);
-    for (int w = 0; w < nthr && OJ.vstamp; w++) blk_put(&bk, OJ.vstamp[w]), blk_put(&bk, OJ.vmap[w]);
-    blk_put(&bk, OJ.vstamp), blk_put(&bk, OJ.vmap);
+    for (int w = 0; w < nthr && OJ.vstamp; w++) util_blk_put(&bk, OJ.vstamp[w]), util_blk_put(&bk, OJ.vmap[w]);
+    util_blk_put(&bk, OJ.vstamp), util_blk_put(&bk, OJ.vmap);
     if (!ok) {
       st = NOMEM(err);
       goto done;
@@ -2658,14 +2520,14 @@ done:
   free_build(B);
   free_line_job(&LJ, &bk, nthr);
   if (TJ.g)
-    for (int w = 0; w < nthr; w++) blk_put(&bk, TJ.g[w]);
-  blk_put(&bk, TJ.g), blk_put(&bk, TJ.gcap);
-  blk_put(&bk, rec), blk_put(&bk, ins), blk_put(&bk, lv.a), blk_put(&bk, loff), blk_put(&bk, toff);
-  blk_put(&bk, noff), blk_put(&bk, npv), blk_put(&bk, hpoly), blk_put(&bk, hend), blk_put(&bk, twin), blk_put(&bk, ord), blk_put(&bk, vend);
-  blk_put(&bk, region), blk_put(&bk, queue), blk_put(&bk, bcount), blk_put(&bk, bstamp), blk_put(&bk, rorder), blk_put(&bk, rstart);
-  blk_put(&bk, lpoly), blk_put(&bk, uf), blk_put(&bk, newid), blk_put(&bk, src);
-  blk_put(&bk, pkey), blk_put(&bk, tri), blk_put(&bk, tpoly), blk_put(&bk, corner), blk_put(&bk, shared);
-  blk_done(&bk);
+    for (int w = 0; w < nthr; w++) util_blk_put(&bk, TJ.g[w]);
+  util_blk_put(&bk, TJ.g), util_blk_put(&bk, TJ.gcap);
+  util_blk_put(&bk, rec), util_blk_put(&bk, ins), util_blk_put(&bk, lv.a), util_blk_put(&bk, loff), util_blk_put(&bk, toff);
+  util_blk_put(&bk, noff), util_blk_put(&bk, npv), util_blk_put(&bk, hpoly), util_blk_put(&bk, hend), util_blk_put(&bk, twin), util_blk_put(&bk, ord), util_blk_put(&bk, vend);
+  util_blk_put(&bk, region), util_blk_put(&bk, queue), util_blk_put(&bk, bcount), util_blk_put(&bk, bstamp), util_blk_put(&bk, rorder), util_blk_put(&bk, rstart);
+  util_blk_put(&bk, lpoly), util_blk_put(&bk, uf), util_blk_put(&bk, newid), util_blk_put(&bk, src);
+  util_blk_put(&bk, pkey), util_blk_put(&bk, tri), util_blk_put(&bk, tpoly), util_blk_put(&bk, corner), util_blk_put(&bk, shared);
+  util_blk_done(&bk);
   if (st != HOCT_OK) {
     hoct_mesh_free(m);
     return st;
