@@ -18,7 +18,9 @@
  *      vertices at sample points and edge midpoints (sep_in: the two inside corners of an
  *      ambiguous square are separated), outward normal = the box face's outward normal.
  *      These are exactly the surface's own border edges, reversed, so a surface that touches
- *      the border becomes a closed solid.
+ *      the border becomes a closed solid. Then the input polygons, the caps and the free
+ *      triangles, in that order, are checked and their vertices numbered in order of first
+ *      appearance.
  *   2. No T-junctions: every polygon edge is split at every vertex of the surface that lies
  *      on it (found per straight line, by sorting the edge end points along each line).
  *   3. Global coplanar merge (opts.merge, default on): polygons on the same oriented plane
@@ -42,8 +44,8 @@
  *      triangles around a vertex), so every edge of the written mesh is used by at most two
  *      triangles, once in each direction: an oriented 2-manifold away from the border.
  *      Duplicated vertices keep the same exact coordinates (two copies per T|T line).
- * Both outputs are kept: the polygons (simple, no holes, counted as written) and their
- * triangles; vertices are shared (indexed) and exact.
+ *   7. The mesh: both outputs are kept, the polygons (simple, no holes, counted as written)
+ *      and their triangles; vertices are shared (indexed) and exact.
  */
 #ifndef HOCT_MESH_H
 #define HOCT_MESH_H
@@ -56,7 +58,7 @@
 extern "C" {
 #endif
 
-/* ---- building (src/mesh/build.c) -------------------------------------------------------- */
+/* ---- building (src/mesh/build.c, one file per step: mesh/build_internal.h) ------------- */
 
 /* Options for hoct_mesh_build; start from hoct_mesh_opts_init. NULL options mean the
  * defaults (merge on, no caps, no normals, no volume). */
