@@ -3,7 +3,10 @@
  * Every reader follows the same steps: parse and bound the header, check every size against
  * HOCT_MAX_SAMPLES and the size of the file before allocating, read the samples into a
  * hoct_volume, then hand it to io_finish, which sets the geometry from the axis vectors
- * and checks float data for NaN and Inf. Every message starts with the path as given. */
+ * and checks float data for NaN and Inf. Every message starts with the path as given.
+ *
+ * The shared helpers below are in io/common.c, each reader in its own file (io/raw.c,
+ * io/nrrd.c, ...), the dispatch by file name in io/read.c. */
 #ifndef HOCT_IO_H
 #define HOCT_IO_H
 
@@ -58,7 +61,7 @@ int io_ends_with(const char *path, const char *ext);
 /* Joins the folder of `header` with `rel` (unless rel is absolute); malloc'd, NULL on OOM. */
 char *io_sibling(const char *header, const char *rel);
 
-/* The readers (opts is never NULL here). */
+/* The readers, one file each (opts is never NULL here). */
 hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err);
 hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,

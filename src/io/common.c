@@ -1,0 +1,286 @@
+/* The helpers every volume reader shares: file names, byte order, size bounds, bounded block
+ * reads (plain or zlib/gzip), geometry and the NaN/Inf policy (declared in io/io.h). */
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <zlib.h>
+#include "io/io.h"
+
+int io_ends_with(const char *path, const char *ext) {
+  size_t n = strlen(path), m = strlen(ext);
+  if (m > n) return 0;
+  for (size_t i = 0; i < m; i++)
+    if (tolower((unsigned char)path[n - m + i]) != tolower((unsigned char)ext[i])) return 0;
+  return 1;
+}
+
+char *io_sibling(const char *header, const char *rel) {
+  const char *slash = strrchr(header, '/');
+  size_t dirlen = (rel[0] == '/' || !slash) ? 0 : (size_t)(slash - header + 1);
+  size_t n = strlen(rel);
+  char *p = malloc(dirlen + n + 1);
+  if (!p) return NULL;
+  memcpy(p, header, dirlen);
+  memcpy(p + dirlen, rel, n + 1);
+  return p;
+}
+
+int io_host_big(void) {
+  const uint16_t one = 1;
+  unsigned char b;
+  memcpy(&b, &one, 1);
+  return b == 0;
+}
+
+void io_swap(void *data, int64_t n, size_t size) {
+  unsigned char *p = data;
+  if (size == 2) {
+    for (int64_t i = 0; i < n; i++, p += 2) {
+      unsigned char t = p[0]; p[0] = p[1]; p[1] = t;
+    }
+  } else if (size == 4) {
+    for (int64_t i = 0; i < n; i++, p += 4) {
+      unsigned char t = p[0]; p[0] = p[3]; p[3] = t;
+      t = p[1]; p[1] = p[2]; p[2] = t;
+    }
+  }
+}
+
+void io_geom_default(io_geom *g, const double spacing[3]) {
+  memset(g, 0, sizeof *g);
+  for (int a = 0; a < 3; a++) g->axes[a][a] = spacing ? spacing[a] : 1;
+  g->space = HOCT_SPACE_UNKNOWN;
+}
+
+hoct_status io_check_dims(const char *path, const int64_t dims[3], hoct_type type,
+                               int64_t *bytes, hoct_error *err) {
+  for (int a = 0; a < 3; a++)
+    if (dims[a] < 2)
+      return hoct_fail(err, HOCT_ERR_FORMAT,
+                       "%s: dimensions %lld x %lld x %lld: every dimension must be at least 2",
+                       path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
+  int64_t n;
+  if (!util_mul_ok(dims[0], dims[1], HOCT_MAX_SAMPLES, &n) ||
+      !util_mul_ok(n, dims[2], HOCT_MAX_SAMPLES, &n))
+    return hoct_fail(err, HOCT_ERR_FORMAT,
+                     "%s: dimensions %lld x %lld x %lld: too many samples (more than 2^40)",
+                     path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
+  size_t ts = hoct_type_size(type);
+  if (!util_mul_ok(n, (int64_t)ts, INT64_MAX, bytes) || (uint64_t)*bytes > SIZE_MAX)
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: dimensions %lld x %lld x %lld: too large",
+                     path, (long long)dims[0], (long long)dims[1], (long long)dims[2]);
+  return HOCT_OK;
+}
+
+hoct_status io_file_size(const char *path, const char *what, int64_t *size,
+                              hoct_error *err) {
+  struct stat sb;
+  if (stat(what, &sb) != 0) {
+    if (strcmp(path, what) == 0)
+      return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open data file %s: %s", path, what,
+                     strerror(errno));
+  }
+  if (!S_ISREG(sb.st_mode)) {
+    if (strcmp(path, what) == 0)
+      return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open: not a regular file", path);
+    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open data file %s: not a regular file",
+                     path, what);
+  }
+  *size = (int64_t)sb.st_size;
+  return HOCT_OK;
+}
+
+/* Inflates a zlib or gzip stream from fp into dst until n bytes are out. */
+static hoct_status inflate_into(const char *path, FILE *fp, unsigned char *dst, int64_t n,
+                                hoct_error *err) {
+  z_stream zs;
+  memset(&zs, 0, sizeof zs);
+  if (inflateInit2(&zs, 15 + 32) != Z_OK) /* +32: accept both zlib and gzip headers */
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: cannot start zlib", path);
+  unsigned char in[1 << 16];
+  int64_t done = 0;
+  hoct_status st = HOCT_OK;
+  while (done < n) {
+    if (zs.avail_in == 0) {
+      size_t got = fread(in, 1, sizeof in, fp);
+      if (got == 0) {
+        st = hoct_fail(err, HOCT_ERR_FORMAT,
+                       "%s: truncated: compressed data ends after %lld of %lld bytes", path,
+                       (long long)done, (long long)n);
+        break;
+      }
+      zs.next_in = in;
+      zs.avail_in = (uInt)got;
+    }
+    int64_t want = n - done;
+    zs.next_out = dst + done;
+    zs.avail_out = (uInt)(want > (1 << 30) ? (1 << 30) : want);
+    uInt before = zs.avail_out;
+    int r = inflate(&zs, Z_NO_FLUSH);
+    done += before - zs.avail_out;
+    if (r == Z_STREAM_END) {
+      if (done < n) {
+        /* a gzip file may hold several members; go on with the next one */
+        if (zs.avail_in == 0) {
+          size_t got = fread(in, 1, sizeof in, fp);
+          zs.next_in = in;
+          zs.avail_in = (uInt)got;
+        }
+        if (zs.avail_in == 0 || inflateReset(&zs) != Z_OK) {
+          st = hoct_fail(err, HOCT_ERR_FORMAT,
+                         "%s: truncated: compressed data holds %lld bytes, header needs %lld",
+                         path, (long long)done, (long long)n);
+          break;
+        }
+      }
+    } else if (r != Z_OK && r != Z_BUF_ERROR) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", path,
+                     zs.msg ? zs.msg : "zlib error");
+      break;
+    } else if (r == Z_BUF_ERROR && zs.avail_in != 0 && before == zs.avail_out) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data", path);
+      break;
+    }
+  }
+  /* all samples are out: the stream must end here, with its checksum */
+  while (st == HOCT_OK) {
+    unsigned char extra[64];
+    zs.next_out = extra;
+    zs.avail_out = sizeof extra;
+    int r = inflate(&zs, Z_NO_FLUSH);
+    if (zs.avail_out != sizeof extra) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: compressed data holds more "
+                     "than the %lld bytes the header needs", path, (long long)n);
+    } else if (r == Z_STREAM_END) {
+      break;
+    } else if (r == Z_BUF_ERROR || (r == Z_OK && zs.avail_in == 0)) {
+      size_t got = fread(in, 1, sizeof in, fp);
+      if (got == 0)
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: compressed data ends before its "
+                       "checksum", path);
+      zs.next_in = in;
+      zs.avail_in = (uInt)got;
+    } else if (r != Z_OK) {
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", path,
+                     zs.msg ? zs.msg : "zlib error");
+    }
+  }
+  inflateEnd(&zs);
+  return st;
+}
+
+hoct_status io_read_block(const char *path, const char *datapath, int64_t offset,
+                               int zlib, void *dst, int64_t n, hoct_error *err) {
+  int64_t fsize;
+  hoct_status st = io_file_size(path, datapath, &fsize, err);
+  if (st) return st;
+  const char *dname = strcmp(path, datapath) == 0 ? "file" : "data file";
+  if (offset < 0 || offset > fsize)
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: data starts at byte %lld of a %s "
+                     "of %lld bytes", path, (long long)offset, dname, (long long)fsize);
+  if (!zlib && fsize - offset < n)
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %s holds %lld bytes of data, "
+                     "header needs %lld", path, dname, (long long)(fsize - offset),
+                     (long long)n);
+  if (zlib && IO_MAX_INFLATE(fsize - offset) < n)
+    return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: %lld compressed bytes cannot hold "
+                     "the %lld bytes the header needs", path, (long long)(fsize - offset),
+                     (long long)n);
+  FILE *fp = fopen(datapath, "rb");
+  if (!fp)
+    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open %s: %s", path, datapath,
+                     strerror(errno));
+  if (fseeko(fp, (off_t)offset, SEEK_SET) != 0) {
+    fclose(fp);
+    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot seek: %s", path, strerror(errno));
+  }
+  if (zlib) {
+    st = inflate_into(path, fp, dst, n, err);
+  } else {
+    unsigned char *p = dst;
+    int64_t done = 0;
+    while (done < n) {
+      size_t want = (size_t)((n - done) > (1 << 26) ? (1 << 26) : (n - done));
+      size_t got = fread(p + done, 1, want, fp);
+      done += (int64_t)got;
+      if (got < want) {
+        st = hoct_fail(err, ferror(fp) ? HOCT_ERR_IO : HOCT_ERR_FORMAT,
+                       "%s: truncated: read %lld of %lld bytes of data", path,
+                       (long long)done, (long long)n);
+        break;
+      }
+    }
+  }
+  fclose(fp);
+  return st;
+}
+
+hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
+                           const hoct_read_opts *opts, hoct_error *err) {
+  for (int a = 0; a < 3; a++) {
+    double s = 0;
+    for (int r = 0; r < 3; r++) {
+      if (!isfinite(g->axes[a][r]))
+        return hoct_fail(err, HOCT_ERR_FORMAT, "%s: axis %d direction is not finite", path, a);
+      s += g->axes[a][r] * g->axes[a][r];
+    }
+    s = sqrt(s);
+    if (!(s > 0) || !isfinite(s))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: spacing of axis %d is zero", path, a);
+    v->spacing[a] = s;
+    for (int r = 0; r < 3; r++) v->direction[r][a] = g->axes[a][r] / s;
+    if (!isfinite(g->origin[a]))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: origin is not finite", path);
+    v->origin[a] = g->origin[a];
+  }
+  const double(*d)[3] = (const double(*)[3])v->direction;
+  double det = d[0][0] * (d[1][1] * d[2][2] - d[1][2] * d[2][1]) -
+               d[0][1] * (d[1][0] * d[2][2] - d[1][2] * d[2][0]) +
+               d[0][2] * (d[1][0] * d[2][1] - d[1][1] * d[2][0]);
+  if (fabs(det) < 1e-6)
+    return hoct_fail(err, HOCT_ERR_FORMAT,
+                     "%s: axis directions are degenerate (two axes are parallel)", path);
+  v->space = g->space;
+  if (v->type != HOCT_FLOAT32) return HOCT_OK;
+
+  float *p = v->data;
+  int64_t n = hoct_volume_count(v), nnan = 0, ninf = 0, first = -1;
+  float lo = INFINITY;
+  for (int64_t i = 0; i < n; i++) {
+    if (isnan(p[i])) {
+      nnan++;
+      if (first < 0 && !opts->nan_as_min) first = i;
+    } else if (isinf(p[i])) {
+      ninf++;
+      if (first < 0) first = i;
+    } else if (p[i] < lo) {
+      lo = p[i];
+    }
+  }
+  if (first >= 0) {
+    int64_t nx = v->dims[0], ny = v->dims[1];
+    long long fi = first % nx, fj = (first / nx) % ny, fk = first / nx / ny;
+    if (opts->nan_as_min)
+      return hoct_fail(err, HOCT_ERR_DATA,
+                       "%s: float data holds %lld Inf samples, the first at (%lld, %lld, %lld) "
+                       "(Inf is rejected even with NaN read as the minimum)",
+                       path, (long long)ninf, fi, fj, fk);
+    return hoct_fail(err, HOCT_ERR_DATA,
+                     "%s: float data holds %lld NaN and %lld Inf samples; the first, at "
+                     "(%lld, %lld, %lld), is %s", path, (long long)nnan, (long long)ninf, fi,
+                     fj, fk, isnan(p[first]) ? "NaN" : "Inf");
+  }
+  if (nnan) {
+    if (lo == INFINITY)
+      return hoct_fail(err, HOCT_ERR_DATA,
+                       "%s: float data holds only NaN samples (%lld): no finite minimum", path,
+                       (long long)nnan);
+    for (int64_t i = 0; i < n; i++)
+      if (isnan(p[i])) p[i] = lo;
+  }
+  return HOCT_OK;
+}
