@@ -5,16 +5,18 @@
  *   hoct/common.h   status codes, errors, types, progress
  *   hoct/volume.h   volumes in memory, file readers and writers, phantoms
  *   hoct/tree.h     the volume encoding: min/max, nodal errors, terminal nodes, .hoct files
+ *   hoct/focus.h    focus boxes and ranges, focus files, importance
  *   hoct/surface.h  DiscMC, terminal surface configurations, exact rebuild, the surface
  *                   encoding on the octree (extraction, merging, stored encodings)
  *   hoct/mesh.h     meshes out: global coplanar merge, triangulation, PLY/OBJ/STL
- *   hoct/cut.h      multiresolution: focus, importance, cut selection, texture bricks
+ *   hoct/cut.h      multiresolution: cut selection, texture bricks
  */
 #ifndef HOCT_H
 #define HOCT_H
 #include "hoct/common.h"
 #include "hoct/volume.h"
 #include "hoct/tree.h"
+#include "hoct/focus.h"
 #include "hoct/surface.h"
 #include "hoct/mesh.h"
 #include "hoct/cut.h"

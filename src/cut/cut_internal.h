@@ -1,9 +1,11 @@
 /* Shared pieces of the cut stage: the selection context (tree geometry, resolved focus,
- * settings) and the per-node quantities Imp, E, brick size. */
+ * settings) and the per-node quantities Imp, E, brick size. The focus itself (resolution,
+ * Imp) is the focus stage's (focus/focus_internal.h). */
 #ifndef HOCT_CUT_INTERNAL_H
 #define HOCT_CUT_INTERNAL_H
 
 #include "hoct/cut.h"
+#include "focus/focus_internal.h"
 
 typedef struct cut_ctx {
   const hoct_tree *t;
@@ -14,9 +16,7 @@ typedef struct cut_ctx {
   double u, uf, uc;
   int N, b;
   int Lc;                 /* deepest level a cut node may have: depth - log2(min_cells) */
-  int have_focus, has_box, has_range;
-  double fb[6];           /* focus box, index units, clamped */
-  double lo, hi, falloff, floor;
+  focus_ctx foc;          /* the resolved focus */
 } cut_ctx;
 
 /* Fills ctx from the tree and opts (validated); cut receives the resolved settings. */
@@ -25,7 +25,11 @@ hoct_status cut_ctx_init(cut_ctx *c, const hoct_tree *t, const hoct_cut_opts *o,
 /* The same context rebuilt from a cut's resolved settings. */
 void cut_ctx_from_cut(cut_ctx *c, const hoct_tree *t, const hoct_cut *cut);
 
-double cut_ctx_imp(const cut_ctx *c, int level, int64_t i, int64_t j, int64_t k);
+/* Imp(n, f) of a node under the context's focus. */
+static inline double cut_ctx_imp(const cut_ctx *c, int level, int64_t i, int64_t j,
+                                 int64_t k) {
+  return focus_imp(&c->foc, level, i, j, k);
+}
 
 static inline void cut_node_box(const cut_ctx *c, int level, int64_t i, int64_t j,
                                      int64_t k, int64_t box[6]) {
