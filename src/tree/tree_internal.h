@@ -8,6 +8,11 @@
 
 #define TREE_MAX_DEPTH 40
 
+/* Names in the type-generic templates (tree/..._tmpl.h): TREE_CAT(f, uint8_t) is f_uint8_t,
+ * after T and the like have been replaced. */
+#define TREE_CAT_(a, b) a##_##b
+#define TREE_CAT(a, b) TREE_CAT_(a, b)
+
 /* One level of per-node arrays, nodes in raster order (i fastest). */
 typedef struct tree_level {
   int64_t n[3];       /* nodes per axis */
