@@ -102,82 +102,31 @@ void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 
 /* ---- min / max, bottom-up ------------------------------------------------------------ */
 
-#define MINMAX(T)                                                                        \
-  static void minmax_##T(hoct_tree *t, const hoct_volume *vol, int leaf_done) {          \
-    const T *d = (const T *)vol->data;                                                   \
-    int64_t nx = vol->dims[0], nxy = nx * vol->dims[1];                                  \
-    int L = t->L;                                                                        \
-    tree_level *lv = &t->lv[L - 1];                                                      \
-    T *mn = (T *)lv->min, *mx = (T *)lv->max;                                            \
-    for (int64_t k = 0; k < lv->n[2] && !leaf_done; k++)                                 \
-      for (int64_t j = 0; j < lv->n[1]; j++)                                             \
-        for (int64_t i = 0; i < lv->n[0]; i++) {                                         \
-          tree_box b;                                                                    \
-          tree_node_box(t, L - 1, i, j, k, &b);                                          \
-          const T *p0 = d + b.x0 + nx * b.y0 + nxy * b.z0;                               \
-          T lo = p0[0], hi = lo;                                                         \
-          if (b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {                \
-            for (int z = 0; z < 3; z++)                                                  \
-              for (int y = 0; y < 3; y++) {                                              \
-                const T *r = p0 + nx * y + nxy * z;                                      \
-                T a = r[0], bb = r[1], cc = r[2];                                        \
-                T m0 = a < bb ? a : bb, m1 = a < bb ? bb : a;                            \
-                m0 = m0 < cc ? m0 : cc;                                                  \
-                m1 = m1 > cc ? m1 : cc;                                                  \
-                lo = lo < m0 ? lo : m0;                                                  \
-                hi = hi > m1 ? hi : m1;                                                  \
-              }                                                                          \
-            int64_t idx = tree_node_index(lv, i, j, k);                                  \
-            mn[idx] = lo;                                                                \
-            mx[idx] = hi;                                                                \
-            continue;                                                                    \
-          }                                                                              \
-          for (int64_t z = b.z0; z <= b.z1; z++)                                         \
-            for (int64_t y = b.y0; y <= b.y1; y++)                                       \
-              for (int64_t x = b.x0; x <= b.x1; x++) {                                   \
-                T v = d[x + nx * y + nxy * z];                                           \
-                if (v < lo) lo = v;                                                      \
-                if (v > hi) hi = v;                                                      \
-              }                                                                          \
-          int64_t idx = tree_node_index(lv, i, j, k);                                    \
-          mn[idx] = lo;                                                                  \
-          mx[idx] = hi;                                                                  \
-        }                                                                                \
-    for (int l = L - 2; l >= 0; l--) {                                                   \
-      tree_level *p = &t->lv[l], *c = &t->lv[l + 1];                                     \
-      const T *cmn = (const T *)c->min, *cmx = (const T *)c->max;                        \
-      T *pmn = (T *)p->min, *pmx = (T *)p->max;                                          \
-      for (int64_t k = 0; k < p->n[2]; k++)                                              \
-        for (int64_t j = 0; j < p->n[1]; j++)                                            \
-          for (int64_t i = 0; i < p->n[0]; i++) {                                        \
-            int first = 1;                                                               \
-            T lo = 0, hi = 0;                                                            \
-            for (int64_t ck = 2 * k; ck <= 2 * k + 1 && ck < c->n[2]; ck++)              \
-              for (int64_t cj = 2 * j; cj <= 2 * j + 1 && cj < c->n[1]; cj++)            \
-                for (int64_t ci = 2 * i; ci <= 2 * i + 1 && ci < c->n[0]; ci++) {        \
-                  int64_t ix = tree_node_index(c, ci, cj, ck);                           \
-                  if (first || cmn[ix] < lo) lo = cmn[ix];                               \
-                  if (first || cmx[ix] > hi) hi = cmx[ix];                               \
-                  first = 0;                                                             \
-                }                                                                        \
-            int64_t idx = tree_node_index(p, i, j, k);                                   \
-            pmn[idx] = lo;                                                               \
-            pmx[idx] = hi;                                                               \
-          }                                                                              \
-    }                                                                                    \
-  }
-
-MINMAX(uint8_t)
-MINMAX(int8_t)
-MINMAX(uint16_t)
-MINMAX(int16_t)
-MINMAX(int32_t)
-MINMAX(float)
+/* minmax_T of each type (tree/minmax_tmpl.h) */
+#define NAME(f) TREE_CAT(f, T)
+#define T uint8_t
+#include "tree/minmax_tmpl.h"
+#undef T
+#define T int8_t
+#include "tree/minmax_tmpl.h"
+#undef T
+#define T uint16_t
+#include "tree/minmax_tmpl.h"
+#undef T
+#define T int16_t
+#include "tree/minmax_tmpl.h"
+#undef T
+#define T int32_t
+#include "tree/minmax_tmpl.h"
+#undef T
+#define T float
+#include "tree/minmax_tmpl.h"
+#undef T
 
 /* Integer types (where the order of comparisons cannot matter, unlike -0 and +0 in float):
  * the size-2 nodes' 3 x 3 x 3 boxes separably, planes z0..z1 into one plane, its rows y0..y1
  * into one row, then x0..x1 per node, the first two steps in the compiler's generic vectors
- * (16 bytes of samples). The levels above are as in MINMAX. */
+ * (16 bytes of samples; tree/minmax_fast_tmpl.h). The levels above are as in minmax_T. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__ELF__)
 #define MINMAX_CLONES __attribute__((target_clones("avx2", "default")))
 #else
@@ -187,110 +136,21 @@ MINMAX(float)
 #define VMAX(a, b) (((a) & (vt)((a) > (b))) | ((b) & (vt)((a) <= (b))))
 #define SMIN(a, b) ((a) < (b) ? (a) : (b))
 #define SMAX(a, b) ((a) > (b) ? (a) : (b))
-/* lo/hi[x] = min/max over the arrays a[x], b[x] and (when c) c[x], x < n */
-#define MINMAX_RANGE(T)                                                                   \
-  static inline __attribute__((always_inline)) void range3_##T(const T *a, const T *b, const T *c, int64_t n, T *lo, T *hi) {   \
-    typedef T vt __attribute__((vector_size(16)));                                        \
-    const int64_t L = 16 / sizeof(T);                                                     \
-    int64_t x = 0;                                                                        \
-    for (; x + L <= n; x += L) {                                                          \
-      vt va, vb, vc, l, h;                                                                \
-      memcpy(&va, a + x, 16);                                                             \
-      memcpy(&vb, b + x, 16);                                                             \
-      l = VMIN(va, vb);                                                                   \
-      h = VMAX(va, vb);                                                                   \
-      if (c) {                                                                            \
-        memcpy(&vc, c + x, 16);                                                           \
-        l = VMIN(l, vc);                                                                  \
-        h = VMAX(h, vc);                                                                  \
-      }                                                                                   \
-      memcpy(lo + x, &l, 16);                                                             \
-      memcpy(hi + x, &h, 16);                                                             \
-    }                                                                                     \
-    for (; x < n; x++) {                                                                  \
-      T l = SMIN(a[x], b[x]), h = SMAX(a[x], b[x]);                                       \
-      if (c) {                                                                            \
-        l = SMIN(l, c[x]);                                                                \
-        h = SMAX(h, c[x]);                                                                \
-      }                                                                                   \
-      lo[x] = l;                                                                          \
-      hi[x] = h;                                                                          \
-    }                                                                                     \
-  }                                                                                       \
-  /* the same over lo/hi arrays already reduced: lo = min(lo_a, lo_b[, lo_c]) */          \
-  static inline __attribute__((always_inline)) void reduce3_##T(const T *la, const T *ha, const T *lb, const T *hb,             \
-                          const T *lc, const T *hc, int64_t n, T *lo, T *hi) {            \
-    typedef T vt __attribute__((vector_size(16)));                                        \
-    const int64_t L = 16 / sizeof(T);                                                     \
-    int64_t x = 0;                                                                        \
-    for (; x + L <= n; x += L) {                                                          \
-      vt a, b, l, h;                                                                      \
-      memcpy(&a, la + x, 16);                                                             \
-      memcpy(&b, lb + x, 16);                                                             \
-      l = VMIN(a, b);                                                                     \
-      memcpy(&a, ha + x, 16);                                                             \
-      memcpy(&b, hb + x, 16);                                                             \
-      h = VMAX(a, b);                                                                     \
-      if (lc) {                                                                           \
-        memcpy(&a, lc + x, 16);                                                           \
-        memcpy(&b, hc + x, 16);                                                           \
-        l = VMIN(l, a);                                                                   \
-        h = VMAX(h, b);                                                                   \
-      }                                                                                   \
-      memcpy(lo + x, &l, 16);                                                             \
-      memcpy(hi + x, &h, 16);                                                             \
-    }                                                                                     \
-    for (; x < n; x++) {                                                                  \
-      T l = SMIN(la[x], lb[x]), h = SMAX(ha[x], hb[x]);                                   \
-      if (lc) {                                                                           \
-        l = SMIN(l, lc[x]);                                                               \
-        h = SMAX(h, hc[x]);                                                               \
-      }                                                                                   \
-      lo[x] = l;                                                                          \
-      hi[x] = h;                                                                          \
-    }                                                                                     \
-  }                                                                                       \
-  MINMAX_CLONES static int minmax_fast_##T(hoct_tree *t, const hoct_volume *vol) {        \
-    const T *d = (const T *)vol->data;                                                    \
-    const int64_t nx = vol->dims[0], ny = vol->dims[1], nz = vol->dims[2], nxy = nx * ny; \
-    tree_level *lv = &t->lv[t->L - 1];                                                    \
-    if (lv->size != 2) return 0;                                                          \
-    T *buf = malloc((size_t)(2 * nxy + 2 * nx) * sizeof(T));                              \
-    if (!buf) return 0;                                                                   \
-    T *zlo = buf, *zhi = buf + nxy, *ylo = buf + 2 * nxy, *yhi = ylo + nx;                \
-    T *mn = (T *)lv->min, *mx = (T *)lv->max;                                             \
-    int64_t idx = 0;                                                                      \
-    for (int64_t k = 0; k < lv->n[2]; k++) {                                              \
-      int64_t z0 = 2 * k, z1 = z0 + 2 < nz - 1 ? z0 + 2 : nz - 1;                         \
-      range3_##T(d + nxy * z0, d + nxy * (z0 + 1), z1 > z0 + 1 ? d + nxy * z1 : NULL,     \
-                 nxy, zlo, zhi);                                                          \
-      for (int64_t j = 0; j < lv->n[1]; j++) {                                            \
-        int64_t y0 = 2 * j, y1 = y0 + 2 < ny - 1 ? y0 + 2 : ny - 1;                       \
-        int three = y1 > y0 + 1;                                                          \
-        reduce3_##T(zlo + nx * y0, zhi + nx * y0, zlo + nx * (y0 + 1),                    \
-                    zhi + nx * (y0 + 1), three ? zlo + nx * y1 : NULL,                    \
-                    three ? zhi + nx * y1 : NULL, nx, ylo, yhi);                          \
-        for (int64_t i = 0; i < lv->n[0]; i++, idx++) {                                   \
-          int64_t x0 = 2 * i;                                                             \
-          T l = SMIN(ylo[x0], ylo[x0 + 1]), h = SMAX(yhi[x0], yhi[x0 + 1]);               \
-          if (x0 + 2 < nx) {                                                              \
-            l = SMIN(l, ylo[x0 + 2]);                                                     \
-            h = SMAX(h, yhi[x0 + 2]);                                                     \
-          }                                                                               \
-          mn[idx] = l;                                                                    \
-          mx[idx] = h;                                                                    \
-        }                                                                                 \
-      }                                                                                   \
-    }                                                                                     \
-    free(buf);                                                                            \
-    return 1;                                                                             \
-  }
-
-MINMAX_RANGE(uint8_t)
-MINMAX_RANGE(int8_t)
-MINMAX_RANGE(uint16_t)
-MINMAX_RANGE(int16_t)
-MINMAX_RANGE(int32_t)
+#define T uint8_t
+#include "tree/minmax_fast_tmpl.h"
+#undef T
+#define T int8_t
+#include "tree/minmax_fast_tmpl.h"
+#undef T
+#define T uint16_t
+#include "tree/minmax_fast_tmpl.h"
+#undef T
+#define T int16_t
+#include "tree/minmax_fast_tmpl.h"
+#undef T
+#define T int32_t
+#include "tree/minmax_fast_tmpl.h"
+#undef T
 
 void tree_minmax(hoct_tree *t, const hoct_volume *vol) {
   if (t->L == 0) return;
@@ -320,34 +180,16 @@ double tree_typed_get(hoct_type type, const void *arr, int64_t i) {
 
 /* parent err[q] = max over the children's err[q - 1], in the error type itself: the maximum
  * of values already stored is stored exactly (what tree_err_set would do to it) */
-#define ERR_MAX(E)                                                                       \
-  static void err_max_##E(tree_level *p, const tree_level *c, int q) {                  \
-    const E *ce = (const E *)c->err[q - 1];                                              \
-    E *pe = (E *)p->err[q];                                                              \
-    const int64_t cn0 = c->n[0], cn01 = c->n[0] * c->n[1];                               \
-    int64_t idx = 0;                                                                     \
-    for (int64_t k = 0; k < p->n[2]; k++) {                                              \
-      const int64_t nk = 2 * k + 1 < c->n[2] ? 2 : 1;                                    \
-      for (int64_t j = 0; j < p->n[1]; j++) {                                            \
-        const int64_t nj = 2 * j + 1 < c->n[1] ? 2 : 1;                                  \
-        const E *rowc = ce + 2 * j * cn0 + 2 * k * cn01;                                 \
-        for (int64_t i = 0; i < p->n[0]; i++, idx++) {                                   \
-          const int64_t ni = 2 * i + 1 < cn0 ? 2 : 1;                                    \
-          E e = 0;                                                                       \
-          for (int64_t dk = 0; dk < nk; dk++)                                            \
-            for (int64_t dj = 0; dj < nj; dj++)                                          \
-              for (int64_t di = 0; di < ni; di++) {                                      \
-                E v = rowc[2 * i + di + dj * cn0 + dk * cn01];                           \
-                if (v > e) e = v;                                                        \
-              }                                                                          \
-          pe[idx] = e;                                                                   \
-        }                                                                                \
-      }                                                                                  \
-    }                                                                                    \
-  }
-ERR_MAX(uint16_t)
-ERR_MAX(uint32_t)
-ERR_MAX(float)
+#define T uint16_t
+#include "tree/err_max_tmpl.h"
+#undef T
+#define T uint32_t
+#include "tree/err_max_tmpl.h"
+#undef T
+#define T float
+#include "tree/err_max_tmpl.h"
+#undef T
+#undef NAME
 
 hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err) {
   (void)err;
