@@ -280,16 +280,6 @@ static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, i
   return rec;
 }
 
-/* code sample index IX with prediction PRED unless it is coded already */
-#define ENC_AT(IX, PRED)                                                                 \
-  do {                                                                                   \
-    int64_t ix_ = (IX);                                                                  \
-    if (!w[ix_]) {                                                                       \
-      w[ix_] = 1;                                                                        \
-      dec[ix_] = (elem_t)ienc_put(&qz, mode_, bytes, &nb, esc, (int64_t)orig[ix_], (PRED));\
-    }                                                                                    \
-  } while (0)
-
 /* a prediction on the lattice of a node's children */
 static inline int64_t predict(const tree_corners_i *k, const tree_box *b, int64_t x, int64_t y,
                               int64_t z) {
@@ -297,107 +287,33 @@ static inline int64_t predict(const tree_corners_i *k, const tree_box *b, int64_
                  : tree_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
 }
 
-/* NAME(T, ACC): ACC holds sums of 8 corners; MODE as in ienc_put */
-#define ENC_LEVELS(NAME, T, ACC, MODE)                                                   \
-  static size_t NAME(hoct_tree *t, const T *orig, const iquant *quant, uint8_t *bytes,    \
-                     file_wbuf *esc) {                                                   \
-    typedef T elem_t;                                                                    \
-    enum { mode_ = MODE };                                                               \
-    const iquant qz = *quant;                                                            \
-    size_t nb = 0;                                                                       \
-    elem_t *dec = (elem_t *)t->decoded->data;                                            \
-    uint8_t *w = t->written;                                                             \
-    const int64_t nx = t->geom.dims[0], ny = t->geom.dims[1], nz = t->geom.dims[2];      \
-    const int64_t nxy = nx * ny;                                                         \
-    const int cbits = tree_type_bits(t->geom.type);                                      \
-    tree_box r;                                                                          \
-    tree_node_box(t, 0, 0, 0, 0, &r);                                                    \
-    for (int q = 0; q < 8; q++)                                                          \
-      ENC_AT((q & 1 ? r.x1 : r.x0) + nx * (q & 2 ? r.y1 : r.y0) +                        \
-                 nxy * (q & 4 ? r.z1 : r.z0), 0);                                        \
-    for (int l = 0; l < t->L; l++) {                                                     \
-      const tree_level *lv = &t->lv[l];                                                  \
-      const int64_t s = lv->size, half = s / 2;                                          \
-      int64_t idx = 0;                                                                   \
-      for (int64_t k = 0; k < lv->n[2]; k++)                                             \
-        for (int64_t j = 0; j < lv->n[1]; j++)                                           \
-          for (int64_t i = 0; i < lv->n[0]; i++, idx++) {                                \
-            if (!tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;     \
-            tree_box b;                                                                  \
-            b.x0 = i * s; b.x1 = b.x0 + s < nx - 1 ? b.x0 + s : nx - 1;                  \
-            b.y0 = j * s; b.y1 = b.y0 + s < ny - 1 ? b.y0 + s : ny - 1;                  \
-            b.z0 = k * s; b.z1 = b.z0 + s < nz - 1 ? b.z0 + s : nz - 1;                  \
-            const int64_t base = b.x0 + nx * b.y0 + nxy * b.z0;                          \
-            if (s == 2 && b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {    \
-              /* the common case: the 19 new points of a full size-2 node */             \
-              const int64_t o1 = nx, o2 = 2 * nx;                                        \
-              const int64_t p0 = base, p1 = base + nxy, p2 = base + 2 * nxy;             \
-              ACC cc[8] = {dec[p0], dec[p0 + 2], dec[p0 + o2], dec[p0 + o2 + 2],         \
-                           dec[p2], dec[p2 + 2], dec[p2 + o2], dec[p2 + o2 + 2]};        \
-              ACC v[27];                                                                 \
-              TREE_INTERP_S2(ACC, cc, v);                                                \
-              ENC_AT(p0 + 1, v[1]);                                                      \
-              ENC_AT(p0 + o1, v[3]);                                                     \
-              ENC_AT(p0 + o1 + 1, v[4]);                                                 \
-              ENC_AT(p0 + o1 + 2, v[5]);                                                 \
-              ENC_AT(p0 + o2 + 1, v[7]);                                                 \
-              ENC_AT(p1, v[9]);                                                          \
-              ENC_AT(p1 + 1, v[10]);                                                     \
-              ENC_AT(p1 + 2, v[11]);                                                     \
-              ENC_AT(p1 + o1, v[12]);                                                    \
-              ENC_AT(p1 + o1 + 1, v[13]);                                                \
-              ENC_AT(p1 + o1 + 2, v[14]);                                                \
-              ENC_AT(p1 + o2, v[15]);                                                    \
-              ENC_AT(p1 + o2 + 1, v[16]);                                                \
-              ENC_AT(p1 + o2 + 2, v[17]);                                                \
-              ENC_AT(p2 + 1, v[19]);                                                     \
-              ENC_AT(p2 + o1, v[21]);                                                    \
-              ENC_AT(p2 + o1 + 1, v[22]);                                                \
-              ENC_AT(p2 + o1 + 2, v[23]);                                                \
-              ENC_AT(p2 + o2 + 1, v[25]);                                                \
-              continue;                                                                  \
-            }                                                                            \
-            int64_t c[8];                                                                \
-            for (int q = 0; q < 8; q++)                                                  \
-              c[q] = dec[(q & 1 ? b.x1 : b.x0) + nx * (q & 2 ? b.y1 : b.y0) +            \
-                         nxy * (q & 4 ? b.z1 : b.z0)];                                   \
-            tree_corners_i ki;                                                           \
-            tree_interp_setup_i(&ki, &b, c, cbits);                                      \
-            int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1}, \
-                    zs[3] = {b.z0, b.z0 + half, b.z1};                                   \
-            for (int cz = 0; cz < 3; cz++) {                                             \
-              if (cz == 1 && zs[1] >= b.z1) continue;                                    \
-              for (int cy = 0; cy < 3; cy++) {                                           \
-                if (cy == 1 && ys[1] >= b.y1) continue;                                  \
-                for (int cx = 0; cx < 3; cx++) {                                         \
-                  if (cx == 1 && xs[1] >= b.x1) continue;                                \
-                  if (cx != 1 && cy != 1 && cz != 1) continue; /* the node's corners */  \
-                  int64_t ix = xs[cx] + nx * ys[cy] + nxy * zs[cz];                      \
-                  if (w[ix]) continue;                                                   \
-                  ENC_AT(ix, predict(&ki, &b, xs[cx], ys[cy], zs[cz]));                 \
-                }                                                                        \
-              }                                                                          \
-            }                                                                            \
-          }                                                                              \
-    }                                                                                    \
-    return nb;                                                                           \
-  }
-
-#define ENC_TYPE(T, ACC)                                                                 \
-  ENC_LEVELS(enc_exact_##T, T, ACC, 0)                                                   \
-  ENC_LEVELS(enc_quant_##T, T, ACC, 1)                                                   \
-  ENC_LEVELS(enc_wide_##T, T, ACC, 2)                                                    \
-  static size_t enc_levels_##T(hoct_tree *t, const void *orig, const iquant *q,           \
-                               uint8_t *bytes, file_wbuf *esc) {                         \
-    if (q->step == 1) return enc_exact_##T(t, orig, q, bytes, esc);                      \
-    if (q->fast && sizeof(T) <= 2) return enc_quant_##T(t, orig, q, bytes, esc);         \
-    return enc_wide_##T(t, orig, q, bytes, esc);                                         \
-  }
-ENC_TYPE(uint8_t, int32_t)
-ENC_TYPE(int8_t, int32_t)
-ENC_TYPE(uint16_t, int32_t)
-ENC_TYPE(int16_t, int32_t)
-ENC_TYPE(int32_t, int64_t)
+/* enc_levels_T of each integer type (tree/codec_tmpl.h) */
+#define NAME(f) TREE_CAT(f, T)
+#define T uint8_t
+#define ACC int32_t
+#include "tree/codec_tmpl.h"
+#undef ACC
+#undef T
+#define T int8_t
+#define ACC int32_t
+#include "tree/codec_tmpl.h"
+#undef ACC
+#undef T
+#define T uint16_t
+#define ACC int32_t
+#include "tree/codec_tmpl.h"
+#undef ACC
+#undef T
+#define T int16_t
+#define ACC int32_t
+#include "tree/codec_tmpl.h"
+#undef ACC
+#undef T
+#define T int32_t
+#define ACC int64_t
+#include "tree/codec_tmpl.h"
+#undef ACC
+#undef T
 
 static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   memset(c, 0, sizeof *c);
@@ -525,48 +441,62 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
 
 /* ---- filling the rest: each terminal node interpolates its samples ------------------- */
 
-#define FILL(T, ROWT, SETUP, ROW, CTYPE)                                                  \
-  static int64_t fill_##T(hoct_tree *t, int l, int64_t i, int64_t j, int64_t k) {         \
-    hoct_volume *d = t->decoded;                                                          \
-    T *p = (T *)d->data;                                                                  \
-    int64_t nx = d->dims[0], nxy = nx * d->dims[1], n = 0;                                \
-    tree_box b;                                                                           \
-    tree_node_box(t, l, i, j, k, &b);                                                     \
-    CTYPE c[8];                                                                           \
-    for (int q = 0; q < 8; q++)                                                           \
-      c[q] = (CTYPE)p[((q & 1) ? b.x1 : b.x0) + nx * ((q & 2) ? b.y1 : b.y0) +            \
-                      nxy * ((q & 4) ? b.z1 : b.z0)];                                     \
-    SETUP;                                                                                \
-    ROWT buf[512];                                                                        \
-    for (int64_t z = b.z0; z <= b.z1; z++)                                                \
-      for (int64_t y = b.y0; y <= b.y1; y++) {                                            \
-        int face = z == b.z0 || z == b.z1 || y == b.y0 || y == b.y1;                      \
-        for (int64_t xa = b.x0; xa <= b.x1; xa += 512) {                                  \
-          int64_t xb = xa + 511 < b.x1 ? xa + 511 : b.x1;                                 \
-          ROW;                                                                            \
-          for (int64_t x = xa; x <= xb; x++) {                                            \
-            int64_t idx = x + nx * y + nxy * z;                                           \
-            if (face || x == b.x0 || x == b.x1) {                                         \
-              if (t->written[idx]) continue;                                              \
-              t->written[idx] = 1;                                                        \
-            }                                                                             \
-            p[idx] = (T)buf[x - xa];                                                      \
-            n++;                                                                          \
-          }                                                                               \
-        }                                                                                 \
-      }                                                                                   \
-    return n;                                                                             \
-  }
-
-#define ISETUP tree_corners_i kk; tree_interp_setup_i(&kk, &b, c, tree_type_bits(d->type))
-#define IROW tree_interp_row_i(&kk, &b, y, z, xa, xb, buf)
-FILL(uint8_t, int32_t, ISETUP, IROW, int64_t)
-FILL(int8_t, int32_t, ISETUP, IROW, int64_t)
-FILL(uint16_t, int32_t, ISETUP, IROW, int64_t)
-FILL(int16_t, int32_t, ISETUP, IROW, int64_t)
-FILL(int32_t, int32_t, ISETUP, IROW, int64_t)
-FILL(float, float, tree_corners_f kk; tree_interp_setup_f(&kk, &b, c),
-     tree_interp_row_f(&kk, &b, y, z, xa, xb, buf), double)
+/* fill_T of each type (tree/codec_fill_tmpl.h) */
+#define T uint8_t
+#define ROWT int32_t
+#define CTYPE int64_t
+#define FILL_FLOAT 0
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#define T int8_t
+#define ROWT int32_t
+#define CTYPE int64_t
+#define FILL_FLOAT 0
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#define T uint16_t
+#define ROWT int32_t
+#define CTYPE int64_t
+#define FILL_FLOAT 0
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#define T int16_t
+#define ROWT int32_t
+#define CTYPE int64_t
+#define FILL_FLOAT 0
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#define T int32_t
+#define ROWT int32_t
+#define CTYPE int64_t
+#define FILL_FLOAT 0
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#define T float
+#define ROWT float
+#define CTYPE double
+#define FILL_FLOAT 1
+#include "tree/codec_fill_tmpl.h"
+#undef FILL_FLOAT
+#undef CTYPE
+#undef ROWT
+#undef T
+#undef NAME
 
 hoct_status tree_fill(hoct_tree *t, hoct_error *err) {
   (void)err;
