@@ -60,27 +60,39 @@ double hoct_volume_get(const hoct_volume *v, int64_t i, int64_t j, int64_t k) {
   return 0;
 }
 
-#define RANGE_LOOP(T)                                  \
-  do {                                                 \
-    const T *p = (const T *)v->data;                   \
-    T lo = p[0], hi = p[0];                            \
-    for (int64_t i = 1; i < n; i++) {                  \
-      if (p[i] < lo) lo = p[i];                        \
-      if (p[i] > hi) hi = p[i];                        \
-    }                                                  \
-    *min = lo;                                         \
-    *max = hi;                                         \
-  } while (0)
+/* range_T of each type (util/range_tmpl.h) */
+#define UTIL_CAT_(a, b) a##_##b
+#define UTIL_CAT(a, b) UTIL_CAT_(a, b)
+#define NAME(f) UTIL_CAT(f, T)
+#define T uint8_t
+#include "util/range_tmpl.h"
+#undef T
+#define T int8_t
+#include "util/range_tmpl.h"
+#undef T
+#define T uint16_t
+#include "util/range_tmpl.h"
+#undef T
+#define T int16_t
+#include "util/range_tmpl.h"
+#undef T
+#define T int32_t
+#include "util/range_tmpl.h"
+#undef T
+#define T float
+#include "util/range_tmpl.h"
+#undef T
+#undef NAME
 
 void hoct_volume_range(const hoct_volume *v, double *min, double *max) {
   int64_t n = hoct_volume_count(v);
   switch (v->type) {
-  case HOCT_UINT8: RANGE_LOOP(uint8_t); break;
-  case HOCT_INT8: RANGE_LOOP(int8_t); break;
-  case HOCT_UINT16: RANGE_LOOP(uint16_t); break;
-  case HOCT_INT16: RANGE_LOOP(int16_t); break;
-  case HOCT_INT32: RANGE_LOOP(int32_t); break;
-  case HOCT_FLOAT32: RANGE_LOOP(float); break;
+  case HOCT_UINT8: range_uint8_t((const uint8_t *)v->data, n, min, max); break;
+  case HOCT_INT8: range_int8_t((const int8_t *)v->data, n, min, max); break;
+  case HOCT_UINT16: range_uint16_t((const uint16_t *)v->data, n, min, max); break;
+  case HOCT_INT16: range_int16_t((const int16_t *)v->data, n, min, max); break;
+  case HOCT_INT32: range_int32_t((const int32_t *)v->data, n, min, max); break;
+  case HOCT_FLOAT32: range_float((const float *)v->data, n, min, max); break;
   default: *min = *max = 0;
   }
 }
