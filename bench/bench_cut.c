@@ -84,7 +84,9 @@ int main(int argc, char **argv) {
       continue;
     }
     hoct_tree *t;
-    hoct_build_opts bo = hoct_build_defaults(u);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
+    bo.u = u;
     if (hoct_tree_build(v, &bo, &t, &err)) {
       printf("%-8s build failed: %s\n", scans[s], err.msg);
       hoct_volume_free(v);
@@ -97,7 +99,8 @@ int main(int argc, char **argv) {
     char dims[64];
     snprintf(dims, sizeof dims, "%lldx%lldx%lld", (long long)v->dims[0], (long long)v->dims[1],
              (long long)v->dims[2]);
-    hoct_cut_opts o = hoct_cut_defaults();
+    hoct_cut_opts o;
+    hoct_cut_opts_init(&o);
     o.info = &in; /* get_info walks every leaf cell: once per tree, timed above */
     o.brick = brick;
     o.focus.has_box = 1;

@@ -130,7 +130,8 @@ int main(int argc, char **argv) {
       continue;
     }
     hoct_tree *t = NULL;
-    hoct_build_opts bo = hoct_build_defaults(0);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
     if (hoct_tree_build(v, &bo, &t, &err)) die(&err);
     hoct_hsurface *full = NULL;
     if (hoct_hsurface_build(t, j->iso, HOCT_SURFACE_FULL, 1, &full, &err)) die(&err);

@@ -199,7 +199,9 @@ int main(int argc, char **argv) {
     fe_of[jb] = fe_sec;
     double ncells = (double)(vol->dims[0] - 1) * (double)(vol->dims[1] - 1) * (double)(vol->dims[2] - 1);
     for (int ui = 0; ui < 3; ui++) {
-      hoct_build_opts bo = hoct_build_defaults(us[ui]);
+      hoct_build_opts bo;
+      hoct_build_opts_init(&bo);
+      bo.u = us[ui];
       hoct_tree *t = NULL, *lt = NULL;
       if (hoct_tree_build(vol, &bo, &t, &err) || hoct_tree_save(t, tmp, &err) ||
           hoct_tree_load(tmp, &lt, &err)) {
@@ -316,7 +318,9 @@ int main(int argc, char **argv) {
       if (hoct_volume_read(path, NULL, &vol, &err)) continue;
       last = jobs[jb].scan;
     }
-    hoct_build_opts bo = hoct_build_defaults(16);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
+    bo.u = 16;
     bo.q = 0;
     hoct_tree *t = NULL;
     hoct_hsurface *fs = NULL, *as = NULL;

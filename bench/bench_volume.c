@@ -241,7 +241,9 @@ static void hoct_measure(const hoct_volume *vol, double u, int runs, const char 
   hoct_error err;
   memset(&err, 0, sizeof err);
   r->base_kb = maxrss_kb();
-  hoct_build_opts opts = hoct_build_defaults(u);
+  hoct_build_opts opts;
+  hoct_build_opts_init(&opts);
+  opts.u = u;
   hoct_tree *t = NULL;
   r->t_total = INFINITY;
   r->cpu_total = INFINITY;
@@ -850,7 +852,7 @@ static void print_header(const options *o) {
   printf("# e0 (the nodal error) is computed exactly, from the original samples, for every "
          "node at or above the terminal cut (below it: e0 of the decoded volume + u, an upper "
          "bound).\n");
-  printf("# hoct: hoct_tree_build(hoct_build_defaults(u)) + hoct_tree_save on one thread, from "
+  printf("# hoct: hoct_tree_build(u, other options default) + hoct_tree_save on one thread, from "
          "the volume in memory to the written .hoct (the save includes fsync), in a forked child "
          "per (scan, u); runs after the first reuse the heap the first one freed "
          "(first_run_sec in RESULT is the first). Mvox/s = voxels / (build+save), wall clock; "

@@ -94,7 +94,9 @@ int cmd_build(int argc, char **argv) {
   double t_read = cli_now() - t0;
 
   hoct_error err = {0};
-  hoct_build_opts opts = hoct_build_defaults(u);
+  hoct_build_opts opts;
+  hoct_build_opts_init(&opts);
+  opts.u = u;
   opts.q = q;
   if (level) opts.level = (int)level;
   cli_progress_state prog;

@@ -136,7 +136,8 @@ int cmd_cut(int argc, char **argv) {
     return cli_usage("cut", "--json and -o - would both write to standard output");
 
   hoct_error err = {0};
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   hoct_focus_extra extra;
   int frc = cli_focus_resolve(&fo, &o.focus, &extra, "cut");
   if (frc) return frc;

@@ -132,7 +132,8 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   if (!st) st = hoct_mesh_build_hsurface(s, &mo, &m, &err);
   if (!st) st = hoct_mesh_write(m, mesh_path, NULL, &err);
   double t_surface = cli_now() - t0;
-  hoct_cut_opts co = hoct_cut_defaults();
+  hoct_cut_opts co;
+  hoct_cut_opts_init(&co);
   co.budget = 2 << 20;
   co.brick = 64;
   hoct_tree_info ti;
@@ -195,7 +196,9 @@ static int run_dataset(const char *name, const hoct_volume *vol, const char *dir
   int64_t raw = n * (int64_t)hoct_type_size(vol->type);
   for (int i = 0; i < 4; i++) {
     hoct_error err = {0};
-    hoct_build_opts opts = hoct_build_defaults(us[i]);
+    hoct_build_opts opts;
+    hoct_build_opts_init(&opts);
+    opts.u = us[i];
     cli_progress_state prog;
     cli_progress_init(&prog);
     opts.progress = cli_progress;
@@ -291,7 +294,7 @@ int cmd_demo(int argc, char **argv) {
   hoct_volume *ct = NULL, *mri_vol = NULL;
   const char *skipped = NULL;
   int64_t dims[3] = {size, size, size};
-  if (hoct_phantom_shepp_logan(&ct, dims, HOCT_INT16, &err)) return cli_fail_err(&err);
+  if (hoct_phantom_shepp_logan(dims, HOCT_INT16, &ct, &err)) return cli_fail_err(&err);
   if (strcmp(mri, "none") == 0) {
     skipped = "skipped on request (--mri none)";
   } else if (!mri_given && access(mri, R_OK) != 0) {

@@ -106,19 +106,19 @@ int cmd_phantom(int argc, char **argv) {
   hoct_volume *v = NULL;
   hoct_status st;
   if (strcmp(kind, "shepp-logan") == 0) {
-    st = hoct_phantom_shepp_logan(&v, dims, type ? type : HOCT_INT16, &err);
+    st = hoct_phantom_shepp_logan(dims, type ? type : HOCT_INT16, &v, &err);
   } else if (strcmp(kind, "marschner-lobb") == 0) {
-    st = hoct_phantom_marschner_lobb(&v, dims, type ? type : HOCT_UINT8, &err);
+    st = hoct_phantom_marschner_lobb(dims, type ? type : HOCT_UINT8, &v, &err);
   } else if (strcmp(kind, "sphere") == 0) {
-    st = hoct_phantom_sphere(&v, dims, type ? type : HOCT_UINT16,
-                             radius >= 0 ? radius : (double)small / 4, &err);
+    st = hoct_phantom_sphere(dims, type ? type : HOCT_UINT16,
+                             radius >= 0 ? radius : (double)small / 4, &v, &err);
   } else if (strcmp(kind, "torus") == 0) {
-    st = hoct_phantom_torus(&v, dims, type ? type : HOCT_UINT16,
+    st = hoct_phantom_torus(dims, type ? type : HOCT_UINT16,
                             ring >= 0 ? ring : (double)small_xy / 4,
-                            radius >= 0 ? radius : (double)small / 8, &err);
+                            radius >= 0 ? radius : (double)small / 8, &v, &err);
   } else if (strcmp(kind, "random") == 0) {
-    st = hoct_phantom_random(&v, dims, type ? type : HOCT_UINT16, (uint64_t)seed, lo, hi,
-                             (int)smooth, &err);
+    st = hoct_phantom_random(dims, type ? type : HOCT_UINT16, (uint64_t)seed, lo, hi, (int)smooth,
+                             &v, &err);
   } else {
     return cli_usage("phantom",
                      "unknown KIND '%s' (shepp-logan, marschner-lobb, sphere, torus, random)",

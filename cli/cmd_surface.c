@@ -232,7 +232,9 @@ int cmd_surface(int argc, char **argv) {
   } else {
     if ((rc = cli_read_volume(&rd, in, &vol))) goto done;
     rc = CLI_FAIL;
-    hoct_build_opts bo = hoct_build_defaults(u);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
+    bo.u = u;
     if (hoct_tree_build(vol, &bo, &tree, &err)) { cli_fail_err(&err); goto done; }
   }
   double t_load = cli_now() - t0;

@@ -11,7 +11,9 @@
 static hoct_tree *make_tree(hoct_volume *v, double u) {
   hoct_error err = {0};
   hoct_tree *t;
-  hoct_build_opts o = hoct_build_defaults(u);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = u;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   return t;
 }
@@ -160,7 +162,8 @@ static void test_focus_parse(void) {
 static void test_bad_settings(const hoct_tree *t, double u) {
   hoct_error err = {0};
   hoct_cut *c = NULL;
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   if (u > 0) {
     o.u_focus = u / 2;
     CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_ERR_ARG && !c);
@@ -168,18 +171,18 @@ static void test_bad_settings(const hoct_tree *t, double u) {
     snprintf(want, sizeof want, "(%g)", u);
     CHECKF(strstr(err.msg, want) != NULL, "message lacks the build u: %s", err.msg);
   }
-  o = hoct_cut_defaults();
+  hoct_cut_opts_init(&o);
   o.u_focus = u + 10;
   o.u_context = u + 5;
   CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_ERR_ARG);
-  o = hoct_cut_defaults();
+  hoct_cut_opts_init(&o);
   o.brick = 3;
   CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_ERR_ARG && strstr(err.msg, "too small"));
   o.brick = 4;
   CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_OK);
   hoct_cut_free(c);
   c = NULL;
-  o = hoct_cut_defaults();
+  hoct_cut_opts_init(&o);
   o.focus.has_box = 1;
   double out[6] = {1000, 0, 0, 1100, 5, 5};
   memcpy(o.focus.box, out, sizeof out);
@@ -193,12 +196,12 @@ static void test_bad_settings(const hoct_tree *t, double u) {
   CHECK(c && c->focus.box[0] == 0);
   hoct_cut_free(c);
   c = NULL;
-  o = hoct_cut_defaults();
+  hoct_cut_opts_init(&o);
   o.focus.has_range = 1;
   o.focus.lo = 5;
   o.focus.hi = 1;
   CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_ERR_ARG && strstr(err.msg, "empty"));
-  o = hoct_cut_defaults();
+  hoct_cut_opts_init(&o);
   o.budget = 100;
   CHECK(hoct_cut_select(t, &o, &c, &err) == HOCT_ERR_ARG && strstr(err.msg, "at least"));
   o.budget = -1;
@@ -380,9 +383,10 @@ static void test_naive(void) {
   hoct_error err = {0};
   hoct_volume *v;
   int64_t d[3] = {9, 8, 7};
-  REQUIRE_OK(hoct_phantom_random(&v, d, HOCT_UINT8, 7, 0, 255, 1, &err), err);
+  REQUIRE_OK(hoct_phantom_random(d, HOCT_UINT8, 7, 0, 255, 1, &v, &err), err);
   hoct_tree *t = make_tree(v, 2);
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   o.brick = 6;
   o.min_cells = 1;
   o.focus.has_box = 1;
@@ -409,7 +413,7 @@ static void test_world(void) {
   hoct_error err = {0};
   hoct_volume *v;
   int64_t d[3] = {20, 18, 16};
-  REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_UINT8, 5, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(d, HOCT_UINT8, 5, &v, &err), err);
   v->spacing[0] = 2;
   v->spacing[1] = 0.5;
   v->spacing[2] = 1;
@@ -422,7 +426,8 @@ static void test_world(void) {
   v->direction[1][0] = 1;
   v->direction[2][2] = 1;
   hoct_tree *t = make_tree(v, 0);
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   o.focus.has_box = 1;
   o.focus.world = 1;
   /* index box (2..6, 4..8, 1..5) is world x = 10 + 0.5 * (4..8), y = -4 + 2 * (2..6),
@@ -454,7 +459,8 @@ static void run_volume(hoct_volume *v, double u, const char *what, int heavy) {
   test_bad_settings(t, u);
   /* paper rule, no focus, then a box focus, a range focus, both */
   for (int f = 0; f < 4; f++) {
-    hoct_cut_opts o = hoct_cut_defaults();
+    hoct_cut_opts o;
+    hoct_cut_opts_init(&o);
     o.brick = 12;
     o.u_context = u + (in.value_max - in.value_min) / 8;
     if (f & 1) {
@@ -486,7 +492,8 @@ static void run_volume(hoct_volume *v, double u, const char *what, int heavy) {
     hoct_cut_free(c);
   }
   /* budgets */
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   o.brick = 10;
   o.focus.has_box = 1;
   double b[6] = {1, 1, 1, (double)in.dims[0] / 3, (double)in.dims[1] / 3, (double)in.dims[2] / 3};
@@ -519,16 +526,16 @@ int main(void) {
   test_world();
   hoct_volume *v;
   int64_t d1[3] = {33, 30, 27};
-  REQUIRE_OK(hoct_phantom_shepp_logan(&v, d1, HOCT_UINT16, &err), err);
+  REQUIRE_OK(hoct_phantom_shepp_logan(d1, HOCT_UINT16, &v, &err), err);
   run_volume(v, 0, "shepp-logan uint16 u=0", 1);
   run_volume(v, 8, "shepp-logan uint16 u=8", 0);
   hoct_volume_free(v);
   int64_t d2[3] = {24, 26, 25};
-  REQUIRE_OK(hoct_phantom_marschner_lobb(&v, d2, HOCT_FLOAT32, &err), err);
+  REQUIRE_OK(hoct_phantom_marschner_lobb(d2, HOCT_FLOAT32, &v, &err), err);
   run_volume(v, 0.01, "marschner-lobb float32 u=0.01", 1);
   hoct_volume_free(v);
   int64_t d3[3] = {20, 21, 19};
-  REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_INT16, 3, -500, 500, 2, &err), err);
+  REQUIRE_OK(hoct_phantom_random(d3, HOCT_INT16, 3, -500, 500, 2, &v, &err), err);
   run_volume(v, 3, "random int16 u=3", 1);
   hoct_volume_free(v);
   const char *tooth = hoct_test_data("tooth/tooth.nhdr");
@@ -537,7 +544,8 @@ int main(void) {
     hoct_tree *t = make_tree(v, 0);
     hoct_tree_info in;
     hoct_tree_get_info(t, &in);
-    hoct_cut_opts o = hoct_cut_defaults();
+    hoct_cut_opts o;
+    hoct_cut_opts_init(&o);
     o.brick = 34;
     o.u_context = 400;
     o.focus.has_box = 1;

@@ -37,11 +37,13 @@ int main(void) {
   hoct_error err = {0};
   hoct_volume *v;
   int64_t d[3] = {40, 36, 33};
-  REQUIRE_OK(hoct_phantom_shepp_logan(&v, d, HOCT_UINT16, &err), err);
+  REQUIRE_OK(hoct_phantom_shepp_logan(d, HOCT_UINT16, &v, &err), err);
   v->spacing[0] = 2;
   v->origin[0] = 10;
   hoct_tree *t;
-  hoct_build_opts bo = hoct_build_defaults(4);
+  hoct_build_opts bo;
+  hoct_build_opts_init(&bo);
+  bo.u = 4;
   REQUIRE_OK(hoct_tree_build(v, &bo, &t, &err), err);
   char hoct[1024], args[4096];
   snprintf(hoct, sizeof hoct, "%s", hoct_test_path("p.hoct"));

@@ -47,12 +47,14 @@ int main(void) {
   hoct_error err;
   int64_t d[3] = {9, 7, 5};
   hoct_volume *v;
-  REQUIRE_OK(hoct_volume_create(&v, d, HOCT_UINT16, &err), err);
+  REQUIRE_OK(hoct_volume_create(d, HOCT_UINT16, &v, &err), err);
   for (int64_t i = 0; i < hoct_volume_count(v); i++)
     ((uint16_t *)v->data)[i] = (uint16_t)(i < 100 ? 500 : 500 + (next() % 300));
   for (int u = 0; u <= 4; u += 4) {
     hoct_tree *t;
-    hoct_build_opts o = hoct_build_defaults(u);
+    hoct_build_opts o;
+    hoct_build_opts_init(&o);
+    o.u = u;
     REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
     const char *good = hoct_test_path("good.hoct"), *bad = hoct_test_path("bad.hoct");
     REQUIRE_OK(hoct_tree_save(t, good, &err), err);

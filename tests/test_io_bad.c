@@ -318,7 +318,7 @@ static void seeds(void) {
 static hoct_volume *pattern(hoct_type t, const int64_t dims[3]) {
   hoct_volume *v;
   hoct_error err;
-  REQUIRE_OK(hoct_volume_create(&v, dims, t, &err), err);
+  REQUIRE_OK(hoct_volume_create(dims, t, &v, &err), err);
   int64_t n = hoct_volume_count(v);
   double lo = hoct_type_min(t), hi = hoct_type_max(t);
   for (int64_t i = 0; i < n; i++) {

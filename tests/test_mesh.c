@@ -175,7 +175,7 @@ int main(void) {
 
   /* sphere, radius 30 */
   int64_t ds[3] = {72, 72, 72};
-  REQUIRE_OK(hoct_phantom_sphere(&v, ds, HOCT_FLOAT32, 30.0, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(ds, HOCT_FLOAT32, 30.0, &v, &err), err);
   run_case("sphere r=30", v, 1000.0, 2, 4.0 / 3.0 * pi * 30 * 30 * 30, 4 * pi * 30 * 30, &r);
   CHECK(r.merged.components == 1 && r.merged.boundary_edges == 0);
   run_capped_size(v, 1000.0, 6);
@@ -183,13 +183,13 @@ int main(void) {
 
   /* torus, R = 22, r = 9 */
   int64_t dt[3] = {68, 68, 28};
-  REQUIRE_OK(hoct_phantom_torus(&v, dt, HOCT_FLOAT32, 22.0, 9.0, &err), err);
+  REQUIRE_OK(hoct_phantom_torus(dt, HOCT_FLOAT32, 22.0, 9.0, &v, &err), err);
   run_case("torus R=22 r=9", v, 1000.0, 0, 2 * pi * pi * 22 * 9 * 9, 4 * pi * pi * 22 * 9, &r);
   CHECK(r.merged.components == 1);
   hoct_volume_free(v);
 
   /* a sphere cut by the border: open there, closed by the caps */
-  REQUIRE_OK(hoct_phantom_sphere(&v, ds, HOCT_FLOAT32, 40.0, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(ds, HOCT_FLOAT32, 40.0, &v, &err), err);
   run_case("sphere r=40 cut by the box", v, 1000.0, 1000, 0, 0, &r);
   CHECK(r.merged.boundary_edges > 0 && r.capped.boundary_edges == 0);
   CHECKF(r.capped.euler == 2, "capped cut sphere: Euler %lld", (long long)r.capped.euler);
@@ -200,8 +200,8 @@ int main(void) {
       {40, 3, 1}, {32, 2, 7}, {24, 1, 3}, {20, 0, 5}};
   for (size_t i = 0; i < sizeof rc / sizeof rc[0]; i++) {
     int64_t d[3] = {rc[i].n, rc[i].n + 3, rc[i].n - 2};
-    REQUIRE_OK(hoct_phantom_random(&v, d, HOCT_FLOAT32, rc[i].seed, 0.0, 1000.0, rc[i].smooth,
-                                   &err), err);
+    REQUIRE_OK(hoct_phantom_random(d, HOCT_FLOAT32, rc[i].seed, 0.0, 1000.0, rc[i].smooth,
+                                   &v, &err), err);
     char name[96];
     snprintf(name, sizeof name, "random %lldx%lldx%lld smooth %d seed %llu", (long long)d[0],
              (long long)d[1], (long long)d[2], rc[i].smooth, (unsigned long long)rc[i].seed);

@@ -291,7 +291,7 @@ int main(void) {
   hoct_error err;
   hoct_volume *vol = NULL;
   int64_t dims[3] = {30, 28, 26};
-  REQUIRE_OK(hoct_phantom_sphere(&vol, dims, HOCT_INT16, 10.0, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(dims, HOCT_INT16, 10.0, &vol, &err), err);
   /* anisotropic spacing, an origin, and D = diag(-1, 1, 1): determinant -1, so the writers
      must reverse the winding */
   double sp[3] = {0.5, 0.75, 2.0}, org[3] = {10, -20, 5};

@@ -65,7 +65,8 @@ static void check_focus(const char *name, const hoct_tree *t, double iso, const 
          "(%zu / %zu pieces)", name, ca, cb);
 
   /* recorded errors within the tolerance, and an independent sampled distance agrees */
-  hoct_cut_opts co = hoct_cut_defaults();
+  hoct_cut_opts co;
+  hoct_cut_opts_init(&co);
   co.focus = o.focus;
   hoct_cut *cut = NULL;
   REQUIRE_OK(hoct_cut_select(t, &co, &cut, &err), err);
@@ -199,10 +200,12 @@ int main(void) {
   {
     hoct_volume *v = NULL;
     const int64_t d[3] = {65, 65, 65};
-    REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_INT16, 28.3, &err), err);
+    REQUIRE_OK(hoct_phantom_sphere(d, HOCT_INT16, 28.3, &v, &err), err);
     for (int u = 0; u <= 4; u += 4) {
       hoct_tree *t = NULL;
-      hoct_build_opts bo = hoct_build_defaults(u);
+      hoct_build_opts bo;
+      hoct_build_opts_init(&bo);
+      bo.u = u;
       REQUIRE_OK(hoct_tree_build(v, &bo, &t, &err), err);
       const double box[6] = {36, 30, 30, 60, 40, 44};
       check_focus(u ? "sphere u4" : "sphere", t, 1000, box, 0.5, 1);
@@ -214,9 +217,10 @@ int main(void) {
     }
     hoct_volume_free(v);
     const int64_t d2[3] = {72, 70, 40};
-    REQUIRE_OK(hoct_phantom_torus(&v, d2, HOCT_UINT16, 22, 8.2, &err), err);
+    REQUIRE_OK(hoct_phantom_torus(d2, HOCT_UINT16, 22, 8.2, &v, &err), err);
     hoct_tree *t = NULL;
-    hoct_build_opts bo = hoct_build_defaults(0);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
     REQUIRE_OK(hoct_tree_build(v, &bo, &t, &err), err);
     const double box[6] = {0, 0, 0, 30, 35, 39};
     check_focus("torus", t, 1000, box, 1, 1);
@@ -230,7 +234,8 @@ int main(void) {
     hoct_volume *v = NULL;
     REQUIRE_OK(hoct_volume_read(path, NULL, &v, &err), err);
     hoct_tree *t = NULL;
-    hoct_build_opts bo = hoct_build_defaults(0);
+    hoct_build_opts bo;
+    hoct_build_opts_init(&bo);
     REQUIRE_OK(hoct_tree_build(v, &bo, &t, &err), err);
     const double box[6] = {40, 60, 60, 100, 130, 130};
     check_focus("tooth", t, 600, box, 1, !TSU_SANITIZED);

@@ -32,7 +32,7 @@ static void test_shepp_logan(void) {
   };
   hoct_type types[3] = {HOCT_UINT16, HOCT_INT16, HOCT_FLOAT32};
   for (int t = 0; t < 3; t++) {
-    REQUIRE_OK(hoct_phantom_shepp_logan(&v, dims, types[t], &err), err);
+    REQUIRE_OK(hoct_phantom_shepp_logan(dims, types[t], &v, &err), err);
     CHECK(v->type == types[t]);
     CHECK(v->dims[0] == 81 && v->dims[1] == 81 && v->dims[2] == 81);
     double off = types[t] == HOCT_INT16 ? -1000 : 0;
@@ -56,7 +56,7 @@ static void test_shepp_logan(void) {
   }
   /* symmetric about x = 0 except for ellipsoids 3/4, 7/8 and 9: check a slice that avoids
    * them (z = 0 holds only the skull and the brain) */
-  REQUIRE_OK(hoct_phantom_shepp_logan(&v, dims, HOCT_UINT16, &err), err);
+  REQUIRE_OK(hoct_phantom_shepp_logan(dims, HOCT_UINT16, &v, &err), err);
   int64_t k = idx_of(81, 0);
   int asym = 0;
   for (int64_t j = 0; j < 81; j++)
@@ -65,7 +65,7 @@ static void test_shepp_logan(void) {
   CHECKF(asym == 0, "%d asymmetric samples in the z = 0 slice", asym);
   hoct_volume_free(v);
 
-  CHECK(hoct_phantom_shepp_logan(&v, dims, HOCT_UINT8, &err) == HOCT_ERR_ARG && v == NULL);
+  CHECK(hoct_phantom_shepp_logan(dims, HOCT_UINT8, &v, &err) == HOCT_ERR_ARG && v == NULL);
   CHECK(strstr(err.msg, "uint8") != NULL);
 }
 
@@ -79,8 +79,8 @@ static void test_marschner_lobb(void) {
   hoct_error err;
   hoct_volume *f, *u;
   int64_t dims[3] = {41, 41, 41};
-  REQUIRE_OK(hoct_phantom_marschner_lobb(&f, dims, HOCT_FLOAT32, &err), err);
-  REQUIRE_OK(hoct_phantom_marschner_lobb(&u, dims, HOCT_UINT8, &err), err);
+  REQUIRE_OK(hoct_phantom_marschner_lobb(dims, HOCT_FLOAT32, &f, &err), err);
+  REQUIRE_OK(hoct_phantom_marschner_lobb(dims, HOCT_UINT8, &u, &err), err);
   int bad_f = 0, bad_u = 0;
   for (int64_t k = 0; k < 41; k += 3)
     for (int64_t j = 0; j < 41; j += 5)
@@ -154,7 +154,7 @@ static void test_sphere_torus(void) {
   hoct_type types[4] = {HOCT_UINT16, HOCT_INT16, HOCT_INT32, HOCT_FLOAT32};
   for (int t = 0; t < 4; t++) {
     double r = 10.3;
-    REQUIRE_OK(hoct_phantom_sphere(&v, dims, types[t], r, &err), err);
+    REQUIRE_OK(hoct_phantom_sphere(dims, types[t], r, &v, &err), err);
     check_iso_edges(v, sphere_dist, &r, "sphere");
     /* value 1000 - 10 d, within rounding, at the centre sample nearest (16, 14.5, 13) */
     double d = sqrt(0 + 0.25 + 0) - r, want = 1000 - 10 * d;
@@ -162,12 +162,12 @@ static void test_sphere_torus(void) {
     CHECKF(fabs(got - want) <= 0.5 + 1e-3, "sphere value %g, want %g", got, want);
     hoct_volume_free(v);
     double rr[2] = {8.5, 3.25};
-    REQUIRE_OK(hoct_phantom_torus(&v, dims, types[t], rr[0], rr[1], &err), err);
+    REQUIRE_OK(hoct_phantom_torus(dims, types[t], rr[0], rr[1], &v, &err), err);
     check_iso_edges(v, torus_dist, rr, "torus");
     hoct_volume_free(v);
   }
   /* uint8 cannot hold 1000: clamped to 255 everywhere inside and near */
-  REQUIRE_OK(hoct_phantom_sphere(&v, dims, HOCT_UINT8, 5, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(dims, HOCT_UINT8, 5, &v, &err), err);
   CHECK(hoct_volume_get(v, 16, 15, 13) == 255);
   hoct_volume_free(v);
 }
@@ -176,9 +176,9 @@ static void test_random(void) {
   hoct_error err;
   hoct_volume *a, *b, *c;
   int64_t dims[3] = {17, 19, 23};
-  REQUIRE_OK(hoct_phantom_random(&a, dims, HOCT_INT16, 42, -500, 1500, 0, &err), err);
-  REQUIRE_OK(hoct_phantom_random(&b, dims, HOCT_INT16, 42, -500, 1500, 0, &err), err);
-  REQUIRE_OK(hoct_phantom_random(&c, dims, HOCT_INT16, 43, -500, 1500, 0, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_INT16, 42, -500, 1500, 0, &a, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_INT16, 42, -500, 1500, 0, &b, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_INT16, 43, -500, 1500, 0, &c, &err), err);
   CHECK(hoct_test_same_bits(a, b));
   CHECK(!hoct_test_same_bits(a, c));
   double lo, hi;
@@ -201,15 +201,15 @@ static void test_random(void) {
 
   /* smoothing lowers the spread and keeps the range */
   hoct_volume *s, *f;
-  REQUIRE_OK(hoct_phantom_random(&s, dims, HOCT_FLOAT32, 7, 0, 1, 3, &err), err);
-  REQUIRE_OK(hoct_phantom_random(&f, dims, HOCT_FLOAT32, 7, 0, 1, 3, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_FLOAT32, 7, 0, 1, 3, &s, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_FLOAT32, 7, 0, 1, 3, &f, &err), err);
   CHECK(hoct_test_same_bits(s, f));
   hoct_volume_range(s, &lo, &hi);
   CHECKF(lo >= 0 && hi <= 1 && hi - lo < 0.8, "smoothed range %g .. %g", lo, hi);
   hoct_volume_free(s);
   hoct_volume_free(f);
   /* lo == hi gives a constant volume */
-  REQUIRE_OK(hoct_phantom_random(&s, dims, HOCT_UINT8, 1, 9, 9, 1, &err), err);
+  REQUIRE_OK(hoct_phantom_random(dims, HOCT_UINT8, 1, 9, 9, 1, &s, &err), err);
   hoct_volume_range(s, &lo, &hi);
   CHECK(lo == 9 && hi == 9);
   hoct_volume_free(s);
@@ -228,25 +228,25 @@ static void test_bad_args(void) {
                strstr(err.msg, word) != NULL,                                            \
            "%s: status %d, message \"%s\"", #call, (int)s_, err.msg);                    \
   } while (0)
-  REFUSED(hoct_phantom_shepp_logan(&v, small, HOCT_INT16, &err), "at least 2");
-  REFUSED(hoct_phantom_marschner_lobb(&v, small, HOCT_UINT8, &err), "at least 2");
-  REFUSED(hoct_phantom_sphere(&v, small, HOCT_UINT8, 1, &err), "at least 2");
-  REFUSED(hoct_phantom_torus(&v, small, HOCT_UINT8, 1, 1, &err), "at least 2");
-  REFUSED(hoct_phantom_random(&v, small, HOCT_UINT8, 1, 0, 1, 0, &err), "at least 2");
-  REFUSED(hoct_phantom_marschner_lobb(&v, ok, (hoct_type)99, &err), "type");
-  REFUSED(hoct_phantom_sphere(&v, ok, (hoct_type)0, 1, &err), "type");
-  REFUSED(hoct_phantom_torus(&v, ok, (hoct_type)7, 1, 1, &err), "type");
-  REFUSED(hoct_phantom_random(&v, ok, (hoct_type)-1, 1, 0, 1, 0, &err), "type");
-  REFUSED(hoct_phantom_shepp_logan(&v, ok, (hoct_type)42, &err), "not supported");
-  REFUSED(hoct_phantom_sphere(&v, ok, HOCT_UINT8, NAN, &err), "radius");
-  REFUSED(hoct_phantom_sphere(&v, ok, HOCT_UINT8, INFINITY, &err), "radius");
-  REFUSED(hoct_phantom_sphere(&v, ok, HOCT_UINT8, -1, &err), "radius");
-  REFUSED(hoct_phantom_torus(&v, ok, HOCT_UINT8, NAN, 1, &err), "radii");
-  REFUSED(hoct_phantom_torus(&v, ok, HOCT_UINT8, 3, -INFINITY, &err), "radii");
-  REFUSED(hoct_phantom_random(&v, ok, HOCT_UINT8, 1, 5, 4, 0, &err), "above");
-  REFUSED(hoct_phantom_random(&v, ok, HOCT_UINT8, 1, NAN, 4, 0, &err), "finite");
-  REFUSED(hoct_phantom_random(&v, ok, HOCT_UINT8, 1, 0, INFINITY, 0, &err), "finite");
-  REFUSED(hoct_phantom_random(&v, ok, HOCT_UINT8, 1, 0, 1, -1, &err), "smooth");
+  REFUSED(hoct_phantom_shepp_logan(small, HOCT_INT16, &v, &err), "at least 2");
+  REFUSED(hoct_phantom_marschner_lobb(small, HOCT_UINT8, &v, &err), "at least 2");
+  REFUSED(hoct_phantom_sphere(small, HOCT_UINT8, 1, &v, &err), "at least 2");
+  REFUSED(hoct_phantom_torus(small, HOCT_UINT8, 1, 1, &v, &err), "at least 2");
+  REFUSED(hoct_phantom_random(small, HOCT_UINT8, 1, 0, 1, 0, &v, &err), "at least 2");
+  REFUSED(hoct_phantom_marschner_lobb(ok, (hoct_type)99, &v, &err), "type");
+  REFUSED(hoct_phantom_sphere(ok, (hoct_type)0, 1, &v, &err), "type");
+  REFUSED(hoct_phantom_torus(ok, (hoct_type)7, 1, 1, &v, &err), "type");
+  REFUSED(hoct_phantom_random(ok, (hoct_type)-1, 1, 0, 1, 0, &v, &err), "type");
+  REFUSED(hoct_phantom_shepp_logan(ok, (hoct_type)42, &v, &err), "not supported");
+  REFUSED(hoct_phantom_sphere(ok, HOCT_UINT8, NAN, &v, &err), "radius");
+  REFUSED(hoct_phantom_sphere(ok, HOCT_UINT8, INFINITY, &v, &err), "radius");
+  REFUSED(hoct_phantom_sphere(ok, HOCT_UINT8, -1, &v, &err), "radius");
+  REFUSED(hoct_phantom_torus(ok, HOCT_UINT8, NAN, 1, &v, &err), "radii");
+  REFUSED(hoct_phantom_torus(ok, HOCT_UINT8, 3, -INFINITY, &v, &err), "radii");
+  REFUSED(hoct_phantom_random(ok, HOCT_UINT8, 1, 5, 4, 0, &v, &err), "above");
+  REFUSED(hoct_phantom_random(ok, HOCT_UINT8, 1, NAN, 4, 0, &v, &err), "finite");
+  REFUSED(hoct_phantom_random(ok, HOCT_UINT8, 1, 0, INFINITY, 0, &v, &err), "finite");
+  REFUSED(hoct_phantom_random(ok, HOCT_UINT8, 1, 0, 1, -1, &v, &err), "smooth");
 }
 
 int main(void) {

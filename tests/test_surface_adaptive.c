@@ -15,9 +15,11 @@ static void cross_check_open_edges(void) {
   hoct_error err;
   hoct_volume *v = NULL;
   const int64_t d[3] = {17, 18, 16};
-  REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_INT16, 5.3, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(d, HOCT_INT16, 5.3, &v, &err), err);
   hoct_tree *t = NULL;
-  hoct_build_opts o = hoct_build_defaults(6);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = 6;
   o.q = 0;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   hoct_hsurface *s = NULL;
@@ -48,18 +50,18 @@ int main(void) {
   {
     hoct_volume *v = NULL;
     const int64_t d[3] = {33, 31, 30};
-    REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_INT16, 10.2, &err), err);
+    REQUIRE_OK(hoct_phantom_sphere(d, HOCT_INT16, 10.2, &v, &err), err);
     for (int i = 0; i < 3; i++) tsu_check_adaptive("sphere", v, 1000, us[i], 1);
     hoct_volume_free(v);
     const int64_t d2[3] = {41, 40, 21};
-    REQUIRE_OK(hoct_phantom_torus(&v, d2, HOCT_UINT16, 11, 4.1, &err), err);
+    REQUIRE_OK(hoct_phantom_torus(d2, HOCT_UINT16, 11, 4.1, &v, &err), err);
     for (int i = 0; i < 3; i++) tsu_check_adaptive("torus", v, 1000, us[i], 1);
     hoct_volume_free(v);
     const int64_t d3[3] = {30, 33, 28};
-    REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_INT16, 5, 0, 1000, 2, &err), err);
+    REQUIRE_OK(hoct_phantom_random(d3, HOCT_INT16, 5, 0, 1000, 2, &v, &err), err);
     for (int i = 0; i < 3; i++) tsu_check_adaptive("smooth-noise", v, 500, 4 * us[i], 0);
     hoct_volume_free(v);
-    REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_UINT8, 9, 0, 255, 0, &err), err);
+    REQUIRE_OK(hoct_phantom_random(d3, HOCT_UINT8, 9, 0, 255, 0, &v, &err), err);
     for (int i = 0; i < 3; i++) tsu_check_adaptive("noise", v, 128, 4 * us[i], 0);
     hoct_volume_free(v);
   }

@@ -28,7 +28,7 @@ static double f_two(double x, double y, double z, const double *p) {
 static hoct_volume *make_field(const int64_t dims[3], field_fn fn, const double *prm) {
   hoct_volume *v = NULL;
   hoct_error err;
-  REQUIRE_OK(hoct_volume_create(&v, dims, HOCT_FLOAT32, &err), err);
+  REQUIRE_OK(hoct_volume_create(dims, HOCT_FLOAT32, &v, &err), err);
   float *d = v->data;
   for (int64_t k = 0; k < dims[2]; k++)
     for (int64_t j = 0; j < dims[1]; j++)

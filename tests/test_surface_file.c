@@ -61,9 +61,11 @@ int main(void) {
   hoct_error err;
   hoct_volume *v = NULL;
   const int64_t d[3] = {21, 19, 17};
-  REQUIRE_OK(hoct_phantom_torus(&v, d, HOCT_INT16, 6, 2.6, &err), err);
+  REQUIRE_OK(hoct_phantom_torus(d, HOCT_INT16, 6, 2.6, &v, &err), err);
   hoct_tree *t = NULL;
-  hoct_build_opts o = hoct_build_defaults(4);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = 4;
   o.q = 0;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   const char *path = hoct_test_path("t.hoct");
@@ -108,7 +110,8 @@ int main(void) {
   /* a stored surface is refused for another tree */
   {
     hoct_tree *t3 = NULL;
-    hoct_build_opts o3 = hoct_build_defaults(0);
+    hoct_build_opts o3;
+    hoct_build_opts_init(&o3);
     REQUIRE_OK(hoct_tree_build(v, &o3, &t3, &err), err);
     CHECK(hoct_hsurface_load(path, t3, 1000, HOCT_SURFACE_FULL, &back, &err) == HOCT_ERR_CORRUPT && !back);
     hoct_tree_free(t3);

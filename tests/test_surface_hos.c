@@ -13,9 +13,10 @@ static void check_empty(void) {
   hoct_error err;
   hoct_volume *v = NULL;
   const int64_t d[3] = {20, 18, 17};
-  REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_UINT16, 6.5, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(d, HOCT_UINT16, 6.5, &v, &err), err);
   hoct_tree *t = NULL;
-  hoct_build_opts o = hoct_build_defaults(0);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   double mn, mx;
   hoct_volume_range(v, &mn, &mx);
@@ -60,28 +61,28 @@ int main(void) {
   {
     hoct_volume *v = NULL;
     const int64_t d[3] = {32, 31, 30};
-    REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_FLOAT32, 10.2, &err), err);
+    REQUIRE_OK(hoct_phantom_sphere(d, HOCT_FLOAT32, 10.2, &v, &err), err);
     tsu_check_volume("sphere", v, 1000, 1);
     hoct_volume_free(v);
-    REQUIRE_OK(hoct_phantom_sphere(&v, d, HOCT_UINT16, 12.7, &err), err);
+    REQUIRE_OK(hoct_phantom_sphere(d, HOCT_UINT16, 12.7, &v, &err), err);
     tsu_check_volume("sphere-u16", v, 1000, 1);
     hoct_volume_free(v);
   }
   {
     hoct_volume *v = NULL;
     const int64_t d[3] = {40, 40, 20};
-    REQUIRE_OK(hoct_phantom_torus(&v, d, HOCT_INT16, 11, 4.1, &err), err);
+    REQUIRE_OK(hoct_phantom_torus(d, HOCT_INT16, 11, 4.1, &v, &err), err);
     tsu_check_volume("torus", v, 1000, 1);
     hoct_volume_free(v);
   }
   {
     hoct_volume *v = NULL;
     const int64_t d[3] = {24, 23, 25};
-    REQUIRE_OK(hoct_phantom_random(&v, d, HOCT_UINT8, 7, 0, 255, 0, &err), err);
+    REQUIRE_OK(hoct_phantom_random(d, HOCT_UINT8, 7, 0, 255, 0, &v, &err), err);
     tsu_check_volume("noise", v, 128, 1);
     hoct_volume_free(v);
     const int64_t d2[3] = {33, 40, 29};
-    REQUIRE_OK(hoct_phantom_random(&v, d2, HOCT_INT16, 11, -500, 1500, 2, &err), err);
+    REQUIRE_OK(hoct_phantom_random(d2, HOCT_INT16, 11, -500, 1500, 2, &v, &err), err);
     tsu_check_volume("smooth-noise", v, 500, 1);
     hoct_volume_free(v);
   }

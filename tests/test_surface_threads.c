@@ -133,7 +133,9 @@ static void check_tree(const hoct_tree *t, double iso, hoct_surface_mode mode, c
 
 static void check_volume(const hoct_volume *v, double u, int q0, double iso, const char *what) {
   hoct_error err;
-  hoct_build_opts bo = hoct_build_defaults(u);
+  hoct_build_opts bo;
+  hoct_build_opts_init(&bo);
+  bo.u = u;
   if (q0) bo.q = 0;
   hoct_tree *t = NULL;
   REQUIRE_OK(hoct_tree_build(v, &bo, &t, &err), err);
@@ -149,20 +151,20 @@ int main(void) {
   hoct_error err;
   hoct_volume *v = NULL;
   const int64_t d1[3] = {72, 70, 68};
-  REQUIRE_OK(hoct_phantom_sphere(&v, d1, HOCT_FLOAT32, 30, &err), err);
+  REQUIRE_OK(hoct_phantom_sphere(d1, HOCT_FLOAT32, 30, &v, &err), err);
   check_volume(v, 0, 0, 1000, "sphere r = 30");
   hoct_volume_free(v);
   const int64_t d2[3] = {64, 64, 40};
-  REQUIRE_OK(hoct_phantom_torus(&v, d2, HOCT_UINT16, 20, 8, &err), err);
+  REQUIRE_OK(hoct_phantom_torus(d2, HOCT_UINT16, 20, 8, &v, &err), err);
   check_volume(v, 0, 0, 1000, "torus");
   hoct_volume_free(v);
   const int64_t d3[3] = {70, 75, 66};
-  REQUIRE_OK(hoct_phantom_random(&v, d3, HOCT_UINT16, 7, 0, 1000, 2, &err), err);
+  REQUIRE_OK(hoct_phantom_random(d3, HOCT_UINT16, 7, 0, 1000, 2, &v, &err), err);
   check_volume(v, 0, 0, 500, "smooth noise");
   check_volume(v, 16, 1, 500, "smooth noise, u = 16, q = 0");
   hoct_volume_free(v);
   const int64_t d4[3] = {40, 43, 38};
-  REQUIRE_OK(hoct_phantom_random(&v, d4, HOCT_UINT8, 3, 0, 255, 0, &err), err);
+  REQUIRE_OK(hoct_phantom_random(d4, HOCT_UINT8, 3, 0, 255, 0, &v, &err), err);
   check_volume(v, 0, 0, 128, "white noise");
   hoct_volume_free(v);
   const char *ct = hoct_test_data("cthead/cthead.nhdr");

@@ -243,7 +243,8 @@ static inline size_t tsu_open_edges(const hoct_hsurface *s, const int64_t dims[3
 static inline void tsu_check_volume(const char *name, const hoct_volume *vol, double iso, int global) {
   hoct_error err;
   hoct_tree *t = NULL;
-  hoct_build_opts o = hoct_build_defaults(0);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
   REQUIRE_OK(hoct_tree_build(vol, &o, &t, &err), err);
   hoct_facets fl = {0};
   REQUIRE_OK(hoct_discmc_extract(vol, iso, &fl, &err), err);
@@ -346,7 +347,9 @@ static inline size_t tsu_patches(const hoct_hsurface *s) {
 static inline void tsu_check_adaptive(const char *name, const hoct_volume *vol, double iso, double u, int hausdorff) {
   hoct_error err;
   hoct_tree *t = NULL;
-  hoct_build_opts o = hoct_build_defaults(u);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = u;
   o.q = 0;
   REQUIRE_OK(hoct_tree_build(vol, &o, &t, &err), err);
   hoct_hsurface *raw = NULL, *mer = NULL, *full = NULL;

@@ -11,7 +11,7 @@ static uint64_t next(void) { return hoct_test_rand(&rng); }
 static hoct_volume *make(const int64_t d[3], hoct_type type, int noise) {
   hoct_volume *v;
   hoct_error err;
-  REQUIRE_OK(hoct_volume_create(&v, d, type, &err), err);
+  REQUIRE_OK(hoct_volume_create(d, type, &v, &err), err);
   double lo = hoct_type_min(type), hi = hoct_type_max(type);
   if (type == HOCT_FLOAT32 || type == HOCT_INT32) { lo = -5000; hi = 5000; }
   if (type == HOCT_UINT16) hi = 4000;
@@ -66,7 +66,9 @@ static double brute_e0(const hoct_volume *v, int64_t x0, int64_t y0, int64_t z0,
 static void check_bound(const hoct_volume *v, double u, const char *what) {
   hoct_error err;
   hoct_tree *t;
-  hoct_build_opts o = hoct_build_defaults(u);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = u;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   hoct_volume *d;
   REQUIRE_OK(hoct_tree_decode(t, &d, &err), err);
@@ -116,7 +118,8 @@ static void check_cut(const hoct_tree *t, double u) {
 static void check_errors(const hoct_volume *v) {
   hoct_error err;
   hoct_tree *t;
-  hoct_build_opts o = hoct_build_defaults(0);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   hoct_tree_info in;
   hoct_tree_get_info(t, &in);
@@ -194,7 +197,9 @@ static void check_same_tree(const hoct_tree *a, const hoct_tree *b) {
 static void check_roundtrip(const hoct_volume *v, double u) {
   hoct_error err;
   hoct_tree *t, *t2;
-  hoct_build_opts o = hoct_build_defaults(u);
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = u;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   const char *path = hoct_test_path("rt.hoct");
   REQUIRE_OK(hoct_tree_save(t, path, &err), err);
@@ -219,7 +224,9 @@ int main(void) {
           check_bound(v, us[ui], "generated");
           hoct_error err;
           hoct_tree *t;
-          hoct_build_opts o = hoct_build_defaults(us[ui]);
+          hoct_build_opts o;
+          hoct_build_opts_init(&o);
+          o.u = us[ui];
           REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
           check_cut(t, us[ui]);
           hoct_tree_free(t);
@@ -235,7 +242,9 @@ int main(void) {
     hoct_volume *v = make(d, HOCT_UINT8, 1);
     hoct_error err;
     hoct_tree *t;
-    hoct_build_opts o = hoct_build_defaults(-1);
+    hoct_build_opts o;
+    hoct_build_opts_init(&o);
+    o.u = -1;
     CHECK(hoct_tree_build(v, &o, &t, &err) == HOCT_ERR_ARG && t == NULL);
     o.u = NAN;
     CHECK(hoct_tree_build(v, &o, &t, &err) == HOCT_ERR_ARG && strstr(err.msg, "u ="));

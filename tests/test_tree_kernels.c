@@ -59,7 +59,7 @@ static void test_e0(void) {
     for (int mode = 0; mode < 3; mode++) {
       int64_t dims[3] = {70, 69, 67};
       hoct_volume *v;
-      REQUIRE_OK(hoct_volume_create(&v, dims, types[ti], &err), err);
+      REQUIRE_OK(hoct_volume_create(dims, types[ti], &v, &err), err);
       fill_random(v, mode);
       for (int trial = 0; trial < 150; trial++) {
         tree_box b;
@@ -98,7 +98,7 @@ static void test_s2_rows(void) {
       for (int nxi = 0; nxi < 2; nxi++) {
         int64_t dims[3] = {nxi ? 41 : 600, 7, 6}; /* odd and even nx; rows longer than a pass */
         hoct_volume *v;
-        REQUIRE_OK(hoct_volume_create(&v, dims, types[ti], &err), err);
+        REQUIRE_OK(hoct_volume_create(dims, types[ti], &v, &err), err);
         fill_random(v, mode);
         int64_t nfull = (dims[0] - 1) / 2;
         uint32_t out[300];
@@ -146,9 +146,11 @@ static void test_minmax(void) {
     for (int si = 0; si < 4; si++)
       for (int ui = 0; ui < 2; ui++) {
         hoct_volume *v;
-        REQUIRE_OK(hoct_volume_create(&v, shapes[si], types[ti], &err), err);
+        REQUIRE_OK(hoct_volume_create(shapes[si], types[ti], &v, &err), err);
         fill_random(v, (ti + si) % 3);
-        hoct_build_opts o = hoct_build_defaults(ui ? 3 : 0);
+        hoct_build_opts o;
+        hoct_build_opts_init(&o);
+        o.u = ui ? 3 : 0;
         hoct_tree *t;
         REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
         hoct_volume *d;

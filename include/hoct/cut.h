@@ -83,8 +83,9 @@ typedef struct hoct_cut_opts {
                                  leaf cell: pass it when selecting many cuts of one tree) */
 } hoct_cut_opts;
 
-/* Defaults: no focus, u_focus = build u, default u_context, N = 256, b = 1, no budget. */
-HOCT_API hoct_cut_opts hoct_cut_defaults(void);
+/* Fills o with the defaults: no focus, u_focus = build u, default u_context, N = 256, b = 1,
+ * no budget. A NULL opts to hoct_cut_select means the same. */
+HOCT_API void hoct_cut_opts_init(hoct_cut_opts *o);
 
 typedef struct hoct_cut_node {
   int level;                /* 0 .. depth */

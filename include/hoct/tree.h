@@ -44,8 +44,9 @@ typedef struct hoct_build_opts {
   void *progress_ctx;
 } hoct_build_opts;
 
-/* Default options for a threshold u. */
-HOCT_API hoct_build_opts hoct_build_defaults(double u);
+/* Fills o with the defaults: u = 0 (lossless), q = all of u, the default coder level, no
+ * progress. A NULL opts to hoct_tree_build means the same. */
+HOCT_API void hoct_build_opts_init(hoct_build_opts *o);
 
 /* Encodes a volume. The tree keeps its own copy of everything it needs. */
 HOCT_API hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
@@ -59,7 +60,8 @@ HOCT_API hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoc
  * isosurfaces and bricks are cut from. */
 HOCT_API const hoct_volume *hoct_tree_volume(const hoct_tree *t);
 
-/* Saves to / loads from a .hoct file (see hoct/file.h for the layout). Saving is atomic. */
+/* Saves to / loads from a .hoct file (see docs/file-format.md for the layout). Saving is
+ * atomic. */
 HOCT_API hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
 HOCT_API hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);
 

@@ -40,8 +40,8 @@ typedef struct hoct_volume {
 
 /* Allocates a volume of the given size and type with zeroed samples, unit spacing, zero origin,
  * identity direction and unknown space. Fails on dims < 2 or too many samples. */
-HOCT_API hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                               hoct_error *err);
+HOCT_API hoct_status hoct_volume_create(const int64_t dims[3], hoct_type type, hoct_volume **out,
+                                        hoct_error *err);
 /* Frees the volume and its samples; NULL is ignored. */
 HOCT_API void hoct_volume_free(hoct_volume *vol);
 /* Number of samples. */
@@ -100,26 +100,26 @@ HOCT_API hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *
 /* The 3D Shepp-Logan head phantom (Kak and Slaney's ellipsoids, with the contrasts scaled to
  * CT-like numbers: 0 air, about 1000 soft tissue, 2000 bone), sampled on an n[0] x n[1] x n[2]
  * grid spanning [-1, 1]^3, as uint16 or int16 (int16: HU-like, air at -1000) or float32. */
-HOCT_API hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                                     hoct_error *err);
+HOCT_API hoct_status hoct_phantom_shepp_logan(const int64_t dims[3], hoct_type type,
+                                              hoct_volume **out, hoct_error *err);
 /* The Marschner-Lobb test signal (f_M = 6, alpha = 0.25) on [-1, 1]^3, scaled to [0, 255]
  * for integer types, [0, 1] for float32. */
-HOCT_API hoct_status hoct_phantom_marschner_lobb(hoct_volume **out, const int64_t dims[3],
-                                        hoct_type type, hoct_error *err);
+HOCT_API hoct_status hoct_phantom_marschner_lobb(const int64_t dims[3], hoct_type type,
+                                                 hoct_volume **out, hoct_error *err);
 /* Signed-distance-like fields with analytic isosurfaces, in index units, value
  * 1000 - 10 * distance (so iso = 1000 is the surface; inside is >= iso):
  * a sphere of radius r around the volume's centre, and a torus of radii R (ring) and r (tube)
  * around the centre, in the x-y plane. */
-HOCT_API hoct_status hoct_phantom_sphere(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                                double r, hoct_error *err);
-HOCT_API hoct_status hoct_phantom_torus(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                               double R, double r, hoct_error *err);
+HOCT_API hoct_status hoct_phantom_sphere(const int64_t dims[3], hoct_type type, double r,
+                                         hoct_volume **out, hoct_error *err);
+HOCT_API hoct_status hoct_phantom_torus(const int64_t dims[3], hoct_type type, double R, double r,
+                                        hoct_volume **out, hoct_error *err);
 /* Seeded random field: white noise in [lo, hi] blurred `smooth` times by a 3-tap box filter
  * (smooth = 0 gives pure noise), rounded for integer types. Same seed, same volume, on every
  * machine. */
-HOCT_API hoct_status hoct_phantom_random(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                                uint64_t seed, double lo, double hi, int smooth,
-                                hoct_error *err);
+HOCT_API hoct_status hoct_phantom_random(const int64_t dims[3], hoct_type type, uint64_t seed,
+                                         double lo, double hi, int smooth, hoct_volume **out,
+                                         hoct_error *err);
 
 #ifdef __cplusplus
 }

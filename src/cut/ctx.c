@@ -4,13 +4,11 @@
 #include <string.h>
 #include "cut/cut_internal.h"
 
-hoct_cut_opts hoct_cut_defaults(void) {
-  hoct_cut_opts o;
-  memset(&o, 0, sizeof o);
-  o.u_focus = -1;
-  o.u_context = -1;
-  o.border = -1;
-  return o;
+void hoct_cut_opts_init(hoct_cut_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->u_focus = -1;
+  o->u_context = -1;
+  o->border = -1;
 }
 
 static void fill_ctx(cut_ctx *c, const hoct_tree *t, int depth, double u) {

@@ -289,7 +289,8 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   m.t = t;
   m.iso = iso;
   m.u_surface = us;
-  hoct_cut_opts co = hoct_cut_defaults();
+  hoct_cut_opts co;
+  hoct_cut_opts_init(&co);
   co.focus = o->focus;
   hoct_cut resolved;
   memset(&resolved, 0, sizeof resolved);

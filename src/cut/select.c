@@ -453,7 +453,9 @@ static hoct_status sweep(const cut_ctx *c, int64_t B, double *tau_out, hoct_erro
 hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
                             hoct_error *err) {
   *out = NULL;
-  hoct_cut_opts o = opts ? *opts : hoct_cut_defaults();
+  hoct_cut_opts o;
+  if (opts) o = *opts;
+  else hoct_cut_opts_init(&o);
   hoct_cut *cut = calloc(1, sizeof *cut);
   if (!cut) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   cut_ctx c;

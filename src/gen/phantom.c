@@ -83,7 +83,7 @@ static const struct {
     {0.0560, 0.056, 0.100, 0.00, 0.100, 0.625, 0, -20},
 };
 
-hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], hoct_type type,
+hoct_status hoct_phantom_shepp_logan(const int64_t dims[3], hoct_type type, hoct_volume **out,
                                      hoct_error *err) {
   *out = NULL;
   hoct_status st = check_dims("Shepp-Logan", dims, err);
@@ -93,7 +93,7 @@ hoct_status hoct_phantom_shepp_logan(hoct_volume **out, const int64_t dims[3], h
                      "Shepp-Logan phantom: type %s not supported (uint16, int16 or float32)",
                      hoct_type_name(type));
   hoct_volume *vol;
-  if ((st = hoct_volume_create(&vol, dims, type, err))) return st;
+  if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   double cs[10], sn[10];
   for (int e = 0; e < 10; e++) {
     double p = shepp_logan_ellipsoids[e].phi * M_PI / 180.0;
@@ -137,13 +137,13 @@ static double marschner_lobb(double x, double y, double z) {
   return (1.0 - sin(M_PI * z / 2.0) + alpha * (1.0 + rr)) / (2.0 * (1.0 + alpha));
 }
 
-hoct_status hoct_phantom_marschner_lobb(hoct_volume **out, const int64_t dims[3],
-                                        hoct_type type, hoct_error *err) {
+hoct_status hoct_phantom_marschner_lobb(const int64_t dims[3], hoct_type type,
+                                        hoct_volume **out, hoct_error *err) {
   *out = NULL;
   hoct_status st = check_dims("Marschner-Lobb", dims, err);
   if (st || (st = check_type("Marschner-Lobb", type, err))) return st;
   hoct_volume *vol;
-  if ((st = hoct_volume_create(&vol, dims, type, err))) return st;
+  if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   double scale = type == HOCT_FLOAT32 ? 1.0 : 255.0;
   int64_t nx = dims[0], ny = dims[1], nz = dims[2];
   for (int64_t k = 0; k < nz; k++)
@@ -179,15 +179,15 @@ static void grid_centre(const int64_t dims[3], double c[3]) {
   for (int a = 0; a < 3; a++) c[a] = 0.5 * (double)(dims[a] - 1);
 }
 
-hoct_status hoct_phantom_sphere(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                                double r, hoct_error *err) {
+hoct_status hoct_phantom_sphere(const int64_t dims[3], hoct_type type, double r,
+                                hoct_volume **out, hoct_error *err) {
   *out = NULL;
   hoct_status st = check_dims("sphere", dims, err);
   if (st || (st = check_type("sphere", type, err))) return st;
   if (!isfinite(r) || r < 0)
     return hoct_fail(err, HOCT_ERR_ARG, "sphere phantom: radius %g must be finite and >= 0", r);
   hoct_volume *vol;
-  if ((st = hoct_volume_create(&vol, dims, type, err))) return st;
+  if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   double c[3];
   grid_centre(dims, c);
   int64_t nx = dims[0], ny = dims[1], nz = dims[2];
@@ -201,8 +201,8 @@ hoct_status hoct_phantom_sphere(hoct_volume **out, const int64_t dims[3], hoct_t
   return HOCT_OK;
 }
 
-hoct_status hoct_phantom_torus(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                               double R, double r, hoct_error *err) {
+hoct_status hoct_phantom_torus(const int64_t dims[3], hoct_type type, double R, double r,
+                               hoct_volume **out, hoct_error *err) {
   *out = NULL;
   hoct_status st = check_dims("torus", dims, err);
   if (st || (st = check_type("torus", type, err))) return st;
@@ -210,7 +210,7 @@ hoct_status hoct_phantom_torus(hoct_volume **out, const int64_t dims[3], hoct_ty
     return hoct_fail(err, HOCT_ERR_ARG,
                      "torus phantom: radii R = %g, r = %g must be finite and >= 0", R, r);
   hoct_volume *vol;
-  if ((st = hoct_volume_create(&vol, dims, type, err))) return st;
+  if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   double c[3];
   grid_centre(dims, c);
   int64_t nx = dims[0], ny = dims[1], nz = dims[2];
@@ -273,8 +273,8 @@ static void box_pass(double *dst, const double *src, const int64_t n[3], int a) 
       }
 }
 
-hoct_status hoct_phantom_random(hoct_volume **out, const int64_t dims[3], hoct_type type,
-                                uint64_t seed, double lo, double hi, int smooth,
+hoct_status hoct_phantom_random(const int64_t dims[3], hoct_type type, uint64_t seed,
+                                double lo, double hi, int smooth, hoct_volume **out,
                                 hoct_error *err) {
   *out = NULL;
   hoct_status st = check_dims("random", dims, err);
@@ -286,7 +286,7 @@ hoct_status hoct_phantom_random(hoct_volume **out, const int64_t dims[3], hoct_t
   if (smooth < 0)
     return hoct_fail(err, HOCT_ERR_ARG, "random phantom: smooth %d must be >= 0", smooth);
   hoct_volume *vol;
-  if ((st = hoct_volume_create(&vol, dims, type, err))) return st;
+  if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   int64_t n = hoct_volume_count(vol);
   double *a = malloc((size_t)n * sizeof *a);
   double *b = smooth > 0 ? malloc((size_t)n * sizeof *b) : NULL;

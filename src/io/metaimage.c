@@ -248,7 +248,7 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
                    "the %lld bytes the header needs", path, (long long)avail, (long long)bytes);
     goto done;
   }
-  if ((st = hoct_volume_create(&v, m.dims, type, err))) goto done;
+  if ((st = hoct_volume_create(m.dims, type, &v, err))) goto done;
   if ((st = io_read_block(path, dp, start, m.compressed, v->data, bytes, err))) goto done;
   size_t ts = hoct_type_size(type);
   if (ts > 1 && (m.msb != 0) != io_host_big())

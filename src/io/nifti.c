@@ -154,7 +154,7 @@ static hoct_status apply_scaling(hoct_volume **vp, const char *path, double slop
     return HOCT_OK;
   }
   hoct_volume *w;
-  hoct_status st = hoct_volume_create(&w, v->dims, HOCT_FLOAT32, err);
+  hoct_status st = hoct_volume_create(v->dims, HOCT_FLOAT32, &w, err);
   if (st) {
     if (st == HOCT_ERR_NOMEM) return hoct_fail(err, st, "%s: out of memory for scaled data", path);
     return st;
@@ -277,7 +277,7 @@ hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
       skip -= k;
     }
   }
-  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
+  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
   if (!gz_read_all(gz, v->data, bytes)) {
     int zerr = 0;
     const char *zm = gzerror(gz, &zerr);

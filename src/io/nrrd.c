@@ -279,7 +279,7 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
   nrrd = NULL;
   nrrdIoStateNix(nio);
   nio = NULL;
-  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
+  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
   if ((st = io_read_block(path, datapath, start, gz, v->data, bytes, err))) goto done;
   size_t ts = hoct_type_size(type);
   if (ts > 1 && file_big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);

@@ -29,7 +29,7 @@ hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volum
                      fsize - d->offset < bytes ? "truncated" : "data size mismatch",
                      (long long)(fsize - d->offset), (long long)d->offset, (long long)bytes);
   hoct_volume *v;
-  if ((st = hoct_volume_create(&v, d->dims, d->type, err))) return st;
+  if ((st = hoct_volume_create(d->dims, d->type, &v, err))) return st;
   if ((st = io_read_block(path, path, d->offset, 0, v->data, bytes, err))) goto fail;
   if (ts > 1 && (d->big_endian != 0) != io_host_big())
     io_swap(v->data, hoct_volume_count(v), ts);

@@ -286,7 +286,7 @@ hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volum
                    "samples", path, (long long)(fsize - data_at), (long long)npoints);
     goto done;
   }
-  if ((st = hoct_volume_create(&v, dims, type, err))) goto done;
+  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
   if (binary) {
     fclose(r.fp);
     r.fp = NULL;

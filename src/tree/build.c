@@ -4,12 +4,9 @@
 #include <string.h>
 #include "tree/tree_internal.h"
 
-hoct_build_opts hoct_build_defaults(double u) {
-  hoct_build_opts o;
-  memset(&o, 0, sizeof o);
-  o.u = u;
-  o.q = -1;
-  return o;
+void hoct_build_opts_init(hoct_build_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->q = -1;
 }
 
 static int progress(const hoct_build_opts *o, const char *step, double done) {
@@ -147,7 +144,9 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
 hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
                             hoct_tree **out, hoct_error *err) {
   *out = NULL;
-  hoct_build_opts o = opts ? *opts : hoct_build_defaults(0);
+  hoct_build_opts o;
+  if (opts) o = *opts;
+  else hoct_build_opts_init(&o);
   if (!(o.u >= 0) || !isfinite(o.u))
     return hoct_fail(err, HOCT_ERR_ARG, "threshold u = %g: must be a finite number >= 0", o.u);
   if (o.q == o.q && o.q > o.u)
@@ -203,7 +202,7 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
 hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err) {
   *out = NULL;
   hoct_volume *v;
-  hoct_status st = hoct_volume_create(&v, t->geom.dims, t->geom.type, err);
+  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &v, err);
   if (st) return st;
   hoct_volume_copy_geometry(v, &t->geom);
   memcpy(v->data, t->decoded->data,

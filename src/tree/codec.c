@@ -324,7 +324,7 @@ static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   int64_t n = hoct_volume_count(&t->geom);
   t->written = calloc((size_t)n, 1);
   if (!t->written) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  hoct_status st = hoct_volume_create(&t->decoded, t->geom.dims, t->geom.type, err);
+  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &t->decoded, err);
   if (st) return st;
   hoct_volume_copy_geometry(t->decoded, &t->geom);
   t->stored_samples = 0;

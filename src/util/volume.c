@@ -5,7 +5,7 @@
 #include "hoct/volume.h"
 #include "util/util.h"
 
-hoct_status hoct_volume_create(hoct_volume **out, const int64_t dims[3], hoct_type type,
+hoct_status hoct_volume_create(const int64_t dims[3], hoct_type type, hoct_volume **out,
                                hoct_error *err) {
   *out = NULL;
   size_t ts = hoct_type_size(type);
