@@ -175,23 +175,23 @@ typedef struct cli_json {
   int count[32];  /* members written at each depth */
   int inline_[32]; /* 1 where the container at that depth is written on one line */
 } cli_json;
-void json_init(cli_json *j, FILE *fp);
+void cli_json_init(cli_json *j, FILE *fp);
 /* key is NULL inside arrays (and for the top-level value). */
-void json_object_begin(cli_json *j, const char *key);
-void json_object_end(cli_json *j);
-void json_array_begin(cli_json *j, const char *key);
-void json_array_end(cli_json *j);
+void cli_json_object_begin(cli_json *j, const char *key);
+void cli_json_object_end(cli_json *j);
+void cli_json_array_begin(cli_json *j, const char *key);
+void cli_json_array_end(cli_json *j);
 /* An array written on one line ("dims": [256, 256, 113]); for short lists of scalars. */
-void json_row_begin(cli_json *j, const char *key);
-void json_object_row_begin(cli_json *j, const char *key); /* an object on one line */
-void json_string(cli_json *j, const char *key, const char *value);
-void json_number(cli_json *j, const char *key, double value); /* non-finite: null */
-void json_int(cli_json *j, const char *key, int64_t value);
-void json_bool(cli_json *j, const char *key, int value);
-void json_null(cli_json *j, const char *key);
+void cli_json_row_begin(cli_json *j, const char *key);
+void cli_json_object_row_begin(cli_json *j, const char *key); /* an object on one line */
+void cli_json_string(cli_json *j, const char *key, const char *value);
+void cli_json_number(cli_json *j, const char *key, double value); /* non-finite: null */
+void cli_json_int(cli_json *j, const char *key, int64_t value);
+void cli_json_bool(cli_json *j, const char *key, int value);
+void cli_json_null(cli_json *j, const char *key);
 /* The members every report about one volume starts with: input, output, dims, type. */
 void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume *v);
 /* Ends the document with a newline. */
-void json_finish(cli_json *j);
+void cli_json_finish(cli_json *j);
 
 #endif

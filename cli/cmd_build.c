@@ -155,27 +155,27 @@ int cmd_build(int argc, char **argv) {
   int ok = maxerr <= u;
   if (json) {
     cli_json j;
-    json_init(&j, rep);
-    json_object_begin(&j, NULL);
+    cli_json_init(&j, rep);
+    cli_json_object_begin(&j, NULL);
     cli_json_io(&j, in, out, vol);
-    json_number(&j, "u", u);
-    json_number(&j, "u_nodal", info.u_nodal);
-    json_number(&j, "u_quant", info.u_quant);
-    json_int(&j, "raw_bytes", raw);
-    json_int(&j, "compressed_bytes", info.compressed_bytes);
-    json_number(&j, "ratio", ratio);
-    json_number(&j, "bits_per_sample", bps);
-    json_number(&j, "max_error", maxerr);
-    json_number(&j, "rmse", rmse);
-    json_bool(&j, "within_u", ok);
-    json_object_begin(&j, "seconds");
-    json_number(&j, "read", t_read);
-    json_number(&j, "build", t_build);
-    json_number(&j, "save", t_save);
-    json_number(&j, "decode", t_decode);
-    json_object_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    cli_json_number(&j, "u", u);
+    cli_json_number(&j, "u_nodal", info.u_nodal);
+    cli_json_number(&j, "u_quant", info.u_quant);
+    cli_json_int(&j, "raw_bytes", raw);
+    cli_json_int(&j, "compressed_bytes", info.compressed_bytes);
+    cli_json_number(&j, "ratio", ratio);
+    cli_json_number(&j, "bits_per_sample", bps);
+    cli_json_number(&j, "max_error", maxerr);
+    cli_json_number(&j, "rmse", rmse);
+    cli_json_bool(&j, "within_u", ok);
+    cli_json_object_begin(&j, "seconds");
+    cli_json_number(&j, "read", t_read);
+    cli_json_number(&j, "build", t_build);
+    cli_json_number(&j, "save", t_save);
+    cli_json_number(&j, "decode", t_decode);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     char b1[32], b2[32];
     fprintf(rep, "input     %s: %lld x %lld x %lld %s (%s)\n", in, (long long)vol->dims[0],

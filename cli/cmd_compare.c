@@ -84,19 +84,19 @@ int cmd_compare(int argc, char **argv) {
   if (!rc) {
     if (json) {
       cli_json j;
-      json_init(&j, stdout);
-      json_object_begin(&j, NULL);
-      json_string(&j, "a", pa);
-      json_string(&j, "b", pb);
-      json_string(&j, "type_a", hoct_type_name(a->type));
-      json_string(&j, "type_b", hoct_type_name(b->type));
-      json_number(&j, "max_abs_diff", maxd);
-      json_number(&j, "rmse", rmse);
-      json_int(&j, "samples_differing", ndiff);
-      json_int(&j, "samples", hoct_volume_count(a));
-      json_bool(&j, "identical", ndiff == 0);
-      json_object_end(&j);
-      json_finish(&j);
+      cli_json_init(&j, stdout);
+      cli_json_object_begin(&j, NULL);
+      cli_json_string(&j, "a", pa);
+      cli_json_string(&j, "b", pb);
+      cli_json_string(&j, "type_a", hoct_type_name(a->type));
+      cli_json_string(&j, "type_b", hoct_type_name(b->type));
+      cli_json_number(&j, "max_abs_diff", maxd);
+      cli_json_number(&j, "rmse", rmse);
+      cli_json_int(&j, "samples_differing", ndiff);
+      cli_json_int(&j, "samples", hoct_volume_count(a));
+      cli_json_bool(&j, "identical", ndiff == 0);
+      cli_json_object_end(&j);
+      cli_json_finish(&j);
     } else {
       printf("max_abs_diff %g\n", maxd);
       printf("rmse         %.6g\n", rmse);

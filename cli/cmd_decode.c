@@ -80,16 +80,16 @@ int cmd_decode(int argc, char **argv) {
   FILE *rep = to_stdout ? stderr : stdout;
   if (json) {
     cli_json j;
-    json_init(&j, rep);
-    json_object_begin(&j, NULL);
+    cli_json_init(&j, rep);
+    cli_json_object_begin(&j, NULL);
     cli_json_io(&j, in, out, v);
-    json_bool(&j, "gzip", gzip);
-    json_object_begin(&j, "seconds");
-    json_number(&j, "decode", t_decode);
-    json_number(&j, "write", t_write);
-    json_object_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    cli_json_bool(&j, "gzip", gzip);
+    cli_json_object_begin(&j, "seconds");
+    cli_json_number(&j, "decode", t_decode);
+    cli_json_number(&j, "write", t_write);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else if (!to_stdout) {
     char b[32];
     printf("decoded   %s: %lld x %lld x %lld %s (%s)\n", in, (long long)v->dims[0],

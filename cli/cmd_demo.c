@@ -375,29 +375,29 @@ int cmd_demo(int argc, char **argv) {
 
   if (json) {
     cli_json j;
-    json_init(&j, stdout);
-    json_object_begin(&j, NULL);
-    json_string(&j, "output", out);
-    json_int(&j, "phantom_size", size);
-    if (skipped) json_string(&j, "mri_skipped", skipped);
-    else json_null(&j, "mri_skipped");
-    json_array_begin(&j, "rows");
+    cli_json_init(&j, stdout);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "output", out);
+    cli_json_int(&j, "phantom_size", size);
+    if (skipped) cli_json_string(&j, "mri_skipped", skipped);
+    else cli_json_null(&j, "mri_skipped");
+    cli_json_array_begin(&j, "rows");
     for (int i = 0; i < nrows; i++) {
-      json_object_begin(&j, NULL);
-      json_string(&j, "dataset", rows[i].dataset);
-      json_number(&j, "u", rows[i].u);
-      json_int(&j, "bytes", rows[i].bytes);
-      json_int(&j, "raw_bytes", rows[i].raw);
-      json_number(&j, "ratio", rows[i].ratio);
-      json_number(&j, "bits_per_sample", rows[i].bps);
-      json_number(&j, "max_error", rows[i].maxerr);
-      json_number(&j, "rmse", rows[i].rmse);
-      json_number(&j, "seconds", rows[i].seconds);
-      json_object_end(&j);
+      cli_json_object_begin(&j, NULL);
+      cli_json_string(&j, "dataset", rows[i].dataset);
+      cli_json_number(&j, "u", rows[i].u);
+      cli_json_int(&j, "bytes", rows[i].bytes);
+      cli_json_int(&j, "raw_bytes", rows[i].raw);
+      cli_json_number(&j, "ratio", rows[i].ratio);
+      cli_json_number(&j, "bits_per_sample", rows[i].bps);
+      cli_json_number(&j, "max_error", rows[i].maxerr);
+      cli_json_number(&j, "rmse", rows[i].rmse);
+      cli_json_number(&j, "seconds", rows[i].seconds);
+      cli_json_object_end(&j);
     }
-    json_array_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    cli_json_array_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     printf("wrote %d .hoct files (with their surface encodings), meshes and cuts into %s/\n",
            nrows, out);

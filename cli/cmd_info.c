@@ -70,36 +70,36 @@ static void print_geometry(const int64_t dims[3], hoct_type type, const double s
 static void json_geometry(cli_json *j, const int64_t dims[3], hoct_type type,
                           const double spacing[3], const double origin[3], double dir[3][3],
                           hoct_space space) {
-  json_row_begin(j, "dims");
-  for (int a = 0; a < 3; a++) json_int(j, NULL, dims[a]);
-  json_array_end(j);
-  json_int(j, "samples", dims[0] * dims[1] * dims[2]);
-  json_string(j, "type", hoct_type_name(type));
-  json_int(j, "raw_bytes", dims[0] * dims[1] * dims[2] * (int64_t)hoct_type_size(type));
-  json_row_begin(j, "spacing");
-  for (int a = 0; a < 3; a++) json_number(j, NULL, spacing[a]);
-  json_array_end(j);
-  json_row_begin(j, "origin");
-  for (int a = 0; a < 3; a++) json_number(j, NULL, origin[a]);
-  json_array_end(j);
-  json_array_begin(j, "direction"); /* rows; column c is the direction of index axis c */
+  cli_json_row_begin(j, "dims");
+  for (int a = 0; a < 3; a++) cli_json_int(j, NULL, dims[a]);
+  cli_json_array_end(j);
+  cli_json_int(j, "samples", dims[0] * dims[1] * dims[2]);
+  cli_json_string(j, "type", hoct_type_name(type));
+  cli_json_int(j, "raw_bytes", dims[0] * dims[1] * dims[2] * (int64_t)hoct_type_size(type));
+  cli_json_row_begin(j, "spacing");
+  for (int a = 0; a < 3; a++) cli_json_number(j, NULL, spacing[a]);
+  cli_json_array_end(j);
+  cli_json_row_begin(j, "origin");
+  for (int a = 0; a < 3; a++) cli_json_number(j, NULL, origin[a]);
+  cli_json_array_end(j);
+  cli_json_array_begin(j, "direction"); /* rows; column c is the direction of index axis c */
   for (int r = 0; r < 3; r++) {
-    json_row_begin(j, NULL);
-    for (int c = 0; c < 3; c++) json_number(j, NULL, dir[r][c]);
-    json_array_end(j);
+    cli_json_row_begin(j, NULL);
+    for (int c = 0; c < 3; c++) cli_json_number(j, NULL, dir[r][c]);
+    cli_json_array_end(j);
   }
-  json_array_end(j);
-  json_string(j, "space", hoct_space_name(space));
+  cli_json_array_end(j);
+  cli_json_string(j, "space", hoct_space_name(space));
   double lo[3], hi[3];
   world_box(dims, spacing, origin, dir, lo, hi);
-  json_object_row_begin(j, "world_box");
-  json_row_begin(j, "min");
-  for (int a = 0; a < 3; a++) json_number(j, NULL, lo[a]);
-  json_array_end(j);
-  json_row_begin(j, "max");
-  for (int a = 0; a < 3; a++) json_number(j, NULL, hi[a]);
-  json_array_end(j);
-  json_object_end(j);
+  cli_json_object_row_begin(j, "world_box");
+  cli_json_row_begin(j, "min");
+  for (int a = 0; a < 3; a++) cli_json_number(j, NULL, lo[a]);
+  cli_json_array_end(j);
+  cli_json_row_begin(j, "max");
+  for (int a = 0; a < 3; a++) cli_json_number(j, NULL, hi[a]);
+  cli_json_array_end(j);
+  cli_json_object_end(j);
 }
 
 /* One character per bin, on a log scale so that small populations stay visible. */
@@ -131,30 +131,30 @@ static int info_volume(const char *path, const cli_read *rd, int json) {
   }
   if (json) {
     cli_json j;
-    json_init(&j, stdout);
-    json_object_begin(&j, NULL);
-    json_string(&j, "file", path);
-    json_string(&j, "kind", "volume");
+    cli_json_init(&j, stdout);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "file", path);
+    cli_json_string(&j, "kind", "volume");
     json_geometry(&j, v->dims, v->type, v->spacing, v->origin, v->direction, v->space);
-    json_number(&j, "min", s.min);
-    json_number(&j, "max", s.max);
-    json_number(&j, "mean", s.mean);
-    json_number(&j, "stddev", s.stddev);
-    json_object_begin(&j, "percentiles");
-    json_number(&j, "p1", s.p1);
-    json_number(&j, "p50", s.p50);
-    json_number(&j, "p99", s.p99);
-    json_bool(&j, "exact", s.exact_percentiles);
-    json_object_end(&j);
-    json_object_begin(&j, "histogram");
-    json_number(&j, "lo", s.min);
-    json_number(&j, "hi", s.max);
-    json_row_begin(&j, "counts");
-    for (int b = 0; b < CLI_HIST_BINS; b++) json_int(&j, NULL, s.hist[b]);
-    json_array_end(&j);
-    json_object_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    cli_json_number(&j, "min", s.min);
+    cli_json_number(&j, "max", s.max);
+    cli_json_number(&j, "mean", s.mean);
+    cli_json_number(&j, "stddev", s.stddev);
+    cli_json_object_begin(&j, "percentiles");
+    cli_json_number(&j, "p1", s.p1);
+    cli_json_number(&j, "p50", s.p50);
+    cli_json_number(&j, "p99", s.p99);
+    cli_json_bool(&j, "exact", s.exact_percentiles);
+    cli_json_object_end(&j);
+    cli_json_object_begin(&j, "histogram");
+    cli_json_number(&j, "lo", s.min);
+    cli_json_number(&j, "hi", s.max);
+    cli_json_row_begin(&j, "counts");
+    for (int b = 0; b < CLI_HIST_BINS; b++) cli_json_int(&j, NULL, s.hist[b]);
+    cli_json_array_end(&j);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     printf("file        %s\n", path);
     printf("kind        volume\n");
@@ -196,39 +196,39 @@ static int info_hoct(const char *path, int json) {
   double nonleaf = n > 0 ? (double)in.samples_from_nonleaf / (double)n : 0;
   if (json) {
     cli_json j;
-    json_init(&j, stdout);
-    json_object_begin(&j, NULL);
-    json_string(&j, "file", path);
-    json_string(&j, "kind", "hoct");
+    cli_json_init(&j, stdout);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "file", path);
+    cli_json_string(&j, "kind", "hoct");
     json_geometry(&j, in.dims, in.type, in.spacing, in.origin, in.direction, in.space);
-    json_number(&j, "min", in.value_min);
-    json_number(&j, "max", in.value_max);
-    json_int(&j, "depth", in.depth);
-    json_number(&j, "u", in.u);
-    json_number(&j, "u_nodal", in.u_nodal);
-    json_number(&j, "u_quant", in.u_quant);
-    json_array_begin(&j, "levels");
+    cli_json_number(&j, "min", in.value_min);
+    cli_json_number(&j, "max", in.value_max);
+    cli_json_int(&j, "depth", in.depth);
+    cli_json_number(&j, "u", in.u);
+    cli_json_number(&j, "u_nodal", in.u_nodal);
+    cli_json_number(&j, "u_quant", in.u_quant);
+    cli_json_array_begin(&j, "levels");
     for (int l = 0; l <= depth; l++) {
-      json_object_row_begin(&j, NULL);
-      json_int(&j, "level", l);
-      json_int(&j, "nodes", in.nodes[l]);
-      json_int(&j, "terminal", in.terminal[l]);
-      json_object_end(&j);
+      cli_json_object_row_begin(&j, NULL);
+      cli_json_int(&j, "level", l);
+      cli_json_int(&j, "nodes", in.nodes[l]);
+      cli_json_int(&j, "terminal", in.terminal[l]);
+      cli_json_object_end(&j);
     }
-    json_array_end(&j);
-    json_int(&j, "stored_samples", in.stored_samples);
-    json_int(&j, "samples_from_nonleaf", in.samples_from_nonleaf);
-    json_number(&j, "nonleaf_share", nonleaf);
-    json_int(&j, "compressed_bytes", in.compressed_bytes);
-    json_object_begin(&j, "section_bytes");
+    cli_json_array_end(&j);
+    cli_json_int(&j, "stored_samples", in.stored_samples);
+    cli_json_int(&j, "samples_from_nonleaf", in.samples_from_nonleaf);
+    cli_json_number(&j, "nonleaf_share", nonleaf);
+    cli_json_int(&j, "compressed_bytes", in.compressed_bytes);
+    cli_json_object_begin(&j, "section_bytes");
     for (int i = 0; i < 8; i++)
-      if (in.section_bytes[i] && hoct_tree_section_name(i)) json_int(&j, hoct_tree_section_name(i), in.section_bytes[i]);
-    json_object_end(&j);
-    json_number(&j, "ratio", ratio);
-    json_number(&j, "bits_per_sample", bps);
-    json_int(&j, "metadata_bytes", in.metadata_bytes);
-    json_object_end(&j);
-    json_finish(&j);
+      if (in.section_bytes[i] && hoct_tree_section_name(i)) cli_json_int(&j, hoct_tree_section_name(i), in.section_bytes[i]);
+    cli_json_object_end(&j);
+    cli_json_number(&j, "ratio", ratio);
+    cli_json_number(&j, "bits_per_sample", bps);
+    cli_json_int(&j, "metadata_bytes", in.metadata_bytes);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     char b1[32], b2[32];
     printf("file        %s\n", path);

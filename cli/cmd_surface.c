@@ -91,30 +91,30 @@ static const char *mode_name(int mode) {
 }
 
 static void json_stats(cli_json *j, const char *key, const hoct_surface_stats *st) {
-  json_object_begin(j, key);
-  json_string(j, "mode", mode_name(st->mode));
-  json_object_row_begin(j, "nodes_before");
-  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) json_int(j, hoct_config_name(c), st->nodes_before[c]);
-  json_object_end(j);
-  json_object_row_begin(j, "nodes_after");
-  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) json_int(j, hoct_config_name(c), st->nodes_after[c]);
-  json_object_end(j);
-  json_int(j, "total_before", st->total_before);
-  json_int(j, "total_after", st->total_after);
-  json_int(j, "polygons_before", st->polygons_before);
-  json_int(j, "polygons_after", st->polygons_after);
-  json_number(j, "rate_nodes", st->rate_nodes);
-  json_number(j, "rate_polygons", st->rate_polygons);
-  json_int(j, "explicit_polygons", st->explicit_polygons);
+  cli_json_object_begin(j, key);
+  cli_json_string(j, "mode", mode_name(st->mode));
+  cli_json_object_row_begin(j, "nodes_before");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) cli_json_int(j, hoct_config_name(c), st->nodes_before[c]);
+  cli_json_object_end(j);
+  cli_json_object_row_begin(j, "nodes_after");
+  for (int c = 1; c < HOCT_CONFIG_COUNT; c++) cli_json_int(j, hoct_config_name(c), st->nodes_after[c]);
+  cli_json_object_end(j);
+  cli_json_int(j, "total_before", st->total_before);
+  cli_json_int(j, "total_after", st->total_after);
+  cli_json_int(j, "polygons_before", st->polygons_before);
+  cli_json_int(j, "polygons_after", st->polygons_after);
+  cli_json_number(j, "rate_nodes", st->rate_nodes);
+  cli_json_number(j, "rate_polygons", st->rate_polygons);
+  cli_json_int(j, "explicit_polygons", st->explicit_polygons);
   if (st->mode == HOCT_SURFACE_MULTIRES) {
-    json_int(j, "focus_cells", st->focus_cells);
-    json_int(j, "approx_cells", st->approx_cells);
-    json_number(j, "max_approx_error", st->max_approx_error);
-    json_number(j, "u_surface", st->u_surface);
+    cli_json_int(j, "focus_cells", st->focus_cells);
+    cli_json_int(j, "approx_cells", st->approx_cells);
+    cli_json_number(j, "max_approx_error", st->max_approx_error);
+    cli_json_number(j, "u_surface", st->u_surface);
   }
-  json_number(j, "seconds_extract", st->seconds_extract);
-  json_number(j, "seconds_merge", st->seconds_merge);
-  json_object_end(j);
+  cli_json_number(j, "seconds_extract", st->seconds_extract);
+  cli_json_number(j, "seconds_merge", st->seconds_merge);
+  cli_json_object_end(j);
 }
 
 
@@ -293,37 +293,37 @@ int cmd_surface(int argc, char **argv) {
 
   if (json) {
     cli_json j;
-    json_init(&j, rep);
-    json_object_begin(&j, NULL);
-    json_string(&j, "input", in);
-    json_string(&j, "output", out);
-    json_number(&j, "iso", iso);
-    json_string(&j, "mode", mode_name(ss.mode));
-    json_bool(&j, "merged", !unmerged);
-    json_bool(&j, "reused_stored_encoding", reused);
-    json_number(&j, "u", ti.u);
-    json_bool(&j, "empty", empty);
-    json_int(&j, "vertices", (int64_t)ms.vertices);
-    json_int(&j, "triangles", (int64_t)ms.triangles);
-    json_int(&j, "polygons", (int64_t)ms.polygons);
-    json_int(&j, "boundary_edges", (int64_t)ms.boundary_edges);
-    json_int(&j, "boundary_edges_off_border", (int64_t)ms.boundary_off_box);
-    json_int(&j, "euler", ms.euler);
-    json_number(&j, "area_world", ms.world_area);
-    json_number(&j, "volume_world", ms.world_volume);
+    cli_json_init(&j, rep);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "input", in);
+    cli_json_string(&j, "output", out);
+    cli_json_number(&j, "iso", iso);
+    cli_json_string(&j, "mode", mode_name(ss.mode));
+    cli_json_bool(&j, "merged", !unmerged);
+    cli_json_bool(&j, "reused_stored_encoding", reused);
+    cli_json_number(&j, "u", ti.u);
+    cli_json_bool(&j, "empty", empty);
+    cli_json_int(&j, "vertices", (int64_t)ms.vertices);
+    cli_json_int(&j, "triangles", (int64_t)ms.triangles);
+    cli_json_int(&j, "polygons", (int64_t)ms.polygons);
+    cli_json_int(&j, "boundary_edges", (int64_t)ms.boundary_edges);
+    cli_json_int(&j, "boundary_edges_off_border", (int64_t)ms.boundary_off_box);
+    cli_json_int(&j, "euler", ms.euler);
+    cli_json_number(&j, "area_world", ms.world_area);
+    cli_json_number(&j, "volume_world", ms.world_volume);
     json_stats(&j, "encoding", &ss);
     if (stats) {
       json_stats(&j, "other_mode", &so);
-      json_number(&j, multires ? "hausdorff_full_multires" : "hausdorff_full_adaptive", hausdorff);
+      cli_json_number(&j, multires ? "hausdorff_full_multires" : "hausdorff_full_adaptive", hausdorff);
     }
-    json_object_begin(&j, "seconds");
-    json_number(&j, "load", t_load);
-    json_number(&j, "surface", t_surface);
-    json_number(&j, "mesh", t_mesh);
-    json_number(&j, "write", t_write);
-    json_object_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    cli_json_object_begin(&j, "seconds");
+    cli_json_number(&j, "load", t_load);
+    cli_json_number(&j, "surface", t_surface);
+    cli_json_number(&j, "mesh", t_mesh);
+    cli_json_number(&j, "write", t_write);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     fprintf(rep, "input     %s (u = %g)\n", in, ti.u);
     fprintf(rep, "surface   iso %g, %s, %s%s\n", iso,

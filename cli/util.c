@@ -380,7 +380,7 @@ int cli_volume_stats(const hoct_volume *v, cli_stats *s) {
 
 /* ---- JSON ---------------------------------------------------------------------------- */
 
-void json_init(cli_json *j, FILE *fp) {
+void cli_json_init(cli_json *j, FILE *fp) {
   memset(j, 0, sizeof *j);
   j->fp = fp;
 }
@@ -443,20 +443,20 @@ static void json_close(cli_json *j, char c) {
   fputc(c, j->fp);
 }
 
-void json_object_begin(cli_json *j, const char *key) { json_open(j, key, '{', 0); }
-void json_object_end(cli_json *j) { json_close(j, '}'); }
-void json_array_begin(cli_json *j, const char *key) { json_open(j, key, '[', 0); }
-void json_row_begin(cli_json *j, const char *key) { json_open(j, key, '[', 1); }
-void json_object_row_begin(cli_json *j, const char *key) { json_open(j, key, '{', 1); }
-void json_array_end(cli_json *j) { json_close(j, ']'); }
+void cli_json_object_begin(cli_json *j, const char *key) { json_open(j, key, '{', 0); }
+void cli_json_object_end(cli_json *j) { json_close(j, '}'); }
+void cli_json_array_begin(cli_json *j, const char *key) { json_open(j, key, '[', 0); }
+void cli_json_row_begin(cli_json *j, const char *key) { json_open(j, key, '[', 1); }
+void cli_json_object_row_begin(cli_json *j, const char *key) { json_open(j, key, '{', 1); }
+void cli_json_array_end(cli_json *j) { json_close(j, ']'); }
 
-void json_string(cli_json *j, const char *key, const char *value) {
+void cli_json_string(cli_json *j, const char *key, const char *value) {
   json_pre(j, key);
   if (value) json_write_string(j->fp, value);
   else fputs("null", j->fp);
 }
 
-void json_number(cli_json *j, const char *key, double value) {
+void cli_json_number(cli_json *j, const char *key, double value) {
   json_pre(j, key);
   if (!isfinite(value)) fputs("null", j->fp);
   else if (value == floor(value) && fabs(value) < 9e15) fprintf(j->fp, "%.0f", value);
@@ -468,33 +468,33 @@ void json_number(cli_json *j, const char *key, double value) {
   }
 }
 
-void json_int(cli_json *j, const char *key, int64_t value) {
+void cli_json_int(cli_json *j, const char *key, int64_t value) {
   json_pre(j, key);
   fprintf(j->fp, "%lld", (long long)value);
 }
 
-void json_bool(cli_json *j, const char *key, int value) {
+void cli_json_bool(cli_json *j, const char *key, int value) {
   json_pre(j, key);
   fputs(value ? "true" : "false", j->fp);
 }
 
-void json_null(cli_json *j, const char *key) {
+void cli_json_null(cli_json *j, const char *key) {
   json_pre(j, key);
   fputs("null", j->fp);
 }
 
-void json_finish(cli_json *j) {
+void cli_json_finish(cli_json *j) {
   fputc('\n', j->fp);
   fflush(j->fp);
 }
 
 void cli_json_io(cli_json *j, const char *in, const char *out, const hoct_volume *v) {
-  json_string(j, "input", in);
-  json_string(j, "output", out);
-  json_row_begin(j, "dims");
-  for (int a = 0; a < 3; a++) json_int(j, NULL, v->dims[a]);
-  json_array_end(j);
-  json_string(j, "type", hoct_type_name(v->type));
+  cli_json_string(j, "input", in);
+  cli_json_string(j, "output", out);
+  cli_json_row_begin(j, "dims");
+  for (int a = 0; a < 3; a++) cli_json_int(j, NULL, v->dims[a]);
+  cli_json_array_end(j);
+  cli_json_string(j, "type", hoct_type_name(v->type));
 }
 
 int cli_default_threads(void) {
