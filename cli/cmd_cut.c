@@ -136,7 +136,8 @@ int cmd_cut(int argc, char **argv) {
     return cli_usage("cut", "--json and -o - would both write to standard output");
 
   hoct_error err = {0};
-  hoct_cut_opts o = hoct_cut_defaults();
+  hoct_cut_opts o;
+  hoct_cut_opts_init(&o);
   hoct_focus_extra extra;
   int frc = cli_focus_resolve(&fo, &o.focus, &extra, "cut");
   if (frc) return frc;
@@ -193,38 +194,38 @@ int cmd_cut(int argc, char **argv) {
   const char *mname = !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "sweep";
   if (json) {
     cli_json j;
-    json_init(&j, rep);
-    json_object_begin(&j, NULL);
-    json_string(&j, "input", in);
-    json_int(&j, "depth", cut->depth);
-    json_number(&j, "u_build", cut->u_build);
-    json_number(&j, "u_focus", cut->u_focus);
-    json_number(&j, "u_context", cut->u_context);
-    json_int(&j, "brick", cut->brick);
-    json_int(&j, "border", cut->border);
-    json_int(&j, "budget_bytes", cut->budget);
-    json_string(&j, "method", mname);
-    json_string(&j, "note", cut->note);
-    json_int(&j, "nodes", cut->count);
-    json_int(&j, "texels", cut->texels);
-    json_int(&j, "bytes", cut->bytes);
-    json_number(&j, "max_error", cut->max_error);
-    json_number(&j, "max_weighted_error", cut->max_weighted);
-    json_int(&j, "over_tolerance", cut->over_tolerance);
+    cli_json_init(&j, rep);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "input", in);
+    cli_json_int(&j, "depth", cut->depth);
+    cli_json_number(&j, "u_build", cut->u_build);
+    cli_json_number(&j, "u_focus", cut->u_focus);
+    cli_json_number(&j, "u_context", cut->u_context);
+    cli_json_int(&j, "brick", cut->brick);
+    cli_json_int(&j, "border", cut->border);
+    cli_json_int(&j, "budget_bytes", cut->budget);
+    cli_json_string(&j, "method", mname);
+    cli_json_string(&j, "note", cut->note);
+    cli_json_int(&j, "nodes", cut->count);
+    cli_json_int(&j, "texels", cut->texels);
+    cli_json_int(&j, "bytes", cut->bytes);
+    cli_json_number(&j, "max_error", cut->max_error);
+    cli_json_number(&j, "max_weighted_error", cut->max_weighted);
+    cli_json_int(&j, "over_tolerance", cut->over_tolerance);
     if (bricks) {
-      json_string(&j, "bricks", bricks_dir);
-      json_int(&j, "seam_texels", bricks->seam_texels);
-      json_number(&j, "max_seam", seam);
+      cli_json_string(&j, "bricks", bricks_dir);
+      cli_json_int(&j, "seam_texels", bricks->seam_texels);
+      cli_json_number(&j, "max_seam", seam);
     }
-    if (out) json_string(&j, "output", out);
-    json_object_begin(&j, "seconds");
-    json_number(&j, "load", t_load);
-    json_number(&j, "select", t_select);
-    json_number(&j, "bricks", t_bricks);
-    json_number(&j, "write_bricks", t_write);
-    json_object_end(&j);
-    json_object_end(&j);
-    json_finish(&j);
+    if (out) cli_json_string(&j, "output", out);
+    cli_json_object_begin(&j, "seconds");
+    cli_json_number(&j, "load", t_load);
+    cli_json_number(&j, "select", t_select);
+    cli_json_number(&j, "bricks", t_bricks);
+    cli_json_number(&j, "write_bricks", t_write);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
   } else {
     char b1[32], b2[32];
     fprintf(rep, "input     %s: depth %d, built with u = %g\n", in, cut->depth, cut->u_build);
