@@ -44,6 +44,8 @@ def main():
         parts = rel.split(os.sep)
         st = parts[1] if parts[0] == "src" else "surface"
         key = "/".join(parts[1:] if parts[0] == "src" else parts)[:-2]
+        if parts[0] == "src" and not os.path.exists(os.path.join(src, "src", key)):
+            continue  # a stale object of a source that was removed or moved
         stage[key], name[key] = st, key
         d, u = set(), set()
         for f in nm(o):
