@@ -67,14 +67,8 @@ static double share(const hoct_hsurface *s, const double b[6]) {
 static hoct_xpolygon *polys_of(const hoct_hsurface *s, size_t *n) {
   hoct_error err;
   hoct_xpolygon *p;
-  size_t np, ne;
-  if (hoct_hsurface_polygons(s, &p, &np, &err)) die(&err);
-  const hoct_xpolygon *e = hoct_hsurface_explicit(s, &ne);
-  hoct_xpolygon *q = realloc(p, (np + ne + 1) * sizeof *q);
-  if (!q) exit(1);
-  if (ne) memcpy(q + np, e, ne * sizeof *q);
-  *n = np + ne;
-  return q;
+  if (hoct_hsurface_polygons(s, NULL, &p, n, &err)) die(&err);
+  return p;
 }
 
 static void mesh_counts(const hoct_xpolygon *p, size_t n, const hoct_volume *vol, size_t *polys,
@@ -133,7 +127,7 @@ int main(int argc, char **argv) {
     hoct_build_opts bo = hoct_build_defaults(0);
     if (hoct_tree_build(v, &bo, &t, &err)) die(&err);
     hoct_hsurface *full = NULL;
-    if (hoct_hsurface_build(t, j->iso, HOCT_SURFACE_FULL, 1, &full, &err)) die(&err);
+    if (hoct_hsurface_build(t, j->iso, NULL, &full, &err)) die(&err);
     hoct_surface_stats sf;
     hoct_hsurface_get_stats(full, &sf);
     size_t nf, mf_p, mf_t;
@@ -150,7 +144,8 @@ int main(int argc, char **argv) {
       }
       box_of(v->dims, hi, b);
       double in = share(full, b);
-      hoct_msurface_opts o = hoct_msurface_defaults();
+      hoct_msurface_opts o;
+      hoct_msurface_opts_init(&o);
       o.focus.has_box = 1;
       memcpy(o.focus.box, b, sizeof b);
       o.u_surface = us;

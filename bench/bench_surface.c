@@ -218,8 +218,7 @@ int main(int argc, char **argv) {
         hoct_hsurface *s1 = NULL;
         hoct_mesh *m1 = NULL;
         double a = now();
-        hoct_status st1 = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1, 1,
-                                                      &s1, &err);
+        hoct_status st1 = hoct_hsurface_build(lt, jobs[jb].iso, NULL, &s1, &err);
         if (!st1) st1 = hoct_mesh_build_hsurface(s1, NULL, &m1, &err);
         one = st1 ? 0 : now() - a;
         hoct_mesh_free(m1);
@@ -228,12 +227,14 @@ int main(int argc, char **argv) {
       hoct_mesh_opts mo;
       hoct_mesh_opts_init(&mo);
       mo.threads = BENCH_THREADS;
+      hoct_surface_opts so;
+      hoct_surface_opts_init(&so);
+      so.threads = BENCH_THREADS;
       /* a build that merges, as the CLI does: the leaf level merges during extraction, the
        * levels above after it (the encoding's own clock splits the two) */
       hoct_hsurface_forget_merges();
       double t0 = now();
-      hoct_status st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1,
-                                                   BENCH_THREADS, &s, &err);
+      hoct_status st = hoct_hsurface_build(lt, jobs[jb].iso, &so, &s, &err);
       double t2 = now(), t1 = t0;
       if (!st) {
         hoct_surface_stats ts;
@@ -259,12 +260,11 @@ int main(int argc, char **argv) {
           double other = jobs[jb ^ 1].iso;
           hoct_hsurface *w = NULL;
           hoct_hsurface_forget_merges();
-          if (!hoct_hsurface_build_threads(lt, other, HOCT_SURFACE_FULL, 1, BENCH_THREADS, &w, &err)) {
+          if (!hoct_hsurface_build(lt, other, &so, &w, &err)) {
             hoct_hsurface_free(w);
             w = NULL;
             double a = now();
-            if (!hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_FULL, 1, BENCH_THREADS,
-                                             &w, &err))
+            if (!hoct_hsurface_build(lt, jobs[jb].iso, &so, &w, &err))
               warm = now() - a;
           }
           hoct_hsurface_free(w);
@@ -328,16 +328,19 @@ int main(int argc, char **argv) {
     hoct_status st = hoct_tree_build(vol, &bo, &t, &err);
     if (!st) st = hoct_tree_save(t, tmp, &err);
     if (!st) st = hoct_tree_load(tmp, &lt, &err);
-    if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, HOCT_SURFACE_FULL, 1, &fs, &err);
-    if (!st) st = hoct_hsurface_polygons(fs, &fp, &nf, &err);
+    if (!st) st = hoct_hsurface_build(t, jobs[jb].iso, NULL, &fs, &err);
+    if (!st) st = hoct_hsurface_polygons(fs, NULL, &fp, &nf, &err);
     /* timed, from the loaded .hoct: adaptive extraction, merge, polygons and mesh */
     hoct_mesh_opts mo;
     hoct_mesh_opts_init(&mo);
     mo.threads = BENCH_THREADS;
+    hoct_surface_opts ao;
+    hoct_surface_opts_init(&ao);
+    ao.mode = HOCT_SURFACE_ADAPTIVE;
+    ao.threads = BENCH_THREADS;
     hoct_hsurface_forget_merges();
     double t0 = now(), t1 = t0, t2 = t0, t3 = t0;
-    if (!st) st = hoct_hsurface_build_threads(lt, jobs[jb].iso, HOCT_SURFACE_ADAPTIVE, 1,
-                                              BENCH_THREADS, &as, &err);
+    if (!st) st = hoct_hsurface_build(lt, jobs[jb].iso, &ao, &as, &err);
     t2 = now();
     if (!st) { /* the leaf level merged during extraction, the rest after (its own clock) */
       hoct_surface_stats ts;
@@ -347,17 +350,8 @@ int main(int argc, char **argv) {
     if (!st) st = hoct_mesh_build_hsurface(as, &mo, &m, &err);
     t3 = now();
     /* the polygons again, untimed, for the Hausdorff distance */
-    if (!st) st = hoct_hsurface_polygons_threads(as, BENCH_THREADS, &ap, &na, &err);
-    const hoct_xpolygon *ex = st ? NULL : hoct_hsurface_explicit(as, &ne);
-    if (!st && ne) {
-      hoct_xpolygon *all = realloc(ap, (na + ne) * sizeof *all);
-      if (!all) st = hoct_fail(&err, HOCT_ERR_NOMEM, "out of memory");
-      else {
-        ap = all;
-        memcpy(ap + na, ex, ne * sizeof *ex);
-        na += ne;
-      }
-    }
+    if (!st) st = hoct_hsurface_polygons(as, &ao, &ap, &na, &err);
+    if (!st) hoct_hsurface_explicit(as, &ne);
     if (!st) st = hoct_surface_hausdorff(ap, na, fp, nf, 0.25, &h1, &h2, &err);
     if (st) {
       printf("| %s | %g | FAILED: %s |\n", jobs[jb].scan, jobs[jb].iso, err.msg);

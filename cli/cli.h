@@ -113,10 +113,6 @@ int cli_focus_given(const cli_focus *f);
 int cli_focus_resolve(const cli_focus *f, hoct_focus *out, hoct_focus_extra *extra,
                       const char *cmd);
 
-/* Every polygon of a surface encoding: its rebuilt polygons and then its crack patches
- * (adaptive and multiresolution), in a new array the caller frees; on up to `threads`. */
-hoct_status cli_surface_polygons(const hoct_hsurface *s, int threads, hoct_xpolygon **polys,
-                                 size_t *n, hoct_error *err);
 /* Threads to use by default: the online processors, 1 to 16. */
 int cli_default_threads(void);
 

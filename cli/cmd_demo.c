@@ -124,7 +124,10 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   double t0 = cli_now();
   hoct_status st = hoct_tree_load(path, &t, &err);
   int threads = cli_default_threads();
-  if (!st) st = hoct_hsurface_get_threads(t, path, iso, HOCT_SURFACE_FULL, threads, &s, &reused, &err);
+  hoct_surface_opts so;
+  hoct_surface_opts_init(&so);
+  so.threads = threads;
+  if (!st) st = hoct_hsurface_get(t, path, iso, &so, &s, &reused, &err);
   hoct_mesh_opts mo;
   hoct_mesh_opts_init(&mo);
   if (t) mo.vol = hoct_tree_volume(t);
@@ -149,7 +152,8 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   if (!st) st = hoct_cut_write_json(cut, NULL, cut_path, &err);
   t0 = cli_now();
   if (!st) {
-    hoct_msurface_opts mo2 = hoct_msurface_defaults();
+    hoct_msurface_opts mo2;
+    hoct_msurface_opts_init(&mo2);
     mo2.focus = co.focus;
     mo2.threads = threads;
     st = hoct_hsurface_build_focus(t, iso, &mo2, &mr, NULL, &err);

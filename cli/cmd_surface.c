@@ -124,8 +124,11 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, int 
   hoct_xpolygon *pa = NULL, *pb = NULL;
   size_t na = 0, nb = 0;
   double ab = 0, ba = 0;
-  hoct_status st = cli_surface_polygons(a, threads, &pa, &na, err);
-  if (!st) st = cli_surface_polygons(b, threads, &pb, &nb, err);
+  hoct_surface_opts so;
+  hoct_surface_opts_init(&so);
+  so.threads = threads;
+  hoct_status st = hoct_hsurface_polygons(a, &so, &pa, &na, err);
+  if (!st) st = hoct_hsurface_polygons(b, &so, &pb, &nb, err);
   if (!st && na && nb) st = hoct_surface_hausdorff(pa, na, pb, nb, 0.25, &ab, &ba, err);
   free(pa);
   free(pb);
@@ -207,7 +210,8 @@ int cmd_surface(int argc, char **argv) {
   if (multires && adaptive)
     return cli_usage("surface", "--adaptive and a focus exclude each other (a focus already "
                      "gives a multiresolution surface)");
-  hoct_msurface_opts mso = hoct_msurface_defaults();
+  hoct_msurface_opts mso;
+  hoct_msurface_opts_init(&mso);
   if (multires) {
     int frc = cli_focus_resolve(&fo, &mso.focus, NULL, "surface");
     if (frc) return frc;
@@ -239,15 +243,20 @@ int cmd_surface(int argc, char **argv) {
   hoct_tree_info ti;
   hoct_tree_get_info(tree, &ti);
   hoct_surface_mode mode = adaptive ? HOCT_SURFACE_ADAPTIVE : HOCT_SURFACE_FULL;
+  hoct_surface_opts sopt;
+  hoct_surface_opts_init(&sopt);
+  sopt.mode = mode;
+  sopt.merge = !unmerged;
+  sopt.threads = (int)threads;
   t0 = cli_now();
   hoct_status st;
   char note[256] = "";
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
   else if (is_hoct && !nostore && !unmerged)
-    st = hoct_hsurface_get_threads(tree, in, iso, mode, (int)threads, &surf, &reused, &err);
+    st = hoct_hsurface_get(tree, in, iso, &sopt, &surf, &reused, &err);
   else
-    st = hoct_hsurface_build_threads(tree, iso, mode, !unmerged, (int)threads, &surf, &err);
+    st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
   if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
@@ -256,9 +265,9 @@ int cmd_surface(int argc, char **argv) {
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
-    if (hoct_hsurface_build_threads(tree, iso,
-                                    adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE,
-                                    !unmerged, (int)threads, &other, &err)) {
+    hoct_surface_opts oopt = sopt;
+    oopt.mode = adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE;
+    if (hoct_hsurface_build(tree, iso, &oopt, &other, &err)) {
       cli_fail_err(&err);
       goto done;
     }

@@ -502,22 +502,3 @@ int cli_default_threads(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-hoct_status cli_surface_polygons(const hoct_hsurface *s, int threads, hoct_xpolygon **polys,
-                                 size_t *n, hoct_error *err) {
-  size_t ne = 0;
-  hoct_status st = hoct_hsurface_polygons_threads(s, threads, polys, n, err);
-  if (st) return st;
-  const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
-  if (ne) {
-    hoct_xpolygon *all = realloc(*polys, (*n + ne) * sizeof *all);
-    if (!all) {
-      free(*polys);
-      *polys = NULL;
-      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-    }
-    *polys = all;
-    memcpy(all + *n, ex, ne * sizeof *ex);
-    *n += ne;
-  }
-  return HOCT_OK;
-}

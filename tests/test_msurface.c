@@ -37,7 +37,8 @@ static void check_focus(const char *name, const hoct_tree *t, double iso, const 
   hoct_error err;
   hoct_tree_info ti;
   hoct_tree_get_info(t, &ti);
-  hoct_msurface_opts o = hoct_msurface_defaults();
+  hoct_msurface_opts o;
+  hoct_msurface_opts_init(&o);
   o.focus.has_box = 1;
   memcpy(o.focus.box, box, sizeof o.focus.box);
   o.u_surface = u_surface;
@@ -46,7 +47,7 @@ static void check_focus(const char *name, const hoct_tree *t, double iso, const 
   REQUIRE_OK(hoct_hsurface_build_focus(t, iso, &o, &raw, NULL, &err), err);
   o.merge = 1;
   REQUIRE_OK(hoct_hsurface_build_focus(t, iso, &o, &mer, NULL, &err), err);
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 1, &full, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, NULL, &full, &err), err);
   CHECK(hoct_hsurface_mode(mer) == HOCT_SURFACE_MULTIRES);
 
   /* closed */
@@ -141,13 +142,14 @@ static void check_everything(const hoct_tree *t, double iso) {
   hoct_error err;
   hoct_tree_info ti;
   hoct_tree_get_info(t, &ti);
-  hoct_msurface_opts o = hoct_msurface_defaults();
+  hoct_msurface_opts o;
+  hoct_msurface_opts_init(&o);
   o.focus.has_range = 1;
   o.focus.lo = ti.value_min;
   o.focus.hi = ti.value_max;
   hoct_hsurface *m = NULL, *f = NULL;
   REQUIRE_OK(hoct_hsurface_build_focus(t, iso, &o, &m, NULL, &err), err);
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 1, &f, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, NULL, &f, &err), err);
   size_t na, nb;
   hoct_xpolygon *a = tsu_all_polys(m, &na), *b = tsu_all_polys(f, &nb);
   int same = 0;
@@ -164,7 +166,8 @@ static void check_everything(const hoct_tree *t, double iso) {
 static void check_bad(const hoct_tree *t) {
   hoct_error err;
   hoct_hsurface *s = NULL;
-  hoct_msurface_opts o = hoct_msurface_defaults();
+  hoct_msurface_opts o;
+  hoct_msurface_opts_init(&o);
   CHECK(hoct_hsurface_build_focus(t, 1000, &o, &s, NULL, &err) == HOCT_ERR_ARG && !s);
   CHECK(strstr(err.msg, "focus") != NULL);
   o.focus.has_box = 1;

@@ -21,7 +21,7 @@ static void cross_check_open_edges(void) {
   o.q = 0;
   REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
   hoct_hsurface *s = NULL;
-  REQUIRE_OK(hoct_hsurface_build(t, 1000, HOCT_SURFACE_ADAPTIVE, 1, &s, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, 1000, TSU_OPTS(HOCT_SURFACE_ADAPTIVE, 1), &s, &err), err);
   size_t n, np, a = 0, b = 0, ne;
   hoct_xpolygon *p = tsu_all_polys(s, &n);
   hoct_hsurface_explicit(s, &ne);

@@ -69,8 +69,8 @@ int main(void) {
   const char *path = hoct_test_path("t.hoct");
   REQUIRE_OK(hoct_tree_save(t, path, &err), err);
   hoct_hsurface *full = NULL, *ad = NULL, *back = NULL;
-  REQUIRE_OK(hoct_hsurface_build(t, 1000, HOCT_SURFACE_FULL, 1, &full, &err), err);
-  REQUIRE_OK(hoct_hsurface_build(t, 1000, HOCT_SURFACE_ADAPTIVE, 1, &ad, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, 1000, NULL, &full, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, 1000, TSU_OPTS(HOCT_SURFACE_ADAPTIVE, 1), &ad, &err), err);
   size_t npatch;
   hoct_hsurface_explicit(ad, &npatch);
   CHECK(npatch > 0);
@@ -96,10 +96,10 @@ int main(void) {
   file_container_free(&c);
   hoct_hsurface *other = NULL;
   int reused = -1;
-  REQUIRE_OK(hoct_hsurface_get(t, path, 990, HOCT_SURFACE_FULL, &other, &reused, &err), err);
+  REQUIRE_OK(hoct_hsurface_get(t, path, 990, NULL, &other, &reused, &err), err);
   CHECK(reused == 0);
   hoct_hsurface_free(other);
-  REQUIRE_OK(hoct_hsurface_get(t, path, 990, HOCT_SURFACE_FULL, &other, &reused, &err), err);
+  REQUIRE_OK(hoct_hsurface_get(t, path, 990, NULL, &other, &reused, &err), err);
   CHECK(reused == 1 && hoct_hsurface_iso(other) == 990);
   hoct_hsurface_free(other);
   hoct_tree *t2 = NULL;

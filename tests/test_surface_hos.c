@@ -23,20 +23,20 @@ static void check_empty(void) {
   for (int m = 0; m < 2; m++)
     for (int i = 0; i < 3; i++) {
       hoct_hsurface *s = NULL;
-      REQUIRE_OK(hoct_hsurface_build(t, isos[i], (hoct_surface_mode)m, 1, &s, &err), err);
+      REQUIRE_OK(hoct_hsurface_build(t, isos[i], TSU_OPTS((hoct_surface_mode)m, 1), &s, &err), err);
       hoct_surface_stats st;
       hoct_hsurface_get_stats(s, &st);
       CHECK(st.total_before == 0 && st.total_after == 0 && st.explicit_polygons == 0);
       hoct_xpolygon *p;
       size_t n;
-      REQUIRE_OK(hoct_hsurface_polygons(s, &p, &n, &err), err);
+      REQUIRE_OK(hoct_hsurface_polygons(s, NULL, &p, &n, &err), err);
       CHECK(n == 0);
       free(p);
       hoct_hsurface_free(s);
     }
   {
     hoct_hsurface *a = NULL;
-    REQUIRE_OK(hoct_hsurface_build(t, 1000, HOCT_SURFACE_FULL, 1, &a, &err), err);
+    REQUIRE_OK(hoct_hsurface_build(t, 1000, NULL, &a, &err), err);
     hoct_surface_stats st;
     hoct_hsurface_get_stats(a, &st);
     char small[16], big[4096];
@@ -48,7 +48,7 @@ static void check_empty(void) {
     hoct_hsurface_free(a);
   }
   hoct_hsurface *s = NULL;
-  CHECK(hoct_hsurface_build(t, NAN, HOCT_SURFACE_FULL, 1, &s, &err) == HOCT_ERR_ARG && !s);
+  CHECK(hoct_hsurface_build(t, NAN, NULL, &s, &err) == HOCT_ERR_ARG && !s);
   CHECK(strstr(err.msg, "NaN") != NULL);
   hoct_tree_free(t);
   hoct_volume_free(v);

@@ -28,19 +28,14 @@ typedef struct run {
 static void make(const hoct_tree *t, double iso, hoct_surface_mode mode, int threads, int fused,
                  run *r) {
   hoct_error err;
-  REQUIRE_OK(hoct_hsurface_build_threads(t, iso, mode, fused, threads, &r->s, &err), err);
-  if (!fused) REQUIRE_OK(hoct_hsurface_merge_threads(r->s, threads, &err), err);
-  REQUIRE_OK(hoct_hsurface_polygons_threads(r->s, threads, &r->p, &r->np, &err), err);
-  size_t ne = 0;
-  const hoct_xpolygon *ex = hoct_hsurface_explicit(r->s, &ne);
-  if (ne) {
-    hoct_xpolygon *all = realloc(r->p, (r->np + ne) * sizeof *all);
-    CHECK(all != NULL);
-    if (!all) exit(1);
-    memcpy(all + r->np, ex, ne * sizeof *ex);
-    r->p = all;
-    r->np += ne;
-  }
+  hoct_surface_opts so;
+  hoct_surface_opts_init(&so);
+  so.mode = mode;
+  so.merge = fused;
+  so.threads = threads;
+  REQUIRE_OK(hoct_hsurface_build(t, iso, &so, &r->s, &err), err);
+  if (!fused) REQUIRE_OK(hoct_hsurface_merge(r->s, &so, &err), err);
+  REQUIRE_OK(hoct_hsurface_polygons(r->s, &so, &r->p, &r->np, &err), err);
   hoct_mesh_opts mo;
   hoct_mesh_opts_init(&mo);
   mo.threads = threads;

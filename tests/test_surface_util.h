@@ -216,19 +216,24 @@ static inline long tsu_check_full(const hoct_hsurface *s, const hoct_facets *fl,
   return bad;
 }
 
-/* all polygons of an encoding plus its explicit patches */
+/* all polygons of an encoding: its nodes' and its explicit patches */
 static inline hoct_xpolygon *tsu_all_polys(const hoct_hsurface *s, size_t *n) {
   hoct_error err;
   hoct_xpolygon *p;
-  size_t np, ne;
-  REQUIRE_OK(hoct_hsurface_polygons(s, &p, &np, &err), err);
-  const hoct_xpolygon *e = hoct_hsurface_explicit(s, &ne);
-  p = realloc(p, (np + ne + 1) * sizeof *p);
-  if (!p) exit(1);
-  if (ne) memcpy(p + np, e, ne * sizeof *p);
-  *n = np + ne;
+  REQUIRE_OK(hoct_hsurface_polygons(s, NULL, &p, n, &err), err);
   return p;
 }
+
+/* build options: the defaults with this mode and merge (the storage lives in the caller's
+ * block) */
+static inline const hoct_surface_opts *tsu_opts(hoct_surface_opts *o, hoct_surface_mode mode,
+                                                int merge) {
+  hoct_surface_opts_init(o);
+  o->mode = mode;
+  o->merge = merge;
+  return o;
+}
+#define TSU_OPTS(mode, merge) tsu_opts(&(hoct_surface_opts){0}, (mode), (merge))
 
 static inline size_t tsu_open_edges(const hoct_hsurface *s, const int64_t dims[3]) {
   hoct_error err;
@@ -248,7 +253,7 @@ static inline void tsu_check_volume(const char *name, const hoct_volume *vol, do
   hoct_facets fl = {0};
   REQUIRE_OK(hoct_discmc_extract(vol, iso, &fl, &err), err);
   hoct_hsurface *raw = NULL, *mer = NULL;
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &raw, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, TSU_OPTS(HOCT_SURFACE_FULL, 0), &raw, &err), err);
   long bad = tsu_check_full(raw, &fl, vol, iso, global);
   CHECKF(bad == 0, "%s iso %g: octree extraction differs from brute force in %ld places", name, iso, bad);
   int64_t counts[HOCT_CONFIG_COUNT];
@@ -258,7 +263,7 @@ static inline void tsu_check_volume(const char *name, const hoct_volume *vol, do
   for (int c = 1; c < HOCT_CONFIG_COUNT; c++)
     CHECKF(st.nodes_before[c] == counts[c], "%s: %s %lld vs %lld", name, hoct_config_name(c),
            (long long)st.nodes_before[c], (long long)counts[c]);
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 1, &mer, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, NULL, &mer, &err), err);
   bad = tsu_check_lossless(mer, &fl, global ? NULL : vol, iso);
   CHECKF(bad == 0, "%s iso %g: merge is not lossless in %ld places", name, iso, bad);
   hoct_surface_stats sm;
@@ -350,8 +355,8 @@ static inline void tsu_check_adaptive(const char *name, const hoct_volume *vol, 
   o.q = 0;
   REQUIRE_OK(hoct_tree_build(vol, &o, &t, &err), err);
   hoct_hsurface *raw = NULL, *mer = NULL, *full = NULL;
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_ADAPTIVE, 0, &raw, &err), err);
-  REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_ADAPTIVE, 1, &mer, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, TSU_OPTS(HOCT_SURFACE_ADAPTIVE, 0), &raw, &err), err);
+  REQUIRE_OK(hoct_hsurface_build(t, iso, TSU_OPTS(HOCT_SURFACE_ADAPTIVE, 1), &mer, &err), err);
   /* phantoms (hausdorff set): both surfaces; scans: the merged one (its union is the
    * unmerged one's, checked lossless below) */
   size_t o_raw = hausdorff ? tsu_open_edges(raw, vol->dims) : 0;
@@ -361,7 +366,8 @@ static inline void tsu_check_adaptive(const char *name, const hoct_volume *vol, 
   if (hausdorff && tsu_patches(raw) > 0) { /* without its patches the surface is open: they matter */
     hoct_xpolygon *p;
     size_t n, open = 0;
-    REQUIRE_OK(hoct_hsurface_polygons(raw, &p, &n, &err), err);
+    REQUIRE_OK(hoct_hsurface_polygons(raw, NULL, &p, &n, &err), err);
+    n -= tsu_patches(raw); /* the nodes' polygons alone: the patches come last */
     const int64_t lo[3] = {0, 0, 0};
     const int64_t hi[3] = {2 * (vol->dims[0] - 1), 2 * (vol->dims[1] - 1), 2 * (vol->dims[2] - 1)};
     REQUIRE_OK(hoct_surface_open_edges(p, n, lo, hi, &open, &err), err);
@@ -374,7 +380,7 @@ static inline void tsu_check_adaptive(const char *name, const hoct_volume *vol, 
   hoct_hsurface_get_stats(mer, &st);
   double hab = 0, hba = 0;
   if (hausdorff) {
-    REQUIRE_OK(hoct_hsurface_build(t, iso, HOCT_SURFACE_FULL, 0, &full, &err), err);
+    REQUIRE_OK(hoct_hsurface_build(t, iso, TSU_OPTS(HOCT_SURFACE_FULL, 0), &full, &err), err);
     size_t na, nb;
     hoct_xpolygon *a = tsu_all_polys(mer, &na), *b = tsu_all_polys(full, &nb);
     REQUIRE_OK(hoct_surface_hausdorff(a, na, b, nb, 1.0, &hab, &hba, &err), err);

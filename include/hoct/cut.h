@@ -59,8 +59,8 @@
 #ifndef HOCT_CUT_H
 #define HOCT_CUT_H
 
-#include "hoct/surface.h"
 #include "hoct/tree.h"
+#include "hoct/volume.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -205,52 +205,6 @@ HOCT_API hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, ho
  * bricks is not NULL, seam and the brick file name. */
 HOCT_API hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
                                 const char *path, hoct_error *err);
-
-/* ---- multiresolution surfaces (src/cut/msurface.c; paper Fig. 5) ---------------------- *
- *
- * A surface at full resolution where the user looks and coarser elsewhere, closed.
- *   Inside the focus (Imp = 1): every crossed leaf cell of the decoded volume, exactly the
- *     full-resolution encoding's cells (so, once merged, the same surface there).
- *   Outside: the coarsest crossed node n whose approximation has error <= u_surface / Imp(n).
- *     The approximation of n is the DiscMC case of its 8 decoded corner samples scaled to its
- *     cube (configuration and planes in the 13 families, as in the paper's adaptive
- *     extraction). Its error, recorded with it, is the larger of two sampled one-sided
- *     distances (index units) between it and the full-resolution surface: from every vertex
- *     and centroid of the full-resolution facets inside n to the approximation, and from
- *     points on the approximation (about one per unit of area, and its vertices) to the
- *     nearest full-resolution facet. A node whose approximation is empty while the
- *     full-resolution surface in it is not is never used (dropping a piece is not an error
- *     that a distance bounds).
- *   Seams: the lower-interest side adapts. Where a coarse cell meets finer cells, explicit
- *     crack patches in the coarse cell's face (the adaptive extraction's exact rule) close the
- *     surface; the finer side keeps its polygons unchanged.
- * The result is closed except on the volume's border, in both merged and unmerged form. */
-
-typedef struct hoct_msurface_opts {
-  hoct_focus focus;         /* a box and/or a value range (required) */
-  double u_surface;         /* tolerated surface error of a coarse node, index units (cells),
-                               divided by its Imp: u_surface / Imp (the focus itself, Imp = 1,
-                               is at full resolution). < 0: 1 */
-  int merge;                /* 1 (default): merge bottom-up, losslessly */
-  int threads;              /* for the full-resolution encoding it measures against and the
-                               merge (<= 1, the default: the calling thread); the choice of
-                               cells runs on the calling thread. Same result for any count */
-} hoct_msurface_opts;
-
-/* Defaults: no focus (must be set), u_surface 1, merge on. */
-HOCT_API hoct_msurface_opts hoct_msurface_defaults(void);
-
-/* Builds the multiresolution surface encoding of t at iso (mode HOCT_SURFACE_MULTIRES). The
- * focus is validated as for hoct_cut_select (inverted or outside box, empty range: HOCT_ERR_ARG);
- * a box partly outside the volume is clamped and note (when not NULL, 256 bytes) says so, else
- * it gets "". NaN iso or u_surface: HOCT_ERR_ARG. Free with hoct_hsurface_free. */
-HOCT_API hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
-                                      hoct_hsurface **out, char *note, hoct_error *err);
-
-/* The recorded error (index units) of terminal surface node idx at level: for a coarse
- * approximation its error, for a node merged from several the largest of theirs, 0 for a
- * full-resolution node. */
-HOCT_API double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx);
 
 #ifdef __cplusplus
 }

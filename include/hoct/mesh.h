@@ -127,7 +127,7 @@ HOCT_API hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
                             const hoct_mesh_opts *opts, hoct_mesh **out, hoct_error *err);
 
 /* The mesh of a surface encoding: the same mesh, byte for byte, as hoct_mesh_build of
- * hoct_hsurface_polygons(s) followed by hoct_hsurface_explicit(s), without making that
+ * hoct_hsurface_polygons(s) (the nodes' polygons, then the crack patches), without making that
  * array (the polygons are rebuilt a window at a time into one buffer, on opts->threads
  * threads): the fastest way from an encoding to triangles. Fails as hoct_mesh_build does,
  * and with HOCT_ERR_ARG when a node's rebuild fails. */

@@ -26,6 +26,9 @@
 #include "hoct/common.h"
 #include "hoct/volume.h"
 #include "hoct/tree.h"
+/* for hoct_focus, until it has a header of its own (hoct/focus.h); hoct/cut.h does not
+ * include this header */
+#include "hoct/cut.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -232,8 +235,8 @@ HOCT_API hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoc
 HOCT_API hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
                                       int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
 
-/* ==== the surface encoding on the Hybrid Octree (hosurface.c, merge.c, adaptive.c,
- *      surface_file.c) ========================================================== */
+/* ==== the surface encoding on the Hybrid Octree (hsurface.c, build.c, full.c, adaptive.c,
+ *      merge.c, memo.c, pcache.c, polygons.c, stats.c, surface_file.c) ================ */
 
 /* How the cells of an encoding are chosen.
  *   FULL      every crossed leaf cell of the decoded volume (hoct_tree_volume), the min/max
@@ -248,7 +251,7 @@ typedef enum hoct_surface_mode {
   HOCT_SURFACE_FULL = 0,
   HOCT_SURFACE_ADAPTIVE = 1,
   HOCT_SURFACE_MULTIRES = 2 /* leaf cells in a focus, coarse approximations outside, with the
-                               same crack patches (hoct/cut.h, hoct_hsurface_build_focus);
+                               same crack patches (hoct_hsurface_build_focus, below);
                                never stored in a file: it depends on the focus */
 } hoct_surface_mode;
 
@@ -289,31 +292,52 @@ typedef struct hoct_surface_stats {
 HOCT_API size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
                                 char *buf, size_t n);
 
-/* Builds the surface encoding of t at iso in the given mode and, when merge is non-zero,
- * merges it bottom-up (lossless). An isovalue outside the data range gives an empty encoding;
- * NaN is refused (HOCT_ERR_ARG). The encoding does not keep t. */
-HOCT_API hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, hoct_surface_mode mode,
-                                int merge, hoct_hsurface **out, hoct_error *err);
-/* Merges an encoding that was built without merging (no-op when already merged). */
-HOCT_API hoct_status hoct_hsurface_merge(hoct_hsurface *s, hoct_error *err);
-/* Threads. The same three steps on up to `threads` threads (<= 1: the calling thread only):
- * the full-resolution extraction (subtrees of the octree), the merge (sibling groups of a
- * level) and the polygons out (nodes). The results are the same for every thread count:
- * the same records in the same order, the same polygons in the same order; the adaptive
- * extraction is shared by subtrees too, its crack patches joined in order. A thread that
- * cannot be started is not an error: the others do its share. */
-HOCT_API hoct_status hoct_hsurface_build_threads(const hoct_tree *t, double iso, hoct_surface_mode mode,
-                                        int merge, int threads, hoct_hsurface **out,
-                                        hoct_error *err);
-HOCT_API hoct_status hoct_hsurface_merge_threads(hoct_hsurface *s, int threads, hoct_error *err);
-/* The merge of a group of 8 leaf cells depends on their DiscMC cases alone, so its answers
- * are remembered for the whole process (about 10 MiB at most, made on first use): a second
- * surface, of any tree and isovalue, reuses the groups the first one decided. This frees
- * that memory and forgets them (for a cold start in a benchmark); not while a surface is
- * being built or merged. */
+/* Options of a build (hoct_hsurface_build, hoct_hsurface_get), of the merge and of the
+ * polygons out; start from hoct_surface_opts_init. NULL options mean the defaults. */
+typedef struct hoct_surface_opts {
+  hoct_surface_mode mode; /* FULL (the default) or ADAPTIVE; a MULTIRES surface is
+                             hoct_hsurface_build_focus's */
+  int merge;              /* 1 (the default): merge bottom-up, losslessly; 0: the cells as
+                             extracted (hoct_hsurface_merge can merge them later) */
+  int threads;            /* <= 1 (the default): the calling thread only; else up to `threads`
+                             threads (at most 64) for the full-resolution extraction (subtrees of
+                             the octree), the adaptive one (subtrees too, its crack patches
+                             joined in order), the merge (sibling groups of a level) and the
+                             polygons out (nodes). The results are the same for every thread
+                             count: the same records in the same order, the same polygons in the
+                             same order. A thread that cannot be started is not an error: the
+                             others do its share. */
+} hoct_surface_opts;
+
+/* Defaults: FULL, merge on, one thread. */
+HOCT_API void hoct_surface_opts_init(hoct_surface_opts *o);
+
+/* Builds the surface encoding of t at iso in o->mode and, when o->merge is set, merges it
+ * bottom-up (lossless; the leaf level during extraction, the levels above after). An
+ * isovalue outside the data range gives an empty encoding; NaN and an unknown mode are
+ * refused (HOCT_ERR_ARG). The encoding does not keep t. */
+HOCT_API hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, const hoct_surface_opts *o,
+                                hoct_hsurface **out, hoct_error *err);
+/* Merges an encoding that was built without merging (no-op when already merged), on
+ * o->threads threads (o's mode and merge are not used). */
+HOCT_API hoct_status hoct_hsurface_merge(hoct_hsurface *s, const hoct_surface_opts *o,
+                                hoct_error *err);
+/* The merge memo. The merge of a sibling group depends on the group alone (its children's
+ * nodes moved to the parent's corner), so its answers are remembered for the whole process
+ * (about 10 MiB at most, made on first use, shared by threads): a second surface, of any tree
+ * and isovalue, reuses the groups the first one decided. It is the library's one
+ * process-wide object, and a cache of answers that are pure functions of their keys: it
+ * changes speed and never output. This frees that memory and forgets them (for a cold start
+ * in a benchmark); not while a surface is being built or merged. */
 HOCT_API void hoct_hsurface_forget_merges(void);
-HOCT_API hoct_status hoct_hsurface_polygons_threads(const hoct_hsurface *s, int threads,
-                                           hoct_xpolygon **polys, size_t *n, hoct_error *err);
+/* Every polygon of the encoding, for the mesh stage and for tools: the rebuilt patches of
+ * every terminal surface node (one per plane, in level and list order) followed by the
+ * explicit crack patches of an adaptive or multiresolution encoding (the last
+ * hoct_hsurface_explicit ones), in a new array the caller frees with free(). Exact, convex,
+ * oriented; the surface they make is closed except on the volume's border. On o->threads
+ * threads (o's mode and merge are not used). */
+HOCT_API hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, const hoct_surface_opts *o,
+                                   hoct_xpolygon **polys, size_t *n, hoct_error *err);
 HOCT_API void hoct_hsurface_free(hoct_hsurface *s);
 
 HOCT_API double hoct_hsurface_iso(const hoct_hsurface *s);
@@ -337,12 +361,9 @@ HOCT_API hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int lev
                                         hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count,
                                         hoct_error *err);
 
-/* For the mesh stage: every rebuilt polygon of the encoding (one per plane of every terminal
- * surface node), in a new array the caller frees with free(). Exact, convex, oriented. */
-HOCT_API hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, hoct_xpolygon **polys, size_t *n,
-                                   hoct_error *err);
-/* The explicit crack patches of an adaptive encoding (exact convex polygons lying in node
- * faces; they are not terminal surface nodes and take no part in merging). Owned by s. */
+/* The explicit crack patches of an adaptive or multiresolution encoding (exact convex
+ * polygons lying in node faces; they are not terminal surface nodes and take no part in
+ * merging), also the last ones hoct_hsurface_polygons gives. Owned by s. */
 HOCT_API const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, size_t *n);
 
 /* The part of convex polygon in inside the axis-aligned box [lo, hi] (doubled coordinates,
@@ -364,6 +385,53 @@ HOCT_API hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, c
                                    size_t nb, double density, double *a_to_b, double *b_to_a,
                                    hoct_error *err);
 
+/* ---- multiresolution surfaces (msurface.c; paper Fig. 5) ------------------------------ *
+ *
+ * A surface at full resolution where the user looks and coarser elsewhere, closed.
+ *   Inside the focus (Imp = 1): every crossed leaf cell of the decoded volume, exactly the
+ *     full-resolution encoding's cells (so, once merged, the same surface there).
+ *   Outside: the coarsest crossed node n whose approximation has error <= u_surface / Imp(n).
+ *     The approximation of n is the DiscMC case of its 8 decoded corner samples scaled to its
+ *     cube (configuration and planes in the 13 families, as in the paper's adaptive
+ *     extraction). Its error, recorded with it, is the larger of two sampled one-sided
+ *     distances (index units) between it and the full-resolution surface: from every vertex
+ *     and centroid of the full-resolution facets inside n to the approximation, and from
+ *     points on the approximation (about one per unit of area, and its vertices) to the
+ *     nearest full-resolution facet. A node whose approximation is empty while the
+ *     full-resolution surface in it is not is never used (dropping a piece is not an error
+ *     that a distance bounds).
+ *   Seams: the lower-interest side adapts. Where a coarse cell meets finer cells, explicit
+ *     crack patches in the coarse cell's face (the adaptive extraction's exact rule) close the
+ *     surface; the finer side keeps its polygons unchanged.
+ * The result is closed except on the volume's border, in both merged and unmerged form. */
+
+typedef struct hoct_msurface_opts {
+  hoct_focus focus;         /* a box and/or a value range (required) */
+  double u_surface;         /* tolerated surface error of a coarse node, index units (cells),
+                               divided by its Imp: u_surface / Imp (the focus itself, Imp = 1,
+                               is at full resolution). < 0: 1 */
+  int merge;                /* 1 (default): merge bottom-up, losslessly */
+  int threads;              /* for the full-resolution encoding it measures against and the
+                               merge (<= 1, the default: the calling thread); the choice of
+                               cells runs on the calling thread. Same result for any count */
+} hoct_msurface_opts;
+
+/* Defaults: no focus (must be set), u_surface 1, merge on, one thread. */
+HOCT_API void hoct_msurface_opts_init(hoct_msurface_opts *o);
+
+/* Builds the multiresolution surface encoding of t at iso (mode HOCT_SURFACE_MULTIRES); NULL
+ * options are the defaults, which have no focus and are refused. The
+ * focus is validated as for hoct_cut_select (inverted or outside box, empty range: HOCT_ERR_ARG);
+ * a box partly outside the volume is clamped and note (when not NULL, 256 bytes) says so, else
+ * it gets "". NaN iso or u_surface: HOCT_ERR_ARG. Free with hoct_hsurface_free. */
+HOCT_API hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
+                                      hoct_hsurface **out, char *note, hoct_error *err);
+
+/* The recorded error (index units) of terminal surface node idx at level: for a coarse
+ * approximation its error, for a node merged from several the largest of theirs, 0 for a
+ * full-resolution node. */
+HOCT_API double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx);
+
 /* ---- stored encodings (surface_file.c) ----------------------------------------------- */
 
 /* Adds the encoding to an existing .hoct file (saved from the tree it was built on) as a
@@ -375,15 +443,12 @@ HOCT_API hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path
  * or hostile section is refused with a message naming the file (HOCT_ERR_CORRUPT). */
 HOCT_API hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
                                hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err);
-/* The stored encoding for (iso, mode) when there is one, else built (and merged) from t and
- * saved into path; *reused says which. */
+/* The stored encoding for (iso, o->mode) when there is one, else built from t (merged,
+ * whatever o->merge says: what is stored is merged; on o->threads threads) and saved into
+ * path; *reused says which. */
 HOCT_API hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
-                              hoct_surface_mode mode, hoct_hsurface **out, int *reused,
+                              const hoct_surface_opts *o, hoct_hsurface **out, int *reused,
                               hoct_error *err);
-/* The same, building (when it must) on up to `threads` threads. */
-HOCT_API hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
-                                      hoct_surface_mode mode, int threads, hoct_hsurface **out,
-                                      int *reused, hoct_error *err);
 /* Serialised form (what the section holds) and its parser, for tests and tools. */
 HOCT_API hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
                                  hoct_error *err);

@@ -7,13 +7,13 @@
  * window rebuilds a run of nodes into a compact buffer of its own (only the vertices used),
  * reused from window to window, and the build reads the buffers in order. So every node is
  * rebuilt once, and the polygons, their order and the mesh are those of
- * hoct_hsurface_polygons followed by hoct_hsurface_explicit. */
+ * hoct_hsurface_polygons (the nodes' polygons, then the crack patches). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "mesh/mesh_internal.h"
+#include "surface/surface_internal.h"
 #include "util/par.h"
-#include "surface/surface_par.h"
 
 /* one task's rebuilt polygons */
 typedef struct fbuf {
@@ -80,7 +80,7 @@ static void fill_task(void *ctx, size_t task, int worker) {
     while (F->lofs[l + 1] <= k) l++;
     hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
     int n = 0;
-    if (!surf_polys_cached(F->s, F->cache[worker], l, &F->s->lv[l].r[k - F->lofs[l]], tmp, &n)) {
+    if (!surf_node_polys_cached(F->s, F->cache[worker], l, k - F->lofs[l], tmp, &n)) {
       b->fail = 2;
       return;
     }
@@ -184,7 +184,7 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
   hoct_status st = HOCT_OK;
   F.lofs = util_big_alloc(((size_t)F.depth + 2) * sizeof *F.lofs);
   if (!F.lofs) return hoct_fail(err, HOCT_ERR_NOMEM, "mesh: out of memory");
-  for (int l = 0; l <= F.depth; l++) F.lofs[l] = F.nnodes, F.nnodes += s->lv[l].n;
+  for (int l = 0; l <= F.depth; l++) F.lofs[l] = F.nnodes, F.nnodes += hoct_hsurface_count(s, l);
   F.lofs[F.depth + 1] = F.nnodes;
   size_t ne = 0, nev = 0;
   const hoct_xpolygon *ex = hoct_hsurface_explicit(s, &ne);
@@ -194,10 +194,10 @@ hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opt
       size_t before = 0;
       surf_pcache *c = surf_pcache_new();
       for (int l = 0; c && l <= F.depth; l++)
-        for (size_t k = 0; k < s->lv[l].n; k++) {
+        for (size_t k = 0; k < hoct_hsurface_count(s, l); k++) {
           int n = 0;
           uint32_t pack = 0;
-          if (surf_polys_shape(s, c, l, &s->lv[l].r[k], &n, &pack)) before += (size_t)n;
+          if (surf_node_polys_shape(s, c, l, k, &n, &pack)) before += (size_t)n;
         }
       surf_pcache_free(c);
       free(F.lofs);

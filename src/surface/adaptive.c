@@ -28,9 +28,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "surface/hosurface_internal.h"
-#include "surface/surface_internal.h"
-#include "surface/surface_par.h"
+#include "surface/hsurface.h"
+#include "util/par.h"
 
 /* Where a descent writes: one piece of the output in DFS order. A threaded run cuts the
  * descent at a fixed level into subtree tasks; the pieces before, between and after them

@@ -23,7 +23,7 @@
 #include <string.h>
 
 #include "file/container.h"
-#include "surface/hosurface_internal.h"
+#include "surface/hsurface.h"
 
 #define TAG_SURF FILE_TAG('S', 'U', 'R', 'F')
 #define SURF_VERSION 1
@@ -390,21 +390,19 @@ hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
 }
 
 hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
-                              hoct_surface_mode mode, hoct_hsurface **out, int *reused,
+                              const hoct_surface_opts *opts, hoct_hsurface **out, int *reused,
                               hoct_error *err) {
-  return hoct_hsurface_get_threads(t, path, iso, mode, 1, out, reused, err);
-}
-
-hoct_status hoct_hsurface_get_threads(const hoct_tree *t, const char *path, double iso,
-                                      hoct_surface_mode mode, int threads, hoct_hsurface **out,
-                                      int *reused, hoct_error *err) {
   *reused = 0;
-  hoct_status st = hoct_hsurface_load(path, t, iso, mode, out, err);
+  hoct_surface_opts o;
+  if (opts) o = *opts;
+  else hoct_surface_opts_init(&o);
+  o.merge = 1; /* what is stored is merged */
+  hoct_status st = hoct_hsurface_load(path, t, iso, o.mode, out, err);
   if (st != HOCT_OK || *out) {
     *reused = st == HOCT_OK;
     return st;
   }
-  st = hoct_hsurface_build_threads(t, iso, mode, 1, threads, out, err);
+  st = hoct_hsurface_build(t, iso, &o, out, err);
   if (st != HOCT_OK) return st;
   st = hoct_hsurface_save(*out, path, err);
   if (st != HOCT_OK) {

@@ -1,4 +1,6 @@
-/* surface_internal.h: helpers shared by the files of the surface stage (not public). */
+/* surface_internal.h: the surface stage's one door for later stages (the mesh), and helpers
+ * shared by the files of the stage (not public). The encoding object itself and the steps
+ * that build it are the stage's own (surface/hsurface.h). */
 #ifndef HOCT_SURFACE_INTERNAL_H
 #define HOCT_SURFACE_INTERNAL_H
 
@@ -58,5 +60,21 @@ void surf_dgrid_free(surf_dgrid *g);
 /* distance from p to the nearest triangle of g, or any distance <= enough as soon as one
  * triangle is that close (for callers that keep a running maximum; 0: always the nearest) */
 double surf_dgrid_dist(const surf_dgrid *g, const double p[3], double enough);
+
+/* ---- the nodes' polygons through a rebuild cache (pcache.c), for the mesh ----------------- */
+
+/* A per-thread cache of rebuilt extracted cells per (level, case) and of merged nodes in full
+ * cubes: the same polygons as rebuilding, made once. */
+typedef struct surf_pcache surf_pcache;
+surf_pcache *surf_pcache_new(void);
+void surf_pcache_free(surf_pcache *c);
+/* the rebuilt polygons of terminal surface node idx at level (hoct_hsurface_node_polygons,
+ * through the cache); 1 done, 0 failed */
+int surf_node_polys_cached(const hoct_hsurface *s, surf_pcache *c, int level, size_t idx,
+                           hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count);
+/* how many polygons that gives and their vertex counts (5 bits each, the first in the lowest
+ * bits), without making them where the cache knows; 1 done, 0 failed */
+int surf_node_polys_shape(const hoct_hsurface *s, surf_pcache *c, int level, size_t idx,
+                          int *count, uint32_t *nvpack);
 
 #endif

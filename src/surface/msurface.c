@@ -17,9 +17,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* cut_ctx: the resolved focus and Imp (src/cut/focus.c, which moves to src/focus/) */
 #include "cut/cut_internal.h"
-#include "surface/hosurface_internal.h"
-#include "surface/surface_internal.h"
+#include "surface/hsurface.h"
 
 /* ---- memo: (level, c) -> accepted, error ----------------------------------------------- */
 
@@ -248,12 +248,10 @@ static int starts_cell(void *vp, int level, const int64_t c[3]) {
   return ok;
 }
 
-hoct_msurface_opts hoct_msurface_defaults(void) {
-  hoct_msurface_opts o;
-  memset(&o, 0, sizeof o);
-  o.u_surface = 1;
-  o.merge = 1;
-  return o;
+void hoct_msurface_opts_init(hoct_msurface_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->u_surface = 1;
+  o->merge = 1;
 }
 
 /* the recorded error of every node: its own as a coarse cell, the largest of the cells it
@@ -274,11 +272,14 @@ static void record_errors(mctx *m) {
   }
 }
 
-hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
+hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *opts,
                                       hoct_hsurface **out, char *note, hoct_error *err) {
   if (note) note[0] = 0;
   if (out) *out = NULL;
-  if (!o || !out) return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no options or output");
+  if (!out) return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no output");
+  hoct_msurface_opts defaults;
+  hoct_msurface_opts_init(&defaults);
+  const hoct_msurface_opts *o = opts ? opts : &defaults;
   if (!o->focus.has_box && !o->focus.has_range)
     return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no focus (give a box or a value range)");
   double us = o->u_surface < 0 ? 1 : o->u_surface;
@@ -305,7 +306,11 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   m.L = m.s->L;
   double t0 = surf_now();
   hoct_hsurface *full = NULL;
-  st = hoct_hsurface_build_threads(t, iso, HOCT_SURFACE_FULL, 0, o->threads, &full, err);
+  hoct_surface_opts fo;
+  hoct_surface_opts_init(&fo);
+  fo.merge = 0;
+  fo.threads = o->threads;
+  st = hoct_hsurface_build(t, iso, &fo, &full, err);
   if (!st) {
     m.leaf = full->lv[m.L].r;
     m.nleaf = full->lv[m.L].n;
@@ -326,8 +331,8 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     for (size_t i = 0; i < m.memo.cap; i++)
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
-    st = surf_finish(m.s, t0, 0, 1, err);
-    if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
+    surf_finish(m.s, t0, 1);
+    if (o->merge) st = surf_merge_timed(m.s, o->threads, err);
     if (!st) record_errors(&m); /* on each cell, or the node it was merged into */
   }
   hoct_hsurface_free(full);
@@ -342,9 +347,4 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   }
   *out = m.s;
   return HOCT_OK;
-}
-
-double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx) {
-  if (level < 0 || level > s->L || idx >= s->lv[level].n) return 0;
-  return s->lv[level].r[idx].err;
 }
