@@ -17,9 +17,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cut/cut_internal.h"
-#include "surface/hosurface_internal.h"
-#include "surface/surface_internal.h"
+/* focus_ctx: the resolved focus and Imp */
+#include "focus/focus_internal.h"
+#include "surface/hsurface.h"
 
 /* ---- memo: (level, c) -> accepted, error ----------------------------------------------- */
 
@@ -81,7 +81,7 @@ typedef struct mctx {
   const hoct_volume *vol;
   double iso, u_surface;
   hoct_hsurface *s; /* being built */
-  cut_ctx cc;  /* the resolved focus */
+  focus_ctx fc; /* the resolved focus */
   int L;
   /* full resolution: leaf cells in Morton order, their Morton keys, their facets */
   const surf_rec *leaf;
@@ -237,7 +237,7 @@ static int starts_cell(void *vp, int level, const int64_t c[3]) {
   if (mx < m->iso || mn >= m->iso) return 1; /* no surface at any resolution */
   int64_t lo[3], hi[3];
   if (!surf_box(m->s, level, c, lo, hi)) return 0;
-  double imp = cut_ctx_imp(&m->cc, level, c[0], c[1], c[2]);
+  double imp = focus_imp(&m->fc, level, c[0], c[1], c[2]);
   if (imp >= 1) return 0;
   mslot *q = memo_find(&m->memo, level, c);
   if (q) return q->ok;
@@ -248,12 +248,10 @@ static int starts_cell(void *vp, int level, const int64_t c[3]) {
   return ok;
 }
 
-hoct_msurface_opts hoct_msurface_defaults(void) {
-  hoct_msurface_opts o;
-  memset(&o, 0, sizeof o);
-  o.u_surface = 1;
-  o.merge = 1;
-  return o;
+void hoct_msurface_opts_init(hoct_msurface_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->u_surface = 1;
+  o->merge = 1;
 }
 
 /* the recorded error of every node: its own as a coarse cell, the largest of the cells it
@@ -274,11 +272,14 @@ static void record_errors(mctx *m) {
   }
 }
 
-hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
+hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *opts,
                                       hoct_hsurface **out, char *note, hoct_error *err) {
   if (note) note[0] = 0;
   if (out) *out = NULL;
-  if (!o || !out) return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no options or output");
+  if (!out) return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no output");
+  hoct_msurface_opts defaults;
+  hoct_msurface_opts_init(&defaults);
+  const hoct_msurface_opts *o = opts ? opts : &defaults;
   if (!o->focus.has_box && !o->focus.has_range)
     return hoct_fail(err, HOCT_ERR_ARG, "multiresolution surface: no focus (give a box or a value range)");
   double us = o->u_surface < 0 ? 1 : o->u_surface;
@@ -289,24 +290,26 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   m.t = t;
   m.iso = iso;
   m.u_surface = us;
-  hoct_cut_opts co;
-  hoct_cut_opts_init(&co);
-  co.focus = o->focus;
-  hoct_cut resolved;
-  memset(&resolved, 0, sizeof resolved);
   hoct_status st = surf_create(t, iso, HOCT_SURFACE_MULTIRES, &m.s, err);
   if (st) return st;
-  st = cut_ctx_init(&m.cc, t, &co, &resolved, err);
+  hoct_tree_info info;
+  hoct_tree_get_info(t, &info);
+  char resolved_note[256] = "";
+  st = focus_resolve(&m.fc, t, &info, &o->focus, resolved_note, err);
   if (st) {
     hoct_hsurface_free(m.s);
     return st;
   }
-  if (note) memcpy(note, resolved.note, sizeof resolved.note);
+  if (note) memcpy(note, resolved_note, sizeof resolved_note);
   m.vol = hoct_tree_volume(t);
   m.L = m.s->L;
   double t0 = surf_now();
   hoct_hsurface *full = NULL;
-  st = hoct_hsurface_build_threads(t, iso, HOCT_SURFACE_FULL, 0, o->threads, &full, err);
+  hoct_surface_opts fo;
+  hoct_surface_opts_init(&fo);
+  fo.merge = 0;
+  fo.threads = o->threads;
+  st = hoct_hsurface_build(t, iso, &fo, &full, err);
   if (!st) {
     m.leaf = full->lv[m.L].r;
     m.nleaf = full->lv[m.L].n;
@@ -322,13 +325,13 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
     for (int l = 0; l < m.L; l++) ss->approx_cells += (int64_t)m.s->lv[l].n;
     for (size_t i = 0; i < m.s->lv[m.L].n; i++) {
       const int64_t *c = m.s->lv[m.L].r[i].c;
-      if (cut_ctx_imp(&m.cc, m.L, c[0], c[1], c[2]) >= 1) ss->focus_cells++;
+      if (focus_imp(&m.fc, m.L, c[0], c[1], c[2]) >= 1) ss->focus_cells++;
     }
     for (size_t i = 0; i < m.memo.cap; i++)
       if (m.memo.s[i].level >= 0 && m.memo.s[i].ok && m.memo.s[i].err > ss->max_approx_error)
         ss->max_approx_error = m.memo.s[i].err;
-    st = surf_finish(m.s, t0, 0, 1, err);
-    if (!st && o->merge) st = hoct_hsurface_merge_threads(m.s, o->threads, err);
+    surf_finish(m.s, t0, 1);
+    if (o->merge) st = surf_merge_timed(m.s, o->threads, err);
     if (!st) record_errors(&m); /* on each cell, or the node it was merged into */
   }
   hoct_hsurface_free(full);
@@ -343,9 +346,4 @@ hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct
   }
   *out = m.s;
   return HOCT_OK;
-}
-
-double hoct_hsurface_node_error(const hoct_hsurface *s, int level, size_t idx) {
-  if (level < 0 || level > s->L || idx >= s->lv[level].n) return 0;
-  return s->lv[level].r[idx].err;
 }
