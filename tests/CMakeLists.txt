@@ -29,3 +29,17 @@ foreach(src ${HOCT_CLI_TESTS})
     ENVIRONMENT "HOCT_DATA_DIR=${HOCT_DATA_DIR};HOCT_TEST_SRC=${CMAKE_CURRENT_SOURCE_DIR};HOCT_PYTHON=${HOCT_PYTHON}"
     SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
+
+# The installed library: examples/ built against a copy installed in a temporary prefix.
+if(HOCT_SANITIZE)
+  set(HOCT_EXAMPLE_FLAGS "-fsanitize=address,undefined")
+endif()
+add_test(NAME install_example COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_example.sh
+  ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} "${HOCT_EXAMPLE_FLAGS}")
+set_tests_properties(install_example PROPERTIES TIMEOUT 300)
+
+# The architecture (CODING.md): stage order, no circles, one naming rule, exports.
+if(HOCT_PYTHON)
+  add_test(NAME layout COMMAND ${HOCT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_layout.py
+    ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} $<TARGET_FILE:hoct_shared>)
+endif()
