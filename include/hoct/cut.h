@@ -124,12 +124,12 @@ typedef struct hoct_cut {
  * volume is clamped and said so in cut->note. *out is NULL on failure; free with
  * hoct_cut_free. */
 HOCT_API hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_cut **out,
-                            hoct_error *err);
+                                     hoct_error *err);
 HOCT_API void hoct_cut_free(hoct_cut *cut);
 
 /* Imp(n, f) of one node for the resolved focus of a cut (cut->focus); 1 without a focus. */
 HOCT_API double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int level, int64_t i,
-                           int64_t j, int64_t k);
+                                    int64_t j, int64_t k);
 
 /* The fewest texel bytes of any cut whose every node has Imp * E <= tau under the cut's
  * settings (the exact programme); INT64_MAX when none. For tests and benchmarks. */
@@ -147,15 +147,15 @@ typedef struct hoct_bricks {
 } hoct_bricks;
 
 /* Builds every brick of the cut from the tree's decoded volume. */
-HOCT_API hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
-                                  hoct_error *err);
+HOCT_API hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut,
+                                           hoct_bricks **out, hoct_error *err);
 HOCT_API void hoct_bricks_free(hoct_bricks *b);
 
 /* Sample position (index units, along axis a) of brick texel index ti (0 .. texels[a]-1,
  * borders included) of cut node n: the lattice, clamped to the node box inside and to the
  * volume outside. */
 HOCT_API int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_t dims[3],
-                                int a, int64_t ti);
+                                         int a, int64_t ti);
 
 /* Writes the bricks as NRRD files brick_000000.nrrd ... into the folder dir, atomically:
  * they are written into a temporary sibling folder which is then renamed to dir (an
@@ -166,7 +166,7 @@ HOCT_API hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, ho
  * node level, i, j, k, p, box, stride, texels, bytes, imp, error, tolerated, and, when
  * bricks is not NULL, seam and the brick file name. */
 HOCT_API hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
-                                const char *path, hoct_error *err);
+                                         const char *path, hoct_error *err);
 
 #ifdef __cplusplus
 }

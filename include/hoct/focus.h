@@ -52,7 +52,7 @@ typedef struct hoct_focus_extra {
  * the file name and the byte offset. Members present overwrite those of f; extra (may be
  * NULL) receives u_focus and u_context. */
 HOCT_API hoct_status hoct_focus_read_json(const char *path, hoct_focus *f, hoct_focus_extra *extra,
-                                 hoct_error *err);
+                                          hoct_error *err);
 
 #ifdef __cplusplus
 }

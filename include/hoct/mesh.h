@@ -125,8 +125,8 @@ typedef struct hoct_mesh {
  * simple, an ear clipping that finds no ear: the message says which polygon), and
  * HOCT_ERR_NOMEM. On failure *out is NULL. */
 HOCT_API hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
-                            const hoct_xpoint (*tris)[3], size_t ntris,
-                            const hoct_mesh_opts *opts, hoct_mesh **out, hoct_error *err);
+                                     const hoct_xpoint (*tris)[3], size_t ntris,
+                                     const hoct_mesh_opts *opts, hoct_mesh **out, hoct_error *err);
 
 /* The mesh of a surface encoding: the same mesh, byte for byte, as hoct_mesh_build of
  * hoct_hsurface_polygons(s) (the nodes' polygons, then the crack patches), without making that
@@ -134,7 +134,7 @@ HOCT_API hoct_status hoct_mesh_build(const hoct_xpolygon *polys, size_t npolys,
  * threads): the fastest way from an encoding to triangles. Fails as hoct_mesh_build does,
  * and with HOCT_ERR_ARG when a node's rebuild fails. */
 HOCT_API hoct_status hoct_mesh_build_hsurface(const hoct_hsurface *s, const hoct_mesh_opts *opts,
-                                     hoct_mesh **out, hoct_error *err);
+                                              hoct_mesh **out, hoct_error *err);
 
 /* Frees a mesh; NULL is ignored. */
 HOCT_API void hoct_mesh_free(hoct_mesh *mesh);
@@ -187,7 +187,7 @@ typedef struct hoct_mesh_write_opts {
  * counter-clockwise around the outward normal in world space. opts may be NULL (triangles,
  * normals when present, format from the name). */
 HOCT_API hoct_status hoct_mesh_write(const hoct_mesh *mesh, const char *path,
-                            const hoct_mesh_write_opts *opts, hoct_error *err);
+                                     const hoct_mesh_write_opts *opts, hoct_error *err);
 
 #ifdef __cplusplus
 }

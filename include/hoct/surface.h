@@ -94,14 +94,15 @@ typedef struct hoct_xpolygon {
  * given counter-clockwise around their plane's outward normal; triangles are fine. Fails with
  * HOCT_ERR_NOMEM only. */
 HOCT_API hoct_status hoct_xpolygons_same(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
-                                size_t nb, int *same, hoct_error *err);
+                                         size_t nb, int *same, hoct_error *err);
 
 /* Boundary of a surface: sets *open_edges to the number of elementary edges (each polygon edge
  * split at every vertex of the set lying on it) that are left after opposite edges cancel and
  * that do not lie in a face of the box [lo, lo + 2 cells] (doubled coordinates). 0 means the
  * surface is closed against the box boundary. */
-HOCT_API hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
-                                      int64_t cells, size_t *open_edges, hoct_error *err);
+HOCT_API hoct_status hoct_xpolygons_open_edges(const hoct_xpolygon *p, size_t n,
+                                               const int64_t lo[3], int64_t cells,
+                                               size_t *open_edges, hoct_error *err);
 
 /* ---- terminal surface configurations (names in geom.c, the rebuild in rebuild.c) ------- */
 
@@ -151,8 +152,8 @@ HOCT_API int hoct_config_creases(int config, int pairs[HOCT_SURFACE_MAX_CREASES]
  * *count <= HOCT_SURFACE_MAX_PLANES polygons to out, in plane order (out[k].plane says which).
  * Fails with HOCT_ERR_ARG on a bad configuration, direction, sign or box. */
 HOCT_API hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const int64_t lo[3],
-                                 int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
-                                 int *count, hoct_error *err);
+                                          int64_t cells, hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                                          int *count, hoct_error *err);
 
 /* The part of polygon in inside the box [lo, lo + 2 * cells] (doubled coordinates,
  * 1 <= cells <= 2^20), exactly: sets *out (same plane, same orientation, no repeated or
@@ -163,7 +164,7 @@ HOCT_API hoct_status hoct_surface_rebuild(const hoct_surface_node *node, const i
  * face between two children goes to both (the caller decides whose it is). For the merge test
  * "the parent's surface clipped to each child's cube equals the child's surface". */
 HOCT_API int hoct_xpolygon_clip_box(const hoct_xpolygon *in, const int64_t lo[3], int64_t cells,
-                           hoct_xpolygon *out);
+                                    hoct_xpolygon *out);
 
 /* ---- the DiscMC case table (discmc.c, table generated at build time) ------------------- */
 
@@ -226,12 +227,12 @@ HOCT_API void hoct_facets_free(hoct_facets *fl);
 /* DiscMC over every cell of vol at iso, brute force (no octree): appends the facets of every
  * crossed cell to out. Fails with HOCT_ERR_NOMEM (out keeps what it had) or HOCT_ERR_ARG. */
 HOCT_API hoct_status hoct_discmc_extract(const hoct_volume *vol, double iso, hoct_facets *out,
-                                hoct_error *err);
+                                         hoct_error *err);
 
 /* Counts the leaf cells of vol in each terminal configuration at iso (counts[HOCT_CONFIG_NONE]
  * gets the cells that are not crossed), brute force. Fails with HOCT_ERR_ARG only. */
 HOCT_API hoct_status hoct_discmc_count_configs(const hoct_volume *vol, double iso,
-                                      int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
+                                               int64_t counts[HOCT_CONFIG_COUNT], hoct_error *err);
 
 /* ==== the surface encoding on the Hybrid Octree (hsurface.c, build.c, full.c, adaptive.c,
  *      merge.c, memo.c, pcache.c, polygons.c, stats.c, surface_file.c) ================ */
@@ -287,8 +288,8 @@ typedef struct hoct_surface_stats {
  * always terminated when n > 0): rows F E DE B2 B3 B4 B* T, nodes, polygons, the rate by node
  * count and the rate by polygons (labelled), crack patches; columns before / after merging.
  * Returns the length the whole table needs, like snprintf. */
-HOCT_API size_t hoct_surface_stats_table(const hoct_surface_stats *full, const hoct_surface_stats *adaptive,
-                                char *buf, size_t n);
+HOCT_API size_t hoct_surface_stats_table(const hoct_surface_stats *full,
+                                         const hoct_surface_stats *adaptive, char *buf, size_t n);
 
 /* Options of a build (hoct_hsurface_build, hoct_hsurface_get), of the merge and of the
  * polygons out; start from hoct_surface_opts_init. NULL options mean the defaults. */
@@ -315,11 +316,11 @@ HOCT_API void hoct_surface_opts_init(hoct_surface_opts *o);
  * isovalue outside the data range gives an empty encoding; NaN and an unknown mode are
  * refused (HOCT_ERR_ARG). The encoding does not keep t. */
 HOCT_API hoct_status hoct_hsurface_build(const hoct_tree *t, double iso, const hoct_surface_opts *o,
-                                hoct_hsurface **out, hoct_error *err);
+                                         hoct_hsurface **out, hoct_error *err);
 /* Merges an encoding that was built without merging (no-op when already merged), on
  * o->threads threads (o's mode and merge are not used). */
 HOCT_API hoct_status hoct_hsurface_merge(hoct_hsurface *s, const hoct_surface_opts *o,
-                                hoct_error *err);
+                                         hoct_error *err);
 /* The merge memo. The merge of a sibling group depends on the group alone (its children's
  * nodes moved to the parent's corner), so its answers are remembered for the whole process
  * (about 10 MiB at most, made on first use, shared by threads): a second surface, of any tree
@@ -335,7 +336,7 @@ HOCT_API void hoct_hsurface_forget_merges(void);
  * oriented; the surface they make is closed except on the volume's border. On o->threads
  * threads (o's mode and merge are not used). */
 HOCT_API hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, const hoct_surface_opts *o,
-                                   hoct_xpolygon **polys, size_t *n, hoct_error *err);
+                                            hoct_xpolygon **polys, size_t *n, hoct_error *err);
 HOCT_API void hoct_hsurface_free(hoct_hsurface *s);
 
 HOCT_API double hoct_hsurface_iso(const hoct_hsurface *s);
@@ -348,16 +349,16 @@ HOCT_API void hoct_hsurface_get_stats(const hoct_hsurface *s, hoct_surface_stats
  * in Morton (z-) order, x lowest): their number at a level, and one of them. */
 HOCT_API size_t hoct_hsurface_count(const hoct_hsurface *s, int level);
 HOCT_API void hoct_hsurface_node(const hoct_hsurface *s, int level, size_t idx, int64_t c[3],
-                        hoct_surface_node *node);
+                                 hoct_surface_node *node);
 /* Index of the node at (level, c) or -1. */
 HOCT_API int64_t hoct_hsurface_find_node(const hoct_hsurface *s, int level, const int64_t c[3]);
 /* The box of a node in doubled coordinates, clipped to the volume: [lo, hi]. */
-HOCT_API void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3], int64_t lo[3],
-                            int64_t hi[3]);
+HOCT_API void hoct_hsurface_node_box(const hoct_hsurface *s, int level, const int64_t c[3],
+                                     int64_t lo[3], int64_t hi[3]);
 /* The rebuilt surface of one node (rebuild in its cube, clipped to the volume). */
 HOCT_API hoct_status hoct_hsurface_node_polygons(const hoct_hsurface *s, int level, size_t idx,
-                                        hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES], int *count,
-                                        hoct_error *err);
+                                                 hoct_xpolygon out[HOCT_SURFACE_MAX_PLANES],
+                                                 int *count, hoct_error *err);
 
 /* The explicit crack patches of an adaptive or multiresolution encoding (exact convex
  * polygons lying in node faces; they are not terminal surface nodes and take no part in
@@ -366,22 +367,23 @@ HOCT_API const hoct_xpolygon *hoct_hsurface_explicit(const hoct_hsurface *s, siz
 
 /* The part of convex polygon in inside the axis-aligned box [lo, hi] (doubled coordinates,
  * hi > lo on every axis, extents up to 2^21): like hoct_xpolygon_clip_box for any box. */
-HOCT_API int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3], const int64_t hi[3],
-                            hoct_xpolygon *out);
+HOCT_API int hoct_xpolygon_clip_aabb(const hoct_xpolygon *in, const int64_t lo[3],
+                                     const int64_t hi[3], hoct_xpolygon *out);
 
 /* Exact boundary of a large polygon set, in O(E log E): sets *open_edges to the number of line
  * intervals (every edge split at every endpoint of the set on its line) whose directed
  * multiplicities do not cancel, leaving out those lying in a face of the box [lo, hi]. */
 HOCT_API hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int64_t lo[3],
-                                    const int64_t hi[3], size_t *open_edges, hoct_error *err);
+                                             const int64_t hi[3], size_t *open_edges,
+                                             hoct_error *err);
 
 /* Symmetric Hausdorff distance between two polygon sets, sampled: points on every polygon of
  * one set (vertices, centroid, and a grid of about `density` points per unit of area), the
  * distance of each to the nearest polygon of the other set, exact point-triangle distances in
  * double; results in index units (half the doubled coordinates). */
-HOCT_API hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na, const hoct_xpolygon *b,
-                                   size_t nb, double density, double *a_to_b, double *b_to_a,
-                                   hoct_error *err);
+HOCT_API hoct_status hoct_surface_hausdorff(const hoct_xpolygon *a, size_t na,
+                                            const hoct_xpolygon *b, size_t nb, double density,
+                                            double *a_to_b, double *b_to_a, hoct_error *err);
 
 /* ---- multiresolution surfaces (msurface.c; paper Fig. 5) ------------------------------ *
  *
@@ -422,8 +424,9 @@ HOCT_API void hoct_msurface_opts_init(hoct_msurface_opts *o);
  * focus is validated as for hoct_cut_select (inverted or outside box, empty range: HOCT_ERR_ARG);
  * a box partly outside the volume is clamped and note (when not NULL, 256 bytes) says so, else
  * it gets "". NaN iso or u_surface: HOCT_ERR_ARG. Free with hoct_hsurface_free. */
-HOCT_API hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso, const hoct_msurface_opts *o,
-                                      hoct_hsurface **out, char *note, hoct_error *err);
+HOCT_API hoct_status hoct_hsurface_build_focus(const hoct_tree *t, double iso,
+                                               const hoct_msurface_opts *o, hoct_hsurface **out,
+                                               char *note, hoct_error *err);
 
 /* The recorded error (index units) of terminal surface node idx at level: for a coarse
  * approximation its error, for a node merged from several the largest of theirs, 0 for a
@@ -440,18 +443,19 @@ HOCT_API hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path
  * stored. When t is not NULL, the stored one must match its dimensions, depth and u. A damaged
  * or hostile section is refused with a message naming the file (HOCT_ERR_CORRUPT). */
 HOCT_API hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, double iso,
-                               hoct_surface_mode mode, hoct_hsurface **out, hoct_error *err);
+                                        hoct_surface_mode mode, hoct_hsurface **out,
+                                        hoct_error *err);
 /* The stored encoding for (iso, o->mode) when there is one, else built from t (merged,
  * whatever o->merge says: what is stored is merged; on o->threads threads) and saved into
  * path; *reused says which. */
 HOCT_API hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
-                              const hoct_surface_opts *o, hoct_hsurface **out, int *reused,
-                              hoct_error *err);
+                                       const hoct_surface_opts *o, hoct_hsurface **out, int *reused,
+                                       hoct_error *err);
 /* Serialised form (what the section holds) and its parser, for tests and tools. */
 HOCT_API hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
-                                 hoct_error *err);
+                                          hoct_error *err);
 HOCT_API hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const char *what,
-                                 hoct_hsurface **out, hoct_error *err);
+                                          hoct_hsurface **out, hoct_error *err);
 
 #ifdef __cplusplus
 }

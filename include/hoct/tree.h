@@ -50,7 +50,7 @@ HOCT_API void hoct_build_opts_init(hoct_build_opts *o);
 
 /* Encodes a volume. The tree keeps its own copy of everything it needs. */
 HOCT_API hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
-                            hoct_tree **out, hoct_error *err);
+                                     hoct_tree **out, hoct_error *err);
 HOCT_API void hoct_tree_free(hoct_tree *t);
 
 /* Reconstructs the volume from the tree (type, dims and geometry of the original). */
@@ -100,13 +100,14 @@ HOCT_API double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int
 /* Both at once (the extraction's test at every node it visits): min and max of the node's
  * samples, or 0 and 0 for an out-of-range node. */
 HOCT_API void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
-                          double *min, double *max);
+                                   double *min, double *max);
 /* e_p(n) for p = 0 .. depth - level. */
 HOCT_API double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
-                            int p);
+                                     int p);
 /* 1 when the node is a terminal volume node, 0 when above or below the cut. Leaf cells
  * (level == depth) are terminal unless an ancestor is. */
-HOCT_API int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k);
+HOCT_API int hoct_tree_node_terminal(const hoct_tree *t, int level, int64_t i, int64_t j,
+                                     int64_t k);
 
 #ifdef __cplusplus
 }

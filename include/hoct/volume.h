@@ -85,15 +85,15 @@ typedef struct hoct_read_opts {
  *   anything else       raw, only with opts->raw
  * Types: uint8, int8, uint16, int16, int32, float32. Float data with NaN or Inf is rejected
  * with the count and the first position. On failure *out is NULL. */
-HOCT_API hoct_status hoct_volume_read(const char *path, const hoct_read_opts *opts, hoct_volume **out,
-                             hoct_error *err);
+HOCT_API hoct_status hoct_volume_read(const char *path, const hoct_read_opts *opts,
+                                      hoct_volume **out, hoct_error *err);
 
 /* Writes a NRRD file (.nrrd attached, gzip encoded when gzip is non-zero; or a .nhdr with a
  * detached .raw beside it), with sizes, type, spacing, origin, direction and space. Writes
  * are atomic: the target either ends complete or keeps what it held before. path "-" writes
  * an attached NRRD to standard output. */
 HOCT_API hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
-                                   hoct_error *err);
+                                            hoct_error *err);
 
 /* ---- generated volumes (phantoms), for tests and the demo ----------------------------- */
 
