@@ -3,7 +3,9 @@
  * Every hoct function that can fail returns a hoct_status and, when the caller passes a
  * non-NULL hoct_error, fills it with a one-line message that names the file (where there is
  * one) and the reason, e.g. "scan.nhdr: data file holds 1200 bytes, header needs 14811136".
- * The library never prints, never exits and keeps no global state.
+ * The library never prints and never exits. It keeps no global state that changes results: the
+ * one process-wide object is the surface merge memo (hoct/surface.h), a cache of answers that
+ * depend only on their keys.
  */
 #ifndef HOCT_COMMON_H
 #define HOCT_COMMON_H
