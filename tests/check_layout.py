@@ -50,7 +50,8 @@ def main():
         d, u = set(), set()
         for f in nm(o):
             if len(f) == 3 and f[1] in "TDBRVWC":
-                d.add(f[2])
+                if not f[2].startswith("__"):  # the compiler's own (sanitizers' __odr_asan.*)
+                    d.add(f[2])
             elif len(f) == 2 and f[0] == "U":
                 u.add(f[1])
         defs[key], uses[key] = d, u
