@@ -292,28 +292,18 @@ static inline int64_t predict(const tree_corners_i *k, const tree_box *b, int64_
 #define T uint8_t
 #define ACC int32_t
 #include "tree/codec_tmpl.h"
-#undef ACC
-#undef T
 #define T int8_t
 #define ACC int32_t
 #include "tree/codec_tmpl.h"
-#undef ACC
-#undef T
 #define T uint16_t
 #define ACC int32_t
 #include "tree/codec_tmpl.h"
-#undef ACC
-#undef T
 #define T int16_t
 #define ACC int32_t
 #include "tree/codec_tmpl.h"
-#undef ACC
-#undef T
 #define T int32_t
 #define ACC int64_t
 #include "tree/codec_tmpl.h"
-#undef ACC
-#undef T
 
 static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   memset(c, 0, sizeof *c);
@@ -447,55 +437,31 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
 #define CTYPE int64_t
 #define FILL_FLOAT 0
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #define T int8_t
 #define ROWT int32_t
 #define CTYPE int64_t
 #define FILL_FLOAT 0
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #define T uint16_t
 #define ROWT int32_t
 #define CTYPE int64_t
 #define FILL_FLOAT 0
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #define T int16_t
 #define ROWT int32_t
 #define CTYPE int64_t
 #define FILL_FLOAT 0
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #define T int32_t
 #define ROWT int32_t
 #define CTYPE int64_t
 #define FILL_FLOAT 0
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #define T float
 #define ROWT float
 #define CTYPE double
 #define FILL_FLOAT 1
 #include "tree/codec_fill_tmpl.h"
-#undef FILL_FLOAT
-#undef CTYPE
-#undef ROWT
-#undef T
 #undef NAME
 
 hoct_status tree_fill(hoct_tree *t, hoct_error *err) {

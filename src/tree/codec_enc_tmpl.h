@@ -95,3 +95,5 @@ static size_t ENAME(hoct_tree *t, const T *orig, const iquant *quant, uint8_t *b
   return nb;
 }
 #undef ENC_AT
+#undef ENAME
+#undef MODE

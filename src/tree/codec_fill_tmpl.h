@@ -45,3 +45,7 @@ static int64_t NAME(fill)(hoct_tree *t, int l, int64_t i, int64_t j, int64_t k) 
     }
   return n;
 }
+#undef CTYPE
+#undef FILL_FLOAT
+#undef ROWT
+#undef T

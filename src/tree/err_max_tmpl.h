@@ -25,3 +25,4 @@ static void NAME(err_max)(tree_level *p, const tree_level *c, int q) {
     }
   }
 }
+#undef T

@@ -104,3 +104,4 @@ MINMAX_CLONES static int NAME(minmax_fast)(hoct_tree *t, const hoct_volume *vol)
   free(buf);
   return 1;
 }
+#undef T

@@ -1,5 +1,5 @@
 /* min/max of every node, bottom-up, for one sample type (tree.c's tree_minmax), included by
- * tree.c once per type. Placeholders (#defined by the includer, #undef'd after): T, the sample
+ * tree.c once per type. Placeholders (#defined by the includer; #undef'd at the end): T, the sample
  * type; NAME(f), f suffixed with the type. leaf_done: the size-2 level is filled already (by
  * minmax_fast_T). */
 
@@ -66,3 +66,4 @@ static void NAME(minmax)(hoct_tree *t, const hoct_volume *vol, int leaf_done) {
         }
   }
 }
+#undef T

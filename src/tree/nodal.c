@@ -68,28 +68,18 @@ static int clip_ok(const tree_corners_i *k) {
 #define T uint8_t
 #define ACC int32_t
 #include "tree/nodal_tmpl.h"
-#undef ACC
-#undef T
 #define T int8_t
 #define ACC int32_t
 #include "tree/nodal_tmpl.h"
-#undef ACC
-#undef T
 #define T uint16_t
 #define ACC int32_t
 #include "tree/nodal_tmpl.h"
-#undef ACC
-#undef T
 #define T int16_t
 #define ACC int32_t
 #include "tree/nodal_tmpl.h"
-#undef ACC
-#undef T
 #define T int32_t
 #define ACC int64_t
 #include "tree/nodal_tmpl.h"
-#undef ACC
-#undef T
 
 /* |a - b| for floats, where differing bits with equal values (-0 vs +0) still count, so that
  * a threshold of 0 means bit-exact */

@@ -1,5 +1,5 @@
 /* The nodal-error kernels of one integer sample type, included by nodal.c once per type.
- * Placeholders (#defined by the includer, #undef'd after): T, the sample type; ACC, the
+ * Placeholders (#defined by the includer; #undef'd at the end): T, the sample type; ACC, the
  * accumulator of the size-2 path (int32_t where the sums of 8 corners fit, else int64_t);
  * NAME(f), f suffixed with the type. Uses nodal.c's KERNEL, TREE_CLONES, CHUNK, rowgen and
  * clip_ok. */
@@ -7,13 +7,9 @@
 #define LANES 4
 #define VNAME NAME(e0_vec4)
 #include "tree/nodal_vec_tmpl.h"
-#undef VNAME
-#undef LANES
 #define LANES 8
 #define VNAME NAME(e0_vec8)
 #include "tree/nodal_vec_tmpl.h"
-#undef VNAME
-#undef LANES
 
 /* Power-of-two boxes (all but the clipped ones): the interpolation along a row is
  * (P + S dx) >> shift, fused with the comparison; the same integers as tree_interp_row_i.
@@ -177,3 +173,5 @@ TREE_CLONES static double NAME(e0)(const hoct_volume *vol, const tree_box *b, in
   return (double)e;
 }
 #undef E0_AT
+#undef ACC
+#undef T

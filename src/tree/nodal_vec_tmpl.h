@@ -54,3 +54,5 @@ KERNEL int64_t VNAME(const T *d, int64_t nx, int64_t nxy, const tree_box *b,
   for (int i = 0; i < LANES; i++) e = emax[i] > e ? emax[i] : e;
   return e;
 }
+#undef LANES
+#undef VNAME

@@ -106,22 +106,16 @@ void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 #define NAME(f) TREE_CAT(f, T)
 #define T uint8_t
 #include "tree/minmax_tmpl.h"
-#undef T
 #define T int8_t
 #include "tree/minmax_tmpl.h"
-#undef T
 #define T uint16_t
 #include "tree/minmax_tmpl.h"
-#undef T
 #define T int16_t
 #include "tree/minmax_tmpl.h"
-#undef T
 #define T int32_t
 #include "tree/minmax_tmpl.h"
-#undef T
 #define T float
 #include "tree/minmax_tmpl.h"
-#undef T
 
 /* Integer types (where the order of comparisons cannot matter, unlike -0 and +0 in float):
  * the size-2 nodes' 3 x 3 x 3 boxes separably, planes z0..z1 into one plane, its rows y0..y1
@@ -138,19 +132,14 @@ void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 #define SMAX(a, b) ((a) > (b) ? (a) : (b))
 #define T uint8_t
 #include "tree/minmax_fast_tmpl.h"
-#undef T
 #define T int8_t
 #include "tree/minmax_fast_tmpl.h"
-#undef T
 #define T uint16_t
 #include "tree/minmax_fast_tmpl.h"
-#undef T
 #define T int16_t
 #include "tree/minmax_fast_tmpl.h"
-#undef T
 #define T int32_t
 #include "tree/minmax_fast_tmpl.h"
-#undef T
 
 void tree_minmax(hoct_tree *t, const hoct_volume *vol) {
   if (t->L == 0) return;
@@ -182,13 +171,10 @@ double tree_typed_get(hoct_type type, const void *arr, int64_t i) {
  * of values already stored is stored exactly (what tree_err_set would do to it) */
 #define T uint16_t
 #include "tree/err_max_tmpl.h"
-#undef T
 #define T uint32_t
 #include "tree/err_max_tmpl.h"
-#undef T
 #define T float
 #include "tree/err_max_tmpl.h"
-#undef T
 #undef NAME
 
 hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err) {

@@ -1,5 +1,5 @@
 /* The smallest and largest of n samples of one type (hoct_volume_range), included by
- * util/volume.c once per type. Placeholders (#defined by the includer, #undef'd after): T,
+ * util/volume.c once per type. Placeholders (#defined by the includer; #undef'd at the end): T,
  * the sample type; NAME(f), f suffixed with the type. */
 
 static void NAME(range)(const T *p, int64_t n, double *min, double *max) {
@@ -11,3 +11,4 @@ static void NAME(range)(const T *p, int64_t n, double *min, double *max) {
   *min = lo;
   *max = hi;
 }
+#undef T

@@ -66,22 +66,16 @@ double hoct_volume_get(const hoct_volume *v, int64_t i, int64_t j, int64_t k) {
 #define NAME(f) UTIL_CAT(f, T)
 #define T uint8_t
 #include "util/range_tmpl.h"
-#undef T
 #define T int8_t
 #include "util/range_tmpl.h"
-#undef T
 #define T uint16_t
 #include "util/range_tmpl.h"
-#undef T
 #define T int16_t
 #include "util/range_tmpl.h"
-#undef T
 #define T int32_t
 #include "util/range_tmpl.h"
-#undef T
 #define T float
 #include "util/range_tmpl.h"
-#undef T
 #undef NAME
 
 void hoct_volume_range(const hoct_volume *v, double *min, double *max) {
