@@ -155,6 +155,74 @@ static void built_cases(void) {
   expect_fail(hoct_test_path("ok.raw"), &o6, "spacing");
 }
 
+/* Teem quotes header lines and the path in messages formatted into a 1025-byte buffer:
+ * hoct refuses lines it may quote above IO_NRRD_MAX_LINE (512) and paths above
+ * IO_NRRD_MAX_PATH (768) before Teem runs; comments and key/value pairs may be long. */
+static void nrrd_long(void) {
+  /* good: a 5000-byte comment, a 5000-byte key/value pair, %.17g space directions and a
+   * content line of exactly 512 bytes still read */
+  char p[1400];
+  snprintf(p, sizeof p, "%s", hoct_test_path("long_ok.nrrd"));
+  FILE *fp = fopen(p, "wb");
+  fprintf(fp, "NRRD0004\n# ");
+  for (int i = 0; i < 5000; i++) fputc('c', fp);
+  fprintf(fp, "\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 2 2 2\n"
+              "space directions: (-0.12345678901234567,-1.2345678901234567e-300,"
+              "0.98765432109876543) (1.2345678901234567e-300,0.98765432109876543,"
+              "0.12345678901234567) (-0.98765432109876543,1.2345678901234567e-300,"
+              "-0.12345678901234567)\nspace origin: (-123.45678901234567,-0.12345678901234567,"
+              "12345.678901234567)\ncontent: ");
+  for (int i = 0; i < 512 - 9; i++) fputc('x', fp);
+  fprintf(fp, "\nlong key ");
+  for (int i = 0; i < 300; i++) fputc('k', fp);
+  fprintf(fp, ":=");
+  for (int i = 0; i < 5000; i++) fputc('v', fp);
+  fprintf(fp, "\nkinds: domain domain domain\nencoding: raw\n\n");
+  for (int i = 0; i < 8; i++) fputc(i, fp);
+  fclose(fp);
+  hoct_error err;
+  hoct_volume *v = NULL;
+  if (hoct_volume_read(p, NULL, &v, &err) == HOCT_OK) {
+    CHECKF(v->dims[0] == 2 && ((uint8_t *)v->data)[7] == 7, "long_ok.nrrd: dims or samples");
+    hoct_volume_free(v);
+  } else {
+    CHECKF(0, "long_ok.nrrd: %s", err.msg);
+  }
+  /* a path of 776 bytes and one of 1002 (Teem quotes the path): refused before Teem; one of
+   * 700 with a bad header: Teem's own message, no overflow */
+  static const size_t lens[] = {700, 776, 1002};
+  for (size_t k = 0; k < sizeof lens / sizeof lens[0]; k++) {
+    char dir[1100];
+    size_t dl = (size_t)snprintf(dir, sizeof dir, "%s", hoct_test_tmpdir());
+    while (dl + 1 + 200 + 7 <= lens[k]) {
+      dir[dl++] = '/';
+      memset(dir + dl, 'D', 200);
+      dl += 200;
+      dir[dl] = 0;
+      mkdir(dir, 0755);
+    }
+    size_t pad = lens[k] - dl - 7; /* "/" + pad + ".nrrd" + "x" */
+    char q[1200];
+    memcpy(q, dir, dl);
+    q[dl] = '/';
+    q[dl + 1] = 'x';
+    memset(q + dl + 2, 'P', pad);
+    memcpy(q + dl + 2 + pad, ".nrrd", 6);
+    CHECKF(strlen(q) == lens[k], "path of %zu bytes, wanted %zu", strlen(q), lens[k]);
+    fp = fopen(q, "wb");
+    CHECKF(fp != NULL, "cannot create the %zu-byte path", lens[k]);
+    if (!fp) continue;
+    fprintf(fp, "NRRD0004\ntype: uint8\nencoding: raw\n\n");
+    fclose(fp);
+    v = NULL;
+    hoct_status st = hoct_volume_read(q, NULL, &v, &err);
+    hoct_status want = lens[k] > 768 ? HOCT_ERR_UNSUPPORTED : HOCT_ERR_FORMAT;
+    CHECKF(st == want && v == NULL, "%zu-byte path: status %d, wanted %d", lens[k], st, want);
+    CHECKF(strncmp(err.msg, q, strlen(err.msg) < strlen(q) ? strlen(err.msg) : strlen(q)) == 0,
+           "%zu-byte path: message does not start with the path", lens[k]);
+  }
+}
+
 static void nan_policy(void) {
   char p[1400], q[1400];
   snprintf(p, sizeof p, "%s/bad/nrrd_nan.nrrd", src_dir());
@@ -579,6 +647,7 @@ int main(void) {
   capture_begin();
   int n = bad_table();
   built_cases();
+  nrrd_long();
   nan_policy();
   seeds();
   long printed = capture_end();

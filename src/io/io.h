@@ -61,6 +61,17 @@ int io_ends_with(const char *path, const char *ext);
 /* Joins the folder of `header` with `rel` (unless rel is absolute); malloc'd, NULL on OOM. */
 char *io_sibling(const char *header, const char *rel);
 
+/* NRRD headers pass through Teem, whose error messages are formatted into a fixed buffer of
+ * 1025 bytes (AIR_STRLEN_HUGE) and quote the line or the path: a header line Teem may quote
+ * (any but comments and key/value pairs) breaks it from 955 bytes, a path from about 1000.
+ * hoct refuses longer ones first, with margin. */
+#define IO_NRRD_MAX_LINE 512
+#define IO_NRRD_MAX_PATH 768
+
+/* Checks the NRRD header in b[0, n) (the start of the file) before Teem reads it: the path
+ * and every line Teem may quote within the limits above, no NUL byte (io/nrrd_prescan.c). */
+hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n, hoct_error *err);
+
 /* The readers, one file each (opts is never NULL here). */
 hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err);

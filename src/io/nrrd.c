@@ -79,6 +79,11 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
     free(b);
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: not a NRRD file (no NRRD000x magic)", path);
   }
+  hoct_status st = io_nrrd_check_header(path, b, n, err);
+  if (st) {
+    free(b);
+    return st;
+  }
   *data_at = -1;
   for (size_t i = 0; i + 1 < n; i++) {
     if (b[i] != '\n') continue;
@@ -89,7 +94,6 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
    * device can block or never end: look for "data file:" here and refuse anything that is
    * not a regular file before Teem sees it. */
   size_t hend = *data_at > 0 ? (size_t)*data_at : n;
-  hoct_status st = HOCT_OK;
   for (size_t i = 0; i < hend && st == HOCT_OK;) {
     size_t e = i;
     while (e < hend && b[e] != '\n') e++;

@@ -87,6 +87,19 @@ put("nrrd_degenerate.nrrd", nrrd([("type", "uint8"), ("dimension", "3"), ("space
                                   ("encoding", "raw")], bytes(8)), "degenerate",
     "two parallel axes")
 
+# Teem formats its error messages into a 1025-byte stack buffer and quotes the line: from
+# 955 bytes it overflows (glibc: "buffer overflow detected"). hoct refuses such lines first.
+put("nrrd_longline.nrrd", "NRRD0004\n" + "A" * 1000 + "\n\n", "longer than",
+    "a header line of 1000 bytes (no field)")
+put("nrrd_longtype.nrrd", nrrd([("type", "A" * 1000)]), "longer than",
+    "a type of 1000 bytes")
+put("nrrd_longkey.nrrd", nrrd([("A" * 1000, "x")]), "longer than",
+    "a key of 1000 bytes that is not a field")
+put("nrrd_crline.nrrd", "NRRD0004\n# comment\rtype: " + "A" * 1000 + "\n\n", "longer than",
+    "a long type line after a comment ended by CR (Teem ends lines at CR too)")
+put("nrrd_nul.nrrd", b"NRRD0004\ntype: uint8\0 junk\ndimension: 3\nsizes: 2 2 2\n"
+    b"encoding: raw\n\n" + bytes(8), "NUL byte", "a NUL byte inside the header")
+
 
 # ---- NIfTI-1 ----------------------------------------------------------------------------
 def nii(dims=(3, 3, 3), datatype=4, bitpix=16, vox_offset=352.0, magic=b"n+1\0", data=None,

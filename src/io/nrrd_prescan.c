@@ -1,0 +1,79 @@
+/* The NRRD header as Teem will read it, checked before Teem sees it.
+ *
+ * Teem's biff formats every error message with vsprintf into a stack buffer of
+ * AIR_STRLEN_HUGE (1025) bytes (biffMsgAddVL, teem 1.12), and several messages quote the
+ * header line, the key of a line, or the file name: a line of 955 characters or a path of
+ * about 1000 overwrites the stack. So, before Teem runs:
+ *
+ * - the header is split into lines exactly as Teem's airOneLine does ("\n", "\r" or "\r\n"
+ *   end a line; the first empty line ends the header), so that what is checked here is what
+ *   Teem parses;
+ * - no line holds a NUL byte (Teem would read up to the NUL, this scan past it);
+ * - every line that Teem can quote in a message is at most IO_NRRD_MAX_LINE bytes: field
+ *   lines and lines Teem cannot classify. Comments ("#...") and key/value pairs
+ *   ("key:=value") are never quoted, so they may be as long as the header allows;
+ * - the header's path is at most IO_NRRD_MAX_PATH bytes.
+ *
+ * A line is classified as Teem's _nrrdReadNrrdParseField does: '#' first is a comment;
+ * else the text before the first ": ", if it is a field name (airEnumVal of nrrdField, the
+ * same call Teem makes), is a field; else a ":=" in that text (or in the whole line when it
+ * has no ": ") makes a key/value pair; else Teem refuses the line. */
+#include <string.h>
+#include <teem/nrrd.h>
+#include "io/io.h"
+
+/* The length of the line at b[i] (without its end) and where the next one starts, as
+ * Teem's airOneLine reads them. */
+static size_t line_end(const char *b, size_t n, size_t i, size_t *next) {
+  size_t e = i;
+  while (e < n && b[e] != '\n' && b[e] != '\r') e++;
+  *next = e;
+  if (e < n) *next = e + (b[e] == '\r' && e + 1 < n && b[e + 1] == '\n' ? 2 : 1);
+  return e - i;
+}
+
+/* What Teem makes of one header line: QUIET for a comment or a key/value pair (never
+ * quoted), else the nrrdField value, or nrrdField_unknown (Teem refuses the line and quotes
+ * it). */
+#define QUIET (-1)
+static int classify(const char *line, size_t len, char *key, size_t cap) {
+  if (len && line[0] == '#') return QUIET;
+  size_t kl = len; /* the text before the first ": " */
+  for (size_t i = 0; i + 1 < len; i++)
+    if (line[i] == ':' && line[i + 1] == ' ') {
+      kl = i;
+      break;
+    }
+  int kv = 0;
+  for (size_t i = 0; i + 1 < kl && !kv; i++) kv = line[i] == ':' && line[i + 1] == '=';
+  if (kl < len && !kv && kl < cap) {
+    memcpy(key, line, kl);
+    key[kl] = 0;
+    return airEnumVal(nrrdField, key);
+  }
+  return kv ? QUIET : nrrdField_unknown;
+}
+
+hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
+                                 hoct_error *err) {
+  if (strlen(path) > IO_NRRD_MAX_PATH)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: path longer than %d bytes (the most hoct passes "
+                     "to Teem)", path, IO_NRRD_MAX_PATH);
+  char key[64];
+  unsigned lineno = 0;
+  for (size_t i = 0, next; i < n; i = next) {
+    size_t len = line_end(b, n, i, &next);
+    lineno++;
+    if (len == 0) break; /* Teem's end of the header */
+    const char *line = b + i;
+    if (memchr(line, 0, len))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u of the header holds a NUL byte",
+                       path, lineno);
+    int f = classify(line, len, key, sizeof key);
+    if (f != QUIET && len > IO_NRRD_MAX_LINE)
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u of the header is %zu bytes, longer "
+                       "than %d (the most hoct passes to Teem)", path, lineno, len,
+                       IO_NRRD_MAX_LINE);
+  }
+  return HOCT_OK;
+}
