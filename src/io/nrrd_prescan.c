@@ -12,7 +12,9 @@
  * - every line that Teem can quote in a message is at most IO_NRRD_MAX_LINE bytes: field
  *   lines and lines Teem cannot classify. Comments ("#...") and key/value pairs
  *   ("key:=value") are never quoted, so they may be as long as the header allows;
- * - the header's path is at most IO_NRRD_MAX_PATH bytes.
+ * - the header's path is at most IO_NRRD_MAX_PATH bytes;
+ * - the per-axis fields come after "dimension", the space fields after "space" or "space
+ *   dimension", as the NRRD format requires (see per_axis below).
  *
  * A line is classified as Teem's _nrrdReadNrrdParseField does: '#' first is a comment;
  * else the text before the first ": ", if it is a field name (airEnumVal of nrrdField, the
@@ -54,6 +56,25 @@ static int classify(const char *line, size_t len, char *key, size_t cap) {
   return kv ? QUIET : nrrdField_unknown;
 }
 
+/* The fields that Teem parses only after "dimension" (its _CHECK_HAVE_DIM), and those only
+ * after "space" or "space dimension" (_CHECK_HAVE_SPACE_DIM). Before them, Teem refuses the
+ * header, but its kinds and centers parsers return without freeing their airMop (a copy
+ * of the line: the leak grows with the line), so hoct refuses such headers first. */
+static int per_axis(int f) {
+  switch (f) {
+  case nrrdField_sizes: case nrrdField_spacings: case nrrdField_thicknesses:
+  case nrrdField_axis_mins: case nrrdField_axis_maxs: case nrrdField_space_directions:
+  case nrrdField_centers: case nrrdField_kinds: case nrrdField_labels: case nrrdField_units:
+    return 1;
+  }
+  return 0;
+}
+
+static int per_space(int f) {
+  return f == nrrdField_space_directions || f == nrrdField_space_units ||
+         f == nrrdField_space_origin || f == nrrdField_measurement_frame;
+}
+
 hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
                                  hoct_error *err) {
   if (strlen(path) > IO_NRRD_MAX_PATH)
@@ -61,6 +82,7 @@ hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
                      "to Teem)", path, IO_NRRD_MAX_PATH);
   char key[64];
   unsigned lineno = 0;
+  int have_dim = 0, have_space = 0;
   for (size_t i = 0, next; i < n; i = next) {
     size_t len = line_end(b, n, i, &next);
     lineno++;
@@ -74,6 +96,15 @@ hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u of the header is %zu bytes, longer "
                        "than %d (the most hoct passes to Teem)", path, lineno, len,
                        IO_NRRD_MAX_LINE);
+    if (f == nrrdField_dimension) have_dim = 1;
+    if (f == nrrdField_space || f == nrrdField_space_dimension) have_space = 1;
+    if (!have_dim && per_axis(f))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u: '%s' comes before 'dimension' "
+                       "(NRRD needs the dimension first)", path, lineno,
+                       airEnumStr(nrrdField, f));
+    if (!have_space && per_space(f))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u: '%s' comes before 'space' or "
+                       "'space dimension'", path, lineno, airEnumStr(nrrdField, f));
   }
   return HOCT_OK;
 }

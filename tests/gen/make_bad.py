@@ -99,6 +99,19 @@ put("nrrd_crline.nrrd", "NRRD0004\n# comment\rtype: " + "A" * 1000 + "\n\n", "lo
     "a long type line after a comment ended by CR (Teem ends lines at CR too)")
 put("nrrd_nul.nrrd", b"NRRD0004\ntype: uint8\0 junk\ndimension: 3\nsizes: 2 2 2\n"
     b"encoding: raw\n\n" + bytes(8), "NUL byte", "a NUL byte inside the header")
+# Teem's kinds and centers parsers leak their copy of the line when no dimension came before
+put("nrrd_kindsfirst.nrrd", nrrd([("kinds", "domain domain domain"), ("type", "uint8")]),
+    "before 'dimension'", "kinds before dimension")
+put("nrrd_centersfirst.nrrd", nrrd([("type", "uint8"), ("centers", "cell cell cell"),
+                                    ("dimension", "3")]), "before 'dimension'",
+    "centers before dimension")
+put("nrrd_sizesfirst.nrrd", nrrd([("type", "uint8"), ("sizes", "2 2 2"), ("dimension", "3"),
+                                  ("encoding", "raw")], bytes(8)), "before 'dimension'",
+    "sizes before dimension")
+put("nrrd_originfirst.nrrd", nrrd([("type", "uint8"), ("dimension", "3"), ("sizes", "2 2 2"),
+                                   ("space origin", "(0,0,0)"), ("space", "RAS"),
+                                   ("encoding", "raw")], bytes(8)), "before 'space'",
+    "space origin before space")
 
 
 # ---- NIfTI-1 ----------------------------------------------------------------------------
