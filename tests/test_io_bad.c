@@ -129,6 +129,18 @@ static void built_cases(void) {
   alarm(20); /* a hang fails the test instead of stalling it */
   expect_fail(hoct_test_path("fifo.nhdr"), NULL, "not a regular file");
   expect_fail(hoct_test_path("fifo.raw"), &ropts, "not a regular file");
+  /* the same, with the field named as Teem also reads it: in capitals, and after a comment
+   * that ends with a CR (Teem ends lines at CR too) */
+  h = fopen(hoct_test_path("fifo_caps.nhdr"), "w");
+  fprintf(h, "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+             "Data File: fifo.raw\n");
+  fclose(h);
+  expect_fail(hoct_test_path("fifo_caps.nhdr"), NULL, "not a regular file");
+  h = fopen(hoct_test_path("fifo_cr.nhdr"), "w");
+  fprintf(h, "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n"
+             "# data\rdata file: fifo.raw\n");
+  fclose(h);
+  expect_fail(hoct_test_path("fifo_cr.nhdr"), NULL, "not a regular file");
   alarm(0);
   /* raw descriptions */
   unsigned char bytes[128] = {0};

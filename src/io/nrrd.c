@@ -90,33 +90,6 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
     if (b[i + 1] == '\n') { *data_at = (int64_t)(i + 2); break; }
     if (b[i + 1] == '\r' && i + 2 < n && b[i + 2] == '\n') { *data_at = (int64_t)(i + 3); break; }
   }
-  /* Teem opens a detached data file while it reads the header, and opening a FIFO or a
-   * device can block or never end: look for "data file:" here and refuse anything that is
-   * not a regular file before Teem sees it. */
-  size_t hend = *data_at > 0 ? (size_t)*data_at : n;
-  for (size_t i = 0; i < hend && st == HOCT_OK;) {
-    size_t e = i;
-    while (e < hend && b[e] != '\n') e++;
-    b[e] = 0;
-    char *line = b + i, *val = NULL;
-    if (strncmp(line, "data file:", 10) == 0) val = line + 10;
-    else if (strncmp(line, "datafile:", 9) == 0) val = line + 9;
-    if (val) {
-      while (*val == ' ' || *val == '\t') val++;
-      size_t vl = strlen(val);
-      while (vl && (val[vl - 1] == ' ' || val[vl - 1] == '\r' || val[vl - 1] == '\t')) val[--vl] = 0;
-      if (strncmp(val, "LIST", 4) == 0 || strpbrk(val, " \t%"))
-        st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
-      else {
-        char *dp = io_sibling(path, val);
-        int64_t ds;
-        if (!dp) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-        else st = io_file_size(path, dp, &ds, err);
-        free(dp);
-      }
-    }
-    i = e + 1;
-  }
   free(b);
   return st;
 }

@@ -14,12 +14,14 @@
  *   ("key:=value") are never quoted, so they may be as long as the header allows;
  * - the header's path is at most IO_NRRD_MAX_PATH bytes;
  * - the per-axis fields come after "dimension", the space fields after "space" or "space
- *   dimension", as the NRRD format requires (see per_axis below).
+ *   dimension", as the NRRD format requires (see per_axis below);
+ * - a detached data file is a regular file (see data_file below).
  *
  * A line is classified as Teem's _nrrdReadNrrdParseField does: '#' first is a comment;
  * else the text before the first ": ", if it is a field name (airEnumVal of nrrdField, the
  * same call Teem makes), is a field; else a ":=" in that text (or in the whole line when it
  * has no ": ") makes a key/value pair; else Teem refuses the line. */
+#include <stdlib.h>
 #include <string.h>
 #include <teem/nrrd.h>
 #include "io/io.h"
@@ -75,6 +77,31 @@ static int per_space(int f) {
          f == nrrdField_space_origin || f == nrrdField_measurement_frame;
 }
 
+/* Teem opens a detached data file while it reads the header, and opening a FIFO or a device
+ * can block or never end: the file a "data file" line names (found as Teem finds it, in any
+ * case and after a CR) must be a regular file, and lists and patterns are refused. */
+static hoct_status data_file(const char *path, const char *line, size_t len, hoct_error *err) {
+  char val[IO_NRRD_MAX_LINE + 1];
+  const char *v = strstr(line, ": ") + 2; /* classify found it within the line */
+  size_t vl = len - (size_t)(v - line);
+  while (vl && (*v == ' ' || *v == '\t')) v++, vl--;
+  memcpy(val, v, vl);
+  while (vl && (val[vl - 1] == ' ' || val[vl - 1] == '\t')) vl--;
+  val[vl] = 0;
+  if (strncmp(val, "LIST", 4) == 0 || strpbrk(val, " \t%"))
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data split over several files", path);
+  char *dp = io_sibling(path, val);
+  if (!dp) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  int64_t ds;
+  hoct_status st = strlen(dp) > IO_NRRD_MAX_PATH
+                       ? hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: data file path longer than "
+                                   "%d bytes (the most hoct passes to Teem)", path,
+                                   IO_NRRD_MAX_PATH)
+                       : io_file_size(path, dp, &ds, err);
+  free(dp);
+  return st;
+}
+
 hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
                                  hoct_error *err) {
   if (strlen(path) > IO_NRRD_MAX_PATH)
@@ -83,6 +110,7 @@ hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
   char key[64];
   unsigned lineno = 0;
   int have_dim = 0, have_space = 0;
+  hoct_status st;
   for (size_t i = 0, next; i < n; i = next) {
     size_t len = line_end(b, n, i, &next);
     lineno++;
@@ -96,6 +124,7 @@ hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n,
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: line %u of the header is %zu bytes, longer "
                        "than %d (the most hoct passes to Teem)", path, lineno, len,
                        IO_NRRD_MAX_LINE);
+    if (f == nrrdField_data_file && (st = data_file(path, line, len, err))) return st;
     if (f == nrrdField_dimension) have_dim = 1;
     if (f == nrrdField_space || f == nrrdField_space_dimension) have_space = 1;
     if (!have_dim && per_axis(f))
