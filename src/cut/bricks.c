@@ -26,7 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
-#include "cut/cut_internal.h"
+#include "cut/bricks_internal.h"
 #include "tree/interp.h"
 
 /* Position of texel t (borders excluded: t < 0 is the low border) of a node side [x0, x1] with
@@ -51,49 +51,6 @@ int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_
   return texel_pos(x0, x1, sp, cut_lattice(x0, x1, sp), dims[a], ti - border);
 }
 
-/* ---- cut lookup: (level, node) -> cut index, open addressing ------------------------- */
-
-typedef struct cmap {
-  uint64_t *key; /* level << 58 | linear index, + 1; 0 = empty */
-  int64_t *val;
-  uint64_t mask;
-} cmap;
-
-static uint64_t mix(uint64_t x) {
-  x ^= x >> 33;
-  x *= 0xff51afd7ed558ccdULL;
-  x ^= x >> 33;
-  x *= 0xc4ceb9fe1a85ec53ULL;
-  return x ^ (x >> 33);
-}
-
-static uint64_t ckey(const cut_ctx *c, int l, int64_t i, int64_t j, int64_t k) {
-  return ((uint64_t)l << 58 | (uint64_t)(i + c->ln[l][0] * (j + c->ln[l][1] * k))) + 1;
-}
-
-static int64_t cmap_get(const cmap *m, uint64_t key) {
-  for (uint64_t h = mix(key) & m->mask;; h = (h + 1) & m->mask) {
-    if (m->key[h] == key) return m->val[h];
-    if (!m->key[h]) return -1;
-  }
-}
-
-static void cmap_put(cmap *m, uint64_t key, int64_t v) {
-  uint64_t h = mix(key) & m->mask;
-  while (m->key[h]) h = (h + 1) & m->mask;
-  m->key[h] = key;
-  m->val[h] = v;
-}
-
-/* Leaf cell -> cut index. A dense grid of blocks as wide as the finest cut node where it is
- * small enough (one load per probe; the probes of the shell were most of the cost of small
- * bricks), else the hash map above with a small cache. */
-typedef struct cgrid {
-  int32_t *id; /* -1: no node (not reached for a cut that covers the volume) */
-  int gb;      /* log2 of the block side, in cells */
-  int64_t gd[3];
-} cgrid;
-
 /* One run of a brick's texels along an axis that fall into the same cell of a neighbour. */
 typedef struct crun {
   int64_t t0, t1; /* texel indices in the brick being built */
@@ -106,8 +63,8 @@ typedef struct bctx {
   const hoct_cut *cut;
   const hoct_volume *dec;
   hoct_bricks *out;
-  const cmap *map;
-  const cgrid *grid;
+  const cut_map *map;
+  const cut_grid *grid;
   int64_t cache[4]; /* recent hash lookups */
   int cbits;
   size_t ts;
@@ -164,8 +121,8 @@ static int64_t find_cell(bctx *x, const int64_t cell[3]) {
     if (x->cache[q] >= 0 && cell_in(&x->cut->nodes[x->cache[q]], cell)) return x->cache[q];
   int L = x->c.L;
   for (int l = 0; l <= L; l++) {
-    int64_t id = cmap_get(x->map, ckey(&x->c, l, cell[0] >> (L - l), cell[1] >> (L - l),
-                                       cell[2] >> (L - l)));
+    int64_t id = cut_map_get(x->map, cut_map_key(&x->c, l, cell[0] >> (L - l),
+                                                 cell[1] >> (L - l), cell[2] >> (L - l)));
     if (id >= 0) {
       memmove(x->cache + 1, x->cache, 3 * sizeof *x->cache);
       x->cache[0] = id;
@@ -309,7 +266,7 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
       int64_t b1 = n->box[b + 3] < ncell[b] ? n->box[b + 3] : ncell[b] - 1;
       int64_t d0 = n->box[d] - 1 < 0 ? 0 : n->box[d] - 1;
       int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
-      const cgrid *g = x->grid;
+      const cut_grid *g = x->grid;
       if (g) {
         /* the blocks of the cell walk below in its order, each probed once (a block is at
          * least min_cells wide): one load per block, skipping along each node found; the
@@ -658,37 +615,6 @@ static int worker_count(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-/* The dense grid when it costs little next to the cut itself; 0 when the hash map is used. */
-static int grid_init(cgrid *g, const hoct_cut *cut, const hoct_volume *dec) {
-  int lmax = 0;
-  for (int64_t q = 0; q < cut->count; q++)
-    if (cut->nodes[q].level > lmax) lmax = cut->nodes[q].level;
-  g->gb = cut->depth - lmax;
-  int64_t blocks = 1;
-  for (int a = 0; a < 3; a++) {
-    g->gd[a] = ((dec->dims[a] - 1) + ((int64_t)1 << g->gb) - 1) >> g->gb;
-    blocks *= g->gd[a];
-  }
-  if (cut->count > INT32_MAX || (blocks > ((int64_t)1 << 22) && blocks > 16 * cut->count))
-    return 0;
-  g->id = malloc((size_t)blocks * sizeof *g->id);
-  if (!g->id) return 0;
-  memset(g->id, 0xff, (size_t)blocks * sizeof *g->id);
-  for (int64_t q = 0; q < cut->count; q++) {
-    const int64_t *bx = cut->nodes[q].box;
-    int64_t lo[3], hi[3];
-    for (int a = 0; a < 3; a++) {
-      lo[a] = bx[a] >> g->gb;
-      hi[a] = bx[a + 3] > bx[a] ? (bx[a + 3] - 1) >> g->gb : lo[a] - 1;
-    }
-    for (int64_t k = lo[2]; k <= hi[2]; k++)
-      for (int64_t j = lo[1]; j <= hi[1]; j++)
-        for (int64_t i = lo[0]; i <= hi[0]; i++)
-          g->id[i + g->gd[0] * (j + g->gd[1] * k)] = (int32_t)q;
-  }
-  return 1;
-}
-
 hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
                                   hoct_error *err) {
   *out = NULL;
@@ -707,8 +633,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   for (int q = 0; q < 4; q++) x.cache[q] = -1;
   hoct_status st = HOCT_OK;
   int64_t *order = NULL;
-  cmap map = {0};
-  cgrid grid = {0};
+  cut_lookup lk = {0};
   hoct_bricks *bs = calloc(1, sizeof *bs);
   if (!bs) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   x.out = bs;
@@ -721,24 +646,10 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
     goto done;
   }
-  if (grid_init(&grid, cut, x.dec)) {
-    x.grid = &grid;
-  } else {
-    uint64_t cap = 16;
-    while (cap < 2 * (uint64_t)n) cap <<= 1;
-    map.key = calloc(cap, sizeof *map.key);
-    map.val = malloc(cap * sizeof *map.val);
-    if (!map.key || !map.val) {
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
-      goto done;
-    }
-    map.mask = cap - 1;
-    for (int64_t q = 0; q < n; q++) {
-      const hoct_cut_node *c = &cut->nodes[q];
-      cmap_put(&map, ckey(&x.c, c->level, c->i, c->j, c->k), q);
-    }
-    x.map = &map;
-  }
+  st = cut_lookup_init(&lk, &x.c, cut, x.dec, err);
+  if (st) goto done;
+  if (lk.grid.id) x.grid = &lk.grid;
+  else x.map = &lk.map;
   { /* (stride, id) by decreasing stride, then id: strides are powers of two */
     int64_t start[65] = {0};
     for (int64_t q = 0; q < n; q++) start[63 - __builtin_ctzll((unsigned long long)cut->nodes[q].stride) + 1]++;
@@ -805,9 +716,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   free(sy.done);
 done:
   free(order);
-  free(grid.id);
-  free(map.key);
-  free(map.val);
+  cut_lookup_free(&lk);
   if (st) {
     hoct_bricks_free(bs);
     return st;
