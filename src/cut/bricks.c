@@ -154,68 +154,32 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
   return tree_interp_point_i(&k, &box, X, Y, Z);
 }
 
-/* Per cell: the corners once, then per texel layer along z the four z-blends and per row
- * the two x-faces of tree_interp_face (the same products, so the same exact integers as
- * tree_interp_at), then one multiply-add and a shift per texel. */
-#define REGION_INT(NAME, T)                                                                   \
-  static void NAME(const region *g, const T *src, T *dst) {                                   \
-    const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
-    const int64_t snx = g->snx, snxy = g->snxy, dnx = g->dnx, dnxy = g->dnxy;                 \
-    const crun *rze = g->r[2] + g->nr[2], *rye = g->r[1] + g->nr[1], *rxe = g->r[0] + g->nr[0]; \
-    for (const crun *rz = g->r[2]; rz < rze; rz++)                                            \
-      for (const crun *ry = g->r[1]; ry < rye; ry++)                                          \
-        for (const crun *rx = g->r[0]; rx < rxe; rx++) {                                      \
-          const T *s = src + rx->cell + snx * ry->cell + snxy * rz->cell;                     \
-          const int64_t c[8] = {s[0],        s[1],            s[snx],        s[snx + 1],      \
-                                s[snxy],     s[snxy + 1],     s[snxy + snx], s[snxy + snx + 1]}; \
-          const int64_t sx = rx->ext, sy = ry->ext, sz = rz->ext;                             \
-          if (g->wide &&                                                                      \
-              (double)sx * (double)sy * (double)sz >= (double)((int64_t)1 << (60 - g->cbits))) { \
-            for (int64_t z = rz->t0; z <= rz->t1; z++)                                        \
-              for (int64_t y = ry->t0; y <= ry->t1; y++)                                      \
-                for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
-                  dst[xx + dnx * y + dnxy * z] =                                              \
-                      (T)wide_point(c, rx, ry, rz, px[xx], py[y], pz[z], g->cbits);           \
-            continue;                                                                         \
-          }                                                                                   \
-          const int64_t M = 2 * sx * sy * sz;                                                 \
-          const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);      \
-          /* locals: stores through T (a char type for 8-bit data) may alias the run fields */\
-          const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                   \
-          const int64_t ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                              \
-          /* the same sums, linear in dz and then dy: e_i = sz c_i + dz (c_{i+4} - c_i),      \
-           * f0 = sy e0 + dy (e2 - e0), f1 - f0 likewise, P = 2 sx f0 + M / 2 */              \
-          const int64_t g0 = c[4] - c[0], g1 = c[5] - c[1], g2 = c[6] - c[2], g3 = c[7] - c[3];\
-          for (int64_t z = rz->t0; z <= z1; z++) {                                            \
-            const int64_t dz = pz[z] - zlo;                                                   \
-            const int64_t e0 = sz * c[0] + dz * g0, e1 = sz * c[1] + dz * g1;                 \
-            const int64_t e2 = sz * c[2] + dz * g2, e3 = sz * c[3] + dz * g3;                 \
-            const int64_t P0 = 2 * sx * sy * e0 + M / 2, Pd = 2 * sx * (e2 - e0);             \
-            const int64_t S0 = 2 * sy * (e1 - e0), Sd = 2 * (e3 - e2 - e1 + e0);              \
-            T *oz = dst + dnxy * z;                                                           \
-            for (int64_t y = y0; y <= y1; y++) {                                              \
-              T *o = oz + dnx * y;                                                            \
-              const int64_t dy = py[y] - ylo;                                                 \
-              const int64_t P = P0 + dy * Pd, S = S0 + dy * Sd;                               \
-              if (shift >= 0) {                                                               \
-                for (int64_t xx = x0; xx <= x1; xx++)                                         \
-                  o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
-              } else {                                                                        \
-                for (int64_t xx = x0; xx <= x1; xx++) {                                       \
-                  int64_t n = P + S * dx[xx], q = n / M;                                      \
-                  o[xx] = (T)(int32_t)(n % M < 0 ? q - 1 : q);                                \
-                }                                                                             \
-              }                                                                               \
-            }                                                                                 \
-          }                                                                                   \
-        }                                                                                     \
-  }
-
-REGION_INT(region_u8, uint8_t)
-REGION_INT(region_i8, int8_t)
-REGION_INT(region_u16, uint16_t)
-REGION_INT(region_i16, int16_t)
-REGION_INT(region_i32, int32_t)
+/* The regions of the integer types (cut/region_tmpl.h): region_u8 ... region_i32. */
+#define T uint8_t
+#define NAME(f) f##_u8
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int8_t
+#define NAME(f) f##_i8
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T uint16_t
+#define NAME(f) f##_u16
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int16_t
+#define NAME(f) f##_i16
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int32_t
+#define NAME(f) f##_i32
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
 
 /* float32: the shared routine per point (its fixed double sequence), set up once per cell. */
 static void region_f32(const region *g, const float *src, float *dst) {
@@ -340,62 +304,65 @@ static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, i
 
 /* seam: the largest |texel - decoded sample| over the node box's faces, and how many differ;
  * the face texels of each row are the whole row on the first and last rows and slices,
- * else its two ends. */
-#define SEAM_TEXEL(xx, DIFF)                                                                      \
-  do {                                                                                        \
-    f = ro[xx];                                                                               \
-    e = rd[px[xx]];                                                                           \
-    if (DIFF) {                                                                               \
-      double dv = fabs((double)f - (double)e);                                                \
-      cnt++;                                                                                  \
-      if (dv > seam) seam = dv;                                                               \
-    }                                                                                         \
-  } while (0)
-#define SEAM_PASS(T, DIFF) /* float32 */                                                                    \
-  do {                                                                                        \
-    const T *o = v->data, *d = dec->data;                                                     \
-    T f, e;                                                                                   \
-    for (int64_t z = b; z <= T2 - 1 - b; z++)                                                 \
-      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
-        const T *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];              \
-        if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {                         \
-          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_TEXEL(xx, DIFF);                        \
-        } else {                                                                              \
-          SEAM_TEXEL(b, DIFF);                                                                      \
-          SEAM_TEXEL(T0 - 1 - b, DIFF);                                                             \
-        }                                                                                     \
-      }                                                                                       \
-  } while (0)
+ * else its two ends. The integer types: seam_u8 ... seam_i32 (cut/seam_tmpl.h).
+ * SEAM_FN: always inlined, so before the early passes, as the macros these replaced were:
+ * as plain static functions (inlined later) the brick build took 0.15 % more instructions
+ * (callgrind, cthead 2 and 8 MiB); like this 0.03 % fewer. */
+#define SEAM_FN static inline __attribute__((always_inline))
+#define T uint8_t
+#define NAME(f) f##_u8
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int8_t
+#define NAME(f) f##_i8
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T uint16_t
+#define NAME(f) f##_u16
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int16_t
+#define NAME(f) f##_i16
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int32_t
+#define NAME(f) f##_i32
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
 
-/* Integer types: the differences as integers (exact in double too, so the same seam). */
-#define SEAM_INT_TEXEL(xx)                                                                    \
-  do {                                                                                        \
-    int64_t dd = (int64_t)ro[xx] - (int64_t)rd[px[xx]];                                       \
-    if (dd) {                                                                                 \
-      cnt++;                                                                                  \
-      dd = dd < 0 ? -dd : dd;                                                                 \
-      mx = dd > mx ? dd : mx;                                                                 \
-    }                                                                                         \
+/* float32: differing bits count, as stored (so -0 against +0 does too); the seam in double */
+#define SEAM_F32_TEXEL(xx)                      \
+  do {                                          \
+    f = ro[xx];                                 \
+    e = rd[px[xx]];                             \
+    if (memcmp(&f, &e, sizeof f)) {             \
+      double dv = fabs((double)f - (double)e);  \
+      (*count)++;                               \
+      if (dv > *seam) *seam = dv;               \
+    }                                           \
   } while (0)
-#define SEAM_INT(T)                                                                           \
-  do {                                                                                        \
-    const T *o = v->data, *d = dec->data;                                                     \
-    int64_t mx = 0;                                                                           \
-    for (int64_t z = b; z <= T2 - 1 - b; z++) {                                               \
-      const T *oz = o + T0 * T1 * z, *dz = d + nxy * pz[z];                                   \
-      const int zf = z == b || z == T2 - 1 - b;                                               \
-      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
-        const T *ro = oz + T0 * y, *rd = dz + nx * py[y];                                     \
-        if (zf || y == b || y == T1 - 1 - b) {                                                \
-          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_INT_TEXEL(xx);                    \
-        } else {                                                                              \
-          SEAM_INT_TEXEL(b);                                                                  \
-          SEAM_INT_TEXEL(T0 - 1 - b);                                                         \
-        }                                                                                     \
-      }                                                                                       \
-    }                                                                                         \
-    seam = (double)mx;                                                                        \
-  } while (0)
+SEAM_FN void seam_f32(const float *o, const float *d, const int64_t *px, const int64_t *py,
+                      const int64_t *pz, int64_t T0, int64_t T1, int64_t T2, int64_t nx,
+                      int64_t nxy, int64_t b, int64_t *count, double *seam) {
+  float f, e;
+  for (int64_t z = b; z <= T2 - 1 - b; z++)
+    for (int64_t y = b; y <= T1 - 1 - b; y++) {
+      const float *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];
+      if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {
+        for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_F32_TEXEL(xx);
+      } else {
+        SEAM_F32_TEXEL(b);
+        SEAM_F32_TEXEL(T0 - 1 - b);
+      }
+    }
+}
+#undef SEAM_F32_TEXEL
+#undef SEAM_FN
 
 static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double *out) {
   const hoct_volume *dec = x->dec;
@@ -404,12 +371,24 @@ static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double 
   int64_t b = x->c.b, cnt = 0;
   double seam = 0;
   switch (v->type) {
-  case HOCT_UINT8: SEAM_INT(uint8_t); break;
-  case HOCT_INT8: SEAM_INT(int8_t); break;
-  case HOCT_UINT16: SEAM_INT(uint16_t); break;
-  case HOCT_INT16: SEAM_INT(int16_t); break;
-  case HOCT_INT32: SEAM_INT(int32_t); break;
-  case HOCT_FLOAT32: SEAM_PASS(float, memcmp(&f, &e, sizeof f)); break; /* bits, as stored */
+  case HOCT_UINT8:
+    seam_u8(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT8:
+    seam_i8(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_UINT16:
+    seam_u16(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT16:
+    seam_i16(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT32:
+    seam_i32(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_FLOAT32:
+    seam_f32(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
   }
   *out = seam;
   x->seam_texels += cnt;
