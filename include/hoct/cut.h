@@ -135,7 +135,7 @@ HOCT_API double hoct_cut_importance(const hoct_tree *t, const hoct_cut *cut, int
  * settings (the exact programme); INT64_MAX when none. For tests and benchmarks. */
 HOCT_API int64_t hoct_cut_min_bytes(const hoct_tree *t, const hoct_cut *cut, double tau);
 
-/* ---- bricks (src/cut/bricks.c) -------------------------------------------------------- */
+/* ---- bricks (src/cut/bricks.c; writing: write.c, json.c) ----------------------------- */
 
 typedef struct hoct_bricks {
   int64_t count;            /* = cut->count, same order */
