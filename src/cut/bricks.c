@@ -20,20 +20,14 @@
  * Reads: the lattice samples of the cut's nodes and the shell values of coarser neighbours;
  * nothing else of the volume.
  */
-#include <dirent.h>
-#include <errno.h>
-#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
-#include "cut/cut_internal.h"
+#include "cut/bricks_internal.h"
 #include "tree/interp.h"
-#include "util/util.h"
 
 /* Position of texel t (borders excluded: t < 0 is the low border) of a node side [x0, x1] with
  * tin lattice points at stride sp, along an axis of n samples. */
@@ -57,49 +51,6 @@ int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, const int64_
   return texel_pos(x0, x1, sp, cut_lattice(x0, x1, sp), dims[a], ti - border);
 }
 
-/* ---- cut lookup: (level, node) -> cut index, open addressing ------------------------- */
-
-typedef struct cmap {
-  uint64_t *key; /* level << 58 | linear index, + 1; 0 = empty */
-  int64_t *val;
-  uint64_t mask;
-} cmap;
-
-static uint64_t mix(uint64_t x) {
-  x ^= x >> 33;
-  x *= 0xff51afd7ed558ccdULL;
-  x ^= x >> 33;
-  x *= 0xc4ceb9fe1a85ec53ULL;
-  return x ^ (x >> 33);
-}
-
-static uint64_t ckey(const cut_ctx *c, int l, int64_t i, int64_t j, int64_t k) {
-  return ((uint64_t)l << 58 | (uint64_t)(i + c->ln[l][0] * (j + c->ln[l][1] * k))) + 1;
-}
-
-static int64_t cmap_get(const cmap *m, uint64_t key) {
-  for (uint64_t h = mix(key) & m->mask;; h = (h + 1) & m->mask) {
-    if (m->key[h] == key) return m->val[h];
-    if (!m->key[h]) return -1;
-  }
-}
-
-static void cmap_put(cmap *m, uint64_t key, int64_t v) {
-  uint64_t h = mix(key) & m->mask;
-  while (m->key[h]) h = (h + 1) & m->mask;
-  m->key[h] = key;
-  m->val[h] = v;
-}
-
-/* Leaf cell -> cut index. A dense grid of blocks as wide as the finest cut node where it is
- * small enough (one load per probe; the probes of the shell were most of the cost of small
- * bricks), else the hash map above with a small cache. */
-typedef struct cgrid {
-  int32_t *id; /* -1: no node (not reached for a cut that covers the volume) */
-  int gb;      /* log2 of the block side, in cells */
-  int64_t gd[3];
-} cgrid;
-
 /* One run of a brick's texels along an axis that fall into the same cell of a neighbour. */
 typedef struct crun {
   int64_t t0, t1; /* texel indices in the brick being built */
@@ -112,8 +63,8 @@ typedef struct bctx {
   const hoct_cut *cut;
   const hoct_volume *dec;
   hoct_bricks *out;
-  const cmap *map;
-  const cgrid *grid;
+  const cut_map *map;
+  const cut_grid *grid;
   int64_t cache[4]; /* recent hash lookups */
   int cbits;
   size_t ts;
@@ -170,8 +121,8 @@ static int64_t find_cell(bctx *x, const int64_t cell[3]) {
     if (x->cache[q] >= 0 && cell_in(&x->cut->nodes[x->cache[q]], cell)) return x->cache[q];
   int L = x->c.L;
   for (int l = 0; l <= L; l++) {
-    int64_t id = cmap_get(x->map, ckey(&x->c, l, cell[0] >> (L - l), cell[1] >> (L - l),
-                                       cell[2] >> (L - l)));
+    int64_t id = cut_map_get(x->map, cut_map_key(&x->c, l, cell[0] >> (L - l),
+                                                 cell[1] >> (L - l), cell[2] >> (L - l)));
     if (id >= 0) {
       memmove(x->cache + 1, x->cache, 3 * sizeof *x->cache);
       x->cache[0] = id;
@@ -203,68 +154,32 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
   return tree_interp_point_i(&k, &box, X, Y, Z);
 }
 
-/* Per cell: the corners once, then per texel layer along z the four z-blends and per row
- * the two x-faces of tree_interp_face (the same products, so the same exact integers as
- * tree_interp_at), then one multiply-add and a shift per texel. */
-#define REGION_INT(NAME, T)                                                                   \
-  static void NAME(const region *g, const T *src, T *dst) {                                   \
-    const int64_t *px = g->pos[0], *py = g->pos[1], *pz = g->pos[2], *dx = g->dx;             \
-    const int64_t snx = g->snx, snxy = g->snxy, dnx = g->dnx, dnxy = g->dnxy;                 \
-    const crun *rze = g->r[2] + g->nr[2], *rye = g->r[1] + g->nr[1], *rxe = g->r[0] + g->nr[0]; \
-    for (const crun *rz = g->r[2]; rz < rze; rz++)                                            \
-      for (const crun *ry = g->r[1]; ry < rye; ry++)                                          \
-        for (const crun *rx = g->r[0]; rx < rxe; rx++) {                                      \
-          const T *s = src + rx->cell + snx * ry->cell + snxy * rz->cell;                     \
-          const int64_t c[8] = {s[0],        s[1],            s[snx],        s[snx + 1],      \
-                                s[snxy],     s[snxy + 1],     s[snxy + snx], s[snxy + snx + 1]}; \
-          const int64_t sx = rx->ext, sy = ry->ext, sz = rz->ext;                             \
-          if (g->wide &&                                                                      \
-              (double)sx * (double)sy * (double)sz >= (double)((int64_t)1 << (60 - g->cbits))) { \
-            for (int64_t z = rz->t0; z <= rz->t1; z++)                                        \
-              for (int64_t y = ry->t0; y <= ry->t1; y++)                                      \
-                for (int64_t xx = rx->t0; xx <= rx->t1; xx++)                                 \
-                  dst[xx + dnx * y + dnxy * z] =                                              \
-                      (T)wide_point(c, rx, ry, rz, px[xx], py[y], pz[z], g->cbits);           \
-            continue;                                                                         \
-          }                                                                                   \
-          const int64_t M = 2 * sx * sy * sz;                                                 \
-          const int shift = (M & (M - 1)) ? -1 : __builtin_ctzll((unsigned long long)M);      \
-          /* locals: stores through T (a char type for 8-bit data) may alias the run fields */\
-          const int64_t x0 = rx->t0, x1 = rx->t1, y0 = ry->t0, y1 = ry->t1;                   \
-          const int64_t ylo = ry->lo, zlo = rz->lo, z1 = rz->t1;                              \
-          /* the same sums, linear in dz and then dy: e_i = sz c_i + dz (c_{i+4} - c_i),      \
-           * f0 = sy e0 + dy (e2 - e0), f1 - f0 likewise, P = 2 sx f0 + M / 2 */              \
-          const int64_t g0 = c[4] - c[0], g1 = c[5] - c[1], g2 = c[6] - c[2], g3 = c[7] - c[3];\
-          for (int64_t z = rz->t0; z <= z1; z++) {                                            \
-            const int64_t dz = pz[z] - zlo;                                                   \
-            const int64_t e0 = sz * c[0] + dz * g0, e1 = sz * c[1] + dz * g1;                 \
-            const int64_t e2 = sz * c[2] + dz * g2, e3 = sz * c[3] + dz * g3;                 \
-            const int64_t P0 = 2 * sx * sy * e0 + M / 2, Pd = 2 * sx * (e2 - e0);             \
-            const int64_t S0 = 2 * sy * (e1 - e0), Sd = 2 * (e3 - e2 - e1 + e0);              \
-            T *oz = dst + dnxy * z;                                                           \
-            for (int64_t y = y0; y <= y1; y++) {                                              \
-              T *o = oz + dnx * y;                                                            \
-              const int64_t dy = py[y] - ylo;                                                 \
-              const int64_t P = P0 + dy * Pd, S = S0 + dy * Sd;                               \
-              if (shift >= 0) {                                                               \
-                for (int64_t xx = x0; xx <= x1; xx++)                                         \
-                  o[xx] = (T)(int32_t)((P + S * dx[xx]) >> shift);                            \
-              } else {                                                                        \
-                for (int64_t xx = x0; xx <= x1; xx++) {                                       \
-                  int64_t n = P + S * dx[xx], q = n / M;                                      \
-                  o[xx] = (T)(int32_t)(n % M < 0 ? q - 1 : q);                                \
-                }                                                                             \
-              }                                                                               \
-            }                                                                                 \
-          }                                                                                   \
-        }                                                                                     \
-  }
-
-REGION_INT(region_u8, uint8_t)
-REGION_INT(region_i8, int8_t)
-REGION_INT(region_u16, uint16_t)
-REGION_INT(region_i16, int16_t)
-REGION_INT(region_i32, int32_t)
+/* The regions of the integer types (cut/region_tmpl.h): region_u8 ... region_i32. */
+#define T uint8_t
+#define NAME(f) f##_u8
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int8_t
+#define NAME(f) f##_i8
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T uint16_t
+#define NAME(f) f##_u16
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int16_t
+#define NAME(f) f##_i16
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
+#define T int32_t
+#define NAME(f) f##_i32
+#include "cut/region_tmpl.h"
+#undef NAME
+#undef T
 
 /* float32: the shared routine per point (its fixed double sequence), set up once per cell. */
 static void region_f32(const region *g, const float *src, float *dst) {
@@ -315,7 +230,7 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
       int64_t b1 = n->box[b + 3] < ncell[b] ? n->box[b + 3] : ncell[b] - 1;
       int64_t d0 = n->box[d] - 1 < 0 ? 0 : n->box[d] - 1;
       int64_t d1 = n->box[d + 3] < ncell[d] ? n->box[d + 3] : ncell[d] - 1;
-      const cgrid *g = x->grid;
+      const cut_grid *g = x->grid;
       if (g) {
         /* the blocks of the cell walk below in its order, each probed once (a block is at
          * least min_cells wide): one load per block, skipping along each node found; the
@@ -389,62 +304,65 @@ static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, i
 
 /* seam: the largest |texel - decoded sample| over the node box's faces, and how many differ;
  * the face texels of each row are the whole row on the first and last rows and slices,
- * else its two ends. */
-#define SEAM_TEXEL(xx, DIFF)                                                                      \
-  do {                                                                                        \
-    f = ro[xx];                                                                               \
-    e = rd[px[xx]];                                                                           \
-    if (DIFF) {                                                                               \
-      double dv = fabs((double)f - (double)e);                                                \
-      cnt++;                                                                                  \
-      if (dv > seam) seam = dv;                                                               \
-    }                                                                                         \
-  } while (0)
-#define SEAM_PASS(T, DIFF) /* float32 */                                                                    \
-  do {                                                                                        \
-    const T *o = v->data, *d = dec->data;                                                     \
-    T f, e;                                                                                   \
-    for (int64_t z = b; z <= T2 - 1 - b; z++)                                                 \
-      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
-        const T *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];              \
-        if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {                         \
-          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_TEXEL(xx, DIFF);                        \
-        } else {                                                                              \
-          SEAM_TEXEL(b, DIFF);                                                                      \
-          SEAM_TEXEL(T0 - 1 - b, DIFF);                                                             \
-        }                                                                                     \
-      }                                                                                       \
-  } while (0)
+ * else its two ends. The integer types: seam_u8 ... seam_i32 (cut/seam_tmpl.h).
+ * SEAM_FN: always inlined, so before the early passes, as the macros these replaced were:
+ * as plain static functions (inlined later) the brick build took 0.15 % more instructions
+ * (callgrind, cthead 2 and 8 MiB); like this 0.03 % fewer. */
+#define SEAM_FN static inline __attribute__((always_inline))
+#define T uint8_t
+#define NAME(f) f##_u8
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int8_t
+#define NAME(f) f##_i8
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T uint16_t
+#define NAME(f) f##_u16
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int16_t
+#define NAME(f) f##_i16
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
+#define T int32_t
+#define NAME(f) f##_i32
+#include "cut/seam_tmpl.h"
+#undef NAME
+#undef T
 
-/* Integer types: the differences as integers (exact in double too, so the same seam). */
-#define SEAM_INT_TEXEL(xx)                                                                    \
-  do {                                                                                        \
-    int64_t dd = (int64_t)ro[xx] - (int64_t)rd[px[xx]];                                       \
-    if (dd) {                                                                                 \
-      cnt++;                                                                                  \
-      dd = dd < 0 ? -dd : dd;                                                                 \
-      mx = dd > mx ? dd : mx;                                                                 \
-    }                                                                                         \
+/* float32: differing bits count, as stored (so -0 against +0 does too); the seam in double */
+#define SEAM_F32_TEXEL(xx)                      \
+  do {                                          \
+    f = ro[xx];                                 \
+    e = rd[px[xx]];                             \
+    if (memcmp(&f, &e, sizeof f)) {             \
+      double dv = fabs((double)f - (double)e);  \
+      (*count)++;                               \
+      if (dv > *seam) *seam = dv;               \
+    }                                           \
   } while (0)
-#define SEAM_INT(T)                                                                           \
-  do {                                                                                        \
-    const T *o = v->data, *d = dec->data;                                                     \
-    int64_t mx = 0;                                                                           \
-    for (int64_t z = b; z <= T2 - 1 - b; z++) {                                               \
-      const T *oz = o + T0 * T1 * z, *dz = d + nxy * pz[z];                                   \
-      const int zf = z == b || z == T2 - 1 - b;                                               \
-      for (int64_t y = b; y <= T1 - 1 - b; y++) {                                             \
-        const T *ro = oz + T0 * y, *rd = dz + nx * py[y];                                     \
-        if (zf || y == b || y == T1 - 1 - b) {                                                \
-          for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_INT_TEXEL(xx);                    \
-        } else {                                                                              \
-          SEAM_INT_TEXEL(b);                                                                  \
-          SEAM_INT_TEXEL(T0 - 1 - b);                                                         \
-        }                                                                                     \
-      }                                                                                       \
-    }                                                                                         \
-    seam = (double)mx;                                                                        \
-  } while (0)
+SEAM_FN void seam_f32(const float *o, const float *d, const int64_t *px, const int64_t *py,
+                      const int64_t *pz, int64_t T0, int64_t T1, int64_t T2, int64_t nx,
+                      int64_t nxy, int64_t b, int64_t *count, double *seam) {
+  float f, e;
+  for (int64_t z = b; z <= T2 - 1 - b; z++)
+    for (int64_t y = b; y <= T1 - 1 - b; y++) {
+      const float *ro = o + T0 * (y + T1 * z), *rd = d + nx * py[y] + nxy * pz[z];
+      if (z == b || z == T2 - 1 - b || y == b || y == T1 - 1 - b) {
+        for (int64_t xx = b; xx <= T0 - 1 - b; xx++) SEAM_F32_TEXEL(xx);
+      } else {
+        SEAM_F32_TEXEL(b);
+        SEAM_F32_TEXEL(T0 - 1 - b);
+      }
+    }
+}
+#undef SEAM_F32_TEXEL
+#undef SEAM_FN
 
 static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double *out) {
   const hoct_volume *dec = x->dec;
@@ -453,12 +371,24 @@ static void seam_pass(bctx *x, const hoct_volume *v, const int64_t T[3], double 
   int64_t b = x->c.b, cnt = 0;
   double seam = 0;
   switch (v->type) {
-  case HOCT_UINT8: SEAM_INT(uint8_t); break;
-  case HOCT_INT8: SEAM_INT(int8_t); break;
-  case HOCT_UINT16: SEAM_INT(uint16_t); break;
-  case HOCT_INT16: SEAM_INT(int16_t); break;
-  case HOCT_INT32: SEAM_INT(int32_t); break;
-  case HOCT_FLOAT32: SEAM_PASS(float, memcmp(&f, &e, sizeof f)); break; /* bits, as stored */
+  case HOCT_UINT8:
+    seam_u8(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT8:
+    seam_i8(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_UINT16:
+    seam_u16(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT16:
+    seam_i16(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_INT32:
+    seam_i32(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
+  case HOCT_FLOAT32:
+    seam_f32(v->data, dec->data, px, py, pz, T0, T1, T2, nx, nxy, b, &cnt, &seam);
+    break;
   }
   *out = seam;
   x->seam_texels += cnt;
@@ -664,37 +594,6 @@ static int worker_count(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-/* The dense grid when it costs little next to the cut itself; 0 when the hash map is used. */
-static int grid_init(cgrid *g, const hoct_cut *cut, const hoct_volume *dec) {
-  int lmax = 0;
-  for (int64_t q = 0; q < cut->count; q++)
-    if (cut->nodes[q].level > lmax) lmax = cut->nodes[q].level;
-  g->gb = cut->depth - lmax;
-  int64_t blocks = 1;
-  for (int a = 0; a < 3; a++) {
-    g->gd[a] = ((dec->dims[a] - 1) + ((int64_t)1 << g->gb) - 1) >> g->gb;
-    blocks *= g->gd[a];
-  }
-  if (cut->count > INT32_MAX || (blocks > ((int64_t)1 << 22) && blocks > 16 * cut->count))
-    return 0;
-  g->id = malloc((size_t)blocks * sizeof *g->id);
-  if (!g->id) return 0;
-  memset(g->id, 0xff, (size_t)blocks * sizeof *g->id);
-  for (int64_t q = 0; q < cut->count; q++) {
-    const int64_t *bx = cut->nodes[q].box;
-    int64_t lo[3], hi[3];
-    for (int a = 0; a < 3; a++) {
-      lo[a] = bx[a] >> g->gb;
-      hi[a] = bx[a + 3] > bx[a] ? (bx[a + 3] - 1) >> g->gb : lo[a] - 1;
-    }
-    for (int64_t k = lo[2]; k <= hi[2]; k++)
-      for (int64_t j = lo[1]; j <= hi[1]; j++)
-        for (int64_t i = lo[0]; i <= hi[0]; i++)
-          g->id[i + g->gd[0] * (j + g->gd[1] * k)] = (int32_t)q;
-  }
-  return 1;
-}
-
 hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_bricks **out,
                                   hoct_error *err) {
   *out = NULL;
@@ -713,8 +612,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   for (int q = 0; q < 4; q++) x.cache[q] = -1;
   hoct_status st = HOCT_OK;
   int64_t *order = NULL;
-  cmap map = {0};
-  cgrid grid = {0};
+  cut_lookup lk = {0};
   hoct_bricks *bs = calloc(1, sizeof *bs);
   if (!bs) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   x.out = bs;
@@ -727,24 +625,10 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
     goto done;
   }
-  if (grid_init(&grid, cut, x.dec)) {
-    x.grid = &grid;
-  } else {
-    uint64_t cap = 16;
-    while (cap < 2 * (uint64_t)n) cap <<= 1;
-    map.key = calloc(cap, sizeof *map.key);
-    map.val = malloc(cap * sizeof *map.val);
-    if (!map.key || !map.val) {
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
-      goto done;
-    }
-    map.mask = cap - 1;
-    for (int64_t q = 0; q < n; q++) {
-      const hoct_cut_node *c = &cut->nodes[q];
-      cmap_put(&map, ckey(&x.c, c->level, c->i, c->j, c->k), q);
-    }
-    x.map = &map;
-  }
+  st = cut_lookup_init(&lk, &x.c, cut, x.dec, err);
+  if (st) goto done;
+  if (lk.grid.id) x.grid = &lk.grid;
+  else x.map = &lk.map;
   { /* (stride, id) by decreasing stride, then id: strides are powers of two */
     int64_t start[65] = {0};
     for (int64_t q = 0; q < n; q++) start[63 - __builtin_ctzll((unsigned long long)cut->nodes[q].stride) + 1]++;
@@ -811,9 +695,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   free(sy.done);
 done:
   free(order);
-  free(grid.id);
-  free(map.key);
-  free(map.val);
+  cut_lookup_free(&lk);
   if (st) {
     hoct_bricks_free(bs);
     return st;
@@ -829,215 +711,4 @@ void hoct_bricks_free(hoct_bricks *b) {
   free(b->brick);
   free(b->seam);
   free(b);
-}
-
-/* ---- export ------------------------------------------------------------------------- */
-
-/* Removes the plain files of a folder we made, then the folder. */
-static void remove_flat(const char *dir) {
-  DIR *d = opendir(dir);
-  if (d) {
-    struct dirent *e;
-    char path[4096];
-    while ((e = readdir(d))) {
-      if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-      snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-      unlink(path);
-    }
-    closedir(d);
-  }
-  rmdir(dir);
-}
-
-static void sync_parent(const char *dir) {
-  char parent[4096];
-  snprintf(parent, sizeof parent, "%s", dir);
-  char *s = strrchr(parent, '/');
-  if (s == parent) s[1] = 0;
-  else if (s) *s = 0;
-  else snprintf(parent, sizeof parent, ".");
-  int fd = open(parent, O_RDONLY);
-  if (fd >= 0) {
-    fsync(fd);
-    close(fd);
-  }
-}
-
-typedef struct writer {
-  const hoct_bricks *b;
-  const char *dir;
-  int first, step;
-  hoct_status st;
-  int64_t failed_at;
-  hoct_error err;
-  int started;
-  pthread_t th;
-} writer;
-
-static void *write_some(void *arg) {
-  writer *w = arg;
-  char path[4200];
-  for (int64_t q = w->first; q < w->b->count && !w->st; q += w->step) {
-    snprintf(path, sizeof path, "%s/brick_%06lld.nrrd", w->dir, (long long)q);
-    w->st = hoct_volume_write_nrrd(w->b->brick[q], path, 0, &w->err);
-    if (w->st) w->failed_at = q;
-  }
-  return NULL;
-}
-
-hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err) {
-  if (!dir || !*dir) return hoct_fail(err, HOCT_ERR_ARG, "no bricks folder given");
-  size_t len = strlen(dir);
-  while (len > 1 && dir[len - 1] == '/') len--;
-  if (len > 3000) return hoct_fail(err, HOCT_ERR_ARG, "bricks folder name too long");
-  char target[3072], tmp[4096], old[4096];
-  snprintf(target, sizeof target, "%.*s", (int)len, dir);
-  struct stat sb;
-  int exists = stat(target, &sb) == 0;
-  if (exists && !S_ISDIR(sb.st_mode))
-    return hoct_fail(err, HOCT_ERR_IO, "%s: exists and is not a folder", target);
-  snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", target);
-  if (!mkdtemp(tmp))
-    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create a temporary folder beside it: %s",
-                     target, strerror(errno));
-  /* each file is written (and fsynced) by hoct_volume_write_nrrd: the fsyncs dominate, so
-   * several writers overlap them; the folder's rename below is the commit */
-  hoct_status st = HOCT_OK;
-  int nw = b->count < 8 ? (int)b->count : 8;
-  writer ws[8];
-  for (int k = 0; k < nw; k++) {
-    ws[k] = (writer){.b = b, .dir = tmp, .first = k, .step = nw, .st = HOCT_OK, .failed_at = -1};
-    if (k > 0 && pthread_create(&ws[k].th, NULL, write_some, &ws[k]) == 0) ws[k].started = 1;
-  }
-  write_some(&ws[0]);
-  for (int k = 1; k < nw; k++) {
-    if (ws[k].started) pthread_join(ws[k].th, NULL);
-    else write_some(&ws[k]);
-  }
-  int64_t first = -1;
-  for (int k = 0; k < nw; k++)
-    if (ws[k].st && (first < 0 || ws[k].failed_at < first)) {
-      first = ws[k].failed_at;
-      st = ws[k].st;
-      if (err) *err = ws[k].err;
-    }
-  if (st) {
-    remove_flat(tmp);
-    return st;
-  }
-  if (exists) {
-    snprintf(old, sizeof old, "%s.old-XXXXXX", target);
-    if (!mkdtemp(old) || rename(target, old) != 0) {
-      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot move the existing folder aside: %s",
-                     target, strerror(errno));
-      rmdir(old);
-      remove_flat(tmp);
-      return st;
-    }
-  }
-  if (rename(tmp, target) != 0) {
-    st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot rename the new folder into place: %s", target,
-                   strerror(errno));
-    if (exists) rename(old, target);
-    remove_flat(tmp);
-    return st;
-  }
-  sync_parent(target);
-  if (exists) remove_flat(old);
-  return HOCT_OK;
-}
-
-/* ---- the cut as JSON ---------------------------------------------------------------- */
-
-static void jnum(FILE *fp, double v) {
-  if (isfinite(v)) fprintf(fp, "%.17g", v);
-  else fputs("null", fp);
-}
-
-hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
-                                const char *path, hoct_error *err) {
-  util_atomic a;
-  hoct_status st = util_atomic_open(&a, path, err);
-  if (st) return st;
-  FILE *fp = a.fp;
-  fprintf(fp, "{\n  \"depth\": %d,\n  \"u_build\": ", cut->depth);
-  jnum(fp, cut->u_build);
-  fputs(",\n  \"u_focus\": ", fp);
-  jnum(fp, cut->u_focus);
-  fputs(",\n  \"u_context\": ", fp);
-  jnum(fp, cut->u_context);
-  fprintf(fp, ",\n  \"brick\": %d,\n  \"border\": %d,\n  \"min_cells\": %d,\n"
-              "  \"budget_bytes\": %lld,\n  \"method\": \"%s\",\n", cut->brick, cut->border,
-          cut->min_cells, (long long)cut->budget,
-          !cut->budget ? "paper" : cut->method == HOCT_CUT_EXACT ? "exact" : "sweep");
-  fputs("  \"focus\": ", fp);
-  if (!cut->have_focus) {
-    fputs("null", fp);
-  } else {
-    fputs("{", fp);
-    if (cut->focus.has_box) {
-      fputs("\"box_index\": [", fp);
-      for (int q = 0; q < 6; q++) {
-        if (q) fputs(", ", fp);
-        jnum(fp, cut->focus.box[q]);
-      }
-      fputs("], \"falloff\": ", fp);
-      jnum(fp, cut->focus.falloff);
-      fputs(", ", fp);
-    }
-    if (cut->focus.has_range) {
-      fputs("\"range\": [", fp);
-      jnum(fp, cut->focus.lo);
-      fputs(", ", fp);
-      jnum(fp, cut->focus.hi);
-      fputs("], ", fp);
-    }
-    fputs("\"floor\": ", fp);
-    jnum(fp, cut->focus.floor);
-    fputs("}", fp);
-  }
-  fprintf(fp, ",\n  \"note\": \"%s\",\n  \"nodes\": %lld,\n  \"texels\": %lld,\n"
-              "  \"bytes\": %lld,\n  \"max_error\": ", cut->note, (long long)cut->count,
-          (long long)cut->texels, (long long)cut->bytes);
-  jnum(fp, cut->max_error);
-  fputs(",\n  \"max_weighted_error\": ", fp);
-  jnum(fp, cut->max_weighted);
-  fprintf(fp, ",\n  \"over_tolerance\": %lld,\n", (long long)cut->over_tolerance);
-  if (bricks) {
-    double ms = 0;
-    for (int64_t q = 0; q < bricks->count; q++)
-      if (bricks->seam[q] > ms) ms = bricks->seam[q];
-    fprintf(fp, "  \"seam_texels\": %lld,\n  \"max_seam\": ", (long long)bricks->seam_texels);
-    jnum(fp, ms);
-    fputs(",\n", fp);
-  }
-  fputs("  \"cut\": [", fp);
-  for (int64_t q = 0; q < cut->count; q++) {
-    const hoct_cut_node *n = &cut->nodes[q];
-    fprintf(fp, "%s\n    {\"level\": %d, \"i\": %lld, \"j\": %lld, \"k\": %lld, \"p\": %d, "
-                "\"box\": [%lld, %lld, %lld, %lld, %lld, %lld], \"stride\": %lld, "
-                "\"texels\": [%lld, %lld, %lld], \"bytes\": %lld, \"imp\": ",
-            q ? "," : "", n->level, (long long)n->i, (long long)n->j, (long long)n->k, n->p,
-            (long long)n->box[0], (long long)n->box[1], (long long)n->box[2],
-            (long long)n->box[3], (long long)n->box[4], (long long)n->box[5],
-            (long long)n->stride, (long long)n->texels[0], (long long)n->texels[1],
-            (long long)n->texels[2], (long long)n->bytes);
-    jnum(fp, n->imp);
-    fputs(", \"error\": ", fp);
-    jnum(fp, n->error);
-    fputs(", \"tolerated\": ", fp);
-    jnum(fp, n->tolerated);
-    if (bricks) {
-      fputs(", \"seam\": ", fp);
-      jnum(fp, bricks->seam[q]);
-      fprintf(fp, ", \"file\": \"brick_%06lld.nrrd\"", (long long)q);
-    }
-    fputs("}", fp);
-  }
-  fputs("\n  ]\n}\n", fp);
-  if (ferror(fp)) {
-    util_atomic_abort(&a);
-    return hoct_fail(err, HOCT_ERR_IO, "%s: write failed", path);
-  }
-  return util_atomic_commit(&a, err);
 }
