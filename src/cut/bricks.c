@@ -158,28 +158,18 @@ static int32_t wide_point(const int64_t c[8], const crun *rx, const crun *ry, co
 #define T uint8_t
 #define NAME(f) f##_u8
 #include "cut/region_tmpl.h"
-#undef NAME
-#undef T
 #define T int8_t
 #define NAME(f) f##_i8
 #include "cut/region_tmpl.h"
-#undef NAME
-#undef T
 #define T uint16_t
 #define NAME(f) f##_u16
 #include "cut/region_tmpl.h"
-#undef NAME
-#undef T
 #define T int16_t
 #define NAME(f) f##_i16
 #include "cut/region_tmpl.h"
-#undef NAME
-#undef T
 #define T int32_t
 #define NAME(f) f##_i32
 #include "cut/region_tmpl.h"
-#undef NAME
-#undef T
 
 /* float32: the shared routine per point (its fixed double sequence), set up once per cell. */
 static void region_f32(const region *g, const float *src, float *dst) {
@@ -312,28 +302,18 @@ static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, i
 #define T uint8_t
 #define NAME(f) f##_u8
 #include "cut/seam_tmpl.h"
-#undef NAME
-#undef T
 #define T int8_t
 #define NAME(f) f##_i8
 #include "cut/seam_tmpl.h"
-#undef NAME
-#undef T
 #define T uint16_t
 #define NAME(f) f##_u16
 #include "cut/seam_tmpl.h"
-#undef NAME
-#undef T
 #define T int16_t
 #define NAME(f) f##_i16
 #include "cut/seam_tmpl.h"
-#undef NAME
-#undef T
 #define T int32_t
 #define NAME(f) f##_i32
 #include "cut/seam_tmpl.h"
-#undef NAME
-#undef T
 
 /* float32: differing bits count, as stored (so -0 against +0 does too); the seam in double */
 #define SEAM_F32_TEXEL(xx)                      \

@@ -1,5 +1,5 @@
 /* The region evaluation of one integer sample type (see bricks.c's region), included by
- * bricks.c once per type. Placeholders (#defined by the includer, #undef'd after): T, the
+ * bricks.c once per type. Placeholders (#defined by the includer; #undef'd at the end): T, the
  * sample type; NAME(f), f suffixed with the type. Uses bricks.c's region, crun and
  * wide_point. */
 
@@ -58,3 +58,5 @@ static void NAME(region)(const region *g, const T *src, T *dst) {
         }
       }
 }
+#undef NAME
+#undef T

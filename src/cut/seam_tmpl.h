@@ -1,5 +1,5 @@
 /* The seam pass of one integer sample type (see bricks.c's seam_pass), included by bricks.c
- * once per type. Placeholders (#defined by the includer, #undef'd after): T, the sample type;
+ * once per type. Placeholders (#defined by the includer; #undef'd at the end): T, the sample type;
  * NAME(f), f suffixed with the type. Uses bricks.c's SEAM_FN. */
 
 /* One face texel against the decoded sample, as integers (exact in double too, so the same
@@ -37,3 +37,5 @@ SEAM_FN void NAME(seam)(const T *o, const T *d, const int64_t *px, const int64_t
   *seam = (double)mx;
 }
 #undef SEAM_INT_TEXEL
+#undef NAME
+#undef T
