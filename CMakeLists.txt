@@ -33,7 +33,8 @@ find_library(ZNZ_LIBRARY znz REQUIRED)
 file(GLOB_RECURSE HOCT_SOURCES CONFIGURE_DEPENDS src/*.c)
 list(FILTER HOCT_SOURCES EXCLUDE REGEX "/src/surface/gen/")
 # The objects are built once, position independent and with hidden visibility (HOCT_API marks
-# the public API), and make both libhoct.a and libhoct.so.
+# the public API), and make libhoct.so, libhoct.a and, for the tests that reach inside,
+# libhoct_internal.a.
 add_library(hoct_objects OBJECT ${HOCT_SOURCES})
 set_target_properties(hoct_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden)
@@ -42,11 +43,22 @@ target_include_directories(hoct_objects PUBLIC include PRIVATE src ${ZSTD_INCLUD
 target_compile_definitions(hoct_objects PRIVATE _POSIX_C_SOURCE=200809L)
 set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} m
   Threads::Threads)
-add_library(hoct STATIC $<TARGET_OBJECTS:hoct_objects>)
+# libhoct.a holds one object, the library linked together (ld -r) with its hidden symbols made
+# local, so that a program linking it statically sees only the public API, as with the .so.
+set(HOCT_MERGED ${CMAKE_BINARY_DIR}/hoct_public.o)
+add_custom_command(OUTPUT ${HOCT_MERGED}
+  COMMAND ${CMAKE_LINKER} -r -o ${HOCT_MERGED} $<TARGET_OBJECTS:hoct_objects>
+  COMMAND ${CMAKE_OBJCOPY} --localize-hidden ${HOCT_MERGED}
+  DEPENDS hoct_objects $<TARGET_OBJECTS:hoct_objects>
+  COMMAND_EXPAND_LISTS VERBATIM
+  COMMENT "Linking the library's objects into one, internal symbols local")
+add_library(hoct STATIC ${HOCT_MERGED})
+set_target_properties(hoct PROPERTIES LINKER_LANGUAGE C)
 add_library(hoct_shared SHARED $<TARGET_OBJECTS:hoct_objects>)
+add_library(hoct_internal STATIC $<TARGET_OBJECTS:hoct_objects>)
 set_target_properties(hoct_shared PROPERTIES OUTPUT_NAME hoct VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR})
-foreach(lib hoct hoct_shared)
+foreach(lib hoct hoct_shared hoct_internal)
   target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(${lib} PRIVATE ${HOCT_DEPS})

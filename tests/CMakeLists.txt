@@ -6,7 +6,8 @@ find_program(HOCT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
 add_library(hoct_testutil STATIC testutil.c)
 target_include_directories(hoct_testutil PUBLIC . ../src)
-target_link_libraries(hoct_testutil PUBLIC hoct m)
+# The tests reach the stages' internal calls too: the library with its internal symbols.
+target_link_libraries(hoct_testutil PUBLIC hoct_internal m)
 target_compile_definitions(hoct_testutil PUBLIC _POSIX_C_SOURCE=200809L)
 
 file(GLOB HOCT_TESTS CONFIGURE_DEPENDS test_*.c)
@@ -41,5 +42,5 @@ set_tests_properties(install_example PROPERTIES TIMEOUT 300)
 # The architecture (CODING.md): stage order, no circles, one naming rule, exports.
 if(HOCT_PYTHON)
   add_test(NAME layout COMMAND ${HOCT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_layout.py
-    ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} $<TARGET_FILE:hoct_shared>)
+    ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} $<TARGET_FILE:hoct_shared> $<TARGET_FILE:hoct>)
 endif()

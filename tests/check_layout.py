@@ -7,8 +7,9 @@ Reads the symbols each object of libhoct defines and uses (nm) and asserts:
   2. no circles: no two files of the library call each other, directly or through others;
   3. one naming rule: every global the library defines is a public hoct_* name declared in
      include/ (and exported), or an internal name with its stage's prefix (hidden);
-  4. the shared library exports exactly the public API.
-Usage: check_layout.py BUILD_DIR SOURCE_DIR [LIBHOCT_SO]
+  4. the shared library exports exactly the public API, and so does the static one (its
+     internal symbols are local).
+Usage: check_layout.py BUILD_DIR SOURCE_DIR [LIBHOCT_SO [LIBHOCT_A]]
 """
 import os, re, subprocess, sys
 
@@ -29,6 +30,7 @@ def nm(path, *flags):
 def main():
     build, src = sys.argv[1], sys.argv[2]
     so = sys.argv[3] if len(sys.argv) > 3 else None
+    ar = sys.argv[4] if len(sys.argv) > 4 else None
     objdir = os.path.join(build, "CMakeFiles", "hoct_objects.dir")
     objs = []
     for root, _, files in os.walk(objdir):
@@ -125,6 +127,15 @@ def main():
             bad += 1
         for s in sorted((public & set(owner)) - exported):
             print(f"not exported: {s} is public but hidden")
+            bad += 1
+    if ar:
+        glob = {f[2] for f in nm(ar, "-g", "--defined-only") if len(f) == 3 and f[1] in "TDBRVW"
+                and not f[2].startswith("__")}
+        for s in sorted(glob - public):
+            print(f"static library: {s} is global but not in the public headers")
+            bad += 1
+        for s in sorted((public & set(owner)) - glob):
+            print(f"static library: {s} is public but not global")
             bad += 1
     files = len(defs)
     nedges = sum(len(e) for e in edges.values())
