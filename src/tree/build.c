@@ -90,10 +90,14 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
           int64_t need = 0;
           ia = -1;
           for (int64_t i = 0; i < nfull; i++) {
-            int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1), ix = idx + i;
-            if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi) ||
-                node_constant(vol->type, lv, ix))
-              continue;
+            int64_t ix = idx + i;
+            /* level 0 has no parent: its nodes are always active. That level has size-2
+             * nodes only when the volume is at most 3 samples along every axis (L = 1). */
+            if (p) {
+              int64_t pi = tree_node_index(p, i >> 1, j >> 1, k >> 1);
+              if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi)) continue;
+            }
+            if (node_constant(vol->type, lv, ix)) continue;
             if (ia < 0) ia = i;
             ib = i + 1;
             need++;
