@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "util/exact.h"
 
 #define TREE_FILE_VERSION 1
 #define META_VERSION 1
@@ -156,8 +157,8 @@ static hoct_status parse_meta(hoct_tree *t, const file_section *s, const char *p
     if (g->dims[a] < 2 || g->dims[a] > HOCT_MAX_SAMPLES)
       return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimension %lld is out of range", path,
                        (long long)g->dims[a]);
-    n *= g->dims[a];
-    if (n > HOCT_MAX_SAMPLES)
+    /* checked before it is formed: each dim is within the limit, their product may wrap */
+    if (!util_mul_ok(n, g->dims[a], HOCT_MAX_SAMPLES, &n))
       return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: dimensions hold too many samples", path);
   }
   if (!hoct_type_size(g->type))
