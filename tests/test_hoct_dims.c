@@ -2,6 +2,7 @@
  * with valid checksums: the loader must refuse each with a message that names the file and
  * the reason, before it allocates anything in proportion to the claimed dimensions. */
 #include <string.h>
+#include <sys/resource.h>
 #include "file/container.h"
 #include "testutil.h"
 
@@ -84,6 +85,20 @@ int main(void) {
   const uint64_t dw[3] = {(uint64_t)1 << 40, (uint64_t)1 << 24, 2};
   patch_dims(good, wrap, dw);
   expect_refused(wrap, "too many samples", "dims 2^40 x 2^24 x 2");
+
+  /* within the limit (1.2e11 samples), but the sections hold the cut of a 9 x 7 x 5 volume:
+   * the file is inconsistent, and that must be found before the octree for those dims (GBs)
+   * is allocated. Outside ASan (which reserves terabytes of address space) the address space
+   * is capped at 1 GiB, so that a large allocation fails the test by itself. */
+#if !defined(__SANITIZE_ADDRESS__)
+  struct rlimit rl = {(rlim_t)1 << 30, (rlim_t)1 << 30};
+  struct rlimit old;
+  if (getrlimit(RLIMIT_AS, &old) == 0 && old.rlim_max >= rl.rlim_max) setrlimit(RLIMIT_AS, &rl);
+#endif
+  const char *big = hoct_test_path("big.hoct");
+  const uint64_t db[3] = {17, 805306385, 9};
+  patch_dims(good, big, db);
+  expect_refused(big, "inconsistent", "dims 17 x 805306385 x 9");
 
   return hoct_test_done("hoct_dims");
 }

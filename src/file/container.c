@@ -457,11 +457,10 @@ hoct_status file_zstd_compress(file_wbuf *out, const void *src, size_t n, int le
   return HOCT_OK;
 }
 
-hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
-                                 const char *what, hoct_error *err) {
+hoct_status file_zstd_check(const unsigned char *src, size_t n, uint64_t expected,
+                            const char *what, hoct_error *err) {
   if (!what) what = "compressed data";
   if (!src || n == 0) return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: compressed data is empty", what);
-  if (!dst && expected > 0) return hoct_fail(err, HOCT_ERR_ARG, "%s: no room to decompress into", what);
   if (n < 5 || get_u32(src) != ZSTD_MAGICNUMBER)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: not a zstd frame (damaged)", what);
   unsigned long long size = ZSTD_getFrameContentSize(src, n);
@@ -470,8 +469,8 @@ hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, 
   if (size == ZSTD_CONTENTSIZE_UNKNOWN)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: zstd frame does not record its size", what);
   if (size != (unsigned long long)expected)
-    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: zstd frame holds %llu bytes, expected %zu", what,
-                     size, expected);
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: zstd frame holds %llu bytes, expected %llu",
+                     what, size, (unsigned long long)expected);
   /* A frame descriptor byte follows the 4-byte magic (getFrameContentSize succeeded, so it is
    * there): our frames always carry a checksum, and the unused bit must be clear, so that no
    * change to the descriptor goes unnoticed. */
@@ -485,6 +484,22 @@ hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, 
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: damaged zstd frame: %s", what, ZSTD_getErrorName(fsize));
   if (fsize != n)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: %zu bytes after the zstd frame", what, n - fsize);
+  /* zstd's format: a block holds at most 128 KiB and has a 3-byte header, so n bytes cannot
+   * hold more than n / 3 blocks' worth (a frame that claims more is not a real frame) */
+  if (expected / ZSTD_BLOCKSIZE_MAX > n / 3)
+    return hoct_fail(err, HOCT_ERR_CORRUPT,
+                     "%s: a zstd frame of %zu bytes cannot hold %llu bytes", what, n,
+                     (unsigned long long)expected);
+  return HOCT_OK;
+}
+
+hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
+                                 const char *what, hoct_error *err) {
+  if (!what) what = "compressed data";
+  if (src && n && !dst && expected > 0)
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: no room to decompress into", what);
+  hoct_status st = file_zstd_check(src, n, expected, what, err);
+  if (st) return st;
   unsigned char dummy[1];
   size_t r = ZSTD_decompress(dst ? dst : dummy, expected, src, n);
   if (ZSTD_isError(r))

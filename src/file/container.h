@@ -146,5 +146,11 @@ hoct_status file_zstd_compress(file_wbuf *out, const void *src, size_t n, int le
                                hoct_error *err);
 hoct_status file_zstd_decompress(const unsigned char *src, size_t n, void *dst, size_t expected,
                                  const char *what, hoct_error *err);
+/* The checks of file_zstd_decompress that need no output: src is exactly one such frame
+ * recording exactly expected bytes, with a checksum, and small enough for zstd's format to
+ * hold expected bytes (at most 128 KiB per 3 bytes). For a caller that checks what the
+ * sections claim before it allocates anything (same errors as decompress). */
+hoct_status file_zstd_check(const unsigned char *src, size_t n, uint64_t expected,
+                            const char *what, hoct_error *err);
 
 #endif

@@ -187,23 +187,184 @@ static const file_section *need(const file_container *c, uint32_t tag, const cha
   return s;
 }
 
-static hoct_status parse_cut(hoct_tree *t, const file_section *ss, const file_section *es,
-                             const char *path, hoct_error *err) {
+/* ---- what the sections must hold for the dimensions ---------------------------------
+ * Checked from the sections alone, before anything in proportion to the dimensions is
+ * allocated: the dims of a damaged or hostile file may ask for terabytes while its sections
+ * hold a few bytes. Everything allocated here is bounded by what the sections can hold
+ * (file_zstd_check bounds a frame's content by its size). */
+
+typedef struct node3 {
+  int64_t i, j, k;
+} node3;
+
+static int node3_raster(const void *a, const void *b) {
+  const node3 *p = a, *q = b;
+  if (p->k != q->k) return p->k < q->k ? -1 : 1;
+  if (p->j != q->j) return p->j < q->j ? -1 : 1;
+  return (p->i > q->i) - (p->i < q->i);
+}
+
+static hoct_status inconsistent(const hoct_tree *t, const char *path, const char *what,
+                                hoct_error *err) {
+  const int64_t *d = t->geom.dims;
+  return hoct_fail(err, HOCT_ERR_CORRUPT,
+                   "%s: inconsistent file: %s for dimensions %lld x %lld x %lld", path, what,
+                   (long long)d[0], (long long)d[1], (long long)d[2]);
+}
+
+/* A zstd frame check whose message names the file. */
+static hoct_status frame_ok(const hoct_tree *t, const unsigned char *src, size_t n,
+                            uint64_t expected, const char *path, const char *section,
+                            hoct_error *err) {
+  hoct_error e = {0};
+  if (!file_zstd_check(src, n, expected, section, &e)) return HOCT_OK;
+  char what[HOCT_ERROR_MSG_MAX];
+  snprintf(what, sizeof what, "%.400s", e.msg);
+  return inconsistent(t, path, what, err);
+}
+
+/* The cut the structure bits describe, walked over its active nodes only (memory in
+ * proportion to the bits): every bit must be used, and none may be missing. */
+static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint64_t nbits,
+                            uint64_t *terminals, const char *path, hoct_error *err) {
+  uint64_t used = 0, term = 0;
+  *terminals = 0;
+  if (t->L == 0) /* one cell: nothing to cut */
+    return nbits ? inconsistent(t, path, "structure section is too long", err) : HOCT_OK;
+  const tree_level *l0 = &t->lv[0];
+  if ((uint64_t)l0->count > nbits)
+    return inconsistent(t, path, "structure section is too short", err);
+  size_t cap = (size_t)l0->count + 8, n = 0, nn = 0;
+  node3 *cur = malloc(cap * sizeof *cur), *next = malloc(cap * sizeof *next);
+  hoct_status st = HOCT_OK;
+  if (!cur || !next) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  for (int64_t k = 0; !st && k < l0->n[2]; k++)
+    for (int64_t j = 0; j < l0->n[1]; j++)
+      for (int64_t i = 0; i < l0->n[0]; i++) cur[n++] = (node3){i, j, k};
+  for (int l = 0; !st && l < t->L && n > 0; l++) {
+    const tree_level *below = l + 1 < t->L ? &t->lv[l + 1] : NULL;
+    nn = 0;
+    for (size_t q = 0; q < n && !st; q++) {
+      if (used >= nbits) {
+        st = inconsistent(t, path, "structure section is too short", err);
+        break;
+      }
+      int terminal = (bits[used >> 3] >> (used & 7)) & 1;
+      used++;
+      term += (uint64_t)terminal;
+      if (terminal || !below) continue;
+      for (int c = 0; c < 8; c++) {
+        node3 ch = {2 * cur[q].i + (c & 1), 2 * cur[q].j + (c >> 1 & 1), 2 * cur[q].k + (c >> 2)};
+        if (ch.i >= below->n[0] || ch.j >= below->n[1] || ch.k >= below->n[2]) continue;
+        /* each node below needs a bit of its own */
+        if ((uint64_t)nn >= nbits - used) {
+          st = inconsistent(t, path, "structure section is too short", err);
+          break;
+        }
+        if (nn == cap) {
+          size_t ncap = 2 * cap;
+          node3 *a = realloc(cur, ncap * sizeof *a);
+          if (a) cur = a;
+          node3 *b = a ? realloc(next, ncap * sizeof *b) : NULL;
+          if (b) next = b;
+          if (!a || !b) {
+            st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+            break;
+          }
+          cap = ncap;
+        }
+        next[nn++] = ch;
+      }
+    }
+    if (st) break;
+    /* the parents are in raster order, their children need not be */
+    qsort(next, nn, sizeof *next, node3_raster);
+    node3 *tmp = cur;
+    cur = next;
+    next = tmp;
+    n = nn;
+  }
+  free(cur);
+  free(next);
+  if (!st && used != nbits) {
+    char what[160];
+    snprintf(what, sizeof what, "structure section has %llu bits, the cut uses %llu",
+             (unsigned long long)nbits, (unsigned long long)used);
+    st = inconsistent(t, path, what, err);
+  }
+  *terminals = term;
+  return st;
+}
+
+/* The structure bits, decompressed and checked against the dims, and the sizes the error
+ * and corner sections declare checked against the cut. */
+static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
+                                  const file_section *es, const file_section *cs,
+                                  const char *path, unsigned char **bits_out,
+                                  uint64_t *nbits_out, hoct_error *err) {
+  *bits_out = NULL;
+  *nbits_out = 0;
   file_rbuf r;
   file_rbuf_init(&r, ss->data, ss->size);
   uint64_t nbits = file_rbuf_u64(&r);
   uint64_t total = 0;
   for (int l = 0; l < t->L; l++) total += (uint64_t)t->lv[l].count;
   if (r.failed || nbits > total)
-    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section is malformed", path);
+    return inconsistent(t, path, "structure section is malformed", err);
   size_t nbytes = (size_t)((nbits + 7) / 8);
+  hoct_status st = frame_ok(t, ss->data + r.pos, ss->size - r.pos, nbytes, path,
+                            "structure section", err);
+  if (st) return st;
+  /* error section: e0 of every active node (none at u = 0) */
   size_t es_size = tree_err_size(t->geom.type);
+  file_rbuf e;
+  file_rbuf_init(&e, es->data, es->size);
+  uint64_t nerr = file_rbuf_u64(&e);
+  if (e.failed || nerr != (t->u > 0 ? nbits : 0))
+    return inconsistent(t, path, "error section does not match the structure", err);
+  st = frame_ok(t, es->data + e.pos, es->size - e.pos, nerr * es_size, path, "error section",
+                err);
+  if (st) return st;
   unsigned char *bits = malloc(nbytes ? nbytes : 1);
+  if (!bits) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  st = file_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
+                            "structure section", err);
+  if (st && err) {
+    char tmp[HOCT_ERROR_MSG_MAX];
+    memcpy(tmp, err->msg, sizeof tmp);
+    hoct_fail(err, st, "%s: %.400s", path, tmp);
+  }
+  uint64_t terminals = 0;
+  if (!st) st = walk_cut(t, bits, nbits, &terminals, path, err);
+  /* corner section: the root's 8 corners, then at most 19 new points for each active node
+   * that is not terminal (its 27 samples less its 8 corners), each stored once */
+  if (!st) {
+    file_rbuf c;
+    file_rbuf_init(&c, cs->data, cs->size);
+    uint64_t count = file_rbuf_u64(&c);
+    file_rbuf_u64(&c); /* the escape stream's length, checked by the codec */
+    uint64_t blen = file_rbuf_u64(&c);
+    if (c.failed || count > 8 + 19 * (nbits - terminals) || blen > file_rbuf_left(&c))
+      st = inconsistent(t, path, "corner section does not match the structure", err);
+    else
+      st = frame_ok(t, cs->data + c.pos, (size_t)blen, count, path, "corner section", err);
+  }
+  if (st) {
+    free(bits);
+    return st;
+  }
+  *bits_out = bits;
+  *nbits_out = nbits;
+  return HOCT_OK;
+}
+
+/* The cut and the nodes' e0 from the checked structure bits and the error section. */
+static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t nbits,
+                             const file_section *es, const char *path, hoct_error *err) {
+  size_t es_size = tree_err_size(t->geom.type);
   unsigned char *errs = malloc(nbits ? (size_t)nbits * es_size : 1);
   hoct_status st = HOCT_OK;
-  if (!bits || !errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  if (!st) st = file_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
-                                     "structure section", err);
+  if (!errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   file_rbuf e;
   file_rbuf_init(&e, es->data, es->size);
   uint64_t nerr = t->u > 0 ? nbits : 0;
@@ -260,7 +421,6 @@ static hoct_status parse_cut(hoct_tree *t, const file_section *ss, const file_se
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: structure section has %llu bits, the cut uses %llu",
                    path, (unsigned long long)nbits, (unsigned long long)used);
 done:
-  free(bits);
   free(errs);
   return st;
 }
@@ -302,8 +462,12 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   const file_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
   const file_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
   st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
+  unsigned char *bits = NULL;
+  uint64_t nbits = 0;
+  if (!st) st = check_sections(t, ss, se, sc, path, &bits, &nbits, err);
   if (!st) st = tree_alloc_levels(t, err);
-  if (!st) st = parse_cut(t, ss, se, path, err);
+  if (!st) st = parse_cut(t, bits, nbits, se, path, err);
+  free(bits);
   if (!st) st = tree_codec_decode(t, sc->data, sc->size, path, err);
   if (!st) st = tree_fill(t, err);
   if (!st) {
@@ -328,6 +492,12 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
       st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
   file_container_free(&c);
+  if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
+    /* every message names the file ("out of memory for the octree" of tree.c does not) */
+    char tmp[HOCT_ERROR_MSG_MAX];
+    memcpy(tmp, err->msg, sizeof tmp);
+    hoct_fail(err, st, "%s: %.400s", path, tmp);
+  }
   if (st) {
     if (t->written) free(t->written);
     t->written = NULL;
