@@ -5,10 +5,43 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 #include "util/util.h"
+
+/* Creates tmp, whose name ends in XXXXXX, as a new file (O_EXCL) with the given mode, which
+ * the umask and the folder's default ACL then restrict as they do for any new file; mkstemp
+ * would give 0600 whatever the umask. Returns the descriptor, or -1 with errno set. */
+static int create_tmp(char *tmp, mode_t mode) {
+  static unsigned long counter;
+  size_t n = strlen(tmp);
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  uint64_t x = (uint64_t)ts.tv_nsec ^ ((uint64_t)ts.tv_sec << 30) ^ ((uint64_t)getpid() << 12) ^
+               (uint64_t)(uintptr_t)tmp;
+  static const char chars[] = "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  for (int attempt = 0; attempt < 1000; attempt++) {
+    x += 0x9e3779b97f4a7c15ull * (uint64_t)(++counter + (unsigned long)attempt);
+    uint64_t r = x;
+    r ^= r >> 30; r *= 0xbf58476d1ce4e5b9ull; r ^= r >> 27; r *= 0x94d049bb133111ebull; r ^= r >> 31;
+    for (int i = 0; i < 6; i++, r /= 62) tmp[n - 6 + i] = chars[r % 62];
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+    if (fd >= 0 || errno != EEXIST) return fd;
+  }
+  errno = EEXIST;
+  return -1;
+}
+
+/* Gives fd the owner and group of a file it replaces, where permitted (as root; a member of
+ * the group may set the group alone). Otherwise the replacement is ours, as any new file. */
+static void keep_owner(int fd, const struct stat *old) {
+  if (old->st_uid == geteuid() && old->st_gid == getegid()) return;
+  if (fchown(fd, old->st_uid, old->st_gid) == 0) return;
+  if (fchown(fd, (uid_t)-1, old->st_gid) == 0) return;
+}
 
 static char *dup_str(const char *s) {
   size_t n = strlen(s) + 1;
@@ -36,14 +69,30 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
   size_t dirlen = slash ? (size_t)(slash - path + 1) : 0;
   memcpy(a->tmp, path, dirlen);
   snprintf(a->tmp + dirlen, n + 16 - dirlen, ".%s.XXXXXX", path + dirlen);
-  int fd = mkstemp(a->tmp);
+  /* A new file gets the mode open(O_CREAT) gives: 0666 less the umask. A file that is
+   * replaced keeps its mode, and its owner and group where that is permitted (as root); its
+   * replacement starts as 0600 so that nothing is readable before it has that mode. */
+  struct stat old;
+  int exists = stat(path, &old) == 0 && S_ISREG(old.st_mode);
+  int fd = create_tmp(a->tmp, exists ? 0600 : 0666);
   if (fd < 0) {
     int e = errno;
     free(a->target); free(a->tmp);
     memset(a, 0, sizeof *a);
     return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create file: %s", path, strerror(e));
   }
-  fchmod(fd, 0644);
+  if (exists) {
+    keep_owner(fd, &old); /* first: chown may clear the set-id bits that chmod restores */
+    if (fchmod(fd, old.st_mode & 07777) != 0) {
+      int e = errno;
+      close(fd);
+      unlink(a->tmp);
+      free(a->target); free(a->tmp);
+      memset(a, 0, sizeof *a);
+      return hoct_fail(err, HOCT_ERR_IO, "%s: cannot set the mode of the new file: %s", path,
+                       strerror(e));
+    }
+  }
   a->fp = fdopen(fd, "wb");
   if (!a->fp) {
     close(fd);

@@ -8,7 +8,7 @@
 #include "util/exact.h"
 
 
-/* Atomic writes: a temporary file beside the target (mkstemp), then fsync, rename and
+/* Atomic writes: a temporary file beside the target (new, O_EXCL), then fsync, rename and
  * fsync of the folder. Until commit, the target is untouched; abort removes the temporary.
  * A path of "-" writes to standard output instead (commit flushes, abort does nothing). */
 typedef struct util_atomic {
