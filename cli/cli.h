@@ -124,6 +124,12 @@ int cli_is_hoct(const char *path);
 
 /* 1 when both paths exist and name the same file. */
 int cli_same_file(const char *a, const char *b);
+/* 1 when out is "-" or the file standard output already is (-o /dev/stdout), so that a
+ * report goes to stderr instead. */
+int cli_is_stdout(const char *out);
+/* 1 when out is, or will be, a regular file that can be read back after writing: not "-", not
+ * a device or a FIFO, nothing under /dev/ or /proc/ (written through, not replaced). */
+int cli_is_plain_output(const char *out);
 
 /* SIGINT, SIGTERM and SIGHUP (unless ignored) set a flag instead of killing the process, so
  * that long steps stop through the progress callback and temporary files are cleaned up; a

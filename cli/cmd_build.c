@@ -84,8 +84,10 @@ int cmd_build(int argc, char **argv) {
                      "(or 'hoct decode' it first)", in);
   if (cli_same_file(in, out))
     return cli_usage("build", "-o '%s' would overwrite the input", out);
-  int to_stdout = strcmp(out, "-") == 0;
+  int to_stdout = cli_is_stdout(out);
   FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
+  /* a device or a FIFO (-o /dev/null) is written through: nothing to read back */
+  int read_back = !to_stdout && cli_is_plain_output(out);
 
   double t0 = cli_now();
   hoct_volume *vol;
@@ -128,7 +130,7 @@ int cmd_build(int argc, char **argv) {
   /* decode what was written (the file, unless it went to stdout) */
   t0 = cli_now();
   const hoct_tree *src = tree;
-  if (!to_stdout) {
+  if (read_back) {
     hoct_tree_free(tree); /* only one tree in memory at a time */
     tree = NULL;
     if (hoct_tree_load(out, &loaded, &err)) {

@@ -202,6 +202,20 @@ int cli_is_hoct(const char *path) {
   return got == 8 && memcmp(m, "HOCT\r\n\x1a\n", 8) == 0;
 }
 
+int cli_is_stdout(const char *out) {
+  if (strcmp(out, "-") == 0) return 1;
+  struct stat so, sb;
+  return fstat(1, &so) == 0 && stat(out, &sb) == 0 && so.st_dev == sb.st_dev &&
+         so.st_ino == sb.st_ino;
+}
+
+int cli_is_plain_output(const char *out) {
+  struct stat sb;
+  if (strcmp(out, "-") == 0 || strncmp(out, "/dev/", 5) == 0 || strncmp(out, "/proc/", 6) == 0)
+    return 0;
+  return stat(out, &sb) != 0 || S_ISREG(sb.st_mode);
+}
+
 int cli_same_file(const char *a, const char *b) {
   struct stat sa, sb;
   if (stat(a, &sa) != 0 || stat(b, &sb) != 0) return 0;

@@ -449,13 +449,20 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
     free(dpath);
     return st;
   }
-  /* keep the old data file reachable until the header is in place */
-  int had_old = access(dpath, F_OK) == 0;
+  /* keep the old data file reachable until the header is in place: the file the data
+   * replaces (through a symbolic link, where it points); none for a device or a FIFO, which
+   * is written to directly */
+  char *dreal = NULL;
+  if (ad.tmp) {
+    size_t dn = strlen(ad.dest) + 1;
+    if ((dreal = malloc(dn))) memcpy(dreal, ad.dest, dn);
+  }
+  int had_old = dreal && access(dreal, F_OK) == 0;
   if (had_old) {
     size_t bn = strlen(ad.tmp) + 8;
     backup = malloc(bn);
     if (backup) snprintf(backup, bn, "%s.old", ad.tmp);
-    if (!backup || link(dpath, backup) != 0) {
+    if (!backup || link(dreal, backup) != 0) {
       free(backup);
       backup = NULL;
     }
@@ -463,9 +470,10 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
   if ((st = util_atomic_commit(&ad, err))) {
     util_atomic_abort(&ah);
   } else if ((st = util_atomic_commit(&ah, err))) {
-    if (backup) rename(backup, dpath);
-    else if (!had_old) unlink(dpath);
+    if (backup) rename(backup, dreal);
+    else if (!had_old && dreal) unlink(dreal);
   }
+  free(dreal);
   if (backup) {
     unlink(backup);
     free(backup);

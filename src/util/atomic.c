@@ -1,6 +1,7 @@
 /* Atomic writes and whole-file reads. A crash or an error part-way leaves the target as it
  * was: the data goes to a temporary sibling that is renamed over the target only once it is
  * complete and on disk. */
+#define _DEFAULT_SOURCE /* realpath with a NULL buffer */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <fcntl.h>
@@ -50,6 +51,13 @@ static char *dup_str(const char *s) {
   return d;
 }
 
+static void release(util_atomic *a) {
+  free(a->target);
+  free(a->dest);
+  free(a->tmp);
+  memset(a, 0, sizeof *a);
+}
+
 hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) {
   memset(a, 0, sizeof *a);
   if (strcmp(path, "-") == 0) {
@@ -57,28 +65,73 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
     a->target = dup_str("-");
     return a->target ? HOCT_OK : hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  size_t n = strlen(path);
   a->target = dup_str(path);
-  a->tmp = malloc(n + 16);
-  if (!a->target || !a->tmp) {
-    free(a->target); free(a->tmp);
-    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  if (!a->target) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  /* A device (/dev/null, /dev/stdout) or a FIFO is written to, not replaced: nothing can be
+   * atomic there, and a regular file in its place is not what anyone asked for. So is what a
+   * path under /dev/ or /proc/, or a link into /proc/, reaches (/dev/stdout redirected to a
+   * file: the file is the caller's open one, which a rename would not reach). */
+  struct stat old, ls;
+  int exists = stat(path, &old) == 0;
+  int special = strncmp(path, "/dev/", 5) == 0 || strncmp(path, "/proc/", 6) == 0;
+  char link[8];
+  ssize_t ln = readlink(path, link, sizeof link); /* a link of one's own to /proc/self/fd/1 */
+  if (ln >= 6 && memcmp(link, "/proc/", 6) == 0) special = 1;
+  if (exists && (S_ISCHR(old.st_mode) || S_ISFIFO(old.st_mode) || special)) {
+    int fd = open(path, O_WRONLY | O_CLOEXEC | (S_ISREG(old.st_mode) ? O_TRUNC : 0));
+    if (fd < 0) {
+      int e = errno;
+      release(a);
+      return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open for writing: %s", path, strerror(e));
+    }
+    a->fp = fdopen(fd, "wb");
+    if (!a->fp) {
+      close(fd);
+      release(a);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    }
+    a->direct = 1;
+    return HOCT_OK;
   }
-  /* the temporary sits beside the target so that rename stays within one file system */
-  const char *slash = strrchr(path, '/');
-  size_t dirlen = slash ? (size_t)(slash - path + 1) : 0;
-  memcpy(a->tmp, path, dirlen);
-  snprintf(a->tmp + dirlen, n + 16 - dirlen, ".%s.XXXXXX", path + dirlen);
+  /* Through a symbolic link, the file it points to is replaced (in its own folder), and the
+   * link stays. */
+  if (lstat(path, &ls) == 0 && S_ISLNK(ls.st_mode)) {
+    a->dest = realpath(path, NULL);
+    if (!a->dest) {
+      int e = errno;
+      release(a);
+      return hoct_fail(err, HOCT_ERR_IO, "%s: cannot follow the symbolic link: %s", path,
+                       e == ENOENT ? "it points to a missing file" : strerror(e));
+    }
+  } else a->dest = dup_str(path);
+  if (!a->dest) {
+    release(a);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  }
+  const char *dest = a->dest;
+  if (exists && !S_ISREG(old.st_mode))
+    return release(a), hoct_fail(err, HOCT_ERR_IO, "%s: is not a regular file (%s), not replaced",
+                                 path, S_ISDIR(old.st_mode) ? "a folder" : S_ISBLK(old.st_mode)
+                                 ? "a block device" : "a socket or other special file");
+  size_t n = strlen(dest);
+  a->tmp = malloc(n + 16);
+  if (!a->tmp) {
+    release(a);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  }
+  /* the temporary sits beside the file it replaces so that rename stays within one file
+   * system */
+  const char *slash = strrchr(dest, '/');
+  size_t dirlen = slash ? (size_t)(slash - dest + 1) : 0;
+  memcpy(a->tmp, dest, dirlen);
+  snprintf(a->tmp + dirlen, n + 16 - dirlen, ".%s.XXXXXX", dest + dirlen);
   /* A new file gets the mode open(O_CREAT) gives: 0666 less the umask. A file that is
    * replaced keeps its mode, and its owner and group where that is permitted (as root); its
    * replacement starts as 0600 so that nothing is readable before it has that mode. */
-  struct stat old;
-  int exists = stat(path, &old) == 0 && S_ISREG(old.st_mode);
   int fd = create_tmp(a->tmp, exists ? 0600 : 0666);
   if (fd < 0) {
     int e = errno;
-    free(a->target); free(a->tmp);
-    memset(a, 0, sizeof *a);
+    release(a);
     return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create file: %s", path, strerror(e));
   }
   if (exists) {
@@ -87,8 +140,7 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
       int e = errno;
       close(fd);
       unlink(a->tmp);
-      free(a->target); free(a->tmp);
-      memset(a, 0, sizeof *a);
+      release(a);
       return hoct_fail(err, HOCT_ERR_IO, "%s: cannot set the mode of the new file: %s", path,
                        strerror(e));
     }
@@ -97,9 +149,8 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
   if (!a->fp) {
     close(fd);
     unlink(a->tmp);
-    free(a->target); free(a->tmp);
-    memset(a, 0, sizeof *a);
-    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    release(a);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   }
   return HOCT_OK;
 }
@@ -114,19 +165,22 @@ void util_atomic_abort(util_atomic *a) {
   if (a->tmp) {
     if (a->fp) fclose(a->fp);
     unlink(a->tmp);
-  }
-  free(a->target);
-  free(a->tmp);
-  memset(a, 0, sizeof *a);
+  } else if (a->direct && a->fp) fclose(a->fp); /* what was written stays written */
+  release(a);
 }
 
 hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
   hoct_status st = HOCT_OK;
-  if (!a->tmp) { /* stdout */
-    if (fflush(a->fp) != 0)
-      st = hoct_fail(err, HOCT_ERR_IO, "standard output: write failed: %s", strerror(errno));
-    free(a->target);
-    memset(a, 0, sizeof *a);
+  if (!a->tmp) { /* stdout, a device or a FIFO */
+    int ok = fflush(a->fp) == 0;
+    int e = errno;
+    if (a->direct) ok = (fclose(a->fp) == 0) && ok;
+    a->fp = NULL;
+    if (!ok)
+      st = a->direct ? hoct_fail(err, HOCT_ERR_IO, "%s: write failed: %s", a->target, strerror(e))
+                     : hoct_fail(err, HOCT_ERR_IO, "standard output: write failed: %s",
+                                 strerror(e));
+    release(a);
     return st;
   }
   int ok = fflush(a->fp) == 0 && fsync(fileno(a->fp)) == 0;
@@ -138,13 +192,13 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     util_atomic_abort(a);
     return st;
   }
-  if (rename(a->tmp, a->target) != 0) {
+  if (rename(a->tmp, a->dest) != 0) {
     st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot replace file: %s", a->target, strerror(errno));
     util_atomic_abort(a);
     return st;
   }
   /* make the rename itself durable */
-  char *dir = dup_str(a->target);
+  char *dir = dup_str(a->dest);
   if (dir) {
     char *slash = strrchr(dir, '/');
     if (slash) { if (slash == dir) slash[1] = 0; else *slash = 0; } else strcpy(dir, ".");
@@ -152,9 +206,7 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     if (dfd >= 0) { fsync(dfd); close(dfd); }
     free(dir);
   }
-  free(a->target);
-  free(a->tmp);
-  memset(a, 0, sizeof *a);
+  release(a);
   return HOCT_OK;
 }
 

@@ -10,11 +10,16 @@
 
 /* Atomic writes: a temporary file beside the target (new, O_EXCL), then fsync, rename and
  * fsync of the folder. Until commit, the target is untouched; abort removes the temporary.
- * A path of "-" writes to standard output instead (commit flushes, abort does nothing). */
+ * A symbolic link is followed: the file it points to is replaced, in its folder. A path of "-"
+ * writes to standard output instead (commit flushes, abort does nothing); a character device
+ * or a FIFO (/dev/null, /dev/stdout) is opened and written to directly. Other files that are
+ * not regular (folders, block devices) are refused. */
 typedef struct util_atomic {
   FILE *fp;
-  char *target;
-  char *tmp;   /* NULL for stdout */
+  char *target; /* the path as given, for messages */
+  char *dest;   /* the file replaced: the target, or where a symbolic link there points */
+  char *tmp;    /* NULL for stdout, a character device or a FIFO */
+  int direct;   /* writing straight to a character device or a FIFO (no temporary) */
 } util_atomic;
 
 hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err);
