@@ -222,15 +222,17 @@ hoct_status io_read_block(const char *path, const char *datapath, int64_t offset
 hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
                            const hoct_read_opts *opts, hoct_error *err) {
   for (int a = 0; a < 3; a++) {
-    double s = 0;
-    for (int r = 0; r < 3; r++) {
+    for (int r = 0; r < 3; r++)
       if (!isfinite(g->axes[a][r]))
-        return hoct_fail(err, HOCT_ERR_FORMAT, "%s: axis %d direction is not finite", path, a);
-      s += g->axes[a][r] * g->axes[a][r];
-    }
-    s = sqrt(s);
-    if (!(s > 0) || !isfinite(s))
+        return hoct_fail(err, HOCT_ERR_FORMAT,
+                         "%s: spacing or direction of axis %d is not a finite number", path, a);
+    /* the norm without squares that overflow (a spacing of 1e308 is not zero) */
+    double s = hypot(hypot(g->axes[a][0], g->axes[a][1]), g->axes[a][2]);
+    if (!(s > 0))
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: spacing of axis %d is zero", path, a);
+    if (!(s <= IO_MAX_SPACING))
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: spacing of axis %d is %g, larger than %g",
+                       path, a, s, IO_MAX_SPACING);
     v->spacing[a] = s;
     for (int r = 0; r < 3; r++) v->direction[r][a] = g->axes[a][r] / s;
     if (!isfinite(g->origin[a]))

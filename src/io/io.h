@@ -28,6 +28,10 @@ typedef struct io_geom {
   hoct_space space;
 } io_geom;
 
+/* The largest spacing accepted: world coordinates of up to 2^40 samples stay within float32,
+ * as meshes store them. */
+#define IO_MAX_SPACING 1e20
+
 /* Identity axes with the given spacings, zero origin, unknown space. */
 void io_geom_default(io_geom *g, const double spacing[3]);
 

@@ -269,6 +269,13 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
   } else {
     for (int a = 0; a < 3; a++) {
       double s = nrrd->axis[a].spacing;
+      /* Teem gives NaN for a spacing not given and for one written "nan": only a header
+       * without the field means "unknown" (1); a written NaN or Inf is refused */
+      if (nio->seen[nrrdField_spacings] && !isfinite(s)) {
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: field 'spacings': spacing of axis %d is %g, "
+                       "not a finite number", path, a, s);
+        goto done;
+      }
       g.axes[a][a] = isnan(s) ? 1 : s; /* a negative spacing becomes a flipped direction */
     }
   }
