@@ -403,9 +403,39 @@ static void json_indent(cli_json *j) {
   for (int i = 0; i < j->depth; i++) fputs("  ", j->fp);
 }
 
+/* Length of the valid UTF-8 sequence at p (2 to 4), or 0 when p[0] does not start one (a
+ * stray continuation byte, an overlong form, a surrogate, past U+10FFFF, cut short). */
+static int utf8_len(const unsigned char *p) {
+  unsigned c = p[0];
+  int n;
+  unsigned min;
+  if (c >= 0xc2 && c <= 0xdf) { n = 2; min = 0x80; }
+  else if (c >= 0xe0 && c <= 0xef) { n = 3; min = 0x800; }
+  else if (c >= 0xf0 && c <= 0xf4) { n = 4; min = 0x10000; }
+  else return 0;
+  unsigned cp = c & (0x7fu >> n);
+  for (int i = 1; i < n; i++) {
+    if ((p[i] & 0xc0) != 0x80) return 0; /* also stops at the terminating 0 */
+    cp = cp << 6 | (p[i] & 0x3f);
+  }
+  if (cp < min || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return 0;
+  return n;
+}
+
+/* A JSON string. Bytes that are not valid UTF-8 (a file name in another encoding) come out
+ * as \u00XX of the byte, so that the output is always valid JSON. */
 static void json_write_string(FILE *fp, const char *s) {
   fputc('"', fp);
   for (const unsigned char *p = (const unsigned char *)s; *p; p++) {
+    if (*p >= 0x80) {
+      int n = utf8_len(p);
+      if (!n) fprintf(fp, "\\u%04x", *p);
+      else {
+        fwrite(p, 1, (size_t)n, fp);
+        p += n - 1;
+      }
+      continue;
+    }
     switch (*p) {
     case '"': fputs("\\\"", fp); break;
     case '\\': fputs("\\\\", fp); break;
