@@ -246,6 +246,13 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
   } else {
     for (int a = 0; a < 3; a++) {
       double s = nrrd->axis[a].spacing;
+      /* Teem gives NaN for a spacing not given and for one written "nan": only a header
+       * without the field means "unknown" (1); a written NaN or Inf is refused */
+      if (nio->seen[nrrdField_spacings] && !isfinite(s)) {
+        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: field 'spacings': spacing of axis %d is %g, "
+                       "not a finite number", path, a, s);
+        goto done;
+      }
       g.axes[a][a] = isnan(s) ? 1 : s; /* a negative spacing becomes a flipped direction */
     }
   }
@@ -426,13 +433,20 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
     free(dpath);
     return st;
   }
-  /* keep the old data file reachable until the header is in place */
-  int had_old = access(dpath, F_OK) == 0;
+  /* keep the old data file reachable until the header is in place: the file the data
+   * replaces (through a symbolic link, where it points); none for a device or a FIFO, which
+   * is written to directly */
+  char *dreal = NULL;
+  if (ad.tmp) {
+    size_t dn = strlen(ad.dest) + 1;
+    if ((dreal = malloc(dn))) memcpy(dreal, ad.dest, dn);
+  }
+  int had_old = dreal && access(dreal, F_OK) == 0;
   if (had_old) {
     size_t bn = strlen(ad.tmp) + 8;
     backup = malloc(bn);
     if (backup) snprintf(backup, bn, "%s.old", ad.tmp);
-    if (!backup || link(dpath, backup) != 0) {
+    if (!backup || link(dreal, backup) != 0) {
       free(backup);
       backup = NULL;
     }
@@ -440,9 +454,10 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
   if ((st = util_atomic_commit(&ad, err))) {
     util_atomic_abort(&ah);
   } else if ((st = util_atomic_commit(&ah, err))) {
-    if (backup) rename(backup, dpath);
-    else if (!had_old) unlink(dpath);
+    if (backup) rename(backup, dreal);
+    else if (!had_old && dreal) unlink(dreal);
   }
+  free(dreal);
   if (backup) {
     unlink(backup);
     free(backup);
