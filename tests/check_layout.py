@@ -5,9 +5,11 @@ Reads the symbols each object of libhoct defines and uses (nm) and asserts:
   1. stage order: a file calls only into its own stage or an earlier one
      (util -> io, gen, file -> tree -> focus -> surface, cut -> mesh -> render);
   2. no circles: no two files of the library call each other, directly or through others;
-  3. one naming rule: every global the library defines is a public hoct_* name declared in
+  3. one door: a file includes another stage's internal header only if it is that stage's
+     door (DOORS; util/ is a toolbox any stage may include);
+  4. one naming rule: every global the library defines is a public hoct_* name declared in
      include/ (and exported), or an internal name with its stage's prefix (hidden);
-  4. the shared library exports exactly the public API, and so does the static one (its
+  5. the shared library exports exactly the public API, and so does the static one (its
      internal symbols are local).
 Usage: check_layout.py BUILD_DIR SOURCE_DIR [LIBHOCT_SO [LIBHOCT_A]]
 """
@@ -20,6 +22,10 @@ RANK = {"util": 0, "io": 1, "gen": 1, "file": 1, "tree": 2, "focus": 3, "surface
 PREFIX = {"util": "util_", "io": "io_", "gen": "gen_", "file": "file_", "tree": "tree_",
           "focus": "focus_", "surface": "surf_", "cut": "cut_", "mesh": "mesh_",
           "render": "render_", "generated": "surf_"}
+
+
+DOORS = {"file/container.h", "tree/interp.h", "focus/focus_internal.h",
+         "surface/surface_internal.h"}
 
 
 def nm(path, *flags):
@@ -105,6 +111,18 @@ def main():
     for c in sccs:
         print("circle: " + " <-> ".join(c))
         bad += 1
+    # doors
+    for root, _, files in os.walk(os.path.join(src, "src")):
+        for f in sorted(files):
+            if not f.endswith((".c", ".h")):
+                continue
+            p = os.path.join(root, f)
+            st = os.path.relpath(p, os.path.join(src, "src")).split(os.sep)[0]
+            for h in re.findall(r'#include "([a-z]+/[a-z_]+\.h)"', open(p).read()):
+                hs = h.split("/")[0]
+                if hs not in ("hoct", "util", st) and h not in DOORS:
+                    print(f"door: {os.path.relpath(p, src)} includes {h}, not a door of {hs}/")
+                    bad += 1
     # naming
     public = set()
     for root, _, files in os.walk(os.path.join(src, "include")):
