@@ -44,3 +44,7 @@ if(HOCT_PYTHON)
   add_test(NAME layout COMMAND ${HOCT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_layout.py
     ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} $<TARGET_FILE:hoct_shared> $<TARGET_FILE:hoct>)
 endif()
+
+# Fuzz targets: replay of fuzz/corpus/ and fuzz/crashers/ (and libFuzzer binaries with
+# -DHOCT_FUZZ=ON); see fuzz/README.md.
+add_subdirectory(${CMAKE_SOURCE_DIR}/fuzz ${CMAKE_BINARY_DIR}/fuzz)
