@@ -26,7 +26,7 @@ static void load_known(const char *list) {
     fprintf(stderr, "replay: cannot read %s\n", list);
     exit(2);
   }
-  char line[512];
+  char line[sizeof known[0]];
   while (fgets(line, sizeof line, f) && nknown < 256) {
     char *h = strchr(line, '#');
     if (h) *h = 0;
