@@ -67,6 +67,7 @@ hoct_fuzz_target(roundtrip fuzz_roundtrip.c)
 
 # The known failures, one disabled test each, so that ctest's summary lists them.
 if(EXISTS ${HOCT_FUZZ_KNOWN})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${HOCT_FUZZ_KNOWN})
   file(STRINGS ${HOCT_FUZZ_KNOWN} known_lines)
   foreach(line ${known_lines})
     string(REGEX REPLACE "#.*" "" line "${line}")

@@ -11,7 +11,13 @@
  * Checks (abort() on failure): build at u, decode, every sample within u of the original
  * (u = 0: bit-exact); the loaded tree's volume equals the decode; the surface at iso of the
  * tree meshes to a surface with no boundary edge off the volume's border box, no
- * non-manifold or misoriented edge and no zero-area triangle. */
+ * non-manifold or misoriented edge and no zero-area triangle; the tree saved to a .hoct and
+ * loaded again decodes to the same samples.
+ * HOCT_FUZZ_SKIP (environment, a comma list) turns off the checks of open bugs so that a
+ * fuzzing run gets past them (fuzz/crashers/README.md): "merge" accepts a merged surface
+ * with open edges when the same surface unmerged is closed; "int32-load" skips the
+ * save/load check for int32 volumes with samples beyond +-2^24; "build-l1" skips 8- and
+ * 16-bit volumes whose largest dimension is 3 (depth 1), where hoct_tree_build crashes. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,14 +59,14 @@ static void fill(hoct_volume *v, const uint8_t *s, size_t ns, int rawbits) {
   }
 }
 
-static void check_surface(const hoct_tree *t, double iso, uint8_t flags) {
-  hoct_surface_opts so;
-  hoct_surface_opts_init(&so);
-  so.mode = (flags & 1) ? HOCT_SURFACE_ADAPTIVE : HOCT_SURFACE_FULL;
-  so.merge = !(flags & 2);
-  hoct_hsurface *s = NULL;
+static int skip(const char *what) {
+  const char *s = getenv("HOCT_FUZZ_SKIP");
+  return s && strstr(s, what) != NULL;
+}
+
+/* 1 when the mesh of s is closed against the border box, 0 when not; abort()s on failure */
+static int closed(const hoct_tree *t, const hoct_hsurface *s, uint8_t flags) {
   hoct_error err;
-  if (hoct_hsurface_build(t, iso, &so, &s, &err) != HOCT_OK) abort();
   hoct_mesh_opts mo;
   hoct_mesh_opts_init(&mo);
   mo.vol = hoct_tree_volume(t);
@@ -69,10 +75,27 @@ static void check_surface(const hoct_tree *t, double iso, uint8_t flags) {
   if (hoct_mesh_build_hsurface(s, &mo, &m, &err) != HOCT_OK) abort();
   hoct_mesh_stats st;
   if (hoct_mesh_check(m, &st, &err) != HOCT_OK) abort();
-  if (st.boundary_off_box || st.nonmanifold_edges || st.misoriented_edges ||
-      st.zero_area_triangles)
-    abort();
   hoct_mesh_free(m);
+  return !(st.boundary_off_box || st.nonmanifold_edges || st.misoriented_edges ||
+           st.zero_area_triangles);
+}
+
+static void check_surface(const hoct_tree *t, double iso, uint8_t flags) {
+  hoct_surface_opts so;
+  hoct_surface_opts_init(&so);
+  so.mode = (flags & 1) ? HOCT_SURFACE_ADAPTIVE : HOCT_SURFACE_FULL;
+  so.merge = !(flags & 2);
+  hoct_hsurface *s = NULL;
+  hoct_error err;
+  if (hoct_hsurface_build(t, iso, &so, &s, &err) != HOCT_OK) abort();
+  if (!closed(t, s, flags)) {
+    if (!so.merge || !skip("merge")) abort();
+    /* the known merge bug: the unmerged surface must still be closed */
+    hoct_hsurface_free(s);
+    so.merge = 0;
+    if (hoct_hsurface_build(t, iso, &so, &s, &err) != HOCT_OK) abort();
+    if (!closed(t, s, flags)) abort();
+  }
   hoct_hsurface_free(s);
 }
 
@@ -91,6 +114,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   hoct_error err;
   if (hoct_volume_create(dims, type, &v, &err) != HOCT_OK) abort();
   fill(v, data + in.pos, size - in.pos, rawbits);
+  int64_t dmax = dims[0] > dims[1] ? dims[0] : dims[1];
+  dmax = dmax > dims[2] ? dmax : dims[2];
+  if (dmax == 3 && hoct_type_size(type) <= 2 && skip("build-l1")) {
+    hoct_volume_free(v);
+    return 0;
+  }
 
   hoct_build_opts bo;
   hoct_build_opts_init(&bo);
@@ -118,6 +147,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (memcmp(tv->data, d->data, (size_t)n * hoct_type_size(type)) != 0) abort();
 
   double lo, hi;
+  hoct_volume_range(v, &lo, &hi);
+  if (!(type == HOCT_INT32 && (lo < -16777216.0 || hi > 16777216.0) && skip("int32-load"))) {
+    const char *p = fuzz_path("rt.hoct");
+    hoct_tree *t2 = NULL;
+    hoct_volume *d2 = NULL;
+    if (!p || hoct_tree_save(t, p, &err) != HOCT_OK) abort();
+    if (hoct_tree_load(p, &t2, &err) != HOCT_OK) abort();
+    if (hoct_tree_decode(t2, &d2, &err) != HOCT_OK) abort();
+    if (memcmp(d2->data, d->data, (size_t)n * hoct_type_size(type)) != 0) abort();
+    hoct_volume_free(d2);
+    hoct_tree_free(t2);
+  }
   hoct_volume_range(d, &lo, &hi);
   double iso = lo + (hi - lo) * ib / 255.0 + ((ib & 1) ? 0.5 : 0.0);
   check_surface(t, iso, flags);

@@ -53,17 +53,23 @@ if [ "$1" = merge ]; then
   build_fuzzers
   for t in $sel; do
     mkdir -p "$work/$t/new" "$work/$t/merged" "$here/corpus/$t"
-    rm -f "$work/$t/merged"/*
+    rm -f "$work/$t/merged"/* "$work/$t/merge.ctl"
     seeds=""
     [ -d "$work/seeds/$t" ] && seeds="$work/seeds/$t"
-    (cd "$work/$t" && "$build/fuzz/fuzz_$t" -merge=1 -timeout=10 -rss_limit_mb=2048 \
-      "$work/$t/merged" "$here/corpus/$t" "$work/$t/new" $seeds >"$work/$t/merge.log" 2>&1) || {
+    # -merge=1 into a scratch folder (edges only, -use_counters=0), then at most
+    # HOCT_FUZZ_CAP (default 20) inputs per target chosen greedily by the edges they add
+    (cd "$work/$t" && "$build/fuzz/fuzz_$t" -merge=1 -use_counters=0 -timeout=10 \
+      -rss_limit_mb=2048 -merge_control_file="$work/$t/merge.ctl" "$work/$t/merged" \
+      "$here/corpus/$t" "$work/$t/new" $seeds >"$work/$t/merge.log" 2>&1) || {
       tail -20 "$work/$t/merge.log" >&2
       exit 1
     }
+    rm -rf "$work/$t/capped"
+    kept=$(python3 "$here/select.py" "$work/$t/merge.ctl" "${HOCT_FUZZ_CAP:-20}" "$work/$t/capped")
     rm -f "$here/corpus/$t"/*
-    cp "$work/$t/merged"/* "$here/corpus/$t/"
-    echo "$t: $(ls "$here/corpus/$t" | wc -l) files, $(du -sk "$here/corpus/$t" | cut -f1) KiB"
+    cp "$work/$t/capped"/* "$here/corpus/$t/"
+    echo "$t: $kept"
+    echo "    $(ls "$here/corpus/$t" | wc -l) files, $(cat "$here/corpus/$t"/* | wc -c) bytes"
   done
   exit 0
 fi
