@@ -89,11 +89,13 @@ run_one() {
   t=$1
   d="$work/$t"
   mkdir -p "$d/new" "$here/corpus/$t"
-  # -reload=0: this run's corpus is only the scratch folder; the checked-in one is a seed
+  date +%s >"$d/start"
+  # new units go to the first folder (scratch); the checked-in corpus is only read
   (cd "$d" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
     "$build/fuzz/fuzz_$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$d/" "$d/new" "$here/corpus/$t" \
     >"$d/fuzz.log" 2>&1) || true
+  date +%s >"$d/end"
 }
 
 report() {
@@ -105,7 +107,8 @@ report() {
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1)
   newu=$(sed -n 's/^stat::new_units_added: *//p' "$log" | tail -1)
   arts=$(ls "$d" | grep -cE '^(crash|leak|timeout|oom|slow-unit)-' || true)
-  echo "$t: ${minutes} min, ${execs:-?} execs, ${cov:-cov ?}, ${newu:-?} new units," \
+  secs_run=$(($(cat "$d/end") - $(cat "$d/start")))
+  echo "$t: ${secs_run} s, ${execs:-?} execs, ${cov:-cov ?}, ${newu:-?} new units," \
     "$arts artifacts$( [ "$arts" -gt 0 ] && echo ": $(ls "$d" | grep -E '^(crash|leak|timeout|oom)-' | tr '\n' ' ')")"
   grep -m1 -E 'ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error|deadly signal' \
     "$log" | sed 's/^/    /' || true
