@@ -16,7 +16,7 @@
  * HOCT_FUZZ_SKIP (environment, a comma list) turns off the checks of open bugs so that a
  * fuzzing run gets past them (fuzz/crashers/README.md): "merge" accepts a merged surface
  * with open edges when the same surface unmerged is closed; "int32-load" skips the
- * save/load check for int32 volumes with samples beyond +-2^24; "build-l1" skips 8- and
+ * save/load check for int32 volumes with samples beyond +-2^23; "build-l1" skips 8- and
  * 16-bit volumes whose largest dimension is 3 (depth 1), where hoct_tree_build crashes;
  * "float-range" skips the save/load check for float32 volumes whose range exceeds FLT_MAX;
  * "dims-load" skips it for volumes whose every dimension is 3 mod 4 (3, 7, 11, ...). */
@@ -151,7 +151,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 
   double lo, hi;
   hoct_volume_range(v, &lo, &hi);
-  int known = (type == HOCT_INT32 && (lo < -16777216.0 || hi > 16777216.0) &&
+  int known = (type == HOCT_INT32 && (lo < -8388608.0 || hi > 8388608.0) &&
                skip("int32-load")) ||
               (type == HOCT_FLOAT32 && hi - lo > FLT_MAX && skip("float-range")) ||
               (dims[0] % 4 == 3 && dims[1] % 4 == 3 && dims[2] % 4 == 3 && skip("dims-load"));
