@@ -1,5 +1,6 @@
-/* Every small shape, 2..6 samples per axis, for every sample type at u = 0 and u = 1: build,
- * save, load and decode, and every decoded sample is within u of the original (bit-exact at
+/* Every small shape, 2..6 samples per axis, for every sample type at u = 0 and u = 1, and
+ * every shape up to 12 per axis for uint8, int16 and int32 at u = 0, 1 and 4: build, save,
+ * load and decode, and every decoded sample is within u of the original (bit-exact at
  * u = 0). Small shapes are where the octree's first levels are also its last: a 3x3x3 volume
  * has a single level, whose nodes have no parent (this once crashed in select_cut). */
 #include <math.h>
@@ -89,6 +90,22 @@ int main(void) {
             for (int u = 0; u <= 1; u++, runs++) round_trip(v, u, pattern);
             hoct_volume_free(v);
           }
+  /* Shapes up to 12 per axis, noise, for a few integer types: the node clipped to one cell at
+   * the far border of the level above the leaves (n - 1 = 2 mod 4 on every axis: 3, 7, 11)
+   * once decoded from the file in another order than the encoder had coded it. */
+  static const hoct_type wide[] = {HOCT_UINT8, HOCT_INT16, HOCT_INT32};
+  static const int us[] = {0, 1, 4};
+  for (size_t ti = 0; ti < sizeof wide / sizeof wide[0]; ti++)
+    for (int64_t z = 2; z <= 12; z++)
+      for (int64_t y = 2; y <= 12; y++)
+        for (int64_t x = 2; x <= 12; x++) {
+          if (x <= 6 && y <= 6 && z <= 6) continue; /* done above */
+          int64_t d[3] = {x, y, z};
+          hoct_volume *v = make(d, wide[ti], 0);
+          for (size_t ui = 0; ui < sizeof us / sizeof us[0]; ui++, runs++)
+            round_trip(v, us[ui], 0);
+          hoct_volume_free(v);
+        }
   printf("%d small round trips\n", runs);
   return hoct_test_done("tree_small");
 }

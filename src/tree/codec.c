@@ -182,9 +182,13 @@ static void run_levels(coder *c) {
           tree_node_box(t, l, i, j, k, &b);
           node_interp ni;
           if (!c->counting) interp_node(t, &b, &ni);
-          if (!ni.isfloat && !c->counting && b.x1 - b.x0 == 2 && b.y1 - b.y0 == 2 &&
-              b.z1 - b.z0 == 2) {
-            /* the common case: the 19 new points of a full size-2 node */
+          if (!ni.isfloat && !c->counting && lv->size == 2 && b.x1 - b.x0 == 2 &&
+              b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {
+            /* the common case: the 19 new points of a full size-2 node. Only at size 2, as in
+             * the encoder (codec_enc_tmpl.h): a larger node clipped to 2 cells per axis (the
+             * last one on every axis when each n - 1 is 2 mod 4) has no lattice points of its
+             * own (half >= its extent); its size-2 child codes them, one level later, after
+             * the neighbours that come before it in raster order at that level. */
             static const signed char pts[19] = {1, 3, 4, 5, 7, 9, 10, 11, 12, 13,
                                                 14, 15, 16, 17, 19, 21, 22, 23, 25};
             int64_t v[27];
