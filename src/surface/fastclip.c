@@ -265,7 +265,7 @@ int surf_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int
   if (dl >= FC_LIM / 8 || dl <= -FC_LIM / 8) return -1;
   /* Half-spaces first, over the whole box: one that holds everywhere cuts nothing; one that
    * fails everywhere (f >= 0 on the box) leaves at most a line of p, unless its plane is
-   * parallel to p (then the clip decides). */
+   * parallel to p (then it is constant on p: all of p or none). */
   int keep[HOCT_SURFACE_MAX_CREASES + 1], nk = 0;
   int64_t er[HOCT_SURFACE_MAX_CREASES + 1];
   for (int h = 0; h < nh; h++) {
@@ -278,9 +278,15 @@ int surf_fast_patch_nonempty(const hoct_plane *p, const int64_t lo[3], const int
       else fmax += x;
     }
     if (fmax <= 0) continue; /* holds on the whole box */
-    int parallel = (m[h][0] == u[0] && m[h][1] == u[1] && m[h][2] == u[2]) ||
-                   (m[h][0] == -u[0] && m[h][1] == -u[1] && m[h][2] == -u[2]);
-    if (fmin >= 0 && !parallel) return 0;
+    int same = m[h][0] == u[0] && m[h][1] == u[1] && m[h][2] == u[2];
+    if (same || (m[h][0] == -u[0] && m[h][1] == -u[1] && m[h][2] == -u[2])) {
+      /* constant on p: it keeps all of p (f <= 0; f = 0 when its plane is p itself, the
+       * crease of two coincident opposite planes, as the rebuild's closed clip keeps it) or
+       * none. Never left to the last-half-space test below, which reads f = 0 as no area. */
+      if ((same ? dl : -dl) - r <= 0) continue;
+      return 0;
+    }
+    if (fmin >= 0) return 0;
     er[nk] = r;
     keep[nk++] = h;
   }
