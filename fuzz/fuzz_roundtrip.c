@@ -16,10 +16,8 @@
  * HOCT_FUZZ_SKIP (environment, a comma list) turns off the checks of open bugs so that a
  * fuzzing run gets past them (fuzz/crashers/README.md): "merge" accepts a merged surface
  * with open edges when the same surface unmerged is closed; "int32-load" skips the
- * save/load check for int32 volumes with samples beyond +-2^23; "build-l1" skips 8- and
- * 16-bit volumes whose largest dimension is 3 (depth 1), where hoct_tree_build crashes;
- * "float-range" skips the save/load check for float32 volumes whose range exceeds FLT_MAX;
- * "dims-load" skips it for volumes whose every dimension is 3 mod 4 (3, 7, 11, ...). */
+ * save/load check for int32 volumes with samples beyond +-2^23; "float-range" skips it for
+ * float32 volumes whose range exceeds FLT_MAX. */
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -117,12 +115,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   hoct_error err;
   if (hoct_volume_create(dims, type, &v, &err) != HOCT_OK) abort();
   fill(v, data + in.pos, size - in.pos, rawbits);
-  int64_t dmax = dims[0] > dims[1] ? dims[0] : dims[1];
-  dmax = dmax > dims[2] ? dmax : dims[2];
-  if (dmax == 3 && hoct_type_size(type) <= 2 && skip("build-l1")) {
-    hoct_volume_free(v);
-    return 0;
-  }
 
   hoct_build_opts bo;
   hoct_build_opts_init(&bo);
@@ -153,8 +145,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   hoct_volume_range(v, &lo, &hi);
   int known = (type == HOCT_INT32 && (lo < -8388608.0 || hi > 8388608.0) &&
                skip("int32-load")) ||
-              (type == HOCT_FLOAT32 && hi - lo > FLT_MAX && skip("float-range")) ||
-              (dims[0] % 4 == 3 && dims[1] % 4 == 3 && dims[2] % 4 == 3 && skip("dims-load"));
+              (type == HOCT_FLOAT32 && hi - lo > FLT_MAX && skip("float-range"));
   if (!known) {
     const char *p = fuzz_path("rt.hoct");
     hoct_tree *t2 = NULL;

@@ -276,7 +276,7 @@ static int try_merge(const hoct_hsurface *s, surf_pcache *m, int plevel, const i
         if (!make_candidate(cfg, U, idx, bits, cons, &cand)) continue;
         int ok = test_candidate_fast(&cand, ch, rec);
         if (ok < 0) ok = test_candidate(s, plevel, pc, &cand, ch);
-#ifdef SURF_MERGE_CHECK /* -DHOS_MERGE_CHECK: every shortcut decision against the reference */
+#ifdef SURF_MERGE_CHECK /* -DSURF_MERGE_CHECK: every shortcut decision against the reference */
         if (ok != test_candidate(s, plevel, pc, &cand, ch)) abort();
 #endif
         if (ok) {
