@@ -12,13 +12,7 @@
  * (u = 0: bit-exact); the loaded tree's volume equals the decode; the surface at iso of the
  * tree meshes to a surface with no boundary edge off the volume's border box, no
  * non-manifold or misoriented edge and no zero-area triangle; the tree saved to a .hoct and
- * loaded again decodes to the same samples.
- * HOCT_FUZZ_SKIP (environment, a comma list) turns off the checks of open bugs so that a
- * fuzzing run gets past them (fuzz/crashers/README.md): "merge" accepts a merged surface
- * with open edges when the same surface unmerged is closed; "int32-load" skips the
- * save/load check for int32 volumes with samples beyond +-2^23; "float-range" skips it for
- * float32 volumes whose range exceeds FLT_MAX. */
-#include <float.h>
+ * loaded again decodes to the same samples. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,11 +54,6 @@ static void fill(hoct_volume *v, const uint8_t *s, size_t ns, int rawbits) {
   }
 }
 
-static int skip(const char *what) {
-  const char *s = getenv("HOCT_FUZZ_SKIP");
-  return s && strstr(s, what) != NULL;
-}
-
 /* 1 when the mesh of s is closed against the border box, 0 when not; abort()s on failure */
 static int closed(const hoct_tree *t, const hoct_hsurface *s, uint8_t flags) {
   hoct_error err;
@@ -89,14 +78,7 @@ static void check_surface(const hoct_tree *t, double iso, uint8_t flags) {
   hoct_hsurface *s = NULL;
   hoct_error err;
   if (hoct_hsurface_build(t, iso, &so, &s, &err) != HOCT_OK) abort();
-  if (!closed(t, s, flags)) {
-    if (!so.merge || !skip("merge")) abort();
-    /* the known merge bug: the unmerged surface must still be closed */
-    hoct_hsurface_free(s);
-    so.merge = 0;
-    if (hoct_hsurface_build(t, iso, &so, &s, &err) != HOCT_OK) abort();
-    if (!closed(t, s, flags)) abort();
-  }
+  if (!closed(t, s, flags)) abort();
   hoct_hsurface_free(s);
 }
 
@@ -141,12 +123,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   const hoct_volume *tv = hoct_tree_volume(t);
   if (memcmp(tv->data, d->data, (size_t)n * hoct_type_size(type)) != 0) abort();
 
-  double lo, hi;
-  hoct_volume_range(v, &lo, &hi);
-  int known = (type == HOCT_INT32 && (lo < -8388608.0 || hi > 8388608.0) &&
-               skip("int32-load")) ||
-              (type == HOCT_FLOAT32 && hi - lo > FLT_MAX && skip("float-range"));
-  if (!known) {
+  {
     const char *p = fuzz_path("rt.hoct");
     hoct_tree *t2 = NULL;
     hoct_volume *d2 = NULL;
@@ -157,6 +134,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     hoct_volume_free(d2);
     hoct_tree_free(t2);
   }
+  double lo, hi;
   hoct_volume_range(d, &lo, &hi);
   double iso = lo + (hi - lo) * ib / 255.0 + ((ib & 1) ? 0.5 : 0.0);
   check_surface(t, iso, flags);

@@ -1,8 +1,10 @@
 /* Every small shape, 2..6 samples per axis, for every sample type at u = 0 and u = 1, and
- * every shape up to 12 per axis for uint8, int16 and int32 at u = 0, 1 and 4: build, save,
- * load and decode, and every decoded sample is within u of the original (bit-exact at
- * u = 0). Small shapes are where the octree's first levels are also its last: a 3x3x3 volume
- * has a single level, whose nodes have no parent (this once crashed in select_cut). */
+ * every shape up to 12 per axis for uint8, int16 and int32 at u = 0, 1 and 4, and int32 and
+ * float32 noise over their whole range: build, save, load and decode, and every decoded
+ * sample is within u of the original (bit-exact at u = 0). Small shapes are where the
+ * octree's first levels are also its last: a 3x3x3 volume has a single level, whose nodes
+ * have no parent (this once crashed in select_cut). */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include "testutil.h"
@@ -10,18 +12,20 @@
 static uint64_t rng = 0x2545f4914f6cdd1dull;
 
 /* pattern 0: noise over a range of the type; 1: a ball (high inside, low outside), as
- * `hoct phantom sphere` makes; 2: a linear ramp (exactly trilinear: one terminal root) */
+ * `hoct phantom sphere` makes; 2: a linear ramp (exactly trilinear: one terminal root);
+ * 3: noise over the type's whole range (float32: +-FLT_MAX) */
 static hoct_volume *make(const int64_t d[3], hoct_type type, int pattern) {
   hoct_volume *v;
   hoct_error err;
   REQUIRE_OK(hoct_volume_create(d, type, &v, &err), err);
   double lo = hoct_type_min(type), hi = hoct_type_max(type);
-  if (type == HOCT_FLOAT32 || type == HOCT_INT32) { lo = -5000; hi = 5000; }
+  if (pattern == 3 && type == HOCT_FLOAT32) { lo = -FLT_MAX; hi = FLT_MAX; }
+  else if (pattern != 3 && (type == HOCT_FLOAT32 || type == HOCT_INT32)) { lo = -5000; hi = 5000; }
   for (int64_t k = 0; k < d[2]; k++)
     for (int64_t j = 0; j < d[1]; j++)
       for (int64_t i = 0; i < d[0]; i++) {
         double f;
-        if (pattern == 0) f = (double)(hoct_test_rand(&rng) % 1001) / 1000;
+        if (pattern == 0 || pattern == 3) f = (double)(hoct_test_rand(&rng) % 1001) / 1000;
         else if (pattern == 1) {
           double x = i - (d[0] - 1) / 2.0, y = j - (d[1] - 1) / 2.0, z = k - (d[2] - 1) / 2.0;
           f = x * x + y * y + z * z <= 1.0 ? 0.9 : 0.1;
@@ -106,6 +110,19 @@ int main(void) {
             round_trip(v, us[ui], 0);
           hoct_volume_free(v);
         }
+  /* The whole range of int32 and float32: the decoder once predicted int32 corners through a
+   * float (a ?: of a float and an int32 call), so beyond 2^24 a loaded file decoded to other
+   * samples than the tree held; a float32 node spanning more than FLT_MAX has an infinite
+   * nodal error, which the loader once refused in a file the encoder had written. */
+  static const hoct_type full[] = {HOCT_INT32, HOCT_FLOAT32};
+  static const int64_t shapes[][3] = {{6, 12, 10}, {9, 9, 9}, {17, 5, 3}, {4, 6, 3}};
+  for (size_t ti = 0; ti < 2; ti++)
+    for (size_t si = 0; si < sizeof shapes / sizeof shapes[0]; si++) {
+      hoct_volume *v = make(shapes[si], full[ti], 3);
+      for (size_t ui = 0; ui < sizeof us / sizeof us[0]; ui++, runs++)
+        round_trip(v, full[ti] == HOCT_FLOAT32 ? us[ui] * 1e30 : us[ui] * 1000.0, 3);
+      hoct_volume_free(v);
+    }
   printf("%d small round trips\n", runs);
   return hoct_test_done("tree_small");
 }

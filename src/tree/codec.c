@@ -111,9 +111,11 @@ static void interp_node(const hoct_tree *t, const tree_box *b, node_interp *ni) 
   tree_interp_setup_i(&ni->ki, b, c, tree_type_bits(d->type));
 }
 
+/* Not one ?: expression: its type would be float, and an int32 prediction beyond 2^24 would
+ * lose its low bits (the decoder then disagreed with the encoder's integer prediction). */
 static double interp_at(const node_interp *ni, int64_t x, int64_t y, int64_t z) {
-  return ni->isfloat ? tree_interp_point_f(&ni->kf, &ni->b, x, y, z)
-                     : tree_interp_point_i(&ni->ki, &ni->b, x, y, z);
+  if (ni->isfloat) return tree_interp_point_f(&ni->kf, &ni->b, x, y, z);
+  return tree_interp_point_i(&ni->ki, &ni->b, x, y, z);
 }
 
 /* Codes (or decodes) one point, predicted by pred; skips points already coded. */

@@ -407,8 +407,12 @@ static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t n
             if (t->geom.type == HOCT_FLOAT32) {
               float f;
               memcpy(&f, &u, 4);
-              if (!(f >= 0) || !isfinite(f)) {
-                st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: a nodal error is not finite", path);
+              /* +Inf is the honest bound of a node whose samples span more than FLT_MAX
+               * (tree_err_set rounds up); such a node can never be terminal */
+              if (!(f >= 0) || (isinf(f) && tree_bit(lv->terminal, idx))) {
+                st = hoct_fail(err, HOCT_ERR_CORRUPT,
+                               "%s: a nodal error is %s", path,
+                               f >= 0 ? "infinite at a terminal node" : "not a number >= 0");
                 goto done;
               }
               v = f;
