@@ -13,8 +13,9 @@ static void help(FILE *fp) {
         "(recognised by its extension or its magic bytes): the same geometry, the tree depth,\n"
         "nodes and terminal nodes per level, stored corner samples, file size by section,\n"
         "ratio against the raw volume, bits per sample, the threshold u and its split into\n"
-        "nodal and quantization parts, and the share of samples decoded from terminal nodes\n"
-        "above the leaves.\n"
+        "nodal and quantization parts, the share of samples decoded from terminal nodes\n"
+        "above the leaves, and the stored surfaces (isovalue, mode, size). Size, ratio and\n"
+        "bits per sample are the volume encoding's: surfaces are counted apart.\n"
         "\n"
         "Options:\n"
         "      --json                 machine-readable output on stdout\n"
@@ -189,10 +190,18 @@ static int info_hoct(const char *path, int json) {
   memset(&in, 0, sizeof in);
   hoct_tree_get_info(t, &in);
   int depth = in.depth < 0 ? 0 : in.depth > 63 ? 63 : in.depth;
+  hoct_hsurface_stored *surfs = NULL;
+  int nsurf = 0;
+  if (hoct_hsurface_list(path, &surfs, &nsurf, &err) != HOCT_OK) {
+    hoct_tree_free(t);
+    return cli_fail_err(&err);
+  }
   int64_t n = in.dims[0] * in.dims[1] * in.dims[2];
   int64_t raw = n * (int64_t)hoct_type_size(in.type);
-  double ratio = in.compressed_bytes > 0 ? (double)raw / (double)in.compressed_bytes : 0;
-  double bps = n > 0 ? 8.0 * (double)in.compressed_bytes / (double)n : 0;
+  /* the ratio is the volume encoding's: stored surfaces and unknown sections are apart */
+  int64_t vol_bytes = in.compressed_bytes - in.section_bytes[5] - in.section_bytes[6];
+  double ratio = vol_bytes > 0 ? (double)raw / (double)vol_bytes : 0;
+  double bps = n > 0 ? 8.0 * (double)vol_bytes / (double)n : 0;
   double nonleaf = n > 0 ? (double)in.samples_from_nonleaf / (double)n : 0;
   if (json) {
     cli_json j;
@@ -220,6 +229,7 @@ static int info_hoct(const char *path, int json) {
     cli_json_int(&j, "samples_from_nonleaf", in.samples_from_nonleaf);
     cli_json_number(&j, "nonleaf_share", nonleaf);
     cli_json_int(&j, "compressed_bytes", in.compressed_bytes);
+    cli_json_int(&j, "volume_bytes", vol_bytes);
     cli_json_object_begin(&j, "section_bytes");
     for (int i = 0; i < 8; i++)
       if (in.section_bytes[i] && hoct_tree_section_name(i)) cli_json_int(&j, hoct_tree_section_name(i), in.section_bytes[i]);
@@ -227,6 +237,17 @@ static int info_hoct(const char *path, int json) {
     cli_json_number(&j, "ratio", ratio);
     cli_json_number(&j, "bits_per_sample", bps);
     cli_json_int(&j, "metadata_bytes", in.metadata_bytes);
+    cli_json_array_begin(&j, "surfaces");
+    for (int i = 0; i < nsurf; i++) {
+      cli_json_object_row_begin(&j, NULL);
+      cli_json_number(&j, "iso", surfs[i].iso);
+      cli_json_string(&j, "mode", surfs[i].mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : "full");
+      cli_json_bool(&j, "merged", surfs[i].merged);
+      cli_json_int(&j, "bytes", surfs[i].bytes);
+      cli_json_int(&j, "body_bytes", surfs[i].body_bytes);
+      cli_json_object_end(&j);
+    }
+    cli_json_array_end(&j);
     cli_json_object_end(&j);
     cli_json_finish(&j);
   } else {
@@ -244,16 +265,25 @@ static int info_hoct(const char *path, int json) {
            (long long)in.stored_samples, n ? 100.0 * (double)in.stored_samples / (double)n : 0);
     printf("non-leaf    %lld samples decoded from terminal nodes above the leaves (%.2f%%)\n",
            (long long)in.samples_from_nonleaf, 100.0 * nonleaf);
-    printf("size        %s (%lld bytes); raw %s; ratio %.2f:1; %.3f bits/sample\n",
-           cli_size(in.compressed_bytes, b1), (long long)in.compressed_bytes, cli_size(raw, b2),
-           ratio, bps);
+    printf("size        %s (%lld bytes); raw %s", cli_size(in.compressed_bytes, b1),
+           (long long)in.compressed_bytes, cli_size(raw, b2));
+    if (vol_bytes != in.compressed_bytes)
+      printf("; volume encoding %s", cli_size(vol_bytes, b1));
+    printf("; ratio %.2f:1; %.3f bits/sample\n", ratio, bps);
     printf("sections   ");
     for (int i = 0; i < 8; i++)
       if (in.section_bytes[i] && hoct_tree_section_name(i)) printf(" %s %s;", hoct_tree_section_name(i), cli_size(in.section_bytes[i], b1));
     printf("\n");
     printf("metadata    %s in memory (%.3f bytes per sample)\n", cli_size(in.metadata_bytes, b1),
            n ? (double)in.metadata_bytes / (double)n : 0);
+    printf("surfaces    %d stored%s\n", nsurf, nsurf ? ":" : "");
+    for (int i = 0; i < nsurf; i++)
+      printf("            isovalue %g, %s%s, %s (%s unpacked)\n", surfs[i].iso,
+             surfs[i].mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : "full resolution",
+             surfs[i].merged ? ", merged" : "", cli_size(surfs[i].bytes, b1),
+             cli_size(surfs[i].body_bytes, b2));
   }
+  hoct_hsurface_list_free(surfs);
   hoct_tree_free(t);
   return CLI_OK;
 }

@@ -451,6 +451,20 @@ HOCT_API hoct_status hoct_hsurface_load(const char *path, const hoct_tree *t, do
 HOCT_API hoct_status hoct_hsurface_get(const hoct_tree *t, const char *path, double iso,
                                        const hoct_surface_opts *o, hoct_hsurface **out, int *reused,
                                        hoct_error *err);
+/* What a .hoct file stores: one entry per surface section, in file order. */
+typedef struct hoct_hsurface_stored {
+  double iso;
+  hoct_surface_mode mode;   /* HOCT_SURFACE_FULL or HOCT_SURFACE_ADAPTIVE */
+  int merged;
+  int64_t bytes;            /* the section in the file (compressed) */
+  int64_t body_bytes;       /* its body unpacked */
+} hoct_hsurface_stored;
+/* Lists the stored surface encodings of path from their headers (the bodies are not decoded);
+ * *out is NULL when *count is 0. A damaged header is refused naming the file and the
+ * section. Free *out with hoct_hsurface_list_free. */
+HOCT_API hoct_status hoct_hsurface_list(const char *path, hoct_hsurface_stored **out, int *count,
+                                        hoct_error *err);
+HOCT_API void hoct_hsurface_list_free(hoct_hsurface_stored *list);
 /* Serialised form (what the section holds) and its parser, for tests and tools. */
 HOCT_API hoct_status hoct_hsurface_encode(const hoct_hsurface *s, unsigned char **buf, size_t *len,
                                           hoct_error *err);

@@ -88,8 +88,10 @@ HOCT_API void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *info);
 /* The tree's shape at no cost (hoct_tree_get_info walks every leaf cell to count the terminal
  * ones): sample dims, depth L and the build u; any pointer may be NULL. */
 HOCT_API void hoct_tree_shape(const hoct_tree *t, int64_t dims[3], int *depth, double *u);
-/* The name of section_bytes[i] ("header+table", "meta", "structure", "errors", "corners"),
- * or NULL for an unused slot. */
+/* The name of section_bytes[i] ("header+table", "meta", "structure", "errors", "corners",
+ * and for a loaded file "surfaces" (the stored surface encodings, hoct_hsurface_list) and
+ * "other" (sections of tags this version does not know)), or NULL for an unused slot. The
+ * volume encoding is compressed_bytes less the last two. */
 HOCT_API const char *hoct_tree_section_name(int i);
 
 /* Nodes per axis at a level; level 0 .. depth. */

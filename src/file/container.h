@@ -36,6 +36,9 @@
 /* A tag is four characters, stored so that the file shows them in order: FILE_TAG('T','R','E','E'). */
 #define FILE_TAG(a, b, c, d) \
   ((uint32_t)(a) | ((uint32_t)(b) << 8) | ((uint32_t)(c) << 16) | ((uint32_t)(d) << 24))
+/* The surface stage's tag (surface/surface_file.c), here because the tree stage, which reads
+ * the file first, reports the bytes of those sections apart (hoct info). */
+#define FILE_TAG_SURF FILE_TAG('S', 'U', 'R', 'F')
 
 /* One section. flags belong to whoever defines the tag; the container stores them verbatim.
  * data may be NULL when size is 0. A tag may occur several times (e.g. one surface section per

@@ -25,7 +25,7 @@
 #include "file/container.h"
 #include "surface/hsurface.h"
 
-#define TAG_SURF FILE_TAG('S', 'U', 'R', 'F')
+#define TAG_SURF FILE_TAG_SURF
 #define SURF_VERSION 1
 #define HEADER_BYTES (4 + 8 + 4 + 24 + 4 + 8 + 8)
 
@@ -332,6 +332,41 @@ static hoct_status find_key(const file_container *c, const char *path, double is
 }
 
 #define MAX_FILE ((uint64_t)1 << 40)
+
+hoct_status hoct_hsurface_list(const char *path, hoct_hsurface_stored **out, int *count,
+                               hoct_error *err) {
+  *out = NULL;
+  *count = 0;
+  file_container c;
+  memset(&c, 0, sizeof c);
+  hoct_status st = file_container_read(path, MAX_FILE, &c, err);
+  if (st != HOCT_OK) return st;
+  hoct_hsurface_stored *list = malloc(sizeof *list * (size_t)(c.count > 0 ? c.count : 1));
+  int n = 0;
+  if (!list) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  for (int i = -1; !st && (i = file_container_index(&c, TAG_SURF, i + 1)) >= 0;) {
+    file_rbuf r;
+    file_rbuf_init(&r, c.sec[i].data, (size_t)c.sec[i].size);
+    shead h;
+    char what[600];
+    snprintf(what, sizeof what, "%s: surface section %d", path, i);
+    st = parse_head(&r, what, &h, err);
+    if (st) break;
+    list[n++] = (hoct_hsurface_stored){.iso = h.iso, .mode = (hoct_surface_mode)h.mode,
+                                       .merged = h.merged, .bytes = (int64_t)c.sec[i].size,
+                                       .body_bytes = (int64_t)h.body};
+  }
+  file_container_free(&c);
+  if (st || n == 0) {
+    free(list);
+    return st;
+  }
+  *out = list;
+  *count = n;
+  return HOCT_OK;
+}
+
+void hoct_hsurface_list_free(hoct_hsurface_stored *list) { free(list); }
 
 hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_error *err) {
   if (s->mode == HOCT_SURFACE_MULTIRES)

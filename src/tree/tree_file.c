@@ -485,7 +485,16 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
     file_wbuf_bytes(&t->sec_struct, ss->data, ss->size);
     file_wbuf_bytes(&t->sec_errors, se->data, se->size);
     file_wbuf_bytes(&t->sec_corners, sc->data, sc->size);
-    t->section_bytes[0] = (int64_t)(c.len - sm->size - ss->size - se->size - sc->size);
+    /* the surfaces and any other sections are counted apart from the header and table */
+    t->section_bytes[0] = (int64_t)c.len;
+    t->section_bytes[5] = t->section_bytes[6] = 0;
+    for (int i = 0; i < c.count; i++) {
+      uint32_t tag = c.sec[i].tag;
+      t->section_bytes[0] -= (int64_t)c.sec[i].size;
+      if (tag == FILE_TAG_SURF) t->section_bytes[5] += (int64_t)c.sec[i].size;
+      else if (tag != TAG_META && tag != TAG_STRU && tag != TAG_ERRS && tag != TAG_CORN)
+        t->section_bytes[6] += (int64_t)c.sec[i].size;
+    }
     t->section_bytes[1] = (int64_t)sm->size;
     t->section_bytes[2] = (int64_t)ss->size;
     t->section_bytes[3] = (int64_t)se->size;
@@ -515,6 +524,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
 const hoct_volume *hoct_tree_volume(const hoct_tree *t) { return t->decoded; }
 
 const char *hoct_tree_section_name(int i) {
-  static const char *const names[] = {"header+table", "meta", "structure", "errors", "corners"};
+  static const char *const names[] = {"header+table", "meta",     "structure", "errors",
+                                       "corners",      "surfaces", "other"};
   return i >= 0 && i < (int)(sizeof names / sizeof names[0]) ? names[i] : NULL;
 }
