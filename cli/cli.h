@@ -131,11 +131,15 @@ int cli_is_stdout(const char *out);
  * a device or a FIFO, nothing under /dev/ or /proc/ (written through, not replaced). */
 int cli_is_plain_output(const char *out);
 
-/* SIGINT, SIGTERM and SIGHUP (unless ignored) set a flag instead of killing the process, so
- * that long steps stop through the progress callback and temporary files are cleaned up; a
- * second signal kills as usual. */
+/* SIGINT, SIGTERM and SIGHUP (unless ignored) remove the temporaries of the writes in progress
+ * (hoct_remove_temporaries) and then end the process by that signal: no new file appears, an
+ * existing one keeps its old content, and the exit status is the signal's. */
 void cli_catch_interrupts(void);
-int cli_interrupted(void);
+/* Called once the command's first output is in place: from then on it runs to its end, and
+ * a signal is noted (cli_deferred_signal) rather than acted on, so that a finished command
+ * is not reported as failed and its outputs are not left half done. */
+void cli_finishing(void);
+int cli_deferred_signal(void);
 
 /* Progress bar on stderr, drawn only when stderr is a terminal. Pass cli_progress as the
  * hoct_progress_fn and a cli_progress_state as its context. */

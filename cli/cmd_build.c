@@ -113,12 +113,7 @@ int cmd_build(int argc, char **argv) {
   cli_progress_end(&prog);
   double t_build = cli_now() - t0;
   if (st) {
-    if (cli_interrupted()) cli_fail("interrupted; %s not written", out);
-    else cli_fail_err(&err);
-    goto done;
-  }
-  if (cli_interrupted()) {
-    cli_fail("interrupted; %s not written", out);
+    cli_fail_err(&err);
     goto done;
   }
   t0 = cli_now();
@@ -126,6 +121,7 @@ int cmd_build(int argc, char **argv) {
     cli_fail_err(&err);
     goto done;
   }
+  cli_finishing();
   double t_save = cli_now() - t0;
   /* decode what was written (the file, unless it went to stdout) */
   t0 = cli_now();

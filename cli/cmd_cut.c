@@ -180,12 +180,14 @@ int cmd_cut(int argc, char **argv) {
       cli_fail_err(&err);
       goto done;
     }
+    cli_finishing();
     t_write = cli_now() - t0;
   }
   if (out && hoct_cut_write_json(cut, bricks, out, &err)) {
     cli_fail_err(&err);
     goto done;
   }
+  cli_finishing();
   FILE *rep = out && !strcmp(out, "-") ? stderr : stdout;
   double seam = 0;
   if (bricks)

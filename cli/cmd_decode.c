@@ -76,6 +76,7 @@ int cmd_decode(int argc, char **argv) {
     cli_fail_err(&err);
     goto done;
   }
+  cli_finishing();
   double t_write = cli_now() - t0;
   FILE *rep = to_stdout ? stderr : stdout;
   if (json) {

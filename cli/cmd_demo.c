@@ -1,9 +1,7 @@
 /* hoct demo: a generated CT phantom and a real MRI, each built at u in {0, 1, 4, 16}; a
  * table of sizes and measured errors; the .hoct files written into one folder through a
  * temporary sibling folder renamed into place at the end. */
-#include <dirent.h>
 #include <errno.h>
-#include <fcntl.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
@@ -43,32 +41,6 @@ static void help(FILE *fp) {
         fp);
 }
 
-/* Removes a folder and everything below it (no symlinks are followed). */
-static int remove_tree(const char *path) {
-  struct stat st;
-  if (lstat(path, &st) != 0) return errno == ENOENT ? 0 : -1;
-  if (!S_ISDIR(st.st_mode)) return unlink(path);
-  DIR *d = opendir(path);
-  if (!d) return -1;
-  struct dirent *e;
-  int rc = 0;
-  while ((e = readdir(d)) != NULL) {
-    if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0) continue;
-    size_t n = strlen(path) + strlen(e->d_name) + 2;
-    char *child = malloc(n);
-    if (!child) {
-      rc = -1;
-      break;
-    }
-    snprintf(child, n, "%s/%s", path, e->d_name);
-    if (remove_tree(child) != 0) rc = -1;
-    free(child);
-  }
-  closedir(d);
-  if (rmdir(path) != 0) rc = -1;
-  return rc;
-}
-
 /* parent folder of path ("." when none) and its last component */
 static void split_path(const char *path, char *parent, size_t psz, char *base, size_t bsz) {
   char tmp[PATH_MAX];
@@ -86,14 +58,6 @@ static void split_path(const char *path, char *parent, size_t psz, char *base, s
     *slash = '\0';
     snprintf(parent, psz, "%s", tmp);
     snprintf(base, bsz, "%s", slash + 1);
-  }
-}
-
-static void sync_dir(const char *dir) {
-  int fd = open(dir, O_RDONLY);
-  if (fd >= 0) {
-    fsync(fd);
-    close(fd);
   }
 }
 
@@ -218,12 +182,11 @@ static int run_dataset(const char *name, const hoct_volume *vol, const char *dir
     if (!st) st = hoct_tree_load(path, &l, &err);
     if (!st) st = hoct_tree_decode(l, &dec, &err);
     double secs = cli_now() - t0;
-    if (!st && cli_interrupted()) st = hoct_fail(&err, HOCT_ERR_ARG, "interrupted");
     if (st) {
       hoct_volume_free(dec);
       hoct_tree_free(t);
       hoct_tree_free(l);
-      return cli_interrupted() ? cli_fail("interrupted") : cli_fail_err(&err);
+      return cli_fail_err(&err);
     }
     double maxerr, rmse;
     int ok = cli_diff(vol, dec, &maxerr, &rmse, NULL);
@@ -315,25 +278,14 @@ int cmd_demo(int argc, char **argv) {
     }
   }
 
-  char parent[PATH_MAX], base[PATH_MAX], tmp[PATH_MAX], old[PATH_MAX];
-  split_path(out, parent, sizeof parent, base, sizeof base);
-  struct stat st;
-  int rc = CLI_OK;
-  if (stat(out, &st) == 0 && !S_ISDIR(st.st_mode)) {
-    rc = cli_fail("%s: exists and is not a folder", out);
+  /* everything goes into a temporary sibling folder that replaces out only when complete */
+  hoct_folder_write *fw;
+  if (hoct_folder_begin(out, &fw, &err)) {
     hoct_volume_free(ct);
     hoct_volume_free(mri_vol);
-    return rc;
+    return cli_fail_err(&err);
   }
-  int pn = snprintf(tmp, sizeof tmp, "%s/.%s.tmp-XXXXXX", parent, base);
-  if (pn < 0 || (size_t)pn >= sizeof tmp || (size_t)pn >= sizeof old || !mkdtemp(tmp)) {
-    rc = pn < 0 || (size_t)pn >= sizeof tmp ? cli_fail("%s: path too long", out)
-                                            : cli_fail("%s: cannot create a temporary folder: %s",
-                                                       tmp, strerror(errno));
-    hoct_volume_free(ct);
-    hoct_volume_free(mri_vol);
-    return rc;
-  }
+  const char *tmp = hoct_folder_path(fw);
 
   demo_row rows[8];
   int nrows = 0;
@@ -341,7 +293,7 @@ int cmd_demo(int argc, char **argv) {
     printf("%-22s %4s %11s %10s %11s %10s %8s\n", "dataset", "u", "size", "ratio",
            "bits/sample", "max error", "seconds");
 
-  rc = run_dataset("shepp-logan-ct", ct, tmp, rows, &nrows, json);
+  int rc = run_dataset("shepp-logan-ct", ct, tmp, rows, &nrows, json);
   if (!rc && mri_vol) rc = run_dataset("mri-colin27", mri_vol, tmp, rows, &nrows, json);
   if (!json) putchar('\n');
   /* skull of the phantom (brain 1020, bone 2000); the MRI's head at 100.5 */
@@ -349,33 +301,16 @@ int cmd_demo(int argc, char **argv) {
   if (!rc && mri_vol) rc = run_extras("mri-colin27", tmp, 100.5, json);
   hoct_volume_free(ct);
   hoct_volume_free(mri_vol);
+  if (!rc && hoct_folder_commit(fw, &err)) {
+    fw = NULL;
+    rc = cli_fail_err(&err);
+  }
+  if (!rc) cli_finishing();
   if (rc) {
-    remove_tree(tmp);
+    hoct_folder_abort(fw);
     fprintf(stderr, "hoct: demo failed; %s left as it was\n", out);
     return rc;
   }
-
-  /* put the folder in place: the old one (if any) aside, the new one in, the old one away */
-  int had_old = stat(out, &st) == 0;
-  if (had_old) {
-    memcpy(old, tmp, (size_t)pn + 1); /* same length: ".tmp-" and ".old-" */
-    memcpy(old + pn - 10, "old-XXXXXX", 10);
-    if (!mkdtemp(old) || rmdir(old) != 0 || rename(out, old) != 0) {
-      rc = cli_fail("%s: cannot move the old folder aside: %s", out, strerror(errno));
-      remove_tree(tmp);
-      return rc;
-    }
-  }
-  if (rename(tmp, out) != 0) {
-    rc = cli_fail("%s: cannot rename %s into place: %s", out, tmp, strerror(errno));
-    if (had_old && rename(old, out) != 0)
-      fprintf(stderr, "hoct: the previous %s is at %s\n", out, old);
-    remove_tree(tmp);
-    return rc;
-  }
-  sync_dir(parent);
-  if (had_old && remove_tree(old) != 0)
-    fprintf(stderr, "hoct: warning: could not remove the previous folder %s\n", old);
 
   if (json) {
     cli_json j;

@@ -131,5 +131,6 @@ int cmd_phantom(int argc, char **argv) {
   st = hoct_volume_write_nrrd(v, out, gzip, &err);
   hoct_volume_free(v);
   if (st) return cli_fail_err(&err);
+  cli_finishing();
   return CLI_OK;
 }

@@ -229,7 +229,7 @@ int cmd_surface(int argc, char **argv) {
   hoct_volume *vol = NULL;
   hoct_hsurface *surf = NULL, *other = NULL;
   hoct_mesh *mesh = NULL;
-  int rc = CLI_FAIL, reused = 0;
+  int rc = CLI_FAIL, reused = 0, store = 0;
   double t0 = cli_now();
   if (is_hoct) {
     if (hoct_tree_load(in, &tree, &err)) { cli_fail_err(&err); goto done; }
@@ -255,9 +255,13 @@ int cmd_surface(int argc, char **argv) {
   char note[256] = "";
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
-  else if (is_hoct && !nostore && !unmerged)
-    st = hoct_hsurface_get(tree, in, iso, &sopt, &surf, &reused, &err);
-  else
+  else if (is_hoct && !nostore && !unmerged) {
+    /* stored after the mesh is written (below): an interrupted run changes nothing */
+    st = hoct_hsurface_load(in, tree, iso, mode, &surf, &err);
+    reused = !st && surf;
+    store = !st && !surf;
+    if (store) st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
+  } else
     st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
@@ -294,6 +298,8 @@ int cmd_surface(int argc, char **argv) {
   hoct_mesh_write_opts wo = {HOCT_MESH_AUTO, polygons, 0};
   t0 = cli_now();
   if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
+  cli_finishing();
+  if (store && hoct_hsurface_save(surf, in, &err)) { cli_fail_err(&err); goto done; }
   double t_write = cli_now() - t0;
   int empty = ms.triangles == 0;
   const char *why_empty = iso <= ti.value_min ? "the isovalue is at or below every sample"

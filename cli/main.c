@@ -83,7 +83,9 @@ int main(int argc, char **argv) {
       argv[1] = prog;
       cli_catch_interrupts();
       int rc = commands[i].fn(argc - 1, argv + 1);
-      if (cli_interrupted() && rc == CLI_OK) rc = cli_fail("interrupted");
+      if (cli_deferred_signal())
+        fprintf(stderr, "hoct: a signal came while the outputs were being finished; they are %s\n",
+                rc == CLI_OK ? "complete" : "as reported above");
       return rc;
     }
   fprintf(stderr, "hoct: unknown command '%s'\nTry 'hoct --help' for the list of commands.\n", c);

@@ -224,12 +224,26 @@ int cli_same_file(const char *a, const char *b) {
 
 /* ---- interruption ------------------------------------------------------------------- */
 
-static volatile sig_atomic_t interrupted_by = 0;
+/* SIGINT, SIGTERM and SIGHUP end the command at once: the temporaries of the writes in
+ * progress are removed (every output is then either complete or absent: an existing target
+ * keeps its old content) and the process ends by the signal, as the shell expects. */
+static volatile sig_atomic_t finishing = 0, deferred = 0;
+
+void cli_finishing(void) { finishing = 1; }
+int cli_deferred_signal(void) { return deferred; }
 
 static void on_signal(int sig) {
-  interrupted_by = sig;
-  /* a second signal ends the process at once */
+  if (finishing || hoct_output_landing()) { /* an output is in place: run to the end */
+    finishing = 1;
+    deferred = sig;
+    return;
+  }
+  hoct_remove_temporaries();
+  static const char msg[] = "\nhoct: interrupted; files not yet complete were removed\n";
+  ssize_t w = write(STDERR_FILENO, msg, sizeof msg - 1);
+  (void)w;
   signal(sig, SIG_DFL);
+  raise(sig);
 }
 
 void cli_catch_interrupts(void) {
@@ -239,12 +253,10 @@ void cli_catch_interrupts(void) {
     if (sigaction(sigs[i], NULL, &old) != 0 || old.sa_handler == SIG_IGN) continue;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
+    sigfillset(&sa.sa_mask); /* the others wait: one cleanup, then the end */
     sigaction(sigs[i], &sa, NULL);
   }
 }
-
-int cli_interrupted(void) { return interrupted_by != 0; }
 
 /* ---- progress ------------------------------------------------------------------------ */
 
@@ -256,7 +268,6 @@ void cli_progress_init(cli_progress_state *p) {
 
 int cli_progress(void *ctx, const char *step, double done) {
   cli_progress_state *p = ctx;
-  if (interrupted_by) return 1; /* asks the library to stop */
   if (!p || !p->enabled) return 0;
   if (!step) step = "";
   if (!(done >= 0)) done = 0;

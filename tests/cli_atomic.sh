@@ -90,7 +90,7 @@ else
     echo "note: the demo finished before SIGTERM arrived"
     rm -rf "$T/demo"; mkdir "$T/demo"; cp "$W/marker.orig" "$T/demo/marker"
   else
-    [ $rc -eq 1 ] || fail "interrupted demo exited $rc, want 1: $(cat "$W/err")"
+    [ $rc -eq 143 ] || fail "interrupted demo exited $rc, want 143 (SIGTERM): $(cat "$W/err")"
     grep -q 'interrupted' "$W/err" || fail "interrupted demo says: $(cat "$W/err")"
     same_marker
     no_strays "an interrupted demo"

@@ -87,6 +87,35 @@ HOCT_API double hoct_type_max(hoct_type type);
  * ("cancelled"). */
 typedef int (*hoct_progress_fn)(void *ctx, const char *step, double done);
 
+/* ---- writing files (src/util/temp.c, atomic.c) ----------------------------------------
+ * Every file the library writes goes first to a temporary beside its target, named
+ * .NAME.hoct-tmp-XXXXXX and locked (flock) while it is written, and is renamed over NAME only
+ * when complete and on disk: after any failure NAME is as it was. A process ended by a signal
+ * would leave its temporaries; a handler that calls hoct_remove_temporaries before ending the
+ * process removes them. One left by kill -9, which no handler sees, is known by its name and
+ * its free lock, and the next write to the same target removes it. */
+
+/* Removes the temporaries of every write in progress, in every thread. Async-signal-safe
+ * (system calls only), for a signal handler that then ends the process: the writes in
+ * progress can no longer complete. */
+HOCT_API void hoct_remove_temporaries(void);
+/* Nonzero while a write is renaming its temporary over its target and making that durable:
+ * that output is complete, and a handler that sees this should let the program finish rather
+ * than end it (async-signal-safe). */
+HOCT_API int hoct_output_landing(void);
+
+/* A folder written whole: begin makes a temporary sibling folder (hoct_folder_path) for the
+ * caller to fill; commit puts it in place of target (an existing target folder is replaced
+ * only then), abort removes it; both free w. Until commit, target is untouched, and an
+ * interrupted or killed writer leaves only a temporary that the next write removes.
+ * A target that exists and is not a folder is refused. */
+typedef struct hoct_folder_write hoct_folder_write;
+HOCT_API hoct_status hoct_folder_begin(const char *target, hoct_folder_write **out,
+                                       hoct_error *err);
+HOCT_API const char *hoct_folder_path(const hoct_folder_write *w);
+HOCT_API hoct_status hoct_folder_commit(hoct_folder_write *w, hoct_error *err);
+HOCT_API void hoct_folder_abort(hoct_folder_write *w);
+
 #ifdef __cplusplus
 }
 #endif

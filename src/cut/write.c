@@ -1,45 +1,10 @@
-/* Writing the bricks: one NRRD file per brick into a temporary sibling folder, by several
- * writers (the per-file fsyncs dominate and overlap), then one rename into place. */
-#include <dirent.h>
-#include <errno.h>
-#include <fcntl.h>
+/* Writing the bricks: one NRRD file per brick into a temporary sibling folder
+ * (hoct_folder_begin), by several writers (the per-file fsyncs dominate and overlap), then one
+ * rename into place. */
 #include <pthread.h>
 #include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 #include "hoct/cut.h"
-
-/* Removes the plain files of a folder we made, then the folder. */
-static void remove_flat(const char *dir) {
-  DIR *d = opendir(dir);
-  if (d) {
-    struct dirent *e;
-    char path[4096];
-    while ((e = readdir(d))) {
-      if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..")) continue;
-      snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-      unlink(path);
-    }
-    closedir(d);
-  }
-  rmdir(dir);
-}
-
-static void sync_parent(const char *dir) {
-  char parent[4096];
-  snprintf(parent, sizeof parent, "%s", dir);
-  char *s = strrchr(parent, '/');
-  if (s == parent) s[1] = 0;
-  else if (s) *s = 0;
-  else snprintf(parent, sizeof parent, ".");
-  int fd = open(parent, O_RDONLY);
-  if (fd >= 0) {
-    fsync(fd);
-    close(fd);
-  }
-}
 
 typedef struct writer {
   const hoct_bricks *b;
@@ -65,22 +30,13 @@ static void *write_some(void *arg) {
 
 hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err) {
   if (!dir || !*dir) return hoct_fail(err, HOCT_ERR_ARG, "no bricks folder given");
-  size_t len = strlen(dir);
-  while (len > 1 && dir[len - 1] == '/') len--;
-  if (len > 3000) return hoct_fail(err, HOCT_ERR_ARG, "bricks folder name too long");
-  char target[3072], tmp[4096], old[4096];
-  snprintf(target, sizeof target, "%.*s", (int)len, dir);
-  struct stat sb;
-  int exists = stat(target, &sb) == 0;
-  if (exists && !S_ISDIR(sb.st_mode))
-    return hoct_fail(err, HOCT_ERR_IO, "%s: exists and is not a folder", target);
-  snprintf(tmp, sizeof tmp, "%s.tmp-XXXXXX", target);
-  if (!mkdtemp(tmp))
-    return hoct_fail(err, HOCT_ERR_IO, "%s: cannot create a temporary folder beside it: %s",
-                     target, strerror(errno));
+  if (strlen(dir) > 3000) return hoct_fail(err, HOCT_ERR_ARG, "bricks folder name too long");
+  hoct_folder_write *fw;
+  hoct_status st = hoct_folder_begin(dir, &fw, err);
+  if (st) return st;
+  const char *tmp = hoct_folder_path(fw);
   /* each file is written (and fsynced) by hoct_volume_write_nrrd: the fsyncs dominate, so
-   * several writers overlap them; the folder's rename below is the commit */
-  hoct_status st = HOCT_OK;
+   * several writers overlap them; the folder's commit below puts them in place at once */
   int nw = b->count < 8 ? (int)b->count : 8;
   writer ws[8];
   for (int k = 0; k < nw; k++) {
@@ -100,27 +56,8 @@ hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error 
       if (err) *err = ws[k].err;
     }
   if (st) {
-    remove_flat(tmp);
+    hoct_folder_abort(fw);
     return st;
   }
-  if (exists) {
-    snprintf(old, sizeof old, "%s.old-XXXXXX", target);
-    if (!mkdtemp(old) || rename(target, old) != 0) {
-      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot move the existing folder aside: %s",
-                     target, strerror(errno));
-      rmdir(old);
-      remove_flat(tmp);
-      return st;
-    }
-  }
-  if (rename(tmp, target) != 0) {
-    st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot rename the new folder into place: %s", target,
-                   strerror(errno));
-    if (exists) rename(old, target);
-    remove_flat(tmp);
-    return st;
-  }
-  sync_parent(target);
-  if (exists) remove_flat(old);
-  return HOCT_OK;
+  return hoct_folder_commit(fw, err);
 }

@@ -24,6 +24,7 @@
 
 #include "file/container.h"
 #include "surface/hsurface.h"
+#include "util/util.h"
 
 #define TAG_SURF FILE_TAG_SURF
 #define SURF_VERSION 1
@@ -372,12 +373,21 @@ hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_er
   if (s->mode == HOCT_SURFACE_MULTIRES)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: a multiresolution surface depends on its focus and "
                      "is not stored", path);
+  /* read, add, rename under a lock on the file: two writers adding surfaces at once would
+   * otherwise both read the old file, and the later rename would drop the other's section */
+  int lock;
+  hoct_status st = util_lock_file(path, &lock, err);
+  if (st != HOCT_OK) return st;
   file_container c;
   memset(&c, 0, sizeof c);
-  hoct_status st = file_container_read(path, MAX_FILE, &c, err);
-  if (st != HOCT_OK) return st;
+  st = file_container_read(path, MAX_FILE, &c, err);
+  if (st != HOCT_OK) {
+    util_unlock_file(lock);
+    return st;
+  }
   if (!file_container_find(&c, FILE_TAG('M', 'E', 'T', 'A'))) {
     file_container_free(&c);
+    util_unlock_file(lock);
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: holds no volume encoding to add a surface to", path);
   }
   int idx = -1;
@@ -391,6 +401,7 @@ hoct_status hoct_hsurface_save(const hoct_hsurface *s, const char *path, hoct_er
   }
   free(buf);
   file_container_free(&c);
+  util_unlock_file(lock);
   return st;
 }
 

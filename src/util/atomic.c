@@ -52,6 +52,7 @@ static char *dup_str(const char *s) {
 }
 
 static void release(util_atomic *a) {
+  util_temp_drop(a->handle);
   free(a->target);
   free(a->dest);
   free(a->tmp);
@@ -60,6 +61,7 @@ static void release(util_atomic *a) {
 
 hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) {
   memset(a, 0, sizeof *a);
+  a->handle = -1;
   if (strcmp(path, "-") == 0) {
     a->fp = stdout;
     a->target = dup_str("-");
@@ -113,22 +115,32 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
     return release(a), hoct_fail(err, HOCT_ERR_IO, "%s: is not a regular file (%s), not replaced",
                                  path, S_ISDIR(old.st_mode) ? "a folder" : S_ISBLK(old.st_mode)
                                  ? "a block device" : "a socket or other special file");
-  size_t n = strlen(dest);
-  a->tmp = malloc(n + 16);
+  size_t n = strlen(dest) + 32;
+  a->tmp = malloc(n);
   if (!a->tmp) {
     release(a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   }
   /* the temporary sits beside the file it replaces so that rename stays within one file
-   * system */
-  const char *slash = strrchr(dest, '/');
-  size_t dirlen = slash ? (size_t)(slash - dest + 1) : 0;
-  memcpy(a->tmp, dest, dirlen);
-  snprintf(a->tmp + dirlen, n + 16 - dirlen, ".%s.XXXXXX", dest + dirlen);
+   * system; what a killed writer left there goes first */
+  util_temp_name(dest, ".hoct-tmp-", a->tmp, n);
+  util_temp_clean(dest);
   /* A new file gets the mode open(O_CREAT) gives: 0666 less the umask. A file that is
    * replaced keeps its mode, and its owner and group where that is permitted (as root); its
    * replacement starts as 0600 so that nothing is readable before it has that mode. */
-  int fd = create_tmp(a->tmp, exists ? 0600 : 0666);
+  int fd = -1;
+  for (int attempt = 0; attempt < 10 && fd < 0; attempt++) {
+    fd = create_tmp(a->tmp, exists ? 0600 : 0666);
+    if (fd < 0) break;
+    a->handle = util_temp_add(a->tmp, 0);
+    if (util_temp_hold(fd) != 0) { /* a cleaner took it first */
+      close(fd);
+      fd = -1;
+      util_temp_drop(a->handle);
+      a->handle = -1;
+      errno = EAGAIN;
+    }
+  }
   if (fd < 0) {
     int e = errno;
     release(a);
@@ -192,8 +204,10 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     util_atomic_abort(a);
     return st;
   }
+  util_temp_landing(a->dest, 1);
   if (rename(a->tmp, a->dest) != 0) {
     st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot replace file: %s", a->target, strerror(errno));
+    util_temp_landing(a->dest, -1);
     util_atomic_abort(a);
     return st;
   }
@@ -206,6 +220,7 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     if (dfd >= 0) { fsync(dfd); close(dfd); }
     free(dir);
   }
+  util_temp_landing(a->dest, -1);
   release(a);
   return HOCT_OK;
 }

@@ -20,6 +20,7 @@ typedef struct util_atomic {
   char *dest;   /* the file replaced: the target, or where a symbolic link there points */
   char *tmp;    /* NULL for stdout, a character device or a FIFO */
   int direct;   /* writing straight to a character device or a FIFO (no temporary) */
+  int handle;   /* tmp's entry in the table of temporaries (util_temp_add) */
 } util_atomic;
 
 hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err);
@@ -27,6 +28,31 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err);
 void util_atomic_abort(util_atomic *a);
 /* Writes n bytes, failing with a message naming the target. */
 hoct_status util_atomic_write(util_atomic *a, const void *buf, size_t n, hoct_error *err);
+
+/* Temporaries (temp.c; the public side, hoct_remove_temporaries and hoct_folder_*, is in
+ * hoct/common.h). A temporary is named .NAME.hoct-tmp-XXXXXX beside its target NAME (a folder
+ * moved aside while its replacement moves in: .NAME.hoct-old-XXXXXX) and is flocked by its
+ * writer. util_temp_name fills out with that name for dest and mark (".hoct-tmp-" or
+ * ".hoct-old-"), XXXXXX still to be replaced; util_temp_add enters a path into the table that
+ * hoct_remove_temporaries empties (a handle, or -1 when full), util_temp_drop takes it out;
+ * util_temp_hold locks a new temporary's descriptor and fails when a cleaner removed it first
+ * (make another); util_temp_clean removes the stale temporaries of dest (unlocked: their
+ * writer is dead), or puts back an old folder whose target is missing. */
+int util_temp_name(const char *dest, const char *mark, char *out, size_t n);
+int util_temp_add(const char *path, int folder);
+void util_temp_drop(int handle);
+int util_temp_hold(int fd);
+void util_temp_clean(const char *dest);
+/* Around the rename of a temporary over dest and its fsync: delta +1 before, -1 after
+ * (hoct_output_landing); a dest inside a temporary folder is not an output landing. */
+void util_temp_landing(const char *dest, int delta);
+/* Removes a file, or a folder and everything in it; 0 on success. */
+int util_remove_tree(const char *path);
+/* An exclusive flock on the file at path (which must exist), held until util_unlock_file, for
+ * a read-modify-rename: when the file is replaced while the lock is awaited, the new one is
+ * locked instead. */
+hoct_status util_lock_file(const char *path, int *fd, hoct_error *err);
+void util_unlock_file(int fd);
 
 /* Reads a whole file into memory (at most max_bytes; larger is a format error). */
 hoct_status util_read_file(const char *path, size_t max_bytes, unsigned char **buf, size_t *len,
