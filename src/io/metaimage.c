@@ -11,6 +11,7 @@
  * TransformMatrix lists 9 numbers; as ITK's MetaImageIO reads them, numbers 3a..3a+2 are the
  * direction of index axis a, i.e. column a of our D. World space is LPS (ITK's convention). */
 #include <ctype.h>
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -44,8 +45,9 @@ static int parse_doubles(const char *s, double *out, int n) {
 static int parse_ints(const char *s, int64_t *out, int n) {
   for (int i = 0; i < n; i++) {
     char *end;
+    errno = 0;
     long long v = strtoll(s, &end, 10);
-    if (end == s) return 0;
+    if (end == s || errno == ERANGE) return 0;
     out[i] = v;
     s = end;
   }
@@ -216,6 +218,13 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
   hoct_volume *v = NULL;
   if ((st = io_file_size(path, dp, &dsize, err))) goto done;
   start = local ? data_at : 0;
+  /* HeaderSize skips bytes after the header; compared before it is added (no overflow) */
+  if (m.header_size > dsize - start) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: HeaderSize is %lld, the %s holds %lld "
+                   "bytes after the header", path, (long long)m.header_size,
+                   local ? "file" : "data file", (long long)(dsize - start));
+    goto done;
+  }
   if (m.header_size > 0) start += m.header_size;
   if (m.header_size == -1) {
     if (m.compressed) {

@@ -180,7 +180,13 @@ put("mha_huge.mha", mha([("NDims", "3"), ("DimSize", "100000 100000 100000"),
     "too many samples", "10^15 samples declared")
 put("mha_overflow.mha", mha([("NDims", "3"), ("DimSize", "99999999999999999999 4 4"),
                              ("ElementType", "MET_UCHAR"), ("ElementDataFile", "LOCAL")],
-                            bytes(8)), "too many samples", "a size beyond int64")
+                            bytes(8)), "DimSize", "a size beyond int64")
+put("mha_headersize_big.mha", mha(M16 + [("HeaderSize", "9223372036854775000"),
+                                         ("ElementDataFile", "LOCAL")], bytes(54)),
+    "HeaderSize", "HeaderSize near 2^63 (added to the header's length, it once overflowed)")
+put("mha_headersize_range.mha", mha(M16 + [("HeaderSize", "99999999999999999999999"),
+                                           ("ElementDataFile", "LOCAL")], bytes(54)),
+    "HeaderSize", "HeaderSize beyond int64")
 put("mha_dim1.mha", mha([("NDims", "3"), ("DimSize", "4 1 4"), ("ElementType", "MET_UCHAR"),
                          ("ElementDataFile", "LOCAL")], bytes(16)), "at least 2",
     "an axis of size 1")
