@@ -6,7 +6,9 @@
 # git, like every build folder), crashes to build-fuzz/work/TARGET/ (crash-*, leak-*,
 # timeout-*, oom-*). At the end
 # it prints per target: executions, coverage and features, new corpus entries, crashes.
-# MINUTES 0 only builds.
+# MINUTES 0 only builds. HOCT_FUZZ_TIMEOUT (seconds, default 10) is libFuzzer's -timeout: raise it
+# when the fuzzers run at a low priority beside other work, which can starve one of CPU for
+# longer than that (a "timeout" that replays in a fraction of a second alone).
 # To keep what was found: fuzz/run.sh merge TARGET|all (minimises fuzz/corpus/TARGET/ together
 # with the new entries and the seeds, -merge=1) and copy reproducers into
 # fuzz/crashers/TARGET/ (fuzz/README.md). fuzz/run.sh seeds regenerates the seeds
@@ -92,7 +94,7 @@ run_one() {
   date +%s >"$d/start"
   # new units go to the first folder (scratch); the checked-in corpus is only read
   (cd "$d" && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
-    "$build/fuzz/fuzz_$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+    "$build/fuzz/fuzz_$t" -max_total_time="$secs" -timeout="${HOCT_FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 \
     -print_final_stats=1 -artifact_prefix="$d/" "$d/new" "$here/corpus/$t" \
     >"$d/fuzz.log" 2>&1) || true
   date +%s >"$d/end"
