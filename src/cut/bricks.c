@@ -27,6 +27,7 @@
 #include <string.h>
 #include <unistd.h>
 #include "cut/bricks_internal.h"
+#include "util/alloc.h"
 #include "tree/interp.h"
 
 /* Position of texel t (borders excluded: t < 0 is the low border) of a node side [x0, x1] with
@@ -198,7 +199,7 @@ static int take_neighbour(bctx *x, int64_t id, int64_t m, int64_t *cnt) {
   x->seen[m] = id;
   if (*cnt == x->nbcap) {
     int64_t nc = x->nbcap ? 2 * x->nbcap : 16;
-    int64_t *l2 = realloc(x->nb, (size_t)nc * sizeof *l2);
+    int64_t *l2 = util_realloc(x->nb, (size_t)nc * sizeof *l2);
     if (!l2) return 0;
     x->nb = l2;
     x->nbcap = nc;
@@ -269,9 +270,9 @@ static hoct_status coarser_neighbours(bctx *x, int64_t id, int64_t *cnt, hoct_er
  * hoct_volume_free like any other. */
 static hoct_status brick_alloc(const hoct_volume *dec, const hoct_cut_node *n, int b,
                                hoct_volume **out, hoct_error *err) {
-  hoct_volume *v = malloc(sizeof *v);
+  hoct_volume *v = util_malloc(sizeof *v);
   size_t bytes = (size_t)(n->texels[0] * n->texels[1] * n->texels[2]) * hoct_type_size(dec->type);
-  void *data = v ? malloc(bytes) : NULL;
+  void *data = v ? util_malloc(bytes) : NULL;
   if (!data) {
     free(v);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for a brick of %lld x %lld x %lld",
@@ -387,11 +388,11 @@ static hoct_status build_one(bctx *x, int64_t id, hoct_error *err) {
   int64_t need = T[0] > T[1] ? T[0] : T[1];
   if (T[2] > need) need = T[2];
   if (need > x->poscap) {
-    int64_t *p2 = realloc(x->pos, (size_t)need * 3 * sizeof *p2);
+    int64_t *p2 = util_realloc(x->pos, (size_t)need * 3 * sizeof *p2);
     if (p2) x->pos = p2;
-    crun *r2 = p2 ? realloc(x->runs, (size_t)need * 3 * sizeof *r2) : NULL;
+    crun *r2 = p2 ? util_realloc(x->runs, (size_t)need * 3 * sizeof *r2) : NULL;
     if (r2) x->runs = r2;
-    int64_t *d2 = r2 ? realloc(x->dx, (size_t)need * sizeof *d2) : NULL;
+    int64_t *d2 = r2 ? util_realloc(x->dx, (size_t)need * sizeof *d2) : NULL;
     if (d2) x->dx = d2;
     if (!p2 || !r2 || !d2) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     x->poscap = need;
@@ -593,14 +594,14 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   hoct_status st = HOCT_OK;
   int64_t *order = NULL;
   cut_lookup lk = {0};
-  hoct_bricks *bs = calloc(1, sizeof *bs);
+  hoct_bricks *bs = util_calloc(1, sizeof *bs);
   if (!bs) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   x.out = bs;
   int64_t n = cut->count;
   bs->count = n;
-  bs->brick = calloc(n ? (size_t)n : 1, sizeof *bs->brick);
-  bs->seam = calloc(n ? (size_t)n : 1, sizeof *bs->seam);
-  order = malloc((n ? (size_t)n : 1) * 2 * sizeof *order);
+  bs->brick = util_calloc(n ? (size_t)n : 1, sizeof *bs->brick);
+  bs->seam = util_calloc(n ? (size_t)n : 1, sizeof *bs->seam);
+  order = util_malloc((n ? (size_t)n : 1) * 2 * sizeof *order);
   if (!bs->brick || !bs->seam || !order) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
     goto done;
@@ -621,8 +622,8 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   }
   /* small cuts are not worth a thread */
   int nw = n >= 32 ? worker_count() : 1;
-  worker *ws = calloc((size_t)nw, sizeof *ws);
-  bsync sy = {.done = malloc(n ? (size_t)n : 1)};
+  worker *ws = util_calloc((size_t)nw, sizeof *ws);
+  bsync sy = {.done = util_malloc(n ? (size_t)n : 1)};
   atomic_llong next;
   atomic_init(&sy.failed, 0);
   atomic_init(&sy.waiting, 0);
@@ -639,7 +640,7 @@ hoct_status hoct_cut_build_bricks(const hoct_tree *t, const hoct_cut *cut, hoct_
   x.sync = &sy;
   for (int k = 0; k < nw && !st; k++) {
     ws[k].x = x;
-    ws[k].x.seen = malloc((n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
+    ws[k].x.seen = util_malloc((n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
     if (!ws[k].x.seen) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     else memset(ws[k].x.seen, 0xff, (n ? (size_t)n : 1) * sizeof *ws[k].x.seen);
     ws[k].order = order;

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cut/bricks_internal.h"
+#include "util/alloc.h"
 
 static void map_put(cut_map *m, uint64_t key, int64_t v) {
   uint64_t h = cut_map_hash(key) & m->mask;
@@ -24,7 +25,7 @@ static int grid_init(cut_grid *g, const hoct_cut *cut, const hoct_volume *dec) {
   }
   if (cut->count > INT32_MAX || (blocks > ((int64_t)1 << 22) && blocks > 16 * cut->count))
     return 0;
-  g->id = malloc((size_t)blocks * sizeof *g->id);
+  g->id = util_malloc((size_t)blocks * sizeof *g->id);
   if (!g->id) return 0;
   memset(g->id, 0xff, (size_t)blocks * sizeof *g->id);
   for (int64_t q = 0; q < cut->count; q++) {
@@ -48,8 +49,8 @@ hoct_status cut_lookup_init(cut_lookup *l, const cut_ctx *c, const hoct_cut *cut
   int64_t n = cut->count;
   uint64_t cap = 16;
   while (cap < 2 * (uint64_t)n) cap <<= 1;
-  l->map.key = calloc(cap, sizeof *l->map.key);
-  l->map.val = malloc(cap * sizeof *l->map.val);
+  l->map.key = util_calloc(cap, sizeof *l->map.key);
+  l->map.val = util_malloc(cap * sizeof *l->map.val);
   if (!l->map.key || !l->map.val)
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (%lld bricks)", (long long)n);
   l->map.mask = cap - 1;

@@ -33,6 +33,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "cut/cut_internal.h"
+#include "util/alloc.h"
 
 #define INF INT64_MAX
 
@@ -132,7 +133,7 @@ static hoct_status pool_add(pool *P, const cut_ctx *c, const nd *n, int p,
                             int64_t *out, hoct_error *err) {
   if (P->n == P->cap) {
     int64_t nc = P->cap ? 2 * P->cap : 256;
-    ent *e = realloc(P->e, (size_t)nc * sizeof *e);
+    ent *e = util_realloc(P->e, (size_t)nc * sizeof *e);
     if (!e) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory (cut of %lld nodes)",
                              (long long)nc);
     P->e = e;
@@ -238,7 +239,7 @@ static hoct_status finish(const cut_ctx *c, pool *P, hoct_cut *cut, hoct_error *
   for (int64_t q = 0; q < P->n; q++)
     if (P->e[q].alive) P->e[m++] = P->e[q];
   sort_morton(P->e, m, c->L);
-  cut->nodes = calloc(m ? (size_t)m : 1, sizeof *cut->nodes);
+  cut->nodes = util_calloc(m ? (size_t)m : 1, sizeof *cut->nodes);
   if (!cut->nodes) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   cut->count = m;
   for (int64_t q = 0; q < m; q++) {
@@ -290,7 +291,7 @@ typedef struct sweeper {
 static int sw_heap_push(sweeper *S, int64_t id) {
   if (S->hn == S->hcap) {
     int64_t nc = S->hcap ? 2 * S->hcap : 1024;
-    int64_t *h = realloc(S->heap, (size_t)nc * sizeof *h);
+    int64_t *h = util_realloc(S->heap, (size_t)nc * sizeof *h);
     if (!h) return 0;
     S->heap = h;
     S->hcap = nc;
@@ -350,7 +351,7 @@ static hoct_status sw_materialise(sweeper *S, int64_t id, double tau);
 static hoct_status sw_add(sweeper *S, const nd *n, int64_t parent, double tau, int64_t *out) {
   if (S->n == S->cap) {
     int64_t nc = S->cap ? 2 * S->cap : 1024;
-    srec *r = realloc(S->r, (size_t)nc * sizeof *r);
+    srec *r = util_realloc(S->r, (size_t)nc * sizeof *r);
     if (!r) return hoct_fail(S->err, HOCT_ERR_NOMEM, "out of memory");
     S->r = r;
     S->cap = nc;
@@ -456,7 +457,7 @@ hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_
   hoct_cut_opts o;
   if (opts) o = *opts;
   else hoct_cut_opts_init(&o);
-  hoct_cut *cut = calloc(1, sizeof *cut);
+  hoct_cut *cut = util_calloc(1, sizeof *cut);
   if (!cut) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   cut_ctx c;
   pool P;

@@ -12,6 +12,7 @@
 #include <zlib.h>
 #include <zstd.h>
 #include "file/container.h"
+#include "util/alloc.h"
 #include "util/util.h"
 
 static const unsigned char magic[8] = {'H', 'O', 'C', 'T', '\r', '\n', 0x1a, '\n'};
@@ -320,7 +321,7 @@ static int wbuf_reserve(file_wbuf *b, size_t n) {
   if (need <= b->cap) return 1;
   size_t cap = b->cap ? b->cap : 256;
   while (cap < need) cap = cap > SIZE_MAX / 2 ? need : cap * 2;
-  unsigned char *d = realloc(b->data, cap);
+  unsigned char *d = util_realloc(b->data, cap);
   if (!d) {
     b->failed = 1;
     return 0;

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "hoct/volume.h"
+#include "util/alloc.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -288,8 +289,8 @@ hoct_status hoct_phantom_random(const int64_t dims[3], hoct_type type, uint64_t 
   hoct_volume *vol;
   if ((st = hoct_volume_create(dims, type, &vol, err))) return st;
   int64_t n = hoct_volume_count(vol);
-  double *a = malloc((size_t)n * sizeof *a);
-  double *b = smooth > 0 ? malloc((size_t)n * sizeof *b) : NULL;
+  double *a = util_malloc((size_t)n * sizeof *a);
+  double *b = smooth > 0 ? util_malloc((size_t)n * sizeof *b) : NULL;
   if (!a || (smooth > 0 && !b)) {
     free(a);
     free(b);

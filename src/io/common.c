@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <zlib.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
 int io_ends_with(const char *path, const char *ext) {
   size_t n = strlen(path), m = strlen(ext);
@@ -21,7 +22,7 @@ char *io_sibling(const char *header, const char *rel) {
   const char *slash = strrchr(header, '/');
   size_t dirlen = (rel[0] == '/' || !slash) ? 0 : (size_t)(slash - header + 1);
   size_t n = strlen(rel);
-  char *p = malloc(dirlen + n + 1);
+  char *p = util_malloc(dirlen + n + 1);
   if (!p) return NULL;
   memcpy(p, header, dirlen);
   memcpy(p + dirlen, rel, n + 1);

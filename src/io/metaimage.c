@@ -16,6 +16,7 @@
 #include <string.h>
 #include <strings.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
 typedef struct meta_hdr {
   int ndims;
@@ -179,7 +180,7 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
   hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
   size_t cap = (size_t)(fsize < IO_MAX_HEADER ? fsize : IO_MAX_HEADER);
-  char *buf = malloc(cap + 1);
+  char *buf = util_malloc(cap + 1);
   if (!buf) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   FILE *fp = fopen(path, "rb");
   if (!fp) {

@@ -20,6 +20,7 @@
 #include <zlib.h>
 #include <teem/nrrd.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
 /* Teem reports through biff: one line per level of its call stack, innermost last. The
  * innermost says what is wrong ("couldn't parse type \"quaternion\""), so that one goes into
@@ -65,7 +66,7 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
   FILE *fp = fopen(path, "rb");
   if (!fp) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open", path);
   size_t cap = (size_t)(fsize < IO_MAX_HEADER ? fsize : IO_MAX_HEADER);
-  char *b = malloc(cap + 1);
+  char *b = util_malloc(cap + 1);
   if (!b) {
     fclose(fp);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
@@ -163,7 +164,7 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: no data after the header", path);
       goto done;
     }
-    if ((datapath = malloc(strlen(path) + 1))) strcpy(datapath, path);
+    if ((datapath = util_malloc(strlen(path) + 1))) strcpy(datapath, path);
     dsize = fsize;
     base = attached_at;
   }
@@ -304,9 +305,9 @@ static hoct_status write_data(util_atomic *a, const hoct_volume *v, int gzip, ho
   hoct_status st = HOCT_OK;
   z_stream zs;
   memset(&zs, 0, sizeof zs);
-  if (swap && !(buf = malloc((size_t)chunk))) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", a->target);
+  if (swap && !(buf = util_malloc((size_t)chunk))) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", a->target);
   if (gzip) {
-    if (!(zout = malloc((size_t)chunk)) ||
+    if (!(zout = util_malloc((size_t)chunk)) ||
         deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
       free(buf);
       free(zout);
@@ -418,7 +419,7 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
    * data file is renamed into place first, and when the header cannot follow, the data file
    * that was there before is put back (it was kept under a hard link). */
   size_t n = strlen(path) - 5;
-  char *dpath = malloc(n + 8), *backup = NULL;
+  char *dpath = util_malloc(n + 8), *backup = NULL;
   if (!dpath) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   memcpy(dpath, path, n);
   strcpy(dpath + n, gzip ? ".raw.gz" : ".raw");
@@ -439,12 +440,12 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
   char *dreal = NULL;
   if (ad.tmp) {
     size_t dn = strlen(ad.dest) + 1;
-    if ((dreal = malloc(dn))) memcpy(dreal, ad.dest, dn);
+    if ((dreal = util_malloc(dn))) memcpy(dreal, ad.dest, dn);
   }
   int had_old = dreal && access(dreal, F_OK) == 0;
   if (had_old) {
     size_t bn = strlen(ad.tmp) + 8;
-    backup = malloc(bn);
+    backup = util_malloc(bn);
     if (backup) snprintf(backup, bn, "%s.old", ad.tmp);
     if (!backup || link(dreal, backup) != 0) {
       free(backup);

@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "mesh/mesh_internal.h"
+#include "util/alloc.h"
 
 static int on_box_face(const hoct_mesh *m, const hoct_xpoint *a, const hoct_xpoint *b) {
   if (!m->has_box) return 0;
@@ -24,14 +25,14 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
   mesh_table et;
   size_t nth = 3 * m->ntris;
   int32_t *cnt = NULL;
-  uint32_t *uf = malloc((m->nverts + 1) * sizeof *uf);
-  uint8_t *used = calloc(m->nverts + 1, 1);
+  uint32_t *uf = util_malloc((m->nverts + 1) * sizeof *uf);
+  uint8_t *used = util_calloc(m->nverts + 1, 1);
   if (!uf || !used || !mesh_table_init(&et, 2, nth / 2 + 16)) {
     free(uf), free(used);
     return hoct_fail(err, HOCT_ERR_NOMEM, "mesh check: out of memory");
   }
   size_t ccap = nth / 2 + 16;
-  cnt = malloc(ccap * 2 * sizeof *cnt);
+  cnt = util_malloc(ccap * 2 * sizeof *cnt);
   if (!cnt) goto nomem;
   for (size_t v = 0; v < m->nverts; v++) uf[v] = (uint32_t)v;
   double M[3][3];
@@ -48,7 +49,7 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
       if (id < 0) goto nomem;
       if ((size_t)id >= ccap) {
         ccap *= 2;
-        int32_t *n = realloc(cnt, ccap * 2 * sizeof *n);
+        int32_t *n = util_realloc(cnt, ccap * 2 * sizeof *n);
         if (!n) goto nomem;
         cnt = n;
       }

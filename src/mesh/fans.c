@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "mesh/build_internal.h"
+#include "util/alloc.h"
 #include "util/sort.h"
 
 
@@ -136,7 +137,7 @@ static int fan_union(fan_job *J, struct fan_scr *S, uint32_t v, uint32_t w, cons
   if (cnt > S->fancap) {
     free(S->fan);
     S->fancap = 2 * cnt;
-    S->fan = malloc(S->fancap * (sizeof *S->fan + 2 * sizeof(uint32_t)));
+    S->fan = util_malloc(S->fancap * (sizeof *S->fan + 2 * sizeof(uint32_t)));
     if (!S->fan) {
       S->fancap = 0;
       J->fail = 1;
@@ -164,8 +165,8 @@ static void fan_task(void *ctx, size_t t, int worker) {
     if (2 * k > S->cap) {
       free(S->g), free(S->par);
       S->cap = 4 * k;
-      S->g = malloc(S->cap * sizeof *S->g);
-      S->par = malloc(S->cap * sizeof *S->par);
+      S->g = util_malloc(S->cap * sizeof *S->g);
+      S->par = util_malloc(S->cap * sizeof *S->par);
       if (!S->g || !S->par) {
         S->cap = 0;
         J->fail = 1;

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "mesh/build_internal.h"
+#include "util/alloc.h"
 #include "util/sort.h"
 
 /* ---- sorting points along a line ------------------------------------------------------- */
@@ -223,9 +224,9 @@ static int split_small(const line_job *J, line_scr *S, line_out *O, const uint32
   if (n > S->kcap) {
     free(S->kk), free(S->pos), free(S->uv);
     S->kcap = 2 * n;
-    S->kk = malloc(S->kcap * sizeof *S->kk);
-    S->pos = malloc(S->kcap * sizeof *S->pos);
-    S->uv = malloc(S->kcap * sizeof *S->uv);
+    S->kk = util_malloc(S->kcap * sizeof *S->kk);
+    S->pos = util_malloc(S->kcap * sizeof *S->pos);
+    S->uv = util_malloc(S->kcap * sizeof *S->uv);
     if (!S->kk || !S->pos || !S->uv) {
       S->kcap = 0;
       return 0;

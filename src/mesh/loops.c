@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "mesh/build_internal.h"
+#include "util/alloc.h"
 #include "util/sort.h"
 
 /* Exact: are vertices a, b, c collinear? Packed-key vertices in 64 bits (differences below
@@ -90,7 +91,7 @@ static void loop_task(void *ctx, size_t t, int worker) {
     }
   }
   /* corners: vertices that are not collinear with their neighbours in some loop */
-  O->fl = malloc(O->lv.n + 1);
+  O->fl = util_malloc(O->lv.n + 1);
   if (!O->fl) {
     O->bad = 3, O->bad_r = (uint32_t)r0;
     return;

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include "mesh/mesh_internal.h"
+#include "util/alloc.h"
 
 static void sample_grad(const hoct_volume *v, int64_t i, int64_t j, int64_t k, double g[3]) {
   int64_t p[3] = {i, j, k};
@@ -19,8 +20,8 @@ static void sample_grad(const hoct_volume *v, int64_t i, int64_t j, int64_t k, d
 }
 
 hoct_status mesh_gradient_normals(hoct_mesh *m, const hoct_volume *vol, hoct_error *err) {
-  m->normals = calloc(m->nverts + 1, sizeof *m->normals);
-  double (*acc)[3] = calloc(m->nverts + 1, sizeof *acc);
+  m->normals = util_calloc(m->nverts + 1, sizeof *m->normals);
+  double (*acc)[3] = util_calloc(m->nverts + 1, sizeof *acc);
   if (!m->normals || !acc) {
     free(acc);
     return hoct_fail(err, HOCT_ERR_NOMEM, "mesh normals: out of memory");

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "mesh/mesh_internal.h"
+#include "util/alloc.h"
 #include "util/util.h"
 
 typedef struct wbuf {
@@ -100,7 +101,7 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   util_atomic a;
   hoct_status st = util_atomic_open(&a, path, err);
   if (st != HOCT_OK) return st;
-  wbuf w = {&a, malloc(1 << 20), 0, 1 << 20, HOCT_OK, err};
+  wbuf w = {&a, util_malloc(1 << 20), 0, 1 << 20, HOCT_OK, err};
   if (!w.b) {
     util_atomic_abort(&a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);

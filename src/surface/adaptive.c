@@ -29,6 +29,7 @@
 #include <string.h>
 
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/par.h"
 
 /* Where a descent writes: one piece of the output in DFS order. A threaded run cuts the
@@ -219,7 +220,7 @@ static void emit(actx *a, const poly2 *p, int ax, int64_t X, int normal_sign, in
   aout *w = a->out;
   if (w->np == w->cap) {
     size_t nc = w->cap ? 2 * w->cap : 64;
-    hoct_xpolygon *np = realloc(w->p, nc * sizeof *np);
+    hoct_xpolygon *np = util_realloc(w->p, nc * sizeof *np);
     if (!np) {
       a->failed = 1;
       return;
@@ -356,8 +357,8 @@ static void adescend(actx *a, int level, const int64_t c[3], int below) {
   if (a->tasks && level == a->split) { /* a subtree task, and a new piece after it */
     if (a->ntasks == a->captasks) {
       size_t nc = 2 * a->captasks;
-      atask *nt = realloc(a->tasks, nc * sizeof *nt);
-      aout *ns = realloc(a->segs, (2 * nc + 1) * sizeof *ns);
+      atask *nt = util_realloc(a->tasks, nc * sizeof *nt);
+      aout *ns = util_realloc(a->segs, (2 * nc + 1) * sizeof *ns);
       if (ns) a->segs = ns, a->out = &a->segs[a->nsegs - 1]; /* the piece being written moved */
       if (!nt || !ns) {
         if (nt) a->tasks = nt;
@@ -461,7 +462,7 @@ hoct_status surf_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, surf_cel
   threads = pred ? 1 : util_par_threads(threads);
   a.fuse = fuse && s->L >= 1;
   if (a.fuse) {
-    a.mall = calloc((size_t)threads, sizeof *a.mall);
+    a.mall = util_calloc((size_t)threads, sizeof *a.mall);
     a.g = surf_gmemo_shared();
     for (int w = 0; a.mall && w < threads; w++) a.mall[w] = surf_pcache_new();
     for (int w = 0; a.mall && w < threads; w++)
@@ -472,8 +473,8 @@ hoct_status surf_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, surf_cel
   /* 3 levels down: up to 512 subtrees, enough to share among threads */
   a.split = s->L < 3 ? s->L : 3;
   a.captasks = 64;
-  a.tasks = malloc(a.captasks * sizeof *a.tasks);
-  a.segs = calloc(2 * a.captasks + 1, sizeof *a.segs);
+  a.tasks = util_malloc(a.captasks * sizeof *a.tasks);
+  a.segs = util_calloc(2 * a.captasks + 1, sizeof *a.segs);
   int *failed = NULL;
   hoct_status st = HOCT_OK;
   if (!a.tasks || !a.segs) {
@@ -485,7 +486,7 @@ hoct_status surf_adaptive_extract(hoct_hsurface *s, const hoct_tree *t, surf_cel
     adescend(&a, 0, root, 0);
   }
   if (!a.failed && a.ntasks) {
-    failed = calloc(a.ntasks, sizeof *failed);
+    failed = util_calloc(a.ntasks, sizeof *failed);
     if (!failed) {
       a.failed = 1;
     } else {

@@ -18,6 +18,7 @@
 #include "hoct/surface.h"
 
 #include "surface/surface_internal.h"
+#include "util/alloc.h"
 
 typedef struct lseg {
   uint64_t h;              /* hash of the key, compared first */
@@ -55,8 +56,8 @@ hoct_status hoct_surface_open_edges(const hoct_xpolygon *p, size_t n, const int6
   *open_edges = 0;
   size_t ne = 0;
   for (size_t i = 0; i < n; i++) ne += (size_t)p[i].n;
-  lseg *s = malloc((ne ? ne : 1) * sizeof *s);
-  ev *evs = malloc((2 * ne + 2) * sizeof *evs);
+  lseg *s = util_malloc((ne ? ne : 1) * sizeof *s);
+  ev *evs = util_malloc((2 * ne + 2) * sizeof *evs);
   if (!s || !evs) {
     free(s);
     free(evs);
@@ -200,7 +201,7 @@ out:;
 static size_t fan(const hoct_xpolygon *p, size_t np, tri **out) {
   size_t nt = 0;
   for (size_t i = 0; i < np; i++) nt += (size_t)(p[i].n - 2);
-  tri *t = malloc((nt ? nt : 1) * sizeof *t);
+  tri *t = util_malloc((nt ? nt : 1) * sizeof *t);
   if (!t) return (size_t)-1;
   size_t k = 0;
   for (size_t i = 0; i < np; i++)
@@ -231,7 +232,7 @@ int surf_dgrid_build(grid *g, tri *t, size_t nt, double cell) {
     }
   for (int a = 0; a < 3; a++) g->n[a] = (int64_t)((hi[a] - g->lo[a]) / cell) + 1;
   size_t ncell = (size_t)(g->n[0] * g->n[1] * g->n[2]);
-  g->start = calloc(ncell + 1, sizeof *g->start);
+  g->start = util_calloc(ncell + 1, sizeof *g->start);
   if (!g->start) return 0;
   for (int pass = 0; pass < 2; pass++) {
     for (size_t i = 0; i < nt; i++) {
@@ -250,7 +251,7 @@ int surf_dgrid_build(grid *g, tri *t, size_t nt, double cell) {
     }
     if (pass == 0) {
       for (size_t c = 0; c < ncell; c++) g->start[c + 1] += g->start[c];
-      g->idx = malloc((g->start[ncell] ? g->start[ncell] : 1) * sizeof *g->idx);
+      g->idx = util_malloc((g->start[ncell] ? g->start[ncell] : 1) * sizeof *g->idx);
       if (!g->idx) return 0;
     } else {
       for (size_t c = ncell; c > 0; c--) g->start[c] = g->start[c - 1];

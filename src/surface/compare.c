@@ -16,6 +16,7 @@
 #include "hoct/surface.h"
 
 #include "surface/surface_internal.h"
+#include "util/alloc.h"
 
 typedef struct xedge {
   hoct_plane pl;
@@ -76,7 +77,7 @@ typedef struct ebuf {
 static int push(ebuf *b, const xedge *e) {
   if (b->n == b->cap) {
     size_t nc = b->cap ? 2 * b->cap : 64;
-    xedge *ne = realloc(b->e, nc * sizeof *ne);
+    xedge *ne = util_realloc(b->e, nc * sizeof *ne);
     if (!ne) return 0;
     b->e = ne;
     b->cap = nc;

@@ -10,6 +10,7 @@
 #include "hoct/volume.h"
 
 #include "surface/surface_internal.h"
+#include "util/alloc.h"
 
 void hoct_facets_free(hoct_facets *fl) {
   if (!fl) return;
@@ -25,7 +26,7 @@ static int reserve(hoct_facets *fl, size_t more) {
     if (nc > SIZE_MAX / 2 / sizeof *fl->f) return 0;
     nc *= 2;
   }
-  hoct_facet *nf = realloc(fl->f, nc * sizeof *nf);
+  hoct_facet *nf = util_realloc(fl->f, nc * sizeof *nf);
   if (!nf) return 0;
   fl->f = nf;
   fl->cap = nc;

@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/par.h"
 
 
@@ -153,7 +154,7 @@ static int collect(fctx *f, int level, int split, const int64_t c[3], subtree **
   if (level == split) {
     if (*n == *cap) {
       size_t nc = *cap ? 2 * *cap : 256;
-      subtree *nv = realloc(*v, nc * sizeof *nv);
+      subtree *nv = util_realloc(*v, nc * sizeof *nv);
       if (!nv) return 0;
       *v = nv;
       *cap = nc;
@@ -256,7 +257,7 @@ hoct_status surf_full_extract(hoct_hsurface *s, const hoct_tree *t, int threads,
   surf_pcache **m = NULL;
   surf_gmemo *g = NULL;
   if (f.fuse) {
-    m = calloc((size_t)threads, sizeof *m);
+    m = util_calloc((size_t)threads, sizeof *m);
     if (!m) goto nomem;
     g = surf_gmemo_shared();
     for (int w = 0; w < threads; w++)
@@ -272,9 +273,9 @@ hoct_status surf_full_extract(hoct_hsurface *s, const hoct_tree *t, int threads,
     goto done;
   }
   if (!collect(&f, 0, split, root, &sub, &nsub, &capsub)) goto nomem;
-  kept = calloc((size_t)threads, sizeof *kept);
-  par = calloc((size_t)threads, sizeof *par);
-  res = calloc(nsub + 1, sizeof *res);
+  kept = util_calloc((size_t)threads, sizeof *kept);
+  par = util_calloc((size_t)threads, sizeof *par);
+  res = util_calloc(nsub + 1, sizeof *res);
   if (!kept || !par || !res) goto nomem;
   xjob J = {f, split, sub, kept, par, res, m, g};
   util_par_run(threads, nsub, extract_subtree, &J);
@@ -290,7 +291,7 @@ hoct_status surf_full_extract(hoct_hsurface *s, const hoct_tree *t, int threads,
   surf_list *lk = &s->lv[s->L];
   if (!surf_reserve(lk, lk->n + nk) || (f.fuse && !surf_reserve(f.pout, f.pout->n + np)))
     goto nomem;
-  offs = malloc(2 * nsub * sizeof *offs);
+  offs = util_malloc(2 * nsub * sizeof *offs);
   if (!offs) goto nomem;
   for (size_t i = 0; i < nsub; i++) {
     offs[i] = lk->n, offs[nsub + i] = f.fuse ? f.pout->n : 0;

@@ -13,6 +13,7 @@
 
 #include "surface/fastclip.h"
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/util.h"
 
 double surf_now(void) {
@@ -21,7 +22,7 @@ double surf_now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-hoct_hsurface *surf_new(void) { return calloc(1, sizeof(hoct_hsurface)); }
+hoct_hsurface *surf_new(void) { return util_calloc(1, sizeof(hoct_hsurface)); }
 
 int surf_list_grow(surf_list *l, size_t n) {
   if (n <= l->cap) return 1;
@@ -48,7 +49,7 @@ int surf_append(surf_list *dst, const surf_list *src) {
 int surf_push_patch(hoct_hsurface *s, const hoct_xpolygon *p) {
   if (s->npatches == s->cappatches) {
     size_t nc = s->cappatches ? 2 * s->cappatches : 256;
-    hoct_xpolygon *np = realloc(s->patches, nc * sizeof *np);
+    hoct_xpolygon *np = util_realloc(s->patches, nc * sizeof *np);
     if (!np) return 0;
     s->patches = np;
     s->cappatches = nc;

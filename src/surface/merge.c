@@ -29,6 +29,7 @@
 
 #include "surface/fastclip.h"
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/par.h"
 
 static int poly_same(const hoct_xpolygon *a, const hoct_xpolygon *b) {
@@ -461,7 +462,7 @@ static void merge_run(void *ctx, size_t task, int worker) {
 
 hoct_status surf_merge(hoct_hsurface *s, int threads, hoct_error *err) {
   threads = util_par_threads(threads);
-  surf_pcache **m = calloc((size_t)threads, sizeof *m); /* one cache per worker */
+  surf_pcache **m = util_calloc((size_t)threads, sizeof *m); /* one cache per worker */
   for (int w = 0; m && w < threads; w++)
     if (!(m[w] = surf_pcache_new())) {
       for (int v = 0; v < w; v++) surf_pcache_free(m[v]);
@@ -488,7 +489,7 @@ hoct_status surf_merge(hoct_hsurface *s, int threads, hoct_error *err) {
         b++;
       if (nruns == capruns) {
         size_t nc = capruns ? 2 * capruns : 64;
-        mrun *nr = realloc(runs, nc * sizeof *nr);
+        mrun *nr = util_realloc(runs, nc * sizeof *nr);
         if (!nr) {
           st = hoct_fail(err, HOCT_ERR_NOMEM, "surface merge: out of memory");
           break;

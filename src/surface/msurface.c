@@ -20,6 +20,7 @@
 /* focus_ctx: the resolved focus and Imp */
 #include "focus/focus_internal.h"
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 
 /* ---- memo: (level, c) -> accepted, error ----------------------------------------------- */
 
@@ -53,7 +54,7 @@ static mslot *memo_find(memo *m, int level, const int64_t c[3]) {
 static int memo_put(memo *m, int level, const int64_t c[3], int ok, float err) {
   if (2 * (m->n + 1) > m->cap) {
     size_t nc = m->cap ? 2 * m->cap : 1024;
-    mslot *ns = malloc(nc * sizeof *ns);
+    mslot *ns = util_malloc(nc * sizeof *ns);
     if (!ns) return 0;
     for (size_t i = 0; i < nc; i++) ns[i].level = -1;
     for (size_t i = 0; i < m->cap; i++) {
@@ -119,9 +120,9 @@ static void to_index(const int64_t X[3], double p[3]) {
 static int fine_facets(mctx *m) {
   size_t nt = 0;
   for (size_t i = 0; i < m->nleaf; i++) nt += hoct_discmc_case_get(m->leaf[i].cs)->nfacets;
-  m->key = malloc((m->nleaf ? m->nleaf : 1) * sizeof *m->key);
-  m->tri0 = malloc((m->nleaf + 1) * sizeof *m->tri0);
-  m->tri = malloc((nt ? nt : 1) * sizeof *m->tri);
+  m->key = util_malloc((m->nleaf ? m->nleaf : 1) * sizeof *m->key);
+  m->tri0 = util_malloc((m->nleaf + 1) * sizeof *m->tri0);
+  m->tri = util_malloc((nt ? nt : 1) * sizeof *m->tri);
   if (!m->key || !m->tri0 || !m->tri) return 0;
   size_t k = 0;
   for (size_t i = 0; i < m->nleaf; i++) {

@@ -7,6 +7,7 @@
 
 #include "surface/fastclip.h"
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 
 /* Rebuilt cells, per (level, case), in the cube at the origin: a cell's surface is its case's
  * moved by 2 s c (adding multiples of w keeps every vertex reduced), so the general test does
@@ -49,7 +50,7 @@ struct surf_pcache {
   ncache nc;
 };
 
-surf_pcache *surf_pcache_new(void) { return calloc(1, sizeof(surf_pcache)); }
+surf_pcache *surf_pcache_new(void) { return util_calloc(1, sizeof(surf_pcache)); }
 
 /* frees what the cache holds, not the cache itself */
 static void pcache_clear(surf_pcache *m) {
@@ -91,7 +92,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const sur
     k.d[i] = surf_translate(nd->planes[i], back).d;
     k.dir[i] = nd->planes[i].dir, k.sign[i] = nd->planes[i].sign;
   }
-  if (!nc->e && !(nc->e = calloc(NCACHE_SIZE, sizeof *nc->e)))
+  if (!nc->e && !(nc->e = util_calloc(NCACHE_SIZE, sizeof *nc->e)))
     return surf_node_polys(s, level, r->c, nd, out, count, NULL) == HOCT_OK;
   size_t slot = (size_t)(surf_key_hash(&k, sizeof k) >> 40) & (NCACHE_SIZE - 1);
   while (nc->e[slot].used && memcmp(&nc->e[slot].k, &k, sizeof k))
@@ -112,7 +113,7 @@ static int merged_polys(const hoct_hsurface *s, ncache *nc, int level, const sur
   if (nc->nv + need > nc->capv) {
     size_t c = nc->capv ? 2 * nc->capv : 4096;
     while (c < nc->nv + need) c *= 2;
-    hoct_xpoint *nv = realloc(nc->v, c * sizeof *nv);
+    hoct_xpoint *nv = util_realloc(nc->v, c * sizeof *nv);
     if (!nv) return 1;
     nc->v = nv, nc->capv = c;
   }
@@ -144,7 +145,7 @@ static inline int polys_cached(const hoct_hsurface *s, surf_pcache *m, int level
     return merged_polys(s, &m->nc, level, r, lo, out, count);
   if (!r->cs || !cube)
     return surf_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
-  if (!m->cache[level] && !(m->cache[level] = calloc(256, sizeof(pcache))))
+  if (!m->cache[level] && !(m->cache[level] = util_calloc(256, sizeof(pcache))))
     return surf_node_polys(s, level, r->c, &r->node, out, count, NULL) == HOCT_OK;
   pcache *pc = &m->cache[level][r->cs];
   int64_t sz = (int64_t)1 << (s->L - level);
@@ -182,7 +183,7 @@ int surf_node_polys_shape(const hoct_hsurface *s, surf_pcache *m, int level, siz
   const hoct_xpolygon *p;
   hoct_xpolygon tmp[HOCT_SURFACE_MAX_PLANES];
   if (r->cs && surf_box(s, level, r->c, lo, hi) &&
-      (m->cache[level] || (m->cache[level] = calloc(256, sizeof(pcache))))) {
+      (m->cache[level] || (m->cache[level] = util_calloc(256, sizeof(pcache))))) {
     pcache *pc = &m->cache[level][r->cs];
     if (!pc->done && !polys_cached(s, m, level, r, tmp, count)) return 0;
     *count = pc->n;

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/par.h"
 
 /* one run of nodes, rebuilt into a buffer of its own */
@@ -28,7 +29,7 @@ static void polys_run(void *ctx, size_t task, int worker) {
   pjob *J = ctx;
   prun *R = &J->runs[task];
   const surf_list *l = &J->s->lv[R->level];
-  R->p = malloc((R->b - R->a) * HOCT_SURFACE_MAX_PLANES * sizeof *R->p);
+  R->p = util_malloc((R->b - R->a) * HOCT_SURFACE_MAX_PLANES * sizeof *R->p);
   if (!R->p) {
     R->fail = 1;
     return;
@@ -60,8 +61,8 @@ hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, const hoct_surface_op
   const size_t ne = s->npatches; /* the crack patches go last */
   size_t nruns = 0;
   for (int l = 0; l <= s->L; l++) nruns += (s->lv[l].n + POLY_RUN - 1) / POLY_RUN;
-  prun *runs = calloc(nruns + 1, sizeof *runs);
-  surf_pcache **cache = calloc((size_t)threads, sizeof *cache);
+  prun *runs = util_calloc(nruns + 1, sizeof *runs);
+  surf_pcache **cache = util_calloc((size_t)threads, sizeof *cache);
   hoct_status st = HOCT_OK;
   hoct_xpolygon *p = NULL;
   if (!runs || !cache) goto nomem;
@@ -80,7 +81,7 @@ hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, const hoct_surface_op
   if (threads == 1) { /* straight into the result: no run buffers, no copy */
     size_t cap = ne, cnt = 0;
     for (int l = 0; l <= s->L; l++) cap += s->lv[l].n * HOCT_SURFACE_MAX_PLANES;
-    p = malloc((cap ? cap : 1) * sizeof *p);
+    p = util_malloc((cap ? cap : 1) * sizeof *p);
     if (!p) goto nomem;
     for (int l = 0; l <= s->L && st == HOCT_OK; l++)
       for (size_t i = 0; i < s->lv[l].n; i++) {
@@ -122,7 +123,7 @@ hoct_status hoct_hsurface_polygons(const hoct_hsurface *s, const hoct_surface_op
     runs[r].off = total;
     total += runs[r].n;
   }
-  p = malloc((total + ne ? total + ne : 1) * sizeof *p);
+  p = util_malloc((total + ne ? total + ne : 1) * sizeof *p);
   if (!p) goto nomem;
   J.out = p;
   util_par_run(threads, nruns, polys_copy, &J);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 #include "util/par.h"
 
 /* The statistics walk every record (tens of MiB): chunks of a level on the threads, summed
@@ -52,7 +53,7 @@ void surf_count_stats(hoct_hsurface *s, int after, int threads) {
   int64_t total = 0, polys = 0;
   size_t nc = 0;
   for (int l = 0; l <= s->L; l++) nc += (s->lv[l].n + STATS_CHUNK - 1) / STATS_CHUNK;
-  schunk whole[SURF_MAX_LEVELS], *c = calloc(nc ? nc : 1, sizeof *c);
+  schunk whole[SURF_MAX_LEVELS], *c = util_calloc(nc ? nc : 1, sizeof *c);
   if (c) {
     nc = 0;
     for (int l = 0; l <= s->L; l++)

@@ -24,6 +24,7 @@
 
 #include "file/container.h"
 #include "surface/hsurface.h"
+#include "util/alloc.h"
 
 #define TAG_SURF FILE_TAG('S', 'U', 'R', 'F')
 #define SURF_VERSION 1
@@ -184,7 +185,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
   shead h;
   hoct_status st = parse_head(&r, what, &h, err);
   if (st != HOCT_OK) return st;
-  unsigned char *body = malloc(h.body ? h.body : 1);
+  unsigned char *body = util_malloc(h.body ? h.body : 1);
   if (!body) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", what);
   st = file_zstd_decompress(buf + r.pos, len - r.pos, body, h.body, what, err);
   if (st != HOCT_OK) {
@@ -215,7 +216,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
     int64_t n[3], sz = (int64_t)1 << (s->L - l);
     surf_level_dims(s, l, n);
     int64_t prev[3] = {0, 0, 0};
-    s->lv[l].r = malloc((counts[l] ? counts[l] : 1) * sizeof(surf_rec));
+    s->lv[l].r = util_malloc((counts[l] ? counts[l] : 1) * sizeof(surf_rec));
     if (!s->lv[l].r) {
       why = "out of memory";
       break;
@@ -260,7 +261,7 @@ hoct_status hoct_hsurface_decode(const unsigned char *buf, size_t len, const cha
     uint64_t np = get_uv(&b);
     if (b.failed || np > file_rbuf_left(&b) / 8) why = "bad patch count";
     else if (np) {
-      s->patches = malloc(np * sizeof *s->patches);
+      s->patches = util_malloc(np * sizeof *s->patches);
       if (!s->patches) why = "out of memory";
       s->cappatches = np;
     }

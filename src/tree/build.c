@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "util/alloc.h"
 
 void hoct_build_opts_init(hoct_build_opts *o) {
   memset(o, 0, sizeof *o);
@@ -70,7 +71,7 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
   /* size-2 nodes, a row at a time (tree_e0_s2_row): e0 of the row's full nodes */
   uint32_t *row_e0 = NULL;
   int rows = t->L > 0 && tree_type_bits(vol->type) <= 16 && tree_type_bits(vol->type) > 0;
-  if (rows && !(row_e0 = malloc((size_t)t->lv[t->L - 1].n[0] * sizeof *row_e0)))
+  if (rows && !(row_e0 = util_malloc((size_t)t->lv[t->L - 1].n[0] * sizeof *row_e0)))
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   for (int l = 0; l < t->L; l++) {
     tree_level *lv = &t->lv[l];
@@ -164,7 +165,7 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
   hoct_status st = check_finite(vol, err);
   if (st) return st;
 
-  hoct_tree *t = calloc(1, sizeof *t);
+  hoct_tree *t = util_calloc(1, sizeof *t);
   if (!t) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   tree_init_geometry(t, vol);
   if (t->L >= TREE_MAX_DEPTH) {

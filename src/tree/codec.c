@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "util/alloc.h"
 
 typedef struct coder {
   hoct_tree *t;
@@ -316,7 +317,7 @@ static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   c->tmin = hoct_type_min(t->geom.type);
   c->tmax = hoct_type_max(t->geom.type);
   int64_t n = hoct_volume_count(&t->geom);
-  t->written = calloc((size_t)n, 1);
+  t->written = util_calloc((size_t)n, 1);
   if (!t->written) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &t->decoded, err);
   if (st) return st;
@@ -336,7 +337,7 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   if (vol->type != HOCT_FLOAT32) {
     iquant q;
     iquant_init(&q, &c);
-    ibytes = malloc((size_t)hoct_volume_count(vol));
+    ibytes = util_malloc((size_t)hoct_volume_count(vol));
     if (!ibytes) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     switch (vol->type) {
     case HOCT_UINT8: nbytes = enc_levels_uint8_t(t, vol->data, &q, ibytes, &c.esc); break;
@@ -384,7 +385,7 @@ static int64_t count_corners(hoct_tree *t) {
   c.t = t;
   c.counting = 1;
   int64_t n = hoct_volume_count(&t->geom);
-  t->written = calloc((size_t)n, 1);
+  t->written = util_calloc((size_t)n, 1);
   if (!t->written) return -1;
   run_levels(&c);
   free(t->written);
@@ -414,7 +415,7 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
   coder c;
   hoct_status st = coder_init(&c, t, err);
   if (st) return st;
-  unsigned char *bytes = malloc(count ? count : 1), *esc = malloc(esc_len ? esc_len : 1);
+  unsigned char *bytes = util_malloc(count ? count : 1), *esc = util_malloc(esc_len ? esc_len : 1);
   if (!bytes || !esc) {
     free(bytes);
     free(esc);

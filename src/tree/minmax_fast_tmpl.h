@@ -74,7 +74,7 @@ MINMAX_CLONES static int NAME(minmax_fast)(hoct_tree *t, const hoct_volume *vol)
   const int64_t nx = vol->dims[0], ny = vol->dims[1], nz = vol->dims[2], nxy = nx * ny;
   tree_level *lv = &t->lv[t->L - 1];
   if (lv->size != 2) return 0;
-  T *buf = malloc((size_t)(2 * nxy + 2 * nx) * sizeof(T));
+  T *buf = util_malloc((size_t)(2 * nxy + 2 * nx) * sizeof(T));
   if (!buf) return 0;
   T *zlo = buf, *zhi = buf + nxy, *ylo = buf + 2 * nxy, *yhi = ylo + nx;
   T *mn = (T *)lv->min, *mx = (T *)lv->max;

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "util/alloc.h"
 
 size_t tree_err_size(hoct_type t) {
   if (t == HOCT_INT32 || t == HOCT_FLOAT32) return 4;
@@ -57,15 +58,15 @@ hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
   for (int k = 0; k < t->L; k++) {
     tree_level *lv = &t->lv[k];
     size_t n = (size_t)lv->count;
-    lv->min = malloc(n * ts);
-    lv->max = malloc(n * ts);
-    lv->terminal = calloc(n / 8 + 1, 1);
-    lv->active = calloc(n / 8 + 1, 1);
-    lv->err = calloc((size_t)(t->L - k), sizeof *lv->err);
+    lv->min = util_malloc(n * ts);
+    lv->max = util_malloc(n * ts);
+    lv->terminal = util_calloc(n / 8 + 1, 1);
+    lv->active = util_calloc(n / 8 + 1, 1);
+    lv->err = util_calloc((size_t)(t->L - k), sizeof *lv->err);
     if (!lv->min || !lv->max || !lv->terminal || !lv->active || !lv->err)
       return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
     for (int p = 0; p < t->L - k; p++) {
-      lv->err[p] = calloc(n, es);
+      lv->err[p] = util_calloc(n, es);
       if (!lv->err[p]) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
     }
   }

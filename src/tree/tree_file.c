@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "util/alloc.h"
 #include "util/exact.h"
 
 #define TREE_FILE_VERSION 1
@@ -40,7 +41,7 @@ static void put_err_value(file_wbuf *b, const hoct_tree *t, double v) {
 /* 16-bit little-endian values <-> low-byte plane then high-byte plane */
 static void planes(unsigned char *p, size_t n, int inverse) {
   if (n == 0) return;
-  unsigned char *tmp = malloc(2 * n);
+  unsigned char *tmp = util_malloc(2 * n);
   if (!tmp) return;
   for (size_t i = 0; i < n; i++) {
     if (!inverse) { tmp[i] = p[2 * i]; tmp[n + i] = p[2 * i + 1]; }
@@ -235,7 +236,7 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
   if ((uint64_t)l0->count > nbits)
     return inconsistent(t, path, "structure section is too short", err);
   size_t cap = (size_t)l0->count + 8, n = 0, nn = 0;
-  node3 *cur = malloc(cap * sizeof *cur), *next = malloc(cap * sizeof *next);
+  node3 *cur = util_malloc(cap * sizeof *cur), *next = util_malloc(cap * sizeof *next);
   hoct_status st = HOCT_OK;
   if (!cur || !next) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   for (int64_t k = 0; !st && k < l0->n[2]; k++)
@@ -263,9 +264,9 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
         }
         if (nn == cap) {
           size_t ncap = 2 * cap;
-          node3 *a = realloc(cur, ncap * sizeof *a);
+          node3 *a = util_realloc(cur, ncap * sizeof *a);
           if (a) cur = a;
-          node3 *b = a ? realloc(next, ncap * sizeof *b) : NULL;
+          node3 *b = a ? util_realloc(next, ncap * sizeof *b) : NULL;
           if (b) next = b;
           if (!a || !b) {
             st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
@@ -325,7 +326,7 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
   st = frame_ok(t, es->data + e.pos, es->size - e.pos, nerr * es_size, path, "error section",
                 err);
   if (st) return st;
-  unsigned char *bits = malloc(nbytes ? nbytes : 1);
+  unsigned char *bits = util_malloc(nbytes ? nbytes : 1);
   if (!bits) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   st = file_zstd_decompress(ss->data + r.pos, ss->size - r.pos, bits, nbytes,
                             "structure section", err);
@@ -362,7 +363,7 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
 static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t nbits,
                              const file_section *es, const char *path, hoct_error *err) {
   size_t es_size = tree_err_size(t->geom.type);
-  unsigned char *errs = malloc(nbits ? (size_t)nbits * es_size : 1);
+  unsigned char *errs = util_malloc(nbits ? (size_t)nbits * es_size : 1);
   hoct_status st = HOCT_OK;
   if (!errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   file_rbuf e;
@@ -452,7 +453,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   file_container c;
   hoct_status st = file_container_read(path, (uint64_t)1 << 40, &c, err);
   if (st) return st;
-  hoct_tree *t = calloc(1, sizeof *t);
+  hoct_tree *t = util_calloc(1, sizeof *t);
   if (!t) {
     file_container_free(&c);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");

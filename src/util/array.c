@@ -2,6 +2,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "util/alloc.h"
 #include "util/array.h"
 #include "util/util.h"
 
@@ -15,7 +16,7 @@ void *util_grow_slow(void *p, size_t *cap, size_t need, size_t elem, size_t firs
 }
 
 void *util_blk_get(util_blocks *c, size_t n) {
-  if (n < UTIL_BLK_MIN) return malloc(n ? n : 1);
+  if (n < UTIL_BLK_MIN) return util_malloc(n ? n : 1);
   int best = -1;
   for (int i = 0; i < c->n; i++)
     if (!c->used[i] && c->cap[i] >= n && (best < 0 || c->cap[i] < c->cap[best])) best = i;

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+#include "util/alloc.h"
 #include "util/util.h"
 
 /* Creates tmp, whose name ends in XXXXXX, as a new file (O_EXCL) with the given mode, which
@@ -46,7 +47,7 @@ static void keep_owner(int fd, const struct stat *old) {
 
 static char *dup_str(const char *s) {
   size_t n = strlen(s) + 1;
-  char *d = malloc(n);
+  char *d = util_malloc(n);
   if (d) memcpy(d, s, n);
   return d;
 }
@@ -114,7 +115,7 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
                                  path, S_ISDIR(old.st_mode) ? "a folder" : S_ISBLK(old.st_mode)
                                  ? "a block device" : "a socket or other special file");
   size_t n = strlen(dest);
-  a->tmp = malloc(n + 16);
+  a->tmp = util_malloc(n + 16);
   if (!a->tmp) {
     release(a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
@@ -227,7 +228,7 @@ hoct_status util_read_file(const char *path, size_t max_bytes, unsigned char **b
                      (long long)sb.st_size, max_bytes);
   }
   size_t n = (size_t)sb.st_size;
-  unsigned char *b = malloc(n ? n : 1);
+  unsigned char *b = util_malloc(n ? n : 1);
   if (!b) { fclose(fp); return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path); }
   if (fread(b, 1, n, fp) != n) {
     free(b);

@@ -5,6 +5,7 @@
 #include <string.h>
 #include <sys/mman.h>
 
+#include "util/alloc.h"
 #include "util/util.h"
 
 #define BIG ((size_t)2 << 20)
@@ -20,11 +21,11 @@ static void huge_hint(void *p, size_t n) {
 }
 
 void *util_big_alloc(size_t n) {
-  if (n < BIG / 2) return malloc(n ? n : 1);
+  if (n < BIG / 2) return util_malloc(n ? n : 1);
   if (n > SIZE_MAX - BIG) return NULL;
   size_t r = (n + BIG - 1) & ~(BIG - 1);
   void *p = NULL;
-  if (posix_memalign(&p, BIG, r)) return NULL;
+  if (util_memalign(&p, BIG, r)) return NULL;
   huge_hint(p, r);
   return p;
 }
@@ -38,7 +39,7 @@ void *util_big_calloc(size_t n, size_t size) {
 
 /* a large block is moved by hand: realloc would copy it into pages not yet hinted */
 void *util_big_realloc(void *p, size_t old, size_t n) {
-  if (n < BIG / 2) return realloc(p, n ? n : 1);
+  if (n < BIG / 2) return util_realloc(p, n ? n : 1);
   void *q = util_big_alloc(n);
   if (!q) return NULL;
   if (p) memcpy(q, p, old < n ? old : n);

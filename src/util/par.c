@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <stdlib.h>
 
+#include "util/alloc.h"
 #include "util/par.h"
 
 typedef struct par_state {
@@ -108,7 +109,7 @@ static void *pool_main(void *arg) {
 util_par_pool *util_par_pool_new(int threads) {
   threads = util_par_threads(threads);
   if (threads == 1) return NULL;
-  util_par_pool *p = calloc(1, sizeof *p);
+  util_par_pool *p = util_calloc(1, sizeof *p);
   if (!p) return NULL;
   if (pthread_mutex_init(&p->mu, NULL)) goto fail_mu;
   if (pthread_cond_init(&p->go, NULL)) goto fail_go;

@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "hoct/volume.h"
+#include "util/alloc.h"
 #include "util/util.h"
 
 hoct_status hoct_volume_create(const int64_t dims[3], hoct_type type, hoct_volume **out,
@@ -21,7 +22,7 @@ hoct_status hoct_volume_create(const int64_t dims[3], hoct_type type, hoct_volum
       !util_mul_ok(n, (int64_t)ts, INT64_MAX, &bytes) || (uint64_t)bytes > SIZE_MAX)
     return hoct_fail(err, HOCT_ERR_ARG, "dimensions %lld x %lld x %lld: too many samples",
                      (long long)dims[0], (long long)dims[1], (long long)dims[2]);
-  hoct_volume *v = calloc(1, sizeof *v);
+  hoct_volume *v = util_calloc(1, sizeof *v);
   if (!v) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   v->data = util_big_calloc((size_t)n, ts); /* huge pages: decoding writes every sample */
   if (!v->data) {
