@@ -86,6 +86,7 @@ void hoct_tree_free(hoct_tree *t) {
     free(lv->err);
   }
   hoct_volume_free(t->decoded);
+  free(t->written); /* left by a build or load that failed before its corners were filled */
   file_wbuf_free(&t->sec_meta);
   file_wbuf_free(&t->sec_struct);
   file_wbuf_free(&t->sec_corners);

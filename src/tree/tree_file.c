@@ -38,17 +38,19 @@ static void put_err_value(file_wbuf *b, const hoct_tree *t, double v) {
  * above the cut (see build.c), exact at terminal nodes, and nothing at u = 0, where the
  * decoded volume is the original and e0 is recomputed from it. 16-bit values are stored as
  * two byte planes, which zstd compresses better than interleaved bytes. */
-/* 16-bit little-endian values <-> low-byte plane then high-byte plane */
-static void planes(unsigned char *p, size_t n, int inverse) {
-  if (n == 0) return;
+/* 16-bit little-endian values <-> low-byte plane then high-byte plane; 0 when out of memory
+ * (p unchanged) */
+static int planes(unsigned char *p, size_t n, int inverse) {
+  if (n == 0) return 1;
   unsigned char *tmp = util_malloc(2 * n);
-  if (!tmp) return;
+  if (!tmp) return 0;
   for (size_t i = 0; i < n; i++) {
     if (!inverse) { tmp[i] = p[2 * i]; tmp[n + i] = p[2 * i + 1]; }
     else { tmp[2 * i] = p[i]; tmp[2 * i + 1] = p[n + i]; }
   }
   memcpy(p, tmp, 2 * n);
   free(tmp);
+  return 1;
 }
 
 static double err_code(const hoct_tree *t, const tree_level *lv, int64_t i) {
@@ -93,7 +95,8 @@ hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
     }
   }
   if (nbits & 7) file_wbuf_u8(&bits, acc);
-  if (tree_err_size(t->geom.type) == 2 && !errs.failed) planes(errs.data, errs.len / 2, 0);
+  if (tree_err_size(t->geom.type) == 2 && !errs.failed && !planes(errs.data, errs.len / 2, 0))
+    errs.failed = 1;
   file_wbuf_u64(&t->sec_struct, nbits);
   hoct_status st = file_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
   if (!st) {
@@ -373,7 +376,8 @@ static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t n
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
   if (!st) st = file_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
                                      (size_t)nerr * es_size, "error section", err);
-  if (!st && es_size == 2) planes(errs, (size_t)nerr, 1);
+  if (!st && es_size == 2 && !planes(errs, (size_t)nerr, 1))
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
     char tmp[HOCT_ERROR_MSG_MAX];
     memcpy(tmp, err->msg, sizeof tmp);
