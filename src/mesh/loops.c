@@ -199,7 +199,7 @@ hoct_status mesh_loops(mesh_state *B) {
     }
   }
   for (size_t t = 0; LP.out && t < nlt; t++) free(LP.out[t].lv.a), free(LP.out[t].fl);
-  for (int w = 0; w < nthr && LP.bstamp; w++)
+  for (int w = 0; w < nthr && LP.bstamp && LP.nextb; w++)
     util_blk_put(bk, LP.bstamp[w]), util_blk_put(bk, LP.nextb[w]);
   util_blk_put(bk, LP.out), util_blk_put(bk, LP.bstamp), util_blk_put(bk, LP.nextb);
   util_blk_put(bk, rstart), util_blk_put(bk, rorder), util_blk_put(bk, corner);

@@ -68,7 +68,7 @@ static int fill(mesh_state *B, hoct_mesh *m) {
     if (ok) memset(OJ.vstamp[w], 0xff, (nv + 1) * sizeof **OJ.vstamp);
   }
   if (ok) util_par_pool_run(B->pool, nout, out_task, &OJ);
-  for (int w = 0; w < nthr && OJ.vstamp; w++)
+  for (int w = 0; w < nthr && OJ.vstamp && OJ.vmap; w++)
     util_blk_put(bk, OJ.vstamp[w]), util_blk_put(bk, OJ.vmap[w]);
   util_blk_put(bk, OJ.vstamp), util_blk_put(bk, OJ.vmap);
   if (ok) m->poly_off[nreg] = B->loff[nreg];
