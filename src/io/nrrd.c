@@ -307,11 +307,14 @@ static hoct_status write_data(util_atomic *a, const hoct_volume *v, int gzip, ho
   memset(&zs, 0, sizeof zs);
   if (swap && !(buf = util_malloc((size_t)chunk))) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", a->target);
   if (gzip) {
-    if (!(zout = util_malloc((size_t)chunk)) ||
-        deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+    if (!(zout = util_malloc((size_t)chunk))) {
+      free(buf);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", a->target);
+    }
+    if (deflateInit2(&zs, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
       free(buf);
       free(zout);
-      return hoct_fail(err, HOCT_ERR_NOMEM, "%s: cannot start zlib", a->target);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory: cannot start zlib", a->target);
     }
   }
   for (int64_t off = 0; off < total || (gzip && off == total); ) {
@@ -447,10 +450,19 @@ hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int
     size_t bn = strlen(ad.tmp) + 8;
     backup = util_malloc(bn);
     if (backup) snprintf(backup, bn, "%s.old", ad.tmp);
-    if (!backup || link(dreal, backup) != 0) {
+    if (backup && link(dreal, backup) != 0) {
       free(backup);
       backup = NULL;
+    } else if (!backup) {
+      had_old = -1; /* out of memory: not written without its way back */
     }
+  }
+  if ((ad.tmp && !dreal) || had_old < 0) {
+    util_atomic_abort(&ad);
+    util_atomic_abort(&ah);
+    free(dreal);
+    free(dpath);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   }
   if ((st = util_atomic_commit(&ad, err))) {
     util_atomic_abort(&ah);

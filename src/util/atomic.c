@@ -198,15 +198,14 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     util_atomic_abort(a);
     return st;
   }
-  /* make the rename itself durable */
-  char *dir = dup_str(a->dest);
-  if (dir) {
-    char *slash = strrchr(dir, '/');
-    if (slash) { if (slash == dir) slash[1] = 0; else *slash = 0; } else strcpy(dir, ".");
-    int dfd = open(dir, O_RDONLY);
-    if (dfd >= 0) { fsync(dfd); close(dfd); }
-    free(dir);
-  }
+  /* make the rename itself durable: the folder, a->dest cut at its last slash in place (no
+   * allocation, which could fail after the rename) */
+  char *slash = strrchr(a->dest, '/');
+  int dfd;
+  if (!slash) dfd = open(".", O_RDONLY);
+  else if (slash == a->dest) dfd = open("/", O_RDONLY);
+  else { *slash = 0; dfd = open(a->dest, O_RDONLY); *slash = '/'; }
+  if (dfd >= 0) { fsync(dfd); close(dfd); }
   release(a);
   return HOCT_OK;
 }
