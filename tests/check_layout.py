@@ -10,7 +10,9 @@ Reads the symbols each object of libhoct defines and uses (nm) and asserts:
   4. one naming rule: every global the library defines is a public hoct_* name declared in
      include/ (and exported), or an internal name with its stage's prefix (hidden);
   5. the shared library exports exactly the public API, and so does the static one (its
-     internal symbols are local).
+     internal symbols are local);
+  6. the library allocates only through util/alloc.h: no file but util/alloc.c calls malloc,
+     calloc, realloc, strdup or their kin (CODING.md, "Memory").
 Usage: check_layout.py BUILD_DIR SOURCE_DIR [LIBHOCT_SO [LIBHOCT_A]]
 """
 import os, re, subprocess, sys
@@ -137,6 +139,14 @@ def main():
                 continue
             if not s.startswith(PREFIX[stage[k]]):
                 print(f"naming: {k} defines {s}: neither public nor {PREFIX[stage[k]]}*")
+                bad += 1
+    # allocations
+    direct = {"malloc", "calloc", "realloc", "reallocarray", "strdup", "strndup", "posix_memalign",
+              "aligned_alloc", "memalign", "valloc"}
+    for k in sorted(uses):
+        if k != "util/alloc.c":
+            for s in sorted(uses[k] & direct):
+                print(f"allocation: {k} calls {s}: use util/alloc.h")
                 bad += 1
     if so:
         exported = {f[2] for f in nm(so, "-D", "--defined-only") if len(f) == 3 and f[1] in "TDBR"}
