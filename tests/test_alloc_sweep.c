@@ -2,7 +2,7 @@
  *
  * Each stage (phantom; build; decode; save + load; full surface build + merge + polygons;
  * adaptive surface; surface encode + decode; surface stored into a .hoct and found again;
- * multiresolution surface; NRRD write + read; mesh of a surface + check + PLY; mesh of
+ * multiresolution surface; NRRD write + read; MetaImage, VTK, NIfTI and raw read; mesh of a surface + check + PLY; mesh of
  * polygons, relocated, OBJ + STL; cut select + bricks + JSON; the bricks of a larger cut, on
  * worker threads; focus JSON + cut + bricks written) runs once to count its allocations N
  * (util_alloc_count), then once for every k in 1..N with the k-th allocation failing
@@ -224,6 +224,7 @@ typedef struct fixture {
   size_t hoct_len;
   double iso;
   const char *dir;          /* a temporary folder, emptied after each run */
+  const char *inputs;       /* a folder with the phantom as MetaImage, VTK, NIfTI and raw */
 } fixture;
 
 static const int64_t DIMS[3] = {13, 12, 11};
@@ -515,6 +516,79 @@ static hoct_status st_bricks_write(const fixture *f, int threads, uint64_t *d, h
   return st;
 }
 
+/* ---- the other readers' inputs, written here ---------------------------------------------- */
+
+static int put_file(const char *path, const void *head, size_t hn, const void *data, size_t dn) {
+  FILE *fp = fopen(path, "wb");
+  if (!fp) return 0;
+  int ok = fwrite(head, 1, hn, fp) == hn && fwrite(data, 1, dn, fp) == dn;
+  return fclose(fp) == 0 && ok;
+}
+
+/* vol (int16) as MetaImage, VTK legacy binary, NIfTI-1 (plain and gzip) and raw, in dir */
+static int write_inputs(const hoct_volume *vol, const char *dir) {
+  const int64_t *d = vol->dims;
+  size_t n = (size_t)hoct_volume_count(vol), bytes = 2 * n;
+  const unsigned char *le = vol->data;
+  unsigned char *be = malloc(bytes);
+  unsigned char nii[352] = {0};
+  char head[1024], path[4200];
+  if (!be) return 0;
+  for (size_t i = 0; i < n; i++) be[2 * i] = le[2 * i + 1], be[2 * i + 1] = le[2 * i];
+  int ok = 1;
+  int hn = snprintf(head, sizeof head, "ObjectType = Image\nNDims = 3\nDimSize = %lld %lld %lld\n"
+                    "ElementType = MET_SHORT\nElementSpacing = 1 1 1\nElementByteOrderMSB = False\n"
+                    "ElementDataFile = LOCAL\n", (long long)d[0], (long long)d[1], (long long)d[2]);
+  snprintf(path, sizeof path, "%s/in.mha", dir);
+  ok &= put_file(path, head, (size_t)hn, le, bytes);
+  hn = snprintf(head, sizeof head, "# vtk DataFile Version 3.0\nhoct\nBINARY\n"
+                "DATASET STRUCTURED_POINTS\nDIMENSIONS %lld %lld %lld\nORIGIN 0 0 0\n"
+                "SPACING 1 1 1\nPOINT_DATA %zu\nSCALARS v short 1\nLOOKUP_TABLE default\n",
+                (long long)d[0], (long long)d[1], (long long)d[2], n);
+  snprintf(path, sizeof path, "%s/in.vtk", dir);
+  ok &= put_file(path, head, (size_t)hn, be, bytes);
+  /* NIfTI-1: the 348-byte header (little-endian host assumed, as the sweep's machines are),
+   * 4 bytes of no extension, the samples at 352 */
+  int32_t i32 = 348;
+  memcpy(nii, &i32, 4);
+  int16_t dim[8] = {3, (int16_t)d[0], (int16_t)d[1], (int16_t)d[2], 1, 1, 1, 1};
+  memcpy(nii + 40, dim, sizeof dim);
+  int16_t dt = 4, bitpix = 16; /* DT_INT16 */
+  memcpy(nii + 70, &dt, 2);
+  memcpy(nii + 72, &bitpix, 2);
+  float pixdim[8] = {1, 1, 1, 1, 1, 1, 1, 1}, vox = 352;
+  memcpy(nii + 76, pixdim, sizeof pixdim);
+  memcpy(nii + 108, &vox, 4);
+  memcpy(nii + 344, "n+1", 4);
+  snprintf(path, sizeof path, "%s/in.nii", dir);
+  ok &= put_file(path, nii, sizeof nii, le, bytes);
+  snprintf(path, sizeof path, "%s/in.raw", dir);
+  ok &= put_file(path, "", 0, le, bytes);
+  free(be);
+  return ok;
+}
+
+/* the readers of MetaImage, VTK, NIfTI and raw files */
+static hoct_status st_readers(const fixture *f, int threads, uint64_t *d, hoct_error *err) {
+  (void)threads;
+  static const char *const names[] = {"in.mha", "in.vtk", "in.nii", "in.raw"};
+  hoct_raw_desc raw = {{f->vol->dims[0], f->vol->dims[1], f->vol->dims[2]}, HOCT_INT16, {0},
+                       0, 0};
+  uint64_t h = FNV0;
+  for (int i = 0; i < 4; i++) {
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", f->inputs, names[i]);
+    hoct_read_opts o = {i == 3 ? &raw : NULL, 0};
+    hoct_volume *v;
+    hoct_status st = hoct_volume_read(path, &o, &v, err);
+    if (st) return st;
+    h = volume_digest(h, v);
+    hoct_volume_free(v);
+  }
+  *d = h;
+  return HOCT_OK;
+}
+
 typedef struct stage {
   const char *name;
   hoct_status (*fn)(const fixture *, int, uint64_t *, hoct_error *);
@@ -538,6 +612,7 @@ static const stage STAGES[] = {
     {"surface-store", st_surface_store, 0, 0, 0},
     {"multires", st_multires, 1, 0, 0},
     {"nrrd", st_nrrd, 0, 0, 0},
+    {"readers", st_readers, 0, 0, 0},
     {"mesh", st_mesh, 1, 0, 0},
     {"mesh-polys", st_mesh_polys, 1, 0, 0},
     {"cut", st_cut, 0, 0, 0},
@@ -687,7 +762,9 @@ int main(void) {
   hoct_xpolygon *polys;
   size_t npolys;
   REQUIRE_OK(hoct_hsurface_polygons(surf, NULL, &polys, &npolys, &err), err);
-  fixture f = {vol, tree, surf, cut, enc, enc_len, polys, npolys, hbytes, hlen, 1000, dir};
+  CHECK(write_inputs(vol, hoct_test_tmpdir()));
+  fixture f = {vol, tree, surf, cut, enc, enc_len, polys, npolys, hbytes, hlen, 1000, dir,
+               hoct_test_tmpdir()};
 
   for (size_t i = 0; i < sizeof STAGES / sizeof *STAGES; i++) {
     const stage *s = &STAGES[i];

@@ -5,7 +5,8 @@
 
 #include "util/alloc.h"
 
-/* Both static: the hook is not visible outside the library (nor, hidden, outside util/). */
+/* The hook's state: static, so no global is visible even inside the library; the functions are
+ * hidden like every util_ one, so none is exported from libhoct.so. */
 static _Atomic int64_t fail_at; /* 0: off; > 0: the allocation to fail; < 0: count only */
 static _Atomic int64_t count;
 
