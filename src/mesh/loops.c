@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "mesh/build_internal.h"
+#include "util/alloc.h"
 #include "util/sort.h"
 
 /* Exact: are vertices a, b, c collinear? Packed-key vertices in 64 bits (differences below
@@ -90,7 +91,7 @@ static void loop_task(void *ctx, size_t t, int worker) {
     }
   }
   /* corners: vertices that are not collinear with their neighbours in some loop */
-  O->fl = malloc(O->lv.n + 1);
+  O->fl = util_malloc(O->lv.n + 1);
   if (!O->fl) {
     O->bad = 3, O->bad_r = (uint32_t)r0;
     return;
@@ -198,7 +199,7 @@ hoct_status mesh_loops(mesh_state *B) {
     }
   }
   for (size_t t = 0; LP.out && t < nlt; t++) free(LP.out[t].lv.a), free(LP.out[t].fl);
-  for (int w = 0; w < nthr && LP.bstamp; w++)
+  for (int w = 0; w < nthr && LP.bstamp && LP.nextb; w++)
     util_blk_put(bk, LP.bstamp[w]), util_blk_put(bk, LP.nextb[w]);
   util_blk_put(bk, LP.out), util_blk_put(bk, LP.bstamp), util_blk_put(bk, LP.nextb);
   util_blk_put(bk, rstart), util_blk_put(bk, rorder), util_blk_put(bk, corner);

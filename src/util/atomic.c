@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
+#include "util/alloc.h"
 #include "util/util.h"
 
 /* Creates tmp, whose name ends in XXXXXX, as a new file (O_EXCL) with the given mode, which
@@ -46,7 +47,7 @@ static void keep_owner(int fd, const struct stat *old) {
 
 static char *dup_str(const char *s) {
   size_t n = strlen(s) + 1;
-  char *d = malloc(n);
+  char *d = util_malloc(n);
   if (d) memcpy(d, s, n);
   return d;
 }
@@ -116,7 +117,7 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
                                  path, S_ISDIR(old.st_mode) ? "a folder" : S_ISBLK(old.st_mode)
                                  ? "a block device" : "a socket or other special file");
   size_t n = strlen(dest) + 32;
-  a->tmp = malloc(n);
+  a->tmp = util_malloc(n);
   if (!a->tmp) {
     release(a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
@@ -211,15 +212,14 @@ hoct_status util_atomic_commit(util_atomic *a, hoct_error *err) {
     util_atomic_abort(a);
     return st;
   }
-  /* make the rename itself durable */
-  char *dir = dup_str(a->dest);
-  if (dir) {
-    char *slash = strrchr(dir, '/');
-    if (slash) { if (slash == dir) slash[1] = 0; else *slash = 0; } else strcpy(dir, ".");
-    int dfd = open(dir, O_RDONLY);
-    if (dfd >= 0) { fsync(dfd); close(dfd); }
-    free(dir);
-  }
+  /* make the rename itself durable: the folder, a->dest cut at its last slash in place (no
+   * allocation, which could fail after the rename) */
+  char *slash = strrchr(a->dest, '/');
+  int dfd;
+  if (!slash) dfd = open(".", O_RDONLY);
+  else if (slash == a->dest) dfd = open("/", O_RDONLY);
+  else { *slash = 0; dfd = open(a->dest, O_RDONLY); *slash = '/'; }
+  if (dfd >= 0) { fsync(dfd); close(dfd); }
   util_temp_landing(a->dest, -1);
   release(a);
   return HOCT_OK;
@@ -242,7 +242,7 @@ hoct_status util_read_file(const char *path, size_t max_bytes, unsigned char **b
                      (long long)sb.st_size, max_bytes);
   }
   size_t n = (size_t)sb.st_size;
-  unsigned char *b = malloc(n ? n : 1);
+  unsigned char *b = util_malloc(n ? n : 1);
   if (!b) { fclose(fp); return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path); }
   if (fread(b, 1, n, fp) != n) {
     free(b);

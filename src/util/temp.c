@@ -17,6 +17,7 @@
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include "util/alloc.h"
 #include "util/util.h"
 
 /* ---- names -------------------------------------------------------------------------- */
@@ -200,7 +201,7 @@ hoct_status hoct_folder_begin(const char *target, hoct_folder_write **out, hoct_
   size_t len = strlen(target);
   while (len > 1 && target[len - 1] == '/') len--;
   if (len + 32 >= PATH_BYTES) return hoct_fail(err, HOCT_ERR_ARG, "%s: folder name too long", target);
-  hoct_folder_write *w = calloc(1, sizeof *w);
+  hoct_folder_write *w = util_calloc(1, sizeof *w);
   if (!w) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", target);
   memcpy(w->target, target, len);
   w->target[len] = 0;
