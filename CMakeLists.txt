@@ -28,6 +28,10 @@ find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_LIBRARY niftiio REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
+# Rendering: PNG out (libpng-dev) and scene files (libcjson-dev).
+find_package(PNG REQUIRED)
+find_path(CJSON_INCLUDE_DIR cjson/cJSON.h REQUIRED)
+find_library(CJSON_LIBRARY cjson REQUIRED)
 
 # One folder per pipeline stage (src/surface/gen/ is a build-time generator, not library code).
 file(GLOB_RECURSE HOCT_SOURCES CONFIGURE_DEPENDS src/*.c)
@@ -39,10 +43,10 @@ add_library(hoct_objects OBJECT ${HOCT_SOURCES})
 set_target_properties(hoct_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
   C_VISIBILITY_PRESET hidden)
 target_include_directories(hoct_objects PUBLIC include PRIVATE src ${ZSTD_INCLUDE_DIR}
-  ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
+  ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR} ${PNG_INCLUDE_DIRS} ${CJSON_INCLUDE_DIR})
 target_compile_definitions(hoct_objects PRIVATE _POSIX_C_SOURCE=200809L)
-set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} m
-  Threads::Threads)
+set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY}
+  ${PNG_LIBRARIES} ${CJSON_LIBRARY} m Threads::Threads)
 # libhoct.a holds one object, the library linked together (ld -r) with its hidden symbols made
 # local, so that a program linking it statically sees only the public API, as with the .so.
 set(HOCT_MERGED ${CMAKE_BINARY_DIR}/hoct_public.o)

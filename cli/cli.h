@@ -21,6 +21,7 @@ int cmd_compare(int argc, char **argv);
 int cmd_phantom(int argc, char **argv);
 int cmd_cut(int argc, char **argv);
 int cmd_surface(int argc, char **argv);
+int cmd_render(int argc, char **argv);
 
 /* "hoct: <msg>" on one line on stderr; returns CLI_FAIL. */
 int cli_fail(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
@@ -37,6 +38,8 @@ int cli_parse_int64(const char *s, int64_t *out);
 /* "A,B,C" (also "AxBxC") into three values. 1 when ok. */
 int cli_parse_int64_3(const char *s, int64_t out[3]);
 int cli_parse_double_3(const char *s, double out[3]);
+/* A size in bytes: "8MiB", "8M", "512KiB", "1.5GiB", "1000". 1 when ok. */
+int cli_parse_size(const char *s, int64_t *out);
 
 /* Raw volume options, shared by info, build and compare:
  *   --raw-dims NX,NY,NZ --raw-type T --raw-spacing SX,SY,SZ --raw-big-endian --raw-offset N */

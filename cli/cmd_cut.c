@@ -49,25 +49,6 @@ static void help(FILE *fp) {
         fp);
 }
 
-/* "8MiB", "8M", "512KiB", "1.5GiB", "1000" (bytes). */
-static int parse_size(const char *s, int64_t *out) {
-  char *end;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (end == s || errno == ERANGE || !isfinite(v) || v < 0) return 0;
-  while (*end == ' ') end++;
-  double m = 1;
-  if (!*end || !strcmp(end, "B")) m = 1;
-  else if (!strcmp(end, "K") || !strcmp(end, "KiB")) m = 1024.0;
-  else if (!strcmp(end, "M") || !strcmp(end, "MiB")) m = 1048576.0;
-  else if (!strcmp(end, "G") || !strcmp(end, "GiB")) m = 1073741824.0;
-  else return 0;
-  double b = floor(v * m);
-  if (b > 9.0e18) return 0;
-  *out = (int64_t)b;
-  return 1;
-}
-
 int cmd_cut(int argc, char **argv) {
   enum { OPT_UF = CLI_OPT_FIRST_FREE, OPT_UC, OPT_BRICK, OPT_BORDER, OPT_BUDGET, OPT_BRICKS,
          OPT_JSON, OPT_METHOD };
@@ -109,7 +90,7 @@ int cmd_cut(int argc, char **argv) {
         return cli_usage("cut", "--border '%s': want 0 .. 64 texels", optarg);
       break;
     case OPT_BUDGET:
-      if (!parse_size(optarg, &budget) || budget <= 0)
+      if (!cli_parse_size(optarg, &budget) || budget <= 0)
         return cli_usage("cut", "--budget '%s': want a size such as 8MiB, 512KiB or bytes",
                          optarg);
       break;

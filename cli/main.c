@@ -15,6 +15,7 @@ static const struct {
     {"phantom", cmd_phantom, "write a generated test volume (Shepp-Logan, sphere, ...) as NRRD"},
     {"surface", cmd_surface, "the isosurface as a closed mesh (PLY, OBJ, STL), with statistics"},
     {"cut", cmd_cut, "choose the octree nodes and texture bricks for a focus and a budget"},
+    {"render", cmd_render, "an image of the bricks and the surface in depth order (PNG)"},
     {"demo", cmd_demo, "build a CT phantom and a real MRI at several u, print a table"},
 };
 #define NCOMMANDS (sizeof commands / sizeof commands[0])

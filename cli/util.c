@@ -546,3 +546,21 @@ int cli_default_threads(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
+/* "8MiB", "8M", "512KiB", "1.5GiB", "1000" (bytes). */
+int cli_parse_size(const char *s, int64_t *out) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s || errno == ERANGE || !isfinite(v) || v < 0) return 0;
+  while (*end == ' ') end++;
+  double m = 1;
+  if (!*end || !strcmp(end, "B")) m = 1;
+  else if (!strcmp(end, "K") || !strcmp(end, "KiB")) m = 1024.0;
+  else if (!strcmp(end, "M") || !strcmp(end, "MiB")) m = 1048576.0;
+  else if (!strcmp(end, "G") || !strcmp(end, "GiB")) m = 1073741824.0;
+  else return 0;
+  double b = floor(v * m);
+  if (b > 9.0e18) return 0;
+  *out = (int64_t)b;
+  return 1;
+}

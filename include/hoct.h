@@ -10,6 +10,8 @@
  *                   encoding on the octree (extraction, merging, stored encodings)
  *   hoct/mesh.h     meshes out: global coplanar merge, triangulation, PLY/OBJ/STL
  *   hoct/cut.h      multiresolution: cut selection, texture bricks
+ *   hoct/render.h   rendering: scenes, transfer functions, the bricks and the surface in
+ *                   depth order (CPU reference renderer), PNG out
  */
 #ifndef HOCT_H
 #define HOCT_H
@@ -20,4 +22,5 @@
 #include "hoct/surface.h"
 #include "hoct/mesh.h"
 #include "hoct/cut.h"
+#include "hoct/render.h"
 #endif

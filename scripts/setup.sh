@@ -9,7 +9,8 @@ export DEBIAN_FRONTEND=noninteractive
 # (libnifti2-dev; libniftiio-dev pulls in neither of the last two).
 PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       libniftiio-dev libznz-dev libnifti2-dev
-      teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev"
+      teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev
+      libpng-dev libcjson-dev"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -25,7 +25,7 @@ PREFIX = {"util": "util_", "io": "io_", "gen": "gen_", "file": "file_", "tree": 
 
 
 DOORS = {"file/container.h", "tree/interp.h", "focus/focus_internal.h",
-         "surface/surface_internal.h"}
+         "surface/surface_internal.h", "render/render_internal.h"}
 
 
 def nm(path, *flags):

@@ -1,0 +1,392 @@
+/* The CPU reference renderer: per tile of pixels, the plan's bricks front to back, in each
+ * the slices and the slab pieces in depth order, composited front to back (hoct/render.h). */
+#include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "render/render_internal.h"
+#include "util/par.h"
+
+#define TILE 32
+#define OPAQUE 0.999
+
+void hoct_image_free(hoct_image *im) {
+  if (!im) return;
+  free(im->rgba);
+  free(im->depth);
+  free(im);
+}
+
+typedef struct frag {
+  uint32_t pix;  /* in the tile */
+  int32_t key;   /* order among the brick's slices and slabs, front to back */
+  double t;      /* along the ray */
+  uint32_t piece;
+} frag;
+
+static int cmp_frag(const void *a, const void *b) {
+  const frag *x = a, *y = b;
+  if (x->pix != y->pix) return x->pix < y->pix ? -1 : 1;
+  if (x->key != y->key) return x->key < y->key ? -1 : 1;
+  if (x->t != y->t) return x->t < y->t ? -1 : 1;
+  return x->piece < y->piece ? -1 : x->piece > y->piece;
+}
+
+typedef struct scratch {
+  frag *f;
+  size_t cap;
+} scratch;
+
+typedef struct job {
+  const hoct_render_data *d;
+  const hoct_scene *sc;
+  const render_view *v;
+  const render_plan *p;
+  hoct_image *im;
+  int tiles_x, tiles_y;
+  int volume, surface;
+  double unit;
+  double light[2][3];   /* world directions */
+  scratch *sc_w;        /* per worker */
+  const hoct_render_opts *o;
+  atomic_int nomem, cancel;
+  atomic_long done;
+  long ntiles;
+} job;
+
+/* edge function of pixel centre (x, y) against edge p -> q, evaluated with the endpoints in
+ * a fixed order so that the two polygons sharing an edge see exactly opposite values */
+static inline double edge_fn(const double *p, const double *q, double x, double y, int *flip) {
+  const double *a = p, *b = q;
+  *flip = 0;
+  if (q[0] < p[0] || (q[0] == p[0] && q[1] < p[1])) a = q, b = p, *flip = 1;
+  double e = (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]);
+  return *flip ? -e : e;
+}
+
+/* 1 when pixel centre (x, y) is inside the convex screen polygon (orientation sign o):
+ * the top-left rule on ties, decided on the oriented edge, so shared edges go to one side */
+static inline int covers(double (*s)[2], int n, double o, double x, double y) {
+  for (int k = 0; k < n; k++) {
+    const double *p = s[k], *q = s[(k + 1) % n];
+    int flip;
+    double e = edge_fn(p, q, x, y, &flip) * o;
+    if (e < 0) return 0;
+    if (e == 0) {
+      double dx = (q[0] - p[0]) * o, dy = (q[1] - p[1]) * o;
+      if (!(dy > 0 || (dy == 0 && dx < 0))) return 0;
+    }
+  }
+  return 1;
+}
+
+static void shade(const job *J, const render_brick *b, const render_poly *poly, const double p[3],
+                  const double dw[3], double col[3]) {
+  const render_view *v = J->v;
+  const hoct_scene *sc = J->sc;
+  double n[3];
+  int have = 0;
+  if (sc->normals == HOCT_NORMALS_GRADIENT) {
+    double g[3];
+    render_brick_gradient(b, p, g);
+    if (g[0] * g[0] + g[1] * g[1] + g[2] * g[2] > 1e-20) {
+      double mg[3] = {-g[0], -g[1], -g[2]};
+      render_normal_to_world(v, mg, n);
+      have = 1;
+    }
+  }
+  if (!have) render_normal_to_world(v, poly->normal, n);
+  if (n[0] * dw[0] + n[1] * dw[1] + n[2] * dw[2] > 0) n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
+  const hoct_material *m = &sc->material;
+  double amb = m->ambient, dif[3] = {0, 0, 0}, spec[3] = {0, 0, 0};
+  for (int l = 0; l < sc->lights; l++) {
+    const double *L = J->light[l];
+    double nl = n[0] * L[0] + n[1] * L[1] + n[2] * L[2];
+    if (nl <= 0) continue;
+    double h[3] = {L[0] - dw[0], L[1] - dw[1], L[2] - dw[2]};
+    double hl = sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2]);
+    double nh = hl > 0 ? (n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / hl : 0;
+    double sp = nh > 0 ? pow(nh, m->shininess) : 0;
+    for (int c = 0; c < 3; c++) {
+      double lc = sc->light[l].color[c] * sc->light[l].intensity;
+      dif[c] += m->diffuse * nl * lc;
+      spec[c] += m->specular * sp * lc;
+    }
+  }
+  for (int c = 0; c < 3; c++) {
+    double x = m->color[c] * (amb + dif[c]) + spec[c];
+    col[c] = x > 1 ? 1 : x;
+  }
+}
+
+static void render_tile(void *ctx, size_t task, int worker) {
+  job *J = ctx;
+  if (atomic_load(&J->nomem) || atomic_load(&J->cancel)) return;
+  const hoct_render_data *d = J->d;
+  const render_view *v = J->v;
+  const render_plan *P = J->p;
+  const render_tf_table *tf = P->tf;
+  int tx = (int)(task % (size_t)J->tiles_x), ty = (int)(task / (size_t)J->tiles_x);
+  int X0 = tx * TILE, Y0 = ty * TILE;
+  int X1 = X0 + TILE - 1 < v->width - 1 ? X0 + TILE - 1 : v->width - 1;
+  int Y1 = Y0 + TILE - 1 < v->height - 1 ? Y0 + TILE - 1 : v->height - 1;
+  int tw = X1 - X0 + 1;
+  double o[TILE * TILE][3], dir[TILE * TILE][3], dw[TILE * TILE][3];
+  double C[TILE * TILE][3], A[TILE * TILE], sdepth[TILE * TILE], vdepth[TILE * TILE];
+  for (int y = Y0; y <= Y1; y++)
+    for (int x = X0; x <= X1; x++) {
+      int q = (y - Y0) * tw + (x - X0);
+      render_view_ray(v, x, y, o[q], dir[q], dw[q]);
+      C[q][0] = C[q][1] = C[q][2] = A[q] = 0;
+      sdepth[q] = vdepth[q] = INFINITY;
+    }
+  scratch *S = &J->sc_w[worker];
+  for (int64_t bi = P->count - 1; bi >= 0; bi--) {
+    const render_brick_plan *bp = &P->b[bi];
+    int rx0 = bp->bbox[0] > X0 ? bp->bbox[0] : X0, rx1 = bp->bbox[2] < X1 ? bp->bbox[2] : X1;
+    int ry0 = bp->bbox[1] > Y0 ? bp->bbox[1] : Y0, ry1 = bp->bbox[3] < Y1 ? bp->bbox[3] : Y1;
+    if (rx0 > rx1 || ry0 > ry1) continue;
+    if (bp->vis_alpha <= 0 && bp->npieces == 0) continue;
+    const render_brick *b = &d->bricks[bp->brick];
+    int a = bp->axis, m = bp->nslices;
+    /* fragments of the brick's pieces in this rectangle */
+    size_t nf = 0;
+    for (size_t k = 0; k < bp->npieces; k++) {
+      const render_piece *pc = &P->pieces[bp->piece0 + k];
+      int px0 = (int)ceil(pc->bbox[0] - 0.5), px1 = (int)floor(pc->bbox[2] - 0.5);
+      int py0 = (int)ceil(pc->bbox[1] - 0.5), py1 = (int)floor(pc->bbox[3] - 0.5);
+      if (px0 < rx0) px0 = rx0;
+      if (py0 < ry0) py0 = ry0;
+      if (px1 > rx1) px1 = rx1;
+      if (py1 > ry1) py1 = ry1;
+      if (px0 > px1 || py0 > py1) continue;
+      double(*s)[2] = P->screen + pc->v0;
+      double area = 0;
+      for (int i = 0; i < pc->n; i++) {
+        const double *p0 = s[i], *p1 = s[(i + 1) % pc->n];
+        area += p0[0] * p1[1] - p1[0] * p0[1];
+      }
+      if (area == 0) continue;
+      double ori = area > 0 ? 1 : -1; /* the inside positive */
+      const render_poly *poly = &d->polys[pc->poly];
+      for (int y = py0; y <= py1; y++)
+        for (int x = px0; x <= px1; x++) {
+          if (!covers(s, pc->n, ori, x + 0.5, y + 0.5)) continue;
+          int q = (y - Y0) * tw + (x - X0);
+          if (A[q] >= OPAQUE) continue;
+          double nd = poly->normal[0] * dir[q][0] + poly->normal[1] * dir[q][1] +
+                      poly->normal[2] * dir[q][2];
+          if (fabs(nd) < 1e-12) continue;
+          double t = (poly->offset - (poly->normal[0] * o[q][0] + poly->normal[1] * o[q][1] +
+                                      poly->normal[2] * o[q][2])) / nd;
+          if (!(t > 0)) continue;
+          if (nf == S->cap) {
+            size_t nc = S->cap ? 2 * S->cap : 4096;
+            frag *f = realloc(S->f, nc * sizeof *f);
+            if (!f) {
+              atomic_store(&J->nomem, 1);
+              return;
+            }
+            S->f = f, S->cap = nc;
+          }
+          int32_t key = dir[q][a] >= 0 ? 2 * pc->slab + 1 : 2 * (m - 1 - pc->slab) - 1;
+          S->f[nf++] = (frag){(uint32_t)q, key, t, (uint32_t)k};
+        }
+    }
+    if (nf > 1) qsort(S->f, nf, sizeof *S->f, cmp_frag);
+    size_t fi = 0;
+    int vol = J->volume && bp->vis_alpha > 0;
+    for (int y = ry0; y <= ry1; y++)
+      for (int x = rx0; x <= rx1; x++) {
+        int q = (y - Y0) * tw + (x - X0);
+        while (fi < nf && S->f[fi].pix < (uint32_t)q) fi++;
+        if (A[q] >= OPAQUE) continue;
+        const double *ro = o[q], *rd = dir[q];
+        int j0 = 0, j1 = -1;
+        double tin = 0, tout = INFINITY;
+        if (vol && rd[a] != 0) {
+          /* ray and brick box: the slices it can meet */
+          int hit = 1;
+          for (int c = 0; c < 3 && hit; c++) {
+            double lo = (double)b->box[c], hi = (double)b->box[c + 3];
+            if (rd[c] == 0) {
+              if (ro[c] < lo || ro[c] > hi) hit = 0;
+              continue;
+            }
+            double t0 = (lo - ro[c]) / rd[c], t1 = (hi - ro[c]) / rd[c];
+            if (t0 > t1) { double w = t0; t0 = t1; t1 = w; }
+            if (t0 > tin) tin = t0;
+            if (t1 < tout) tout = t1;
+            if (tin > tout) hit = 0;
+          }
+          if (hit) {
+            double a0 = ro[a] + tin * rd[a], a1 = ro[a] + tout * rd[a];
+            if (a0 > a1) { double w = a0; a0 = a1; a1 = w; }
+            double st = (double)b->stride;
+            j0 = (int)floor((a0 - bp->layer[0]) / st) - 1;
+            j1 = (int)ceil((a1 - bp->layer[0]) / st) + 1;
+            if (j0 < 0) j0 = 0;
+            if (j1 > m - 1) j1 = m - 1;
+          }
+        }
+        int step = rd[a] >= 0 ? 1 : -1;
+        int nsl = j1 >= j0 ? j1 - j0 + 1 : 0;
+        for (int s = 0; s <= nsl && A[q] < OPAQUE; s++) {
+          int j = step > 0 ? j0 + s : j1 - s;
+          int32_t skey = s < nsl ? (step > 0 ? 2 * j : 2 * (m - 1 - j)) : INT32_MAX;
+          /* the fragments in front of this slice */
+          while (fi < nf && S->f[fi].pix == (uint32_t)q && S->f[fi].key < skey && A[q] < OPAQUE) {
+            const frag *f = &S->f[fi++];
+            const render_piece *pc = &P->pieces[bp->piece0 + f->piece];
+            double p3[3] = {ro[0] + f->t * rd[0], ro[1] + f->t * rd[1], ro[2] + f->t * rd[2]};
+            double col[3];
+            shade(J, b, &d->polys[pc->poly], p3, dw[q], col);
+            double w = (1 - A[q]) * J->sc->material.opacity;
+            for (int c = 0; c < 3; c++) C[q][c] += w * col[c];
+            A[q] += w;
+            if (w > 0 && sdepth[q] == INFINITY) sdepth[q] = f->t;
+          }
+          if (s == nsl) break;
+          /* the ray's length inside the slice's slab (half way to its neighbours) and the
+           * brick: exact for any direction, and the bricks' pieces of a ray add up to it */
+          const double *L = bp->layer;
+          double ta = ((j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j]) - ro[a]) / rd[a];
+          double tb = ((j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j]) - ro[a]) / rd[a];
+          if (ta > tb) { double w = ta; ta = tb; tb = w; }
+          if (ta < tin) ta = tin;
+          if (tb > tout) tb = tout;
+          double len = tb - ta;
+          if (!(len > 0)) continue;
+          /* the sample: on the slice, or where the ray leaves the brick short of it */
+          double t = (L[j] - ro[a]) / rd[a];
+          int on = t >= ta && t <= tb;
+          if (t < ta) t = ta;
+          if (t > tb) t = tb;
+          double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
+          if (on) p3[a] = L[j];
+          double val = render_brick_sample(b, p3);
+          double u = (val - tf->vmin) * tf->scale;
+          if (u < 0) u = 0;
+          if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
+          int i0 = (int)u;
+          if (i0 > RENDER_TF_TABLE - 2) i0 = RENDER_TF_TABLE - 2;
+          double fr = u - i0;
+          const float *c0 = tf->rgba[i0], *c1 = tf->rgba[i0 + 1];
+          double alpha = c0[3] + fr * (c1[3] - c0[3]);
+          if (alpha <= 0) continue;
+          double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
+          double ac = -expm1(len / J->unit * l1m);
+          double w = (1 - A[q]) * ac;
+          for (int c = 0; c < 3; c++) C[q][c] += w * (c0[c] + fr * (c1[c] - c0[c]));
+          A[q] += w;
+          if (A[q] >= 0.5 && vdepth[q] == INFINITY) vdepth[q] = t;
+        }
+        while (fi < nf && S->f[fi].pix == (uint32_t)q) fi++;
+      }
+  }
+  const double *bg = J->sc->background;
+  for (int y = Y0; y <= Y1; y++)
+    for (int x = X0; x <= X1; x++) {
+      int q = (y - Y0) * tw + (x - X0);
+      double a = A[q] > 1 ? 1 : A[q];
+      double ao = a + (1 - a) * bg[3];
+      float *px = J->im->rgba + 4 * ((size_t)y * (size_t)v->width + (size_t)x);
+      for (int c = 0; c < 3; c++) {
+        double co = C[q][c] + (1 - a) * bg[c] * bg[3];
+        double s = ao > 0 ? co / ao : 0;
+        px[c] = (float)(s > 1 ? 1 : s < 0 ? 0 : s);
+      }
+      px[3] = (float)ao;
+      J->im->depth[(size_t)y * (size_t)v->width + (size_t)x] =
+          (float)(sdepth[q] < INFINITY ? sdepth[q] : vdepth[q]);
+    }
+  long done = atomic_fetch_add(&J->done, 1) + 1;
+  if (worker == 0 && J->o && J->o->progress &&
+      J->o->progress(J->o->progress_ctx, "render", (double)done / (double)J->ntiles))
+    atomic_store(&J->cancel, 1);
+}
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+hoct_status hoct_render_cpu(const hoct_render_data *d, const hoct_scene *sc,
+                            const hoct_render_opts *o, hoct_image **out, hoct_render_stats *stats,
+                            hoct_error *err) {
+  *out = NULL;
+  hoct_status st = hoct_scene_check(sc, err);
+  if (st) return st;
+  if (!d) return hoct_fail(err, HOCT_ERR_ARG, "render: no data");
+  double t0 = now();
+  render_view v;
+  render_view_setup(d, sc, &v);
+  int volume = sc->mode != HOCT_RENDER_SURFACE, surface = sc->mode != HOCT_RENDER_VOLUME;
+  int threads = util_par_threads(o ? o->threads : 1);
+  render_plan plan;
+  if ((st = render_plan_build(d, &v, sc, volume, surface, threads, &plan, err))) return st;
+  hoct_image *im = calloc(1, sizeof *im);
+  size_t npx = (size_t)sc->width * (size_t)sc->height;
+  if (im) {
+    im->width = sc->width, im->height = sc->height;
+    im->rgba = malloc(npx * 4 * sizeof(float));
+    im->depth = malloc(npx * sizeof(float));
+  }
+  scratch *sw = calloc((size_t)threads, sizeof *sw);
+  if (!im || !im->rgba || !im->depth || !sw) {
+    hoct_image_free(im);
+    free(sw);
+    render_plan_free(&plan);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory for a %d x %d image",
+                     sc->width, sc->height);
+  }
+  job J;
+  memset(&J, 0, sizeof J);
+  J.d = d, J.sc = sc, J.v = &v, J.p = &plan, J.im = im, J.o = o;
+  J.tiles_x = (sc->width + TILE - 1) / TILE;
+  J.tiles_y = (sc->height + TILE - 1) / TILE;
+  J.ntiles = (long)J.tiles_x * J.tiles_y;
+  J.volume = volume, J.surface = surface;
+  J.unit = sc->tf.unit_distance > 0 ? sc->tf.unit_distance : d->min_spacing;
+  J.sc_w = sw;
+  atomic_init(&J.nomem, 0);
+  atomic_init(&J.cancel, 0);
+  atomic_init(&J.done, 0);
+  for (int l = 0; l < sc->lights; l++) {
+    const double *ld = sc->light[l].direction;
+    double w[3], n = 0;
+    for (int c = 0; c < 3; c++) {
+      w[c] = ld[0] * v.right[c] + ld[1] * v.up[c] - ld[2] * v.fwd[c];
+      n += w[c] * w[c];
+    }
+    n = sqrt(n);
+    for (int c = 0; c < 3; c++) J.light[l][c] = w[c] / n;
+  }
+  util_par_run(threads, (size_t)J.ntiles, render_tile, &J);
+  for (int w = 0; w < threads; w++) free(sw[w].f);
+  free(sw);
+  if (stats) {
+    memset(stats, 0, sizeof *stats);
+    for (int64_t i = 0; i < plan.count; i++)
+      if (plan.b[i].bbox[0] <= plan.b[i].bbox[2] && plan.b[i].bbox[1] <= plan.b[i].bbox[3])
+        stats->bricks++;
+    stats->texture_bytes = d->texture_bytes;
+    stats->slices = plan.slices;
+    stats->polygons = d->surface_polygons;
+    stats->pieces = (int64_t)plan.npieces;
+  }
+  render_plan_free(&plan);
+  if (atomic_load(&J.nomem)) {
+    hoct_image_free(im);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory for fragments");
+  }
+  if (atomic_load(&J.cancel)) {
+    hoct_image_free(im);
+    return hoct_fail(err, HOCT_ERR_ARG, "render: cancelled");
+  }
+  if (stats) stats->seconds = now() - t0;
+  *out = im;
+  return HOCT_OK;
+}

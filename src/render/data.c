@@ -1,0 +1,363 @@
+/* The prepared data: bricks as float texels with their lattice, and the surface polygons
+ * clipped exactly into every brick they overlap (hoct/render.h, render_internal.h). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "render/render_internal.h"
+#include "util/util.h"
+
+void hoct_render_opts_init(hoct_render_opts *o) {
+  memset(o, 0, sizeof *o);
+  o->threads = 1;
+}
+
+void hoct_render_data_free(hoct_render_data *d) {
+  if (!d) return;
+  for (int64_t b = 0; b < d->nbricks; b++) {
+    for (int a = 0; a < 3; a++) free(d->bricks[b].pos[a]);
+    free(d->bricks[b].tex);
+  }
+  free(d->bricks);
+  free(d->polys);
+  free(d->verts);
+  free(d);
+}
+
+/* ---- sampling ------------------------------------------------------------------------- */
+
+static inline void locate(const double *pos, int n, double p, int *i, double *f) {
+  if (p <= pos[0]) { *i = 0, *f = 0; return; }
+  if (p >= pos[n - 1]) { *i = n - 2, *f = 1; return; }
+  double step = pos[n - 1] > pos[0] ? (pos[n - 1] - pos[0]) / (n - 1) : 1;
+  int t = (int)((p - pos[0]) / step);
+  if (t < 0) t = 0;
+  if (t > n - 2) t = n - 2;
+  while (t > 0 && pos[t] > p) t--;
+  while (t < n - 2 && pos[t + 1] <= p) t++;
+  double w = pos[t + 1] - pos[t];
+  double fr = w > 0 ? (p - pos[t]) / w : 0;
+  *i = t, *f = fr < 0 ? 0 : fr > 1 ? 1 : fr;
+}
+
+double render_brick_sample(const render_brick *b, const double p[3]) {
+  int i[3];
+  double f[3];
+  for (int a = 0; a < 3; a++) locate(b->pos[a], b->n[a], p[a], &i[a], &f[a]);
+  size_t sx = 1, sy = (size_t)b->n[0], sz = (size_t)b->n[0] * (size_t)b->n[1];
+  const float *t = b->tex + i[0] + sy * (size_t)i[1] + sz * (size_t)i[2];
+  double c00 = t[0] + f[0] * (t[sx] - t[0]);
+  double c10 = t[sy] + f[0] * (t[sy + sx] - t[sy]);
+  double c01 = t[sz] + f[0] * (t[sz + sx] - t[sz]);
+  double c11 = t[sz + sy] + f[0] * (t[sz + sy + sx] - t[sz + sy]);
+  double c0 = c00 + f[1] * (c10 - c00), c1 = c01 + f[1] * (c11 - c01);
+  return c0 + f[2] * (c1 - c0);
+}
+
+void render_brick_gradient(const render_brick *b, const double p[3], double g[3]) {
+  double h = 0.5 * (double)b->stride;
+  for (int a = 0; a < 3; a++) {
+    double q[3] = {p[0], p[1], p[2]}, r[3] = {p[0], p[1], p[2]};
+    q[a] += h, r[a] -= h;
+    g[a] = (render_brick_sample(b, q) - render_brick_sample(b, r)) / (2 * h);
+  }
+}
+
+/* ---- the cut nodes by (level, i, j, k) --------------------------------------------------- */
+
+typedef struct map {
+  uint64_t *key;
+  int64_t *val;
+  size_t mask;
+} map;
+
+static uint64_t node_key(int level, const int64_t c[3]) {
+  /* coordinates at a level are below 2^level: three fields of level bits under a marker bit
+   * (level <= 20: 61 bits) */
+  return ((uint64_t)1 << (3 * level)) | ((uint64_t)c[0] << (2 * level)) |
+         ((uint64_t)c[1] << level) | (uint64_t)c[2];
+}
+
+static size_t hash64(uint64_t k) {
+  k ^= k >> 33;
+  k *= 0xff51afd7ed558ccdULL;
+  k ^= k >> 33;
+  return (size_t)k;
+}
+
+static int64_t map_get(const map *m, uint64_t k) {
+  for (size_t h = hash64(k) & m->mask;; h = (h + 1) & m->mask) {
+    if (m->key[h] == k) return m->val[h];
+    if (!m->key[h]) return -1;
+  }
+}
+
+/* ---- polygons into bricks --------------------------------------------------------------- */
+
+typedef struct builder {
+  const hoct_render_data *d;
+  const hoct_cut *cut;
+  map m;
+  int64_t vdims[3];
+  /* per brick growable lists of clipped polygons */
+  hoct_xpolygon **lists;
+  size_t *count, *cap;
+  int nomem;
+} builder;
+
+static void add_to_brick(builder *bd, int64_t b, const hoct_xpolygon *p) {
+  const hoct_cut_node *n = &bd->cut->nodes[b];
+  int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; a++) lo[a] = 2 * n->box[a], hi[a] = 2 * n->box[a + 3];
+  hoct_xpolygon q;
+  if (hoct_xpolygon_clip_aabb(p, lo, hi, &q) != 1 || q.n < 3) return;
+  /* a piece lying in the brick's low face belongs to the neighbour below (whose high face
+   * it is), so that it is drawn once */
+  for (int a = 0; a < 3; a++) {
+    if (n->box[a] == 0) continue;
+    int all = 1;
+    for (int k = 0; k < q.n && all; k++)
+      if (q.v[k].x[a] != lo[a] * q.v[k].w) all = 0;
+    if (all) return;
+  }
+  if (bd->count[b] == bd->cap[b]) {
+    size_t nc = bd->cap[b] ? 2 * bd->cap[b] : 16;
+    hoct_xpolygon *t = realloc(bd->lists[b], nc * sizeof *t);
+    if (!t) { bd->nomem = 1; return; }
+    bd->lists[b] = t, bd->cap[b] = nc;
+  }
+  bd->lists[b][bd->count[b]++] = q;
+}
+
+static void descend(builder *bd, int level, const int64_t c[3], const double plo[3],
+                    const double phi[3], const hoct_xpolygon *p) {
+  int depth = bd->d->depth;
+  int64_t size = (int64_t)1 << (depth - level);
+  for (int a = 0; a < 3; a++) {
+    int64_t lo = c[a] * size, hi = lo + size;
+    if (lo > bd->vdims[a] - 1) return;
+    if (hi > bd->vdims[a] - 1) hi = bd->vdims[a] - 1;
+    if ((double)lo > phi[a] || (double)hi < plo[a]) return;
+  }
+  int64_t b = map_get(&bd->m, node_key(level, c));
+  if (b >= 0) {
+    add_to_brick(bd, b, p);
+    return;
+  }
+  if (level >= depth) return;
+  for (int ch = 0; ch < 8; ch++) {
+    int64_t cc[3] = {2 * c[0] + (ch & 1), 2 * c[1] + ((ch >> 1) & 1), 2 * c[2] + ((ch >> 2) & 1)};
+    descend(bd, level + 1, cc, plo, phi, p);
+  }
+}
+
+static int invert3(const double m[3][3], double r[3][3]) {
+  double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+               m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (!(fabs(det) > 0) || !isfinite(det)) return 0;
+  r[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) / det;
+  r[0][1] = (m[0][2] * m[2][1] - m[0][1] * m[2][2]) / det;
+  r[0][2] = (m[0][1] * m[1][2] - m[0][2] * m[1][1]) / det;
+  r[1][0] = (m[1][2] * m[2][0] - m[1][0] * m[2][2]) / det;
+  r[1][1] = (m[0][0] * m[2][2] - m[0][2] * m[2][0]) / det;
+  r[1][2] = (m[0][2] * m[1][0] - m[0][0] * m[1][2]) / det;
+  r[2][0] = (m[1][0] * m[2][1] - m[1][1] * m[2][0]) / det;
+  r[2][1] = (m[0][1] * m[2][0] - m[0][0] * m[2][1]) / det;
+  r[2][2] = (m[0][0] * m[1][1] - m[0][1] * m[1][0]) / det;
+  return 1;
+}
+
+static hoct_status prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_bricks *bricks,
+                           const hoct_xpolygon *polys, size_t npolys, hoct_render_data **out,
+                           hoct_error *err) {
+  *out = NULL;
+  if (!t || !cut || !bricks)
+    return hoct_fail(err, HOCT_ERR_ARG, "render: a tree, its cut and its bricks are required");
+  if (bricks->count != cut->count)
+    return hoct_fail(err, HOCT_ERR_ARG, "render: %lld bricks for a cut of %lld nodes",
+                     (long long)bricks->count, (long long)cut->count);
+  const hoct_volume *vol = hoct_tree_volume(t);
+  int depth;
+  double u;
+  int64_t dims[3];
+  hoct_tree_shape(t, dims, &depth, &u);
+  if (depth > 20)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "render: depth %d (at most 20)", depth);
+  if (cut->depth != depth)
+    return hoct_fail(err, HOCT_ERR_ARG, "render: the cut's depth %d is not the tree's %d",
+                     cut->depth, depth);
+  hoct_render_data *d = calloc(1, sizeof *d);
+  if (!d) return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory");
+  memcpy(d->dims, dims, sizeof dims);
+  d->depth = depth;
+  d->min_spacing = INFINITY;
+  for (int r = 0; r < 3; r++) {
+    d->origin[r] = vol->origin[r];
+    for (int c = 0; c < 3; c++) d->m[r][c] = vol->direction[r][c] * vol->spacing[c];
+    if (vol->spacing[r] < d->min_spacing) d->min_spacing = vol->spacing[r];
+  }
+  if (!invert3(d->m, d->minv)) {
+    free(d);
+    return hoct_fail(err, HOCT_ERR_ARG, "render: the volume's direction matrix is singular");
+  }
+  hoct_volume_range(vol, &d->vmin, &d->vmax);
+  hoct_status st = HOCT_OK;
+  d->bricks = calloc((size_t)(cut->count ? cut->count : 1), sizeof *d->bricks);
+  if (!d->bricks) goto nomem;
+  d->nbricks = cut->count;
+  d->texture_bytes = cut->bytes;
+  for (int64_t b = 0; b < cut->count; b++) {
+    const hoct_cut_node *n = &cut->nodes[b];
+    const hoct_volume *bv = bricks->brick[b];
+    render_brick *rb = &d->bricks[b];
+    rb->level = n->level;
+    rb->ijk[0] = n->i, rb->ijk[1] = n->j, rb->ijk[2] = n->k;
+    memcpy(rb->box, n->box, sizeof rb->box);
+    rb->stride = n->stride;
+    rb->border = cut->border;
+    for (int a = 0; a < 3; a++) {
+      if (bv->dims[a] != n->texels[a] || n->texels[a] < 2 + 2 * cut->border ||
+          n->texels[a] > (1 << 20)) {
+        st = hoct_fail(err, HOCT_ERR_ARG, "render: brick %lld: %lld texels on axis %c, the cut "
+                       "says %lld", (long long)b, (long long)bv->dims[a], "xyz"[a],
+                       (long long)n->texels[a]);
+        goto fail;
+      }
+      rb->n[a] = (int)n->texels[a];
+      rb->pos[a] = malloc(sizeof(double) * (size_t)rb->n[a]);
+      if (!rb->pos[a]) goto nomem;
+      for (int ti = 0; ti < rb->n[a]; ti++)
+        rb->pos[a][ti] = (double)hoct_cut_texel_position(n, cut->border, dims, a, ti);
+      if (rb->pos[a][cut->border] != (double)n->box[a] ||
+          rb->pos[a][rb->n[a] - 1 - cut->border] != (double)n->box[a + 3]) {
+        st = hoct_fail(err, HOCT_ERR_ARG, "render: brick %lld: texels do not span the node's box "
+                       "on axis %c", (long long)b, "xyz"[a]);
+        goto fail;
+      }
+    }
+    size_t cnt = (size_t)rb->n[0] * (size_t)rb->n[1] * (size_t)rb->n[2];
+    rb->tex = malloc(sizeof(float) * cnt);
+    if (!rb->tex) goto nomem;
+    float lo = INFINITY, hi = -INFINITY;
+    size_t q = 0;
+    for (int64_t k = 0; k < rb->n[2]; k++)
+      for (int64_t j = 0; j < rb->n[1]; j++)
+        for (int64_t i = 0; i < rb->n[0]; i++, q++) {
+          float v = (float)hoct_volume_get(bv, i, j, k);
+          rb->tex[q] = v;
+          if (v < lo) lo = v;
+          if (v > hi) hi = v;
+        }
+    rb->vmin = lo, rb->vmax = hi;
+  }
+  /* polygons */
+  d->surface_polygons = (int64_t)npolys;
+  if (npolys && cut->count) {
+    builder bd;
+    memset(&bd, 0, sizeof bd);
+    bd.d = d, bd.cut = cut;
+    memcpy(bd.vdims, dims, sizeof dims);
+    size_t cap = 1;
+    while (cap < 2 * (size_t)cut->count) cap <<= 1;
+    bd.m.key = calloc(cap, sizeof(uint64_t));
+    bd.m.val = calloc(cap, sizeof(int64_t));
+    bd.m.mask = cap - 1;
+    bd.lists = calloc((size_t)cut->count, sizeof *bd.lists);
+    bd.count = calloc((size_t)cut->count, sizeof(size_t));
+    bd.cap = calloc((size_t)cut->count, sizeof(size_t));
+    if (!bd.m.key || !bd.m.val || !bd.lists || !bd.count || !bd.cap) bd.nomem = 1;
+    for (int64_t b = 0; b < cut->count && !bd.nomem; b++) {
+      const hoct_cut_node *n = &cut->nodes[b];
+      int64_t c[3] = {n->i, n->j, n->k};
+      uint64_t k = node_key(n->level, c);
+      size_t h = hash64(k) & bd.m.mask;
+      while (bd.m.key[h]) h = (h + 1) & bd.m.mask;
+      bd.m.key[h] = k, bd.m.val[h] = b;
+    }
+    for (size_t i = 0; i < npolys && !bd.nomem; i++) {
+      const hoct_xpolygon *p = &polys[i];
+      if (p->n < 3 || p->n > HOCT_XPOLYGON_MAX) continue;
+      double plo[3] = {INFINITY, INFINITY, INFINITY}, phi[3] = {-INFINITY, -INFINITY, -INFINITY};
+      for (int k = 0; k < p->n; k++)
+        for (int a = 0; a < 3; a++) {
+          double x = (double)p->v[k].x[a] / (2.0 * (double)p->v[k].w);
+          if (x < plo[a]) plo[a] = x;
+          if (x > phi[a]) phi[a] = x;
+        }
+      int64_t root[3] = {0, 0, 0};
+      descend(&bd, 0, root, plo, phi, p);
+    }
+    size_t total = 0, tv = 0;
+    for (int64_t b = 0; b < cut->count && !bd.nomem; b++) {
+      total += bd.count[b];
+      for (size_t q = 0; q < bd.count[b]; q++) tv += (size_t)bd.lists[b][q].n;
+    }
+    if (!bd.nomem && tv > UINT32_MAX) bd.nomem = 1;
+    if (!bd.nomem) {
+      d->polys = malloc(sizeof *d->polys * (total ? total : 1));
+      d->verts = malloc(sizeof *d->verts * (tv ? tv : 1));
+      if (!d->polys || !d->verts) bd.nomem = 1;
+    }
+    size_t pi = 0, vi = 0;
+    for (int64_t b = 0; b < cut->count && !bd.nomem; b++) {
+      d->bricks[b].poly0 = pi;
+      d->bricks[b].npoly = bd.count[b];
+      for (size_t q = 0; q < bd.count[b]; q++) {
+        const hoct_xpolygon *p = &bd.lists[b][q];
+        render_poly *rp = &d->polys[pi++];
+        rp->v0 = (uint32_t)vi;
+        rp->n = (uint8_t)p->n;
+        for (int k = 0; k < p->n; k++, vi++)
+          for (int a = 0; a < 3; a++)
+            d->verts[vi][a] = (double)p->v[k].x[a] / (2.0 * (double)p->v[k].w);
+        int uvec[3];
+        hoct_dir_vector(p->plane.dir, uvec);
+        double len = sqrt((double)(uvec[0] * uvec[0] + uvec[1] * uvec[1] + uvec[2] * uvec[2]));
+        for (int a = 0; a < 3; a++) rp->normal[a] = p->plane.sign * uvec[a] / len;
+        rp->offset = p->plane.sign * (double)p->plane.d / (2.0 * len);
+      }
+    }
+    d->npolys = pi, d->nverts = vi;
+    for (int64_t b = 0; b < cut->count; b++)
+      if (bd.lists) free(bd.lists[b]);
+    free(bd.lists);
+    free(bd.count);
+    free(bd.cap);
+    free(bd.m.key);
+    free(bd.m.val);
+    if (bd.nomem) goto nomem;
+  }
+  *out = d;
+  return HOCT_OK;
+nomem:
+  st = hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory preparing %lld bricks",
+                 (long long)cut->count);
+fail:
+  hoct_render_data_free(d);
+  return st;
+}
+
+hoct_status hoct_render_prepare_polygons(const hoct_tree *t, const hoct_cut *cut,
+                                         const hoct_bricks *bricks, const hoct_xpolygon *polys,
+                                         size_t npolys, const hoct_render_opts *o,
+                                         hoct_render_data **out, hoct_error *err) {
+  (void)o;
+  return prepare(t, cut, bricks, polys, npolys, out, err);
+}
+
+hoct_status hoct_render_prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_bricks *bricks,
+                                const hoct_hsurface *s, const hoct_render_opts *o,
+                                hoct_render_data **out, hoct_error *err) {
+  *out = NULL;
+  if (!s) return prepare(t, cut, bricks, NULL, 0, out, err);
+  hoct_surface_opts so;
+  hoct_surface_opts_init(&so);
+  so.threads = o ? o->threads : 1;
+  hoct_xpolygon *polys = NULL;
+  size_t n = 0;
+  hoct_status st = hoct_hsurface_polygons(s, &so, &polys, &n, err);
+  if (st) return st;
+  st = prepare(t, cut, bricks, polys, n, out, err);
+  free(polys);
+  return st;
+}

@@ -1,0 +1,181 @@
+/* render_internal.h: the render stage's own door. What a renderer shares, so that a second
+ * renderer (OpenGL, src/render/gl.c, to come) reuses everything but the compositing:
+ *
+ *   scene.c, tf.c   the scene and the transfer function (hoct/render.h), parsed once; a
+ *                   renderer classifies with render_tf_table (the same table on the CPU and,
+ *                   as a 1D texture, on the GPU).
+ *   camera.c        render_view: eye, frame and projection of one image, with the ray of a
+ *                   pixel and the projection of a point, in index space (a GL renderer takes
+ *                   render_view_matrix as its model-view-projection).
+ *   data.c          hoct_render_data: per brick, its float texels and the texel lattice
+ *                   (render_brick), and the surface polygons clipped exactly into the bricks
+ *                   they overlap (render_poly, grouped by brick). View independent.
+ *   slab.c          render_plan: for one view, the bricks in back-to-front octree order, each
+ *                   with its slicing axis, its slice positions and thicknesses, and its
+ *                   polygon pieces split at the slice planes, each piece with its slab index
+ *                   and its screen coordinates (render_piece). A GL renderer draws, per brick
+ *                   in plan order, slice quads from layer[nslices-1] down (or up) and, between
+ *                   two slices, the pieces of that slab (or the whole polygons with two clip
+ *                   planes at the slab's bounds).
+ *   cpu.c           the CPU reference: tiles of pixels, each composited front to back from the
+ *                   plan (slices and pieces in that order), on threads.
+ *   png.c           PNG out through libpng, atomically.
+ *
+ * Order inside the stage (no circles): cpu -> slab -> camera, data; scene -> tf.
+ */
+#ifndef HOCT_RENDER_INTERNAL_H
+#define HOCT_RENDER_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "hoct/render.h"
+
+/* ---- transfer function table (tf.c) ----------------------------------------------------- */
+
+#define RENDER_TF_TABLE 4096
+
+/* The transfer function sampled at RENDER_TF_TABLE values evenly over [vmin, vmax] (linear
+ * between entries when looked up): colour, opacity, and log(1 - opacity) for the opacity
+ * correction. */
+typedef struct render_tf_table {
+  double vmin, scale;            /* entry = (v - vmin) * scale */
+  float rgba[RENDER_TF_TABLE][4];
+  float log1m[RENDER_TF_TABLE];  /* log(1 - a), a clamped below 1 - 1e-6 */
+} render_tf_table;
+
+void render_tf_table_build(const hoct_tf *tf, double vmin, double vmax, render_tf_table *t);
+/* Largest opacity over the value range [lo, hi] (for skipping bricks that are all clear). */
+float render_tf_table_max_alpha(const render_tf_table *t, double lo, double hi);
+
+struct cJSON;
+/* A transfer function from a JSON value (a preset name or file name string, or an object as
+ * in hoct_scene_read); what names the member in messages ("scene.json: transfer_function"),
+ * dir is where relative file names are looked for (may be NULL). */
+hoct_status render_tf_from_json(const struct cJSON *v, const char *what, const char *dir,
+                                hoct_tf *tf, hoct_error *err);
+
+/* ---- prepared data (data.c) ------------------------------------------------------------- */
+
+typedef struct render_brick {
+  int level;
+  int64_t ijk[3];
+  int64_t box[6];        /* the node's samples: x0, y0, z0, x1, y1, z1 (the brick's region) */
+  int64_t stride;
+  int n[3];              /* texels per axis, borders included */
+  int border;
+  double *pos[3];        /* texel positions per axis, n[a] each, non-decreasing */
+  float *tex;            /* n0 * n1 * n2 values, x fastest */
+  float vmin, vmax;      /* of its texels */
+  size_t poly0, npoly;   /* its polygons: data->polys[poly0 .. poly0 + npoly) */
+} render_brick;
+
+typedef struct render_poly {
+  uint32_t v0;           /* first vertex in data->verts */
+  uint8_t n;             /* vertices */
+  double normal[3];      /* unit outward normal, index space */
+  double offset;         /* normal . x = offset on the plane */
+} render_poly;
+
+struct hoct_render_data {
+  int64_t dims[3];
+  int depth;
+  double m[3][3];        /* world = origin + m * index */
+  double minv[3][3];
+  double origin[3];
+  double vmin, vmax;     /* value range of the volume */
+  double min_spacing;
+  render_brick *bricks;  /* in cut (octree) order */
+  int64_t nbricks;
+  render_poly *polys;
+  size_t npolys;
+  double (*verts)[3];    /* index coordinates */
+  size_t nverts;
+  int64_t surface_polygons; /* polygons given, before clipping into bricks */
+  int64_t texture_bytes;
+};
+
+/* Trilinear value of brick b at index position p (clamped to the brick's texels). */
+double render_brick_sample(const render_brick *b, const double p[3]);
+/* Gradient (index units) of the trilinear field of b at p, central differences of half a
+ * stride. */
+void render_brick_gradient(const render_brick *b, const double p[3], double g[3]);
+
+/* ---- one view (camera.c) ---------------------------------------------------------------- */
+
+typedef struct render_view {
+  int width, height;
+  hoct_projection projection;
+  double eye[3], fwd[3], right[3], up[3]; /* world */
+  double tan_half;       /* perspective: tan(fov / 2) / zoom */
+  double half_w, half_h; /* orthographic: half the view's width and height, world units */
+  double aspect;         /* width / height */
+  double centre[3], radius; /* the volume's bounding sphere, world */
+  double eye_index[3];   /* the eye in index space */
+  double fwd_index[3];   /* the forward direction in index space (per world unit) */
+  double m[3][3], minv[3][3], origin[3];
+} render_view;
+
+void render_view_setup(const hoct_render_data *d, const hoct_scene *sc, render_view *v);
+/* The ray of pixel centre (px + 0.5, py + 0.5): origin o and direction dir in index space,
+ * dir being one world unit long, and the same direction in world space. */
+void render_view_ray(const render_view *v, int px, int py, double o[3], double dir[3],
+                     double dir_world[3]);
+/* Screen position (pixels, x right, y down; pixel centres at +0.5) and view depth of an index
+ * point. Every point of a volume is in front of the eye (distance > 1 radius). */
+void render_view_project(const render_view *v, const double p[3], double s[3]);
+/* World point of an index point, and a world direction of an index-space normal (the
+ * inverse transpose). */
+void render_index_to_world(const render_view *v, const double p[3], double w[3]);
+void render_normal_to_world(const render_view *v, const double n[3], double w[3]);
+/* Column-major 4x4 model-view-projection of index space for a GL renderer (near and far
+ * planes around the bounding sphere). */
+void render_view_matrix(const render_view *v, float mvp[16]);
+
+/* ---- per-view plan (slab.c) ------------------------------------------------------------- */
+
+#define RENDER_PIECE_MAX (HOCT_XPOLYGON_MAX + 4)
+
+typedef struct render_piece {
+  uint32_t poly;         /* its polygon (data->polys) */
+  int32_t slab;          /* between slice slab and slab + 1 */
+  uint32_t v0;           /* first screen vertex in plan->screen */
+  uint8_t n;
+  float bbox[4];         /* screen x0, y0, x1, y1 */
+} render_piece;
+
+typedef struct render_brick_plan {
+  int64_t brick;         /* index into data->bricks */
+  int axis;              /* slices perpendicular to this index axis */
+  int nslices;           /* texel layers inside the brick's region */
+  const double *layer;   /* their positions along axis (into the brick's pos[axis]) */
+  double *thick;         /* the index-space thickness each slice stands for */
+  float vis_alpha;       /* largest transfer-function opacity over the brick's values */
+  int bbox[4];           /* screen pixels covered: x0, y0, x1, y1 inclusive (x1 < x0: none) */
+  size_t piece0, npieces; /* into plan->pieces */
+} render_brick_plan;
+
+typedef struct render_plan {
+  render_brick_plan *b;  /* back to front */
+  int64_t count;
+  render_piece *pieces;
+  size_t npieces;
+  double (*screen)[2];   /* piece vertices on screen */
+  size_t nscreen;
+  render_tf_table *tf;
+  int64_t slices;
+} render_plan;
+
+/* Builds the plan of a view; volume = 0 leaves out slices (surface mode), surface = 0 the
+ * pieces (volume mode). */
+hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
+                              const hoct_scene *sc, int volume, int surface, int threads,
+                              render_plan *p, hoct_error *err);
+void render_plan_free(render_plan *p);
+
+/* ---- PNG (png.c) ------------------------------------------------------------------------ */
+
+/* 8 bits per channel (channels 1..4) or 16 (grey), rows top first, written atomically. */
+hoct_status render_png_write(const char *path, int width, int height, int channels, int bits,
+                             const void *pixels, hoct_error *err);
+
+#endif

@@ -1,0 +1,243 @@
+/* The plan of one view: bricks in back-to-front octree order, each with its slicing axis,
+ * slices and their thicknesses, and its polygons split at the slice planes into pieces, one
+ * slab each, projected on the screen (render_internal.h). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include "render/render_internal.h"
+
+void render_plan_free(render_plan *p) {
+  if (!p) return;
+  if (p->b)
+    for (int64_t i = 0; i < p->count; i++) free(p->b[i].thick);
+  free(p->b);
+  free(p->pieces);
+  free(p->screen);
+  free(p->tf);
+  memset(p, 0, sizeof *p);
+}
+
+typedef struct keyed {
+  uint64_t key;
+  int64_t brick;
+} keyed;
+
+static int cmp_keyed(const void *a, const void *b) {
+  const keyed *x = a, *y = b;
+  if (x->key != y->key) return x->key < y->key ? -1 : 1;
+  return x->brick < y->brick ? -1 : x->brick > y->brick;
+}
+
+/* Back-to-front rank of a cut node: at each ancestor, the child farther from the eye (across
+ * that ancestor's split plane on each axis) first. */
+static uint64_t order_key(const hoct_render_data *d, const render_view *v, const render_brick *b) {
+  uint64_t key = 0;
+  for (int l = 0; l < b->level; l++) {
+    int rank = 0;
+    for (int a = 0; a < 3; a++) {
+      int64_t anc = b->ijk[a] >> (b->level - l);
+      int c = (int)((b->ijk[a] >> (b->level - l - 1)) & 1);
+      int far_high; /* 1 when the child with bit 1 is the farther */
+      if (v->projection == HOCT_PERSPECTIVE) {
+        double split = (double)((2 * anc + 1) << (d->depth - l - 1));
+        far_high = v->eye_index[a] < split;
+      } else {
+        far_high = v->fwd_index[a] > 0;
+      }
+      rank |= (c ^ far_high) << a;
+    }
+    key |= (uint64_t)rank << (3 * (d->depth - 1 - l));
+  }
+  return key;
+}
+
+static int grow(void **p, size_t *cap, size_t need, size_t size) {
+  if (need <= *cap) return 1;
+  size_t n = *cap ? *cap : 1024;
+  while (n < need) n *= 2;
+  void *q = realloc(*p, n * size);
+  if (!q) return 0;
+  *p = q, *cap = n;
+  return 1;
+}
+
+/* The point where edge p-q meets the plane x_a = c, computed from the edge's endpoints in a
+ * fixed order so that both polygons sharing the edge get the same bits. */
+static void crossing(const double *p, const double *q, int a, double c, double x[3]) {
+  const double *lo = p, *hi = q;
+  if (q[0] < p[0] || (q[0] == p[0] && (q[1] < p[1] || (q[1] == p[1] && q[2] < p[2])))) lo = q, hi = p;
+  double t = (c - lo[a]) / (hi[a] - lo[a]);
+  for (int i = 0; i < 3; i++) x[i] = lo[i] + t * (hi[i] - lo[i]);
+  x[a] = c;
+}
+
+typedef struct piece_buf {
+  render_piece *pieces;
+  size_t n, cap;
+  double (*screen)[2];
+  size_t ns, caps;
+} piece_buf;
+
+static int emit(piece_buf *pb, const render_view *v, uint32_t poly, int slab, double (*pt)[3],
+                int n) {
+  if (n < 3) return 1;
+  if (!grow((void **)&pb->pieces, &pb->cap, pb->n + 1, sizeof *pb->pieces)) return 0;
+  if (!grow((void **)&pb->screen, &pb->caps, pb->ns + (size_t)n, sizeof *pb->screen)) return 0;
+  render_piece *r = &pb->pieces[pb->n++];
+  r->poly = poly;
+  r->slab = slab;
+  r->v0 = (uint32_t)pb->ns;
+  r->n = (uint8_t)n;
+  float x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (int k = 0; k < n; k++) {
+    double s[3];
+    render_view_project(v, pt[k], s);
+    pb->screen[pb->ns][0] = s[0];
+    pb->screen[pb->ns][1] = s[1];
+    pb->ns++;
+    if (s[0] < x0) x0 = (float)s[0];
+    if (s[0] > x1) x1 = (float)s[0];
+    if (s[1] < y0) y0 = (float)s[1];
+    if (s[1] > y1) y1 = (float)s[1];
+  }
+  r->bbox[0] = x0, r->bbox[1] = y0, r->bbox[2] = x1, r->bbox[3] = y1;
+  return 1;
+}
+
+/* Splits polygon pi of the data at the layers along axis a into pieces, one a slab. */
+static int split(piece_buf *pb, const hoct_render_data *d, const render_view *v, uint32_t pi,
+                 int a, const double *L, int m) {
+  const render_poly *p = &d->polys[pi];
+  const double(*V)[3] = (const double(*)[3])d->verts + p->v0;
+  int n = p->n;
+  double amin = INFINITY, amax = -INFINITY;
+  for (int k = 0; k < n; k++) {
+    if (V[k][a] < amin) amin = V[k][a];
+    if (V[k][a] > amax) amax = V[k][a];
+  }
+  if (m < 2) {
+    double pt[RENDER_PIECE_MAX][3];
+    memcpy(pt, V, sizeof(double) * 3 * (size_t)n);
+    return emit(pb, v, pi, 0, pt, n);
+  }
+  int jlo = 0, jhi = m - 2;
+  while (jlo < m - 2 && L[jlo + 1] <= amin) jlo++;
+  while (jhi > 0 && L[jhi] >= amax) jhi--;
+  if (jhi < jlo) jhi = jlo;
+  if (jlo == jhi) {
+    double pt[RENDER_PIECE_MAX][3];
+    memcpy(pt, V, sizeof(double) * 3 * (size_t)n);
+    return emit(pb, v, pi, jlo, pt, n);
+  }
+  for (int j = jlo; j <= jhi; j++) {
+    double lo = L[j], hi = L[j + 1];
+    double pt[RENDER_PIECE_MAX][3];
+    int c = 0;
+    for (int k = 0; k < n; k++) {
+      const double *P = V[k], *Q = V[(k + 1) % n];
+      if (P[a] >= lo && P[a] <= hi && c < RENDER_PIECE_MAX) memcpy(pt[c++], P, sizeof(double) * 3);
+      double cs[2];
+      int nc = 0;
+      if ((P[a] - lo) * (Q[a] - lo) < 0) cs[nc++] = lo;
+      if ((P[a] - hi) * (Q[a] - hi) < 0) cs[nc++] = hi;
+      if (nc == 2 && fabs(cs[0] - P[a]) > fabs(cs[1] - P[a])) {
+        double t = cs[0];
+        cs[0] = cs[1], cs[1] = t;
+      }
+      for (int i = 0; i < nc && c < RENDER_PIECE_MAX; i++) crossing(P, Q, a, cs[i], pt[c++]);
+    }
+    if (!emit(pb, v, pi, j, pt, c)) return 0;
+  }
+  return 1;
+}
+
+hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
+                              const hoct_scene *sc, int volume, int surface, int threads,
+                              render_plan *p, hoct_error *err) {
+  (void)threads;
+  memset(p, 0, sizeof *p);
+  p->tf = malloc(sizeof *p->tf);
+  p->b = calloc((size_t)(d->nbricks ? d->nbricks : 1), sizeof *p->b);
+  keyed *ks = malloc(sizeof *ks * (size_t)(d->nbricks ? d->nbricks : 1));
+  piece_buf pb;
+  memset(&pb, 0, sizeof pb);
+  if (!p->tf || !p->b || !ks) goto nomem;
+  render_tf_table_build(&sc->tf, d->vmin, d->vmax, p->tf);
+  p->count = d->nbricks;
+  for (int64_t i = 0; i < d->nbricks; i++) {
+    ks[i].key = order_key(d, v, &d->bricks[i]);
+    ks[i].brick = i;
+  }
+  qsort(ks, (size_t)d->nbricks, sizeof *ks, cmp_keyed);
+  /* world normals of the three slicing plane families */
+  double nrm[3][3];
+  for (int a = 0; a < 3; a++) {
+    double l = 0;
+    for (int r = 0; r < 3; r++) l += d->minv[a][r] * d->minv[a][r];
+    l = sqrt(l);
+    for (int r = 0; r < 3; r++) nrm[a][r] = d->minv[a][r] / l;
+  }
+  for (int64_t i = 0; i < d->nbricks; i++) {
+    render_brick_plan *bp = &p->b[i];
+    const render_brick *b = &d->bricks[ks[i].brick];
+    bp->brick = ks[i].brick;
+    double c[3] = {0.5 * (double)(b->box[0] + b->box[3]), 0.5 * (double)(b->box[1] + b->box[4]),
+                   0.5 * (double)(b->box[2] + b->box[5])}, cw[3], dir[3];
+    render_index_to_world(v, c, cw);
+    for (int r = 0; r < 3; r++)
+      dir[r] = v->projection == HOCT_PERSPECTIVE ? cw[r] - v->eye[r] : v->fwd[r];
+    int axis = 0;
+    double best = -1;
+    for (int a = 0; a < 3; a++) {
+      double dot = fabs(dir[0] * nrm[a][0] + dir[1] * nrm[a][1] + dir[2] * nrm[a][2]);
+      if (dot > best + 1e-12) best = dot, axis = a;
+    }
+    bp->axis = axis;
+    bp->nslices = b->n[axis] - 2 * b->border;
+    bp->layer = b->pos[axis] + b->border;
+    bp->thick = malloc(sizeof(double) * (size_t)bp->nslices);
+    if (!bp->thick) goto nomem;
+    int m = bp->nslices;
+    for (int j = 0; j < m; j++) {
+      double lo = j > 0 ? bp->layer[j - 1] : bp->layer[j];
+      double hi = j < m - 1 ? bp->layer[j + 1] : bp->layer[j];
+      bp->thick[j] = 0.5 * (hi - lo);
+    }
+    bp->vis_alpha = volume ? render_tf_table_max_alpha(p->tf, b->vmin, b->vmax) : 0;
+    if (bp->vis_alpha > 0) p->slices += m;
+    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (int k = 0; k < 8; k++) {
+      double q[3] = {(double)b->box[(k & 1) ? 3 : 0], (double)b->box[(k & 2) ? 4 : 1],
+                     (double)b->box[(k & 4) ? 5 : 2]}, s[3];
+      render_view_project(v, q, s);
+      if (s[0] < x0) x0 = s[0];
+      if (s[0] > x1) x1 = s[0];
+      if (s[1] < y0) y0 = s[1];
+      if (s[1] > y1) y1 = s[1];
+    }
+    /* pixel centres px + 0.5 inside [x0, x1] */
+    double fx0 = ceil(x0 - 0.5) - 1, fx1 = floor(x1 - 0.5) + 1;
+    double fy0 = ceil(y0 - 0.5) - 1, fy1 = floor(y1 - 0.5) + 1;
+    if (fx0 < 0) fx0 = 0;
+    if (fy0 < 0) fy0 = 0;
+    if (fx1 > v->width - 1) fx1 = v->width - 1;
+    if (fy1 > v->height - 1) fy1 = v->height - 1;
+    bp->bbox[0] = (int)fx0, bp->bbox[1] = (int)fy0, bp->bbox[2] = (int)fx1, bp->bbox[3] = (int)fy1;
+    bp->piece0 = pb.n;
+    if (surface)
+      for (size_t q = 0; q < b->npoly; q++)
+        if (!split(&pb, d, v, (uint32_t)(b->poly0 + q), axis, bp->layer, m)) goto nomem;
+    bp->npieces = pb.n - bp->piece0;
+  }
+  free(ks);
+  p->pieces = pb.pieces, p->npieces = pb.n;
+  p->screen = pb.screen, p->nscreen = pb.ns;
+  return HOCT_OK;
+nomem:
+  free(ks);
+  free(pb.pieces);
+  free(pb.screen);
+  render_plan_free(p);
+  return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory planning %lld bricks",
+                   (long long)d->nbricks);
+}
