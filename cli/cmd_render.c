@@ -32,6 +32,8 @@ static void help(FILE *fp) {
         "      --view AZ,EL             camera azimuth and elevation, degrees (30,20)\n"
         "      --distance D             eye distance, radii of the bounding sphere (3.5)\n"
         "      --orthographic           parallel projection\n"
+        "      --up X,Y,Z               world direction shown upwards (0,0,1); a CT whose z\n"
+        "                               runs from the head down: 0,0,-1\n"
         "      --size WxH               image size in pixels (512x512; at most 16384 a side)\n"
         "      --flat                   flat shading (the polygons' planes) instead of the\n"
         "                               volume's gradient\n"
@@ -52,7 +54,7 @@ static void help(FILE *fp) {
         "\n"
         "Examples:\n"
         "  hoct render head.hoct --iso 1500 -o head.png\n"
-        "  hoct render head.hoct --iso 1500 --tf ct-skin --budget 4MiB --view 90,10 -o h4.png\n"
+        "  hoct render head.hoct --iso 1500 --tf ct-skin --budget 4MiB --view -90,10 --up 0,0,-1 -o h4.png\n"
         "  hoct render head.nhdr --mode volume --tf ct-skin --size 256x256 -o vol.png\n"
         "  hoct render head.hoct --scene scene.json --orbit 36 -o frames/head.png\n",
         fp);
@@ -80,7 +82,7 @@ static void frame_name(const char *out, int i, char *buf, size_t n) {
 int cmd_render(int argc, char **argv) {
   enum { OPT_SCENE = CLI_OPT_FIRST_FREE, OPT_ISO, OPT_TF, OPT_MODE, OPT_VIEW, OPT_SIZE,
          OPT_BUDGET, OPT_BRICK, OPT_ORBIT, OPT_DEPTH, OPT_RENDERER, OPT_THREADS, OPT_JSON,
-         OPT_DIST, OPT_ORTHO, OPT_FLAT };
+         OPT_DIST, OPT_ORTHO, OPT_FLAT, OPT_UP };
   static const struct option longopts[] = {
       CLI_FOCUS_LONGOPTS,
       {"scene", required_argument, NULL, OPT_SCENE},   {"iso", required_argument, NULL, OPT_ISO},
@@ -91,11 +93,13 @@ int cmd_render(int argc, char **argv) {
       {"renderer", required_argument, NULL, OPT_RENDERER},
       {"threads", required_argument, NULL, OPT_THREADS},
       {"distance", required_argument, NULL, OPT_DIST}, {"orthographic", no_argument, NULL, OPT_ORTHO},
-      {"flat", no_argument, NULL, OPT_FLAT},           {"json", no_argument, NULL, OPT_JSON},
+      {"flat", no_argument, NULL, OPT_FLAT},           {"up", required_argument, NULL, OPT_UP},           {"json", no_argument, NULL, OPT_JSON},
       {"output", required_argument, NULL, 'o'},        {"help", no_argument, NULL, 'h'},
       {NULL, 0, NULL, 0}};
   const char *out = NULL, *scene_file = NULL, *tf_arg = NULL, *mode_arg = NULL, *depth_out = NULL;
   const char *view_arg = NULL, *size_arg = NULL;
+  double up[3];
+  int have_up = 0;
   cli_focus fo;
   memset(&fo, 0, sizeof fo);
   double iso = NAN, dist = -1, u = 0;
@@ -148,6 +152,11 @@ int cmd_render(int argc, char **argv) {
     case 'u':
       if (!cli_parse_double(optarg, &u) || u < 0) return cli_usage("render", "-u '%s': want a number >= 0", optarg);
       break;
+    case OPT_UP:
+      if (!cli_parse_double_3(optarg, up) || (up[0] == 0 && up[1] == 0 && up[2] == 0))
+        return cli_usage("render", "--up '%s': want a non-zero vector X,Y,Z", optarg);
+      have_up = 1;
+      break;
     case OPT_ORTHO: ortho = 1; break;
     case OPT_FLAT: flat = 1; break;
     case OPT_JSON: json = 1; break;
@@ -194,6 +203,7 @@ int cmd_render(int argc, char **argv) {
   }
   if (dist > 0) sc.camera.distance = dist;
   if (ortho) sc.camera.projection = HOCT_ORTHOGRAPHIC;
+  if (have_up) memcpy(sc.camera.up, up, sizeof up);
   if (flat) sc.normals = HOCT_NORMALS_FLAT;
   if (!isnan(iso)) sc.iso = iso;
   if (hoct_scene_check(&sc, &err)) return cli_usage("render", "%s", err.msg);

@@ -111,14 +111,19 @@ typedef enum hoct_normals {
 } hoct_normals;
 
 /* Orbit camera around the centre of the volume's world bounding box. Azimuth turns about the
- * world z axis from +x towards +y, elevation lifts towards +z; at (0, 0) the eye is on +x
- * looking at the centre with +z up. */
+ * up axis (world z by default) from +x towards +y, elevation lifts towards up; at (0, 0)
+ * the eye is on +x looking at the centre with +z up. With another up vector u the same
+ * angles are taken in the frame (x', y', u) where x' is world x made perpendicular to u (or
+ * world y when x is along u) and y' = u x x'. */
 typedef struct hoct_camera {
   double azimuth, elevation;  /* degrees; elevation in [-90, 90] */
   double distance;            /* eye to centre, in radii of the bounding sphere; > 1 */
   double fov;                 /* vertical field of view, degrees, (0, 170); orthographic: the
                                  view height is 2 * distance * tan(fov / 2) radii */
   double zoom;                /* > 0: the image shows 1/zoom of that (default 1) */
+  double up[3];               /* world direction shown upwards (default +z; a scan whose z
+                                 runs from the top of the head down wants (0, 0, -1)); when
+                                 it is along the view, +y (or +x) instead */
   hoct_projection projection;
 } hoct_camera;
 
@@ -164,7 +169,7 @@ HOCT_API void hoct_scene_init(hoct_scene *s);
 HOCT_API hoct_status hoct_scene_check(const hoct_scene *s, hoct_error *err);
 /* Reads a scene file (JSON) over s: the fields it gives replace those in s, the others stay.
  *   {"camera": {"azimuth": 30, "elevation": 20, "distance": 3.5, "fov": 30, "zoom": 1,
- *               "projection": "perspective" | "orthographic"},
+ *               "up": [0, 0, 1], "projection": "perspective" | "orthographic"},
  *    "image": {"width": 512, "height": 512},
  *    "mode": "hybrid" | "volume" | "surface",
  *    "iso": 1500,

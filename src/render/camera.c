@@ -57,14 +57,26 @@ void render_view_setup(const hoct_render_data *d, const hoct_scene *sc, render_v
   const double deg = 3.14159265358979323846 / 180;
   double az = sc->camera.azimuth * deg, el = sc->camera.elevation * deg;
   double dist = sc->camera.distance * v->radius;
-  double dir[3] = {cos(el) * cos(az), cos(el) * sin(az), sin(el)};
+  /* the orbit's frame: u up, x' and y' = u x x' around it */
+  double u[3] = {sc->camera.up[0], sc->camera.up[1], sc->camera.up[2]};
+  normalize(u);
+  double x[3] = {1, 0, 0};
+  if (fabs(u[0]) > 0.9999) x[0] = 0, x[1] = 1;
+  double ux = x[0] * u[0] + x[1] * u[1] + x[2] * u[2];
+  for (int i = 0; i < 3; i++) x[i] -= ux * u[i];
+  normalize(x);
+  double y[3];
+  cross(u, x, y);
+  double dir[3];
+  for (int i = 0; i < 3; i++) dir[i] = cos(el) * cos(az) * x[i] + cos(el) * sin(az) * y[i] + sin(el) * u[i];
   for (int i = 0; i < 3; i++) {
     v->eye[i] = v->centre[i] + dist * dir[i];
     v->fwd[i] = -dir[i];
   }
-  double upref[3] = {0, 0, 1};
-  if (fabs(v->fwd[2]) > 0.9999) { /* looking straight down or up: +y is up on the image */
-    upref[1] = 1, upref[2] = 0;
+  double upref[3] = {u[0], u[1], u[2]};
+  if (fabs(v->fwd[0] * u[0] + v->fwd[1] * u[1] + v->fwd[2] * u[2]) > 0.9999) {
+    /* looking along up: y' is up on the image */
+    memcpy(upref, y, sizeof y);
   }
   cross(v->fwd, upref, v->right);
   normalize(v->right);

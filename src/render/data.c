@@ -53,12 +53,32 @@ double render_brick_sample(const render_brick *b, const double p[3]) {
   return c0 + f[2] * (c1 - c0);
 }
 
+/* central difference at texel (i, j, k) along axis a, over the neighbours' own positions */
+static inline double texel_diff(const render_brick *b, int i, int j, int k, int a) {
+  int c[3] = {i, j, k}, lo[3] = {i, j, k}, hi[3] = {i, j, k};
+  if (c[a] > 0) lo[a]--;
+  if (c[a] < b->n[a] - 1) hi[a]++;
+  double w = b->pos[a][hi[a]] - b->pos[a][lo[a]];
+  if (!(w > 0)) return 0;
+  size_t sy = (size_t)b->n[0], sz = sy * (size_t)b->n[1];
+  double vh = b->tex[(size_t)hi[0] + sy * (size_t)hi[1] + sz * (size_t)hi[2]];
+  double vl = b->tex[(size_t)lo[0] + sy * (size_t)lo[1] + sz * (size_t)lo[2]];
+  return (vh - vl) / w;
+}
+
 void render_brick_gradient(const render_brick *b, const double p[3], double g[3]) {
-  double h = 0.5 * (double)b->stride;
-  for (int a = 0; a < 3; a++) {
-    double q[3] = {p[0], p[1], p[2]}, r[3] = {p[0], p[1], p[2]};
-    q[a] += h, r[a] -= h;
-    g[a] = (render_brick_sample(b, q) - render_brick_sample(b, r)) / (2 * h);
+  /* the texels' central differences, interpolated trilinearly: smooth across cells, where
+   * the trilinear field's own gradient jumps (and shows the cells as terraces) */
+  int i[3];
+  double f[3];
+  for (int a = 0; a < 3; a++) locate(b->pos[a], b->n[a], p[a], &i[a], &f[a]);
+  g[0] = g[1] = g[2] = 0;
+  for (int c = 0; c < 8; c++) {
+    int ci = i[0] + (c & 1), cj = i[1] + ((c >> 1) & 1), ck = i[2] + ((c >> 2) & 1);
+    double w = ((c & 1) ? f[0] : 1 - f[0]) * ((c & 2) ? f[1] : 1 - f[1]) *
+               ((c & 4) ? f[2] : 1 - f[2]);
+    if (w == 0) continue;
+    for (int a = 0; a < 3; a++) g[a] += w * texel_diff(b, ci, cj, ck, a);
   }
 }
 

@@ -96,8 +96,8 @@ struct hoct_render_data {
 
 /* Trilinear value of brick b at index position p (clamped to the brick's texels). */
 double render_brick_sample(const render_brick *b, const double p[3]);
-/* Gradient (index units) of the trilinear field of b at p, central differences of half a
- * stride. */
+/* Gradient (index units) of b at p: the texels' central differences, interpolated
+ * trilinearly. */
 void render_brick_gradient(const render_brick *b, const double p[3], double g[3]);
 
 /* ---- one view (camera.c) ---------------------------------------------------------------- */

@@ -15,6 +15,7 @@ void hoct_scene_init(hoct_scene *s) {
   s->camera.distance = 3.5;
   s->camera.fov = 30;
   s->camera.zoom = 1;
+  s->camera.up[2] = 1;
   s->camera.projection = HOCT_PERSPECTIVE;
   s->width = s->height = 512;
   s->mode = HOCT_RENDER_HYBRID;
@@ -49,6 +50,12 @@ hoct_status hoct_scene_check(const hoct_scene *s, hoct_error *err) {
     return hoct_fail(err, HOCT_ERR_ARG, "camera.fov: want a number in (0, 170), got %g", c->fov);
   if (!isfinite(c->zoom) || c->zoom <= 0 || c->zoom > 1e6)
     return hoct_fail(err, HOCT_ERR_ARG, "camera.zoom: want a number > 0, got %g", c->zoom);
+  double u2 = 0;
+  for (int i = 0; i < 3; i++) {
+    if (!isfinite(c->up[i])) return hoct_fail(err, HOCT_ERR_ARG, "camera.up: not finite");
+    u2 += c->up[i] * c->up[i];
+  }
+  if (!(u2 > 0)) return hoct_fail(err, HOCT_ERR_ARG, "camera.up: zero");
   if (c->projection != HOCT_PERSPECTIVE && c->projection != HOCT_ORTHOGRAPHIC)
     return hoct_fail(err, HOCT_ERR_ARG, "camera.projection: unknown (%d)", (int)c->projection);
   if (s->width < 1 || s->height < 1 || s->width > HOCT_RENDER_MAX_SIDE ||
@@ -169,6 +176,13 @@ static hoct_status camera(ctx *c, const cJSON *o, hoct_camera *cam) {
       st = num(c, e, "camera.fov", 0, 170, 1, &cam->fov);
       if (!st && cam->fov >= 170) st = bad(c, "camera.fov", "want a number in (0, 170)", show(e, b, sizeof b));
     } else if (!strcmp(k, "zoom")) st = num(c, e, "camera.zoom", 0, 1e6, 1, &cam->zoom);
+    else if (!strcmp(k, "up")) {
+      double u[3];
+      st = vec(c, e, "camera.up", 3, -1e6, 1e6, u);
+      if (!st && u[0] == 0 && u[1] == 0 && u[2] == 0)
+        st = bad(c, "camera.up", "want a non-zero vector", NULL);
+      if (!st) memcpy(cam->up, u, sizeof u);
+    }
     else if (!strcmp(k, "projection")) {
       if (cJSON_IsString(e) && !strcmp(e->valuestring, "perspective")) cam->projection = HOCT_PERSPECTIVE;
       else if (cJSON_IsString(e) && !strcmp(e->valuestring, "orthographic"))
@@ -176,7 +190,7 @@ static hoct_status camera(ctx *c, const cJSON *o, hoct_camera *cam) {
       else return bad(c, "camera.projection", "want \"perspective\" or \"orthographic\"", show(e, b, sizeof b));
       st = HOCT_OK;
     } else
-      return unknown(c, "camera", k, "azimuth, elevation, distance, fov, zoom, projection");
+      return unknown(c, "camera", k, "azimuth, elevation, distance, fov, zoom, up, projection");
     if (st) return st;
   }
   return HOCT_OK;
