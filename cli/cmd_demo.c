@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include "cli.h"
+#include "hoct/render.h"
 
 #define DEFAULT_MRI "/usr/share/mricron/templates/ch2.nii.gz"
 
@@ -24,7 +25,8 @@ static void help(FILE *fp) {
         "raw volume, bits per sample and the largest error measured after decoding the saved\n"
         "file. On each u = 4 file: the merged isosurface (PLY), a cut for 2 MiB of texture\n"
         "around the centre third (JSON) and a multiresolution surface, full resolution in that\n"
-        "centre third and coarser outside (PLY), one line each.\n"
+        "centre third and coarser outside (PLY), and an image of that cut with the surface\n"
+        "inside it (hybrid rendering, PNG), one line each.\n"
         "The .hoct files go into DIR (default hoct-demo), through a temporary sibling\n"
         "folder renamed into place at the end: an existing DIR is replaced only on success.\n"
         "\n"
@@ -104,15 +106,44 @@ typedef struct demo_row {
   double ratio, bps, maxerr, rmse, seconds;
 } demo_row;
 
+/* An image of the cut's bricks with the surface inside them (hybrid, the CPU renderer). */
+static hoct_status render_image(const hoct_tree *t, const hoct_cut *cut, const hoct_hsurface *s,
+                                const char *tf_name, double iso, int threads, const char *path,
+                                hoct_render_stats *stats, hoct_error *err) {
+  hoct_bricks *bricks = NULL;
+  hoct_render_data *d = NULL;
+  hoct_image *im = NULL;
+  hoct_render_opts ro;
+  hoct_render_opts_init(&ro);
+  ro.threads = threads;
+  hoct_scene sc;
+  hoct_scene_init(&sc);
+  sc.width = sc.height = 384;
+  sc.camera.azimuth = 60, sc.camera.elevation = 15;
+  sc.iso = iso;
+  sc.material.opacity = 0.4; /* the surface translucent: the volume shows through */
+  hoct_status st = hoct_tf_preset(tf_name, &sc.tf, err);
+  if (!st) st = hoct_cut_build_bricks(t, cut, &bricks, err);
+  if (!st) st = hoct_render_prepare(t, cut, bricks, s, &ro, &d, err);
+  if (!st) st = hoct_render_cpu(d, &sc, &ro, &im, stats, err);
+  if (!st) st = hoct_image_write_png(im, path, err);
+  hoct_image_free(im);
+  hoct_render_data_free(d);
+  hoct_bricks_free(bricks);
+  return st;
+}
+
 /* The surface and multiresolution stages on the u = 4 file of a dataset: a merged isosurface
  * as PLY, a cut of the volume into texture bricks for a 2 MiB budget around the centre, and
  * a multiresolution surface (full resolution in the same centre box, coarser outside). */
-static int run_extras(const char *name, const char *dir, double iso, int json) {
+static int run_extras(const char *name, const char *dir, double iso, const char *tf, int json) {
   char path[PATH_MAX], mesh_path[PATH_MAX], cut_path[PATH_MAX], mr_path[PATH_MAX];
+  char png_path[PATH_MAX];
   snprintf(path, sizeof path, "%s/%s-u4.hoct", dir, name);
   snprintf(mesh_path, sizeof mesh_path, "%s/%s-surface-%g.ply", dir, name, iso);
   snprintf(cut_path, sizeof cut_path, "%s/%s-cut-2MiB.json", dir, name);
   snprintf(mr_path, sizeof mr_path, "%s/%s-multires-%g.ply", dir, name, iso);
+  snprintf(png_path, sizeof png_path, "%s/%s-render-2MiB.png", dir, name);
   hoct_error err = {0};
   hoct_tree *t = NULL;
   hoct_hsurface *s = NULL;
@@ -162,6 +193,9 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
   if (!st) st = hoct_mesh_build_hsurface(mr, &mo, &mm, &err);
   if (!st) st = hoct_mesh_write(mm, mr_path, NULL, &err);
   double t_mr = cli_now() - t0;
+  hoct_render_stats rs;
+  memset(&rs, 0, sizeof rs);
+  if (!st) st = render_image(t, cut, s, tf, iso, threads, png_path, &rs, &err);
   if (!st && !json) {
     hoct_surface_stats ss;
     hoct_hsurface_get_stats(s, &ss);
@@ -182,6 +216,8 @@ static int run_extras(const char *name, const char *dir, double iso, int json) {
            ss.polygons_after ? 100.0 * (1.0 - (double)(ms.polygons_after + ms.explicit_polygons) /
                                                   (double)ss.polygons_after) : 0.0,
            mm->ntris, ms.max_approx_error, strrchr(mr_path, '/') + 1, t_mr);
+    printf("%-22s rendered, the 2 MiB cut and the surface in depth order (hybrid, %s): 384 x "
+           "384 in %s (frame %.2f s)\n", name, tf, strrchr(png_path, '/') + 1, rs.seconds);
   }
   hoct_mesh_free(mm);
   hoct_hsurface_free(mr);
@@ -345,8 +381,9 @@ int cmd_demo(int argc, char **argv) {
   if (!rc && mri_vol) rc = run_dataset("mri-colin27", mri_vol, tmp, rows, &nrows, json);
   if (!json) putchar('\n');
   /* skull of the phantom (brain 1020, bone 2000); the MRI's head at 100.5 */
-  if (!rc) rc = run_extras("shepp-logan-ct", tmp, ct->type == HOCT_INT16 ? 500 : 1500, json);
-  if (!rc && mri_vol) rc = run_extras("mri-colin27", tmp, 100.5, json);
+  if (!rc) rc = run_extras("shepp-logan-ct", tmp, ct->type == HOCT_INT16 ? 500 : 1500,
+                           "ct-skin", json);
+  if (!rc && mri_vol) rc = run_extras("mri-colin27", tmp, 100.5, "mri", json);
   hoct_volume_free(ct);
   hoct_volume_free(mri_vol);
   if (rc) {
