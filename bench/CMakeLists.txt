@@ -13,6 +13,11 @@ add_executable(bench_surface bench_surface.c)
 target_compile_definitions(bench_surface PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(bench_surface PRIVATE hoct m)
 
+# bench_render: the CPU renderer (frame times, Fig. 6 PSNR/SSIM) beside VTK's CPU ray caster.
+add_executable(bench_render bench_render.c)
+target_compile_definitions(bench_render PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(bench_render PRIVATE hoct m)
+
 # Benchmarks. bench_volume: the volume encoding (build, .hoct size, errors) against ZFP 1.0
 # fixed-accuracy compression, both measured in the same run (see bench/README.md).
 find_path(ZFP_INCLUDE_DIR zfp.h)

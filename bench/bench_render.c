@@ -1,0 +1,335 @@
+/* bench_render: the CPU renderer's frame time on the shared scans (volume, surface, hybrid;
+ * full resolution and 8/4/2 MiB cuts; 512 and 1024 pixels), each budgeted hybrid image's PSNR
+ * and SSIM against the full-resolution one (paper Fig. 6), and VTK's CPU ray caster beside it
+ * (run in the same session when xvfb-run and python3-vtk9 are there, else its recorded figure).
+ *
+ *   bench_render [--scans cthead,tooth] [--sizes 512,1024] [--budgets full,8,4,2] [--runs 3]
+ *                [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [DATA_DIR]
+ *
+ * --fig6 DIR: cthead only, hybrid, skull surface (iso 1500) with the teeth as the focus, 512 x
+ * 512 from the front: DIR/fig6_full.png, fig6_8MiB.png, ... and DIR/fig6.md (the table).
+ * Each frame: median of --runs frames, the camera turned 10 degrees between them, after one
+ * untimed frame. Other work on the machine slows every timing: compare within one run. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+#include "hoct.h"
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static const struct {
+  const char *name;
+  double iso;
+  const char *tf;
+  double up_z; /* -1: z runs from the top of the head down */
+  double az, el;
+} scans[] = {
+    {"cthead", 1500, "ct-skin", -1, 90, 10},
+    {"tooth", 1000, "ct-bone", 1, 30, 20},
+    {"engine", 70, "ct-bone", 1, 30, 20},
+    {"stent", 656, "ct-skin", 1, 30, 20},
+};
+
+/* PSNR (dB) over the RGB of the pixels that either image covers (alpha > 0) */
+static double psnr(const hoct_image *a, const hoct_image *b) {
+  double se = 0;
+  long n = 0;
+  for (long i = 0; i < (long)a->width * a->height; i++) {
+    if (a->rgba[4 * i + 3] <= 0 && b->rgba[4 * i + 3] <= 0) continue;
+    for (int c = 0; c < 3; c++) {
+      double d = a->rgba[4 * i + c] * a->rgba[4 * i + 3] - b->rgba[4 * i + c] * b->rgba[4 * i + 3];
+      se += d * d;
+    }
+    n += 3;
+  }
+  if (!n) return INFINITY;
+  double mse = se / n;
+  return mse > 0 ? 10 * log10(1 / mse) : INFINITY;
+}
+
+/* SSIM of the luminance (premultiplied, over black), 8 x 8 windows every 4 pixels */
+static double ssim(const hoct_image *a, const hoct_image *b) {
+  int W = a->width, H = a->height;
+  double *ya = malloc(sizeof(double) * (size_t)W * H), *yb = malloc(sizeof(double) * (size_t)W * H);
+  if (!ya || !yb) {
+    free(ya), free(yb);
+    return NAN;
+  }
+  for (long i = 0; i < (long)W * H; i++) {
+    const float *p = a->rgba + 4 * i, *q = b->rgba + 4 * i;
+    ya[i] = (0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]) * p[3];
+    yb[i] = (0.299 * q[0] + 0.587 * q[1] + 0.114 * q[2]) * q[3];
+  }
+  const double c1 = 0.01 * 0.01, c2 = 0.03 * 0.03;
+  double sum = 0;
+  long nw = 0;
+  for (int y = 0; y + 8 <= H; y += 4)
+    for (int x = 0; x + 8 <= W; x += 4) {
+      double ma = 0, mb = 0, va = 0, vb = 0, cov = 0;
+      for (int j = 0; j < 8; j++)
+        for (int i = 0; i < 8; i++) ma += ya[(y + j) * W + x + i], mb += yb[(y + j) * W + x + i];
+      ma /= 64, mb /= 64;
+      for (int j = 0; j < 8; j++)
+        for (int i = 0; i < 8; i++) {
+          double da = ya[(y + j) * W + x + i] - ma, db = yb[(y + j) * W + x + i] - mb;
+          va += da * da, vb += db * db, cov += da * db;
+        }
+      va /= 63, vb /= 63, cov /= 63;
+      sum += ((2 * ma * mb + c1) * (2 * cov + c2)) / ((ma * ma + mb * mb + c1) * (va + vb + c2));
+      nw++;
+    }
+  free(ya), free(yb);
+  return nw ? sum / nw : NAN;
+}
+
+typedef struct prep {
+  hoct_cut *cut;
+  hoct_render_data *d;
+  double seconds;
+} prep;
+
+static int prepare(const hoct_tree *t, const hoct_hsurface *s, int64_t budget, const hoct_focus *f,
+                   int threads, prep *p) {
+  hoct_error err = {0};
+  memset(p, 0, sizeof *p);
+  double t0 = now();
+  hoct_cut_opts co;
+  hoct_cut_opts_init(&co);
+  co.brick = 64;
+  co.budget = budget;
+  if (f) co.focus = *f;
+  if (!budget) co.u_context = 0; /* full resolution */
+  hoct_bricks *b = NULL;
+  hoct_render_opts ro;
+  hoct_render_opts_init(&ro);
+  ro.threads = threads;
+  if (hoct_cut_select(t, &co, &p->cut, &err) || hoct_cut_build_bricks(t, p->cut, &b, &err) ||
+      hoct_render_prepare(t, p->cut, b, s, &ro, &p->d, &err)) {
+    fprintf(stderr, "bench_render: %s\n", err.msg);
+    hoct_bricks_free(b);
+    return 0;
+  }
+  hoct_bricks_free(b);
+  p->seconds = now() - t0;
+  return 1;
+}
+
+static int cmp_d(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* median frame of runs (after one untimed), the first image kept in *keep when asked */
+static double frame(const hoct_render_data *d, hoct_scene sc, int runs, int threads,
+                    hoct_image **keep, hoct_render_stats *st) {
+  hoct_error err = {0};
+  hoct_render_opts ro;
+  hoct_render_opts_init(&ro);
+  ro.threads = threads;
+  double ts[64];
+  if (runs > 64) runs = 64;
+  double az = sc.camera.azimuth;
+  for (int r = -1; r < runs; r++) {
+    hoct_image *im = NULL;
+    sc.camera.azimuth = r < 0 ? az : az + 10 * r;
+    double t0 = now();
+    if (hoct_render_cpu(d, &sc, &ro, &im, st, &err)) {
+      fprintf(stderr, "bench_render: %s\n", err.msg);
+      return NAN;
+    }
+    if (r >= 0) ts[r] = now() - t0;
+    if (r == 0 && keep) *keep = im;
+    else hoct_image_free(im);
+  }
+  qsort(ts, (size_t)runs, sizeof ts[0], cmp_d);
+  return ts[runs / 2];
+}
+
+static void vtk_peer(const char *vol, int size) {
+  if (system("command -v xvfb-run >/dev/null 2>&1") != 0) {
+    printf("  VTK CPU ray caster (vtk_vr.py): xvfb-run is not installed here; recorded on a quiet "
+           "host (PEERS.md, cthead, sample 1.0): 45 ms at 512x512, 168 ms at 1024x1024\n");
+    return;
+  }
+  char cmd[8192];
+  snprintf(cmd, sizeof cmd,
+           "xvfb-run -a -s '-screen 0 1280x1100x24' python3 ../shared/bench/peers/vtk_vr.py '%s' "
+           "--size %d --mapper cpu --runs 3 2>/dev/null | grep '^RESULT'", vol, size);
+  FILE *p = popen(cmd, "r");
+  char line[1024] = "";
+  if (p) {
+    if (!fgets(line, sizeof line, p)) line[0] = 0;
+    pclose(p);
+  }
+  printf("  VTK CPU ray caster, same run: %s", line[0] ? line : "(did not run)\n");
+}
+
+int main(int argc, char **argv) {
+  const char *data = getenv("HOCT_DATA_DIR");
+  if (!data) data = "../shared/data";
+  const char *only = NULL, *fig6 = NULL;
+  int sizes[4] = {512, 1024}, nsizes = 2, runs = 3;
+  long threads = sysconf(_SC_NPROCESSORS_ONLN);
+  int64_t budgets[8] = {0, 8 << 20, 4 << 20, 2 << 20};
+  int nbud = 4;
+  int modes[3] = {HOCT_RENDER_VOLUME, HOCT_RENDER_SURFACE, HOCT_RENDER_HYBRID}, nmodes = 3;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp(argv[i], "--scans") && i + 1 < argc) only = argv[++i];
+    else if (!strcmp(argv[i], "--runs") && i + 1 < argc) runs = atoi(argv[++i]);
+    else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atol(argv[++i]);
+    else if (!strcmp(argv[i], "--fig6") && i + 1 < argc) fig6 = argv[++i];
+    else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
+      nsizes = 0;
+      for (char *s = strtok(argv[++i], ","); s && nsizes < 4; s = strtok(NULL, ",")) sizes[nsizes++] = atoi(s);
+    } else if (!strcmp(argv[i], "--budgets") && i + 1 < argc) {
+      nbud = 0;
+      for (char *s = strtok(argv[++i], ","); s && nbud < 8; s = strtok(NULL, ","))
+        budgets[nbud++] = !strcmp(s, "full") ? 0 : (int64_t)(atof(s) * 1048576);
+    } else if (!strcmp(argv[i], "--modes") && i + 1 < argc) {
+      nmodes = 0;
+      for (char *s = strtok(argv[++i], ","); s && nmodes < 3; s = strtok(NULL, ","))
+        modes[nmodes++] = !strcmp(s, "volume") ? HOCT_RENDER_VOLUME
+                          : !strcmp(s, "surface") ? HOCT_RENDER_SURFACE : HOCT_RENDER_HYBRID;
+    } else if (argv[i][0] != '-') data = argv[i];
+    else {
+      fprintf(stderr, "usage: bench_render [--scans a,b] [--sizes 512,1024] [--budgets full,8,4,2] "
+                      "[--runs N] [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [DATA_DIR]\n");
+      return 2;
+    }
+  }
+  if (runs < 1) runs = 1;
+  if (threads < 1) threads = 1;
+  if (fig6) {
+    only = "cthead";
+    nsizes = 1, sizes[0] = 512;
+    nmodes = 1, modes[0] = HOCT_RENDER_HYBRID;
+  }
+  printf("# bench_render: %ld threads, median of %d frames; data %s\n", threads, runs, data);
+  int rc = 0;
+  for (size_t si = 0; si < sizeof scans / sizeof scans[0]; si++) {
+    if (only && !strstr(only, scans[si].name)) continue;
+    char path[4096];
+    snprintf(path, sizeof path, "%s/%s/%s.nhdr", data, scans[si].name, scans[si].name);
+    hoct_error err = {0};
+    hoct_volume *vol = NULL;
+    hoct_tree *t = NULL;
+    hoct_hsurface *s = NULL;
+    if (access(path, R_OK)) {
+      printf("%s: missing (%s), skipped\n", scans[si].name, path);
+      continue;
+    }
+    if (hoct_volume_read(path, NULL, &vol, &err) || hoct_tree_build(vol, NULL, &t, &err)) {
+      fprintf(stderr, "bench_render: %s\n", err.msg);
+      rc = 1;
+      hoct_volume_free(vol);
+      continue;
+    }
+    hoct_volume_free(vol);
+    hoct_surface_opts so;
+    hoct_surface_opts_init(&so);
+    so.threads = (int)threads;
+    if (hoct_hsurface_build(t, scans[si].iso, &so, &s, &err)) {
+      fprintf(stderr, "bench_render: %s\n", err.msg);
+      rc = 1;
+      hoct_tree_free(t);
+      continue;
+    }
+    hoct_focus teeth, *focus = NULL;
+    if (fig6) { /* the teeth of the CT head (index box) */
+      memset(&teeth, 0, sizeof teeth);
+      double box[6] = {80, 0, 66, 176, 70, 90};
+      memcpy(teeth.box, box, sizeof box);
+      teeth.has_box = 1;
+      focus = &teeth;
+    }
+    printf("\n## %s (iso %g, %s)\n\n", scans[si].name, scans[si].iso, scans[si].tf);
+    printf("| cut | texture | bricks | polygons | prepare s | size | mode | frame ms | PSNR dB | SSIM |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    FILE *md = NULL;
+    if (fig6) {
+      char p[4200];
+      snprintf(p, sizeof p, "%s/fig6.md", fig6);
+      md = fopen(p, "w");
+      if (md)
+        fprintf(md, "| texture memory | texture bytes | bricks | polygons | pieces | frame ms | PSNR dB | SSIM |\n"
+                    "|---|---|---|---|---|---|---|---|\n");
+    }
+    hoct_image *ref[4] = {NULL, NULL, NULL, NULL}; /* full-resolution hybrid per size */
+    double full_ms[4] = {0};
+    for (int bi = 0; bi < nbud; bi++) {
+      prep p;
+      if (!prepare(t, s, budgets[bi], focus, (int)threads, &p)) {
+        rc = 1;
+        continue;
+      }
+      char cutname[32];
+      if (budgets[bi]) snprintf(cutname, sizeof cutname, "%g MiB", budgets[bi] / 1048576.0);
+      else snprintf(cutname, sizeof cutname, "full");
+      for (int zi = 0; zi < nsizes; zi++)
+        for (int mi = 0; mi < nmodes; mi++) {
+          hoct_scene sc;
+          hoct_scene_init(&sc);
+          sc.width = sc.height = sizes[zi];
+          sc.mode = (hoct_render_mode)modes[mi];
+          sc.iso = scans[si].iso;
+          sc.camera.azimuth = scans[si].az, sc.camera.elevation = scans[si].el;
+          sc.camera.up[2] = scans[si].up_z;
+          hoct_tf_preset(scans[si].tf, &sc.tf, NULL);
+          hoct_image *im = NULL;
+          hoct_render_stats st;
+          int keep = sc.mode == HOCT_RENDER_HYBRID;
+          double f = frame(p.d, sc, runs, (int)threads, keep ? &im : NULL, &st);
+          if (isnan(f)) {
+            rc = 1;
+            continue;
+          }
+          double q = NAN, ss = NAN;
+          if (keep && !budgets[bi] && zi < 4 && !ref[zi]) {
+            ref[zi] = im, im = NULL, full_ms[zi] = f;
+            q = INFINITY, ss = 1;
+          } else if (keep && zi < 4 && ref[zi]) {
+            q = psnr(ref[zi], im), ss = ssim(ref[zi], im);
+          }
+          char b[32];
+          snprintf(b, sizeof b, "%.2f MiB", p.cut->bytes / 1048576.0);
+          printf("| %s | %s | %lld | %lld | %.2f | %d | %s | %.1f | %.2f | %.4f |\n", cutname, b,
+                 (long long)p.cut->count, (long long)st.polygons, p.seconds, sizes[zi],
+                 sc.mode == HOCT_RENDER_VOLUME ? "volume" : sc.mode == HOCT_RENDER_SURFACE ? "surface" : "hybrid",
+                 f * 1e3, q, ss);
+          printf("RESULT tool=hoct bench=render scan=%s cut=%s texture_bytes=%lld bricks=%lld "
+                 "polygons=%lld pieces=%lld size=%d mode=%d frame_s=%.5f psnr=%.3f ssim=%.5f "
+                 "speedup_vs_full=%.3f\n", scans[si].name, budgets[bi] ? cutname : "full",
+                 (long long)p.cut->bytes, (long long)p.cut->count, (long long)st.polygons,
+                 (long long)st.pieces, sizes[zi], (int)sc.mode, f, q, ss,
+                 keep && full_ms[zi] > 0 ? full_ms[zi] / f : NAN);
+          if (fig6 && keep) {
+            char png[4200];
+            snprintf(png, sizeof png, "%s/fig6_%s.png", fig6,
+                     budgets[bi] ? (snprintf(b, sizeof b, "%gMiB", budgets[bi] / 1048576.0), b) : "full");
+            hoct_image *w = im ? im : ref[zi];
+            if (hoct_image_write_png(w, png, &err)) fprintf(stderr, "bench_render: %s\n", err.msg);
+            if (md)
+              fprintf(md, "| %s | %lld | %lld | %lld | %lld | %.1f | %s%.2f | %.4f |\n", cutname,
+                      (long long)p.cut->bytes, (long long)p.cut->count, (long long)st.polygons,
+                      (long long)st.pieces, f * 1e3, isinf(q) ? "" : "", isinf(q) ? INFINITY : q, ss);
+          }
+          hoct_image_free(im);
+        }
+      hoct_cut_free(p.cut);
+      hoct_render_data_free(p.d);
+    }
+    if (md) fclose(md);
+    for (int zi = 0; zi < 4; zi++) hoct_image_free(ref[zi]);
+    for (int zi = 0; zi < nsizes; zi++) vtk_peer(path, sizes[zi]);
+    hoct_hsurface_free(s);
+    hoct_tree_free(t);
+  }
+  return rc;
+}
