@@ -18,6 +18,12 @@
 #include <unistd.h>
 #include "hoct.h"
 
+static double cpu_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static double now(void) {
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -128,27 +134,29 @@ static int cmp_d(const void *a, const void *b) {
 
 /* median frame of runs (after one untimed), the first image kept in *keep when asked */
 static double frame(const hoct_render_data *d, hoct_scene sc, int runs, int threads,
-                    hoct_image **keep, hoct_render_stats *st) {
+                    hoct_image **keep, hoct_render_stats *st, double *cpu) {
   hoct_error err = {0};
   hoct_render_opts ro;
   hoct_render_opts_init(&ro);
   ro.threads = threads;
-  double ts[64];
+  double ts[64], cs[64];
   if (runs > 64) runs = 64;
   double az = sc.camera.azimuth;
   for (int r = -1; r < runs; r++) {
     hoct_image *im = NULL;
     sc.camera.azimuth = r < 0 ? az : az + 10 * r;
-    double t0 = now();
+    double t0 = now(), c0 = cpu_now();
     if (hoct_render_cpu(d, &sc, &ro, &im, st, &err)) {
       fprintf(stderr, "bench_render: %s\n", err.msg);
       return NAN;
     }
-    if (r >= 0) ts[r] = now() - t0;
+    if (r >= 0) ts[r] = now() - t0, cs[r] = cpu_now() - c0;
     if (r == 0 && keep) *keep = im;
     else hoct_image_free(im);
   }
   qsort(ts, (size_t)runs, sizeof ts[0], cmp_d);
+  qsort(cs, (size_t)runs, sizeof cs[0], cmp_d);
+  *cpu = cs[runs / 2];
   return ts[runs / 2];
 }
 
@@ -250,8 +258,8 @@ int main(int argc, char **argv) {
       focus = &teeth;
     }
     printf("\n## %s (iso %g, %s)\n\n", scans[si].name, scans[si].iso, scans[si].tf);
-    printf("| cut | texture | bricks | polygons | prepare s | size | mode | frame ms | PSNR dB | SSIM |\n");
-    printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    printf("| cut | texture | bricks | polygons | prepare s | size | mode | frame ms | CPU ms | PSNR dB | SSIM |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     FILE *md = NULL;
     if (fig6) {
       char p[4200];
@@ -285,7 +293,8 @@ int main(int argc, char **argv) {
           hoct_image *im = NULL;
           hoct_render_stats st;
           int keep = sc.mode == HOCT_RENDER_HYBRID;
-          double f = frame(p.d, sc, runs, (int)threads, keep ? &im : NULL, &st);
+          double cpu = 0;
+          double f = frame(p.d, sc, runs, (int)threads, keep ? &im : NULL, &st, &cpu);
           if (isnan(f)) {
             rc = 1;
             continue;
@@ -299,15 +308,15 @@ int main(int argc, char **argv) {
           }
           char b[32];
           snprintf(b, sizeof b, "%.2f MiB", p.cut->bytes / 1048576.0);
-          printf("| %s | %s | %lld | %lld | %.2f | %d | %s | %.1f | %.2f | %.4f |\n", cutname, b,
+          printf("| %s | %s | %lld | %lld | %.2f | %d | %s | %.1f | %.1f | %.2f | %.4f |\n", cutname, b,
                  (long long)p.cut->count, (long long)st.polygons, p.seconds, sizes[zi],
                  sc.mode == HOCT_RENDER_VOLUME ? "volume" : sc.mode == HOCT_RENDER_SURFACE ? "surface" : "hybrid",
-                 f * 1e3, q, ss);
+                 f * 1e3, cpu * 1e3, q, ss);
           printf("RESULT tool=hoct bench=render scan=%s cut=%s texture_bytes=%lld bricks=%lld "
-                 "polygons=%lld pieces=%lld size=%d mode=%d frame_s=%.5f psnr=%.3f ssim=%.5f "
+                 "polygons=%lld pieces=%lld size=%d mode=%d frame_s=%.5f cpu_s=%.5f psnr=%.3f ssim=%.5f "
                  "speedup_vs_full=%.3f\n", scans[si].name, budgets[bi] ? cutname : "full",
                  (long long)p.cut->bytes, (long long)p.cut->count, (long long)st.polygons,
-                 (long long)st.pieces, sizes[zi], (int)sc.mode, f, q, ss,
+                 (long long)st.pieces, sizes[zi], (int)sc.mode, f, cpu, q, ss,
                  keep && full_ms[zi] > 0 ? full_ms[zi] / f : NAN);
           if (fig6 && keep) {
             char png[4200];

@@ -248,6 +248,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
             if (w > 0 && sdepth[q] == INFINITY) sdepth[q] = f->t;
           }
           if (s == nsl) break;
+          if (bp->slice_alpha[j] <= 0) continue; /* nothing to see on this slice */
           /* the ray's length inside the slice's slab (half way to its neighbours) and the
            * brick: exact for any direction, and the bricks' pieces of a ray add up to it */
           const double *L = bp->layer;
@@ -265,7 +266,8 @@ static void render_tile(void *ctx, size_t task, int worker) {
           if (t > tb) t = tb;
           double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
           if (on) p3[a] = L[j];
-          double val = render_brick_sample(b, p3);
+          double val = on ? render_brick_sample_layer(b, a, j + b->border, p3)
+                          : render_brick_sample(b, p3);
           double u = (val - tf->vmin) * tf->scale;
           if (u < 0) u = 0;
           if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;

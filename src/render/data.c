@@ -14,7 +14,11 @@ void hoct_render_opts_init(hoct_render_opts *o) {
 void hoct_render_data_free(hoct_render_data *d) {
   if (!d) return;
   for (int64_t b = 0; b < d->nbricks; b++) {
-    for (int a = 0; a < 3; a++) free(d->bricks[b].pos[a]);
+    for (int a = 0; a < 3; a++) {
+      free(d->bricks[b].pos[a]);
+      free(d->bricks[b].lmin[a]);
+      free(d->bricks[b].lmax[a]);
+    }
     free(d->bricks[b].tex);
   }
   free(d->bricks);
@@ -25,11 +29,16 @@ void hoct_render_data_free(hoct_render_data *d) {
 
 /* ---- sampling ------------------------------------------------------------------------- */
 
-static inline void locate(const double *pos, int n, double p, int *i, double *f) {
+/* the cell of b's texels along axis a that holds p, and the fraction in it: the lattice is
+ * uniform (stride) from the region's start, but the borders may repeat a position (clamped
+ * at the volume) and the last layer may be closer */
+static inline void locate(const render_brick *b, int a, double p, int *i, double *f) {
+  const double *pos = b->pos[a];
+  int n = b->n[a];
   if (p <= pos[0]) { *i = 0, *f = 0; return; }
   if (p >= pos[n - 1]) { *i = n - 2, *f = 1; return; }
-  double step = pos[n - 1] > pos[0] ? (pos[n - 1] - pos[0]) / (n - 1) : 1;
-  int t = (int)((p - pos[0]) / step);
+  double u = (p - (double)b->box[a]) * b->inv_stride;
+  int t = b->border + (u < 0 ? (int)u - 1 : (int)u);
   if (t < 0) t = 0;
   if (t > n - 2) t = n - 2;
   while (t > 0 && pos[t] > p) t--;
@@ -42,7 +51,7 @@ static inline void locate(const double *pos, int n, double p, int *i, double *f)
 double render_brick_sample(const render_brick *b, const double p[3]) {
   int i[3];
   double f[3];
-  for (int a = 0; a < 3; a++) locate(b->pos[a], b->n[a], p[a], &i[a], &f[a]);
+  for (int a = 0; a < 3; a++) locate(b, a, p[a], &i[a], &f[a]);
   size_t sx = 1, sy = (size_t)b->n[0], sz = (size_t)b->n[0] * (size_t)b->n[1];
   const float *t = b->tex + i[0] + sy * (size_t)i[1] + sz * (size_t)i[2];
   double c00 = t[0] + f[0] * (t[sx] - t[0]);
@@ -66,12 +75,27 @@ static inline double texel_diff(const render_brick *b, int i, int j, int k, int 
   return (vh - vl) / w;
 }
 
+double render_brick_sample_layer(const render_brick *b, int a, int ti, const double p[3]) {
+  int i[3];
+  double f[3];
+  for (int c = 0; c < 3; c++)
+    if (c != a) locate(b, c, p[c], &i[c], &f[c]);
+  i[a] = ti, f[a] = 0;
+  int u = a == 0 ? 1 : 0, v = a == 2 ? 1 : 2; /* the two other axes */
+  size_t st[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
+  const float *t = b->tex + (size_t)i[0] + st[1] * (size_t)i[1] + st[2] * (size_t)i[2];
+  size_t su = st[u], sv = st[v];
+  double c0 = t[0] + f[u] * (t[su] - t[0]);
+  double c1 = t[sv] + f[u] * (t[sv + su] - t[sv]);
+  return c0 + f[v] * (c1 - c0);
+}
+
 void render_brick_gradient(const render_brick *b, const double p[3], double g[3]) {
   /* the texels' central differences, interpolated trilinearly: smooth across cells, where
    * the trilinear field's own gradient jumps (and shows the cells as terraces) */
   int i[3];
   double f[3];
-  for (int a = 0; a < 3; a++) locate(b->pos[a], b->n[a], p[a], &i[a], &f[a]);
+  for (int a = 0; a < 3; a++) locate(b, a, p[a], &i[a], &f[a]);
   g[0] = g[1] = g[2] = 0;
   for (int c = 0; c < 8; c++) {
     int ci = i[0] + (c & 1), cj = i[1] + ((c >> 1) & 1), ck = i[2] + ((c >> 2) & 1);
@@ -235,6 +259,7 @@ static hoct_status prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_b
     memcpy(rb->box, n->box, sizeof rb->box);
     rb->stride = n->stride;
     rb->border = cut->border;
+    rb->inv_stride = 1.0 / (double)n->stride;
     for (int a = 0; a < 3; a++) {
       if (bv->dims[a] != n->texels[a] || n->texels[a] < 2 + 2 * cut->border ||
           n->texels[a] > (1 << 20)) {
@@ -258,15 +283,26 @@ static hoct_status prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_b
     size_t cnt = (size_t)rb->n[0] * (size_t)rb->n[1] * (size_t)rb->n[2];
     rb->tex = malloc(sizeof(float) * cnt);
     if (!rb->tex) goto nomem;
+    for (int a = 0; a < 3; a++) {
+      rb->lmin[a] = malloc(sizeof(float) * (size_t)rb->n[a]);
+      rb->lmax[a] = malloc(sizeof(float) * (size_t)rb->n[a]);
+      if (!rb->lmin[a] || !rb->lmax[a]) goto nomem;
+      for (int t = 0; t < rb->n[a]; t++) rb->lmin[a][t] = INFINITY, rb->lmax[a][t] = -INFINITY;
+    }
     float lo = INFINITY, hi = -INFINITY;
     size_t q = 0;
-    for (int64_t k = 0; k < rb->n[2]; k++)
-      for (int64_t j = 0; j < rb->n[1]; j++)
-        for (int64_t i = 0; i < rb->n[0]; i++, q++) {
+    for (int k = 0; k < rb->n[2]; k++)
+      for (int j = 0; j < rb->n[1]; j++)
+        for (int i = 0; i < rb->n[0]; i++, q++) {
           float v = (float)hoct_volume_get(bv, i, j, k);
           rb->tex[q] = v;
           if (v < lo) lo = v;
           if (v > hi) hi = v;
+          int c[3] = {i, j, k};
+          for (int a = 0; a < 3; a++) {
+            if (v < rb->lmin[a][c[a]]) rb->lmin[a][c[a]] = v;
+            if (v > rb->lmax[a][c[a]]) rb->lmax[a][c[a]] = v;
+          }
         }
     rb->vmin = lo, rb->vmax = hi;
   }

@@ -61,11 +61,13 @@ typedef struct render_brick {
   int64_t ijk[3];
   int64_t box[6];        /* the node's samples: x0, y0, z0, x1, y1, z1 (the brick's region) */
   int64_t stride;
+  double inv_stride;
   int n[3];              /* texels per axis, borders included */
   int border;
   double *pos[3];        /* texel positions per axis, n[a] each, non-decreasing */
   float *tex;            /* n0 * n1 * n2 values, x fastest */
   float vmin, vmax;      /* of its texels */
+  float *lmin[3], *lmax[3]; /* per axis, the range of each texel layer (n[a] each) */
   size_t poly0, npoly;   /* its polygons: data->polys[poly0 .. poly0 + npoly) */
 } render_brick;
 
@@ -96,6 +98,8 @@ struct hoct_render_data {
 
 /* Trilinear value of brick b at index position p (clamped to the brick's texels). */
 double render_brick_sample(const render_brick *b, const double p[3]);
+/* The same on texel layer ti of axis a (p[a] is that layer's position): bilinear. */
+double render_brick_sample_layer(const render_brick *b, int a, int ti, const double p[3]);
 /* Gradient (index units) of b at p: the texels' central differences, interpolated
  * trilinearly. */
 void render_brick_gradient(const render_brick *b, const double p[3], double g[3]);
@@ -150,6 +154,8 @@ typedef struct render_brick_plan {
   const double *layer;   /* their positions along axis (into the brick's pos[axis]) */
   double *thick;         /* the index-space thickness each slice stands for */
   float vis_alpha;       /* largest transfer-function opacity over the brick's values */
+  float *slice_alpha;    /* per slice, the largest opacity its samples can have (its layer
+                            and the two beside: 0 lets a renderer skip the slice) */
   int bbox[4];           /* screen pixels covered: x0, y0, x1, y1 inclusive (x1 < x0: none) */
   size_t piece0, npieces; /* into plan->pieces */
 } render_brick_plan;

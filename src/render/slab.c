@@ -9,7 +9,10 @@
 void render_plan_free(render_plan *p) {
   if (!p) return;
   if (p->b)
-    for (int64_t i = 0; i < p->count; i++) free(p->b[i].thick);
+    for (int64_t i = 0; i < p->count; i++) {
+      free(p->b[i].thick);
+      free(p->b[i].slice_alpha);
+    }
   free(p->b);
   free(p->pieces);
   free(p->screen);
@@ -204,6 +207,23 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
       bp->thick[j] = 0.5 * (hi - lo);
     }
     bp->vis_alpha = volume ? render_tf_table_max_alpha(p->tf, b->vmin, b->vmax) : 0;
+    bp->slice_alpha = calloc((size_t)m, sizeof(float));
+    if (!bp->slice_alpha) goto nomem;
+    if (bp->vis_alpha > 0) {
+      const float *lmin = b->lmin[axis], *lmax = b->lmax[axis];
+      int n = b->n[axis];
+      for (int j = 0; j < m; j++) {
+        int t0 = j + b->border - 1, t1 = j + b->border + 1;
+        if (t0 < 0) t0 = 0;
+        if (t1 > n - 1) t1 = n - 1;
+        float lo = lmin[t0], hi = lmax[t0];
+        for (int t = t0 + 1; t <= t1; t++) {
+          if (lmin[t] < lo) lo = lmin[t];
+          if (lmax[t] > hi) hi = lmax[t];
+        }
+        bp->slice_alpha[j] = render_tf_table_max_alpha(p->tf, lo, hi);
+      }
+    }
     if (bp->vis_alpha > 0) p->slices += m;
     double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
     for (int k = 0; k < 8; k++) {
