@@ -46,7 +46,7 @@ typedef struct job {
   hoct_image *im;
   int tiles_x, tiles_y;
   int volume, surface;
-  double unit;
+  double unit, inv_unit;
   double light[2][3];   /* world directions */
   scratch *sc_w;        /* per worker */
   const hoct_render_opts *o;
@@ -278,7 +278,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
           double alpha = c0[3] + fr * (c1[3] - c0[3]);
           if (alpha <= 0) continue;
           double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
-          double ac = -expm1(len / J->unit * l1m);
+          double ac = 1 - (double)expf((float)(len * J->inv_unit * l1m));
           double w = (1 - A[q]) * ac;
           for (int c = 0; c < 3; c++) C[q][c] += w * (c0[c] + fr * (c1[c] - c0[c]));
           A[q] += w;
@@ -352,6 +352,7 @@ hoct_status hoct_render_cpu(const hoct_render_data *d, const hoct_scene *sc,
   J.ntiles = (long)J.tiles_x * J.tiles_y;
   J.volume = volume, J.surface = surface;
   J.unit = sc->tf.unit_distance > 0 ? sc->tf.unit_distance : d->min_spacing;
+  J.inv_unit = 1 / J.unit;
   J.sc_w = sw;
   atomic_init(&J.nomem, 0);
   atomic_init(&J.cancel, 0);
