@@ -266,8 +266,8 @@ int main(int argc, char **argv) {
       snprintf(p, sizeof p, "%s/fig6.md", fig6);
       md = fopen(p, "w");
       if (md)
-        fprintf(md, "| texture memory | texture bytes | bricks | polygons | pieces | frame ms | PSNR dB | SSIM |\n"
-                    "|---|---|---|---|---|---|---|---|\n");
+        fprintf(md, "| texture memory | texture bytes | bricks | polygons | pieces | frame ms | CPU ms | PSNR dB | SSIM |\n"
+                    "|---|---|---|---|---|---|---|---|---|\n");
     }
     hoct_image *ref[4] = {NULL, NULL, NULL, NULL}; /* full-resolution hybrid per size */
     double full_ms[4] = {0};
@@ -325,9 +325,9 @@ int main(int argc, char **argv) {
             hoct_image *w = im ? im : ref[zi];
             if (hoct_image_write_png(w, png, &err)) fprintf(stderr, "bench_render: %s\n", err.msg);
             if (md)
-              fprintf(md, "| %s | %lld | %lld | %lld | %lld | %.1f | %s%.2f | %.4f |\n", cutname,
+              fprintf(md, "| %s | %lld | %lld | %lld | %lld | %.1f | %.1f | %.2f | %.4f |\n", cutname,
                       (long long)p.cut->bytes, (long long)p.cut->count, (long long)st.polygons,
-                      (long long)st.pieces, f * 1e3, isinf(q) ? "" : "", isinf(q) ? INFINITY : q, ss);
+                      (long long)st.pieces, f * 1e3, cpu * 1e3, q, ss);
           }
           hoct_image_free(im);
         }
