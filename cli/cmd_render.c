@@ -40,6 +40,9 @@ static void help(FILE *fp) {
         "      --budget SIZE            texture memory for the cut: 8MiB, 512KiB or bytes\n"
         CLI_FOCUS_HELP
         "      --brick N                brick capacity, texels per side with borders (64)\n"
+        "      --surface full|multires  the surface: full resolution (default), or full\n"
+        "                               resolution in the focus and coarser outside (paper\n"
+        "                               Fig. 5; needs a focus)\n"
         "      --orbit N                N views around the volume (azimuth in 360/N steps),\n"
         "                               written to OUT_000.png, OUT_001.png, ...\n"
         "      --depth FILE.png         also the depth image (16-bit grey, 65535: nothing)\n"
@@ -82,7 +85,7 @@ static void frame_name(const char *out, int i, char *buf, size_t n) {
 int cmd_render(int argc, char **argv) {
   enum { OPT_SCENE = CLI_OPT_FIRST_FREE, OPT_ISO, OPT_TF, OPT_MODE, OPT_VIEW, OPT_SIZE,
          OPT_BUDGET, OPT_BRICK, OPT_ORBIT, OPT_DEPTH, OPT_RENDERER, OPT_THREADS, OPT_JSON,
-         OPT_DIST, OPT_ORTHO, OPT_FLAT, OPT_UP };
+         OPT_DIST, OPT_ORTHO, OPT_FLAT, OPT_UP, OPT_SURF };
   static const struct option longopts[] = {
       CLI_FOCUS_LONGOPTS,
       {"scene", required_argument, NULL, OPT_SCENE},   {"iso", required_argument, NULL, OPT_ISO},
@@ -93,7 +96,8 @@ int cmd_render(int argc, char **argv) {
       {"renderer", required_argument, NULL, OPT_RENDERER},
       {"threads", required_argument, NULL, OPT_THREADS},
       {"distance", required_argument, NULL, OPT_DIST}, {"orthographic", no_argument, NULL, OPT_ORTHO},
-      {"flat", no_argument, NULL, OPT_FLAT},           {"up", required_argument, NULL, OPT_UP},           {"json", no_argument, NULL, OPT_JSON},
+      {"flat", no_argument, NULL, OPT_FLAT},           {"up", required_argument, NULL, OPT_UP},
+      {"surface", required_argument, NULL, OPT_SURF},           {"json", no_argument, NULL, OPT_JSON},
       {"output", required_argument, NULL, 'o'},        {"help", no_argument, NULL, 'h'},
       {NULL, 0, NULL, 0}};
   const char *out = NULL, *scene_file = NULL, *tf_arg = NULL, *mode_arg = NULL, *depth_out = NULL;
@@ -104,7 +108,7 @@ int cmd_render(int argc, char **argv) {
   memset(&fo, 0, sizeof fo);
   double iso = NAN, dist = -1, u = 0;
   int64_t budget = 0, brick = 64, orbit = 0, threads = cli_default_threads();
-  int json = 0, ortho = 0, flat = 0, c;
+  int json = 0, ortho = 0, flat = 0, c, multires = 0;
   optind = 1;
   while ((c = getopt_long(argc, argv, "ho:u:", longopts, NULL)) != -1) {
     int r = cli_focus_option(&fo, c, optarg, "render");
@@ -156,6 +160,11 @@ int cmd_render(int argc, char **argv) {
       if (!cli_parse_double_3(optarg, up) || (up[0] == 0 && up[1] == 0 && up[2] == 0))
         return cli_usage("render", "--up '%s': want a non-zero vector X,Y,Z", optarg);
       have_up = 1;
+      break;
+    case OPT_SURF:
+      if (!strcmp(optarg, "full")) multires = 0;
+      else if (!strcmp(optarg, "multires")) multires = 1;
+      else return cli_usage("render", "--surface '%s': want full or multires", optarg);
       break;
     case OPT_ORTHO: ortho = 1; break;
     case OPT_FLAT: flat = 1; break;
@@ -216,6 +225,8 @@ int cmd_render(int argc, char **argv) {
   hoct_focus_extra extra;
   int frc = cli_focus_resolve(&fo, &co.focus, &extra, "render");
   if (frc) return frc;
+  if (multires && !cli_focus_given(&fo))
+    return cli_usage("render", "--surface multires needs a focus (--box, --range or --focus)");
 
   int rc = CLI_FAIL;
   hoct_tree *t = NULL;
@@ -265,7 +276,13 @@ int cmd_render(int argc, char **argv) {
   hoct_surface_opts so;
   hoct_surface_opts_init(&so);
   so.threads = (int)threads;
-  if (sc.mode != HOCT_RENDER_VOLUME) {
+  if (sc.mode != HOCT_RENDER_VOLUME && multires) {
+    hoct_msurface_opts mso;
+    hoct_msurface_opts_init(&mso);
+    mso.focus = co.focus;
+    mso.threads = (int)threads;
+    if (hoct_hsurface_build_focus(t, sc.iso, &mso, &surf, NULL, &err)) { cli_fail_err(&err); goto done; }
+  } else if (sc.mode != HOCT_RENDER_VOLUME) {
     if (cli_is_hoct(in) &&
         hoct_hsurface_load(in, t, sc.iso, HOCT_SURFACE_FULL, &surf, &err)) {
       cli_fail_err(&err);

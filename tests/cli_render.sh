@@ -59,6 +59,13 @@ EOF
 expect 0 "$HOCT" render "$T/s.hoct" --scene "$T/good.json" -o "$T/g.png"
 png_is "$T/g.png" 24 12 4 8
 
+# the multiresolution surface (needs a focus) through a budgeted cut
+expect 0 "$HOCT" render "$T/s.hoct" --iso 1000 --box 6,6,6,12,12,12 --budget 64KiB --surface multires --size 20x20 -o "$T/m.png"
+png_is "$T/m.png" 20 20 4 8
+expect 2 "$HOCT" render "$T/s.hoct" --iso 1000 --surface multires -o "$T/x.png"
+err_has "needs a focus"
+no_file "$T/x.png"
+
 # a failure leaves an existing file as it was
 printf 'old' >"$T/keep.png"
 
