@@ -64,6 +64,7 @@ hoct_fuzz_target(raw fuzz_volume.c FUZZ_FORMAT=7)
 hoct_fuzz_target(hoct fuzz_hoct.c)
 hoct_fuzz_target(focus fuzz_focus.c)
 hoct_fuzz_target(roundtrip fuzz_roundtrip.c)
+hoct_fuzz_target(scene fuzz_scene.c)
 
 # The known failures, one disabled test each, so that ctest's summary lists them.
 if(EXISTS ${HOCT_FUZZ_KNOWN})

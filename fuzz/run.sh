@@ -16,7 +16,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 root=$(dirname "$here")
 build=${HOCT_FUZZ_BUILD:-$root/build-fuzz}
 work=${HOCT_FUZZ_WORK:-$build/work}
-targets="nrrd nhdr nifti nifti_gz mha vtk raw hoct focus roundtrip"
+targets="nrrd nhdr nifti nifti_gz mha vtk raw hoct focus roundtrip scene"
 
 usage() {
   echo "usage: $0 TARGET|all MINUTES [JOBS]  |  $0 merge TARGET|all  |  $0 seeds" >&2
