@@ -317,9 +317,10 @@ static hoct_status scene_object(ctx *c, const cJSON *root, hoct_scene *s) {
 hoct_status hoct_scene_parse(const char *json, size_t len, const char *name, const char *dir,
                              hoct_scene *s, hoct_error *err) {
   if (!name) name = "scene";
-  cJSON *root = cJSON_ParseWithLength(json, len);
+  const char *at = NULL; /* where parsing stopped (cJSON's global error pointer is not used:
+                            it is shared between threads) */
+  cJSON *root = cJSON_ParseWithLengthOpts(json, len, &at, 0);
   if (!root) {
-    const char *at = cJSON_GetErrorPtr();
     long off = at && at >= json && at <= json + len ? (long)(at - json) : -1;
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: not valid JSON (near byte %ld)", name, off);
   }
