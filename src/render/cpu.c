@@ -231,6 +231,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
           }
         }
         int step = rd[a] >= 0 ? 1 : -1;
+        double inv_da = rd[a] != 0 ? 1 / rd[a] : 0;
         int nsl = j1 >= j0 ? j1 - j0 + 1 : 0;
         for (int s = 0; s <= nsl && A[q] < OPAQUE; s++) {
           int j = step > 0 ? j0 + s : j1 - s;
@@ -252,15 +253,15 @@ static void render_tile(void *ctx, size_t task, int worker) {
           /* the ray's length inside the slice's slab (half way to its neighbours) and the
            * brick: exact for any direction, and the bricks' pieces of a ray add up to it */
           const double *L = bp->layer;
-          double ta = ((j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j]) - ro[a]) / rd[a];
-          double tb = ((j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j]) - ro[a]) / rd[a];
+          double ta = ((j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j]) - ro[a]) * inv_da;
+          double tb = ((j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j]) - ro[a]) * inv_da;
           if (ta > tb) { double w = ta; ta = tb; tb = w; }
           if (ta < tin) ta = tin;
           if (tb > tout) tb = tout;
           double len = tb - ta;
           if (!(len > 0)) continue;
           /* the sample: on the slice, or where the ray leaves the brick short of it */
-          double t = (L[j] - ro[a]) / rd[a];
+          double t = (L[j] - ro[a]) * inv_da;
           int on = t >= ta && t <= tb;
           if (t < ta) t = ta;
           if (t > tb) t = tb;
