@@ -162,9 +162,19 @@ static void flat_material(hoct_scene *sc, double r, double g, double b) {
 
 static double f_const(double x, double y, double z) { (void)x, (void)y, (void)z; return 1; }
 
-static void test_beer_lambert(void) {
+/* geometry 0: index = world; 1: anisotropic spacing and an origin (the opacity is per world
+ * unit, so the path length is measured in world units); 2: the same turned by 90 degrees
+ * about z and mirrored in z by the direction matrix (the world box stays axis-aligned) */
+static void beer_lambert(int geometry) {
   const int n = 17;
   hoct_volume *vol = make_volume(n, f_const);
+  const double sp[3] = {1, 0.5, 2}, org[3] = {3, -2, 1};
+  if (geometry)
+    for (int a = 0; a < 3; a++) vol->spacing[a] = sp[a], vol->origin[a] = org[a];
+  if (geometry == 2) {
+    const double D[3][3] = {{0, -1, 0}, {1, 0, 0}, {0, 0, -1}};
+    memcpy(vol->direction, D, sizeof D);
+  }
   world w;
   world_make(vol, 64, 0, NAN, 0, &w);
   const double alpha0 = 0.04; /* per unit length */
@@ -172,7 +182,15 @@ static void test_beer_lambert(void) {
   /* views along the axes, between two, and between all three; both projections */
   const double views[][2] = {{0, 0}, {90, 0}, {180, 0}, {0, 90}, {0, -90}, {45, 0},
                              {135, 0}, {45, 35.264}, {-60, 25}, {200, -40}};
-  double lo[3] = {0, 0, 0}, hi[3] = {n - 1, n - 1, n - 1};
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int c = 0; c < 8; c++) {
+    double ix[3] = {(c & 1) ? n - 1 : 0, (c & 2) ? n - 1 : 0, (c & 4) ? n - 1 : 0}, wx[3];
+    hoct_volume_world(vol, ix, wx);
+    for (int a = 0; a < 3; a++) {
+      if (wx[a] < lo[a]) lo[a] = wx[a];
+      if (wx[a] > hi[a]) hi[a] = wx[a];
+    }
+  }
   for (int proj = 0; proj < 2; proj++)
     for (size_t vi = 0; vi < sizeof views / sizeof views[0]; vi++) {
       hoct_scene sc;
@@ -205,7 +223,7 @@ static void test_beer_lambert(void) {
             for (int dx = -1; dx <= 1 && inner; dx++) {
               if (x + dx < 0 || y + dy < 0 || x + dx >= sc.width || y + dy >= sc.height) { inner = 0; break; }
               cam_ray(&c, x + dx, y + dy, o2, d2);
-              if (!ray_box(o2, d2, lo, hi, &s0, &s1) || s1 - s0 < 1.5) inner = 0;
+              if (!ray_box(o2, d2, lo, hi, &s0, &s1) || s1 - s0 < 3) inner = 0;
             }
           if (!inner) continue;
           double want = 1 - pow(1 - alpha0, t1 - t0);
@@ -219,16 +237,22 @@ static void test_beer_lambert(void) {
       double bound = axis ? 2e-3 : 0.06, mean_bound = axis ? 1e-3 : 0.02;
       CHECKF(cnt > 100, "view %g,%g: only %d inner pixels", views[vi][0], views[vi][1], cnt);
       CHECKF(maxe <= bound && sume / cnt <= mean_bound,
-             "%s view %g,%g: Beer-Lambert error max %.4f mean %.4f (bounds %.4f, %.4f)",
-             proj ? "perspective" : "orthographic", views[vi][0], views[vi][1], maxe,
+             "geometry %d, %s view %g,%g: Beer-Lambert error max %.4f mean %.4f (bounds %.4f, "
+             "%.4f)", geometry, proj ? "perspective" : "orthographic", views[vi][0], views[vi][1], maxe,
              sume / cnt, bound, mean_bound);
       if (getenv("HOCT_TEST_VERBOSE"))
-        printf("beer-lambert %s %g,%g: max %.5f mean %.5f over %d\n", proj ? "persp" : "ortho",
-               views[vi][0], views[vi][1], maxe, sume / cnt, cnt);
+        printf("beer-lambert geometry %d %s %g,%g: max %.5f mean %.5f over %d\n", geometry,
+               proj ? "persp" : "ortho", views[vi][0], views[vi][1], maxe, sume / cnt, cnt);
       hoct_image_free(im);
     }
   world_free(&w);
   hoct_volume_free(vol);
+}
+
+static void test_beer_lambert(void) {
+  beer_lambert(0);
+  beer_lambert(1);
+  beer_lambert(2);
 }
 
 /* ---- 2. depth order ------------------------------------------------------------------------ */
