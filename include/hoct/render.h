@@ -211,7 +211,9 @@ HOCT_API void hoct_render_opts_init(hoct_render_opts *o);
 
 /* Prepares the bricks (cut and bricks, both required: hoct_cut_select and
  * hoct_cut_build_bricks of the same tree) and the surface (may be NULL: no polygons) of tree
- * t. The data keeps copies of what it needs; t, cut, bricks and s may be freed after. */
+ * t. The data keeps copies of what it needs; t, cut, bricks and s may be freed after. Memory:
+ * 4 bytes per texel (floats, whatever the sample type) and about 60 bytes per polygon and
+ * brick it meets. The surface's polygons come out on o->threads threads. */
 HOCT_API hoct_status hoct_render_prepare(const hoct_tree *t, const hoct_cut *cut,
                                          const hoct_bricks *bricks, const hoct_hsurface *s,
                                          const hoct_render_opts *o, hoct_render_data **out,
@@ -240,7 +242,7 @@ HOCT_API void hoct_image_free(hoct_image *im);
 typedef struct hoct_render_stats {
   int64_t bricks;            /* bricks drawn (on screen) */
   int64_t texture_bytes;     /* texel bytes of the cut (native type, as a GPU would hold) */
-  int64_t slices;            /* slices over all drawn bricks */
+  int64_t slices;            /* slices of the bricks that the transfer function does not clear */
   int64_t polygons;          /* polygons of the surface */
   int64_t pieces;            /* polygon pieces after clipping into bricks and slabs */
   double seconds;            /* wall clock of the frame */
