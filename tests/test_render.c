@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "testutil.h"
+#include "render/render_internal.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -650,8 +651,36 @@ static void test_scene(void) {
   }
 }
 
+/* the table's range maxima (used to skip clear bricks and slices) against a plain scan */
+static void test_tf_table(void) {
+  hoct_error err = {0};
+  hoct_tf tf;
+  REQUIRE_OK(hoct_tf_preset("ct-skin", &tf, &err), err);
+  render_tf_table *t = malloc(sizeof *t);
+  CHECK(t != NULL);
+  if (!t) return;
+  render_tf_table_build(&tf, -100, 3000, t);
+  uint64_t seed = 7;
+  int bad = 0;
+  for (int r = 0; r < 2000; r++) {
+    double a = -300 + (double)(hoct_test_rand(&seed) % 3600), b = a + (double)(hoct_test_rand(&seed) % 900);
+    float got = render_tf_table_max_alpha(t, a, b), want = 0;
+    int i0 = (int)floor((a + 100) * t->scale), i1 = (int)ceil((b + 100) * t->scale);
+    if (i0 < 0) i0 = 0;
+    if (i1 > RENDER_TF_TABLE - 1) i1 = RENDER_TF_TABLE - 1;
+    if (i0 > RENDER_TF_TABLE - 1) i0 = RENDER_TF_TABLE - 1;
+    if (i1 < 0) i1 = 0;
+    for (int i = i0; i <= i1; i++)
+      if (t->rgba[i][3] > want) want = t->rgba[i][3];
+    bad += got != want;
+  }
+  CHECKF(bad == 0, "%d of 2000 range maxima wrong", bad);
+  free(t);
+}
+
 int main(void) {
   test_scene();
+  test_tf_table();
   test_beer_lambert();
   test_depth_order();
   test_seams();

@@ -132,12 +132,13 @@ static void render_tile(void *ctx, size_t task, int worker) {
   int X1 = X0 + TILE - 1 < v->width - 1 ? X0 + TILE - 1 : v->width - 1;
   int Y1 = Y0 + TILE - 1 < v->height - 1 ? Y0 + TILE - 1 : v->height - 1;
   int tw = X1 - X0 + 1;
-  double o[TILE * TILE][3], dir[TILE * TILE][3], dw[TILE * TILE][3];
+  double o[TILE * TILE][3], dir[TILE * TILE][3], dw[TILE * TILE][3], idir[TILE * TILE][3];
   double C[TILE * TILE][3], A[TILE * TILE], sdepth[TILE * TILE], vdepth[TILE * TILE];
   for (int y = Y0; y <= Y1; y++)
     for (int x = X0; x <= X1; x++) {
       int q = (y - Y0) * tw + (x - X0);
       render_view_ray(v, x, y, o[q], dir[q], dw[q]);
+      for (int c = 0; c < 3; c++) idir[q][c] = dir[q][c] != 0 ? 1 / dir[q][c] : 0;
       C[q][0] = C[q][1] = C[q][2] = A[q] = 0;
       sdepth[q] = vdepth[q] = INFINITY;
     }
@@ -202,7 +203,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
         int q = (y - Y0) * tw + (x - X0);
         while (fi < nf && S->f[fi].pix < (uint32_t)q) fi++;
         if (A[q] >= OPAQUE) continue;
-        const double *ro = o[q], *rd = dir[q];
+        const double *ro = o[q], *rd = dir[q], *ri = idir[q];
         int j0 = 0, j1 = -1;
         double tin = 0, tout = INFINITY;
         if (vol && rd[a] != 0) {
@@ -214,7 +215,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
               if (ro[c] < lo || ro[c] > hi) hit = 0;
               continue;
             }
-            double t0 = (lo - ro[c]) / rd[c], t1 = (hi - ro[c]) / rd[c];
+            double t0 = (lo - ro[c]) * ri[c], t1 = (hi - ro[c]) * ri[c];
             if (t0 > t1) { double w = t0; t0 = t1; t1 = w; }
             if (t0 > tin) tin = t0;
             if (t1 < tout) tout = t1;
@@ -231,7 +232,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
           }
         }
         int step = rd[a] >= 0 ? 1 : -1;
-        double inv_da = rd[a] != 0 ? 1 / rd[a] : 0;
+        double inv_da = ri[a];
         int nsl = j1 >= j0 ? j1 - j0 + 1 : 0;
         for (int s = 0; s <= nsl && A[q] < OPAQUE; s++) {
           int j = step > 0 ? j0 + s : j1 - s;

@@ -33,6 +33,7 @@
 /* ---- transfer function table (tf.c) ----------------------------------------------------- */
 
 #define RENDER_TF_TABLE 4096
+#define RENDER_TF_LEVELS 13 /* 2^12 = RENDER_TF_TABLE */
 
 /* The transfer function sampled at RENDER_TF_TABLE values evenly over [vmin, vmax] (linear
  * between entries when looked up): colour, opacity, and log(1 - opacity) for the opacity
@@ -41,6 +42,8 @@ typedef struct render_tf_table {
   double vmin, scale;            /* entry = (v - vmin) * scale */
   float rgba[RENDER_TF_TABLE][4];
   float log1m[RENDER_TF_TABLE];  /* log(1 - a), a clamped below 1 - 1e-6 */
+  float amax[RENDER_TF_LEVELS][RENDER_TF_TABLE]; /* amax[k][i]: largest a over entries
+                                                    i .. i + 2^k - 1 (range maxima in O(1)) */
 } render_tf_table;
 
 void render_tf_table_build(const hoct_tf *tf, double vmin, double vmax, render_tf_table *t);

@@ -120,6 +120,14 @@ void render_tf_table_build(const hoct_tf *tf, double vmin, double vmax, render_t
     for (int k = 0; k < 4; k++) t->rgba[i][k] = (float)c[k];
     double a = c[3] > 1 - 1e-6 ? 1 - 1e-6 : c[3];
     t->log1m[i] = (float)log1p(-a);
+    t->amax[0][i] = t->rgba[i][3];
+  }
+  for (int k = 1; k < RENDER_TF_LEVELS; k++) {
+    int h = 1 << (k - 1);
+    for (int i = 0; i < RENDER_TF_TABLE; i++) {
+      float x = t->amax[k - 1][i], y = i + h < RENDER_TF_TABLE ? t->amax[k - 1][i + h] : 0;
+      t->amax[k][i] = x > y ? x : y;
+    }
   }
 }
 
@@ -130,10 +138,11 @@ float render_tf_table_max_alpha(const render_tf_table *t, double lo, double hi) 
   if (i1 > RENDER_TF_TABLE - 1) i1 = RENDER_TF_TABLE - 1;
   if (i0 > RENDER_TF_TABLE - 1) i0 = RENDER_TF_TABLE - 1;
   if (i1 < 0) i1 = 0;
-  float m = 0;
-  for (int i = i0; i <= i1; i++)
-    if (t->rgba[i][3] > m) m = t->rgba[i][3];
-  return m;
+  if (i1 < i0) return 0;
+  int k = 0;
+  while ((2 << k) <= i1 - i0 + 1) k++; /* 2^k <= length < 2^(k + 1) */
+  float x = t->amax[k][i0], y = t->amax[k][i1 - (1 << k) + 1];
+  return x > y ? x : y;
 }
 
 /* ---- JSON ----------------------------------------------------------------------------- */
