@@ -2,9 +2,11 @@
  * slices and their thicknesses, and its polygons split at the slice planes into pieces, one
  * slab each, projected on the screen (render_internal.h). */
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include "render/render_internal.h"
+#include "util/par.h"
 
 void render_plan_free(render_plan *p) {
   if (!p) return;
@@ -154,11 +156,33 @@ static int split(piece_buf *pb, const hoct_render_data *d, const render_view *v,
   return 1;
 }
 
+typedef struct split_job {
+  const hoct_render_data *d;
+  const render_view *v;
+  render_plan *p;
+  piece_buf *bufs; /* one a brick (plan order) */
+  atomic_int nomem;
+} split_job;
+
+static void split_brick(void *ctx, size_t i, int worker) {
+  (void)worker;
+  split_job *J = ctx;
+  if (atomic_load(&J->nomem)) return;
+  const render_brick_plan *bp = &J->p->b[i];
+  const render_brick *b = &J->d->bricks[bp->brick];
+  for (size_t q = 0; q < b->npoly; q++)
+    if (!split(&J->bufs[i], J->d, J->v, (uint32_t)(b->poly0 + q), bp->axis, bp->layer,
+               bp->nslices)) {
+      atomic_store(&J->nomem, 1);
+      return;
+    }
+}
+
 hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
                               const hoct_scene *sc, int volume, int surface, int threads,
                               render_plan *p, hoct_error *err) {
-  (void)threads;
   memset(p, 0, sizeof *p);
+  piece_buf *bufs = NULL;
   p->tf = malloc(sizeof *p->tf);
   p->b = calloc((size_t)(d->nbricks ? d->nbricks : 1), sizeof *p->b);
   keyed *ks = malloc(sizeof *ks * (size_t)(d->nbricks ? d->nbricks : 1));
@@ -243,11 +267,37 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
     if (fx1 > v->width - 1) fx1 = v->width - 1;
     if (fy1 > v->height - 1) fy1 = v->height - 1;
     bp->bbox[0] = (int)fx0, bp->bbox[1] = (int)fy0, bp->bbox[2] = (int)fx1, bp->bbox[3] = (int)fy1;
-    bp->piece0 = pb.n;
-    if (surface)
-      for (size_t q = 0; q < b->npoly; q++)
-        if (!split(&pb, d, v, (uint32_t)(b->poly0 + q), axis, bp->layer, m)) goto nomem;
-    bp->npieces = pb.n - bp->piece0;
+  }
+  /* the polygons split into slab pieces, a brick a task, joined in plan order */
+  if (surface && d->nbricks) {
+    bufs = calloc((size_t)d->nbricks, sizeof *bufs);
+    if (!bufs) goto nomem;
+    split_job J = {d, v, p, bufs, 0};
+    atomic_init(&J.nomem, 0);
+    util_par_run(threads, (size_t)d->nbricks, split_brick, &J);
+    size_t np = 0, ns = 0;
+    for (int64_t i = 0; i < d->nbricks; i++) np += bufs[i].n, ns += bufs[i].ns;
+    if (atomic_load(&J.nomem)) goto nomem;
+    pb.pieces = malloc(sizeof *pb.pieces * (np ? np : 1));
+    pb.screen = malloc(sizeof *pb.screen * (ns ? ns : 1));
+    if (!pb.pieces || !pb.screen) goto nomem;
+    for (int64_t i = 0; i < d->nbricks; i++) {
+      render_brick_plan *bp = &p->b[i];
+      bp->piece0 = pb.n;
+      bp->npieces = bufs[i].n;
+      for (size_t k = 0; k < bufs[i].n; k++) {
+        render_piece r = bufs[i].pieces[k];
+        r.v0 += (uint32_t)pb.ns;
+        pb.pieces[pb.n + k] = r;
+      }
+      if (bufs[i].ns) memcpy(pb.screen + pb.ns, bufs[i].screen, sizeof *pb.screen * bufs[i].ns);
+      pb.n += bufs[i].n, pb.ns += bufs[i].ns;
+      free(bufs[i].pieces);
+      free(bufs[i].screen);
+      bufs[i].pieces = NULL, bufs[i].screen = NULL;
+    }
+    free(bufs);
+    bufs = NULL;
   }
   free(ks);
   p->pieces = pb.pieces, p->npieces = pb.n;
@@ -255,6 +305,12 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
   return HOCT_OK;
 nomem:
   free(ks);
+  if (bufs)
+    for (int64_t i = 0; i < d->nbricks; i++) {
+      free(bufs[i].pieces);
+      free(bufs[i].screen);
+    }
+  free(bufs);
   free(pb.pieces);
   free(pb.screen);
   render_plan_free(p);
