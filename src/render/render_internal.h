@@ -155,7 +155,11 @@ typedef struct render_brick_plan {
   int axis;              /* slices perpendicular to this index axis */
   int nslices;           /* texel layers inside the brick's region */
   const double *layer;   /* their positions along axis (into the brick's pos[axis]) */
-  double *thick;         /* the index-space thickness each slice stands for */
+  double *thick;         /* the index-space thickness each slice stands for (half way to
+                            its neighbours). A GL renderer corrects opacity with thick /
+                            |cos| of the view ray and the slice normal; the CPU renderer
+                            takes the ray's real segment in the slab and the brick, which is
+                            the same away from the brick's side faces and exact at them */
   float vis_alpha;       /* largest transfer-function opacity over the brick's values */
   float *slice_alpha;    /* per slice, the largest opacity its samples can have (its layer
                             and the two beside: 0 lets a renderer skip the slice) */
