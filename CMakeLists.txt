@@ -33,6 +33,22 @@ find_package(PNG REQUIRED)
 find_path(CJSON_INCLUDE_DIR cjson/cJSON.h REQUIRED)
 find_library(CJSON_LIBRARY cjson REQUIRED)
 
+# The OpenGL renderer (src/render/gl.c): EGL and OpenGL from glvnd (libegl-dev, libgl-dev) and
+# a driver at run time (libegl-mesa0 and libgl1-mesa-dri: llvmpipe, or a GPU's). Without them
+# the library is built without it and hoct_render_gl answers 'built without OpenGL'.
+option(HOCT_GL "Build the OpenGL renderer when EGL and OpenGL are found" ON)
+set(HOCT_GL_LIBS "")
+if(HOCT_GL)
+  find_package(OpenGL COMPONENTS OpenGL EGL)
+  if(OpenGL_OpenGL_FOUND AND OpenGL_EGL_FOUND)
+    set(HOCT_GL_LIBS OpenGL::OpenGL OpenGL::EGL)
+    message(STATUS "hoct: the OpenGL renderer is built (EGL: ${OPENGL_egl_LIBRARY})")
+  else()
+    message(STATUS "hoct: built without OpenGL (no libEGL/libOpenGL: apt install libegl-dev "
+      "libgl-dev); the gl renderer reports 'built without OpenGL'")
+  endif()
+endif()
+
 # One folder per pipeline stage (src/surface/gen/ is a build-time generator, not library code).
 file(GLOB_RECURSE HOCT_SOURCES CONFIGURE_DEPENDS src/*.c)
 list(FILTER HOCT_SOURCES EXCLUDE REGEX "/src/surface/gen/")
@@ -45,8 +61,12 @@ set_target_properties(hoct_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(hoct_objects PUBLIC include PRIVATE src ${ZSTD_INCLUDE_DIR}
   ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR} ${PNG_INCLUDE_DIRS} ${CJSON_INCLUDE_DIR})
 target_compile_definitions(hoct_objects PRIVATE _POSIX_C_SOURCE=200809L)
+if(HOCT_GL_LIBS)
+  target_compile_definitions(hoct_objects PRIVATE HOCT_HAVE_GL=1)
+  target_include_directories(hoct_objects PRIVATE ${OPENGL_INCLUDE_DIR} ${OPENGL_EGL_INCLUDE_DIRS})
+endif()
 set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY}
-  ${PNG_LIBRARIES} ${CJSON_LIBRARY} m Threads::Threads)
+  ${PNG_LIBRARIES} ${CJSON_LIBRARY} ${HOCT_GL_LIBS} m Threads::Threads)
 # libhoct.a holds one object, the library linked together (ld -r) with its hidden symbols made
 # local, so that a program linking it statically sees only the public API, as with the .so.
 set(HOCT_MERGED ${CMAKE_BINARY_DIR}/hoct_public.o)
@@ -94,6 +114,11 @@ if(TARGET hoct-cli)
 endif()
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
 install(EXPORT hoctTargets NAMESPACE hoct:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
+if(HOCT_GL_LIBS)
+  set(HOCT_GL_FOUND_FOR_CONFIG 1)
+else()
+  set(HOCT_GL_FOUND_FOR_CONFIG 0)
+endif()
 configure_package_config_file(cmake/hoctConfig.cmake.in
   ${CMAKE_BINARY_DIR}/hoctConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/hoctConfigVersion.cmake
@@ -102,6 +127,9 @@ install(FILES ${CMAKE_BINARY_DIR}/hoctConfig.cmake ${CMAKE_BINARY_DIR}/hoctConfi
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
 # The .pc finds its prefix from its own place, so that an installed tree can be moved.
 file(RELATIVE_PATH HOCT_PC_UP "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
+if(HOCT_GL_LIBS)
+  set(HOCT_PC_GL "-lOpenGL -lEGL ")
+endif()
 configure_file(cmake/hoct.pc.in ${CMAKE_BINARY_DIR}/hoct.pc @ONLY)
 install(FILES ${CMAKE_BINARY_DIR}/hoct.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

@@ -252,6 +252,41 @@ HOCT_API hoct_status hoct_render_cpu(const hoct_render_data *d, const hoct_scene
                                      const hoct_render_opts *o, hoct_image **out,
                                      hoct_render_stats *stats, hoct_error *err);
 
+/* ---- the OpenGL renderer (src/render/gl.c, gl_egl.c) ---------------------------------- */
+
+/* The same algorithm through OpenGL 3.3 core in a headless EGL context (a GPU through EGL's
+ * device platform, else Mesa's surfaceless platform: llvmpipe), into a framebuffer object;
+ * its image agrees with hoct_render_cpu's to within rounding (tests: PSNR > 30 dB over the
+ * covered pixels). The depth holds the nearest surface fragment's distance (INFINITY where
+ * no polygon is drawn: the volume's 0.5 opacity depth is the CPU renderer's alone). With no
+ * EGL driver or device, or when built without OpenGL, every call fails with
+ * HOCT_ERR_UNSUPPORTED and a one-line reason. */
+typedef struct hoct_render_gl_context hoct_render_gl_context; /* opaque */
+
+/* 1 when the library was built with OpenGL (it may still find no device at run time). */
+HOCT_API int hoct_render_gl_built(void);
+/* Whether OpenGL can be used here: opens and closes a context; on success info (may be NULL)
+ * gets "RENDERER, OpenGL VERSION, EGL PLATFORM". */
+HOCT_API hoct_status hoct_render_gl_probe(char *info, size_t cap, hoct_error *err);
+/* A context holding d's bricks as textures (d must outlive it): render many views of the same
+ * data without uploading again. Bricks beyond GL_MAX_3D_TEXTURE_SIZE or texture memory that
+ * runs out are refused with a message that says so. */
+HOCT_API hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opts *o,
+                                         hoct_render_gl_context **out, hoct_error *err);
+/* "RENDERER, OpenGL VERSION, EGL PLATFORM" of an open context. */
+HOCT_API const char *hoct_render_gl_name(const hoct_render_gl_context *g);
+/* One image of g's data under the scene, as hoct_render_cpu; stats may be NULL
+ * (stats->seconds: the frame, uploads excluded). The context is made current on the calling
+ * thread. */
+HOCT_API hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
+                                         const hoct_render_opts *o, hoct_image **out,
+                                         hoct_render_stats *stats, hoct_error *err);
+HOCT_API void hoct_render_gl_close(hoct_render_gl_context *g);
+/* Open, draw, close: one image, the same shape as hoct_render_cpu. */
+HOCT_API hoct_status hoct_render_gl(const hoct_render_data *d, const hoct_scene *sc,
+                                    const hoct_render_opts *o, hoct_image **out,
+                                    hoct_render_stats *stats, hoct_error *err);
+
 /* Writes the image as an 8-bit RGBA PNG, atomically (no partial file on any failure). */
 HOCT_API hoct_status hoct_image_write_png(const hoct_image *im, const char *path,
                                           hoct_error *err);
