@@ -12,7 +12,7 @@ static void help(FILE *fp) {
   fputs("Usage: hoct render IN.hoct|VOLUME -o out.png [--scene FILE.json] [--iso V]\n"
         "                   [--tf ct-bone|ct-skin|mri|FILE] [--mode hybrid|volume|surface]\n"
         "                   [--view AZ,EL] [--size WxH] [--budget SIZE] [--box ...]\n"
-        "                   [--orbit N] [--depth depth.png] [--renderer cpu] [--threads N]\n"
+        "                   [--orbit N] [--depth depth.png] [--renderer auto|cpu|gl] [--threads N]\n"
         "\n"
         "Renders the octree's multiresolution cut (texture bricks, one slice per texel layer,\n"
         "perpendicular to the brick axis closest to the view) and the isosurface's polygons,\n"
@@ -46,7 +46,9 @@ static void help(FILE *fp) {
         "      --orbit N                N views around the volume (azimuth in 360/N steps),\n"
         "                               written to OUT_000.png, OUT_001.png, ...\n"
         "      --depth FILE.png         also the depth image (16-bit grey, 65535: nothing)\n"
-        "      --renderer cpu|gl        cpu (the reference, default); gl is not built yet\n"
+        "      --renderer auto|cpu|gl   gl: OpenGL through EGL (a GPU, else Mesa's llvmpipe);\n"
+        "                               cpu: the reference; auto (default): gl where an EGL\n"
+        "                               device works, else cpu with a notice on stderr\n"
         "  -u U                         error bound when encoding a volume input (0)\n"
         "      --threads N              threads (default: the processors, at most 16); the\n"
         "                               image is the same for every count\n"
@@ -109,6 +111,7 @@ int cmd_render(int argc, char **argv) {
   double iso = NAN, dist = -1, u = 0;
   int64_t budget = 0, brick = 64, orbit = 0, threads = cli_default_threads();
   int json = 0, ortho = 0, flat = 0, c, multires = 0;
+  int renderer = 0; /* 0 auto, 1 cpu, 2 gl */
   optind = 1;
   while ((c = getopt_long(argc, argv, "ho:u:", longopts, NULL)) != -1) {
     int r = cli_focus_option(&fo, c, optarg, "render");
@@ -141,9 +144,10 @@ int cmd_render(int argc, char **argv) {
       break;
     case OPT_DEPTH: depth_out = optarg; break;
     case OPT_RENDERER:
-      if (!strcmp(optarg, "gl"))
-        return cli_fail("render: --renderer gl: the OpenGL renderer is not built yet (use cpu)");
-      if (strcmp(optarg, "cpu")) return cli_usage("render", "--renderer '%s': want cpu or gl", optarg);
+      if (!strcmp(optarg, "auto")) renderer = 0;
+      else if (!strcmp(optarg, "cpu")) renderer = 1;
+      else if (!strcmp(optarg, "gl")) renderer = 2;
+      else return cli_usage("render", "--renderer '%s': want auto, cpu or gl", optarg);
       break;
     case OPT_THREADS:
       if (!cli_parse_int64(optarg, &threads) || threads < 1 || threads > 64)
@@ -235,6 +239,7 @@ int cmd_render(int argc, char **argv) {
   hoct_bricks *bricks = NULL;
   hoct_hsurface *surf = NULL;
   hoct_render_data *data = NULL;
+  hoct_render_gl_context *gl = NULL;
   hoct_image *im = NULL;
   double t0 = cli_now();
   if (cli_is_hoct(in)) {
@@ -303,6 +308,10 @@ int cmd_render(int argc, char **argv) {
   double t_prep = cli_now() - t0;
   hoct_bricks_free(bricks);
   bricks = NULL;
+  if (renderer != 1 && hoct_render_gl_open(data, &ro, &gl, &err)) {
+    if (renderer == 2) { cli_fail_err(&err); goto done; }
+    fprintf(stderr, "hoct render: OpenGL unavailable (%s); using the CPU renderer\n", err.msg);
+  }
   int frames = orbit ? (int)orbit : 1;
   double az0 = sc.camera.azimuth, t_render = 0;
   hoct_render_stats st;
@@ -315,7 +324,8 @@ int cmd_render(int argc, char **argv) {
     } else {
       snprintf(name, sizeof name, "%s", out);
     }
-    if (hoct_render_cpu(data, &sc, &ro, &im, &st, &err)) {
+    if (gl ? hoct_render_gl_draw(gl, &sc, &ro, &im, &st, &err)
+           : hoct_render_cpu(data, &sc, &ro, &im, &st, &err)) {
       cli_progress_end(&prog);
       cli_fail_err(&err);
       goto done;
@@ -338,6 +348,7 @@ int cmd_render(int argc, char **argv) {
     cli_json_int(&j, "width", sc.width);
     cli_json_int(&j, "height", sc.height);
     cli_json_int(&j, "frames", frames);
+    cli_json_string(&j, "renderer", gl ? "gl" : "cpu");
     cli_json_string(&j, "mode", sc.mode == HOCT_RENDER_VOLUME ? "volume"
                                 : sc.mode == HOCT_RENDER_SURFACE ? "surface" : "hybrid");
     cli_json_int(&j, "bricks", cut->count);
@@ -356,8 +367,9 @@ int cmd_render(int argc, char **argv) {
     cli_json_object_end(&j);
     cli_json_finish(&j);
   } else {
-    fprintf(rep, "render    %s -> %s: %d x %d, %d frame%s\n", in, out, sc.width, sc.height,
-            frames, frames > 1 ? "s" : "");
+    fprintf(rep, "render    %s -> %s: %d x %d, %d frame%s, %s renderer\n", in, out, sc.width,
+            sc.height, frames, frames > 1 ? "s" : "", gl ? "gl" : "cpu");
+    if (gl) fprintf(rep, "gl        %s\n", hoct_render_gl_name(gl));
     fprintf(rep, "cut       %lld bricks, %s of texels, max error %g\n", (long long)cut->count,
             cli_size(cut->bytes, b1), cut->max_error);
     fprintf(rep, "surface   %lld polygons, %lld pieces in slabs\n", (long long)st.polygons,
@@ -368,6 +380,7 @@ int cmd_render(int argc, char **argv) {
   rc = CLI_OK;
 done:
   hoct_image_free(im);
+  hoct_render_gl_close(gl);
   hoct_render_data_free(data);
   hoct_hsurface_free(surf);
   hoct_bricks_free(bricks);

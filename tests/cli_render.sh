@@ -39,9 +39,9 @@ grep -q '^Usage: hoct render' "$W/out" || fail "render --help: no usage line"
 grep -q '^  hoct render' "$W/out" || fail "render --help: no worked example"
 
 # a good render, from the .hoct and from the volume; the PNG reads back at the size asked
-expect 0 "$HOCT" render "$T/s.hoct" --iso 1000 --size 40x30 -o "$T/a.png" --threads 1
+expect 0 "$HOCT" render "$T/s.hoct" --iso 1000 --size 40x30 -o "$T/a.png" --threads 1 --renderer cpu
 png_is "$T/a.png" 40 30 4 8
-expect 0 "$HOCT" render "$T/s.hoct" --iso 1000 --size 40x30 -o "$T/b.png" --threads 2
+expect 0 "$HOCT" render "$T/s.hoct" --iso 1000 --size 40x30 -o "$T/b.png" --threads 2 --renderer cpu
 cmp -s "$T/a.png" "$T/b.png" || fail "1 and 2 threads wrote different images"
 expect 0 "$HOCT" render "$T/s.nrrd" --mode volume --tf mri --size 33x17 -o "$T/v.png" --json
 png_is "$T/v.png" 33 17 4 8
@@ -123,8 +123,7 @@ expect 2 "$HOCT" render "$T/s.hoct" --iso 1000
 err_has "missing -o"
 expect 2 "$HOCT" render "$T/s.hoct" --iso 1000 --mode xray -o "$T/x.png"
 expect 2 "$HOCT" render "$T/s.hoct" --iso 1000 --view 10,100 -o "$T/x.png"
-expect 1 "$HOCT" render "$T/s.hoct" --iso 1000 --renderer gl -o "$T/x.png"
-err_has "not built yet"
+expect 2 "$HOCT" render "$T/s.hoct" --iso 1000 --renderer vulkan -o "$T/x.png"
 expect 1 "$HOCT" render "$T/missing.hoct" --iso 1000 -o "$T/x.png"
 no_file "$T/x.png"
 
