@@ -1,10 +1,15 @@
-/* bench_render: the CPU renderer's frame time on the shared scans (volume, surface, hybrid;
+/* bench_render: the CPU and OpenGL renderers' frame times on the shared scans (volume, surface, hybrid;
  * full resolution and 8/4/2 MiB cuts; 512 and 1024 pixels), each budgeted hybrid image's PSNR
  * and SSIM against the full-resolution one (paper Fig. 6), and VTK's CPU ray caster beside it
  * (run in the same session when xvfb-run and python3-vtk9 are there, else its recorded figure).
  *
  *   bench_render [--scans cthead,tooth] [--sizes 512,1024] [--budgets full,8,4,2] [--runs 3]
- *                [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [DATA_DIR]
+ *                [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl] [DATA_DIR]
+ *
+ * GL ms: the OpenGL renderer's frame (hoct_render_gl_draw, textures uploaded once per cut;
+ * llvmpipe without a GPU), GL CPU ms the process's CPU time in it (llvmpipe's threads
+ * included), with VTK's GPU mapper beside it; --no-gl leaves both out. CPU ms likewise for
+ * the CPU renderer.
  *
  * --fig6 DIR: cthead only, hybrid, skull surface (iso 1500) with the teeth as the focus, 512 x
  * 512 from the front: DIR/fig6_full.png, fig6_8MiB.png, ... and DIR/fig6.md (the table).
@@ -133,8 +138,8 @@ static int cmp_d(const void *a, const void *b) {
 }
 
 /* median frame of runs (after one untimed), the first image kept in *keep when asked */
-static double frame(const hoct_render_data *d, hoct_scene sc, int runs, int threads,
-                    hoct_image **keep, hoct_render_stats *st, double *cpu) {
+static double frame(const hoct_render_data *d, hoct_render_gl_context *gl, hoct_scene sc,
+                    int runs, int threads, hoct_image **keep, hoct_render_stats *st, double *cpu) {
   hoct_error err = {0};
   hoct_render_opts ro;
   hoct_render_opts_init(&ro);
@@ -146,7 +151,8 @@ static double frame(const hoct_render_data *d, hoct_scene sc, int runs, int thre
     hoct_image *im = NULL;
     sc.camera.azimuth = r < 0 ? az : az + 10 * r;
     double t0 = now(), c0 = cpu_now();
-    if (hoct_render_cpu(d, &sc, &ro, &im, st, &err)) {
+    if (gl ? hoct_render_gl_draw(gl, &sc, &ro, &im, st, &err)
+           : hoct_render_cpu(d, &sc, &ro, &im, st, &err)) {
       fprintf(stderr, "bench_render: %s\n", err.msg);
       return NAN;
     }
@@ -160,23 +166,26 @@ static double frame(const hoct_render_data *d, hoct_scene sc, int runs, int thre
   return ts[runs / 2];
 }
 
-static void vtk_peer(const char *vol, int size) {
+static void vtk_peer(const char *vol, int size, const char *mapper) {
+  int gpu = !strcmp(mapper, "gpu");
+  const char *who = gpu ? "VTK GPU mapper (llvmpipe without a GPU)" : "VTK CPU ray caster";
   if (system("command -v xvfb-run >/dev/null 2>&1") != 0) {
-    printf("  VTK CPU ray caster (vtk_vr.py): xvfb-run is not installed here; recorded on a quiet "
-           "host (PEERS.md, cthead, sample 1.0): 45 ms at 512x512, 168 ms at 1024x1024\n");
+    printf("  %s (vtk_vr.py): xvfb-run is not installed here; recorded on a quiet host "
+           "(PEERS.md, cthead, sample 1.0): %s\n", who,
+           gpu ? "136 ms at 512x512, 479 ms at 1024x1024" : "45 ms at 512x512, 168 ms at 1024x1024");
     return;
   }
   char cmd[8192];
   snprintf(cmd, sizeof cmd,
            "xvfb-run -a -s '-screen 0 1280x1100x24' python3 ../shared/bench/peers/vtk_vr.py '%s' "
-           "--size %d --mapper cpu --runs 3 2>/dev/null | grep '^RESULT'", vol, size);
+           "--size %d --mapper %s --runs 3 2>/dev/null | grep '^RESULT'", vol, size, mapper);
   FILE *p = popen(cmd, "r");
   char line[1024] = "";
   if (p) {
     if (!fgets(line, sizeof line, p)) line[0] = 0;
     pclose(p);
   }
-  printf("  VTK CPU ray caster, same run: %s", line[0] ? line : "(did not run)\n");
+  printf("  %s, same run: %s", who, line[0] ? line : "(did not run)\n");
 }
 
 int main(int argc, char **argv) {
@@ -186,13 +195,14 @@ int main(int argc, char **argv) {
   int sizes[4] = {512, 1024}, nsizes = 2, runs = 3;
   long threads = sysconf(_SC_NPROCESSORS_ONLN);
   int64_t budgets[8] = {0, 8 << 20, 4 << 20, 2 << 20};
-  int nbud = 4;
+  int nbud = 4, use_gl = 1;
   int modes[3] = {HOCT_RENDER_VOLUME, HOCT_RENDER_SURFACE, HOCT_RENDER_HYBRID}, nmodes = 3;
   for (int i = 1; i < argc; i++) {
     if (!strcmp(argv[i], "--scans") && i + 1 < argc) only = argv[++i];
     else if (!strcmp(argv[i], "--runs") && i + 1 < argc) runs = atoi(argv[++i]);
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atol(argv[++i]);
     else if (!strcmp(argv[i], "--fig6") && i + 1 < argc) fig6 = argv[++i];
+    else if (!strcmp(argv[i], "--no-gl")) use_gl = 0;
     else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
       nsizes = 0;
       for (char *s = strtok(argv[++i], ","); s && nsizes < 4; s = strtok(NULL, ",")) sizes[nsizes++] = atoi(s);
@@ -208,7 +218,7 @@ int main(int argc, char **argv) {
     } else if (argv[i][0] != '-') data = argv[i];
     else {
       fprintf(stderr, "usage: bench_render [--scans a,b] [--sizes 512,1024] [--budgets full,8,4,2] "
-                      "[--runs N] [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [DATA_DIR]\n");
+                      "[--runs N] [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl] [DATA_DIR]\n");
       return 2;
     }
   }
@@ -258,8 +268,8 @@ int main(int argc, char **argv) {
       focus = &teeth;
     }
     printf("\n## %s (iso %g, %s)\n\n", scans[si].name, scans[si].iso, scans[si].tf);
-    printf("| cut | texture | bricks | polygons | prepare s | size | mode | frame ms | CPU ms | PSNR dB | SSIM |\n");
-    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    printf("| cut | texture | bricks | polygons | prepare s | size | mode | frame ms | CPU ms | GL ms | GL CPU ms | PSNR dB | SSIM |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     FILE *md = NULL;
     if (fig6) {
       char p[4200];
@@ -276,6 +286,11 @@ int main(int argc, char **argv) {
       if (!prepare(t, s, budgets[bi], focus, (int)threads, &p)) {
         rc = 1;
         continue;
+      }
+      hoct_render_gl_context *gl = NULL; /* the OpenGL renderer beside, textures uploaded once */
+      if (use_gl && hoct_render_gl_open(p.d, NULL, &gl, &err)) {
+        printf("  OpenGL renderer: %s\n", err.msg);
+        gl = NULL;
       }
       char cutname[32];
       if (budgets[bi]) snprintf(cutname, sizeof cutname, "%g MiB", budgets[bi] / 1048576.0);
@@ -294,7 +309,9 @@ int main(int argc, char **argv) {
           hoct_render_stats st;
           int keep = sc.mode == HOCT_RENDER_HYBRID;
           double cpu = 0;
-          double f = frame(p.d, sc, runs, (int)threads, keep ? &im : NULL, &st, &cpu);
+          double f = frame(p.d, NULL, sc, runs, (int)threads, keep ? &im : NULL, &st, &cpu);
+          double fgl = NAN, cgl = 0;
+          if (gl) fgl = frame(p.d, gl, sc, runs, (int)threads, NULL, &st, &cgl);
           if (isnan(f)) {
             rc = 1;
             continue;
@@ -308,16 +325,16 @@ int main(int argc, char **argv) {
           }
           char b[32];
           snprintf(b, sizeof b, "%.2f MiB", p.cut->bytes / 1048576.0);
-          printf("| %s | %s | %lld | %lld | %.2f | %d | %s | %.1f | %.1f | %.2f | %.4f |\n", cutname, b,
+          printf("| %s | %s | %lld | %lld | %.2f | %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.4f |\n", cutname, b,
                  (long long)p.cut->count, (long long)st.polygons, p.seconds, sizes[zi],
                  sc.mode == HOCT_RENDER_VOLUME ? "volume" : sc.mode == HOCT_RENDER_SURFACE ? "surface" : "hybrid",
-                 f * 1e3, cpu * 1e3, q, ss);
+                 f * 1e3, cpu * 1e3, fgl * 1e3, gl ? cgl * 1e3 : NAN, q, ss);
           printf("RESULT tool=hoct bench=render scan=%s cut=%s texture_bytes=%lld bricks=%lld "
                  "polygons=%lld pieces=%lld size=%d mode=%d frame_s=%.5f cpu_s=%.5f psnr=%.3f ssim=%.5f "
-                 "speedup_vs_full=%.3f\n", scans[si].name, budgets[bi] ? cutname : "full",
+                 "speedup_vs_full=%.3f gl_frame_s=%.5f\n", scans[si].name, budgets[bi] ? cutname : "full",
                  (long long)p.cut->bytes, (long long)p.cut->count, (long long)st.polygons,
                  (long long)st.pieces, sizes[zi], (int)sc.mode, f, cpu, q, ss,
-                 keep && full_ms[zi] > 0 ? full_ms[zi] / f : NAN);
+                 keep && full_ms[zi] > 0 ? full_ms[zi] / f : NAN, fgl);
           if (fig6 && keep) {
             char png[4200];
             snprintf(png, sizeof png, "%s/fig6_%s.png", fig6,
@@ -331,12 +348,16 @@ int main(int argc, char **argv) {
           }
           hoct_image_free(im);
         }
+      hoct_render_gl_close(gl);
       hoct_cut_free(p.cut);
       hoct_render_data_free(p.d);
     }
     if (md) fclose(md);
     for (int zi = 0; zi < 4; zi++) hoct_image_free(ref[zi]);
-    for (int zi = 0; zi < nsizes; zi++) vtk_peer(path, sizes[zi]);
+    for (int zi = 0; zi < nsizes; zi++) {
+      vtk_peer(path, sizes[zi], "cpu");
+      if (use_gl) vtk_peer(path, sizes[zi], "gpu");
+    }
     hoct_hsurface_free(s);
     hoct_tree_free(t);
   }

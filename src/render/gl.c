@@ -39,19 +39,22 @@
 struct hoct_render_gl_context {
   render_egl egl;
   const hoct_render_data *d;
-  GLuint prog, vao, vbo, tf_tex, l1m_tex, fbo, fb_col, fb_dep;
+  GLuint prog, vao, vbo, tf_tex, fbo, fb_col, fb_dep;
   int fb_w, fb_h;
   GLuint *tex;            /* per brick, 0: not uploaded (no texels) */
   float (*knot)[3][KNOTS][2];
   int (*nknot)[3];
+  float (*reg)[12];       /* per axis: the longest uniform run of the lattice: lo, hi, texel
+                             index at lo, texels per index unit (the shader's fast path) */
   GLint max_tex, max_3d, max_rb, max_vp[2];
   char name[256];
   /* uniforms */
-  GLint u_mvp, u_axis, u_vol, u_tf, u_l1m, u_box_lo, u_box_hi, u_knot, u_nknot, u_n, u_persp,
+  GLint u_mvp, u_axis, u_vol, u_tf, u_box_lo, u_reg_lo, u_reg_hi, u_reg_u, u_reg_scale, u_box_hi, u_knot, u_nknot, u_n, u_persp,
       u_eye, u_fwd, u_m, u_ninv, u_origin, u_eye_w, u_fwd_w, u_tf_vmin, u_tf_scale,
       u_inv_unit, u_light, u_lcol, u_lights, u_color, u_mat, u_opacity, u_gradient;
   float *vbuf;            /* per-frame vertices */
   size_t vcap;
+  size_t gl_cap;          /* bytes of the GL vertex buffer */
 };
 
 static const char *VS =
@@ -81,11 +84,12 @@ static const char *FS =
     "flat in vec3 v_nrm;\n"
     "uniform sampler3D u_vol;\n"
     "uniform sampler1D u_tf;\n"
-    "uniform sampler1D u_l1m;\n"
+
     "uniform int u_axis, u_persp, u_lights, u_gradient;\n"
     "uniform vec3 u_box_lo, u_box_hi, u_n, u_eye, u_fwd, u_origin, u_eye_w, u_fwd_w, u_color;\n"
     "uniform vec2 u_knot[3 * KNOTS];\n"
     "uniform ivec3 u_nknot;\n"
+    "uniform vec3 u_reg_lo, u_reg_hi, u_reg_u, u_reg_scale;\n"
     "uniform mat3 u_m, u_ninv;\n"
     "uniform float u_tf_vmin, u_tf_scale, u_inv_unit, u_opacity;\n"
     "uniform vec3 u_light[2], u_lcol[2];\n"
@@ -104,6 +108,8 @@ static const char *FS =
     "  return k0.y;\n"
     "}\n"
     "vec3 tc(vec3 p) {\n"
+    "  if (all(greaterThanEqual(p, u_reg_lo)) && all(lessThanEqual(p, u_reg_hi)))\n"
+    "    return (u_reg_u + (p - u_reg_lo) * u_reg_scale + 0.5) / u_n;\n"
     "  return (vec3(tmap(0, p.x), tmap(1, p.y), tmap(2, p.z)) + 0.5) / u_n;\n"
     "}\n"
     "void main() {\n"
@@ -133,9 +139,8 @@ static const char *FS =
     "    float val = texture(u_vol, tc(q)).r;\n"
     "    float u = clamp((val - u_tf_vmin) * u_tf_scale, 0.0, 4095.0);\n"
     "    vec4 c = texture(u_tf, (u + 0.5) / 4096.0);\n"
-    "    if (c.a <= 0.0) discard;\n"
-    "    float l1m = texture(u_l1m, (u + 0.5) / 4096.0).r;\n"
-    "    float ac = 1.0 - exp(len * u_inv_unit * l1m);\n"
+    "    if (c.a >= 0.0) discard; /* log(1 - a) = 0: clear */\n"
+    "    float ac = 1.0 - exp(len * u_inv_unit * c.a);\n"
     "    o_col = vec4(c.rgb * ac, ac);\n"
     "    o_dep = vec4(0.0);\n"
     "    return;\n"
@@ -242,7 +247,6 @@ void hoct_render_gl_close(hoct_render_gl_context *g) {
         if (g->tex[i]) glDeleteTextures(1, &g->tex[i]);
     }
     if (g->tf_tex) glDeleteTextures(1, &g->tf_tex);
-    if (g->l1m_tex) glDeleteTextures(1, &g->l1m_tex);
     if (g->fb_col) glDeleteTextures(1, &g->fb_col);
     if (g->fb_dep) glDeleteTextures(1, &g->fb_dep);
     if (g->fbo) glDeleteFramebuffers(1, &g->fbo);
@@ -254,6 +258,7 @@ void hoct_render_gl_close(hoct_render_gl_context *g) {
   free(g->tex);
   free(g->knot);
   free(g->nknot);
+  free(g->reg);
   free(g->vbuf);
   free(g);
 }
@@ -314,7 +319,7 @@ static hoct_status open_context(hoct_render_gl_context **out, hoct_error *err) {
     return st;
   }
 #define U(x) g->x = glGetUniformLocation(g->prog, #x)
-  U(u_mvp); U(u_axis); U(u_vol); U(u_tf); U(u_l1m); U(u_box_lo); U(u_box_hi); U(u_knot);
+  U(u_mvp); U(u_axis); U(u_vol); U(u_tf); U(u_box_lo); U(u_reg_lo); U(u_reg_hi); U(u_reg_u); U(u_reg_scale); U(u_box_hi); U(u_knot);
   U(u_nknot); U(u_n); U(u_persp); U(u_eye); U(u_fwd); U(u_m); U(u_ninv); U(u_origin);
   U(u_eye_w); U(u_fwd_w); U(u_tf_vmin); U(u_tf_scale); U(u_inv_unit); U(u_light); U(u_lcol);
   U(u_lights); U(u_color); U(u_mat); U(u_opacity); U(u_gradient);
@@ -328,17 +333,12 @@ static hoct_status open_context(hoct_render_gl_context **out, hoct_error *err) {
   glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, stride, (void *)(3 * sizeof(float)));
   glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, stride, (void *)(7 * sizeof(float)));
   for (GLuint i = 0; i < 3; i++) glEnableVertexAttribArray(i);
-  GLuint t1[2];
-  glGenTextures(2, t1);
-  g->tf_tex = t1[0], g->l1m_tex = t1[1];
-  for (int i = 0; i < 2; i++) {
-    glBindTexture(GL_TEXTURE_1D, t1[i]);
-    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexImage1D(GL_TEXTURE_1D, 0, i ? GL_R32F : GL_RGBA32F, RENDER_TF_TABLE, 0,
-                 i ? GL_RED : GL_RGBA, GL_FLOAT, NULL);
-  }
+  glGenTextures(1, &g->tf_tex);
+  glBindTexture(GL_TEXTURE_1D, g->tf_tex);
+  glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexImage1D(GL_TEXTURE_1D, 0, GL_RGBA32F, RENDER_TF_TABLE, 0, GL_RGBA, GL_FLOAT, NULL);
   glGenFramebuffers(1, &g->fbo);
   if ((st = gl_check("setting up", err))) {
     hoct_render_gl_close(g);
@@ -371,7 +371,8 @@ hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opt
   g->tex = calloc(nb, sizeof *g->tex);
   g->knot = calloc(nb, sizeof *g->knot);
   g->nknot = calloc(nb, sizeof *g->nknot);
-  if (!g->tex || !g->knot || !g->nknot) {
+  g->reg = calloc(nb, sizeof *g->reg);
+  if (!g->tex || !g->knot || !g->nknot || !g->reg) {
     hoct_render_gl_close(g);
     return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory for %lld bricks",
                      (long long)d->nbricks);
@@ -397,6 +398,17 @@ hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opt
         return st;
       }
       g->nknot[i][a] = c;
+      float *rg = g->reg[i] + 4 * a, best = -1;
+      rg[0] = 1, rg[1] = 0, rg[2] = 0, rg[3] = 0; /* empty: lo > hi */
+      for (int k = 0; k + 1 < c; k++) {
+        float w = g->knot[i][a][k + 1][0] - g->knot[i][a][k][0];
+        if (w > best && w > 0) {
+          best = w;
+          rg[0] = g->knot[i][a][k][0], rg[1] = g->knot[i][a][k + 1][0];
+          rg[2] = g->knot[i][a][k][1];
+          rg[3] = (g->knot[i][a][k + 1][1] - g->knot[i][a][k][1]) / w;
+        }
+      }
     }
     glGenTextures(1, &g->tex[i]);
     glBindTexture(GL_TEXTURE_3D, g->tex[i]);
@@ -461,11 +473,12 @@ static int cmp_pkey(const void *a, const void *b) {
 
 /* The pieces of slab s of brick plan bp, back to front (by their centroids' distance). */
 static void emit_slab(vbuilder *B, const hoct_render_data *d, const render_view *v,
-                      const render_plan *P, const render_brick_plan *bp, int s, pkey *keys) {
+                      const render_plan *P, const render_brick_plan *bp, int s, pkey *keys,
+                      const size_t *byslab, const size_t *start) {
   size_t nk = 0;
-  for (size_t k = 0; k < bp->npieces; k++) {
+  for (size_t q = start[s]; q < start[s + 1]; q++) {
+    size_t k = byslab[q];
     const render_piece *pc = &P->pieces[bp->piece0 + k];
-    if (pc->slab != s) continue;
     const render_poly *poly = &d->polys[pc->poly];
     double c[3] = {0, 0, 0}, w[3];
     for (int i = 0; i < poly->n; i++)
@@ -546,7 +559,8 @@ static void slice_margin(const render_view *v, const render_brick *b, const rend
 /* Brick plan bp's slices and pieces back to front into B. */
 static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view *v,
                        const render_plan *P, const render_brick_plan *bp, int volume,
-                       pkey *keys, int *order, unsigned char *done) {
+                       pkey *keys, int *order, unsigned char *done, size_t *byslab,
+                       size_t *start) {
   const render_brick *b = &d->bricks[bp->brick];
   int a = bp->axis, m = bp->nslices;
   const double *L = bp->layer;
@@ -567,13 +581,22 @@ static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view
   if (vol) slice_margin(v, b, bp, margin);
   memset(done, 0, (size_t)(m > 1 ? m - 1 : 1));
   int has_pieces = bp->npieces > 0;
+  if (has_pieces) { /* the pieces by slab (counting sort, in plan order within a slab) */
+    int ns = m > 1 ? m - 1 : 1;
+    memset(start, 0, sizeof(size_t) * (size_t)(ns + 1));
+    for (size_t k = 0; k < bp->npieces; k++) start[P->pieces[bp->piece0 + k].slab + 1]++;
+    for (int q = 0; q < ns; q++) start[q + 1] += start[q];
+    for (size_t k = 0; k < bp->npieces; k++) byslab[start[P->pieces[bp->piece0 + k].slab]++] = k;
+    for (int q = ns; q > 0; q--) start[q] = start[q - 1];
+    start[0] = 0;
+  }
   if (has_pieces && m < 2) {
     /* one slice: its pieces (slab 0) lie behind it for rays going up the axis (the CPU's
      * keys), in front of it otherwise */
     double e = v->projection == HOCT_PERSPECTIVE ? L[0] - v->eye_index[a] : v->fwd_index[a];
-    if (e >= 0) emit_slab(B, d, v, P, bp, 0, keys);
+    if (e >= 0) emit_slab(B, d, v, P, bp, 0, keys, byslab, start);
     if (vol && m == 1 && bp->slice_alpha[0] > 0) emit_slice(B, b, bp, 0, margin);
-    if (e < 0) emit_slab(B, d, v, P, bp, 0, keys);
+    if (e < 0) emit_slab(B, d, v, P, bp, 0, keys, byslab, start);
     return;
   }
   for (int i = 0; i < no; i++) {
@@ -583,14 +606,14 @@ static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view
       int jn = order[i + 1];
       if (abs(jn - j) == 1) {
         int s = j < jn ? j : jn;
-        if (!done[s]) emit_slab(B, d, v, P, bp, s, keys);
+        if (!done[s]) emit_slab(B, d, v, P, bp, s, keys, byslab, start);
         done[s] = 1;
       }
     }
   }
   if (has_pieces)
     for (int s = 0; s < m - 1; s++)
-      if (!done[s]) emit_slab(B, d, v, P, bp, s, keys);
+      if (!done[s]) emit_slab(B, d, v, P, bp, s, keys, byslab, start);
 }
 
 static hoct_status ensure_fb(hoct_render_gl_context *g, int w, int h, hoct_error *err) {
@@ -659,13 +682,16 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   pkey *keys = malloc(sizeof *keys * maxp);
   int *order = malloc(sizeof(int) * (size_t)maxm);
   unsigned char *done = malloc((size_t)maxm);
-  if (!first || !keys || !order || !done) B.nomem = 1;
+  size_t *byslab = malloc(sizeof(size_t) * maxp), *start = malloc(sizeof(size_t) * (size_t)(maxm + 1));
+  if (!first || !keys || !order || !done || !byslab || !start) B.nomem = 1;
   for (int64_t i = 0; i < plan.count && !B.nomem; i++) {
     first[i] = B.n;
     const render_brick_plan *bp = &plan.b[i];
     if (bp->bbox[0] > bp->bbox[2] || bp->bbox[1] > bp->bbox[3]) continue; /* off screen */
-    emit_brick(&B, d, &v, &plan, bp, volume, keys, order, done);
+    emit_brick(&B, d, &v, &plan, bp, volume, keys, order, done, byslab, start);
   }
+  free(byslab);
+  free(start);
   if (!B.nomem) first[plan.count] = B.n;
   free(keys);
   free(order);
@@ -695,18 +721,28 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   glUseProgram(g->prog);
   glBindVertexArray(g->vao);
   glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
-  glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)(B.n * VFLOATS * sizeof(float)), B.n ? B.v : NULL,
-               GL_STREAM_DRAW);
-  /* transfer function */
-  glActiveTexture(GL_TEXTURE1);
-  glBindTexture(GL_TEXTURE_1D, g->tf_tex);
-  glTexSubImage1D(GL_TEXTURE_1D, 0, 0, RENDER_TF_TABLE, GL_RGBA, GL_FLOAT, plan.tf->rgba);
-  glActiveTexture(GL_TEXTURE2);
-  glBindTexture(GL_TEXTURE_1D, g->l1m_tex);
-  glTexSubImage1D(GL_TEXTURE_1D, 0, 0, RENDER_TF_TABLE, GL_RED, GL_FLOAT, plan.tf->log1m);
+  /* the buffer grows and is then rewritten in place: a new store every frame costs the
+   * driver an allocation and its page faults */
+  size_t bytes = B.n * VFLOATS * sizeof(float);
+  if (bytes > g->gl_cap) {
+    size_t cap = bytes + bytes / 4;
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)cap, NULL, GL_DYNAMIC_DRAW);
+    g->gl_cap = cap;
+  }
+  if (bytes) glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, B.v);
+  /* transfer function: colour and log(1 - opacity) (0: clear), linear between entries */
+  {
+    static float tfv[RENDER_TF_TABLE][4];
+    for (int i = 0; i < RENDER_TF_TABLE; i++) {
+      memcpy(tfv[i], plan.tf->rgba[i], 3 * sizeof(float));
+      tfv[i][3] = plan.tf->rgba[i][3] > 0 ? plan.tf->log1m[i] : 0;
+    }
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_1D, g->tf_tex);
+    glTexSubImage1D(GL_TEXTURE_1D, 0, 0, RENDER_TF_TABLE, GL_RGBA, GL_FLOAT, tfv);
+  }
   glUniform1i(g->u_vol, 0);
   glUniform1i(g->u_tf, 1);
-  glUniform1i(g->u_l1m, 2);
   float mvp[16];
   render_view_matrix(&v, mvp);
   glUniformMatrix4fv(g->u_mvp, 1, GL_FALSE, mvp);
@@ -766,6 +802,11 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     glUniform3f(g->u_n, (float)b->n[0], (float)b->n[1], (float)b->n[2]);
     glUniform3i(g->u_nknot, g->nknot[bi][0], g->nknot[bi][1], g->nknot[bi][2]);
     glUniform2fv(g->u_knot, 3 * KNOTS, &g->knot[bi][0][0][0]);
+    const float *rg = g->reg[bi];
+    glUniform3f(g->u_reg_lo, rg[0], rg[4], rg[8]);
+    glUniform3f(g->u_reg_hi, rg[1], rg[5], rg[9]);
+    glUniform3f(g->u_reg_u, rg[2], rg[6], rg[10]);
+    glUniform3f(g->u_reg_scale, rg[3], rg[7], rg[11]);
     glDrawArrays(GL_TRIANGLES, (GLint)first[i], (GLsizei)n);
     if (o && o->progress && (i & 255) == 255 &&
         o->progress(o->progress_ctx, "render", 0.9 * (double)(i + 1) / (double)plan.count)) {
