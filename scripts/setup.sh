@@ -7,10 +7,13 @@ SUDO=""
 export DEBIAN_FRONTEND=noninteractive
 # NIfTI: CMake finds libniftiio (libniftiio-dev), libznz (libznz-dev) and nifti1.h
 # (libnifti2-dev; libniftiio-dev pulls in neither of the last two).
+# OpenGL renderer: glvnd's EGL and OpenGL (libegl-dev, libgl-dev) and Mesa's EGL and drivers
+# (libegl-mesa0, libgl1-mesa-dri: llvmpipe where there is no GPU).
 PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       libniftiio-dev libznz-dev libnifti2-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev
-      libpng-dev libcjson-dev"
+      libpng-dev libcjson-dev
+      libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

@@ -3,14 +3,13 @@
 #ifdef HOCT_HAVE_GL
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
-#include <pthread.h>
 #include <string.h>
 #include "render/gl_egl.h"
 
-/* EGL displays are one per platform and device, shared by every context on them: a display is
- * terminated when its last renderer closes (this count, not a result, is the only shared state). */
-static pthread_mutex_t open_lock = PTHREAD_MUTEX_INITIALIZER;
-static int open_count;
+/* EGL displays are one per platform and device, shared by every context of the process: a
+ * display once initialised stays so (eglTerminate would pull it from under another renderer
+ * of the process, and unloading Mesa's driver loses a few of its allocations, which
+ * LeakSanitizer reports). Closing a renderer destroys its context and surface only. */
 
 static int has_ext(const char *list, const char *name) {
   if (!list) return 0;
@@ -37,12 +36,6 @@ static const char *egl_error_name(EGLint e) {
 }
 
 /* Initialises display dpy and makes a 3.3 core context on it; 0 on failure (why set). */
-static void terminate(EGLDisplay dpy) {
-  pthread_mutex_lock(&open_lock);
-  if (open_count == 0) eglTerminate(dpy);
-  pthread_mutex_unlock(&open_lock);
-}
-
 static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *code) {
   EGLint major = 0, minor = 0;
   if (dpy == EGL_NO_DISPLAY) { *why = "no display"; *code = eglGetError(); return 0; }
@@ -54,7 +47,6 @@ static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *
   if (!eglBindAPI(EGL_OPENGL_API)) {
     *why = "the EGL driver has no desktop OpenGL";
     *code = eglGetError();
-    terminate(dpy);
     return 0;
   }
   const char *ext = eglQueryString(dpy, EGL_EXTENSIONS);
@@ -73,7 +65,6 @@ static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *
     if (!eglChooseConfig(dpy, cfg_attr, &cfg, 1, &n) || n < 1) {
       *why = "no EGL config for desktop OpenGL";
       *code = eglGetError();
-      terminate(dpy);
       return 0;
     }
     configless = 0;
@@ -83,7 +74,6 @@ static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *
   if (ctx == EGL_NO_CONTEXT) {
     *why = "no OpenGL 3.3 core context";
     *code = eglGetError();
-    terminate(dpy);
     return 0;
   }
   EGLSurface surf = EGL_NO_SURFACE;
@@ -94,7 +84,6 @@ static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *
       *why = "no pbuffer surface";
       *code = eglGetError();
       eglDestroyContext(dpy, ctx);
-      terminate(dpy);
       return 0;
     }
   }
@@ -103,13 +92,9 @@ static int try_display(EGLDisplay dpy, render_egl *e, const char **why, EGLint *
     *code = eglGetError();
     if (surf != EGL_NO_SURFACE) eglDestroySurface(dpy, surf);
     eglDestroyContext(dpy, ctx);
-    terminate(dpy);
     return 0;
   }
   e->display = dpy, e->context = ctx, e->surface = surf;
-  pthread_mutex_lock(&open_lock);
-  open_count++;
-  pthread_mutex_unlock(&open_lock);
   return 1;
 }
 
@@ -180,9 +165,6 @@ void render_egl_close(render_egl *e) {
   eglMakeCurrent(e->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   if (e->surface) eglDestroySurface(e->display, e->surface);
   eglDestroyContext(e->display, e->context);
-  pthread_mutex_lock(&open_lock);
-  if (--open_count == 0) eglTerminate(e->display);
-  pthread_mutex_unlock(&open_lock);
   eglReleaseThread();
   memset(e, 0, sizeof *e);
 }
