@@ -35,6 +35,9 @@
 
 #define KNOTS 16      /* lattice knots per axis of a brick */
 #define VFLOATS 10    /* per vertex: position 3, info 4, normal 3 */
+#define TILES 4       /* a slice's cross-section in TILES x TILES tiles, each drawn where its
+                         texels can be seen */
+#define TILE_PAD 3    /* texels beyond a tile that its samples may reach */
 
 struct hoct_render_gl_context {
   render_egl egl;
@@ -44,6 +47,9 @@ struct hoct_render_gl_context {
   GLuint *tex;            /* per brick, 0: not uploaded (no texels) */
   float (*knot)[3][KNOTS][2];
   int (*nknot)[3];
+  float **tiles;          /* per brick, per axis a, per texel layer, per tile of the cross-
+                             section (TILES x TILES): min and max of the texels within TILE_PAD
+                             of the tile (empty tiles of a slice are not drawn) */
   float (*reg)[12];       /* per axis: the longest uniform run of the lattice: lo, hi, texel
                              index at lo, texels per index unit (the shader's fast path) */
   GLint max_tex, max_3d, max_rb, max_vp[2];
@@ -259,6 +265,9 @@ void hoct_render_gl_close(hoct_render_gl_context *g) {
   free(g->knot);
   free(g->nknot);
   free(g->reg);
+  if (g->tiles && g->d)
+    for (int64_t i = 0; i < g->d->nbricks; i++) free(g->tiles[i]);
+  free(g->tiles);
   free(g->vbuf);
   free(g);
 }
@@ -358,6 +367,49 @@ hoct_status hoct_render_gl_probe(char *info, size_t cap, hoct_error *err) {
   return HOCT_OK;
 }
 
+/* first texel of tile k of n texels */
+static int tile_start(int n, int k) {
+  return (int)((int64_t)k * n / TILES);
+}
+
+/* The tiles' value ranges of brick b: axis a's at offset tile_offset(b, a). */
+static size_t tile_offset(const render_brick *b, int a) {
+  size_t off = 0;
+  for (int c = 0; c < a; c++) off += (size_t)b->n[c] * TILES * TILES * 2;
+  return off;
+}
+
+static float *brick_tiles(const render_brick *b) {
+  float *t = malloc(sizeof(float) * tile_offset(b, 3));
+  if (!t) return NULL;
+  size_t sy = (size_t)b->n[0], sz = sy * (size_t)b->n[1];
+  for (int a = 0; a < 3; a++) {
+    int u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2;
+    size_t st[3] = {1, sy, sz};
+    float *o = t + tile_offset(b, a);
+    for (int layer = 0; layer < b->n[a]; layer++)
+      for (int kw = 0; kw < TILES; kw++)
+        for (int ku = 0; ku < TILES; ku++) {
+          int u0 = tile_start(b->n[u], ku) - TILE_PAD, u1 = tile_start(b->n[u], ku + 1) + TILE_PAD;
+          int w0 = tile_start(b->n[w], kw) - TILE_PAD, w1 = tile_start(b->n[w], kw + 1) + TILE_PAD;
+          if (u0 < 0) u0 = 0;
+          if (w0 < 0) w0 = 0;
+          if (u1 > b->n[u] - 1) u1 = b->n[u] - 1;
+          if (w1 > b->n[w] - 1) w1 = b->n[w] - 1;
+          float lo = INFINITY, hi = -INFINITY;
+          for (int y = w0; y <= w1; y++)
+            for (int x = u0; x <= u1; x++) {
+              float v = b->tex[(size_t)layer * st[a] + (size_t)x * st[u] + (size_t)y * st[w]];
+              if (v < lo) lo = v;
+              if (v > hi) hi = v;
+            }
+          float *r = o + 2 * (((size_t)layer * TILES + (size_t)kw) * TILES + (size_t)ku);
+          r[0] = lo, r[1] = hi;
+        }
+  }
+  return t;
+}
+
 hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opts *o,
                                 hoct_render_gl_context **out, hoct_error *err) {
   (void)o;
@@ -372,7 +424,8 @@ hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opt
   g->knot = calloc(nb, sizeof *g->knot);
   g->nknot = calloc(nb, sizeof *g->nknot);
   g->reg = calloc(nb, sizeof *g->reg);
-  if (!g->tex || !g->knot || !g->nknot || !g->reg) {
+  g->tiles = calloc(nb, sizeof *g->tiles);
+  if (!g->tex || !g->knot || !g->nknot || !g->reg || !g->tiles) {
     hoct_render_gl_close(g);
     return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory for %lld bricks",
                      (long long)d->nbricks);
@@ -431,6 +484,11 @@ hoct_status hoct_render_gl_open(const hoct_render_data *d, const hoct_render_opt
       return st;
     }
   }
+  for (int64_t i = 0; i < d->nbricks; i++)
+    if (!(g->tiles[i] = brick_tiles(&d->bricks[i]))) {
+      hoct_render_gl_close(g);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory for the bricks' tiles");
+    }
   *out = g;
   return HOCT_OK;
 }
@@ -514,21 +572,79 @@ static void emit_slab(vbuilder *B, const hoct_render_data *d, const render_view 
   }
 }
 
-static void emit_slice(vbuilder *B, const render_brick *b, const render_brick_plan *bp, int j,
-                       const double margin[3]) {
-  int a = bp->axis, u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2, m = bp->nslices;
-  const double *L = bp->layer;
-  float info[4] = {0, (float)L[j], (float)(j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j]),
-                   (float)(j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j])};
+/* What decides which tiles of a slice are drawn: the brick's tile ranges on the slicing axis
+ * (NULL: the whole quad) and, per transfer-function entry, how many entries up to it have
+ * opacity (a range is clear when none has). */
+typedef struct tile_ctx {
+  const float *ranges;
+  const int *nz;               /* RENDER_TF_TABLE + 1 */
+  const render_tf_table *tf;
+} tile_ctx;
+
+static int range_visible(const tile_ctx *T, double lo, double hi) {
+  double a = (lo - T->tf->vmin) * T->tf->scale, b = (hi - T->tf->vmin) * T->tf->scale;
+  int i0 = (int)floor(a), i1 = (int)ceil(b);
+  if (i0 < 0) i0 = 0;
+  if (i1 > RENDER_TF_TABLE - 1) i1 = RENDER_TF_TABLE - 1;
+  if (i0 > RENDER_TF_TABLE - 1) i0 = RENDER_TF_TABLE - 1;
+  if (i1 < 0) i1 = 0;
+  return T->nz[i1 + 1] - T->nz[i0] > 0;
+}
+
+static void emit_quad(vbuilder *B, int a, int u, int w, double L, double u0, double u1, double w0,
+                      double w1, const float info[4]) {
   double q[4][3];
   for (int c = 0; c < 4; c++) {
-    q[c][a] = L[j];
-    q[c][u] = (c & 1) ? (double)b->box[u + 3] + margin[u] : (double)b->box[u] - margin[u];
-    q[c][w] = (c & 2) ? (double)b->box[w + 3] + margin[w] : (double)b->box[w] - margin[w];
+    q[c][a] = L;
+    q[c][u] = (c & 1) ? u1 : u0;
+    q[c][w] = (c & 2) ? w1 : w0;
   }
   static const double zero[3] = {0, 0, 0};
   static const int tri[6] = {0, 1, 3, 0, 3, 2};
   for (int i = 0; i < 6; i++) put(B, q[tri[i]], info, zero);
+}
+
+static void emit_slice(vbuilder *B, const render_brick *b, const render_brick_plan *bp, int j,
+                       const double margin[3], const tile_ctx *T) {
+  int a = bp->axis, u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2, m = bp->nslices;
+  const double *L = bp->layer;
+  float info[4] = {0, (float)L[j], (float)(j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j]),
+                   (float)(j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j])};
+  double U0 = (double)b->box[u] - margin[u], U1 = (double)b->box[u + 3] + margin[u];
+  double W0 = (double)b->box[w] - margin[w], W1 = (double)b->box[w + 3] + margin[w];
+  /* tiles only where a ray's samples stay within TILE_PAD texels of the tile it crosses */
+  double st = (double)b->stride;
+  if (!T || !T->ranges || margin[u] > 2 * st || margin[w] > 2 * st) {
+    emit_quad(B, a, u, w, L[j], U0, U1, W0, W1, info);
+    return;
+  }
+  int t = j + b->border, t0 = t > 0 ? t - 1 : 0, t1 = t < b->n[a] - 1 ? t + 1 : b->n[a] - 1;
+  int vis[TILES][TILES], all = 1;
+  for (int kw = 0; kw < TILES; kw++)
+    for (int ku = 0; ku < TILES; ku++) {
+      float lo = INFINITY, hi = -INFINITY;
+      for (int l = t0; l <= t1; l++) {
+        const float *r = T->ranges + 2 * (((size_t)l * TILES + (size_t)kw) * TILES + (size_t)ku);
+        if (r[0] < lo) lo = r[0];
+        if (r[1] > hi) hi = r[1];
+      }
+      vis[kw][ku] = range_visible(T, lo, hi);
+      all &= vis[kw][ku];
+    }
+  if (all) {
+    emit_quad(B, a, u, w, L[j], U0, U1, W0, W1, info);
+    return;
+  }
+  /* the tiles' bounds: texel positions inside, the quad's widened edges outside */
+  double bu[TILES + 1], bw[TILES + 1];
+  for (int k = 0; k <= TILES; k++) {
+    bu[k] = k == 0 ? U0 : k == TILES ? U1 : b->pos[u][tile_start(b->n[u], k)];
+    bw[k] = k == 0 ? W0 : k == TILES ? W1 : b->pos[w][tile_start(b->n[w], k)];
+  }
+  for (int kw = 0; kw < TILES; kw++)
+    for (int ku = 0; ku < TILES; ku++)
+      if (vis[kw][ku] && bu[ku + 1] > bu[ku] && bw[kw + 1] > bw[kw])
+        emit_quad(B, a, u, w, L[j], bu[ku], bu[ku + 1], bw[kw], bw[kw + 1], info);
 }
 
 /* How far a ray can go sideways (index units, per axis) while crossing half a slab of brick
@@ -559,6 +675,7 @@ static void slice_margin(const render_view *v, const render_brick *b, const rend
 /* Brick plan bp's slices and pieces back to front into B. */
 static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view *v,
                        const render_plan *P, const render_brick_plan *bp, int volume,
+                       const tile_ctx *T,
                        pkey *keys, int *order, unsigned char *done, size_t *byslab,
                        size_t *start) {
   const render_brick *b = &d->bricks[bp->brick];
@@ -595,13 +712,13 @@ static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view
      * keys), in front of it otherwise */
     double e = v->projection == HOCT_PERSPECTIVE ? L[0] - v->eye_index[a] : v->fwd_index[a];
     if (e >= 0) emit_slab(B, d, v, P, bp, 0, keys, byslab, start);
-    if (vol && m == 1 && bp->slice_alpha[0] > 0) emit_slice(B, b, bp, 0, margin);
+    if (vol && m == 1 && bp->slice_alpha[0] > 0) emit_slice(B, b, bp, 0, margin, T);
     if (e < 0) emit_slab(B, d, v, P, bp, 0, keys, byslab, start);
     return;
   }
   for (int i = 0; i < no; i++) {
     int j = order[i];
-    if (vol && bp->slice_alpha[j] > 0) emit_slice(B, b, bp, j, margin);
+    if (vol && bp->slice_alpha[j] > 0) emit_slice(B, b, bp, j, margin, T);
     if (has_pieces && i + 1 < no) {
       int jn = order[i + 1];
       if (abs(jn - j) == 1) {
@@ -678,6 +795,9 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     if (plan.b[i].npieces > maxp) maxp = plan.b[i].npieces;
   }
   vbuilder B = {g->vbuf, 0, g->vcap, 0};
+  static _Thread_local int nz[RENDER_TF_TABLE + 1];
+  nz[0] = 0;
+  for (int i = 0; i < RENDER_TF_TABLE; i++) nz[i + 1] = nz[i] + (plan.tf->rgba[i][3] > 0);
   size_t *first = malloc(sizeof(size_t) * (size_t)(plan.count + 1));
   pkey *keys = malloc(sizeof *keys * maxp);
   int *order = malloc(sizeof(int) * (size_t)maxm);
@@ -688,7 +808,9 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     first[i] = B.n;
     const render_brick_plan *bp = &plan.b[i];
     if (bp->bbox[0] > bp->bbox[2] || bp->bbox[1] > bp->bbox[3]) continue; /* off screen */
-    emit_brick(&B, d, &v, &plan, bp, volume, keys, order, done, byslab, start);
+    tile_ctx T = {g->tiles[bp->brick] + tile_offset(&d->bricks[bp->brick], bp->axis), nz,
+                  plan.tf};
+    emit_brick(&B, d, &v, &plan, bp, volume, &T, keys, order, done, byslab, start);
   }
   free(byslab);
   free(start);
