@@ -27,7 +27,7 @@ NOEGL="__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent"
 env $NOEGL "$HOCT" render "$T/s.hoct" --iso 1000 --size 24x20 --renderer gl -o "$T/x.png" \
   >"$W/out" 2>"$W/err"
 [ $? -eq 1 ] || fail "--renderer gl without EGL: want exit 1"
-err_has "EGL"
+grep -E -q "EGL|OpenGL" "$W/err" || fail "--renderer gl without EGL: no reason: $(cat "$W/err")"
 no_file "$T/x.png"
 env $NOEGL "$HOCT" render "$T/s.hoct" --iso 1000 --size 24x20 -o "$T/fb.png" >"$W/out" 2>"$W/err" ||
   fail "auto without EGL: exit $?"
