@@ -61,6 +61,8 @@ struct hoct_render_gl_context {
   float *vbuf;            /* per-frame vertices */
   size_t vcap;
   size_t gl_cap;          /* bytes of the GL vertex buffer */
+  int nz[RENDER_TF_TABLE + 1];         /* per frame: opaque table entries up to each */
+  float tfv[RENDER_TF_TABLE][4];       /* per frame: the transfer-function texture */
 };
 
 static const char *VS =
@@ -795,7 +797,7 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     if (plan.b[i].npieces > maxp) maxp = plan.b[i].npieces;
   }
   vbuilder B = {g->vbuf, 0, g->vcap, 0};
-  static _Thread_local int nz[RENDER_TF_TABLE + 1];
+  int *nz = g->nz;
   nz[0] = 0;
   for (int i = 0; i < RENDER_TF_TABLE; i++) nz[i + 1] = nz[i] + (plan.tf->rgba[i][3] > 0);
   size_t *first = malloc(sizeof(size_t) * (size_t)(plan.count + 1));
@@ -854,7 +856,7 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   if (bytes) glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)bytes, B.v);
   /* transfer function: colour and log(1 - opacity) (0: clear), linear between entries */
   {
-    static float tfv[RENDER_TF_TABLE][4];
+    float (*tfv)[4] = g->tfv;
     for (int i = 0; i < RENDER_TF_TABLE; i++) {
       memcpy(tfv[i], plan.tf->rgba[i], 3 * sizeof(float));
       tfv[i][3] = plan.tf->rgba[i][3] > 0 ? plan.tf->log1m[i] : 0;
