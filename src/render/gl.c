@@ -991,14 +991,7 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   free(col);
   free(dep);
   if (stats) {
-    memset(stats, 0, sizeof *stats);
-    for (int64_t i = 0; i < plan.count; i++)
-      if (plan.b[i].bbox[0] <= plan.b[i].bbox[2] && plan.b[i].bbox[1] <= plan.b[i].bbox[3])
-        stats->bricks++;
-    stats->texture_bytes = d->texture_bytes;
-    stats->slices = plan.slices;
-    stats->polygons = d->surface_polygons;
-    stats->pieces = (int64_t)plan.npieces;
+    render_plan_stats(d, &plan, stats);
     stats->seconds = now() - t0;
   }
   render_plan_free(&plan);

@@ -184,6 +184,9 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
                               const hoct_scene *sc, int volume, int surface, int threads,
                               render_plan *p, hoct_error *err);
 void render_plan_free(render_plan *p);
+/* The stats of a frame drawn from p (all but seconds, which is set to 0): bricks on screen,
+ * texture bytes, slices, polygons, pieces. Shared by both renderers. */
+void render_plan_stats(const hoct_render_data *d, const render_plan *p, hoct_render_stats *st);
 
 /* ---- PNG (png.c) ------------------------------------------------------------------------ */
 

@@ -318,3 +318,13 @@ nomem:
   return hoct_fail(err, HOCT_ERR_NOMEM, "render: out of memory planning %lld bricks",
                    (long long)d->nbricks);
 }
+
+void render_plan_stats(const hoct_render_data *d, const render_plan *p, hoct_render_stats *st) {
+  memset(st, 0, sizeof *st);
+  for (int64_t i = 0; i < p->count; i++)
+    if (p->b[i].bbox[0] <= p->b[i].bbox[2] && p->b[i].bbox[1] <= p->b[i].bbox[3]) st->bricks++;
+  st->texture_bytes = d->texture_bytes;
+  st->slices = p->slices;
+  st->polygons = d->surface_polygons;
+  st->pieces = (int64_t)p->npieces;
+}
