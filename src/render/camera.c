@@ -181,3 +181,13 @@ void render_view_matrix(const render_view *v, float mvp[16]) {
   for (int c = 0; c < 4; c++)
     for (int r = 0; r < 4; r++) mvp[c * 4 + r] = (float)R[r][c];
 }
+
+void render_view_light(const render_view *v, const double cam[3], double w[3]) {
+  double n = 0;
+  for (int c = 0; c < 3; c++) {
+    w[c] = cam[0] * v->right[c] + cam[1] * v->up[c] - cam[2] * v->fwd[c];
+    n += w[c] * w[c];
+  }
+  n = sqrt(n);
+  for (int c = 0; c < 3; c++) w[c] /= n;
+}

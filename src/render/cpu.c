@@ -360,16 +360,7 @@ hoct_status hoct_render_cpu(const hoct_render_data *d, const hoct_scene *sc,
   atomic_init(&J.nomem, 0);
   atomic_init(&J.cancel, 0);
   atomic_init(&J.done, 0);
-  for (int l = 0; l < sc->lights; l++) {
-    const double *ld = sc->light[l].direction;
-    double w[3], n = 0;
-    for (int c = 0; c < 3; c++) {
-      w[c] = ld[0] * v.right[c] + ld[1] * v.up[c] - ld[2] * v.fwd[c];
-      n += w[c] * w[c];
-    }
-    n = sqrt(n);
-    for (int c = 0; c < 3; c++) J.light[l][c] = w[c] / n;
-  }
+  for (int l = 0; l < sc->lights; l++) render_view_light(&v, sc->light[l].direction, J.light[l]);
   util_par_run(threads, (size_t)J.ntiles, render_tile, &J);
   for (int w = 0; w < threads; w++) free(sw[w].f);
   free(sw);

@@ -891,15 +891,10 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   glUniform1f(g->u_inv_unit, (float)(1 / unit));
   float light[2][3] = {{0}}, lcol[2][3] = {{0}};
   for (int l = 0; l < sc->lights; l++) {
-    const double *ld = sc->light[l].direction;
-    double w[3], n = 0;
+    double w[3];
+    render_view_light(&v, sc->light[l].direction, w);
     for (int c = 0; c < 3; c++) {
-      w[c] = ld[0] * v.right[c] + ld[1] * v.up[c] - ld[2] * v.fwd[c];
-      n += w[c] * w[c];
-    }
-    n = sqrt(n);
-    for (int c = 0; c < 3; c++) {
-      light[l][c] = (float)(w[c] / n);
+      light[l][c] = (float)w[c];
       lcol[l][c] = (float)(sc->light[l].color[c] * sc->light[l].intensity);
     }
   }

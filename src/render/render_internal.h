@@ -137,6 +137,9 @@ void render_normal_to_world(const render_view *v, const double n[3], double w[3]
 /* Column-major 4x4 model-view-projection of index space for a GL renderer (near and far
  * planes around the bounding sphere). */
 void render_view_matrix(const render_view *v, float mvp[16]);
+/* A light's direction given in camera space (x right, y up, z towards the viewer), as a unit
+ * world vector. */
+void render_view_light(const render_view *v, const double cam[3], double w[3]);
 
 /* ---- per-view plan (slab.c) ------------------------------------------------------------- */
 
