@@ -333,6 +333,9 @@ int cmd_render(int argc, char **argv) {
     cli_progress_end(&prog);
     t_render += st.seconds;
     if (hoct_image_write_png(im, name, &err)) { cli_fail_err(&err); goto done; }
+    /* one image: from here it runs to its end (the depth image); an orbit stays
+     * interruptible between frames and keeps the frames already written */
+    if (!orbit) cli_finishing();
     if (depth_out && hoct_image_write_depth_png(im, depth_out, &err)) { cli_fail_err(&err); goto done; }
     hoct_image_free(im);
     im = NULL;
