@@ -175,10 +175,13 @@ static void vtk_peer(const char *vol, int size, const char *mapper) {
            gpu ? "136 ms at 512x512, 479 ms at 1024x1024" : "45 ms at 512x512, 168 ms at 1024x1024");
     return;
   }
+  /* Debian's python3, which has python3-vtk9 and numpy (a python3 earlier on PATH may not) */
+  const char *py = getenv("HOCT_PYTHON");
+  if (!py) py = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
   char cmd[8192];
   snprintf(cmd, sizeof cmd,
-           "xvfb-run -a -s '-screen 0 1280x1100x24' python3 ../shared/bench/peers/vtk_vr.py '%s' "
-           "--size %d --mapper %s --runs 3 2>/dev/null | grep '^RESULT'", vol, size, mapper);
+           "xvfb-run -a -s '-screen 0 1280x1100x24' %s ../shared/bench/peers/vtk_vr.py '%s' "
+           "--size %d --mapper %s --runs 3 2>/dev/null | grep '^RESULT'", py, vol, size, mapper);
   FILE *p = popen(cmd, "r");
   char line[1024] = "";
   if (p) {

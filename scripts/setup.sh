@@ -12,7 +12,7 @@ export DEBIAN_FRONTEND=noninteractive
 PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       libniftiio-dev libznz-dev libnifti2-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev
-      libpng-dev libcjson-dev
+      libpng-dev libcjson-dev xvfb xauth
       libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri"
 missing=""
 for p in $PKGS; do
