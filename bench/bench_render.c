@@ -166,7 +166,9 @@ static double frame(const hoct_render_data *d, hoct_render_gl_context *gl, hoct_
   return ts[runs / 2];
 }
 
-static void vtk_peer(const char *vol, int size, const char *mapper) {
+/* ours: hoct's frame (seconds) for the same scan, size and mode (volume, full resolution), or
+ * NAN when it was not measured */
+static void vtk_peer(const char *vol, int size, const char *mapper, double ours) {
   int gpu = !strcmp(mapper, "gpu");
   const char *who = gpu ? "VTK GPU mapper (llvmpipe without a GPU)" : "VTK CPU ray caster";
   if (system("command -v xvfb-run >/dev/null 2>&1") != 0) {
@@ -189,6 +191,11 @@ static void vtk_peer(const char *vol, int size, const char *mapper) {
     pclose(p);
   }
   printf("  %s, same run: %s", who, line[0] ? line : "(did not run)\n");
+  const char *fs = strstr(line, "frame_s=");
+  double theirs = fs ? atof(fs + 8) : NAN;
+  if (theirs > 0 && ours > 0)
+    printf("    ratio (hoct %s, full resolution, volume) / VTK: %.2f (%.1f ms / %.1f ms)\n",
+           gpu ? "GL" : "CPU", ours / theirs, ours * 1e3, theirs * 1e3);
 }
 
 int main(int argc, char **argv) {
@@ -284,6 +291,7 @@ int main(int argc, char **argv) {
     }
     hoct_image *ref[4] = {NULL, NULL, NULL, NULL}; /* full-resolution hybrid per size */
     double full_ms[4] = {0};
+    double vol_cpu[4] = {NAN, NAN, NAN, NAN}, vol_gl[4] = {NAN, NAN, NAN, NAN}; /* full, volume */
     for (int bi = 0; bi < nbud; bi++) {
       prep p;
       if (!prepare(t, s, budgets[bi], focus, (int)threads, &p)) {
@@ -315,6 +323,8 @@ int main(int argc, char **argv) {
           double f = frame(p.d, NULL, sc, runs, (int)threads, keep ? &im : NULL, &st, &cpu);
           double fgl = NAN, cgl = 0;
           if (gl) fgl = frame(p.d, gl, sc, runs, (int)threads, NULL, &st, &cgl);
+          if (!budgets[bi] && sc.mode == HOCT_RENDER_VOLUME && zi < 4)
+            vol_cpu[zi] = f, vol_gl[zi] = fgl;
           if (isnan(f)) {
             rc = 1;
             continue;
@@ -358,8 +368,8 @@ int main(int argc, char **argv) {
     if (md) fclose(md);
     for (int zi = 0; zi < 4; zi++) hoct_image_free(ref[zi]);
     for (int zi = 0; zi < nsizes; zi++) {
-      vtk_peer(path, sizes[zi], "cpu");
-      if (use_gl) vtk_peer(path, sizes[zi], "gpu");
+      vtk_peer(path, sizes[zi], "cpu", zi < 4 ? vol_cpu[zi] : NAN);
+      if (use_gl) vtk_peer(path, sizes[zi], "gpu", zi < 4 ? vol_gl[zi] : NAN);
     }
     hoct_hsurface_free(s);
     hoct_tree_free(t);
