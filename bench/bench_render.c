@@ -48,23 +48,6 @@ static const struct {
     {"stent", 656, "ct-skin", 1, 30, 20},
 };
 
-/* PSNR (dB) over the RGB of the pixels that either image covers (alpha > 0) */
-static double psnr(const hoct_image *a, const hoct_image *b) {
-  double se = 0;
-  long n = 0;
-  for (long i = 0; i < (long)a->width * a->height; i++) {
-    if (a->rgba[4 * i + 3] <= 0 && b->rgba[4 * i + 3] <= 0) continue;
-    for (int c = 0; c < 3; c++) {
-      double d = a->rgba[4 * i + c] * a->rgba[4 * i + 3] - b->rgba[4 * i + c] * b->rgba[4 * i + 3];
-      se += d * d;
-    }
-    n += 3;
-  }
-  if (!n) return INFINITY;
-  double mse = se / n;
-  return mse > 0 ? 10 * log10(1 / mse) : INFINITY;
-}
-
 /* SSIM of the luminance (premultiplied, over black), 8 x 8 windows every 4 pixels */
 static double ssim(const hoct_image *a, const hoct_image *b) {
   int W = a->width, H = a->height;
@@ -334,7 +317,7 @@ int main(int argc, char **argv) {
             ref[zi] = im, im = NULL, full_ms[zi] = f;
             q = INFINITY, ss = 1;
           } else if (keep && zi < 4 && ref[zi]) {
-            q = psnr(ref[zi], im), ss = ssim(ref[zi], im);
+            q = hoct_image_psnr(ref[zi], im), ss = ssim(ref[zi], im);
           }
           char b[32];
           snprintf(b, sizeof b, "%.2f MiB", p.cut->bytes / 1048576.0);

@@ -7,20 +7,6 @@
 #include <string.h>
 #include "testutil.h"
 
-static double psnr(const hoct_image *a, const hoct_image *b) {
-  double se = 0;
-  long n = 0;
-  for (long i = 0; i < (long)a->width * a->height; i++) {
-    if (a->rgba[4 * i + 3] <= 0 && b->rgba[4 * i + 3] <= 0) continue;
-    for (int c = 0; c < 3; c++) {
-      double d = a->rgba[4 * i + c] * a->rgba[4 * i + 3] - b->rgba[4 * i + c] * b->rgba[4 * i + 3];
-      se += d * d;
-    }
-    n += 3;
-  }
-  return n && se > 0 ? 10 * log10(n / se) : INFINITY;
-}
-
 static hoct_image *render_cut(const hoct_tree *t, const hoct_hsurface *s, int64_t budget,
                               const hoct_scene *sc, int threads, int64_t *bytes) {
   hoct_error err = {0};
@@ -81,7 +67,7 @@ int main(void) {
   }
   CHECKF(covered > 300, "the tooth covers %d pixels", covered);
   CHECKF(surface > 100, "the enamel shows on %d pixels", surface);
-  double p1 = psnr(full, mid), p2 = psnr(full, low);
+  double p1 = hoct_image_psnr(full, mid), p2 = hoct_image_psnr(full, low);
   printf("tooth: full %lld bytes; 1 MiB cut %lld bytes %.2f dB; 256 KiB cut %lld bytes %.2f dB\n",
          (long long)bytes[0], (long long)bytes[1], p1, (long long)bytes[2], p2);
   CHECKF(bytes[1] <= 1 << 20 && bytes[2] <= 256 << 10, "budgets not kept");

@@ -238,6 +238,9 @@ typedef struct hoct_image {
 } hoct_image;
 
 HOCT_API void hoct_image_free(hoct_image *im);
+/* PSNR (dB, peak 1) of b against a over the colour, premultiplied by alpha, of the pixels that
+ * either covers (alpha > 0); INFINITY when they are equal or neither covers any. Same sizes. */
+HOCT_API double hoct_image_psnr(const hoct_image *a, const hoct_image *b);
 
 typedef struct hoct_render_stats {
   int64_t bricks;            /* bricks drawn (on screen) */

@@ -19,6 +19,20 @@ void hoct_image_free(hoct_image *im) {
   free(im);
 }
 
+double hoct_image_psnr(const hoct_image *a, const hoct_image *b) {
+  double se = 0;
+  long n = 0;
+  for (long i = 0; i < (long)a->width * a->height; i++) {
+    if (a->rgba[4 * i + 3] <= 0 && b->rgba[4 * i + 3] <= 0) continue;
+    for (int c = 0; c < 3; c++) {
+      double d = a->rgba[4 * i + c] * a->rgba[4 * i + 3] - b->rgba[4 * i + c] * b->rgba[4 * i + 3];
+      se += d * d;
+    }
+    n += 3;
+  }
+  return n && se > 0 ? 10 * log10(n / se) : INFINITY;
+}
+
 typedef struct frag {
   uint32_t pix;  /* in the tile */
   int32_t key;   /* order among the brick's slices and slabs, front to back */
