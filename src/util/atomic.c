@@ -45,13 +45,6 @@ static void keep_owner(int fd, const struct stat *old) {
   if (fchown(fd, (uid_t)-1, old->st_gid) == 0) return;
 }
 
-static char *dup_str(const char *s) {
-  size_t n = strlen(s) + 1;
-  char *d = util_malloc(n);
-  if (d) memcpy(d, s, n);
-  return d;
-}
-
 static void release(util_atomic *a) {
   util_temp_drop(a->handle);
   free(a->target);
@@ -65,10 +58,10 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
   a->handle = -1;
   if (strcmp(path, "-") == 0) {
     a->fp = stdout;
-    a->target = dup_str("-");
+    a->target = util_strdup("-");
     return a->target ? HOCT_OK : hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  a->target = dup_str(path);
+  a->target = util_strdup(path);
   if (!a->target) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   /* A device (/dev/null, /dev/stdout) or a FIFO is written to, not replaced: nothing can be
    * atomic there, and a regular file in its place is not what anyone asked for. So is what a
@@ -106,7 +99,7 @@ hoct_status util_atomic_open(util_atomic *a, const char *path, hoct_error *err) 
       return hoct_fail(err, HOCT_ERR_IO, "%s: cannot follow the symbolic link: %s", path,
                        e == ENOENT ? "it points to a missing file" : strerror(e));
     }
-  } else a->dest = dup_str(path);
+  } else a->dest = util_strdup(path);
   if (!a->dest) {
     release(a);
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
