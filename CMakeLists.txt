@@ -138,3 +138,7 @@ add_subdirectory(tests)
 if(EXISTS ${CMAKE_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()
+# The Python module (python/hoct/, cffi over libhoct.so) and its pytest suite.
+if(EXISTS ${CMAKE_SOURCE_DIR}/python/CMakeLists.txt)
+  add_subdirectory(python)
+endif()
