@@ -36,7 +36,8 @@ install(FILES ${HOCT_PY_FILES} ${CMAKE_BINARY_DIR}/python-install/_paths.py
 # which is not built with them, must load ASan's runtime first (LD_PRELOAD).
 if(HOCT_PYTHON)
   set(HOCT_PY_ENV PYTHONPATH=${CMAKE_BINARY_DIR}/python HOCT_DATA_DIR=${HOCT_DATA_DIR}
-    HOCT_CLI=$<TARGET_FILE:hoct-cli> HOCT_SOURCE_DIR=${CMAKE_SOURCE_DIR} PYTHONDONTWRITEBYTECODE=1)
+    HOCT_CLI=$<TARGET_FILE:hoct-cli> HOCT_BUILD_DIR=${CMAKE_BINARY_DIR}
+    HOCT_CMAKE=${CMAKE_COMMAND} PYTHONDONTWRITEBYTECODE=1)
   set(HOCT_PY_RUN ${HOCT_PYTHON})
   if(HOCT_SANITIZE)
     execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
