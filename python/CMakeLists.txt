@@ -33,7 +33,7 @@ install(FILES ${HOCT_PY_FILES} ${CMAKE_BINARY_DIR}/python-install/_paths.py
 
 # pytest under ctest: the tests compare against numpy (and nibabel, and the raw scans read with
 # numpy.fromfile), never against the module itself. Under the sanitizers the interpreter,
-# which is not built with them, must load ASan's runtime first (LD_PRELOAD).
+# which is not built with them, loads ASan's runtime first (tests/run_sanitized.py).
 if(HOCT_PYTHON)
   set(HOCT_PY_ENV PYTHONPATH=${CMAKE_BINARY_DIR}/python HOCT_DATA_DIR=${HOCT_DATA_DIR}
     HOCT_CLI=$<TARGET_FILE:hoct-cli> HOCT_BUILD_DIR=${CMAKE_BINARY_DIR}
@@ -42,10 +42,8 @@ if(HOCT_PYTHON)
   if(HOCT_SANITIZE)
     execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
       OUTPUT_VARIABLE HOCT_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
-    set(HOCT_PY_RUN ${CMAKE_COMMAND} -E env LD_PRELOAD=${HOCT_LIBASAN}
-      "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tests/lsan.supp"
-      "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tests/lsan.supp"
-      ${HOCT_PYTHON})
+    set(HOCT_PY_RUN ${HOCT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_sanitized.py
+      ${HOCT_LIBASAN} $<TARGET_FILE:hoct_shared> -- ${HOCT_PYTHON})
   endif()
   add_test(NAME python COMMAND ${HOCT_PY_RUN} -m pytest -q -p no:cacheprovider
     ${CMAKE_CURRENT_SOURCE_DIR}/tests)

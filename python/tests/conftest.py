@@ -3,6 +3,7 @@
 The shared scans are found through HOCT_DATA_DIR (default ../shared/data beside the
 repository); a test that needs one skips with a message where it is absent, except under
 HOCT_REQUIRE_DATA=1, where a missing scan fails (as tests/testutil.c does)."""
+import gc
 import os
 
 import numpy as np
@@ -55,3 +56,9 @@ def sphere():
     """A 64^3 uint16 sphere phantom of radius 20 around (31.5, 31.5, 31.5): iso 1000 is the
     analytic surface."""
     return hoct.phantom("sphere", (64, 64, 64), radius=20.0)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Frees what the tests left to the collector, so that the sanitized run's leak check
+    (run_sanitized.py) sees only what was really lost."""
+    gc.collect()

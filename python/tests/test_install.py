@@ -20,12 +20,18 @@ def test_installed_package_loads_the_installed_library(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("HOCT_LIBRARY", "PYTHONPATH")}
     env["PYTHONPATH"] = str(site)
     env["LD_LIBRARY_PATH"] = ""
+    # under the sanitizers (run_sanitized.py) ASan's runtime stays preloaded, the build's
+    # library does not
+    env["LD_PRELOAD"] = " ".join(p for p in env.get("LD_PRELOAD", "").split()
+                                 if "libhoct" not in p)
     code = ("import hoct, numpy as np\n"
-            "print(hoct.library_path)\n"
             "v = hoct.phantom('sphere', (17, 17, 17))\n"
-            "assert np.array_equal(hoct.build(v).decode().array, v.array)\n")
+            "assert np.array_equal(hoct.build(v).decode().array, v.array)\n"
+            "maps = open('/proc/self/maps').read().split()\n"
+            "print('\\n'.join(sorted(set(p for p in maps if 'libhoct' in p))))\n")
     r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                        cwd=str(tmp_path))
     assert r.returncode == 0, r.stderr
-    loaded = os.path.realpath(r.stdout.strip())
-    assert loaded.startswith(os.path.realpath(str(prefix)) + os.sep), loaded
+    loaded = r.stdout.split()  # every libhoct mapped into the process
+    assert len(loaded) == 1, loaded
+    assert os.path.realpath(loaded[0]).startswith(os.path.realpath(str(prefix)) + os.sep), loaded
