@@ -16,7 +16,8 @@ add_custom_command(OUTPUT ${HOCT_PY_BUILD}/.copied
   COMMENT "Copying the hoct Python package into the build tree")
 add_custom_target(hoct_python ALL DEPENDS ${HOCT_PY_BUILD}/.copied hoct_shared)
 file(GENERATE OUTPUT ${HOCT_PY_BUILD}/_paths.py
-  CONTENT "# Written by CMake: the library this build tree's package loads.\nLIBRARY = \"$<TARGET_FILE:hoct_shared>\"\n")
+  CONTENT "# Written by CMake: the library this build tree's package loads.
+LIBRARY = \"$<TARGET_FILE:hoct_shared>\"\n")
 
 set(HOCT_PY_LIB "libhoct.so.${PROJECT_VERSION_MAJOR}")
 if(IS_ABSOLUTE "${HOCT_PYTHON_INSTALL_DIR}" OR IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
@@ -27,7 +28,8 @@ else()
     "/p/${CMAKE_INSTALL_LIBDIR}/${HOCT_PY_LIB}")
 endif()
 file(WRITE ${CMAKE_BINARY_DIR}/python-install/_paths.py
-  "# Written by cmake --install: the installed library, relative to this folder.\nLIBRARY = \"${HOCT_PY_REL}\"\n")
+  "# Written by cmake --install: the installed library, relative to this folder.
+LIBRARY = \"${HOCT_PY_REL}\"\n")
 install(FILES ${HOCT_PY_FILES} ${CMAKE_BINARY_DIR}/python-install/_paths.py
   DESTINATION ${HOCT_PYTHON_INSTALL_DIR}/hoct)
 
@@ -37,7 +39,8 @@ install(FILES ${HOCT_PY_FILES} ${CMAKE_BINARY_DIR}/python-install/_paths.py
 if(HOCT_PYTHON)
   set(HOCT_PY_ENV PYTHONPATH=${CMAKE_BINARY_DIR}/python HOCT_DATA_DIR=${HOCT_DATA_DIR}
     HOCT_CLI=$<TARGET_FILE:hoct-cli> HOCT_BUILD_DIR=${CMAKE_BINARY_DIR}
-    HOCT_CMAKE=${CMAKE_COMMAND} PYTHONDONTWRITEBYTECODE=1)
+    HOCT_CMAKE=${CMAKE_COMMAND} HOCT_PYTHON_INSTALL_DIR=${HOCT_PYTHON_INSTALL_DIR}
+    PYTHONDONTWRITEBYTECODE=1)
   set(HOCT_PY_RUN ${HOCT_PYTHON})
   if(HOCT_SANITIZE)
     execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so

@@ -34,8 +34,8 @@ import numpy as np
 from ._ffi import ffi, lib, library_path
 
 __all__ = ["Error", "OK", "ERR_ARG", "ERR_IO", "ERR_FORMAT", "ERR_UNSUPPORTED", "ERR_CORRUPT",
-           "ERR_NOMEM", "ERR_DATA", "Volume", "Tree", "Mesh", "Cut", "CutNode", "Brick", "read", "load",
-           "build", "phantom", "version", "library_path"]
+           "ERR_NOMEM", "ERR_DATA", "Volume", "Tree", "Mesh", "Cut", "CutNode", "Brick", "read",
+           "load", "build", "phantom", "version", "library_path"]
 
 _DTYPES = {
     lib.HOCT_UINT8: np.dtype(np.uint8), lib.HOCT_INT8: np.dtype(np.int8),

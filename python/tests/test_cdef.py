@@ -9,7 +9,7 @@ import re
 import hoct
 from conftest import REPO
 
-CDEF = os.path.join(os.path.dirname(hoct.__file__), "hoct.cdef")
+CDEF = os.path.join(REPO, "python", "hoct", "hoct.cdef")
 HEADERS = sorted(glob.glob(os.path.join(REPO, "include", "hoct", "*.h")))
 
 
@@ -52,6 +52,12 @@ def test_cdef_is_a_copy_of_the_headers():
         "\n  ".join(missing)
     lost = defines(cdef) - defines(header_text)
     assert not lost, "hoct.cdef #defines not in the headers: %s" % sorted(lost)
+
+
+def test_the_imported_package_uses_this_cdef():
+    """The package under test (the build tree's copy) reads the source's declarations."""
+    used = os.path.join(os.path.dirname(hoct.__file__), "hoct.cdef")
+    assert open(used, "rb").read() == open(CDEF, "rb").read(), "rebuild: %s is stale" % used
 
 
 def test_the_check_sees_a_change():

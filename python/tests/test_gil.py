@@ -5,8 +5,9 @@ thread keeps running Python code.
 The measure: the main thread records the time in a loop (Python bytecodes, which need the
 GIL) while a worker makes the call; each call's span is cut into 1 ms bins, and the bins holding
 a tick count. A call that held the GIL would leave its span empty but for the moment before
-it entered C (a few ms of Python before the call; the switch interval is set to 0.5 ms): the control calls the same library
-through ctypes.PyDLL, which keeps the GIL, and must show that. The counts are absolute, not
+it entered C (a few ms of Python before the call; the switch interval is set to 0.5 ms):
+the control calls the same library through ctypes.PyDLL, which keeps the GIL, and must show
+that. The counts are absolute, not
 shares of the span: on a loaded machine the main thread runs less often, but a thread kept
 out by the GIL does not run at all."""
 import ctypes
@@ -73,19 +74,19 @@ def coverage(call, calls=3):
 def test_load_and_decode_releases_the_gil(work):
     _, _, path = work  # hoct_tree_load decodes the volume (Tree.decode() then copies it)
     cov, spans = coverage(lambda: hoct.load(path).decode())
-    assert cov >= 20, "main thread ran in %.1f ms of each of the load calls of %s ms" % (cov, spans)
+    assert cov >= 20, "main thread ran in %.1f ms of each load call (%s ms)" % (cov, spans)
 
 
 def test_build_releases_the_gil(work):
     sphere, _, _ = work
     cov, spans = coverage(lambda: hoct.build(sphere, u=2))
-    assert cov >= 20, "main thread ran in %.1f ms of each of the build calls of %s ms" % (cov, spans)
+    assert cov >= 20, "main thread ran in %.1f ms of each build call (%s ms)" % (cov, spans)
 
 
 def test_surface_releases_the_gil(work):
     _, tree, _ = work
     cov, spans = coverage(lambda: tree.surface(1000, threads=1))
-    assert cov >= 20, "main thread ran in %.1f ms of each of the surface calls of %s ms" % (cov, spans)
+    assert cov >= 20, "main thread ran in %.1f ms of each surface call (%s ms)" % (cov, spans)
 
 
 def test_control_a_call_that_holds_the_gil_is_seen(work):

@@ -15,7 +15,7 @@ def test_installed_package_loads_the_installed_library(tmp_path):
     prefix = tmp_path / "prefix"
     subprocess.run([cmake, "--install", build, "--prefix", str(prefix)], check=True,
                    capture_output=True)
-    site = prefix / "lib" / "python3" / "dist-packages"
+    site = prefix / os.environ.get("HOCT_PYTHON_INSTALL_DIR", "lib/python3/dist-packages")
     assert (site / "hoct" / "__init__.py").exists() and (site / "hoct" / "hoct.cdef").exists()
     env = {k: v for k, v in os.environ.items() if k not in ("HOCT_LIBRARY", "PYTHONPATH")}
     env["PYTHONPATH"] = str(site)
