@@ -1,5 +1,6 @@
 /* hoct cut: select the multiresolution cut of a .hoct under a focus, a brick capacity and
- * (optionally) a texture budget; write the cut as JSON and the bricks as NRRD files. */
+ * (optionally) a texture budget; write the cut as JSON, the bricks as NRRD files and/or as a
+ * VTK multiblock. */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -11,7 +12,8 @@
 static void help(FILE *fp) {
   fputs("Usage: hoct cut IN.hoct [--box x0,y0,z0,x1,y1,z1] [--world] [--range lo,hi]\n"
         "                [--focus FILE.json] [--u-focus U] [--u-context U] [--brick N]\n"
-        "                [--border B] [--budget SIZE] [-o cut.json] [--bricks DIR] [--json]\n"
+        "                [--border B] [--budget SIZE] [-o cut.json] [--bricks DIR] [--vtk DIR]\n"
+        "                [--json]\n"
         "\n"
         "Selects the octree nodes that represent the volume in texture memory (the cut) and\n"
         "the resolution of each node's brick. Importance Imp is 1 for nodes that meet the\n"
@@ -36,6 +38,9 @@ static void help(FILE *fp) {
         "  -o, --output FILE            write the cut as JSON (\"-\": standard output)\n"
         "      --bricks DIR             build the bricks and write them as NRRD files into\n"
         "                               DIR (atomically: a new folder replaces an old one)\n"
+        "      --vtk DIR                build the bricks and write them as a VTK multiblock:\n"
+        "                               DIR/cut.vtm (open it in ParaView) and one .vti\n"
+        "                               ImageData per brick in world coordinates (atomically)\n"
         "      --json                   machine-readable summary on stdout\n"
         "  -h, --help                   this help\n"
         "\n"
@@ -45,13 +50,23 @@ static void help(FILE *fp) {
         "  hoct cut head.hoct --box 100,80,40,160,140,90 --u-context 200 -o cut.json\n"
         "  hoct cut head.hoct --range 1200,3000 --budget 8MiB --bricks bricks/ --json\n"
         "  hoct cut head.hoct --box -20,-30,10,20,10,40 --world --budget 2MiB --brick 64\n"
+        "  hoct cut head.hoct --budget 8MiB --vtk head-cut -o head-cut.json\n"
         "  hoct cut head.hoct --focus teeth.json --budget 4MiB -o - \n",
         fp);
 }
 
+/* the same folder: one that exists under both names, or the same name but for trailing '/' */
+static int same_folder(const char *a, const char *b) {
+  if (cli_same_file(a, b)) return 1;
+  size_t la = strlen(a), lb = strlen(b);
+  while (la > 1 && a[la - 1] == '/') la--;
+  while (lb > 1 && b[lb - 1] == '/') lb--;
+  return la == lb && !strncmp(a, b, la);
+}
+
 int cmd_cut(int argc, char **argv) {
   enum { OPT_UF = CLI_OPT_FIRST_FREE, OPT_UC, OPT_BRICK, OPT_BORDER, OPT_BUDGET, OPT_BRICKS,
-         OPT_JSON, OPT_METHOD };
+         OPT_JSON, OPT_METHOD, OPT_VTK };
   static const struct option longopts[] = {
       CLI_FOCUS_LONGOPTS,
       {"u-focus", required_argument, NULL, OPT_UF},    {"u-context", required_argument, NULL, OPT_UC},
@@ -59,8 +74,9 @@ int cmd_cut(int argc, char **argv) {
       {"budget", required_argument, NULL, OPT_BUDGET}, {"bricks", required_argument, NULL, OPT_BRICKS},
       {"json", no_argument, NULL, OPT_JSON},           {"method", required_argument, NULL, OPT_METHOD},
       {"output", required_argument, NULL, 'o'},        {"help", no_argument, NULL, 'h'},
+      {"vtk", required_argument, NULL, OPT_VTK},
       {NULL, 0, NULL, 0}};
-  const char *out = NULL, *bricks_dir = NULL;
+  const char *out = NULL, *bricks_dir = NULL, *vtk_dir = NULL;
   cli_focus fo;
   memset(&fo, 0, sizeof fo);
   int json = 0, c;
@@ -100,6 +116,7 @@ int cmd_cut(int argc, char **argv) {
       else return cli_usage("cut", "--method '%s': want sweep or exact", optarg);
       break;
     case OPT_BRICKS: bricks_dir = optarg; break;
+    case OPT_VTK: vtk_dir = optarg; break;
     case OPT_JSON: json = 1; break;
     case 'o': out = optarg; break;
     case 'h': help(stdout); return CLI_OK;
@@ -110,6 +127,10 @@ int cmd_cut(int argc, char **argv) {
   if (optind + 1 < argc) return cli_usage("cut", "one input at a time ('%s' is extra)", argv[optind + 1]);
   if (out && !*out) return cli_usage("cut", "-o: empty file name");
   if (bricks_dir && !*bricks_dir) return cli_usage("cut", "--bricks: empty folder name");
+  if (vtk_dir && !*vtk_dir) return cli_usage("cut", "--vtk: empty folder name");
+  if (vtk_dir && bricks_dir && same_folder(vtk_dir, bricks_dir))
+    return cli_usage("cut", "--vtk and --bricks name the same folder '%s': each is written "
+                     "whole, give two", vtk_dir);
   const char *in = argv[optind];
   if (!cli_is_hoct(in))
     return cli_usage("cut", "'%s' is not a .hoct file (build one with 'hoct build')", in);
@@ -149,7 +170,7 @@ int cmd_cut(int argc, char **argv) {
   }
   double t_select = cli_now() - t0, t_bricks = 0, t_write = 0;
   if (cut->note[0]) fprintf(stderr, "hoct cut: note: %s\n", cut->note);
-  if (bricks_dir) {
+  if (bricks_dir || vtk_dir) {
     t0 = cli_now();
     if (hoct_cut_build_bricks(t, cut, &bricks, &err)) {
       cli_fail_err(&err);
@@ -157,14 +178,22 @@ int cmd_cut(int argc, char **argv) {
     }
     t_bricks = cli_now() - t0;
     t0 = cli_now();
-    if (hoct_bricks_write(bricks, bricks_dir, &err)) {
+    if (bricks_dir && hoct_bricks_write(bricks, bricks_dir, &err)) {
+      cli_fail_err(&err);
+      goto done;
+    }
+    if (vtk_dir && hoct_bricks_write_vtk(cut, bricks, vtk_dir, &err)) {
       cli_fail_err(&err);
       goto done;
     }
     cli_finishing();
     t_write = cli_now() - t0;
   }
-  if (out && hoct_cut_write_json(cut, bricks, out, &err)) {
+  hoct_cut_json_opts jo;
+  hoct_cut_json_opts_init(&jo);
+  jo.bricks_dir = bricks_dir;
+  jo.vtk_dir = vtk_dir;
+  if (out && hoct_cut_write_json_opts(cut, bricks, &jo, out, &err)) {
     cli_fail_err(&err);
     goto done;
   }
@@ -195,8 +224,9 @@ int cmd_cut(int argc, char **argv) {
     cli_json_number(&j, "max_error", cut->max_error);
     cli_json_number(&j, "max_weighted_error", cut->max_weighted);
     cli_json_int(&j, "over_tolerance", cut->over_tolerance);
+    if (vtk_dir) cli_json_string(&j, "vtk", vtk_dir);
     if (bricks) {
-      cli_json_string(&j, "bricks", bricks_dir);
+      if (bricks_dir) cli_json_string(&j, "bricks", bricks_dir);
       cli_json_int(&j, "seam_texels", bricks->seam_texels);
       cli_json_number(&j, "max_seam", seam);
     }
@@ -220,7 +250,10 @@ int cmd_cut(int argc, char **argv) {
             (long long)cut->texels, cli_size(cut->bytes, b2), mname);
     fprintf(rep, "error     max %g, max Imp-weighted %g, %lld nodes above e*\n", cut->max_error,
             cut->max_weighted, (long long)cut->over_tolerance);
-    if (bricks)
+    if (vtk_dir)
+      fprintf(rep, "vtk       %s/cut.vtm: %lld .vti bricks (open the .vtm in ParaView)\n",
+              vtk_dir, (long long)bricks->count);
+    if (bricks_dir)
       fprintf(rep, "bricks    %s: %lld files, %lld face texels changed by coarser neighbours (max "
                    "change %g)\n", bricks_dir, (long long)bricks->count,
               (long long)bricks->seam_texels, seam);

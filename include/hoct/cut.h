@@ -115,6 +115,13 @@ typedef struct hoct_cut {
   int have_focus;
   hoct_focus focus;         /* box in index coordinates after conversion and clamping */
   char note[256];           /* what was adjusted (a clamped box), or "" */
+  struct {                  /* the volume's geometry, so that a cut file stands on its own */
+    int64_t dims[3];
+    hoct_type type;
+    double spacing[3], origin[3];
+    double direction[3][3]; /* as hoct_volume's: column c is index axis c's direction */
+    hoct_space space;
+  } volume;
 } hoct_cut;
 
 /* Selects a cut. Fails (HOCT_ERR_ARG) on: u_focus below the build u (the message gives the
@@ -162,11 +169,42 @@ HOCT_API int64_t hoct_cut_texel_position(const hoct_cut_node *n, int border, con
  * existing dir is replaced only after the new one is complete). */
 HOCT_API hoct_status hoct_bricks_write(const hoct_bricks *b, const char *dir, hoct_error *err);
 
-/* Writes the cut as JSON (atomically; "-" for standard output): settings, totals and per
- * node level, i, j, k, p, box, stride, texels, bytes, imp, error, tolerated, and, when
- * bricks is not NULL, seam and the brick file name. */
+/* Writes the bricks as a VTK XML multiblock that ParaView and VTK's readers open as they are:
+ * dir/cut.vtm listing dir/brick_000000.vti ... (the cut's order), written atomically as one
+ * folder like hoct_bricks_write. Each .vti is an ImageData in world coordinates: its extent
+ * runs from -border, so that point (0, 0, 0) is the node box's low corner, at Origin; Spacing
+ * is stride * the volume's spacing; Direction is the volume's. The texels are PointData
+ * "samples" in the volume's type (vertex-centred, raw appended, UInt64 headers, the host's
+ * byte order as declared), and FieldData holds the node: "node" (its index in the cut),
+ * "level", "ijk", "p", "stride", "box", "error", "imp", "tolerated", "seam", and
+ * "sample_i", "sample_j", "sample_k": the volume index each texel layer was taken from
+ * (hoct_cut_texel_position). ImageData is a uniform lattice: a texel clamped to the volume
+ * (a border layer past the volume's edge, or the last layer of a node clipped by the far
+ * edge, closer than one stride) is drawn at its lattice place, up to one stride off; the
+ * sample_* arrays and the cut JSON say where it was taken. */
+HOCT_API hoct_status hoct_bricks_write_vtk(const hoct_cut *cut, const hoct_bricks *b,
+                                           const char *dir, hoct_error *err);
+
+/* Writes the cut as JSON (atomically; "-" for standard output): settings, totals, the
+ * volume's geometry ("volume": dims, type, spacing, origin, direction as rows, space) and per
+ * node level, i, j, k, p, box, stride, texels, bytes, imp, error, tolerated, the world
+ * "origin" of texel (0, 0, 0) and "spacing" of its lattice, and, when bricks is not NULL,
+ * seam and the brick file name. */
 HOCT_API hoct_status hoct_cut_write_json(const hoct_cut *cut, const hoct_bricks *bricks,
                                          const char *path, hoct_error *err);
+
+/* Where the cut's bricks were written, for the JSON: a renderer then needs nothing else. */
+typedef struct hoct_cut_json_opts {
+  const char *bricks_dir;   /* NULL, or the folder of hoct_bricks_write */
+  const char *vtk_dir;      /* NULL, or the folder of hoct_bricks_write_vtk */
+} hoct_cut_json_opts;
+HOCT_API void hoct_cut_json_opts_init(hoct_cut_json_opts *o);
+/* hoct_cut_write_json, adding "bricks_dir" and per node "file" (the NRRD bricks), "vtk" (the
+ * .vtm) and per node "vtk_file", the folders as paths from the JSON file's folder (as given
+ * for "-", standard output), so that they can move together. The folders must exist. */
+HOCT_API hoct_status hoct_cut_write_json_opts(const hoct_cut *cut, const hoct_bricks *bricks,
+                                              const hoct_cut_json_opts *opts, const char *path,
+                                              hoct_error *err);
 
 #ifdef __cplusplus
 }

@@ -45,4 +45,13 @@ static inline int64_t cut_lattice(int64_t x0, int64_t x1, int64_t sp) {
   return (x1 - x0 + sp - 1) / sp + 1;
 }
 
+/* Writes count files into the folder dir, atomically (hoct_folder_begin / commit): one(ctx,
+ * tmp, q) writes file q into the temporary folder tmp, on up to 8 threads; then last(ctx,
+ * tmp), when not NULL, writes what lists them. On failure, the first failing file's error. */
+typedef hoct_status (*cut_write_one)(const void *ctx, const char *tmp, int64_t q,
+                                     hoct_error *err);
+typedef hoct_status (*cut_write_last)(const void *ctx, const char *tmp, hoct_error *err);
+hoct_status cut_write_folder(const char *dir, int64_t count, cut_write_one one, const void *ctx,
+                             cut_write_last last, hoct_error *err);
+
 #endif

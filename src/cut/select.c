@@ -464,6 +464,13 @@ hoct_status hoct_cut_select(const hoct_tree *t, const hoct_cut_opts *opts, hoct_
   memset(&P, 0, sizeof P);
   hoct_status st = cut_ctx_init(&c, t, &o, cut, err);
   if (st) goto fail;
+  const hoct_volume *vol = hoct_tree_volume(t);
+  memcpy(cut->volume.dims, vol->dims, sizeof vol->dims);
+  cut->volume.type = vol->type;
+  memcpy(cut->volume.spacing, vol->spacing, sizeof vol->spacing);
+  memcpy(cut->volume.origin, vol->origin, sizeof vol->origin);
+  memcpy(cut->volume.direction, vol->direction, sizeof vol->direction);
+  cut->volume.space = vol->space;
   nd root = {0, 0, 0, 0};
   if (!o.budget) {
     st = paper(&c, &root, &P, err);
