@@ -21,17 +21,52 @@ endif()
 include(GNUInstallDirs)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
-find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
-find_library(ZSTD_LIBRARY zstd REQUIRED)
-find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
-find_library(TEEM_LIBRARY teem PATHS /usr/lib REQUIRED)
+# zstd, Teem, NIfTI and cJSON through their own CMake packages where those work
+# (dpkg -L libzstd-dev libteem-dev libnifti2-dev libcjson-dev | grep -E 'cmake|\.pc'), by
+# name otherwise; hoctConfig.cmake finds the same packages again for a static link.
+#  - zstd (zstdConfig.cmake) and cJSON (cJSONConfig.cmake): their imported targets.
+#  - Teem: Debian's TeemConfig.cmake gives the prefix and the include folder, but its target
+#    'teem' points at the Debian build machine's /build/.../libteem.so.1.12.0: it is used
+#    only where that file exists, else libteem is found by name under Teem's prefix.
+#  - NIfTI: Debian's NIFTIConfig.cmake (libnifti2-dev) names /usr/lib/libznz.so.3.0.0, which
+#    is not installed (the libraries are in /usr/lib/x86_64-linux-gnu), and find_package
+#    then stops the configure with an error: niftiio and znz are found by name (no .pc).
+#  Neither Teem nor NIfTI ships a pkg-config file.
+find_package(zstd CONFIG QUIET)
+if(TARGET zstd::libzstd_shared)
+  set(ZSTD_LIBRARY zstd::libzstd_shared)
+  get_target_property(ZSTD_INCLUDE_DIR zstd::libzstd_shared INTERFACE_INCLUDE_DIRECTORIES)
+else()
+  find_path(ZSTD_INCLUDE_DIR zstd.h REQUIRED)
+  find_library(ZSTD_LIBRARY zstd REQUIRED)
+endif()
+find_package(Teem CONFIG QUIET)
+if(TARGET teem)
+  get_target_property(HOCT_TEEM_LOCATION teem LOCATION)
+endif()
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h HINTS ${Teem_INCLUDE_DIRS} REQUIRED)
+if(HOCT_TEEM_LOCATION AND EXISTS "${HOCT_TEEM_LOCATION}")
+  set(TEEM_LIBRARY teem)
+else()
+  if(TARGET teem)
+    message(STATUS "hoct: Teem's CMake package names ${HOCT_TEEM_LOCATION}, which does not "
+      "exist: libteem is found by name under ${Teem_ROOT_DIR}")
+  endif()
+  find_library(TEEM_LIBRARY teem HINTS ${Teem_LIBRARY_DIRS} ${Teem_ROOT_DIR}/lib PATHS /usr/lib
+    REQUIRED)
+endif()
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_LIBRARY niftiio REQUIRED)
 find_library(ZNZ_LIBRARY znz REQUIRED)
 # Rendering: PNG out (libpng-dev) and scene files (libcjson-dev).
 find_package(PNG REQUIRED)
-find_path(CJSON_INCLUDE_DIR cjson/cJSON.h REQUIRED)
-find_library(CJSON_LIBRARY cjson REQUIRED)
+find_package(cJSON CONFIG QUIET)
+find_path(CJSON_INCLUDE_DIR cjson/cJSON.h HINTS ${CJSON_INCLUDE_DIRS} REQUIRED)
+if(TARGET cjson)
+  set(CJSON_LIBRARY cjson)
+else()
+  find_library(CJSON_LIBRARY cjson REQUIRED)
+endif()
 
 # The OpenGL renderer (src/render/gl.c): EGL and OpenGL from glvnd (libegl-dev, libgl-dev) and
 # a driver at run time (libegl-mesa0 and libgl1-mesa-dri: llvmpipe, or a GPU's). Without them
@@ -103,8 +138,9 @@ endif()
 # Stages that generate code at build time add their rules here.
 include(src/surface/surface.cmake OPTIONAL)
 
-# cmake --install: headers, libhoct.a and libhoct.so, the hoct program, a CMake package
-# (find_package(hoct), targets hoct::hoct and hoct::static) and a pkg-config file (hoct.pc).
+# cmake --install: headers, libhoct.a and libhoct.so, the hoct program and its man page, a
+# CMake package (find_package(hoct), targets hoct::hoct and hoct::static) and a pkg-config
+# file (hoct.pc).
 include(CMakePackageConfigHelpers)
 install(TARGETS hoct hoct_shared EXPORT hoctTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -113,12 +149,21 @@ if(TARGET hoct-cli)
   install(TARGETS hoct-cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+install(FILES docs/hoct.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
 install(EXPORT hoctTargets NAMESPACE hoct:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
 if(HOCT_GL_LIBS)
   set(HOCT_GL_FOUND_FOR_CONFIG 1)
 else()
   set(HOCT_GL_FOUND_FOR_CONFIG 0)
 endif()
+# which dependencies libhoct.a names as imported targets, for hoctConfig.cmake to find again
+foreach(dep ZSTD TEEM CJSON)
+  if(TARGET ${${dep}_LIBRARY})
+    set(HOCT_${dep}_TARGET_FOR_CONFIG 1)
+  else()
+    set(HOCT_${dep}_TARGET_FOR_CONFIG 0)
+  endif()
+endforeach()
 configure_package_config_file(cmake/hoctConfig.cmake.in
   ${CMAKE_BINARY_DIR}/hoctConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)
 write_basic_package_version_file(${CMAKE_BINARY_DIR}/hoctConfigVersion.cmake

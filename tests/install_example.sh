@@ -1,7 +1,9 @@
 #!/bin/sh
 # Installs the build into a temporary prefix and builds examples/ against the installed copy,
-# once through find_package(hoct) (shared and static) and once through pkg-config, then runs
-# each build: the installed headers, libraries and package files are complete.
+# once through find_package(hoct) (shared and static) and through pkg-config (shared, and
+# libhoct.a with only what hoct.pc names besides), then runs each build: the installed headers,
+# libraries and package files are complete and carry the dependencies. Also: the installed
+# hoct runs, and its man page is in share/man/man1.
 #   install_example.sh BUILD_DIR SOURCE_DIR [EXTRA_C_FLAGS]
 set -eu
 build=$1 src=$2 flags=${3:-}
@@ -22,4 +24,20 @@ pc=$(find "$tmp/prefix" -name hoct.pc)
 PKG_CONFIG_PATH=$(dirname "$pc") cc $flags -std=c11 -o pc_roundtrip "$src/examples/roundtrip.c" \
   $(PKG_CONFIG_PATH=$(dirname "$pc") pkg-config --cflags --libs --static hoct) -lm
 LD_LIBRARY_PATH=$(dirname "$(dirname "$pc")") ./pc_roundtrip -u 1 -o pc.hoct
-echo "installed hoct: find_package (shared, static) and pkg-config builds ran"
+# The static builds hold the library: no libhoct.so, and every dependency came from the
+# package files (find_dependency in hoctConfig.cmake; Requires.private and Libs.private).
+libdir=$(dirname "$(dirname "$pc")")
+if ldd "$tmp/ex/roundtrip_static" | grep -q libhoct.so; then
+  echo "roundtrip_static links libhoct.so"; exit 1
+fi
+PKG_CONFIG_PATH=$(dirname "$pc") cc $flags -std=c11 -o pc_static "$src/examples/roundtrip.c" \
+  $(PKG_CONFIG_PATH=$(dirname "$pc") pkg-config --cflags hoct) \
+  $(PKG_CONFIG_PATH=$(dirname "$pc") pkg-config --libs --static hoct | sed "s|-lhoct|$libdir/libhoct.a|")
+if ldd ./pc_static | grep -q libhoct.so; then echo "pc_static links libhoct.so"; exit 1; fi
+./pc_static -u 0 -o pc_static.hoct --mesh pc_static.ply
+test -s pc_static.hoct && test -s pc_static.ply
+# the program and its manual page
+"$tmp/prefix/bin/hoct" --version | grep -q '^hoct ' || { echo "the installed hoct does not run"; exit 1; }
+cmp "$tmp/prefix/share/man/man1/hoct.1" "$src/docs/hoct.1" ||
+  { echo "share/man/man1/hoct.1 is not installed"; exit 1; }
+echo "installed hoct: find_package (shared, static) and pkg-config (shared, static) builds ran; hoct and hoct.1 installed"
