@@ -30,7 +30,8 @@ find_package(Threads REQUIRED)
 #    only where that file exists, else libteem is found by name under Teem's prefix.
 #  - NIfTI: Debian's NIFTIConfig.cmake (libnifti2-dev) names /usr/lib/libznz.so.3.0.0, which
 #    is not installed (the libraries are in /usr/lib/x86_64-linux-gnu), and find_package
-#    then stops the configure with an error: niftiio and znz are found by name (no .pc).
+#    then stops the configure with an error. So the package is used only when every file its
+#    targets name exists; otherwise niftiio and znz are found by name.
 #  Neither Teem nor NIfTI ships a pkg-config file.
 find_package(zstd CONFIG QUIET)
 if(TARGET zstd::libzstd_shared)
@@ -55,9 +56,40 @@ else()
   find_library(TEEM_LIBRARY teem HINTS ${Teem_LIBRARY_DIRS} ${Teem_ROOT_DIR}/lib PATHS /usr/lib
     REQUIRED)
 endif()
-find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
-find_library(NIFTI_LIBRARY niftiio REQUIRED)
-find_library(ZNZ_LIBRARY znz REQUIRED)
+find_path(HOCT_NIFTI_PKG NIFTITargets.cmake PATH_SUFFIXES share/cmake/NIFTI lib/cmake/NIFTI
+  lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/NIFTI NO_CACHE)
+set(HOCT_NIFTI_PKG_OK 0)
+if(HOCT_NIFTI_PKG)
+  # the prefix NIFTITargets.cmake computes: three folders above its own
+  get_filename_component(HOCT_NIFTI_PREFIX "${HOCT_NIFTI_PKG}/../../.." ABSOLUTE)
+  file(GLOB HOCT_NIFTI_CONFIGS "${HOCT_NIFTI_PKG}/NIFTITargets-*.cmake")
+  set(HOCT_NIFTI_PKG_OK 1)
+  foreach(f ${HOCT_NIFTI_CONFIGS})
+    file(STRINGS "${f}" HOCT_NIFTI_LOCS REGEX "IMPORTED_LOCATION")
+    foreach(line ${HOCT_NIFTI_LOCS})
+      string(REGEX REPLACE ".*\"(.*)\".*" "\\1" loc "${line}")
+      string(REPLACE "\${_IMPORT_PREFIX}" "${HOCT_NIFTI_PREFIX}" loc "${loc}")
+      if(NOT EXISTS "${loc}" AND HOCT_NIFTI_PKG_OK)
+        set(HOCT_NIFTI_PKG_OK 0)
+        set(HOCT_NIFTI_MISSING "${loc}")
+      endif()
+    endforeach()
+  endforeach()
+  if(NOT HOCT_NIFTI_PKG_OK)
+    message(STATUS "hoct: NIfTI's CMake package names ${HOCT_NIFTI_MISSING}, which does not "
+      "exist: niftiio and znz are found by name")
+  endif()
+endif()
+if(HOCT_NIFTI_PKG_OK)
+  find_package(NIFTI CONFIG REQUIRED)
+  set(NIFTI_LIBRARY NIFTI::niftiio)
+  set(ZNZ_LIBRARY NIFTI::znz)
+  get_target_property(NIFTI_INCLUDE_DIR NIFTI::niftiio INTERFACE_INCLUDE_DIRECTORIES)
+else()
+  find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+  find_library(NIFTI_LIBRARY niftiio REQUIRED)
+  find_library(ZNZ_LIBRARY znz REQUIRED)
+endif()
 # Rendering: PNG out (libpng-dev) and scene files (libcjson-dev).
 find_package(PNG REQUIRED)
 find_package(cJSON CONFIG QUIET)
@@ -157,7 +189,7 @@ else()
   set(HOCT_GL_FOUND_FOR_CONFIG 0)
 endif()
 # which dependencies libhoct.a names as imported targets, for hoctConfig.cmake to find again
-foreach(dep ZSTD TEEM CJSON)
+foreach(dep ZSTD TEEM NIFTI CJSON)
   if(TARGET ${${dep}_LIBRARY})
     set(HOCT_${dep}_TARGET_FOR_CONFIG 1)
   else()
