@@ -3,7 +3,7 @@
 # VTK's XML readers in tests/check_cut_vtk.py and compared with the NRRD bricks (--bricks),
 # the decoded volume and the cut JSON, brick by brick and texel by texel, with world
 # placement: on a rotated, shifted int16 phantom (LPS, non-unit spacing), a uint8 phantom with
-# border 2 and the JSON in another folder, and the shared tooth CT (skipped with a message
+# border 2 and the JSON in another folder, a float32 sphere, and the shared tooth CT (skipped with a message
 # where it is absent, unless HOCT_REQUIRE_DATA=1). Then: a second cut replaces the folder
 # whole (no stale brick, no temporary), and the usage and I/O errors.
 # Usage: sh cli_cut_vtk.sh PATH/TO/hoct   (env: HOCT_DATA_DIR, HOCT_PYTHON, HOCT_REQUIRE_DATA)
@@ -48,6 +48,13 @@ json 'j["vtk"].endswith("mv") and j["nodes"] > 1'
 "$PY" -c 'import json,sys; j=json.load(open(sys.argv[1])); sys.exit(0 if j["vtk"] == "../mv/cut.vtm" and j["bricks_dir"] == "../mb" else 1)' \
   "$T/sub/m.json" || fail "the JSON's paths are not relative to its folder: $(head -c 900 "$T/sub/m.json")"
 check "$T/sub/m.json" "$T/m_dec.nrrd"
+
+# float32 samples (a sphere's distance field), the paper's rule at a small capacity
+expect 0 "$HOCT" phantom sphere --dims 20,18,16 --type float32 --radius 5 -o "$T/s.nrrd"
+expect 0 "$HOCT" build "$T/s.nrrd" -u 0.5 -o "$T/s.hoct"
+expect 0 "$HOCT" decode "$T/s.hoct" -o "$T/s_dec.nrrd"
+expect 0 "$HOCT" cut "$T/s.hoct" --brick 8 --vtk "$T/sv" --bricks "$T/sb" -o "$T/s.json"
+check "$T/s.json" "$T/s_dec.nrrd"
 
 # 3. the shared tooth CT, with a focus box and a budget: several levels, clipped nodes
 tooth="$DATA/tooth/tooth.nhdr"
