@@ -49,9 +49,33 @@ if(HOCT_GL)
   endif()
 endif()
 
+# DICOM series in (src/io/dicom.cc) through GDCM (libgdcm-dev), in C++. Without it the
+# library is built without DICOM and reading a folder answers 'built without DICOM'.
+option(HOCT_DICOM "Read DICOM series through GDCM when it is found" ON)
+set(HOCT_DICOM_LIBS "")
+if(HOCT_DICOM)
+  find_package(GDCM CONFIG QUIET)
+  if(GDCM_FOUND AND TARGET gdcmMSFF)
+    enable_language(CXX)
+    set(CMAKE_CXX_STANDARD 17)
+    set(CMAKE_CXX_STANDARD_REQUIRED ON)
+    set(CMAKE_CXX_EXTENSIONS OFF)
+    set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O2 -g")
+    # stdc++: the C programs that link libhoct.a link the C++ runtime too.
+    set(HOCT_DICOM_LIBS gdcmMSFF gdcmDSED gdcmCommon stdc++)
+    message(STATUS "hoct: DICOM is read through GDCM ${GDCM_VERSION}")
+  else()
+    message(STATUS "hoct: built without DICOM (no GDCM: apt install libgdcm-dev); reading "
+      "a folder or .dcm reports 'built without DICOM'")
+  endif()
+endif()
+
 # One folder per pipeline stage (src/surface/gen/ is a build-time generator, not library code).
 file(GLOB_RECURSE HOCT_SOURCES CONFIGURE_DEPENDS src/*.c)
 list(FILTER HOCT_SOURCES EXCLUDE REGEX "/src/surface/gen/")
+if(HOCT_DICOM_LIBS)
+  list(APPEND HOCT_SOURCES ${CMAKE_SOURCE_DIR}/src/io/dicom.cc)
+endif()
 # The objects are built once, position independent and with hidden visibility (HOCT_API marks
 # the public API), and make libhoct.so, libhoct.a and, for the tests that reach inside,
 # libhoct_internal.a.
@@ -61,18 +85,25 @@ set_target_properties(hoct_objects PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(hoct_objects PUBLIC include PRIVATE src ${ZSTD_INCLUDE_DIR}
   ${TEEM_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR} ${PNG_INCLUDE_DIRS} ${CJSON_INCLUDE_DIR})
 target_compile_definitions(hoct_objects PRIVATE _POSIX_C_SOURCE=200809L)
+if(HOCT_DICOM_LIBS)
+  target_compile_definitions(hoct_objects PRIVATE HOCT_HAVE_DICOM=1)
+  target_include_directories(hoct_objects PRIVATE ${GDCM_INCLUDE_DIRS})
+  set_target_properties(hoct_objects PROPERTIES CXX_VISIBILITY_PRESET hidden
+    VISIBILITY_INLINES_HIDDEN ON)
+endif()
 if(HOCT_GL_LIBS)
   target_compile_definitions(hoct_objects PRIVATE HOCT_HAVE_GL=1)
   target_include_directories(hoct_objects PRIVATE ${OPENGL_INCLUDE_DIR} ${OPENGL_EGL_INCLUDE_DIRS})
 endif()
 set(HOCT_DEPS ZLIB::ZLIB ${ZSTD_LIBRARY} ${TEEM_LIBRARY} ${NIFTI_LIBRARY} ${ZNZ_LIBRARY}
-  ${PNG_LIBRARIES} ${CJSON_LIBRARY} ${HOCT_GL_LIBS} m Threads::Threads)
+  ${PNG_LIBRARIES} ${CJSON_LIBRARY} ${HOCT_GL_LIBS} ${HOCT_DICOM_LIBS} m Threads::Threads)
 # libhoct.a holds one object, the library linked together (ld -r) with its hidden symbols made
-# local, so that a program linking it statically sees only the public API, as with the .so.
+# local (and the C++ code of GDCM's headers, _Z*: the public API is C), so that a program
+# linking it statically sees only the public API, as with the .so.
 set(HOCT_MERGED ${CMAKE_BINARY_DIR}/hoct_public.o)
 add_custom_command(OUTPUT ${HOCT_MERGED}
   COMMAND ${CMAKE_LINKER} -r -o ${HOCT_MERGED} $<TARGET_OBJECTS:hoct_objects>
-  COMMAND ${CMAKE_OBJCOPY} --localize-hidden ${HOCT_MERGED}
+  COMMAND ${CMAKE_OBJCOPY} --localize-hidden --wildcard "--localize-symbol=_Z*" ${HOCT_MERGED}
   DEPENDS hoct_objects $<TARGET_OBJECTS:hoct_objects>
   COMMAND_EXPAND_LISTS VERBATIM
   COMMENT "Linking the library's objects into one, internal symbols local")
@@ -118,6 +149,12 @@ if(HOCT_GL_LIBS)
   set(HOCT_GL_FOUND_FOR_CONFIG 1)
 else()
   set(HOCT_GL_FOUND_FOR_CONFIG 0)
+endif()
+if(HOCT_DICOM_LIBS)
+  set(HOCT_DICOM_FOUND_FOR_CONFIG 1)
+  set(HOCT_PC_DICOM "-lgdcmMSFF -lgdcmDSED -lgdcmCommon -lstdc++ ")
+else()
+  set(HOCT_DICOM_FOUND_FOR_CONFIG 0)
 endif()
 configure_package_config_file(cmake/hoctConfig.cmake.in
   ${CMAKE_BINARY_DIR}/hoctConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hoct)

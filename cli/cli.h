@@ -44,14 +44,15 @@ int cli_parse_size(const char *s, int64_t *out);
 /* Raw volume options, shared by info, build and compare:
  *   --raw-dims NX,NY,NZ --raw-type T --raw-spacing SX,SY,SZ --raw-big-endian --raw-offset N */
 enum { CLI_OPT_RAW_DIMS = 1000, CLI_OPT_RAW_TYPE, CLI_OPT_RAW_SPACING, CLI_OPT_RAW_BIG,
-       CLI_OPT_RAW_OFFSET, CLI_OPT_NAN_AS_MIN, CLI_OPT_FIRST_FREE };
+       CLI_OPT_RAW_OFFSET, CLI_OPT_NAN_AS_MIN, CLI_OPT_SERIES, CLI_OPT_FIRST_FREE };
 #define CLI_RAW_LONGOPTS                                                                 \
   {"raw-dims", required_argument, NULL, CLI_OPT_RAW_DIMS},                               \
       {"raw-type", required_argument, NULL, CLI_OPT_RAW_TYPE},                           \
       {"raw-spacing", required_argument, NULL, CLI_OPT_RAW_SPACING},                     \
       {"raw-big-endian", no_argument, NULL, CLI_OPT_RAW_BIG},                            \
       {"raw-offset", required_argument, NULL, CLI_OPT_RAW_OFFSET},                       \
-      {"nan-as-min", no_argument, NULL, CLI_OPT_NAN_AS_MIN}
+      {"nan-as-min", no_argument, NULL, CLI_OPT_NAN_AS_MIN},                             \
+      {"series", required_argument, NULL, CLI_OPT_SERIES}
 #define CLI_RAW_HELP                                                                     \
   "Raw input (a file without a header; all of dims and type are required):\n"            \
   "      --raw-dims NX,NY,NZ    samples per axis\n"                                      \
@@ -59,13 +60,16 @@ enum { CLI_OPT_RAW_DIMS = 1000, CLI_OPT_RAW_TYPE, CLI_OPT_RAW_SPACING, CLI_OPT_R
   "      --raw-spacing SX,SY,SZ sample spacing (default 1,1,1)\n"                        \
   "      --raw-big-endian       samples are big-endian (default little)\n"              \
   "      --raw-offset N         bytes to skip at the start of the file (default 0)\n"    \
-  "      --nan-as-min           float input: read NaN as the smallest finite value\n"
+  "      --nan-as-min           float input: read NaN as the smallest finite value\n"    \
+  "DICOM input (a folder of slices, or one .dcm file: its series in its folder):\n"     \
+  "      --series UID           the series to read from a folder that holds several\n"
 
 typedef struct cli_read {
   int raw_given;        /* any --raw-* option seen */
   int have_dims, have_type;
   hoct_raw_desc raw;
   int nan_as_min;
+  const char *series;   /* --series */
 } cli_read;
 
 /* Handles one of the options above: 1 when opt was one (and ok), 0 when it is not a raw

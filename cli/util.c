@@ -151,6 +151,9 @@ int cli_read_option(cli_read *r, int opt, const char *arg, const char *cmd) {
   case CLI_OPT_NAN_AS_MIN:
     r->nan_as_min = 1;
     return 1;
+  case CLI_OPT_SERIES:
+    r->series = arg;
+    return 1;
   }
   return 0;
 }
@@ -171,6 +174,7 @@ int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
     opts.raw = &raw;
   }
   opts.nan_as_min = r->nan_as_min;
+  opts.dicom_series = r->series;
   if (hoct_volume_read(path, &opts, out, &err) != HOCT_OK) {
     *out = NULL;
     /* the library names the file; make sure the user sees it even if it did not */

@@ -101,7 +101,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   uint8_t sp = fuzz_u8(&in);
   for (int a = 0; a < 3; a++) d.spacing[a] = (sp >> (2 * a) & 3) * 0.5; /* 0 means 1 */
   fuzz_u8(&in);
-  hoct_read_opts o = {&d, (flags >> 1) & 1};
+  hoct_read_opts o = {.raw = &d, .nan_as_min = (flags >> 1) & 1};
   const char *p = fuzz_path("in.raw");
   if (!p || fuzz_write(p, data + in.pos, size - in.pos)) return 0;
   read_one(p, &o);

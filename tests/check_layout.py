@@ -60,6 +60,10 @@ def main():
         d, u = set(), set()
         for f in nm(o):
             if len(f) == 3 and f[1] in "TDBRVWC":
+                # a C++ file's weak symbols are inline code and templates of the headers it
+                # uses (GDCM, the standard library), not names of ours
+                if rel.endswith(".cc.o") and f[1] in "VW":
+                    continue
                 if not f[2].startswith("__"):  # the compiler's own (sanitizers' __odr_asan.*)
                     d.add(f[2])
             elif len(f) == 2 and f[0] == "U":

@@ -578,7 +578,7 @@ static hoct_status st_readers(const fixture *f, int threads, uint64_t *d, hoct_e
   for (int i = 0; i < 4; i++) {
     char path[4200];
     snprintf(path, sizeof path, "%s/%s", f->inputs, names[i]);
-    hoct_read_opts o = {i == 3 ? &raw : NULL, 0};
+    hoct_read_opts o = {.raw = i == 3 ? &raw : NULL};
     hoct_volume *v;
     hoct_status st = hoct_volume_read(path, &o, &v, err);
     if (st) return st;

@@ -84,7 +84,7 @@ static int bad_table(void) {
   }
   int n = 0;
   hoct_raw_desc raw = {{4, 4, 4}, HOCT_UINT16, {0, 0, 0}, 0, 0};
-  hoct_read_opts ropts = {&raw, 0};
+  hoct_read_opts ropts = {.raw = &raw};
   while (fgets(line, sizeof line, fp)) {
     char file[256], word[128];
     if (strncmp(line, "| ", 2) != 0 || strncmp(line, "| file ", 7) == 0 ||
@@ -112,7 +112,7 @@ static void built_cases(void) {
     expect_fail(p, NULL, "cannot open");
   }
   hoct_raw_desc raw = {{4, 4, 4}, HOCT_UINT16, {0, 0, 0}, 0, 0};
-  hoct_read_opts ropts = {&raw, 0};
+  hoct_read_opts ropts = {.raw = &raw};
   expect_fail(hoct_test_path("absent.raw"), &ropts, "cannot open");
   expect_fail(hoct_test_path("absent.dat"), NULL, "unknown file type");
   /* a folder under a reader's name */
@@ -148,22 +148,22 @@ static void built_cases(void) {
   fwrite(bytes, 1, sizeof bytes, fp);
   fclose(fp);
   hoct_raw_desc d1 = {{4, 1, 32}, HOCT_UINT8, {0, 0, 0}, 0, 0};
-  hoct_read_opts o1 = {&d1, 0};
+  hoct_read_opts o1 = {.raw = &d1};
   expect_fail(hoct_test_path("ok.raw"), &o1, "at least 2");
   hoct_raw_desc d2 = {{4, 4, 4}, (hoct_type)42, {0, 0, 0}, 0, 0};
-  hoct_read_opts o2 = {&d2, 0};
+  hoct_read_opts o2 = {.raw = &d2};
   expect_fail(hoct_test_path("ok.raw"), &o2, "type");
   hoct_raw_desc d3 = {{4, 4, 4}, HOCT_UINT8, {0, 0, 0}, 0, 0};
-  hoct_read_opts o3 = {&d3, 0};
+  hoct_read_opts o3 = {.raw = &d3};
   expect_fail(hoct_test_path("ok.raw"), &o3, "mismatch");
   hoct_raw_desc d4 = {{4, 4, 4}, HOCT_UINT16, {0, 0, 0}, 0, 8};
-  hoct_read_opts o4 = {&d4, 0};
+  hoct_read_opts o4 = {.raw = &d4};
   expect_fail(hoct_test_path("ok.raw"), &o4, "truncated");
   hoct_raw_desc d5 = {{INT64_MAX / 2, 4, 4}, HOCT_UINT8, {0, 0, 0}, 0, 0};
-  hoct_read_opts o5 = {&d5, 0};
+  hoct_read_opts o5 = {.raw = &d5};
   expect_fail(hoct_test_path("ok.raw"), &o5, "too many samples");
   hoct_raw_desc d6 = {{4, 4, 4}, HOCT_UINT16, {1, -2, 1}, 0, 0};
-  hoct_read_opts o6 = {&d6, 0};
+  hoct_read_opts o6 = {.raw = &d6};
   expect_fail(hoct_test_path("ok.raw"), &o6, "spacing");
 }
 
@@ -245,7 +245,7 @@ static void nan_policy(void) {
   expect_fail(p, NULL, "2 NaN and 0 Inf");
   expect_fail(p, NULL, "(1, 1, 0)");
   expect_fail(q, NULL, "(0, 1, 1)");
-  hoct_read_opts o = {NULL, 1};
+  hoct_read_opts o = {.nan_as_min = 1};
   /* nan_as_min: NaN becomes the smallest finite value (0 here) */
   if (hoct_volume_read(p, &o, &v, &err) == HOCT_OK) {
     const float *f = v->data;
@@ -265,7 +265,7 @@ static void nan_policy(void) {
   fwrite(buf, sizeof buf[0], 27, fp);
   fclose(fp);
   hoct_raw_desc d = {{3, 3, 3}, HOCT_FLOAT32, {0, 0, 0}, 0, 0};
-  hoct_read_opts ro = {&d, 0};
+  hoct_read_opts ro = {.raw = &d};
   d.big_endian = host_big();
   expect_fail(hoct_test_path("nan.raw"), &ro, "2 NaN and 0 Inf samples; the first, at (1, 2, 1)");
   ro.nan_as_min = 1;

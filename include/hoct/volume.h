@@ -73,6 +73,8 @@ typedef struct hoct_read_opts {
   const hoct_raw_desc *raw; /* when set, the file is read as raw with this description */
   int nan_as_min;           /* float data: read NaN as the smallest finite value instead of
                                rejecting the file (Inf is always rejected) */
+  const char *dicom_series; /* DICOM: the SeriesInstanceUID to read from a folder that holds
+                               several series (NULL: the folder must hold one) */
 } hoct_read_opts;
 
 /* Reads a volume, choosing the reader from the file name:
@@ -82,6 +84,11 @@ typedef struct hoct_read_opts {
  *                       are integers that fit the stored type)
  *   .mha, .mhd          MetaImage: raw and zlib-compressed (CompressedData) data
  *   .vtk                VTK legacy STRUCTURED_POINTS, binary or ASCII, one scalar component
+ *   a folder, .dcm      a DICOM series (GDCM): the folder's slices of one series (a .dcm file:
+ *                       the series of that file, in its folder), sorted by position along
+ *                       the slice normal, rescale slope and intercept applied (integer
+ *                       results keep an integer type that holds them, else float32), LPS;
+ *                       gantry tilt, missing slices and uneven spacing are refused
  *   anything else       raw, only with opts->raw
  * Types: uint8, int8, uint16, int16, int32, float32. Float data with NaN or Inf is rejected
  * with the count and the first position. On failure *out is NULL. */

@@ -88,4 +88,43 @@ hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volum
 hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                              hoct_error *err);
 
+/* ---- DICOM (io/dicom.c; GDCM's side in io/dicom.cc, built only with GDCM) ---- */
+
+/* What the reader needs of one DICOM file's header. Counts: how many numbers the element
+ * held (0 absent, -1 not numbers or too many); US fields are -1 when absent. */
+typedef struct io_dcm_info {
+  char series[68];      /* SeriesInstanceUID (0020,000E) */
+  char modality[20];    /* (0008,0060) */
+  char description[68]; /* SeriesDescription (0008,103E) */
+  char syntax[68];      /* transfer syntax UID */
+  char sop_class[68];   /* MediaStorageSOPClassUID (0002,0002) */
+  int syntax_known;     /* GDCM knows the transfer syntax */
+  double series_number; /* -1 when absent */
+  double frames;        /* NumberOfFrames (1 when absent, -1 when not a number) */
+  int rows, cols, samples, bits_alloc, bits_stored, high_bit, pixel_rep;
+  int npos, norient, nspacing, nslope, ninter;
+  double pos[3];        /* ImagePositionPatient (0020,0032) */
+  double orient[6];     /* ImageOrientationPatient (0020,0037): row, then column direction */
+  double spacing[2];    /* PixelSpacing (0028,0030): between rows, between columns */
+  double slope, inter;  /* RescaleSlope (0028,1053), RescaleIntercept (0028,1052) */
+  int has_pixels;       /* PixelData (7FE0,0010) present */
+  int64_t pixel_len;    /* its declared length (-1: undefined, encapsulated) */
+  int64_t pixel_end;    /* the file offset where its value ends (-1 when unknown) */
+} io_dcm_info;
+
+/* Reads the header of the file at `path` (everything before the pixel data); messages start
+ * "dir: file: ". */
+hoct_status io_dcm_header(const char *path, const char *dir, const char *file,
+                          io_dcm_info *info, hoct_error *err);
+/* Decodes the pixels of `file` (any transfer syntax this GDCM decodes) into dst, which holds
+ * exactly `bytes` (rows x columns x bytes per sample), in the machine's byte order. */
+hoct_status io_dcm_pixels(const char *path, const char *dir, const char *file, void *dst,
+                          size_t bytes, hoct_error *err);
+
+/* 1 when the file starts with DICOM's Part 10 preamble ("DICM" at byte 128). */
+int io_dcm_preamble(const char *path);
+/* A DICOM series: `path` is a folder, or one file of the series (is_dir 0). */
+hoct_status io_read_dicom(const char *path, int is_dir, const hoct_read_opts *opts,
+                          hoct_volume **out, hoct_error *err);
+
 #endif
