@@ -381,27 +381,6 @@ static void put(void *p, hoct_type t, int64_t i, double v) {
   }
 }
 
-/* Keeps BitsStored bits of each sample (sign-extended when signed): the bits above HighBit
- * may hold overlays or garbage. */
-static void mask_bits(hoct_volume *v, int bits) {
-  int64_t n = hoct_volume_count(v);
-  int full = (int)hoct_type_size(v->type) * 8;
-  if (bits >= full) return;
-  uint32_t mask = ((uint32_t)1 << bits) - 1, sign = (uint32_t)1 << (bits - 1);
-  for (int64_t i = 0; i < n; i++) {
-    uint32_t u;
-    switch (v->type) {
-    case HOCT_UINT8: case HOCT_INT8: u = ((uint8_t *)v->data)[i]; break;
-    case HOCT_UINT16: case HOCT_INT16: u = ((uint16_t *)v->data)[i]; break;
-    default: u = ((uint32_t *)v->data)[i]; break;
-    }
-    u &= mask;
-    int64_t x = (v->type == HOCT_INT8 || v->type == HOCT_INT16 || v->type == HOCT_INT32) &&
-                (u & sign) ? (int64_t)u - ((int64_t)1 << bits) : (int64_t)u;
-    put(v->data, v->type, i, (double)x);
-  }
-}
-
 static int fits(hoct_type t, double lo, double hi) {
   return lo >= hoct_type_min(t) && hi <= hoct_type_max(t);
 }
@@ -558,7 +537,8 @@ hoct_status io_read_dicom(const char *path, int is_dir, const hoct_read_opts *op
     if ((st = io_dcm_pixels(l.s[k].path, path, l.s[k].name, (char *)v->data + per * (size_t)k,
                             per, err)))
       goto done;
-  mask_bits(v, h0->bits_stored);
+  /* GDCM's GetBuffer keeps BitsStored bits (sign-extended when signed): the cthead test
+   * writes junk above them */
   if ((st = rescale(path, &v, l.s, err))) goto done;
 
   io_geom g;
