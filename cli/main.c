@@ -34,7 +34,8 @@ static void usage(FILE *fp) {
     fprintf(fp, "  %-9s %s\n", commands[i].name, commands[i].summary);
   fputs("\n"
         "Inputs: NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), MetaImage (.mha, .mhd),\n"
-        "VTK legacy (.vtk), or raw with --raw-dims and --raw-type.\n"
+        "VTK legacy (.vtk), a DICOM series (a folder, or one .dcm file of it),\n"
+        "or raw with --raw-dims and --raw-type.\n"
         "Exit status: 0 ok, 1 failure, 2 usage error.\n"
         "\n"
         "Examples:\n"

@@ -9,11 +9,14 @@ export DEBIAN_FRONTEND=noninteractive
 # (libnifti2-dev; libniftiio-dev pulls in neither of the last two).
 # OpenGL renderer: glvnd's EGL and OpenGL (libegl-dev, libgl-dev) and Mesa's EGL and drivers
 # (libegl-mesa0, libgl1-mesa-dri: llvmpipe where there is no GPU).
+# DICOM in: GDCM (libgdcm-dev; optional, the build goes on without it); the DICOM tests write
+# their series with pydicom (python3-pydicom).
 PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       libniftiio-dev libznz-dev libnifti2-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev
       libpng-dev libcjson-dev xvfb xauth
-      libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri"
+      libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri
+      libgdcm-dev python3-pydicom"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

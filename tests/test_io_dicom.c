@@ -224,6 +224,7 @@ int main(void) {
   good("synth", 0);   /* beside README.txt, DICOMDIR, a hidden file, a folder, a report */
   good("uint8x2", 0); /* slope 2 on uint8: int16; implicit VR */
   good("bigend", 0);  /* explicit VR big endian */
+  good("rle", 0);     /* RLE Lossless, decoded by GDCM */
   good("twoser", 0);  /* one of two series, chosen */
   {
     /* a .dcm file picks its own series out of a folder of two */

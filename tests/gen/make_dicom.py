@@ -15,6 +15,7 @@ expected samples, float64, x fastest):
           DICOMDIR, a hidden file, a subfolder, a non-image DICOM file)
   uint8x2 random uint8 with slope 2 (integers beyond uint8: int16 out), implicit VR
   bigend  random int16, explicit VR big endian
+  rle     random int16, RLE Lossless (a compressed transfer syntax GDCM decodes)
   twoser  two series in one folder (series A, series B), read with a chosen series
 Bad series, OUT_DIR/bad_NAME/: tilt, missing, uneven, twoser (no choice), empty, truncated,
 mixed, nondicom, duplicate, codec (JPEG-LS syntax over bytes that are not JPEG-LS),
@@ -26,7 +27,8 @@ import sys
 import numpy as np
 import pydicom
 from pydicom.dataset import Dataset, FileDataset, FileMetaDataset
-from pydicom.uid import ExplicitVRLittleEndian, ImplicitVRLittleEndian, ExplicitVRBigEndian
+from pydicom.uid import (ExplicitVRLittleEndian, ImplicitVRLittleEndian, ExplicitVRBigEndian,
+                         RLELossless)
 
 CT_STORAGE = "1.2.840.10008.5.1.4.1.1.2"
 UID_ROOT = "1.2.826.0.1.3680043.8.498."  # pydicom's example root, numbered by hand below
@@ -53,7 +55,7 @@ def fmt(v):
 
 
 def slice_ds(path, pixels, pos, orient, spacing, series, inst, syntax=ExplicitVRLittleEndian,
-             slope=None, inter=None, bits_stored=None, signed=False, frames=None):
+             slope=None, inter=None, bits_stored=None, signed=False, frames=None, rle=False):
     meta = FileMetaDataset()
     meta.MediaStorageSOPClassUID = CT_STORAGE
     meta.MediaStorageSOPInstanceUID = series + ".%d" % (1000 + inst)
@@ -90,6 +92,8 @@ def slice_ds(path, pixels, pos, orient, spacing, series, inst, syntax=ExplicitVR
     ds.is_implicit_VR = syntax == ImplicitVRLittleEndian
     arr = pixels.astype(pixels.dtype.newbyteorder(">" if big else "<"))
     ds.PixelData = arr.tobytes()
+    if rle:
+        ds.compress(RLELossless)
     ds.save_as(path, write_like_original=False)
 
 
@@ -203,6 +207,11 @@ def main():
     write_series(os.path.join(out, "bigend"), be, [0, 0, 0], [1, 0, 0], [0, 0, -1], 3.0,
                  [1, 2], uid(105), rng, syntax=ExplicitVRBigEndian, signed=True,
                  expect={"slope": 1, "inter": 0, "type": "int16"}, values=be.astype(np.float64))
+
+    rl = nrng.integers(-1000, 3001, size=(6, 16, 13)).astype(np.int16)
+    write_series(os.path.join(out, "rle"), rl, [1, 2, 3], [1, 0, 0], [0, 1, 0], 1.25, [0.5, 0.5],
+                 uid(108), rng, signed=True, rle=True,
+                 expect={"slope": 1, "inter": 0, "type": "int16"}, values=rl.astype(np.float64))
 
     two = os.path.join(out, "twoser")
     a = nrng.integers(0, 1000, size=(8, 10, 12)).astype(np.uint16)
