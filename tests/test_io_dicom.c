@@ -12,6 +12,7 @@
 #include <math.h>
 #include <string.h>
 #include "testutil.h"
+#include "util/alloc.h"
 
 static char gen[1024];
 
@@ -248,6 +249,31 @@ int main(void) {
     CHECK(found);
   }
 
+  /* every allocation of the reader failed in turn: a clean "out of memory" each time (and,
+   * under ASan, no leak) */
+  {
+    char dir[1200];
+    snprintf(dir, sizeof dir, "%s/synth", gen);
+    util_alloc_fail_at(-1);
+    hoct_status st = hoct_volume_read(dir, NULL, &v, &err);
+    int64_t n = util_alloc_count();
+    util_alloc_fail_at(0);
+    CHECK(st == HOCT_OK);
+    hoct_volume_free(v);
+    CHECKF(n >= 20, "only %lld allocations counted", (long long)n);
+    for (int64_t k = 1; k <= n; k++) {
+      util_alloc_fail_at(k);
+      st = hoct_volume_read(dir, NULL, &v, &err);
+      int fired = util_alloc_failed();
+      util_alloc_fail_at(0);
+      CHECKF(fired && st == HOCT_ERR_NOMEM && strstr(err.msg, "out of memory") && !v,
+             "allocation %lld of %lld: status %s, \"%s\"", (long long)k, (long long)n,
+             hoct_status_name(st), st ? err.msg : "");
+      if (st == HOCT_OK) hoct_volume_free(v);
+    }
+    printf("synth: each of %lld allocations failed in turn: out of memory\n", (long long)n);
+  }
+
   bad("bad_tilt", NULL, HOCT_ERR_UNSUPPORTED, "gantry tilt", "s07.dcm", "14.04 degrees");
   bad("bad_missing", NULL, HOCT_ERR_UNSUPPORTED, "missing slices", "s03.dcm and s05.dcm",
       "about 1 slice missing");
@@ -264,7 +290,9 @@ int main(void) {
   bad("bad_duplicate", NULL, HOCT_ERR_UNSUPPORTED, "s06.dcm and s07.dcm lie at the same position",
       NULL, NULL);
   bad("bad_codec", NULL, HOCT_ERR_UNSUPPORTED, "s03.dcm: GDCM cannot decode",
-      "1.2.840.10008.1.2.4.80", NULL);
+      "1.2.840.10008.1.2.4.100", NULL);
+  bad("bad_rle", NULL, HOCT_ERR_UNSUPPORTED, "s03.dcm: GDCM cannot decode",
+      "1.2.840.10008.1.2.5", NULL);
   bad("bad_multiframe", NULL, HOCT_ERR_UNSUPPORTED, "multi-frame", NULL, NULL);
   /* a file that is not DICOM, named .dcm */
   snprintf(cmd, sizeof cmd, "%s/bad_nondicom/notes0.txt", gen);

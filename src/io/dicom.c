@@ -127,7 +127,7 @@ static hoct_status scan_folder(const char *who, const char *dir, list *l, hoct_e
     n++;
   }
   closedir(d);
-  if (!st) qsort(names, (size_t)n, sizeof *names, by_name);
+  if (!st && n > 1) qsort(names, (size_t)n, sizeof *names, by_name);
   for (int i = 0; i < n && !st; i++) {
     size_t dl = strlen(dir), nl = strlen(names[i]);
     char *p = util_malloc(dl + nl + 2);

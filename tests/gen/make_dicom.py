@@ -18,8 +18,8 @@ expected samples, float64, x fastest):
   rle     random int16, RLE Lossless (a compressed transfer syntax GDCM decodes)
   twoser  two series in one folder (series A, series B), read with a chosen series
 Bad series, OUT_DIR/bad_NAME/: tilt, missing, uneven, twoser (no choice), empty, truncated,
-mixed, nondicom, duplicate, codec (JPEG-LS syntax over bytes that are not JPEG-LS),
-multiframe. The cases whose shared scan is absent are left out (the tests skip them)."""
+mixed, nondicom, duplicate, codec (MPEG-2, which GDCM cannot decode), rle (RLE over bytes
+that are not RLE), multiframe. The cases whose shared scan is absent are left out (the tests skip them)."""
 import os
 import random
 import sys
@@ -264,16 +264,19 @@ def main():
     d = bad("duplicate")
     for k in range(8):
         put(d, k, [0, 0, min(k, 6)])
-    d = bad("codec")
-    for k in range(8):
-        put(d, k, [0, 0, k])
-    p = os.path.join(d, "s03.dcm")
-    ds = pydicom.dcmread(p)
-    ds.file_meta.TransferSyntaxUID = "1.2.840.10008.1.2.4.80"  # JPEG-LS lossless
-    ds.PixelData = pydicom.encaps.encapsulate([b"\xff\xd8 not a JPEG-LS stream " * 8])
-    ds["PixelData"].is_undefined_length = True
-    ds["PixelData"].VR = "OB"
-    ds.save_as(p, write_like_original=False)
+    # MPEG-2 (GDCM has no codec for it) and RLE over bytes that are not RLE. (A damaged
+    # JPEG-LS or JPEG 2000 stream is refused as well, but GDCM 3.0.21 leaks 192 bytes on it.)
+    for name, syntax in (("codec", "1.2.840.10008.1.2.4.100"), ("rle", RLELossless)):
+        d = bad(name)
+        for k in range(8):
+            put(d, k, [0, 0, k])
+        p = os.path.join(d, "s03.dcm")
+        ds = pydicom.dcmread(p)
+        ds.file_meta.TransferSyntaxUID = syntax
+        ds.PixelData = pydicom.encaps.encapsulate([b"\x01\x00\x00\x00 not a stream " * 8])
+        ds["PixelData"].is_undefined_length = True
+        ds["PixelData"].VR = "OB"
+        ds.save_as(p, write_like_original=False)
     d = bad("multiframe")
     for k in range(4):
         put(d, k, [0, 0, k], pixels=np.stack([base[k], base[k]]), frames=2)
