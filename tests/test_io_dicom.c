@@ -15,6 +15,7 @@
 #include "util/alloc.h"
 
 static char gen[1024];
+static char cmd_buf[2600];
 
 /* NAME.expect: "key values..." lines. */
 typedef struct expect {
@@ -167,6 +168,99 @@ static void good(const char *name, int shared) {
   hoct_volume_free(v);
 }
 
+static unsigned char *slurp(const char *path, size_t *n) {
+  FILE *fp = fopen(path, "rb");
+  if (!fp) return NULL;
+  fseek(fp, 0, SEEK_END);
+  long size = ftell(fp);
+  fseek(fp, 0, SEEK_SET);
+  unsigned char *b = malloc((size_t)size + 1);
+  *n = fread(b, 1, (size_t)size, fp);
+  fclose(fp);
+  return b;
+}
+
+static void spill(const char *path, const unsigned char *b, size_t n) {
+  FILE *fp = fopen(path, "wb");
+  CHECK(fp && fwrite(b, 1, n, fp) == n);
+  if (fp) fclose(fp);
+}
+
+/* Hostile files: a series of two slices of synth whose second file is cut at every length,
+ * then has every byte of its header set to 0x00 and to 0xff in turn. Each read must end with
+ * a status (GDCM is built with its assertions on: an abort would end this program), the cuts
+ * all in a refusal that starts with the folder. */
+static void sweep(void) {
+  char dir[1200], a[1300], b[1300], src[1300];
+  snprintf(dir, sizeof dir, "%s/sweep", gen);
+  snprintf(cmd_buf, sizeof cmd_buf, "mkdir -p '%s'", dir);
+  CHECK(hoct_test_system(cmd_buf) == 0);
+  snprintf(src, sizeof src, "%s/synth", gen);
+  char names[2][1600];
+  CHECK(first_dcm(src, names[0], sizeof names[0]));
+  size_t na, nb;
+  unsigned char *ba = slurp(names[0], &na);
+  /* another slice: the next name after the first */
+  DIR *d = opendir(src);
+  struct dirent *en;
+  const char *fa = strrchr(names[0], '/') + 1;
+  char best[256] = "";
+  while (d && (en = readdir(d)))
+    if (strstr(en->d_name, ".dcm") && strcmp(en->d_name, "report.dcm") &&
+        strcmp(en->d_name, fa) > 0 && (!best[0] || strcmp(en->d_name, best) < 0))
+      snprintf(best, sizeof best, "%s", en->d_name);
+  if (d) closedir(d);
+  snprintf(names[1], sizeof names[1], "%s/%s", src, best);
+  unsigned char *bb = slurp(names[1], &nb);
+  CHECK(ba && bb && best[0]);
+  if (!ba || !bb) return;
+  snprintf(a, sizeof a, "%s/a.dcm", dir);
+  snprintf(b, sizeof b, "%s/b.dcm", dir);
+  spill(a, ba, na);
+  spill(b, bb, nb);
+  hoct_error err;
+  hoct_volume *v;
+  REQUIRE_OK(hoct_volume_read(dir, NULL, &v, &err), err);
+  CHECK(v->dims[2] == 2);
+  hoct_volume_free(v);
+  int cuts_read = 0, badmsg = 0, flips_ok = 0, flips = 0;
+  for (size_t cut = 0; cut < nb; cut++) {
+    spill(b, bb, cut);
+    hoct_status st = hoct_volume_read(dir, NULL, &v, &err);
+    if (st == HOCT_OK) {
+      cuts_read++;
+      hoct_volume_free(v);
+    } else if (strncmp(err.msg, dir, strlen(dir)) != 0) {
+      badmsg++;
+    }
+  }
+  /* the header: every byte before the pixel data (the last rows x columns x 2 bytes) */
+  size_t hdr = nb - 20 * 14 * 2;
+  unsigned char *m = malloc(nb);
+  for (size_t at = 0; at < hdr; at++)
+    for (int val = 0; val < 2; val++) {
+      memcpy(m, bb, nb);
+      m[at] = val ? 0xff : 0x00;
+      if (m[at] == bb[at]) continue;
+      spill(b, m, nb);
+      flips++;
+      hoct_status st = hoct_volume_read(dir, NULL, &v, &err);
+      if (st == HOCT_OK) {
+        flips_ok++;
+        hoct_volume_free(v);
+      } else if (strncmp(err.msg, dir, strlen(dir)) != 0) {
+        badmsg++;
+      }
+    }
+  CHECKF(cuts_read == 0, "%d of %zu cuts of a slice were read", cuts_read, nb);
+  CHECKF(badmsg == 0, "%d refusals did not start with the folder", badmsg);
+  printf("sweep: %zu cuts all refused; %d header bytes changed: %d read, %d refused, no "
+         "abort\n", nb, flips, flips_ok, flips - flips_ok);
+  free(m);
+  free(ba);
+  free(bb);
+}
+
 /* A refusal: the status and every word of the message (which starts with the path). */
 static void bad(const char *name, const char *series, hoct_status want, const char *w1,
                 const char *w2, const char *w3) {
@@ -273,6 +367,8 @@ int main(void) {
     }
     printf("synth: each of %lld allocations failed in turn: out of memory\n", (long long)n);
   }
+
+  sweep();
 
   bad("bad_tilt", NULL, HOCT_ERR_UNSUPPORTED, "gantry tilt", "s07.dcm", "14.04 degrees");
   bad("bad_missing", NULL, HOCT_ERR_UNSUPPORTED, "missing slices", "s03.dcm and s05.dcm",

@@ -64,6 +64,7 @@ typedef struct slice {
   char *path;      /* folder/name */
   io_dcm_info h;
   double d;        /* position along the normal */
+  int image;       /* has Rows or pixel data */
 } slice;
 
 typedef struct list {
@@ -94,6 +95,212 @@ static int cmp_double(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
+
+/* ---- the structure check ------------------------------------------------------------
+ * Debian's GDCM is built with its assertions on: a file cut inside its header, or a length
+ * that runs past the end, aborts the process inside gdcm::Reader. So before GDCM sees a file,
+ * its element structure is walked here: every element header complete, every defined length
+ * inside its file, item or sequence, sequences and items of undefined length closed by their
+ * delimiters, encapsulated pixel data a list of fragments closed by a sequence delimiter,
+ * elements in ascending tag order, VRs two capital letters. Values are not read, except the
+ * transfer syntax UID, which says how the data set is encoded. (Inside a sequence of defined
+ * length in an implicit VR data set the VR is unknown, so its content is only bounded.) */
+
+#define WALK_MAX_DEPTH 16
+
+typedef struct walker {
+  FILE *fp;
+  int64_t size;
+  int big, implicit;
+  const char *who, *name;
+  char syntax[68];
+  hoct_error *err;
+} walker;
+
+static hoct_status walk_fail(walker *w, int64_t at, const char *what) {
+  return hoct_fail(w->err, HOCT_ERR_FORMAT, "%s: %s: %s at byte %lld (the file ends at byte "
+                   "%lld)", w->who, w->name, what, (long long)at, (long long)w->size);
+}
+
+static int walk_read(walker *w, int64_t at, unsigned char *b, size_t n) {
+  return fseeko(w->fp, (off_t)at, SEEK_SET) == 0 && fread(b, 1, n, w->fp) == n;
+}
+
+static uint32_t walk_u16(const walker *w, const unsigned char *p) {
+  return w->big ? (uint32_t)p[0] << 8 | p[1] : (uint32_t)p[1] << 8 | p[0];
+}
+
+static uint32_t walk_u32(const walker *w, const unsigned char *p) {
+  return w->big ? walk_u16(w, p) << 16 | walk_u16(w, p + 2)
+                : walk_u16(w, p + 2) << 16 | walk_u16(w, p);
+}
+
+static int long_vr(const unsigned char *v) {
+  static const char *const vrs[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC",
+                                    "UN", "UR", "UT", "UV"};
+  for (size_t i = 0; i < sizeof vrs / sizeof vrs[0]; i++)
+    if (v[0] == vrs[i][0] && v[1] == vrs[i][1]) return 1;
+  return 0;
+}
+
+static hoct_status walk_items(walker *w, int64_t at, int64_t end, int depth, int fragments,
+                              int64_t *out);
+
+/* The elements in [at, end); end < 0: until an item delimiter (an item of undefined length).
+ * meta: only group 0002 (stops before the first other group). */
+static hoct_status walk_elements(walker *w, int64_t at, int64_t end, int depth, int meta,
+                                 int64_t *out) {
+  int64_t limit = end >= 0 ? end : w->size;
+  uint32_t last = 0;
+  int first = 1;
+  if (depth > WALK_MAX_DEPTH) return walk_fail(w, at, "sequences nested too deep");
+  for (;;) {
+    if (at == limit) {
+      if (end < 0) return walk_fail(w, at, "truncated: an item of undefined length is not closed");
+      *out = at;
+      return HOCT_OK;
+    }
+    unsigned char b[12];
+    if (limit - at < 8 || !walk_read(w, at, b, 8))
+      return walk_fail(w, at, "truncated: an element header runs past the end");
+    uint32_t group = walk_u16(w, b), elem = walk_u16(w, b + 2);
+    if (meta && group != 0x0002) {
+      *out = at;
+      return HOCT_OK;
+    }
+    if (group == 0xfffe) {
+      if (elem == 0xe00d && end < 0) { /* the end of this item */
+        *out = at + 8;
+        return HOCT_OK;
+      }
+      return walk_fail(w, at, "a stray item or delimiter");
+    }
+    uint32_t tag = group << 16 | elem;
+    if (!first && tag <= last) return walk_fail(w, at, "elements out of order");
+    first = 0;
+    last = tag;
+    uint32_t len;
+    int hdr = 8, sq = 0, implicit = w->implicit && !meta;
+    if (implicit) {
+      len = walk_u32(w, b + 4);
+    } else {
+      if (b[4] < 'A' || b[4] > 'Z' || b[5] < 'A' || b[5] > 'Z')
+        return walk_fail(w, at, "not a VR");
+      if (long_vr(b + 4)) {
+        if (limit - at < 12 || !walk_read(w, at, b, 12))
+          return walk_fail(w, at, "truncated: an element header runs past the end");
+        len = walk_u32(w, b + 8);
+        hdr = 12;
+        sq = b[4] == 'S' && b[5] == 'Q';
+      } else {
+        len = walk_u16(w, b + 6);
+      }
+    }
+    at += hdr;
+    if (len == 0xffffffffu) {
+      int un = !implicit && b[4] == 'U' && b[5] == 'N';
+      if (meta || (!implicit && !sq && !un && tag != 0x7fe00010u))
+        return walk_fail(w, at - hdr, "an undefined length where none may be");
+      hoct_status st;
+      int was = w->implicit;
+      if (un) w->implicit = 1; /* UN of undefined length: a sequence in implicit VR */
+      st = walk_items(w, at, -1, depth + 1, tag == 0x7fe00010u, &at);
+      w->implicit = was;
+      if (st) return st;
+      continue;
+    }
+    if ((int64_t)len > limit - at)
+      return walk_fail(w, at - hdr, "truncated: an element's value runs past the end");
+    if (sq) {
+      int64_t after;
+      hoct_status st = walk_items(w, at, at + len, depth + 1, 0, &after);
+      if (st) return st;
+    }
+    if (meta && tag == 0x00020010u) { /* TransferSyntaxUID */
+      size_t n = len < sizeof w->syntax - 1 ? len : sizeof w->syntax - 1;
+      if (!walk_read(w, at, (unsigned char *)w->syntax, n))
+        return walk_fail(w, at, "truncated");
+      w->syntax[n] = '\0';
+      while (n > 0 && (w->syntax[n - 1] == ' ' || w->syntax[n - 1] == '\0')) w->syntax[--n] = 0;
+    }
+    at += len;
+  }
+}
+
+/* The items of a sequence in [at, end) (end < 0: until the sequence delimiter); fragments:
+ * encapsulated pixel data, whose items are bytes, not elements. */
+static hoct_status walk_items(walker *w, int64_t at, int64_t end, int depth, int fragments,
+                              int64_t *out) {
+  int64_t limit = end >= 0 ? end : w->size;
+  if (depth > WALK_MAX_DEPTH) return walk_fail(w, at, "sequences nested too deep");
+  for (;;) {
+    if (end >= 0 && at == end) {
+      *out = at;
+      return HOCT_OK;
+    }
+    unsigned char b[8];
+    if (limit - at < 8 || !walk_read(w, at, b, 8))
+      return walk_fail(w, at, end < 0 ? "truncated: a sequence or pixel data is not closed"
+                                      : "truncated: an item header runs past the end");
+    uint32_t group = walk_u16(w, b), elem = walk_u16(w, b + 2), len = walk_u32(w, b + 4);
+    if (group == 0xfffe && elem == 0xe0dd && end < 0) {
+      *out = at + 8;
+      return HOCT_OK;
+    }
+    if (group != 0xfffe || elem != 0xe000) return walk_fail(w, at, "not an item");
+    at += 8;
+    if (len == 0xffffffffu) {
+      if (fragments) return walk_fail(w, at - 8, "a pixel data fragment of undefined length");
+      hoct_status st = walk_elements(w, at, -1, depth + 1, 0, &at);
+      if (st) return st;
+      continue;
+    }
+    if ((int64_t)len > limit - at)
+      return walk_fail(w, at - 8, "truncated: an item runs past the end");
+    if (!fragments && !w->implicit) {
+      int64_t after;
+      hoct_status st = walk_elements(w, at, at + len, depth + 1, 0, &after);
+      if (st) return st;
+    }
+    at += len;
+  }
+}
+
+/* Walks the file at path (which has the DICM preamble) from byte 132. */
+static hoct_status check_structure(const char *path, const char *who, const char *name,
+                                   hoct_error *err) {
+  walker w;
+  memset(&w, 0, sizeof w);
+  w.who = who;
+  w.name = name;
+  w.err = err;
+  struct stat sb;
+  if (stat(path, &sb) != 0) return hoct_fail(err, HOCT_ERR_IO, "%s: %s: cannot open: %s", who,
+                                             name, strerror(errno));
+  w.size = (int64_t)sb.st_size;
+  if (!(w.fp = fopen(path, "rb")))
+    return hoct_fail(err, HOCT_ERR_IO, "%s: %s: cannot open: %s", who, name, strerror(errno));
+  int64_t at;
+  hoct_status st = walk_elements(&w, 132, w.size, 0, 1, &at);
+  if (!st && !w.syntax[0])
+    st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: %s: no TransferSyntaxUID in the file meta "
+                   "information", who, name);
+  if (!st && strcmp(w.syntax, "1.2.840.10008.1.2.1.99") == 0)
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: %s: a deflated data set (transfer syntax "
+                   "%s) is not read", who, name, w.syntax);
+  if (!st) {
+    if (at == w.size)
+      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: %s: truncated: no data set after the file meta "
+                     "information (the file ends at byte %lld)", who, name, (long long)at);
+  }
+  if (!st) {
+    w.implicit = strcmp(w.syntax, "1.2.840.10008.1.2") == 0;
+    w.big = strcmp(w.syntax, "1.2.840.10008.1.2.2") == 0;
+    st = walk_elements(&w, at, w.size, 0, 0, &at);
+  }
+  fclose(w.fp);
+  return st;
+}
 
 static int is_dicomdir_name(const char *name) {
   const char *w = "DICOMDIR";
@@ -156,14 +363,19 @@ static hoct_status scan_folder(const char *who, const char *dir, list *l, hoct_e
     slice *s = &l->s[l->n];
     memset(s, 0, sizeof *s);
     s->path = p;
-    if ((st = io_dcm_header(p, who, names[i], &s->h, err))) { util_free(p); break; }
-    /* DICOMDIR under another name, reports, presentation states: no image */
-    if (strcmp(s->h.sop_class, "1.2.840.10008.1.3.10") == 0 ||
-        (s->h.rows < 0 && !s->h.has_pixels)) {
+    if ((st = check_structure(p, who, names[i], err)) ||
+        (st = io_dcm_header(p, who, names[i], &s->h, err))) {
+      util_free(p);
+      break;
+    }
+    if (strcmp(s->h.sop_class, "1.2.840.10008.1.3.10") == 0) { /* DICOMDIR, renamed */
       util_free(p);
       l->skipped++;
       continue;
     }
+    /* reports, presentation states: no image; kept, for a file of the chosen series must
+     * be an image (one cut short before its Rows is not silently left out) */
+    s->image = s->h.rows >= 0 || s->h.has_pixels;
     s->name = names[i];
     names[i] = NULL;
     l->n++;
@@ -179,11 +391,13 @@ static hoct_status several_series(const char *who, const list *l, hoct_error *er
   size_t at = 0;
   int count = 0;
   for (int i = 0; i < l->n; i++) {
-    int seen = 0, files = 0;
-    for (int j = 0; j < i && !seen; j++) seen = strcmp(l->s[j].h.series, l->s[i].h.series) == 0;
+    int seen = !l->s[i].image, files = 0;
+    for (int j = 0; j < i && !seen; j++)
+      seen = l->s[j].image && strcmp(l->s[j].h.series, l->s[i].h.series) == 0;
     if (seen) continue;
     count++;
-    for (int j = i; j < l->n; j++) files += strcmp(l->s[j].h.series, l->s[i].h.series) == 0;
+    for (int j = i; j < l->n; j++)
+      files += l->s[j].image && strcmp(l->s[j].h.series, l->s[i].h.series) == 0;
     if (at < sizeof buf - 1) {
       int w = snprintf(buf + at, sizeof buf - at, "%s%s (%s%s%s, %d files)", count > 1 ? "; " : "",
                        l->s[i].h.series[0] ? l->s[i].h.series : "no UID", l->s[i].h.modality,
@@ -467,18 +681,33 @@ hoct_status io_read_dicom(const char *path, int is_dir, const hoct_read_opts *op
                      "128)", path);
       goto done;
     }
-    if ((st = io_dcm_header(path, dir, base, &h, err))) goto done;
+    if ((st = check_structure(path, path, base, err)) ||
+        (st = io_dcm_header(path, path, base, &h, err)))
+      goto done;
     memcpy(want, h.series, sizeof want);
   }
   if ((st = scan_folder(path, dir, &l, err))) goto done;
-  if (l.n == 0) {
-    st = hoct_fail(err, HOCT_ERR_FORMAT, l.skipped ? "%s: no DICOM images in the folder (%d "
-                   "other files skipped: DICOMDIR, hidden, or without the DICM preamble)"
-                   : "%s: an empty folder: no DICOM files%.0d", path, l.skipped);
+  int images = 0, first = -1;
+  for (int i = 0; i < l.n; i++)
+    if (l.s[i].image && images++ == 0) first = i;
+  if (images == 0) {
+    st = hoct_fail(err, HOCT_ERR_FORMAT, l.skipped + l.n ? "%s: no DICOM images in the folder "
+                   "(%d other files skipped: DICOMDIR, hidden, without the DICM preamble, or "
+                   "not an image)" : "%s: an empty folder: no DICOM files%.0d", path,
+                   l.skipped + l.n);
     goto done;
   }
-  /* keep the chosen series (or check that there is only one) */
-  if (want[0] || opts->dicom_series) {
+  /* the series: the chosen one, else the one of every image */
+  if (!want[0] && !opts->dicom_series) {
+    for (int i = 0; i < l.n; i++)
+      if (l.s[i].image && strcmp(l.s[i].h.series, l.s[first].h.series) != 0) {
+        st = several_series(path, &l, err);
+        goto done;
+      }
+    memcpy(want, l.s[first].h.series, sizeof want);
+  }
+  /* keep the files of that series (all of which must be images) */
+  {
     int kept = 0;
     for (int i = 0; i < l.n; i++) {
       if (strcmp(l.s[i].h.series, want) == 0) {
@@ -496,12 +725,6 @@ hoct_status io_read_dicom(const char *path, int is_dir, const hoct_read_opts *op
       util_free(l.s[i].path);
     }
     l.n = kept;
-  } else {
-    for (int i = 1; i < l.n; i++)
-      if (strcmp(l.s[i].h.series, l.s[0].h.series) != 0) {
-        st = several_series(path, &l, err);
-        goto done;
-      }
   }
   for (int i = 0; i < l.n; i++)
     if ((st = check_file(path, &l.s[i], err))) goto done;
