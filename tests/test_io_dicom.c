@@ -41,9 +41,10 @@ static int read_expect(const char *name, expect *e) {
     else if (!strcmp(key, "slope")) sscanf(v, "%lf", &e->slope);
     else if (!strcmp(key, "inter")) sscanf(v, "%lf", &e->inter);
     else if (!strcmp(key, "crop"))
-      sscanf(v, "%" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64, &e->crop[0], &e->crop[1], &e->crop[2], &e->crop[3],
-             &e->crop[4], &e->crop[5]);
-    else if (!strcmp(key, "dims")) sscanf(v, "%" SCNd64 " %" SCNd64 " %" SCNd64, &e->dims[0], &e->dims[1], &e->dims[2]);
+      sscanf(v, "%" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64 " %" SCNd64,
+             &e->crop[0], &e->crop[1], &e->crop[2], &e->crop[3], &e->crop[4], &e->crop[5]);
+    else if (!strcmp(key, "dims"))
+      sscanf(v, "%" SCNd64 " %" SCNd64 " %" SCNd64, &e->dims[0], &e->dims[1], &e->dims[2]);
     else if (!strcmp(key, "spacing"))
       sscanf(v, "%lf %lf %lf", &e->spacing[0], &e->spacing[1], &e->spacing[2]);
     else if (!strcmp(key, "origin"))

@@ -5,8 +5,9 @@
  *
  *  - Files: the folder's regular files, in name order (only for messages: the order of the
  *    volume comes from the positions). Skipped: hidden files, DICOMDIR, files without the
- *    DICOM Part 10 preamble ("DICM" at byte 128) and DICOM files without an image (no Rows).
- *    A file with the preamble that GDCM cannot read is an error, never skipped.
+ *    DICOM Part 10 preamble ("DICM" at byte 128) and, outside the series read, DICOM files
+ *    without an image. A file with the preamble whose structure does not hold (see
+ *    check_structure) or that GDCM cannot read is an error, never skipped.
  *  - Series: SeriesInstanceUID. A folder of several series is refused, naming them, unless
  *    opts->dicom_series picks one (a .dcm path picks its own).
  *  - Order: by ImagePositionPatient projected on the slice normal n = row x column direction
@@ -540,8 +541,8 @@ static hoct_status order_slices(const char *who, slice *s, int n, const double n
     st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: gantry tilt or sheared stack: %s lies %.3g "
                    "mm off the slice normal through %s (about %.2f degrees; tolerance %g of a "
                    "pixel, %.3g mm); hoct does not resample tilted series", who, s[wk].name,
-                   worst, s[0].name, atan2(worst, along) * (180 / 3.14159265358979323846), IO_DCM_TILT_TOL,
-                   IO_DCM_TILT_TOL * ps);
+                   worst, s[0].name, atan2(worst, along) * (180 / 3.14159265358979323846),
+                   IO_DCM_TILT_TOL, IO_DCM_TILT_TOL * ps);
   }
   if (!st) {
     double *sorted = util_malloc((size_t)(n - 1) * sizeof *sorted);

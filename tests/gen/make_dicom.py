@@ -19,7 +19,8 @@ expected samples, float64, x fastest):
   twoser  two series in one folder (series A, series B), read with a chosen series
 Bad series, OUT_DIR/bad_NAME/: tilt, missing, uneven, twoser (no choice), empty, truncated,
 mixed, nondicom, duplicate, codec (MPEG-2, which GDCM cannot decode), rle (RLE over bytes
-that are not RLE), multiframe. The cases whose shared scan is absent are left out (the tests skip them)."""
+that are not RLE), multiframe. The cases whose shared scan is absent are left out (the tests
+skip them)."""
 import os
 import random
 import sys
