@@ -68,6 +68,8 @@ if(HOCT_DICOM)
     message(STATUS "hoct: built without DICOM (no GDCM: apt install libgdcm-dev); reading "
       "a folder or .dcm reports 'built without DICOM'")
   endif()
+else()
+  message(STATUS "hoct: built without DICOM (HOCT_DICOM=OFF)")
 endif()
 
 # One folder per pipeline stage (src/surface/gen/ is a build-time generator, not library code).

@@ -11,6 +11,7 @@
 #include <inttypes.h>
 #include <math.h>
 #include <string.h>
+#include <unistd.h>
 #include "testutil.h"
 #include "util/alloc.h"
 
@@ -289,14 +290,15 @@ int main(void) {
   int required = req && strcmp(req, "1") == 0;
   if (!py || !py[0]) py = "/usr/bin/python3";
   if (!src) src = "../tests";
-  /* built without DICOM: the one answer a folder gets */
+  /* built without DICOM (a choice at build time, -DHOCT_DICOM=OFF or no GDCM): the one
+   * answer a folder gets, and a skip even under HOCT_REQUIRE_DATA=1 */
   hoct_error err;
   hoct_volume *v;
   if (hoct_volume_read(hoct_test_tmpdir(), NULL, &v, &err) != HOCT_OK &&
       strstr(err.msg, "built without DICOM")) {
     fprintf(stderr, "skip: %s\n", err.msg);
-    hoct_test_done("test_io_dicom");
-    return required ? 1 : 77;
+    rmdir(hoct_test_tmpdir());
+    return 77;
   }
   char cmd[4096];
   snprintf(cmd, sizeof cmd, "'%s' -c 'import pydicom, numpy' 2>/dev/null", py);
