@@ -207,15 +207,20 @@ def _is_hoct(path):
         return False
 
 
-def read(path, *, raw=None, nan_as_min=False):
-    """Reads a volume: NRRD, NIfTI-1, MetaImage, VTK legacy (by the file name), a .hoct
-    (decoded), or a headerless raw file when raw is given as a dict with dims (nx, ny, nz),
-    dtype, and optionally spacing, big_endian, offset. nan_as_min: float data, read NaN as
-    the smallest finite value instead of refusing the file."""
+def read(path, *, raw=None, nan_as_min=False, series=None):
+    """Reads a volume: NRRD, NIfTI-1, MetaImage, VTK legacy (by the file name), a DICOM
+    series (a folder, or one of its files), a .hoct (decoded), or a headerless raw file when
+    raw is given as a dict with dims (nx, ny, nz), dtype, and optionally spacing, big_endian,
+    offset. nan_as_min: float data, read NaN as the smallest finite value instead of refusing
+    the file. series: the SeriesInstanceUID to read from a folder of several DICOM series."""
     if raw is None and _is_hoct(path):
         return load(path).decode()
     opts = ffi.new("hoct_read_opts *")
     opts.nan_as_min = 1 if nan_as_min else 0
+    uid = None
+    if series is not None:
+        uid = ffi.new("char[]", str(series).encode())
+        opts.dicom_series = uid
     keep = None
     if raw is not None:
         unknown = set(raw) - {"dims", "dtype", "spacing", "big_endian", "offset"}
