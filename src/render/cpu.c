@@ -135,6 +135,106 @@ static void shade(const job *J, const render_brick *b, const render_poly *poly, 
   }
 }
 
+/* The slices of brick b that the ray (ro, rd) meets inside it, [tin, tout], composited front
+ * to back into sum (colour, opacity, volume depth): the slices-only case of render_tile's
+ * loop (no polygon fragment of the pixel in this brick), with the same samples and sums, and
+ * empty space skipped a block at a time. */
+static void march(const job *J, const render_brick *b, const render_brick_plan *bp,
+                  const double ro[3], const double rd[3], double tin, double tout, int j0, int j1,
+                  double sum[5]) {
+  const render_tf_table *tf = J->p->tf;
+  const int a = bp->axis, au = a == 0 ? 1 : 0, av = a == 2 ? 1 : 2;
+  const double roa = ro[a], rou = ro[au], rov = ro[av], rdu = rd[au], rdv = rd[av];
+  const double inv_da = 1 / rd[a];
+  const int step = rd[a] >= 0 ? 1 : -1, lo_i = inv_da > 0 ? 0 : 1;
+  const double *L = bp->layer;
+  const double(*SL)[2] = bp->slab;
+  const float *sa = bp->slice_alpha, *tex = b->tex;
+  const uint8_t *clr = bp->blk_clear;
+  const uint32_t *boff = bp->blk_off;
+  const size_t tst[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
+  const size_t ts_a = tst[a], ts_u = tst[au], ts_v = tst[av];
+  const size_t bs_u = au == 0 ? 1 : au == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
+  const size_t bs_v = av == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
+  /* slices per cell of travel across u and v (for the skip's estimate) */
+  const double gu = fabs(rdu * inv_da), gv = fabs(rdv * inv_da);
+  const int up = rdu * step * inv_da > 0, vp = rdv * step * inv_da > 0;
+  const double inv_unit = J->inv_unit;
+  double cr = sum[0], cg = sum[1], cb = sum[2], acc = sum[3], vd = sum[4];
+  int nsl = j1 - j0 + 1;
+  for (int s = 0; s < nsl && acc < OPAQUE; s++) {
+    int j = step > 0 ? j0 + s : j1 - s;
+    if (sa[j] <= 0) continue; /* nothing to see on this slice */
+    double ta = (SL[j][lo_i] - roa) * inv_da, tb = (SL[j][1 - lo_i] - roa) * inv_da;
+    if (ta < tin) ta = tin;
+    if (tb > tout) tb = tout;
+    double len = tb - ta;
+    if (!(len > 0)) continue;
+    double t = (L[j] - roa) * inv_da, val;
+    if (t >= ta && t <= tb) {
+      int ti = j + b->border, iu, iv;
+      double fu, fv;
+      render_locate(b, au, rou + t * rdu, &iu, &fu);
+      render_locate(b, av, rov + t * rdv, &iv, &fv);
+      if (clr) {
+        unsigned U = (unsigned)iu / RENDER_BLOCK, V = (unsigned)iv / RENDER_BLOCK;
+        size_t k = boff[j] + U * bs_u + V * bs_v;
+        if (clr[k]) {
+          /* clear: skip ahead to the last slice whose sample lies in this block. The
+           * samples move monotonically along the ray and a block is an interval of cells
+           * on each axis, so if that slice's sample is on its slice and in this block,
+           * every sample between is too, and each would have been skipped here. */
+          double cu = (double)iu + fu, cv = (double)iv + fv;
+          double du = up ? (double)(RENDER_BLOCK * (U + 1)) - cu : cu - (double)(RENDER_BLOCK * U);
+          double dv = vp ? (double)(RENDER_BLOCK * (V + 1)) - cv : cv - (double)(RENDER_BLOCK * V);
+          int kk = nsl - 1 - s;
+          if (gu > 0 && du < kk * gu) kk = (int)(du / gu);
+          if (gv > 0 && dv < kk * gv) kk = (int)(dv / gv);
+          if (kk > RENDER_BLOCK) kk = RENDER_BLOCK; /* the block's layers along axis */
+          while (kk >= 1 && boff[step > 0 ? j + kk : j - kk] != boff[j]) kk--;
+          if (kk < 1) continue;
+          int j2 = step > 0 ? j + kk : j - kk, iu2, iv2;
+          double t2 = (L[j2] - roa) * inv_da, f2;
+          if (!(t2 >= tin && t2 <= tout)) continue;
+          render_locate(b, au, rou + t2 * rdu, &iu2, &f2);
+          if ((unsigned)iu2 / RENDER_BLOCK != U) continue;
+          render_locate(b, av, rov + t2 * rdv, &iv2, &f2);
+          if ((unsigned)iv2 / RENDER_BLOCK != V) continue;
+          s += kk;
+          continue;
+        }
+      }
+      const float *tp = tex + (size_t)ti * ts_a + (size_t)iu * ts_u + (size_t)iv * ts_v;
+      double c0 = tp[0] + fu * (tp[ts_u] - tp[0]);
+      double c1 = tp[ts_v] + fu * (tp[ts_v + ts_u] - tp[ts_v]);
+      val = c0 + fv * (c1 - c0);
+    } else { /* the ray leaves the brick short of the slice: sample where it leaves */
+      if (t < ta) t = ta;
+      if (t > tb) t = tb;
+      double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
+      val = render_brick_sample(b, p3);
+    }
+    double u = (val - tf->vmin) * tf->scale;
+    if (u < 0) u = 0;
+    if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
+    int i0 = (int)u;
+    if (i0 > RENDER_TF_TABLE - 2) i0 = RENDER_TF_TABLE - 2;
+    double fr = u - i0;
+    const float *c0 = tf->rgba[i0], *c1 = tf->rgba[i0 + 1];
+    double alpha = c0[3] + fr * (c1[3] - c0[3]);
+    if (alpha <= 0) continue;
+    double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
+    double ac = 1 - (double)expf((float)(len * inv_unit * l1m));
+    double w = (1 - acc) * ac;
+    cr += w * (c0[0] + fr * (c1[0] - c0[0]));
+    cg += w * (c0[1] + fr * (c1[1] - c0[1]));
+    cb += w * (c0[2] + fr * (c1[2] - c0[2]));
+    acc += w;
+    if (acc >= 0.5 && vd == INFINITY) vd = t;
+  }
+  sum[0] = cr, sum[1] = cg, sum[2] = cb, sum[3] = acc, sum[4] = vd;
+}
+
 static void render_tile(void *ctx, size_t task, int worker) {
   job *J = ctx;
   if (atomic_load(&J->nomem) || atomic_load(&J->cancel)) return;
@@ -166,6 +266,11 @@ static void render_tile(void *ctx, size_t task, int worker) {
     if (bp->vis_alpha <= 0 && bp->npieces == 0) continue;
     const render_brick *b = &d->bricks[bp->brick];
     int a = bp->axis, m = bp->nslices;
+    int ax_u = a == 0 ? 1 : 0, ax_v = a == 2 ? 1 : 2; /* the slice's two axes */
+    size_t tst[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
+    size_t bst[3] = {1, (size_t)b->nblk[0], (size_t)b->nblk[0] * (size_t)b->nblk[1]};
+    size_t ts_a = tst[a], ts_u = tst[ax_u], ts_v = tst[ax_v];
+    size_t bs_u = bst[ax_u], bs_v = bst[ax_v];
     /* fragments of the brick's pieces in this rectangle */
     size_t nf = 0;
     for (size_t k = 0; k < bp->npieces; k++) {
@@ -236,8 +341,23 @@ static void render_tile(void *ctx, size_t task, int worker) {
             if (t1 < tout) tout = t1;
             if (tin > tout) hit = 0;
           }
+          /* the slices that can show: those whose slabs meet the box of the blocks that
+           * are not clear (a sample outside it has opacity 0) */
+          double vin = tin, vout = tout;
+          for (int c = 0; c < 3 && hit; c++) {
+            double lo = bp->vbox[c], hi = bp->vbox[c + 3];
+            if (rd[c] == 0) {
+              if (ro[c] < lo || ro[c] > hi) hit = 0;
+              continue;
+            }
+            double t0 = (lo - ro[c]) * ri[c], t1 = (hi - ro[c]) * ri[c];
+            if (t0 > t1) { double w = t0; t0 = t1; t1 = w; }
+            if (t0 > vin) vin = t0;
+            if (t1 < vout) vout = t1;
+            if (vin > vout) hit = 0;
+          }
           if (hit) {
-            double a0 = ro[a] + tin * rd[a], a1 = ro[a] + tout * rd[a];
+            double a0 = ro[a] + vin * rd[a], a1 = ro[a] + vout * rd[a];
             if (a0 > a1) { double w = a0; a0 = a1; a1 = w; }
             double st = (double)b->stride;
             j0 = (int)floor((a0 - bp->layer[0]) / st) - 1;
@@ -249,19 +369,30 @@ static void render_tile(void *ctx, size_t task, int worker) {
         int step = rd[a] >= 0 ? 1 : -1;
         double inv_da = ri[a];
         int nsl = j1 >= j0 ? j1 - j0 + 1 : 0;
-        for (int s = 0; s <= nsl && A[q] < OPAQUE; s++) {
+        /* the pixel's sums in registers, written back after the brick */
+        double cr = C[q][0], cg = C[q][1], cb = C[q][2], acc = A[q], vd = vdepth[q];
+        if (!(fi < nf && S->f[fi].pix == (uint32_t)q)) { /* slices only */
+          if (nsl) {
+            double sum[5] = {cr, cg, cb, acc, vd};
+            march(J, b, bp, ro, rd, tin, tout, j0, j1, sum);
+            C[q][0] = sum[0], C[q][1] = sum[1], C[q][2] = sum[2], A[q] = sum[3];
+            vdepth[q] = sum[4];
+          }
+          continue;
+        }
+        for (int s = 0; s <= nsl && acc < OPAQUE; s++) {
           int j = step > 0 ? j0 + s : j1 - s;
           int32_t skey = s < nsl ? (step > 0 ? 2 * j : 2 * (m - 1 - j)) : INT32_MAX;
           /* the fragments in front of this slice */
-          while (fi < nf && S->f[fi].pix == (uint32_t)q && S->f[fi].key < skey && A[q] < OPAQUE) {
+          while (fi < nf && S->f[fi].pix == (uint32_t)q && S->f[fi].key < skey && acc < OPAQUE) {
             const frag *f = &S->f[fi++];
             const render_piece *pc = &P->pieces[bp->piece0 + f->piece];
             double p3[3] = {ro[0] + f->t * rd[0], ro[1] + f->t * rd[1], ro[2] + f->t * rd[2]};
             double col[3];
             shade(J, b, &d->polys[pc->poly], p3, dw[q], col);
-            double w = (1 - A[q]) * J->sc->material.opacity;
-            for (int c = 0; c < 3; c++) C[q][c] += w * col[c];
-            A[q] += w;
+            double w = (1 - acc) * J->sc->material.opacity;
+            cr += w * col[0], cg += w * col[1], cb += w * col[2];
+            acc += w;
             if (w > 0 && sdepth[q] == INFINITY) sdepth[q] = f->t;
           }
           if (s == nsl) break;
@@ -281,10 +412,26 @@ static void render_tile(void *ctx, size_t task, int worker) {
           int on = t >= ta && t <= tb;
           if (t < ta) t = ta;
           if (t > tb) t = tb;
-          double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
-          if (on) p3[a] = L[j];
-          double val = on ? render_brick_sample_layer(b, a, j + b->border, p3)
-                          : render_brick_sample(b, p3);
+          double val;
+          if (on) {
+            /* bilinear in the slice's texel layer (render_brick_sample_layer, inlined), after
+             * the block's range says whether anything there can show */
+            int ti = j + b->border, iu, iv;
+            double fu, fv;
+            render_locate(b, ax_u, ro[ax_u] + t * rd[ax_u], &iu, &fu);
+            render_locate(b, ax_v, ro[ax_v] + t * rd[ax_v], &iv, &fv);
+            if (bp->blk_clear &&
+                bp->blk_clear[bp->blk_off[j] + (unsigned)iu / RENDER_BLOCK * bs_u +
+                              (unsigned)iv / RENDER_BLOCK * bs_v])
+              continue; /* nothing can show in this block */
+            const float *tp = b->tex + (size_t)ti * ts_a + (size_t)iu * ts_u + (size_t)iv * ts_v;
+            double c0 = tp[0] + fu * (tp[ts_u] - tp[0]);
+            double c1 = tp[ts_v] + fu * (tp[ts_v + ts_u] - tp[ts_v]);
+            val = c0 + fv * (c1 - c0);
+          } else {
+            double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
+            val = render_brick_sample(b, p3);
+          }
           double u = (val - tf->vmin) * tf->scale;
           if (u < 0) u = 0;
           if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
@@ -296,11 +443,14 @@ static void render_tile(void *ctx, size_t task, int worker) {
           if (alpha <= 0) continue;
           double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
           double ac = 1 - (double)expf((float)(len * J->inv_unit * l1m));
-          double w = (1 - A[q]) * ac;
-          for (int c = 0; c < 3; c++) C[q][c] += w * (c0[c] + fr * (c1[c] - c0[c]));
-          A[q] += w;
-          if (A[q] >= 0.5 && vdepth[q] == INFINITY) vdepth[q] = t;
+          double w = (1 - acc) * ac;
+          cr += w * (c0[0] + fr * (c1[0] - c0[0]));
+          cg += w * (c0[1] + fr * (c1[1] - c0[1]));
+          cb += w * (c0[2] + fr * (c1[2] - c0[2]));
+          acc += w;
+          if (acc >= 0.5 && vd == INFINITY) vd = t;
         }
+        C[q][0] = cr, C[q][1] = cg, C[q][2] = cb, A[q] = acc, vdepth[q] = vd;
         while (fi < nf && S->f[fi].pix == (uint32_t)q) fi++;
       }
   }

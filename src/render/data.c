@@ -21,6 +21,8 @@ void hoct_render_data_free(hoct_render_data *d) {
       free(d->bricks[b].lmax[a]);
     }
     free(d->bricks[b].tex);
+    free(d->bricks[b].bmin);
+    free(d->bricks[b].bmax);
   }
   free(d->bricks);
   free(d->polys);
@@ -30,29 +32,10 @@ void hoct_render_data_free(hoct_render_data *d) {
 
 /* ---- sampling ------------------------------------------------------------------------- */
 
-/* the cell of b's texels along axis a that holds p, and the fraction in it: the lattice is
- * uniform (stride) from the region's start, but the borders may repeat a position (clamped
- * at the volume) and the last layer may be closer */
-static inline void locate(const render_brick *b, int a, double p, int *i, double *f) {
-  const double *pos = b->pos[a];
-  int n = b->n[a];
-  if (p <= pos[0]) { *i = 0, *f = 0; return; }
-  if (p >= pos[n - 1]) { *i = n - 2, *f = 1; return; }
-  double u = (p - (double)b->box[a]) * b->inv_stride;
-  int t = b->border + (u < 0 ? (int)u - 1 : (int)u);
-  if (t < 0) t = 0;
-  if (t > n - 2) t = n - 2;
-  while (t > 0 && pos[t] > p) t--;
-  while (t < n - 2 && pos[t + 1] <= p) t++;
-  double w = pos[t + 1] - pos[t];
-  double fr = w > 0 ? (p - pos[t]) / w : 0;
-  *i = t, *f = fr < 0 ? 0 : fr > 1 ? 1 : fr;
-}
-
 double render_brick_sample(const render_brick *b, const double p[3]) {
   int i[3];
   double f[3];
-  for (int a = 0; a < 3; a++) locate(b, a, p[a], &i[a], &f[a]);
+  for (int a = 0; a < 3; a++) render_locate(b, a, p[a], &i[a], &f[a]);
   size_t sx = 1, sy = (size_t)b->n[0], sz = (size_t)b->n[0] * (size_t)b->n[1];
   const float *t = b->tex + i[0] + sy * (size_t)i[1] + sz * (size_t)i[2];
   double c00 = t[0] + f[0] * (t[sx] - t[0]);
@@ -80,7 +63,7 @@ double render_brick_sample_layer(const render_brick *b, int a, int ti, const dou
   int i[3];
   double f[3];
   for (int c = 0; c < 3; c++)
-    if (c != a) locate(b, c, p[c], &i[c], &f[c]);
+    if (c != a) render_locate(b, c, p[c], &i[c], &f[c]);
   i[a] = ti, f[a] = 0;
   int u = a == 0 ? 1 : 0, v = a == 2 ? 1 : 2; /* the two other axes */
   size_t st[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
@@ -96,7 +79,7 @@ void render_brick_gradient(const render_brick *b, const double p[3], double g[3]
    * the trilinear field's own gradient jumps (and shows the cells as terraces) */
   int i[3];
   double f[3];
-  for (int a = 0; a < 3; a++) locate(b, a, p[a], &i[a], &f[a]);
+  for (int a = 0; a < 3; a++) render_locate(b, a, p[a], &i[a], &f[a]);
   g[0] = g[1] = g[2] = 0;
   for (int c = 0; c < 8; c++) {
     int ci = i[0] + (c & 1), cj = i[1] + ((c >> 1) & 1), ck = i[2] + ((c >> 2) & 1);
@@ -105,6 +88,55 @@ void render_brick_gradient(const render_brick *b, const double p[3], double g[3]
     if (w == 0) continue;
     for (int a = 0; a < 3; a++) g[a] += w * texel_diff(b, ci, cj, ck, a);
   }
+}
+
+/* ---- blocks for empty-space skipping ----------------------------------------------------- */
+
+/* the cells of the uniform lattice, per axis (render_locate's fast path) */
+static void uniform_cells(render_brick *b) {
+  for (int a = 0; a < 3; a++) {
+    b->ulo[a] = 1, b->uhi[a] = 0; /* none */
+    for (int t = 0; t + 1 < b->n[a]; t++) {
+      double x = (double)b->box[a] + (double)(t - b->border) * (double)b->stride;
+      if (b->pos[a][t] != x || b->pos[a][t + 1] != x + (double)b->stride) continue;
+      if (b->ulo[a] > b->uhi[a]) b->ulo[a] = t;
+      else if (t != b->uhi[a] + 1) break; /* one run: the first */
+      b->uhi[a] = t;
+    }
+  }
+}
+
+static int block_ranges(render_brick *b) {
+  uniform_cells(b);
+  size_t nb = 1;
+  for (int a = 0; a < 3; a++) {
+    b->nblk[a] = (b->n[a] - 1 + RENDER_BLOCK - 1) / RENDER_BLOCK;
+    nb *= (size_t)b->nblk[a];
+  }
+  b->bmin = util_malloc(sizeof(float) * nb);
+  b->bmax = util_malloc(sizeof(float) * nb);
+  if (!b->bmin || !b->bmax) return 0;
+  size_t sy = (size_t)b->n[0], sz = sy * (size_t)b->n[1], q = 0;
+  for (int K = 0; K < b->nblk[2]; K++)
+    for (int J = 0; J < b->nblk[1]; J++)
+      for (int I = 0; I < b->nblk[0]; I++, q++) {
+        int lo[3] = {I * RENDER_BLOCK, J * RENDER_BLOCK, K * RENDER_BLOCK}, hi[3];
+        for (int a = 0; a < 3; a++) {
+          hi[a] = lo[a] + RENDER_BLOCK;
+          if (hi[a] > b->n[a] - 1) hi[a] = b->n[a] - 1;
+        }
+        float mn = INFINITY, mx = -INFINITY;
+        for (int k = lo[2]; k <= hi[2]; k++)
+          for (int j = lo[1]; j <= hi[1]; j++) {
+            const float *t = b->tex + (size_t)k * sz + (size_t)j * sy;
+            for (int i = lo[0]; i <= hi[0]; i++) {
+              if (t[i] < mn) mn = t[i];
+              if (t[i] > mx) mx = t[i];
+            }
+          }
+        b->bmin[q] = mn, b->bmax[q] = mx;
+      }
+  return 1;
 }
 
 /* ---- the cut nodes by (level, i, j, k) --------------------------------------------------- */
@@ -306,6 +338,7 @@ static hoct_status prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_b
           }
         }
     rb->vmin = lo, rb->vmax = hi;
+    if (!block_ranges(rb)) goto nomem;
   }
   /* polygons */
   d->surface_polygons = (int64_t)npolys;

@@ -71,6 +71,12 @@ typedef struct render_brick {
   float *tex;            /* n0 * n1 * n2 values, x fastest */
   float vmin, vmax;      /* of its texels */
   float *lmin[3], *lmax[3]; /* per axis, the range of each texel layer (n[a] each) */
+  int ulo[3], uhi[3];    /* per axis, the cells t in [ulo, uhi] lie on the uniform lattice:
+                            pos[t] = box + (t - border) * stride, pos[t + 1] = pos[t] + stride */
+  int nblk[3];           /* blocks of RENDER_BLOCK cells per axis (empty-space skipping) */
+  float *bmin, *bmax;    /* per block, x fastest: the range of its texels, the faces shared
+                            with its neighbours included, so a cell's eight corners (and a
+                            layer's four) lie in the block of its low corner */
   size_t poly0, npoly;   /* its polygons: data->polys[poly0 .. poly0 + npoly) */
 } render_brick;
 
@@ -98,6 +104,32 @@ struct hoct_render_data {
   int64_t surface_polygons; /* polygons given, before clipping into bricks */
   int64_t texture_bytes;
 };
+
+#define RENDER_BLOCK 4
+
+/* The cell of b's texels along axis a that holds index position p, and the fraction in it:
+ * the lattice is uniform (stride) from the region's start, but the borders may repeat a
+ * position (clamped at the volume) and the last layer may be closer. */
+static inline __attribute__((always_inline)) void render_locate(const render_brick *b, int a, double p, int *i, double *f) {
+  const double *pos = b->pos[a];
+  int n = b->n[a];
+  if (p <= pos[0]) { *i = 0, *f = 0; return; }
+  if (p >= pos[n - 1]) { *i = n - 2, *f = 1; return; }
+  double u = (p - (double)b->box[a]) * b->inv_stride;
+  int t = b->border + (u < 0 ? (int)u - 1 : (int)u);
+  if (t >= b->ulo[a] && t <= b->uhi[a]) { /* the cell of the uniform lattice */
+    double fr = u - (double)(t - b->border);
+    *i = t, *f = fr < 0 ? 0 : fr > 1 ? 1 : fr;
+    return;
+  }
+  if (t < 0) t = 0;
+  if (t > n - 2) t = n - 2;
+  while (t > 0 && pos[t] > p) t--;
+  while (t < n - 2 && pos[t + 1] <= p) t++;
+  double w = pos[t + 1] - pos[t];
+  double fr = w > 0 ? (p - pos[t]) / w : 0;
+  *i = t, *f = fr < 0 ? 0 : fr > 1 ? 1 : fr;
+}
 
 /* Trilinear value of brick b at index position p (clamped to the brick's texels). */
 double render_brick_sample(const render_brick *b, const double p[3]);
@@ -163,9 +195,17 @@ typedef struct render_brick_plan {
                             |cos| of the view ray and the slice normal; the CPU renderer
                             takes the ray's real segment in the slab and the brick, which is
                             the same away from the brick's side faces and exact at them */
+  double (*slab)[2];     /* per slice, its slab's bounds along axis (half way to the
+                            neighbouring layers, the layer itself at the brick's faces) */
+  uint32_t *blk_off;     /* per slice, the offset of its blocks along axis in blk_clear */
   float vis_alpha;       /* largest transfer-function opacity over the brick's values */
   float *slice_alpha;    /* per slice, the largest opacity its samples can have (its layer
                             and the two beside: 0 lets a renderer skip the slice) */
+  double vbox[6];        /* index-space box of the blocks that are not clear: a sample
+                            outside it has opacity 0 */
+  uint8_t *blk_clear;    /* per block of the brick (render_brick.bmin), 1 where every value
+                            it holds maps to opacity 0: a sample there is skipped (NULL when
+                            no slice is drawn) */
   int bbox[4];           /* screen pixels covered: x0, y0, x1, y1 inclusive (x1 < x0: none) */
   size_t piece0, npieces; /* into plan->pieces */
 } render_brick_plan;

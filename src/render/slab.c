@@ -15,6 +15,9 @@ void render_plan_free(render_plan *p) {
     for (int64_t i = 0; i < p->count; i++) {
       free(p->b[i].thick);
       free(p->b[i].slice_alpha);
+      free(p->b[i].blk_clear);
+      free(p->b[i].slab);
+      free(p->b[i].blk_off);
     }
   free(p->b);
   free(p->pieces);
@@ -224,12 +227,20 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
     bp->nslices = b->n[axis] - 2 * b->border;
     bp->layer = b->pos[axis] + b->border;
     bp->thick = util_malloc(sizeof(double) * (size_t)bp->nslices);
-    if (!bp->thick) goto nomem;
+    bp->slab = util_malloc(sizeof *bp->slab * (size_t)bp->nslices);
+    bp->blk_off = util_malloc(sizeof *bp->blk_off * (size_t)bp->nslices);
+    if (!bp->thick || !bp->slab || !bp->blk_off) goto nomem;
     int m = bp->nslices;
+    const double *L = bp->layer;
+    size_t bst[3] = {1, (size_t)b->nblk[0], (size_t)b->nblk[0] * (size_t)b->nblk[1]};
     for (int j = 0; j < m; j++) {
-      double lo = j > 0 ? bp->layer[j - 1] : bp->layer[j];
-      double hi = j < m - 1 ? bp->layer[j + 1] : bp->layer[j];
+      double lo = j > 0 ? L[j - 1] : L[j];
+      double hi = j < m - 1 ? L[j + 1] : L[j];
       bp->thick[j] = 0.5 * (hi - lo);
+      bp->slab[j][0] = j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j];
+      bp->slab[j][1] = j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j];
+      int ti = j + b->border, la = ti < b->n[axis] - 1 ? ti : b->n[axis] - 2;
+      bp->blk_off[j] = (uint32_t)((size_t)(la / RENDER_BLOCK) * bst[axis]);
     }
     bp->vis_alpha = volume ? render_tf_table_max_alpha(p->tf, b->vmin, b->vmax) : 0;
     bp->slice_alpha = util_calloc((size_t)m, sizeof(float));
@@ -249,7 +260,35 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
         bp->slice_alpha[j] = render_tf_table_max_alpha(p->tf, lo, hi);
       }
     }
-    if (bp->vis_alpha > 0) p->slices += m;
+    if (bp->vis_alpha > 0) {
+      p->slices += m;
+      size_t nb = (size_t)b->nblk[0] * (size_t)b->nblk[1] * (size_t)b->nblk[2];
+      bp->blk_clear = util_malloc(nb ? nb : 1);
+      if (!bp->blk_clear) goto nomem;
+      int lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, hi[3] = {-1, -1, -1};
+      size_t k = 0;
+      for (int K = 0; K < b->nblk[2]; K++)
+        for (int J = 0; J < b->nblk[1]; J++)
+          for (int I = 0; I < b->nblk[0]; I++, k++) {
+            bp->blk_clear[k] = render_tf_table_max_alpha(p->tf, b->bmin[k], b->bmax[k]) <= 0;
+            if (bp->blk_clear[k]) continue;
+            int c[3] = {I, J, K};
+            for (int r = 0; r < 3; r++) {
+              if (c[r] < lo[r]) lo[r] = c[r];
+              if (c[r] > hi[r]) hi[r] = c[r];
+            }
+          }
+      if (hi[0] < 0) { /* every block clear: nothing of the volume shows */
+        bp->vis_alpha = 0;
+        p->slices -= m;
+      } else {
+        for (int r = 0; r < 3; r++) {
+          int t1 = RENDER_BLOCK * (hi[r] + 1) < b->n[r] - 1 ? RENDER_BLOCK * (hi[r] + 1) : b->n[r] - 1;
+          bp->vbox[r] = b->pos[r][RENDER_BLOCK * lo[r]];
+          bp->vbox[r + 3] = b->pos[r][t1];
+        }
+      }
+    }
     double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
     for (int k = 0; k < 8; k++) {
       double q[3] = {(double)b->box[(k & 1) ? 3 : 0], (double)b->box[(k & 2) ? 4 : 1],
