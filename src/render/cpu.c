@@ -258,10 +258,14 @@ static void render_tile(void *ctx, size_t task, int worker) {
       sdepth[q] = vdepth[q] = INFINITY;
     }
   scratch *S = &J->sc_w[worker];
+  int npix = tw * (Y1 - Y0 + 1), nopaque = 0; /* pixels at OPAQUE */
   for (int64_t bi = P->count - 1; bi >= 0; bi--) {
+    if (nopaque == npix) break; /* nothing behind can show in this tile */
     const render_brick_plan *bp = &P->b[bi];
-    int rx0 = bp->bbox[0] > X0 ? bp->bbox[0] : X0, rx1 = bp->bbox[2] < X1 ? bp->bbox[2] : X1;
-    int ry0 = bp->bbox[1] > Y0 ? bp->bbox[1] : Y0, ry1 = bp->bbox[3] < Y1 ? bp->bbox[3] : Y1;
+    /* the pixels that can see the brick's pieces, or without pieces its visible blocks */
+    const int *bb = bp->npieces ? bp->bbox : bp->vbbox;
+    int rx0 = bb[0] > X0 ? bb[0] : X0, rx1 = bb[2] < X1 ? bb[2] : X1;
+    int ry0 = bb[1] > Y0 ? bb[1] : Y0, ry1 = bb[3] < Y1 ? bb[3] : Y1;
     if (rx0 > rx1 || ry0 > ry1) continue;
     if (bp->vis_alpha <= 0 && bp->npieces == 0) continue;
     const render_brick *b = &d->bricks[bp->brick];
@@ -377,6 +381,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
             march(J, b, bp, ro, rd, tin, tout, j0, j1, sum);
             C[q][0] = sum[0], C[q][1] = sum[1], C[q][2] = sum[2], A[q] = sum[3];
             vdepth[q] = sum[4];
+            if (A[q] >= OPAQUE) nopaque++;
           }
           continue;
         }
@@ -451,6 +456,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
           if (acc >= 0.5 && vd == INFINITY) vd = t;
         }
         C[q][0] = cr, C[q][1] = cg, C[q][2] = cb, A[q] = acc, vdepth[q] = vd;
+        if (acc >= OPAQUE) nopaque++;
         while (fi < nf && S->f[fi].pix == (uint32_t)q) fi++;
       }
   }

@@ -207,6 +207,7 @@ typedef struct render_brick_plan {
                             it holds maps to opacity 0: a sample there is skipped (NULL when
                             no slice is drawn) */
   int bbox[4];           /* screen pixels covered: x0, y0, x1, y1 inclusive (x1 < x0: none) */
+  int vbbox[4];          /* the same for vbox (none when no slice shows) */
   size_t piece0, npieces; /* into plan->pieces */
 } render_brick_plan;
 

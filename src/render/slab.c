@@ -182,6 +182,28 @@ static void split_brick(void *ctx, size_t i, int worker) {
     }
 }
 
+/* the pixels whose centres can see index box box[6] (x0, y0, x1, y1 inclusive, one pixel
+ * of margin; x1 < x0: none) */
+static void screen_bbox(const render_view *v, const double box[6], int bb[4]) {
+  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (int k = 0; k < 8; k++) {
+    double q[3] = {box[(k & 1) ? 3 : 0], box[(k & 2) ? 4 : 1], box[(k & 4) ? 5 : 2]}, s[3];
+    render_view_project(v, q, s);
+    if (s[0] < x0) x0 = s[0];
+    if (s[0] > x1) x1 = s[0];
+    if (s[1] < y0) y0 = s[1];
+    if (s[1] > y1) y1 = s[1];
+  }
+  /* pixel centres px + 0.5 inside [x0, x1] */
+  double fx0 = ceil(x0 - 0.5) - 1, fx1 = floor(x1 - 0.5) + 1;
+  double fy0 = ceil(y0 - 0.5) - 1, fy1 = floor(y1 - 0.5) + 1;
+  if (fx0 < 0) fx0 = 0;
+  if (fy0 < 0) fy0 = 0;
+  if (fx1 > v->width - 1) fx1 = v->width - 1;
+  if (fy1 > v->height - 1) fy1 = v->height - 1;
+  bb[0] = (int)fx0, bb[1] = (int)fy0, bb[2] = (int)fx1, bb[3] = (int)fy1;
+}
+
 hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
                               const hoct_scene *sc, int volume, int surface, int threads,
                               render_plan *p, hoct_error *err) {
@@ -284,29 +306,18 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
       } else {
         for (int r = 0; r < 3; r++) {
           int t1 = RENDER_BLOCK * (hi[r] + 1) < b->n[r] - 1 ? RENDER_BLOCK * (hi[r] + 1) : b->n[r] - 1;
-          bp->vbox[r] = b->pos[r][RENDER_BLOCK * lo[r]];
-          bp->vbox[r + 3] = b->pos[r][t1];
+          /* within the brick's box: its rays sample nothing outside it */
+          double x0 = b->pos[r][RENDER_BLOCK * lo[r]], x1 = b->pos[r][t1];
+          bp->vbox[r] = x0 > (double)b->box[r] ? x0 : (double)b->box[r];
+          bp->vbox[r + 3] = x1 < (double)b->box[r + 3] ? x1 : (double)b->box[r + 3];
         }
       }
     }
-    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-    for (int k = 0; k < 8; k++) {
-      double q[3] = {(double)b->box[(k & 1) ? 3 : 0], (double)b->box[(k & 2) ? 4 : 1],
-                     (double)b->box[(k & 4) ? 5 : 2]}, s[3];
-      render_view_project(v, q, s);
-      if (s[0] < x0) x0 = s[0];
-      if (s[0] > x1) x1 = s[0];
-      if (s[1] < y0) y0 = s[1];
-      if (s[1] > y1) y1 = s[1];
-    }
-    /* pixel centres px + 0.5 inside [x0, x1] */
-    double fx0 = ceil(x0 - 0.5) - 1, fx1 = floor(x1 - 0.5) + 1;
-    double fy0 = ceil(y0 - 0.5) - 1, fy1 = floor(y1 - 0.5) + 1;
-    if (fx0 < 0) fx0 = 0;
-    if (fy0 < 0) fy0 = 0;
-    if (fx1 > v->width - 1) fx1 = v->width - 1;
-    if (fy1 > v->height - 1) fy1 = v->height - 1;
-    bp->bbox[0] = (int)fx0, bp->bbox[1] = (int)fy0, bp->bbox[2] = (int)fx1, bp->bbox[3] = (int)fy1;
+    double box[6];
+    for (int r = 0; r < 6; r++) box[r] = (double)b->box[r];
+    screen_bbox(v, box, bp->bbox);
+    if (bp->vis_alpha > 0) screen_bbox(v, bp->vbox, bp->vbbox);
+    else bp->vbbox[0] = 0, bp->vbbox[2] = -1, bp->vbbox[1] = 0, bp->vbbox[3] = -1;
   }
   /* the polygons split into slab pieces, a brick a task, joined in plan order */
   if (surface && d->nbricks) {
