@@ -58,7 +58,8 @@ struct hoct_render_gl_context {
   /* uniforms */
   GLint u_mvp, u_axis, u_vol, u_tf, u_box_lo, u_reg_lo, u_reg_hi, u_reg_u, u_reg_scale, u_box_hi, u_knot, u_nknot, u_n, u_persp,
       u_eye, u_fwd, u_m, u_ninv, u_origin, u_eye_w, u_fwd_w, u_tf_vmin, u_tf_scale,
-      u_inv_unit, u_light, u_lcol, u_lights, u_color, u_mat, u_opacity, u_gradient;
+      u_inv_unit, u_light, u_lcol, u_lights, u_color, u_mat, u_opacity, u_gradient,
+      u_l0, u_lstride, u_lhi, u_nsl, u_border, u_smask, u_fast, u_vbox_lo, u_vbox_hi;
   float *vbuf;            /* per-frame vertices */
   size_t vcap;
   size_t gl_cap;          /* bytes of the GL vertex buffer */
@@ -101,6 +102,10 @@ static const char *FS =
     "uniform vec3 u_reg_lo, u_reg_hi, u_reg_u, u_reg_scale;\n"
     "uniform mat3 u_m, u_ninv;\n"
     "uniform float u_tf_vmin, u_tf_scale, u_inv_unit, u_opacity;\n"
+    "uniform float u_l0, u_lstride, u_lhi;\n"
+    "uniform int u_nsl, u_border, u_fast;\n"
+    "uniform vec3 u_vbox_lo, u_vbox_hi;\n"
+    "uniform uvec2 u_smask;\n"
     "uniform vec3 u_light[2], u_lcol[2];\n"
     "uniform vec4 u_mat;\n"
     "layout(location = 0) out vec4 o_col;\n"
@@ -121,11 +126,99 @@ static const char *FS =
     "    return (u_reg_u + (p - u_reg_lo) * u_reg_scale + 0.5) / u_n;\n"
     "  return (vec3(tmap(0, p.x), tmap(1, p.y), tmap(2, p.z)) + 0.5) / u_n;\n"
     "}\n"
+    "vec3 tk(vec3 p) {\n" /* texel coordinates (texel centres at integers) */
+    "  if (all(greaterThanEqual(p, u_reg_lo)) && all(lessThanEqual(p, u_reg_hi)))\n"
+    "    return u_reg_u + (p - u_reg_lo) * u_reg_scale;\n"
+    "  return vec3(tmap(0, p.x), tmap(1, p.y), tmap(2, p.z));\n"
+    "}\n"
+    "float layer(int j) { return j == u_nsl - 1 ? u_lhi : u_l0 + float(j) * u_lstride; }\n"
+    /* slice j's slab along the ray, within [tin, tout]: false when empty or the slice clear */
+    "bool slab_len(int j, float L, float pa, float inv_da, float tin, float tout,\n"
+    "              out float ta, out float tb) {\n"
+    "  ta = 0.0; tb = 0.0;\n"
+    "  if (((j < 32 ? u_smask.x >> j : u_smask.y >> (j - 32)) & 1u) == 0u) return false;\n"
+    "  float lo = ((j > 0 ? 0.5 * (layer(j - 1) + L) : L) - pa) * inv_da;\n"
+    "  float hi = ((j < u_nsl - 1 ? 0.5 * (L + layer(j + 1)) : L) - pa) * inv_da;\n"
+    "  ta = max(min(lo, hi), tin); tb = min(max(lo, hi), tout);\n"
+    "  return tb - ta > 0.0;\n"
+    "}\n"
+    /* a sample of value val over length len, composited under acc */
+    "void comp(inout vec4 acc, float val, float len) {\n"
+    "  float u = clamp((val - u_tf_vmin) * u_tf_scale, 0.0, 4095.0);\n"
+    "  vec4 c = texture(u_tf, (u + 0.5) / 4096.0);\n"
+    "  if (c.a >= 0.0) return;\n"
+    "  float ac = 1.0 - exp(len * u_inv_unit * c.a);\n"
+    "  acc += (1.0 - acc.a) * vec4(c.rgb * ac, ac);\n"
+    "}\n"
     "void main() {\n"
     "  vec3 dir;\n"
     "  if (u_persp == 1) { vec3 d = v_pos - u_eye; dir = d / length(u_m * d); }\n"
     "  else dir = u_fwd;\n"
     "  vec3 dw = normalize(u_m * dir);\n"
+    "  if (v_info.x > 1.5) {\n" /* a brick without polygons: its slices, front to back */
+    "    int a = u_axis, m = u_nsl;\n"
+    "    vec3 p = v_pos;\n"
+    "    float da = dir[a];\n"
+    "    if (abs(da) < 1e-20) discard;\n"
+    "    float tin = -1e30, tout = 1e30;\n"
+    "    for (int c = 0; c < 3; c++) {\n"
+    "      if (dir[c] == 0.0) {\n"
+    "        if (p[c] < u_box_lo[c] || p[c] > u_box_hi[c]) discard;\n"
+    "        continue;\n"
+    "      }\n"
+    "      float t0 = (u_box_lo[c] - p[c]) / dir[c], t1 = (u_box_hi[c] - p[c]) / dir[c];\n"
+    "      tin = max(tin, min(t0, t1)); tout = min(tout, max(t0, t1));\n"
+    "    }\n"
+    "    if (!(tout > tin)) discard;\n"
+    "    float vin = tin, vout = tout;\n" /* the slices: those whose slabs meet vbox */
+    "    for (int c = 0; c < 3; c++) {\n"
+    "      if (dir[c] == 0.0) continue;\n"
+    "      float t0 = (u_vbox_lo[c] - p[c]) / dir[c], t1 = (u_vbox_hi[c] - p[c]) / dir[c];\n"
+    "      vin = max(vin, min(t0, t1)); vout = min(vout, max(t0, t1));\n"
+    "    }\n"
+    "    if (vin > vout) discard;\n"
+    "    float a0 = p[a] + vin * da, a1 = p[a] + vout * da;\n"
+    "    int j0 = max(int(floor((min(a0, a1) - u_l0) / u_lstride)) - 1, 0);\n"
+    "    int j1 = min(int(ceil((max(a0, a1) - u_l0) / u_lstride)) + 1, m - 1);\n"
+    "    int step = da > 0.0 ? 1 : -1, js = da > 0.0 ? j0 : j1;\n"
+    "    float inv_da = 1.0 / da;\n"
+    "    int au = a == 0 ? 1 : 0, av = a == 2 ? 1 : 2;\n"
+    "    ivec3 eu = ivec3(0), ev = ivec3(0);\n"
+    "    eu[au] = 1; ev[av] = 1;\n"
+    "    vec4 acc = vec4(0.0);\n"
+    "    int s = 0, cnt = j1 - j0 + 1;\n" /* the ray enters through a side: trilinear */
+    "    for (; s < cnt && acc.a < 0.999; s++) {\n"
+    "      int j = js + step * s;\n"
+    "      float L = layer(j), t = (L - p[a]) * inv_da, ta, tb;\n"
+    "      if (t >= tin) break;\n"
+    "      if (!slab_len(j, L, p[a], inv_da, tin, tout, ta, tb)) continue;\n"
+    "      comp(acc, texture(u_vol, tc(p + clamp(t, ta, tb) * dir)).r, tb - ta);\n"
+    "    }\n"
+    "    for (; s < cnt && acc.a < 0.999; s++) {\n" /* on the slices: bilinear in the layer */
+    "      int j = js + step * s;\n"
+    "      float L = layer(j), t = (L - p[a]) * inv_da, ta, tb;\n"
+    "      if (t > tout) break;\n"
+    "      if (!slab_len(j, L, p[a], inv_da, tin, tout, ta, tb)) continue;\n"
+    "      vec3 q = p + t * dir;\n"
+    "      vec3 k = u_fast == 1 ? u_reg_u + (q - u_reg_lo) * u_reg_scale : tk(q);\n"
+    "      ivec3 i = clamp(ivec3(floor(k)), ivec3(0), ivec3(u_n) - 2);\n"
+    "      vec3 f = clamp(k - vec3(i), 0.0, 1.0);\n"
+    "      i[a] = j + u_border;\n"
+    "      float t00 = texelFetch(u_vol, i, 0).r, t10 = texelFetch(u_vol, i + eu, 0).r;\n"
+    "      float t01 = texelFetch(u_vol, i + ev, 0).r, t11 = texelFetch(u_vol, i + eu + ev, 0).r;\n"
+    "      comp(acc, mix(mix(t00, t10, f[au]), mix(t01, t11, f[au]), f[av]), tb - ta);\n"
+    "    }\n"
+    "    for (; s < cnt && acc.a < 0.999; s++) {\n" /* it leaves through a side */
+    "      int j = js + step * s;\n"
+    "      float L = layer(j), t = (L - p[a]) * inv_da, ta, tb;\n"
+    "      if (!slab_len(j, L, p[a], inv_da, tin, tout, ta, tb)) continue;\n"
+    "      comp(acc, texture(u_vol, tc(p + clamp(t, ta, tb) * dir)).r, tb - ta);\n"
+    "    }\n"
+    "    if (acc.a <= 0.0) discard;\n"
+    "    o_col = acc;\n"
+    "    o_dep = vec4(0.0);\n"
+    "    return;\n"
+    "  }\n"
     "  if (v_info.x < 0.5) {\n"
     "    vec3 p = v_pos; p[u_axis] = v_info.y;\n"
     "    float da = dir[u_axis];\n"
@@ -335,6 +428,7 @@ static hoct_status open_context(hoct_render_gl_context **out, hoct_error *err) {
   U(u_nknot); U(u_n); U(u_persp); U(u_eye); U(u_fwd); U(u_m); U(u_ninv); U(u_origin);
   U(u_eye_w); U(u_fwd_w); U(u_tf_vmin); U(u_tf_scale); U(u_inv_unit); U(u_light); U(u_lcol);
   U(u_lights); U(u_color); U(u_mat); U(u_opacity); U(u_gradient);
+  U(u_l0); U(u_lstride); U(u_lhi); U(u_nsl); U(u_border); U(u_smask); U(u_fast); U(u_vbox_lo); U(u_vbox_hi);
 #undef U
   glGenVertexArrays(1, &g->vao);
   glBindVertexArray(g->vao);
@@ -675,6 +769,41 @@ static void slice_margin(const render_view *v, const render_brick *b, const rend
   for (int r = 0; r < 3; r++) margin[r] = r == a ? 0 : 1.01 * ratio[r] * half + 1e-3;
 }
 
+/* 1 when brick plan bp's layers are u_l0 + j * stride but for the last (the shader's
+ * layer()) */
+static int layers_uniform(const render_brick *b, const render_brick_plan *bp) {
+  const double *L = bp->layer;
+  for (int j = 1; j + 1 < bp->nslices; j++)
+    if (L[j] != L[0] + (double)j * (double)b->stride) return 0;
+  return bp->nslices >= 1 && bp->nslices <= 64; /* u_smask: a bit a slice */
+}
+
+/* A brick without polygon pieces: the faces of its visible box (render_brick_plan.vbox)
+ * that face the eye, each pixel's fragment marching the brick's slices front to back (the
+ * same samples and sums as its slice quads, one blended fragment instead of one a slice). */
+static void emit_march(vbuilder *B, const render_view *v, const render_brick_plan *bp) {
+  static const float info[4] = {2, 0, 0, 0};
+  static const double zero[3] = {0, 0, 0};
+  static const int tri[6] = {0, 1, 3, 0, 3, 2};
+  const double *x = bp->vbox;
+  for (int a = 0; a < 3; a++)
+    for (int side = 0; side < 2; side++) {
+      double c = x[a + 3 * side];
+      int faces = v->projection == HOCT_PERSPECTIVE
+                      ? (side ? v->eye_index[a] > c : v->eye_index[a] < c)
+                      : (side ? v->fwd_index[a] < 0 : v->fwd_index[a] > 0);
+      if (!faces) continue;
+      int u = a == 0 ? 1 : 0, w = a == 2 ? 1 : 2;
+      double q[4][3];
+      for (int k = 0; k < 4; k++) {
+        q[k][a] = c;
+        q[k][u] = (k & 1) ? x[u + 3] : x[u];
+        q[k][w] = (k & 2) ? x[w + 3] : x[w];
+      }
+      for (int i = 0; i < 6; i++) put(B, q[tri[i]], info, zero);
+    }
+}
+
 /* Brick plan bp's slices and pieces back to front into B. */
 static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view *v,
                        const render_plan *P, const render_brick_plan *bp, int volume,
@@ -698,6 +827,10 @@ static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view
   }
   double margin[3];
   int vol = volume && bp->vis_alpha > 0;
+  if (vol && bp->npieces == 0 && layers_uniform(b, bp)) {
+    emit_march(B, v, bp);
+    return;
+  }
   if (vol) slice_margin(v, b, bp, margin);
   memset(done, 0, (size_t)(m > 1 ? m - 1 : 1));
   int has_pieces = bp->npieces > 0;
@@ -927,6 +1060,25 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     glUniform3f(g->u_reg_hi, rg[1], rg[5], rg[9]);
     glUniform3f(g->u_reg_u, rg[2], rg[6], rg[10]);
     glUniform3f(g->u_reg_scale, rg[3], rg[7], rg[11]);
+    const render_brick_plan *bp = &P->b[i];
+    glUniform1f(g->u_l0, (float)bp->layer[0]);
+    glUniform1f(g->u_lstride, (float)b->stride);
+    glUniform1f(g->u_lhi, (float)bp->layer[bp->nslices - 1]);
+    glUniform1i(g->u_nsl, bp->nslices);
+    glUniform1i(g->u_border, b->border);
+    GLuint mask[2] = {0, 0}; /* the slices that can show */
+    for (int j = 0; j < bp->nslices && j < 64; j++)
+      if (bp->slice_alpha[j] > 0) mask[j >> 5] |= 1u << (j & 31);
+    glUniform2ui(g->u_smask, mask[0], mask[1]);
+    /* the slice's two axes on one uniform run of the lattice over the brick's box: the
+     * texel coordinates of a sample without the knots */
+    int a = bp->axis, fast = 1;
+    for (int c = 0; c < 3; c++)
+      if (c != a && !(rg[4 * c] <= (float)b->box[c] && rg[4 * c + 1] >= (float)b->box[c + 3]))
+        fast = 0;
+    glUniform1i(g->u_fast, fast);
+    glUniform3f(g->u_vbox_lo, (float)bp->vbox[0], (float)bp->vbox[1], (float)bp->vbox[2]);
+    glUniform3f(g->u_vbox_hi, (float)bp->vbox[3], (float)bp->vbox[4], (float)bp->vbox[5]);
     glDrawArrays(GL_TRIANGLES, (GLint)first[i], (GLsizei)n);
     if (o && o->progress && (i & 255) == 255 &&
         o->progress(o->progress_ctx, "render", 0.9 * (double)(i + 1) / (double)plan.count)) {
