@@ -160,6 +160,13 @@ static void march(const job *J, const render_brick *b, const render_brick_plan *
   const double gu = fabs(rdu * inv_da), gv = fabs(rdv * inv_da);
   const int up = rdu * step * inv_da > 0, vp = rdv * step * inv_da > 0;
   const double inv_unit = J->inv_unit;
+  const double box_u = (double)b->box[au], box_v = (double)b->box[av], ist = b->inv_stride;
+  const int bord = b->border, ulo_u = b->ulo[au], uhi_u = b->uhi[au], ulo_v = b->ulo[av],
+            uhi_v = b->uhi[av];
+  /* the lattice's first and last texel positions in the same units (render_locate's
+   * clamps come first) */
+  const double x0_u = (b->pos[au][0] - box_u) * ist, x1_u = (b->pos[au][b->n[au] - 1] - box_u) * ist;
+  const double x0_v = (b->pos[av][0] - box_v) * ist, x1_v = (b->pos[av][b->n[av] - 1] - box_v) * ist;
   double cr = sum[0], cg = sum[1], cb = sum[2], acc = sum[3], vd = sum[4];
   int nsl = j1 - j0 + 1;
   for (int s = 0; s < nsl && acc < OPAQUE; s++) {
@@ -174,8 +181,17 @@ static void march(const job *J, const render_brick *b, const render_brick_plan *
     if (t >= ta && t <= tb) {
       int ti = j + b->border, iu, iv;
       double fu, fv;
-      render_locate(b, au, rou + t * rdu, &iu, &fu);
-      render_locate(b, av, rov + t * rdv, &iv, &fv);
+      /* render_locate, its uniform cells inline */
+      double xu = (rou + t * rdu - box_u) * ist, xv = (rov + t * rdv - box_v) * ist;
+      iu = (int)xu, iv = (int)xv;
+      if (xu >= 0 && iu + bord >= ulo_u && iu + bord <= uhi_u && xu > x0_u && xu < x1_u)
+        fu = xu - iu, iu += bord;
+      else
+        render_locate(b, au, rou + t * rdu, &iu, &fu);
+      if (xv >= 0 && iv + bord >= ulo_v && iv + bord <= uhi_v && xv > x0_v && xv < x1_v)
+        fv = xv - iv, iv += bord;
+      else
+        render_locate(b, av, rov + t * rdv, &iv, &fv);
       if (clr) {
         unsigned U = (unsigned)iu / RENDER_BLOCK, V = (unsigned)iv / RENDER_BLOCK;
         size_t k = boff[j] + U * bs_u + V * bs_v;
