@@ -15,6 +15,9 @@ void render_plan_free(render_plan *p) {
     for (int64_t i = 0; i < p->count; i++) {
       free(p->b[i].thick);
       free(p->b[i].slice_alpha);
+      free(p->b[i].blk_clear);
+      free(p->b[i].slab);
+      free(p->b[i].blk_off);
     }
   free(p->b);
   free(p->pieces);
@@ -179,6 +182,28 @@ static void split_brick(void *ctx, size_t i, int worker) {
     }
 }
 
+/* the pixels whose centres can see index box box[6] (x0, y0, x1, y1 inclusive, one pixel
+ * of margin; x1 < x0: none) */
+static void screen_bbox(const render_view *v, const double box[6], int bb[4]) {
+  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (int k = 0; k < 8; k++) {
+    double q[3] = {box[(k & 1) ? 3 : 0], box[(k & 2) ? 4 : 1], box[(k & 4) ? 5 : 2]}, s[3];
+    render_view_project(v, q, s);
+    if (s[0] < x0) x0 = s[0];
+    if (s[0] > x1) x1 = s[0];
+    if (s[1] < y0) y0 = s[1];
+    if (s[1] > y1) y1 = s[1];
+  }
+  /* pixel centres px + 0.5 inside [x0, x1] */
+  double fx0 = ceil(x0 - 0.5) - 1, fx1 = floor(x1 - 0.5) + 1;
+  double fy0 = ceil(y0 - 0.5) - 1, fy1 = floor(y1 - 0.5) + 1;
+  if (fx0 < 0) fx0 = 0;
+  if (fy0 < 0) fy0 = 0;
+  if (fx1 > v->width - 1) fx1 = v->width - 1;
+  if (fy1 > v->height - 1) fy1 = v->height - 1;
+  bb[0] = (int)fx0, bb[1] = (int)fy0, bb[2] = (int)fx1, bb[3] = (int)fy1;
+}
+
 hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
                               const hoct_scene *sc, int volume, int surface, int threads,
                               render_plan *p, hoct_error *err) {
@@ -224,12 +249,20 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
     bp->nslices = b->n[axis] - 2 * b->border;
     bp->layer = b->pos[axis] + b->border;
     bp->thick = util_malloc(sizeof(double) * (size_t)bp->nslices);
-    if (!bp->thick) goto nomem;
+    bp->slab = util_malloc(sizeof *bp->slab * (size_t)bp->nslices);
+    bp->blk_off = util_malloc(sizeof *bp->blk_off * (size_t)bp->nslices);
+    if (!bp->thick || !bp->slab || !bp->blk_off) goto nomem;
     int m = bp->nslices;
+    const double *L = bp->layer;
+    size_t bst[3] = {1, (size_t)b->nblk[0], (size_t)b->nblk[0] * (size_t)b->nblk[1]};
     for (int j = 0; j < m; j++) {
-      double lo = j > 0 ? bp->layer[j - 1] : bp->layer[j];
-      double hi = j < m - 1 ? bp->layer[j + 1] : bp->layer[j];
+      double lo = j > 0 ? L[j - 1] : L[j];
+      double hi = j < m - 1 ? L[j + 1] : L[j];
       bp->thick[j] = 0.5 * (hi - lo);
+      bp->slab[j][0] = j > 0 ? 0.5 * (L[j - 1] + L[j]) : L[j];
+      bp->slab[j][1] = j < m - 1 ? 0.5 * (L[j] + L[j + 1]) : L[j];
+      int ti = j + b->border, la = ti < b->n[axis] - 1 ? ti : b->n[axis] - 2;
+      bp->blk_off[j] = (uint32_t)((size_t)(la / RENDER_BLOCK) * bst[axis]);
     }
     bp->vis_alpha = volume ? render_tf_table_max_alpha(p->tf, b->vmin, b->vmax) : 0;
     bp->slice_alpha = util_calloc((size_t)m, sizeof(float));
@@ -249,25 +282,42 @@ hoct_status render_plan_build(const hoct_render_data *d, const render_view *v,
         bp->slice_alpha[j] = render_tf_table_max_alpha(p->tf, lo, hi);
       }
     }
-    if (bp->vis_alpha > 0) p->slices += m;
-    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
-    for (int k = 0; k < 8; k++) {
-      double q[3] = {(double)b->box[(k & 1) ? 3 : 0], (double)b->box[(k & 2) ? 4 : 1],
-                     (double)b->box[(k & 4) ? 5 : 2]}, s[3];
-      render_view_project(v, q, s);
-      if (s[0] < x0) x0 = s[0];
-      if (s[0] > x1) x1 = s[0];
-      if (s[1] < y0) y0 = s[1];
-      if (s[1] > y1) y1 = s[1];
+    if (bp->vis_alpha > 0) {
+      p->slices += m;
+      size_t nb = (size_t)b->nblk[0] * (size_t)b->nblk[1] * (size_t)b->nblk[2];
+      bp->blk_clear = util_malloc(nb ? nb : 1);
+      if (!bp->blk_clear) goto nomem;
+      int lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX}, hi[3] = {-1, -1, -1};
+      size_t k = 0;
+      for (int K = 0; K < b->nblk[2]; K++)
+        for (int J = 0; J < b->nblk[1]; J++)
+          for (int I = 0; I < b->nblk[0]; I++, k++) {
+            bp->blk_clear[k] = render_tf_table_max_alpha(p->tf, b->bmin[k], b->bmax[k]) <= 0;
+            if (bp->blk_clear[k]) continue;
+            int c[3] = {I, J, K};
+            for (int r = 0; r < 3; r++) {
+              if (c[r] < lo[r]) lo[r] = c[r];
+              if (c[r] > hi[r]) hi[r] = c[r];
+            }
+          }
+      if (hi[0] < 0) { /* every block clear: nothing of the volume shows */
+        bp->vis_alpha = 0;
+        p->slices -= m;
+      } else {
+        for (int r = 0; r < 3; r++) {
+          int t1 = RENDER_BLOCK * (hi[r] + 1) < b->n[r] - 1 ? RENDER_BLOCK * (hi[r] + 1) : b->n[r] - 1;
+          /* within the brick's box: its rays sample nothing outside it */
+          double x0 = b->pos[r][RENDER_BLOCK * lo[r]], x1 = b->pos[r][t1];
+          bp->vbox[r] = x0 > (double)b->box[r] ? x0 : (double)b->box[r];
+          bp->vbox[r + 3] = x1 < (double)b->box[r + 3] ? x1 : (double)b->box[r + 3];
+        }
+      }
     }
-    /* pixel centres px + 0.5 inside [x0, x1] */
-    double fx0 = ceil(x0 - 0.5) - 1, fx1 = floor(x1 - 0.5) + 1;
-    double fy0 = ceil(y0 - 0.5) - 1, fy1 = floor(y1 - 0.5) + 1;
-    if (fx0 < 0) fx0 = 0;
-    if (fy0 < 0) fy0 = 0;
-    if (fx1 > v->width - 1) fx1 = v->width - 1;
-    if (fy1 > v->height - 1) fy1 = v->height - 1;
-    bp->bbox[0] = (int)fx0, bp->bbox[1] = (int)fy0, bp->bbox[2] = (int)fx1, bp->bbox[3] = (int)fy1;
+    double box[6];
+    for (int r = 0; r < 6; r++) box[r] = (double)b->box[r];
+    screen_bbox(v, box, bp->bbox);
+    if (bp->vis_alpha > 0) screen_bbox(v, bp->vbox, bp->vbbox);
+    else bp->vbbox[0] = 0, bp->vbbox[2] = -1, bp->vbbox[1] = 0, bp->vbbox[3] = -1;
   }
   /* the polygons split into slab pieces, a brick a task, joined in plan order */
   if (surface && d->nbricks) {
