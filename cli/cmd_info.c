@@ -198,8 +198,13 @@ static int info_hoct(const char *path, int json) {
   }
   int64_t n = in.dims[0] * in.dims[1] * in.dims[2];
   int64_t raw = n * (int64_t)hoct_type_size(in.type);
-  /* the ratio is the volume encoding's: stored surfaces and unknown sections are apart */
-  int64_t vol_bytes = in.compressed_bytes - in.section_bytes[5] - in.section_bytes[6];
+  /* the ratio is the volume encoding's, as the file was before any surface was added: the
+   * surfaces' and unknown sections' bytes and their 32-byte table entries are apart (the
+   * volume encoding is the 32-byte header and 4 sections) */
+  int64_t extra_entries = in.section_bytes[0] - 32 - 4 * 32;
+  if (extra_entries < 0) extra_entries = 0;
+  int64_t vol_bytes =
+      in.compressed_bytes - in.section_bytes[5] - in.section_bytes[6] - extra_entries;
   double ratio = vol_bytes > 0 ? (double)raw / (double)vol_bytes : 0;
   double bps = n > 0 ? 8.0 * (double)vol_bytes / (double)n : 0;
   double nonleaf = n > 0 ? (double)in.samples_from_nonleaf / (double)n : 0;
@@ -265,18 +270,24 @@ static int info_hoct(const char *path, int json) {
            (long long)in.stored_samples, n ? 100.0 * (double)in.stored_samples / (double)n : 0);
     printf("non-leaf    %lld samples decoded from terminal nodes above the leaves (%.2f%%)\n",
            (long long)in.samples_from_nonleaf, 100.0 * nonleaf);
-    printf("size        %s (%lld bytes); raw %s", cli_size(in.compressed_bytes, b1),
-           (long long)in.compressed_bytes, cli_size(raw, b2));
+    printf("size        %s (%lld bytes) in the file", cli_size(in.compressed_bytes, b1),
+           (long long)in.compressed_bytes);
     if (vol_bytes != in.compressed_bytes)
-      printf("; volume encoding %s", cli_size(vol_bytes, b1));
-    printf("; ratio %.2f:1; %.3f bits/sample\n", ratio, bps);
+      printf(": volume encoding %s, stored surfaces and other sections %s",
+             cli_size(vol_bytes, b1), cli_size(in.compressed_bytes - vol_bytes, b2));
+    printf("\n");
+    printf("ratio       %.2f:1, %.3f bits/sample (raw %s over the volume encoding%s)\n", ratio,
+           bps, cli_size(raw, b2),
+           vol_bytes != in.compressed_bytes ? " alone; stored surfaces not counted" : "");
     printf("sections   ");
     for (int i = 0; i < 8; i++)
       if (in.section_bytes[i] && hoct_tree_section_name(i)) printf(" %s %s;", hoct_tree_section_name(i), cli_size(in.section_bytes[i], b1));
     printf("\n");
     printf("metadata    %s in memory (%.3f bytes per sample)\n", cli_size(in.metadata_bytes, b1),
            n ? (double)in.metadata_bytes / (double)n : 0);
-    printf("surfaces    %d stored%s\n", nsurf, nsurf ? ":" : "");
+    printf("surfaces    %d stored%s", nsurf, nsurf ? ", isovalues" : "");
+    for (int i = 0; i < nsurf; i++) printf("%s %g", i ? "," : "", surfs[i].iso);
+    printf("%s\n", nsurf ? ":" : "");
     for (int i = 0; i < nsurf; i++)
       printf("            isovalue %g, %s%s, %s (%s unpacked)\n", surfs[i].iso,
              surfs[i].mode == HOCT_SURFACE_ADAPTIVE ? "adaptive" : "full resolution",

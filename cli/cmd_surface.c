@@ -16,8 +16,9 @@ static void help(FILE *fp) {
         "closed, consistently oriented mesh in world coordinates. Every facet lies on one of\n"
         "DiscMC's 13 plane families; coplanar facets are merged without any error, first in the\n"
         "octree (the Hybrid Octree's terminal surface nodes) and then across it for the file.\n"
-        "For a .hoct, a surface encoding stored for V is reused, and a new one is added to the\n"
-        "file (atomically) unless --no-store. A volume is encoded in memory with -u first.\n"
+        "For a .hoct, a surface encoding stored for V is reused; the file is never changed\n"
+        "unless --store asks to add the new encoding to it (atomically, after the mesh is\n"
+        "written). A volume is encoded in memory with -u first.\n"
         "With a focus (box and/or value range), a multiresolution surface: full resolution\n"
         "where the focus is, and outside the coarsest octree node whose approximation (its\n"
         "corners' DiscMC case) stays within E / Imp of the full-resolution surface, E in\n"
@@ -37,7 +38,10 @@ static void help(FILE *fp) {
         "                       (DiscMC's accuracy step: smoother, closer to marching cubes;\n"
         "                       polygons are then no longer exactly planar)\n"
         "      --polygons       PLY/OBJ: write the merged polygons instead of triangles\n"
-        "      --no-store       .hoct input: do not add the encoding to the file\n"
+        "      --store          .hoct input: add the surface encoding to the file (after the\n"
+        "                       mesh is written), so that the next run reuses it; without it\n"
+        "                       the input is only read\n"
+        "      --no-store       the default (kept for older scripts)\n"
         "      --stats          the paper's Table 1/2: terminal surface nodes per configuration\n"
         "                       before and after merging, full resolution and adaptive (with a\n"
         "                       focus: multiresolution) side by side, polygons, triangles,\n"
@@ -138,14 +142,14 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, int 
 
 int cmd_surface(int argc, char **argv) {
   enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_ADAPTIVE, OPT_UNMERGED, OPT_CAPS, OPT_NORMALS,
-         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE, OPT_USURF, OPT_THREADS };
+         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_STORE, OPT_RELOCATE, OPT_USURF, OPT_THREADS };
   static const struct option longopts[] = {
       {"iso", required_argument, NULL, 'i'},       {"output", required_argument, NULL, 'o'},
       {"max-error", required_argument, NULL, 'u'}, {"adaptive", no_argument, NULL, OPT_ADAPTIVE},
       {"unmerged", no_argument, NULL, OPT_UNMERGED}, {"caps", no_argument, NULL, OPT_CAPS},
       {"normals", no_argument, NULL, OPT_NORMALS}, {"polygons", no_argument, NULL, OPT_POLYGONS},
       {"stats", no_argument, NULL, OPT_STATS},     {"no-store", no_argument, NULL, OPT_NOSTORE},
-      {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
+      {"store", no_argument, NULL, OPT_STORE},     {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
       {"threads", required_argument, NULL, OPT_THREADS},
       CLI_FOCUS_LONGOPTS,
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
@@ -153,7 +157,7 @@ int cmd_surface(int argc, char **argv) {
   cli_read rd;
   memset(&rd, 0, sizeof rd);
   int c, have_iso = 0, adaptive = 0, unmerged = 0, caps = 0, normals = 0, polygons = 0;
-  int stats = 0, nostore = 0, json = 0, relocate = 0;
+  int stats = 0, want_store = 0, json = 0, relocate = 0;
   double iso = 0, u = 0, u_surface = -1;
   int64_t threads = cli_default_threads();
   cli_focus fo;
@@ -183,7 +187,8 @@ int cmd_surface(int argc, char **argv) {
     case OPT_NORMALS: normals = 1; break;
     case OPT_POLYGONS: polygons = 1; break;
     case OPT_STATS: stats = 1; break;
-    case OPT_NOSTORE: nostore = 1; break;
+    case OPT_NOSTORE: want_store = 0; break;
+    case OPT_STORE: want_store = 1; break;
     case OPT_RELOCATE: relocate = 1; break;
     case OPT_JSON: json = 1; break;
     case OPT_THREADS:
@@ -222,6 +227,11 @@ int cmd_surface(int argc, char **argv) {
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
   int is_hoct = !rd.raw_given && cli_is_hoct(in);
+  if (want_store && !is_hoct)
+    return cli_usage("surface", "--store: '%s' is not a .hoct file (only a .hoct stores surfaces)", in);
+  if (want_store && (multires || unmerged))
+    return cli_usage("surface", "--store: %s surface is not stored (only merged full or "
+                     "adaptive ones are)", multires ? "a multiresolution" : "an unmerged");
   FILE *rep = strcmp(out, "-") == 0 ? stderr : stdout;
 
   hoct_error err = {0};
@@ -255,12 +265,13 @@ int cmd_surface(int argc, char **argv) {
   char note[256] = "";
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
-  else if (is_hoct && !nostore && !unmerged) {
-    /* stored after the mesh is written (below): an interrupted run changes nothing */
+  else if (is_hoct && !unmerged) {
+    /* stored (with --store) after the mesh is written (below): an interrupted run, or one
+     * whose input cannot be written, still leaves the mesh or changes nothing */
     st = hoct_hsurface_load(in, tree, iso, mode, &surf, &err);
     reused = !st && surf;
-    store = !st && !surf;
-    if (store) st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
+    store = !st && !surf && want_store;
+    if (!st && !surf) st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   } else
     st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
@@ -299,7 +310,11 @@ int cmd_surface(int argc, char **argv) {
   t0 = cli_now();
   if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
   cli_finishing();
-  if (store && hoct_hsurface_save(surf, in, &err)) { cli_fail_err(&err); goto done; }
+  if (store && hoct_hsurface_save(surf, in, &err)) {
+    cli_fail("%s is written, but --store could not add the surface to the input: %s", out,
+             err.msg);
+    goto done;
+  }
   double t_write = cli_now() - t0;
   int empty = ms.triangles == 0;
   const char *why_empty = iso <= ti.value_min ? "the isovalue is at or below every sample"
@@ -316,6 +331,7 @@ int cmd_surface(int argc, char **argv) {
     cli_json_string(&j, "mode", mode_name(ss.mode));
     cli_json_bool(&j, "merged", !unmerged);
     cli_json_bool(&j, "reused_stored_encoding", reused);
+    cli_json_bool(&j, "stored", store);
     cli_json_number(&j, "u", ti.u);
     cli_json_bool(&j, "empty", empty);
     cli_json_int(&j, "vertices", (int64_t)ms.vertices);
@@ -343,7 +359,8 @@ int cmd_surface(int argc, char **argv) {
     fprintf(rep, "input     %s (u = %g)\n", in, ti.u);
     fprintf(rep, "surface   iso %g, %s, %s%s\n", iso,
             multires ? "multiresolution" : adaptive ? "adaptive" : "full resolution",
-            unmerged ? "unmerged" : "merged", reused ? ", stored encoding reused" : "");
+            unmerged ? "unmerged" : "merged",
+            reused ? ", stored encoding reused" : store ? ", encoding stored into the input" : "");
     if (empty) fprintf(rep, "empty     %s; an empty mesh was written\n", why_empty);
     if (multires)
       fprintf(rep, "focus     %lld cells at full resolution, %lld coarse cells outside (largest "

@@ -114,13 +114,13 @@ def main():
     shutil.copy2(f"{work}/ml.hoct", f"{keep}/ml-u8.hoct")
     bad = trials("build", [hoct, "build", f"{work}/ml.nrrd", "-u", "2", "-o", f"{work}/ml.hoct"],
                  ["ml.hoct"], work, {"ml.hoct": f"{keep}/ml-u8.hoct"}, n)
-    # surface: adds a section to the .hoct and writes a mesh over an old one
+    # surface --store: adds a section to the .hoct and writes a mesh over an old one
     run([hoct, "build", f"{work}/ml.nrrd", "-u", "2", "-o", f"{work}/ml.hoct"])
     shutil.copy2(f"{work}/ml.hoct", f"{keep}/ml-u2.hoct")
     run([hoct, "surface", f"{work}/ml.hoct", "--iso", "100", "-o", f"{work}/m.ply", "--no-store"])
     shutil.copy2(f"{work}/m.ply", f"{keep}/m-100.ply")
     bad += trials("surface", [hoct, "surface", f"{work}/ml.hoct", "--iso", "128", "-o",
-                              f"{work}/m.ply"], ["ml.hoct", "m.ply"], work,
+                              f"{work}/m.ply", "--store"], ["ml.hoct", "m.ply"], work,
                   {"ml.hoct": f"{keep}/ml-u2.hoct", "m.ply": f"{keep}/m-100.ply"}, n)
     # cut: a brick folder and its JSON, over old ones (another budget)
     shutil.copy2(f"{keep}/ml-u2.hoct", f"{work}/ml.hoct")
@@ -139,7 +139,7 @@ def main():
     for _ in range(n):
         run([hoct, "build", f"{work}/s.nrrd", "-u", "1", "-o", f"{work}/s.hoct"])
         ps = [subprocess.Popen([hoct, "surface", f"{work}/s.hoct", "--iso", str(v), "-o",
-                                "/dev/null"], stdout=subprocess.DEVNULL,
+                                "/dev/null", "--store"], stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL) for v in isos]
         if any(p.wait() for p in ps):
             sys.exit("a concurrent surface run failed")

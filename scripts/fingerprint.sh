@@ -39,7 +39,7 @@ for scan in cthead:600:1500 tooth:600:1000 engine:70:190 stent:156:656; do
   run surface "$in" --iso $iso1 -u 0 -o $name-vol.ply --adaptive
   run surface $h --iso $iso1 -o $name-ms.ply --box 10,10,10,60,60,60 --no-store
   cp $h $name-stored.hoct
-  run surface $name-stored.hoct --iso $iso2 -o $name-stored.ply
+  run surface $name-stored.hoct --iso $iso2 -o $name-stored.ply --store
   run surface $name-stored.hoct --iso $iso2 -o $name-reused.ply
   sum $name-unmerged.ply $name-poly.obj $name-caps.stl $name-normals.ply $name-relocate.ply \
       $name-vol.ply $name-ms.ply $name-stored.hoct $name-stored.ply $name-reused.ply

@@ -14,14 +14,14 @@ cp "$W/out" "$T/before.json"
 expect 0 "$HOCT" info "$T/s.hoct"
 grep -q '^surfaces *0 stored$' "$W/out" || fail "no 'surfaces 0 stored' line: $(cat "$W/out")"
 
-expect 0 "$HOCT" surface "$T/s.hoct" --iso 100 -o "$T/a.ply"
-expect 0 "$HOCT" surface "$T/s.hoct" --iso 150.5 --adaptive -o "$T/b.ply"
+expect 0 "$HOCT" surface "$T/s.hoct" --iso 100 -o "$T/a.ply" --store
+expect 0 "$HOCT" surface "$T/s.hoct" --iso 150.5 --adaptive -o "$T/b.ply" --store
 expect 0 "$HOCT" info "$T/s.hoct" --json
 json "[(s['iso'], s['mode'], s['merged']) for s in j['surfaces']] == [(100, 'full', True), (150.5, 'adaptive', True)]"
 json "all(s['bytes'] > 0 and s['body_bytes'] > 0 for s in j['surfaces'])"
 json "j['section_bytes']['surfaces'] == sum(s['bytes'] for s in j['surfaces'])"
 json "sum(j['section_bytes'].values()) == j['compressed_bytes']"
-json "j['volume_bytes'] == j['compressed_bytes'] - j['section_bytes']['surfaces']"
+json "j['volume_bytes'] == j['compressed_bytes'] - j['section_bytes']['surfaces'] - 32 * len(j['surfaces'])"
 # the header and table grow by one 32-byte entry per section, nothing more
 "$PY" - "$T/before.json" "$W/out" <<'PY' || fail "sections before and after adding surfaces do not agree"
 import json, sys
@@ -33,7 +33,7 @@ for k in ("meta", "structure", "errors", "corners"):
 assert sum(sb.values()) == b["compressed_bytes"], sb
 PY
 expect 0 "$HOCT" info "$T/s.hoct"
-grep -q '^surfaces *2 stored:$' "$W/out" || fail "no 'surfaces 2 stored:' line"
+grep -q "^surfaces *2 stored, isovalues 100, 150.5:$" "$W/out" || fail "no 'surfaces 2 stored, isovalues 100, 150.5:' line"
 grep -q 'isovalue 100, full resolution, merged, ' "$W/out" || fail "isovalue 100 not listed: $(cat "$W/out")"
 grep -q 'isovalue 150.5, adaptive, merged, ' "$W/out" || fail "isovalue 150.5 not listed"
 grep -q 'surfaces [0-9]' "$W/out" || fail "no surfaces entry on the sections line"

@@ -1,13 +1,13 @@
 #!/bin/sh
 # Interruptions, leftovers and concurrent writers (issue 14, defects 8 and 9):
-#  - SIGTERM during `hoct surface` (which writes a mesh and adds a section to the .hoct) at
+#  - SIGTERM during `hoct surface --store` (which writes a mesh and adds a section to the .hoct) at
 #    several moments: either the command finished (exit 0, mesh and section there) or it was
 #    interrupted (exit 143, no mesh, the .hoct byte for byte as before, no temporary left);
 #    never a finished command reported as failed, never a new file from an interrupted one.
 #  - Temporaries left by kill -9 (.NAME.hoct-tmp-XXXXXX, files and folders) are removed by the
 #    next write to the same target; one that a live writer holds (its flock) is not; an old
 #    folder left aside (.NAME.hoct-old-XXXXXX) with its target missing is put back.
-#  - Concurrent `hoct surface` runs adding different isovalues to one .hoct lose none.
+#  - Concurrent `hoct surface --store` runs adding different isovalues to one .hoct lose none.
 # Usage: sh cli_signals.sh PATH/TO/hoct
 NAME=signals
 . "$(dirname "$0")/lib_cli.sh"
@@ -23,7 +23,7 @@ interrupted=0 finished=0
 for delay in 0.05 0.2 0.4 0.7 1.0 1.5 2.5; do
   cp "$T/ml.orig" "$T/ml.hoct"
   rm -f "$T/m.ply"
-  "$HOCT" surface "$T/ml.hoct" --iso 128 -o "$T/m.ply" >/dev/null 2>"$W/err" &
+  "$HOCT" surface "$T/ml.hoct" --iso 128 -o "$T/m.ply" --store >/dev/null 2>"$W/err" &
   pid=$!
   sleep "$delay"
   kill -TERM $pid 2>/dev/null
@@ -81,7 +81,7 @@ for trial in 1 2 3; do
   expect 0 "$HOCT" build "$T/s.nrrd" -u 1 -o "$T/s.hoct"
   pids=""
   for iso in 900 920 940 960 980 1000; do
-    "$HOCT" surface "$T/s.hoct" --iso $iso -o /dev/null >/dev/null 2>>"$W/cerr" &
+    "$HOCT" surface "$T/s.hoct" --iso $iso -o /dev/null --store >/dev/null 2>>"$W/cerr" &
     pids="$pids $!"
   done
   for p in $pids; do wait $p || fail "trial $trial: a concurrent surface failed: $(cat "$W/cerr")"; done

@@ -9,13 +9,13 @@ NAME=special
   { fail "phantom: $(cat "$T/err")"; exit 1; }
 "$HOCT" build "$T/s.nrrd" -u 0 -o "$T/u0.hoct" >/dev/null 2>&1 || fail "build u0"
 "$HOCT" build "$T/s.nrrd" -u 3 -o "$T/u3.hoct" >/dev/null 2>&1 || fail "build u3"
-cp "$T/u0.hoct" "$T/surf.hoct" # surface stores its surface in the .hoct
+cp "$T/u0.hoct" "$T/surf.hoct" # surface --store stores its surface in the .hoct
 
 # chardev PATH: every writer leaves the character device PATH in place and exits 0
 chardev() {
   dev=$1
   expect 0 "$HOCT" build "$T/s.nrrd" -u 1 -o "$dev"
-  expect 0 "$HOCT" surface "$T/surf.hoct" --iso 500 -o "$dev"
+  expect 0 "$HOCT" surface "$T/surf.hoct" --iso 500 -o "$dev" --store
   expect 0 "$HOCT" phantom sphere --dims 9,9,9 -o "$dev"
   [ -c "$dev" ] || { fail "$dev is no longer a character device: $(ls -l "$dev")"; return 1; }
   return 0

@@ -33,9 +33,9 @@ cmp -s "$T/m.ply" "$T/keep.ply" || fail "a failed surface changed the existing m
 expect 1 "$HOCT" surface "$T/s.nrrd" --iso 1000 -o "$T/no/such/dir/m.ply"
 grep -q "no/such/dir" "$T/err" || fail "the unwritable output is not named: $(cat "$T/err")"
 
-# stored in the .hoct, reused the second time; a damaged file is refused
+# stored in the .hoct with --store, reused the second time; a damaged file is refused
 expect 0 "$HOCT" build "$T/s.nrrd" -u 0 -o "$T/s.hoct"
-expect 0 "$HOCT" surface "$T/s.hoct" --iso 1000 -o "$T/h1.ply" --json
+expect 0 "$HOCT" surface "$T/s.hoct" --iso 1000 -o "$T/h1.ply" --json --store
 json "not j['reused_stored_encoding']"
 expect 0 "$HOCT" surface "$T/s.hoct" --iso 1000 -o "$T/h2.ply" --json
 json "j['reused_stored_encoding'] and j['boundary_edges'] == 0"
