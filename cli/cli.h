@@ -122,6 +122,14 @@ int cli_default_threads(void);
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */
 int cli_known_format(const char *path);
+/* Volume outputs (decode, phantom): .nrrd, .nhdr, .nii, .nii.gz, or "-" and outputs that are
+ * not plain files (NRRD). CLI_OK, or CLI_USAGE after printing the accepted names (gzip with
+ * .nii asks for .nii.gz; .nii.gz is always compressed). */
+int cli_volume_output_check(const char *cmd, const char *out, int gzip);
+/* Writes the volume in the format cli_volume_output_check accepted. */
+hoct_status cli_write_volume(const hoct_volume *v, const char *out, int gzip, hoct_error *err);
+#define CLI_VOLUME_OUTPUTS ".nrrd, .nhdr, .nii or .nii.gz (or - for NRRD on standard output)"
+
 /* 1 when the path names a .hoct file (by extension, or by its magic when it can be read). */
 int cli_is_hoct(const char *path);
 

@@ -2,6 +2,7 @@
  * decode it back once and report size, ratio, measured error and time. */
 #include <math.h>
 #include <string.h>
+#include <strings.h>
 #include "cli.h"
 
 static void help(FILE *fp) {
@@ -84,6 +85,12 @@ int cmd_build(int argc, char **argv) {
                      "(or 'hoct decode' it first)", in);
   if (cli_same_file(in, out))
     return cli_usage("build", "-o '%s' would overwrite the input", out);
+  {
+    size_t n = strlen(out);
+    if (cli_is_plain_output(out) && !cli_is_stdout(out) && (n < 5 || strcasecmp(out + n - 5, ".hoct") != 0))
+      return cli_usage("build", "-o '%s': build writes a .hoct file; name it OUT.hoct (for a "
+                       "volume file, 'hoct decode OUT.hoct -o %s' afterwards)", out, out);
+  }
   int to_stdout = cli_is_stdout(out);
   FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
   /* a device or a FIFO (-o /dev/null) is written through: nothing to read back */

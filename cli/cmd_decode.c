@@ -1,19 +1,21 @@
-/* hoct decode: reconstruct the volume from a .hoct file and write it as NRRD. */
+/* hoct decode: reconstruct the volume from a .hoct file and write it as NRRD or NIfTI-1. */
 #include <string.h>
 #include "cli.h"
 
 static void help(FILE *fp) {
-  fputs("Usage: hoct decode IN.hoct -o OUT.nrrd|OUT.nhdr [--gzip]\n"
+  fputs("Usage: hoct decode IN.hoct -o OUT.nrrd|OUT.nhdr|OUT.nii|OUT.nii.gz [--gzip] [--json]\n"
         "\n"
         "Reconstructs the volume stored in IN.hoct (same dimensions, type and geometry as the\n"
-        "original; every sample within the u it was built with) and writes it as NRRD: a .nrrd\n"
-        "with the data attached, or a .nhdr header with a detached .raw beside it. \"-o -\"\n"
-        "writes an attached NRRD to standard output. The write is atomic: after a failure an\n"
-        "existing OUT is unchanged and no new file appears.\n"
+        "original; every sample within the u it was built with) and writes it by the name's\n"
+        "extension: NRRD, a .nrrd with the data attached or a .nhdr header with a detached\n"
+        ".raw beside it; or NIfTI-1, .nii or .nii.gz (gzip; geometry in RAS, float32 header\n"
+        "fields). \"-o -\" writes an attached NRRD to standard output. The write is atomic:\n"
+        "after a failure an existing OUT is unchanged and no new file appears.\n"
         "\n"
         "Options:\n"
-        "  -o, --output OUT           the NRRD file to write (.nrrd, .nhdr or -), required\n"
-        "  -z, --gzip                 gzip-compress the samples\n"
+        "  -o, --output OUT           the file to write (.nrrd, .nhdr, .nii, .nii.gz or -),\n"
+        "                             required\n"
+        "  -z, --gzip                 gzip-compress the samples (NRRD; .nii.gz always is)\n"
         "      --json                 machine-readable report on stdout\n"
         "  -h, --help                 this help\n"
         "\n"
@@ -21,13 +23,9 @@ static void help(FILE *fp) {
         "  hoct decode tooth.hoct -o tooth-decoded.nrrd\n"
         "  hoct decode head.hoct -o head.nrrd --gzip\n"
         "  hoct decode head.hoct -o head.nhdr      # writes head.nhdr and head.raw\n"
+        "  hoct decode head.hoct -o head.nii.gz    # for FSL, ITK-SNAP, 3D Slicer\n"
         "  hoct decode head.hoct -o - | unu minmax -\n",
         fp);
-}
-
-static int has_suffix(const char *s, const char *suf) {
-  size_t n = strlen(s), m = strlen(suf);
-  return n >= m && strcmp(s + n - m, suf) == 0;
 }
 
 int cmd_decode(int argc, char **argv) {
@@ -50,10 +48,9 @@ int cmd_decode(int argc, char **argv) {
   }
   if (optind >= argc) return cli_usage("decode", "missing the input IN.hoct");
   if (optind + 1 < argc) return cli_usage("decode", "one input at a time ('%s' is extra)", argv[optind + 1]);
-  if (!out || !*out) return cli_usage("decode", "missing -o OUT.nrrd");
+  if (!out || !*out) return cli_usage("decode", "missing -o OUT (" CLI_VOLUME_OUTPUTS ")");
   int to_stdout = strcmp(out, "-") == 0;
-  if (!to_stdout && !has_suffix(out, ".nrrd") && !has_suffix(out, ".nhdr"))
-    return cli_usage("decode", "-o '%s': the output must end in .nrrd or .nhdr (or be -)", out);
+  if (cli_volume_output_check("decode", out, gzip)) return CLI_USAGE;
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("decode", "-o '%s' would overwrite the input", out);
 
@@ -72,7 +69,7 @@ int cmd_decode(int argc, char **argv) {
   }
   double t_decode = cli_now() - t0;
   t0 = cli_now();
-  if (hoct_volume_write_nrrd(v, out, gzip, &err)) {
+  if (cli_write_volume(v, out, gzip, &err)) {
     cli_fail_err(&err);
     goto done;
   }

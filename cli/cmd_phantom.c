@@ -1,12 +1,14 @@
-/* hoct phantom: write one of the library's generated volumes as NRRD (for tests, demos and
+/* hoct phantom: write one of the library's generated volumes as NRRD or NIfTI-1 (for tests, demos and
  * trying hoct without a scanner at hand). */
 #include <string.h>
 #include "cli.h"
 
 static void help(FILE *fp) {
-  fputs("Usage: hoct phantom KIND -o OUT.nrrd|OUT.nhdr [--dims NX,NY,NZ] [--type T] [options]\n"
+  fputs("Usage: hoct phantom KIND -o OUT.nrrd|OUT.nhdr|OUT.nii|OUT.nii.gz [--dims NX,NY,NZ]\n"
+        "                    [--type T] [options]\n"
         "\n"
-        "Writes a generated volume as NRRD. KIND is one of:\n"
+        "Writes a generated volume, as NRRD or NIfTI-1 by the extension of OUT (the same as\n"
+        "hoct decode). KIND is one of:\n"
         "  shepp-logan      the 3D Shepp-Logan head (Kak and Slaney's 10 ellipsoids) on\n"
         "                   [-1, 1]^3, CT-like: air 0, brain 1020, skull 2000 (int16: air -1000);\n"
         "                   types uint16, int16, float32\n"
@@ -19,7 +21,8 @@ static void help(FILE *fp) {
         "Values are rounded and clamped to the type's range.\n"
         "\n"
         "Options:\n"
-        "  -o, --output OUT           the NRRD file to write (.nrrd, .nhdr or -), required\n"
+        "  -o, --output OUT           the file to write (.nrrd, .nhdr, .nii, .nii.gz or -),\n"
+        "                             required\n"
         "  -d, --dims NX,NY,NZ        samples per axis (default 64,64,64)\n"
         "  -t, --type T               sample type (default int16 for shepp-logan, uint8 for\n"
         "                             marschner-lobb, uint16 for sphere, torus and random)\n"
@@ -30,11 +33,12 @@ static void help(FILE *fp) {
         "      --seed S               random seed (default 1)\n"
         "      --lo LO, --hi HI       random range (default 0 .. 1000)\n"
         "      --smooth N             random: passes of a 3-tap box filter (default 2)\n"
-        "  -z, --gzip                 gzip-compress the samples\n"
+        "  -z, --gzip                 gzip-compress the samples (NRRD; .nii.gz always is)\n"
         "  -h, --help                 this help\n"
         "\n"
         "Examples:\n"
         "  hoct phantom shepp-logan -o head.nrrd --dims 128,128,128\n"
+        "  hoct phantom shepp-logan -o head.nii.gz\n"
         "  hoct phantom sphere -o ball.nrrd --dims 65,65,65 --radius 20 --type float32\n"
         "  hoct phantom random -o noise.nhdr --seed 7 --lo -1000 --hi 3000 --type int16\n",
         fp);
@@ -97,7 +101,8 @@ int cmd_phantom(int argc, char **argv) {
   }
   if (optind >= argc) return cli_usage("phantom", "missing KIND (shepp-logan, marschner-lobb, sphere, torus, random)");
   if (optind + 1 < argc) return cli_usage("phantom", "unexpected argument '%s'", argv[optind + 1]);
-  if (!out || !*out) return cli_usage("phantom", "missing -o OUT.nrrd");
+  if (!out || !*out) return cli_usage("phantom", "missing -o OUT (" CLI_VOLUME_OUTPUTS ")");
+  if (cli_volume_output_check("phantom", out, gzip)) return CLI_USAGE;
   const char *kind = argv[optind];
   int64_t small = dims[0] < dims[1] ? dims[0] : dims[1];
   int64_t small_xy = small;
@@ -128,7 +133,7 @@ int cmd_phantom(int argc, char **argv) {
     cli_fail_err(&err);
     return st == HOCT_ERR_ARG ? CLI_USAGE : CLI_FAIL; /* a bad combination of options */
   }
-  st = hoct_volume_write_nrrd(v, out, gzip, &err);
+  st = cli_write_volume(v, out, gzip, &err);
   hoct_volume_free(v);
   if (st) return cli_fail_err(&err);
   cli_finishing();

@@ -26,7 +26,9 @@ static void help(FILE *fp) {
         "\n"
         "Options:\n"
         "  -i, --iso V          the isovalue, in data units (required)\n"
-        "  -o, --output MESH    .ply (binary, default), .obj or .stl, written atomically\n"
+        "  -o, --output MESH    by the extension: .ply (binary), .obj, .stl (binary), .vtk\n"
+        "                       (VTK legacy polydata) or .vtp (VTK XML polydata, ParaView),\n"
+        "                       written atomically; another extension is a usage error\n"
         "  -u, --max-error U    for a volume input: the encoding's largest error (default 0)\n"
         "      --adaptive       the paper's extraction from the compressed volume: one cell per\n"
         "                       crossed terminal volume node, cracks closed (default: full\n"
@@ -37,7 +39,7 @@ static void help(FILE *fp) {
         "      --relocate       move vertices from edge midpoints to the interpolated crossing\n"
         "                       (DiscMC's accuracy step: smoother, closer to marching cubes;\n"
         "                       polygons are then no longer exactly planar)\n"
-        "      --polygons       PLY/OBJ: write the merged polygons instead of triangles\n"
+        "      --polygons       PLY/OBJ/VTK/VTP: write the merged polygons instead of triangles\n"
         "      --store          .hoct input: add the surface encoding to the file (after the\n"
         "                       mesh is written), so that the next run reuses it; without it\n"
         "                       the input is only read\n"
@@ -226,6 +228,10 @@ int cmd_surface(int argc, char **argv) {
   }
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
+  hoct_mesh_format fmt = hoct_mesh_format_from_name(out);
+  if (!fmt && cli_is_plain_output(out) && !cli_is_stdout(out))
+    return cli_usage("surface", "-o '%s': a mesh file must end in .ply, .obj, .stl, .vtk (VTK "
+                     "legacy) or .vtp (VTK XML)", out);
   int is_hoct = !rd.raw_given && cli_is_hoct(in);
   if (want_store && !is_hoct)
     return cli_usage("surface", "--store: '%s' is not a .hoct file (only a .hoct stores surfaces)", in);

@@ -10,10 +10,10 @@ static const struct {
 } commands[] = {
     {"info", cmd_info, "describe a volume file or a .hoct file"},
     {"build", cmd_build, "encode a volume into a .hoct file with a maximum error u"},
-    {"decode", cmd_decode, "reconstruct the volume from a .hoct file, as NRRD"},
+    {"decode", cmd_decode, "reconstruct the volume from a .hoct file, as NRRD or NIfTI-1"},
     {"compare", cmd_compare, "largest and RMS difference between two volumes"},
-    {"phantom", cmd_phantom, "write a generated test volume (Shepp-Logan, sphere, ...) as NRRD"},
-    {"surface", cmd_surface, "the isosurface as a closed mesh (PLY, OBJ, STL), with statistics"},
+    {"phantom", cmd_phantom, "write a generated test volume (Shepp-Logan, sphere, ...), NRRD or NIfTI"},
+    {"surface", cmd_surface, "the isosurface as a closed mesh (PLY, OBJ, STL, VTK), with statistics"},
     {"cut", cmd_cut, "choose the octree nodes and texture bricks for a focus and a budget"},
     {"render", cmd_render, "an image of the bricks and the surface in depth order (PNG)"},
     {"demo", cmd_demo, "build a CT phantom and a real MRI at several u, print a table"},

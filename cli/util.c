@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -189,6 +190,27 @@ int cli_known_format(const char *path) {
     if (n >= m && strcmp(path + n - m, exts[i]) == 0) return 1;
   }
   return 0;
+}
+
+static int ends_with_ci(const char *s, const char *suf) {
+  size_t n = strlen(s), m = strlen(suf);
+  return n >= m && strcasecmp(s + n - m, suf) == 0;
+}
+
+int cli_volume_output_check(const char *cmd, const char *out, int gzip) {
+  int nii = ends_with_ci(out, ".nii"), niigz = ends_with_ci(out, ".nii.gz");
+  if (nii && gzip)
+    return cli_usage(cmd, "-o '%s': --gzip with .nii: name it .nii.gz (always compressed)", out);
+  if (nii || niigz || ends_with_ci(out, ".nrrd") || ends_with_ci(out, ".nhdr") ||
+      !cli_is_plain_output(out) || cli_is_stdout(out))
+    return CLI_OK;
+  return cli_usage(cmd, "-o '%s': the output must end in " CLI_VOLUME_OUTPUTS, out);
+}
+
+hoct_status cli_write_volume(const hoct_volume *v, const char *out, int gzip, hoct_error *err) {
+  if (ends_with_ci(out, ".nii") || ends_with_ci(out, ".nii.gz"))
+    return hoct_volume_write_nifti(v, out, err);
+  return hoct_volume_write_nrrd(v, out, gzip, err);
 }
 
 int cli_is_hoct(const char *path) {

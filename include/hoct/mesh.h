@@ -167,15 +167,26 @@ HOCT_API hoct_status hoct_mesh_check(const hoct_mesh *mesh, hoct_mesh_stats *st,
 /* ---- files (src/mesh/write.c) ---------------------------------------------------------- */
 
 typedef enum hoct_mesh_format {
-  HOCT_MESH_AUTO = 0, /* from the file name: .ply, .obj, .stl; anything else is PLY */
+  HOCT_MESH_AUTO = 0, /* from the file name (hoct_mesh_format_from_name); a name with another
+                         extension is refused (HOCT_ERR_ARG), one without any is PLY (a
+                         device such as /dev/null, standard output) */
   HOCT_MESH_PLY = 1,  /* binary little-endian PLY, float32 coordinates */
   HOCT_MESH_OBJ = 2,  /* Wavefront OBJ, text */
-  HOCT_MESH_STL = 3   /* binary STL (triangles only, per-face normals, no shared vertices) */
+  HOCT_MESH_STL = 3,  /* binary STL (triangles only, per-face normals, no shared vertices) */
+  HOCT_MESH_VTK = 4,  /* VTK legacy POLYDATA, binary (big-endian, file version 4.2) */
+  HOCT_MESH_VTP = 5   /* VTK XML PolyData (.vtp), raw appended little-endian arrays */
 } hoct_mesh_format;
+
+/* The format a file name asks for, case-insensitively: .ply, .obj, .stl, .vtk, .vtp;
+ * HOCT_MESH_AUTO when the name ends in none of them. */
+HOCT_API hoct_mesh_format hoct_mesh_format_from_name(const char *path);
+/* "ply", "obj", "stl", "vtk", "vtp"; NULL for another value. */
+HOCT_API const char *hoct_mesh_format_name(hoct_mesh_format f);
 
 typedef struct hoct_mesh_write_opts {
   hoct_mesh_format format;
-  int polygons;   /* PLY and OBJ: write the merged polygons as faces instead of triangles */
+  int polygons;   /* PLY, OBJ, VTK, VTP: write the merged polygons as faces instead of
+                     triangles (STL: refused, HOCT_ERR_ARG) */
   int no_normals; /* do not write the vertex normals even when the mesh has them */
 } hoct_mesh_write_opts;
 

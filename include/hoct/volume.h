@@ -94,6 +94,14 @@ HOCT_API hoct_status hoct_volume_read(const char *path, const hoct_read_opts *op
  * an attached NRRD to standard output. */
 HOCT_API hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *path, int gzip,
                                             hoct_error *err);
+/* Writes a NIfTI-1 file, gzip-compressed when path ends in .gz (.nii.gz), atomically. The
+ * geometry goes into the sform and qform in RAS (an LPS volume's first two world rows are
+ * negated: the same points); a volume of unknown space with the identity direction and zero
+ * origin gets pixdim only (it reads back as unknown space), one of unknown space with another
+ * geometry is written as RAS. Header fields are float32 (about 7 significant digits); at most
+ * 32767 samples per axis. */
+HOCT_API hoct_status hoct_volume_write_nifti(const hoct_volume *vol, const char *path,
+                                             hoct_error *err);
 
 /* ---- generated volumes (phantoms), for tests and the demo ----------------------------- */
 

@@ -1,5 +1,5 @@
-/* Mesh files: binary little-endian PLY, OBJ, binary STL, in world coordinates, written
- * atomically through src/util (temporary file, fsync, rename). */
+/* Mesh files: binary little-endian PLY, OBJ, binary STL, VTK legacy and XML polydata, in
+ * world coordinates, written atomically through src/util (temporary file, fsync, rename). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,6 +56,23 @@ static void put_u32(wbuf *w, uint32_t u) {
   wput(w, b, 4);
 }
 
+static void put_f32_be(wbuf *w, float f) {
+  uint32_t u;
+  memcpy(&u, &f, 4);
+  unsigned char b[4] = {(unsigned char)(u >> 24), (unsigned char)(u >> 16),
+                        (unsigned char)(u >> 8), (unsigned char)u};
+  wput(w, b, 4);
+}
+static void put_u32_be(wbuf *w, uint32_t u) {
+  unsigned char b[4] = {(unsigned char)(u >> 24), (unsigned char)(u >> 16),
+                        (unsigned char)(u >> 8), (unsigned char)u};
+  wput(w, b, 4);
+}
+static void put_u64(wbuf *w, uint64_t u) {
+  put_u32(w, (uint32_t)u);
+  put_u32(w, (uint32_t)(u >> 32));
+}
+
 static int strcasecmp_ascii(const char *a, const char *b) {
   for (;; a++, b++) {
     int x = (unsigned char)*a, y = (unsigned char)*b;
@@ -65,12 +82,123 @@ static int strcasecmp_ascii(const char *a, const char *b) {
   }
 }
 
-static hoct_mesh_format format_of(const char *path) {
-  size_t n = strlen(path);
+static const char *const format_names[] = {NULL, "ply", "obj", "stl", "vtk", "vtp"};
+
+hoct_mesh_format hoct_mesh_format_from_name(const char *path) {
+  size_t n = path ? strlen(path) : 0;
   const char *ext = n >= 4 ? path + n - 4 : "";
-  if (strcasecmp_ascii(ext, ".obj") == 0) return HOCT_MESH_OBJ;
-  if (strcasecmp_ascii(ext, ".stl") == 0) return HOCT_MESH_STL;
-  return HOCT_MESH_PLY;
+  if (ext[0] != '.') return HOCT_MESH_AUTO;
+  for (int f = 1; f <= HOCT_MESH_VTP; f++)
+    if (strcasecmp_ascii(ext + 1, format_names[f]) == 0) return (hoct_mesh_format)f;
+  return HOCT_MESH_AUTO;
+}
+
+const char *hoct_mesh_format_name(hoct_mesh_format f) {
+  return f >= HOCT_MESH_PLY && f <= HOCT_MESH_VTP ? format_names[f] : NULL;
+}
+
+/* 1 when the last component of the path has an extension (a dot not at its start). */
+static int has_extension(const char *path) {
+  const char *base = strrchr(path, '/');
+  base = base ? base + 1 : path;
+  const char *dot = strrchr(base, '.');
+  return dot && dot != base;
+}
+
+/* The face f's vertex count and indices (triangles or polygons). */
+static size_t face_of(const hoct_mesh *m, int polys, size_t f, const uint32_t **idx) {
+  if (!polys) {
+    *idx = m->tris[f];
+    return 3;
+  }
+  *idx = m->poly_verts + m->poly_off[f];
+  return m->poly_off[f + 1] - m->poly_off[f];
+}
+
+/* VTK legacy POLYDATA, binary (big-endian by the format's rule). */
+static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
+                      const char *space) {
+  size_t nf = polys ? m->npolys : m->ntris, total = 0;
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    total += 1 + face_of(m, polys, f, &idx);
+  }
+  wprintf_(w, "# vtk DataFile Version 4.2\nhoct mesh: world coordinates, space %s\nBINARY\n"
+              "DATASET POLYDATA\nPOINTS %zu float\n", space, m->nverts);
+  for (size_t v = 0; v < m->nverts; v++) {
+    double p[3];
+    hoct_mesh_vertex_world(m, v, p);
+    for (int k = 0; k < 3; k++) put_f32_be(w, (float)p[k]);
+  }
+  wprintf_(w, "\nPOLYGONS %zu %zu\n", nf, total);
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    size_t n = face_of(m, polys, f, &idx);
+    put_u32_be(w, (uint32_t)n);
+    for (size_t i = 0; i < n; i++) put_u32_be(w, idx[flip ? n - 1 - i : i]);
+  }
+  wput(w, "\n", 1);
+  if (normals) {
+    wprintf_(w, "POINT_DATA %zu\nNORMALS Normals float\n", m->nverts);
+    for (size_t v = 0; v < m->nverts; v++)
+      for (int k = 0; k < 3; k++) put_f32_be(w, m->normals[v][k]);
+    wput(w, "\n", 1);
+  }
+}
+
+/* VTK XML PolyData with the arrays appended raw (UInt64 size headers, little-endian). */
+static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
+                      const char *space) {
+  size_t nf = polys ? m->npolys : m->ntris, total = 0;
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    total += face_of(m, polys, f, &idx);
+  }
+  uint64_t pts = 12 * (uint64_t)m->nverts, con = 4 * (uint64_t)total, off = 4 * (uint64_t)nf;
+  uint64_t o_pts = 0, o_nrm = o_pts + 8 + pts, o_con = o_nrm + (normals ? 8 + pts : 0);
+  uint64_t o_off = o_con + 8 + con;
+  wprintf_(w, "<?xml version=\"1.0\"?>\n<!-- hoct mesh: world coordinates, space %s -->\n"
+              "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+              "header_type=\"UInt64\">\n  <PolyData>\n", space);
+  wprintf_(w, "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+              "NumberOfStrips=\"0\" NumberOfPolys=\"%zu\">\n", m->nverts, nf);
+  if (normals)
+    wprintf_(w, "      <PointData Normals=\"Normals\">\n        <DataArray type=\"Float32\" "
+                "Name=\"Normals\" NumberOfComponents=\"3\" format=\"appended\" "
+                "offset=\"%llu\"/>\n      </PointData>\n", (unsigned long long)o_nrm);
+  wprintf_(w, "      <Points>\n        <DataArray type=\"Float32\" Name=\"Points\" "
+              "NumberOfComponents=\"3\" format=\"appended\" offset=\"%llu\"/>\n"
+              "      </Points>\n", (unsigned long long)o_pts);
+  wprintf_(w, "      <Polys>\n        <DataArray type=\"Int32\" Name=\"connectivity\" "
+              "format=\"appended\" offset=\"%llu\"/>\n", (unsigned long long)o_con);
+  wprintf_(w, "        <DataArray type=\"Int32\" Name=\"offsets\" format=\"appended\" "
+              "offset=\"%llu\"/>\n      </Polys>\n", (unsigned long long)o_off);
+  wprintf_(w, "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _");
+  put_u64(w, pts);
+  for (size_t v = 0; v < m->nverts; v++) {
+    double p[3];
+    hoct_mesh_vertex_world(m, v, p);
+    for (int k = 0; k < 3; k++) put_f32(w, (float)p[k]);
+  }
+  if (normals) {
+    put_u64(w, pts);
+    for (size_t v = 0; v < m->nverts; v++)
+      for (int k = 0; k < 3; k++) put_f32(w, m->normals[v][k]);
+  }
+  put_u64(w, con);
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    size_t n = face_of(m, polys, f, &idx);
+    for (size_t i = 0; i < n; i++) put_u32(w, idx[flip ? n - 1 - i : i]);
+  }
+  put_u64(w, off);
+  size_t end = 0;
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    end += face_of(m, polys, f, &idx);
+    put_u32(w, (uint32_t)end);
+  }
+  wprintf_(w, "\n  </AppendedData>\n</VTKFile>\n");
 }
 
 static void face_normal(const double P[3][3], float n[3]) {
@@ -88,10 +216,17 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   hoct_mesh_write_opts o;
   if (opts) o = *opts;
   else memset(&o, 0, sizeof o);
-  hoct_mesh_format fmt = o.format ? o.format : format_of(path);
-  if (fmt != HOCT_MESH_PLY && fmt != HOCT_MESH_OBJ && fmt != HOCT_MESH_STL)
+  hoct_mesh_format fmt = o.format ? o.format : hoct_mesh_format_from_name(path);
+  if (!fmt && has_extension(path))
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: unknown mesh file extension (want .ply, .obj, "
+                     ".stl, .vtk or .vtp)", path);
+  if (!fmt) fmt = HOCT_MESH_PLY; /* no extension: a device, standard output */
+  if (!hoct_mesh_format_name(fmt))
     return hoct_fail(err, HOCT_ERR_ARG, "%s: unknown mesh format %d", path, (int)fmt);
-  if (m->nverts > UINT32_MAX || m->ntris > UINT32_MAX)
+  if (o.polygons && fmt == HOCT_MESH_STL)
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: STL holds triangles only, not polygons", path);
+  if (m->nverts > INT32_MAX || m->ntris > UINT32_MAX ||
+      (m->poly_off && m->poly_off[m->npolys] > INT32_MAX))
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mesh too large", path);
   int normals = m->normals && !o.no_normals && fmt != HOCT_MESH_STL;
   int polys = o.polygons && fmt != HOCT_MESH_STL;
@@ -138,6 +273,10 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
       }
       for (size_t i = 0; i < n; i++) put_u32(&w, idx[flip ? n - 1 - i : i]);
     }
+  } else if (fmt == HOCT_MESH_VTK) {
+    write_vtk(&w, m, polys, normals, flip, space);
+  } else if (fmt == HOCT_MESH_VTP) {
+    write_vtp(&w, m, polys, normals, flip, space);
   } else if (fmt == HOCT_MESH_OBJ) {
     wprintf_(&w, "# hoct mesh: world coordinates, space %s\n", space);
     wprintf_(&w, "# %zu vertices, %zu %s\n", m->nverts, nf, polys ? "polygons" : "triangles");
