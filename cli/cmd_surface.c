@@ -35,11 +35,11 @@ static void help(FILE *fp) {
         "                       resolution over the decoded volume)\n"
         "      --unmerged       no merging: one facet group per crossed cell\n"
         "      --caps           close the surface on the volume's border (for 3D printing)\n"
-        "      --normals        vertex normals from the volume's gradient\n"
+        "      --normals        vertex normals from the volume's gradient (not for STL)\n"
         "      --relocate       move vertices from edge midpoints to the interpolated crossing\n"
         "                       (DiscMC's accuracy step: smoother, closer to marching cubes;\n"
         "                       polygons are then no longer exactly planar)\n"
-        "      --polygons       PLY/OBJ/VTK/VTP: write the merged polygons instead of triangles\n"
+        "      --polygons       write the merged polygons instead of triangles (not for STL)\n"
         "      --store          .hoct input: add the surface encoding to the file (after the\n"
         "                       mesh is written), so that the next run reuses it; without it\n"
         "                       the input is only read\n"
@@ -232,6 +232,10 @@ int cmd_surface(int argc, char **argv) {
   if (!fmt && cli_is_plain_output(out) && !cli_is_stdout(out))
     return cli_usage("surface", "-o '%s': a mesh file must end in .ply, .obj, .stl, .vtk (VTK "
                      "legacy) or .vtp (VTK XML)", out);
+  if (fmt == HOCT_MESH_STL && (normals || polygons))
+    return cli_usage("surface", "%s%s%s: STL holds triangles with face normals only (use .ply, "
+                     ".obj, .vtk or .vtp)", normals ? "--normals" : "",
+                     normals && polygons ? " and " : "", polygons ? "--polygons" : "");
   int is_hoct = !rd.raw_given && cli_is_hoct(in);
   if (want_store && !is_hoct)
     return cli_usage("surface", "--store: '%s' is not a .hoct file (only a .hoct stores surfaces)", in);
