@@ -177,18 +177,43 @@ static hoct_status emit(const cut_ctx *c, const nd *n, double tau, pool *P,
   return HOCT_OK;
 }
 
-/* The paper: top-down, join when the optimal representation fits, else descend. */
-static hoct_status paper(const cut_ctx *c, const nd *n, pool *P, hoct_error *err) {
+/* The coarsest representation of n within the paper's e* (Imp-weighted tolerance). */
+static int paper_p(const cut_ctx *c, const nd *n, double *imp_out) {
   double imp = cut_ctx_imp(c, n->level, n->i, n->j, n->k);
   double tol = imp * c->uf + (1 - imp) * c->uc;
-  int64_t box[6];
-  cut_node_box(c, n->level, n->i, n->j, n->k, box);
   int p = 0;
   while (p < c->L - n->level && node_E(c, n, p) > tol) p++;
-  if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level >= c->Lc)
-    return pool_add(P, c, n, p, NULL, err);
+  if (imp_out) *imp_out = imp;
+  return p;
+}
+
+/* The paper: top-down, join when the optimal representation fits, else descend. Imp is one
+ * number per node, so a large node that meets the focus would carry the focus's resolution
+ * over all of its extent (with the default 256 brick, a whole 128^3 octant): a node that fits
+ * is also split when a child is less important than it and would be represented coarser
+ * (child level + its p below node level + p). Without a focus every Imp is 1 and nothing
+ * changes. */
+static hoct_status paper(const cut_ctx *c, const nd *n, pool *P, hoct_error *err) {
+  double imp;
+  int p = paper_p(c, n, &imp);
+  int64_t box[6];
+  cut_node_box(c, n->level, n->i, n->j, n->k, box);
   nd ch[8];
-  int m = children(c, n, ch);
+  int m = 0;
+  if (brick_bytes(c, box, n->level, p, NULL) != INF || n->level >= c->Lc) {
+    int split = 0;
+    if (c->foc.have_focus && n->level < c->Lc) {
+      m = children(c, n, ch);
+      for (int q = 0; q < m && !split; q++) {
+        double ci;
+        int cp = paper_p(c, &ch[q], &ci);
+        split = ci < imp && cp + 1 < p;
+      }
+    }
+    if (!split) return pool_add(P, c, n, p, NULL, err);
+  } else {
+    m = children(c, n, ch);
+  }
   for (int q = 0; q < m; q++) {
     hoct_status st = paper(c, &ch[q], P, err);
     if (st) return st;
