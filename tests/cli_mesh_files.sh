@@ -1,6 +1,8 @@
 #!/bin/sh
 # What hoct surface writes into mesh files and says about them (issue 15): options that a
-# format cannot hold are usage errors (STL with --normals or --polygons).
+# format cannot hold are usage errors (STL with --normals or --polygons); with --relocate the
+# reported area and enclosed volume are those of the relocated mesh written (a signed-volume
+# sum over the PLY read back).
 # Usage: sh cli_mesh_files.sh PATH/TO/hoct
 NAME=mesh_files
 . "$(dirname "$0")/lib_cli.sh"
@@ -17,6 +19,79 @@ expect 0 "$HOCT" surface "$T/s.nrrd" --iso 1000 -o "$T/m.stl" --caps
 for ext in ply obj vtk vtp; do
   expect 0 "$HOCT" surface "$T/s.nrrd" --iso 1000 -o "$T/m.$ext" --normals --polygons
 done
+
+# ---- PLY read back by a small parser (no VTK needed) -------------------------------------
+cat >"$T/ply.py" <<'PY'
+import struct, sys
+def read_ply(path):
+    f = open(path, "rb")
+    head = []
+    while True:
+        line = f.readline()
+        if not line:
+            raise ValueError(path + ": no end_header")
+        line = line.decode("ascii").rstrip("\n")
+        head.append(line)
+        if line == "end_header":
+            break
+    assert head[1] == "format binary_little_endian 1.0", head[1]
+    elems, cur = [], None
+    for l in head:
+        w = l.split()
+        if w[0] == "element":
+            cur = [w[1], int(w[2]), []]
+            elems.append(cur)
+        elif w[0] == "property":
+            cur[2].append(w[1:])
+    code = {"char": "b", "uchar": "B", "short": "h", "ushort": "H", "int": "i", "uint": "I", "float": "f", "double": "d"}
+    data = f.read()
+    o = 0
+    verts, faces = [], []
+    for name, n, props in elems:
+        for _ in range(n):
+            row = []
+            for p in props:
+                if p[0] == "list":
+                    c, t = code[p[1]], code[p[2]]
+                    (k,) = struct.unpack_from("<" + c, data, o)
+                    o += struct.calcsize(c)
+                    row.append(list(struct.unpack_from("<%d%s" % (k, t), data, o)))
+                    o += k * struct.calcsize(t)
+                else:
+                    c = code[p[0]]
+                    row.append(struct.unpack_from("<" + c, data, o)[0])
+                    o += struct.calcsize(c)
+            (verts if name == "vertex" else faces).append(row)
+    assert o == len(data), "%s: %d bytes after the last element" % (path, len(data) - o)
+    return head, verts, [r[0] for r in faces]
+def signed_volume(verts, faces):
+    v = 0.0
+    for f in faces:
+        a = verts[f[0]]
+        for i in range(1, len(f) - 1):
+            b, c = verts[f[i]], verts[f[i + 1]]
+            v += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                  a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0
+    return v
+PY
+
+# ---- --relocate: the volume and area reported are the relocated mesh's ---------------------
+expect 0 "$HOCT" phantom sphere -o "$T/t.nhdr" --dims 24,26,28 --radius 8.3   # t.nhdr + t.raw
+for opts in "" "--relocate" "--relocate --caps"; do
+  expect 0 "$HOCT" surface "$T/t.raw" --raw-dims 24,26,28 --raw-type uint16 --raw-spacing 0.5,0.7,1.3 \
+    --iso 1003 -o "$T/r.ply" --json $opts
+  cp "$W/out" "$T/r$(echo $opts | tr -d ' -').json"
+  "$PY" - "$T/ply.py" "$T/r.ply" "$W/out" "$opts" <<'PY' || fail "surface $opts: the reported volume is not the written mesh's"
+import json, sys
+exec(open(sys.argv[1]).read())
+head, verts, faces = read_ply(sys.argv[2])
+rep = json.load(open(sys.argv[3]))
+vol = signed_volume(verts, faces)
+assert abs(vol / rep["volume_world"] - 1) < 1e-5, (sys.argv[4], vol, rep["volume_world"])
+PY
+done
+"$PY" -c 'import json,sys; a,b=(json.load(open(p))["volume_world"] for p in sys.argv[1:3]); sys.exit(0 if abs(a/b-1) > 1e-3 else 1)' \
+  "$T/r.json" "$T/rrelocate.json" || fail "relocated and midpoint volumes agree: the check above would not see the difference"
 
 [ "$fails" -eq 0 ] || exit 1
 echo "mesh_files: all checks passed"

@@ -153,11 +153,12 @@ typedef struct hoct_mesh_stats {
   size_t misoriented_edges;     /* edges used twice in the same direction */
   int orientation_ok;           /* every edge used twice is used once in each direction */
   size_t zero_area_triangles;   /* exact test; 0 for a good mesh */
-  double min_area;              /* smallest triangle area, index units */
+  double min_area;              /* smallest triangle area, index units (exact positions) */
   int64_t euler;                /* V - E + F over the triangles (referenced vertices) */
   size_t components;            /* edge-connected components of triangles */
-  double volume;                /* enclosed volume, index units (divergence theorem) */
-  double area;                  /* index units */
+  double volume;                /* enclosed volume, index units (divergence theorem), of
+                                   the positions written: relocated ones when relocated */
+  double area;                  /* index units, the same positions */
   double world_volume, world_area; /* the same in world units */
 } hoct_mesh_stats;
 

@@ -71,8 +71,17 @@ hoct_status hoct_mesh_check(const hoct_mesh *m, hoct_mesh_stats *st, hoct_error 
     c[1] = e[2] * f[0] - e[0] * f[2];
     c[2] = e[0] * f[1] - e[1] * f[0];
     double area = 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-    st->area += area;
     if (area < st->min_area) st->min_area = area;
+    /* area and volume of the positions written: the relocated ones when there are */
+    if (m->pos) {
+      for (int k = 0; k < 3; k++) memcpy(p[k], m->pos[T[k]], sizeof p[k]);
+      for (int k = 0; k < 3; k++) e[k] = p[1][k] - p[0][k], f[k] = p[2][k] - p[0][k];
+      c[0] = e[1] * f[2] - e[2] * f[1];
+      c[1] = e[2] * f[0] - e[0] * f[2];
+      c[2] = e[0] * f[1] - e[1] * f[0];
+      area = 0.5 * sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+    }
+    st->area += area;
     st->volume += (p[0][0] * (p[1][1] * p[2][2] - p[1][2] * p[2][1]) -
                    p[0][1] * (p[1][0] * p[2][2] - p[1][2] * p[2][0]) +
                    p[0][2] * (p[1][0] * p[2][1] - p[1][1] * p[2][0])) / 6.0;
