@@ -378,8 +378,16 @@ int cmd_surface(int argc, char **argv) {
               (long long)ss.approx_cells, ss.max_approx_error, (long long)ss.explicit_polygons);
     fprintf(rep, "mesh      %s: %zu polygons, %zu triangles, %zu vertices\n", out, ms.polygons,
             ms.triangles, ms.vertices);
-    fprintf(rep, "closed    %zu boundary edges (%zu off the volume's border), Euler %lld\n",
-            ms.boundary_edges, ms.boundary_off_box, (long long)ms.euler);
+    if (ms.boundary_edges == 0)
+      fprintf(rep, "closed    yes: every edge is shared by two triangles; Euler %lld\n",
+              (long long)ms.euler);
+    else if (ms.boundary_off_box == 0)
+      fprintf(rep, "closed    inside the volume: %zu open edges, all on the volume's border "
+                   "(--caps closes them); Euler %lld\n", ms.boundary_edges, (long long)ms.euler);
+    else
+      fprintf(rep, "closed    no: %zu open edges, %zu of them inside the volume (not on its "
+                   "border); Euler %lld\n", ms.boundary_edges, ms.boundary_off_box,
+              (long long)ms.euler);
     fprintf(rep, "size      area %.6g, enclosed volume %.6g (world units)\n", ms.world_area,
             ms.world_volume);
     fprintf(rep, "time      load %.2f s, surface %.3f s, mesh %.3f s, write %.3f s\n", t_load,

@@ -2,7 +2,7 @@
 # What hoct surface writes into mesh files and says about them (issue 15): options that a
 # format cannot hold are usage errors (STL with --normals or --polygons); with --relocate the
 # reported area and enclosed volume are those of the relocated mesh written (a signed-volume
-# sum over the PLY read back).
+# sum over the PLY read back); the closedness line cannot be read as a contradiction.
 # Usage: sh cli_mesh_files.sh PATH/TO/hoct
 NAME=mesh_files
 . "$(dirname "$0")/lib_cli.sh"
@@ -92,6 +92,15 @@ PY
 done
 "$PY" -c 'import json,sys; a,b=(json.load(open(p))["volume_world"] for p in sys.argv[1:3]); sys.exit(0 if abs(a/b-1) > 1e-3 else 1)' \
   "$T/r.json" "$T/rrelocate.json" || fail "relocated and midpoint volumes agree: the check above would not see the difference"
+
+# ---- the closedness line says one thing ----------------------------------------------------
+expect 0 "$HOCT" phantom sphere -o "$T/c.nrrd" --dims 20,20,20 --radius 14   # cut by the border
+expect 0 "$HOCT" surface "$T/c.nrrd" --iso 1000 -o "$T/c.ply"
+grep -q "^closed    inside the volume: [1-9][0-9]* open edges, all on the volume's border (--caps closes them); Euler" "$W/out" ||
+  fail "open on the border: $(grep closed "$W/out")"
+expect 0 "$HOCT" surface "$T/c.nrrd" --iso 1000 -o "$T/c.ply" --caps
+grep -q "^closed    yes: every edge is shared by two triangles; Euler 2$" "$W/out" || fail "closed: $(grep closed "$W/out")"
+grep -q "boundary edges (" "$W/out" && fail "the old ambiguous wording is back"
 
 [ "$fails" -eq 0 ] || exit 1
 echo "mesh_files: all checks passed"
