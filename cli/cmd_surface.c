@@ -320,6 +320,18 @@ int cmd_surface(int argc, char **argv) {
   t0 = cli_now();
   if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
   cli_finishing();
+  if (polygons && (fmt == HOCT_MESH_PLY || fmt == HOCT_MESH_AUTO)) {
+    size_t big = 0, most = 0;
+    for (size_t p = 0; p < mesh->npolys; p++) {
+      size_t n = mesh->poly_off[p + 1] - mesh->poly_off[p];
+      if (n > 255) big++;
+      if (n > most) most = n;
+    }
+    if (big)
+      fprintf(stderr, "hoct surface: note: %zu polygons have more than 255 vertices (up to %zu); "
+                      "the PLY counts them in a uint, but VTK's PLY reader (ParaView, 3D "
+                      "Slicer) keeps 8 bits of a count: use .vtp, .vtk or .obj there\n", big, most);
+  }
   if (store && hoct_hsurface_save(surf, in, &err)) {
     cli_fail("%s is written, but --store could not add the surface to the input: %s", out,
              err.msg);

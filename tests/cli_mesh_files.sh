@@ -2,7 +2,8 @@
 # What hoct surface writes into mesh files and says about them (issue 15): options that a
 # format cannot hold are usage errors (STL with --normals or --polygons); with --relocate the
 # reported area and enclosed volume are those of the relocated mesh written (a signed-volume
-# sum over the PLY read back); the closedness line cannot be read as a contradiction.
+# sum over the PLY read back); PLY polygons over 255 vertices read back whole (a uint count,
+# and a note that VTK's PLY reader truncates counts); the closedness line is unambiguous.
 # Usage: sh cli_mesh_files.sh PATH/TO/hoct
 NAME=mesh_files
 . "$(dirname "$0")/lib_cli.sh"
@@ -92,6 +93,55 @@ PY
 done
 "$PY" -c 'import json,sys; a,b=(json.load(open(p))["volume_world"] for p in sys.argv[1:3]); sys.exit(0 if abs(a/b-1) > 1e-3 else 1)' \
   "$T/r.json" "$T/rrelocate.json" || fail "relocated and midpoint volumes agree: the check above would not see the difference"
+
+# ---- PLY polygons over 255 vertices: a uint count, every face intact ---------------------
+# a gentle paraboloid in a thin slab: the merged top polygon has about 310 vertices
+if "$PY" -c 'import numpy' 2>/dev/null; then
+  "$PY" -c '
+import numpy as np, sys
+i, j, k = np.meshgrid(np.arange(128), np.arange(128), np.arange(10), indexing="ij")
+a = (1000 + 100 * (k - 0.0008 * ((i - 63.5) ** 2 + (j - 63.5) ** 2))).astype("<i2")
+a.T.tofile(sys.argv[1])' "$T/para.raw"
+  for ext in ply vtp; do
+    expect 0 "$HOCT" surface "$T/para.raw" --raw-dims 128,128,10 --raw-type int16 --iso 1420 --polygons -o "$T/para.$ext" --json
+    cp "$W/out" "$T/para-$ext.json"
+  done
+  grep -q "note: [1-9][0-9]* polygons have more than 255 vertices (up to [0-9]*); the PLY counts them in a uint, but VTK's PLY reader" "$W/err" &&
+    fail "the note about VTK's PLY reader came with a .vtp"
+  expect 0 "$HOCT" surface "$T/para.raw" --raw-dims 128,128,10 --raw-type int16 --iso 1420 --polygons -o "$T/para.ply"
+  grep -q "note: [1-9][0-9]* polygons have more than 255 vertices (up to [0-9]*); the PLY counts them in a uint, but VTK's PLY reader" "$W/err" ||
+    fail "no note about VTK's PLY reader and polygons over 255 vertices: $(cat "$W/err")"
+  "$PY" - "$T/ply.py" "$T/para.ply" "$T/para-ply.json" "$T/para.vtp" <<'PY' || fail "PLY polygons over 255 vertices do not read back"
+import json, sys
+exec(open(sys.argv[1]).read())
+head, verts, faces = read_ply(sys.argv[2])
+rep = json.load(open(sys.argv[3]))
+assert "property list uint int vertex_indices" in head, head
+assert len(faces) == rep["polygons"] and len(verts) == rep["vertices"]
+sizes = [len(f) for f in faces]
+assert max(sizes) > 255, max(sizes)
+assert all(0 <= i < len(verts) for f in faces for i in f)
+# the triangles of the polygons add up to the mesh's triangles, and the volume is the mesh's
+assert sum(n - 2 for n in sizes) == rep["triangles"], (sum(n - 2 for n in sizes), rep["triangles"])
+try:
+    import vtk
+except ImportError:
+    sys.exit(0)
+r = vtk.vtkXMLPolyDataReader(); r.SetFileName(sys.argv[4]); r.Update()
+o = r.GetOutput()
+assert [o.GetCell(c).GetNumberOfPoints() for c in range(o.GetNumberOfCells())] == sizes
+PY
+  # triangles keep the uchar count
+  expect 0 "$HOCT" surface "$T/para.raw" --raw-dims 128,128,10 --raw-type int16 --iso 1420 -o "$T/tri.ply"
+  "$PY" - "$T/ply.py" "$T/tri.ply" <<'PY' || fail "triangle PLY"
+import sys
+exec(open(sys.argv[1]).read())
+head, verts, faces = read_ply(sys.argv[2])
+assert "property list uchar int vertex_indices" in head and all(len(f) == 3 for f in faces)
+PY
+else
+  echo "skip: numpy is absent, no polygons over 255 vertices"
+fi
 
 # ---- the closedness line says one thing ----------------------------------------------------
 expect 0 "$HOCT" phantom sphere -o "$T/c.nrrd" --dims 20,20,20 --radius 14   # cut by the border

@@ -171,7 +171,10 @@ typedef enum hoct_mesh_format {
   HOCT_MESH_AUTO = 0, /* from the file name (hoct_mesh_format_from_name); a name with another
                          extension is refused (HOCT_ERR_ARG), one without any is PLY (a
                          device such as /dev/null, standard output) */
-  HOCT_MESH_PLY = 1,  /* binary little-endian PLY, float32 coordinates */
+  HOCT_MESH_PLY = 1,  /* binary little-endian PLY, float32 coordinates; faces: a uchar count
+                         for triangles, a uint count for polygons (VTK's PLY reader keeps
+                         only 8 bits of any count: polygons over 255 vertices need .vtp, .vtk
+                         or .obj there) */
   HOCT_MESH_OBJ = 2,  /* Wavefront OBJ, text */
   HOCT_MESH_STL = 3,  /* binary STL (triangles only, per-face normals, no shared vertices) */
   HOCT_MESH_VTK = 4,  /* VTK legacy POLYDATA, binary (big-endian, file version 4.2) */

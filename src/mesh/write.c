@@ -242,10 +242,6 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   }
   size_t nf = polys ? m->npolys : m->ntris;
-  size_t maxn = 3;
-  if (polys)
-    for (size_t p = 0; p < m->npolys; p++)
-      if (m->poly_off[p + 1] - m->poly_off[p] > maxn) maxn = m->poly_off[p + 1] - m->poly_off[p];
   if (fmt == HOCT_MESH_PLY) {
     wprintf_(&w, "ply\nformat binary_little_endian 1.0\n");
     wprintf_(&w, "comment hoct mesh: world coordinates, space %s\n", space);
@@ -253,8 +249,10 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
     wprintf_(&w, "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n",
              m->nverts);
     if (normals) wprintf_(&w, "property float nx\nproperty float ny\nproperty float nz\n");
+    /* polygons: a uint count whatever their size (merged ones pass 255 vertices on scans);
+     * triangles: the customary uchar */
     wprintf_(&w, "element face %zu\nproperty list %s int vertex_indices\nend_header\n", nf,
-             maxn <= 255 ? "uchar" : "uint");
+             polys ? "uint" : "uchar");
     for (size_t v = 0; v < m->nverts; v++) {
       double p[3];
       hoct_mesh_vertex_world(m, v, p);
@@ -265,7 +263,7 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
     for (size_t f = 0; f < nf; f++) {
       const uint32_t *idx = polys ? m->poly_verts + m->poly_off[f] : m->tris[f];
       size_t n = polys ? m->poly_off[f + 1] - m->poly_off[f] : 3;
-      if (maxn <= 255) {
+      if (!polys) {
         unsigned char c = (unsigned char)n;
         wput(&w, &c, 1);
       } else {
