@@ -3,7 +3,9 @@
 # format cannot hold are usage errors (STL with --normals or --polygons); with --relocate the
 # reported area and enclosed volume are those of the relocated mesh written (a signed-volume
 # sum over the PLY read back); PLY polygons over 255 vertices read back whole (a uint count,
-# and a note that VTK's PLY reader truncates counts); the closedness line is unambiguous.
+# and a note that VTK's PLY reader truncates counts); every format tags its space as 3D
+# Slicer reads it (SPACE=RAS / SPACE=LPS) and an LPS and a RAS mesh of one volume are the same
+# points; the closedness line is unambiguous.
 # Usage: sh cli_mesh_files.sh PATH/TO/hoct
 NAME=mesh_files
 . "$(dirname "$0")/lib_cli.sh"
@@ -142,6 +144,44 @@ PY
 else
   echo "skip: numpy is absent, no polygons over 255 vertices"
 fi
+
+# ---- SPACE tags for 3D Slicer, and what the coordinates are --------------------------------
+# an LPS volume and its NIfTI copy (RAS): each mesh names its space, and their vertices are
+# the same points (x and y negated); an unknown space gets no tag
+printf 'NRRD0004\ntype: uint16\ndimension: 3\nspace: left-posterior-superior\nsizes: 24 26 28\nspace directions: (0.5,0,0) (0,0.7,0) (0,0,1.3)\nkinds: domain domain domain\nendian: little\nencoding: raw\nspace origin: (10,-20,30)\ndata file: t.raw\n\n' >"$T/lps.nhdr"
+expect 0 "$HOCT" build "$T/lps.nhdr" -u 0 -o "$T/lps.hoct"
+expect 0 "$HOCT" decode "$T/lps.hoct" -o "$T/ras.nii"
+tag() { # FILE TEXT: the file's first 300 bytes hold TEXT
+  head -c 300 "$1" | tr '\0' ' ' | grep -q "$2" || fail "$1 has no '$2' in its header: $(head -c 120 "$1" | tr '\0' ' ')"
+}
+for sp in lps ras; do
+  in="$T/lps.nhdr"; [ $sp = ras ] && in="$T/ras.nii"
+  SP=$(echo $sp | tr a-z A-Z)
+  for ext in ply obj stl vtk vtp; do
+    expect 0 "$HOCT" surface "$in" --iso 1003 -o "$T/$sp.$ext"
+  done
+  tag "$T/$sp.ply" "^comment hoct mesh: world coordinates, SPACE=$SP\$"
+  tag "$T/$sp.ply" "^comment coordinates: world = origin + D \* (index o spacing), the volume's own frame"
+  tag "$T/$sp.obj" "^# hoct mesh: world coordinates, SPACE=$SP\$"
+  tag "$T/$sp.stl" "^hoct mesh: binary STL, world coordinates, SPACE=$SP"
+  tag "$T/$sp.vtk" "^hoct mesh: world coordinates, SPACE=$SP\$"
+  tag "$T/$sp.vtp" "<!-- hoct mesh: world coordinates, SPACE=$SP -->"
+done
+expect 0 "$HOCT" surface "$T/t.nhdr" --iso 1003 -o "$T/unknown.obj"
+tag "$T/unknown.obj" "space unknown (no SPACE tag)"
+grep -q "SPACE=" "$T/unknown.obj" && fail "an unknown space is tagged"
+"$PY" - "$T/lps.obj" "$T/ras.obj" <<'PY' || fail "the LPS and RAS meshes are not the same points"
+import sys
+def verts(p):
+    return [tuple(float(x) for x in l.split()[1:4]) for l in open(p) if l.startswith("v ")]
+a, b = verts(sys.argv[1]), verts(sys.argv[2])
+assert len(a) == len(b) and a, (len(a), len(b))
+d = max(max(abs(p[0] + q[0]), abs(p[1] + q[1]), abs(p[2] - q[2])) for p, q in zip(a, b))
+assert d < 1e-4, d
+# world = origin + spacing * index: inside the LPS volume's world box
+lo, hi = (10, -20, 30), (10 + 0.5 * 23, -20 + 0.7 * 25, 30 + 1.3 * 27)
+assert all(lo[k] - 1e-9 <= p[k] <= hi[k] + 1e-9 for p in a for k in range(3))
+PY
 
 # ---- the closedness line says one thing ----------------------------------------------------
 expect 0 "$HOCT" phantom sphere -o "$T/c.nrrd" --dims 20,20,20 --radius 14   # cut by the border

@@ -348,7 +348,10 @@ int main(void) {
   {
     size_t len;
     char *h = (char *)slurp(plyb, &len);
-    CHECK(h && strstr(h, "comment hoct mesh: world coordinates, space LPS") != NULL);
+    CHECK(h && strstr(h, "comment hoct mesh: world coordinates, SPACE=LPS\n") != NULL);
+    free(h);
+    h = (char *)slurp(objb, &len);
+    CHECK(h && strncmp(h, "# hoct mesh: world coordinates, SPACE=LPS\n", 42) == 0);
     free(h);
   }
   /* the file's normals are the mesh's */
@@ -370,6 +373,7 @@ int main(void) {
     unsigned char *b = slurp(stlb, &len);
     CHECK(b && len == 84 + 50 * m->ntris && rd_u32(b + 80) == m->ntris);
     CHECK(b && strncmp((char *)b, "solid", 5) != 0);
+    CHECK(b && memchr(b, 0, 80) && strstr((char *)b, "SPACE=LPS") != NULL); /* 3D Slicer's tag */
     if (b && len == 84 + 50 * m->ntris) {
       float *soup = malloc(9 * m->ntris * sizeof(float));
       double maxd = 0;

@@ -196,8 +196,10 @@ typedef struct hoct_mesh_write_opts {
 
 /* Writes the mesh in world coordinates, atomically (a temporary beside the target, fsync,
  * rename): on failure no new file appears and an existing one is unchanged; the message
- * names the file and the reason. The file says which space the coordinates are in (a PLY
- * comment, an OBJ comment, the STL header). When the index-to-world matrix D * diag(spacing)
+ * names the file and the reason. The file says which space the coordinates are in with a
+ * SPACE=RAS or SPACE=LPS tag, as 3D Slicer reads it (a PLY comment, an OBJ comment, the STL
+ * header, the VTK title line, a VTP comment); an unknown space gets no tag (Slicer then
+ * assumes LPS) and says so in words. When the index-to-world matrix D * diag(spacing)
  * has a negative determinant, faces are written with reversed winding so that they stay
  * counter-clockwise around the outward normal in world space. opts may be NULL (triangles,
  * normals when present, format from the name). */

@@ -123,7 +123,7 @@ static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
     const uint32_t *idx;
     total += 1 + face_of(m, polys, f, &idx);
   }
-  wprintf_(w, "# vtk DataFile Version 4.2\nhoct mesh: world coordinates, space %s\nBINARY\n"
+  wprintf_(w, "# vtk DataFile Version 4.2\nhoct mesh: world coordinates, %s\nBINARY\n"
               "DATASET POLYDATA\nPOINTS %zu float\n", space, m->nverts);
   for (size_t v = 0; v < m->nverts; v++) {
     double p[3];
@@ -157,7 +157,7 @@ static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
   uint64_t pts = 12 * (uint64_t)m->nverts, con = 4 * (uint64_t)total, off = 4 * (uint64_t)nf;
   uint64_t o_pts = 0, o_nrm = o_pts + 8 + pts, o_con = o_nrm + (normals ? 8 + pts : 0);
   uint64_t o_off = o_con + 8 + con;
-  wprintf_(w, "<?xml version=\"1.0\"?>\n<!-- hoct mesh: world coordinates, space %s -->\n"
+  wprintf_(w, "<?xml version=\"1.0\"?>\n<!-- hoct mesh: world coordinates, %s -->\n"
               "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
               "header_type=\"UInt64\">\n  <PolyData>\n", space);
   wprintf_(w, "    <Piece NumberOfPoints=\"%zu\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
@@ -232,7 +232,13 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   int polys = o.polygons && fmt != HOCT_MESH_STL;
   double M[3][3];
   int flip = mesh_matrix(m, M) < 0;
-  const char *space = hoct_space_name(m->space);
+  /* 3D Slicer takes the frame from a SPACE=RAS / SPACE=LPS tag in the header and assumes LPS
+   * without one: known spaces are tagged, an unknown one is said in words */
+  const char *space = m->space == HOCT_SPACE_LPS   ? "SPACE=LPS"
+                      : m->space == HOCT_SPACE_RAS ? "SPACE=RAS"
+                                                   : "space unknown (no SPACE tag)";
+  static const char coords[] = "coordinates: world = origin + D * (index o spacing), the "
+                               "volume's own frame and units (mm for scans)";
   util_atomic a;
   hoct_status st = util_atomic_open(&a, path, err);
   if (st != HOCT_OK) return st;
@@ -244,8 +250,8 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   size_t nf = polys ? m->npolys : m->ntris;
   if (fmt == HOCT_MESH_PLY) {
     wprintf_(&w, "ply\nformat binary_little_endian 1.0\n");
-    wprintf_(&w, "comment hoct mesh: world coordinates, space %s\n", space);
-    wprintf_(&w, "comment world = origin + D * (index o spacing)\n");
+    wprintf_(&w, "comment hoct mesh: world coordinates, %s\n", space);
+    wprintf_(&w, "comment %s\n", coords);
     wprintf_(&w, "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n",
              m->nverts);
     if (normals) wprintf_(&w, "property float nx\nproperty float ny\nproperty float nz\n");
@@ -276,7 +282,7 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
   } else if (fmt == HOCT_MESH_VTP) {
     write_vtp(&w, m, polys, normals, flip, space);
   } else if (fmt == HOCT_MESH_OBJ) {
-    wprintf_(&w, "# hoct mesh: world coordinates, space %s\n", space);
+    wprintf_(&w, "# hoct mesh: world coordinates, %s\n# %s\n", space, coords);
     wprintf_(&w, "# %zu vertices, %zu %s\n", m->nverts, nf, polys ? "polygons" : "triangles");
     for (size_t v = 0; v < m->nverts; v++) {
       double p[3];
@@ -302,7 +308,7 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
     char hdr[80];
     memset(hdr, 0, sizeof hdr);
     /* an STL header must not start with "solid" (readers would take it for ASCII) */
-    snprintf(hdr, sizeof hdr, "hoct mesh: binary STL, world coordinates, space %s", space);
+    snprintf(hdr, sizeof hdr, "hoct mesh: binary STL, world coordinates, %s", space);
     wput(&w, hdr, 80);
     put_u32(&w, (uint32_t)m->ntris);
     for (size_t t = 0; t < m->ntris; t++) {
