@@ -38,8 +38,12 @@ int cli_parse_int64(const char *s, int64_t *out);
 /* "A,B,C" (also "AxBxC") into three values. 1 when ok. */
 int cli_parse_int64_3(const char *s, int64_t out[3]);
 int cli_parse_double_3(const char *s, double out[3]);
-/* A size in bytes: "8MiB", "8M", "512KiB", "1.5GiB", "1000". 1 when ok. */
+/* A size in bytes, case-insensitively: "1000" or "1000B"; "8MB" (decimal: KB, MB, GB, TB);
+ * "8MiB", "1.5GiB" (binary: KiB, MiB, GiB, TiB, and K, M, G, T). 1 when ok. */
 int cli_parse_size(const char *s, int64_t *out);
+#define CLI_SIZE_UNITS                                                                   \
+  "bytes, or a number with B, KB, MB, GB, TB (powers of 1000) or KiB, MiB, GiB, TiB, "    \
+  "K, M, G, T (powers of 1024), in any case: 8MB, 8MiB, 512kib, 1.5GiB, 1000000"
 
 /* Raw volume options, shared by info, build and compare:
  *   --raw-dims NX,NY,NZ --raw-type T --raw-spacing SX,SY,SZ --raw-big-endian --raw-offset N */

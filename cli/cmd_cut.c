@@ -30,7 +30,8 @@ static void help(FILE *fp) {
         "                               range / 16)\n"
         "      --brick N                brick capacity, texels per side with borders (256)\n"
         "      --border B               replicated border texels per side (1)\n"
-        "      --budget SIZE            total texel bytes: 8MiB, 512KiB, 1GiB or bytes\n"
+        "      --budget SIZE            total texel bytes: 8MB (10^6), 8MiB (2^20), 512KiB,\n"
+        "                               1.5GB, or bytes; units in any case\n"
         "      --method sweep|exact     budget method: sweep (default) or the bisection\n"
         "                               reference (same result, slower)\n"
         "  -o, --output FILE            write the cut as JSON (\"-\": standard output)\n"
@@ -91,8 +92,7 @@ int cmd_cut(int argc, char **argv) {
       break;
     case OPT_BUDGET:
       if (!cli_parse_size(optarg, &budget) || budget <= 0)
-        return cli_usage("cut", "--budget '%s': want a size such as 8MiB, 512KiB or bytes",
-                         optarg);
+        return cli_usage("cut", "--budget '%s': want a size > 0: " CLI_SIZE_UNITS, optarg);
       break;
     case OPT_METHOD:
       if (!strcmp(optarg, "sweep")) method = HOCT_CUT_SWEEP;

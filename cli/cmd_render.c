@@ -37,7 +37,7 @@ static void help(FILE *fp) {
         "      --size WxH               image size in pixels (512x512; at most 16384 a side)\n"
         "      --flat                   flat shading (the polygons' planes) instead of the\n"
         "                               volume's gradient\n"
-        "      --budget SIZE            texture memory for the cut: 8MiB, 512KiB or bytes\n"
+        "      --budget SIZE            texture memory for the cut: 8MB, 8MiB, 512KiB or bytes\n"
         CLI_FOCUS_HELP
         "      --brick N                brick capacity, texels per side with borders (64)\n"
         "      --surface full|multires  the surface: full resolution (default), or full\n"
@@ -132,7 +132,7 @@ int cmd_render(int argc, char **argv) {
     case OPT_SIZE: size_arg = optarg; break;
     case OPT_BUDGET:
       if (!cli_parse_size(optarg, &budget) || budget <= 0)
-        return cli_usage("render", "--budget '%s': want a size such as 4MiB, 512KiB or bytes", optarg);
+        return cli_usage("render", "--budget '%s': want a size > 0: " CLI_SIZE_UNITS, optarg);
       break;
     case OPT_BRICK:
       if (!cli_parse_int64(optarg, &brick) || brick < 4 || brick > 1024)

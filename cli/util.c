@@ -1,4 +1,5 @@
 /* Shared pieces of the CLI: see cli.h. */
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -174,6 +175,11 @@ int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
   opts.nan_as_min = r->nan_as_min;
   if (hoct_volume_read(path, &opts, out, &err) != HOCT_OK) {
     *out = NULL;
+    /* a name in no format hoct reads is the command line's mistake, not the file's */
+    if (!r->raw_given && strstr(err.msg, "unknown file type")) {
+      fprintf(stderr, "hoct: %s\nTry 'hoct --help' for the inputs hoct reads.\n", err.msg);
+      return CLI_USAGE;
+    }
     /* the library names the file; make sure the user sees it even if it did not */
     if (!strstr(err.msg, path)) return cli_fail("%s: %s", path, err.msg);
     return cli_fail_err(&err);
@@ -579,19 +585,27 @@ int cli_default_threads(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-/* "8MiB", "8M", "512KiB", "1.5GiB", "1000" (bytes). */
+/* Bytes, or a number and a unit, case-insensitively: B; KB, MB, GB, TB (powers of 1000);
+ * KiB, MiB, GiB, TiB and K, M, G, T (powers of 1024). */
 int cli_parse_size(const char *s, int64_t *out) {
+  static const struct {
+    const char *unit;
+    double bytes;
+  } units[] = {{"", 1},          {"b", 1},          {"kb", 1e3},      {"mb", 1e6},
+               {"gb", 1e9},      {"tb", 1e12},      {"kib", 1024.0},  {"mib", 1048576.0},
+               {"gib", 1073741824.0}, {"tib", 1099511627776.0}, {"k", 1024.0},
+               {"m", 1048576.0}, {"g", 1073741824.0}, {"t", 1099511627776.0}};
+  if (!isdigit((unsigned char)s[0]) && s[0] != '.') return 0; /* no sign, "inf" or "nan" */
+  if (strchr(s, 'x') || strchr(s, 'X')) return 0;             /* no hexadecimal */
   char *end;
   errno = 0;
   double v = strtod(s, &end);
   if (end == s || errno == ERANGE || !isfinite(v) || v < 0) return 0;
   while (*end == ' ') end++;
-  double m = 1;
-  if (!*end || !strcmp(end, "B")) m = 1;
-  else if (!strcmp(end, "K") || !strcmp(end, "KiB")) m = 1024.0;
-  else if (!strcmp(end, "M") || !strcmp(end, "MiB")) m = 1048576.0;
-  else if (!strcmp(end, "G") || !strcmp(end, "GiB")) m = 1073741824.0;
-  else return 0;
+  double m = 0;
+  for (size_t i = 0; i < sizeof units / sizeof units[0] && m == 0; i++)
+    if (strcasecmp(end, units[i].unit) == 0) m = units[i].bytes;
+  if (m == 0) return 0;
   double b = floor(v * m);
   if (b > 9.0e18) return 0;
   *out = (int64_t)b;
