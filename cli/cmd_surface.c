@@ -287,6 +287,26 @@ int cmd_surface(int argc, char **argv) {
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
   if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
+  /* --adaptive differs from full resolution only through crossed cells above the leaves */
+  int64_t coarse_cells = 0;
+  if (adaptive) {
+    hoct_surface_stats as;
+    hoct_hsurface_get_stats(surf, &as);
+    for (int l = 0; l < ti.depth && l < 64; l++) coarse_cells += as.cells_per_level[l];
+    if (coarse_cells == 0) {
+      if (ti.u_nodal == 0)
+        fprintf(stderr, "hoct surface: note: --adaptive changes nothing here: all of u = %g went "
+                        "to quantization (nodal part 0), so terminal nodes above the leaves are "
+                        "exactly trilinear and none is crossed; %s with --q 0 (or --q below "
+                        "-u) to let the octree coarsen\n", ti.u,
+                is_hoct ? "rebuild the .hoct" : "encode it with 'hoct build'");
+      else
+        fprintf(stderr, "hoct surface: note: --adaptive changes nothing here: no terminal node "
+                        "above the leaves is crossed by iso %g (their error is bounded by the "
+                        "nodal part %g of u; where the surface is, the octree keeps leaves)\n",
+                iso, ti.u_nodal);
+    }
+  }
   hoct_surface_stats ss, so;
   double hausdorff = 0;
   hoct_hsurface_get_stats(surf, &ss);
@@ -354,6 +374,7 @@ int cmd_surface(int argc, char **argv) {
     cli_json_bool(&j, "merged", !unmerged);
     cli_json_bool(&j, "reused_stored_encoding", reused);
     cli_json_bool(&j, "stored", store);
+    if (adaptive) cli_json_int(&j, "adaptive_coarse_cells", coarse_cells);
     cli_json_number(&j, "u", ti.u);
     cli_json_bool(&j, "empty", empty);
     cli_json_int(&j, "vertices", (int64_t)ms.vertices);
