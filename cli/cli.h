@@ -165,7 +165,7 @@ typedef struct cli_progress_state {
 } cli_progress_state;
 void cli_progress_init(cli_progress_state *p);
 int cli_progress(void *ctx, const char *step, double done); /* non-zero once interrupted */
-/* Clears the bar (call before printing results). */
+/* Clears the bar (call before printing results or a note; cli_fail clears it itself). */
 void cli_progress_end(cli_progress_state *p);
 
 /* Binary units: "812 B", "3.0 KiB", "14.1 MiB", "1.25 GiB". buf >= 32 bytes. */

@@ -133,6 +133,9 @@ int cmd_cut(int argc, char **argv) {
   hoct_tree *t = NULL;
   hoct_cut *cut = NULL;
   hoct_bricks *bricks = NULL;
+  cli_progress_state prog; /* the step, on a terminal */
+  cli_progress_init(&prog);
+  cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (hoct_tree_load(in, &t, &err)) {
     cli_fail_err(&err);
@@ -143,20 +146,26 @@ int cmd_cut(int argc, char **argv) {
   hoct_tree_get_info(t, &info);
   o.info = &info;
   t0 = cli_now();
+  cli_progress(&prog, "select", 0.3);
   if (hoct_cut_select(t, &o, &cut, &err)) {
     cli_fail_err(&err);
     goto done;
   }
   double t_select = cli_now() - t0, t_bricks = 0, t_write = 0;
-  if (cut->note[0]) fprintf(stderr, "hoct cut: note: %s\n", cut->note);
+  if (cut->note[0]) {
+    cli_progress_end(&prog);
+    fprintf(stderr, "hoct cut: note: %s\n", cut->note);
+  }
   if (bricks_dir) {
     t0 = cli_now();
+    cli_progress(&prog, "bricks", 0.4);
     if (hoct_cut_build_bricks(t, cut, &bricks, &err)) {
       cli_fail_err(&err);
       goto done;
     }
     t_bricks = cli_now() - t0;
     t0 = cli_now();
+    cli_progress(&prog, "write bricks", 0.7);
     if (hoct_bricks_write(bricks, bricks_dir, &err)) {
       cli_fail_err(&err);
       goto done;
@@ -169,6 +178,7 @@ int cmd_cut(int argc, char **argv) {
     goto done;
   }
   cli_finishing();
+  cli_progress_end(&prog);
   FILE *rep = out && !strcmp(out, "-") ? stderr : stdout;
   double seam = 0;
   if (bricks)

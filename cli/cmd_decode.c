@@ -58,21 +58,27 @@ int cmd_decode(int argc, char **argv) {
   hoct_tree *t = NULL;
   hoct_volume *v = NULL;
   int rc = CLI_FAIL;
+  cli_progress_state prog; /* the step, on a terminal */
+  cli_progress_init(&prog);
+  cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (hoct_tree_load(in, &t, &err)) {
     cli_fail_err(&err);
     goto done;
   }
+  cli_progress(&prog, "decode", 0.2);
   if (hoct_tree_decode(t, &v, &err)) {
     cli_fail_err(&err);
     goto done;
   }
   double t_decode = cli_now() - t0;
   t0 = cli_now();
+  cli_progress(&prog, "write", 0.7);
   if (cli_write_volume(v, out, gzip, &err)) {
     cli_fail_err(&err);
     goto done;
   }
+  cli_progress_end(&prog);
   cli_finishing();
   double t_write = cli_now() - t0;
   FILE *rep = to_stdout ? stderr : stdout;

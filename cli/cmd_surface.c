@@ -250,6 +250,11 @@ int cmd_surface(int argc, char **argv) {
   hoct_hsurface *surf = NULL, *other = NULL;
   hoct_mesh *mesh = NULL;
   int rc = CLI_FAIL, reused = 0, store = 0;
+  /* a bar on a terminal: the step and the share of the steps done (the encoding of a volume
+   * input reports its own progress) */
+  cli_progress_state prog;
+  cli_progress_init(&prog);
+  cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (is_hoct) {
     if (hoct_tree_load(in, &tree, &err)) { cli_fail_err(&err); goto done; }
@@ -259,6 +264,8 @@ int cmd_surface(int argc, char **argv) {
     hoct_build_opts bo;
     hoct_build_opts_init(&bo);
     bo.u = u;
+    bo.progress = cli_progress;
+    bo.progress_ctx = &prog;
     if (hoct_tree_build(vol, &bo, &tree, &err)) { cli_fail_err(&err); goto done; }
   }
   double t_load = cli_now() - t0;
@@ -273,6 +280,7 @@ int cmd_surface(int argc, char **argv) {
   t0 = cli_now();
   hoct_status st;
   char note[256] = "";
+  cli_progress(&prog, multires ? "multires surface" : adaptive ? "adaptive surface" : "surface", 0.3);
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
   else if (is_hoct && !unmerged) {
@@ -286,7 +294,10 @@ int cmd_surface(int argc, char **argv) {
     st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
-  if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
+  if (note[0]) {
+    cli_progress_end(&prog);
+    fprintf(stderr, "hoct surface: note: %s\n", note);
+  }
   /* --adaptive differs from full resolution only through crossed cells above the leaves */
   int64_t coarse_cells = 0;
   if (adaptive) {
@@ -294,6 +305,7 @@ int cmd_surface(int argc, char **argv) {
     hoct_hsurface_get_stats(surf, &as);
     for (int l = 0; l < ti.depth && l < 64; l++) coarse_cells += as.cells_per_level[l];
     if (coarse_cells == 0) {
+      cli_progress_end(&prog);
       if (ti.u_nodal == 0)
         fprintf(stderr, "hoct surface: note: --adaptive changes nothing here: all of u = %g went "
                         "to quantization (nodal part 0), so terminal nodes above the leaves are "
@@ -312,6 +324,7 @@ int cmd_surface(int argc, char **argv) {
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
+    cli_progress(&prog, "statistics", 0.5);
     hoct_surface_opts oopt = sopt;
     oopt.mode = adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE;
     if (hoct_hsurface_build(tree, iso, &oopt, &other, &err)) {
@@ -332,14 +345,17 @@ int cmd_surface(int argc, char **argv) {
   mo.vol = hoct_tree_volume(tree);
   mo.iso = iso;
   t0 = cli_now();
+  cli_progress(&prog, "mesh", 0.7);
   if (hoct_mesh_build_hsurface(surf, &mo, &mesh, &err)) { cli_fail_err(&err); goto done; }
   double t_mesh = cli_now() - t0;
   hoct_mesh_stats ms;
   if (hoct_mesh_check(mesh, &ms, &err)) { cli_fail_err(&err); goto done; }
   hoct_mesh_write_opts wo = {HOCT_MESH_AUTO, polygons, 0};
   t0 = cli_now();
+  cli_progress(&prog, "write", 0.9);
   if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
   cli_finishing();
+  cli_progress_end(&prog);
   if (polygons && (fmt == HOCT_MESH_PLY || fmt == HOCT_MESH_AUTO)) {
     size_t big = 0, most = 0;
     for (size_t p = 0; p < mesh->npolys; p++) {

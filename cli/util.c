@@ -14,7 +14,12 @@
 
 /* ---- messages ------------------------------------------------------------------------ */
 
+/* The bar on the terminal now, cleared before a message so that it does not end up on the
+ * bar's line. */
+static cli_progress_state *active_bar;
+
 int cli_fail(const char *fmt, ...) {
+  if (active_bar) cli_progress_end(active_bar);
   va_list ap;
   va_start(ap, fmt);
   fputs("hoct: ", stderr);
@@ -312,10 +317,12 @@ int cli_progress(void *ctx, const char *step, double done) {
   bar[W] = '\0';
   fprintf(stderr, "\r%-20.20s [%s] %5.1f%%\033[K", p->step, bar, done * 100);
   fflush(stderr);
+  active_bar = p;
   return 0;
 }
 
 void cli_progress_end(cli_progress_state *p) {
+  if (active_bar == p) active_bar = NULL;
   if (p->enabled && p->last_permille >= 0) {
     fputs("\r\033[K", stderr);
     fflush(stderr);
