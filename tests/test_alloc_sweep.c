@@ -352,7 +352,7 @@ static hoct_status st_cut(const fixture *f, int threads, uint64_t *d, hoct_error
   hoct_cut_opts o;
   hoct_cut_opts_init(&o);
   o.brick = 9; /* under 32 bricks: built on the calling thread alone */
-  o.min_cells = 2;
+  o.min_cells = 4; /* 2 splits the focused cut into over 32 */
   o.u_context = 40;
   hoct_focus_parse_box("2,2,2,8,8,8", &o.focus, err);
   hoct_cut *c;
