@@ -9,7 +9,7 @@
 
 static void help(FILE *fp) {
   fputs("Usage: hoct surface IN --iso V -o MESH [-u U] [--adaptive] [--unmerged] [--caps]\n"
-        "                    [--normals] [--polygons] [--stats] [--json] [raw options]\n"
+        "                    [--normals] [--polygons] [--store] [--stats] [--json] [raw options]\n"
         "                    [--box x0,y0,z0,x1,y1,z1 | --range lo,hi | --focus F] [--u-surface E]\n"
         "\n"
         "Extracts the isosurface v = V (inside is v >= V) of IN, a volume or a .hoct file, as a\n"
