@@ -38,8 +38,12 @@ int cli_parse_int64(const char *s, int64_t *out);
 /* "A,B,C" (also "AxBxC") into three values. 1 when ok. */
 int cli_parse_int64_3(const char *s, int64_t out[3]);
 int cli_parse_double_3(const char *s, double out[3]);
-/* A size in bytes: "8MiB", "8M", "512KiB", "1.5GiB", "1000". 1 when ok. */
+/* A size in bytes, case-insensitively: "1000" or "1000B"; "8MB" (decimal: KB, MB, GB, TB);
+ * "8MiB", "1.5GiB" (binary: KiB, MiB, GiB, TiB, and K, M, G, T). 1 when ok. */
 int cli_parse_size(const char *s, int64_t *out);
+#define CLI_SIZE_UNITS                                                                   \
+  "bytes, or a number with B, KB, MB, GB, TB (powers of 1000) or KiB, MiB, GiB, TiB, "    \
+  "K, M, G, T (powers of 1024), in any case: 8MB, 8MiB, 512kib, 1.5GiB, 1000000"
 
 /* Raw volume options, shared by info, build and compare:
  *   --raw-dims NX,NY,NZ --raw-type T --raw-spacing SX,SY,SZ --raw-big-endian --raw-offset N */
@@ -126,6 +130,14 @@ int cli_default_threads(void);
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */
 int cli_known_format(const char *path);
+/* Volume outputs (decode, phantom): .nrrd, .nhdr, .nii, .nii.gz, or "-" and outputs that are
+ * not plain files (NRRD). CLI_OK, or CLI_USAGE after printing the accepted names (gzip with
+ * .nii asks for .nii.gz; .nii.gz is always compressed). */
+int cli_volume_output_check(const char *cmd, const char *out, int gzip);
+/* Writes the volume in the format cli_volume_output_check accepted. */
+hoct_status cli_write_volume(const hoct_volume *v, const char *out, int gzip, hoct_error *err);
+#define CLI_VOLUME_OUTPUTS ".nrrd, .nhdr, .nii or .nii.gz (or - for NRRD on standard output)"
+
 /* 1 when the path names a .hoct file (by extension, or by its magic when it can be read). */
 int cli_is_hoct(const char *path);
 
@@ -157,7 +169,7 @@ typedef struct cli_progress_state {
 } cli_progress_state;
 void cli_progress_init(cli_progress_state *p);
 int cli_progress(void *ctx, const char *step, double done); /* non-zero once interrupted */
-/* Clears the bar (call before printing results). */
+/* Clears the bar (call before printing results or a note; cli_fail clears it itself). */
 void cli_progress_end(cli_progress_state *p);
 
 /* Binary units: "812 B", "3.0 KiB", "14.1 MiB", "1.25 GiB". buf >= 32 bytes. */

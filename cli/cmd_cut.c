@@ -32,7 +32,8 @@ static void help(FILE *fp) {
         "                               range / 16)\n"
         "      --brick N                brick capacity, texels per side with borders (256)\n"
         "      --border B               replicated border texels per side (1)\n"
-        "      --budget SIZE            total texel bytes: 8MiB, 512KiB, 1GiB or bytes\n"
+        "      --budget SIZE            total texel bytes: 8MB (10^6), 8MiB (2^20), 512KiB,\n"
+        "                               1.5GB, or bytes; units in any case\n"
         "      --method sweep|exact     budget method: sweep (default) or the bisection\n"
         "                               reference (same result, slower)\n"
         "  -o, --output FILE            write the cut as JSON (\"-\": standard output)\n"
@@ -107,8 +108,7 @@ int cmd_cut(int argc, char **argv) {
       break;
     case OPT_BUDGET:
       if (!cli_parse_size(optarg, &budget) || budget <= 0)
-        return cli_usage("cut", "--budget '%s': want a size such as 8MiB, 512KiB or bytes",
-                         optarg);
+        return cli_usage("cut", "--budget '%s': want a size > 0: " CLI_SIZE_UNITS, optarg);
       break;
     case OPT_METHOD:
       if (!strcmp(optarg, "sweep")) method = HOCT_CUT_SWEEP;
@@ -154,6 +154,9 @@ int cmd_cut(int argc, char **argv) {
   hoct_tree *t = NULL;
   hoct_cut *cut = NULL;
   hoct_bricks *bricks = NULL;
+  cli_progress_state prog; /* the step, on a terminal */
+  cli_progress_init(&prog);
+  cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (hoct_tree_load(in, &t, &err)) {
     cli_fail_err(&err);
@@ -164,20 +167,26 @@ int cmd_cut(int argc, char **argv) {
   hoct_tree_get_info(t, &info);
   o.info = &info;
   t0 = cli_now();
+  cli_progress(&prog, "select", 0.3);
   if (hoct_cut_select(t, &o, &cut, &err)) {
     cli_fail_err(&err);
     goto done;
   }
   double t_select = cli_now() - t0, t_bricks = 0, t_write = 0;
-  if (cut->note[0]) fprintf(stderr, "hoct cut: note: %s\n", cut->note);
+  if (cut->note[0]) {
+    cli_progress_end(&prog);
+    fprintf(stderr, "hoct cut: note: %s\n", cut->note);
+  }
   if (bricks_dir || vtk_dir) {
     t0 = cli_now();
+    cli_progress(&prog, "bricks", 0.4);
     if (hoct_cut_build_bricks(t, cut, &bricks, &err)) {
       cli_fail_err(&err);
       goto done;
     }
     t_bricks = cli_now() - t0;
     t0 = cli_now();
+    cli_progress(&prog, "write bricks", 0.7);
     if (bricks_dir && hoct_bricks_write(bricks, bricks_dir, &err)) {
       cli_fail_err(&err);
       goto done;
@@ -198,6 +207,7 @@ int cmd_cut(int argc, char **argv) {
     goto done;
   }
   cli_finishing();
+  cli_progress_end(&prog);
   FILE *rep = out && !strcmp(out, "-") ? stderr : stdout;
   double seam = 0;
   if (bricks)

@@ -9,15 +9,16 @@
 
 static void help(FILE *fp) {
   fputs("Usage: hoct surface IN --iso V -o MESH [-u U] [--adaptive] [--unmerged] [--caps]\n"
-        "                    [--normals] [--polygons] [--stats] [--json] [raw options]\n"
+        "                    [--normals] [--polygons] [--store] [--stats] [--json] [raw options]\n"
         "                    [--box x0,y0,z0,x1,y1,z1 | --range lo,hi | --focus F] [--u-surface E]\n"
         "\n"
         "Extracts the isosurface v = V (inside is v >= V) of IN, a volume or a .hoct file, as a\n"
         "closed, consistently oriented mesh in world coordinates. Every facet lies on one of\n"
         "DiscMC's 13 plane families; coplanar facets are merged without any error, first in the\n"
         "octree (the Hybrid Octree's terminal surface nodes) and then across it for the file.\n"
-        "For a .hoct, a surface encoding stored for V is reused, and a new one is added to the\n"
-        "file (atomically) unless --no-store. A volume is encoded in memory with -u first.\n"
+        "For a .hoct, a surface encoding stored for V is reused; the file is never changed\n"
+        "unless --store asks to add the new encoding to it (atomically, after the mesh is\n"
+        "written). A volume is encoded in memory with -u first.\n"
         "With a focus (box and/or value range), a multiresolution surface: full resolution\n"
         "where the focus is, and outside the coarsest octree node whose approximation (its\n"
         "corners' DiscMC case) stays within E / Imp of the full-resolution surface, E in\n"
@@ -25,19 +26,24 @@ static void help(FILE *fp) {
         "\n"
         "Options:\n"
         "  -i, --iso V          the isovalue, in data units (required)\n"
-        "  -o, --output MESH    .ply (binary, default), .obj or .stl, written atomically\n"
+        "  -o, --output MESH    by the extension: .ply (binary), .obj, .stl (binary), .vtk\n"
+        "                       (VTK legacy polydata) or .vtp (VTK XML polydata, ParaView),\n"
+        "                       written atomically; another extension is a usage error\n"
         "  -u, --max-error U    for a volume input: the encoding's largest error (default 0)\n"
         "      --adaptive       the paper's extraction from the compressed volume: one cell per\n"
         "                       crossed terminal volume node, cracks closed (default: full\n"
         "                       resolution over the decoded volume)\n"
         "      --unmerged       no merging: one facet group per crossed cell\n"
         "      --caps           close the surface on the volume's border (for 3D printing)\n"
-        "      --normals        vertex normals from the volume's gradient\n"
+        "      --normals        vertex normals from the volume's gradient (not for STL)\n"
         "      --relocate       move vertices from edge midpoints to the interpolated crossing\n"
         "                       (DiscMC's accuracy step: smoother, closer to marching cubes;\n"
         "                       polygons are then no longer exactly planar)\n"
-        "      --polygons       PLY/OBJ: write the merged polygons instead of triangles\n"
-        "      --no-store       .hoct input: do not add the encoding to the file\n"
+        "      --polygons       write the merged polygons instead of triangles (not for STL)\n"
+        "      --store          .hoct input: add the surface encoding to the file (after the\n"
+        "                       mesh is written), so that the next run reuses it; without it\n"
+        "                       the input is only read\n"
+        "      --no-store       the default (kept for older scripts)\n"
         "      --stats          the paper's Table 1/2: terminal surface nodes per configuration\n"
         "                       before and after merging, full resolution and adaptive (with a\n"
         "                       focus: multiresolution) side by side, polygons, triangles,\n"
@@ -138,14 +144,14 @@ static hoct_status distance(const hoct_hsurface *a, const hoct_hsurface *b, int 
 
 int cmd_surface(int argc, char **argv) {
   enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_ADAPTIVE, OPT_UNMERGED, OPT_CAPS, OPT_NORMALS,
-         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_RELOCATE, OPT_USURF, OPT_THREADS };
+         OPT_POLYGONS, OPT_STATS, OPT_NOSTORE, OPT_STORE, OPT_RELOCATE, OPT_USURF, OPT_THREADS };
   static const struct option longopts[] = {
       {"iso", required_argument, NULL, 'i'},       {"output", required_argument, NULL, 'o'},
       {"max-error", required_argument, NULL, 'u'}, {"adaptive", no_argument, NULL, OPT_ADAPTIVE},
       {"unmerged", no_argument, NULL, OPT_UNMERGED}, {"caps", no_argument, NULL, OPT_CAPS},
       {"normals", no_argument, NULL, OPT_NORMALS}, {"polygons", no_argument, NULL, OPT_POLYGONS},
       {"stats", no_argument, NULL, OPT_STATS},     {"no-store", no_argument, NULL, OPT_NOSTORE},
-      {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
+      {"store", no_argument, NULL, OPT_STORE},     {"relocate", no_argument, NULL, OPT_RELOCATE}, {"u-surface", required_argument, NULL, OPT_USURF},
       {"threads", required_argument, NULL, OPT_THREADS},
       CLI_FOCUS_LONGOPTS,
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
@@ -153,7 +159,7 @@ int cmd_surface(int argc, char **argv) {
   cli_read rd;
   memset(&rd, 0, sizeof rd);
   int c, have_iso = 0, adaptive = 0, unmerged = 0, caps = 0, normals = 0, polygons = 0;
-  int stats = 0, nostore = 0, json = 0, relocate = 0;
+  int stats = 0, want_store = 0, json = 0, relocate = 0;
   double iso = 0, u = 0, u_surface = -1;
   int64_t threads = cli_default_threads();
   cli_focus fo;
@@ -183,7 +189,8 @@ int cmd_surface(int argc, char **argv) {
     case OPT_NORMALS: normals = 1; break;
     case OPT_POLYGONS: polygons = 1; break;
     case OPT_STATS: stats = 1; break;
-    case OPT_NOSTORE: nostore = 1; break;
+    case OPT_NOSTORE: want_store = 0; break;
+    case OPT_STORE: want_store = 1; break;
     case OPT_RELOCATE: relocate = 1; break;
     case OPT_JSON: json = 1; break;
     case OPT_THREADS:
@@ -221,7 +228,20 @@ int cmd_surface(int argc, char **argv) {
   }
   const char *in = argv[optind];
   if (cli_same_file(in, out)) return cli_usage("surface", "-o '%s' would overwrite the input", out);
+  hoct_mesh_format fmt = hoct_mesh_format_from_name(out);
+  if (!fmt && cli_is_plain_output(out) && !cli_is_stdout(out))
+    return cli_usage("surface", "-o '%s': a mesh file must end in .ply, .obj, .stl, .vtk (VTK "
+                     "legacy) or .vtp (VTK XML)", out);
+  if (fmt == HOCT_MESH_STL && (normals || polygons))
+    return cli_usage("surface", "%s%s%s: STL holds triangles with face normals only (use .ply, "
+                     ".obj, .vtk or .vtp)", normals ? "--normals" : "",
+                     normals && polygons ? " and " : "", polygons ? "--polygons" : "");
   int is_hoct = !rd.raw_given && cli_is_hoct(in);
+  if (want_store && !is_hoct)
+    return cli_usage("surface", "--store: '%s' is not a .hoct file (only a .hoct stores surfaces)", in);
+  if (want_store && (multires || unmerged))
+    return cli_usage("surface", "--store: %s surface is not stored (only merged full or "
+                     "adaptive ones are)", multires ? "a multiresolution" : "an unmerged");
   FILE *rep = strcmp(out, "-") == 0 ? stderr : stdout;
 
   hoct_error err = {0};
@@ -230,6 +250,11 @@ int cmd_surface(int argc, char **argv) {
   hoct_hsurface *surf = NULL, *other = NULL;
   hoct_mesh *mesh = NULL;
   int rc = CLI_FAIL, reused = 0, store = 0;
+  /* a bar on a terminal: the step and the share of the steps done (the encoding of a volume
+   * input reports its own progress) */
+  cli_progress_state prog;
+  cli_progress_init(&prog);
+  cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (is_hoct) {
     if (hoct_tree_load(in, &tree, &err)) { cli_fail_err(&err); goto done; }
@@ -239,6 +264,8 @@ int cmd_surface(int argc, char **argv) {
     hoct_build_opts bo;
     hoct_build_opts_init(&bo);
     bo.u = u;
+    bo.progress = cli_progress;
+    bo.progress_ctx = &prog;
     if (hoct_tree_build(vol, &bo, &tree, &err)) { cli_fail_err(&err); goto done; }
   }
   double t_load = cli_now() - t0;
@@ -253,24 +280,51 @@ int cmd_surface(int argc, char **argv) {
   t0 = cli_now();
   hoct_status st;
   char note[256] = "";
+  cli_progress(&prog, multires ? "multires surface" : adaptive ? "adaptive surface" : "surface", 0.3);
   if (multires)
     st = hoct_hsurface_build_focus(tree, iso, &mso, &surf, note, &err);
-  else if (is_hoct && !nostore && !unmerged) {
-    /* stored after the mesh is written (below): an interrupted run changes nothing */
+  else if (is_hoct && !unmerged) {
+    /* stored (with --store) after the mesh is written (below): an interrupted run, or one
+     * whose input cannot be written, still leaves the mesh or changes nothing */
     st = hoct_hsurface_load(in, tree, iso, mode, &surf, &err);
     reused = !st && surf;
-    store = !st && !surf;
-    if (store) st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
+    store = !st && !surf && want_store;
+    if (!st && !surf) st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   } else
     st = hoct_hsurface_build(tree, iso, &sopt, &surf, &err);
   if (st) { cli_fail_err(&err); goto done; }
   double t_surface = cli_now() - t0;
-  if (note[0]) fprintf(stderr, "hoct surface: note: %s\n", note);
+  if (note[0]) {
+    cli_progress_end(&prog);
+    fprintf(stderr, "hoct surface: note: %s\n", note);
+  }
+  /* --adaptive differs from full resolution only through crossed cells above the leaves */
+  int64_t coarse_cells = 0;
+  if (adaptive) {
+    hoct_surface_stats as;
+    hoct_hsurface_get_stats(surf, &as);
+    for (int l = 0; l < ti.depth && l < 64; l++) coarse_cells += as.cells_per_level[l];
+    if (coarse_cells == 0) {
+      cli_progress_end(&prog);
+      if (ti.u_nodal == 0)
+        fprintf(stderr, "hoct surface: note: --adaptive changes nothing here: all of u = %g went "
+                        "to quantization (nodal part 0), so terminal nodes above the leaves are "
+                        "exactly trilinear and none is crossed; %s with --q 0 (or --q below "
+                        "-u) to let the octree coarsen\n", ti.u,
+                is_hoct ? "rebuild the .hoct" : "encode it with 'hoct build'");
+      else
+        fprintf(stderr, "hoct surface: note: --adaptive changes nothing here: no terminal node "
+                        "above the leaves is crossed by iso %g (their error is bounded by the "
+                        "nodal part %g of u; where the surface is, the octree keeps leaves)\n",
+                iso, ti.u_nodal);
+    }
+  }
   hoct_surface_stats ss, so;
   double hausdorff = 0;
   hoct_hsurface_get_stats(surf, &ss);
   memset(&so, 0, sizeof so);
   if (stats) { /* the other mode, for the side-by-side table */
+    cli_progress(&prog, "statistics", 0.5);
     hoct_surface_opts oopt = sopt;
     oopt.mode = adaptive || multires ? HOCT_SURFACE_FULL : HOCT_SURFACE_ADAPTIVE;
     if (hoct_hsurface_build(tree, iso, &oopt, &other, &err)) {
@@ -291,15 +345,34 @@ int cmd_surface(int argc, char **argv) {
   mo.vol = hoct_tree_volume(tree);
   mo.iso = iso;
   t0 = cli_now();
+  cli_progress(&prog, "mesh", 0.7);
   if (hoct_mesh_build_hsurface(surf, &mo, &mesh, &err)) { cli_fail_err(&err); goto done; }
   double t_mesh = cli_now() - t0;
   hoct_mesh_stats ms;
   if (hoct_mesh_check(mesh, &ms, &err)) { cli_fail_err(&err); goto done; }
   hoct_mesh_write_opts wo = {HOCT_MESH_AUTO, polygons, 0};
   t0 = cli_now();
+  cli_progress(&prog, "write", 0.9);
   if (hoct_mesh_write(mesh, out, &wo, &err)) { cli_fail_err(&err); goto done; }
   cli_finishing();
-  if (store && hoct_hsurface_save(surf, in, &err)) { cli_fail_err(&err); goto done; }
+  cli_progress_end(&prog);
+  if (polygons && (fmt == HOCT_MESH_PLY || fmt == HOCT_MESH_AUTO)) {
+    size_t big = 0, most = 0;
+    for (size_t p = 0; p < mesh->npolys; p++) {
+      size_t n = mesh->poly_off[p + 1] - mesh->poly_off[p];
+      if (n > 255) big++;
+      if (n > most) most = n;
+    }
+    if (big)
+      fprintf(stderr, "hoct surface: note: %zu polygons have more than 255 vertices (up to %zu); "
+                      "the PLY counts them in a uint, but VTK's PLY reader (ParaView, 3D "
+                      "Slicer) keeps 8 bits of a count: use .vtp, .vtk or .obj there\n", big, most);
+  }
+  if (store && hoct_hsurface_save(surf, in, &err)) {
+    cli_fail("%s is written, but --store could not add the surface to the input: %s", out,
+             err.msg);
+    goto done;
+  }
   double t_write = cli_now() - t0;
   int empty = ms.triangles == 0;
   const char *why_empty = iso <= ti.value_min ? "the isovalue is at or below every sample"
@@ -316,6 +389,8 @@ int cmd_surface(int argc, char **argv) {
     cli_json_string(&j, "mode", mode_name(ss.mode));
     cli_json_bool(&j, "merged", !unmerged);
     cli_json_bool(&j, "reused_stored_encoding", reused);
+    cli_json_bool(&j, "stored", store);
+    if (adaptive) cli_json_int(&j, "adaptive_coarse_cells", coarse_cells);
     cli_json_number(&j, "u", ti.u);
     cli_json_bool(&j, "empty", empty);
     cli_json_int(&j, "vertices", (int64_t)ms.vertices);
@@ -343,7 +418,8 @@ int cmd_surface(int argc, char **argv) {
     fprintf(rep, "input     %s (u = %g)\n", in, ti.u);
     fprintf(rep, "surface   iso %g, %s, %s%s\n", iso,
             multires ? "multiresolution" : adaptive ? "adaptive" : "full resolution",
-            unmerged ? "unmerged" : "merged", reused ? ", stored encoding reused" : "");
+            unmerged ? "unmerged" : "merged",
+            reused ? ", stored encoding reused" : store ? ", encoding stored into the input" : "");
     if (empty) fprintf(rep, "empty     %s; an empty mesh was written\n", why_empty);
     if (multires)
       fprintf(rep, "focus     %lld cells at full resolution, %lld coarse cells outside (largest "
@@ -351,8 +427,16 @@ int cmd_surface(int argc, char **argv) {
               (long long)ss.approx_cells, ss.max_approx_error, (long long)ss.explicit_polygons);
     fprintf(rep, "mesh      %s: %zu polygons, %zu triangles, %zu vertices\n", out, ms.polygons,
             ms.triangles, ms.vertices);
-    fprintf(rep, "closed    %zu boundary edges (%zu off the volume's border), Euler %lld\n",
-            ms.boundary_edges, ms.boundary_off_box, (long long)ms.euler);
+    if (ms.boundary_edges == 0)
+      fprintf(rep, "closed    yes: every edge is shared by two triangles; Euler %lld\n",
+              (long long)ms.euler);
+    else if (ms.boundary_off_box == 0)
+      fprintf(rep, "closed    inside the volume: %zu open edges, all on the volume's border "
+                   "(--caps closes them); Euler %lld\n", ms.boundary_edges, (long long)ms.euler);
+    else
+      fprintf(rep, "closed    no: %zu open edges, %zu of them inside the volume (not on its "
+                   "border); Euler %lld\n", ms.boundary_edges, ms.boundary_off_box,
+              (long long)ms.euler);
     fprintf(rep, "size      area %.6g, enclosed volume %.6g (world units)\n", ms.world_area,
             ms.world_volume);
     fprintf(rep, "time      load %.2f s, surface %.3f s, mesh %.3f s, write %.3f s\n", t_load,

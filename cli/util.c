@@ -1,10 +1,12 @@
 /* Shared pieces of the CLI: see cli.h. */
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -12,7 +14,12 @@
 
 /* ---- messages ------------------------------------------------------------------------ */
 
+/* The bar on the terminal now, cleared before a message so that it does not end up on the
+ * bar's line. */
+static cli_progress_state *active_bar;
+
 int cli_fail(const char *fmt, ...) {
+  if (active_bar) cli_progress_end(active_bar);
   va_list ap;
   va_start(ap, fmt);
   fputs("hoct: ", stderr);
@@ -177,6 +184,11 @@ int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
   opts.dicom_series = r->series;
   if (hoct_volume_read(path, &opts, out, &err) != HOCT_OK) {
     *out = NULL;
+    /* a name in no format hoct reads is the command line's mistake, not the file's */
+    if (!r->raw_given && strstr(err.msg, "unknown file type")) {
+      fprintf(stderr, "hoct: %s\nTry 'hoct --help' for the inputs hoct reads.\n", err.msg);
+      return CLI_USAGE;
+    }
     /* the library names the file; make sure the user sees it even if it did not */
     if (!strstr(err.msg, path)) return cli_fail("%s: %s", path, err.msg);
     return cli_fail_err(&err);
@@ -193,6 +205,27 @@ int cli_known_format(const char *path) {
     if (n >= m && strcmp(path + n - m, exts[i]) == 0) return 1;
   }
   return 0;
+}
+
+static int ends_with_ci(const char *s, const char *suf) {
+  size_t n = strlen(s), m = strlen(suf);
+  return n >= m && strcasecmp(s + n - m, suf) == 0;
+}
+
+int cli_volume_output_check(const char *cmd, const char *out, int gzip) {
+  int nii = ends_with_ci(out, ".nii"), niigz = ends_with_ci(out, ".nii.gz");
+  if (nii && gzip)
+    return cli_usage(cmd, "-o '%s': --gzip with .nii: name it .nii.gz (always compressed)", out);
+  if (nii || niigz || ends_with_ci(out, ".nrrd") || ends_with_ci(out, ".nhdr") ||
+      !cli_is_plain_output(out) || cli_is_stdout(out))
+    return CLI_OK;
+  return cli_usage(cmd, "-o '%s': the output must end in " CLI_VOLUME_OUTPUTS, out);
+}
+
+hoct_status cli_write_volume(const hoct_volume *v, const char *out, int gzip, hoct_error *err) {
+  if (ends_with_ci(out, ".nii") || ends_with_ci(out, ".nii.gz"))
+    return hoct_volume_write_nifti(v, out, err);
+  return hoct_volume_write_nrrd(v, out, gzip, err);
 }
 
 int cli_is_hoct(const char *path) {
@@ -288,10 +321,12 @@ int cli_progress(void *ctx, const char *step, double done) {
   bar[W] = '\0';
   fprintf(stderr, "\r%-20.20s [%s] %5.1f%%\033[K", p->step, bar, done * 100);
   fflush(stderr);
+  active_bar = p;
   return 0;
 }
 
 void cli_progress_end(cli_progress_state *p) {
+  if (active_bar == p) active_bar = NULL;
   if (p->enabled && p->last_permille >= 0) {
     fputs("\r\033[K", stderr);
     fflush(stderr);
@@ -561,19 +596,27 @@ int cli_default_threads(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
-/* "8MiB", "8M", "512KiB", "1.5GiB", "1000" (bytes). */
+/* Bytes, or a number and a unit, case-insensitively: B; KB, MB, GB, TB (powers of 1000);
+ * KiB, MiB, GiB, TiB and K, M, G, T (powers of 1024). */
 int cli_parse_size(const char *s, int64_t *out) {
+  static const struct {
+    const char *unit;
+    double bytes;
+  } units[] = {{"", 1},          {"b", 1},          {"kb", 1e3},      {"mb", 1e6},
+               {"gb", 1e9},      {"tb", 1e12},      {"kib", 1024.0},  {"mib", 1048576.0},
+               {"gib", 1073741824.0}, {"tib", 1099511627776.0}, {"k", 1024.0},
+               {"m", 1048576.0}, {"g", 1073741824.0}, {"t", 1099511627776.0}};
+  if (!isdigit((unsigned char)s[0]) && s[0] != '.') return 0; /* no sign, "inf" or "nan" */
+  if (strchr(s, 'x') || strchr(s, 'X')) return 0;             /* no hexadecimal */
   char *end;
   errno = 0;
   double v = strtod(s, &end);
   if (end == s || errno == ERANGE || !isfinite(v) || v < 0) return 0;
   while (*end == ' ') end++;
-  double m = 1;
-  if (!*end || !strcmp(end, "B")) m = 1;
-  else if (!strcmp(end, "K") || !strcmp(end, "KiB")) m = 1024.0;
-  else if (!strcmp(end, "M") || !strcmp(end, "MiB")) m = 1048576.0;
-  else if (!strcmp(end, "G") || !strcmp(end, "GiB")) m = 1073741824.0;
-  else return 0;
+  double m = 0;
+  for (size_t i = 0; i < sizeof units / sizeof units[0] && m == 0; i++)
+    if (strcasecmp(end, units[i].unit) == 0) m = units[i].bytes;
+  if (m == 0) return 0;
   double b = floor(v * m);
   if (b > 9.0e18) return 0;
   *out = (int64_t)b;

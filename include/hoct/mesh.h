@@ -153,11 +153,12 @@ typedef struct hoct_mesh_stats {
   size_t misoriented_edges;     /* edges used twice in the same direction */
   int orientation_ok;           /* every edge used twice is used once in each direction */
   size_t zero_area_triangles;   /* exact test; 0 for a good mesh */
-  double min_area;              /* smallest triangle area, index units */
+  double min_area;              /* smallest triangle area, index units (exact positions) */
   int64_t euler;                /* V - E + F over the triangles (referenced vertices) */
   size_t components;            /* edge-connected components of triangles */
-  double volume;                /* enclosed volume, index units (divergence theorem) */
-  double area;                  /* index units */
+  double volume;                /* enclosed volume, index units (divergence theorem), of
+                                   the positions written: relocated ones when relocated */
+  double area;                  /* index units, the same positions */
   double world_volume, world_area; /* the same in world units */
 } hoct_mesh_stats;
 
@@ -167,22 +168,38 @@ HOCT_API hoct_status hoct_mesh_check(const hoct_mesh *mesh, hoct_mesh_stats *st,
 /* ---- files (src/mesh/write.c) ---------------------------------------------------------- */
 
 typedef enum hoct_mesh_format {
-  HOCT_MESH_AUTO = 0, /* from the file name: .ply, .obj, .stl; anything else is PLY */
-  HOCT_MESH_PLY = 1,  /* binary little-endian PLY, float32 coordinates */
+  HOCT_MESH_AUTO = 0, /* from the file name (hoct_mesh_format_from_name); a name with another
+                         extension is refused (HOCT_ERR_ARG), one without any is PLY (a
+                         device such as /dev/null, standard output) */
+  HOCT_MESH_PLY = 1,  /* binary little-endian PLY, float32 coordinates; faces: a uchar count
+                         for triangles, a uint count for polygons (VTK's PLY reader keeps
+                         only 8 bits of any count: polygons over 255 vertices need .vtp, .vtk
+                         or .obj there) */
   HOCT_MESH_OBJ = 2,  /* Wavefront OBJ, text */
-  HOCT_MESH_STL = 3   /* binary STL (triangles only, per-face normals, no shared vertices) */
+  HOCT_MESH_STL = 3,  /* binary STL (triangles only, per-face normals, no shared vertices) */
+  HOCT_MESH_VTK = 4,  /* VTK legacy POLYDATA, binary (big-endian, file version 4.2) */
+  HOCT_MESH_VTP = 5   /* VTK XML PolyData (.vtp), raw appended little-endian arrays */
 } hoct_mesh_format;
+
+/* The format a file name asks for, case-insensitively: .ply, .obj, .stl, .vtk, .vtp;
+ * HOCT_MESH_AUTO when the name ends in none of them. */
+HOCT_API hoct_mesh_format hoct_mesh_format_from_name(const char *path);
+/* "ply", "obj", "stl", "vtk", "vtp"; NULL for another value. */
+HOCT_API const char *hoct_mesh_format_name(hoct_mesh_format f);
 
 typedef struct hoct_mesh_write_opts {
   hoct_mesh_format format;
-  int polygons;   /* PLY and OBJ: write the merged polygons as faces instead of triangles */
+  int polygons;   /* PLY, OBJ, VTK, VTP: write the merged polygons as faces instead of
+                     triangles (STL: refused, HOCT_ERR_ARG) */
   int no_normals; /* do not write the vertex normals even when the mesh has them */
 } hoct_mesh_write_opts;
 
 /* Writes the mesh in world coordinates, atomically (a temporary beside the target, fsync,
  * rename): on failure no new file appears and an existing one is unchanged; the message
- * names the file and the reason. The file says which space the coordinates are in (a PLY
- * comment, an OBJ comment, the STL header). When the index-to-world matrix D * diag(spacing)
+ * names the file and the reason. The file says which space the coordinates are in with a
+ * SPACE=RAS or SPACE=LPS tag, as 3D Slicer reads it (a PLY comment, an OBJ comment, the STL
+ * header, the VTK title line, a VTP comment); an unknown space gets no tag (Slicer then
+ * assumes LPS) and says so in words. When the index-to-world matrix D * diag(spacing)
  * has a negative determinant, faces are written with reversed winding so that they stay
  * counter-clockwise around the outward normal in world space. opts may be NULL (triangles,
  * normals when present, format from the name). */

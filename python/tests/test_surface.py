@@ -46,8 +46,7 @@ def test_sphere_closed_and_its_volume(sphere, relocate):
     assert len(np.unique(m.faces)) - len(edges) + len(m.faces) == 2
     st = m.stats  # the library's own figures agree with numpy's
     assert st.boundary_edges == 0
-    if not relocate:  # (relocated: hoct_mesh_check gives the midpoint mesh's volume, issue 15)
-        assert abs(st.world_volume - vol) <= 1e-6 * vol
+    assert abs(st.world_volume - vol) <= 1e-6 * vol
 
 
 def test_torus_genus_and_volume():
