@@ -135,6 +135,31 @@ static void shade(const job *J, const render_brick *b, const render_poly *poly, 
   }
 }
 
+/* One slice sample, classified through the TF table, its opacity corrected for the length
+ * len_units (in the TF's unit lengths) the ray spends in the slice's slab, composited front to
+ * back under what lies in front of it; vd becomes the depth where the ray first reaches
+ * opacity 0.5. Shared by march and the loop with polygon fragments, so that they agree. */
+static inline void composite(const render_tf_table *tf, double val, double len_units, double t,
+                             double *cr, double *cg, double *cb, double *acc, double *vd) {
+  double u = (val - tf->vmin) * tf->scale;
+  if (u < 0) u = 0;
+  if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
+  int i0 = (int)u;
+  if (i0 > RENDER_TF_TABLE - 2) i0 = RENDER_TF_TABLE - 2;
+  double fr = u - i0;
+  const float *c0 = tf->rgba[i0], *c1 = tf->rgba[i0 + 1];
+  double alpha = c0[3] + fr * (c1[3] - c0[3]);
+  if (alpha <= 0) return;
+  double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
+  double ac = 1 - (double)expf((float)(len_units * l1m));
+  double w = (1 - *acc) * ac;
+  *cr += w * (c0[0] + fr * (c1[0] - c0[0]));
+  *cg += w * (c0[1] + fr * (c1[1] - c0[1]));
+  *cb += w * (c0[2] + fr * (c1[2] - c0[2]));
+  *acc += w;
+  if (*acc >= 0.5 && *vd == INFINITY) *vd = t;
+}
+
 /* The slices of brick b that the ray (ro, rd) meets inside it, [tin, tout], composited front
  * to back into sum (colour, opacity, volume depth): the slices-only case of render_tile's
  * loop (no polygon fragment of the pixel in this brick), with the same samples and sums, and
@@ -230,23 +255,7 @@ static void march(const job *J, const render_brick *b, const render_brick_plan *
       double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
       val = render_brick_sample(b, p3);
     }
-    double u = (val - tf->vmin) * tf->scale;
-    if (u < 0) u = 0;
-    if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
-    int i0 = (int)u;
-    if (i0 > RENDER_TF_TABLE - 2) i0 = RENDER_TF_TABLE - 2;
-    double fr = u - i0;
-    const float *c0 = tf->rgba[i0], *c1 = tf->rgba[i0 + 1];
-    double alpha = c0[3] + fr * (c1[3] - c0[3]);
-    if (alpha <= 0) continue;
-    double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
-    double ac = 1 - (double)expf((float)(len * inv_unit * l1m));
-    double w = (1 - acc) * ac;
-    cr += w * (c0[0] + fr * (c1[0] - c0[0]));
-    cg += w * (c0[1] + fr * (c1[1] - c0[1]));
-    cb += w * (c0[2] + fr * (c1[2] - c0[2]));
-    acc += w;
-    if (acc >= 0.5 && vd == INFINITY) vd = t;
+    composite(tf, val, len * inv_unit, t, &cr, &cg, &cb, &acc, &vd);
   }
   sum[0] = cr, sum[1] = cg, sum[2] = cb, sum[3] = acc, sum[4] = vd;
 }
@@ -453,23 +462,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
             double p3[3] = {ro[0] + t * rd[0], ro[1] + t * rd[1], ro[2] + t * rd[2]};
             val = render_brick_sample(b, p3);
           }
-          double u = (val - tf->vmin) * tf->scale;
-          if (u < 0) u = 0;
-          if (u > RENDER_TF_TABLE - 1) u = RENDER_TF_TABLE - 1;
-          int i0 = (int)u;
-          if (i0 > RENDER_TF_TABLE - 2) i0 = RENDER_TF_TABLE - 2;
-          double fr = u - i0;
-          const float *c0 = tf->rgba[i0], *c1 = tf->rgba[i0 + 1];
-          double alpha = c0[3] + fr * (c1[3] - c0[3]);
-          if (alpha <= 0) continue;
-          double l1m = tf->log1m[i0] + fr * (tf->log1m[i0 + 1] - tf->log1m[i0]);
-          double ac = 1 - (double)expf((float)(len * J->inv_unit * l1m));
-          double w = (1 - acc) * ac;
-          cr += w * (c0[0] + fr * (c1[0] - c0[0]));
-          cg += w * (c0[1] + fr * (c1[1] - c0[1]));
-          cb += w * (c0[2] + fr * (c1[2] - c0[2]));
-          acc += w;
-          if (acc >= 0.5 && vd == INFINITY) vd = t;
+          composite(tf, val, len * J->inv_unit, t, &cr, &cg, &cb, &acc, &vd);
         }
         C[q][0] = cr, C[q][1] = cg, C[q][2] = cb, A[q] = acc, vdepth[q] = vd;
         if (acc >= OPAQUE) nopaque++;
