@@ -1,27 +1,45 @@
 /* The compressed volume: the corner samples that terminal nodes need, each stored once.
  *
- * Levels are coded top-down (run_levels). Each new corner is predicted by the shared
- * interpolation of its parent's (already decoded) corners; the residual is
- * quantized with step 2q + 1 (q = u_quant, integer types), so the stored corner is within q of
- * the original, and the decoder repeats the same steps. Residuals go through zigzag coding
- * into one byte each (255 escapes to a varint side stream), then zstd.
- * float32 uses q = 0: the residual is the difference of order-preserving bit patterns, so
- * corners are bit-exact. */
+ * Levels are coded top-down. Each new corner is predicted from samples the decoder already
+ * has (codec_lvl_tmpl.h: its lattice neighbours of the same level, coded before it, and the
+ * parent's corners); the residual is quantized with step 2q + 1 (q = u_quant, integer types),
+ * so the stored corner is within q of the original, and the decoder repeats the same steps.
+ * Residuals are entropy coded by context (codec_ans.h). float32 uses q = 0: the residual is
+ * the difference of order-preserving bit patterns, so corners are bit-exact; it keeps the
+ * simpler trilinear prediction of the parent's corners (run_levels). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
+#include "tree/codec_ans.h"
 #include "util/alloc.h"
+#include "util/exact.h"
+
+/* Everything a pass of the entropy coder needs. Encoding: the tokens and their contexts in
+ * coding order (coded backwards by rANS at the end), the histograms, the raw-bit stream.
+ * Decoding: the tables, the rANS state, the raw-bit reader. */
+typedef struct cx_run {
+  uint8_t *toks, *ctxs;
+  uint32_t *hist;    /* CX_NCTX x CX_NSYM */
+  cx_bitw bw;
+  file_wbuf bits;
+  const cx_tab *tab;
+  const uint8_t *lut;
+  cx_dec d;
+  cx_bitr br;
+  uint64_t cubic;    /* bit l: level l predicts edge midpoints by the cubic */
+  int64_t n;         /* float32 path: points coded */
+  uint64_t q1, q2;   /* float32 path: the last residual magnitudes */
+} cx_run;
 
 typedef struct coder {
   hoct_tree *t;
   const hoct_volume *orig; /* NULL when decoding */
-  file_wbuf bytes, esc;    /* encoding */
-  const unsigned char *bp, *ep; /* decoding */
-  size_t bn, en, bi, ei;
+  cx_run *run;
   int64_t step;
   double tmin, tmax;
   int failed;
+  int lc;         /* the level class of the node being coded */
   int counting;   /* only count the points */
   int64_t count;
 } coder;
@@ -38,51 +56,57 @@ static float f_unord(uint32_t o) {
   return f;
 }
 
-static void put_residual(coder *c, int64_t r) {
-  uint64_t z = ((uint64_t)r << 1) ^ (uint64_t)(r >> 63);
-  if (z < 255) {
-    file_wbuf_u8(&c->bytes, (uint8_t)z);
-    return;
-  }
-  file_wbuf_u8(&c->bytes, 255);
-  z -= 255;
-  while (z >= 0x80) {
-    file_wbuf_u8(&c->esc, (uint8_t)(z | 0x80));
-    z >>= 7;
-  }
-  file_wbuf_u8(&c->esc, (uint8_t)z);
+static inline int64_t fdiv64(int64_t a, int64_t b) {
+  int64_t q = a / b;
+  return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
+}
+static inline util_i128 fdiv128(util_i128 a, util_i128 b) {
+  util_i128 q = a / b;
+  return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
 }
 
-static int64_t get_residual(coder *c) {
-  if (c->bi >= c->bn) { c->failed = 1; return 0; }
-  uint64_t z = c->bp[c->bi++];
-  if (z == 255) {
-    uint64_t v = 0;
-    int shift = 0;
-    for (;;) {
-      if (c->ei >= c->en || shift > 63) { c->failed = 1; return 0; }
-      uint8_t b = c->ep[c->ei++];
-      v |= (uint64_t)(b & 0x7f) << shift;
-      shift += 7;
-      if (!(b & 0x80)) break;
-    }
-    z = v + 255;
+/* the float32 path's residuals: the same tokens, a context from the last two residuals */
+static void put_residual(coder *c, int64_t r, int pc) {
+  cx_run *u = c->run;
+  uint64_t z = ((uint64_t)r << 1) ^ (uint64_t)(r >> 63);
+  int ctx = cx_ctx(c->lc, pc, (uint64_t)cx_bitlen(u->q1 + u->q2) / 3);
+  int nb;
+  uint64_t bits;
+  int tok = cx_token(z, &nb, &bits);
+  if (nb) cx_bitw_put(&u->bw, bits, nb);
+  u->toks[u->n] = (uint8_t)tok;
+  u->ctxs[u->n] = (uint8_t)ctx;
+  u->hist[ctx * CX_NSYM + tok]++;
+  u->n++;
+  u->q2 = u->q1;
+  u->q1 = z >> 1;
+}
+
+static int64_t get_residual(coder *c, int pc) {
+  cx_run *u = c->run;
+  int ctx = cx_ctx(c->lc, pc, (uint64_t)cx_bitlen(u->q1 + u->q2) / 3);
+  if (!u->tab->used[ctx]) { c->failed = 1; return 0; }
+  int tok = cx_get(&u->d, u->tab, u->lut, ctx);
+  uint64_t z = (uint64_t)tok;
+  if (tok >= 16) {
+    int n = ((tok - 16) >> 1) + 4;
+    if (n > 40) { c->failed = 1; return 0; }
+    z = ((uint64_t)(2 | (tok & 1)) << (n - 1)) | cx_bitr_get(&u->br, n - 1);
   }
+  if (u->d.failed || u->br.failed) { c->failed = 1; return 0; }
+  u->q2 = u->q1;
+  u->q1 = z >> 1;
+  u->n++;
   return (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
 }
 
-
-
-static void sample_set(hoct_volume *v, int64_t idx, double x) {
-  switch (v->type) {
-  case HOCT_UINT8: ((uint8_t *)v->data)[idx] = (uint8_t)x; break;
-  case HOCT_INT8: ((int8_t *)v->data)[idx] = (int8_t)x; break;
-  case HOCT_UINT16: ((uint16_t *)v->data)[idx] = (uint16_t)x; break;
-  case HOCT_INT16: ((int16_t *)v->data)[idx] = (int16_t)x; break;
-  case HOCT_INT32: ((int32_t *)v->data)[idx] = (int32_t)x; break;
-  case HOCT_FLOAT32: ((float *)v->data)[idx] = (float)x; break;
-  }
-}
+/* the 19 points of a node's child lattice that are not its corners, in coding order: edge
+ * midpoints, face centres, the centre, each class in raster order (x fastest) */
+static const signed char lv_pts[19][3] = {
+  {1, 0, 0}, {0, 1, 0}, {2, 1, 0}, {1, 2, 0}, {0, 0, 1}, {2, 0, 1}, {0, 2, 1}, {2, 2, 1},
+  {1, 0, 2}, {0, 1, 2}, {2, 1, 2}, {1, 2, 2},
+  {1, 1, 0}, {1, 0, 1}, {0, 1, 1}, {2, 1, 1}, {1, 2, 1}, {1, 1, 2},
+  {1, 1, 1}};
 
 /* A node's interpolation over its decoded corners, set up once per node. */
 typedef struct node_interp {
@@ -119,8 +143,8 @@ static double interp_at(const node_interp *ni, int64_t x, int64_t y, int64_t z) 
   return tree_interp_point_i(&ni->ki, &ni->b, x, y, z);
 }
 
-/* Codes (or decodes) one point, predicted by pred; skips points already coded. */
-static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
+/* Codes (or decodes) one float32 point, predicted by pred; skips points already coded. */
+static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred, int pc) {
   hoct_tree *t = c->t;
   const int64_t *dims = t->geom.dims;
   int64_t idx = x + dims[0] * (y + dims[1] * z);
@@ -131,51 +155,35 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred) {
     return;
   }
   hoct_volume *d = t->decoded;
-  double rec;
-  if (d->type == HOCT_FLOAT32) {
-    int64_t po = f_ord((float)pred);
-    int64_t r;
-    if (c->orig) {
-      r = (int64_t)f_ord(((const float *)c->orig->data)[idx]) - po;
-      put_residual(c, r);
-    } else {
-      r = get_residual(c);
-      if (po + r < 0 || po + r > 0xffffffffLL) { c->failed = 1; r = 0; }
-    }
-    rec = f_unord((uint32_t)(po + r));
+  int64_t po = f_ord((float)pred);
+  int64_t r;
+  if (c->orig) {
+    r = (int64_t)f_ord(((const float *)c->orig->data)[idx]) - po;
+    put_residual(c, r, pc);
   } else {
-    int64_t p = (int64_t)pred, qr;
-    if (c->orig) {
-      int64_t r = (int64_t)tree_typed_get(c->orig->type, c->orig->data, idx) - p;
-      int64_t h = (c->step - 1) / 2;
-      qr = r >= 0 ? (r + h) / c->step : -((-r + h) / c->step);
-      put_residual(c, qr);
-    } else {
-      qr = get_residual(c);
-      if (qr > ((int64_t)1 << 40) || qr < -((int64_t)1 << 40)) { c->failed = 1; qr = 0; }
-    }
-    rec = (double)(p + qr * c->step);
-    if (rec < c->tmin) rec = c->tmin;
-    if (rec > c->tmax) rec = c->tmax;
+    r = get_residual(c, pc);
+    if (po + r < 0 || po + r > 0xffffffffLL) { c->failed = 1; r = 0; }
   }
-  sample_set(d, idx, rec);
+  ((float *)d->data)[idx] = f_unord((uint32_t)(po + r));
   t->stored_samples++;
 }
 
-/* The root's corners, then level by level: every active, non-terminal node codes the corners
- * of its children (the 3 x 3 x 3 lattice of the child boxes, fewer where clipped) that are not
- * coded yet, each predicted by that node's interpolation. The children of such a node are
- * exactly the active nodes one level down, so this stores every corner of every active node,
- * and nothing else, once. */
+/* The float32 coder and the count of any type: the root's corners, then level by level
+ * every active, non-terminal node codes the corners of its children (the 3 x 3 x 3 lattice
+ * of the child boxes, fewer where clipped) that are not coded yet, each predicted by that
+ * node's interpolation. The children of such a node are exactly the active nodes one level
+ * down, so this stores every corner of every active node, and nothing else, once. */
 static void run_levels(coder *c) {
   hoct_tree *t = c->t;
   tree_box r;
   tree_node_box(t, 0, 0, 0, 0, &r);
+  c->lc = 2;
   for (int q = 0; q < 8; q++)
-    code_point(c, q & 1 ? r.x1 : r.x0, q & 2 ? r.y1 : r.y0, q & 4 ? r.z1 : r.z0, 0);
+    code_point(c, q & 1 ? r.x1 : r.x0, q & 2 ? r.y1 : r.y0, q & 4 ? r.z1 : r.z0, 0, 0);
   for (int l = 0; l < t->L && !c->failed; l++) {
     const tree_level *lv = &t->lv[l];
     int64_t half = lv->size / 2;
+    c->lc = lv->size == 2 ? 0 : lv->size == 4 ? 1 : 2;
     for (int64_t k = 0; k < lv->n[2]; k++)
       for (int64_t j = 0; j < lv->n[1]; j++)
         for (int64_t i = 0; i < lv->n[0]; i++) {
@@ -185,28 +193,6 @@ static void run_levels(coder *c) {
           tree_node_box(t, l, i, j, k, &b);
           node_interp ni;
           if (!c->counting) interp_node(t, &b, &ni);
-          if (!ni.isfloat && !c->counting && lv->size == 2 && b.x1 - b.x0 == 2 &&
-              b.y1 - b.y0 == 2 && b.z1 - b.z0 == 2) {
-            /* the common case: the 19 new points of a full size-2 node. Only at size 2, as in
-             * the encoder (codec_enc_tmpl.h): a larger node clipped to 2 cells per axis (the
-             * last one on every axis when each n - 1 is 2 mod 4) has no lattice points of its
-             * own (half >= its extent); its size-2 child codes them, one level later, after
-             * the neighbours that come before it in raster order at that level. */
-            static const signed char pts[19] = {1, 3, 4, 5, 7, 9, 10, 11, 12, 13,
-                                                14, 15, 16, 17, 19, 21, 22, 23, 25};
-            int64_t v[27];
-            tree_interp_s2_i(ni.ki.c, v);
-            const int64_t nx = t->geom.dims[0], nxy = nx * t->geom.dims[1];
-            const int64_t base = b.x0 + nx * b.y0 + nxy * b.z0;
-            for (int q = 0; q < 19; q++) {
-              int p = pts[q];
-              int64_t idx = base + p % 3 + nx * (p / 3 % 3) + nxy * (p / 9);
-              if (!t->written[idx])
-                code_point(c, b.x0 + p % 3, b.y0 + p / 3 % 3, b.z0 + p / 9, (double)v[p]);
-            }
-            if (c->failed) return;
-            continue;
-          }
           int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1},
                   zs[3] = {b.z0, b.z0 + half, b.z1};
           for (int cz = 0; cz < 3; cz++) {
@@ -215,9 +201,10 @@ static void run_levels(coder *c) {
               if (cy == 1 && ys[1] >= b.y1) continue;
               for (int cx = 0; cx < 3; cx++) {
                 if (cx == 1 && xs[1] >= b.x1) continue;
-                if (cx != 1 && cy != 1 && cz != 1) continue; /* the node's own corners */
+                int nodd = (cx == 1) + (cy == 1) + (cz == 1);
+                if (!nodd) continue; /* the node's own corners */
                 double pred = c->counting ? 0 : interp_at(&ni, xs[cx], ys[cy], zs[cz]);
-                code_point(c, xs[cx], ys[cy], zs[cz], pred);
+                code_point(c, xs[cx], ys[cy], zs[cz], pred, nodd - 1);
               }
             }
           }
@@ -226,10 +213,7 @@ static void run_levels(coder *c) {
   }
 }
 
-/* ---- the encoder for integer types, specialised per sample type -------------------------
- * The same points in the same order with the same residuals as run_levels (the decoder, which
- * stays generic, checks it on every load), without a call, a type switch or a double per
- * point: residual bytes go into a buffer reserved for one byte per sample. */
+/* ---- the coder for integer types, specialised per sample type (codec_lvl_tmpl.h) ------- */
 typedef struct iquant {
   int64_t step, h;  /* quantization: (|r| + h) / step, h = (step - 1) / 2 */
   uint64_t mul;     /* with fast: (a * mul) >> ksh == a / step for 0 <= a < 2^24 */
@@ -256,60 +240,19 @@ static void iquant_init(iquant *e, const coder *c) {
   }
 }
 
-/* Codes sample o against prediction p into bytes[*nb] (escapes into esc); returns the
- * reconstructed sample. The state lives in the caller's locals: every byte stored may alias
- * anything the compiler would otherwise have to reload. */
-/* mode 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit samples, where
+/* enc_levels_T and dec_levels_T of each integer type (tree/codec_tmpl.h); quantization mode
+ * 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit samples, where
  * a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
-static inline __attribute__((always_inline)) int64_t ienc_put(const iquant *e, int mode,
-                                                              uint8_t *bytes, size_t *nb,
-                                                              file_wbuf *esc, int64_t o,
-                                                              int64_t p) {
-  int64_t r = o - p, q = r, rec = o;
-  if (mode != 0) {
-    int64_t a = (r < 0 ? -r : r) + e->h;
-    /* |r| <= 2^32 for every integer type */
-    if (mode == 1 || (e->fast && a < ((int64_t)1 << 24)))
-      q = (int64_t)(((uint64_t)a * e->mul) >> e->ksh);
-    else
-      q = a / e->step;
-    if (r < 0) q = -q;
-    rec = p + q * e->step;
-    rec = rec < e->tmin ? e->tmin : rec > e->tmax ? e->tmax : rec;
-  }
-  uint64_t z = ((uint64_t)q << 1) ^ (uint64_t)(q >> 63);
-  if (z < 255) bytes[(*nb)++] = (uint8_t)z;
-  else {
-    bytes[(*nb)++] = 255;
-    for (z -= 255; z >= 0x80; z >>= 7) file_wbuf_u8(esc, (uint8_t)(z | 0x80));
-    file_wbuf_u8(esc, (uint8_t)z);
-  }
-  return rec;
-}
-
-/* a prediction on the lattice of a node's children */
-static inline int64_t predict(const tree_corners_i *k, const tree_box *b, int64_t x, int64_t y,
-                              int64_t z) {
-  return k->wide ? tree_interp_point_i(k, b, x, y, z)
-                 : tree_interp_at(k, x - b->x0, y - b->y0, z - b->z0);
-}
-
-/* enc_levels_T of each integer type (tree/codec_tmpl.h) */
 #define NAME(f) TREE_CAT(f, T)
 #define T uint8_t
-#define ACC int32_t
 #include "tree/codec_tmpl.h"
 #define T int8_t
-#define ACC int32_t
 #include "tree/codec_tmpl.h"
 #define T uint16_t
-#define ACC int32_t
 #include "tree/codec_tmpl.h"
 #define T int16_t
-#define ACC int32_t
 #include "tree/codec_tmpl.h"
 #define T int32_t
-#define ACC int64_t
 #include "tree/codec_tmpl.h"
 
 static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
@@ -328,56 +271,162 @@ static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
   return HOCT_OK;
 }
 
+static void put_varint(file_wbuf *b, uint64_t v) {
+  while (v >= 0x80) {
+    file_wbuf_u8(b, (uint8_t)(v | 0x80));
+    v >>= 7;
+  }
+  file_wbuf_u8(b, (uint8_t)v);
+}
+
+static uint64_t get_varint(file_rbuf *r) {
+  uint64_t v = 0;
+  for (int shift = 0; shift < 64; shift += 7) {
+    uint8_t b = file_rbuf_u8(r);
+    v |= (uint64_t)(b & 0x7f) << shift;
+    if (!(b & 0x80)) return v;
+  }
+  r->failed = 1;
+  return 0;
+}
+
+/* Frequencies summing to CX_M from the counts of one context, every seen token >= 1. */
+static void normalize(const uint32_t *cnt, uint16_t *f) {
+  uint64_t tot = 0;
+  for (int s = 0; s < CX_NSYM; s++) tot += cnt[s];
+  uint32_t sum = 0;
+  int best = 0;
+  for (int s = 0; s < CX_NSYM; s++) {
+    f[s] = 0;
+    if (!cnt[s]) continue;
+    uint64_t v = (uint64_t)cnt[s] * CX_M / tot;
+    f[s] = (uint16_t)(v ? v : 1);
+    sum += f[s];
+    if (cnt[s] > cnt[best]) best = s;
+  }
+  if (sum < CX_M) f[best] = (uint16_t)(f[best] + (CX_M - sum));
+  while (sum > CX_M) { /* at most CX_NSYM tokens were raised to 1 */
+    int m = -1;
+    for (int s = 0; s < CX_NSYM; s++)
+      if (f[s] > 1 && (m < 0 || f[s] > f[m])) m = s;
+    f[m]--;
+    sum--;
+  }
+}
+
+static void tab_starts(cx_tab *tb, int ctx) {
+  uint32_t a = 0;
+  for (int s = 0; s < CX_NSYM; s++) {
+    tb->start[ctx][s] = (uint16_t)a;
+    a += tb->freq[ctx][s];
+  }
+}
+
+/* The section: u64 corner count; u64 cubic flags; u64 size + the tables; u64 size + the
+ * rANS bytes; u64 size + the raw bits. */
+static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_error *err) {
+  cx_tab *tb = util_calloc(1, sizeof *tb);
+  unsigned char *rb = util_malloc((size_t)count * 2 + 16);
+  file_wbuf tabs = {0};
+  if (!tb || !rb) {
+    free(tb);
+    free(rb);
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  for (int c = 0; c < CX_NCTX; c++) {
+    const uint32_t *h = u->hist + (size_t)c * CX_NSYM;
+    int last = -1;
+    for (int s = 0; s < CX_NSYM; s++)
+      if (h[s]) last = s;
+    if (last < 0) {
+      put_varint(&tabs, 0);
+      continue;
+    }
+    tb->used[c] = 1;
+    normalize(h, tb->freq[c]);
+    tab_starts(tb, c);
+    put_varint(&tabs, (uint64_t)last + 1);
+    for (int s = 0; s <= last; s++) put_varint(&tabs, tb->freq[c][s]);
+  }
+  /* backwards; q = (x * rcp) >> (31 + sh), rcp = ceil(2^(31 + sh) / f), sh = ceil(log2 f),
+   * is x / f for every x < 2^31, and x < 2^19 f after the renormalisation */
+  uint32_t x = CX_L;
+  unsigned char *p = rb + (size_t)count * 2 + 16;
+  for (int64_t i = count - 1; i >= 0; i--) {
+    int c = u->ctxs[i], s = u->toks[i];
+    uint32_t f = tb->freq[c][s];
+    uint32_t xmax = ((CX_L >> CX_PB) << 8) * f;
+    while (x >= xmax) {
+      *--p = (unsigned char)x;
+      x >>= 8;
+    }
+    int sh = cx_bitlen(f - 1);
+    uint64_t rcp = ((((uint64_t)1 << (31 + sh)) + f - 1) / f);
+    uint32_t q = (uint32_t)(((uint64_t)x * rcp) >> (31 + sh));
+    x = (q << CX_PB) + (x - q * f) + tb->start[c][s];
+  }
+  p -= 4;
+  p[0] = (unsigned char)x;
+  p[1] = (unsigned char)(x >> 8);
+  p[2] = (unsigned char)(x >> 16);
+  p[3] = (unsigned char)(x >> 24);
+  size_t rlen = (size_t)(rb + (size_t)count * 2 + 16 - p);
+  file_wbuf *out = &t->sec_corners;
+  file_wbuf_u64(out, (uint64_t)count);
+  file_wbuf_u64(out, u->cubic);
+  file_wbuf_u64(out, (uint64_t)tabs.len);
+  file_wbuf_bytes(out, tabs.data, tabs.len);
+  file_wbuf_u64(out, (uint64_t)rlen);
+  file_wbuf_bytes(out, p, rlen);
+  file_wbuf_u64(out, (uint64_t)u->bits.len);
+  file_wbuf_bytes(out, u->bits.data, u->bits.len);
+  int failed = tabs.failed || u->bits.failed || out->failed;
+  file_wbuf_free(&tabs);
+  free(tb);
+  free(rb);
+  return failed ? hoct_fail(err, HOCT_ERR_NOMEM, "out of memory") : HOCT_OK;
+}
+
 hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err) {
+  (void)level;
   coder c;
   hoct_status st = coder_init(&c, t, err);
   if (st) return st;
   c.orig = vol;
-  const unsigned char *bytes;
-  size_t nbytes;
-  unsigned char *ibytes = NULL;
-  if (vol->type != HOCT_FLOAT32) {
+  cx_run u;
+  memset(&u, 0, sizeof u);
+  size_t n = (size_t)hoct_volume_count(vol);
+  u.toks = util_malloc(n);
+  u.ctxs = util_malloc(n);
+  u.hist = util_calloc((size_t)CX_NCTX * CX_NSYM, sizeof *u.hist);
+  u.bw.out = &u.bits;
+  if (!u.toks || !u.ctxs || !u.hist) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  int64_t count = 0;
+  if (!st && vol->type != HOCT_FLOAT32) {
     iquant q;
     iquant_init(&q, &c);
-    ibytes = util_malloc((size_t)hoct_volume_count(vol));
-    if (!ibytes) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
     switch (vol->type) {
-    case HOCT_UINT8: nbytes = enc_levels_uint8_t(t, vol->data, &q, ibytes, &c.esc); break;
-    case HOCT_INT8: nbytes = enc_levels_int8_t(t, vol->data, &q, ibytes, &c.esc); break;
-    case HOCT_UINT16: nbytes = enc_levels_uint16_t(t, vol->data, &q, ibytes, &c.esc); break;
-    case HOCT_INT16: nbytes = enc_levels_int16_t(t, vol->data, &q, ibytes, &c.esc); break;
-    default: nbytes = enc_levels_int32_t(t, vol->data, &q, ibytes, &c.esc); break;
+    case HOCT_UINT8: count = enc_levels_uint8_t(t, vol->data, &q, &u); break;
+    case HOCT_INT8: count = enc_levels_int8_t(t, vol->data, &q, &u); break;
+    case HOCT_UINT16: count = enc_levels_uint16_t(t, vol->data, &q, &u); break;
+    case HOCT_INT16: count = enc_levels_int16_t(t, vol->data, &q, &u); break;
+    default: count = enc_levels_int32_t(t, vol->data, &q, &u); break;
     }
-    t->stored_samples = (int64_t)nbytes;
-    bytes = ibytes;
-  } else {
+    t->stored_samples = count;
+  } else if (!st) {
+    c.run = &u;
     run_levels(&c);
-    bytes = c.bytes.data;
-    nbytes = c.bytes.len;
-  }
-  file_wbuf *out = &t->sec_corners;
-  file_wbuf_u64(out, (uint64_t)t->stored_samples);
-  file_wbuf_u64(out, (uint64_t)c.esc.len);
-  file_wbuf tmp = {0};
-  st = file_zstd_compress(&tmp, bytes, nbytes, level, err);
-  if (!st) {
-    file_wbuf_u64(out, (uint64_t)tmp.len);
-    file_wbuf_bytes(out, tmp.data, tmp.len);
-    tmp.len = 0;
-    st = file_zstd_compress(&tmp, c.esc.data, c.esc.len, level, err);
+    count = u.n;
   }
   if (!st) {
-    file_wbuf_u64(out, (uint64_t)tmp.len);
-    file_wbuf_bytes(out, tmp.data, tmp.len);
+    cx_bitw_flush(&u.bw);
+    st = write_section(t, &u, count, err);
   }
-  int failed = c.bytes.failed || c.esc.failed || out->failed;
-  file_wbuf_free(&tmp);
-  file_wbuf_free(&c.bytes);
-  file_wbuf_free(&c.esc);
-  free(ibytes);
-  if (st) return st;
-  if (failed) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  return HOCT_OK;
+  file_wbuf_free(&u.bits);
+  free(u.toks);
+  free(u.ctxs);
+  free(u.hist);
+  return st;
 }
 
 /* The decoder knows how many corners the structure implies before it reads them. */
@@ -395,16 +444,44 @@ static int64_t count_corners(hoct_tree *t) {
   return c.count;
 }
 
+/* The tables (every used context's frequencies sum to CX_M) and their lookup. */
+static int read_tables(const unsigned char *p, size_t n, cx_tab *tb, uint8_t *lut) {
+  file_rbuf r;
+  file_rbuf_init(&r, p, n);
+  for (int c = 0; c < CX_NCTX; c++) {
+    uint64_t ns = get_varint(&r);
+    if (r.failed || ns > CX_NSYM) return 0;
+    if (!ns) continue;
+    uint32_t sum = 0;
+    for (uint64_t s = 0; s < ns; s++) {
+      uint64_t f = get_varint(&r);
+      if (r.failed || f > CX_M) return 0;
+      tb->freq[c][s] = (uint16_t)f;
+      sum += (uint32_t)f;
+      if (sum > CX_M) return 0;
+    }
+    if (sum != CX_M) return 0;
+    tb->used[c] = 1;
+    tab_starts(tb, c);
+    for (int s = 0; s < CX_NSYM; s++)
+      if (tb->freq[c][s])
+        memset(lut + (size_t)c * CX_M + tb->start[c][s], s, tb->freq[c][s]);
+  }
+  return r.pos == n;
+}
+
 hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err) {
   file_rbuf r;
   file_rbuf_init(&r, data, n);
-  uint64_t count = file_rbuf_u64(&r), esc_len = file_rbuf_u64(&r);
+  uint64_t count = file_rbuf_u64(&r), cubic = file_rbuf_u64(&r);
+  uint64_t tlen = file_rbuf_u64(&r);
+  const unsigned char *tp = file_rbuf_bytes(&r, r.failed || tlen > n ? 0 : (size_t)tlen);
+  uint64_t rlen = file_rbuf_u64(&r);
+  const unsigned char *rp = file_rbuf_bytes(&r, r.failed || rlen > n ? 0 : (size_t)rlen);
   uint64_t blen = file_rbuf_u64(&r);
-  const unsigned char *bz = file_rbuf_bytes(&r, r.failed ? 0 : (size_t)(blen <= n ? blen : n + 1));
-  uint64_t elen = file_rbuf_u64(&r);
-  const unsigned char *ez = file_rbuf_bytes(&r, r.failed ? 0 : (size_t)(elen <= n ? elen : n + 1));
-  if (r.failed || !bz || !ez || r.pos != n)
+  const unsigned char *bp = file_rbuf_bytes(&r, r.failed || blen > n ? 0 : (size_t)blen);
+  if (r.failed || tlen > n || rlen > n || blen > n || !tp || !rp || !bp || r.pos != n || rlen < 4)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
   int64_t expect = count_corners(t);
   if (expect < 0) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
@@ -412,27 +489,60 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     return hoct_fail(err, HOCT_ERR_CORRUPT,
                      "%s: corner section holds %llu samples, the structure needs %lld", what,
                      (unsigned long long)count, (long long)expect);
-  if (esc_len > 10 * count)
-    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner escape stream too long", what);
-  coder c;
-  hoct_status st = coder_init(&c, t, err);
-  if (st) return st;
-  unsigned char *bytes = util_malloc(count ? count : 1), *esc = util_malloc(esc_len ? esc_len : 1);
-  if (!bytes || !esc) {
-    free(bytes);
-    free(esc);
+  if (t->L < 64 && (cubic >> t->L) != 0)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
+  cx_tab *tb = util_calloc(1, sizeof *tb);
+  uint8_t *lut = util_calloc((size_t)CX_NCTX * CX_M, 1);
+  if (!tb || !lut) {
+    free(tb);
+    free(lut);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  st = file_zstd_decompress(bz, blen, bytes, count, what, err);
-  if (!st) st = file_zstd_decompress(ez, elen, esc, esc_len, what, err);
+  hoct_status st = HOCT_OK;
+  if (!read_tables(tp, (size_t)tlen, tb, lut))
+    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's code tables are damaged", what);
+  coder c;
+  if (!st) st = coder_init(&c, t, err);
   if (!st) {
-    c.bp = bytes; c.bn = count; c.ep = esc; c.en = esc_len;
-    run_levels(&c);
-    if (c.failed || c.bi != c.bn || c.ei != c.en)
+    cx_run u;
+    memset(&u, 0, sizeof u);
+    u.tab = tb;
+    u.lut = lut;
+    u.cubic = cubic;
+    u.d.x = (uint32_t)rp[0] | (uint32_t)rp[1] << 8 | (uint32_t)rp[2] << 16 | (uint32_t)rp[3] << 24;
+    u.d.p = rp + 4;
+    u.d.end = rp + rlen;
+    u.br.p = bp;
+    u.br.end = bp + blen;
+    int64_t got = 0;
+    if (u.d.x < CX_L) u.d.failed = 1;
+    if (!u.d.failed) {
+      if (t->geom.type != HOCT_FLOAT32) {
+        iquant q;
+        iquant_init(&q, &c);
+        switch (t->geom.type) {
+        case HOCT_UINT8: got = dec_levels_uint8_t(t, NULL, &q, &u); break;
+        case HOCT_INT8: got = dec_levels_int8_t(t, NULL, &q, &u); break;
+        case HOCT_UINT16: got = dec_levels_uint16_t(t, NULL, &q, &u); break;
+        case HOCT_INT16: got = dec_levels_int16_t(t, NULL, &q, &u); break;
+        default: got = dec_levels_int32_t(t, NULL, &q, &u); break;
+        }
+        t->stored_samples = got;
+      } else {
+        c.run = &u;
+        run_levels(&c);
+        got = u.n;
+        if (c.failed) u.d.failed = 1;
+      }
+    }
+    /* the stream ends where the encoder began: the state back at L, every byte used, the
+     * raw bits used up to their last byte's zero padding */
+    if (u.d.failed || u.br.failed || got != (int64_t)count || u.d.x != CX_L || u.d.p != u.d.end ||
+        u.br.p != u.br.end || u.br.acc != 0)
       st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner samples do not decode", what);
   }
-  free(bytes);
-  free(esc);
+  free(tb);
+  free(lut);
   return st;
 }
 

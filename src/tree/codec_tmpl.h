@@ -1,24 +1,66 @@
 /* The corner coder of one integer sample type (codec.c), included by codec.c once per type.
- * Placeholders (#defined by the includer; #undef'd at the end): T, the sample type; ACC, which
- * holds sums of 8 corners (int32_t for up to 16 bits, else int64_t); NAME(f), f suffixed with
- * the type. */
+ * Placeholders (#defined by the includer; #undef'd at the end): T, the sample type; NAME(f),
+ * f suffixed with the type. */
 
-#define MODE 0
-#define ENAME NAME(enc_exact)
-#include "tree/codec_enc_tmpl.h"
-#define MODE 1
-#define ENAME NAME(enc_quant)
-#include "tree/codec_enc_tmpl.h"
-#define MODE 2
-#define ENAME NAME(enc_wide)
-#include "tree/codec_enc_tmpl.h"
-
-/* the fastest of the three that is exact for q */
-static size_t NAME(enc_levels)(hoct_tree *t, const void *orig, const iquant *q,
-                               uint8_t *bytes, file_wbuf *esc) {
-  if (q->step == 1) return NAME(enc_exact)(t, orig, q, bytes, esc);
-  if (q->fast && sizeof(T) <= 2) return NAME(enc_quant)(t, orig, q, bytes, esc);
-  return NAME(enc_wide)(t, orig, q, bytes, esc);
+/* Whether level l predicts its edge midpoints better by the cubic than by the linear
+ * interpolation: the sums of |residual| of the two, measured on the original samples at the
+ * edges where the cubic applies (every node of a small level, every fourth of a large one). */
+static int NAME(prefer_cubic)(const hoct_tree *t, const T *orig, int l) {
+  const tree_level *lv = &t->lv[l];
+  const uint8_t *w = t->written;
+  const int64_t dims[3] = {t->geom.dims[0], t->geom.dims[1], t->geom.dims[2]};
+  const int64_t st[3] = {1, dims[0], dims[0] * dims[1]};
+  const int64_t s = lv->size, half = s / 2;
+  const int sub = lv->count > 4096 ? 3 : 0;
+  uint64_t clin = 0, ccub = 0;
+  int64_t idx = 0;
+  for (int64_t k = 0; k < lv->n[2]; k++)
+    for (int64_t j = 0; j < lv->n[1]; j++)
+      for (int64_t i = 0; i < lv->n[0]; i++, idx++) {
+        if ((idx & sub) || !tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;
+        const int64_t lo[3] = {i * s, j * s, k * s};
+        if (lo[0] + s > dims[0] - 1 || lo[1] + s > dims[1] - 1 || lo[2] + s > dims[2] - 1)
+          continue;
+        const int64_t base = lo[0] + st[1] * lo[1] + st[2] * lo[2];
+        for (int p = 0; p < 12; p++) {
+          const signed char *pt = lv_pts[p];
+          int a = pt[0] == 1 ? 0 : pt[1] == 1 ? 1 : 2;
+          int64_t ix = base;
+          for (int b = 0; b < 3; b++) ix += pt[b] * half * st[b];
+          int64_t m = lo[a] + half, hs = half * st[a];
+          if (m - 3 * half < 0 || m + 3 * half > dims[a] - 1 || !w[ix - 3 * hs] || !w[ix + 3 * hs])
+            continue;
+          int64_t o = orig[ix], va = orig[ix - hs], vb = orig[ix + hs];
+          int64_t lin = (va + vb + 1) >> 1;
+          int64_t cub = (9 * (va + vb) - (int64_t)orig[ix - 3 * hs] - (int64_t)orig[ix + 3 * hs] + 8) >> 4;
+          clin += (uint64_t)(o > lin ? o - lin : lin - o);
+          ccub += (uint64_t)(o > cub ? o - cub : cub - o);
+        }
+      }
+  return ccub < clin;
 }
-#undef ACC
+
+#define DEC 0
+#define MODE 0
+#define LNAME NAME(enc_exact)
+#include "tree/codec_lvl_tmpl.h"
+#define DEC 0
+#define MODE 1
+#define LNAME NAME(enc_quant)
+#include "tree/codec_lvl_tmpl.h"
+#define DEC 0
+#define MODE 2
+#define LNAME NAME(enc_wide)
+#include "tree/codec_lvl_tmpl.h"
+#define DEC 1
+#define MODE 0
+#define LNAME NAME(dec_levels)
+#include "tree/codec_lvl_tmpl.h"
+
+/* the fastest of the three encoders that is exact for q */
+static int64_t NAME(enc_levels)(hoct_tree *t, const void *orig, const iquant *q, cx_run *run) {
+  if (q->step == 1) return NAME(enc_exact)(t, orig, q, run);
+  if (q->fast && sizeof(T) <= 2) return NAME(enc_quant)(t, orig, q, run);
+  return NAME(enc_wide)(t, orig, q, run);
+}
 #undef T

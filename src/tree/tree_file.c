@@ -345,13 +345,9 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
   if (!st) {
     file_rbuf c;
     file_rbuf_init(&c, cs->data, cs->size);
-    uint64_t count = file_rbuf_u64(&c);
-    file_rbuf_u64(&c); /* the escape stream's length, checked by the codec */
-    uint64_t blen = file_rbuf_u64(&c);
-    if (c.failed || count > 8 + 19 * (nbits - terminals) || blen > file_rbuf_left(&c))
+    uint64_t count = file_rbuf_u64(&c); /* the rest is checked by the codec */
+    if (c.failed || count > 8 + 19 * (nbits - terminals))
       st = inconsistent(t, path, "corner section does not match the structure", err);
-    else
-      st = frame_ok(t, cs->data + c.pos, (size_t)blen, count, path, "corner section", err);
   }
   if (st) {
     free(bits);
