@@ -28,6 +28,7 @@ typedef struct cx_run {
   cx_dec d;
   cx_bitr br;
   uint64_t cubic;    /* bit l: level l predicts edge midpoints by the cubic */
+  uint64_t facex;    /* bit l: level l's face centres less their corners' curvature */
   int64_t n;         /* float32 path: points coded */
   uint64_t q1, q2;   /* float32 path: the last residual magnitudes */
 } cx_run;
@@ -243,6 +244,7 @@ static void iquant_init(iquant *e, const coder *c) {
 /* enc_levels_T and dec_levels_T of each integer type (tree/codec_tmpl.h); quantization mode
  * 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit samples, where
  * a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
+
 #define NAME(f) TREE_CAT(f, T)
 #define T uint8_t
 #include "tree/codec_tmpl.h"
@@ -322,7 +324,7 @@ static void tab_starts(cx_tab *tb, int ctx) {
   }
 }
 
-/* The section: u64 corner count; u64 cubic flags; u64 size + the tables; u64 size + the
+/* The section: u64 corner count; u64 cubic flags; u64 face flags; u64 size + the tables; u64 size + the
  * rANS bytes; u64 size + the raw bits. */
 static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_error *err) {
   cx_tab *tb = util_calloc(1, sizeof *tb);
@@ -374,6 +376,7 @@ static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_er
   file_wbuf *out = &t->sec_corners;
   file_wbuf_u64(out, (uint64_t)count);
   file_wbuf_u64(out, u->cubic);
+  file_wbuf_u64(out, u->facex);
   file_wbuf_u64(out, (uint64_t)tabs.len);
   file_wbuf_bytes(out, tabs.data, tabs.len);
   file_wbuf_u64(out, (uint64_t)rlen);
@@ -474,7 +477,7 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err) {
   file_rbuf r;
   file_rbuf_init(&r, data, n);
-  uint64_t count = file_rbuf_u64(&r), cubic = file_rbuf_u64(&r);
+  uint64_t count = file_rbuf_u64(&r), cubic = file_rbuf_u64(&r), facex = file_rbuf_u64(&r);
   uint64_t tlen = file_rbuf_u64(&r);
   const unsigned char *tp = file_rbuf_bytes(&r, r.failed || tlen > n ? 0 : (size_t)tlen);
   uint64_t rlen = file_rbuf_u64(&r);
@@ -489,7 +492,7 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     return hoct_fail(err, HOCT_ERR_CORRUPT,
                      "%s: corner section holds %llu samples, the structure needs %lld", what,
                      (unsigned long long)count, (long long)expect);
-  if (t->L < 64 && (cubic >> t->L) != 0)
+  if (t->L < 64 && ((cubic | facex) >> t->L) != 0)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
   cx_tab *tb = util_calloc(1, sizeof *tb);
   uint8_t *lut = util_calloc((size_t)CX_NCTX * CX_M, 1);
@@ -509,6 +512,7 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     u.tab = tb;
     u.lut = lut;
     u.cubic = cubic;
+    u.facex = facex;
     u.d.x = (uint32_t)rp[0] | (uint32_t)rp[1] << 8 | (uint32_t)rp[2] << 16 | (uint32_t)rp[3] << 24;
     u.d.p = rp + 4;
     u.d.end = rp + rlen;

@@ -10,9 +10,10 @@
  * level's cubic flag is set and the points 3 half-steps out on both sides are coded, the
  * cubic (-a + 9 b + 9 c - d) / 16; a face centre averages the linear interpolations along
  * its two in-face axes between the (already coded) edge midpoints; the centre those along all
- * three axes between the face centres. The context: the level class, the point class and the
- * local activity (the differences the prediction spans, in steps, plus the last two
- * residuals' magnitudes). */
+ * three axes between the face centres. Where the level's face flag is set, a face centre
+ * takes off the curvature its 4 corners show: (e1 + e2 + e3 + e4) / 2 - (c1 + c2 + c3 + c4)
+ * / 4, exact for quadratics along the axes. The context: the level class, the point class
+ * and the local activity (the differences the prediction spans, in steps). */
 
 static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *run) {
   const iquant qz = *quant;
@@ -22,7 +23,6 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
   const int64_t nxy = nx * ny;
   const int64_t dims[3] = {nx, ny, nz}, st[3] = {1, nx, nxy};
   const int sb = cx_bitlen((uint64_t)qz.step) - 1;
-  uint64_t q1 = 0, q2 = 0; /* the last two residual magnitudes */
   int64_t count = 0;
 #if DEC
   cx_dec d = run->d;
@@ -59,8 +59,6 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
     rec_ = rec_ < qz.tmin ? qz.tmin : rec_ > qz.tmax ? qz.tmax : rec_;                     \
     dec[IX] = (T)rec_;                                                                     \
     w[IX] = 1;                                                                             \
-    q2 = q1;                                                                               \
-    q1 = z_ >> 1;                                                                          \
     count++;                                                                               \
   } while (0)
 #else
@@ -89,8 +87,6 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
     toks[count] = (uint8_t)tok_;                                                           \
     ctxs[count] = (uint8_t)ctx_;                                                           \
     hist[ctx_ * CX_NSYM + tok_]++;                                                         \
-    q2 = q1;                                                                               \
-    q1 = z_ >> 1;                                                                          \
     count++;                                                                               \
   } while (0)
 #endif
@@ -100,17 +96,18 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
   for (int q = 0; q < 8; q++) {
     int64_t ix = (q & 1 ? r.x1 : r.x0) + nx * (q & 2 ? r.y1 : r.y0) + nxy * (q & 4 ? r.z1 : r.z0);
     if (w[ix]) continue;
-    LV_CODE(ix, 0, cx_ctx(2, 0, 2 * (q1 + q2)));
+    LV_CODE(ix, 0, cx_ctx(2, 0, (uint64_t)1 << 20));
   }
   for (int l = 0; l < t->L; l++) {
     const tree_level *lv = &t->lv[l];
     const int64_t s = lv->size, half = s / 2;
     const int lc = s == 2 ? 0 : s == 4 ? 1 : 2;
 #if DEC
-    const int cubic = (int)((run->cubic >> l) & 1);
+    const int cubic = (int)((run->cubic >> l) & 1), facex = (int)((run->facex >> l) & 1);
 #else
-    const int cubic = NAME(prefer_cubic)(t, orig, l);
+    const int pick = NAME(prefer)(t, orig, l), cubic = pick & 1, facex = pick >> 1 & 1;
     if (cubic) run->cubic |= (uint64_t)1 << l;
+    if (facex) run->facex |= (uint64_t)1 << l;
 #endif
     int64_t idx = 0;
     for (int64_t k = 0; k < lv->n[2]; k++)
@@ -160,11 +157,19 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
                       w[ix + h3])
                     pred = (9 * sum - (int64_t)dec[ix - h3] - (int64_t)dec[ix + h3] + 8) >> 4;
                 }
-              } else if (nodd == 2)
+              } else if (nodd == 2) {
                 pred = (sum + 2) >> 2;
+                if (facex) { /* less the curvature the face's corners show */
+                  const int a = pt[0] == 1 ? 0 : 1, b = pt[2] == 1 ? 2 : 1;
+                  const int64_t ha = hs[a], hb = hs[b];
+                  int64_t cs = (int64_t)dec[ix - ha - hb] + dec[ix - ha + hb] +
+                               dec[ix + ha - hb] + dec[ix + ha + hb];
+                  pred = (2 * sum - cs + 2) >> 2;
+                }
+              }
               else
                 pred = fdiv64(sum + 3, 6);
-              LV_CODE(ix, pred, cx_ctx(lc, (int)nodd - 1, (act >> sb) + 2 * (q1 + q2)));
+              LV_CODE(ix, pred, cx_ctx(lc, (int)nodd - 1, act >> sb));
             } else {
               /* a clipped node: the interpolation with the box's own weights */
               util_i128 num = 0, den = 0;
@@ -179,7 +184,7 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
               /* den = sum of the axes' extents: the average of the axes' interpolations
                * weighted by extent (an integer rounding of it) */
               int64_t pred = (int64_t)fdiv128(2 * num + den, 2 * den);
-              LV_CODE(ix, pred, cx_ctx(lc, (int)nodd - 1, (act >> sb) + 2 * (q1 + q2)));
+              LV_CODE(ix, pred, cx_ctx(lc, (int)nodd - 1, act >> sb));
             }
           }
 #if DEC

@@ -2,17 +2,21 @@
  * Placeholders (#defined by the includer; #undef'd at the end): T, the sample type; NAME(f),
  * f suffixed with the type. */
 
-/* Whether level l predicts its edge midpoints better by the cubic than by the linear
- * interpolation: the sums of |residual| of the two, measured on the original samples at the
- * edges where the cubic applies (every node of a small level, every fourth of a large one). */
-static int NAME(prefer_cubic)(const hoct_tree *t, const T *orig, int l) {
+/* The predictors level l codes with: bit 0, the cubic for edge midpoints; bit 1, the face
+ * centres less their corners' curvature. Each chosen by the sum of |residual| of the two
+ * candidates where both apply (every node of a small level, every fourth of a large one):
+ * measured against the original samples, from the decoded coarser samples (corners) and the
+ * original ones of this level (edge midpoints). (An allowance for the quantization of the
+ * edge midpoints, measured, chose worse on some scans and better on others.) */
+static int NAME(prefer)(const hoct_tree *t, const T *orig, int l) {
+  const T *dec = (const T *)t->decoded->data;
   const tree_level *lv = &t->lv[l];
   const uint8_t *w = t->written;
   const int64_t dims[3] = {t->geom.dims[0], t->geom.dims[1], t->geom.dims[2]};
   const int64_t st[3] = {1, dims[0], dims[0] * dims[1]};
   const int64_t s = lv->size, half = s / 2;
   const int sub = lv->count > 4096 ? 3 : 0;
-  uint64_t clin = 0, ccub = 0;
+  uint64_t clin = 0, ccub = 0, cf0 = 0, cf1 = 0;
   int64_t idx = 0;
   for (int64_t k = 0; k < lv->n[2]; k++)
     for (int64_t j = 0; j < lv->n[1]; j++)
@@ -22,22 +26,34 @@ static int NAME(prefer_cubic)(const hoct_tree *t, const T *orig, int l) {
         if (lo[0] + s > dims[0] - 1 || lo[1] + s > dims[1] - 1 || lo[2] + s > dims[2] - 1)
           continue;
         const int64_t base = lo[0] + st[1] * lo[1] + st[2] * lo[2];
-        for (int p = 0; p < 12; p++) {
+        for (int p = 0; p < 18; p++) {
           const signed char *pt = lv_pts[p];
-          int a = pt[0] == 1 ? 0 : pt[1] == 1 ? 1 : 2;
           int64_t ix = base;
           for (int b = 0; b < 3; b++) ix += pt[b] * half * st[b];
+          int64_t o = orig[ix];
+          if (p >= 12) { /* a face centre, from the original edge midpoints and corners */
+            const int a = pt[0] == 1 ? 0 : 1, b = pt[2] == 1 ? 2 : 1;
+            const int64_t ha = half * st[a], hb = half * st[b];
+            int64_t sum = (int64_t)orig[ix - ha] + orig[ix + ha] + orig[ix - hb] + orig[ix + hb];
+            int64_t cs = (int64_t)dec[ix - ha - hb] + dec[ix - ha + hb] + dec[ix + ha - hb] +
+                         dec[ix + ha + hb];
+            int64_t f0 = (sum + 2) >> 2, f1 = (2 * sum - cs + 2) >> 2;
+            cf0 += (uint64_t)(o > f0 ? o - f0 : f0 - o);
+            cf1 += (uint64_t)(o > f1 ? o - f1 : f1 - o);
+            continue;
+          }
+          int a = pt[0] == 1 ? 0 : pt[1] == 1 ? 1 : 2;
           int64_t m = lo[a] + half, hs = half * st[a];
           if (m - 3 * half < 0 || m + 3 * half > dims[a] - 1 || !w[ix - 3 * hs] || !w[ix + 3 * hs])
             continue;
-          int64_t o = orig[ix], va = orig[ix - hs], vb = orig[ix + hs];
+          int64_t va = dec[ix - hs], vb = dec[ix + hs];
           int64_t lin = (va + vb + 1) >> 1;
-          int64_t cub = (9 * (va + vb) - (int64_t)orig[ix - 3 * hs] - (int64_t)orig[ix + 3 * hs] + 8) >> 4;
+          int64_t cub = (9 * (va + vb) - (int64_t)dec[ix - 3 * hs] - (int64_t)dec[ix + 3 * hs] + 8) >> 4;
           clin += (uint64_t)(o > lin ? o - lin : lin - o);
           ccub += (uint64_t)(o > cub ? o - cub : cub - o);
         }
       }
-  return ccub < clin;
+  return (ccub < clin) | (cf1 < cf0) << 1;
 }
 
 #define DEC 0
