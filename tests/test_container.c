@@ -255,7 +255,7 @@ static void check_sealed(const char *path, const unsigned char *orig, size_t n,
 }
 
 #define ENTRY(b, i) ((b) + FILE_CONTAINER_HEADER_SIZE + (size_t)(i) * FILE_CONTAINER_ENTRY_SIZE)
-static void ed_newer(unsigned char *b, size_t n) { set_u32(b + 8, 2); reseal(b, n, 4); }
+static void ed_newer(unsigned char *b, size_t n) { set_u32(b + 8, FILE_CONTAINER_VERSION + 1); reseal(b, n, 4); }
 static void ed_v0(unsigned char *b, size_t n) { set_u32(b + 8, 0); reseal(b, n, 4); }
 static void ed_count65(unsigned char *b, size_t n) { set_u32(b + 12, 65); reseal(b, n, 65); }
 static void ed_counthuge(unsigned char *b, size_t n) { set_u32(b + 12, 0xffffffffu); reseal(b, n, 0); }
@@ -292,7 +292,7 @@ static void test_hostile(void) {
   write_small(good);
   size_t n;
   unsigned char *orig = slurp(good, &n);
-  check_sealed(p, orig, n, ed_newer, HOCT_ERR_UNSUPPORTED, "made by a newer hoct, format version 2");
+  check_sealed(p, orig, n, ed_newer, HOCT_ERR_UNSUPPORTED, "made by a newer hoct, format version 3");
   check_sealed(p, orig, n, ed_v0, HOCT_ERR_FORMAT, "unknown format version 0");
   check_sealed(p, orig, n, ed_count65, HOCT_ERR_CORRUPT, "65 sections");
   check_sealed(p, orig, n, ed_counthuge, HOCT_ERR_CORRUPT, "4294967295 sections");

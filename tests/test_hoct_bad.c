@@ -116,6 +116,57 @@ int main(void) {
       free(copy);
     }
     printf("u=%d: hostile sections: %d refused, %d consistent and decoded\n", u, refused, loaded);
+
+    /* the corner section (tables, rANS bytes, raw bits): every byte changed and the section
+     * cut, sealed again; each is refused, or consistent by chance and decodes */
+    int corn = -1;
+    for (int s = 0; s < c.count; s++)
+      if (c.sec[s].tag == FILE_TAG('C', 'O', 'R', 'N')) corn = s;
+    CHECK(corn >= 0);
+    size_t csz = (size_t)c.sec[corn].size;
+    unsigned char *cc = malloc(csz + 1);
+    int crefused = 0, cloaded = 0, ccut = 0;
+    /* (each write is an atomic, synced one: the cuts step by 5 bytes to keep this fast) */
+    for (size_t i = 0; i < 2 * csz; i += i < csz ? 1 : 5) {
+      memcpy(cc, c.sec[corn].data, csz);
+      size_t nsz = csz;
+      if (i < csz) cc[i] ^= (unsigned char)(1u << (i % 8));
+      else nsz = i - csz;
+      file_section secs[FILE_CONTAINER_MAX_SECTIONS];
+      memcpy(secs, c.sec, sizeof(file_section) * (size_t)c.count);
+      secs[corn].data = cc;
+      secs[corn].size = nsz;
+      REQUIRE_OK(file_container_write(bad, c.version, secs, c.count, &err), err);
+      hoct_tree *h = NULL;
+      hoct_error e2 = {0};
+      if (hoct_tree_load(bad, &h, &e2) == HOCT_OK) {
+        hoct_volume *dv;
+        REQUIRE_OK(hoct_tree_decode(h, &dv, &e2), e2);
+        hoct_volume_free(dv);
+        hoct_tree_free(h);
+        cloaded++;
+        ccut += i >= csz;
+      } else {
+        CHECKF(strstr(e2.msg, bad) != NULL, "hostile corners: message lacks the path: %s", e2.msg);
+        crefused++;
+      }
+    }
+    free(cc);
+    /* every cut of the corner section is refused */
+    CHECKF(ccut == 0, "%d cut corner sections loaded", ccut);
+    printf("u=%d: corner section of %zu bytes: %d refused, %d consistent\n", u, csz, crefused,
+           cloaded);
+
+    /* a file of the older format version names both versions */
+    REQUIRE_OK(file_container_write(bad, 1, c.sec, c.count, &err), err);
+    {
+      hoct_tree *h = NULL;
+      hoct_error e2 = {0};
+      CHECK(hoct_tree_load(bad, &h, &e2) == HOCT_ERR_UNSUPPORTED && !h);
+      CHECKF(strstr(e2.msg, bad) && strstr(e2.msg, "older hoct, format version 1") &&
+                 strstr(e2.msg, "reads version 2"),
+             "older version: %s", e2.msg);
+    }
     file_container_free(&c);
     free(b);
   }

@@ -10,7 +10,8 @@
 #include "util/alloc.h"
 #include "util/exact.h"
 
-#define TREE_FILE_VERSION 1
+/* 2: the corners' context-modelled rANS coding (codec.c); 1 stored zigzag bytes through zstd */
+#define TREE_FILE_VERSION 2
 #define META_VERSION 1
 #define TAG_META FILE_TAG('M', 'E', 'T', 'A')
 #define TAG_STRU FILE_TAG('S', 'T', 'R', 'U')
@@ -457,6 +458,14 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   file_container c;
   hoct_status st = file_container_read(path, (uint64_t)1 << 40, &c, err);
   if (st) return st;
+  if (c.version != TREE_FILE_VERSION) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED,
+                   "%s: made by an older hoct, format version %u (this one reads version %d); "
+                   "build it again from the volume",
+                   path, (unsigned)c.version, TREE_FILE_VERSION);
+    file_container_free(&c);
+    return st;
+  }
   hoct_tree *t = util_calloc(1, sizeof *t);
   if (!t) {
     file_container_free(&c);
