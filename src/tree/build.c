@@ -146,6 +146,52 @@ static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_b
   return HOCT_OK;
 }
 
+/* One build; exact: with the octree of u = 0 (u_nodal = 0), whatever u is. */
+static hoct_status build_once(const hoct_volume *vol, const hoct_build_opts *o, int exact,
+                              hoct_tree **out, hoct_error *err) {
+  hoct_tree *t = util_calloc(1, sizeof *t);
+  if (!t) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  tree_init_geometry(t, vol);
+  if (t->L >= TREE_MAX_DEPTH) {
+    free(t);
+    return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
+  }
+  split_u(t, o);
+  if (exact) t->u_nodal = 0;
+  hoct_status st = tree_alloc_levels(t, err);
+  if (!st) {
+    tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
+    /* the root holds every sample: its range is the volume's (float32 asks the volume, where
+     * the order of comparisons decides between -0 and +0) */
+    if (t->L > 0 && vol->type != HOCT_FLOAT32) {
+      t->vmin = tree_typed_get(vol->type, t->lv[0].min, 0);
+      t->vmax = tree_typed_get(vol->type, t->lv[0].max, 0);
+    } else hoct_volume_range(vol, &t->vmin, &t->vmax);
+    st = select_cut(t, vol, o, err);
+  }
+  if (!st && progress(o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+  if (!st) st = tree_codec_encode(t, vol, o->level, err);
+  if (!st) st = tree_fill(t, err);
+  if (!st) {
+    /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
+     * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */
+    if (t->u_nodal != 0 || t->u_quant != 0) tree_minmax(t, t->decoded);
+    /* exact corners and octree: the decoded volume is the original, and e0 is what the
+     * loader recomputes from it */
+    if (t->u > 0 && !tree_errs_stored(t)) tree_exact_active_errors(t);
+    if (progress(o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
+  }
+  if (!st) st = tree_finish_errors(t, err);
+  if (!st) st = tree_encode_sections(t, o->level, err);
+  if (st) {
+    hoct_tree_free(t);
+    return st;
+  }
+  progress(o, "done", 1);
+  *out = t;
+  return HOCT_OK;
+}
+
 hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
                             hoct_tree **out, hoct_error *err) {
   *out = NULL;
@@ -165,43 +211,26 @@ hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
   hoct_status st = check_finite(vol, err);
   if (st) return st;
 
-  hoct_tree *t = util_calloc(1, sizeof *t);
-  if (!t) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  tree_init_geometry(t, vol);
-  if (t->L >= TREE_MAX_DEPTH) {
-    free(t);
-    return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
+  hoct_tree *t = NULL;
+  st = build_once(vol, &o, 0, &t, err);
+  /* float32 corners are exact: at u > 0 only the octree prunes, and where what it prunes
+   * saves less than the nodal errors it then has to store, the exact octree (no error
+   * section: the decoded volume is the original) makes the smaller file at this u too */
+  if (!st && vol->type == HOCT_FLOAT32 && o.u > 0) {
+    hoct_tree *x = NULL;
+    st = build_once(vol, &o, 1, &x, err);
+    if (!st && x->file_bytes < t->file_bytes) {
+      hoct_tree_free(t);
+      t = x;
+    } else
+      hoct_tree_free(x);
+    if (st) {
+      hoct_tree_free(t);
+      t = NULL;
+    }
   }
-  split_u(t, &o);
-  st = tree_alloc_levels(t, err);
-  if (!st) {
-    tree_minmax(t, vol); /* of the original: constant nodes need no error pass */
-    /* the root holds every sample: its range is the volume's (float32 asks the volume, where
-     * the order of comparisons decides between -0 and +0) */
-    if (t->L > 0 && vol->type != HOCT_FLOAT32) {
-      t->vmin = tree_typed_get(vol->type, t->lv[0].min, 0);
-      t->vmax = tree_typed_get(vol->type, t->lv[0].max, 0);
-    } else hoct_volume_range(vol, &t->vmin, &t->vmax);
-    st = select_cut(t, vol, &o, err);
-  }
-  if (!st && progress(&o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
-  if (!st) st = tree_codec_encode(t, vol, o.level, err);
-  if (!st) st = tree_fill(t, err);
-  if (!st) {
-    /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
-     * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */
-    if (t->u_nodal != 0 || t->u_quant != 0) tree_minmax(t, t->decoded);
-    if (progress(&o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
-  }
-  if (!st) st = tree_finish_errors(t, err);
-  if (!st) st = tree_encode_sections(t, o.level, err);
-  if (st) {
-    hoct_tree_free(t);
-    return st;
-  }
-  progress(&o, "done", 1);
   *out = t;
-  return HOCT_OK;
+  return st;
 }
 
 hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err) {

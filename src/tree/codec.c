@@ -19,6 +19,7 @@
  * coding order (coded backwards by rANS at the end), the histograms, the raw-bit stream.
  * Decoding: the tables, the rANS state, the raw-bit reader. */
 typedef struct cx_run {
+  void *dec;         /* the decoded samples being coded (integer types) */
   uint8_t *toks, *ctxs;
   uint32_t *hist;    /* CX_NCTX x CX_NSYM */
   cx_bitw bw;
@@ -324,9 +325,12 @@ static void tab_starts(cx_tab *tb, int ctx) {
   }
 }
 
-/* The section: u64 corner count; u64 cubic flags; u64 face flags; u64 size + the tables; u64 size + the
- * rANS bytes; u64 size + the raw bits. */
-static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_error *err) {
+/* The section: u64 corner count; u64 mode (0: the samples; 1: their indices among the
+ * values present, then u64 D and the D values, increasing: varints of the first's zigzag
+ * code and of each step less 1); u64 cubic flags; u64 face flags; u64 size + the tables;
+ * u64 size + the rANS bytes; u64 size + the raw bits. */
+static hoct_status write_section(file_wbuf *out, cx_run *u, int64_t count, const int64_t *vals,
+                                 int64_t nvals, hoct_error *err) {
   cx_tab *tb = util_calloc(1, sizeof *tb);
   unsigned char *rb = util_malloc((size_t)count * 2 + 16);
   file_wbuf tabs = {0};
@@ -373,8 +377,13 @@ static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_er
   p[2] = (unsigned char)(x >> 16);
   p[3] = (unsigned char)(x >> 24);
   size_t rlen = (size_t)(rb + (size_t)count * 2 + 16 - p);
-  file_wbuf *out = &t->sec_corners;
   file_wbuf_u64(out, (uint64_t)count);
+  file_wbuf_u64(out, vals ? 1 : 0);
+  if (vals) {
+    file_wbuf_u64(out, (uint64_t)nvals);
+    put_varint(out, ((uint64_t)vals[0] << 1) ^ (uint64_t)(vals[0] >> 63));
+    for (int64_t i = 1; i < nvals; i++) put_varint(out, (uint64_t)(vals[i] - vals[i - 1] - 1));
+  }
   file_wbuf_u64(out, u->cubic);
   file_wbuf_u64(out, u->facex);
   file_wbuf_u64(out, (uint64_t)tabs.len);
@@ -390,6 +399,103 @@ static hoct_status write_section(hoct_tree *t, cx_run *u, int64_t count, hoct_er
   return failed ? hoct_fail(err, HOCT_ERR_NOMEM, "out of memory") : HOCT_OK;
 }
 
+/* The values present in an 8- or 16-bit volume, where they are few for their range (at most
+ * half the integers between the least and the largest), as stent's are: the count, the
+ * values in vals (increasing) and each value's index in map (by value - type minimum); 0
+ * where the volume is not such. */
+static int64_t values_present(const hoct_volume *vol, int64_t *vals, uint16_t *map) {
+  int bits = tree_type_bits(vol->type);
+  if (bits != 8 && bits != 16) return 0;
+  int64_t lo = (int64_t)hoct_type_min(vol->type), span = (int64_t)1 << bits;
+  int64_t n = hoct_volume_count(vol);
+  memset(map, 0, (size_t)span * sizeof *map);
+  for (int64_t i = 0; i < n; i++) map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo] = 1;
+  int64_t d = 0, first = -1, last = -1;
+  for (int64_t v = 0; v < span; v++)
+    if (map[v]) {
+      if (first < 0) first = v;
+      last = v;
+      map[v] = (uint16_t)d;
+      vals[d++] = v + lo;
+    }
+  if (d < 2 || 2 * d > last - first + 1) return 0;
+  return d;
+}
+
+static void run_reset(cx_run *u) {
+  memset(u->hist, 0, (size_t)CX_NCTX * CX_NSYM * sizeof *u->hist);
+  u->bits.len = 0;
+  u->bits.failed = 0;
+  memset(&u->bw, 0, sizeof u->bw);
+  u->bw.out = &u->bits;
+  u->cubic = u->facex = 0;
+  u->n = 0;
+}
+
+static void typed_set(hoct_type type, void *arr, int64_t i, int64_t v) {
+  switch (type) {
+  case HOCT_UINT8: ((uint8_t *)arr)[i] = (uint8_t)v; break;
+  case HOCT_INT8: ((int8_t *)arr)[i] = (int8_t)v; break;
+  case HOCT_UINT16: ((uint16_t *)arr)[i] = (uint16_t)v; break;
+  case HOCT_INT16: ((int16_t *)arr)[i] = (int16_t)v; break;
+  default: break;
+  }
+}
+
+/* The indices of the values present, coded losslessly as 8- or 16-bit samples: the smaller
+ * section of the two is kept (t->corners_exact says which); decoded corners are then exact. */
+static hoct_status try_packed(hoct_tree *t, const hoct_volume *vol, cx_run *u, hoct_error *err) {
+  int64_t n = hoct_volume_count(vol);
+  int64_t *vals = util_malloc(65536 * sizeof *vals);
+  uint16_t *map = util_malloc(65536 * sizeof *map);
+  void *oi = NULL, *di = NULL;
+  file_wbuf alt = {0};
+  hoct_status st = HOCT_OK;
+  int64_t d = vals && map ? values_present(vol, vals, map) : 0;
+  if (!vals || !map) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  int wide = d > 256;
+  if (!st && d) {
+    oi = util_malloc((size_t)n * (wide ? 2 : 1));
+    di = util_calloc((size_t)n, wide ? 2 : 1);
+    if (!oi || !di) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  if (!st && d) {
+    int64_t lo = (int64_t)hoct_type_min(vol->type);
+    for (int64_t i = 0; i < n; i++) {
+      uint16_t k = map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo];
+      if (wide) ((uint16_t *)oi)[i] = k;
+      else ((uint8_t *)oi)[i] = (uint8_t)k;
+    }
+    memset(t->written, 0, (size_t)hoct_volume_count(&t->geom));
+    run_reset(u);
+    u->dec = di;
+    iquant q;
+    memset(&q, 0, sizeof q);
+    q.step = 1;
+    q.tmin = 0;
+    q.tmax = d - 1;
+    int64_t count = wide ? enc_exact_uint16_t(t, oi, &q, u) : enc_exact_uint8_t(t, oi, &q, u);
+    cx_bitw_flush(&u->bw);
+    st = write_section(&alt, u, count, vals, d, err);
+    if (!st && alt.len < t->sec_corners.len) {
+      file_wbuf tmp = t->sec_corners;
+      t->sec_corners = alt;
+      alt = tmp;
+      t->corners_exact = 1;
+      for (int64_t i = 0; i < n; i++)
+        if (t->written[i])
+          typed_set(vol->type, t->decoded->data, i,
+                    vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
+    }
+  }
+  file_wbuf_free(&alt);
+  free(vals);
+  free(map);
+  free(oi);
+  free(di);
+  return st;
+}
+
 hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err) {
   (void)level;
   coder c;
@@ -403,6 +509,8 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   u.ctxs = util_malloc(n);
   u.hist = util_calloc((size_t)CX_NCTX * CX_NSYM, sizeof *u.hist);
   u.bw.out = &u.bits;
+  u.dec = t->decoded->data;
+  t->corners_exact = 0;
   if (!u.toks || !u.ctxs || !u.hist) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   int64_t count = 0;
   if (!st && vol->type != HOCT_FLOAT32) {
@@ -423,8 +531,10 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   }
   if (!st) {
     cx_bitw_flush(&u.bw);
-    st = write_section(t, &u, count, err);
+    st = write_section(&t->sec_corners, &u, count, NULL, 0, err);
   }
+  /* with an exact octree (u_nodal = 0), where the values present are few */
+  if (!st && vol->type != HOCT_FLOAT32 && t->u_nodal == 0) st = try_packed(t, vol, &u, err);
   file_wbuf_free(&u.bits);
   free(u.toks);
   free(u.ctxs);
@@ -477,31 +587,71 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err) {
   file_rbuf r;
   file_rbuf_init(&r, data, n);
-  uint64_t count = file_rbuf_u64(&r), cubic = file_rbuf_u64(&r), facex = file_rbuf_u64(&r);
+  uint64_t count = file_rbuf_u64(&r), mode = file_rbuf_u64(&r), nvals = 0;
+  int64_t *vals = NULL;
+  int bits = tree_type_bits(t->geom.type);
+  if (!r.failed && mode == 1) {
+    /* the values present: at most the type's, increasing, within the type */
+    nvals = file_rbuf_u64(&r);
+    if ((bits != 8 && bits != 16) || t->u_nodal != 0 || nvals < 2 ||
+        nvals > ((uint64_t)1 << bits))
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's value table is malformed",
+                       what);
+    vals = util_malloc((size_t)nvals * sizeof *vals);
+    if (!vals) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    int64_t tmin = (int64_t)hoct_type_min(t->geom.type), tmax = (int64_t)hoct_type_max(t->geom.type);
+    uint64_t z = get_varint(&r);
+    vals[0] = (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
+    int ok = !r.failed && vals[0] >= tmin && vals[0] <= tmax;
+    for (uint64_t i = 1; ok && i < nvals; i++) {
+      uint64_t step = get_varint(&r);
+      ok = !r.failed && step < ((uint64_t)1 << bits) && vals[i - 1] + 1 + (int64_t)step <= tmax;
+      if (ok) vals[i] = vals[i - 1] + 1 + (int64_t)step;
+    }
+    if (!ok) {
+      free(vals);
+      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's value table is malformed",
+                       what);
+    }
+  } else if (!r.failed && mode != 0)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's mode %llu is unknown", what,
+                     (unsigned long long)mode);
+  uint64_t cubic = file_rbuf_u64(&r), facex = file_rbuf_u64(&r);
+
   uint64_t tlen = file_rbuf_u64(&r);
   const unsigned char *tp = file_rbuf_bytes(&r, r.failed || tlen > n ? 0 : (size_t)tlen);
   uint64_t rlen = file_rbuf_u64(&r);
   const unsigned char *rp = file_rbuf_bytes(&r, r.failed || rlen > n ? 0 : (size_t)rlen);
   uint64_t blen = file_rbuf_u64(&r);
   const unsigned char *bp = file_rbuf_bytes(&r, r.failed || blen > n ? 0 : (size_t)blen);
+  hoct_status st = HOCT_OK;
+  int64_t expect = -2;
   if (r.failed || tlen > n || rlen > n || blen > n || !tp || !rp || !bp || r.pos != n || rlen < 4)
-    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
-  int64_t expect = count_corners(t);
-  if (expect < 0) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  if ((int64_t)count != expect)
-    return hoct_fail(err, HOCT_ERR_CORRUPT,
-                     "%s: corner section holds %llu samples, the structure needs %lld", what,
-                     (unsigned long long)count, (long long)expect);
-  if (t->L < 64 && ((cubic | facex) >> t->L) != 0)
-    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
+    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
+  else if ((expect = count_corners(t)) < 0)
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  else if ((int64_t)count != expect)
+    st = hoct_fail(err, HOCT_ERR_CORRUPT,
+                   "%s: corner section holds %llu samples, the structure needs %lld", what,
+                   (unsigned long long)count, (long long)expect);
+  else if (t->L < 64 && ((cubic | facex) >> t->L) != 0)
+    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
+  if (st) {
+    free(vals);
+    return st;
+  }
+  int64_t nsamp = hoct_volume_count(&t->geom);
+  int wide = nvals > 256;
   cx_tab *tb = util_calloc(1, sizeof *tb);
   uint8_t *lut = util_calloc((size_t)CX_NCTX * CX_M, 1);
-  if (!tb || !lut) {
+  void *di = vals ? util_calloc((size_t)nsamp, wide ? 2 : 1) : NULL;
+  if (!tb || !lut || (vals && !di)) {
     free(tb);
     free(lut);
+    free(vals);
+    free(di);
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
-  hoct_status st = HOCT_OK;
   if (!read_tables(tp, (size_t)tlen, tb, lut))
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's code tables are damaged", what);
   coder c;
@@ -521,9 +671,22 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     int64_t got = 0;
     if (u.d.x < CX_L) u.d.failed = 1;
     if (!u.d.failed) {
-      if (t->geom.type != HOCT_FLOAT32) {
+      if (vals) {
+        iquant q;
+        memset(&q, 0, sizeof q);
+        q.step = 1;
+        q.tmax = (int64_t)nvals - 1;
+        u.dec = di;
+        got = wide ? dec_levels_uint16_t(t, NULL, &q, &u) : dec_levels_uint8_t(t, NULL, &q, &u);
+        t->stored_samples = got;
+        for (int64_t i = 0; i < nsamp; i++)
+          if (t->written[i])
+            typed_set(t->geom.type, t->decoded->data, i,
+                      vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
+      } else if (t->geom.type != HOCT_FLOAT32) {
         iquant q;
         iquant_init(&q, &c);
+        u.dec = t->decoded->data;
         switch (t->geom.type) {
         case HOCT_UINT8: got = dec_levels_uint8_t(t, NULL, &q, &u); break;
         case HOCT_INT8: got = dec_levels_int8_t(t, NULL, &q, &u); break;
@@ -547,6 +710,8 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
   }
   free(tb);
   free(lut);
+  free(vals);
+  free(di);
   return st;
 }
 

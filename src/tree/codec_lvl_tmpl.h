@@ -17,7 +17,7 @@
 
 static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *run) {
   const iquant qz = *quant;
-  T *dec = (T *)t->decoded->data;
+  T *dec = (T *)run->dec;
   uint8_t *w = t->written;
   const int64_t nx = t->geom.dims[0], ny = t->geom.dims[1], nz = t->geom.dims[2];
   const int64_t nxy = nx * ny;
@@ -105,7 +105,7 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
 #if DEC
     const int cubic = (int)((run->cubic >> l) & 1), facex = (int)((run->facex >> l) & 1);
 #else
-    const int pick = NAME(prefer)(t, orig, l), cubic = pick & 1, facex = pick >> 1 & 1;
+    const int pick = NAME(prefer)(t, orig, dec, l), cubic = pick & 1, facex = pick >> 1 & 1;
     if (cubic) run->cubic |= (uint64_t)1 << l;
     if (facex) run->facex |= (uint64_t)1 << l;
 #endif

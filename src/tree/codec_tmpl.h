@@ -8,8 +8,7 @@
  * measured against the original samples, from the decoded coarser samples (corners) and the
  * original ones of this level (edge midpoints). (An allowance for the quantization of the
  * edge midpoints, measured, chose worse on some scans and better on others.) */
-static int NAME(prefer)(const hoct_tree *t, const T *orig, int l) {
-  const T *dec = (const T *)t->decoded->data;
+static int NAME(prefer)(const hoct_tree *t, const T *orig, const T *dec, int l) {
   const tree_level *lv = &t->lv[l];
   const uint8_t *w = t->written;
   const int64_t dims[3] = {t->geom.dims[0], t->geom.dims[1], t->geom.dims[2]};

@@ -92,7 +92,7 @@ hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
       if (!tree_bit(lv->active, i)) continue;
       if (tree_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
       if ((++nbits & 7) == 0) { file_wbuf_u8(&bits, acc); acc = 0; }
-      if (t->u > 0) put_err_value(&errs, t, err_code(t, lv, i));
+      if (tree_errs_stored(t)) put_err_value(&errs, t, err_code(t, lv, i));
     }
   }
   if (nbits & 7) file_wbuf_u8(&bits, acc);
@@ -101,7 +101,7 @@ hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
   file_wbuf_u64(&t->sec_struct, nbits);
   hoct_status st = file_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
   if (!st) {
-    file_wbuf_u64(&t->sec_errors, t->u > 0 ? nbits : 0);
+    file_wbuf_u64(&t->sec_errors, tree_errs_stored(t) ? nbits : 0);
     st = file_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
   }
   int failed = bits.failed || errs.failed || m->failed || t->sec_struct.failed ||
@@ -325,7 +325,7 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
   file_rbuf e;
   file_rbuf_init(&e, es->data, es->size);
   uint64_t nerr = file_rbuf_u64(&e);
-  if (e.failed || nerr != (t->u > 0 ? nbits : 0))
+  if (e.failed || nerr != (tree_errs_stored(t) ? nbits : 0))
     return inconsistent(t, path, "error section does not match the structure", err);
   st = frame_ok(t, es->data + e.pos, es->size - e.pos, nerr * es_size, path, "error section",
                 err);
@@ -368,7 +368,7 @@ static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t n
   if (!errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   file_rbuf e;
   file_rbuf_init(&e, es->data, es->size);
-  uint64_t nerr = t->u > 0 ? nbits : 0;
+  uint64_t nerr = tree_errs_stored(t) ? nbits : 0;
   if (!st && file_rbuf_u64(&e) != nerr)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
   if (!st) st = file_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
@@ -431,8 +431,9 @@ done:
   return st;
 }
 
-/* At u = 0 the decoded volume is the original, so the active nodes' e0 is recomputed. */
-static void exact_active_errors(hoct_tree *t) {
+/* At u = 0 (or with exact corners and octree) the decoded volume is the original, so the
+ * active nodes' e0 is recomputed. */
+void tree_exact_active_errors(hoct_tree *t) {
   for (int l = 0; l < t->L; l++) {
     tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
@@ -476,6 +477,12 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   const file_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
   const file_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
   st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
+  /* the corner section's mode (after its count): 1 = exact corners (checked by the codec) */
+  if (!st && sc->size >= 16) {
+    uint64_t mode = 0;
+    for (int b = 0; b < 8; b++) mode |= (uint64_t)sc->data[8 + b] << (8 * b);
+    t->corners_exact = mode == 1;
+  }
   unsigned char *bits = NULL;
   uint64_t nbits = 0;
   if (!st) st = check_sections(t, ss, se, sc, path, &bits, &nbits, err);
@@ -486,7 +493,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   if (!st) st = tree_fill(t, err);
   if (!st) {
     tree_minmax(t, t->decoded);
-    if (t->u == 0) exact_active_errors(t);
+    if (!tree_errs_stored(t)) tree_exact_active_errors(t);
     st = tree_finish_errors(t, err);
   }
   if (!st) {

@@ -34,6 +34,8 @@ struct hoct_tree {
   file_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
   uint8_t *written;   /* during encode/decode: one byte per sample, 1 once it is final */
   int64_t stored_samples, from_nonleaf;
+  int corners_exact;  /* the corners were coded as indices of the values present (codec.c):
+                         with u_nodal = 0 the decoded volume is the original */
   int64_t file_bytes;
   int64_t section_bytes[8];
 };
@@ -84,6 +86,15 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
 hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err);
 hoct_status tree_fill(hoct_tree *t, hoct_error *err);
+
+/* Whether ERRS holds e0: not where the decoded volume is the original (an exact octree,
+ * u_nodal = 0, over exact corners: u = 0, float32, or the indices of the values present),
+ * where e0 is recomputed from it. */
+static inline int tree_errs_stored(const hoct_tree *t) {
+  return !(t->u_nodal == 0 && (t->u_quant == 0 || t->corners_exact));
+}
+/* e0 of every active node from the decoded volume (where it is the original). */
+void tree_exact_active_errors(hoct_tree *t);
 
 /* Serialises geometry, cut and errors into the sections (tree_file.c). */
 hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err);
