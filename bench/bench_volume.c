@@ -16,6 +16,10 @@
  * volume converted to float32 (serial; tolerance u, reversible mode at u = 0) and over a
  * ladder of tolerances for the comparison at equal measured error.
  *
+ * Where CharLS is found at build time (HOCT_BENCH_CHARLS), JPEG-LS runs too, at NEAR = floor(u),
+ * slice by slice on one thread as ../shared/bench/peers/jpegls_bench does, and a second table
+ * per scan gives its bytes and its encode/decode speeds beside hoct's, as ratios.
+ *
  * Output: one Markdown table per scan, one "RESULT key=value ..." line per row, and a table
  * of the targets. Exit status: 0 when every measurement ran and every decoded sample kept
  * its guarantee, 1 otherwise (targets missed do not change it), 2 on a usage error. */
@@ -32,6 +36,9 @@
 #include <time.h>
 #include <unistd.h>
 #include <zfp.h>
+#if HOCT_BENCH_CHARLS
+#include <charls/charls.h>
+#endif
 
 #include "hoct.h"
 
@@ -90,6 +97,10 @@ typedef struct row {
   zfp_point zg;     /* ZFP at equal guaranteed error */
   zfp_point zm;     /* ZFP at equal measured error */
   int zm_found, zm_top;
+  int have_jls;     /* JPEG-LS (CharLS) at NEAR = floor(u), slice by slice */
+  size_t jls_bytes;
+  double jls_enc_s, jls_dec_s; /* best of runs, one thread */
+  int jls_maxerr;
 } row;
 
 static row *g_rows;
@@ -563,6 +574,112 @@ static int add_row(const row *w) {
   return 0;
 }
 
+/* ---- JPEG-LS (CharLS), the near-lossless codec of DICOM ------------------------------- */
+
+#if HOCT_BENCH_CHARLS
+/* Codes the volume slice by slice (z), as DICOM stores it, at NEAR = near, best of runs;
+ * samples shifted to unsigned (which changes no difference). 0 when it ran. */
+static int jls_measure(const hoct_volume *vol, int near, int runs, row *w) {
+  if (vol->type == HOCT_FLOAT32 || vol->type == HOCT_INT32) return -1;
+  size_t nx = (size_t)vol->dims[0], ny = (size_t)vol->dims[1], nz = (size_t)vol->dims[2];
+  size_t slice = nx * ny, n = slice * nz;
+  int bytes = hoct_type_size(vol->type) == 1 ? 1 : 2;
+  double lo = 0, hi = 0;
+  hoct_volume_range(vol, &lo, &hi);
+  int offset = lo < 0 ? (int)-lo : 0;
+  unsigned mx = (unsigned)(hi + offset);
+  int bits = 2;
+  while ((1u << bits) <= mx) bits++;
+  if (bytes == 1 && bits > 8) bits = 8;
+  unsigned char *src = malloc(n * (size_t)bytes), *dec = malloc(n * (size_t)bytes);
+  size_t cap = slice * (size_t)bytes * 2 + 4096;
+  unsigned char *enc = malloc(cap * nz);
+  size_t *len = malloc(nz * sizeof *len);
+  int bad = !src || !dec || !enc || !len;
+  for (size_t i = 0; !bad && i < n; i++) {
+    unsigned v = (unsigned)((int)sample_at(vol->data, vol->type, (int64_t)i) + offset);
+    if (bytes == 1) src[i] = (unsigned char)v;
+    else ((uint16_t *)src)[i] = (uint16_t)v;
+  }
+  double te = INFINITY, td = INFINITY;
+  size_t total = 0;
+  for (int r = 0; !bad && r < runs; r++) {
+    double t0 = now();
+    total = 0;
+    for (size_t z = 0; z < nz && !bad; z++) {
+      charls_jpegls_encoder *e = charls_jpegls_encoder_create();
+      charls_frame_info fi = {(uint32_t)nx, (uint32_t)ny, bits, 1};
+      if (!e || charls_jpegls_encoder_set_frame_info(e, &fi) ||
+          charls_jpegls_encoder_set_near_lossless(e, near) ||
+          charls_jpegls_encoder_set_destination_buffer(e, enc + z * cap, cap) ||
+          charls_jpegls_encoder_encode_from_buffer(e, src + z * slice * (size_t)bytes,
+                                                   slice * (size_t)bytes, 0) ||
+          charls_jpegls_encoder_get_bytes_written(e, &len[z]))
+        bad = 1;
+      total += len[z];
+      charls_jpegls_encoder_destroy(e);
+    }
+    double t1 = now();
+    for (size_t z = 0; z < nz && !bad; z++) {
+      charls_jpegls_decoder *d = charls_jpegls_decoder_create();
+      if (!d || charls_jpegls_decoder_set_source_buffer(d, enc + z * cap, len[z]) ||
+          charls_jpegls_decoder_read_header(d) ||
+          charls_jpegls_decoder_decode_to_buffer(d, dec + z * slice * (size_t)bytes,
+                                                 slice * (size_t)bytes, 0))
+        bad = 1;
+      charls_jpegls_decoder_destroy(d);
+    }
+    double t2 = now();
+    if (t1 - t0 < te) te = t1 - t0;
+    if (t2 - t1 < td) td = t2 - t1;
+  }
+  int maxerr = 0;
+  for (size_t i = 0; !bad && i < n; i++) {
+    int a = bytes == 1 ? src[i] : ((uint16_t *)src)[i];
+    int b = bytes == 1 ? dec[i] : ((uint16_t *)dec)[i];
+    if (abs(a - b) > maxerr) maxerr = abs(a - b);
+  }
+  free(src);
+  free(dec);
+  free(enc);
+  free(len);
+  if (bad) return -1;
+  w->have_jls = 1;
+  w->jls_bytes = total;
+  w->jls_enc_s = te;
+  w->jls_dec_s = td;
+  w->jls_maxerr = maxerr;
+  return 0;
+}
+#endif
+
+/* hoct against JPEG-LS: bytes and speeds, as ratios */
+static void print_jls_table(const char *scan, const row *rows, int nrows) {
+  printf("\n### %s: hoct vs JPEG-LS (CharLS, NEAR = u, slice by slice, one thread)\n\n", scan);
+  printf("| u | hoct bytes | JPEG-LS bytes | JPEG-LS / hoct bytes | hoct build+save Mvox/s | "
+         "CharLS encode Mvox/s | build / encode | hoct load+decode Mvox/s | CharLS decode "
+         "Mvox/s | decode / decode |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|\n");
+  for (int k = 0; k < nrows; k++) {
+    const row *w = &rows[k];
+    if (!w->h.ok || !w->have_jls) {
+      printf("| %g | - | - | - | - | - | - | - | - | - |\n", w->u);
+      continue;
+    }
+    double vox = (double)w->voxels / 1e6;
+    double hb = vox / w->h.t_total, hd = vox / w->h.t_load_decode;
+    double je = vox / w->jls_enc_s, jd = vox / w->jls_dec_s;
+    printf("| %g | %lld | %zu | %.3f | %.1f | %.1f | %.2f | %.1f | %.1f | %.2f |\n", w->u,
+           (long long)w->h.file_bytes, w->jls_bytes, (double)w->jls_bytes / (double)w->h.file_bytes,
+           hb, je, hb / je, hd, jd, hd / jd);
+    printf("RESULT tool=hoct bench=volume op=jpegls scan=%s u=%g hoct_bytes=%lld jls_bytes=%zu "
+           "jls_over_hoct=%.4f hoct_build_mvox=%.2f jls_enc_mvox=%.2f hoct_decode_mvox=%.2f "
+           "jls_dec_mvox=%.2f jls_maxerr=%d\n",
+           scan, w->u, (long long)w->h.file_bytes, w->jls_bytes,
+           (double)w->jls_bytes / (double)w->h.file_bytes, hb, je, hd, jd, w->jls_maxerr);
+  }
+}
+
 /* Runs one scan in the scan's own process (see run_scan): prints its table and RESULT lines,
  * writes its rows to out_fd. Returns the number of failed measurements (or guarantee
  * violations); -1 when the scan was skipped. */
@@ -680,6 +797,16 @@ static int scan_worker(const options *o, const char *scan, const char *tmpdir, i
       w->zm_top = pts[best].max_err == top_err && w->h.max_err > top_err;
     }
   }
+#if HOCT_BENCH_CHARLS
+  fprintf(stderr, "bench_volume: %s: JPEG-LS ...\n", scan);
+  for (int k = 0; k < o->nu; k++)
+    if (jls_measure(vol, (int)floor(o->u[k]), o->runs, &rows[k]) == 0 &&
+        rows[k].jls_maxerr > o->u[k]) {
+      fprintf(stderr, "bench_volume: %s u=%g: JPEG-LS max error %d\n", scan, o->u[k],
+              rows[k].jls_maxerr);
+      failures++;
+    }
+#endif
   if (z.zs) zfp_stream_close(z.zs);
   if (z.fin) zfp_field_free(z.fin);
   if (z.fout) zfp_field_free(z.fout);
@@ -688,6 +815,7 @@ static int scan_worker(const options *o, const char *scan, const char *tmpdir, i
   hoct_volume_free(vol);
 
   print_scan_table(scan, rows, o->nu);
+  print_jls_table(scan, rows, o->nu);
   for (int k = 0; k < o->nu; k++) print_result(&rows[k], o->runs);
   fflush(stdout);
   int count = o->nu;
@@ -796,6 +924,40 @@ static void print_targets(void) {
       }
     }
   }
+  /* 4: bytes <= JPEG-LS's at every u; 5: the median row's JPEG-LS / hoct >= 1.15; 6: build
+   * and decode at least as fast as CharLS encodes and decodes */
+  int n4 = 0, p4 = 0, n6 = 0, p6 = 0;
+  double w4 = INFINITY, rel[4096], w6 = INFINITY;
+  char where4[128] = "-", where6[128] = "-";
+  for (int i = 0; i < g_nrows; i++) {
+    const row *w = &g_rows[i];
+    if (!w->h.ok || !w->have_jls) continue;
+    double r = (double)w->jls_bytes / (double)w->h.file_bytes;
+    if (n4 < 4096) rel[n4] = r;
+    n4++;
+    p4 += r >= 1;
+    if (r < w4) {
+      w4 = r;
+      snprintf(where4, sizeof where4, "%s u=%g", w->scan, w->u);
+    }
+    double sb = w->jls_enc_s / w->h.t_total, sd = w->jls_dec_s / w->h.t_load_decode;
+    double sw = sb < sd ? sb : sd;
+    n6++;
+    p6 += sw >= 1;
+    if (sw < w6) {
+      w6 = sw;
+      snprintf(where6, sizeof where6, "%s u=%g (%s)", w->scan, w->u, sb < sd ? "build" : "decode");
+    }
+  }
+  double med = 0;
+  int m4 = n4 < 4096 ? n4 : 4096;
+  for (int i = 1; i < m4; i++) /* insertion sort: a few dozen rows */
+    for (int j = i; j > 0 && rel[j - 1] > rel[j]; j--) {
+      double tmp = rel[j];
+      rel[j] = rel[j - 1];
+      rel[j - 1] = tmp;
+    }
+  if (m4) med = m4 % 2 ? rel[m4 / 2] : 0.5 * (rel[m4 / 2 - 1] + rel[m4 / 2]);
   char load[64];
   load_average(load, sizeof load);
   printf("\n### targets\n\n(load average at the end: %s)\n\n", load);
@@ -808,6 +970,20 @@ static void print_targets(void) {
   printf("| u >= 1: .hoct <= ZFP bytes at tolerance u (CT scans) | %d | %d | %s | ZFP/hoct bytes "
          "%.3f | %s |\n",
          n3, p3, where3, n3 ? w3 : 0.0, n3 == 0 ? "not checked" : p3 == n3 ? "PASS" : "FAIL");
+  printf("| .hoct bytes <= JPEG-LS bytes at NEAR = u | %d | %d | %s | JPEG-LS/hoct bytes %.3f | "
+         "%s |\n",
+         n4, p4, where4, n4 ? w4 : 0.0, n4 == 0 ? "not checked" : p4 == n4 ? "PASS" : "FAIL");
+  printf("| median row: JPEG-LS / hoct bytes >= 1.15 | %d | %d | median | %.3f | %s |\n", n4,
+         n4 && med >= 1.15, med, n4 == 0 ? "not checked" : med >= 1.15 ? "PASS" : "FAIL");
+  printf("| build+save and load+decode at least as fast as CharLS encode and decode | %d | %d | "
+         "%s | CharLS time / hoct time %.3f | %s |\n",
+         n6, p6, where6, n6 ? w6 : 0.0, n6 == 0 ? "not checked" : p6 == n6 ? "PASS" : "FAIL");
+  printf("RESULT tool=hoct bench=volume op=target name=le_jpegls_bytes checked=%d pass=%d "
+         "worst_jls_over_hoct=%.4g median=%.4g\n",
+         n4, p4, n4 ? w4 : 0.0, med);
+  printf("RESULT tool=hoct bench=volume op=target name=speed_vs_charls checked=%d pass=%d "
+         "worst=%.4g\n",
+         n6, p6, n6 ? w6 : 0.0);
   printf("RESULT tool=hoct bench=volume op=target name=build_100mvox_16bit checked=%d pass=%d "
          "worst=%.4g\n",
          n1, p1, n1 ? w1 : 0.0);

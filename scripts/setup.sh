@@ -14,6 +14,8 @@ PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       teem-apps python3-nibabel python3-vtk9 python3-numpy mricron-data libzfp-dev
       libpng-dev libcjson-dev xvfb xauth
       libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri"
+# JPEG-LS (CharLS) for bench_volume's peer columns
+PKGS="$PKGS libcharls-dev"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
