@@ -42,8 +42,6 @@ typedef struct coder {
   double tmin, tmax;
   int failed;
   int lc;         /* the level class of the node being coded */
-  int counting;   /* only count the points */
-  int64_t count;
 } coder;
 
 static uint32_t f_ord(float f) {
@@ -152,10 +150,6 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred, i
   int64_t idx = x + dims[0] * (y + dims[1] * z);
   if (t->written[idx]) return;
   t->written[idx] = 1;
-  if (c->counting) {
-    c->count++;
-    return;
-  }
   hoct_volume *d = t->decoded;
   int64_t po = f_ord((float)pred);
   int64_t r;
@@ -170,7 +164,7 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred, i
   t->stored_samples++;
 }
 
-/* The float32 coder and the count of any type: the root's corners, then level by level
+/* The float32 coder: the root's corners, then level by level
  * every active, non-terminal node codes the corners of its children (the 3 x 3 x 3 lattice
  * of the child boxes, fewer where clipped) that are not coded yet, each predicted by that
  * node's interpolation. The children of such a node are exactly the active nodes one level
@@ -194,7 +188,7 @@ static void run_levels(coder *c) {
           tree_box b;
           tree_node_box(t, l, i, j, k, &b);
           node_interp ni;
-          if (!c->counting) interp_node(t, &b, &ni);
+          interp_node(t, &b, &ni);
           int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1},
                   zs[3] = {b.z0, b.z0 + half, b.z1};
           for (int cz = 0; cz < 3; cz++) {
@@ -205,7 +199,7 @@ static void run_levels(coder *c) {
                 if (cx == 1 && xs[1] >= b.x1) continue;
                 int nodd = (cx == 1) + (cy == 1) + (cz == 1);
                 if (!nodd) continue; /* the node's own corners */
-                double pred = c->counting ? 0 : interp_at(&ni, xs[cx], ys[cy], zs[cz]);
+                double pred = interp_at(&ni, xs[cx], ys[cy], zs[cz]);
                 code_point(c, xs[cx], ys[cy], zs[cz], pred, nodd - 1);
               }
             }
@@ -542,21 +536,6 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, h
   return st;
 }
 
-/* The decoder knows how many corners the structure implies before it reads them. */
-static int64_t count_corners(hoct_tree *t) {
-  coder c;
-  memset(&c, 0, sizeof c);
-  c.t = t;
-  c.counting = 1;
-  int64_t n = hoct_volume_count(&t->geom);
-  t->written = util_calloc((size_t)n, 1);
-  if (!t->written) return -1;
-  run_levels(&c);
-  free(t->written);
-  t->written = NULL;
-  return c.count;
-}
-
 /* The tables (every used context's frequencies sum to CX_M) and their lookup. */
 static int read_tables(const unsigned char *p, size_t n, cx_tab *tb, uint8_t *lut) {
   file_rbuf r;
@@ -625,15 +604,8 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
   uint64_t blen = file_rbuf_u64(&r);
   const unsigned char *bp = file_rbuf_bytes(&r, r.failed || blen > n ? 0 : (size_t)blen);
   hoct_status st = HOCT_OK;
-  int64_t expect = -2;
   if (r.failed || tlen > n || rlen > n || blen > n || !tp || !rp || !bp || r.pos != n || rlen < 4)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
-  else if ((expect = count_corners(t)) < 0)
-    st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  else if ((int64_t)count != expect)
-    st = hoct_fail(err, HOCT_ERR_CORRUPT,
-                   "%s: corner section holds %llu samples, the structure needs %lld", what,
-                   (unsigned long long)count, (long long)expect);
   else if (t->L < 64 && ((cubic | facex) >> t->L) != 0)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
   if (st) {
@@ -704,8 +676,14 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
     }
     /* the stream ends where the encoder began: the state back at L, every byte used, the
      * raw bits used up to their last byte's zero padding */
-    if (u.d.failed || u.br.failed || got != (int64_t)count || u.d.x != CX_L || u.d.p != u.d.end ||
-        u.br.p != u.br.end || u.br.acc != 0)
+    /* the traversal is the structure's: it codes every corner the cut implies, once (the
+     * count is bounded by the structure before anything is allocated, tree_file.c) */
+    if (!u.d.failed && !u.br.failed && got != (int64_t)count)
+      st = hoct_fail(err, HOCT_ERR_CORRUPT,
+                     "%s: corner section holds %llu samples, the structure needs %lld", what,
+                     (unsigned long long)count, (long long)got);
+    else if (u.d.failed || u.br.failed || u.d.x != CX_L || u.d.p != u.d.end ||
+             u.br.p != u.br.end || u.br.acc != 0)
       st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner samples do not decode", what);
   }
   free(tb);
