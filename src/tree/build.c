@@ -176,9 +176,8 @@ static hoct_status build_once(const hoct_volume *vol, const hoct_build_opts *o, 
     /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
      * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */
     if (t->u_nodal != 0 || t->u_quant != 0) tree_minmax(t, t->decoded);
-    /* exact corners and octree: the decoded volume is the original, and e0 is what the
-     * loader recomputes from it */
-    if (t->u > 0 && !tree_errs_stored(t)) tree_exact_active_errors(t);
+    /* e0 of the active nodes is what the loader recomputes from the decoded volume */
+    if (!tree_errs_stored(t)) tree_exact_active_errors(t);
     if (progress(o, "error lists", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   }
   if (!st) st = tree_finish_errors(t, err);

@@ -431,9 +431,15 @@ done:
   return st;
 }
 
-/* At u = 0 (or with exact corners and octree) the decoded volume is the original, so the
- * active nodes' e0 is recomputed. */
+/* The active nodes' e0, recomputed from the decoded volume (see tree_internal.h). */
 void tree_exact_active_errors(hoct_tree *t) {
+  const int exact = tree_decoded_exact(t);
+  const double add = exact ? 0 : t->u, cut = t->u_nodal + t->u_quant;
+  /* a terminal node is within u_nodal + u_quant of the original (its e0 was within u_nodal
+   * when the cut was chosen); a non-terminal one was not, so its bound stays above that (the
+   * cut is maximal for the errors the tree reports) */
+  const double above = t->geom.type == HOCT_FLOAT32 ? (double)nextafterf((float)cut, INFINITY)
+                                                   : floor(cut) + 1;
   for (int l = 0; l < t->L; l++) {
     tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
@@ -449,6 +455,11 @@ void tree_exact_active_errors(hoct_tree *t) {
             tree_node_box(t, l, i, j, k, &b);
             e = tree_node_e0(t->decoded, &b);
           }
+          e += add;
+          if (tree_bit(lv->terminal, idx)) {
+            if (!exact && e > cut) e = cut;
+          } else if (e < above)
+            e = above;
           tree_err_set(t, lv->err[0], idx, e);
         }
   }

@@ -87,13 +87,21 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
                               const char *what, hoct_error *err);
 hoct_status tree_fill(hoct_tree *t, hoct_error *err);
 
-/* Whether ERRS holds e0: not where the decoded volume is the original (an exact octree,
- * u_nodal = 0, over exact corners: u = 0, float32, or the indices of the values present),
- * where e0 is recomputed from it. */
-static inline int tree_errs_stored(const hoct_tree *t) {
-  return !(t->u_nodal == 0 && (t->u_quant == 0 || t->corners_exact));
+/* Whether the decoded volume is the original: an exact octree (u_nodal = 0) over exact
+ * corners (u = 0, float32, or the indices of the values present). */
+static inline int tree_decoded_exact(const hoct_tree *t) {
+  return t->u_nodal == 0 && (t->u_quant == 0 || t->corners_exact);
 }
-/* e0 of every active node from the decoded volume (where it is the original). */
+/* Whether ERRS holds e0 (format version 2: never; the nodal errors of the active nodes are
+ * recomputed from the decoded volume, tree_exact_active_errors). */
+static inline int tree_errs_stored(const hoct_tree *t) {
+  (void)t;
+  return 0;
+}
+/* e0 of every active node from the decoded volume: its nodal error there, plus u where the
+ * decoded volume is not the original (every decoded sample is within u of it, so that is an
+ * upper bound on the error against the original, as below the cut); at most u_nodal +
+ * u_quant at terminal nodes, above it at the others. */
 void tree_exact_active_errors(hoct_tree *t);
 
 /* Serialises geometry, cut and errors into the sections (tree_file.c). */
