@@ -10,7 +10,8 @@
 #include "util/alloc.h"
 #include "util/exact.h"
 
-#define TREE_FILE_VERSION 1
+/* 2: the corners' context-modelled rANS coding (codec.c); 1 stored zigzag bytes through zstd */
+#define TREE_FILE_VERSION 2
 #define META_VERSION 1
 #define TAG_META FILE_TAG('M', 'E', 'T', 'A')
 #define TAG_STRU FILE_TAG('S', 'T', 'R', 'U')
@@ -91,7 +92,7 @@ hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
       if (!tree_bit(lv->active, i)) continue;
       if (tree_bit(lv->terminal, i)) acc |= (uint8_t)(1u << (nbits & 7));
       if ((++nbits & 7) == 0) { file_wbuf_u8(&bits, acc); acc = 0; }
-      if (t->u > 0) put_err_value(&errs, t, err_code(t, lv, i));
+      if (tree_errs_stored(t)) put_err_value(&errs, t, err_code(t, lv, i));
     }
   }
   if (nbits & 7) file_wbuf_u8(&bits, acc);
@@ -100,7 +101,7 @@ hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err) {
   file_wbuf_u64(&t->sec_struct, nbits);
   hoct_status st = file_zstd_compress(&t->sec_struct, bits.data, bits.len, level, err);
   if (!st) {
-    file_wbuf_u64(&t->sec_errors, t->u > 0 ? nbits : 0);
+    file_wbuf_u64(&t->sec_errors, tree_errs_stored(t) ? nbits : 0);
     st = file_zstd_compress(&t->sec_errors, errs.data, errs.len, level, err);
   }
   int failed = bits.failed || errs.failed || m->failed || t->sec_struct.failed ||
@@ -324,7 +325,7 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
   file_rbuf e;
   file_rbuf_init(&e, es->data, es->size);
   uint64_t nerr = file_rbuf_u64(&e);
-  if (e.failed || nerr != (t->u > 0 ? nbits : 0))
+  if (e.failed || nerr != (tree_errs_stored(t) ? nbits : 0))
     return inconsistent(t, path, "error section does not match the structure", err);
   st = frame_ok(t, es->data + e.pos, es->size - e.pos, nerr * es_size, path, "error section",
                 err);
@@ -345,13 +346,9 @@ static hoct_status check_sections(const hoct_tree *t, const file_section *ss,
   if (!st) {
     file_rbuf c;
     file_rbuf_init(&c, cs->data, cs->size);
-    uint64_t count = file_rbuf_u64(&c);
-    file_rbuf_u64(&c); /* the escape stream's length, checked by the codec */
-    uint64_t blen = file_rbuf_u64(&c);
-    if (c.failed || count > 8 + 19 * (nbits - terminals) || blen > file_rbuf_left(&c))
+    uint64_t count = file_rbuf_u64(&c); /* the rest is checked by the codec */
+    if (c.failed || count > 8 + 19 * (nbits - terminals))
       st = inconsistent(t, path, "corner section does not match the structure", err);
-    else
-      st = frame_ok(t, cs->data + c.pos, (size_t)blen, count, path, "corner section", err);
   }
   if (st) {
     free(bits);
@@ -371,7 +368,7 @@ static hoct_status parse_cut(hoct_tree *t, const unsigned char *bits, uint64_t n
   if (!errs) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   file_rbuf e;
   file_rbuf_init(&e, es->data, es->size);
-  uint64_t nerr = t->u > 0 ? nbits : 0;
+  uint64_t nerr = tree_errs_stored(t) ? nbits : 0;
   if (!st && file_rbuf_u64(&e) != nerr)
     st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: error section does not match the structure", path);
   if (!st) st = file_zstd_decompress(es->data + e.pos, es->size - e.pos, errs,
@@ -434,8 +431,15 @@ done:
   return st;
 }
 
-/* At u = 0 the decoded volume is the original, so the active nodes' e0 is recomputed. */
-static void exact_active_errors(hoct_tree *t) {
+/* The active nodes' e0, recomputed from the decoded volume (see tree_internal.h). */
+void tree_exact_active_errors(hoct_tree *t) {
+  const int exact = tree_decoded_exact(t);
+  const double add = exact ? 0 : t->u, cut = t->u_nodal + t->u_quant;
+  /* a terminal node is within u_nodal + u_quant of the original (its e0 was within u_nodal
+   * when the cut was chosen); a non-terminal one was not, so its bound stays above that (the
+   * cut is maximal for the errors the tree reports) */
+  const double above = t->geom.type == HOCT_FLOAT32 ? (double)nextafterf((float)cut, INFINITY)
+                                                   : floor(cut) + 1;
   for (int l = 0; l < t->L; l++) {
     tree_level *lv = &t->lv[l];
     for (int64_t k = 0; k < lv->n[2]; k++)
@@ -451,6 +455,11 @@ static void exact_active_errors(hoct_tree *t) {
             tree_node_box(t, l, i, j, k, &b);
             e = tree_node_e0(t->decoded, &b);
           }
+          e += add;
+          if (tree_bit(lv->terminal, idx)) {
+            if (!exact && e > cut) e = cut;
+          } else if (e < above)
+            e = above;
           tree_err_set(t, lv->err[0], idx, e);
         }
   }
@@ -461,6 +470,14 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   file_container c;
   hoct_status st = file_container_read(path, (uint64_t)1 << 40, &c, err);
   if (st) return st;
+  if (c.version != TREE_FILE_VERSION) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED,
+                   "%s: made by an older hoct, format version %u (this one reads version %d); "
+                   "build it again from the volume",
+                   path, (unsigned)c.version, TREE_FILE_VERSION);
+    file_container_free(&c);
+    return st;
+  }
   hoct_tree *t = util_calloc(1, sizeof *t);
   if (!t) {
     file_container_free(&c);
@@ -471,6 +488,12 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   const file_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
   const file_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
   st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
+  /* the corner section's mode (after its count): 1 = exact corners (checked by the codec) */
+  if (!st && sc->size >= 16) {
+    uint64_t mode = 0;
+    for (int b = 0; b < 8; b++) mode |= (uint64_t)sc->data[8 + b] << (8 * b);
+    t->corners_exact = mode == 1;
+  }
   unsigned char *bits = NULL;
   uint64_t nbits = 0;
   if (!st) st = check_sections(t, ss, se, sc, path, &bits, &nbits, err);
@@ -481,7 +504,7 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   if (!st) st = tree_fill(t, err);
   if (!st) {
     tree_minmax(t, t->decoded);
-    if (t->u == 0) exact_active_errors(t);
+    if (!tree_errs_stored(t)) tree_exact_active_errors(t);
     st = tree_finish_errors(t, err);
   }
   if (!st) {
