@@ -67,7 +67,7 @@ if [ "$1" = merge ]; then
       exit 1
     }
     rm -rf "$work/$t/capped"
-    kept=$(python3 "$here/select.py" "$work/$t/merge.ctl" "${HOCT_FUZZ_CAP:-20}" "$work/$t/capped")
+    kept=$(python3 "$here/corpus_cap.py" "$work/$t/merge.ctl" "${HOCT_FUZZ_CAP:-20}" "$work/$t/capped")
     rm -f "$here/corpus/$t"/*
     cp "$work/$t/capped"/* "$here/corpus/$t/"
     echo "$t: $kept"

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""fuzz/select.py CONTROL_FILE N OUT: the corpus cap. Reads a libFuzzer merge control file
+"""fuzz/corpus_cap.py CONTROL_FILE N OUT: the corpus cap. Reads a libFuzzer merge control file
 (-merge=1 -merge_control_file=CONTROL_FILE: the inputs, then per input its COV lines, the
 edges it covers) and copies at most N inputs to OUT, chosen greedily: each time the input
 that adds the most edges not yet covered (ties: the smaller file), until N are taken or
