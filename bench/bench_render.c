@@ -149,42 +149,98 @@ static double frame(const hoct_render_data *d, hoct_render_gl_context *gl, hoct_
   return ts[runs / 2];
 }
 
-/* ours: hoct's frame (seconds) for the same scan, size and mode (volume, full resolution), or
- * NAN when it was not measured */
-static void vtk_peer(const char *vol, int size, const char *mapper, double ours) {
-  int gpu = !strcmp(mapper, "gpu");
-  const char *who = gpu ? "VTK GPU mapper (llvmpipe without a GPU)" : "VTK CPU ray caster";
-  if (system("command -v xvfb-run >/dev/null 2>&1") != 0) {
-    printf("  %s (vtk_vr.py): xvfb-run is not installed here; recorded on a quiet host "
-           "(PEERS.md, cthead, sample 1.0): %s\n", who,
-           gpu ? "136 ms at 512x512, 479 ms at 1024x1024" : "45 ms at 512x512, 168 ms at 1024x1024");
-    return;
-  }
-  /* Debian's python3, which has python3-vtk9 and numpy (a python3 earlier on PATH may not) */
-  const char *py = getenv("HOCT_PYTHON");
+/* The transfer function of ../shared/bench/peers/vtk_vr.py, as hoct reads it: the same colour
+ * and opacity points over the scan's [min, max] (HOCT_TF_RANGE), the colour at 0.15 (where VTK
+ * has an opacity point but no colour point) interpolated as VTK does, and beyond 0.5 VTK's last
+ * colour held. VTK's scalar opacity is per ScalarOpacityUnitDistance (default 1 world unit),
+ * corrected for the sample distance as 1 - (1 - a)^(d / unit): hoct's with unit_distance 1
+ * (world units) is the same absorption per world unit. */
+static void vtk_tf(hoct_tf *tf) {
+  static const hoct_tf_point p[5] = {{0.00, 0.0, 0.0, 0.0, 0.0},
+                                     {0.15, 0.6, 0.375, 0.3, 0.0},
+                                     {0.20, 0.8, 0.5, 0.4, 0.05},
+                                     {0.50, 1.0, 1.0, 0.9, 0.6},
+                                     {1.00, 1.0, 1.0, 0.9, 0.8}};
+  memset(tf, 0, sizeof *tf);
+  tf->count = 5;
+  memcpy(tf->p, p, sizeof p);
+  tf->scale = HOCT_TF_RANGE;
+  tf->unit_distance = 1.0;
+}
+
+/* VTK's ResetCamera on vtk_vr.py's default camera: the eye on +z of the centre looking down -z,
+ * +y up, view angle 30 degrees, at distance r / sin(15 deg) for the bounds' sphere of radius r
+ * (the whole volume in view); the volume only, black background, no shading. */
+static void vtk_scene(hoct_scene *sc, int size) {
+  hoct_scene_init(sc);
+  sc->width = sc->height = size;
+  sc->mode = HOCT_RENDER_VOLUME;
+  sc->camera.up[0] = 0, sc->camera.up[1] = 1, sc->camera.up[2] = 0;
+  sc->camera.azimuth = -90, sc->camera.elevation = 0; /* +x' = x, +y' = up x x' = -z */
+  sc->camera.fov = 30;
+  sc->camera.distance = 1 / sin(15 * 3.14159265358979323846 / 180);
+  sc->camera.projection = HOCT_PERSPECTIVE;
+  vtk_tf(&sc->tf);
+}
+
+/* One vtk_vr.py run of `runs` frames under /usr/bin/time: its median frame (wall, seconds) and
+ * the process's CPU seconds (user + system, its threads included; Xvfb's not). 0: it did not run. */
+static int vtk_run(const char *vol, int size, const char *mapper, int runs, const char *png,
+                   double *frame_s, double *cpu_s) {
+  const char *py = getenv("HOCT_PYTHON"); /* Debian's python3 has python3-vtk9 and numpy */
   if (!py) py = access("/usr/bin/python3", X_OK) == 0 ? "/usr/bin/python3" : "python3";
-  char cmd[8192];
+  char tmp[] = "/tmp/bench_render_vtk_XXXXXX";
+  int fd = mkstemp(tmp);
+  if (fd < 0) return 0;
+  close(fd);
+  char pngarg[4200] = "";
+  if (png) snprintf(pngarg, sizeof pngarg, " --png '%s'", png);
+  char cmd[12288];
   snprintf(cmd, sizeof cmd,
-           "xvfb-run -a -s '-screen 0 1280x1100x24' %s ../shared/bench/peers/vtk_vr.py '%s' "
-           "--size %d --mapper %s --runs 3 2>/dev/null | grep '^RESULT'", py, vol, size, mapper);
+           "xvfb-run -a -s '-screen 0 1280x1100x24' /usr/bin/time -f 'TIME %%U %%S' -o '%s' %s "
+           "../shared/bench/peers/vtk_vr.py '%s' --size %d --mapper %s --runs %d%s 2>/dev/null "
+           "| grep '^RESULT'", tmp, py, vol, size, mapper, runs, pngarg);
   FILE *p = popen(cmd, "r");
   char line[1024] = "";
   if (p) {
     if (!fgets(line, sizeof line, p)) line[0] = 0;
     pclose(p);
   }
-  printf("  %s, same run: %s", who, line[0] ? line : "(did not run)\n");
+  double u = NAN, sy = NAN;
+  FILE *f = fopen(tmp, "r");
+  char tl[256];
+  while (f && fgets(tl, sizeof tl, f))
+    if (!strncmp(tl, "TIME ", 5) && sscanf(tl + 5, "%lf %lf", &u, &sy) == 2) break;
+  if (f) fclose(f);
+  remove(tmp);
   const char *fs = strstr(line, "frame_s=");
-  double theirs = fs ? atof(fs + 8) : NAN;
-  if (theirs > 0 && ours > 0)
-    printf("    ratio (hoct %s, full resolution, volume) / VTK: %.2f (%.1f ms / %.1f ms)\n",
-           gpu ? "GL" : "CPU", ours / theirs, ours * 1e3, theirs * 1e3);
+  *frame_s = fs ? atof(fs + 8) : NAN;
+  *cpu_s = u + sy;
+  return fs != NULL;
+}
+
+/* VTK's frame, wall (median of 11) and CPU per frame ((CPU of 11 frames - CPU of 1) / 10: the
+ * start-up, reading and first frame cancel) */
+static int vtk_peer(const char *vol, int size, const char *mapper, double *wall, double *cpu) {
+  double w1, c1, w11, c11;
+  *wall = *cpu = NAN;
+  if (!vtk_run(vol, size, mapper, 11, NULL, &w11, &c11) || !vtk_run(vol, size, mapper, 1, NULL, &w1, &c1))
+    return 0;
+  *wall = w11;
+  *cpu = (c11 - c1) / 10;
+  return 1;
+}
+
+static void ratio_line(int size, const char *what, double ours, double ours_cpu, double theirs,
+                       double theirs_cpu) {
+  printf("| %d | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f |\n", size, what, ours * 1e3, ours_cpu * 1e3,
+         theirs * 1e3, theirs_cpu * 1e3, ours / theirs, ours_cpu / theirs_cpu);
 }
 
 int main(int argc, char **argv) {
   const char *data = getenv("HOCT_DATA_DIR");
   if (!data) data = "../shared/data";
-  const char *only = NULL, *fig6 = NULL;
+  const char *only = NULL, *fig6 = NULL, *vtk_png = NULL;
   int sizes[4] = {512, 1024}, nsizes = 2, runs = 3;
   long threads = sysconf(_SC_NPROCESSORS_ONLN);
   int64_t budgets[8] = {0, 8 << 20, 4 << 20, 2 << 20};
@@ -196,6 +252,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[i], "--threads") && i + 1 < argc) threads = atol(argv[++i]);
     else if (!strcmp(argv[i], "--fig6") && i + 1 < argc) fig6 = argv[++i];
     else if (!strcmp(argv[i], "--no-gl")) use_gl = 0;
+    else if (!strcmp(argv[i], "--vtk-png") && i + 1 < argc) vtk_png = argv[++i];
     else if (!strcmp(argv[i], "--sizes") && i + 1 < argc) {
       nsizes = 0;
       for (char *s = strtok(argv[++i], ","); s && nsizes < 4; s = strtok(NULL, ",")) sizes[nsizes++] = atoi(s);
@@ -211,7 +268,8 @@ int main(int argc, char **argv) {
     } else if (argv[i][0] != '-') data = argv[i];
     else {
       fprintf(stderr, "usage: bench_render [--scans a,b] [--sizes 512,1024] [--budgets full,8,4,2] "
-                      "[--runs N] [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl] [DATA_DIR]\n");
+                      "[--runs N] [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl] "
+                      "[--vtk-png DIR] [DATA_DIR]\n");
       return 2;
     }
   }
@@ -274,7 +332,12 @@ int main(int argc, char **argv) {
     }
     hoct_image *ref[4] = {NULL, NULL, NULL, NULL}; /* full-resolution hybrid per size */
     double full_ms[4] = {0};
-    double vol_cpu[4] = {NAN, NAN, NAN, NAN}, vol_gl[4] = {NAN, NAN, NAN, NAN}; /* full, volume */
+    double vol_cpu[4][2], vol_gl[4][2]; /* ct-skin, full, volume: wall and CPU per size */
+    double lk[8][4][4];                 /* like VTK: [budget][size]: CPU wall, CPU, GL wall, GL CPU */
+    for (int a = 0; a < 4; a++) vol_cpu[a][0] = vol_cpu[a][1] = vol_gl[a][0] = vol_gl[a][1] = NAN;
+    for (int a = 0; a < 8; a++)
+      for (int b = 0; b < 4; b++)
+        for (int c = 0; c < 4; c++) lk[a][b][c] = NAN;
     for (int bi = 0; bi < nbud; bi++) {
       prep p;
       if (!prepare(t, s, budgets[bi], focus, (int)threads, &p)) {
@@ -307,7 +370,7 @@ int main(int argc, char **argv) {
           double fgl = NAN, cgl = 0;
           if (gl) fgl = frame(p.d, gl, sc, runs, (int)threads, NULL, &st, &cgl);
           if (!budgets[bi] && sc.mode == HOCT_RENDER_VOLUME && zi < 4)
-            vol_cpu[zi] = f, vol_gl[zi] = fgl;
+            vol_cpu[zi][0] = f, vol_cpu[zi][1] = cpu, vol_gl[zi][0] = fgl, vol_gl[zi][1] = cgl;
           if (isnan(f)) {
             rc = 1;
             continue;
@@ -344,15 +407,79 @@ int main(int argc, char **argv) {
           }
           hoct_image_free(im);
         }
+      /* like for like with vtk_vr.py: its transfer function and ResetCamera's framing, volume */
+      for (int zi = 0; zi < nsizes && zi < 4 && bi < 8 && !fig6; zi++) {
+        hoct_scene sc;
+        hoct_render_stats st;
+        vtk_scene(&sc, sizes[zi]);
+        lk[bi][zi][0] = frame(p.d, NULL, sc, runs, (int)threads, NULL, &st, &lk[bi][zi][1]);
+        if (gl) lk[bi][zi][2] = frame(p.d, gl, sc, runs, (int)threads, NULL, &st, &lk[bi][zi][3]);
+        if (vtk_png && !budgets[bi] && zi == 0)
+          for (int sg = -1; sg <= 1; sg += 2) { /* VTK's image is one Azimuth(10) on */
+            hoct_image *im = NULL;
+            double c;
+            sc.camera.azimuth = -90 + 10 * sg;
+            frame(p.d, NULL, sc, 1, (int)threads, &im, &st, &c);
+            char png[4200];
+            snprintf(png, sizeof png, "%s/hoct_%s_%d_az%+d.png", vtk_png, scans[si].name, sizes[zi], 10 * sg);
+            if (im && hoct_image_write_png(im, png, &err)) fprintf(stderr, "bench_render: %s\n", err.msg);
+            hoct_image_free(im);
+          }
+      }
       hoct_render_gl_close(gl);
       hoct_cut_free(p.cut);
       hoct_render_data_free(p.d);
     }
     if (md) fclose(md);
     for (int zi = 0; zi < 4; zi++) hoct_image_free(ref[zi]);
-    for (int zi = 0; zi < nsizes; zi++) {
-      vtk_peer(path, sizes[zi], "cpu", zi < 4 ? vol_cpu[zi] : NAN);
-      if (use_gl) vtk_peer(path, sizes[zi], "gpu", zi < 4 ? vol_gl[zi] : NAN);
+    if (!fig6 && system("command -v xvfb-run >/dev/null 2>&1") != 0)
+      printf("\n  VTK (vtk_vr.py): xvfb-run is not installed here; recorded on a quiet host (PEERS.md, "
+             "cthead, sample 1.0, its own transfer function): CPU ray caster 45 ms at 512, 168 ms at "
+             "1024; GPU mapper on llvmpipe 136 ms and 479 ms\n");
+    else if (!fig6) {
+      printf("\n### %s against VTK (vtk_vr.py), same run: wall ms (median frame) and CPU ms per frame "
+             "(hoct: median frame's process CPU; VTK: (CPU of 11 frames - CPU of 1) / 10)\n", scans[si].name);
+      printf("\nLike for like: vtk_vr.py's transfer function (opacity per world unit), ResetCamera's "
+             "framing (from +z, whole volume in view), volume only, black background, no shading\n\n");
+      printf("| size | hoct | hoct ms | hoct CPU ms | VTK ms | VTK CPU ms | ratio wall | ratio CPU |\n");
+      printf("|---|---|---|---|---|---|---|---|\n");
+      for (int zi = 0; zi < nsizes && zi < 4; zi++) {
+        double vw[2], vc[2]; /* cpu, gpu */
+        vtk_peer(path, sizes[zi], "cpu", &vw[0], &vc[0]);
+        if (use_gl) vtk_peer(path, sizes[zi], "gpu", &vw[1], &vc[1]);
+        else vw[1] = vc[1] = NAN;
+        if (vtk_png && zi == 0) { /* one Azimuth(10) after ResetCamera */
+          char png[4200];
+          double a, b;
+          snprintf(png, sizeof png, "%s/vtk_cpu_%s_%d.png", vtk_png, scans[si].name, sizes[zi]);
+          vtk_run(path, sizes[zi], "cpu", 1, png, &a, &b);
+          if (use_gl) {
+            snprintf(png, sizeof png, "%s/vtk_gpu_%s_%d.png", vtk_png, scans[si].name, sizes[zi]);
+            vtk_run(path, sizes[zi], "gpu", 1, png, &a, &b);
+          }
+        }
+        for (int bi = 0; bi < nbud && bi < 8; bi++) {
+          char what[96];
+          char mib[32];
+          if (budgets[bi]) snprintf(mib, sizeof mib, "%g MiB", budgets[bi] / 1048576.0);
+          else snprintf(mib, sizeof mib, "full");
+          snprintf(what, sizeof what, "CPU %s / VTK CPU", mib);
+          ratio_line(sizes[zi], what, lk[bi][zi][0], lk[bi][zi][1], vw[0], vc[0]);
+          if (use_gl) {
+            snprintf(what, sizeof what, "GL %s / VTK GPU", mib);
+            ratio_line(sizes[zi], what, lk[bi][zi][2], lk[bi][zi][3], vw[1], vc[1]);
+          }
+        }
+        printf("RESULT tool=vtk bench=render scan=%s size=%d tf=vtk_vr cpu_frame_s=%.5f cpu_cpu_s=%.5f "
+               "gpu_frame_s=%.5f gpu_cpu_s=%.5f\n", scans[si].name, sizes[zi], vw[0], vc[0], vw[1], vc[1]);
+        char nl[128];
+        snprintf(nl, sizeof nl, "(not like for like) CPU full, %s, own view / VTK CPU", scans[si].tf);
+        ratio_line(sizes[zi], nl, vol_cpu[zi][0], vol_cpu[zi][1], vw[0], vc[0]);
+        if (use_gl) {
+          snprintf(nl, sizeof nl, "(not like for like) GL full, %s, own view / VTK GPU", scans[si].tf);
+          ratio_line(sizes[zi], nl, vol_gl[zi][0], vol_gl[zi][1], vw[1], vc[1]);
+        }
+      }
     }
     hoct_hsurface_free(s);
     hoct_tree_free(t);
