@@ -4,12 +4,20 @@
  * (run in the same session when xvfb-run and python3-vtk9 are there, else its recorded figure).
  *
  *   bench_render [--scans cthead,tooth] [--sizes 512,1024] [--budgets full,8,4,2] [--runs 3]
- *                [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl] [DATA_DIR]
+ *                [--threads N] [--modes volume,surface,hybrid] [--fig6 DIR] [--no-gl]
+ *                [--vtk-png DIR] [DATA_DIR]
  *
  * GL ms: the OpenGL renderer's frame (hoct_render_gl_draw, textures uploaded once per cut;
  * llvmpipe without a GPU), GL CPU ms the process's CPU time in it (llvmpipe's threads
  * included), with VTK's GPU mapper beside it; --no-gl leaves both out. CPU ms likewise for
  * the CPU renderer.
+ *
+ * Like for like with VTK: besides each scan's own scene, every cut and size also renders
+ * vtk_vr.py's transfer function from ResetCamera's view (vtk_tf, vtk_scene), volume only, and
+ * prints it against VTK's CPU and GPU mappers run by the same process, as ratios of wall and of
+ * CPU time; the scan's own scene's ratios follow, marked not like for like. --vtk-png DIR:
+ * hoct's 512 (first size) full-resolution image at VTK's first frame's view and its mirror
+ * (hoct_SCAN_SIZE_az+10.png, az-10.png) and VTK's (vtk_cpu_SCAN_SIZE.png, vtk_gpu_...).
  *
  * --fig6 DIR: cthead only, hybrid, skull surface (iso 1500) with the teeth as the focus, 512 x
  * 512 from the front: DIR/fig6_full.png, fig6_8MiB.png, ... and DIR/fig6.md (the table).
