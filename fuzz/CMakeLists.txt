@@ -16,6 +16,10 @@ if(HOCT_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "HOCT_FUZZ needs clang (cmake -DCMAKE_C_COMPILER=clang ...)")
   endif()
+  # No target reads DICOM, and GDCM's C++ would need clang++ and UBSan's C++ runtime.
+  if(HOCT_DICOM_LIBS)
+    message(FATAL_ERROR "HOCT_FUZZ needs -DHOCT_DICOM=OFF (fuzz/run.sh passes it)")
+  endif()
   # coverage instrumentation for the library too, so that the fuzzer sees inside it
   target_compile_options(hoct_objects PRIVATE -fsanitize=fuzzer-no-link)
   if(NOT HOCT_SANITIZE)

@@ -30,7 +30,8 @@ usage() {
 
 build_fuzzers() {
   if [ ! -f "$build/CMakeCache.txt" ]; then
-    cmake -S "$root" -B "$build" -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    cmake -S "$root" -B "$build" -DCMAKE_C_COMPILER=clang -DHOCT_DICOM=OFF \
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DHOCT_SANITIZE=ON -DHOCT_FUZZ=ON >/dev/null
   fi
   set --
