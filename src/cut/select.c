@@ -442,7 +442,7 @@ static hoct_status sweep(const cut_ctx *c, int64_t B, double *tau_out, hoct_erro
   S.c = c;
   S.err = err;
   nd root = {0, 0, 0, 0};
-  int64_t rid;
+  int64_t rid = 0; /* set by the first sw_add; 0 quiets a maybe-uninitialized warning */
   hoct_status st = sw_add(&S, &root, -1, DBL_MAX, &rid);
   double answer = 0;
   while (!st && S.hn > 0) {
