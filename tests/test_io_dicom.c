@@ -254,6 +254,25 @@ static void sweep(void) {
         badmsg++;
       }
     }
+  /* value representations: every two capital letters of the header (each VR among them)
+   * replaced by a VR that does not exist and by known ones that the element may not have
+   * (GDCM asserts on both: an unknown VR in the meta header, DA on ImagePositionPatient) */
+  static const char *const vr_to[] = {"PI", "DA", "UL", "MS"};
+  int vr_swaps = 0;
+  for (size_t at = 0; at + 1 < hdr; at++) {
+    if (bb[at] < 'A' || bb[at] > 'Z' || bb[at + 1] < 'A' || bb[at + 1] > 'Z') continue;
+    for (size_t k = 0; k < sizeof vr_to / sizeof vr_to[0]; k++) {
+      memcpy(m, bb, nb);
+      memcpy(m + at, vr_to[k], 2);
+      if (!memcmp(m + at, bb + at, 2)) continue;
+      spill(b, m, nb);
+      vr_swaps++;
+      hoct_status st = hoct_volume_read(dir, NULL, &v, &err);
+      if (st == HOCT_OK) hoct_volume_free(v);
+      else if (strncmp(err.msg, dir, strlen(dir)) != 0) badmsg++;
+    }
+  }
+  printf("sweep: %d value representations changed, no abort\n", vr_swaps);
   CHECKF(cuts_read == 0, "%d of %zu cuts of a slice were read", cuts_read, nb);
   CHECKF(badmsg == 0, "%d refusals did not start with the folder", badmsg);
   printf("sweep: %zu cuts all refused; %d header bytes changed: %d read, %d refused, no "

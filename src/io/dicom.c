@@ -144,6 +144,30 @@ static int long_vr(const unsigned char *v) {
   return 0;
 }
 
+/* The standard's value representations: GDCM aborts on any other (an assertion, not an
+ * exception), so they are refused before it sees the file. */
+static int known_vr(const unsigned char *v) {
+  static const char vrs[] = "AEASATCSDADSDTFDFLISLOLTOBODOFOLOVOWPNSHSLSQSSSTSVTMUCUIULUNURUSUTUV";
+  for (size_t i = 0; i + 1 < sizeof vrs; i += 2)
+    if (v[0] == vrs[i] && v[1] == vrs[i + 1]) return 1;
+  return 0;
+}
+
+/* The VR of each element that GDCM's ImageReader reads through gdcm::Attribute, which
+ * aborts where the file gives the element another VR. */
+static int vr_mismatch(uint32_t tag, const unsigned char *v) {
+  static const struct { uint32_t tag; char vr[3]; } want[] = {
+      {0x00180050u, "DS"}, {0x00180088u, "DS"}, {0x00200032u, "DS"}, {0x00200037u, "DS"},
+      {0x00280002u, "US"}, {0x00280004u, "CS"}, {0x00280006u, "US"}, {0x00280008u, "IS"},
+      {0x00280010u, "US"}, {0x00280011u, "US"}, {0x00280030u, "DS"}, {0x00280100u, "US"},
+      {0x00280101u, "US"}, {0x00280102u, "US"}, {0x00280103u, "US"}, {0x00281052u, "DS"},
+      {0x00281053u, "DS"}, {0x00181164u, "DS"}, {0x00280034u, "IS"}, {0x00281050u, "DS"},
+      {0x00281051u, "DS"}};
+  for (size_t i = 0; i < sizeof want / sizeof want[0]; i++)
+    if (want[i].tag == tag) return v[0] != want[i].vr[0] || v[1] != want[i].vr[1];
+  return 0;
+}
+
 static hoct_status walk_items(walker *w, int64_t at, int64_t end, int depth, int fragments,
                               int64_t *out);
 
@@ -185,8 +209,9 @@ static hoct_status walk_elements(walker *w, int64_t at, int64_t end, int depth, 
     if (implicit) {
       len = walk_u32(w, b + 4);
     } else {
-      if (b[4] < 'A' || b[4] > 'Z' || b[5] < 'A' || b[5] > 'Z')
-        return walk_fail(w, at, "not a VR");
+      if (!known_vr(b + 4)) return walk_fail(w, at, "not a VR");
+      if (vr_mismatch(tag, b + 4))
+        return walk_fail(w, at, "an image element with the wrong VR");
       if (long_vr(b + 4)) {
         if (limit - at < 12 || !walk_read(w, at, b, 12))
           return walk_fail(w, at, "truncated: an element header runs past the end");
