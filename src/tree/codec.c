@@ -21,7 +21,7 @@
 typedef struct cx_run {
   void *dec;         /* the decoded samples being coded (integer types) */
   uint8_t *toks, *ctxs;
-  uint32_t *hist;    /* CX_NCTX x CX_NSYM */
+  uint64_t *hist;    /* CX_NCTX x CX_NSYM */
   cx_bitw bw;
   file_wbuf bits;
   const cx_tab *tab;
@@ -159,6 +159,8 @@ static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred, i
   } else {
     r = get_residual(c, pc);
     if (po + r < 0 || po + r > 0xffffffffLL) { c->failed = 1; r = 0; }
+    /* a build never stores NaN or Inf: a file that decodes to one is damaged */
+    else if (!isfinite(f_unord((uint32_t)(po + r)))) c->failed = 1;
   }
   ((float *)d->data)[idx] = f_unord((uint32_t)(po + r));
   t->stored_samples++;
@@ -288,7 +290,7 @@ static uint64_t get_varint(file_rbuf *r) {
 }
 
 /* Frequencies summing to CX_M from the counts of one context, every seen token >= 1. */
-static void normalize(const uint32_t *cnt, uint16_t *f) {
+static void normalize(const uint64_t *cnt, uint16_t *f) {
   uint64_t tot = 0;
   for (int s = 0; s < CX_NSYM; s++) tot += cnt[s];
   uint32_t sum = 0;
@@ -334,7 +336,7 @@ static hoct_status write_section(file_wbuf *out, cx_run *u, int64_t count, const
     return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
   for (int c = 0; c < CX_NCTX; c++) {
-    const uint32_t *h = u->hist + (size_t)c * CX_NSYM;
+    const uint64_t *h = u->hist + (size_t)c * CX_NSYM;
     int last = -1;
     for (int s = 0; s < CX_NSYM; s++)
       if (h[s]) last = s;

@@ -35,7 +35,7 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
 #else
   cx_bitw bw = run->bw;
   uint8_t *toks = run->toks, *ctxs = run->ctxs;
-  uint32_t *hist = run->hist;
+  uint64_t *hist = run->hist;
   (void)orig;
 #endif
 
