@@ -127,5 +127,25 @@ else
   echo "skip: python3-nibabel is absent, NIfTI not read by another reader"
 fi
 
+# a sheared grid: the sform holds it exactly; a qform (a rotation) cannot, so it is left out
+"$PY" - "$T/shear.nrrd" <<'PY' || fail "cannot write the sheared test volume"
+import sys, struct
+hdr = ("NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 6 5 4\n"
+       "space directions: (0,1.5,0) (-2,0,0) (0,0.3,3)\nkinds: domain domain domain\n"
+       "encoding: raw\nspace origin: (1,2,3)\n\n")
+open(sys.argv[1], "wb").write(hdr.encode() + bytes((i * 37) % 251 for i in range(120)))
+PY
+expect 0 "$HOCT" build "$T/shear.nrrd" -u 0 -o "$T/shear.hoct"
+expect 0 "$HOCT" decode "$T/shear.hoct" -o "$T/shear.nii"
+"$PY" - "$T/shear.nii" <<'PY' || fail "a sheared NIfTI has a qform, or a wrong sform"
+import sys, struct
+h = open(sys.argv[1], "rb").read(348)
+qcode, scode = struct.unpack_from("<hh", h, 252)
+srow = struct.unpack_from("<12f", h, 280)
+want = (0, 2, 0, -1, -1.5, 0, -0.3, -2, 0, 0, 3, 3)  # LPS to RAS: rows x and y negated
+assert qcode == 0 and scode == 1, (qcode, scode)
+assert all(abs(a - b) < 1e-5 for a, b in zip(srow, want)), srow
+PY
+
 [ "$fails" -eq 0 ] || exit 1
 echo "formats: all checks passed"

@@ -103,7 +103,8 @@ HOCT_API hoct_status hoct_volume_write_nrrd(const hoct_volume *vol, const char *
                                             hoct_error *err);
 /* Writes a NIfTI-1 file, gzip-compressed when path ends in .gz (.nii.gz), atomically. The
  * geometry goes into the sform and qform in RAS (an LPS volume's first two world rows are
- * negated: the same points); a volume of unknown space with the identity direction and zero
+ * negated: the same points; a sheared grid, whose direction columns are not orthogonal, gets
+ * the sform only, since a qform cannot hold it); a volume of unknown space with the identity direction and zero
  * origin gets pixdim only (it reads back as unknown space), one of unknown space with another
  * geometry is written as RAS. Header fields are float32 (about 7 significant digits); at most
  * 32767 samples per axis. */

@@ -68,7 +68,17 @@ static void fill_header(const hoct_volume *v, nifti_1_header *h) {
   }
   R.m[3][3] = 1;
   h->sform_code = v->space == HOCT_SPACE_UNKNOWN ? NIFTI_XFORM_ALIGNED_ANAT : NIFTI_XFORM_SCANNER_ANAT;
-  h->qform_code = h->sform_code;
+  /* A qform is a rotation: it cannot hold a sheared grid, and readers that prefer it (ITK,
+   * where the sform is not orthonormal) would place the samples elsewhere. Only the sform
+   * then. */
+  double shear = 0;
+  for (int a = 0; a < 3; a++)
+    for (int b = a + 1; b < 3; b++) {
+      double dot = 0;
+      for (int r = 0; r < 3; r++) dot += v->direction[r][a] * v->direction[r][b];
+      if (fabs(dot) > shear) shear = fabs(dot);
+    }
+  h->qform_code = shear > 1e-6 ? NIFTI_XFORM_UNKNOWN : h->sform_code;
   float qb, qc, qd, qx, qy, qz, dx, dy, dz, qfac;
   nifti_mat44_to_quatern(R, &qb, &qc, &qd, &qx, &qy, &qz, &dx, &dy, &dz, &qfac);
   h->quatern_b = qb, h->quatern_c = qc, h->quatern_d = qd;
