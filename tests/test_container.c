@@ -292,7 +292,7 @@ static void test_hostile(void) {
   write_small(good);
   size_t n;
   unsigned char *orig = slurp(good, &n);
-  check_sealed(p, orig, n, ed_newer, HOCT_ERR_UNSUPPORTED, "made by a newer hoct, format version 3");
+  check_sealed(p, orig, n, ed_newer, HOCT_ERR_UNSUPPORTED, "made by a newer hoct, format version 4");
   check_sealed(p, orig, n, ed_v0, HOCT_ERR_FORMAT, "unknown format version 0");
   check_sealed(p, orig, n, ed_count65, HOCT_ERR_CORRUPT, "65 sections");
   check_sealed(p, orig, n, ed_counthuge, HOCT_ERR_CORRUPT, "4294967295 sections");

@@ -157,14 +157,15 @@ int main(void) {
     printf("u=%d: corner section of %zu bytes: %d refused, %d consistent\n", u, csz, crefused,
            cloaded);
 
-    /* a file of the older format version names both versions */
-    REQUIRE_OK(file_container_write(bad, 1, c.sec, c.count, &err), err);
-    {
+    /* a file of an older format version names both versions */
+    for (uint32_t old = 1; old <= 2; old++) {
+      REQUIRE_OK(file_container_write(bad, old, c.sec, c.count, &err), err);
       hoct_tree *h = NULL;
       hoct_error e2 = {0};
+      char want[64];
+      snprintf(want, sizeof want, "older hoct, format version %u", (unsigned)old);
       CHECK(hoct_tree_load(bad, &h, &e2) == HOCT_ERR_UNSUPPORTED && !h);
-      CHECKF(strstr(e2.msg, bad) && strstr(e2.msg, "older hoct, format version 1") &&
-                 strstr(e2.msg, "reads version 2"),
+      CHECKF(strstr(e2.msg, bad) && strstr(e2.msg, want) && strstr(e2.msg, "reads version 3"),
              "older version: %s", e2.msg);
     }
     file_container_free(&c);

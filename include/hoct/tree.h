@@ -42,6 +42,8 @@ typedef struct hoct_build_opts {
   int level;           /* entropy coder effort, 1 (fast) .. 19; 0 = default */
   hoct_progress_fn progress;
   void *progress_ctx;
+  int threads;         /* corner coding on up to this many threads (<= 1: the calling
+                          thread); the file is the same bytes for every count */
 } hoct_build_opts;
 
 /* Fills o with the defaults: u = 0 (lossless), q = all of u, the default coder level, no
@@ -64,6 +66,29 @@ HOCT_API const hoct_volume *hoct_tree_volume(const hoct_tree *t);
  * atomic. */
 HOCT_API hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err);
 HOCT_API hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err);
+
+/* ---- opening a file without decoding it ----------------------------------------------- */
+
+/* Reads a .hoct file's header, structure and corner-chunk table (every check of
+ * hoct_tree_load but the decoding): shape, info, sections and saving work at once, and the
+ * samples are decoded on demand. Until hoct_tree_decode_all, the tree holds no decoded
+ * volume (hoct_tree_volume is NULL, and surfaces, cuts and node ranges are not available).
+ * hoct_tree_load is hoct_tree_open and hoct_tree_decode_all. */
+HOCT_API hoct_status hoct_tree_open(const char *path, hoct_tree **out, hoct_error *err);
+/* Threads for decoding an opened tree's chunks (<= 1: the calling thread). */
+HOCT_API void hoct_tree_set_threads(hoct_tree *t, int threads);
+/* Decodes the rest of an opened tree's chunks (on its threads) and finishes it as a loaded
+ * one: the decoded volume, node ranges and errors. Nothing to do for a built or loaded tree.
+ * A damaged chunk fails with its number and sample box. */
+HOCT_API hoct_status hoct_tree_decode_all(hoct_tree *t, hoct_error *err);
+/* 1 when the tree holds its decoded volume (built, loaded, or decoded_all). */
+HOCT_API int hoct_tree_decoded(const hoct_tree *t);
+/* The samples of the box [lo, hi] (inclusive, index units, at least 2 samples per axis) as a
+ * new volume whose origin is the box's first sample. On an opened tree only the chunks that
+ * the box touches are decoded (and kept for later boxes); the samples equal those of a whole
+ * decode. Not safe to call on one tree from two threads at once. */
+HOCT_API hoct_status hoct_tree_decode_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
+                                          hoct_volume **out, hoct_error *err);
 
 /* ---- inspection ---------------------------------------------------------------------- */
 

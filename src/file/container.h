@@ -28,7 +28,7 @@
  * newest). A file with a larger version is refused with HOCT_ERR_UNSUPPORTED ("made by a newer
  * hoct, format version N"). */
 #define FILE_CONTAINER_VERSION_MIN 1
-#define FILE_CONTAINER_VERSION 2
+#define FILE_CONTAINER_VERSION 3
 
 #define FILE_CONTAINER_MAX_SECTIONS 64
 #define FILE_CONTAINER_HEADER_SIZE 32

@@ -1,27 +1,47 @@
-/* The compressed volume: the corner samples that terminal nodes need, each stored once.
+/* The compressed volume: the corner samples that terminal nodes need, each stored once, in
+ * chunks that decode on their own (docs/codec.md).
  *
  * Levels are coded top-down. Each new corner is predicted from samples the decoder already
  * has (codec_lvl_tmpl.h: its lattice neighbours of the same level, coded before it, and the
  * parent's corners); the residual is quantized with step 2q + 1 (q = u_quant, integer types),
  * so the stored corner is within q of the original, and the decoder repeats the same steps.
  * Residuals are entropy coded by context (codec_ans.h). float32 uses q = 0: the residual is
- * the difference of order-preserving bit patterns, so corners are bit-exact; it keeps the
- * simpler trilinear prediction of the parent's corners (run_levels). */
+ * the difference of order-preserving bit patterns, so corners are bit-exact.
+ *
+ * Chunks: the levels above the nodes of 64 cells (the chunk level) are one stream, chunk 0.
+ * Below, each chunk node's points are split three ways by where they lie in its closed box:
+ * on an edge of the box, on a face, inside. Every edge and face belongs to one chunk (the one
+ * it bounds from below, or the last along the axis), and its stream codes it before its
+ * inside, predicting only from points of the same edge, face or box: so a chunk's inside
+ * needs only its own stream and its neighbours' edge and face parts, and all chunks of one
+ * part decode in parallel. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "tree/tree_internal.h"
 #include "tree/codec_ans.h"
 #include "util/alloc.h"
 #include "util/exact.h"
+#include "util/par.h"
 
-/* Everything a pass of the entropy coder needs. Encoding: the tokens and their contexts in
- * coding order (coded backwards by rANS at the end), the histograms, the raw-bit stream.
- * Decoding: the tables, the rANS state, the raw-bit reader. */
+/* Which nodes one call of the level coder visits and which of their points it codes. */
+typedef struct cx_region {
+  int own;               /* 0: every point not coded yet (the levels above the chunks) */
+  int phase;             /* own: 1 edges, 2 faces, 3 inside: the points of that class the
+                            chunk owns */
+  int64_t lo[3], hi[3];  /* the closed sample box predictions stay in */
+  int last[3];           /* the chunk is the last along the axis: it owns its high faces */
+  int nr;                /* node index ranges of the level, half-open, visited in order */
+  int64_t r0[12][3], r1[12][3];
+} cx_region;
+
+/* One stream being coded. Encoding: its tokens and contexts (n so far, room reserved by the
+ * caller) and raw bits; decoding: the tables, the rANS state, the raw-bit reader. */
 typedef struct cx_run {
-  void *dec;         /* the decoded samples being coded (integer types) */
+  void *dec;         /* the decoded samples (or value indices) being coded */
   uint8_t *toks, *ctxs;
-  uint64_t *hist;    /* CX_NCTX x CX_NSYM */
+  int64_t n;
   cx_bitw bw;
   file_wbuf bits;
   const cx_tab *tab;
@@ -30,19 +50,7 @@ typedef struct cx_run {
   cx_bitr br;
   uint64_t cubic;    /* bit l: level l predicts edge midpoints by the cubic */
   uint64_t facex;    /* bit l: level l's face centres less their corners' curvature */
-  int64_t n;         /* float32 path: points coded */
-  uint64_t q1, q2;   /* float32 path: the last residual magnitudes */
 } cx_run;
-
-typedef struct coder {
-  hoct_tree *t;
-  const hoct_volume *orig; /* NULL when decoding */
-  cx_run *run;
-  int64_t step;
-  double tmin, tmax;
-  int failed;
-  int lc;         /* the level class of the node being coded */
-} coder;
 
 static uint32_t f_ord(float f) {
   uint32_t b;
@@ -64,42 +72,6 @@ static inline util_i128 fdiv128(util_i128 a, util_i128 b) {
   util_i128 q = a / b;
   return (a % b != 0 && ((a < 0) != (b < 0))) ? q - 1 : q;
 }
-
-/* the float32 path's residuals: the same tokens, a context from the last two residuals */
-static void put_residual(coder *c, int64_t r, int pc) {
-  cx_run *u = c->run;
-  uint64_t z = ((uint64_t)r << 1) ^ (uint64_t)(r >> 63);
-  int ctx = cx_ctx(c->lc, pc, (uint64_t)cx_bitlen(u->q1 + u->q2) / 3);
-  int nb;
-  uint64_t bits;
-  int tok = cx_token(z, &nb, &bits);
-  if (nb) cx_bitw_put(&u->bw, bits, nb);
-  u->toks[u->n] = (uint8_t)tok;
-  u->ctxs[u->n] = (uint8_t)ctx;
-  u->hist[ctx * CX_NSYM + tok]++;
-  u->n++;
-  u->q2 = u->q1;
-  u->q1 = z >> 1;
-}
-
-static int64_t get_residual(coder *c, int pc) {
-  cx_run *u = c->run;
-  int ctx = cx_ctx(c->lc, pc, (uint64_t)cx_bitlen(u->q1 + u->q2) / 3);
-  if (!u->tab->used[ctx]) { c->failed = 1; return 0; }
-  int tok = cx_get(&u->d, u->tab, u->lut, ctx);
-  uint64_t z = (uint64_t)tok;
-  if (tok >= 16) {
-    int n = ((tok - 16) >> 1) + 4;
-    if (n > 40) { c->failed = 1; return 0; }
-    z = ((uint64_t)(2 | (tok & 1)) << (n - 1)) | cx_bitr_get(&u->br, n - 1);
-  }
-  if (u->d.failed || u->br.failed) { c->failed = 1; return 0; }
-  u->q2 = u->q1;
-  u->q1 = z >> 1;
-  u->n++;
-  return (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
-}
-
 /* the 19 points of a node's child lattice that are not its corners, in coding order: edge
  * midpoints, face centres, the centre, each class in raster order (x fastest) */
 static const signed char lv_pts[19][3] = {
@@ -107,111 +79,6 @@ static const signed char lv_pts[19][3] = {
   {1, 0, 2}, {0, 1, 2}, {2, 1, 2}, {1, 2, 2},
   {1, 1, 0}, {1, 0, 1}, {0, 1, 1}, {2, 1, 1}, {1, 2, 1}, {1, 1, 2},
   {1, 1, 1}};
-
-/* A node's interpolation over its decoded corners, set up once per node. */
-typedef struct node_interp {
-  tree_box b;
-  int isfloat;
-  tree_corners_i ki;
-  tree_corners_f kf;
-} node_interp;
-
-static void interp_node(const hoct_tree *t, const tree_box *b, node_interp *ni) {
-  const hoct_volume *d = t->decoded;
-  int64_t nx = d->dims[0], nxy = nx * d->dims[1];
-  ni->b = *b;
-  ni->isfloat = d->type == HOCT_FLOAT32;
-  if (ni->isfloat) {
-    double c[8];
-    for (int q = 0; q < 8; q++)
-      c[q] = ((const float *)d->data)[((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
-                                      nxy * ((q & 4) ? b->z1 : b->z0)];
-    tree_interp_setup_f(&ni->kf, b, c);
-    return;
-  }
-  int64_t c[8];
-  for (int q = 0; q < 8; q++)
-    c[q] = (int64_t)tree_typed_get(d->type, d->data, ((q & 1) ? b->x1 : b->x0) + nx * ((q & 2) ? b->y1 : b->y0) +
-                                      nxy * ((q & 4) ? b->z1 : b->z0));
-  tree_interp_setup_i(&ni->ki, b, c, tree_type_bits(d->type));
-}
-
-/* Not one ?: expression: its type would be float, and an int32 prediction beyond 2^24 would
- * lose its low bits (the decoder then disagreed with the encoder's integer prediction). */
-static double interp_at(const node_interp *ni, int64_t x, int64_t y, int64_t z) {
-  if (ni->isfloat) return tree_interp_point_f(&ni->kf, &ni->b, x, y, z);
-  return tree_interp_point_i(&ni->ki, &ni->b, x, y, z);
-}
-
-/* Codes (or decodes) one float32 point, predicted by pred; skips points already coded. */
-static void code_point(coder *c, int64_t x, int64_t y, int64_t z, double pred, int pc) {
-  hoct_tree *t = c->t;
-  const int64_t *dims = t->geom.dims;
-  int64_t idx = x + dims[0] * (y + dims[1] * z);
-  if (t->written[idx]) return;
-  t->written[idx] = 1;
-  hoct_volume *d = t->decoded;
-  int64_t po = f_ord((float)pred);
-  int64_t r;
-  if (c->orig) {
-    r = (int64_t)f_ord(((const float *)c->orig->data)[idx]) - po;
-    put_residual(c, r, pc);
-  } else {
-    r = get_residual(c, pc);
-    if (po + r < 0 || po + r > 0xffffffffLL) { c->failed = 1; r = 0; }
-    /* a build never stores NaN or Inf: a file that decodes to one is damaged */
-    else if (!isfinite(f_unord((uint32_t)(po + r)))) c->failed = 1;
-  }
-  ((float *)d->data)[idx] = f_unord((uint32_t)(po + r));
-  t->stored_samples++;
-}
-
-/* The float32 coder: the root's corners, then level by level
- * every active, non-terminal node codes the corners of its children (the 3 x 3 x 3 lattice
- * of the child boxes, fewer where clipped) that are not coded yet, each predicted by that
- * node's interpolation. The children of such a node are exactly the active nodes one level
- * down, so this stores every corner of every active node, and nothing else, once. */
-static void run_levels(coder *c) {
-  hoct_tree *t = c->t;
-  tree_box r;
-  tree_node_box(t, 0, 0, 0, 0, &r);
-  c->lc = 2;
-  for (int q = 0; q < 8; q++)
-    code_point(c, q & 1 ? r.x1 : r.x0, q & 2 ? r.y1 : r.y0, q & 4 ? r.z1 : r.z0, 0, 0);
-  for (int l = 0; l < t->L && !c->failed; l++) {
-    const tree_level *lv = &t->lv[l];
-    int64_t half = lv->size / 2;
-    c->lc = lv->size == 2 ? 0 : lv->size == 4 ? 1 : 2;
-    for (int64_t k = 0; k < lv->n[2]; k++)
-      for (int64_t j = 0; j < lv->n[1]; j++)
-        for (int64_t i = 0; i < lv->n[0]; i++) {
-          int64_t idx = tree_node_index(lv, i, j, k);
-          if (!tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;
-          tree_box b;
-          tree_node_box(t, l, i, j, k, &b);
-          node_interp ni;
-          interp_node(t, &b, &ni);
-          int64_t xs[3] = {b.x0, b.x0 + half, b.x1}, ys[3] = {b.y0, b.y0 + half, b.y1},
-                  zs[3] = {b.z0, b.z0 + half, b.z1};
-          for (int cz = 0; cz < 3; cz++) {
-            if (cz == 1 && zs[1] >= b.z1) continue;
-            for (int cy = 0; cy < 3; cy++) {
-              if (cy == 1 && ys[1] >= b.y1) continue;
-              for (int cx = 0; cx < 3; cx++) {
-                if (cx == 1 && xs[1] >= b.x1) continue;
-                int nodd = (cx == 1) + (cy == 1) + (cz == 1);
-                if (!nodd) continue; /* the node's own corners */
-                double pred = interp_at(&ni, xs[cx], ys[cy], zs[cz]);
-                code_point(c, xs[cx], ys[cy], zs[cz], pred, nodd - 1);
-              }
-            }
-          }
-          if (c->failed) return;
-        }
-  }
-}
-
-/* ---- the coder for integer types, specialised per sample type (codec_lvl_tmpl.h) ------- */
 typedef struct iquant {
   int64_t step, h;  /* quantization: (|r| + h) / step, h = (step - 1) / 2 */
   uint64_t mul;     /* with fast: (a * mul) >> ksh == a / step for 0 <= a < 2^24 */
@@ -219,11 +86,12 @@ typedef struct iquant {
   int64_t tmin, tmax;
 } iquant;
 
-static void iquant_init(iquant *e, const coder *c) {
-  e->step = c->step;
-  e->h = (c->step - 1) / 2;
-  e->tmin = (int64_t)c->tmin;
-  e->tmax = (int64_t)c->tmax;
+static void iquant_init(iquant *e, int64_t step, int64_t tmin, int64_t tmax) {
+  memset(e, 0, sizeof *e);
+  e->step = step;
+  e->h = (step - 1) / 2;
+  e->tmin = tmin;
+  e->tmax = tmax;
   /* With k = 24 + ceil(log2 step) and mul = ceil(2^k / step), mul * step = 2^k + r, r < step
    * <= 2^(k-24), so a * mul / 2^k = a / step + a r / (step 2^k) stays below the next
    * integer for a < 2^24; a * mul < 2^49 */
@@ -237,12 +105,20 @@ static void iquant_init(iquant *e, const coder *c) {
     e->mul = (((uint64_t)1 << e->ksh) + (uint64_t)e->step - 1) / (uint64_t)e->step;
   }
 }
+/* The quantizer of t's samples (float32: exact, its bounds unused). */
+static void tree_iquant(const hoct_tree *t, iquant *q) {
+  if (t->geom.type == HOCT_FLOAT32) iquant_init(q, 1, 0, 0);
+  else
+    iquant_init(q, 2 * (int64_t)t->u_quant + 1, (int64_t)hoct_type_min(t->geom.type),
+                (int64_t)hoct_type_max(t->geom.type));
+}
 
-/* enc_levels_T and dec_levels_T of each integer type (tree/codec_tmpl.h); quantization mode
- * 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit samples, where
- * a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
+/* enc_levels_T and dec_levels_T of each sample type (tree/codec_tmpl.h); integer
+ * quantization mode 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit
+ * samples, where a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
 
 #define NAME(f) TREE_CAT(f, T)
+#define FLT 0
 #define T uint8_t
 #include "tree/codec_tmpl.h"
 #define T int8_t
@@ -253,22 +129,165 @@ static void iquant_init(iquant *e, const coder *c) {
 #include "tree/codec_tmpl.h"
 #define T int32_t
 #include "tree/codec_tmpl.h"
+#undef FLT
+#define FLT 1
+#define T float
+#define DEC 0
+#define MODE 0
+#define LNAME enc_levels_float
+#include "tree/codec_lvl_tmpl.h"
+#define T float
+#define DEC 1
+#define MODE 0
+#define LNAME dec_levels_float
+#include "tree/codec_lvl_tmpl.h"
+#undef T
+#undef FLT
 
-static hoct_status coder_init(coder *c, hoct_tree *t, hoct_error *err) {
-  memset(c, 0, sizeof *c);
-  c->t = t;
-  c->step = 2 * (int64_t)t->u_quant + 1;
-  c->tmin = hoct_type_min(t->geom.type);
-  c->tmax = hoct_type_max(t->geom.type);
-  int64_t n = hoct_volume_count(&t->geom);
-  t->written = util_calloc((size_t)n, 1);
-  if (!t->written) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &t->decoded, err);
-  if (st) return st;
-  hoct_volume_copy_geometry(t->decoded, &t->geom);
-  t->stored_samples = 0;
-  return HOCT_OK;
+/* One level (l < 0: the root's corners) of region rg, in the coding type ct. */
+static int64_t code_level(hoct_tree *t, hoct_type ct, int dec, const void *orig,
+                          const iquant *q, cx_run *u, int l, const cx_region *rg) {
+  switch (ct) {
+  case HOCT_UINT8: return dec ? dec_levels_uint8_t(t, NULL, q, u, l, rg)
+                              : enc_levels_uint8_t(t, orig, q, u, l, rg);
+  case HOCT_INT8: return dec ? dec_levels_int8_t(t, NULL, q, u, l, rg)
+                             : enc_levels_int8_t(t, orig, q, u, l, rg);
+  case HOCT_UINT16: return dec ? dec_levels_uint16_t(t, NULL, q, u, l, rg)
+                               : enc_levels_uint16_t(t, orig, q, u, l, rg);
+  case HOCT_INT16: return dec ? dec_levels_int16_t(t, NULL, q, u, l, rg)
+                              : enc_levels_int16_t(t, orig, q, u, l, rg);
+  case HOCT_INT32: return dec ? dec_levels_int32_t(t, NULL, q, u, l, rg)
+                              : enc_levels_int32_t(t, orig, q, u, l, rg);
+  case HOCT_FLOAT32: return dec ? dec_levels_float(t, NULL, q, u, l, rg)
+                                : enc_levels_float(t, orig, q, u, l, rg);
+  }
+  return 0;
 }
+
+/* The predictor flags of level l (integer types; float32 has one predictor). */
+static int prefer_level(const hoct_tree *t, hoct_type ct, const void *orig, const void *dec,
+                        int l) {
+  switch (ct) {
+  case HOCT_UINT8: return prefer_uint8_t(t, orig, dec, l);
+  case HOCT_INT8: return prefer_int8_t(t, orig, dec, l);
+  case HOCT_UINT16: return prefer_uint16_t(t, orig, dec, l);
+  case HOCT_INT16: return prefer_int16_t(t, orig, dec, l);
+  case HOCT_INT32: return prefer_int32_t(t, orig, dec, l);
+  case HOCT_FLOAT32: return 0;
+  }
+  return 0;
+}
+
+/* ---- chunks ---------------------------------------------------------------------------- */
+
+/* The chunk level: nodes of 64 cells, or the root where the tree is not deeper than that. */
+static int chunk_level(const hoct_tree *t) { return t->L > 6 ? t->L - 6 : 0; }
+
+/* Chunk x (0-based among the chunk level's nodes, raster order): its closed sample box, and
+ * whether it is the last along each axis. */
+static void chunk_box(const hoct_tree *t, int64_t x, int64_t lo[3], int64_t hi[3], int last[3]) {
+  const tree_level *lv = &t->lv[chunk_level(t)];
+  int64_t ix[3] = {x % lv->n[0], x / lv->n[0] % lv->n[1], x / (lv->n[0] * lv->n[1])};
+  tree_box b;
+  tree_node_box(t, chunk_level(t), ix[0], ix[1], ix[2], &b);
+  const int64_t bl[3] = {b.x0, b.y0, b.z0}, bh[3] = {b.x1, b.y1, b.z1};
+  for (int a = 0; a < 3; a++) {
+    lo[a] = bl[a];
+    hi[a] = bh[a];
+    last[a] = ix[a] == lv->n[a] - 1;
+  }
+}
+
+/* The region of part `phase` of chunk x at level l >= the chunk level: the chunk's nodes
+ * (inside), the layers of nodes either side of its owned faces (faces), the tubes of nodes
+ * around its owned edges (edges). */
+static void chunk_region(const hoct_tree *t, int64_t x, int phase, int l, cx_region *rg) {
+  memset(rg, 0, sizeof *rg);
+  rg->own = 1;
+  rg->phase = phase;
+  chunk_box(t, x, rg->lo, rg->hi, rg->last);
+  const tree_level *lv = &t->lv[l];
+  const int64_t s = lv->size;
+  int64_t n0[3], n1[3];
+  for (int a = 0; a < 3; a++) {
+    n0[a] = rg->lo[a] / s;
+    n1[a] = (rg->hi[a] + s - 1) / s;
+    if (n1[a] > lv->n[a]) n1[a] = lv->n[a];
+  }
+  /* along axis a, side 0: the nodes either side of the low plane; side 1: the last node */
+  int64_t sl[3][2][2];
+  for (int a = 0; a < 3; a++) {
+    sl[a][0][0] = n0[a] > 0 ? n0[a] - 1 : 0;
+    sl[a][0][1] = n0[a] + 1 < n1[a] ? n0[a] + 1 : n1[a];
+    sl[a][1][0] = n1[a] - 1;
+    sl[a][1][1] = n1[a];
+  }
+  if (phase == 3) {
+    for (int a = 0; a < 3; a++) {
+      rg->r0[0][a] = n0[a];
+      rg->r1[0][a] = n1[a];
+    }
+    rg->nr = 1;
+    return;
+  }
+  for (int a = 0; a < 3; a++) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    if (phase == 2) /* faces normal to a */
+      for (int sa = 0; sa <= rg->last[a]; sa++) {
+        int r = rg->nr++;
+        rg->r0[r][a] = sl[a][sa][0];
+        rg->r1[r][a] = sl[a][sa][1];
+        rg->r0[r][b] = n0[b];
+        rg->r1[r][b] = n1[b];
+        rg->r0[r][c] = n0[c];
+        rg->r1[r][c] = n1[c];
+      }
+    else /* edges along a */
+      for (int sb = 0; sb <= rg->last[b]; sb++)
+        for (int sc = 0; sc <= rg->last[c]; sc++) {
+          int r = rg->nr++;
+          rg->r0[r][a] = n0[a];
+          rg->r1[r][a] = n1[a];
+          rg->r0[r][b] = sl[b][sb][0];
+          rg->r1[r][b] = sl[b][sb][1];
+          rg->r0[r][c] = sl[c][sc][0];
+          rg->r1[r][c] = sl[c][sc][1];
+        }
+  }
+}
+
+/* The most points part `phase` of chunk x can code (room for its tokens). */
+static int64_t chunk_room(const hoct_tree *t, int64_t x, int phase) {
+  int64_t lo[3], hi[3], in[3], room = 0;
+  int last[3];
+  chunk_box(t, x, lo, hi, last);
+  for (int a = 0; a < 3; a++) in[a] = hi[a] - lo[a] - 1 > 0 ? hi[a] - lo[a] - 1 : 0;
+  if (phase == 3) return in[0] * in[1] * in[2];
+  for (int a = 0; a < 3; a++) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    if (phase == 2) room += (1 + last[a]) * in[b] * in[c];
+    else room += (int64_t)(1 + last[b]) * (1 + last[c]) * in[a];
+  }
+  return room;
+}
+
+/* The global region of level l (all its nodes) or of the root's corners. */
+static void global_region(const hoct_tree *t, int l, cx_region *rg) {
+  memset(rg, 0, sizeof *rg);
+  for (int a = 0; a < 3; a++) {
+    rg->hi[a] = t->geom.dims[a] - 1;
+    rg->r1[0][a] = l >= 0 ? t->lv[l].n[a] : 1;
+  }
+  rg->nr = 1;
+}
+
+/* The most points chunk 0 can code: the corners of the chunk level's nodes. */
+static int64_t global_room(const hoct_tree *t) {
+  const tree_level *lv = &t->lv[chunk_level(t)];
+  return (lv->n[0] + 1) * (lv->n[1] + 1) * (lv->n[2] + 1);
+}
+
+/* ---- encoding -------------------------------------------------------------------------- */
 
 static void put_varint(file_wbuf *b, uint64_t v) {
   while (v >= 0x80) {
@@ -321,78 +340,210 @@ static void tab_starts(cx_tab *tb, int ctx) {
   }
 }
 
-/* The section: u64 corner count; u64 mode (0: the samples; 1: their indices among the
- * values present, then u64 D and the D values, increasing: varints of the first's zigzag
- * code and of each step less 1); u64 cubic flags; u64 face flags; u64 size + the tables;
- * u64 size + the rANS bytes; u64 size + the raw bits. */
-static hoct_status write_section(file_wbuf *out, cx_run *u, int64_t count, const int64_t *vals,
-                                 int64_t nvals, hoct_error *err) {
-  cx_tab *tb = util_calloc(1, sizeof *tb);
-  unsigned char *rb = util_malloc((size_t)count * 2 + 16);
-  file_wbuf tabs = {0};
-  if (!tb || !rb) {
-    free(tb);
-    free(rb);
-    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  }
+/* The tables of the token counts h (CX_NCTX x CX_NSYM) into tb and their bytes into out. */
+static void make_tables(const uint64_t *h, cx_tab *tb, file_wbuf *out) {
   for (int c = 0; c < CX_NCTX; c++) {
-    const uint64_t *h = u->hist + (size_t)c * CX_NSYM;
+    const uint64_t *hc = h + (size_t)c * CX_NSYM;
     int last = -1;
     for (int s = 0; s < CX_NSYM; s++)
-      if (h[s]) last = s;
+      if (hc[s]) last = s;
     if (last < 0) {
-      put_varint(&tabs, 0);
+      put_varint(out, 0);
       continue;
     }
     tb->used[c] = 1;
-    normalize(h, tb->freq[c]);
+    normalize(hc, tb->freq[c]);
     tab_starts(tb, c);
-    put_varint(&tabs, (uint64_t)last + 1);
-    for (int s = 0; s <= last; s++) put_varint(&tabs, tb->freq[c][s]);
+    put_varint(out, (uint64_t)last + 1);
+    for (int s = 0; s <= last; s++) put_varint(out, tb->freq[c][s]);
   }
-  /* backwards; q = (x * rcp) >> (31 + sh), rcp = ceil(2^(31 + sh) / f), sh = ceil(log2 f),
-   * is x / f for every x < 2^31, and x < 2^19 f after the renormalisation */
-  uint32_t x = CX_L;
-  unsigned char *p = rb + (size_t)count * 2 + 16;
-  for (int64_t i = count - 1; i >= 0; i--) {
-    int c = u->ctxs[i], s = u->toks[i];
-    uint32_t f = tb->freq[c][s];
-    uint32_t xmax = ((CX_L >> CX_PB) << 8) * f;
-    while (x >= xmax) {
-      *--p = (unsigned char)x;
-      x >>= 8;
-    }
-    int sh = cx_bitlen(f - 1);
-    uint64_t rcp = ((((uint64_t)1 << (31 + sh)) + f - 1) / f);
-    uint32_t q = (uint32_t)(((uint64_t)x * rcp) >> (31 + sh));
-    x = (q << CX_PB) + (x - q * f) + tb->start[c][s];
+}
+
+/* A chunk's record: varints n1 n2 n3 (tokens per part), the rANS size and the raw-bit sizes
+ * per part, then the rANS bytes (the 32-bit final state first) and each part's bits. The
+ * parts' tokens are coded backwards as one sequence; q = (x * rcp) >> (31 + sh), rcp =
+ * ceil(2^(31 + sh) / f), sh = ceil(log2 f), is x / f for every x < 2^31, and x < 2^19 f
+ * after the renormalisation. */
+static int write_record(const cx_tab *tb, cx_run *const *parts, int np, file_wbuf *out) {
+  int64_t total = 0;
+  for (int i = 0; i < np; i++) total += parts[i]->n;
+  unsigned char *rb = NULL, *p = NULL;
+  size_t rlen = 0;
+  if (total) {
+    rb = util_malloc((size_t)total * 2 + 16);
+    if (!rb) return 0;
+    uint32_t x = CX_L;
+    p = rb + (size_t)total * 2 + 16;
+    for (int i = np - 1; i >= 0; i--)
+      for (int64_t k = parts[i]->n - 1; k >= 0; k--) {
+        int c = parts[i]->ctxs[k], s = parts[i]->toks[k];
+        uint32_t f = tb->freq[c][s];
+        uint32_t xmax = ((CX_L >> CX_PB) << 8) * f;
+        while (x >= xmax) {
+          *--p = (unsigned char)x;
+          x >>= 8;
+        }
+        int sh = cx_bitlen(f - 1);
+        uint64_t rcp = ((((uint64_t)1 << (31 + sh)) + f - 1) / f);
+        uint32_t q = (uint32_t)(((uint64_t)x * rcp) >> (31 + sh));
+        x = (q << CX_PB) + (x - q * f) + tb->start[c][s];
+      }
+    p -= 4;
+    p[0] = (unsigned char)x;
+    p[1] = (unsigned char)(x >> 8);
+    p[2] = (unsigned char)(x >> 16);
+    p[3] = (unsigned char)(x >> 24);
+    rlen = (size_t)(rb + (size_t)total * 2 + 16 - p);
   }
-  p -= 4;
-  p[0] = (unsigned char)x;
-  p[1] = (unsigned char)(x >> 8);
-  p[2] = (unsigned char)(x >> 16);
-  p[3] = (unsigned char)(x >> 24);
-  size_t rlen = (size_t)(rb + (size_t)count * 2 + 16 - p);
-  file_wbuf_u64(out, (uint64_t)count);
-  file_wbuf_u64(out, vals ? 1 : 0);
-  if (vals) {
-    file_wbuf_u64(out, (uint64_t)nvals);
-    put_varint(out, ((uint64_t)vals[0] << 1) ^ (uint64_t)(vals[0] >> 63));
-    for (int64_t i = 1; i < nvals; i++) put_varint(out, (uint64_t)(vals[i] - vals[i - 1] - 1));
-  }
-  file_wbuf_u64(out, u->cubic);
-  file_wbuf_u64(out, u->facex);
-  file_wbuf_u64(out, (uint64_t)tabs.len);
-  file_wbuf_bytes(out, tabs.data, tabs.len);
-  file_wbuf_u64(out, (uint64_t)rlen);
-  file_wbuf_bytes(out, p, rlen);
-  file_wbuf_u64(out, (uint64_t)u->bits.len);
-  file_wbuf_bytes(out, u->bits.data, u->bits.len);
-  int failed = tabs.failed || u->bits.failed || out->failed;
-  file_wbuf_free(&tabs);
-  free(tb);
+  for (int i = 0; i < 3; i++) put_varint(out, i < np ? (uint64_t)parts[i]->n : 0);
+  put_varint(out, rlen);
+  for (int i = 0; i < 3; i++) put_varint(out, i < np ? parts[i]->bits.len : 0);
+  if (rlen) file_wbuf_bytes(out, p, rlen);
+  for (int i = 0; i < np; i++) file_wbuf_bytes(out, parts[i]->bits.data, parts[i]->bits.len);
   free(rb);
-  return failed ? hoct_fail(err, HOCT_ERR_NOMEM, "out of memory") : HOCT_OK;
+  return !out->failed;
+}
+
+typedef struct enc_job {
+  hoct_tree *t;
+  hoct_type ct;
+  const void *orig;
+  const iquant *q;
+  cx_run *runs;   /* [0]: chunk 0; [1 + 3 x + part - 1]: part `part` of chunk x */
+  const cx_tab *tb;
+  file_wbuf *recs; /* [1 + x] */
+  int *ok;
+  int l, phase;
+} enc_job;
+
+static void enc_part(void *ctx, size_t x, int worker) {
+  (void)worker;
+  enc_job *j = ctx;
+  cx_region rg;
+  chunk_region(j->t, (int64_t)x, j->phase, j->l, &rg);
+  code_level(j->t, j->ct, 0, j->orig, j->q, &j->runs[1 + 3 * x + (size_t)j->phase - 1], j->l, &rg);
+}
+
+static void enc_record(void *ctx, size_t x, int worker) {
+  (void)worker;
+  enc_job *j = ctx;
+  cx_run *parts[3];
+  int np = 0;
+  if (x == 0) parts[np++] = &j->runs[0];
+  else
+    for (int p = 0; p < 3; p++) parts[np++] = &j->runs[1 + 3 * (x - 1) + (size_t)p];
+  j->ok[x] = write_record(j->tb, parts, np, &j->recs[x]);
+}
+
+/* The section: u64 corner count; u64 mode (0: the samples; 1: their indices among the
+ * values present, then u64 D and the D values, increasing: varints of the first's zigzag
+ * code and of each step less 1); u64 cubic flags; u64 face flags; u64 size + the tables;
+ * u32 the chunk level; u64 the chunk count n (1 + the chunk level's nodes); n entries
+ * (varint record size, u32 CRC-32 of the record); the n records (write_record). */
+static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, void *dec,
+                                 const iquant *q, int threads, const int64_t *vals,
+                                 int64_t nvals, file_wbuf *out, int64_t *count,
+                                 hoct_error *err) {
+  const int c = chunk_level(t);
+  const int64_t nch = t->lv[c].count, nrun = 1 + 3 * nch;
+  memset(t->written, 0, (size_t)hoct_volume_count(&t->geom));
+  cx_run *runs = util_calloc((size_t)nrun, sizeof *runs);
+  file_wbuf *recs = util_calloc((size_t)nch + 1, sizeof *recs);
+  int *ok = util_calloc((size_t)nch + 1, sizeof *ok);
+  cx_tab *tb = util_calloc(1, sizeof *tb);
+  uint64_t *hist = util_calloc((size_t)CX_NCTX * CX_NSYM, sizeof *hist);
+  uint8_t *toks = NULL, *ctxs = NULL;
+  util_par_pool *pool = NULL;
+  hoct_status st = HOCT_OK;
+  if (!runs || !recs || !ok || !tb || !hist) goto nomem;
+  int64_t room = global_room(t);
+  for (int64_t x = 0; x < nch; x++)
+    for (int p = 1; p <= 3; p++) room += chunk_room(t, x, p);
+  toks = util_malloc((size_t)room + 1);
+  ctxs = util_malloc((size_t)room + 1);
+  if (!toks || !ctxs) goto nomem;
+  int64_t at = 0;
+  for (int64_t r = 0; r < nrun; r++) {
+    runs[r].dec = dec;
+    runs[r].toks = toks + at;
+    runs[r].ctxs = ctxs + at;
+    runs[r].bw.out = &runs[r].bits;
+    at += r == 0 ? global_room(t) : chunk_room(t, (r - 1) / 3, (int)((r - 1) % 3) + 1);
+  }
+  uint64_t cubic = 0, facex = 0;
+  for (int l = -1; l < t->L; l++) {
+    if (l >= 0) {
+      int pick = prefer_level(t, ct, orig, dec, l);
+      if (pick & 1) cubic |= (uint64_t)1 << l;
+      if (pick & 2) facex |= (uint64_t)1 << l;
+      for (int64_t r = 0; r < nrun; r++) {
+        runs[r].cubic = cubic;
+        runs[r].facex = facex;
+      }
+    }
+    cx_region rg;
+    if (l < c) {
+      global_region(t, l, &rg);
+      code_level(t, ct, 0, orig, q, &runs[0], l, &rg);
+      continue;
+    }
+    if (!pool && threads > 1) pool = util_par_pool_new(threads);
+    enc_job j = {t, ct, orig, q, runs, NULL, NULL, NULL, l, 0};
+    for (j.phase = 1; j.phase <= 3; j.phase++) util_par_pool_run(pool, (size_t)nch, enc_part, &j);
+  }
+  *count = 0;
+  for (int64_t r = 0; r < nrun; r++) {
+    cx_bitw_flush(&runs[r].bw);
+    if (runs[r].bits.failed) goto nomem;
+    *count += runs[r].n;
+    for (int64_t k = 0; k < runs[r].n; k++) hist[runs[r].ctxs[k] * CX_NSYM + runs[r].toks[k]]++;
+  }
+  file_wbuf tabs = {0};
+  make_tables(hist, tb, &tabs);
+  enc_job j = {t, ct, orig, q, runs, tb, recs, ok, 0, 0};
+  util_par_pool_run(pool, (size_t)nch + 1, enc_record, &j);
+  int good = !tabs.failed;
+  for (int64_t x = 0; x <= nch; x++) good = good && ok[x];
+  if (good) {
+    file_wbuf_u64(out, (uint64_t)*count);
+    file_wbuf_u64(out, vals ? 1 : 0);
+    if (vals) {
+      file_wbuf_u64(out, (uint64_t)nvals);
+      put_varint(out, ((uint64_t)vals[0] << 1) ^ (uint64_t)(vals[0] >> 63));
+      for (int64_t i = 1; i < nvals; i++) put_varint(out, (uint64_t)(vals[i] - vals[i - 1] - 1));
+    }
+    file_wbuf_u64(out, cubic);
+    file_wbuf_u64(out, facex);
+    file_wbuf_u64(out, (uint64_t)tabs.len);
+    file_wbuf_bytes(out, tabs.data, tabs.len);
+    file_wbuf_u32(out, (uint32_t)c);
+    file_wbuf_u64(out, (uint64_t)nch + 1);
+    for (int64_t x = 0; x <= nch; x++) {
+      put_varint(out, recs[x].len);
+      file_wbuf_u32(out, file_crc32(recs[x].data, recs[x].len));
+    }
+    for (int64_t x = 0; x <= nch; x++) file_wbuf_bytes(out, recs[x].data, recs[x].len);
+    good = !out->failed;
+  }
+  file_wbuf_free(&tabs);
+  if (!good) goto nomem;
+  goto done;
+nomem:
+  st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+done:
+  util_par_pool_free(pool);
+  if (runs)
+    for (int64_t r = 0; r < nrun; r++) file_wbuf_free(&runs[r].bits);
+  if (recs)
+    for (int64_t x = 0; x <= nch; x++) file_wbuf_free(&recs[x]);
+  free(runs);
+  free(recs);
+  free(ok);
+  free(tb);
+  free(hist);
+  free(toks);
+  free(ctxs);
+  return st;
 }
 
 /* The values present in an 8- or 16-bit volume, where they are few for their range (at most
@@ -417,17 +568,6 @@ static int64_t values_present(const hoct_volume *vol, int64_t *vals, uint16_t *m
   if (d < 2 || 2 * d > last - first + 1) return 0;
   return d;
 }
-
-static void run_reset(cx_run *u) {
-  memset(u->hist, 0, (size_t)CX_NCTX * CX_NSYM * sizeof *u->hist);
-  u->bits.len = 0;
-  u->bits.failed = 0;
-  memset(&u->bw, 0, sizeof u->bw);
-  u->bw.out = &u->bits;
-  u->cubic = u->facex = 0;
-  u->n = 0;
-}
-
 static void typed_set(hoct_type type, void *arr, int64_t i, int64_t v) {
   switch (type) {
   case HOCT_UINT8: ((uint8_t *)arr)[i] = (uint8_t)v; break;
@@ -438,105 +578,7 @@ static void typed_set(hoct_type type, void *arr, int64_t i, int64_t v) {
   }
 }
 
-/* The indices of the values present, coded losslessly as 8- or 16-bit samples: the smaller
- * section of the two is kept (t->corners_exact says which); decoded corners are then exact. */
-static hoct_status try_packed(hoct_tree *t, const hoct_volume *vol, cx_run *u, hoct_error *err) {
-  int64_t n = hoct_volume_count(vol);
-  int64_t *vals = util_malloc(65536 * sizeof *vals);
-  uint16_t *map = util_malloc(65536 * sizeof *map);
-  void *oi = NULL, *di = NULL;
-  file_wbuf alt = {0};
-  hoct_status st = HOCT_OK;
-  int64_t d = vals && map ? values_present(vol, vals, map) : 0;
-  if (!vals || !map) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  int wide = d > 256;
-  if (!st && d) {
-    oi = util_malloc((size_t)n * (wide ? 2 : 1));
-    di = util_calloc((size_t)n, wide ? 2 : 1);
-    if (!oi || !di) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  }
-  if (!st && d) {
-    int64_t lo = (int64_t)hoct_type_min(vol->type);
-    for (int64_t i = 0; i < n; i++) {
-      uint16_t k = map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo];
-      if (wide) ((uint16_t *)oi)[i] = k;
-      else ((uint8_t *)oi)[i] = (uint8_t)k;
-    }
-    memset(t->written, 0, (size_t)hoct_volume_count(&t->geom));
-    run_reset(u);
-    u->dec = di;
-    iquant q;
-    memset(&q, 0, sizeof q);
-    q.step = 1;
-    q.tmin = 0;
-    q.tmax = d - 1;
-    int64_t count = wide ? enc_exact_uint16_t(t, oi, &q, u) : enc_exact_uint8_t(t, oi, &q, u);
-    cx_bitw_flush(&u->bw);
-    st = write_section(&alt, u, count, vals, d, err);
-    if (!st && alt.len < t->sec_corners.len) {
-      file_wbuf tmp = t->sec_corners;
-      t->sec_corners = alt;
-      alt = tmp;
-      t->corners_exact = 1;
-      for (int64_t i = 0; i < n; i++)
-        if (t->written[i])
-          typed_set(vol->type, t->decoded->data, i,
-                    vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
-    }
-  }
-  file_wbuf_free(&alt);
-  free(vals);
-  free(map);
-  free(oi);
-  free(di);
-  return st;
-}
-
-hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err) {
-  (void)level;
-  coder c;
-  hoct_status st = coder_init(&c, t, err);
-  if (st) return st;
-  c.orig = vol;
-  cx_run u;
-  memset(&u, 0, sizeof u);
-  size_t n = (size_t)hoct_volume_count(vol);
-  u.toks = util_malloc(n);
-  u.ctxs = util_malloc(n);
-  u.hist = util_calloc((size_t)CX_NCTX * CX_NSYM, sizeof *u.hist);
-  u.bw.out = &u.bits;
-  u.dec = t->decoded->data;
-  t->corners_exact = 0;
-  if (!u.toks || !u.ctxs || !u.hist) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  int64_t count = 0;
-  if (!st && vol->type != HOCT_FLOAT32) {
-    iquant q;
-    iquant_init(&q, &c);
-    switch (vol->type) {
-    case HOCT_UINT8: count = enc_levels_uint8_t(t, vol->data, &q, &u); break;
-    case HOCT_INT8: count = enc_levels_int8_t(t, vol->data, &q, &u); break;
-    case HOCT_UINT16: count = enc_levels_uint16_t(t, vol->data, &q, &u); break;
-    case HOCT_INT16: count = enc_levels_int16_t(t, vol->data, &q, &u); break;
-    default: count = enc_levels_int32_t(t, vol->data, &q, &u); break;
-    }
-    t->stored_samples = count;
-  } else if (!st) {
-    c.run = &u;
-    run_levels(&c);
-    count = u.n;
-  }
-  if (!st) {
-    cx_bitw_flush(&u.bw);
-    st = write_section(&t->sec_corners, &u, count, NULL, 0, err);
-  }
-  /* with an exact octree (u_nodal = 0), where the values present are few */
-  if (!st && vol->type != HOCT_FLOAT32 && t->u_nodal == 0) st = try_packed(t, vol, &u, err);
-  file_wbuf_free(&u.bits);
-  free(u.toks);
-  free(u.ctxs);
-  free(u.hist);
-  return st;
-}
+/* ---- decoding ---------------------------------------------------------------------------- */
 
 /* The tables (every used context's frequencies sum to CX_M) and their lookup. */
 static int read_tables(const unsigned char *p, size_t n, cx_tab *tb, uint8_t *lut) {
@@ -564,134 +606,454 @@ static int read_tables(const unsigned char *p, size_t n, cx_tab *tb, uint8_t *lu
   return r.pos == n;
 }
 
-hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
-                              const char *what, hoct_error *err) {
+enum { CK_CRC = 1, CK_MALFORMED, CK_DECODE, CK_COUNT };
+
+/* One record of the section and how far it has been decoded. */
+typedef struct ck_chunk {
+  const unsigned char *rec;
+  uint64_t size;
+  uint32_t crc;
+  uint64_t n[3], rlen, blen[3];
+  const unsigned char *rp, *bp[3];
+  int checked;       /* the CRC matched and the rANS state is set */
+  int done;          /* parts decoded (chunk 0 has one) */
+  int why;           /* CK_*: why it failed, 0 while it has not */
+  int64_t got;       /* CK_COUNT: the points the structure asked of the failed part */
+  int part;          /* the part that failed */
+  cx_dec d;
+} ck_chunk;
+
+struct tree_chunks {
+  char *what;        /* the file, for messages */
+  int c;             /* the chunk level */
+  int64_t n;         /* records: 1 + the chunk level's nodes */
+  ck_chunk *ch;
+  cx_tab *tb;
+  uint8_t *lut;
+  uint64_t cubic, facex;
+  int64_t *vals, nvals; /* the values present (mode 1), else NULL */
+  hoct_type ct;      /* the coding type: the sample type, or the indices' */
+  iquant q;
+  hoct_volume *vol;  /* the samples decoded so far (allocated on first use) */
+  void *dec;         /* what the coder writes: vol's samples, or the value indices */
+  void *di;          /* the value indices (mode 1) */
+};
+
+void tree_chunks_free(tree_chunks *ck) {
+  if (!ck) return;
+  free(ck->what);
+  free(ck->ch);
+  free(ck->tb);
+  free(ck->lut);
+  free(ck->vals);
+  hoct_volume_free(ck->vol);
+  free(ck->di);
+  free(ck);
+}
+
+static hoct_status malformed(const char *what, const char *part, hoct_error *err) {
+  return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section%s is malformed", what, part);
+}
+
+hoct_status tree_codec_open(hoct_tree *t, const unsigned char *data, size_t n, const char *what,
+                            hoct_error *err) {
   file_rbuf r;
   file_rbuf_init(&r, data, n);
-  uint64_t count = file_rbuf_u64(&r), mode = file_rbuf_u64(&r), nvals = 0;
-  int64_t *vals = NULL;
+  uint64_t count = file_rbuf_u64(&r), mode = file_rbuf_u64(&r);
   int bits = tree_type_bits(t->geom.type);
+  tree_chunks *ck = util_calloc(1, sizeof *ck);
+  if (!ck) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  t->ck = ck;
+  ck->what = util_strdup(what);
+  ck->ct = t->geom.type;
+  if (!ck->what) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   if (!r.failed && mode == 1) {
     /* the values present: at most the type's, increasing, within the type */
-    nvals = file_rbuf_u64(&r);
-    if ((bits != 8 && bits != 16) || t->u_nodal != 0 || nvals < 2 ||
-        nvals > ((uint64_t)1 << bits))
-      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's value table is malformed",
-                       what);
-    vals = util_malloc((size_t)nvals * sizeof *vals);
-    if (!vals) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    uint64_t nv = file_rbuf_u64(&r);
+    if ((bits != 8 && bits != 16) || t->u_nodal != 0 || nv < 2 || nv > ((uint64_t)1 << bits))
+      return malformed(what, "'s value table", err);
+    ck->vals = util_malloc((size_t)nv * sizeof *ck->vals);
+    if (!ck->vals) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    ck->nvals = (int64_t)nv;
     int64_t tmin = (int64_t)hoct_type_min(t->geom.type), tmax = (int64_t)hoct_type_max(t->geom.type);
     uint64_t z = get_varint(&r);
-    vals[0] = (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
-    int ok = !r.failed && vals[0] >= tmin && vals[0] <= tmax;
-    for (uint64_t i = 1; ok && i < nvals; i++) {
+    ck->vals[0] = (int64_t)(z >> 1) ^ -(int64_t)(z & 1);
+    int ok = !r.failed && ck->vals[0] >= tmin && ck->vals[0] <= tmax;
+    for (uint64_t i = 1; ok && i < nv; i++) {
       uint64_t step = get_varint(&r);
-      ok = !r.failed && step < ((uint64_t)1 << bits) && vals[i - 1] + 1 + (int64_t)step <= tmax;
-      if (ok) vals[i] = vals[i - 1] + 1 + (int64_t)step;
+      ok = !r.failed && step < ((uint64_t)1 << bits) &&
+           ck->vals[i - 1] + 1 + (int64_t)step <= tmax;
+      if (ok) ck->vals[i] = ck->vals[i - 1] + 1 + (int64_t)step;
     }
-    if (!ok) {
-      free(vals);
-      return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's value table is malformed",
-                       what);
-    }
+    if (!ok) return malformed(what, "'s value table", err);
+    ck->ct = nv > 256 ? HOCT_UINT16 : HOCT_UINT8;
+    iquant_init(&ck->q, 1, 0, (int64_t)nv - 1);
   } else if (!r.failed && mode != 0)
     return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's mode %llu is unknown", what,
                      (unsigned long long)mode);
-  uint64_t cubic = file_rbuf_u64(&r), facex = file_rbuf_u64(&r);
-
+  else
+    tree_iquant(t, &ck->q);
+  t->corners_exact = mode == 1;
+  ck->cubic = file_rbuf_u64(&r);
+  ck->facex = file_rbuf_u64(&r);
   uint64_t tlen = file_rbuf_u64(&r);
   const unsigned char *tp = file_rbuf_bytes(&r, r.failed || tlen > n ? 0 : (size_t)tlen);
-  uint64_t rlen = file_rbuf_u64(&r);
-  const unsigned char *rp = file_rbuf_bytes(&r, r.failed || rlen > n ? 0 : (size_t)rlen);
-  uint64_t blen = file_rbuf_u64(&r);
-  const unsigned char *bp = file_rbuf_bytes(&r, r.failed || blen > n ? 0 : (size_t)blen);
-  hoct_status st = HOCT_OK;
-  if (r.failed || tlen > n || rlen > n || blen > n || !tp || !rp || !bp || r.pos != n || rlen < 4)
-    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section is malformed", what);
-  else if (t->L < 64 && ((cubic | facex) >> t->L) != 0)
-    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
-  if (st) {
-    free(vals);
-    return st;
+  uint32_t level = file_rbuf_u32(&r);
+  uint64_t nrec = file_rbuf_u64(&r);
+  ck->c = chunk_level(t);
+  ck->n = 1 + t->lv[ck->c].count;
+  if (r.failed || tlen > n || !tp) return malformed(what, "", err);
+  if (t->L < 64 && ((ck->cubic | ck->facex) >> t->L) != 0)
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section flags unknown levels", what);
+  if (level != (uint32_t)ck->c || nrec != (uint64_t)ck->n)
+    return hoct_fail(err, HOCT_ERR_CORRUPT,
+                     "%s: corner section has %llu chunks at level %u, the structure has %lld "
+                     "at level %d",
+                     what, (unsigned long long)nrec, (unsigned)level, (long long)ck->n, ck->c);
+  ck->tb = util_calloc(1, sizeof *ck->tb);
+  ck->lut = util_calloc((size_t)CX_NCTX * CX_M, 1);
+  ck->ch = util_calloc((size_t)ck->n, sizeof *ck->ch);
+  if (!ck->tb || !ck->lut || !ck->ch) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  if (!read_tables(tp, (size_t)tlen, ck->tb, ck->lut))
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's code tables are damaged", what);
+  uint64_t sum = 0;
+  for (int64_t x = 0; x < ck->n; x++) {
+    ck->ch[x].size = get_varint(&r);
+    ck->ch[x].crc = file_rbuf_u32(&r);
+    if (r.failed || ck->ch[x].size > n) return malformed(what, "'s chunk table", err);
+    sum += ck->ch[x].size;
   }
-  int64_t nsamp = hoct_volume_count(&t->geom);
-  int wide = nvals > 256;
-  cx_tab *tb = util_calloc(1, sizeof *tb);
-  uint8_t *lut = util_calloc((size_t)CX_NCTX * CX_M, 1);
-  void *di = vals ? util_calloc((size_t)nsamp, wide ? 2 : 1) : NULL;
-  if (!tb || !lut || (vals && !di)) {
-    free(tb);
-    free(lut);
-    free(vals);
-    free(di);
-    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
-  }
-  if (!read_tables(tp, (size_t)tlen, tb, lut))
-    st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner section's code tables are damaged", what);
-  coder c;
-  if (!st) st = coder_init(&c, t, err);
-  if (!st) {
-    cx_run u;
-    memset(&u, 0, sizeof u);
-    u.tab = tb;
-    u.lut = lut;
-    u.cubic = cubic;
-    u.facex = facex;
-    u.d.x = (uint32_t)rp[0] | (uint32_t)rp[1] << 8 | (uint32_t)rp[2] << 16 | (uint32_t)rp[3] << 24;
-    u.d.p = rp + 4;
-    u.d.end = rp + rlen;
-    u.br.p = bp;
-    u.br.end = bp + blen;
-    int64_t got = 0;
-    if (u.d.x < CX_L) u.d.failed = 1;
-    if (!u.d.failed) {
-      if (vals) {
-        iquant q;
-        memset(&q, 0, sizeof q);
-        q.step = 1;
-        q.tmax = (int64_t)nvals - 1;
-        u.dec = di;
-        got = wide ? dec_levels_uint16_t(t, NULL, &q, &u) : dec_levels_uint8_t(t, NULL, &q, &u);
-        t->stored_samples = got;
-        for (int64_t i = 0; i < nsamp; i++)
-          if (t->written[i])
-            typed_set(t->geom.type, t->decoded->data, i,
-                      vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
-      } else if (t->geom.type != HOCT_FLOAT32) {
-        iquant q;
-        iquant_init(&q, &c);
-        u.dec = t->decoded->data;
-        switch (t->geom.type) {
-        case HOCT_UINT8: got = dec_levels_uint8_t(t, NULL, &q, &u); break;
-        case HOCT_INT8: got = dec_levels_int8_t(t, NULL, &q, &u); break;
-        case HOCT_UINT16: got = dec_levels_uint16_t(t, NULL, &q, &u); break;
-        case HOCT_INT16: got = dec_levels_int16_t(t, NULL, &q, &u); break;
-        default: got = dec_levels_int32_t(t, NULL, &q, &u); break;
-        }
-        t->stored_samples = got;
-      } else {
-        c.run = &u;
-        run_levels(&c);
-        got = u.n;
-        if (c.failed) u.d.failed = 1;
-      }
+  if (sum != n - r.pos) return malformed(what, "'s chunk table", err);
+  /* each record's sizes, and counts no larger than its part of the box can hold: checked
+   * here, before anything is decoded or allocated for it */
+  uint64_t total = 0;
+  for (int64_t x = 0; x < ck->n; x++) {
+    ck_chunk *c = &ck->ch[x];
+    c->rec = data + r.pos;
+    file_rbuf rr;
+    file_rbuf_init(&rr, c->rec, (size_t)c->size);
+    for (int p = 0; p < 3; p++) c->n[p] = get_varint(&rr);
+    c->rlen = get_varint(&rr);
+    for (int p = 0; p < 3; p++) c->blen[p] = get_varint(&rr);
+    int ok = !rr.failed;
+    uint64_t nn = 0;
+    for (int p = 0; p < 3 && ok; p++) {
+      uint64_t room = (uint64_t)(x == 0 ? (p == 0 ? global_room(t) : 0) : chunk_room(t, x - 1, p + 1));
+      ok = c->n[p] <= room;
+      nn += c->n[p];
     }
-    /* the stream ends where the encoder began: the state back at L, every byte used, the
-     * raw bits used up to their last byte's zero padding */
-    /* the traversal is the structure's: it codes every corner the cut implies, once (the
-     * count is bounded by the structure before anything is allocated, tree_file.c) */
-    if (!u.d.failed && !u.br.failed && got != (int64_t)count)
-      st = hoct_fail(err, HOCT_ERR_CORRUPT,
-                     "%s: corner section holds %llu samples, the structure needs %lld", what,
-                     (unsigned long long)count, (long long)got);
-    else if (u.d.failed || u.br.failed || u.d.x != CX_L || u.d.p != u.d.end ||
-             u.br.p != u.br.end || u.br.acc != 0)
-      st = hoct_fail(err, HOCT_ERR_CORRUPT, "%s: corner samples do not decode", what);
+    ok = ok && (nn ? c->rlen >= 4 : c->rlen == 0) && c->rlen <= c->size;
+    if (ok) c->rp = file_rbuf_bytes(&rr, (size_t)c->rlen);
+    for (int p = 0; p < 3 && ok; p++) {
+      ok = c->blen[p] <= c->size;
+      if (ok) c->bp[p] = file_rbuf_bytes(&rr, (size_t)c->blen[p]);
+    }
+    if (!ok || rr.failed || rr.pos != c->size) {
+      c->why = CK_MALFORMED;
+      /* named when it is asked for; the count below cannot be trusted either */
+    }
+    total += nn;
+    r.pos += (size_t)c->size;
   }
-  free(tb);
-  free(lut);
+  /* a damaged record makes the sum wrong too: report the record, not the sum */
+  for (int64_t x = 0; x < ck->n; x++)
+    if (ck->ch[x].why) return tree_chunk_fail(t, x, err);
+  if (total != count)
+    return hoct_fail(err, HOCT_ERR_CORRUPT,
+                     "%s: corner section's chunks hold %llu samples, its header says %llu", what,
+                     (unsigned long long)total, (unsigned long long)count);
+  t->stored_samples = (int64_t)count;
+  t->from_nonleaf = hoct_volume_count(&t->geom) - (int64_t)count;
+  return HOCT_OK;
+}
+
+hoct_status tree_chunk_fail(const hoct_tree *t, int64_t x, hoct_error *err) {
+  const tree_chunks *ck = t->ck;
+  const ck_chunk *c = &ck->ch[x];
+  char where[160];
+  if (x == 0) snprintf(where, sizeof where, "corner chunk 0 (the levels above the chunks)");
+  else {
+    int64_t lo[3], hi[3];
+    int last[3];
+    chunk_box(t, x - 1, lo, hi, last);
+    snprintf(where, sizeof where, "corner chunk %lld of %lld (samples %lld..%lld, %lld..%lld, %lld..%lld)",
+             (long long)x, (long long)ck->n - 1, (long long)lo[0], (long long)hi[0],
+             (long long)lo[1], (long long)hi[1], (long long)lo[2], (long long)hi[2]);
+  }
+  static const char *const part[] = {"edges", "faces", "inside"};
+  switch (c->why) {
+  case CK_CRC:
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: %s fails its checksum", ck->what, where);
+  case CK_MALFORMED:
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: %s is malformed", ck->what, where);
+  case CK_COUNT:
+    return hoct_fail(err, HOCT_ERR_CORRUPT,
+                     "%s: %s holds %llu samples in its %s, the structure needs %lld", ck->what,
+                     where, (unsigned long long)c->n[c->part - 1],
+                     x ? part[c->part - 1] : "levels", (long long)c->got);
+  default:
+    return hoct_fail(err, HOCT_ERR_CORRUPT, "%s: %s does not decode", ck->what, where);
+  }
+}
+
+/* The arrays a decode writes, on first use. */
+static hoct_status ck_alloc(hoct_tree *t, hoct_error *err) {
+  tree_chunks *ck = t->ck;
+  if (ck->vol) return HOCT_OK;
+  int64_t n = hoct_volume_count(&t->geom);
+  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &ck->vol, err);
+  if (st) return st;
+  hoct_volume_copy_geometry(ck->vol, &t->geom);
+  t->written = util_calloc((size_t)n, 1);
+  if (ck->vals) ck->di = util_calloc((size_t)n, ck->ct == HOCT_UINT16 ? 2 : 1);
+  if (!t->written || (ck->vals && !ck->di)) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  ck->dec = ck->vals ? ck->di : ck->vol->data;
+  return HOCT_OK;
+}
+
+/* Decodes part p (1 ..) of record x, whose prerequisites are decoded; on failure records why. */
+static void decode_part(hoct_tree *t, tree_chunks *ck, int64_t x, int p) {
+  ck_chunk *c = &ck->ch[x];
+  if (c->why || c->done >= p) return;
+  if (!c->checked) {
+    if (file_crc32(c->rec, (size_t)c->size) != c->crc) {
+      c->why = CK_CRC;
+      return;
+    }
+    c->d.x = CX_L;
+    if (c->rlen) {
+      const unsigned char *q = c->rp;
+      c->d.x = (uint32_t)q[0] | (uint32_t)q[1] << 8 | (uint32_t)q[2] << 16 | (uint32_t)q[3] << 24;
+      c->d.p = q + 4;
+      c->d.end = q + c->rlen;
+      if (c->d.x < CX_L) c->d.failed = 1;
+    }
+    c->checked = 1;
+  }
+  cx_run u;
+  memset(&u, 0, sizeof u);
+  u.dec = ck->dec;
+  u.tab = ck->tb;
+  u.lut = ck->lut;
+  u.cubic = ck->cubic;
+  u.facex = ck->facex;
+  u.d = c->d;
+  u.br.p = c->bp[p - 1];
+  u.br.end = c->bp[p - 1] + c->blen[p - 1];
+  int64_t got = 0;
+  cx_region rg;
+  for (int l = x ? ck->c : -1; l < (x ? t->L : ck->c) && !u.d.failed && !u.br.failed; l++) {
+    if (x) chunk_region(t, x - 1, p, l, &rg);
+    else global_region(t, l, &rg);
+    got += code_level(t, ck->ct, 1, NULL, &ck->q, &u, l, &rg);
+  }
+  int end = x == 0 || p == 3;
+  c->part = p;
+  if (u.d.failed || u.br.failed) c->why = CK_DECODE;
+  else if (got != (int64_t)c->n[p - 1]) {
+    c->why = CK_COUNT;
+    c->got = got;
+  } else if (u.br.p != u.br.end || u.br.acc != 0 || (end && (u.d.x != CX_L || u.d.p != u.d.end)))
+    c->why = CK_DECODE;
+  c->d = u.d;
+  if (!c->why) c->done = p;
+}
+
+typedef struct dec_job {
+  hoct_tree *t;
+  int p;
+} dec_job;
+
+static void dec_task(void *ctx, size_t x, int worker) {
+  (void)worker;
+  dec_job *j = ctx;
+  decode_part(j->t, j->t->ck, (int64_t)x + 1, j->p);
+}
+
+/* Index values into samples, where coded, over the box [lo, hi]. */
+static void map_values(hoct_tree *t, const int64_t lo[3], const int64_t hi[3]) {
+  tree_chunks *ck = t->ck;
+  if (!ck->vals) return;
+  const int64_t nx = t->geom.dims[0], nxy = nx * t->geom.dims[1];
+  for (int64_t z = lo[2]; z <= hi[2]; z++)
+    for (int64_t y = lo[1]; y <= hi[1]; y++)
+      for (int64_t i = lo[0] + nx * y + nxy * z, e = i + hi[0] - lo[0]; i <= e; i++)
+        if (t->written[i] == 1)
+          typed_set(t->geom.type, ck->vol->data, i,
+                    ck->vals[ck->ct == HOCT_UINT16 ? ((uint16_t *)ck->di)[i]
+                                                   : ((uint8_t *)ck->di)[i]]);
+}
+
+/* The same over chunk 0's points: the corners of the chunk level's nodes, which terminal
+ * nodes above that level interpolate from wherever the box is. */
+static void map_lattice(hoct_tree *t) {
+  tree_chunks *ck = t->ck;
+  if (!ck->vals) return;
+  const tree_level *lv = &t->lv[ck->c];
+  for (int64_t k = 0; k <= lv->n[2]; k++)
+    for (int64_t j = 0; j <= lv->n[1]; j++)
+      for (int64_t i = 0; i <= lv->n[0]; i++) {
+        int64_t p[3] = {i * lv->size, j * lv->size, k * lv->size};
+        for (int a = 0; a < 3; a++)
+          if (p[a] > t->geom.dims[a] - 1) p[a] = t->geom.dims[a] - 1;
+        map_values(t, p, p);
+      }
+}
+
+static int64_t fill_box(hoct_tree *t, const tree_box *clip);
+
+hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err) {
+  tree_chunks *ck = t->ck;
+  hoct_status st = ck_alloc(t, err);
+  if (st) return st;
+  decode_part(t, ck, 0, 1);
+  if (ck->ch[0].why) return tree_chunk_fail(t, 0, err);
+  util_par_pool *pool = threads > 1 ? util_par_pool_new(threads) : NULL;
+  for (int p = 1; p <= 3 && !st; p++) {
+    dec_job j = {t, p};
+    util_par_pool_run(pool, (size_t)ck->n - 1, dec_task, &j);
+    for (int64_t x = 1; x < ck->n && !st; x++)
+      if (ck->ch[x].why) st = tree_chunk_fail(t, x, err);
+  }
+  util_par_pool_free(pool);
+  if (st) return st;
+  const int64_t lo[3] = {0, 0, 0},
+                hi[3] = {t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
+  map_values(t, lo, hi);
+  t->decoded = ck->vol;
+  ck->vol = NULL;
+  return tree_fill(t, err);
+}
+
+/* Brings record 1 + x to part p, and first every neighbour it reads to part p - 1; the first
+ * record that fails, or 0. */
+static int64_t ensure(hoct_tree *t, int64_t x, int p) {
+  tree_chunks *ck = t->ck;
+  ck_chunk *c = &ck->ch[1 + x];
+  if (c->why) return 1 + x;
+  if (c->done >= p) return 0;
+  if (p > 1) {
+    const int64_t *n = t->lv[ck->c].n;
+    int64_t ix[3] = {x % n[0], x / n[0] % n[1], x / (n[0] * n[1])};
+    for (int64_t dz = -1; dz <= 1; dz++)
+      for (int64_t dy = -1; dy <= 1; dy++)
+        for (int64_t dx = -1; dx <= 1; dx++) {
+          int64_t jx = ix[0] + dx, jy = ix[1] + dy, jz = ix[2] + dz;
+          if (jx < 0 || jy < 0 || jz < 0 || jx >= n[0] || jy >= n[1] || jz >= n[2]) continue;
+          int64_t f = ensure(t, jx + n[0] * (jy + n[1] * jz), p - 1);
+          if (f) return f;
+        }
+  }
+  for (int q = c->done + 1; q <= p; q++) decode_part(t, ck, 1 + x, q);
+  return c->why ? 1 + x : 0;
+}
+
+hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
+                           hoct_error *err) {
+  tree_chunks *ck = t->ck;
+  hoct_status st = ck_alloc(t, err);
+  if (st) return st;
+  if (!ck->ch[0].done) {
+    decode_part(t, ck, 0, 1);
+    if (ck->ch[0].why) return tree_chunk_fail(t, 0, err);
+    map_lattice(t);
+  }
+  /* the chunks whose closed boxes meet the box */
+  const tree_level *lv = &t->lv[ck->c];
+  const int64_t s = lv->size;
+  int64_t c0[3], c1[3];
+  for (int a = 0; a < 3; a++) {
+    c0[a] = (lo[a] + s - 1) / s - 1;
+    if (c0[a] < 0) c0[a] = 0;
+    c1[a] = hi[a] / s;
+    if (c1[a] > lv->n[a] - 1) c1[a] = lv->n[a] - 1;
+  }
+  for (int64_t k = c0[2]; k <= c1[2]; k++)
+    for (int64_t j = c0[1]; j <= c1[1]; j++)
+      for (int64_t i = c0[0]; i <= c1[0]; i++) {
+        int64_t x = i + lv->n[0] * (j + lv->n[1] * k);
+        int64_t f = ensure(t, x, 3);
+        if (f) return tree_chunk_fail(t, f, err);
+        int64_t blo[3], bhi[3];
+        int last[3];
+        chunk_box(t, x, blo, bhi, last);
+        map_values(t, blo, bhi);
+      }
+  tree_box clip = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+  fill_box(t, &clip);
+  return HOCT_OK;
+}
+
+const hoct_volume *tree_codec_partial(const hoct_tree *t) { return t->ck ? t->ck->vol : NULL; }
+
+/* ---- encoding entry ---------------------------------------------------------------------- */
+
+/* The indices of the values present, coded losslessly as 8- or 16-bit samples: the smaller
+ * section of the two is kept (t->corners_exact says which); decoded corners are then exact. */
+static hoct_status try_packed(hoct_tree *t, const hoct_volume *vol, int threads,
+                              hoct_error *err) {
+  int64_t n = hoct_volume_count(vol);
+  int64_t *vals = util_malloc(65536 * sizeof *vals);
+  uint16_t *map = util_malloc(65536 * sizeof *map);
+  void *oi = NULL, *di = NULL;
+  file_wbuf alt = {0};
+  hoct_status st = HOCT_OK;
+  int64_t d = vals && map ? values_present(vol, vals, map) : 0;
+  if (!vals || !map) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  int wide = d > 256;
+  if (!st && d) {
+    oi = util_malloc((size_t)n * (wide ? 2 : 1));
+    di = util_calloc((size_t)n, wide ? 2 : 1);
+    if (!oi || !di) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  if (!st && d) {
+    int64_t lo = (int64_t)hoct_type_min(vol->type);
+    for (int64_t i = 0; i < n; i++) {
+      uint16_t k = map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo];
+      if (wide) ((uint16_t *)oi)[i] = k;
+      else ((uint8_t *)oi)[i] = (uint8_t)k;
+    }
+    iquant q;
+    iquant_init(&q, 1, 0, d - 1);
+    int64_t count = 0;
+    st = encode_chunks(t, wide ? HOCT_UINT16 : HOCT_UINT8, oi, di, &q, threads, vals, d, &alt,
+                       &count, err);
+    if (!st && alt.len < t->sec_corners.len) {
+      file_wbuf tmp = t->sec_corners;
+      t->sec_corners = alt;
+      alt = tmp;
+      t->corners_exact = 1;
+      for (int64_t i = 0; i < n; i++)
+        if (t->written[i])
+          typed_set(vol->type, t->decoded->data, i,
+                    vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
+    }
+  }
+  file_wbuf_free(&alt);
   free(vals);
+  free(map);
+  free(oi);
   free(di);
+  return st;
+}
+
+hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads,
+                              hoct_error *err) {
+  int64_t n = hoct_volume_count(&t->geom);
+  t->written = util_calloc((size_t)n, 1);
+  if (!t->written) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &t->decoded, err);
+  if (st) return st;
+  hoct_volume_copy_geometry(t->decoded, &t->geom);
+  t->corners_exact = 0;
+  iquant q;
+  tree_iquant(t, &q);
+  int64_t count = 0;
+  st = encode_chunks(t, vol->type, vol->data, t->decoded->data, &q, threads, NULL, 0,
+                     &t->sec_corners, &count, err);
+  t->stored_samples = count;
+  /* with an exact octree (u_nodal = 0), where the values present are few */
+  if (!st && vol->type != HOCT_FLOAT32 && t->u_nodal == 0) st = try_packed(t, vol, threads, err);
   return st;
 }
 
@@ -730,28 +1092,44 @@ hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
 #include "tree/codec_fill_tmpl.h"
 #undef NAME
 
-hoct_status tree_fill(hoct_tree *t, hoct_error *err) {
-  (void)err;
+/* Fills the samples in clip that are not coded from the terminal nodes that meet it, finest
+ * first: a sample on a face shared by terminal nodes of different levels takes the finer
+ * node's value. Into t->decoded, or the partial decode. Returns the samples filled. */
+static int64_t fill_box(hoct_tree *t, const tree_box *clip) {
+  hoct_volume *d = t->decoded ? t->decoded : t->ck->vol;
+  const int64_t cl[3] = {clip->x0, clip->y0, clip->z0}, ch[3] = {clip->x1, clip->y1, clip->z1};
   int64_t n = 0;
-  /* finest first: a sample on a face shared by terminal nodes of different levels takes the
-   * finer node's value */
   for (int l = t->L - 1; l >= 0; l--) {
     const tree_level *lv = &t->lv[l];
-    for (int64_t k = 0; k < lv->n[2]; k++)
-      for (int64_t j = 0; j < lv->n[1]; j++)
-        for (int64_t i = 0; i < lv->n[0]; i++) {
+    const int64_t s = lv->size;
+    int64_t r0[3], r1[3];
+    for (int a = 0; a < 3; a++) {
+      r0[a] = (cl[a] + s - 1) / s - 1;
+      if (r0[a] < 0) r0[a] = 0;
+      r1[a] = ch[a] / s;
+      if (r1[a] > lv->n[a] - 1) r1[a] = lv->n[a] - 1;
+    }
+    for (int64_t k = r0[2]; k <= r1[2]; k++)
+      for (int64_t j = r0[1]; j <= r1[1]; j++)
+        for (int64_t i = r0[0]; i <= r1[0]; i++) {
           if (!tree_bit(lv->terminal, tree_node_index(lv, i, j, k))) continue;
           switch (t->geom.type) {
-          case HOCT_UINT8: n += fill_uint8_t(t, l, i, j, k); break;
-          case HOCT_INT8: n += fill_int8_t(t, l, i, j, k); break;
-          case HOCT_UINT16: n += fill_uint16_t(t, l, i, j, k); break;
-          case HOCT_INT16: n += fill_int16_t(t, l, i, j, k); break;
-          case HOCT_INT32: n += fill_int32_t(t, l, i, j, k); break;
-          case HOCT_FLOAT32: n += fill_float(t, l, i, j, k); break;
+          case HOCT_UINT8: n += fill_uint8_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT8: n += fill_int8_t(t, d, l, i, j, k, clip); break;
+          case HOCT_UINT16: n += fill_uint16_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT16: n += fill_int16_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT32: n += fill_int32_t(t, d, l, i, j, k, clip); break;
+          case HOCT_FLOAT32: n += fill_float(t, d, l, i, j, k, clip); break;
           }
         }
   }
-  t->from_nonleaf = n;
+  return n;
+}
+
+hoct_status tree_fill(hoct_tree *t, hoct_error *err) {
+  (void)err;
+  tree_box all = {0, 0, 0, t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
+  t->from_nonleaf = fill_box(t, &all);
   free(t->written);
   t->written = NULL;
   return HOCT_OK;

@@ -8,7 +8,8 @@
  * measured against the original samples, from the decoded coarser samples (corners) and the
  * original ones of this level (edge midpoints). (An allowance for the quantization of the
  * edge midpoints, measured, chose worse on some scans and better on others.) */
-static int NAME(prefer)(const hoct_tree *t, const T *orig, const T *dec, int l) {
+static int NAME(prefer)(const hoct_tree *t, const void *origv, const void *decv, int l) {
+  const T *orig = origv, *dec = decv;
   const tree_level *lv = &t->lv[l];
   const uint8_t *w = t->written;
   const int64_t dims[3] = {t->geom.dims[0], t->geom.dims[1], t->geom.dims[2]};
@@ -73,9 +74,10 @@ static int NAME(prefer)(const hoct_tree *t, const T *orig, const T *dec, int l) 
 #include "tree/codec_lvl_tmpl.h"
 
 /* the fastest of the three encoders that is exact for q */
-static int64_t NAME(enc_levels)(hoct_tree *t, const void *orig, const iquant *q, cx_run *run) {
-  if (q->step == 1) return NAME(enc_exact)(t, orig, q, run);
-  if (q->fast && sizeof(T) <= 2) return NAME(enc_quant)(t, orig, q, run);
-  return NAME(enc_wide)(t, orig, q, run);
+static int64_t NAME(enc_levels)(hoct_tree *t, const void *orig, const iquant *q, cx_run *run,
+                                int l, const cx_region *rg) {
+  if (q->step == 1) return NAME(enc_exact)(t, orig, q, run, l, rg);
+  if (q->fast && sizeof(T) <= 2) return NAME(enc_quant)(t, orig, q, run, l, rg);
+  return NAME(enc_wide)(t, orig, q, run, l, rg);
 }
 #undef T

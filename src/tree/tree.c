@@ -73,27 +73,6 @@ hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
   return HOCT_OK;
 }
 
-void hoct_tree_free(hoct_tree *t) {
-  if (!t) return;
-  for (int k = 0; k < t->L && k < TREE_MAX_DEPTH; k++) {
-    tree_level *lv = &t->lv[k];
-    free(lv->min);
-    free(lv->max);
-    free(lv->terminal);
-    free(lv->active);
-    if (lv->err)
-      for (int p = 0; p < t->L - k; p++) free(lv->err[p]);
-    free(lv->err);
-  }
-  hoct_volume_free(t->decoded);
-  free(t->written); /* left by a build or load that failed before its corners were filled */
-  file_wbuf_free(&t->sec_meta);
-  file_wbuf_free(&t->sec_struct);
-  file_wbuf_free(&t->sec_corners);
-  file_wbuf_free(&t->sec_errors);
-  free(t);
-}
-
 void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k, tree_box *b) {
   int64_t s = (int64_t)1 << (t->L - level);
   const int64_t *d = t->geom.dims;

@@ -11,7 +11,7 @@
 #include "util/exact.h"
 
 /* 2: the corners' context-modelled rANS coding (codec.c); 1 stored zigzag bytes through zstd */
-#define TREE_FILE_VERSION 2
+#define TREE_FILE_VERSION 3
 #define META_VERSION 1
 #define TAG_META FILE_TAG('M', 'E', 'T', 'A')
 #define TAG_STRU FILE_TAG('S', 'T', 'R', 'U')
@@ -128,6 +128,30 @@ hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err
     {TAG_CORN, 0, t->sec_corners.data, t->sec_corners.len},
   };
   return file_container_write(path, TREE_FILE_VERSION, s, 4, err);
+}
+
+/* Frees a built, loaded or opened tree (here, with the files: an opened tree holds its
+ * corner chunks). */
+void hoct_tree_free(hoct_tree *t) {
+  if (!t) return;
+  for (int k = 0; k < t->L && k < TREE_MAX_DEPTH; k++) {
+    tree_level *lv = &t->lv[k];
+    free(lv->min);
+    free(lv->max);
+    free(lv->terminal);
+    free(lv->active);
+    if (lv->err)
+      for (int p = 0; p < t->L - k; p++) free(lv->err[p]);
+    free(lv->err);
+  }
+  hoct_volume_free(t->decoded);
+  tree_chunks_free(t->ck);
+  free(t->written); /* left by a build or load that failed before its corners were filled */
+  file_wbuf_free(&t->sec_meta);
+  file_wbuf_free(&t->sec_struct);
+  file_wbuf_free(&t->sec_corners);
+  file_wbuf_free(&t->sec_errors);
+  free(t);
 }
 
 /* ---- loading ------------------------------------------------------------------------- */
@@ -465,7 +489,25 @@ void tree_exact_active_errors(hoct_tree *t) {
   }
 }
 
-hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
+/* The once-over after the corners are decoded: min/max and the error lists of the decoded
+ * volume. */
+static hoct_status finish_decoded(hoct_tree *t, hoct_error *err) {
+  tree_minmax(t, t->decoded);
+  if (!tree_errs_stored(t)) tree_exact_active_errors(t);
+  return tree_finish_errors(t, err);
+}
+
+/* Every message names the file ("out of memory for the octree" of tree.c does not). */
+static hoct_status name_file(hoct_status st, const char *path, hoct_error *err) {
+  if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
+    char tmp[HOCT_ERROR_MSG_MAX];
+    memcpy(tmp, err->msg, sizeof tmp);
+    hoct_fail(err, st, "%s: %.400s", path, tmp);
+  }
+  return st;
+}
+
+hoct_status hoct_tree_open(const char *path, hoct_tree **out, hoct_error *err) {
   *out = NULL;
   file_container c;
   hoct_status st = file_container_read(path, (uint64_t)1 << 40, &c, err);
@@ -488,31 +530,25 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   const file_section *se = ss ? need(&c, TAG_ERRS, "error", path, err) : NULL;
   const file_section *sc = se ? need(&c, TAG_CORN, "corner", path, err) : NULL;
   st = sc ? parse_meta(t, sm, path, err) : HOCT_ERR_CORRUPT;
-  /* the corner section's mode (after its count): 1 = exact corners (checked by the codec) */
-  if (!st && sc->size >= 16) {
-    uint64_t mode = 0;
-    for (int b = 0; b < 8; b++) mode |= (uint64_t)sc->data[8 + b] << (8 * b);
-    t->corners_exact = mode == 1;
-  }
   unsigned char *bits = NULL;
   uint64_t nbits = 0;
   if (!st) st = check_sections(t, ss, se, sc, path, &bits, &nbits, err);
   if (!st) st = tree_alloc_levels(t, err);
   if (!st) st = parse_cut(t, bits, nbits, se, path, err);
   free(bits);
-  if (!st) st = tree_codec_decode(t, sc->data, sc->size, path, err);
-  if (!st) st = tree_fill(t, err);
   if (!st) {
-    tree_minmax(t, t->decoded);
-    if (!tree_errs_stored(t)) tree_exact_active_errors(t);
-    st = tree_finish_errors(t, err);
-  }
-  if (!st) {
-    /* keep the sections so that the loaded tree saves to the same bytes */
+    /* keep the sections: the loaded tree saves to the same bytes, and the corner chunks
+     * decode from its copy */
     file_wbuf_bytes(&t->sec_meta, sm->data, sm->size);
     file_wbuf_bytes(&t->sec_struct, ss->data, ss->size);
     file_wbuf_bytes(&t->sec_errors, se->data, se->size);
     file_wbuf_bytes(&t->sec_corners, sc->data, sc->size);
+    if (t->sec_meta.failed || t->sec_struct.failed || t->sec_errors.failed ||
+        t->sec_corners.failed)
+      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
+  if (!st) st = tree_codec_open(t, t->sec_corners.data, t->sec_corners.len, path, err);
+  if (!st) {
     /* the surfaces and any other sections are counted apart from the header and table */
     t->section_bytes[0] = (int64_t)c.len;
     t->section_bytes[5] = t->section_bytes[6] = 0;
@@ -528,24 +564,78 @@ hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
     t->section_bytes[3] = (int64_t)se->size;
     t->section_bytes[4] = (int64_t)sc->size;
     t->file_bytes = (int64_t)c.len;
-    if (t->sec_meta.failed || t->sec_struct.failed || t->sec_errors.failed ||
-        t->sec_corners.failed)
-      st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
   file_container_free(&c);
-  if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
-    /* every message names the file ("out of memory for the octree" of tree.c does not) */
-    char tmp[HOCT_ERROR_MSG_MAX];
-    memcpy(tmp, err->msg, sizeof tmp);
-    hoct_fail(err, st, "%s: %.400s", path, tmp);
-  }
-  if (st) {
-    if (t->written) free(t->written);
-    t->written = NULL;
+  if (name_file(st, path, err)) {
     hoct_tree_free(t);
     return st;
   }
   *out = t;
+  return HOCT_OK;
+}
+
+void hoct_tree_set_threads(hoct_tree *t, int threads) { t->threads = threads; }
+
+int hoct_tree_decoded(const hoct_tree *t) { return t->decoded != NULL; }
+
+hoct_status hoct_tree_decode_all(hoct_tree *t, hoct_error *err) {
+  if (t->decoded) return HOCT_OK;
+  if (!t->ck) return hoct_fail(err, HOCT_ERR_ARG, "the tree has no corner chunks to decode");
+  hoct_status st = tree_codec_decode_all(t, t->threads, err);
+  if (!st) st = finish_decoded(t, err);
+  if (!st) {
+    tree_chunks_free(t->ck);
+    t->ck = NULL;
+  } else if (t->decoded) {
+    /* a tree whose decode failed holds no volume, as before it */
+    hoct_volume_free(t->decoded);
+    t->decoded = NULL;
+  }
+  return st;
+}
+
+hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
+  hoct_status st = hoct_tree_open(path, out, err);
+  if (st) return st;
+  st = name_file(hoct_tree_decode_all(*out, err), path, err);
+  if (st) {
+    hoct_tree_free(*out);
+    *out = NULL;
+  }
+  return st;
+}
+
+hoct_status hoct_tree_decode_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
+                                 hoct_volume **out, hoct_error *err) {
+  *out = NULL;
+  for (int a = 0; a < 3; a++)
+    if (lo[a] < 0 || hi[a] >= t->geom.dims[a] || hi[a] - lo[a] < 1)
+      return hoct_fail(err, HOCT_ERR_ARG,
+                       "box %lld..%lld along axis %d: must lie in 0..%lld and hold at least 2 "
+                       "samples",
+                       (long long)lo[a], (long long)hi[a], a, (long long)t->geom.dims[a] - 1);
+  const hoct_volume *src = t->decoded;
+  if (!src) {
+    hoct_status st = tree_codec_box(t, lo, hi, err);
+    if (st) return st;
+    src = tree_codec_partial(t);
+  }
+  const int64_t dims[3] = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
+  hoct_volume *v;
+  hoct_status st = hoct_volume_create(dims, t->geom.type, &v, err);
+  if (st) return st;
+  hoct_volume_copy_geometry(v, &t->geom);
+  for (int r = 0; r < 3; r++)
+    for (int a = 0; a < 3; a++)
+      v->origin[r] += t->geom.direction[r][a] * t->geom.spacing[a] * (double)lo[a];
+  const size_t ts = hoct_type_size(t->geom.type);
+  const int64_t nx = t->geom.dims[0], ny = t->geom.dims[1];
+  for (int64_t z = 0; z < dims[2]; z++)
+    for (int64_t y = 0; y < dims[1]; y++)
+      memcpy((char *)v->data + (size_t)(dims[0] * (y + dims[1] * z)) * ts,
+             (const char *)src->data + (size_t)(lo[0] + nx * (lo[1] + y + ny * (lo[2] + z))) * ts,
+             (size_t)dims[0] * ts);
+  *out = v;
   return HOCT_OK;
 }
 

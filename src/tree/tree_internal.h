@@ -13,6 +13,8 @@
 #define TREE_CAT_(a, b) a##_##b
 #define TREE_CAT(a, b) TREE_CAT_(a, b)
 
+typedef struct tree_chunks tree_chunks; /* the corner chunks of an opened file (codec.c) */
+
 /* One level of per-node arrays, nodes in raster order (i fastest). */
 typedef struct tree_level {
   int64_t n[3];       /* nodes per axis */
@@ -30,9 +32,11 @@ struct hoct_tree {
   tree_level lv[TREE_MAX_DEPTH];
   double u, u_nodal, u_quant;
   double vmin, vmax;  /* of the original */
-  hoct_volume *decoded;
+  hoct_volume *decoded; /* every sample, once decoded (a build, a load, decode_all) */
+  tree_chunks *ck;      /* an opened file's corner chunks and what is decoded of them */
+  int threads;          /* for decoding */
   file_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
-  uint8_t *written;   /* during encode/decode: one byte per sample, 1 once it is final */
+  uint8_t *written;   /* during encode/decode: one byte per sample, 1 once coded, 2 filled */
   int64_t stored_samples, from_nonleaf;
   int corners_exact;  /* the corners were coded as indices of the values present (codec.c):
                          with u_nodal = 0 the decoded volume is the original */
@@ -80,11 +84,21 @@ void tree_minmax(hoct_tree *t, const hoct_volume *vol);
 hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err);
 
 /* Corner coding (codec.c). encode: fills t->decoded's corner samples, the sec_corners
- * payload and stored_samples, given the cut. decode: the inverse. Both then fill the
- * remaining samples from the terminal nodes (tree_fill). */
-hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int level, hoct_error *err);
-hoct_status tree_codec_decode(hoct_tree *t, const unsigned char *data, size_t n,
-                              const char *what, hoct_error *err);
+ * payload and stored_samples, given the cut, on up to `threads` threads (the same bytes for
+ * any count). open: reads the section's header and chunk table (data must outlive t); then
+ * decode_all decodes every chunk and fills t->decoded (tree_fill), or box decodes the chunks
+ * a box [lo, hi] needs and fills that box of tree_codec_partial. */
+hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads, hoct_error *err);
+hoct_status tree_codec_open(hoct_tree *t, const unsigned char *data, size_t n, const char *what,
+                            hoct_error *err);
+hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err);
+hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
+                           hoct_error *err);
+const hoct_volume *tree_codec_partial(const hoct_tree *t);
+/* The error naming record x of the corner chunks (0: the levels above them) and its damage. */
+hoct_status tree_chunk_fail(const hoct_tree *t, int64_t x, hoct_error *err);
+void tree_chunks_free(tree_chunks *ck);
+/* Fills every sample not coded from its terminal node; frees t->written. */
 hoct_status tree_fill(hoct_tree *t, hoct_error *err);
 
 /* Whether the decoded volume is the original: an exact octree (u_nodal = 0) over exact
