@@ -126,6 +126,8 @@ int cli_focus_resolve(const cli_focus *f, hoct_focus *out, hoct_focus_extra *ext
 
 /* Threads to use by default: the online processors, 1 to 16. */
 int cli_default_threads(void);
+/* hoct_tree_load with the corner chunks decoded on `threads` threads. */
+hoct_status cli_load_tree(const char *path, int threads, hoct_tree **out, hoct_error *err);
 
 /* 1 when the name ends in an extension hoct reads by itself (.nrrd, .nhdr, .nii, .nii.gz,
  * .mha, .mhd, .vtk, .hoct). */

@@ -6,7 +6,8 @@
 #include "cli.h"
 
 static void help(FILE *fp) {
-  fputs("Usage: hoct build IN -u U -o OUT.hoct [--q Q] [--level N] [--json] [raw options]\n"
+  fputs("Usage: hoct build IN -u U -o OUT.hoct [--q Q] [--level N] [--threads N] [--json]\n"
+        "                  [raw options]\n"
         "\n"
         "Encodes the volume IN as a Hybrid Octree in which every decoded sample is within U\n"
         "of the original, in the volume's own units (after NIfTI scaling); U = 0 is lossless,\n"
@@ -23,6 +24,8 @@ static void help(FILE *fp) {
         "                             (default: all of U, which made the smallest files on\n"
         "                             every scan measured)\n"
         "      --level N              entropy coder effort, 1 (fast) .. 19 (default: library's)\n"
+        "      --threads N            threads for coding the corner chunks (default: the\n"
+        "                             processors, at most 16); the file does not depend on it\n"
         "      --json                 machine-readable report on stdout\n"
         "  -h, --help                 this help\n"
         "\n" CLI_RAW_HELP
@@ -36,17 +39,17 @@ static void help(FILE *fp) {
 }
 
 int cmd_build(int argc, char **argv) {
-  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_Q, OPT_LEVEL };
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_Q, OPT_LEVEL, OPT_THREADS };
   static const struct option longopts[] = {
       {"max-error", required_argument, NULL, 'u'}, {"output", required_argument, NULL, 'o'},
       {"q", required_argument, NULL, OPT_Q},       {"level", required_argument, NULL, OPT_LEVEL},
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
-      CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
+      {"threads", required_argument, NULL, OPT_THREADS}, CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
   cli_read rd;
   memset(&rd, 0, sizeof rd);
   int json = 0, c, have_u = 0;
   double u = 0, q = -1;
-  int64_t level = 0;
+  int64_t level = 0, threads = cli_default_threads();
   const char *out = NULL;
   while ((c = getopt_long(argc, argv, "hu:o:", longopts, NULL)) != -1) {
     int r = cli_read_option(&rd, c, optarg, "build");
@@ -67,6 +70,10 @@ int cmd_build(int argc, char **argv) {
     case OPT_LEVEL:
       if (!cli_parse_int64(optarg, &level) || level < 1 || level > 19)
         return cli_usage("build", "--level '%s': want an integer from 1 to 19", optarg);
+      break;
+    case OPT_THREADS:
+      if (!cli_parse_int64(optarg, &threads) || threads < 1 || threads > 64)
+        return cli_usage("build", "--threads '%s': want 1 .. 64", optarg);
       break;
     case OPT_JSON: json = 1; break;
     case 'h': help(stdout); return CLI_OK;
@@ -108,6 +115,7 @@ int cmd_build(int argc, char **argv) {
   opts.u = u;
   opts.q = q;
   if (level) opts.level = (int)level;
+  opts.threads = (int)threads;
   cli_progress_state prog;
   cli_progress_init(&prog);
   opts.progress = cli_progress;
@@ -136,7 +144,7 @@ int cmd_build(int argc, char **argv) {
   if (read_back) {
     hoct_tree_free(tree); /* only one tree in memory at a time */
     tree = NULL;
-    if (hoct_tree_load(out, &loaded, &err)) {
+    if (cli_load_tree(out, (int)threads, &loaded, &err)) {
       cli_fail("%s: written, but reading it back failed: %s", out, err.msg);
       goto done;
     }

@@ -97,7 +97,7 @@ static int load(const cli_read *rd, const char *path, hoct_volume **out) {
     hoct_error err = {0};
     hoct_tree *t;
     *out = NULL;
-    if (hoct_tree_load(path, &t, &err)) return cli_fail_err(&err);
+    if (cli_load_tree(path, cli_default_threads(), &t, &err)) return cli_fail_err(&err);
     hoct_status st = hoct_tree_decode(t, out, &err);
     hoct_tree_free(t);
     if (st) return cli_fail_err(&err);

@@ -158,7 +158,7 @@ int cmd_cut(int argc, char **argv) {
   cli_progress_init(&prog);
   cli_progress(&prog, "load", 0);
   double t0 = cli_now();
-  if (hoct_tree_load(in, &t, &err)) {
+  if (cli_load_tree(in, cli_default_threads(), &t, &err)) {
     cli_fail_err(&err);
     goto done;
   }

@@ -117,7 +117,7 @@ static int run_extras(const char *name, const char *dir, double iso, const char 
   hoct_mesh *mm = NULL;
   int reused = 0;
   double t0 = cli_now();
-  hoct_status st = hoct_tree_load(path, &t, &err);
+  hoct_status st = cli_load_tree(path, cli_default_threads(), &t, &err);
   int threads = cli_default_threads();
   hoct_surface_opts so;
   hoct_surface_opts_init(&so);
@@ -203,6 +203,7 @@ static int run_dataset(const char *name, const hoct_volume *vol, const char *dir
     hoct_build_opts opts;
     hoct_build_opts_init(&opts);
     opts.u = us[i];
+    opts.threads = cli_default_threads();
     cli_progress_state prog;
     cli_progress_init(&prog);
     opts.progress = cli_progress;
@@ -215,7 +216,7 @@ static int run_dataset(const char *name, const hoct_volume *vol, const char *dir
     hoct_status st = hoct_tree_build(vol, &opts, &t, &err);
     cli_progress_end(&prog);
     if (!st) st = hoct_tree_save(t, path, &err);
-    if (!st) st = hoct_tree_load(path, &l, &err);
+    if (!st) st = cli_load_tree(path, cli_default_threads(), &l, &err);
     if (!st) st = hoct_tree_decode(l, &dec, &err);
     double secs = cli_now() - t0;
     if (st) {

@@ -185,7 +185,8 @@ static int info_volume(const char *path, const cli_read *rd, int json) {
 static int info_hoct(const char *path, int json) {
   hoct_error err = {0};
   hoct_tree *t;
-  if (hoct_tree_load(path, &t, &err) != HOCT_OK) return cli_fail_err(&err);
+  /* the header, structure and chunk table only: nothing is decoded */
+  if (hoct_tree_open(path, &t, &err) != HOCT_OK) return cli_fail_err(&err);
   hoct_tree_info in;
   memset(&in, 0, sizeof in);
   hoct_tree_get_info(t, &in);

@@ -243,7 +243,7 @@ int cmd_render(int argc, char **argv) {
   hoct_image *im = NULL;
   double t0 = cli_now();
   if (cli_is_hoct(in)) {
-    if (hoct_tree_load(in, &t, &err)) { cli_fail_err(&err); goto done; }
+    if (cli_load_tree(in, (int)threads, &t, &err)) { cli_fail_err(&err); goto done; }
   } else {
     cli_read rd;
     memset(&rd, 0, sizeof rd);

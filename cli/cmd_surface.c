@@ -257,7 +257,7 @@ int cmd_surface(int argc, char **argv) {
   cli_progress(&prog, "load", 0);
   double t0 = cli_now();
   if (is_hoct) {
-    if (hoct_tree_load(in, &tree, &err)) { cli_fail_err(&err); goto done; }
+    if (cli_load_tree(in, (int)threads, &tree, &err)) { cli_fail_err(&err); goto done; }
   } else {
     if ((rc = cli_read_volume(&rd, in, &vol))) goto done;
     rc = CLI_FAIL;

@@ -596,6 +596,18 @@ int cli_default_threads(void) {
   return n < 1 ? 1 : n > 16 ? 16 : (int)n;
 }
 
+hoct_status cli_load_tree(const char *path, int threads, hoct_tree **out, hoct_error *err) {
+  hoct_status st = hoct_tree_open(path, out, err);
+  if (st) return st;
+  hoct_tree_set_threads(*out, threads);
+  st = hoct_tree_decode_all(*out, err);
+  if (st) {
+    hoct_tree_free(*out);
+    *out = NULL;
+  }
+  return st;
+}
+
 /* Bytes, or a number and a unit, case-insensitively: B; KB, MB, GB, TB (powers of 1000);
  * KiB, MiB, GiB, TiB and K, M, G, T (powers of 1024). */
 int cli_parse_size(const char *s, int64_t *out) {

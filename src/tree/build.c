@@ -171,7 +171,7 @@ static hoct_status build_once(const hoct_volume *vol, const hoct_build_opts *o, 
   }
   if (!st && progress(o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   if (!st) st = tree_codec_encode(t, vol, o->threads, err);
-  if (!st) st = tree_fill(t, err);
+  if (!st) st = tree_fill(t, o->threads, err);
   if (!st) {
     /* the tree describes what it decodes to; at u = 0 that is the original (corners stored
      * exactly, terminal nodes reproduce their samples bit for bit), whose min/max are known */

@@ -859,17 +859,6 @@ static void decode_part(hoct_tree *t, tree_chunks *ck, int64_t x, int p) {
   if (!c->why) c->done = p;
 }
 
-typedef struct dec_job {
-  hoct_tree *t;
-  int p;
-} dec_job;
-
-static void dec_task(void *ctx, size_t x, int worker) {
-  (void)worker;
-  dec_job *j = ctx;
-  decode_part(j->t, j->t->ck, (int64_t)x + 1, j->p);
-}
-
 /* Index values into samples, where coded, over the box [lo, hi]. */
 static void map_values(hoct_tree *t, const int64_t lo[3], const int64_t hi[3]) {
   tree_chunks *ck = t->ck;
@@ -900,53 +889,37 @@ static void map_lattice(hoct_tree *t) {
       }
 }
 
-static int64_t fill_box(hoct_tree *t, const tree_box *clip);
+/* Decoding part p of the chunks in an index box, in parallel. */
+typedef struct dec_job {
+  hoct_tree *t;
+  int p;
+  int64_t c0[3], m[3]; /* the box's first chunk and its chunks per axis */
+} dec_job;
 
-hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err) {
-  tree_chunks *ck = t->ck;
-  hoct_status st = ck_alloc(t, err);
-  if (st) return st;
-  decode_part(t, ck, 0, 1);
-  if (ck->ch[0].why) return tree_chunk_fail(t, 0, err);
-  util_par_pool *pool = threads > 1 ? util_par_pool_new(threads) : NULL;
-  for (int p = 1; p <= 3 && !st; p++) {
-    dec_job j = {t, p};
-    util_par_pool_run(pool, (size_t)ck->n - 1, dec_task, &j);
-    for (int64_t x = 1; x < ck->n && !st; x++)
-      if (ck->ch[x].why) st = tree_chunk_fail(t, x, err);
-  }
-  util_par_pool_free(pool);
-  if (st) return st;
-  const int64_t lo[3] = {0, 0, 0},
-                hi[3] = {t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
-  map_values(t, lo, hi);
-  t->decoded = ck->vol;
-  ck->vol = NULL;
-  return tree_fill(t, err);
+static int64_t job_chunk(const dec_job *j, size_t task) {
+  const int64_t *n = j->t->lv[j->t->ck->c].n;
+  int64_t i = (int64_t)task % j->m[0], jj = (int64_t)task / j->m[0] % j->m[1],
+          k = (int64_t)task / (j->m[0] * j->m[1]);
+  return j->c0[0] + i + n[0] * (j->c0[1] + jj + n[1] * (j->c0[2] + k));
 }
 
-/* Brings record 1 + x to part p, and first every neighbour it reads to part p - 1; the first
- * record that fails, or 0. */
-static int64_t ensure(hoct_tree *t, int64_t x, int p) {
-  tree_chunks *ck = t->ck;
-  ck_chunk *c = &ck->ch[1 + x];
-  if (c->why) return 1 + x;
-  if (c->done >= p) return 0;
-  if (p > 1) {
-    const int64_t *n = t->lv[ck->c].n;
-    int64_t ix[3] = {x % n[0], x / n[0] % n[1], x / (n[0] * n[1])};
-    for (int64_t dz = -1; dz <= 1; dz++)
-      for (int64_t dy = -1; dy <= 1; dy++)
-        for (int64_t dx = -1; dx <= 1; dx++) {
-          int64_t jx = ix[0] + dx, jy = ix[1] + dy, jz = ix[2] + dz;
-          if (jx < 0 || jy < 0 || jz < 0 || jx >= n[0] || jy >= n[1] || jz >= n[2]) continue;
-          int64_t f = ensure(t, jx + n[0] * (jy + n[1] * jz), p - 1);
-          if (f) return f;
-        }
-  }
-  for (int q = c->done + 1; q <= p; q++) decode_part(t, ck, 1 + x, q);
-  return c->why ? 1 + x : 0;
+static void dec_task(void *ctx, size_t task, int worker) {
+  (void)worker;
+  dec_job *j = ctx;
+  decode_part(j->t, j->t->ck, 1 + job_chunk(j, task), j->p);
 }
+
+/* Index values into samples over the closed boxes of a job's chunks. */
+static void map_task(void *ctx, size_t task, int worker) {
+  (void)worker;
+  dec_job *j = ctx;
+  int64_t lo[3], hi[3];
+  int last[3];
+  chunk_box(j->t, job_chunk(j, task), lo, hi, last);
+  map_values(j->t, lo, hi);
+}
+
+static void fill_clipped(hoct_tree *t, hoct_volume *d, util_par_pool *pool, const tree_box *clip);
 
 hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                            hoct_error *err) {
@@ -958,29 +931,54 @@ hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3
     if (ck->ch[0].why) return tree_chunk_fail(t, 0, err);
     map_lattice(t);
   }
-  /* the chunks whose closed boxes meet the box */
+  /* The chunks whose insides meet the box (integer types: a terminal node beyond a face of
+   * the box gives the face's samples from its face's corners alone, exactly; float32: their
+   * closed boxes, since a float interpolation is exact only with every corner), after the
+   * owners of their faces and then of those faces' edges, one chunk further up each axis:
+   * each part p of a chunk reads parts p - 1 of its upper neighbours */
   const tree_level *lv = &t->lv[ck->c];
   const int64_t s = lv->size;
+  const int closed = t->geom.type == HOCT_FLOAT32;
   int64_t c0[3], c1[3];
   for (int a = 0; a < 3; a++) {
-    c0[a] = (lo[a] + s - 1) / s - 1;
+    c0[a] = closed ? (lo[a] + s - 1) / s - 1 : lo[a] / s;
     if (c0[a] < 0) c0[a] = 0;
-    c1[a] = hi[a] / s;
+    c1[a] = closed ? hi[a] / s : (hi[a] + s - 1) / s - 1;
     if (c1[a] > lv->n[a] - 1) c1[a] = lv->n[a] - 1;
   }
-  for (int64_t k = c0[2]; k <= c1[2]; k++)
-    for (int64_t j = c0[1]; j <= c1[1]; j++)
-      for (int64_t i = c0[0]; i <= c1[0]; i++) {
-        int64_t x = i + lv->n[0] * (j + lv->n[1] * k);
-        int64_t f = ensure(t, x, 3);
-        if (f) return tree_chunk_fail(t, f, err);
-        int64_t blo[3], bhi[3];
-        int last[3];
-        chunk_box(t, x, blo, bhi, last);
-        map_values(t, blo, bhi);
-      }
-  tree_box clip = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
-  fill_box(t, &clip);
+  util_par_pool *pool = t->threads > 1 ? util_par_pool_new(t->threads) : NULL;
+  for (int p = 1; p <= 3 && !st; p++) {
+    dec_job j = {t, p, {0, 0, 0}, {0, 0, 0}};
+    size_t n = 1;
+    for (int a = 0; a < 3; a++) {
+      int64_t e1 = c1[a] + (3 - p);
+      j.c0[a] = c0[a];
+      j.m[a] = (e1 > lv->n[a] - 1 ? lv->n[a] - 1 : e1) - j.c0[a] + 1;
+      n *= (size_t)j.m[a];
+    }
+    util_par_pool_run(pool, n, dec_task, &j);
+    for (size_t k = 0; k < n && !st; k++) /* the first damaged chunk, in raster order */
+      if (ck->ch[1 + job_chunk(&j, k)].why) st = tree_chunk_fail(t, 1 + job_chunk(&j, k), err);
+    if (!st && p == 3 && ck->vals) util_par_pool_run(pool, n, map_task, &j);
+  }
+  if (!st) {
+    tree_box clip = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+    fill_clipped(t, ck->vol, pool, &clip);
+  }
+  util_par_pool_free(pool);
+  return st;
+}
+
+hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err) {
+  const int64_t lo[3] = {0, 0, 0},
+                hi[3] = {t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
+  t->threads = threads;
+  hoct_status st = tree_codec_box(t, lo, hi, err);
+  if (st) return st;
+  t->decoded = t->ck->vol;
+  t->ck->vol = NULL;
+  free(t->written);
+  t->written = NULL;
   return HOCT_OK;
 }
 
@@ -1094,11 +1092,11 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads,
 
 /* Fills the samples in clip that are not coded from the terminal nodes that meet it, finest
  * first: a sample on a face shared by terminal nodes of different levels takes the finer
- * node's value. Into t->decoded, or the partial decode. Returns the samples filled. */
-static int64_t fill_box(hoct_tree *t, const tree_box *clip) {
-  hoct_volume *d = t->decoded ? t->decoded : t->ck->vol;
+ * node's value. */
+static void fill_box(hoct_tree *t, hoct_volume *d, const tree_box *clip) {
   const int64_t cl[3] = {clip->x0, clip->y0, clip->z0}, ch[3] = {clip->x1, clip->y1, clip->z1};
-  int64_t n = 0;
+  for (int a = 0; a < 3; a++)
+    if (cl[a] > ch[a]) return;
   for (int l = t->L - 1; l >= 0; l--) {
     const tree_level *lv = &t->lv[l];
     const int64_t s = lv->size;
@@ -1114,22 +1112,78 @@ static int64_t fill_box(hoct_tree *t, const tree_box *clip) {
         for (int64_t i = r0[0]; i <= r1[0]; i++) {
           if (!tree_bit(lv->terminal, tree_node_index(lv, i, j, k))) continue;
           switch (t->geom.type) {
-          case HOCT_UINT8: n += fill_uint8_t(t, d, l, i, j, k, clip); break;
-          case HOCT_INT8: n += fill_int8_t(t, d, l, i, j, k, clip); break;
-          case HOCT_UINT16: n += fill_uint16_t(t, d, l, i, j, k, clip); break;
-          case HOCT_INT16: n += fill_int16_t(t, d, l, i, j, k, clip); break;
-          case HOCT_INT32: n += fill_int32_t(t, d, l, i, j, k, clip); break;
-          case HOCT_FLOAT32: n += fill_float(t, d, l, i, j, k, clip); break;
+          case HOCT_UINT8: fill_uint8_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT8: fill_int8_t(t, d, l, i, j, k, clip); break;
+          case HOCT_UINT16: fill_uint16_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT16: fill_int16_t(t, d, l, i, j, k, clip); break;
+          case HOCT_INT32: fill_int32_t(t, d, l, i, j, k, clip); break;
+          case HOCT_FLOAT32: fill_float(t, d, l, i, j, k, clip); break;
           }
         }
   }
-  return n;
 }
 
-hoct_status tree_fill(hoct_tree *t, hoct_error *err) {
+typedef struct fill_job {
+  hoct_tree *t;
+  hoct_volume *d;
+  tree_box clip;
+  int64_t c0[3], m[3]; /* the chunks in clip: the first, and how many per axis */
+} fill_job;
+
+/* the inside of one chunk (its closed box less its faces) within the clip: no other
+ * chunk's task writes there */
+static void fill_task(void *ctx, size_t task, int worker) {
+  (void)worker;
+  fill_job *j = ctx;
+  const int64_t *n = j->t->lv[chunk_level(j->t)].n;
+  int64_t x = j->c0[0] + (int64_t)task % j->m[0] +
+              n[0] * (j->c0[1] + (int64_t)task / j->m[0] % j->m[1] +
+                      n[1] * (j->c0[2] + (int64_t)task / (j->m[0] * j->m[1])));
+  int64_t lo[3], hi[3];
+  int last[3];
+  chunk_box(j->t, x, lo, hi, last);
+  const tree_box *c = &j->clip;
+  tree_box b = {lo[0] + 1 > c->x0 ? lo[0] + 1 : c->x0, lo[1] + 1 > c->y0 ? lo[1] + 1 : c->y0,
+                lo[2] + 1 > c->z0 ? lo[2] + 1 : c->z0, hi[0] - 1 < c->x1 ? hi[0] - 1 : c->x1,
+                hi[1] - 1 < c->y1 ? hi[1] - 1 : c->y1, hi[2] - 1 < c->z1 ? hi[2] - 1 : c->z1};
+  fill_box(j->t, j->d, &b);
+}
+
+/* fill_box over clip: the chunks' insides in parallel, then the planes of their faces. */
+static void fill_clipped(hoct_tree *t, hoct_volume *d, util_par_pool *pool, const tree_box *clip) {
+  const tree_level *lv = &t->lv[chunk_level(t)];
+  const int64_t s = lv->size;
+  const int64_t cl[3] = {clip->x0, clip->y0, clip->z0}, ch[3] = {clip->x1, clip->y1, clip->z1};
+  fill_job j = {t, d, *clip, {0, 0, 0}, {0, 0, 0}};
+  size_t n = 1;
+  for (int a = 0; a < 3; a++) {
+    j.c0[a] = cl[a] / s;
+    int64_t e = ch[a] / s < lv->n[a] - 1 ? ch[a] / s : lv->n[a] - 1;
+    j.m[a] = e - j.c0[a] + 1;
+    n *= (size_t)j.m[a];
+  }
+  util_par_pool_run(pool, n, fill_task, &j);
+  for (int a = 0; a < 3; a++)
+    for (int64_t p = j.c0[a] * s;; p += s) {
+      int64_t q = p > t->geom.dims[a] - 1 ? t->geom.dims[a] - 1 : p;
+      if (q > ch[a]) break;
+      if (q >= cl[a]) {
+        int64_t lo[3] = {cl[0], cl[1], cl[2]}, hi[3] = {ch[0], ch[1], ch[2]};
+        lo[a] = hi[a] = q;
+        tree_box b = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
+        fill_box(t, d, &b);
+      }
+      if (q == t->geom.dims[a] - 1) break;
+    }
+}
+
+hoct_status tree_fill(hoct_tree *t, int threads, hoct_error *err) {
   (void)err;
   tree_box all = {0, 0, 0, t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
-  t->from_nonleaf = fill_box(t, &all);
+  util_par_pool *pool = threads > 1 ? util_par_pool_new(threads) : NULL;
+  fill_clipped(t, t->decoded, pool, &all);
+  util_par_pool_free(pool);
+  t->from_nonleaf = hoct_volume_count(&t->geom) - t->stored_samples;
   free(t->written);
   t->written = NULL;
   return HOCT_OK;

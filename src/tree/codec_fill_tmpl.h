@@ -4,10 +4,10 @@
  * or double); FILL_FLOAT, 1 for float32 (the float interpolation), else 0; NAME(f), f
  * suffixed with the type. */
 
-static int64_t NAME(fill)(hoct_tree *t, hoct_volume *d, int l, int64_t i, int64_t j, int64_t k,
+static void NAME(fill)(hoct_tree *t, hoct_volume *d, int l, int64_t i, int64_t j, int64_t k,
                           const tree_box *clip) {
   T *p = (T *)d->data;
-  int64_t nx = d->dims[0], nxy = nx * d->dims[1], n = 0;
+  int64_t nx = d->dims[0], nxy = nx * d->dims[1];
   tree_box b;
   tree_node_box(t, l, i, j, k, &b);
   CTYPE c[8];
@@ -42,11 +42,9 @@ static int64_t NAME(fill)(hoct_tree *t, hoct_volume *d, int l, int64_t i, int64_
             t->written[idx] = 2; /* filled: 1 is coded */
           }
           p[idx] = (T)buf[x - xa];
-          n++;
         }
       }
     }
-  return n;
 }
 #undef CTYPE
 #undef FILL_FLOAT

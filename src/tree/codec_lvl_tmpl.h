@@ -32,6 +32,9 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
   const int64_t nxy = nx * ny;
   const int64_t dims[3] = {nx, ny, t->geom.dims[2]}, st[3] = {1, nx, nxy};
   int64_t count = 0;
+  uint32_t pm[3][3] = {{0}}; /* pm[a][v]: the points of lv_pts at lattice offset v along a */
+  for (int p = 0; p < 19; p++)
+    for (int a = 0; a < 3; a++) pm[a][lv_pts[p][a]] |= 1u << p;
 #if !FLT
   const iquant qz = *quant;
   const int sb = cx_bitlen((uint64_t)qz.step) - 1;
@@ -186,34 +189,44 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
 #if FLT
             (void)full;
 #endif
-            for (int p = 0; p < 19; p++) {
-              const signed char *pt = lv_pts[p];
-              /* the lattice offsets along each axis: 0, half, ext (no midpoint where half >=
-               * ext, a clipped node) */
-              int64_t ix = base, nodd = 0, skip = 0, pc[3];
-              for (int a = 0; a < 3; a++) {
-                pc[a] = lo[a];
-                if (pt[a] == 1) {
-                  if (half >= ext[a]) skip = 1;
-                  pc[a] += half;
-                  nodd++;
-                } else if (pt[a] == 2)
-                  pc[a] += ext[a];
-                ix += (pc[a] - lo[a]) * st[a];
-              }
-              if (skip) continue;
-              if (rg->own) { /* a point of this chunk's class: in its box, owned by it */
-                int nb = 0;
-                for (int a = 0; a < 3; a++) {
-                  if (pc[a] < rg->lo[a] || pc[a] > rg->hi[a]) skip = 1;
-                  else if (pc[a] == rg->lo[a]) nb++;
-                  else if (pc[a] == rg->hi[a]) {
-                    nb++;
-                    if (!rg->last[a]) skip = 1;
-                  }
+            /* the points to code, as a mask over lv_pts: none past a clipped side; in a chunk,
+             * only those of the region's class that it owns (a node strictly inside the
+             * chunk's box has only inside points) */
+            uint32_t mask = (1u << 19) - 1;
+            int64_t off[3][3];
+            for (int a = 0; a < 3; a++) {
+              off[a][0] = 0;
+              off[a][1] = half * st[a];
+              off[a][2] = ext[a] * st[a];
+              if (half >= ext[a]) mask &= ~pm[a][1];
+            }
+            if (rg->own && !(rg->phase == 3 && lo[0] > rg->lo[0] && lo[1] > rg->lo[1] &&
+                             lo[2] > rg->lo[2] && lo[0] + ext[0] < rg->hi[0] &&
+                             lo[1] + ext[1] < rg->hi[1] && lo[2] + ext[2] < rg->hi[2])) {
+              uint32_t bd[3] = {0, 0, 0}, in[3] = {0, 0, 0}, notown = 0;
+              for (int a = 0; a < 3; a++)
+                for (int v = 0; v < 3; v++) {
+                  int64_t c = lo[a] + (v == 1 ? half : v == 2 ? ext[a] : 0);
+                  if (c < rg->lo[a] || c > rg->hi[a]) continue;
+                  if (c == rg->lo[a]) bd[a] |= pm[a][v];
+                  else if (c == rg->hi[a]) {
+                    bd[a] |= pm[a][v];
+                    if (!rg->last[a]) notown |= pm[a][v];
+                  } else
+                    in[a] |= pm[a][v];
                 }
-                if (skip || 3 - nb != rg->phase) continue;
-              }
+              uint32_t cls = rg->phase == 3 ? in[0] & in[1] & in[2]
+                             : rg->phase == 2 ? (bd[0] & in[1] & in[2]) | (in[0] & bd[1] & in[2]) |
+                                                    (in[0] & in[1] & bd[2])
+                                              : (bd[0] & bd[1] & in[2]) | (bd[0] & in[1] & bd[2]) |
+                                                    (in[0] & bd[1] & bd[2]);
+              mask &= cls & ~notown;
+            }
+            for (uint32_t mk = mask; mk; mk &= mk - 1) {
+              const int p = __builtin_ctz(mk);
+              const signed char *pt = lv_pts[p];
+              const int64_t ix = base + off[0][pt[0]] + off[1][pt[1]] + off[2][pt[2]];
+              const int64_t nodd = (pt[0] == 1) + (pt[1] == 1) + (pt[2] == 1);
               if (w[ix]) continue;
 #if FLT
               {
@@ -256,7 +269,7 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
                   pred = (sum + 1) >> 1;
                   if (cubic) {
                     int a = pt[0] == 1 ? 0 : pt[1] == 1 ? 1 : 2;
-                    int64_t m = pc[a];
+                    int64_t m = lo[a] + half;
                     int64_t h3 = 3 * hs[a];
                     if (m - 3 * half >= rg->lo[a] && m + 3 * half <= rg->hi[a] && w[ix - h3] == 1 &&
                         w[ix + h3] == 1)

@@ -226,13 +226,6 @@ typedef struct node3 {
   int64_t i, j, k;
 } node3;
 
-static int node3_raster(const void *a, const void *b) {
-  const node3 *p = a, *q = b;
-  if (p->k != q->k) return p->k < q->k ? -1 : 1;
-  if (p->j != q->j) return p->j < q->j ? -1 : 1;
-  return (p->i > q->i) - (p->i < q->i);
-}
-
 static hoct_status inconsistent(const hoct_tree *t, const char *path, const char *what,
                                 hoct_error *err) {
   const int64_t *d = t->geom.dims;
@@ -272,8 +265,9 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
       for (int64_t i = 0; i < l0->n[0]; i++) cur[n++] = (node3){i, j, k};
   for (int l = 0; !st && l < t->L && n > 0; l++) {
     const tree_level *below = l + 1 < t->L ? &t->lv[l + 1] : NULL;
-    nn = 0;
-    for (size_t q = 0; q < n && !st; q++) {
+    /* the parents that are not terminal, kept in place (in raster order) */
+    size_t np = 0;
+    for (size_t q = 0; q < n; q++) {
       if (used >= nbits) {
         st = inconsistent(t, path, "structure section is too short", err);
         break;
@@ -281,33 +275,50 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
       int terminal = (bits[used >> 3] >> (used & 7)) & 1;
       used++;
       term += (uint64_t)terminal;
-      if (terminal || !below) continue;
-      for (int c = 0; c < 8; c++) {
-        node3 ch = {2 * cur[q].i + (c & 1), 2 * cur[q].j + (c >> 1 & 1), 2 * cur[q].k + (c >> 2)};
-        if (ch.i >= below->n[0] || ch.j >= below->n[1] || ch.k >= below->n[2]) continue;
-        /* each node below needs a bit of its own */
-        if ((uint64_t)nn >= nbits - used) {
-          st = inconsistent(t, path, "structure section is too short", err);
-          break;
-        }
-        if (nn == cap) {
-          size_t ncap = 2 * cap;
-          node3 *a = util_realloc(cur, ncap * sizeof *a);
-          if (a) cur = a;
-          node3 *b = a ? util_realloc(next, ncap * sizeof *b) : NULL;
-          if (b) next = b;
-          if (!a || !b) {
-            st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-            break;
+      if (!terminal && below) cur[np++] = cur[q];
+    }
+    if (st || !below) break;
+    /* their children in raster order without a sort: slab by slab of parents (one k), the
+     * two child slabs; in each, row by row of parents (one j), the two child rows */
+    nn = 0;
+    for (size_t s0 = 0, s1; !st && s0 < np; s0 = s1) {
+      for (s1 = s0; s1 < np && cur[s1].k == cur[s0].k; s1++) {}
+      for (int dz = 0; dz < 2 && !st; dz++) {
+        int64_t kk = 2 * cur[s0].k + dz;
+        if (kk >= below->n[2]) continue;
+        for (size_t r0 = s0, r1; !st && r0 < s1; r0 = r1) {
+          for (r1 = r0; r1 < s1 && cur[r1].j == cur[r0].j; r1++) {}
+          for (int dy = 0; dy < 2 && !st; dy++) {
+            int64_t jj = 2 * cur[r0].j + dy;
+            if (jj >= below->n[1]) continue;
+            for (size_t q = r0; q < r1 && !st; q++)
+              for (int dx = 0; dx < 2; dx++) {
+                int64_t ii = 2 * cur[q].i + dx;
+                if (ii >= below->n[0]) continue;
+                /* each node below needs a bit of its own */
+                if ((uint64_t)nn >= nbits - used) {
+                  st = inconsistent(t, path, "structure section is too short", err);
+                  break;
+                }
+                if (nn == cap) {
+                  size_t ncap = 2 * cap;
+                  node3 *a = util_realloc(cur, ncap * sizeof *a);
+                  if (a) cur = a;
+                  node3 *b = a ? util_realloc(next, ncap * sizeof *b) : NULL;
+                  if (b) next = b;
+                  if (!a || !b) {
+                    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+                    break;
+                  }
+                  cap = ncap;
+                }
+                next[nn++] = (node3){ii, jj, kk};
+              }
           }
-          cap = ncap;
         }
-        next[nn++] = ch;
       }
     }
     if (st) break;
-    /* the parents are in raster order, their children need not be */
-    qsort(next, nn, sizeof *next, node3_raster);
     node3 *tmp = cur;
     cur = next;
     next = tmp;

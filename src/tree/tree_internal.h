@@ -98,8 +98,9 @@ const hoct_volume *tree_codec_partial(const hoct_tree *t);
 /* The error naming record x of the corner chunks (0: the levels above them) and its damage. */
 hoct_status tree_chunk_fail(const hoct_tree *t, int64_t x, hoct_error *err);
 void tree_chunks_free(tree_chunks *ck);
-/* Fills every sample not coded from its terminal node; frees t->written. */
-hoct_status tree_fill(hoct_tree *t, hoct_error *err);
+/* Fills every sample of t->decoded not coded from its terminal node, on up to `threads`
+ * threads; frees t->written. */
+hoct_status tree_fill(hoct_tree *t, int threads, hoct_error *err);
 
 /* Whether the decoded volume is the original: an exact octree (u_nodal = 0) over exact
  * corners (u = 0, float32, or the indices of the values present). */
