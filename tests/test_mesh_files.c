@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "hoct/mesh.h"
+#include "mesh/mesh_internal.h"
 #include "testutil.h"
 
 static unsigned char *slurp(const char *path, size_t *len) {
@@ -212,6 +213,100 @@ static int vtk_counts(const char *cls, const char *path, long *np, long *nc) {
   return ok;
 }
 
+/* 1 when the n bytes at b hold the string s (binary data between). */
+static int has(const char *b, size_t n, const char *s) {
+  size_t k = strlen(s);
+  for (size_t i = 0; i + k <= n; i++)
+    if (memcmp(b + i, s, k) == 0) return 1;
+  return 0;
+}
+
+/* The VTK cell arrays: 32-bit up to the last count that fits, 64-bit from the next; and a
+   mesh written with 64-bit arrays (forced) reads back in VTK as the same points, faces and
+   normals as its 32-bit file. */
+static void vtk_wide(const hoct_mesh *m) {
+  const uint64_t big = INT32_MAX;
+  CHECK(!mesh_vtk_wide(HOCT_MESH_VTP, 715827882, 3 * 715827882ull)); /* last offset 2^31 - 2 */
+  CHECK(mesh_vtk_wide(HOCT_MESH_VTP, 715827883, 3 * 715827883ull));
+  CHECK(!mesh_vtk_wide(HOCT_MESH_VTP, 1, big) && mesh_vtk_wide(HOCT_MESH_VTP, 1, big + 1));
+  CHECK(!mesh_vtk_wide(HOCT_MESH_VTK, 536870911, 3 * 536870911ull)); /* size 2^31 - 4 */
+  CHECK(mesh_vtk_wide(HOCT_MESH_VTK, 536870912, 3 * 536870912ull));
+  CHECK(!mesh_vtk_wide(HOCT_MESH_VTK, 1, big - 1) && mesh_vtk_wide(HOCT_MESH_VTK, 1, big));
+  CHECK(!mesh_vtk_wide(HOCT_MESH_VTP, 0, 0) && !mesh_vtk_wide(HOCT_MESH_VTK, 0, 0));
+  hoct_error err;
+  char list[1100], script[1100];
+  snprintf(list, sizeof list, "%s", hoct_test_path("wide.list"));
+  FILE *lf = fopen(list, "w");
+  CHECK(lf != NULL);
+  if (!lf) return;
+  for (int polys = 0; polys < 2; polys++)
+    for (int f = 0; f < 2; f++) {
+      const char *ext = f ? "vtp" : "vtk";
+      char narrow[1100], wide[1100];
+      snprintf(narrow, sizeof narrow, "%s", hoct_test_path(polys ? "p32.x" : "t32.x"));
+      snprintf(wide, sizeof wide, "%s", hoct_test_path(polys ? "p64.x" : "t64.x"));
+      memcpy(narrow + strlen(narrow) - 1, ext, 4);
+      memcpy(wide + strlen(wide) - 1, ext, 4);
+      hoct_mesh_write_opts wo = {HOCT_MESH_AUTO, polys, 0};
+      REQUIRE_OK(hoct_mesh_write(m, narrow, &wo, &err), err);
+      REQUIRE_OK(mesh_write(m, wide, &wo, 1, &err), err);
+      size_t ln, lw;
+      char *a = (char *)slurp(narrow, &ln), *b = (char *)slurp(wide, &lw);
+      size_t nf = polys ? m->npolys : m->ntris, nc = polys ? m->poly_off[m->npolys] : 3 * nf;
+      if (f) {
+        CHECK(a && strstr(a, "<DataArray type=\"Int32\" Name=\"connectivity\""));
+        CHECK(a && strstr(a, "<DataArray type=\"Int32\" Name=\"offsets\""));
+        CHECK(b && strstr(b, "<DataArray type=\"Int64\" Name=\"connectivity\""));
+        CHECK(b && strstr(b, "<DataArray type=\"Int64\" Name=\"offsets\""));
+        CHECKF(lw == ln + 4 * (nc + nf), "%s: %zu bytes, the 32-bit file %zu", wide, lw, ln);
+      } else {
+        CHECK(a && strncmp(a, "# vtk DataFile Version 4.2\n", 27) == 0);
+        CHECK(b && strncmp(b, "# vtk DataFile Version 5.1\n", 27) == 0);
+        CHECK(b && has(b, lw, "\nOFFSETS vtktypeint64\n") &&
+              has(b, lw, "\nCONNECTIVITY vtktypeint64\n"));
+      }
+      free(a);
+      free(b);
+      fprintf(lf, "%s %s %zu %zu %zu\n", narrow, wide, m->nverts, nf, nc);
+    }
+  fclose(lf);
+  const char *py = getenv("HOCT_PYTHON");
+  if (!py || !*py) py = "/usr/bin/python3";
+  char cmd[3000];
+  snprintf(cmd, sizeof cmd, "'%s' -c 'import vtk' >/dev/null 2>&1", py);
+  if (hoct_test_system(cmd) != 0) {
+    const char *req = getenv("HOCT_REQUIRE_DATA");
+    CHECKF(!(req && strcmp(req, "1") == 0), "python3 with vtk is required (HOCT_REQUIRE_DATA=1)");
+    printf("skipping the 64-bit VTK read-back: no python3 with vtk\n");
+    return;
+  }
+  snprintf(script, sizeof script, "%s", hoct_test_path("wide.py"));
+  FILE *sf = fopen(script, "w");
+  CHECK(sf != NULL);
+  if (!sf) return;
+  fputs("import sys, vtk\n"
+        "from vtk.util.numpy_support import vtk_to_numpy as n\n"
+        "def read(p):\n"
+        "    r = vtk.vtkXMLPolyDataReader() if p.endswith('.vtp') else vtk.vtkPolyDataReader()\n"
+        "    r.SetFileName(p); r.Update(); o = r.GetOutput(); c = o.GetPolys()\n"
+        "    return (n(o.GetPoints().GetData()), n(c.GetOffsetsArray()),\n"
+        "            n(c.GetConnectivityArray()), o.GetNumberOfPolys())\n"
+        "bad = 0\n"
+        "for line in open(sys.argv[1]):\n"
+        "    a, b, nv, nf, nc = line.split(); nv, nf, nc = int(nv), int(nf), int(nc)\n"
+        "    x, y = read(a), read(b)\n"
+        "    ok = len(x[0]) == nv and x[3] == nf and len(x[2]) == nc and x[1][-1] == nc\n"
+        "    ok = ok and all((p == q).all() for p, q in zip(x[:3], y[:3])) and x[3] == y[3]\n"
+        "    if not ok:\n"
+        "        bad += 1; print('FAIL', b, len(y[0]), y[3], len(y[2]), 'want', nv, nf, nc)\n"
+        "sys.exit(1 if bad else 0)\n",
+        sf);
+  fclose(sf);
+  snprintf(cmd, sizeof cmd, "'%s' '%s' '%s'", py, script, list);
+  CHECKF(hoct_test_system(cmd) == 0, "VTK reads the 64-bit files otherwise than the 32-bit "
+         "ones (%s)", cmd);
+  printf("VTK 64-bit cell arrays: .vtk 5.1 and .vtp Int64 read back as the 32-bit files\n");
+}
 
 /* an axis-plane rectangle on axis a at c, u on axis a+1 in [u0,u1], v on axis a+2 in
    [v0,v1], counter-clockwise around the outward normal sg * e_a */
@@ -415,6 +510,7 @@ int main(void) {
       printf("skipping the VTK reader checks: no python3 with vtk\n");
     }
   }
+  vtk_wide(m);
   /* failures: a missing folder; an existing file stays as it was */
   char bad[1100];
   snprintf(bad, sizeof bad, "%s/missing/x.ply", hoct_test_tmpdir());

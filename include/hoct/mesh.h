@@ -201,7 +201,9 @@ typedef struct hoct_mesh_write_opts {
  * header, the VTK title line, a VTP comment); an unknown space gets no tag (Slicer then
  * assumes LPS) and says so in words. When the index-to-world matrix D * diag(spacing)
  * has a negative determinant, faces are written with reversed winding so that they stay
- * counter-clockwise around the outward normal in world space. opts may be NULL (triangles,
+ * counter-clockwise around the outward normal in world space. VTK files get 64-bit cell
+ * arrays where 32-bit offsets would overflow (.vtp Int64, .vtk version 5.1); more than
+ * INT32_MAX vertices is refused (HOCT_ERR_UNSUPPORTED). opts may be NULL (triangles,
  * normals when present, format from the name). */
 HOCT_API hoct_status hoct_mesh_write(const hoct_mesh *mesh, const char *path,
                                      const hoct_mesh_write_opts *opts, hoct_error *err);

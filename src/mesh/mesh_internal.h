@@ -129,4 +129,14 @@ hoct_status mesh_gradient_normals(hoct_mesh *mesh, const hoct_volume *vol,
                                        hoct_error *err);
 /* The 3x3 index-to-world matrix D * diag(spacing) of a mesh and its determinant (mesh.c). */
 double mesh_matrix(const hoct_mesh *mesh, double M[3][3]);
+
+/* 1 when a VTK file of nfaces faces with ncorners corners in all needs 64-bit cell arrays
+ * (write.c): a .vtp when an offset (up to ncorners) passes INT32_MAX, a legacy .vtk when its
+ * POLYGONS size (nfaces + ncorners) does. Vertex indices always fit: hoct_mesh_write refuses
+ * more than INT32_MAX vertices. */
+int mesh_vtk_wide(hoct_mesh_format fmt, uint64_t nfaces, uint64_t ncorners);
+/* hoct_mesh_write with wide = 1: the VTK formats written with 64-bit cell arrays whatever
+ * the counts (the tests read a small mesh written so back in VTK). */
+hoct_status mesh_write(const hoct_mesh *mesh, const char *path,
+                       const hoct_mesh_write_opts *opts, int wide, hoct_error *err);
 #endif

@@ -72,6 +72,10 @@ static void put_u64(wbuf *w, uint64_t u) {
   put_u32(w, (uint32_t)u);
   put_u32(w, (uint32_t)(u >> 32));
 }
+static void put_u64_be(wbuf *w, uint64_t u) {
+  put_u32_be(w, (uint32_t)(u >> 32));
+  put_u32_be(w, (uint32_t)u);
+}
 
 static int strcasecmp_ascii(const char *a, const char *b) {
   for (;; a++, b++) {
@@ -115,27 +119,51 @@ static size_t face_of(const hoct_mesh *m, int polys, size_t f, const uint32_t **
   return m->poly_off[f + 1] - m->poly_off[f];
 }
 
-/* VTK legacy POLYDATA, binary (big-endian by the format's rule). */
+int mesh_vtk_wide(hoct_mesh_format fmt, uint64_t nfaces, uint64_t ncorners) {
+  uint64_t top = fmt == HOCT_MESH_VTK ? nfaces + ncorners : ncorners;
+  return top > INT32_MAX;
+}
+
+/* VTK legacy POLYDATA, binary (big-endian by the format's rule): version 4.2 (a count before
+ * each face's indices, 32-bit) while its size fits an int32, else version 5.1 (separate
+ * OFFSETS and CONNECTIVITY arrays of vtktypeint64, which VTK reads since 9.0). */
 static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
-                      const char *space) {
+                      const char *space, int wide) {
   size_t nf = polys ? m->npolys : m->ntris, total = 0;
   for (size_t f = 0; f < nf; f++) {
     const uint32_t *idx;
-    total += 1 + face_of(m, polys, f, &idx);
+    total += face_of(m, polys, f, &idx);
   }
-  wprintf_(w, "# vtk DataFile Version 4.2\nhoct mesh: world coordinates, %s\nBINARY\n"
-              "DATASET POLYDATA\nPOINTS %zu float\n", space, m->nverts);
+  wide = wide || mesh_vtk_wide(HOCT_MESH_VTK, nf, total);
+  wprintf_(w, "# vtk DataFile Version %s\nhoct mesh: world coordinates, %s\nBINARY\n"
+              "DATASET POLYDATA\nPOINTS %zu float\n", wide ? "5.1" : "4.2", space, m->nverts);
   for (size_t v = 0; v < m->nverts; v++) {
     double p[3];
     hoct_mesh_vertex_world(m, v, p);
     for (int k = 0; k < 3; k++) put_f32_be(w, (float)p[k]);
   }
-  wprintf_(w, "\nPOLYGONS %zu %zu\n", nf, total);
+  if (wide) {
+    wprintf_(w, "\nPOLYGONS %zu %zu\nOFFSETS vtktypeint64\n", nf + 1, total);
+    uint64_t end = 0;
+    put_u64_be(w, 0);
+    for (size_t f = 0; f < nf; f++) {
+      const uint32_t *idx;
+      end += face_of(m, polys, f, &idx);
+      put_u64_be(w, end);
+    }
+    wprintf_(w, "\nCONNECTIVITY vtktypeint64\n");
+  } else {
+    wprintf_(w, "\nPOLYGONS %zu %zu\n", nf, nf + total);
+  }
   for (size_t f = 0; f < nf; f++) {
     const uint32_t *idx;
     size_t n = face_of(m, polys, f, &idx);
-    put_u32_be(w, (uint32_t)n);
-    for (size_t i = 0; i < n; i++) put_u32_be(w, idx[flip ? n - 1 - i : i]);
+    if (!wide) put_u32_be(w, (uint32_t)n);
+    for (size_t i = 0; i < n; i++) {
+      uint32_t id = idx[flip ? n - 1 - i : i];
+      if (wide) put_u64_be(w, id);
+      else put_u32_be(w, id);
+    }
   }
   wput(w, "\n", 1);
   if (normals) {
@@ -146,15 +174,19 @@ static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
   }
 }
 
-/* VTK XML PolyData with the arrays appended raw (UInt64 size headers, little-endian). */
+/* VTK XML PolyData with the arrays appended raw (UInt64 size headers, little-endian); the
+ * connectivity and offsets are Int32 while every offset fits one, else Int64. */
 static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
-                      const char *space) {
+                      const char *space, int wide) {
   size_t nf = polys ? m->npolys : m->ntris, total = 0;
   for (size_t f = 0; f < nf; f++) {
     const uint32_t *idx;
     total += face_of(m, polys, f, &idx);
   }
-  uint64_t pts = 12 * (uint64_t)m->nverts, con = 4 * (uint64_t)total, off = 4 * (uint64_t)nf;
+  wide = wide || mesh_vtk_wide(HOCT_MESH_VTP, nf, total);
+  const char *itype = wide ? "Int64" : "Int32";
+  uint64_t isz = wide ? 8 : 4;
+  uint64_t pts = 12 * (uint64_t)m->nverts, con = isz * (uint64_t)total, off = isz * (uint64_t)nf;
   uint64_t o_pts = 0, o_nrm = o_pts + 8 + pts, o_con = o_nrm + (normals ? 8 + pts : 0);
   uint64_t o_off = o_con + 8 + con;
   wprintf_(w, "<?xml version=\"1.0\"?>\n<!-- hoct mesh: world coordinates, %s -->\n"
@@ -169,10 +201,10 @@ static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
   wprintf_(w, "      <Points>\n        <DataArray type=\"Float32\" Name=\"Points\" "
               "NumberOfComponents=\"3\" format=\"appended\" offset=\"%llu\"/>\n"
               "      </Points>\n", (unsigned long long)o_pts);
-  wprintf_(w, "      <Polys>\n        <DataArray type=\"Int32\" Name=\"connectivity\" "
-              "format=\"appended\" offset=\"%llu\"/>\n", (unsigned long long)o_con);
-  wprintf_(w, "        <DataArray type=\"Int32\" Name=\"offsets\" format=\"appended\" "
-              "offset=\"%llu\"/>\n      </Polys>\n", (unsigned long long)o_off);
+  wprintf_(w, "      <Polys>\n        <DataArray type=\"%s\" Name=\"connectivity\" "
+              "format=\"appended\" offset=\"%llu\"/>\n", itype, (unsigned long long)o_con);
+  wprintf_(w, "        <DataArray type=\"%s\" Name=\"offsets\" format=\"appended\" "
+              "offset=\"%llu\"/>\n      </Polys>\n", itype, (unsigned long long)o_off);
   wprintf_(w, "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _");
   put_u64(w, pts);
   for (size_t v = 0; v < m->nverts; v++) {
@@ -189,14 +221,19 @@ static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
   for (size_t f = 0; f < nf; f++) {
     const uint32_t *idx;
     size_t n = face_of(m, polys, f, &idx);
-    for (size_t i = 0; i < n; i++) put_u32(w, idx[flip ? n - 1 - i : i]);
+    for (size_t i = 0; i < n; i++) {
+      uint32_t id = idx[flip ? n - 1 - i : i];
+      if (wide) put_u64(w, id);
+      else put_u32(w, id);
+    }
   }
   put_u64(w, off);
-  size_t end = 0;
+  uint64_t end = 0;
   for (size_t f = 0; f < nf; f++) {
     const uint32_t *idx;
     end += face_of(m, polys, f, &idx);
-    put_u32(w, (uint32_t)end);
+    if (wide) put_u64(w, end);
+    else put_u32(w, (uint32_t)end);
   }
   wprintf_(w, "\n  </AppendedData>\n</VTKFile>\n");
 }
@@ -213,6 +250,11 @@ static void face_normal(const double P[3][3], float n[3]) {
 
 hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
                             const hoct_mesh_write_opts *opts, hoct_error *err) {
+  return mesh_write(m, path, opts, 0, err);
+}
+
+hoct_status mesh_write(const hoct_mesh *m, const char *path, const hoct_mesh_write_opts *opts,
+                       int wide, hoct_error *err) {
   hoct_mesh_write_opts o;
   if (opts) o = *opts;
   else memset(&o, 0, sizeof o);
@@ -225,9 +267,12 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
     return hoct_fail(err, HOCT_ERR_ARG, "%s: unknown mesh format %d", path, (int)fmt);
   if (o.polygons && fmt == HOCT_MESH_STL)
     return hoct_fail(err, HOCT_ERR_ARG, "%s: STL holds triangles only, not polygons", path);
-  if (m->nverts > INT32_MAX || m->ntris > UINT32_MAX ||
-      (m->poly_off && m->poly_off[m->npolys] > INT32_MAX))
-    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mesh too large", path);
+  /* PLY and OBJ indices are int, STL's triangle count uint32; the VTK cell arrays widen to
+   * 64 bits where their offsets need it */
+  if (m->nverts > INT32_MAX || m->ntris > UINT32_MAX)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mesh too large (%zu vertices, %zu "
+                     "triangles; at most %d and %u)", path, m->nverts, m->ntris, INT32_MAX,
+                     UINT32_MAX);
   int normals = m->normals && !o.no_normals && fmt != HOCT_MESH_STL;
   int polys = o.polygons && fmt != HOCT_MESH_STL;
   double M[3][3];
@@ -278,9 +323,9 @@ hoct_status hoct_mesh_write(const hoct_mesh *m, const char *path,
       for (size_t i = 0; i < n; i++) put_u32(&w, idx[flip ? n - 1 - i : i]);
     }
   } else if (fmt == HOCT_MESH_VTK) {
-    write_vtk(&w, m, polys, normals, flip, space);
+    write_vtk(&w, m, polys, normals, flip, space, wide);
   } else if (fmt == HOCT_MESH_VTP) {
-    write_vtp(&w, m, polys, normals, flip, space);
+    write_vtp(&w, m, polys, normals, flip, space, wide);
   } else if (fmt == HOCT_MESH_OBJ) {
     wprintf_(&w, "# hoct mesh: world coordinates, %s\n# %s\n", space, coords);
     wprintf_(&w, "# %zu vertices, %zu %s\n", m->nverts, nf, polys ? "polygons" : "triangles");
