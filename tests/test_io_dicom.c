@@ -6,6 +6,8 @@
  *    (1e-6), LPS, and every sample equal to the generator's expected value; the shared-scan
  *    ones also equal, sample by sample, to the source crop read from its .nhdr times slope
  *    plus intercept; reading one .dcm file of a series gives the same volume as its folder;
+ *  - MONOCHROME1: grey levels (no rescale) inverted over the stored range, rescaled values
+ *    kept; a series mixing it with MONOCHROME2, and PALETTE COLOR, refused;
  *  - bad series: the status and the words of each message, which starts with the folder. */
 #include <dirent.h>
 #include <inttypes.h>
@@ -343,6 +345,9 @@ int main(void) {
   good("bigend", 0);  /* explicit VR big endian */
   good("rle", 0);     /* RLE Lossless, decoded by GDCM */
   good("twoser", 0);  /* one of two series, chosen */
+  good("mono1", 0);   /* MONOCHROME1 grey levels: 4095 - v (junk above BitsStored 12) */
+  good("mono1s", 0);  /* signed MONOCHROME1, identity rescale given: -1 - v */
+  good("mono1r", 0);  /* MONOCHROME1 with intercept -1024: Hounsfield-like values kept */
   {
     /* a .dcm file picks its own series out of a folder of two */
     char file[4400];
@@ -412,6 +417,10 @@ int main(void) {
   bad("bad_rle", NULL, HOCT_ERR_UNSUPPORTED, "s03.dcm: GDCM cannot decode",
       "1.2.840.10008.1.2.5", NULL);
   bad("bad_multiframe", NULL, HOCT_ERR_UNSUPPORTED, "multi-frame", NULL, NULL);
+  bad("bad_mono", NULL, HOCT_ERR_UNSUPPORTED, "mixed photometric interpretations",
+      "s00.dcm is MONOCHROME1", "s05.dcm MONOCHROME2");
+  bad("bad_palette", NULL, HOCT_ERR_UNSUPPORTED, "s00.dcm: a palette colour image",
+      "grey-scale", NULL);
   /* a file that is not DICOM, named .dcm */
   snprintf(cmd, sizeof cmd, "%s/bad_nondicom/notes0.txt", gen);
   CHECK(hoct_volume_read(cmd, &(hoct_read_opts){0}, &v, &err) == HOCT_ERR_UNSUPPORTED);

@@ -88,6 +88,7 @@ typedef struct hoct_read_opts {
  *                       the series of that file, in its folder), sorted by position along
  *                       the slice normal, rescale slope and intercept applied (integer
  *                       results keep an integer type that holds them, else float32), LPS;
+ *                       MONOCHROME1 without a rescale inverted to MONOCHROME2;
  *                       gantry tilt, missing slices and uneven spacing are refused
  *   anything else       raw, only with opts->raw
  * Types: uint8, int8, uint16, int16, int32, float32. Float data with NaN or Inf is rejected

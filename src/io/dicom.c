@@ -22,7 +22,9 @@
  *  - Values: stored value x RescaleSlope + RescaleIntercept (each slice its own). When every
  *    slope and intercept is an integer the result keeps an integer type: the stored one if it
  *    holds the range, else int16, uint16 or int32 (CT stored as uint16 with intercept -1024
- *    becomes int16 Hounsfield units); otherwise float32, rounded once from the double. */
+ *    becomes int16 Hounsfield units); otherwise float32, rounded once from the double.
+ *  - MONOCHROME1 (the smallest value displayed white) becomes MONOCHROME2 where the values
+ *    are grey levels, no slice having a rescale: see monochrome1(). */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -452,6 +454,10 @@ static hoct_status check_file(const char *who, const slice *s, hoct_error *err) 
   if (h->samples != 1 && h->samples != -1)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: %s: %d samples per pixel (colour): hoct "
                      "reads grey-scale images", who, f, h->samples);
+  if (strcmp(h->photometric, "PALETTE COLOR") == 0)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: %s: a palette colour image "
+                     "(PhotometricInterpretation PALETTE COLOR): hoct reads grey-scale images",
+                     who, f);
   if (h->rows < 1 || h->cols < 1)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: %s: no Rows or Columns", who, f);
   if (!h->has_pixels)
@@ -508,7 +514,10 @@ static hoct_status check_file(const char *who, const slice *s, hoct_error *err) 
   return HOCT_OK;
 }
 
-/* The checks between files: the same image size, sample type, orientation and pixel spacing. */
+static int is_mono1(const io_dcm_info *h) { return strcmp(h->photometric, "MONOCHROME1") == 0; }
+
+/* The checks between files: the same image size, sample type, photometric interpretation,
+ * orientation and pixel spacing. */
 static hoct_status check_same(const char *who, const slice *a, const slice *b,
                               hoct_error *err) {
   const io_dcm_info *x = &a->h, *y = &b->h;
@@ -522,6 +531,10 @@ static hoct_status check_same(const char *who, const slice *a, const slice *b,
                      "bits %s, %s %d of %d bits %s", who, a->name, x->bits_stored,
                      x->bits_alloc, x->pixel_rep ? "signed" : "unsigned", b->name,
                      y->bits_stored, y->bits_alloc, y->pixel_rep ? "signed" : "unsigned");
+  if (is_mono1(x) != is_mono1(y))
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mixed photometric interpretations: %s is "
+                     "%s, %s %s", who, a->name, x->photometric[0] ? x->photometric : "untagged",
+                     b->name, y->photometric[0] ? y->photometric : "untagged");
   for (int i = 0; i < 6; i++)
     if (fabs(x->orient[i] - y->orient[i]) > 1e-4)
       return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: mixed orientations: "
@@ -625,6 +638,28 @@ static int fits(hoct_type t, double lo, double hi) {
   return lo >= hoct_type_min(t) && hi <= hoct_type_max(t);
 }
 
+static double slope_of(const io_dcm_info *h) { return h->nslope ? h->slope : 1; }
+static double inter_of(const io_dcm_info *h) { return h->ninter ? h->inter : 0; }
+
+/* A MONOCHROME1 series (the smallest value displayed white) as MONOCHROME2, so that higher
+ * samples are brighter, as renderers and "inside is v >= iso" assume: each stored value v
+ * becomes max + min - v over the range that BitsStored and PixelRepresentation allow
+ * (unsigned b bits: 2^b - 1 - v; signed: -1 - v): the header's range, not the data's, so one
+ * stored value gives one sample in every slice and series, inside the same type. Only where
+ * the values are grey levels, no slice having a rescale: DICOM applies RescaleSlope and
+ * RescaleIntercept to the stored values and the inversion only when displaying (after the
+ * window), so rescaled values are quantities (Hounsfield units) and stay as they are. */
+static void monochrome1(hoct_volume *v, const slice *s, int n) {
+  if (!is_mono1(&s[0].h)) return;
+  for (int k = 0; k < n; k++)
+    if (slope_of(&s[k].h) != 1 || inter_of(&s[k].h) != 0) return;
+  int b = s[0].h.bits_stored;
+  double lo = s[0].h.pixel_rep ? -ldexp(1, b - 1) : 0, hi = lo + ldexp(1, b) - 1;
+  int64_t count = hoct_volume_count(v);
+  for (int64_t i = 0; i < count; i++) /* the clamp only guards the type (GDCM masks) */
+    put(v->data, v->type, i, lo + hi - fmin(fmax(get(v->data, v->type, i), lo), hi));
+}
+
 /* Applies each slice's slope and intercept, choosing the type (see the top of the file). */
 static hoct_status rescale(const char *who, hoct_volume **vp, const slice *s,
                            hoct_error *err) {
@@ -633,7 +668,7 @@ static hoct_status rescale(const char *who, hoct_volume **vp, const slice *s,
   int identity = 1, integral = 1;
   double lo = INFINITY, hi = -INFINITY;
   for (int64_t k = 0; k < nz; k++) {
-    double m = s[k].h.nslope ? s[k].h.slope : 1, b = s[k].h.ninter ? s[k].h.inter : 0;
+    double m = slope_of(&s[k].h), b = inter_of(&s[k].h);
     identity &= m == 1 && b == 0;
     integral &= m == floor(m) && b == floor(b);
     double slo = INFINITY, shi = -INFINITY;
@@ -665,7 +700,7 @@ static hoct_status rescale(const char *who, hoct_volume **vp, const slice *s,
                                               who) : st;
   }
   for (int64_t k = 0; k < nz; k++) {
-    double m = s[k].h.nslope ? s[k].h.slope : 1, b = s[k].h.ninter ? s[k].h.inter : 0;
+    double m = slope_of(&s[k].h), b = inter_of(&s[k].h);
     for (int64_t i = k * per; i < (k + 1) * per; i++)
       put(w->data, t, i, get(v->data, v->type, i) * m + b);
   }
@@ -788,6 +823,7 @@ hoct_status io_read_dicom(const char *path, int is_dir, const hoct_read_opts *op
       goto done;
   /* GDCM's GetBuffer keeps BitsStored bits (sign-extended when signed): the cthead test
    * writes junk above them */
+  monochrome1(v, l.s, l.n);
   if ((st = rescale(path, &v, l.s, err))) goto done;
 
   io_geom g;

@@ -154,6 +154,7 @@ extern "C" hoct_status io_dcm_header(const char *path, const char *dir, const ch
     copy_text(info->series, sizeof info->series, text(ds, 0x0020, 0x000e));
     copy_text(info->modality, sizeof info->modality, text(ds, 0x0008, 0x0060));
     copy_text(info->description, sizeof info->description, text(ds, 0x0008, 0x103e));
+    copy_text(info->photometric, sizeof info->photometric, text(ds, 0x0028, 0x0004));
     double v[8];
     info->series_number = numbers(ds, 0x0020, 0x0011, v, 1) == 1 ? v[0] : -1;
     int nf = numbers(ds, 0x0028, 0x0008, v, 1);

@@ -98,6 +98,7 @@ typedef struct io_dcm_info {
   char description[68]; /* SeriesDescription (0008,103E) */
   char syntax[68];      /* transfer syntax UID */
   char sop_class[68];   /* MediaStorageSOPClassUID (0002,0002) */
+  char photometric[20]; /* PhotometricInterpretation (0028,0004); "" when absent */
   int syntax_known;     /* GDCM knows the transfer syntax */
   double series_number; /* -1 when absent */
   double frames;        /* NumberOfFrames (1 when absent, -1 when not a number) */

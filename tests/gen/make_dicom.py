@@ -17,9 +17,14 @@ expected samples, float64, x fastest):
   bigend  random int16, explicit VR big endian
   rle     random int16, RLE Lossless (a compressed transfer syntax GDCM decodes)
   twoser  two series in one folder (series A, series B), read with a chosen series
+  mono1   random uint16 MONOCHROME1, BitsStored 12 with junk above it, no rescale: inverted
+          to MONOCHROME2, 4095 - v
+  mono1s  random int16 MONOCHROME1, BitsStored 12, slope 1 and intercept 0 given: -1 - v
+  mono1r  random uint16 MONOCHROME1 with intercept -1024: rescaled values, kept (int16)
 Bad series, OUT_DIR/bad_NAME/: tilt, missing, uneven, twoser (no choice), empty, truncated,
 mixed, nondicom, duplicate, codec (MPEG-2, which GDCM cannot decode), rle (RLE over bytes
-that are not RLE), multiframe. The cases whose shared scan is absent are left out (the tests
+that are not RLE), multiframe, mono (one MONOCHROME2 slice among MONOCHROME1 ones), palette
+(PALETTE COLOR). The cases whose shared scan is absent are left out (the tests
 skip them)."""
 import os
 import random
@@ -56,7 +61,8 @@ def fmt(v):
 
 
 def slice_ds(path, pixels, pos, orient, spacing, series, inst, syntax=ExplicitVRLittleEndian,
-             slope=None, inter=None, bits_stored=None, signed=False, frames=None, rle=False):
+             slope=None, inter=None, bits_stored=None, signed=False, frames=None, rle=False,
+             photometric="MONOCHROME2"):
     meta = FileMetaDataset()
     meta.MediaStorageSOPClassUID = CT_STORAGE
     meta.MediaStorageSOPInstanceUID = series + ".%d" % (1000 + inst)
@@ -76,7 +82,7 @@ def slice_ds(path, pixels, pos, orient, spacing, series, inst, syntax=ExplicitVR
     ds.SliceThickness = "1"  # deliberately not the spacing: the reader must use the positions
     ds.Rows, ds.Columns = pixels.shape[-2], pixels.shape[-1]
     ds.SamplesPerPixel = 1
-    ds.PhotometricInterpretation = "MONOCHROME2"
+    ds.PhotometricInterpretation = photometric
     bits = pixels.dtype.itemsize * 8
     ds.BitsAllocated = bits
     ds.BitsStored = bits_stored or bits
@@ -222,6 +228,25 @@ def main():
                  values=a.astype(np.float64))
     write_series(two, b, [0, 0, 0], [1, 0, 0], [0, 1, 0], 2.0, [1, 1], uid(107), rng)
 
+    # MONOCHROME1: grey levels inverted over the stored range, rescaled values kept
+    m1 = nrng.integers(0, 4096, size=(6, 11, 13)).astype(np.uint16)
+    stored = m1.copy()
+    stored.reshape(-1)[::5] |= 0x7000  # junk above BitsStored 12
+    write_series(os.path.join(out, "mono1"), stored, [0, 0, 0], [1, 0, 0], [0, 1, 0], 1.5,
+                 [0.5, 0.5], uid(109), rng, bits_stored=12, photometric="MONOCHROME1",
+                 expect={"slope": 1, "inter": 0, "type": "uint16"},
+                 values=4095 - m1.astype(np.float64))
+    ms = nrng.integers(-2048, 2048, size=(5, 9, 7)).astype(np.int16)
+    write_series(os.path.join(out, "mono1s"), ms, [0, 0, 0], [0, 1, 0], [0, 0, -1], 2.0,
+                 [1, 1], uid(110), rng, bits_stored=12, signed=True, slope=1, inter=0,
+                 photometric="MONOCHROME1", expect={"slope": 1, "inter": 0, "type": "int16"},
+                 values=-1 - ms.astype(np.float64))
+    mr = nrng.integers(0, 4096, size=(5, 8, 10)).astype(np.uint16)
+    write_series(os.path.join(out, "mono1r"), mr, [0, 0, 0], [1, 0, 0], [0, 1, 0], 1.0,
+                 [1, 1], uid(111), rng, bits_stored=12, inter=-1024, photometric="MONOCHROME1",
+                 expect={"slope": 1, "inter": -1024, "type": "int16"},
+                 values=mr.astype(np.float64) - 1024)
+
     # bad series: 12 x 10 x 8 uint16
     base = nrng.integers(0, 1000, size=(8, 10, 12)).astype(np.uint16)
     ax = dict(r=[1, 0, 0], c=[0, 1, 0])
@@ -278,6 +303,12 @@ def main():
         ds["PixelData"].is_undefined_length = True
         ds["PixelData"].VR = "OB"
         ds.save_as(p, write_like_original=False)
+    d = bad("mono")
+    for k in range(8):
+        put(d, k, [0, 0, k], photometric="MONOCHROME2" if k == 5 else "MONOCHROME1")
+    d = bad("palette")
+    for k in range(8):
+        put(d, k, [0, 0, k], photometric="PALETTE COLOR")
     d = bad("multiframe")
     for k in range(4):
         put(d, k, [0, 0, k], pixels=np.stack([base[k], base[k]]), frames=2)
