@@ -18,19 +18,8 @@
 #include <string.h>
 #include <time.h>
 #include "hoct.h"
+#include "clock.h"
 #include "hoct/cut.h"
-
-static double cpu(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static double time_select(const hoct_tree *t, const hoct_cut_opts *o, int reps, hoct_cut **keep,
                           double *best_cpu, hoct_error *err) {
@@ -38,9 +27,9 @@ static double time_select(const hoct_tree *t, const hoct_cut_opts *o, int reps, 
   *best_cpu = INFINITY;
   for (int r = 0; r < reps; r++) {
     hoct_cut *c;
-    double t0 = now(), c0 = cpu();
+    double t0 = now(), c0 = cpu_now();
     if (hoct_cut_select(t, o, &c, err)) return -1;
-    double dt = now() - t0, dc = cpu() - c0;
+    double dt = now() - t0, dc = cpu_now() - c0;
     if (dt < best) best = dt;
     if (dc < *best_cpu) *best_cpu = dc;
     if (r == reps - 1) *keep = c;
@@ -126,9 +115,9 @@ int main(int argc, char **argv) {
       double best_b = INFINITY, best_c = INFINITY;
       hoct_bricks *b = NULL;
       for (int r = 0; r < 3; r++) {
-        double t0 = now(), c0 = cpu();
+        double t0 = now(), c0 = cpu_now();
         if (hoct_cut_build_bricks(t, g, &b, &err)) break;
-        double dt = now() - t0, dc = cpu() - c0;
+        double dt = now() - t0, dc = cpu_now() - c0;
         if (dt < best_b) best_b = dt;
         if (dc < best_c) best_c = dc;
         if (r < 2) hoct_bricks_free(b), b = NULL;

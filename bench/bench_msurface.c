@@ -15,14 +15,9 @@
 #include <time.h>
 
 #include "hoct.h"
+#include "clock.h"
 #include "hoct/cut.h"
 #include "hoct/mesh.h"
-
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static void die(const hoct_error *e) {
   fprintf(stderr, "bench_msurface: %s\n", e->msg);

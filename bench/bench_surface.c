@@ -18,14 +18,9 @@
 #include <time.h>
 #include <unistd.h>
 #include "hoct.h"
+#include "clock.h"
 
 #define BENCH_THREADS 2
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 typedef struct { const char *scan; double iso; } job;
 static const job jobs[] = {{"cthead", 600},  {"cthead", 1500}, {"tooth", 600},

@@ -41,6 +41,7 @@
 #endif
 
 #include "hoct.h"
+#include "clock.h"
 
 #define MAX_U 32
 #define MAX_SCANS 32
@@ -105,20 +106,6 @@ typedef struct row {
 
 static row *g_rows;
 static int g_nrows, g_caprows;
-
-/* CPU time of this process (the library runs on one thread): unlike the wall clock, it does
- * not count the time other programs on a busy machine hold the core. */
-static double cpu_now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
 
 /* The machine's load average (other work slows every timing here); "?" when unknown. */
 static void load_average(char *s, size_t n) {
