@@ -2,6 +2,7 @@
  * and named in the message. */
 #include <cjson/cJSON.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -156,162 +157,238 @@ static hoct_status vec(ctx *c, const cJSON *v, const char *member, int n, double
   return HOCT_OK;
 }
 
-static hoct_status unknown(ctx *c, const char *where, const char *key, const char *allowed) {
-  char m[300];
-  snprintf(m, sizeof m, "%s%s%s", where, *where ? "." : "", key);
-  return hoct_fail(c->err, HOCT_ERR_FORMAT, "%s: %s: unknown member (want %s)", c->name, m,
-                   allowed);
+/* ---- the members, as tables ---------------------------------------------------------
+ * Each object of the scene is read by read_object() from a table of its members: the key,
+ * the kind of value and where it goes (an offset into the object being filled), the bounds
+ * and the flags; a member of another kind has its own reader (M_READ). The members are read
+ * in the file's order and the first problem is reported, then the missing required ones. */
+
+typedef enum { M_NUM, M_VEC, M_WORD, M_READ } mkind;
+
+enum {
+  M_OPEN_LO = 1,  /* M_NUM: lo itself refused, (lo, hi] */
+  M_OPEN_HI = 2,  /* M_NUM: hi itself refused too, said as (lo, hi) */
+  M_WHOLE = 4,    /* M_NUM: a whole number */
+  M_NONZERO = 8,  /* M_VEC: not all zero */
+  M_REQUIRED = 16 /* missing is an error */
+};
+
+typedef struct member {
+  const char *key;
+  mkind kind;
+  size_t off;                /* M_NUM, M_VEC: of the double(s); M_WORD: of the enum */
+  int n;                     /* M_VEC: the numbers; M_WORD: the words */
+  double lo, hi;             /* M_NUM, M_VEC: the accepted range */
+  unsigned flags;
+  const char *const *words;  /* M_WORD: the accepted strings and their values */
+  const int *values;
+  hoct_status (*read)(ctx *c, const cJSON *v, const char *member, void *obj); /* M_READ */
+} member;
+
+/* The enums written by M_WORD are int-sized (memcpy'd from an int). */
+_Static_assert(sizeof(hoct_projection) == sizeof(int) && sizeof(hoct_render_mode) == sizeof(int)
+                   && sizeof(hoct_normals) == sizeof(int), "enums are int-sized");
+
+/* "a, b, c": the table's keys, for the unknown-member message. */
+static void key_list(const member *t, int n, char *buf, size_t cap) {
+  size_t at = 0;
+  buf[0] = '\0';
+  for (int i = 0; i < n && at < cap; i++) {
+    int w = snprintf(buf + at, cap - at, "%s%s", i ? ", " : "", t[i].key);
+    if (w < 0) break;
+    at += (size_t)w;
+  }
 }
 
-static hoct_status camera(ctx *c, const cJSON *o, hoct_camera *cam) {
-  char b[96];
-  if (!cJSON_IsObject(o)) return bad(c, "camera", "want an object", show(o, b, sizeof b));
-  hoct_status st;
-  for (const cJSON *e = o->child; e; e = e->next) {
-    const char *k = e->string;
-    if (!strcmp(k, "azimuth")) st = num(c, e, "camera.azimuth", -1e6, 1e6, 0, &cam->azimuth);
-    else if (!strcmp(k, "elevation")) st = num(c, e, "camera.elevation", -90, 90, 0, &cam->elevation);
-    else if (!strcmp(k, "distance")) st = num(c, e, "camera.distance", 1, 1e6, 1, &cam->distance);
-    else if (!strcmp(k, "fov")) {
-      st = num(c, e, "camera.fov", 0, 170, 1, &cam->fov);
-      if (!st && cam->fov >= 170) st = bad(c, "camera.fov", "want a number in (0, 170)", show(e, b, sizeof b));
-    } else if (!strcmp(k, "zoom")) st = num(c, e, "camera.zoom", 0, 1e6, 1, &cam->zoom);
-    else if (!strcmp(k, "up")) {
-      double u[3];
-      st = vec(c, e, "camera.up", 3, -1e6, 1e6, u);
-      if (!st && u[0] == 0 && u[1] == 0 && u[2] == 0)
-        st = bad(c, "camera.up", "want a non-zero vector", NULL);
-      if (!st) memcpy(cam->up, u, sizeof u);
+/* "\"a\", \"b\" or \"c\"": the accepted words, for the message. */
+static void word_list(const member *m, char *buf, size_t cap) {
+  size_t at = 0;
+  at += (size_t)snprintf(buf, cap, "want ");
+  for (int i = 0; i < m->n && at < cap; i++) {
+    int w = snprintf(buf + at, cap - at, "%s\"%s\"", i == 0 ? "" : i == m->n - 1 ? " or " : ", ",
+                     m->words[i]);
+    if (w < 0) break;
+    at += (size_t)w;
+  }
+}
+
+static hoct_status read_member(ctx *c, const member *m, const cJSON *e, const char *name,
+                               void *obj) {
+  char b[96], want[160];
+  char *at = (char *)obj + m->off;
+  switch (m->kind) {
+  case M_NUM: {
+    double x = 0;
+    hoct_status st = num(c, e, name, m->lo, m->hi, (m->flags & M_OPEN_LO) != 0, &x);
+    if (st) return st;
+    if ((m->flags & M_OPEN_HI) && x >= m->hi) {
+      snprintf(want, sizeof want, "want a number in (%g, %g)", m->lo, m->hi);
+      return bad(c, name, want, show(e, b, sizeof b));
     }
-    else if (!strcmp(k, "projection")) {
-      if (cJSON_IsString(e) && !strcmp(e->valuestring, "perspective")) cam->projection = HOCT_PERSPECTIVE;
-      else if (cJSON_IsString(e) && !strcmp(e->valuestring, "orthographic"))
-        cam->projection = HOCT_ORTHOGRAPHIC;
-      else return bad(c, "camera.projection", "want \"perspective\" or \"orthographic\"", show(e, b, sizeof b));
-      st = HOCT_OK;
-    } else
-      return unknown(c, "camera", k, "azimuth, elevation, distance, fov, zoom, up, projection");
+    if ((m->flags & M_WHOLE) && x != floor(x))
+      return bad(c, name, "want a whole number", show(e, b, sizeof b));
+    memcpy(at, &x, sizeof x);
+    return HOCT_OK;
+  }
+  case M_VEC: {
+    double v[4] = {0, 0, 0, 0};
+    hoct_status st = vec(c, e, name, m->n, m->lo, m->hi, v);
     if (st) return st;
+    int zero = 1;
+    for (int i = 0; i < m->n; i++) zero &= v[i] == 0;
+    if ((m->flags & M_NONZERO) && zero) return bad(c, name, "want a non-zero vector", NULL);
+    memcpy(at, v, sizeof(double) * (size_t)m->n);
+    return HOCT_OK;
+  }
+  case M_WORD:
+    for (int i = 0; i < m->n && cJSON_IsString(e); i++)
+      if (!strcmp(e->valuestring, m->words[i])) {
+        memcpy(at, &m->values[i], sizeof(int));
+        return HOCT_OK;
+      }
+    word_list(m, want, sizeof want);
+    return bad(c, name, want, show(e, b, sizeof b));
+  case M_READ:
+    return m->read(c, e, name, obj);
   }
   return HOCT_OK;
 }
 
-static hoct_status image(ctx *c, const cJSON *o, hoct_scene *s) {
-  char b[96];
-  if (!cJSON_IsObject(o)) return bad(c, "image", "want an object", show(o, b, sizeof b));
-  const cJSON *w = NULL, *h = NULL;
+/* The object o (named where; "" at the top) by the table t of n members into obj. */
+static hoct_status read_object(ctx *c, const cJSON *o, const char *where, const member *t,
+                               int n, void *obj) {
+  char b[96], name[160];
+  if (!cJSON_IsObject(o)) return bad(c, where, "want an object", show(o, b, sizeof b));
+  unsigned seen = 0;
   for (const cJSON *e = o->child; e; e = e->next) {
-    if (!strcmp(e->string, "width")) w = e;
-    else if (!strcmp(e->string, "height")) h = e;
-    else return unknown(c, "image", e->string, "width, height");
+    int i = 0;
+    while (i < n && strcmp(e->string, t[i].key)) i++;
+    snprintf(name, sizeof name, "%s%s%s", where, *where ? "." : "", e->string);
+    if (i == n) {
+      char keys[300];
+      key_list(t, n, keys, sizeof keys);
+      return hoct_fail(c->err, HOCT_ERR_FORMAT, "%s: %s: unknown member (want %s)", c->name,
+                       name, keys);
+    }
+    hoct_status st = read_member(c, &t[i], e, name, obj);
+    if (st) return st;
+    seen |= 1u << i;
   }
-  if (!w) return bad(c, "image.width", "missing", NULL);
-  if (!h) return bad(c, "image.height", "missing", NULL);
-  double x, y;
-  hoct_status st;
-  if ((st = num(c, w, "image.width", 1, HOCT_RENDER_MAX_SIDE, 0, &x))) return st;
-  if ((st = num(c, h, "image.height", 1, HOCT_RENDER_MAX_SIDE, 0, &y))) return st;
-  if (x != floor(x)) return bad(c, "image.width", "want a whole number", show(w, b, sizeof b));
-  if (y != floor(y)) return bad(c, "image.height", "want a whole number", show(h, b, sizeof b));
-  if (x * y > (double)HOCT_RENDER_MAX_PIXELS)
+  for (int i = 0; i < n; i++)
+    if ((t[i].flags & M_REQUIRED) && !(seen & 1u << i)) {
+      snprintf(name, sizeof name, "%s%s%s", where, *where ? "." : "", t[i].key);
+      return bad(c, name, "missing", NULL);
+    }
+  return HOCT_OK;
+}
+
+#define NUM(key, type, field, lo, hi, flags) \
+  {key, M_NUM, offsetof(type, field), 1, lo, hi, flags, NULL, NULL, NULL}
+#define VEC(key, type, field, n, lo, hi, flags) \
+  {key, M_VEC, offsetof(type, field), n, lo, hi, flags, NULL, NULL, NULL}
+#define WORD(key, type, field, words, values) \
+  {key, M_WORD, offsetof(type, field), (int)(sizeof words / sizeof words[0]), 0, 0, 0, words, \
+   values, NULL}
+#define READ(key, fn) {key, M_READ, 0, 0, 0, 0, 0, NULL, NULL, fn}
+#define COUNT(t) ((int)(sizeof t / sizeof t[0]))
+
+static const char *const projection_words[] = {"perspective", "orthographic"};
+static const int projection_values[] = {HOCT_PERSPECTIVE, HOCT_ORTHOGRAPHIC};
+static const member camera_members[] = {
+    NUM("azimuth", hoct_camera, azimuth, -1e6, 1e6, 0),
+    NUM("elevation", hoct_camera, elevation, -90, 90, 0),
+    NUM("distance", hoct_camera, distance, 1, 1e6, M_OPEN_LO),
+    NUM("fov", hoct_camera, fov, 0, 170, M_OPEN_LO | M_OPEN_HI),
+    NUM("zoom", hoct_camera, zoom, 0, 1e6, M_OPEN_LO),
+    VEC("up", hoct_camera, up, 3, -1e6, 1e6, M_NONZERO),
+    WORD("projection", hoct_camera, projection, projection_words, projection_values)};
+
+static const member material_members[] = {
+    VEC("color", hoct_material, color, 3, 0, 1, 0),
+    NUM("opacity", hoct_material, opacity, 0, 1, 0),
+    NUM("ambient", hoct_material, ambient, 0, 100, 0),
+    NUM("diffuse", hoct_material, diffuse, 0, 100, 0),
+    NUM("specular", hoct_material, specular, 0, 100, 0),
+    NUM("shininess", hoct_material, shininess, 1, 1e4, 0)};
+
+static const member light_members[] = {
+    VEC("direction", hoct_light, direction, 3, -1e6, 1e6, M_NONZERO | M_REQUIRED),
+    VEC("color", hoct_light, color, 3, 0, 1, 0),
+    NUM("intensity", hoct_light, intensity, 0, 100, 0)};
+
+typedef struct image_size { double width, height; } image_size;
+static const member image_members[] = {
+    NUM("width", image_size, width, 1, HOCT_RENDER_MAX_SIDE, M_WHOLE | M_REQUIRED),
+    NUM("height", image_size, height, 1, HOCT_RENDER_MAX_SIDE, M_WHOLE | M_REQUIRED)};
+
+static hoct_status read_camera(ctx *c, const cJSON *v, const char *member, void *obj) {
+  return read_object(c, v, member, camera_members, COUNT(camera_members),
+                     &((hoct_scene *)obj)->camera);
+}
+
+static hoct_status read_material(ctx *c, const cJSON *v, const char *member, void *obj) {
+  return read_object(c, v, member, material_members, COUNT(material_members),
+                     &((hoct_scene *)obj)->material);
+}
+
+static hoct_status read_image(ctx *c, const cJSON *v, const char *member, void *obj) {
+  hoct_scene *s = obj;
+  image_size z = {0, 0};
+  hoct_status st = read_object(c, v, member, image_members, COUNT(image_members), &z);
+  if (st) return st;
+  if (z.width * z.height > (double)HOCT_RENDER_MAX_PIXELS)
     return hoct_fail(c->err, HOCT_ERR_FORMAT, "%s: image: %g x %g pixels is more than %lld",
-                     c->name, x, y, (long long)HOCT_RENDER_MAX_PIXELS);
-  s->width = (int)x, s->height = (int)y;
+                     c->name, z.width, z.height, (long long)HOCT_RENDER_MAX_PIXELS);
+  s->width = (int)z.width, s->height = (int)z.height;
   return HOCT_OK;
 }
 
-static hoct_status material(ctx *c, const cJSON *o, hoct_material *m) {
-  char b[96];
-  if (!cJSON_IsObject(o)) return bad(c, "material", "want an object", show(o, b, sizeof b));
-  hoct_status st;
-  for (const cJSON *e = o->child; e; e = e->next) {
-    const char *k = e->string;
-    if (!strcmp(k, "color")) st = vec(c, e, "material.color", 3, 0, 1, m->color);
-    else if (!strcmp(k, "opacity")) st = num(c, e, "material.opacity", 0, 1, 0, &m->opacity);
-    else if (!strcmp(k, "ambient")) st = num(c, e, "material.ambient", 0, 100, 0, &m->ambient);
-    else if (!strcmp(k, "diffuse")) st = num(c, e, "material.diffuse", 0, 100, 0, &m->diffuse);
-    else if (!strcmp(k, "specular")) st = num(c, e, "material.specular", 0, 100, 0, &m->specular);
-    else if (!strcmp(k, "shininess")) st = num(c, e, "material.shininess", 1, 1e4, 0, &m->shininess);
-    else return unknown(c, "material", k, "color, opacity, ambient, diffuse, specular, shininess");
-    if (st) return st;
-  }
-  return HOCT_OK;
-}
-
-static hoct_status lights(ctx *c, const cJSON *a, hoct_scene *s) {
+static hoct_status read_lights(ctx *c, const cJSON *a, const char *member, void *obj) {
+  hoct_scene *s = obj;
   char b[96];
   if (!cJSON_IsArray(a) || cJSON_GetArraySize(a) < 1 || cJSON_GetArraySize(a) > 2)
-    return bad(c, "lights", "want an array of 1 or 2 lights", show(a, b, sizeof b));
+    return bad(c, member, "want an array of 1 or 2 lights", show(a, b, sizeof b));
   hoct_light L[2];
   int i = 0;
-  hoct_status st;
   for (const cJSON *o = a->child; o; o = o->next, i++) {
     char m[64];
-    snprintf(m, sizeof m, "lights[%d]", i);
-    if (!cJSON_IsObject(o)) return bad(c, m, "want an object", show(o, b, sizeof b));
+    snprintf(m, sizeof m, "%s[%d]", member, i);
     memset(&L[i], 0, sizeof L[i]);
     L[i].color[0] = L[i].color[1] = L[i].color[2] = 1;
     L[i].intensity = 1;
-    int have_dir = 0;
-    for (const cJSON *e = o->child; e; e = e->next) {
-      char mm[96];
-      snprintf(mm, sizeof mm, "%s.%s", m, e->string);
-      if (!strcmp(e->string, "direction")) {
-        if ((st = vec(c, e, mm, 3, -1e6, 1e6, L[i].direction))) return st;
-        if (L[i].direction[0] == 0 && L[i].direction[1] == 0 && L[i].direction[2] == 0)
-          return bad(c, mm, "want a non-zero vector", NULL);
-        have_dir = 1;
-        st = HOCT_OK;
-      } else if (!strcmp(e->string, "color")) st = vec(c, e, mm, 3, 0, 1, L[i].color);
-      else if (!strcmp(e->string, "intensity")) st = num(c, e, mm, 0, 100, 0, &L[i].intensity);
-      else return unknown(c, m, e->string, "direction, color, intensity");
-      if (st) return st;
-    }
-    if (!have_dir) {
-      char mm[96];
-      snprintf(mm, sizeof mm, "%s.direction", m);
-      return bad(c, mm, "missing", NULL);
-    }
+    hoct_status st = read_object(c, o, m, light_members, COUNT(light_members), &L[i]);
+    if (st) return st;
   }
   s->lights = i;
   memcpy(s->light, L, sizeof(hoct_light) * (size_t)i);
   return HOCT_OK;
 }
 
+static hoct_status read_tf(ctx *c, const cJSON *v, const char *member, void *obj) {
+  char what[300];
+  snprintf(what, sizeof what, "%s: %s", c->name, member);
+  return render_tf_from_json(v, what, c->dir, &((hoct_scene *)obj)->tf, c->err);
+}
+
+static const char *const mode_words[] = {"hybrid", "volume", "surface"};
+static const int mode_values[] = {HOCT_RENDER_HYBRID, HOCT_RENDER_VOLUME, HOCT_RENDER_SURFACE};
+static const char *const normals_words[] = {"gradient", "flat"};
+static const int normals_values[] = {HOCT_NORMALS_GRADIENT, HOCT_NORMALS_FLAT};
+static const member scene_members[] = {
+    READ("camera", read_camera),
+    READ("image", read_image),
+    WORD("mode", hoct_scene, mode, mode_words, mode_values),
+    NUM("iso", hoct_scene, iso, -1e300, 1e300, 0),
+    READ("transfer_function", read_tf),
+    READ("material", read_material),
+    READ("lights", read_lights),
+    VEC("background", hoct_scene, background, 4, 0, 1, 0),
+    WORD("normals", hoct_scene, normals, normals_words, normals_values)};
+
 static hoct_status scene_object(ctx *c, const cJSON *root, hoct_scene *s) {
   char b[96];
   if (!cJSON_IsObject(root)) return bad(c, "(top)", "want a JSON object", show(root, b, sizeof b));
-  hoct_status st;
-  for (const cJSON *e = root->child; e; e = e->next) {
-    const char *k = e->string;
-    if (!strcmp(k, "camera")) st = camera(c, e, &s->camera);
-    else if (!strcmp(k, "image")) st = image(c, e, s);
-    else if (!strcmp(k, "mode")) {
-      st = HOCT_OK;
-      if (cJSON_IsString(e) && !strcmp(e->valuestring, "hybrid")) s->mode = HOCT_RENDER_HYBRID;
-      else if (cJSON_IsString(e) && !strcmp(e->valuestring, "volume")) s->mode = HOCT_RENDER_VOLUME;
-      else if (cJSON_IsString(e) && !strcmp(e->valuestring, "surface")) s->mode = HOCT_RENDER_SURFACE;
-      else st = bad(c, "mode", "want \"hybrid\", \"volume\" or \"surface\"", show(e, b, sizeof b));
-    } else if (!strcmp(k, "iso")) st = num(c, e, "iso", -1e300, 1e300, 0, &s->iso);
-    else if (!strcmp(k, "transfer_function")) {
-      char what[300];
-      snprintf(what, sizeof what, "%s: transfer_function", c->name);
-      st = render_tf_from_json(e, what, c->dir, &s->tf, c->err);
-    } else if (!strcmp(k, "material")) st = material(c, e, &s->material);
-    else if (!strcmp(k, "lights")) st = lights(c, e, s);
-    else if (!strcmp(k, "background")) st = vec(c, e, "background", 4, 0, 1, s->background);
-    else if (!strcmp(k, "normals")) {
-      st = HOCT_OK;
-      if (cJSON_IsString(e) && !strcmp(e->valuestring, "gradient")) s->normals = HOCT_NORMALS_GRADIENT;
-      else if (cJSON_IsString(e) && !strcmp(e->valuestring, "flat")) s->normals = HOCT_NORMALS_FLAT;
-      else st = bad(c, "normals", "want \"gradient\" or \"flat\"", show(e, b, sizeof b));
-    } else
-      return unknown(c, "", k,
-                     "camera, image, mode, iso, transfer_function, material, lights, background, "
-                     "normals");
-    if (st) return st;
-  }
-  return HOCT_OK;
+  return read_object(c, root, "", scene_members, COUNT(scene_members), s);
 }
 
 hoct_status hoct_scene_parse(const char *json, size_t len, const char *name, const char *dir,
