@@ -92,6 +92,19 @@ void render_brick_gradient(const render_brick *b, const double p[3], double g[3]
 
 /* ---- blocks for empty-space skipping ----------------------------------------------------- */
 
+/* Per axis, the texels t in [lo, hi] whose positions lie in the brick's box: the only ones a
+ * volume sample reads (samples lie in the box, and render_locate gives a texel outside it
+ * weight 0; a border clamped onto the box's face is inside). The border texels beyond the box
+ * are there for the gradient, so they stay out of the value ranges that decide what is clear:
+ * a one-cell brick of air beside the skin would otherwise be drawn for its borders' sake. */
+static void in_box_texels(const render_brick *b, int lo[3], int hi[3]) {
+  for (int a = 0; a < 3; a++) {
+    lo[a] = 0, hi[a] = b->n[a] - 1;
+    while (lo[a] < hi[a] && b->pos[a][lo[a]] < (double)b->box[a]) lo[a]++;
+    while (hi[a] > lo[a] && b->pos[a][hi[a]] > (double)b->box[a + 3]) hi[a]--;
+  }
+}
+
 /* the cells of the uniform lattice, per axis (render_locate's fast path) */
 static void uniform_cells(render_brick *b) {
   for (int a = 0; a < 3; a++) {
@@ -117,6 +130,8 @@ static int block_ranges(render_brick *b) {
   b->bmax = util_malloc(sizeof(float) * nb);
   if (!b->bmin || !b->bmax) return 0;
   size_t sy = (size_t)b->n[0], sz = sy * (size_t)b->n[1], q = 0;
+  int in_lo[3], in_hi[3];
+  in_box_texels(b, in_lo, in_hi);
   for (int K = 0; K < b->nblk[2]; K++)
     for (int J = 0; J < b->nblk[1]; J++)
       for (int I = 0; I < b->nblk[0]; I++, q++) {
@@ -124,6 +139,9 @@ static int block_ranges(render_brick *b) {
         for (int a = 0; a < 3; a++) {
           hi[a] = lo[a] + RENDER_BLOCK;
           if (hi[a] > b->n[a] - 1) hi[a] = b->n[a] - 1;
+          /* only the texels a sample can read (an empty block is clear) */
+          if (lo[a] < in_lo[a]) lo[a] = in_lo[a];
+          if (hi[a] > in_hi[a]) hi[a] = in_hi[a];
         }
         float mn = INFINITY, mx = -INFINITY;
         for (int k = lo[2]; k <= hi[2]; k++)
@@ -324,11 +342,17 @@ static hoct_status prepare(const hoct_tree *t, const hoct_cut *cut, const hoct_b
     }
     float lo = INFINITY, hi = -INFINITY;
     size_t q = 0;
+    int in_lo[3], in_hi[3];
+    in_box_texels(rb, in_lo, in_hi);
     for (int k = 0; k < rb->n[2]; k++)
       for (int j = 0; j < rb->n[1]; j++)
         for (int i = 0; i < rb->n[0]; i++, q++) {
           float v = (float)hoct_volume_get(bv, i, j, k);
           rb->tex[q] = v;
+          /* the ranges over the texels a sample reads (in_box_texels) */
+          if (i < in_lo[0] || i > in_hi[0] || j < in_lo[1] || j > in_hi[1] || k < in_lo[2] ||
+              k > in_hi[2])
+            continue;
           if (v < lo) lo = v;
           if (v > hi) hi = v;
           int c[3] = {i, j, k};

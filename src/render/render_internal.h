@@ -47,7 +47,8 @@ typedef struct render_tf_table {
 } render_tf_table;
 
 void render_tf_table_build(const hoct_tf *tf, double vmin, double vmax, render_tf_table *t);
-/* Largest opacity over the value range [lo, hi] (for skipping bricks that are all clear). */
+/* Largest opacity over the value range [lo, hi] (for skipping bricks that are all clear);
+ * 0 for an empty range (lo > hi). */
 float render_tf_table_max_alpha(const render_tf_table *t, double lo, double hi);
 
 struct cJSON;
@@ -69,14 +70,16 @@ typedef struct render_brick {
   int border;
   double *pos[3];        /* texel positions per axis, n[a] each, non-decreasing */
   float *tex;            /* n0 * n1 * n2 values, x fastest */
-  float vmin, vmax;      /* of its texels */
-  float *lmin[3], *lmax[3]; /* per axis, the range of each texel layer (n[a] each) */
+  float vmin, vmax;      /* of its texels in the box (the only ones a volume sample reads;
+                            the borders beyond it serve the gradient) */
+  float *lmin[3], *lmax[3]; /* per axis, the range of each texel layer (n[a] each), over
+                            the texels in the box (a layer outside it: empty, lo > hi) */
   int ulo[3], uhi[3];    /* per axis, the cells t in [ulo, uhi] lie on the uniform lattice:
                             pos[t] = box + (t - border) * stride, pos[t + 1] = pos[t] + stride */
   int nblk[3];           /* blocks of RENDER_BLOCK cells per axis (empty-space skipping) */
-  float *bmin, *bmax;    /* per block, x fastest: the range of its texels, the faces shared
-                            with its neighbours included, so a cell's eight corners (and a
-                            layer's four) lie in the block of its low corner */
+  float *bmin, *bmax;    /* per block, x fastest: the range of its texels in the box, the
+                            faces shared with its neighbours included, so a cell's eight
+                            corners (and a layer's four) lie in the block of its low corner */
   size_t poly0, npoly;   /* its polygons: data->polys[poly0 .. poly0 + npoly) */
 } render_brick;
 

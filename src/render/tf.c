@@ -133,6 +133,7 @@ void render_tf_table_build(const hoct_tf *tf, double vmin, double vmax, render_t
 }
 
 float render_tf_table_max_alpha(const render_tf_table *t, double lo, double hi) {
+  if (!(lo <= hi)) return 0; /* an empty range */
   double a = (lo - t->vmin) * t->scale, b = (hi - t->vmin) * t->scale;
   int i0 = (int)floor(a), i1 = (int)ceil(b);
   if (i0 < 0) i0 = 0;
