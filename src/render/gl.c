@@ -44,6 +44,9 @@ struct hoct_render_gl_context {
   render_egl egl;
   const hoct_render_data *d;
   GLuint prog, vao, vbo, tf_tex, fbo, fb_col, fb_dep;
+  GLuint mprog, mfbo, fb_z; /* the opacity mask: its program, its framebuffer (fb_z only) and
+                               the depth buffer that both framebuffers share */
+  GLint m_col;
   int fb_w, fb_h;
   GLuint *tex;            /* per brick, 0: not uploaded (no texels) */
   float (*knot)[3][KNOTS][2];
@@ -84,6 +87,23 @@ static const char *VS =
     "  if (a_info.x > 0.5 && a_info.w > 0.5) {\n"
     "    gl_ClipDistance[0] = c - a_info.y; gl_ClipDistance[1] = a_info.z - c;\n"
     "  } else { gl_ClipDistance[0] = 1.0; gl_ClipDistance[1] = 1.0; }\n"
+    "}\n";
+
+/* The opacity mask (early ray termination): a screen-filling triangle that sets the depth
+ * buffer to the near plane where the colour drawn so far is opaque (alpha >= 0.999, the CPU
+ * renderer's threshold). The bricks are drawn front to back with the depth test on and depth
+ * writes off, so every later fragment there fails the test before its shader runs. */
+static const char *MVS =
+    "#version 330 core\n"
+    "void main() {\n"
+    "  gl_Position = vec4(gl_VertexID == 1 ? 3.0 : -1.0, gl_VertexID == 2 ? 3.0 : -1.0, -1.0, 1.0);\n"
+    "}\n";
+
+static const char *MFS =
+    "#version 330 core\n"
+    "uniform sampler2D m_col;\n"
+    "void main() {\n"
+    "  if (texelFetch(m_col, ivec2(gl_FragCoord.xy), 0).a < 0.999) discard;\n"
     "}\n";
 
 static const char *FS =
@@ -350,6 +370,9 @@ void hoct_render_gl_close(hoct_render_gl_context *g) {
     if (g->fb_col) glDeleteTextures(1, &g->fb_col);
     if (g->fb_dep) glDeleteTextures(1, &g->fb_dep);
     if (g->fbo) glDeleteFramebuffers(1, &g->fbo);
+    if (g->mfbo) glDeleteFramebuffers(1, &g->mfbo);
+    if (g->fb_z) glDeleteRenderbuffers(1, &g->fb_z);
+    if (g->mprog) glDeleteProgram(g->mprog);
     if (g->vbo) glDeleteBuffers(1, &g->vbo);
     if (g->vao) glDeleteVertexArrays(1, &g->vao);
     if (g->prog) glDeleteProgram(g->prog);
@@ -368,6 +391,34 @@ void hoct_render_gl_close(hoct_render_gl_context *g) {
 
 const char *hoct_render_gl_name(const hoct_render_gl_context *g) {
   return g ? g->name : "";
+}
+
+/* A program from a vertex and a fragment shader. */
+static hoct_status link(const char *vsrc, const char *fsrc, GLuint *out, hoct_error *err) {
+  hoct_status st = HOCT_OK;
+  GLuint vs = compile(GL_VERTEX_SHADER, vsrc, err, &st);
+  GLuint fs = vs ? compile(GL_FRAGMENT_SHADER, fsrc, err, &st) : 0;
+  if (!vs || !fs) {
+    if (vs) glDeleteShader(vs);
+    return st;
+  }
+  GLuint prog = glCreateProgram();
+  *out = prog;
+  glAttachShader(prog, vs);
+  glAttachShader(prog, fs);
+  glLinkProgram(prog);
+  glDeleteShader(vs);
+  glDeleteShader(fs);
+  GLint ok = 0;
+  glGetProgramiv(prog, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[512] = "";
+    glGetProgramInfoLog(prog, sizeof log, NULL, log);
+    char *nl = strchr(log, '\n');
+    if (nl) *nl = 0;
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "render: the GL driver could not link: %s", log);
+  }
+  return HOCT_OK;
 }
 
 /* The context, the program and the fixed objects (no data). */
@@ -397,30 +448,11 @@ static hoct_status open_context(hoct_render_gl_context **out, hoct_error *err) {
   glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &g->max_3d);
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &g->max_rb);
   glGetIntegerv(GL_MAX_VIEWPORT_DIMS, g->max_vp);
-  GLuint vs = compile(GL_VERTEX_SHADER, VS, err, &st);
-  GLuint fs = vs ? compile(GL_FRAGMENT_SHADER, FS, err, &st) : 0;
-  if (!vs || !fs) {
-    if (vs) glDeleteShader(vs);
+  if ((st = link(VS, FS, &g->prog, err)) || (st = link(MVS, MFS, &g->mprog, err))) {
     hoct_render_gl_close(g);
     return st;
   }
-  g->prog = glCreateProgram();
-  glAttachShader(g->prog, vs);
-  glAttachShader(g->prog, fs);
-  glLinkProgram(g->prog);
-  glDeleteShader(vs);
-  glDeleteShader(fs);
-  GLint ok = 0;
-  glGetProgramiv(g->prog, GL_LINK_STATUS, &ok);
-  if (!ok) {
-    char log[512] = "";
-    glGetProgramInfoLog(g->prog, sizeof log, NULL, log);
-    char *nl = strchr(log, '\n');
-    if (nl) *nl = 0;
-    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "render: the GL driver could not link: %s", log);
-    hoct_render_gl_close(g);
-    return st;
-  }
+  g->m_col = glGetUniformLocation(g->mprog, "m_col");
 #define U(x) g->x = glGetUniformLocation(g->prog, #x)
   U(u_mvp); U(u_axis); U(u_vol); U(u_tf); U(u_box_lo); U(u_reg_lo); U(u_reg_hi); U(u_reg_u); U(u_reg_scale); U(u_box_hi); U(u_knot);
   U(u_nknot); U(u_n); U(u_persp); U(u_eye); U(u_fwd); U(u_m); U(u_ninv); U(u_origin);
@@ -444,6 +476,7 @@ static hoct_status open_context(hoct_render_gl_context **out, hoct_error *err) {
   glTexParameteri(GL_TEXTURE_1D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   glTexImage1D(GL_TEXTURE_1D, 0, GL_RGBA32F, RENDER_TF_TABLE, 0, GL_RGBA, GL_FLOAT, NULL);
   glGenFramebuffers(1, &g->fbo);
+  glGenFramebuffers(1, &g->mfbo);
   if ((st = gl_check("setting up", err))) {
     hoct_render_gl_close(g);
     return st;
@@ -867,6 +900,21 @@ static void emit_brick(vbuilder *B, const hoct_render_data *d, const render_view
       if (!done[s]) emit_slab(B, d, v, P, bp, s, keys, byslab, start);
 }
 
+/* Vertices [v0, v1) of buf (whole triangles) in the reverse order of their triangles: a brick's
+ * primitives emitted back to front become front to back, the order of the "under" blending.
+ * The triangles of one face or quad do not overlap, so each pixel sees the same sequence
+ * reversed. */
+static void reverse_triangles(float *buf, size_t v0, size_t v1) {
+  size_t nt = (v1 - v0) / 3;
+  float tmp[3 * VFLOATS];
+  for (size_t a = 0, b = nt ? nt - 1 : 0; a < b; a++, b--) {
+    float *x = buf + (v0 + 3 * a) * VFLOATS, *y = buf + (v0 + 3 * b) * VFLOATS;
+    memcpy(tmp, x, sizeof tmp);
+    memcpy(x, y, sizeof tmp);
+    memcpy(y, tmp, sizeof tmp);
+  }
+}
+
 static hoct_status ensure_fb(hoct_render_gl_context *g, int w, int h, hoct_error *err) {
   if (g->fb_w == w && g->fb_h == h && g->fb_col) return HOCT_OK;
   int lim = g->max_tex;
@@ -879,7 +927,8 @@ static hoct_status ensure_fb(hoct_render_gl_context *g, int w, int h, hoct_error
                      w, h, lim);
   if (g->fb_col) glDeleteTextures(1, &g->fb_col);
   if (g->fb_dep) glDeleteTextures(1, &g->fb_dep);
-  g->fb_col = g->fb_dep = 0;
+  if (g->fb_z) glDeleteRenderbuffers(1, &g->fb_z);
+  g->fb_col = g->fb_dep = g->fb_z = 0;
   g->fb_w = g->fb_h = 0;
   GLuint t[2];
   glGenTextures(2, t);
@@ -893,6 +942,10 @@ static hoct_status ensure_fb(hoct_render_gl_context *g, int w, int h, hoct_error
   glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t[0], 0);
   glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, t[1], 0);
+  glGenRenderbuffers(1, &g->fb_z);
+  glBindRenderbuffer(GL_RENDERBUFFER, g->fb_z);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g->fb_z);
   hoct_status st = gl_check("making the framebuffer", err);
   if (st) return st;
   GLenum fs = glCheckFramebufferStatus(GL_FRAMEBUFFER);
@@ -900,8 +953,44 @@ static hoct_status ensure_fb(hoct_render_gl_context *g, int w, int h, hoct_error
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED,
                      "render: this GL cannot draw into a %d x %d RGBA32F framebuffer (status "
                      "0x%x)", w, h, (unsigned)fs);
+  glBindFramebuffer(GL_FRAMEBUFFER, g->mfbo); /* the mask's: the depth buffer alone */
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, g->fb_z);
+  glDrawBuffer(GL_NONE);
+  glReadBuffer(GL_NONE);
+  fs = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+  if ((st = gl_check("making the mask's framebuffer", err))) return st;
+  if (fs != GL_FRAMEBUFFER_COMPLETE)
+    return hoct_fail(err, HOCT_ERR_UNSUPPORTED,
+                     "render: this GL cannot draw into a %d x %d depth framebuffer (status "
+                     "0x%x)", w, h, (unsigned)fs);
   g->fb_w = w, g->fb_h = h;
   return HOCT_OK;
+}
+
+/* The opacity mask: the depth buffer set to the near plane wherever the colour drawn so far
+ * is opaque (MFS); then back to the frame's framebuffer, program and state. */
+static void mask_pass(hoct_render_gl_context *g, int W, int H) {
+  glBindFramebuffer(GL_FRAMEBUFFER, g->mfbo);
+  glViewport(0, 0, W, H);
+  glDisable(GL_BLEND);
+  glDisable(GL_CLIP_DISTANCE0);
+  glDisable(GL_CLIP_DISTANCE1);
+  glDepthFunc(GL_ALWAYS);
+  glDepthMask(GL_TRUE);
+  glUseProgram(g->mprog);
+  glActiveTexture(GL_TEXTURE2);
+  glBindTexture(GL_TEXTURE_2D, g->fb_col);
+  glUniform1i(g->m_col, 2);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glBindTexture(GL_TEXTURE_2D, 0); /* fb_col is drawn into again: no longer bound to a unit */
+  glActiveTexture(GL_TEXTURE0);
+  glBindFramebuffer(GL_FRAMEBUFFER, g->fbo);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_FALSE);
+  glEnable(GL_BLEND);
+  glEnable(GL_CLIP_DISTANCE0);
+  glEnable(GL_CLIP_DISTANCE1);
+  glUseProgram(g->prog);
 }
 
 hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
@@ -945,6 +1034,7 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     tile_ctx T = {g->tiles[bp->brick] + tile_offset(&d->bricks[bp->brick], bp->axis), nz,
                   plan.tf};
     emit_brick(&B, d, &v, &plan, bp, volume, &T, keys, order, done, byslab, start);
+    if (!B.nomem) reverse_triangles(B.v, first[i], B.n); /* drawn front to back */
   }
   free(byslab);
   free(start);
@@ -964,16 +1054,23 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
   glDrawBuffers(2, bufs);
   glViewport(0, 0, W, H);
-  glDisable(GL_DEPTH_TEST);
   glDisable(GL_CULL_FACE);
   glEnable(GL_CLIP_DISTANCE0);
   glEnable(GL_CLIP_DISTANCE1);
-  const float zero4[4] = {0, 0, 0, 0}, none4[4] = {-1, 0, 0, 0};
+  const float zero4[4] = {0, 0, 0, 0}, one = 1;
   glClearBufferfv(GL_COLOR, 0, zero4);
-  glClearBufferfv(GL_COLOR, 1, none4);
+  glClearBufferfv(GL_COLOR, 1, zero4);
+  glDepthMask(GL_TRUE);
+  glClearBufferfv(GL_DEPTH, 0, &one);
+  /* front to back, "under": dst += (1 - dst.alpha) src, premultiplied; the depth test
+   * passes everywhere (the geometry lies within the near and far planes) until the mask
+   * marks a pixel opaque */
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_LESS);
+  glDepthMask(GL_FALSE);
   glEnable(GL_BLEND);
   glBlendEquation(GL_FUNC_ADD);
-  glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glBlendFunc(GL_ONE_MINUS_DST_ALPHA, GL_ONE);
   glUseProgram(g->prog);
   glBindVertexArray(g->vao);
   glBindBuffer(GL_ARRAY_BUFFER, g->vbo);
@@ -1040,9 +1137,20 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   glUniform1i(g->u_gradient, sc->normals == HOCT_NORMALS_GRADIENT);
   glActiveTexture(GL_TEXTURE0);
   int cancelled = 0;
-  for (int64_t i = 0; i < plan.count; i++) {
+  /* the opacity mask after every eighth of the bricks drawn (each mask pass waits for the
+   * drawing before it, so not after every brick) */
+  int64_t ndraw = 0, since = 0, every;
+  for (int64_t i = 0; i < plan.count; i++) ndraw += first[i + 1] > first[i];
+  every = ndraw / 8 > 16 ? ndraw / 8 : 16;
+  for (int64_t k = 0; k < plan.count; k++) {
+    int64_t i = plan.count - 1 - k; /* front to back */
     size_t n = first[i + 1] - first[i];
     if (!n) continue;
+    if (since == every) {
+      since = 0;
+      mask_pass(g, W, H);
+    }
+    since++;
     const render_plan *P = &plan;
     int64_t bi = P->b[i].brick;
     const render_brick *b = &d->bricks[bi];
@@ -1078,13 +1186,14 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
     glUniform3f(g->u_vbox_lo, (float)bp->vbox[0], (float)bp->vbox[1], (float)bp->vbox[2]);
     glUniform3f(g->u_vbox_hi, (float)bp->vbox[3], (float)bp->vbox[4], (float)bp->vbox[5]);
     glDrawArrays(GL_TRIANGLES, (GLint)first[i], (GLsizei)n);
-    if (o && o->progress && (i & 255) == 255 &&
-        o->progress(o->progress_ctx, "render", 0.9 * (double)(i + 1) / (double)plan.count)) {
+    if (o && o->progress && (k & 255) == 255 &&
+        o->progress(o->progress_ctx, "render", 0.9 * (double)(k + 1) / (double)plan.count)) {
       cancelled = 1;
       break;
     }
   }
   free(first);
+  glDisable(GL_DEPTH_TEST);
   size_t npx = (size_t)W * (size_t)H;
   hoct_image *im = util_calloc(1, sizeof *im);
   float *col = util_malloc(npx * 4 * sizeof(float)), *dep = util_malloc(npx * 4 * sizeof(float));
@@ -1129,8 +1238,8 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
         px[c] = (float)(s > 1 ? 1 : s < 0 ? 0 : s);
       }
       px[3] = (float)ao;
-      float dz = ds[4 * x];
-      im->depth[(size_t)y * (size_t)W + (size_t)x] = dz >= 0 ? dz : INFINITY;
+      float dz = ds[4 * x]; /* alpha 1 where a surface fragment was drawn, else 0 */
+      im->depth[(size_t)y * (size_t)W + (size_t)x] = ds[4 * x + 3] > 0 ? dz : INFINITY;
     }
   }
   free(col);
