@@ -1137,11 +1137,11 @@ hoct_status hoct_render_gl_draw(hoct_render_gl_context *g, const hoct_scene *sc,
   glUniform1i(g->u_gradient, sc->normals == HOCT_NORMALS_GRADIENT);
   glActiveTexture(GL_TEXTURE0);
   int cancelled = 0;
-  /* the opacity mask after every eighth of the bricks drawn (each mask pass waits for the
+  /* the opacity mask after every sixteenth of the bricks drawn (each mask pass waits for the
    * drawing before it, so not after every brick) */
   int64_t ndraw = 0, since = 0, every;
   for (int64_t i = 0; i < plan.count; i++) ndraw += first[i + 1] > first[i];
-  every = ndraw / 8 > 16 ? ndraw / 8 : 16;
+  every = ndraw / 16 > 8 ? ndraw / 16 : 8;
   for (int64_t k = 0; k < plan.count; k++) {
     int64_t i = plan.count - 1 - k; /* front to back */
     size_t n = first[i + 1] - first[i];
