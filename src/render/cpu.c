@@ -160,38 +160,78 @@ static inline void composite(const render_tf_table *tf, double val, double len_u
   if (*acc >= 0.5 && *vd == INFINITY) *vd = t;
 }
 
-/* The slices of brick b that the ray (ro, rd) meets inside it, [tin, tout], composited front
- * to back into sum (colour, opacity, volume depth): the slices-only case of render_tile's
- * loop (no polygon fragment of the pixel in this brick), with the same samples and sums, and
- * empty space skipped a block at a time. */
-static void march(const job *J, const render_brick *b, const render_brick_plan *bp,
-                  const double ro[3], const double rd[3], double tin, double tout, int j0, int j1,
-                  double sum[5]) {
-  const render_tf_table *tf = J->p->tf;
+/* What march needs of a brick and its plan, the same for every ray: set up once per brick
+ * and tile rather than per ray (on a 2 MiB cut of one-cell bricks a ray takes three or four
+ * samples in a brick, and the set-up was a tenth of the frame). */
+typedef struct mbrick {
+  const render_tf_table *tf;
+  const render_brick *b;
+  int a, au, av;
+  const double *L;
+  const double (*SL)[2];
+  const float *sa, *tex;
+  const uint8_t *clr;
+  const uint32_t *boff;
+  size_t ts_a, ts_u, ts_v, bs_u, bs_v;
+  double inv_unit, box_u, box_v, ist;
+  int bord, ulo_u, uhi_u, ulo_v, uhi_v;
+  /* the lattice's first and last texel positions in the units of the uniform cells
+   * (render_locate's clamps come first) */
+  double x0_u, x1_u, x0_v, x1_v;
+} mbrick;
+
+static void mbrick_setup(const job *J, const render_brick *b, const render_brick_plan *bp,
+                         mbrick *M) {
+  M->tf = J->p->tf;
+  M->b = b;
   const int a = bp->axis, au = a == 0 ? 1 : 0, av = a == 2 ? 1 : 2;
+  M->a = a, M->au = au, M->av = av;
+  M->L = bp->layer;
+  M->SL = (const double(*)[2])bp->slab;
+  M->sa = bp->slice_alpha, M->tex = b->tex;
+  M->clr = bp->blk_clear;
+  M->boff = bp->blk_off;
+  const size_t tst[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
+  M->ts_a = tst[a], M->ts_u = tst[au], M->ts_v = tst[av];
+  M->bs_u = au == 0 ? 1 : au == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
+  M->bs_v = av == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
+  M->inv_unit = J->inv_unit;
+  M->box_u = (double)b->box[au], M->box_v = (double)b->box[av], M->ist = b->inv_stride;
+  M->bord = b->border, M->ulo_u = b->ulo[au], M->uhi_u = b->uhi[au], M->ulo_v = b->ulo[av],
+  M->uhi_v = b->uhi[av];
+  M->x0_u = (b->pos[au][0] - M->box_u) * M->ist;
+  M->x1_u = (b->pos[au][b->n[au] - 1] - M->box_u) * M->ist;
+  M->x0_v = (b->pos[av][0] - M->box_v) * M->ist;
+  M->x1_v = (b->pos[av][b->n[av] - 1] - M->box_v) * M->ist;
+}
+
+/* The slices of brick M->b that the ray (ro, rd) meets inside it, [tin, tout], composited
+ * front to back into sum (colour, opacity, volume depth): the slices-only case of
+ * render_tile's loop (no polygon fragment of the pixel in this brick), with the same samples
+ * and sums, and empty space skipped a block at a time. */
+static void march(const mbrick *M, const double ro[3], const double rd[3], double tin,
+                  double tout, int j0, int j1, double sum[5]) {
+  const render_brick *b = M->b;
+  const render_tf_table *tf = M->tf;
+  const int a = M->a, au = M->au, av = M->av;
   const double roa = ro[a], rou = ro[au], rov = ro[av], rdu = rd[au], rdv = rd[av];
   const double inv_da = 1 / rd[a];
   const int step = rd[a] >= 0 ? 1 : -1, lo_i = inv_da > 0 ? 0 : 1;
-  const double *L = bp->layer;
-  const double(*SL)[2] = bp->slab;
-  const float *sa = bp->slice_alpha, *tex = b->tex;
-  const uint8_t *clr = bp->blk_clear;
-  const uint32_t *boff = bp->blk_off;
-  const size_t tst[3] = {1, (size_t)b->n[0], (size_t)b->n[0] * (size_t)b->n[1]};
-  const size_t ts_a = tst[a], ts_u = tst[au], ts_v = tst[av];
-  const size_t bs_u = au == 0 ? 1 : au == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
-  const size_t bs_v = av == 1 ? (size_t)b->nblk[0] : (size_t)b->nblk[0] * (size_t)b->nblk[1];
+  const double *L = M->L;
+  const double(*SL)[2] = M->SL;
+  const float *sa = M->sa, *tex = M->tex;
+  const uint8_t *clr = M->clr;
+  const uint32_t *boff = M->boff;
+  const size_t ts_a = M->ts_a, ts_u = M->ts_u, ts_v = M->ts_v;
+  const size_t bs_u = M->bs_u, bs_v = M->bs_v;
   /* slices per cell of travel across u and v (for the skip's estimate) */
   const double gu = fabs(rdu * inv_da), gv = fabs(rdv * inv_da);
   const int up = rdu * step * inv_da > 0, vp = rdv * step * inv_da > 0;
-  const double inv_unit = J->inv_unit;
-  const double box_u = (double)b->box[au], box_v = (double)b->box[av], ist = b->inv_stride;
-  const int bord = b->border, ulo_u = b->ulo[au], uhi_u = b->uhi[au], ulo_v = b->ulo[av],
-            uhi_v = b->uhi[av];
-  /* the lattice's first and last texel positions in the same units (render_locate's
-   * clamps come first) */
-  const double x0_u = (b->pos[au][0] - box_u) * ist, x1_u = (b->pos[au][b->n[au] - 1] - box_u) * ist;
-  const double x0_v = (b->pos[av][0] - box_v) * ist, x1_v = (b->pos[av][b->n[av] - 1] - box_v) * ist;
+  const double inv_unit = M->inv_unit;
+  const double box_u = M->box_u, box_v = M->box_v, ist = M->ist;
+  const int bord = M->bord, ulo_u = M->ulo_u, uhi_u = M->uhi_u, ulo_v = M->ulo_v,
+            uhi_v = M->uhi_v;
+  const double x0_u = M->x0_u, x1_u = M->x1_u, x0_v = M->x0_v, x1_v = M->x1_v;
   double cr = sum[0], cg = sum[1], cb = sum[2], acc = sum[3], vd = sum[4];
   int nsl = j1 - j0 + 1;
   for (int s = 0; s < nsl && acc < OPAQUE; s++) {
@@ -347,6 +387,8 @@ static void render_tile(void *ctx, size_t task, int worker) {
     if (nf > 1) qsort(S->f, nf, sizeof *S->f, cmp_frag);
     size_t fi = 0;
     int vol = J->volume && bp->vis_alpha > 0;
+    mbrick M;
+    mbrick_setup(J, b, bp, &M);
     for (int y = ry0; y <= ry1; y++)
       for (int x = rx0; x <= rx1; x++) {
         int q = (y - Y0) * tw + (x - X0);
@@ -388,9 +430,10 @@ static void render_tile(void *ctx, size_t task, int worker) {
           if (hit) {
             double a0 = ro[a] + vin * rd[a], a1 = ro[a] + vout * rd[a];
             if (a0 > a1) { double w = a0; a0 = a1; a1 = w; }
-            double st = (double)b->stride;
-            j0 = (int)floor((a0 - bp->layer[0]) / st) - 1;
-            j1 = (int)ceil((a1 - bp->layer[0]) / st) + 1;
+            /* strides are powers of two: the product is the quotient, exactly */
+            double ist = b->inv_stride;
+            j0 = (int)floor((a0 - bp->layer[0]) * ist) - 1;
+            j1 = (int)ceil((a1 - bp->layer[0]) * ist) + 1;
             if (j0 < 0) j0 = 0;
             if (j1 > m - 1) j1 = m - 1;
           }
@@ -403,7 +446,7 @@ static void render_tile(void *ctx, size_t task, int worker) {
         if (!(fi < nf && S->f[fi].pix == (uint32_t)q)) { /* slices only */
           if (nsl) {
             double sum[5] = {cr, cg, cb, acc, vd};
-            march(J, b, bp, ro, rd, tin, tout, j0, j1, sum);
+            march(&M, ro, rd, tin, tout, j0, j1, sum);
             C[q][0] = sum[0], C[q][1] = sum[1], C[q][2] = sum[2], A[q] = sum[3];
             vdepth[q] = sum[4];
             if (A[q] >= OPAQUE) nopaque++;
