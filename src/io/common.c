@@ -95,82 +95,102 @@ hoct_status io_file_size(const char *path, const char *what, int64_t *size,
   return HOCT_OK;
 }
 
-/* Inflates a zlib or gzip stream from fp into dst until n bytes are out. */
-static hoct_status inflate_into(const char *path, FILE *fp, unsigned char *dst, int64_t n,
-                                hoct_error *err) {
-  z_stream zs;
-  memset(&zs, 0, sizeof zs);
-  if (inflateInit2(&zs, 15 + 32) != Z_OK) /* +32: accept both zlib and gzip headers */
+hoct_status io_zin_start(io_zin *z, const char *path, FILE *fp, hoct_error *err) {
+  memset(z, 0, sizeof *z);
+  z->path = path;
+  z->fp = fp;
+  if (inflateInit2(&z->zs, 15 + 32) != Z_OK) /* +32: accept both zlib and gzip headers */
     return hoct_fail(err, HOCT_ERR_NOMEM, "%s: cannot start zlib", path);
-  unsigned char in[1 << 16];
+  z->live = 1;
+  return HOCT_OK;
+}
+
+void io_zin_end(io_zin *z) {
+  if (z->live) inflateEnd(&z->zs);
+  z->live = 0;
+}
+
+hoct_status io_zin_read(io_zin *z, void *dst_, int64_t n, int64_t need, hoct_error *err) {
+  z_stream *zs = &z->zs;
+  unsigned char *dst = dst_;
   int64_t done = 0;
-  hoct_status st = HOCT_OK;
   while (done < n) {
-    if (zs.avail_in == 0) {
-      size_t got = fread(in, 1, sizeof in, fp);
-      if (got == 0) {
-        st = hoct_fail(err, HOCT_ERR_FORMAT,
-                       "%s: truncated: compressed data ends after %lld of %lld bytes", path,
-                       (long long)done, (long long)n);
-        break;
-      }
-      zs.next_in = in;
-      zs.avail_in = (uInt)got;
+    if (zs->avail_in == 0) {
+      size_t got = fread(z->in, 1, sizeof z->in, z->fp);
+      if (got == 0)
+        return hoct_fail(err, HOCT_ERR_FORMAT,
+                         "%s: truncated: compressed data ends after %lld of %lld bytes",
+                         z->path, (long long)z->out, (long long)need);
+      zs->next_in = z->in;
+      zs->avail_in = (uInt)got;
     }
     int64_t want = n - done;
-    zs.next_out = dst + done;
-    zs.avail_out = (uInt)(want > (1 << 30) ? (1 << 30) : want);
-    uInt before = zs.avail_out;
-    int r = inflate(&zs, Z_NO_FLUSH);
-    done += before - zs.avail_out;
+    zs->next_out = dst + done;
+    zs->avail_out = (uInt)(want > (1 << 30) ? (1 << 30) : want);
+    uInt before = zs->avail_out;
+    int r = inflate(zs, Z_NO_FLUSH);
+    done += before - zs->avail_out;
+    z->out += before - zs->avail_out;
     if (r == Z_STREAM_END) {
       if (done < n) {
         /* a gzip file may hold several members; go on with the next one */
-        if (zs.avail_in == 0) {
-          size_t got = fread(in, 1, sizeof in, fp);
-          zs.next_in = in;
-          zs.avail_in = (uInt)got;
+        if (zs->avail_in == 0) {
+          size_t got = fread(z->in, 1, sizeof z->in, z->fp);
+          zs->next_in = z->in;
+          zs->avail_in = (uInt)got;
         }
-        if (zs.avail_in == 0 || inflateReset(&zs) != Z_OK) {
-          st = hoct_fail(err, HOCT_ERR_FORMAT,
-                         "%s: truncated: compressed data holds %lld bytes, header needs %lld",
-                         path, (long long)done, (long long)n);
-          break;
-        }
+        if (zs->avail_in == 0 || inflateReset(zs) != Z_OK)
+          return hoct_fail(err, HOCT_ERR_FORMAT,
+                           "%s: truncated: compressed data holds %lld bytes, header needs %lld",
+                           z->path, (long long)z->out, (long long)need);
       }
     } else if (r != Z_OK && r != Z_BUF_ERROR) {
-      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", path,
-                     zs.msg ? zs.msg : "zlib error");
-      break;
-    } else if (r == Z_BUF_ERROR && zs.avail_in != 0 && before == zs.avail_out) {
-      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data", path);
-      break;
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", z->path,
+                       zs->msg ? zs->msg : "zlib error");
+    } else if (r == Z_BUF_ERROR && zs->avail_in != 0 && before == zs->avail_out) {
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data", z->path);
     }
   }
-  /* all samples are out: the stream must end here, with its checksum */
-  while (st == HOCT_OK) {
+  return HOCT_OK;
+}
+
+hoct_status io_zin_finish(io_zin *z, int64_t need, hoct_error *err) {
+  z_stream *zs = &z->zs;
+  for (;;) {
     unsigned char extra[64];
-    zs.next_out = extra;
-    zs.avail_out = sizeof extra;
-    int r = inflate(&zs, Z_NO_FLUSH);
-    if (zs.avail_out != sizeof extra) {
-      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: compressed data holds more "
-                     "than the %lld bytes the header needs", path, (long long)n);
+    zs->next_out = extra;
+    zs->avail_out = sizeof extra;
+    int r = inflate(zs, Z_NO_FLUSH);
+    if (zs->avail_out != sizeof extra) {
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: compressed data holds "
+                       "more than the %lld bytes the header needs", z->path, (long long)need);
     } else if (r == Z_STREAM_END) {
-      break;
-    } else if (r == Z_BUF_ERROR || (r == Z_OK && zs.avail_in == 0)) {
-      size_t got = fread(in, 1, sizeof in, fp);
+      return HOCT_OK;
+    } else if (r == Z_BUF_ERROR || (r == Z_OK && zs->avail_in == 0)) {
+      size_t got = fread(z->in, 1, sizeof z->in, z->fp);
       if (got == 0)
-        st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: compressed data ends before its "
-                       "checksum", path);
-      zs.next_in = in;
-      zs.avail_in = (uInt)got;
+        return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: compressed data ends before "
+                         "its checksum", z->path);
+      zs->next_in = z->in;
+      zs->avail_in = (uInt)got;
     } else if (r != Z_OK) {
-      st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", path,
-                     zs.msg ? zs.msg : "zlib error");
+      return hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data: %s", z->path,
+                       zs->msg ? zs->msg : "zlib error");
     }
   }
-  inflateEnd(&zs);
+}
+
+/* Inflates a zlib or gzip stream from fp into dst: n bytes, then the stream's end. */
+static hoct_status inflate_into(const char *path, FILE *fp, unsigned char *dst, int64_t n,
+                                hoct_error *err) {
+  io_zin *z = util_malloc(sizeof *z);
+  if (!z) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  hoct_status st = io_zin_start(z, path, fp, err);
+  if (!st) st = io_zin_read(z, dst, n, n, err);
+  /* all samples are out: the stream must end here, with its checksum */
+  if (!st) st = io_zin_finish(z, n, err);
+  io_zin_end(z);
+  free(z);
   return st;
 }
 
@@ -220,8 +240,8 @@ hoct_status io_read_block(const char *path, const char *datapath, int64_t offset
   return st;
 }
 
-hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
-                           const hoct_read_opts *opts, hoct_error *err) {
+hoct_status io_geom_apply(hoct_volume *v, const char *path, const io_geom *g,
+                          hoct_error *err) {
   for (int a = 0; a < 3; a++) {
     for (int r = 0; r < 3; r++)
       if (!isfinite(g->axes[a][r]))
@@ -248,42 +268,69 @@ hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
     return hoct_fail(err, HOCT_ERR_FORMAT,
                      "%s: axis directions are degenerate (two axes are parallel)", path);
   v->space = g->space;
-  if (v->type != HOCT_FLOAT32) return HOCT_OK;
+  return HOCT_OK;
+}
 
-  float *p = v->data;
-  int64_t n = hoct_volume_count(v), nnan = 0, ninf = 0, first = -1;
-  float lo = INFINITY;
+void io_fscan_init(io_fscan *s) {
+  memset(s, 0, sizeof *s);
+  s->first = -1;
+  s->lo = INFINITY;
+}
+
+void io_fscan_add(io_fscan *s, const float *p, int64_t n, int64_t base, int nan_as_min) {
   for (int64_t i = 0; i < n; i++) {
     if (isnan(p[i])) {
-      nnan++;
-      if (first < 0 && !opts->nan_as_min) first = i;
+      s->nnan++;
+      if (s->first < 0 && !nan_as_min) s->first = base + i, s->first_nan = 1;
     } else if (isinf(p[i])) {
-      ninf++;
-      if (first < 0) first = i;
-    } else if (p[i] < lo) {
-      lo = p[i];
+      s->ninf++;
+      if (s->first < 0) s->first = base + i, s->first_nan = 0;
+    } else if (p[i] < s->lo) {
+      s->lo = p[i];
     }
   }
-  if (first >= 0) {
-    int64_t nx = v->dims[0], ny = v->dims[1];
-    long long fi = first % nx, fj = (first / nx) % ny, fk = first / nx / ny;
-    if (opts->nan_as_min)
+}
+
+hoct_status io_fscan_check(const io_fscan *s, const char *path, const int64_t dims[3],
+                           int nan_as_min, hoct_error *err) {
+  if (s->first >= 0) {
+    int64_t nx = dims[0], ny = dims[1];
+    long long fi = s->first % nx, fj = (s->first / nx) % ny, fk = s->first / nx / ny;
+    if (nan_as_min)
       return hoct_fail(err, HOCT_ERR_DATA,
                        "%s: float data holds %lld Inf samples, the first at (%lld, %lld, %lld) "
                        "(Inf is rejected even with NaN read as the minimum)",
-                       path, (long long)ninf, fi, fj, fk);
+                       path, (long long)s->ninf, fi, fj, fk);
     return hoct_fail(err, HOCT_ERR_DATA,
                      "%s: float data holds %lld NaN and %lld Inf samples; the first, at "
-                     "(%lld, %lld, %lld), is %s", path, (long long)nnan, (long long)ninf, fi,
-                     fj, fk, isnan(p[first]) ? "NaN" : "Inf");
+                     "(%lld, %lld, %lld), is %s", path, (long long)s->nnan, (long long)s->ninf,
+                     fi, fj, fk, s->first_nan ? "NaN" : "Inf");
   }
-  if (nnan) {
-    if (lo == INFINITY)
-      return hoct_fail(err, HOCT_ERR_DATA,
-                       "%s: float data holds only NaN samples (%lld): no finite minimum", path,
-                       (long long)nnan);
-    for (int64_t i = 0; i < n; i++)
-      if (isnan(p[i])) p[i] = lo;
-  }
+  if (s->nnan && s->lo == INFINITY)
+    return hoct_fail(err, HOCT_ERR_DATA,
+                     "%s: float data holds only NaN samples (%lld): no finite minimum", path,
+                     (long long)s->nnan);
   return HOCT_OK;
+}
+
+void io_nan_fill(float *p, int64_t n, float lo) {
+  for (int64_t i = 0; i < n; i++)
+    if (isnan(p[i])) p[i] = lo;
+}
+
+hoct_status io_finish(hoct_volume *v, const char *path, const io_geom *g,
+                      const hoct_read_opts *opts, hoct_error *err) {
+  hoct_status st = io_geom_apply(v, path, g, err);
+  if (st || v->type != HOCT_FLOAT32) return st;
+  io_fscan s;
+  io_fscan_init(&s);
+  io_fscan_add(&s, v->data, hoct_volume_count(v), 0, opts->nan_as_min);
+  if ((st = io_fscan_check(&s, path, v->dims, opts->nan_as_min, err))) return st;
+  if (s.nnan) io_nan_fill(v->data, hoct_volume_count(v), s.lo);
+  return HOCT_OK;
+}
+
+void io_layout_free(io_layout *l) {
+  free(l->datapath);
+  l->datapath = NULL;
 }

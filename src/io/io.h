@@ -11,6 +11,7 @@
 #define HOCT_IO_H
 
 #include <stdio.h>
+#include <zlib.h>
 #include "hoct/volume.h"
 #include "util/util.h"
 
@@ -45,6 +46,59 @@ hoct_status io_check_dims(const char *path, const int64_t dims[3], hoct_type typ
 hoct_status io_finish(hoct_volume *vol, const char *path, const io_geom *g,
                            const hoct_read_opts *opts, hoct_error *err);
 
+/* io_finish in its two halves, for the slab reader (io/slab.c), which sets the geometry
+ * when it opens a file and scans float samples as they stream past. */
+hoct_status io_geom_apply(hoct_volume *vol, const char *path, const io_geom *g,
+                          hoct_error *err);
+/* What io_finish learns of float samples: NaN and Inf counts, the first refused sample (an
+ * index into the whole volume, -1 when none) and the smallest finite value. */
+typedef struct io_fscan {
+  int64_t nnan, ninf, first;
+  int first_nan; /* the first refused sample is NaN (else Inf) */
+  float lo;
+} io_fscan;
+void io_fscan_init(io_fscan *s);
+/* Adds samples p[0, n), which are samples base.. of the volume. */
+void io_fscan_add(io_fscan *s, const float *p, int64_t n, int64_t base, int nan_as_min);
+/* The error io_finish gives for what s saw (HOCT_OK when the samples are accepted; NaN,
+ * when nan_as_min and s->nnan, must then be replaced by s->lo). */
+hoct_status io_fscan_check(const io_fscan *s, const char *path, const int64_t dims[3],
+                           int nan_as_min, hoct_error *err);
+void io_nan_fill(float *p, int64_t n, float lo);
+
+/* Where and how a file's samples lie, as a reader's header half finds them: what reading
+ * them needs, whole (io_read_FORMAT) or by slabs (io/slab.c). Every size is already checked
+ * against the file; the geometry is not yet (io_geom_apply does that). */
+typedef struct io_layout {
+  int64_t dims[3];
+  hoct_type type;      /* the stored type */
+  int64_t bytes;       /* of the samples, stored */
+  char *datapath;      /* the file that holds them (malloc'd: the path itself when attached) */
+  int64_t offset;      /* where in datapath the samples, or their compressed stream, start */
+  int zlib;            /* 1: from offset on, a zlib or gzip stream (as io_read_block reads) */
+  int64_t skip;        /* bytes of the inflated stream before the samples (NIfTI .gz) */
+  int64_t need;        /* the inflated stream's length: skip + bytes */
+  int big;             /* the samples are big-endian */
+  double slope, inter; /* NIfTI scl_slope and scl_inter, to be applied (slope 0: none) */
+  io_geom g;
+} io_layout;
+void io_layout_free(io_layout *l);
+
+/* The header halves: parse and bound the header, fill *l (free it with io_layout_free). */
+hoct_status io_raw_layout(const char *path, const hoct_raw_desc *d, io_layout *l,
+                          hoct_error *err);
+hoct_status io_nrrd_layout(const char *path, io_layout *l, hoct_error *err);
+hoct_status io_nifti_layout(const char *path, io_layout *l, hoct_error *err);
+hoct_status io_meta_layout(const char *path, io_layout *l, hoct_error *err);
+
+/* NIfTI scaling (io/nifti.c): 1 when every scaled value of the n samples of type t is an
+ * integer that t holds; and the scaling itself, from type `from` into type `to` (the same,
+ * or float32), as dst[i] = (to)(src[i] * slope + inter). dst may be src (it is filled from
+ * the end, so a wider `to` may overlap from the start). */
+int io_scale_fits(hoct_type t, const void *src, int64_t n, double slope, double inter);
+void io_scale(hoct_type from, const void *src, hoct_type to, void *dst, int64_t n,
+              double slope, double inter);
+
 /* Size of a regular file (fails on a missing file, a folder, a FIFO, ...). */
 hoct_status io_file_size(const char *path, const char *what, int64_t *size,
                               hoct_error *err);
@@ -54,6 +108,23 @@ hoct_status io_file_size(const char *path, const char *what, int64_t *size,
  * stream that must inflate to at least n bytes. `path` names the file for messages. */
 hoct_status io_read_block(const char *path, const char *datapath, int64_t offset,
                                int zlib, void *dst, int64_t n, hoct_error *err);
+
+/* A zlib or gzip stream read forward in pieces (the whole-file reads and the slab reader
+ * share it): started on fp at the stream's first byte, it reads n bytes at a time; `need` is
+ * the stream's whole length, for messages. Several gzip members are read as one stream. */
+typedef struct io_zin {
+  const char *path;
+  FILE *fp;
+  z_stream zs;
+  int live;            /* zs is initialised */
+  int64_t out;         /* bytes inflated so far */
+  unsigned char in[1 << 16];
+} io_zin;
+hoct_status io_zin_start(io_zin *z, const char *path, FILE *fp, hoct_error *err);
+hoct_status io_zin_read(io_zin *z, void *dst, int64_t n, int64_t need, hoct_error *err);
+/* All `need` bytes are out: the stream must end here, with its checksum. */
+hoct_status io_zin_finish(io_zin *z, int64_t need, hoct_error *err);
+void io_zin_end(io_zin *z);
 
 /* In-place byte swap of n elements of size 2 or 4. */
 void io_swap(void *data, int64_t n, size_t size);

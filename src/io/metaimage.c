@@ -176,8 +176,8 @@ static hoct_status parse_header(const char *path, char *buf, size_t n, int whole
                    path);
 }
 
-hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
-                              hoct_error *err) {
+hoct_status io_meta_layout(const char *path, io_layout *l, hoct_error *err) {
+  memset(l, 0, sizeof *l);
   int64_t fsize;
   hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
@@ -216,7 +216,6 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
   if (!local && !datapath) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   const char *dp = local ? path : datapath;
   int64_t dsize, start;
-  hoct_volume *v = NULL;
   if ((st = io_file_size(path, dp, &dsize, err))) goto done;
   start = local ? data_at : 0;
   /* HeaderSize skips bytes after the header; compared before it is added (no overflow) */
@@ -258,14 +257,8 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
                    "the %lld bytes the header needs", path, (long long)avail, (long long)bytes);
     goto done;
   }
-  if ((st = hoct_volume_create(m.dims, type, &v, err))) goto done;
-  if ((st = io_read_block(path, dp, start, m.compressed, v->data, bytes, err))) goto done;
-  size_t ts = hoct_type_size(type);
-  if (ts > 1 && (m.msb != 0) != io_host_big())
-    io_swap(v->data, hoct_volume_count(v), ts);
-
-  io_geom g;
-  io_geom_default(&g, NULL);
+  io_geom *g = &l->g;
+  io_geom_default(g, NULL);
   const double *sp = (!m.have_spacing && m.have_size) ? m.size : m.spacing;
   for (int a = 0; a < 3; a++) {
     double norm = sqrt(m.tm[3 * a] * m.tm[3 * a] + m.tm[3 * a + 1] * m.tm[3 * a + 1] +
@@ -279,15 +272,39 @@ hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volu
                      a, sp[a]);
       goto done;
     }
-    for (int r = 0; r < 3; r++) g.axes[a][r] = m.tm[3 * a + r] / norm * sp[a];
-    g.origin[a] = m.origin[a];
+    for (int r = 0; r < 3; r++) g->axes[a][r] = m.tm[3 * a + r] / norm * sp[a];
+    g->origin[a] = m.origin[a];
   }
-  g.space = HOCT_SPACE_LPS;
-  if ((st = io_finish(v, path, &g, opts, err))) goto done;
+  g->space = HOCT_SPACE_LPS;
+  memcpy(l->dims, m.dims, sizeof l->dims);
+  l->type = type;
+  l->bytes = l->need = bytes;
+  l->datapath = datapath ? datapath : util_strdup(path);
+  datapath = NULL;
+  if (!l->datapath) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  l->offset = start;
+  l->zlib = m.compressed;
+  l->big = m.msb != 0;
+done:
+  free(datapath);
+  return st;
+}
+
+hoct_status io_read_meta(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+                         hoct_error *err) {
+  io_layout l;
+  hoct_status st = io_meta_layout(path, &l, err);
+  if (st) return st;
+  hoct_volume *v = NULL;
+  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto done;
+  if ((st = io_read_block(path, l.datapath, l.offset, l.zlib, v->data, l.bytes, err))) goto done;
+  size_t ts = hoct_type_size(l.type);
+  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if ((st = io_finish(v, path, &l.g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:
   hoct_volume_free(v);
-  free(datapath);
+  io_layout_free(&l);
   return st;
 }

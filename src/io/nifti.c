@@ -25,6 +25,7 @@
 #include <nifti1.h>
 #include <nifti1_io.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
 static void swap2(void *p) { io_swap(p, 1, 2); }
 static void swap4(void *p) { io_swap(p, 1, 4); }
@@ -98,59 +99,68 @@ static void quatern_axes(const nifti_1_header *h, io_geom *g) {
   g->space = HOCT_SPACE_RAS;
 }
 
+#define IO_CAT2(a, b) a##_##b
+#define IO_CAT(a, b) IO_CAT2(a, b)
+#define NAME(f) IO_CAT(f, T)
+#define T uint8_t
+#include "io/scale_tmpl.h"
+#define T int8_t
+#include "io/scale_tmpl.h"
+#define T uint16_t
+#include "io/scale_tmpl.h"
+#define T int16_t
+#include "io/scale_tmpl.h"
+#define T int32_t
+#include "io/scale_tmpl.h"
+#define T float
+#define SCALE_FLOAT
+#include "io/scale_tmpl.h"
+#undef NAME
+
+int io_scale_fits(hoct_type t, const void *src, int64_t n, double slope, double inter) {
+  double lo = hoct_type_min(t), hi = hoct_type_max(t);
+  switch (t) {
+  case HOCT_UINT8: return fits_uint8_t(src, n, slope, inter, lo, hi);
+  case HOCT_INT8: return fits_int8_t(src, n, slope, inter, lo, hi);
+  case HOCT_UINT16: return fits_uint16_t(src, n, slope, inter, lo, hi);
+  case HOCT_INT16: return fits_int16_t(src, n, slope, inter, lo, hi);
+  case HOCT_INT32: return fits_int32_t(src, n, slope, inter, lo, hi);
+  case HOCT_FLOAT32: return 0; /* float data stays float */
+  }
+  return 0;
+}
+
+void io_scale(hoct_type from, const void *src, hoct_type to, void *dst, int64_t n,
+              double slope, double inter) {
+  if (to == from) {
+    switch (from) {
+    case HOCT_UINT8: scale_same_uint8_t(src, dst, n, slope, inter); break;
+    case HOCT_INT8: scale_same_int8_t(src, dst, n, slope, inter); break;
+    case HOCT_UINT16: scale_same_uint16_t(src, dst, n, slope, inter); break;
+    case HOCT_INT16: scale_same_int16_t(src, dst, n, slope, inter); break;
+    case HOCT_INT32: scale_same_int32_t(src, dst, n, slope, inter); break;
+    case HOCT_FLOAT32: scale_same_float(src, dst, n, slope, inter); break;
+    }
+    return;
+  }
+  switch (from) {
+  case HOCT_UINT8: scale_float_uint8_t(src, dst, n, slope, inter); break;
+  case HOCT_INT8: scale_float_int8_t(src, dst, n, slope, inter); break;
+  case HOCT_UINT16: scale_float_uint16_t(src, dst, n, slope, inter); break;
+  case HOCT_INT16: scale_float_int16_t(src, dst, n, slope, inter); break;
+  case HOCT_INT32: scale_float_int32_t(src, dst, n, slope, inter); break;
+  case HOCT_FLOAT32: scale_float_float(src, dst, n, slope, inter); break;
+  }
+}
+
 /* Applies scl_slope / scl_inter: in place when every scaled value is an integer the stored
  * type holds, else into a new float32 volume that replaces *vp. */
 static hoct_status apply_scaling(hoct_volume **vp, const char *path, double slope,
                                  double inter, hoct_error *err) {
   hoct_volume *v = *vp;
   int64_t n = hoct_volume_count(v);
-  int fits = v->type != HOCT_FLOAT32;
-  double lo = hoct_type_min(v->type), hi = hoct_type_max(v->type);
-#define FITS(T)                                                                           \
-  do {                                                                                    \
-    const T *p_ = (const T *)v->data;                                                     \
-    for (int64_t i = 0; i < n && fits; i++) {                                             \
-      double s_ = (double)p_[i] * slope + inter;                                          \
-      if (!(s_ >= lo && s_ <= hi) || s_ != floor(s_)) fits = 0;                           \
-    }                                                                                     \
-  } while (0)
-  switch (v->type) {
-  case HOCT_UINT8: FITS(uint8_t); break;
-  case HOCT_INT8: FITS(int8_t); break;
-  case HOCT_UINT16: FITS(uint16_t); break;
-  case HOCT_INT16: FITS(int16_t); break;
-  case HOCT_INT32: FITS(int32_t); break;
-  case HOCT_FLOAT32: break;
-  }
-#undef FITS
-#define SCALE_INTO(T, dst, cast)                                                          \
-  do {                                                                                    \
-    const T *src_ = (const T *)v->data;                                                   \
-    for (int64_t i = 0; i < n; i++) (dst)[i] = cast((double)src_[i] * slope + inter);   \
-  } while (0)
-#define SCALE_ALL(dst, cast)                                                              \
-  switch (v->type) {                                                                      \
-  case HOCT_UINT8: SCALE_INTO(uint8_t, dst, cast); break;                                \
-  case HOCT_INT8: SCALE_INTO(int8_t, dst, cast); break;                                  \
-  case HOCT_UINT16: SCALE_INTO(uint16_t, dst, cast); break;                              \
-  case HOCT_INT16: SCALE_INTO(int16_t, dst, cast); break;                                \
-  case HOCT_INT32: SCALE_INTO(int32_t, dst, cast); break;                                \
-  case HOCT_FLOAT32: SCALE_INTO(float, dst, cast); break;                                \
-  }
-  if (fits) {
-    switch (v->type) {
-    case HOCT_UINT8: SCALE_INTO(uint8_t, (uint8_t *)v->data, (uint8_t)); break;
-    case HOCT_INT8: SCALE_INTO(int8_t, (int8_t *)v->data, (int8_t)); break;
-    case HOCT_UINT16: SCALE_INTO(uint16_t, (uint16_t *)v->data, (uint16_t)); break;
-    case HOCT_INT16: SCALE_INTO(int16_t, (int16_t *)v->data, (int16_t)); break;
-    case HOCT_INT32: SCALE_INTO(int32_t, (int32_t *)v->data, (int32_t)); break;
-    case HOCT_FLOAT32: break;
-    }
-    return HOCT_OK;
-  }
-  if (v->type == HOCT_FLOAT32) {
-    float *f = v->data;
-    SCALE_INTO(float, f, (float));
+  if (v->type == HOCT_FLOAT32 || io_scale_fits(v->type, v->data, n, slope, inter)) {
+    io_scale(v->type, v->data, v->type, v->data, n, slope, inter);
     return HOCT_OK;
   }
   hoct_volume *w;
@@ -159,17 +169,14 @@ static hoct_status apply_scaling(hoct_volume **vp, const char *path, double slop
     if (st == HOCT_ERR_NOMEM) return hoct_fail(err, st, "%s: out of memory for scaled data", path);
     return st;
   }
-  float *f = w->data;
-  SCALE_ALL(f, (float));
-#undef SCALE_ALL
-#undef SCALE_INTO
+  io_scale(v->type, v->data, HOCT_FLOAT32, w->data, n, slope, inter);
   hoct_volume_free(v);
   *vp = w;
   return HOCT_OK;
 }
 
-hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
-                               hoct_volume **out, hoct_error *err) {
+hoct_status io_nifti_layout(const char *path, io_layout *l, hoct_error *err) {
+  memset(l, 0, sizeof *l);
   int64_t fsize;
   hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
@@ -183,7 +190,6 @@ hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
   }
   gzFile gz = gzopen(path, "rb");
   if (!gz) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open", path);
-  hoct_volume *v = NULL;
   nifti_1_header h;
   if (!gz_read_all(gz, &h, (int64_t)sizeof h)) {
     st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: shorter than the 348-byte NIfTI-1 "
@@ -264,9 +270,58 @@ hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
                    "the %lld bytes the header needs", path, (long long)fsize, (long long)need);
     goto done;
   }
-  /* skip the extensions between the header and vox_offset */
+  if (!(l->datapath = util_strdup(path))) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    goto done;
+  }
+  memcpy(l->dims, dims, sizeof l->dims);
+  l->type = type;
+  l->bytes = bytes;
+  l->zlib = gzipped;
+  l->offset = gzipped ? 0 : (int64_t)off;
+  l->skip = gzipped ? (int64_t)off : 0;
+  l->need = l->skip + bytes;
+  l->big = swapped ? !io_host_big() : io_host_big();
+  io_geom *g = &l->g;
+  io_geom_default(g, NULL);
+  if (h.sform_code > 0) {
+    const float *row[3] = {h.srow_x, h.srow_y, h.srow_z};
+    for (int r = 0; r < 3; r++) {
+      for (int a = 0; a < 3; a++) g->axes[a][r] = row[r][a];
+      g->origin[r] = row[r][3];
+    }
+    g->space = HOCT_SPACE_RAS;
+  } else if (h.qform_code > 0) {
+    quatern_axes(&h, g);
+  } else {
+    for (int a = 0; a < 3; a++) g->axes[a][a] = h.pixdim[a + 1];
+  }
+  double slope = h.scl_slope, inter = h.scl_inter;
+  if (!isfinite(inter)) inter = 0;
+  if (slope != 0 && isfinite(slope) && !(slope == 1 && inter == 0)) {
+    l->slope = slope;
+    l->inter = inter;
+  }
+done:
+  gzclose(gz);
+  if (st) io_layout_free(l);
+  return st;
+}
+
+hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
+                          hoct_volume **out, hoct_error *err) {
+  io_layout l;
+  hoct_status st = io_nifti_layout(path, &l, err);
+  if (st) return st;
+  hoct_volume *v = NULL;
+  gzFile gz = gzopen(path, "rb");
+  if (!gz) {
+    st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot open", path);
+    goto done;
+  }
+  /* skip the header and the extensions up to vox_offset */
   {
-    int64_t skip = (int64_t)off - (int64_t)sizeof h;
+    int64_t skip = l.zlib ? l.skip : l.offset;
     unsigned char junk[4096];
     while (skip > 0) {
       int64_t k = skip > (int64_t)sizeof junk ? (int64_t)sizeof junk : skip;
@@ -277,8 +332,8 @@ hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
       skip -= k;
     }
   }
-  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
-  if (!gz_read_all(gz, v->data, bytes)) {
+  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto done;
+  if (!gz_read_all(gz, v->data, l.bytes)) {
     int zerr = 0;
     const char *zm = gzerror(gz, &zerr);
     if (zerr != Z_OK && zerr != Z_BUF_ERROR)
@@ -286,47 +341,29 @@ hoct_status io_read_nifti(const char *path, const hoct_read_opts *opts,
                      path, zm ? zm : "zlib error");
     else
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: the data ends before the %lld "
-                     "bytes the header needs", path, (long long)bytes);
+                     "bytes the header needs", path, (long long)l.bytes);
     goto done;
   }
-  if (gzipped) { /* the stream must end here, and its checksum hold */
+  if (l.zlib) { /* the stream must end here, and its checksum hold */
     unsigned char extra;
     int got = gzread(gz, &extra, 1), zerr = Z_OK;
     if (got == 0) gzerror(gz, &zerr); /* Z_BUF_ERROR: the file ends inside the stream */
     if (got != 0 || zerr != Z_OK) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, got > 0 ? "%s: data size mismatch: more data than the "
                      "%lld bytes the header needs" : "%s: truncated or corrupt compressed data "
-                     "after %lld bytes of samples", path, (long long)bytes);
+                     "after %lld bytes of samples", path, (long long)l.bytes);
       goto done;
     }
   }
-  if (swapped && hoct_type_size(type) > 1)
-    io_swap(v->data, hoct_volume_count(v), hoct_type_size(type));
-
-  io_geom g;
-  io_geom_default(&g, NULL);
-  if (h.sform_code > 0) {
-    const float *row[3] = {h.srow_x, h.srow_y, h.srow_z};
-    for (int r = 0; r < 3; r++) {
-      for (int a = 0; a < 3; a++) g.axes[a][r] = row[r][a];
-      g.origin[r] = row[r][3];
-    }
-    g.space = HOCT_SPACE_RAS;
-  } else if (h.qform_code > 0) {
-    quatern_axes(&h, &g);
-  } else {
-    for (int a = 0; a < 3; a++) g.axes[a][a] = h.pixdim[a + 1];
-  }
-
-  double slope = h.scl_slope, inter = h.scl_inter;
-  if (!isfinite(inter)) inter = 0;
-  if (slope != 0 && isfinite(slope) && !(slope == 1 && inter == 0))
-    if ((st = apply_scaling(&v, path, slope, inter, err))) goto done;
-  if ((st = io_finish(v, path, &g, opts, err))) goto done;
+  size_t ts = hoct_type_size(l.type);
+  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if (l.slope != 0 && (st = apply_scaling(&v, path, l.slope, l.inter, err))) goto done;
+  if ((st = io_finish(v, path, &l.g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:
   hoct_volume_free(v);
-  gzclose(gz);
+  if (gz) gzclose(gz);
+  io_layout_free(&l);
   return st;
 }

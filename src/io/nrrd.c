@@ -95,8 +95,8 @@ static hoct_status prescan(const char *path, int64_t fsize, int64_t *data_at,
   return st;
 }
 
-hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
-                              hoct_error *err) {
+hoct_status io_nrrd_layout(const char *path, io_layout *l, hoct_error *err) {
+  memset(l, 0, sizeof *l);
   char bmsg[400];
   int64_t fsize, attached_at = -1;
   hoct_status st = io_file_size(path, path, &fsize, err);
@@ -110,7 +110,6 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
   Nrrd *nrrd = nrrdNew();
   NrrdIoState *nio = nrrdIoStateNew();
   char *datapath = NULL;
-  hoct_volume *v = NULL;
   if (!nrrd || !nio) {
     st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
     goto done;
@@ -258,24 +257,40 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
     }
   }
 
-  /* the data, read here: Teem's gzip reader leaks its stream state when the data is bad,
-   * and reading ourselves spares a second copy of the samples */
-  nrrdNuke(nrrd);
-  nrrd = NULL;
-  nrrdIoStateNix(nio);
-  nio = NULL;
-  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
-  if ((st = io_read_block(path, datapath, start, gz, v->data, bytes, err))) goto done;
-  size_t ts = hoct_type_size(type);
-  if (ts > 1 && file_big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
-  if ((st = io_finish(v, path, &g, opts, err))) goto done;
+  memcpy(l->dims, dims, sizeof l->dims);
+  l->type = type;
+  l->bytes = l->need = bytes;
+  l->datapath = datapath;
+  datapath = NULL;
+  l->offset = start;
+  l->zlib = gz;
+  l->big = file_big;
+  l->g = g;
+done:
+  free(datapath);
+  if (nrrd) nrrdNuke(nrrd);
+  if (nio) nrrdIoStateNix(nio);
+  return st;
+}
+
+/* The data are read here, not by Teem: its gzip reader leaks its stream state when the data
+ * is bad, and reading ourselves spares a second copy of the samples. */
+hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+                         hoct_error *err) {
+  io_layout l;
+  hoct_status st = io_nrrd_layout(path, &l, err);
+  if (st) return st;
+  hoct_volume *v = NULL;
+  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto done;
+  if ((st = io_read_block(path, l.datapath, l.offset, l.zlib, v->data, l.bytes, err))) goto done;
+  size_t ts = hoct_type_size(l.type);
+  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if ((st = io_finish(v, path, &l.g, opts, err))) goto done;
   *out = v;
   v = NULL;
 done:
   hoct_volume_free(v);
-  free(datapath);
-  if (nrrd) nrrdNuke(nrrd);
-  if (nio) nrrdIoStateNix(nio);
+  io_layout_free(&l);
   return st;
 }
 

@@ -1,10 +1,13 @@
 /* The raw reader: samples with no header, described by the caller (hoct_raw_desc). */
 #include <math.h>
+#include <stdlib.h>
+#include <string.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
-hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
-                             hoct_error *err) {
-  const hoct_raw_desc *d = opts->raw;
+hoct_status io_raw_layout(const char *path, const hoct_raw_desc *d, io_layout *l,
+                          hoct_error *err) {
+  memset(l, 0, sizeof *l);
   size_t ts = hoct_type_size(d->type);
   if (!ts)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: unsupported type %d in the raw "
@@ -28,17 +31,33 @@ hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volum
                      "the raw description needs %lld", path,
                      fsize - d->offset < bytes ? "truncated" : "data size mismatch",
                      (long long)(fsize - d->offset), (long long)d->offset, (long long)bytes);
-  hoct_volume *v;
-  if ((st = hoct_volume_create(d->dims, d->type, &v, err))) return st;
-  if ((st = io_read_block(path, path, d->offset, 0, v->data, bytes, err))) goto fail;
-  if (ts > 1 && (d->big_endian != 0) != io_host_big())
-    io_swap(v->data, hoct_volume_count(v), ts);
-  io_geom g;
-  io_geom_default(&g, sp);
-  if ((st = io_finish(v, path, &g, opts, err))) goto fail;
+  if (!(l->datapath = util_strdup(path)))
+    return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+  memcpy(l->dims, d->dims, sizeof l->dims);
+  l->type = d->type;
+  l->bytes = l->need = bytes;
+  l->offset = d->offset;
+  l->big = d->big_endian != 0;
+  io_geom_default(&l->g, sp);
+  return HOCT_OK;
+}
+
+hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+                        hoct_error *err) {
+  io_layout l;
+  hoct_status st = io_raw_layout(path, opts->raw, &l, err);
+  if (st) return st;
+  hoct_volume *v = NULL;
+  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto fail;
+  if ((st = io_read_block(path, path, l.offset, 0, v->data, l.bytes, err))) goto fail;
+  size_t ts = hoct_type_size(l.type);
+  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if ((st = io_finish(v, path, &l.g, opts, err))) goto fail;
+  io_layout_free(&l);
   *out = v;
   return HOCT_OK;
 fail:
+  io_layout_free(&l);
   hoct_volume_free(v);
   return st;
 }
