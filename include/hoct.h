@@ -4,6 +4,7 @@
  * The stages, one header each:
  *   hoct/common.h   status codes, errors, types, progress
  *   hoct/volume.h   volumes in memory, file readers and writers, phantoms
+ *   hoct/slab.h     reading a volume file slab by slab, in bounded memory
  *   hoct/tree.h     the volume encoding: min/max, nodal errors, terminal nodes, .hoct files
  *   hoct/focus.h    focus boxes and ranges, focus files, importance
  *   hoct/surface.h  DiscMC, terminal surface configurations, exact rebuild, the surface
@@ -17,6 +18,7 @@
 #define HOCT_H
 #include "hoct/common.h"
 #include "hoct/volume.h"
+#include "hoct/slab.h"
 #include "hoct/tree.h"
 #include "hoct/focus.h"
 #include "hoct/surface.h"

@@ -147,6 +147,16 @@ char *io_sibling(const char *header, const char *rel);
  * and every line Teem may quote within the limits above, no NUL byte (io/nrrd_prescan.c). */
 hoct_status io_nrrd_check_header(const char *path, const char *b, size_t n, hoct_error *err);
 
+/* The format a path names (io/read.c): by opts->raw, else the file name, else a folder
+ * (DICOM), else DICOM's preamble. */
+typedef enum io_format {
+  IO_FMT_UNKNOWN, IO_FMT_RAW, IO_FMT_NRRD, IO_FMT_NIFTI, IO_FMT_META, IO_FMT_VTK,
+  IO_FMT_DICOM_DIR, IO_FMT_DICOM_FILE
+} io_format;
+io_format io_format_of(const char *path, const hoct_read_opts *opts);
+/* The error for IO_FMT_UNKNOWN. */
+hoct_status io_unknown_format(const char *path, hoct_error *err);
+
 /* The readers, one file each (opts is never NULL here). */
 hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volume **out,
                               hoct_error *err);

@@ -68,4 +68,13 @@ void *util_big_alloc(size_t n);
 void *util_big_calloc(size_t n, size_t size);
 void *util_big_realloc(void *p, size_t old, size_t n);
 
+/* Memory measured from inside the process (util/rss.c), for tests and benchmarks of bounded
+ * memory: the peak resident set (VmHWM of /proc/self/status, else getrusage's ru_maxrss) and
+ * the current one (VmRSS, -1 where /proc is absent), in bytes. util_peak_rss_reset starts the
+ * peak again from the current size (Linux: /proc/self/clear_refs); 0 on success, -1 where
+ * the peak cannot be reset, and then it stays the peak of the process's whole life. */
+int64_t util_peak_rss(void);
+int64_t util_rss(void);
+int util_peak_rss_reset(void);
+
 #endif
