@@ -589,6 +589,40 @@ static hoct_status st_readers(const fixture *f, int threads, uint64_t *d, hoct_e
   return HOCT_OK;
 }
 
+/* the slab reader (hoct/slab.h) on the same files, in two slabs, the second first */
+static hoct_status st_slabs(const fixture *f, int threads, uint64_t *d, hoct_error *err) {
+  (void)threads;
+  static const char *const names[] = {"in.mha", "in.nii", "in.raw"};
+  hoct_raw_desc raw = {{f->vol->dims[0], f->vol->dims[1], f->vol->dims[2]}, HOCT_INT16, {0},
+                       0, 0};
+  uint64_t h = FNV0;
+  for (int i = 0; i < 3; i++) {
+    char path[4200];
+    snprintf(path, sizeof path, "%s/%s", f->inputs, names[i]);
+    hoct_read_opts o = {.raw = i == 2 ? &raw : NULL};
+    hoct_slab_reader *r;
+    hoct_status st = hoct_slab_reader_open(path, &o, &r, err);
+    if (st) return st;
+    hoct_volume v = *hoct_slab_reader_info(r);
+    size_t sb = hoct_slab_reader_slice_bytes(r);
+    int64_t nz = v.dims[2], half = nz / 2;
+    v.data = malloc(sb * (size_t)nz);
+    if (!v.data) {
+      hoct_slab_reader_close(r);
+      return hoct_fail(err, HOCT_ERR_NOMEM, "test: out of memory");
+    }
+    st = hoct_slab_reader_read(r, half, nz, (char *)v.data + sb * (size_t)half,
+                               sb * (size_t)(nz - half), err);
+    if (!st) st = hoct_slab_reader_read(r, 0, half, v.data, sb * (size_t)half, err);
+    hoct_slab_reader_close(r);
+    if (!st) h = volume_digest(h, &v);
+    free(v.data);
+    if (st) return st;
+  }
+  *d = h;
+  return HOCT_OK;
+}
+
 typedef struct stage {
   const char *name;
   hoct_status (*fn)(const fixture *, int, uint64_t *, hoct_error *);
@@ -613,6 +647,7 @@ static const stage STAGES[] = {
     {"multires", st_multires, 1, 0, 0},
     {"nrrd", st_nrrd, 0, 0, 0},
     {"readers", st_readers, 0, 0, 0},
+    {"slabs", st_slabs, 0, 0, 0},
     {"mesh", st_mesh, 1, 0, 0},
     {"mesh-polys", st_mesh_polys, 1, 0, 0},
     {"cut", st_cut, 0, 0, 0},
