@@ -18,6 +18,11 @@ add_executable(bench_render bench_render.c)
 target_compile_definitions(bench_render PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(bench_render PRIVATE hoct m)
 
+# bench_slabs: the slab reader (hoct/slab.h) against the whole-file read: time, peak RSS.
+add_executable(bench_slabs bench_slabs.c)
+target_compile_definitions(bench_slabs PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
+target_link_libraries(bench_slabs PRIVATE hoct ZLIB::ZLIB m)
+
 # Benchmarks. bench_volume: the volume encoding (build, .hoct size, errors) against ZFP 1.0
 # fixed-accuracy compression, both measured in the same run (see bench/README.md).
 find_path(ZFP_INCLUDE_DIR zfp.h)

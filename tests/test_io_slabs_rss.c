@@ -1,6 +1,6 @@
 /* Memory of the slab reader: reading a volume slab by slab keeps the peak resident set under
  * the slab plus a constant, whatever the file's size. Files written here, a slice at a time
- * (the test itself never holds a volume): 256 MiB raw uint16 (the mapped path), 64 MiB of
+ * (the test itself never holds a volume): 256 MiB raw uint16 (read with pread), 64 MiB of
  * gzip NRRD (the inflated path, read forward then once backwards) and 64 MiB raw float32
  * with NaN read as the minimum (the pass over every sample at open). Every sample read is
  * checked against the formula that wrote it. The peak is VmHWM, reset before each phase
@@ -14,9 +14,10 @@
 #define NX 1024
 #define NY 1024
 #define MiB ((int64_t)1 << 20)
-/* What the reader may hold besides the caller's slab: its 4 MiB mapping window or its 4 MiB
- * pass buffer, zlib's state and 320 KiB of buffers, and the allocator's slack. */
-#define SLACK (12 * MiB)
+/* What the reader may hold besides the caller's slab (hoct/slab.h: under 5 MiB: the 4 MiB
+ * buffer of the pass at open, zlib's state and 320 KiB of buffers), and 1 MiB of slack for
+ * the allocator and stdio. */
+#define SLACK (6 * MiB)
 
 static uint16_t u16_at(int64_t i, int64_t j, int64_t k) {
   return (uint16_t)(i * 7 + j * 13 + k * 101 + ((i * j) >> 6));
@@ -77,7 +78,7 @@ int main(void) {
     return 77;
   }
 
-  /* 1. raw uint16, 1024 x 1024 x 128 = 256 MiB, slabs of 4 slices (8 MiB), mapped */
+  /* 1. raw uint16, 1024 x 1024 x 128 = 256 MiB, slabs of 4 slices (8 MiB), pread */
   const char *raw = hoct_test_path("big.raw");
   FILE *fp = fopen(raw, "wb");
   CHECK(fp != NULL);
@@ -99,7 +100,7 @@ int main(void) {
     CHECKF(read_all(r, 128, 4, buf, 0, 0) == 0, "raw: wrong samples");
     free(buf);
     hoct_slab_reader_close(r);
-    end_phase("raw 256 MiB (mapped)", base, slab);
+    end_phase("raw 256 MiB (pread)", base, slab);
   }
   remove(raw);
 

@@ -12,10 +12,11 @@
  * NIfTI-1 (.nii, .nii.gz) and MetaImage, raw or compressed (.mha, .mhd). VTK and DICOM are
  * refused with HOCT_ERR_UNSUPPORTED (read them whole with hoct_volume_read).
  *
- * Memory, besides the caller's buffer: under 9 MiB, whatever the volume's size (measured by
+ * Memory, besides the caller's buffer: under 5 MiB, whatever the volume's size (measured by
  * tests/test_io_slabs_rss.c).
- *  - Uncompressed data are mapped (mmap) a window of at most 4 MiB at a time, copied into
- *    the buffer and unmapped, so resident pages stay bounded however large the file is.
+ *  - Uncompressed data are read (pread) straight into the buffer: nothing else is resident.
+ *    (A mapping of the file was measured slower and larger: the bytes are copied into the
+ *    caller's buffer either way.)
  *  - Compressed data are inflated forward. A slab that starts before the end of the last one
  *    read restarts the stream from its beginning: reading in increasing z is the fast path,
  *    backwards costs inflating everything before each slab again.

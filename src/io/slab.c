@@ -3,22 +3,21 @@
  * The header is each format's own header half (io_*_layout), so that what a slab read
  * accepts, and where it finds the samples, is what the whole-file reader does; the bytes go
  * through the same swap (io_swap), NIfTI scaling (io_scale) and float policy (io_fscan) as
- * there. Only the reading of the bytes differs: a window of the file mapped at a time when
+ * there. Only the reading of the bytes differs: pread straight into the caller's buffer when
  * the samples are stored plain, or a zlib stream (io_zin) inflated forward and restarted
  * from its beginning for an earlier slab. */
 #include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include "hoct/slab.h"
 #include "io/io.h"
 #include "util/alloc.h"
 
-/* The most of the file mapped at once: resident pages of the mapping stay under this. */
-#define SLAB_WINDOW ((int64_t)4 << 20)
+/* The most read by one pread (Linux reads at most about 2 GiB per call). */
+#define SLAB_CHUNK ((int64_t)64 << 20)
 /* Bytes inflated at a time to skip to a slab's start. */
 #define SLAB_SKIP ((int64_t)256 << 10)
 /* The piece read at a time by the pass over every sample at open (in bytes of float32). */
@@ -35,7 +34,6 @@ struct hoct_slab_reader {
   int fill;             /* NaN read as lo (nan_as_min, and the file holds NaN) */
   float lo;
   int fd;               /* plain data: the data file, or -1 */
-  int64_t page;
   FILE *fp;             /* compressed data */
   io_zin *z;
   int zok;              /* z is started and positioned (no error since) */
@@ -63,29 +61,21 @@ size_t hoct_slab_reader_slice_bytes(const hoct_slab_reader *r) {
   return (size_t)(r->info.dims[0] * r->info.dims[1]) * hoct_type_size(r->info.type);
 }
 
-/* Copies bytes [pos, pos + n) of the open data file into dst: mapped a window at a time,
- * or read with pread where the file cannot be mapped. */
+/* Copies bytes [pos, pos + n) of the open data file into dst. pread, not mmap: the bytes
+ * go to the caller's buffer either way, and a mapping adds a page fault per page and its
+ * own resident pages (measured with bench_slabs: mmap + copy took 1.8 to 2.2 times the
+ * whole-file read, pread 1.3 to 1.4 times, and 4 to 16 MiB less memory). */
 static hoct_status read_plain(hoct_slab_reader *r, int64_t pos, int64_t n, unsigned char *dst,
                               hoct_error *err) {
   struct stat sb;
   if (fstat(r->fd, &sb) != 0)
     return hoct_fail(err, HOCT_ERR_IO, "%s: cannot read: %s", r->path, strerror(errno));
-  if ((int64_t)sb.st_size < pos + n) /* a mapping past the end would raise SIGBUS */
+  if ((int64_t)sb.st_size < pos + n)
     return hoct_fail(err, HOCT_ERR_FORMAT, "%s: truncated: the data file now holds %lld "
                      "bytes, the slab needs %lld (the file shrank since it was opened)",
                      r->path, (long long)sb.st_size, (long long)(pos + n));
   for (int64_t done = 0; done < n;) {
-    int64_t at = pos + done, len = n - done < SLAB_WINDOW ? n - done : SLAB_WINDOW;
-    int64_t base = at - at % r->page;
-    size_t mlen = (size_t)(at - base + len);
-    void *m = mmap(NULL, mlen, PROT_READ, MAP_PRIVATE, r->fd, (off_t)base);
-    if (m != MAP_FAILED) {
-      posix_madvise(m, mlen, POSIX_MADV_SEQUENTIAL);
-      memcpy(dst + done, (unsigned char *)m + (at - base), (size_t)len);
-      munmap(m, mlen);
-      done += len;
-      continue;
-    }
+    int64_t at = pos + done, len = n - done < SLAB_CHUNK ? n - done : SLAB_CHUNK;
     ssize_t got = pread(r->fd, dst + done, (size_t)len, (off_t)at);
     if (got < 0 && errno == EINTR) continue;
     if (got <= 0)
@@ -212,13 +202,12 @@ hoct_status hoct_slab_reader_open(const char *path, const hoct_read_opts *opts,
       goto fail;
     }
   } else {
-    long pg = sysconf(_SC_PAGESIZE);
-    r->page = pg > 0 ? pg : 4096;
     if ((r->fd = open(r->l.datapath, O_RDONLY | O_CLOEXEC)) < 0) {
       st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot open %s: %s", path, r->l.datapath,
                      strerror(errno));
       goto fail;
     }
+    posix_fadvise(r->fd, 0, 0, POSIX_FADV_SEQUENTIAL); /* a hint: larger read-ahead */
   }
   if ((r->l.type == HOCT_FLOAT32 || r->scale) && (st = whole_pass(r, opts, err))) goto fail;
   *out = r;
