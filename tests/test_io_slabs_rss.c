@@ -17,7 +17,13 @@
 /* What the reader may hold besides the caller's slab (hoct/slab.h: under 5 MiB: the 4 MiB
  * buffer of the pass at open, zlib's state and 320 KiB of buffers), and 1 MiB of slack for
  * the allocator and stdio. */
+#if defined(__SANITIZE_ADDRESS__)
+/* AddressSanitizer keeps freed blocks in its quarantine, resident: the pass's buffer is still
+ * there when the slab is allocated */
+#define SLACK (14 * MiB)
+#else
 #define SLACK (6 * MiB)
+#endif
 
 static uint16_t u16_at(int64_t i, int64_t j, int64_t k) {
   return (uint16_t)(i * 7 + j * 13 + k * 101 + ((i * j) >> 6));
