@@ -27,7 +27,10 @@
  * Errors name the file and the reason, as hoct_volume_read's do; bad slab bounds and short
  * buffers are HOCT_ERR_ARG. A compressed stream's checksum is checked when its last slice is
  * read: damage that still inflates shows there, not before. After an error the reader stays
- * usable (a compressed stream starts again from its beginning). */
+ * usable (a compressed stream starts again from its beginning).
+ *
+ * A reader keeps a file position: use it from one thread at a time (readers of the same
+ * file opened apart are independent). */
 #ifndef HOCT_SLAB_H
 #define HOCT_SLAB_H
 
@@ -51,7 +54,8 @@ HOCT_API const hoct_volume *hoct_slab_reader_info(const hoct_slab_reader *r);
 /* Bytes of one slice (nx * ny samples); a slab [z0, z1) needs (z1 - z0) times this. */
 HOCT_API size_t hoct_slab_reader_slice_bytes(const hoct_slab_reader *r);
 
-/* Reads slices [z0, z1), 0 <= z0 < z1 <= nz, into dst, which holds `cap` bytes. */
+/* Reads slices [z0, z1), 0 <= z0 < z1 <= nz, into dst, which holds `cap` bytes. On failure
+ * what dst holds is unspecified. */
 HOCT_API hoct_status hoct_slab_reader_read(hoct_slab_reader *r, int64_t z0, int64_t z1,
                                            void *dst, size_t cap, hoct_error *err);
 

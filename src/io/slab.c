@@ -117,7 +117,8 @@ static hoct_status read_stored(hoct_slab_reader *r, int64_t off, int64_t n, void
   return st;
 }
 
-/* The stored samples [e, e + m) (sample e of the volume at dst) become the result's. */
+/* The m stored samples at dst become the result's: byte order, NIfTI scaling (widening in
+ * place, from the end), NaN as the minimum. */
 static void convert(const hoct_slab_reader *r, void *dst, int64_t m) {
   if (r->swap) io_swap(dst, m, r->ts_in);
   if (r->scale) io_scale(r->l.type, dst, r->info.type, dst, m, r->l.slope, r->l.inter);
