@@ -1,6 +1,6 @@
 /* The slab reader (hoct/slab.h) against the whole-file reader: for every format it reads
  * (raw both endians, NRRD raw/gzip attached/detached, NIfTI .nii/.nii.gz with and without
- * scaling, MetaImage raw/compressed), every sample type, the shared scans and every file of
+ * scaling, MetaImage raw/compressed, binary VTK), every sample type, the shared scans and every file of
  * tests/bad, slabs laid end to end (in order, at random sizes, in random order, backwards)
  * hold exactly the bytes of hoct_volume_read, and the reported dims, type and geometry are
  * its. Bad input: truncated files, a file that shrinks after opening, slabs out of range,
@@ -85,17 +85,24 @@ static void check_file(const char *path, const hoct_read_opts *o) {
 }
 
 /* Reads path whole and by slabs; the result is the same (both fail, with the same status,
- * or both read the same bytes). Returns 1 when it failed. */
+ * or both read the same bytes). Returns 1 when it failed, -1 for an ASCII VTK file (not
+ * read by slabs). */
 static int same_verdict(const char *path, const hoct_read_opts *o) {
   hoct_error e1, e2;
   hoct_volume *v;
   hoct_status s1 = hoct_volume_read(path, o, &v, &e1);
+  hoct_slab_reader *r;
+  if (hoct_slab_reader_open(path, o, &r, &e2) == HOCT_ERR_UNSUPPORTED &&
+      strstr(e2.msg, "ASCII VTK")) { /* read whole only, for now */
+    if (s1 == HOCT_OK) hoct_volume_free(v);
+    return -1;
+  }
+  hoct_slab_reader_close(r);
   if (s1 == HOCT_OK) {
     check_slabs(path, o, v);
     hoct_volume_free(v);
     return 0;
   }
-  hoct_slab_reader *r;
   hoct_status s2 = hoct_slab_reader_open(path, o, &r, &e2);
   if (s2 == HOCT_OK) {
     const hoct_volume *inf = hoct_slab_reader_info(r);
@@ -149,6 +156,27 @@ static void write_mha(const char *path, const hoct_volume *v, const char *etype,
   free(b);
 }
 
+/* Writes a binary VTK legacy file by hand (big-endian, as the format fixes it). */
+static void write_vtk(const char *path, const hoct_volume *v, const char *vtype) {
+  size_t ts = hoct_type_size(v->type);
+  int64_t n = hoct_volume_count(v);
+  unsigned char *b = malloc((size_t)n * ts);
+  memcpy(b, v->data, (size_t)n * ts);
+  for (int64_t i = 0; ts > 1 && i < n; i++)
+    for (size_t k = 0; k < ts / 2; k++) {
+      unsigned char t = b[i * ts + k];
+      b[i * ts + k] = b[i * ts + ts - 1 - k], b[i * ts + ts - 1 - k] = t;
+    }
+  FILE *fp = fopen(path, "wb");
+  fprintf(fp, "# vtk DataFile Version 3.0\nhoct test\nBINARY\nDATASET STRUCTURED_POINTS\n"
+          "DIMENSIONS %lld %lld %lld\nSPACING 0.5 0.75 2\nORIGIN 1 -2 3.5\nPOINT_DATA %lld\n"
+          "SCALARS v %s 1\nLOOKUP_TABLE default\n", (long long)v->dims[0],
+          (long long)v->dims[1], (long long)v->dims[2], (long long)n, vtype);
+  fwrite(b, ts, (size_t)n, fp);
+  fclose(fp);
+  free(b);
+}
+
 /* Gzips src into dst with zlib. */
 static void gzip_file(const char *src, const char *dst) {
   FILE *in = fopen(src, "rb");
@@ -167,6 +195,18 @@ static void set_scaling(const char *path, float slope, float inter) {
   fwrite(&slope, 4, 1, fp);
   fwrite(&inter, 4, 1, fp);
   fclose(fp);
+}
+
+static const char *vtk_name(hoct_type t) {
+  switch (t) {
+  case HOCT_UINT8: return "unsigned_char";
+  case HOCT_INT8: return "char";
+  case HOCT_UINT16: return "unsigned_short";
+  case HOCT_INT16: return "short";
+  case HOCT_INT32: return "int";
+  case HOCT_FLOAT32: return "float";
+  }
+  return "?";
 }
 
 static const char *meta_name(hoct_type t) {
@@ -217,6 +257,10 @@ static void generated(void) {
         write_mha(hoct_test_path(m), v, meta_name(types[t]), msb, z);
         check_file(hoct_test_path(m), NULL);
       }
+    char vt[64];
+    snprintf(vt, sizeof vt, "%s.vtk", name);
+    write_vtk(hoct_test_path(vt), v, vtk_name(types[t]));
+    check_file(hoct_test_path(vt), NULL);
     /* raw, both byte orders (the little-endian file is the .nhdr's data, at offset 0; the
      * big-endian one is the MetaImage MSB file after its header) */
     hoct_raw_desc d = {{dims[0], dims[1], dims[2]}, types[t], {0.5, 0.75, 2}, 0, 0};
@@ -330,22 +374,28 @@ static void bad_files(void) {
   CHECKF(d != NULL, "cannot open %s", dir);
   if (!d) return;
   struct dirent *e;
-  int n = 0, refused = 0;
+  int n = 0, refused = 0, ascii = 0;
   while ((e = readdir(d))) {
     const char *nm = e->d_name;
     size_t l = strlen(nm);
     int vol = (l > 5 && (!strcmp(nm + l - 5, ".nrrd") || !strcmp(nm + l - 5, ".nhdr"))) ||
               (l > 4 && (!strcmp(nm + l - 4, ".nii") || !strcmp(nm + l - 4, ".mha") ||
-                         !strcmp(nm + l - 4, ".mhd"))) ||
+                         !strcmp(nm + l - 4, ".mhd") || !strcmp(nm + l - 4, ".vtk"))) ||
               (l > 7 && !strcmp(nm + l - 7, ".nii.gz"));
     if (!vol) continue;
     char p[2048];
     snprintf(p, sizeof p, "%s/%s", dir, nm);
-    refused += same_verdict(p, NULL);
+    int k = same_verdict(p, NULL);
+    if (k < 0) {
+      ascii++;
+      continue;
+    }
+    refused += k;
     n++;
   }
   closedir(d);
-  printf("tests/bad: %d files, %d refused by both readers\n", n, refused);
+  printf("tests/bad: %d files, %d refused by both readers; %d ASCII VTK skipped\n", n,
+         refused, ascii);
   CHECK(n > 40 && refused > 30);
 }
 
@@ -432,14 +482,21 @@ static void errors(void) {
   }
   free(zb);
 
-  /* formats not read by slabs */
+  /* formats not read by slabs: ASCII VTK (which the whole reader reads), DICOM */
   const char *vtk = hoct_test_path("v.vtk");
   fp = fopen(vtk, "wb");
-  fputs("# vtk DataFile Version 3.0\nx\nBINARY\n", fp);
+  fputs("# vtk DataFile Version 3.0\nx\nASCII\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\n"
+        "POINT_DATA 8\nSCALARS v short 1\nLOOKUP_TABLE default\n1 2 3 4 5 6 7 8\n", fp);
   fclose(fp);
+  hoct_volume *w;
+  REQUIRE_OK(hoct_volume_read(vtk, NULL, &w, &err), err);
+  hoct_volume_free(w);
   st = hoct_slab_reader_open(vtk, NULL, &r, &err);
-  CHECKF(st == HOCT_ERR_UNSUPPORTED && strstr(err.msg, vtk) && strstr(err.msg, "not supported"),
-         "vtk: %s", err.msg);
+  CHECKF(st == HOCT_ERR_UNSUPPORTED && r == NULL && strstr(err.msg, vtk) &&
+             strstr(err.msg, "not supported for ASCII VTK"), "vtk: %s", err.msg);
+  st = hoct_slab_reader_open(hoct_test_tmpdir(), NULL, &r, &err);
+  CHECKF(st == HOCT_ERR_UNSUPPORTED && strstr(err.msg, "not supported for DICOM"), "dicom: %s",
+         err.msg);
   st = hoct_slab_reader_open(hoct_test_path("x.unknown"), NULL, &r, &err);
   CHECKF(st == HOCT_ERR_UNSUPPORTED && strstr(err.msg, "unknown file type"), "unknown: %s",
          err.msg);

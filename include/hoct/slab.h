@@ -9,8 +9,9 @@
  * an integer that the stored type holds), the same NaN and Inf policy.
  *
  * Formats: raw (opts->raw), NRRD raw and gzip (.nrrd, .nhdr, attached or detached data),
- * NIfTI-1 (.nii, .nii.gz) and MetaImage, raw or compressed (.mha, .mhd). VTK and DICOM are
- * refused with HOCT_ERR_UNSUPPORTED (read them whole with hoct_volume_read).
+ * NIfTI-1 (.nii, .nii.gz), MetaImage, raw or compressed (.mha, .mhd), and binary VTK legacy
+ * (.vtk). ASCII VTK and DICOM are refused with HOCT_ERR_UNSUPPORTED (read them whole with
+ * hoct_volume_read).
  *
  * Memory, besides the caller's buffer: under 5 MiB, whatever the volume's size (measured by
  * tests/test_io_slabs_rss.c).

@@ -80,6 +80,7 @@ typedef struct io_layout {
   int64_t need;        /* the inflated stream's length: skip + bytes */
   int big;             /* the samples are big-endian */
   double slope, inter; /* NIfTI scl_slope and scl_inter, to be applied (slope 0: none) */
+  int ascii, color;    /* VTK: samples written as text (colour scalars: numbers in [0, 1]) */
   io_geom g;
 } io_layout;
 void io_layout_free(io_layout *l);
@@ -90,6 +91,7 @@ hoct_status io_raw_layout(const char *path, const hoct_raw_desc *d, io_layout *l
 hoct_status io_nrrd_layout(const char *path, io_layout *l, hoct_error *err);
 hoct_status io_nifti_layout(const char *path, io_layout *l, hoct_error *err);
 hoct_status io_meta_layout(const char *path, io_layout *l, hoct_error *err);
+hoct_status io_vtk_layout(const char *path, io_layout *l, hoct_error *err);
 
 /* NIfTI scaling (io/nifti.c): 1 when every scaled value of the n samples of type t is an
  * integer that t holds; and the scaling itself, from type `from` into type `to` (the same,

@@ -162,10 +162,10 @@ hoct_status hoct_slab_reader_open(const char *path, const hoct_read_opts *opts,
   if (!opts) opts = &defaults;
   io_format f = io_format_of(path, opts);
   if (f == IO_FMT_UNKNOWN) return io_unknown_format(path, err);
-  if (f == IO_FMT_VTK || f == IO_FMT_DICOM_DIR || f == IO_FMT_DICOM_FILE)
+  if (f == IO_FMT_DICOM_DIR || f == IO_FMT_DICOM_FILE)
     return hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: reading by slabs is not supported for "
-                     "%s yet (raw, NRRD, NIfTI and MetaImage are; read it whole instead)",
-                     path, f == IO_FMT_VTK ? "VTK files" : "DICOM series");
+                     "DICOM series yet (raw, NRRD, NIfTI, MetaImage and binary VTK are; read "
+                     "it whole instead)", path);
   hoct_slab_reader *r = util_calloc(1, sizeof *r);
   if (!r) return hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
   r->fd = -1;
@@ -178,9 +178,15 @@ hoct_status hoct_slab_reader_open(const char *path, const hoct_read_opts *opts,
   case IO_FMT_RAW: st = io_raw_layout(path, opts->raw, &r->l, err); break;
   case IO_FMT_NRRD: st = io_nrrd_layout(path, &r->l, err); break;
   case IO_FMT_NIFTI: st = io_nifti_layout(path, &r->l, err); break;
+  case IO_FMT_VTK: st = io_vtk_layout(path, &r->l, err); break;
   default: st = io_meta_layout(path, &r->l, err); break;
   }
   if (st) goto fail;
+  if (r->l.ascii) {
+    st = hoct_fail(err, HOCT_ERR_UNSUPPORTED, "%s: reading by slabs is not supported for "
+                   "ASCII VTK files yet (binary VTK is; read it whole instead)", path);
+    goto fail;
+  }
   r->ts_in = hoct_type_size(r->l.type);
   r->slice_in = r->l.dims[0] * r->l.dims[1] * (int64_t)r->ts_in;
   r->swap = r->ts_in > 1 && r->l.big != io_host_big();

@@ -15,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include "io/io.h"
+#include "util/alloc.h"
 
 typedef struct reader {
   FILE *fp;
@@ -149,15 +150,14 @@ static hoct_status read_ascii(reader *r, hoct_volume *v, int color, hoct_error *
   return HOCT_OK;
 }
 
-hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
-                             hoct_error *err) {
+hoct_status io_vtk_layout(const char *path, io_layout *l, hoct_error *err) {
+  memset(l, 0, sizeof *l);
   int64_t fsize;
   hoct_status st = io_file_size(path, path, &fsize, err);
   if (st) return st;
   reader r = {fopen(path, "rb"), path, 0};
   if (!r.fp) return hoct_fail(err, HOCT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
   char line[1100], word[64], word2[64];
-  hoct_volume *v = NULL;
   int binary = 0;
   if ((st = next_line(&r, line, sizeof line, "the version line", err))) goto done;
   if (strncmp(line, "# vtk DataFile Version", 22) != 0) {
@@ -286,33 +286,58 @@ hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volum
                    "samples", path, (long long)(fsize - data_at), (long long)npoints);
     goto done;
   }
-  if ((st = hoct_volume_create(dims, type, &v, err))) goto done;
-  if (binary) {
-    fclose(r.fp);
-    r.fp = NULL;
-    if ((st = io_read_block(path, path, data_at, 0, v->data, bytes, err))) goto done;
-    size_t ts = hoct_type_size(type);
-    if (ts > 1 && !io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
-  } else if ((st = read_ascii(&r, v, color, err))) {
-    goto done;
-  }
-  io_geom g;
   for (int a = 0; a < 3; a++)
     if (!(sp[a] > 0) || !isfinite(sp[a]) || !isfinite(org[a])) {
       st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: spacing must be positive and origin finite",
                      path);
       goto done;
     }
-  io_geom_default(&g, sp);
-  memcpy(g.origin, org, sizeof org);
-  if ((st = io_finish(v, path, &g, opts, err))) goto done;
-  *out = v;
-  v = NULL;
+  io_geom_default(&l->g, sp);
+  memcpy(l->g.origin, org, sizeof org);
+  if (!(l->datapath = util_strdup(path))) {
+    st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+    goto done;
+  }
+  memcpy(l->dims, dims, sizeof l->dims);
+  l->type = type;
+  l->bytes = l->need = bytes;
+  l->offset = data_at;
+  l->big = 1; /* the format fixes it */
+  l->ascii = !binary;
+  l->color = color;
   goto done;
 bad:
   st = hoct_fail(err, HOCT_ERR_FORMAT, "%s: bad header line \"%.60s\"", path, line);
 done:
+  if (r.fp) fclose(r.fp);
+  return st;
+}
+
+hoct_status io_read_vtk(const char *path, const hoct_read_opts *opts, hoct_volume **out,
+                        hoct_error *err) {
+  io_layout l;
+  hoct_status st = io_vtk_layout(path, &l, err);
+  if (st) return st;
+  hoct_volume *v = NULL;
+  reader r = {NULL, path, 0};
+  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto done;
+  if (!l.ascii) {
+    if ((st = io_read_block(path, path, l.offset, 0, v->data, l.bytes, err))) goto done;
+    size_t ts = hoct_type_size(l.type);
+    if (ts > 1 && !io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  } else {
+    if (!(r.fp = fopen(path, "rb")) || fseeko(r.fp, (off_t)l.offset, SEEK_SET) != 0) {
+      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+      goto done;
+    }
+    if ((st = read_ascii(&r, v, l.color, err))) goto done;
+  }
+  if ((st = io_finish(v, path, &l.g, opts, err))) goto done;
+  *out = v;
+  v = NULL;
+done:
   hoct_volume_free(v);
   if (r.fp) fclose(r.fp);
+  io_layout_free(&l);
   return st;
 }
