@@ -1,12 +1,14 @@
 /* Internal interface of the volume readers and the NRRD writer (src/io).
  *
  * Every reader follows the same steps: parse and bound the header, check every size against
- * HOCT_MAX_SAMPLES and the size of the file before allocating, read the samples into a
- * hoct_volume, then hand it to io_finish, which sets the geometry from the axis vectors
- * and checks float data for NaN and Inf. Every message starts with the path as given.
+ * HOCT_MAX_SAMPLES and the size of the file before allocating (the header half,
+ * io_FORMAT_layout, which the slab reader shares), read the samples into a hoct_volume,
+ * then hand it to io_finish, which sets the geometry from the axis vectors and checks float
+ * data for NaN and Inf. Every message starts with the path as given.
  *
  * The shared helpers below are in io/common.c, each reader in its own file (io/raw.c,
- * io/nrrd.c, ...), the dispatch by file name in io/read.c. */
+ * io/nrrd.c, ...), the dispatch by file name in io/read.c, the slab reader (hoct/slab.h)
+ * in io/slab.c. DICOM has no header half: it is read whole only. */
 #ifndef HOCT_IO_H
 #define HOCT_IO_H
 
