@@ -11,13 +11,15 @@
  *   7 raw    8 bytes of description (dims 2..17 each, type, big-endian, offset 0..15,
  *            nan_as_min), then the file
  * Whatever is read, every sample is touched and the geometry checked for what the API
- * promises (dims >= 2, finite positive spacing); a broken promise abort()s. */
+ * promises (dims >= 2, finite positive spacing); the slab reader must agree with the whole
+ * read (read_slabs); a broken promise abort()s. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <zlib.h>
 
 #include "fuzz_util.h"
+#include "hoct/slab.h"
 #include "hoct/volume.h"
 
 #ifndef FUZZ_FORMAT
@@ -42,6 +44,38 @@ static void check(const hoct_volume *v) {
   }
 }
 
+/* The slab reader on the same file: it reads every slab, backwards then forwards in slabs
+ * of 3 slices, exactly as the whole read did (v), or fails where the whole read failed
+ * (v NULL); one that accepts what the whole read refused, or reads other bytes, abort()s.
+ * ASCII VTK is not read by slabs. */
+static void read_slabs(const char *path, const hoct_read_opts *opts, const hoct_volume *v) {
+  hoct_slab_reader *r = NULL;
+  hoct_error err;
+  hoct_status st = hoct_slab_reader_open(path, opts, &r, &err);
+  if (st == HOCT_ERR_UNSUPPORTED && strstr(err.msg, "ASCII VTK")) return;
+  if (st) {
+    if (v || r) abort();
+    return;
+  }
+  const hoct_volume *inf = hoct_slab_reader_info(r);
+  size_t sb = hoct_slab_reader_slice_bytes(r);
+  int64_t nz = inf->dims[2];
+  unsigned char *buf = malloc(sb * 3);
+  for (int pass = 0; pass < 2 && !st && buf; pass++)
+    for (int64_t i = 0; i < (nz + 2) / 3 && !st; i++) {
+      int64_t z0 = 3 * (pass ? i : (nz + 2) / 3 - 1 - i), z1 = z0 + 3 > nz ? nz : z0 + 3;
+      st = hoct_slab_reader_read(r, z0, z1, buf, sb * 3, &err);
+      if (!st && v && (inf->type != v->type || memcmp(inf->dims, v->dims, sizeof v->dims) ||
+                       memcmp(buf, (const unsigned char *)v->data + sb * (size_t)z0,
+                              sb * (size_t)(z1 - z0))))
+        abort();
+    }
+  if (!st && !v) abort(); /* accepted what the whole read refused */
+  if (st && v) abort();
+  free(buf);
+  hoct_slab_reader_close(r);
+}
+
 static void read_one(const char *path, const hoct_read_opts *opts) {
   hoct_volume *v = NULL;
   hoct_error err;
@@ -49,10 +83,11 @@ static void read_one(const char *path, const hoct_read_opts *opts) {
   if (st == HOCT_OK) {
     if (!v) abort();
     check(v);
-    hoct_volume_free(v);
   } else if (v) {
     abort(); /* on failure *out is NULL */
   }
+  read_slabs(path, opts, v);
+  hoct_volume_free(v);
 }
 
 #if FUZZ_FORMAT == 4
