@@ -303,6 +303,19 @@ static void generated(void) {
     hoct_volume_free(w);
     check_file(nii, NULL);
     check_file(gz, NULL);
+    if (k == 0) {
+      /* after the stream: bytes that are not a gzip member are ignored by both readers; a
+       * member that holds more data is refused by both (gzread reads it as more data) */
+      FILE *fp = fopen(gz, "ab");
+      fputs("trailing bytes", fp);
+      fclose(fp);
+      check_file(gz, NULL);
+      gzip_file(nii, gz);
+      gzFile g = gzopen(gz, "ab");
+      gzwrite(g, "more", 4);
+      gzclose(g);
+      CHECK(same_verdict(gz, NULL) == 1);
+    }
     hoct_volume_free(v);
   }
 

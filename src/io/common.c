@@ -165,7 +165,18 @@ hoct_status io_zin_finish(io_zin *z, int64_t need, hoct_error *err) {
       return hoct_fail(err, HOCT_ERR_FORMAT, "%s: data size mismatch: compressed data holds "
                        "more than the %lld bytes the header needs", z->path, (long long)need);
     } else if (r == Z_STREAM_END) {
-      return HOCT_OK;
+      /* another gzip member may follow, which gzread would read as more data: it must hold
+       * none. Other bytes after the stream are ignored, as gzread ignores them. */
+      if (zs->avail_in < 2) {
+        size_t keep = zs->avail_in;
+        if (keep) z->in[0] = zs->next_in[0];
+        size_t got = fread(z->in + keep, 1, sizeof z->in - keep, z->fp);
+        zs->next_in = z->in;
+        zs->avail_in = (uInt)(keep + got);
+      }
+      if (zs->avail_in < 2 || zs->next_in[0] != 0x1f || zs->next_in[1] != 0x8b) return HOCT_OK;
+      if (inflateReset(zs) != Z_OK)
+        return hoct_fail(err, HOCT_ERR_FORMAT, "%s: corrupt compressed data", z->path);
     } else if (r == Z_BUF_ERROR || (r == Z_OK && zs->avail_in == 0)) {
       size_t got = fread(z->in, 1, sizeof z->in, z->fp);
       if (got == 0)
