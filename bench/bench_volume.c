@@ -8,11 +8,13 @@
  *   --u list       thresholds u (default 0,1,2,4,8,16)
  *   --runs N       timed runs per measurement, the best is kept (default 3)
  *   --quick        one run, u in {0,4,16} (--runs / --u given explicitly still win)
+ *   --threads N    hoct's threads for building and decoding (default 2; CharLS uses one)
  *   --tmp DIR      where the .hoct files are written (default $TMPDIR, else /tmp)
  *
  * Per scan and u, one forked child builds the tree from the volume in memory and saves it to
- * a .hoct file (one thread, best of N), reports its peak memory, then loads the file back,
- * decodes it and compares every sample with the original. The parent then runs ZFP on the
+ * a .hoct file (--threads; best of N), reports its peak memory, then loads the file back,
+ * decodes it and compares every sample with the original; then times opening the file and
+ * decoding its samples (as hoct decode does), and opening it and decoding one 64^3 box. The parent then runs ZFP on the
  * volume converted to float32 (serial; tolerance u, reversible mode at u = 0) and over a
  * ladder of tolerances for the comparison at equal measured error.
  *
@@ -60,7 +62,10 @@ typedef struct options {
   double u[MAX_U];
   int nu;
   int runs;
+  int threads;     /* hoct's build and decodes (CharLS runs on one, as the library does) */
 } options;
+
+static int g_threads = 2; /* options.threads, for the forked measurement and the tables */
 
 /* What the child measures for one (scan, u); sent back through a pipe as plain bytes. */
 typedef struct hoct_row {
@@ -69,7 +74,9 @@ typedef struct hoct_row {
   double t_total, t_build, t_save; /* the fastest run (build + save) and its two parts, s */
   double cpu_total;                /* the least CPU time (user + system) of a run, s */
   double t_first;                  /* the first run (build + save), fresh heap, s */
-  double t_load_decode;            /* load the file + decode, once, s */
+  double t_load_decode;            /* load the file (every sample and node range), once, s */
+  double t_decode;                 /* open the file and decode its samples, fastest run, s */
+  double t_box;                    /* open the file and decode one 64^3 box, fastest run, s */
   long base_kb, peak_kb;           /* child's ru_maxrss at start and after the timed runs */
   hoct_tree_info info;
   int64_t file_bytes;              /* stat of the written .hoct */
@@ -133,10 +140,10 @@ static double sample_at(const void *data, hoct_type type, int64_t i) {
 
 static void usage(FILE *f, const char *argv0) {
   fprintf(f,
-          "usage: %s [--data DIR] [--scans a,b] [--u list] [--runs N] [--quick] [--tmp DIR] "
-          "[DATA_DIR]\n"
+          "usage: %s [--data DIR] [--scans a,b] [--u list] [--runs N] [--quick] [--threads N] "
+          "[--tmp DIR] [DATA_DIR]\n"
           "  defaults: data $HOCT_DATA_DIR or /work/shared/data, scans cthead,tooth,engine,stent,\n"
-          "  u 0,1,2,4,8,16, runs 3; --quick: runs 1, u 0,4,16\n",
+          "  u 0,1,2,4,8,16, runs 3, threads 2; --quick: runs 1, u 0,4,16\n",
           argv0);
 }
 
@@ -191,6 +198,12 @@ static int parse_options(int argc, char **argv, options *o) {
       exit(0);
     } else if (!strcmp(a, "--quick")) {
       quick = 1;
+    } else if (!strcmp(a, "--threads") && has_val) {
+      o->threads = atoi(argv[++i]);
+      if (o->threads < 1 || o->threads > 64) {
+        fprintf(stderr, "--threads: expected 1 .. 64, got '%s'\n", argv[i]);
+        return -1;
+      }
     } else if (!strcmp(a, "--runs") && has_val) {
       char *end;
       long v = strtol(argv[++i], &end, 10);
@@ -215,6 +228,8 @@ static int parse_options(int argc, char **argv, options *o) {
     }
   }
   o->runs = runs > 0 ? runs : quick ? 1 : 3;
+  if (o->threads < 1) o->threads = 2;
+  g_threads = o->threads;
   if (parse_u_list(ulist ? ulist : quick ? "0,4,16" : "0,1,2,4,8,16", o)) {
     fprintf(stderr, "--u: expected a comma-separated list of numbers >= 0 (at most %d)\n", MAX_U);
     return -1;
@@ -234,7 +249,7 @@ static long maxrss_kb(void) {
   return ru.ru_maxrss; /* kilobytes on Linux */
 }
 
-static void hoct_measure(const hoct_volume *vol, double u, int runs, const char *path,
+static void hoct_measure(const hoct_volume *vol, double u, int runs, int threads, const char *path,
                          hoct_row *r) {
   hoct_error err;
   memset(&err, 0, sizeof err);
@@ -242,6 +257,7 @@ static void hoct_measure(const hoct_volume *vol, double u, int runs, const char 
   hoct_build_opts opts;
   hoct_build_opts_init(&opts);
   opts.u = u;
+  opts.threads = threads;
   hoct_tree *t = NULL;
   r->t_total = INFINITY;
   r->cpu_total = INFINITY;
@@ -286,10 +302,38 @@ static void hoct_measure(const hoct_volume *vol, double u, int runs, const char 
   double t3 = now();
   hoct_tree *lt = NULL;
   hoct_volume *dec = NULL;
-  hoct_status st = hoct_tree_load(path, &lt, &err);
-  if (!st) st = hoct_tree_decode(lt, &dec, &err);
+  hoct_status st = hoct_tree_open(path, &lt, &err);
+  if (!st) hoct_tree_set_threads(lt, threads);
+  if (!st) st = hoct_tree_decode_all(lt, &err);
   r->t_load_decode = now() - t3;
+  if (!st) st = hoct_tree_decode(lt, &dec, &err);
   hoct_tree_free(lt);
+  /* the samples alone (what hoct decode writes), and one 64^3 box in the middle: each from
+   * a file just opened */
+  const int64_t *d = vol->dims;
+  const int64_t all0[3] = {0, 0, 0}, all1[3] = {d[0] - 1, d[1] - 1, d[2] - 1};
+  int64_t b0[3], b1[3];
+  for (int a = 0; a < 3; a++) {
+    int64_t len = d[a] < 64 ? d[a] : 64;
+    b0[a] = (d[a] - len) / 2;
+    b1[a] = b0[a] + len - 1;
+  }
+  r->t_decode = r->t_box = INFINITY;
+  for (int run = 0; run < runs && !st; run++)
+    for (int box = 0; box < 2 && !st; box++) {
+      hoct_volume *part = NULL;
+      double t4 = now();
+      st = hoct_tree_open(path, &lt, &err);
+      if (!st) {
+        hoct_tree_set_threads(lt, threads);
+        st = hoct_tree_decode_box(lt, box ? b0 : all0, box ? b1 : all1, &part, &err);
+        hoct_tree_free(lt);
+      }
+      double dt = now() - t4;
+      hoct_volume_free(part);
+      double *best = box ? &r->t_box : &r->t_decode;
+      if (dt < *best) *best = dt;
+    }
   unlink(path);
   if (st) {
     snprintf(r->msg, sizeof r->msg, "load/decode u=%g: %s: %.900s", u, hoct_status_name(st),
@@ -363,7 +407,7 @@ static void hoct_forked(const hoct_volume *vol, double u, int runs, const char *
     close(fd[0]);
     hoct_row cr;
     memset(&cr, 0, sizeof cr);
-    hoct_measure(vol, u, runs, path, &cr);
+    hoct_measure(vol, u, runs, g_threads, path, &cr);
     int bad = write_all(fd[1], &cr, sizeof cr);
     close(fd[1]);
     _exit(bad ? 3 : 0);
@@ -642,28 +686,34 @@ static int jls_measure(const hoct_volume *vol, int near, int runs, row *w) {
 
 /* hoct against JPEG-LS: bytes and speeds, as ratios */
 static void print_jls_table(const char *scan, const row *rows, int nrows) {
-  printf("\n### %s: hoct vs JPEG-LS (CharLS, NEAR = u, slice by slice, one thread)\n\n", scan);
+  printf("\n### %s: hoct (%d threads) vs JPEG-LS (CharLS, NEAR = u, slice by slice, one "
+         "thread)\n\n", scan, g_threads);
   printf("| u | hoct bytes | JPEG-LS bytes | JPEG-LS / hoct bytes | hoct build+save Mvox/s | "
-         "CharLS encode Mvox/s | build / encode | hoct load+decode Mvox/s | CharLS decode "
-         "Mvox/s | decode / decode |\n");
-  printf("|---|---|---|---|---|---|---|---|---|---|\n");
+         "CharLS encode Mvox/s | build / encode | hoct open+decode Mvox/s | CharLS decode "
+         "Mvox/s | decode / decode | hoct load (tree) Mvox/s | open + 64^3 box ms | box / "
+         "decode |\n");
+  printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < nrows; k++) {
     const row *w = &rows[k];
     if (!w->h.ok || !w->have_jls) {
-      printf("| %g | - | - | - | - | - | - | - | - | - |\n", w->u);
+      printf("| %g | - | - | - | - | - | - | - | - | - | - | - | - |\n", w->u);
       continue;
     }
     double vox = (double)w->voxels / 1e6;
-    double hb = vox / w->h.t_total, hd = vox / w->h.t_load_decode;
+    double hb = vox / w->h.t_total, hd = vox / w->h.t_decode, hl = vox / w->h.t_load_decode;
     double je = vox / w->jls_enc_s, jd = vox / w->jls_dec_s;
-    printf("| %g | %lld | %zu | %.3f | %.1f | %.1f | %.2f | %.1f | %.1f | %.2f |\n", w->u,
-           (long long)w->h.file_bytes, w->jls_bytes, (double)w->jls_bytes / (double)w->h.file_bytes,
-           hb, je, hb / je, hd, jd, hd / jd);
-    printf("RESULT tool=hoct bench=volume op=jpegls scan=%s u=%g hoct_bytes=%lld jls_bytes=%zu "
-           "jls_over_hoct=%.4f hoct_build_mvox=%.2f jls_enc_mvox=%.2f hoct_decode_mvox=%.2f "
-           "jls_dec_mvox=%.2f jls_maxerr=%d\n",
-           scan, w->u, (long long)w->h.file_bytes, w->jls_bytes,
-           (double)w->jls_bytes / (double)w->h.file_bytes, hb, je, hd, jd, w->jls_maxerr);
+    printf("| %g | %lld | %zu | %.3f | %.1f | %.1f | %.2f | %.1f | %.1f | %.2f | %.1f | %.1f | "
+           "%.3f |\n",
+           w->u, (long long)w->h.file_bytes, w->jls_bytes,
+           (double)w->jls_bytes / (double)w->h.file_bytes, hb, je, hb / je, hd, jd, hd / jd, hl,
+           1e3 * w->h.t_box, w->h.t_box / w->h.t_decode);
+    printf("RESULT tool=hoct bench=volume op=jpegls scan=%s u=%g threads=%d hoct_bytes=%lld "
+           "jls_bytes=%zu jls_over_hoct=%.4f hoct_build_mvox=%.2f jls_enc_mvox=%.2f "
+           "hoct_decode_mvox=%.2f jls_dec_mvox=%.2f hoct_load_mvox=%.2f box_sec=%.6f "
+           "box_over_decode=%.4f jls_maxerr=%d\n",
+           scan, w->u, g_threads, (long long)w->h.file_bytes, w->jls_bytes,
+           (double)w->jls_bytes / (double)w->h.file_bytes, hb, je, hd, jd, hl, w->h.t_box,
+           w->h.t_box / w->h.t_decode, w->jls_maxerr);
   }
 }
 
@@ -927,13 +977,40 @@ static void print_targets(void) {
       w4 = r;
       snprintf(where4, sizeof where4, "%s u=%g", w->scan, w->u);
     }
-    double sb = w->jls_enc_s / w->h.t_total, sd = w->jls_dec_s / w->h.t_load_decode;
+    double sb = w->jls_enc_s / w->h.t_total, sd = w->jls_dec_s / w->h.t_decode;
     double sw = sb < sd ? sb : sd;
     n6++;
     p6 += sw >= 1;
     if (sw < w6) {
       w6 = sw;
       snprintf(where6, sizeof where6, "%s u=%g (%s)", w->scan, w->u, sb < sd ? "build" : "decode");
+    }
+  }
+  /* 7: decoding >= 100 Mvox/s; 8: open + one 64^3 box <= 5 % of a whole decode; 9: peak
+   * memory of a build (the child holds the input too) <= 2x raw + 64 MiB */
+  int n7 = 0, p7 = 0, p8 = 0, p9 = 0;
+  double w7 = INFINITY, w8 = 0, w9 = 0;
+  char where7[128] = "-", where8[128] = "-", where9[128] = "-";
+  for (int i = 0; i < g_nrows; i++) {
+    const row *w = &g_rows[i];
+    if (!w->h.ok) continue;
+    double mvs = (double)w->voxels / 1e6 / w->h.t_decode, bx = w->h.t_box / w->h.t_decode;
+    double mem = (double)w->h.peak_kb * 1024.0 / (2.0 * (double)w->raw_bytes + 64.0 * 1048576.0);
+    n7++;
+    p7 += mvs >= 100;
+    p8 += bx <= 0.05;
+    p9 += mem <= 1;
+    if (mvs < w7) {
+      w7 = mvs;
+      snprintf(where7, sizeof where7, "%s u=%g", w->scan, w->u);
+    }
+    if (bx > w8) {
+      w8 = bx;
+      snprintf(where8, sizeof where8, "%s u=%g", w->scan, w->u);
+    }
+    if (mem > w9) {
+      w9 = mem;
+      snprintf(where9, sizeof where9, "%s u=%g", w->scan, w->u);
     }
   }
   double med = 0;
@@ -965,6 +1042,20 @@ static void print_targets(void) {
   printf("| build+save and load+decode at least as fast as CharLS encode and decode | %d | %d | "
          "%s | CharLS time / hoct time %.3f | %s |\n",
          n6, p6, where6, n6 ? w6 : 0.0, n6 == 0 ? "not checked" : p6 == n6 ? "PASS" : "FAIL");
+  printf("| open + decode >= 100 Mvox/s (%d threads) | %d | %d | %s | %.1f Mvox/s | %s |\n",
+         g_threads, n7, p7, where7, n7 ? w7 : 0.0,
+         n7 == 0 ? "not checked" : p7 == n7 ? "PASS" : "FAIL");
+  printf("| open + one 64^3 box <= 5 %% of open + decode | %d | %d | %s | %.3f | %s |\n", n7, p8,
+         where8, w8, n7 == 0 ? "not checked" : p8 == n7 ? "PASS" : "FAIL");
+  printf("| build peak RSS <= 2x raw + 64 MiB (input included) | %d | %d | %s | %.3f of the "
+         "bound | %s |\n",
+         n7, p9, where9, w9, n7 == 0 ? "not checked" : p9 == n7 ? "PASS" : "FAIL");
+  printf("RESULT tool=hoct bench=volume op=target name=decode_100mvox checked=%d pass=%d "
+         "worst=%.4g\n", n7, p7, n7 ? w7 : 0.0);
+  printf("RESULT tool=hoct bench=volume op=target name=box_5pct checked=%d pass=%d worst=%.4g\n",
+         n7, p8, w8);
+  printf("RESULT tool=hoct bench=volume op=target name=build_peak checked=%d pass=%d "
+         "worst=%.4g\n", n7, p9, w9);
   printf("RESULT tool=hoct bench=volume op=target name=le_jpegls_bytes checked=%d pass=%d "
          "worst_jls_over_hoct=%.4g median=%.4g\n",
          n4, p4, n4 ? w4 : 0.0, med);

@@ -298,10 +298,19 @@ void hoct_tree_get_info(const hoct_tree *t, hoct_tree_info *in) {
       for (int64_t i = 0; i < lv->count; i++) nt += tree_bit(lv->terminal, i);
       in->metadata_bytes += lv->count * (int64_t)(2 * ts + (size_t)(t->L - l) * es) +
                             2 * (lv->count / 8 + 1);
-    } else {
-      for (int64_t k = 0; k < lv->n[2]; k++)
-        for (int64_t j = 0; j < lv->n[1]; j++)
-          for (int64_t i = 0; i < lv->n[0]; i++) nt += hoct_tree_node_terminal(t, l, i, j, k);
+    } else if (l == 0)
+      nt = 1;
+    else {
+      /* the leaf cells of the active nodes above that are not terminal: their children */
+      const tree_level *p = &t->lv[l - 1];
+      for (int64_t k = 0; k < p->n[2]; k++)
+        for (int64_t j = 0; j < p->n[1]; j++)
+          for (int64_t i = 0; i < p->n[0]; i++) {
+            int64_t pi = tree_node_index(p, i, j, k);
+            if (!tree_bit(p->active, pi) || tree_bit(p->terminal, pi)) continue;
+            nt += (2 * i + 1 < lv->n[0] ? 2 : 1) * (2 * j + 1 < lv->n[1] ? 2 : 1) *
+                  (2 * k + 1 < lv->n[2] ? 2 : 1);
+          }
     }
     in->terminal[l] = nt;
   }
