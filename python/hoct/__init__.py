@@ -5,6 +5,7 @@
     tree = hoct.build(vol, u=4)                # every decoded sample within 4 of the original
     tree.save("scan.hoct")
     back = hoct.load("scan.hoct").decode()     # a Volume: back.array, back.spacing, ...
+    part = hoct.open("scan.hoct").decode_box((0, 0, 0), (63, 63, 63))  # only chunks it needs
     mesh = tree.surface(1500)                  # mesh.vertices (N x 3), mesh.faces (M x 3)
     cut = tree.cut(budget=8 << 20, box=(60, 40, 20, 190, 200, 90))
     for b in cut.bricks(): b.array, b.level, b.error, b.positions
@@ -25,6 +26,7 @@ Threads. Every call into the library releases the GIL (cffi does so around each 
 call), so a decode, build or surface running in one thread lets the others run. Calls that
 take `threads` run the library's own threads too (None: the processors, at most 16, as the CLI).
 """
+import builtins
 import os
 import types
 from collections import namedtuple
@@ -201,7 +203,7 @@ def _is_hoct(path):
     if os.fspath(path).endswith(".hoct"):
         return True
     try:
-        with open(path, "rb") as f:
+        with builtins.open(path, "rb") as f:
             return f.read(8) == _HOCT_MAGIC
     except OSError:
         return False
@@ -273,21 +275,35 @@ def phantom(kind, dims=(64, 64, 64), dtype=None, *, radius=None, ring=None, seed
 
 # ---- the octree ---------------------------------------------------------------------------
 
-def load(path):
-    """Loads a .hoct file."""
+def open(path, *, threads=None):
+    """Opens a .hoct file without decoding it: info and save work at once, decode_box decodes
+    only the chunks a box touches; decode_all (or hoct.load) makes it a loaded tree. threads:
+    for decoding (None: the processors, at most 16)."""
     out = ffi.new("hoct_tree **")
     err = ffi.new("hoct_error *")
-    _check(lib.hoct_tree_load(_path(path), out, err), err)
-    return Tree(ffi.gc(out[0], lib.hoct_tree_free))
+    _check(lib.hoct_tree_open(_path(path), out, err), err)
+    tree = Tree(ffi.gc(out[0], lib.hoct_tree_free))
+    lib.hoct_tree_set_threads(tree._t, _threads(threads))
+    return tree
 
 
-def build(source, u=0.0, *, q=None, level=0, progress=None, **geometry):
+def load(path, *, threads=None):
+    """Loads a .hoct file: every sample decoded (on threads; None: the processors, at most
+    16), with the node ranges and errors that surfaces and cuts need."""
+    tree = open(path, threads=threads)
+    tree.decode_all()
+    return tree
+
+
+def build(source, u=0.0, *, q=None, level=0, progress=None, threads=None, **geometry):
     """Encodes a volume: source is a Volume, a path (read as read() does), or a 3-D array (with
     spacing, origin, direction, space as keywords). Every decoded sample is within u of the
     original (u = 0: lossless). q: the part of u given to corner quantization (None: the
     default, all of u); level: entropy coder effort 1..19 (0: default). progress(step, done)
     is called now and then with done in [0, 1]; returning True cancels (hoct.Error
-    "cancelled"); an exception it raises cancels the build and is raised again."""
+    "cancelled"); an exception it raises cancels the build and is raised again. threads: for
+    coding the corner chunks (None: the processors, at most 16); the file does not depend on
+    it."""
     if isinstance(source, Volume):
         vol = source
     elif isinstance(source, (str, bytes, os.PathLike)):
@@ -301,6 +317,7 @@ def build(source, u=0.0, *, q=None, level=0, progress=None, **geometry):
     if q is not None:
         opts.q = float(q)
     opts.level = int(level)
+    opts.threads = _threads(threads)
     raised = []
     if progress is not None:
         def call(_ctx, step, done):
@@ -331,6 +348,27 @@ class Tree:
         """Saves to a .hoct file, atomically."""
         err = ffi.new("hoct_error *")
         _check(lib.hoct_tree_save(self._t, _path(path), err), err)
+
+    def decode_all(self):
+        """Decodes the rest of an opened tree (nothing to do for a built or loaded one)."""
+        err = ffi.new("hoct_error *")
+        _check(lib.hoct_tree_decode_all(self._t, err), err)
+
+    @property
+    def decoded(self):
+        """True when the tree holds its decoded volume (built, loaded or decode_all'ed)."""
+        return bool(lib.hoct_tree_decoded(self._t))
+
+    def decode_box(self, lo, hi):
+        """The samples of the box lo..hi (index units (x, y, z), inclusive, at least 2 per
+        axis) as a Volume whose origin is the box's first sample; on an opened tree only the
+        chunks the box touches are decoded. Equal to the same box of decode()."""
+        out = ffi.new("hoct_volume **")
+        err = ffi.new("hoct_error *")
+        clo = ffi.new("int64_t[3]", [int(v) for v in lo])
+        chi = ffi.new("int64_t[3]", [int(v) for v in hi])
+        _check(lib.hoct_tree_decode_box(self._t, clo, chi, out, err), err)
+        return _adopt(out[0])
 
     def decode(self):
         """The decoded volume (every sample within the build u of the original)."""

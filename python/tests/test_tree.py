@@ -150,3 +150,26 @@ def test_errors_carry_the_library_message(tmp_path):
     with pytest.raises(hoct.Error) as e:
         hoct.build(nan)
     assert e.value.status == hoct.ERR_DATA
+
+
+def test_open_and_boxes(tmp_path):
+    """An opened file decodes nothing until asked; a box equals the same box of a whole decode
+    (origin at its first sample); threads change neither the file nor the samples."""
+    arr = smooth_field("uint16", shape=(70, 90, 150))
+    p1, p2 = tmp_path / "a.hoct", tmp_path / "b.hoct"
+    hoct.build(arr, u=3, threads=1, spacing=(0.5, 0.25, 2.0), origin=(1, 2, 3)).save(p1)
+    hoct.build(arr, u=3, threads=2, spacing=(0.5, 0.25, 2.0), origin=(1, 2, 3)).save(p2)
+    assert p1.read_bytes() == p2.read_bytes()
+    full = hoct.load(p1, threads=2).decode()
+    tree = hoct.open(p1, threads=2)
+    assert not tree.decoded and tree.info.dims == (150, 90, 70)
+    for lo, hi in [((60, 60, 30), (70, 75, 40)), ((0, 0, 0), (63, 63, 63)),
+                   ((148, 88, 68), (149, 89, 69))]:
+        box = tree.decode_box(lo, hi)
+        want = full.array[lo[2]:hi[2] + 1, lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
+        assert np.array_equal(box.array, want)
+        assert np.allclose(box.origin, full.origin + full.spacing * np.array(lo))
+    tree.decode_all()
+    assert tree.decoded and np.array_equal(tree.decode().array, full.array)
+    with pytest.raises(hoct.Error, match="box"):
+        tree.decode_box((0, 0, 0), (150, 10, 10))
