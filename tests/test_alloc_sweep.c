@@ -1,6 +1,6 @@
 /* test_alloc_sweep: every allocation of a small pipeline made to fail in turn.
  *
- * Each stage (phantom; build; decode; save + load; full surface build + merge + polygons;
+ * Each stage (phantom; build; decode; save + load; open + boxes; full surface build + merge + polygons;
  * adaptive surface; surface encode + decode; surface stored into a .hoct and found again;
  * multiresolution surface; NRRD write + read; MetaImage, VTK, NIfTI and raw read; mesh of a surface + check + PLY; mesh of
  * polygons, relocated, OBJ + STL; cut select + bricks + JSON; the bricks of a larger cut, on
@@ -277,6 +277,32 @@ static hoct_status st_save_load(const fixture *f, int threads, uint64_t *d, hoct
   *d = fnv(tree_digest(t), "", 0);
   hoct_tree_free(t);
   return HOCT_OK;
+}
+
+/* the lazy path: open, two boxes (the second partly decoded by the first), then the rest */
+static hoct_status st_open_box(const fixture *f, int threads, uint64_t *d, hoct_error *err) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/o.hoct", f->dir);
+  hoct_status st = hoct_tree_save(f->tree, path, err);
+  if (st) return st;
+  hoct_tree *t;
+  if ((st = hoct_tree_open(path, &t, err))) return st;
+  hoct_tree_set_threads(t, threads);
+  int64_t dims[3];
+  hoct_tree_shape(t, dims, NULL, NULL);
+  const int64_t lo1[3] = {0, 0, 0}, hi1[3] = {dims[0] / 2, dims[1] / 2, dims[2] / 2};
+  const int64_t lo2[3] = {dims[0] / 3, 1, dims[2] / 4}, hi2[3] = {dims[0] - 1, dims[1] - 2, dims[2] - 1};
+  uint64_t h = FNV0;
+  for (int k = 0; k < 2 && !st; k++) {
+    hoct_volume *v = NULL;
+    st = hoct_tree_decode_box(t, k ? lo2 : lo1, k ? hi2 : hi1, &v, err);
+    if (!st) h = volume_digest(h, v);
+    hoct_volume_free(v);
+  }
+  if (!st) st = hoct_tree_decode_all(t, err);
+  if (!st) *d = fnv(tree_digest(t), &h, sizeof h);
+  hoct_tree_free(t);
+  return st;
 }
 
 static hoct_status st_surface(const fixture *f, int threads, uint64_t *d, hoct_error *err) {
@@ -640,6 +666,7 @@ static const stage STAGES[] = {
     {"build", st_build, 0, 0, 0},
     {"decode", st_decode, 0, 0, 0},
     {"save+load", st_save_load, 0, 0, 0},
+    {"open+box", st_open_box, 1, 0, 0},
     {"surface", st_surface, 1, 0, 1},
     {"adaptive", st_adaptive, 1, 0, 0},
     {"surface-file", st_surface_file, 0, 0, 0},
@@ -662,7 +689,7 @@ static int verbose;
 /* Empties the temporary folder; returns the number of files there other than the stages'
  * outputs (temporaries that a failed write left). */
 static int clean_dir(const char *dir) {
-  static const char *const outputs[] = {"t.hoct", "s.hoct", "m.ply", "m.obj", "m.stl",
+  static const char *const outputs[] = {"t.hoct", "o.hoct", "s.hoct", "m.ply", "m.obj", "m.stl",
                                         "cut.json", "focus.json", "v.nhdr", "v.raw", "v.nrrd",
                                         "bricks"};
   DIR *dp = opendir(dir);

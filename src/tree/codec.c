@@ -806,7 +806,16 @@ static hoct_status ck_alloc(hoct_tree *t, hoct_error *err) {
   hoct_volume_copy_geometry(ck->vol, &t->geom);
   t->written = util_calloc((size_t)n, 1);
   if (ck->vals) ck->di = util_calloc((size_t)n, ck->ct == HOCT_UINT16 ? 2 : 1);
-  if (!t->written || (ck->vals && !ck->di)) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  if (!t->written || (ck->vals && !ck->di)) {
+    /* all or nothing: a later call starts again */
+    hoct_volume_free(ck->vol);
+    ck->vol = NULL;
+    free(t->written);
+    t->written = NULL;
+    free(ck->di);
+    ck->di = NULL;
+    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  }
   ck->dec = ck->vals ? ck->di : ck->vol->data;
   return HOCT_OK;
 }
