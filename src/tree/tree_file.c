@@ -256,16 +256,16 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
   const tree_level *l0 = &t->lv[0];
   if ((uint64_t)l0->count > nbits)
     return inconsistent(t, path, "structure section is too short", err);
-  size_t cap = (size_t)l0->count + 8, n = 0, nn = 0;
-  node3 *cur = util_malloc(cap * sizeof *cur), *next = util_malloc(cap * sizeof *next);
+  /* the active nodes of a level as raster indices (8 bytes each: this list is the walk's
+   * memory), their parents that are not terminal as (i, j, k) */
+  size_t cap = (size_t)l0->count + 8, pcap = 0, n = 0, nn = 0;
+  int64_t *cur = util_malloc(cap * sizeof *cur), *next = util_malloc(cap * sizeof *next);
+  node3 *par = NULL;
   hoct_status st = HOCT_OK;
   if (!cur || !next) st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
-  for (int64_t k = 0; !st && k < l0->n[2]; k++)
-    for (int64_t j = 0; j < l0->n[1]; j++)
-      for (int64_t i = 0; i < l0->n[0]; i++) cur[n++] = (node3){i, j, k};
+  for (int64_t x = 0; !st && x < l0->count; x++) cur[n++] = x;
   for (int l = 0; !st && l < t->L && n > 0; l++) {
-    const tree_level *below = l + 1 < t->L ? &t->lv[l + 1] : NULL;
-    /* the parents that are not terminal, kept in place (in raster order) */
+    const tree_level *lv = &t->lv[l], *below = l + 1 < t->L ? &t->lv[l + 1] : NULL;
     size_t np = 0;
     for (size_t q = 0; q < n; q++) {
       if (used >= nbits) {
@@ -275,25 +275,38 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
       int terminal = (bits[used >> 3] >> (used & 7)) & 1;
       used++;
       term += (uint64_t)terminal;
-      if (!terminal && below) cur[np++] = cur[q];
+      if (terminal || !below) continue;
+      if (np == pcap) {
+        size_t ncap = pcap ? 2 * pcap : 1024;
+        node3 *p = util_realloc(par, ncap * sizeof *p);
+        if (!p) {
+          st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
+          break;
+        }
+        par = p;
+        pcap = ncap;
+      }
+      int64_t x = cur[q];
+      par[np++] = (node3){x % lv->n[0], x / lv->n[0] % lv->n[1], x / (lv->n[0] * lv->n[1])};
     }
     if (st || !below) break;
     /* their children in raster order without a sort: slab by slab of parents (one k), the
      * two child slabs; in each, row by row of parents (one j), the two child rows */
     nn = 0;
     for (size_t s0 = 0, s1; !st && s0 < np; s0 = s1) {
-      for (s1 = s0; s1 < np && cur[s1].k == cur[s0].k; s1++) {}
+      for (s1 = s0; s1 < np && par[s1].k == par[s0].k; s1++) {}
       for (int dz = 0; dz < 2 && !st; dz++) {
-        int64_t kk = 2 * cur[s0].k + dz;
+        int64_t kk = 2 * par[s0].k + dz;
         if (kk >= below->n[2]) continue;
         for (size_t r0 = s0, r1; !st && r0 < s1; r0 = r1) {
-          for (r1 = r0; r1 < s1 && cur[r1].j == cur[r0].j; r1++) {}
+          for (r1 = r0; r1 < s1 && par[r1].j == par[r0].j; r1++) {}
           for (int dy = 0; dy < 2 && !st; dy++) {
-            int64_t jj = 2 * cur[r0].j + dy;
+            int64_t jj = 2 * par[r0].j + dy;
             if (jj >= below->n[1]) continue;
+            const int64_t row = below->n[0] * (jj + below->n[1] * kk);
             for (size_t q = r0; q < r1 && !st; q++)
               for (int dx = 0; dx < 2; dx++) {
-                int64_t ii = 2 * cur[q].i + dx;
+                int64_t ii = 2 * par[q].i + dx;
                 if (ii >= below->n[0]) continue;
                 /* each node below needs a bit of its own */
                 if ((uint64_t)nn >= nbits - used) {
@@ -302,9 +315,9 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
                 }
                 if (nn == cap) {
                   size_t ncap = 2 * cap;
-                  node3 *a = util_realloc(cur, ncap * sizeof *a);
+                  int64_t *a = util_realloc(cur, ncap * sizeof *a);
                   if (a) cur = a;
-                  node3 *b = a ? util_realloc(next, ncap * sizeof *b) : NULL;
+                  int64_t *b = a ? util_realloc(next, ncap * sizeof *b) : NULL;
                   if (b) next = b;
                   if (!a || !b) {
                     st = hoct_fail(err, HOCT_ERR_NOMEM, "%s: out of memory", path);
@@ -312,18 +325,19 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
                   }
                   cap = ncap;
                 }
-                next[nn++] = (node3){ii, jj, kk};
+                next[nn++] = row + ii;
               }
           }
         }
       }
     }
     if (st) break;
-    node3 *tmp = cur;
+    int64_t *tmp = cur;
     cur = next;
     next = tmp;
     n = nn;
   }
+  free(par);
   free(cur);
   free(next);
   if (!st && used != nbits) {
