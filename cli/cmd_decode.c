@@ -38,18 +38,19 @@ static void help(FILE *fp) {
         fp);
 }
 
-/* "x0,y0,z0,x1,y1,z1", integers */
+/* "x0,y0,z0,x1,y1,z1": exactly six integers, no empty field */
 static int parse_box(const char *s, int64_t box[6]) {
-  char buf[256];
-  if (strlen(s) >= sizeof buf) return 0;
-  memcpy(buf, s, strlen(s) + 1);
-  char *save = NULL, *tok = strtok_r(buf, ",", &save);
-  int n = 0;
-  for (; tok && n < 6; tok = strtok_r(NULL, ",", &save)) {
-    if (!cli_parse_int64(tok, &box[n])) return 0;
-    n++;
+  char buf[64];
+  for (int n = 0; n < 6; n++) {
+    const char *end = strchr(s, ',');
+    size_t len = end ? (size_t)(end - s) : strlen(s);
+    if ((n < 5) != (end != NULL) || len == 0 || len >= sizeof buf) return 0;
+    memcpy(buf, s, len);
+    buf[len] = 0;
+    if (!cli_parse_int64(buf, &box[n])) return 0;
+    s = end ? end + 1 : s + len;
   }
-  return n == 6 && !tok;
+  return 1;
 }
 
 int cmd_decode(int argc, char **argv) {

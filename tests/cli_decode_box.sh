@@ -50,7 +50,7 @@ done
 
 # bad boxes: usage errors (2) that name --box; nothing written
 rm -f "$T/bad.nhdr"
-for box in 0,0,0,150,10,10 5,5,5,5,9,9 1,2,3 a,b,c,d,e,f -1,0,0,4,4,4; do
+for box in 0,0,0,150,10,10 5,5,5,5,9,9 1,2,3 a,b,c,d,e,f -1,0,0,4,4,4 0,,0,0,5,5,5 0,0,0,5,5,5, ,0,0,0,5,5,5 0,0,0,5,5,5,5; do
   expect 2 "$HOCT" decode "$T/r1.hoct" --box "$box" -o "$T/bad.nhdr"
   grep -q -- "--box" "$W/err" || fail "--box $box: the message does not name --box: $(cat "$W/err")"
   [ -e "$T/bad.nhdr" ] && fail "--box $box: an output was written"

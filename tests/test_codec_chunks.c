@@ -81,6 +81,7 @@ static void check(const hoct_volume *v, double u, const char *what) {
   double e = hoct_test_max_diff(full, v);
   CHECKF(u > 0 ? e <= u : hoct_test_same_bits(full, v), "%s u=%g: max error %g", what, u, e);
   REQUIRE_OK(hoct_tree_open(p1, &op, &err), err);
+  hoct_tree_set_threads(op, 2); /* the boxes below decode their chunks on 2 threads */
   CHECK(!hoct_tree_decoded(op) && hoct_tree_volume(op) == NULL);
   hoct_tree_info a, b;
   hoct_tree_get_info(l, &a);
@@ -127,7 +128,6 @@ static void check(const hoct_volume *v, double u, const char *what) {
     hoct_volume_free(want);
     hoct_volume_free(got);
   }
-  hoct_tree_set_threads(op, 2);
   REQUIRE_OK(hoct_tree_decode_all(op, &err), err);
   CHECKF(hoct_test_same_bits(hoct_tree_volume(op), full),
          "%s u=%g: decode_all after boxes differs from a load", what, u);
@@ -289,7 +289,10 @@ static void damage(const hoct_volume *v) {
   size_t rest = at;
   for (int k = 0; k < 2; k++) {
     size_t w = 0;
-    uint64_t m[3] = {np[0], k == 0 ? np[1] : np[1] - 1, k == 0 ? (uint64_t)1 << 40 : np[2] + 1};
+    /* one point moved into the inside from a part that has one */
+    uint64_t m[3] = {np[0], np[1], k == 0 ? (uint64_t)1 << 40 : np[2] + 1};
+    if (k == 1 && np[1] > 0) m[1]--;
+    else if (k == 1) m[0]--;
     for (int p = 0; p < 3; p++) put_varint(rec, &w, m[p]);
     memcpy(rec + w, r + rest, rn - rest);
     sec = with_record(s, &c, x, rec, w + rn - rest, &sn);

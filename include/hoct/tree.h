@@ -86,7 +86,9 @@ HOCT_API int hoct_tree_decoded(const hoct_tree *t);
 /* The samples of the box [lo, hi] (inclusive, index units, at least 2 samples per axis) as a
  * new volume whose origin is the box's first sample. On an opened tree only the chunks that
  * the box touches are decoded (and kept for later boxes); the samples equal those of a whole
- * decode. Not safe to call on one tree from two threads at once. */
+ * decode. The first box allocates what a whole decode holds (the volume, one byte per
+ * sample, and for a file of few values their indices): the decoding is lazy, not yet the
+ * memory. Not safe to call on one tree from two threads at once. */
 HOCT_API hoct_status hoct_tree_decode_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                                           hoct_volume **out, hoct_error *err);
 

@@ -10,11 +10,12 @@
  *
  * Chunks: the levels above the nodes of 64 cells (the chunk level) are one stream, chunk 0.
  * Below, each chunk node's points are split three ways by where they lie in its closed box:
- * on an edge of the box, on a face, inside. Every edge and face belongs to one chunk (the one
- * it bounds from below, or the last along the axis), and its stream codes it before its
- * inside, predicting only from points of the same edge, face or box: so a chunk's inside
- * needs only its own stream and its neighbours' edge and face parts, and all chunks of one
- * part decode in parallel. */
+ * on an edge of the box, on a face, inside. Every edge and face belongs to one chunk: the
+ * chunk whose low face or edge it is (the last chunk along an axis also owns its high ones).
+ * A chunk's stream codes its edges, then its faces, then its inside, predicting only from
+ * points of the same edge, face or box: so its inside needs its own stream, the faces of the
+ * chunks one step up each axis and the edges of those one step further, and all chunks' part
+ * p decode in parallel. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -968,7 +969,8 @@ hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3
     util_par_pool_run(pool, n, dec_task, &j);
     for (size_t k = 0; k < n && !st; k++) /* the first damaged chunk, in raster order */
       if (ck->ch[1 + job_chunk(&j, k)].why) st = tree_chunk_fail(t, 1 + job_chunk(&j, k), err);
-    if (!st && p == 3 && ck->vals) util_par_pool_run(pool, n, map_task, &j);
+    /* on one thread: neighbouring closed boxes share their faces */
+    if (!st && p == 3 && ck->vals) util_par_pool_run(NULL, n, map_task, &j);
   }
   if (!st) {
     tree_box clip = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
@@ -992,6 +994,24 @@ hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err) {
 }
 
 const hoct_volume *tree_codec_partial(const hoct_tree *t) { return t->ck ? t->ck->vol : NULL; }
+
+const char *tree_codec_path(const hoct_tree *t) { return t->ck ? t->ck->what : NULL; }
+
+void tree_codec_reset(hoct_tree *t) {
+  tree_chunks *ck = t->ck;
+  if (!ck) return;
+  for (int64_t x = 0; x < ck->n; x++) {
+    ck->ch[x].done = 0;
+    ck->ch[x].checked = 0;
+    memset(&ck->ch[x].d, 0, sizeof ck->ch[x].d);
+  }
+  hoct_volume_free(ck->vol);
+  ck->vol = NULL;
+  free(ck->di);
+  ck->di = NULL;
+  free(t->written);
+  t->written = NULL;
+}
 
 /* ---- encoding entry ---------------------------------------------------------------------- */
 

@@ -524,7 +524,7 @@ static hoct_status finish_decoded(hoct_tree *t, hoct_error *err) {
 
 /* Every message names the file ("out of memory for the octree" of tree.c does not). */
 static hoct_status name_file(hoct_status st, const char *path, hoct_error *err) {
-  if (st && err && strncmp(err->msg, path, strlen(path)) != 0) {
+  if (st && err && path && strncmp(err->msg, path, strlen(path)) != 0) {
     char tmp[HOCT_ERROR_MSG_MAX];
     memcpy(tmp, err->msg, sizeof tmp);
     hoct_fail(err, st, "%s: %.400s", path, tmp);
@@ -611,12 +611,13 @@ hoct_status hoct_tree_decode_all(hoct_tree *t, hoct_error *err) {
   if (!st) {
     tree_chunks_free(t->ck);
     t->ck = NULL;
-  } else if (t->decoded) {
-    /* a tree whose decode failed holds no volume, as before it */
-    hoct_volume_free(t->decoded);
-    t->decoded = NULL;
+    return HOCT_OK;
   }
-  return st;
+  /* a tree whose decode failed holds no volume, as before it, and no half-done chunks */
+  hoct_volume_free(t->decoded);
+  t->decoded = NULL;
+  tree_codec_reset(t);
+  return name_file(st, tree_codec_path(t), err);
 }
 
 hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
@@ -642,7 +643,7 @@ hoct_status hoct_tree_decode_box(hoct_tree *t, const int64_t lo[3], const int64_
   const hoct_volume *src = t->decoded;
   if (!src) {
     hoct_status st = tree_codec_box(t, lo, hi, err);
-    if (st) return st;
+    if (st) return name_file(st, tree_codec_path(t), err);
     src = tree_codec_partial(t);
   }
   const int64_t dims[3] = {hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};

@@ -95,6 +95,10 @@ hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err);
 hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                            hoct_error *err);
 const hoct_volume *tree_codec_partial(const hoct_tree *t);
+/* The file an opened tree came from (NULL for a built one). */
+const char *tree_codec_path(const hoct_tree *t);
+/* Forgets every decoded chunk (after a decode that could not be finished). */
+void tree_codec_reset(hoct_tree *t);
 /* The error naming record x of the corner chunks (0: the levels above them) and its damage. */
 hoct_status tree_chunk_fail(const hoct_tree *t, int64_t x, hoct_error *err);
 void tree_chunks_free(tree_chunks *ck);
