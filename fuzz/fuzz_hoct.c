@@ -4,7 +4,11 @@
  *            == 1   its checksums recomputed first (fuzz_hoct_fix mode 1), so that mutations
  *                   inside META, STRU, ERRS, CORN and SURF reach their readers
  *            >= 2   its table laid out again as well (fuzz_hoct_fix mode 2)
- * Then: hoct_tree_load and, when it loads, the info, a decode and node queries; every SURF
+ * Then the lazy path: hoct_tree_open, zero to two small boxes with hoct_tree_decode_box
+ * (byte 0 bits 3..4: how many; where and how big from a hash of the input, inside the dims),
+ * then hoct_tree_decode_all (bit 2: on 2 threads); a box that decodes must equal the same
+ * samples of the whole decode, else abort(). When it decodes: the info, a decode and node
+ * queries (the same as for hoct_tree_load, which is open + decode_all); every SURF
  * section is given to hoct_hsurface_decode (and, decoded, turned into polygons and a mesh)
  * and looked up with hoct_hsurface_load by its own key, against the loaded tree.
  * Files whose META declares more than 2^21 samples are not loaded (a valid file of that size
@@ -82,6 +86,62 @@ static void use_tree(const hoct_tree *t) {
   }
 }
 
+/* Up to two boxes of 2..9 samples an axis inside the dims, placed by h. */
+#define MAX_BOXES 2
+typedef struct box {
+  int64_t lo[3], hi[3];
+  hoct_volume *v; /* decoded, or NULL */
+} box;
+
+static uint64_t fnv1a(const uint8_t *p, size_t n) {
+  uint64_t h = 1469598103934665603ull;
+  for (size_t i = 0; i < n; i++) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
+
+static int decode_boxes(hoct_tree *t, int nbox, uint64_t h, box *b) {
+  int64_t dims[3];
+  hoct_tree_shape(t, dims, NULL, NULL);
+  for (int a = 0; a < 3; a++)
+    if (dims[a] < 2) return 0;
+  for (int i = 0; i < nbox; i++) {
+    for (int a = 0; a < 3; a++) {
+      int64_t room = dims[a] < 9 ? dims[a] : 9;
+      int64_t len = 2 + (int64_t)(h % (uint64_t)(room - 1));
+      h = h * 6364136223846793005ull + 1442695040888963407ull;
+      b[i].lo[a] = (int64_t)((h >> 17) % (uint64_t)(dims[a] - len + 1));
+      b[i].hi[a] = b[i].lo[a] + len - 1;
+      h = h * 6364136223846793005ull + 1442695040888963407ull;
+    }
+    hoct_error err;
+    b[i].v = NULL;
+    if (hoct_tree_decode_box(t, b[i].lo, b[i].hi, &b[i].v, &err) != HOCT_OK) {
+      if (b[i].v) abort();
+      continue;
+    }
+    if (!b[i].v) abort();
+    for (int a = 0; a < 3; a++)
+      if (b[i].v->dims[a] != b[i].hi[a] - b[i].lo[a] + 1) abort();
+  }
+  return nbox;
+}
+
+/* A box that decoded holds the samples of the whole decode. */
+static void check_box(const box *b, const hoct_volume *tv) {
+  if (!b->v) return;
+  if (b->v->type != tv->type) abort();
+  size_t ts = hoct_type_size(tv->type);
+  const uint8_t *src = tv->data, *got = b->v->data;
+  size_t row = (size_t)b->v->dims[0] * ts;
+  for (int64_t k = 0; k < b->v->dims[2]; k++)
+    for (int64_t j = 0; j < b->v->dims[1]; j++) {
+      size_t at = (((size_t)(b->lo[2] + k) * (size_t)tv->dims[1] + (size_t)(b->lo[1] + j)) *
+                       (size_t)tv->dims[0] + (size_t)b->lo[0]) * ts;
+      size_t bt = ((size_t)k * (size_t)b->v->dims[1] + (size_t)j) * row;
+      if (memcmp(src + at, got + bt, row) != 0) abort();
+    }
+}
+
 static void use_surface(const hoct_hsurface *s, const hoct_tree *t) {
   hoct_surface_stats st;
   hoct_hsurface_get_stats(s, &st);
@@ -118,10 +178,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   hoct_tree *t = NULL;
   hoct_error err;
-  hoct_status st = hoct_tree_load(p, &t, &err);
+  hoct_status st = hoct_tree_open(p, &t, &err);
   if (st == HOCT_OK) {
     if (!t) abort();
-    use_tree(t);
+    box b[MAX_BOXES];
+    int nbox = (data[0] >> 3) & 3;
+    nbox = decode_boxes(t, nbox > MAX_BOXES ? MAX_BOXES : nbox, fnv1a(data, size), b);
+    if (data[0] & 4) hoct_tree_set_threads(t, 2);
+    if (hoct_tree_decode_all(t, &err) == HOCT_OK) {
+      if (!hoct_tree_decoded(t) || !hoct_tree_volume(t)) abort();
+      for (int i = 0; i < nbox; i++) check_box(&b[i], hoct_tree_volume(t));
+      use_tree(t);
+    } else {
+      /* the surfaces below are looked up without the tree (it holds no volume) */
+      hoct_tree_free(t);
+      t = NULL;
+    }
+    for (int i = 0; i < nbox; i++) hoct_volume_free(b[i].v);
   } else if (t) {
     abort();
   }

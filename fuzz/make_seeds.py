@@ -102,6 +102,18 @@ for i, (base, typ, dims) in enumerate(vols[:5]):
             put("hoct", f"t{i}_{u}.m{m}", bytes([m]) + plain)
             put("hoct", f"t{i}_{u}s.m{m}", bytes([m]) + with_surf)
 
+# .hoct of several corner chunks (a dimension over 65 samples: the chunk level is below the
+# root), so that hoct_tree_decode_box decodes some chunks and not others; byte 0 also asks
+# for two boxes (bits 3..4) and, in mode 1, a decode on 2 threads (bit 2)
+for i, (kind, typ, dims, u) in enumerate([("sphere", "uint8", "70,5,4", "0"),
+                                          ("marschner-lobb", "int16", "67,9,66", "40"),
+                                          ("torus", "uint16", "5,130,3", "0")]):
+    base = os.path.join(tmp, f"c{i}")
+    run("phantom", kind, "-o", base + ".nrrd", "--dims", dims, "--type", typ)
+    run("build", base + ".nrrd", "-u", u, "-o", base + ".hoct")
+    for m in range(3):
+        put("hoct", f"c{i}.m{m}", bytes([m | 0x10 | (4 if m == 1 else 0)]) + rd(base + ".hoct"))
+
 # NIfTI, MetaImage, VTK: the good files of tests/bad are the seeds (above), plus variants
 ok = rd(os.path.join(bad, "ok.mha"))
 put("mha", "ok_z.mha", ok)  # the reader's own good case; zlib seeds come from mha_z*.mha
