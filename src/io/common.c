@@ -345,3 +345,22 @@ void io_layout_free(io_layout *l) {
   free(l->datapath);
   l->datapath = NULL;
 }
+
+hoct_status io_read_layout(const char *path, io_layout *l, const hoct_read_opts *opts,
+                           hoct_volume **out, hoct_error *err) {
+  hoct_volume *v = NULL;
+  hoct_status st = hoct_volume_create(l->dims, l->type, &v, err);
+  if (!st)
+    st = io_read_block(path, l->datapath, l->offset, l->zlib, v->data,
+                       l->bytes, err);
+  size_t ts = hoct_type_size(l->type);
+  if (!st && ts > 1 && l->big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
+  if (!st) st = io_finish(v, path, &l->g, opts, err);
+  io_layout_free(l);
+  if (st) {
+    hoct_volume_free(v);
+    return st;
+  }
+  *out = v;
+  return HOCT_OK;
+}

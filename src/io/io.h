@@ -86,6 +86,10 @@ typedef struct io_layout {
   io_geom g;
 } io_layout;
 void io_layout_free(io_layout *l);
+/* The samples a binary layout describes (a raw, NRRD or MetaImage file), read whole, put in
+ * host byte order and finished (io_finish); frees *l either way. */
+hoct_status io_read_layout(const char *path, io_layout *l, const hoct_read_opts *opts,
+                           hoct_volume **out, hoct_error *err);
 
 /* The header halves: parse and bound the header, fill *l (free it with io_layout_free). */
 hoct_status io_raw_layout(const char *path, const hoct_raw_desc *d, io_layout *l,

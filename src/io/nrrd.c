@@ -279,19 +279,7 @@ hoct_status io_read_nrrd(const char *path, const hoct_read_opts *opts, hoct_volu
                          hoct_error *err) {
   io_layout l;
   hoct_status st = io_nrrd_layout(path, &l, err);
-  if (st) return st;
-  hoct_volume *v = NULL;
-  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto done;
-  if ((st = io_read_block(path, l.datapath, l.offset, l.zlib, v->data, l.bytes, err))) goto done;
-  size_t ts = hoct_type_size(l.type);
-  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
-  if ((st = io_finish(v, path, &l.g, opts, err))) goto done;
-  *out = v;
-  v = NULL;
-done:
-  hoct_volume_free(v);
-  io_layout_free(&l);
-  return st;
+  return st ? st : io_read_layout(path, &l, opts, out, err);
 }
 
 /* ---- writing ------------------------------------------------------------------------- */

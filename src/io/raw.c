@@ -46,18 +46,5 @@ hoct_status io_read_raw(const char *path, const hoct_read_opts *opts, hoct_volum
                         hoct_error *err) {
   io_layout l;
   hoct_status st = io_raw_layout(path, opts->raw, &l, err);
-  if (st) return st;
-  hoct_volume *v = NULL;
-  if ((st = hoct_volume_create(l.dims, l.type, &v, err))) goto fail;
-  if ((st = io_read_block(path, path, l.offset, 0, v->data, l.bytes, err))) goto fail;
-  size_t ts = hoct_type_size(l.type);
-  if (ts > 1 && l.big != io_host_big()) io_swap(v->data, hoct_volume_count(v), ts);
-  if ((st = io_finish(v, path, &l.g, opts, err))) goto fail;
-  io_layout_free(&l);
-  *out = v;
-  return HOCT_OK;
-fail:
-  io_layout_free(&l);
-  hoct_volume_free(v);
-  return st;
+  return st ? st : io_read_layout(path, &l, opts, out, err);
 }

@@ -119,6 +119,16 @@ static size_t face_of(const hoct_mesh *m, int polys, size_t f, const uint32_t **
   return m->poly_off[f + 1] - m->poly_off[f];
 }
 
+/* The corners of all faces written: the length of a VTK connectivity array. */
+static size_t face_corners(const hoct_mesh *m, int polys) {
+  size_t nf = polys ? m->npolys : m->ntris, total = 0;
+  for (size_t f = 0; f < nf; f++) {
+    const uint32_t *idx;
+    total += face_of(m, polys, f, &idx);
+  }
+  return total;
+}
+
 int mesh_vtk_wide(hoct_mesh_format fmt, uint64_t nfaces, uint64_t ncorners) {
   uint64_t top = fmt == HOCT_MESH_VTK ? nfaces + ncorners : ncorners;
   return top > INT32_MAX;
@@ -129,11 +139,7 @@ int mesh_vtk_wide(hoct_mesh_format fmt, uint64_t nfaces, uint64_t ncorners) {
  * OFFSETS and CONNECTIVITY arrays of vtktypeint64, which VTK reads since 9.0). */
 static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
                       const char *space, int wide) {
-  size_t nf = polys ? m->npolys : m->ntris, total = 0;
-  for (size_t f = 0; f < nf; f++) {
-    const uint32_t *idx;
-    total += face_of(m, polys, f, &idx);
-  }
+  size_t nf = polys ? m->npolys : m->ntris, total = face_corners(m, polys);
   wide = wide || mesh_vtk_wide(HOCT_MESH_VTK, nf, total);
   wprintf_(w, "# vtk DataFile Version %s\nhoct mesh: world coordinates, %s\nBINARY\n"
               "DATASET POLYDATA\nPOINTS %zu float\n", wide ? "5.1" : "4.2", space, m->nverts);
@@ -178,11 +184,7 @@ static void write_vtk(wbuf *w, const hoct_mesh *m, int polys, int normals, int f
  * connectivity and offsets are Int32 while every offset fits one, else Int64. */
 static void write_vtp(wbuf *w, const hoct_mesh *m, int polys, int normals, int flip,
                       const char *space, int wide) {
-  size_t nf = polys ? m->npolys : m->ntris, total = 0;
-  for (size_t f = 0; f < nf; f++) {
-    const uint32_t *idx;
-    total += face_of(m, polys, f, &idx);
-  }
+  size_t nf = polys ? m->npolys : m->ntris, total = face_corners(m, polys);
   wide = wide || mesh_vtk_wide(HOCT_MESH_VTP, nf, total);
   const char *itype = wide ? "Int64" : "Int32";
   uint64_t isz = wide ? 8 : 4;

@@ -282,6 +282,29 @@ static void global_region(const hoct_tree *t, int l, cx_region *rg) {
   rg->nr = 1;
 }
 
+/* The nodes (size s, n per axis) whose closed boxes meet [lo, hi] along one axis. */
+static void nodes_meeting(int64_t lo, int64_t hi, int64_t s, int64_t n, int64_t *r0, int64_t *r1) {
+  *r0 = (lo + s - 1) / s - 1;
+  if (*r0 < 0) *r0 = 0;
+  *r1 = hi / s;
+  if (*r1 > n - 1) *r1 = n - 1;
+}
+
+/* A box of chunks: the first per axis and how many; task k of a parallel run over it is its
+ * k-th chunk in raster order. */
+typedef struct ck_span {
+  int64_t c0[3], m[3];
+} ck_span;
+
+static size_t span_count(const ck_span *sp) { return (size_t)(sp->m[0] * sp->m[1] * sp->m[2]); }
+
+static int64_t span_chunk(const hoct_tree *t, const ck_span *sp, size_t task) {
+  const int64_t *n = t->lv[chunk_level(t)].n;
+  int64_t i = (int64_t)task % sp->m[0], j = (int64_t)task / sp->m[0] % sp->m[1],
+          k = (int64_t)task / (sp->m[0] * sp->m[1]);
+  return sp->c0[0] + i + n[0] * (sp->c0[1] + j + n[1] * (sp->c0[2] + k));
+}
+
 /* The most points chunk 0 can code: the corners of the chunk level's nodes. */
 static int64_t global_room(const hoct_tree *t) {
   const tree_level *lv = &t->lv[chunk_level(t)];
@@ -899,34 +922,17 @@ static void map_lattice(hoct_tree *t) {
       }
 }
 
-/* Decoding part p of the chunks in an index box, in parallel. */
+/* Decoding part p of a span of chunks, in parallel. */
 typedef struct dec_job {
   hoct_tree *t;
   int p;
-  int64_t c0[3], m[3]; /* the box's first chunk and its chunks per axis */
+  ck_span sp;
 } dec_job;
-
-static int64_t job_chunk(const dec_job *j, size_t task) {
-  const int64_t *n = j->t->lv[j->t->ck->c].n;
-  int64_t i = (int64_t)task % j->m[0], jj = (int64_t)task / j->m[0] % j->m[1],
-          k = (int64_t)task / (j->m[0] * j->m[1]);
-  return j->c0[0] + i + n[0] * (j->c0[1] + jj + n[1] * (j->c0[2] + k));
-}
 
 static void dec_task(void *ctx, size_t task, int worker) {
   (void)worker;
   dec_job *j = ctx;
-  decode_part(j->t, j->t->ck, 1 + job_chunk(j, task), j->p);
-}
-
-/* Index values into samples over the closed boxes of a job's chunks. */
-static void map_task(void *ctx, size_t task, int worker) {
-  (void)worker;
-  dec_job *j = ctx;
-  int64_t lo[3], hi[3];
-  int last[3];
-  chunk_box(j->t, job_chunk(j, task), lo, hi, last);
-  map_values(j->t, lo, hi);
+  decode_part(j->t, j->t->ck, 1 + span_chunk(j->t, &j->sp, task), j->p);
 }
 
 static void fill_clipped(hoct_tree *t, hoct_volume *d, util_par_pool *pool, const tree_box *clip);
@@ -948,29 +954,34 @@ hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3
    * each part p of a chunk reads parts p - 1 of its upper neighbours */
   const tree_level *lv = &t->lv[ck->c];
   const int64_t s = lv->size;
-  const int closed = t->geom.type == HOCT_FLOAT32;
   int64_t c0[3], c1[3];
   for (int a = 0; a < 3; a++) {
-    c0[a] = closed ? (lo[a] + s - 1) / s - 1 : lo[a] / s;
-    if (c0[a] < 0) c0[a] = 0;
-    c1[a] = closed ? hi[a] / s : (hi[a] + s - 1) / s - 1;
-    if (c1[a] > lv->n[a] - 1) c1[a] = lv->n[a] - 1;
+    /* an inside (i s, (i + 1) s) meets [lo, hi] where a closed box meets [lo + 1, hi - 1] */
+    if (t->geom.type == HOCT_FLOAT32) nodes_meeting(lo[a], hi[a], s, lv->n[a], &c0[a], &c1[a]);
+    else nodes_meeting(lo[a] + 1, hi[a] - 1, s, lv->n[a], &c0[a], &c1[a]);
   }
   util_par_pool *pool = t->threads > 1 ? util_par_pool_new(t->threads) : NULL;
   for (int p = 1; p <= 3 && !st; p++) {
-    dec_job j = {t, p, {0, 0, 0}, {0, 0, 0}};
-    size_t n = 1;
+    dec_job j = {t, p, {{0, 0, 0}, {0, 0, 0}}};
     for (int a = 0; a < 3; a++) {
       int64_t e1 = c1[a] + (3 - p);
-      j.c0[a] = c0[a];
-      j.m[a] = (e1 > lv->n[a] - 1 ? lv->n[a] - 1 : e1) - j.c0[a] + 1;
-      n *= (size_t)j.m[a];
+      j.sp.c0[a] = c0[a];
+      j.sp.m[a] = (e1 > lv->n[a] - 1 ? lv->n[a] - 1 : e1) - c0[a] + 1;
     }
+    size_t n = span_count(&j.sp);
     util_par_pool_run(pool, n, dec_task, &j);
-    for (size_t k = 0; k < n && !st; k++) /* the first damaged chunk, in raster order */
-      if (ck->ch[1 + job_chunk(&j, k)].why) st = tree_chunk_fail(t, 1 + job_chunk(&j, k), err);
-    /* on one thread: neighbouring closed boxes share their faces */
-    if (!st && p == 3 && ck->vals) util_par_pool_run(NULL, n, map_task, &j);
+    for (size_t k = 0; k < n && !st; k++) { /* the first damaged chunk, in raster order */
+      int64_t x = span_chunk(t, &j.sp, k);
+      if (ck->ch[1 + x].why) st = tree_chunk_fail(t, 1 + x, err);
+      /* index values into samples over the chunks' closed boxes, on this thread:
+       * neighbouring boxes share their faces */
+      if (!st && p == 3 && ck->vals) {
+        int64_t blo[3], bhi[3];
+        int last[3];
+        chunk_box(t, x, blo, bhi, last);
+        map_values(t, blo, bhi);
+      }
+    }
   }
   if (!st) {
     tree_box clip = {lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]};
@@ -980,10 +991,9 @@ hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3
   return st;
 }
 
-hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err) {
+hoct_status tree_codec_decode_all(hoct_tree *t, hoct_error *err) {
   const int64_t lo[3] = {0, 0, 0},
                 hi[3] = {t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
-  t->threads = threads;
   hoct_status st = tree_codec_box(t, lo, hi, err);
   if (st) return st;
   t->decoded = t->ck->vol;
@@ -1130,12 +1140,7 @@ static void fill_box(hoct_tree *t, hoct_volume *d, const tree_box *clip) {
     const tree_level *lv = &t->lv[l];
     const int64_t s = lv->size;
     int64_t r0[3], r1[3];
-    for (int a = 0; a < 3; a++) {
-      r0[a] = (cl[a] + s - 1) / s - 1;
-      if (r0[a] < 0) r0[a] = 0;
-      r1[a] = ch[a] / s;
-      if (r1[a] > lv->n[a] - 1) r1[a] = lv->n[a] - 1;
-    }
+    for (int a = 0; a < 3; a++) nodes_meeting(cl[a], ch[a], s, lv->n[a], &r0[a], &r1[a]);
     for (int64_t k = r0[2]; k <= r1[2]; k++)
       for (int64_t j = r0[1]; j <= r1[1]; j++)
         for (int64_t i = r0[0]; i <= r1[0]; i++) {
@@ -1156,7 +1161,7 @@ typedef struct fill_job {
   hoct_tree *t;
   hoct_volume *d;
   tree_box clip;
-  int64_t c0[3], m[3]; /* the chunks in clip: the first, and how many per axis */
+  ck_span sp; /* the chunks in clip */
 } fill_job;
 
 /* the inside of one chunk (its closed box less its faces) within the clip: no other
@@ -1164,13 +1169,9 @@ typedef struct fill_job {
 static void fill_task(void *ctx, size_t task, int worker) {
   (void)worker;
   fill_job *j = ctx;
-  const int64_t *n = j->t->lv[chunk_level(j->t)].n;
-  int64_t x = j->c0[0] + (int64_t)task % j->m[0] +
-              n[0] * (j->c0[1] + (int64_t)task / j->m[0] % j->m[1] +
-                      n[1] * (j->c0[2] + (int64_t)task / (j->m[0] * j->m[1])));
   int64_t lo[3], hi[3];
   int last[3];
-  chunk_box(j->t, x, lo, hi, last);
+  chunk_box(j->t, span_chunk(j->t, &j->sp, task), lo, hi, last);
   const tree_box *c = &j->clip;
   tree_box b = {lo[0] + 1 > c->x0 ? lo[0] + 1 : c->x0, lo[1] + 1 > c->y0 ? lo[1] + 1 : c->y0,
                 lo[2] + 1 > c->z0 ? lo[2] + 1 : c->z0, hi[0] - 1 < c->x1 ? hi[0] - 1 : c->x1,
@@ -1183,17 +1184,15 @@ static void fill_clipped(hoct_tree *t, hoct_volume *d, util_par_pool *pool, cons
   const tree_level *lv = &t->lv[chunk_level(t)];
   const int64_t s = lv->size;
   const int64_t cl[3] = {clip->x0, clip->y0, clip->z0}, ch[3] = {clip->x1, clip->y1, clip->z1};
-  fill_job j = {t, d, *clip, {0, 0, 0}, {0, 0, 0}};
-  size_t n = 1;
+  fill_job j = {t, d, *clip, {{0, 0, 0}, {0, 0, 0}}};
   for (int a = 0; a < 3; a++) {
-    j.c0[a] = cl[a] / s;
+    j.sp.c0[a] = cl[a] / s;
     int64_t e = ch[a] / s < lv->n[a] - 1 ? ch[a] / s : lv->n[a] - 1;
-    j.m[a] = e - j.c0[a] + 1;
-    n *= (size_t)j.m[a];
+    j.sp.m[a] = e - j.sp.c0[a] + 1;
   }
-  util_par_pool_run(pool, n, fill_task, &j);
+  util_par_pool_run(pool, span_count(&j.sp), fill_task, &j);
   for (int a = 0; a < 3; a++)
-    for (int64_t p = j.c0[a] * s;; p += s) {
+    for (int64_t p = j.sp.c0[a] * s;; p += s) {
       int64_t q = p > t->geom.dims[a] - 1 ? t->geom.dims[a] - 1 : p;
       if (q > ch[a]) break;
       if (q >= cl[a]) {

@@ -606,7 +606,7 @@ int hoct_tree_decoded(const hoct_tree *t) { return t->decoded != NULL; }
 hoct_status hoct_tree_decode_all(hoct_tree *t, hoct_error *err) {
   if (t->decoded) return HOCT_OK;
   if (!t->ck) return hoct_fail(err, HOCT_ERR_ARG, "the tree has no corner chunks to decode");
-  hoct_status st = tree_codec_decode_all(t, t->threads, err);
+  hoct_status st = tree_codec_decode_all(t, err);
   if (!st) st = finish_decoded(t, err);
   if (!st) {
     tree_chunks_free(t->ck);
@@ -623,7 +623,7 @@ hoct_status hoct_tree_decode_all(hoct_tree *t, hoct_error *err) {
 hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_error *err) {
   hoct_status st = hoct_tree_open(path, out, err);
   if (st) return st;
-  st = name_file(hoct_tree_decode_all(*out, err), path, err);
+  st = hoct_tree_decode_all(*out, err); /* its messages name the file */
   if (st) {
     hoct_tree_free(*out);
     *out = NULL;

@@ -86,12 +86,12 @@ hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err);
 /* Corner coding (codec.c). encode: fills t->decoded's corner samples, the sec_corners
  * payload and stored_samples, given the cut, on up to `threads` threads (the same bytes for
  * any count). open: reads the section's header and chunk table (data must outlive t); then
- * decode_all decodes every chunk and fills t->decoded (tree_fill), or box decodes the chunks
+ * decode_all decodes every chunk (on t->threads) into t->decoded, or box decodes the chunks
  * a box [lo, hi] needs and fills that box of tree_codec_partial. */
 hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads, hoct_error *err);
 hoct_status tree_codec_open(hoct_tree *t, const unsigned char *data, size_t n, const char *what,
                             hoct_error *err);
-hoct_status tree_codec_decode_all(hoct_tree *t, int threads, hoct_error *err);
+hoct_status tree_codec_decode_all(hoct_tree *t, hoct_error *err);
 hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                            hoct_error *err);
 const hoct_volume *tree_codec_partial(const hoct_tree *t);
