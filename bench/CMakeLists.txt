@@ -23,6 +23,16 @@ add_executable(bench_slabs bench_slabs.c)
 target_compile_definitions(bench_slabs PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
 target_link_libraries(bench_slabs PRIVATE hoct ZLIB::ZLIB m)
 
+# bench_large: issue 16's large-volume builds (unbounded, --memory, MPI) and a surface, each a
+# child run of the hoct program, which it finds beside itself (../hoct) or at the built path.
+add_executable(bench_large bench_large.c)
+target_compile_definitions(bench_large PRIVATE _POSIX_C_SOURCE=200809L _DEFAULT_SOURCE)
+target_link_libraries(bench_large PRIVATE m)
+if(TARGET hoct-cli)
+  target_compile_definitions(bench_large PRIVATE HOCT_BENCH_HOCT="$<TARGET_FILE:hoct-cli>")
+  add_dependencies(bench_large hoct-cli)
+endif()
+
 # Benchmarks. bench_volume: the volume encoding (build, .hoct size, errors) against ZFP 1.0
 # fixed-accuracy compression, both measured in the same run (see bench/README.md).
 find_path(ZFP_INCLUDE_DIR zfp.h)
