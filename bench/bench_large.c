@@ -195,6 +195,26 @@ static void read_tail(const char *log, char *out, size_t cap) {
 
 /* Runs argv (argv[0] a path, or a name looked up in PATH) with stdout and stderr into log;
  * `opt`, if not NULL, is the option whose refusal is recognised as "not in this hoct". */
+/* read + build + save seconds from hoct build --json's report in log; 0 if absent */
+static double json_build_secs(const char *log) {
+  FILE *f = fopen(log, "r");
+  if (!f) return 0;
+  static char buf[1 << 16];
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = 0;
+  const char *sec = strstr(buf, "\"seconds\"");
+  if (!sec) return 0;
+  double sum = 0;
+  static const char *keys[] = {"\"read\":", "\"build\":", "\"save\":"};
+  for (int i = 0; i < 3; i++) {
+    const char *k = strstr(sec, keys[i]);
+    if (!k) return 0;
+    sum += atof(k + strlen(keys[i]));
+  }
+  return sum;
+}
+
 static void run_child(char *const argv[], const char *log, const char *opt, result *r) {
   memset(r, 0, sizeof *r);
   fflush(stdout), fflush(stderr);
@@ -482,8 +502,9 @@ int main(int argc, char **argv) {
     printf("WARNING: %.0f MiB of memory available; the unbounded build needs about 4 to 5 x "
            "the raw volume (%.0f MiB)\n", avail_mib, 5 * raw_bytes / MIB);
   printf("runs per row: %d (least wall time, largest peak RSS); files in %s\n", runs, dir);
-  printf("peer: the unbounded build in the same run; the wall time is the whole hoct command "
-         "(read, build, save, and the read-back check it does)\n\n");
+  printf("peer: the unbounded build in the same run; its time is the read, build and save of "
+         "its --json report (not the read-back check it then does, which a bounded build "
+         "skips); its peak RSS includes that check. Other rows: the whole command\n\n");
 
   fprintf(stderr, "bench_large: writing the volume %s ...\n", nhdr);
   double t0 = now();
@@ -507,7 +528,8 @@ int main(int argc, char **argv) {
   ur->same = -2;
   ur->secs = INFINITY;
   for (int rep = 0; rep < runs; rep++) {
-    char *av[] = {(char *)hoct, "build", nhdr, "-u", us, "-o", unb, "--threads", ts, NULL};
+    char *av[] = {(char *)hoct, "build", nhdr, "-u", us, "-o", unb, "--threads", ts, "--json",
+                  NULL};
     result r;
     fprintf(stderr, "bench_large: %s (run %d) ...\n", ur->name, rep + 1);
     remove(unb);
@@ -517,7 +539,10 @@ int main(int argc, char **argv) {
       remove(nhdr), remove(raw), remove(unb), remove(log);
       return 1;
     }
-    ur->secs = fmin(ur->secs, r.secs);
+    /* the command's read, build and save, without the decode and compare it adds to check
+     * the file (the bounded build does not decode back) */
+    double own = json_build_secs(log);
+    ur->secs = fmin(ur->secs, own > 0 ? own : r.secs);
     ur->rss_mib = fmax(ur->rss_mib, r.rss_mib);
   }
   ur->state = ROW_RAN;

@@ -81,6 +81,8 @@ typedef struct cli_read {
 int cli_read_option(cli_read *r, int opt, const char *arg, const char *cmd);
 /* Checks the combination; CLI_OK or CLI_USAGE (printed). */
 int cli_read_check(const cli_read *r, const char *cmd);
+/* The library's read options for these (raw points into *raw). */
+void cli_read_opts(const cli_read *r, hoct_read_opts *opts, hoct_raw_desc *raw);
 /* Reads a volume with these options; on failure prints "hoct: ..." and returns CLI_FAIL. */
 int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out);
 

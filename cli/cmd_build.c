@@ -3,10 +3,12 @@
 #include <math.h>
 #include <string.h>
 #include <strings.h>
+#include <unistd.h>
 #include "cli.h"
 
 static void help(FILE *fp) {
-  fputs("Usage: hoct build IN -u U -o OUT.hoct [--q Q] [--level N] [--threads N] [--json]\n"
+  fputs("Usage: hoct build IN -u U -o OUT.hoct [--q Q] [--level N] [--threads N] [--memory SIZE]\n"
+        "                  [--json]\n"
         "                  [raw options]\n"
         "\n"
         "Encodes the volume IN as a Hybrid Octree in which every decoded sample is within U\n"
@@ -26,6 +28,13 @@ static void help(FILE *fp) {
         "      --level N              entropy coder effort, 1 (fast) .. 19 (default: library's)\n"
         "      --threads N            threads for coding the corner chunks (default: the\n"
         "                             processors, at most 16); the file does not depend on it\n"
+        "      --memory SIZE          build in bounded memory: read IN a row of 64^3 chunks\n"
+        "                             at a time (three passes; scratch files beside OUT),\n"
+        "                             the same file as without it; SIZE is the bound, refused\n"
+        "                             when below what the volume's rows need. The file is not\n"
+        "                             decoded back (hoct compare IN OUT.hoct measures it).\n"
+        "                             Without it, a volume whose build would not fit in half\n"
+        "                             the machine's memory is built within half of it.\n"
         "      --json                 machine-readable report on stdout\n"
         "  -h, --help                 this help\n"
         "\n" CLI_RAW_HELP
@@ -38,18 +47,103 @@ static void help(FILE *fp) {
         fp);
 }
 
+/* Without --memory: a bound of half the machine's memory where reading the volume whole and
+ * building it (about 2.2 times its bytes and 64 MiB) would not fit in it; else 0. */
+static int64_t auto_memory(const cli_read *rd, const char *in) {
+  long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
+  if (pages <= 0 || psz <= 0) return 0;
+  int64_t half = (int64_t)pages * psz / 2;
+  hoct_read_opts ro;
+  hoct_raw_desc raw;
+  cli_read_opts(rd, &ro, &raw);
+  hoct_slab_reader *r = NULL;
+  hoct_error err = {0};
+  if (hoct_slab_reader_open(in, &ro, &r, &err)) return 0; /* the whole read reports it */
+  const hoct_volume *g = hoct_slab_reader_info(r);
+  int64_t bytes = hoct_volume_count(g) * (int64_t)hoct_type_size(g->type);
+  hoct_slab_reader_close(r);
+  return bytes / 5 * 11 + ((int64_t)64 << 20) > half ? half : 0;
+}
+
+/* hoct build --memory: the library builds the file from IN a window at a time. */
+static int build_bounded(const cli_read *rd, const char *in, const char *out, double u, double q,
+                         int64_t level, int64_t threads, int64_t memory, int json, FILE *rep) {
+  hoct_read_opts ro;
+  hoct_raw_desc raw;
+  cli_read_opts(rd, &ro, &raw);
+  hoct_build_opts opts;
+  hoct_build_opts_init(&opts);
+  opts.u = u;
+  opts.q = q;
+  if (level) opts.level = (int)level;
+  opts.threads = (int)threads;
+  opts.memory = memory;
+  cli_progress_state prog;
+  cli_progress_init(&prog);
+  opts.progress = cli_progress;
+  opts.progress_ctx = &prog;
+  hoct_error err = {0};
+  hoct_tree_info info;
+  double t0 = cli_now();
+  hoct_status st = hoct_tree_build_file(in, &ro, &opts, out, &info, &err);
+  cli_progress_end(&prog);
+  double t_build = cli_now() - t0;
+  if (st) {
+    if (!strstr(err.msg, in) && !strstr(err.msg, out)) return cli_fail("%s: %s", in, err.msg);
+    return cli_fail_err(&err);
+  }
+  cli_finishing();
+  int64_t n = info.dims[0] * info.dims[1] * info.dims[2];
+  int64_t rawb = n * (int64_t)hoct_type_size(info.type);
+  double ratio = info.compressed_bytes > 0 ? (double)rawb / (double)info.compressed_bytes : 0;
+  double bps = 8.0 * (double)info.compressed_bytes / (double)n;
+  char b1[32], b2[32], b3[32];
+  if (json) {
+    cli_json j;
+    cli_json_init(&j, rep);
+    cli_json_object_begin(&j, NULL);
+    cli_json_string(&j, "input", in);
+    cli_json_string(&j, "output", out);
+    cli_json_number(&j, "u", u);
+    cli_json_number(&j, "u_nodal", info.u_nodal);
+    cli_json_number(&j, "u_quant", info.u_quant);
+    cli_json_int(&j, "memory_bound", memory);
+    cli_json_int(&j, "raw_bytes", rawb);
+    cli_json_int(&j, "compressed_bytes", info.compressed_bytes);
+    cli_json_number(&j, "ratio", ratio);
+    cli_json_number(&j, "bits_per_sample", bps);
+    cli_json_object_begin(&j, "seconds");
+    cli_json_number(&j, "build", t_build);
+    cli_json_object_end(&j);
+    cli_json_object_end(&j);
+    cli_json_finish(&j);
+  } else {
+    fprintf(rep, "input     %s: %lld x %lld x %lld %s (%s)\n", in, (long long)info.dims[0],
+            (long long)info.dims[1], (long long)info.dims[2], hoct_type_name(info.type),
+            cli_size(rawb, b1));
+    fprintf(rep, "output    %s: %s\n", out, cli_size(info.compressed_bytes, b2));
+    fprintf(rep, "ratio     %.2f:1, %.3f bits/sample\n", ratio, bps);
+    fprintf(rep, "error     within u = %g (nodal %g + quantization %g); not decoded back in "
+            "bounded memory\n", u, info.u_nodal, info.u_quant);
+    fprintf(rep, "time      build %.2f s, within a memory bound of %s\n", t_build,
+            cli_size(memory, b3));
+  }
+  return CLI_OK;
+}
+
 int cmd_build(int argc, char **argv) {
-  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_Q, OPT_LEVEL, OPT_THREADS };
+  enum { OPT_JSON = CLI_OPT_FIRST_FREE, OPT_Q, OPT_LEVEL, OPT_THREADS, OPT_MEMORY };
   static const struct option longopts[] = {
       {"max-error", required_argument, NULL, 'u'}, {"output", required_argument, NULL, 'o'},
       {"q", required_argument, NULL, OPT_Q},       {"level", required_argument, NULL, OPT_LEVEL},
       {"json", no_argument, NULL, OPT_JSON},       {"help", no_argument, NULL, 'h'},
-      {"threads", required_argument, NULL, OPT_THREADS}, CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
+      {"threads", required_argument, NULL, OPT_THREADS},
+      {"memory", required_argument, NULL, OPT_MEMORY}, CLI_RAW_LONGOPTS,                            {NULL, 0, NULL, 0}};
   cli_read rd;
   memset(&rd, 0, sizeof rd);
   int json = 0, c, have_u = 0;
   double u = 0, q = -1;
-  int64_t level = 0, threads = cli_default_threads();
+  int64_t level = 0, threads = cli_default_threads(), memory = 0;
   const char *out = NULL;
   while ((c = getopt_long(argc, argv, "hu:o:", longopts, NULL)) != -1) {
     int r = cli_read_option(&rd, c, optarg, "build");
@@ -74,6 +168,10 @@ int cmd_build(int argc, char **argv) {
     case OPT_THREADS:
       if (!cli_parse_int64(optarg, &threads) || threads < 1 || threads > 64)
         return cli_usage("build", "--threads '%s': want 1 .. 64", optarg);
+      break;
+    case OPT_MEMORY:
+      if (!cli_parse_size(optarg, &memory) || memory < 1)
+        return cli_usage("build", "--memory '%s': want a size, " CLI_SIZE_UNITS, optarg);
       break;
     case OPT_JSON: json = 1; break;
     case 'h': help(stdout); return CLI_OK;
@@ -102,6 +200,9 @@ int cmd_build(int argc, char **argv) {
   FILE *rep = to_stdout ? stderr : stdout; /* the report never mixes with the file's bytes */
   /* a device or a FIFO (-o /dev/null) is written through: nothing to read back */
   int read_back = !to_stdout && cli_is_plain_output(out);
+
+  if (!memory) memory = auto_memory(&rd, in);
+  if (memory) return build_bounded(&rd, in, out, u, q, level, threads, memory, json, rep);
 
   double t0 = cli_now();
   hoct_volume *vol;

@@ -171,17 +171,23 @@ int cli_read_check(const cli_read *r, const char *cmd) {
   return CLI_OK;
 }
 
-int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
-  hoct_error err = {0};
-  hoct_read_opts opts = {0};
-  hoct_raw_desc raw = r->raw;
+void cli_read_opts(const cli_read *r, hoct_read_opts *opts, hoct_raw_desc *raw) {
+  memset(opts, 0, sizeof *opts);
+  *raw = r->raw;
   if (r->raw_given) {
     for (int a = 0; a < 3; a++)
-      if (raw.spacing[a] == 0) raw.spacing[a] = 1;
-    opts.raw = &raw;
+      if (raw->spacing[a] == 0) raw->spacing[a] = 1;
+    opts->raw = raw;
   }
-  opts.nan_as_min = r->nan_as_min;
-  opts.dicom_series = r->series;
+  opts->nan_as_min = r->nan_as_min;
+  opts->dicom_series = r->series;
+}
+
+int cli_read_volume(const cli_read *r, const char *path, hoct_volume **out) {
+  hoct_error err = {0};
+  hoct_read_opts opts;
+  hoct_raw_desc raw;
+  cli_read_opts(r, &opts, &raw);
   if (hoct_volume_read(path, &opts, out, &err) != HOCT_OK) {
     *out = NULL;
     /* a name in no format hoct reads is the command line's mistake, not the file's */

@@ -60,6 +60,16 @@ HOCT_API size_t hoct_slab_reader_slice_bytes(const hoct_slab_reader *r);
 HOCT_API hoct_status hoct_slab_reader_read(hoct_slab_reader *r, int64_t z0, int64_t z1,
                                            void *dst, size_t cap, hoct_error *err);
 
+/* Reads rows [y0, y1) of slices [z0, z1) (0 <= y0 < y1 <= ny): slice z's rows, nx (y1 - y0)
+ * samples, go to dst + (z - z0) * stride bytes (stride >= their bytes). For compressed data,
+ * reading in increasing (z, y) is the fast path, as for slabs. */
+HOCT_API hoct_status hoct_slab_reader_read_rows(hoct_slab_reader *r, int64_t z0, int64_t z1,
+                                                int64_t y0, int64_t y1, void *dst,
+                                                size_t stride, hoct_error *err);
+/* 1 when the samples are compressed in the file (gzip): random reads inflate again from the
+ * start, so a reader that goes back and forth copies them to a plain file first. */
+HOCT_API int hoct_slab_reader_compressed(const hoct_slab_reader *r);
+
 /* Closes the file and frees the reader; NULL is ignored. */
 HOCT_API void hoct_slab_reader_close(hoct_slab_reader *r);
 

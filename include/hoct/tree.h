@@ -44,6 +44,8 @@ typedef struct hoct_build_opts {
   void *progress_ctx;
   int threads;         /* corner coding on up to this many threads (<= 1: the calling
                           thread); the file is the same bytes for every count */
+  int64_t memory;      /* hoct_tree_build_file: build within about this many bytes, reading
+                          the input a window at a time (<= 0: read it whole) */
 } hoct_build_opts;
 
 /* Fills o with the defaults: u = 0 (lossless), q = all of u, the default coder level, no
@@ -54,6 +56,19 @@ HOCT_API void hoct_build_opts_init(hoct_build_opts *o);
 HOCT_API hoct_status hoct_tree_build(const hoct_volume *vol, const hoct_build_opts *opts,
                                      hoct_tree **out, hoct_error *err);
 HOCT_API void hoct_tree_free(hoct_tree *t);
+
+struct hoct_tree_info; /* below, with hoct_tree_get_info */
+/* Builds the .hoct file `out` from the volume file `in` (read as hoct_volume_read reads it,
+ * ropts as there), the same bytes as hoct_tree_build and hoct_tree_save. With opts->memory
+ * > 0 the volume is never held whole: it is read three times, a row of 64^3 chunks at a time
+ * (a gzip input is first copied to a plain scratch file beside out), and the tokens and
+ * records wait in scratch files beside out, so that memory stays near the structure's bits
+ * (about one byte per 28 samples) plus one row of chunks, whatever the volume's size
+ * (docs/large-scans.md); a bound below that need is refused, naming it. info (may be NULL)
+ * gets the built file's figures (samples_from_nonleaf stays 0 in bounded memory). */
+HOCT_API hoct_status hoct_tree_build_file(const char *in, const hoct_read_opts *ropts,
+                                          const hoct_build_opts *opts, const char *out,
+                                          struct hoct_tree_info *info, hoct_error *err);
 
 /* Reconstructs the volume from the tree (type, dims and geometry of the original). */
 HOCT_API hoct_status hoct_tree_decode(const hoct_tree *t, hoct_volume **out, hoct_error *err);

@@ -6,9 +6,11 @@
  * every section and every section's checksum. Nothing else is allocated, and every size is
  * compared against the bytes really there before it is used.
  */
+#include <errno.h>
 #include <limits.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include <zlib.h>
 #include <zstd.h>
 #include "file/container.h"
@@ -84,6 +86,37 @@ static int version_known(uint32_t v) {
 
 hoct_status file_container_write(const char *path, uint32_t version, const file_section *secs,
                                  int count, hoct_error *err) {
+  return file_container_write_tail(path, version, secs, count, NULL, err);
+}
+
+uint32_t file_crc32_combine(uint32_t a, uint32_t b, uint64_t len_b) {
+  return (uint32_t)crc32_combine(a, b, (z_off_t)len_b);
+}
+
+/* Appends n bytes of fd (from offset 0) to the write a. */
+static hoct_status copy_tail(util_atomic *a, const char *path, const file_tail *t, hoct_error *err) {
+  unsigned char *buf = util_malloc(1 << 20);
+  if (!buf) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  hoct_status st = HOCT_OK;
+  for (uint64_t done = 0; !st && done < t->n;) {
+    size_t k = t->n - done < (1u << 20) ? (size_t)(t->n - done) : (1u << 20);
+    ssize_t got = pread(t->fd, buf, k, (off_t)done);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) {
+      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot read back the scratch file: %s", path,
+                     got < 0 ? strerror(errno) : "it is shorter than written");
+      break;
+    }
+    st = util_atomic_write(a, buf, (size_t)got, err);
+    done += (uint64_t)got;
+  }
+  free(buf);
+  return st;
+}
+
+hoct_status file_container_write_tail(const char *path, uint32_t version,
+                                      const file_section *secs, int count,
+                                      const file_tail *tail, hoct_error *err) {
   if (!path) return hoct_fail(err, HOCT_ERR_ARG, "container write: no path");
   char vb[48];
   if (!version_known(version))
@@ -106,14 +139,16 @@ hoct_status file_container_write(const char *path, uint32_t version, const file_
     if (s->size > (uint64_t)SIZE_MAX || s->size > UINT64_MAX - pos)
       return hoct_fail(err, HOCT_ERR_ARG, "%s: section %d (tag %s) is too large", path, i,
                        tag_text(s->tag, tb));
+    const int tl = tail && i == count - 1;
+    uint64_t size = s->size + (tl ? tail->n : 0);
     unsigned char *e = table + (size_t)i * FILE_CONTAINER_ENTRY_SIZE;
     put_u32(e, s->tag);
     put_u32(e + 4, s->flags);
     put_u64(e + 8, pos);
-    put_u64(e + 16, s->size);
-    put_u32(e + 24, s->size ? file_crc32(s->data, (size_t)s->size) : file_crc32(NULL, 0));
+    put_u64(e + 16, size);
+    put_u32(e + 24, tl ? tail->crc : s->size ? file_crc32(s->data, (size_t)s->size) : file_crc32(NULL, 0));
     put_u32(e + 28, 0);
-    pos += s->size;
+    pos += size;
   }
   size_t table_len = (size_t)count * FILE_CONTAINER_ENTRY_SIZE;
   memcpy(header, magic, 8);
@@ -130,6 +165,7 @@ hoct_status file_container_write(const char *path, uint32_t version, const file_
   if (st == HOCT_OK) st = util_atomic_write(&a, table, table_len, err);
   for (int i = 0; st == HOCT_OK && i < count; i++)
     if (secs[i].size) st = util_atomic_write(&a, secs[i].data, (size_t)secs[i].size, err);
+  if (st == HOCT_OK && tail && count > 0) st = copy_tail(&a, path, tail, err);
   if (st != HOCT_OK) {
     util_atomic_abort(&a);
     return st;

@@ -67,6 +67,19 @@ typedef struct file_container {
  * into a container read from the same path (the old file stays in place until the rename). */
 hoct_status file_container_write(const char *path, uint32_t version, const file_section *secs,
                                  int count, hoct_error *err);
+/* The same where the last section goes on past its data with n bytes of the open file fd,
+ * from its offset 0 (a bounded build's corner records, kept on disk): crc is the CRC-32 of
+ * that whole section (data, then the file's bytes; file_crc32_combine). */
+typedef struct file_tail {
+  int fd;
+  uint64_t n;
+  uint32_t crc;
+} file_tail;
+hoct_status file_container_write_tail(const char *path, uint32_t version,
+                                      const file_section *secs, int count,
+                                      const file_tail *tail, hoct_error *err);
+/* CRC-32 of a then b, from their CRCs and b's length (zlib's crc32_combine). */
+uint32_t file_crc32_combine(uint32_t crc_a, uint32_t crc_b, uint64_t len_b);
 /* Reads and verifies a whole container; files larger than max_bytes are refused. Allocates
  * only the file's bytes. Errors name the path and say what is wrong ("section table checksum
  * mismatch", "file cut short: 812 of 4096 bytes", ...): HOCT_ERR_IO when the file cannot be

@@ -241,3 +241,26 @@ hoct_status hoct_slab_reader_read(hoct_slab_reader *r, int64_t z0, int64_t z1, v
   convert(r, dst, (z1 - z0) * r->l.dims[0] * r->l.dims[1]);
   return HOCT_OK;
 }
+
+hoct_status hoct_slab_reader_read_rows(hoct_slab_reader *r, int64_t z0, int64_t z1, int64_t y0,
+                                       int64_t y1, void *dst, size_t stride, hoct_error *err) {
+  if (!r || !dst) return hoct_fail(err, HOCT_ERR_ARG, "hoct_slab_reader_read_rows: NULL argument");
+  const int64_t nx = r->info.dims[0], ny = r->info.dims[1], nz = r->info.dims[2];
+  if (z0 < 0 || z1 > nz || z0 >= z1 || y0 < 0 || y1 > ny || y0 >= y1)
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: rows [%lld, %lld) of slices [%lld, %lld) are not "
+                     "in the %lld x %lld slices", r->path, (long long)y0, (long long)y1,
+                     (long long)z0, (long long)z1, (long long)ny, (long long)nz);
+  const int64_t rows_in = (int64_t)r->slice_in / ny; /* bytes of one stored row */
+  if (stride < (size_t)((y1 - y0) * nx) * hoct_type_size(r->info.type))
+    return hoct_fail(err, HOCT_ERR_ARG, "%s: a stride of %zu bytes is less than the rows' bytes",
+                     r->path, stride);
+  for (int64_t z = z0; z < z1; z++) {
+    unsigned char *d = (unsigned char *)dst + (size_t)(z - z0) * stride;
+    hoct_status st = read_stored(r, z * r->slice_in + y0 * rows_in, (y1 - y0) * rows_in, d, err);
+    if (st) return st;
+    convert(r, d, (y1 - y0) * nx);
+  }
+  return HOCT_OK;
+}
+
+int hoct_slab_reader_compressed(const hoct_slab_reader *r) { return r && r->l.zlib; }

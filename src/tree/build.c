@@ -11,7 +11,7 @@ void hoct_build_opts_init(hoct_build_opts *o) {
 }
 
 static int progress(const hoct_build_opts *o, const char *step, double done) {
-  return o->progress ? o->progress(o->progress_ctx, step, done) : 0;
+  return o && o->progress ? o->progress(o->progress_ctx, step, done) : 0;
 }
 
 static hoct_status check_finite(const hoct_volume *v, hoct_error *err) {
@@ -33,7 +33,7 @@ static hoct_status check_finite(const hoct_volume *v, hoct_error *err) {
 
 /* The split of u between the octree (u_nodal) and corner quantization (u_quant). Integer
  * errors are integers, so only floor(u) matters there. */
-static void split_u(hoct_tree *t, const hoct_build_opts *o) {
+void tree_split_u(hoct_tree *t, const hoct_build_opts *o) {
   t->u = o->u;
   if (t->geom.type == HOCT_FLOAT32) {
     t->u_quant = 0; /* corners are stored bit-exact; see codec.c */
@@ -64,8 +64,8 @@ static inline int node_constant(hoct_type type, const tree_level *lv, int64_t i)
 
 /* Top-down: a node is active when its parent is active and not terminal; an active node is
  * terminal when its nodal error is within u_nodal. Only active nodes need exact e0. */
-static hoct_status select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
-                              hoct_error *err) {
+hoct_status tree_select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
+                            hoct_error *err) {
   const int64_t *dims = vol->dims;
   const int err16 = tree_err_size(vol->type) == 2 && vol->type != HOCT_FLOAT32;
   /* size-2 nodes, a row at a time (tree_e0_s2_row): e0 of the row's full nodes */
@@ -156,7 +156,7 @@ static hoct_status build_once(const hoct_volume *vol, const hoct_build_opts *o, 
     free(t);
     return hoct_fail(err, HOCT_ERR_ARG, "volume too large for the octree");
   }
-  split_u(t, o);
+  tree_split_u(t, o);
   if (exact) t->u_nodal = 0;
   hoct_status st = tree_alloc_levels(t, err);
   if (!st) {
@@ -167,7 +167,7 @@ static hoct_status build_once(const hoct_volume *vol, const hoct_build_opts *o, 
       t->vmin = tree_typed_get(vol->type, t->lv[0].min, 0);
       t->vmax = tree_typed_get(vol->type, t->lv[0].max, 0);
     } else hoct_volume_range(vol, &t->vmin, &t->vmax);
-    st = select_cut(t, vol, o, err);
+    st = tree_select_cut(t, vol, o, err);
   }
   if (!st && progress(o, "corner samples", 0)) st = hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   if (!st) st = tree_codec_encode(t, vol, o->threads, err);

@@ -16,10 +16,12 @@
  * points of the same edge, face or box: so its inside needs its own stream, the faces of the
  * chunks one step up each axis and the edges of those one step further, and all chunks' part
  * p decode in parallel. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 #include "tree/tree_internal.h"
 #include "tree/codec_ans.h"
 #include "util/alloc.h"
@@ -178,6 +180,20 @@ static int prefer_level(const hoct_tree *t, hoct_type ct, const void *orig, cons
   }
   return 0;
 }
+
+void tree_prefer_box(const hoct_tree *t, hoct_type ct, const void *orig, int l,
+                     const int64_t lo[3], const int64_t hi[3], uint64_t cost[4]) {
+  switch (ct) {
+  case HOCT_UINT8: prefer_box_uint8_t(t, orig, l, lo, hi, cost); break;
+  case HOCT_INT8: prefer_box_int8_t(t, orig, l, lo, hi, cost); break;
+  case HOCT_UINT16: prefer_box_uint16_t(t, orig, l, lo, hi, cost); break;
+  case HOCT_INT16: prefer_box_int16_t(t, orig, l, lo, hi, cost); break;
+  case HOCT_INT32: prefer_box_int32_t(t, orig, l, lo, hi, cost); break;
+  case HOCT_FLOAT32: break;
+  }
+}
+
+int tree_prefer_pick(const uint64_t cost[4]) { return (cost[1] < cost[0]) | (cost[3] < cost[2]) << 1; }
 
 /* ---- chunks ---------------------------------------------------------------------------- */
 
@@ -433,19 +449,26 @@ typedef struct enc_job {
   hoct_type ct;
   const void *orig;
   const iquant *q;
-  cx_run *runs;   /* [0]: chunk 0; [1 + 3 x + part - 1]: part `part` of chunk x */
+  cx_run *runs;   /* [0]: chunk 0; [1 + 3 (x - first) + part - 1]: part `part` of chunk x */
+  int64_t first;  /* the group's first chunk */
   const cx_tab *tb;
   file_wbuf *recs; /* [1 + x] */
   int *ok;
-  int l, phase;
+  int phase;
 } enc_job;
 
+/* Part `phase` of chunk first + x, every level below the chunks'. */
 static void enc_part(void *ctx, size_t x, int worker) {
   (void)worker;
   enc_job *j = ctx;
-  cx_region rg;
-  chunk_region(j->t, (int64_t)x, j->phase, j->l, &rg);
-  code_level(j->t, j->ct, 0, j->orig, j->q, &j->runs[1 + 3 * x + (size_t)j->phase - 1], j->l, &rg);
+  const int64_t ch = j->first + (int64_t)x;
+  cx_run *run = &j->runs[1 + 3 * x + (size_t)j->phase - 1];
+  for (int l = chunk_level(j->t); l < j->t->L; l++) {
+    cx_region rg;
+    chunk_region(j->t, ch, j->phase, l, &rg);
+    code_level(j->t, j->ct, 0, j->orig, j->q, run, l, &rg);
+  }
+  cx_bitw_flush(&run->bw);
 }
 
 static void enc_record(void *ctx, size_t x, int worker) {
@@ -459,103 +482,294 @@ static void enc_record(void *ctx, size_t x, int worker) {
   j->ok[x] = write_record(j->tb, parts, np, &j->recs[x]);
 }
 
+/* The predictor flags of level l >= the chunk level: the cost sums of every chunk's box. */
+typedef struct pref_job {
+  const hoct_tree *t;
+  hoct_type ct;
+  const void *orig;
+  int l;
+  uint64_t (*cost)[4];
+} pref_job;
+
+static void pref_task(void *ctx, size_t x, int worker) {
+  (void)worker;
+  pref_job *j = ctx;
+  int64_t lo[3], hi[3];
+  int last[3];
+  chunk_box(j->t, (int64_t)x, lo, hi, last);
+  memset(j->cost[x], 0, sizeof j->cost[x]);
+  tree_prefer_box(j->t, j->ct, j->orig, j->l, lo, hi, j->cost[x]);
+}
+
+static int prefer_chunks(const hoct_tree *t, hoct_type ct, const void *orig, int l,
+                         util_par_pool **pool, int threads) {
+  if (ct == HOCT_FLOAT32) return 0;
+  const int64_t nch = t->lv[chunk_level(t)].count;
+  uint64_t(*cost)[4] = util_malloc((size_t)nch * sizeof *cost);
+  uint64_t sum[4] = {0, 0, 0, 0};
+  if (cost) {
+    if (!*pool && threads > 1) *pool = util_par_pool_new(threads);
+    pref_job j = {t, ct, orig, l, cost};
+    util_par_pool_run(*pool, (size_t)nch, pref_task, &j);
+    for (int64_t x = 0; x < nch; x++)
+      for (int q = 0; q < 4; q++) sum[q] += cost[x][q];
+  } else /* out of memory: one box at a time */
+    for (int64_t x = 0; x < nch; x++) {
+      int64_t lo[3], hi[3];
+      int last[3];
+      chunk_box(t, x, lo, hi, last);
+      tree_prefer_box(t, ct, orig, l, lo, hi, sum);
+    }
+  free(cost);
+  return tree_prefer_pick(sum);
+}
+
+/* Writes n bytes at *at of fd, advancing it. */
+static int put_at(int fd, const void *p, size_t n, uint64_t *at) {
+  for (size_t done = 0; done < n;) {
+    ssize_t k = pwrite(fd, (const char *)p + done, n - done, (off_t)(*at + done));
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) return 0;
+    done += (size_t)k;
+  }
+  *at += n;
+  return 1;
+}
+static int get_at(int fd, void *p, size_t n, uint64_t at) {
+  for (size_t done = 0; done < n;) {
+    ssize_t k = pread(fd, (char *)p + done, n - done, (off_t)(at + done));
+    if (k < 0 && errno == EINTR) continue;
+    if (k <= 0) return 0;
+    done += (size_t)k;
+  }
+  return 1;
+}
+
+/* The tokens of a group's chunks go to the spill file: per part n, tokens, contexts, the raw
+ * bits' length and bytes. */
+static int spill_group(tree_enc_io *io, cx_run *runs, int64_t first, int64_t m, uint64_t *off) {
+  for (int64_t x = 0; x < m; x++) {
+    off[first + x] = io->spill_at;
+    for (int p = 0; p < 3; p++) {
+      cx_run *r = &runs[1 + 3 * x + p];
+      uint64_t hd[2] = {(uint64_t)r->n, r->bits.len};
+      if (r->bits.failed || !put_at(io->spill_fd, hd, sizeof hd, &io->spill_at) ||
+          !put_at(io->spill_fd, r->toks, (size_t)r->n, &io->spill_at) ||
+          !put_at(io->spill_fd, r->ctxs, (size_t)r->n, &io->spill_at) ||
+          !put_at(io->spill_fd, r->bits.data, r->bits.len, &io->spill_at))
+        return 0;
+    }
+  }
+  return 1;
+}
+
+/* Chunk x's parts back from the spill file into runs[1..3] (toks and ctxs hold room). */
+static int unspill(const tree_enc_io *io, uint64_t at, cx_run *runs) {
+  for (int p = 0; p < 3; p++) {
+    cx_run *r = &runs[1 + p];
+    uint64_t hd[2];
+    if (!get_at(io->spill_fd, hd, sizeof hd, at)) return 0;
+    at += sizeof hd;
+    r->n = (int64_t)hd[0];
+    r->bits.len = 0;
+    if (!get_at(io->spill_fd, r->toks, (size_t)hd[0], at) ||
+        !get_at(io->spill_fd, r->ctxs, (size_t)hd[0], at + hd[0]))
+      return 0;
+    at += 2 * hd[0];
+    unsigned char *b = hd[1] ? util_malloc((size_t)hd[1]) : NULL;
+    if (hd[1] && (!b || !get_at(io->spill_fd, b, (size_t)hd[1], at))) {
+      free(b);
+      return 0;
+    }
+    at += hd[1];
+    file_wbuf_free(&r->bits);
+    r->bits.data = b;
+    r->bits.len = r->bits.cap = (size_t)hd[1];
+  }
+  return 1;
+}
+
 /* The section: u64 corner count; u64 mode (0: the samples; 1: their indices among the
  * values present, then u64 D and the D values, increasing: varints of the first's zigzag
  * code and of each step less 1); u64 cubic flags; u64 face flags; u64 size + the tables;
  * u32 the chunk level; u64 the chunk count n (1 + the chunk level's nodes); n entries
- * (varint record size, u32 CRC-32 of the record); the n records (write_record). */
+ * (varint record size, u32 CRC-32 of the record); the n records (write_record).
+ *
+ * Chunk 0 is coded level by level; then the chunks, part by part, in groups: every chunk at
+ * once in memory, or (io) one row of chunks (one j, k) at a time from the last row to the
+ * first, so that each row finds the faces and edges it predicts from already coded, and only
+ * its own window of samples is needed (bounded.c). Each part codes all its levels in one go:
+ * it reads only points of the parts before it and of its own coarser levels, so the tokens
+ * are those of any order that respects that. */
 static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, void *dec,
                                  const iquant *q, int threads, const int64_t *vals,
-                                 int64_t nvals, file_wbuf *out, int64_t *count,
-                                 hoct_error *err) {
+                                 int64_t nvals, tree_enc_io *io, file_wbuf *out,
+                                 int64_t *count, hoct_error *err) {
   const int c = chunk_level(t);
-  const int64_t nch = t->lv[c].count, nrun = 1 + 3 * nch;
-  memset(t->written, 0, (size_t)hoct_volume_count(&t->geom));
+  const tree_level *cl = &t->lv[c];
+  const int64_t nch = cl->count, rowlen = cl->n[0], nrow = cl->n[1] * cl->n[2];
+  const int64_t gmax = io ? rowlen : nch, nrun = 1 + 3 * gmax;
+  if (!io) memset(t->written, 0, (size_t)hoct_volume_count(&t->geom));
   cx_run *runs = util_calloc((size_t)nrun, sizeof *runs);
-  file_wbuf *recs = util_calloc((size_t)nch + 1, sizeof *recs);
-  int *ok = util_calloc((size_t)nch + 1, sizeof *ok);
+  file_wbuf *recs = io ? NULL : util_calloc((size_t)nch + 1, sizeof *recs);
+  int *ok = io ? NULL : util_calloc((size_t)nch + 1, sizeof *ok);
+  uint64_t *spill = io ? util_calloc((size_t)nch, sizeof *spill) : NULL;
+  uint64_t *rsz = io ? util_calloc((size_t)nch + 1, sizeof *rsz) : NULL;
+  uint32_t *rcrc = io ? util_calloc((size_t)nch + 1, sizeof *rcrc) : NULL;
   cx_tab *tb = util_calloc(1, sizeof *tb);
   uint64_t *hist = util_calloc((size_t)CX_NCTX * CX_NSYM, sizeof *hist);
   uint8_t *toks = NULL, *ctxs = NULL;
   util_par_pool *pool = NULL;
+  file_wbuf tabs = {0}, rec = {0};
   hoct_status st = HOCT_OK;
-  if (!runs || !recs || !ok || !tb || !hist) goto nomem;
-  int64_t room = global_room(t);
-  for (int64_t x = 0; x < nch; x++)
-    for (int p = 1; p <= 3; p++) room += chunk_room(t, x, p);
-  toks = util_malloc((size_t)room + 1);
-  ctxs = util_malloc((size_t)room + 1);
+  if (!runs || !tb || !hist || (io ? !spill || !rsz || !rcrc : !recs || !ok)) goto nomem;
+  /* token room: chunk 0, then every chunk (in memory) or the largest row */
+  int64_t room = 0, groom = global_room(t);
+  if (!io)
+    for (int64_t x = 0; x < nch; x++)
+      for (int p = 1; p <= 3; p++) room += chunk_room(t, x, p);
+  else
+    for (int64_t r = 0; r < nrow; r++) {
+      int64_t rr = 0;
+      for (int64_t x = r * rowlen; x < (r + 1) * rowlen; x++)
+        for (int p = 1; p <= 3; p++) rr += chunk_room(t, x, p);
+      room = rr > room ? rr : room;
+    }
+  toks = util_malloc((size_t)(groom + room) + 1);
+  ctxs = util_malloc((size_t)(groom + room) + 1);
   if (!toks || !ctxs) goto nomem;
-  int64_t at = 0;
   for (int64_t r = 0; r < nrun; r++) {
     runs[r].dec = dec;
-    runs[r].toks = toks + at;
-    runs[r].ctxs = ctxs + at;
     runs[r].bw.out = &runs[r].bits;
-    at += r == 0 ? global_room(t) : chunk_room(t, (r - 1) / 3, (int)((r - 1) % 3) + 1);
   }
+  runs[0].toks = toks;
+  runs[0].ctxs = ctxs;
+  if (io && (st = io->load(io->ctx, -1, err))) goto done;
   uint64_t cubic = 0, facex = 0;
-  for (int l = -1; l < t->L; l++) {
+  for (int l = -1; l < c; l++) {
     if (l >= 0) {
       int pick = prefer_level(t, ct, orig, dec, l);
       if (pick & 1) cubic |= (uint64_t)1 << l;
       if (pick & 2) facex |= (uint64_t)1 << l;
-      for (int64_t r = 0; r < nrun; r++) {
-        runs[r].cubic = cubic;
-        runs[r].facex = facex;
-      }
+      runs[0].cubic = cubic;
+      runs[0].facex = facex;
     }
     cx_region rg;
-    if (l < c) {
-      global_region(t, l, &rg);
-      code_level(t, ct, 0, orig, q, &runs[0], l, &rg);
-      continue;
-    }
-    if (!pool && threads > 1) pool = util_par_pool_new(threads);
-    enc_job j = {t, ct, orig, q, runs, NULL, NULL, NULL, l, 0};
-    for (j.phase = 1; j.phase <= 3; j.phase++) util_par_pool_run(pool, (size_t)nch, enc_part, &j);
+    global_region(t, l, &rg);
+    code_level(t, ct, 0, orig, q, &runs[0], l, &rg);
   }
+  cx_bitw_flush(&runs[0].bw);
+  if (io) {
+    const uint64_t hi = ~(((uint64_t)1 << c) - 1);
+    cubic |= io->cubic & hi;
+    facex |= io->facex & hi;
+  } else
+    for (int l = c; l < t->L; l++) {
+      int pick = prefer_chunks(t, ct, orig, l, &pool, threads);
+      if (pick & 1) cubic |= (uint64_t)1 << l;
+      if (pick & 2) facex |= (uint64_t)1 << l;
+    }
+  if (!pool && threads > 1) pool = util_par_pool_new(threads);
+  for (int64_t g = io ? nrow - 1 : 0; g >= 0; g--) {
+    const int64_t first = io ? g * rowlen : 0, m = io ? rowlen : nch;
+    if (io && (st = io->load(io->ctx, g, err))) goto done;
+    int64_t at = groom;
+    for (int64_t x = 0; x < m; x++)
+      for (int p = 1; p <= 3; p++) {
+        cx_run *r = &runs[1 + 3 * x + p - 1];
+        file_wbuf_free(&r->bits);
+        memset(&r->bw, 0, sizeof r->bw);
+        r->bw.out = &r->bits;
+        r->n = 0;
+        r->toks = toks + at;
+        r->ctxs = ctxs + at;
+        r->cubic = cubic;
+        r->facex = facex;
+        at += chunk_room(t, first + x, p);
+      }
+    enc_job j = {t, ct, orig, q, runs, first, NULL, NULL, NULL, 0};
+    for (j.phase = 1; j.phase <= 3; j.phase++) util_par_pool_run(pool, (size_t)m, enc_part, &j);
+    for (int64_t r = 1; r < 1 + 3 * m; r++) {
+      if (runs[r].bits.failed) goto nomem;
+      for (int64_t k = 0; k < runs[r].n; k++) hist[runs[r].ctxs[k] * CX_NSYM + runs[r].toks[k]]++;
+    }
+    if (io) {
+      if (!spill_group(io, runs, first, m, spill)) goto ioerr;
+      io->done(io->ctx, g);
+    }
+  }
+  if (runs[0].bits.failed) goto nomem;
+  for (int64_t k = 0; k < runs[0].n; k++) hist[runs[0].ctxs[k] * CX_NSYM + runs[0].toks[k]]++;
   *count = 0;
-  for (int64_t r = 0; r < nrun; r++) {
-    cx_bitw_flush(&runs[r].bw);
-    if (runs[r].bits.failed) goto nomem;
-    *count += runs[r].n;
-    for (int64_t k = 0; k < runs[r].n; k++) hist[runs[r].ctxs[k] * CX_NSYM + runs[r].toks[k]]++;
-  }
-  file_wbuf tabs = {0};
   make_tables(hist, tb, &tabs);
-  enc_job j = {t, ct, orig, q, runs, tb, recs, ok, 0, 0};
-  util_par_pool_run(pool, (size_t)nch + 1, enc_record, &j);
-  int good = !tabs.failed;
-  for (int64_t x = 0; x <= nch; x++) good = good && ok[x];
-  if (good) {
-    file_wbuf_u64(out, (uint64_t)*count);
-    file_wbuf_u64(out, vals ? 1 : 0);
-    if (vals) {
-      file_wbuf_u64(out, (uint64_t)nvals);
-      put_varint(out, ((uint64_t)vals[0] << 1) ^ (uint64_t)(vals[0] >> 63));
-      for (int64_t i = 1; i < nvals; i++) put_varint(out, (uint64_t)(vals[i] - vals[i - 1] - 1));
-    }
-    file_wbuf_u64(out, cubic);
-    file_wbuf_u64(out, facex);
-    file_wbuf_u64(out, (uint64_t)tabs.len);
-    file_wbuf_bytes(out, tabs.data, tabs.len);
-    file_wbuf_u32(out, (uint32_t)c);
-    file_wbuf_u64(out, (uint64_t)nch + 1);
+  if (tabs.failed) goto nomem;
+  int good = 1;
+  if (!io) {
+    for (int64_t r = 0; r < nrun; r++) *count += runs[r].n;
+    enc_job j = {t, ct, orig, q, runs, 0, tb, recs, ok, 0};
+    util_par_pool_run(pool, (size_t)nch + 1, enc_record, &j);
+    for (int64_t x = 0; x <= nch; x++) good = good && ok[x];
+    if (!good) goto nomem;
+  } else {
+    /* the records, in order, to the records file: chunk 0, then each chunk's parts read back */
+    uint64_t at = 0;
+    io->rec_crc = file_crc32(NULL, 0);
     for (int64_t x = 0; x <= nch; x++) {
-      put_varint(out, recs[x].len);
-      file_wbuf_u32(out, file_crc32(recs[x].data, recs[x].len));
+      cx_run *parts[3];
+      int np = 0;
+      if (x == 0) parts[np++] = &runs[0];
+      else {
+        runs[1].toks = runs[2].toks = runs[3].toks = NULL;
+        int64_t a2 = groom;
+        for (int p = 1; p <= 3; p++) {
+          runs[p].toks = toks + a2;
+          runs[p].ctxs = ctxs + a2;
+          a2 += chunk_room(t, x - 1, p);
+        }
+        if (!unspill(io, spill[x - 1], runs)) goto ioerr;
+        for (int p = 0; p < 3; p++) parts[np++] = &runs[1 + p];
+      }
+      for (int p = 0; p < np; p++) *count += parts[p]->n;
+      rec.len = 0;
+      if (!write_record(tb, parts, np, &rec)) goto nomem;
+      rsz[x] = rec.len;
+      rcrc[x] = file_crc32(rec.data, rec.len);
+      io->rec_crc = file_crc32_combine(io->rec_crc, rcrc[x], rec.len);
+      if (!put_at(io->rec_fd, rec.data, rec.len, &at)) goto ioerr;
     }
-    for (int64_t x = 0; x <= nch; x++) file_wbuf_bytes(out, recs[x].data, recs[x].len);
-    good = !out->failed;
+    io->rec_bytes = at;
   }
-  file_wbuf_free(&tabs);
-  if (!good) goto nomem;
+  file_wbuf_u64(out, (uint64_t)*count);
+  file_wbuf_u64(out, vals ? 1 : 0);
+  if (vals) {
+    file_wbuf_u64(out, (uint64_t)nvals);
+    put_varint(out, ((uint64_t)vals[0] << 1) ^ (uint64_t)(vals[0] >> 63));
+    for (int64_t i = 1; i < nvals; i++) put_varint(out, (uint64_t)(vals[i] - vals[i - 1] - 1));
+  }
+  file_wbuf_u64(out, cubic);
+  file_wbuf_u64(out, facex);
+  file_wbuf_u64(out, (uint64_t)tabs.len);
+  file_wbuf_bytes(out, tabs.data, tabs.len);
+  file_wbuf_u32(out, (uint32_t)c);
+  file_wbuf_u64(out, (uint64_t)nch + 1);
+  for (int64_t x = 0; x <= nch; x++) {
+    put_varint(out, io ? rsz[x] : recs[x].len);
+    file_wbuf_u32(out, io ? rcrc[x] : file_crc32(recs[x].data, recs[x].len));
+  }
+  if (!io)
+    for (int64_t x = 0; x <= nch; x++) file_wbuf_bytes(out, recs[x].data, recs[x].len);
+  if (out->failed) goto nomem;
+  goto done;
+ioerr:
+  st = hoct_fail(err, HOCT_ERR_IO, "cannot write or read back a scratch file: %s",
+                 errno ? strerror(errno) : "short transfer");
   goto done;
 nomem:
   st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
 done:
   util_par_pool_free(pool);
+  file_wbuf_free(&tabs);
+  file_wbuf_free(&rec);
   if (runs)
     for (int64_t r = 0; r < nrun; r++) file_wbuf_free(&runs[r].bits);
   if (recs)
@@ -563,6 +777,9 @@ done:
   free(runs);
   free(recs);
   free(ok);
+  free(spill);
+  free(rsz);
+  free(rcrc);
   free(tb);
   free(hist);
   free(toks);
@@ -1053,7 +1270,7 @@ static hoct_status try_packed(hoct_tree *t, const hoct_volume *vol, int threads,
     iquant q;
     iquant_init(&q, 1, 0, d - 1);
     int64_t count = 0;
-    st = encode_chunks(t, wide ? HOCT_UINT16 : HOCT_UINT8, oi, di, &q, threads, vals, d, &alt,
+    st = encode_chunks(t, wide ? HOCT_UINT16 : HOCT_UINT8, oi, di, &q, threads, vals, d, NULL, &alt,
                        &count, err);
     if (!st && alt.len < t->sec_corners.len) {
       file_wbuf tmp = t->sec_corners;
@@ -1086,7 +1303,7 @@ hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads,
   iquant q;
   tree_iquant(t, &q);
   int64_t count = 0;
-  st = encode_chunks(t, vol->type, vol->data, t->decoded->data, &q, threads, NULL, 0,
+  st = encode_chunks(t, vol->type, vol->data, t->decoded->data, &q, threads, NULL, 0, NULL,
                      &t->sec_corners, &count, err);
   t->stored_samples = count;
   /* with an exact octree (u_nodal = 0), where the values present are few */
@@ -1216,3 +1433,15 @@ hoct_status tree_fill(hoct_tree *t, int threads, hoct_error *err) {
   t->written = NULL;
   return HOCT_OK;
 }
+
+hoct_status tree_codec_encode_io(hoct_tree *t, hoct_type ct, const void *orig, void *dec,
+                                 int threads, const int64_t *vals, int64_t nvals,
+                                 tree_enc_io *io, file_wbuf *out, int64_t *count,
+                                 hoct_error *err) {
+  iquant q;
+  if (vals) iquant_init(&q, 1, 0, nvals - 1);
+  else tree_iquant(t, &q);
+  return encode_chunks(t, ct, orig, dec, &q, threads, vals, nvals, io, out, count, err);
+}
+
+int tree_chunk_level(const hoct_tree *t) { return chunk_level(t); }

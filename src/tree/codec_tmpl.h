@@ -56,6 +56,63 @@ static int NAME(prefer)(const hoct_tree *t, const void *origv, const void *decv,
   return (ccub < clin) | (cf1 < cf0) << 1;
 }
 
+/* The same choice's cost sums (clin, ccub, cf0, cf1) over the nodes of level l inside one
+ * chunk's closed box [blo, bhi] of tree t: the whole tree, or the chunk's own tree (a build
+ * that holds one chunk at a time), which give the same sums. Everything is read from the
+ * original samples inside the box, so that the sums need nothing the chunk does not hold: the
+ * cubic where its outer points lie in the box, every node of a level with at most 4096 nodes
+ * in the box, else every fourth (by the node's place in the box, raster order). */
+static void NAME(prefer_box)(const hoct_tree *t, const void *origv, int l, const int64_t blo[3],
+                             const int64_t bhi[3], uint64_t cost[4]) {
+  const T *orig = origv;
+  const tree_level *lv = &t->lv[l];
+  const int64_t dims[3] = {t->geom.dims[0], t->geom.dims[1], t->geom.dims[2]};
+  const int64_t st[3] = {1, dims[0], dims[0] * dims[1]};
+  const int64_t s = lv->size, half = s / 2;
+  int64_t n0[3], n1[3];
+  for (int a = 0; a < 3; a++) {
+    n0[a] = blo[a] / s;
+    n1[a] = (bhi[a] + s - 1) / s;
+    if (n1[a] > lv->n[a]) n1[a] = lv->n[a];
+  }
+  const int sub = (n1[0] - n0[0]) * (n1[1] - n0[1]) * (n1[2] - n0[2]) > 4096 ? 3 : 0;
+  int64_t loc = 0;
+  for (int64_t k = n0[2]; k < n1[2]; k++)
+    for (int64_t j = n0[1]; j < n1[1]; j++)
+      for (int64_t i = n0[0]; i < n1[0]; i++, loc++) {
+        const int64_t idx = tree_node_index(lv, i, j, k);
+        if ((loc & sub) || !tree_bit(lv->active, idx) || tree_bit(lv->terminal, idx)) continue;
+        const int64_t lo[3] = {i * s, j * s, k * s};
+        if (lo[0] + s > bhi[0] || lo[1] + s > bhi[1] || lo[2] + s > bhi[2]) continue;
+        const int64_t base = lo[0] + st[1] * lo[1] + st[2] * lo[2];
+        for (int p = 0; p < 18; p++) {
+          const signed char *pt = lv_pts[p];
+          int64_t ix = base;
+          for (int b = 0; b < 3; b++) ix += pt[b] * half * st[b];
+          int64_t o = orig[ix];
+          if (p >= 12) {
+            const int a = pt[0] == 1 ? 0 : 1, b = pt[2] == 1 ? 2 : 1;
+            const int64_t ha = half * st[a], hb = half * st[b];
+            int64_t sum = (int64_t)orig[ix - ha] + orig[ix + ha] + orig[ix - hb] + orig[ix + hb];
+            int64_t cs = (int64_t)orig[ix - ha - hb] + orig[ix - ha + hb] + orig[ix + ha - hb] +
+                         orig[ix + ha + hb];
+            int64_t f0 = (sum + 2) >> 2, f1 = (2 * sum - cs + 2) >> 2;
+            cost[2] += (uint64_t)(o > f0 ? o - f0 : f0 - o);
+            cost[3] += (uint64_t)(o > f1 ? o - f1 : f1 - o);
+            continue;
+          }
+          int a = pt[0] == 1 ? 0 : pt[1] == 1 ? 1 : 2;
+          int64_t m = lo[a] + half, hs = half * st[a];
+          if (m - 3 * half < blo[a] || m + 3 * half > bhi[a]) continue;
+          int64_t va = orig[ix - hs], vb = orig[ix + hs];
+          int64_t lin = (va + vb + 1) >> 1;
+          int64_t cub = (9 * (va + vb) - (int64_t)orig[ix - 3 * hs] - (int64_t)orig[ix + 3 * hs] + 8) >> 4;
+          cost[0] += (uint64_t)(o > lin ? o - lin : lin - o);
+          cost[1] += (uint64_t)(o > cub ? o - cub : cub - o);
+        }
+      }
+}
+
 #define DEC 0
 #define MODE 0
 #define LNAME NAME(enc_exact)

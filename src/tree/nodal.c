@@ -162,3 +162,54 @@ int tree_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j,
   default: return 0;
   }
 }
+
+static double sample_at(hoct_type type, const void *d, int64_t i) {
+  switch (type) {
+  case HOCT_UINT8: return ((const uint8_t *)d)[i];
+  case HOCT_INT8: return ((const int8_t *)d)[i];
+  case HOCT_UINT16: return ((const uint16_t *)d)[i];
+  case HOCT_INT16: return ((const int16_t *)d)[i];
+  case HOCT_INT32: return ((const int32_t *)d)[i];
+  case HOCT_FLOAT32: return ((const float *)d)[i];
+  }
+  return 0;
+}
+
+int tree_part_within(const hoct_volume *part, const int64_t off[3], const tree_box *b,
+                     const double corners[8], double u) {
+  const int64_t ex = part->dims[0], exy = ex * part->dims[1];
+  const int64_t x0 = off[0], x1 = off[0] + part->dims[0] - 1;
+  if (part->type == HOCT_FLOAT32) {
+    const float *d = (const float *)part->data;
+    tree_corners_f k;
+    tree_interp_setup_f(&k, b, corners);
+    float buf[CHUNK];
+    for (int64_t z = 0; z < part->dims[2]; z++)
+      for (int64_t y = 0; y < part->dims[1]; y++)
+        for (int64_t xa = x0; xa <= x1; xa += CHUNK) {
+          int64_t xb = xa + CHUNK - 1 < x1 ? xa + CHUNK - 1 : x1;
+          tree_interp_row_f(&k, b, off[1] + y, off[2] + z, xa, xb, buf);
+          const float *row = d + exy * z + ex * y - x0;
+          for (int64_t x = xa; x <= xb; x++)
+            if (fdiff(row[x], buf[x - xa]) > u) return 0;
+        }
+    return 1;
+  }
+  int64_t c[8];
+  for (int q = 0; q < 8; q++) c[q] = (int64_t)corners[q];
+  tree_corners_i k;
+  tree_interp_setup_i(&k, b, c, tree_type_bits(part->type));
+  int32_t buf[CHUNK];
+  for (int64_t z = 0; z < part->dims[2]; z++)
+    for (int64_t y = 0; y < part->dims[1]; y++)
+      for (int64_t xa = x0; xa <= x1; xa += CHUNK) {
+        int64_t xb = xa + CHUNK - 1 < x1 ? xa + CHUNK - 1 : x1;
+        tree_interp_row_i(&k, b, off[1] + y, off[2] + z, xa, xb, buf);
+        const int64_t at = exy * z + ex * y - x0;
+        for (int64_t x = xa; x <= xb; x++) {
+          double v = sample_at(part->type, part->data, at + x);
+          if (fabs(v - (double)buf[x - xa]) > u) return 0;
+        }
+      }
+  return 1;
+}

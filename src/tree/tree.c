@@ -34,13 +34,17 @@ void tree_err_set(const hoct_tree *t, void *arr, int64_t i, double v) {
 }
 
 void tree_init_geometry(hoct_tree *t, const hoct_volume *vol) {
-  t->geom = *vol;
-  t->geom.data = NULL;
   int64_t m = 1;
   for (int a = 0; a < 3; a++)
     if (vol->dims[a] - 1 > m) m = vol->dims[a] - 1;
   int L = 0;
   while (((int64_t)1 << L) < m) L++;
+  tree_init_geometry_depth(t, vol, L);
+}
+
+void tree_init_geometry_depth(hoct_tree *t, const hoct_volume *vol, int L) {
+  t->geom = *vol;
+  t->geom.data = NULL;
   t->L = L;
   for (int k = 0; k <= L && k < TREE_MAX_DEPTH; k++) {
     tree_level *lv = &t->lv[k];
@@ -69,6 +73,17 @@ hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
       lv->err[p] = util_calloc(n, es);
       if (!lv->err[p]) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
     }
+  }
+  return HOCT_OK;
+}
+
+hoct_status tree_alloc_bits(hoct_tree *t, hoct_error *err) {
+  for (int k = 0; k < t->L; k++) {
+    tree_level *lv = &t->lv[k];
+    lv->terminal = util_calloc((size_t)lv->count / 8 + 1, 1);
+    lv->active = util_calloc((size_t)lv->count / 8 + 1, 1);
+    if (!lv->terminal || !lv->active)
+      return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree's structure");
   }
   return HOCT_OK;
 }

@@ -130,6 +130,17 @@ hoct_status hoct_tree_save(const hoct_tree *t, const char *path, hoct_error *err
   return file_container_write(path, TREE_FILE_VERSION, s, 4, err);
 }
 
+hoct_status tree_save_tail(const hoct_tree *t, const char *path, const file_tail *tail,
+                           hoct_error *err) {
+  file_section s[4] = {
+    {TAG_META, 0, t->sec_meta.data, t->sec_meta.len},
+    {TAG_STRU, 0, t->sec_struct.data, t->sec_struct.len},
+    {TAG_ERRS, 0, t->sec_errors.data, t->sec_errors.len},
+    {TAG_CORN, 0, t->sec_corners.data, t->sec_corners.len},
+  };
+  return file_container_write_tail(path, TREE_FILE_VERSION, s, 4, tail, err);
+}
+
 /* Frees a built, loaded or opened tree (here, with the files: an opened tree holds its
  * corner chunks). */
 void hoct_tree_free(hoct_tree *t) {

@@ -63,6 +63,8 @@ void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 
 /* Allocates the per-level arrays for a tree whose geom and L are set. */
 hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err);
+/* Only the active and terminal bits of every level (a bounded build's tree). */
+hoct_status tree_alloc_bits(hoct_tree *t, hoct_error *err);
 /* Computes the depth and level sizes from the dims. */
 void tree_init_geometry(hoct_tree *t, const hoct_volume *vol);
 
@@ -78,6 +80,24 @@ double tree_node_e0(const hoct_volume *vol, const tree_box *b);
 int tree_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j, int64_t k,
                    uint32_t *out);
 
+/* Whether the samples of `part` (a box of the volume whose first sample is at off) are all
+ * within u of the interpolation of node box b (which holds the part) from its corner values:
+ * e0 <= u as tree_node_e0 measures it, over that part of the node. */
+int tree_part_within(const hoct_volume *part, const int64_t off[3], const tree_box *b,
+                     const double corners[8], double u);
+/* The split of the build's u into t->u_nodal and t->u_quant (build.c). */
+void tree_split_u(hoct_tree *t, const hoct_build_opts *o);
+/* The terminal cut of t from vol (build.c): active and terminal bits of every node, e0 of
+ * the active ones. */
+hoct_status tree_select_cut(hoct_tree *t, const hoct_volume *vol, const hoct_build_opts *o,
+                            hoct_error *err);
+/* Sets depth and level sizes for dims with the depth L given (a chunk's own tree: the
+ * levels of the whole tree's below the chunk level). */
+void tree_init_geometry_depth(hoct_tree *t, const hoct_volume *vol, int L);
+/* Saves a tree whose corner section goes on in a scratch file (bounded.c). */
+hoct_status tree_save_tail(const hoct_tree *t, const char *path, const file_tail *tail,
+                           hoct_error *err);
+
 /* Fills min/max of every node from a volume, bottom-up. */
 void tree_minmax(hoct_tree *t, const hoct_volume *vol);
 /* Completes e0 below the cut (from the decoded volume, + u) and the error lists e_p. */
@@ -89,6 +109,29 @@ hoct_status tree_finish_errors(hoct_tree *t, hoct_error *err);
  * decode_all decodes every chunk (on t->threads) into t->decoded, or box decodes the chunks
  * a box [lo, hi] needs and fills that box of tree_codec_partial. */
 hoct_status tree_codec_encode(hoct_tree *t, const hoct_volume *vol, int threads, hoct_error *err);
+/* What a bounded build (bounded.c) gives the corner coder: the predictor flags of the levels
+ * below the chunks (from its first pass), a window loader (row -1: the samples chunk 0 codes;
+ * else the row r = j + n[1] k of chunks, into the arrays the coder was given), a hook for a
+ * row that is done (its window may go), and two scratch files: the tokens, and the records
+ * (rec_bytes of them, CRC-32 rec_crc, written after the section's head). */
+typedef struct tree_enc_io {
+  void *ctx;
+  uint64_t cubic, facex;
+  hoct_status (*load)(void *ctx, int64_t row, hoct_error *err);
+  void (*done)(void *ctx, int64_t row);
+  int spill_fd, rec_fd;
+  uint64_t spill_at, rec_bytes;
+  uint32_t rec_crc;
+} tree_enc_io;
+/* Codes t's corners from orig (coding type ct: the sample type, or with vals the indices of
+ * the nvals values present) with dec and t->written as the coder's arrays, the head of the
+ * section into out and the records into io->rec_fd. */
+hoct_status tree_codec_encode_io(hoct_tree *t, hoct_type ct, const void *orig, void *dec,
+                                 int threads, const int64_t *vals, int64_t nvals,
+                                 tree_enc_io *io, file_wbuf *out, int64_t *count,
+                                 hoct_error *err);
+/* The chunk level: nodes of 64 cells, or the root where the tree is not deeper than that. */
+int tree_chunk_level(const hoct_tree *t);
 hoct_status tree_codec_open(hoct_tree *t, const unsigned char *data, size_t n, const char *what,
                             hoct_error *err);
 hoct_status tree_codec_decode_all(hoct_tree *t, hoct_error *err);
@@ -122,6 +165,13 @@ static inline int tree_errs_stored(const hoct_tree *t) {
  * upper bound on the error against the original, as below the cut); at most u_nodal +
  * u_quant at terminal nodes, above it at the others. */
 void tree_exact_active_errors(hoct_tree *t);
+
+/* The predictor choice's cost sums of level l (>= the chunk level, integer coding type ct)
+ * over the box [lo, hi] of t's volume orig (codec_tmpl.h, prefer_box), added to cost; and
+ * the flags they pick. A build sums them over the chunks it codes. */
+void tree_prefer_box(const hoct_tree *t, hoct_type ct, const void *orig, int l,
+                     const int64_t lo[3], const int64_t hi[3], uint64_t cost[4]);
+int tree_prefer_pick(const uint64_t cost[4]);
 
 /* Serialises geometry, cut and errors into the sections (tree_file.c). */
 hoct_status tree_encode_sections(hoct_tree *t, int level, hoct_error *err);

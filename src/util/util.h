@@ -68,6 +68,17 @@ void *util_big_alloc(size_t n);
 void *util_big_calloc(size_t n, size_t size);
 void *util_big_realloc(void *p, size_t old, size_t n);
 
+/* Address space without memory (a bounded build's full-size arrays, of which it touches a
+ * window at a time): util_vm_reserve maps n zero bytes that take memory only where written;
+ * util_vm_drop gives back the whole pages inside bytes [off, off + len) (they read as zero
+ * again); util_vm_free unmaps. NULL / nonzero on failure. */
+void *util_vm_reserve(size_t n);
+void util_vm_drop(void *p, size_t off, size_t len);
+void util_vm_free(void *p, size_t n);
+/* An unnamed scratch file in the folder of `near` (gone when closed, or when the process
+ * dies), for data that do not fit the memory bound: a descriptor, or -1 with errno set. */
+int util_scratch_open(const char *near);
+
 /* Memory measured from inside the process (util/rss.c), for tests and benchmarks of bounded
  * memory: the peak resident set (VmHWM of /proc/self/status, else getrusage's ru_maxrss) and
  * the current one (VmRSS, -1 where /proc is absent), in bytes. util_peak_rss_reset starts the
