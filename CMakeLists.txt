@@ -200,6 +200,21 @@ if(HOCT_CLI_SOURCES)
   target_link_libraries(hoct-cli PRIVATE hoct m)
 endif()
 
+# hoct-mpi: the build shared by the processes of an MPI job (Open MPI: libopenmpi-dev), where
+# MPI is found; the library itself never links MPI. It uses the library's internals
+# (src/tree/tree_internal.h) and the CLI's option helpers.
+find_package(MPI COMPONENTS C QUIET)
+if(MPI_C_FOUND AND TARGET hoct-cli)
+  add_executable(hoct-mpi mpi/hoct_mpi.c cli/util.c)
+  target_include_directories(hoct-mpi PRIVATE cli src)
+  target_compile_definitions(hoct-mpi PRIVATE _POSIX_C_SOURCE=200809L)
+  target_link_libraries(hoct-mpi PRIVATE hoct_internal MPI::MPI_C m)
+  install(TARGETS hoct-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  message(STATUS "hoct-mpi: with MPI ${MPI_C_VERSION}")
+else()
+  message(STATUS "hoct-mpi: not built (no MPI for C; Debian: libopenmpi-dev)")
+endif()
+
 # Stages that generate code at build time add their rules here.
 include(src/surface/surface.cmake OPTIONAL)
 

@@ -21,6 +21,8 @@ PKGS="build-essential cmake pkg-config zlib1g-dev libzstd-dev libteem-dev
       python3-cffi python3-pytest libgdcm-dev python3-pydicom groff-base"
 # JPEG-LS (CharLS) for bench_volume's peer columns
 PKGS="$PKGS libcharls-dev"
+# The MPI build (hoct-mpi) and its tests: Open MPI
+PKGS="$PKGS libopenmpi-dev openmpi-bin"
 missing=""
 for p in $PKGS; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"

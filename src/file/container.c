@@ -98,18 +98,19 @@ static hoct_status copy_tail(util_atomic *a, const char *path, const file_tail *
   unsigned char *buf = util_malloc(1 << 20);
   if (!buf) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   hoct_status st = HOCT_OK;
-  for (uint64_t done = 0; !st && done < t->n;) {
-    size_t k = t->n - done < (1u << 20) ? (size_t)(t->n - done) : (1u << 20);
-    ssize_t got = pread(t->fd, buf, k, (off_t)done);
-    if (got < 0 && errno == EINTR) continue;
-    if (got <= 0) {
-      st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot read back the scratch file: %s", path,
-                     got < 0 ? strerror(errno) : "it is shorter than written");
-      break;
+  for (int i = 0; !st && i < t->n; i++)
+    for (uint64_t done = 0; !st && done < t->len[i];) {
+      size_t k = t->len[i] - done < (1u << 20) ? (size_t)(t->len[i] - done) : (1u << 20);
+      ssize_t got = pread(t->fd[i], buf, k, (off_t)done);
+      if (got < 0 && errno == EINTR) continue;
+      if (got <= 0) {
+        st = hoct_fail(err, HOCT_ERR_IO, "%s: cannot read back the scratch file: %s", path,
+                       got < 0 ? strerror(errno) : "it is shorter than written");
+        break;
+      }
+      st = util_atomic_write(a, buf, (size_t)got, err);
+      done += (uint64_t)got;
     }
-    st = util_atomic_write(a, buf, (size_t)got, err);
-    done += (uint64_t)got;
-  }
   free(buf);
   return st;
 }
@@ -140,7 +141,8 @@ hoct_status file_container_write_tail(const char *path, uint32_t version,
       return hoct_fail(err, HOCT_ERR_ARG, "%s: section %d (tag %s) is too large", path, i,
                        tag_text(s->tag, tb));
     const int tl = tail && i == count - 1;
-    uint64_t size = s->size + (tl ? tail->n : 0);
+    uint64_t size = s->size;
+    for (int f = 0; tl && f < tail->n; f++) size += tail->len[f];
     unsigned char *e = table + (size_t)i * FILE_CONTAINER_ENTRY_SIZE;
     put_u32(e, s->tag);
     put_u32(e + 4, s->flags);

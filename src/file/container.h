@@ -67,12 +67,14 @@ typedef struct file_container {
  * into a container read from the same path (the old file stays in place until the rename). */
 hoct_status file_container_write(const char *path, uint32_t version, const file_section *secs,
                                  int count, hoct_error *err);
-/* The same where the last section goes on past its data with n bytes of the open file fd,
- * from its offset 0 (a bounded build's corner records, kept on disk): crc is the CRC-32 of
- * that whole section (data, then the file's bytes; file_crc32_combine). */
+/* The same where the last section goes on past its data with len[i] bytes of each open
+ * file fd[i] in turn, from their offset 0 (a bounded build's corner records, kept on disk;
+ * one file per process of an MPI build): crc is the CRC-32 of that whole section (data,
+ * then the files' bytes; file_crc32_combine). */
 typedef struct file_tail {
-  int fd;
-  uint64_t n;
+  int n;
+  const int *fd;
+  const uint64_t *len;
   uint32_t crc;
 } file_tail;
 hoct_status file_container_write_tail(const char *path, uint32_t version,

@@ -18,6 +18,7 @@
  * back after, but for the faces that rows still to come predict from. */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -60,6 +61,13 @@ typedef struct bnd {
   uint8_t *w;
   int packed;                 /* this run codes the indices */
   hoct_error *err;
+  /* several processes: this one reads and codes the slabs of chunks [ka, kb) of n2 */
+  const tree_comm *cm;
+  int64_t ka, kb, n2;
+  int64_t zbase;              /* the first slice of the plain copy */
+  int variant;                /* records files made so far (named apart) */
+  int none;                   /* pass 0 read no slice (more processes than slabs) */
+  char tok[32];               /* names this build's records files */
 } bnd;
 
 static hoct_status nomem(hoct_error *err) { return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory"); }
@@ -77,7 +85,7 @@ static hoct_status read_rows(bnd *b, int64_t z0, int64_t z1, int64_t y0, int64_t
   if (b->plain < 0) return hoct_slab_reader_read_rows(b->rd, z0, z1, y0, y1, d, slice, err);
   for (int64_t z = z0; z < z1; z++) {
     size_t n = (size_t)(y1 - y0) * row;
-    off_t at = (off_t)((size_t)z * slice + (size_t)y0 * row);
+    off_t at = (off_t)((size_t)(z - b->zbase) * slice + (size_t)y0 * row);
     unsigned char *p = d + (size_t)(z - z0) * slice;
     for (size_t done = 0; done < n;) {
       ssize_t k = pread(b->plain, p + done, n - done, at + (off_t)done);
@@ -96,6 +104,46 @@ static int64_t lat_index(int64_t x, int64_t n, int64_t nl) {
 }
 
 /* ---- pass 0 ------------------------------------------------------------------------------ */
+
+/* The process owning slice z. */
+static int owner(const bnd *b, int64_t z) {
+  int64_t k = z / CK < b->n2 ? z / CK : b->n2 - 1;
+  for (int r = 0; r < b->cm->size; r++)
+    if (k < (int64_t)(r + 1) * b->n2 / b->cm->size) return r;
+  return b->cm->size - 1;
+}
+
+/* Every process's lattice planes, range (none: nothing read) and values present, for all. */
+static hoct_status join0(bnd *b, int none, int few, hoct_error *err) {
+  const tree_comm *cm = b->cm;
+  const size_t ln = (size_t)b->nlat * sizeof *b->lat;
+  double *all = util_malloc(ln * (size_t)cm->size);
+  double mine[3] = {none ? 1 : 0, b->vmin, b->vmax}, *rg = util_malloc(sizeof mine * (size_t)cm->size);
+  hoct_status st = all && rg ? HOCT_OK : nomem(err);
+  if (!st) st = cm->gather(cm->ctx, b->lat, all, ln, err);
+  if (!st) st = cm->gather(cm->ctx, mine, rg, sizeof mine, err);
+  if (!st && few) st = cm->bor(cm->ctx, b->present, (size_t)1 << tree_type_bits(b->g.type), err);
+  if (!st) {
+    const int64_t plane = b->nl[0] * b->nl[1];
+    for (int64_t kz = 0; kz < b->nl[2]; kz++) {
+      int64_t z = kz == b->nl[2] - 1 ? b->nz - 1 : kz * CK;
+      memcpy(b->lat + kz * plane, all + (size_t)owner(b, z) * (size_t)b->nlat + kz * plane,
+             (size_t)plane * sizeof *b->lat);
+    }
+    /* in rank order, as one process would have met them */
+    int first = 1;
+    for (int r = 0; r < cm->size; r++) {
+      const double *q = rg + 3 * r;
+      if (q[0]) continue;
+      if (first || q[1] < b->vmin) b->vmin = q[1];
+      if (first || q[2] > b->vmax) b->vmax = q[2];
+      first = 0;
+    }
+  }
+  free(all);
+  free(rg);
+  return st;
+}
 
 static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
   const size_t slice = (size_t)(b->nx * b->ny) * b->ts;
@@ -117,13 +165,18 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
   }
   hoct_status st = HOCT_OK;
   int first = 1;
-  for (int64_t z0 = 0; !st && z0 < b->nz; z0 += S) {
-    int64_t z1 = z0 + S < b->nz ? z0 + S : b->nz;
+  /* this process's slices [zo0, zo1), and the plain copy's [zo0, zr1): up to the slice after
+   * them, the low plane of the next process's slabs */
+  const int64_t zo0 = b->ka * CK, zo1 = b->kb >= b->n2 ? b->nz : b->kb * CK;
+  const int64_t zr1 = b->ka >= b->kb ? zo0 : zo1 < b->nz ? zo1 + 1 : b->nz;
+  b->zbase = zo0;
+  for (int64_t z0 = zo0; !st && z0 < zr1; z0 += S) {
+    int64_t z1 = z0 + S < zr1 ? z0 + S : zr1;
     if ((st = hoct_slab_reader_read(b->rd, z0, z1, buf, (size_t)S * slice, err))) break;
     if (b->plain >= 0) {
       size_t n = (size_t)(z1 - z0) * slice;
       for (size_t done = 0; done < n;) {
-        ssize_t k = pwrite(b->plain, buf + done, n - done, (off_t)((size_t)z0 * slice + done));
+        ssize_t k = pwrite(b->plain, buf + done, n - done, (off_t)((size_t)(z0 - zo0) * slice + done));
         if (k < 0 && errno == EINTR) continue;
         if (k <= 0) {
           st = scratch_fail(b, err);
@@ -133,6 +186,8 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
       }
       if (st) break;
     }
+    if (z0 >= zo1) break; /* the next process's plane: copied, not counted */
+    if (z1 > zo1) z1 = zo1;
     const hoct_volume v = {.dims = {b->nx, b->ny, z1 - z0}, .type = b->g.type, .data = buf};
     double mn, mx;
     hoct_volume_range(&v, &mn, &mx);
@@ -157,8 +212,16 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
     }
   }
   free(buf);
-  if (st || !few) return st;
-  /* as codec.c's values_present: at most half the integers between the least and largest */
+  b->none = first;
+  return st;
+}
+
+/* The values present, where they are few (as codec.c's values_present: at most half the
+ * integers between the least and the largest). */
+static hoct_status choose_values(bnd *b, hoct_error *err) {
+  const int bits = tree_type_bits(b->g.type);
+  const int64_t lo = (int64_t)hoct_type_min(b->g.type);
+  if (bits != 8 && bits != 16) return HOCT_OK;
   int64_t d = 0, fst = -1, last = -1, span = (int64_t)1 << bits;
   for (int64_t v = 0; v < span; v++)
     if (b->present[v]) {
@@ -320,6 +383,42 @@ static void clear_bits(bnd *b, int64_t x) {
   }
 }
 
+/* What every process found in pass A, for all: the cut below the chunks, the chunks' cost
+ * sums, and the nodes above them that some chunk is not within or whose range it holds. */
+static hoct_status joina(bnd *b, hoct_status st, hoct_error *err) {
+  const tree_comm *cm = b->cm;
+  if ((st = cm->agree(cm->ctx, st, err))) return st;
+  hoct_tree *t = b->t;
+  for (int l = b->c; !st && l < t->L; l++) {
+    size_t n = (size_t)t->lv[l].count / 8 + 1;
+    if (!(st = cm->bor(cm->ctx, t->lv[l].active, n, err)))
+      st = cm->bor(cm->ctx, t->lv[l].terminal, n, err);
+  }
+  if (!st)
+    st = cm->sum(cm->ctx, (uint64_t *)b->cost, (size_t)t->lv[b->c].count * sizeof *b->cost / 8, err);
+  for (int m = 0; !st && m < b->c; m++) {
+    size_t n = (size_t)t->lv[m].count;
+    double *all = util_malloc(2 * n * sizeof(double) * (size_t)cm->size), *mine = util_malloc(2 * n * sizeof(double));
+    if (!all || !mine) st = nomem(err);
+    if (!st) st = cm->bor(cm->ctx, b->ubad[m], n, err);
+    if (!st) {
+      memcpy(mine, b->umin[m], n * sizeof(double));
+      memcpy(mine + n, b->umax[m], n * sizeof(double));
+      st = cm->gather(cm->ctx, mine, all, 2 * n * sizeof(double), err);
+    }
+    for (int r = 0; !st && r < cm->size; r++)
+      for (size_t i = 0; i < n; i++) {
+        double mn = all[(size_t)r * 2 * n + i], mx = all[(size_t)r * 2 * n + n + i];
+        if (isnan(mn)) continue;
+        if (r == 0 || isnan(b->umin[m][i]) || mn < b->umin[m][i]) b->umin[m][i] = mn;
+        if (r == 0 || isnan(b->umax[m][i]) || mx > b->umax[m][i]) b->umax[m][i] = mx;
+      }
+    free(all);
+    free(mine);
+  }
+  return st;
+}
+
 /* Row r's window [lo, hi] of the volume: rows and slices of its chunks' closed boxes. */
 static void row_window(const bnd *b, int64_t r, int64_t *y0, int64_t *y1, int64_t *z0, int64_t *z1) {
   const tree_level *cl = &b->t->lv[b->c];
@@ -343,9 +442,10 @@ static hoct_status pass_a(bnd *b, hoct_error *err) {
   const tree_level *cl = &b->t->lv[b->c];
   const int64_t nrow = cl->n[1] * cl->n[2], rowlen = cl->n[0];
   chunk_a *ca = util_calloc((size_t)rowlen, sizeof *ca);
-  if (!ca) return nomem(err);
-  hoct_status st = HOCT_OK;
-  for (int64_t r = 0; !st && r < nrow; r++) {
+  hoct_status st = ca ? HOCT_OK : nomem(err);
+  const int64_t r0 = b->ka * cl->n[1], r1 = b->kb * cl->n[1];
+  (void)nrow;
+  for (int64_t r = r0; ca && !st && r < r1; r++) {
     int64_t y0, y1, z0, z1;
     row_window(b, r, &y0, &y1, &z0, &z1);
     if ((st = read_rows(b, z0, z1 + 1, y0, y1 + 1, b->orig, err))) break;
@@ -376,6 +476,7 @@ static hoct_status pass_a(bnd *b, hoct_error *err) {
     drop_rows(b, b->orig, b->ts, 0, y1, z0, z1); /* the next row reads its first row again */
   }
   free(ca);
+  if (b->cm) st = joina(b, st, err);
   if (st) return st;
   /* the levels above the chunks, top-down (tree_select_cut's rule), then the chunks' own */
   hoct_tree *t = b->t;
@@ -467,6 +568,29 @@ static hoct_status load(void *ctx, int64_t r, hoct_error *err) {
   return HOCT_OK;
 }
 
+/* Slice z into the coder's samples (the next process's low plane). */
+static hoct_status load_plane(void *ctx, int64_t z, hoct_error *err) {
+  bnd *b = ctx;
+  hoct_status st = read_rows(b, z, z + 1, 0, b->ny, b->orig, err);
+  if (st || !b->packed) return st;
+  size_t at = (size_t)(b->nx * b->ny * z);
+  to_index(b, (const char *)b->orig + at * b->ts, (char *)b->oidx + at * hoct_type_size(b->ict),
+           b->nx * b->ny);
+  return HOCT_OK;
+}
+
+static hoct_status sum_all(void *ctx, uint64_t *v, size_t n, hoct_error *err) {
+  const bnd *b = ctx;
+  return b->cm->sum(b->cm->ctx, v, n, err);
+}
+
+/* The records file of process `rank`, variant v: named where several processes share it. */
+static void rec_name(const bnd *b, int rank, int v, char *out, size_t n) {
+  const char *slash = strrchr(b->out, '/');
+  snprintf(out, n, "%.*s.%s.hoct-mpi-%s-%d-%d", slash ? (int)(slash - b->out + 1) : 0, b->out,
+           slash ? slash + 1 : b->out, b->tok, v, rank);
+}
+
 /* Row r is coded: what it and the rows after it (j higher, then k higher) held goes, but for
  * its low faces (row y0 and slice z0), which the rows still to come predict from. Whole rows
  * to the volume's end go, so that no page that straddles two windows stays. */
@@ -484,15 +608,25 @@ static void done(void *ctx, int64_t r) {
 typedef struct coded {
   file_wbuf head;
   int rec_fd;
-  uint64_t rec_bytes;
-  uint32_t rec_crc;
+  uint64_t rec_bytes;         /* this process's */
+  uint64_t all_bytes;         /* every process's */
+  uint32_t rec_crc;           /* of all the records */
   int64_t count;
+  int variant;
+  char name[4200];            /* the records file's name, until rank 0 has opened it */
+  int *recs, nrec;            /* rank 0: every process's records file */
 } coded;
 
 static void coded_free(coded *k) {
   file_wbuf_free(&k->head);
   if (k->rec_fd >= 0) close(k->rec_fd);
   k->rec_fd = -1;
+  if (k->name[0]) unlink(k->name);
+  k->name[0] = 0;
+  for (int r = 0; r < k->nrec; r++) close(k->recs[r]);
+  free(k->recs);
+  k->recs = NULL;
+  k->nrec = 0;
 }
 
 static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
@@ -510,7 +644,41 @@ static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
   io.load = load;
   io.done = done;
   io.spill_fd = util_scratch_open(b->out);
-  io.rec_fd = k->rec_fd = util_scratch_open(b->out);
+  if (b->cm) { /* rank 0 reads every process's records by name */
+    k->variant = b->variant++;
+    rec_name(b, b->cm->rank, k->variant, k->name, sizeof k->name);
+    k->rec_fd = open(k->name, O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (k->rec_fd < 0) k->name[0] = 0;
+    /* rank 0 opens every process's file, which then loses its name: nothing is left behind
+     * by a build that is stopped */
+    hoct_status st = b->cm->agree(b->cm->ctx, k->rec_fd < 0 ? scratch_fail(b, err) : HOCT_OK, err);
+    if (!st && b->cm->rank == 0) {
+      if (!(k->recs = util_malloc((size_t)b->cm->size * sizeof *k->recs))) st = nomem(err);
+      for (int r = 0; !st && r < b->cm->size; r++) {
+        char name[4200];
+        rec_name(b, r, k->variant, name, sizeof name);
+        k->recs[r] = r ? open(name, O_RDONLY | O_CLOEXEC) : dup(k->rec_fd);
+        if (k->recs[r] < 0) st = scratch_fail(b, err);
+        else k->nrec = r + 1;
+      }
+    }
+    st = b->cm->agree(b->cm->ctx, st, err);
+    unlink(k->name);
+    k->name[0] = 0;
+    if (st) {
+      if (io.spill_fd >= 0) close(io.spill_fd);
+      return st;
+    }
+    const tree_level *cl = &b->t->lv[b->c];
+    io.row0 = b->ka * cl->n[1];
+    io.row1 = b->kb * cl->n[1];
+    io.plane = b->ka < b->kb && b->kb < b->n2 ? b->kb : -1;
+    io.rank0 = b->cm->rank == 0;
+    io.load_plane = load_plane;
+    io.sum = sum_all;
+  } else
+    k->rec_fd = util_scratch_open(b->out);
+  io.rec_fd = k->rec_fd;
   if (io.spill_fd < 0 || io.rec_fd < 0) {
     if (io.spill_fd >= 0) close(io.spill_fd);
     return scratch_fail(b, err);
@@ -521,8 +689,9 @@ static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
                                         &k->head, &k->count, err);
   b->t->written = NULL;
   close(io.spill_fd);
-  k->rec_bytes = io.rec_bytes;
+  k->rec_bytes = k->all_bytes = io.rec_bytes;
   k->rec_crc = io.rec_crc;
+  if (!st && b->cm) st = sum_all(b, &k->all_bytes, 1, err);
   util_vm_free(b->dec, b->vn * cs);
   util_vm_free(b->w, b->vn);
   if (packed) util_vm_free(b->oidx, b->vn * cs);
@@ -577,7 +746,7 @@ static hoct_status build_once(bnd *b, const hoct_build_opts *o, int exact, coded
   if (!st && b->nvals && t->u_nodal == 0) {
     coded alt;
     st = pass_b(b, 1, &alt, err);
-    if (!st && alt.head.len + alt.rec_bytes < k->head.len + k->rec_bytes) {
+    if (!st && alt.head.len + alt.all_bytes < k->head.len + k->all_bytes) {
       coded tmp = *k;
       *k = alt;
       alt = tmp;
@@ -590,21 +759,36 @@ static hoct_status build_once(bnd *b, const hoct_build_opts *o, int exact, coded
     st = tree_encode_sections(t, o->level, err);
   }
   if (!st) {
-    t->file_bytes += (int64_t)k->rec_bytes + (int64_t)k->head.len;
-    t->section_bytes[4] += (int64_t)k->rec_bytes + (int64_t)k->head.len;
+    t->file_bytes += (int64_t)k->all_bytes + (int64_t)k->head.len;
+    t->section_bytes[4] += (int64_t)k->all_bytes + (int64_t)k->head.len;
   }
   return st;
 }
 
+/* The file, from the sections and the records: every process's file in rank order (rank 0
+ * writes; the others wait for its verdict). */
 static hoct_status write_out(bnd *b, coded *k, hoct_error *err) {
   hoct_tree *t = b->t;
   file_wbuf_free(&t->sec_corners);
   t->sec_corners = k->head;
   memset(&k->head, 0, sizeof k->head);
-  file_tail tail = {k->rec_fd, k->rec_bytes,
-                    file_crc32_combine(file_crc32(t->sec_corners.data, t->sec_corners.len),
-                                       k->rec_crc, k->rec_bytes)};
-  return tree_save_tail(t, b->out, &tail, err);
+  const int np = b->cm ? b->cm->size : 1;
+  int *fd = util_calloc((size_t)np, sizeof *fd);
+  uint64_t *len = util_calloc((size_t)np, sizeof *len);
+  hoct_status st = fd && len ? HOCT_OK : nomem(err);
+  if (!st && b->cm) st = b->cm->gather(b->cm->ctx, &k->rec_bytes, len, sizeof *len, err);
+  else if (len) len[0] = k->rec_bytes;
+  if (!st && (!b->cm || b->cm->rank == 0)) {
+    for (int r = 0; r < np; r++) fd[r] = b->cm ? k->recs[r] : k->rec_fd;
+    file_tail tail = {np, fd, len,
+                      file_crc32_combine(file_crc32(t->sec_corners.data, t->sec_corners.len),
+                                         k->rec_crc, k->all_bytes)};
+    st = tree_save_tail(t, b->out, &tail, err);
+  }
+  if (b->cm) st = b->cm->agree(b->cm->ctx, st, err);
+  free(fd);
+  free(len);
+  return st;
 }
 
 static hoct_status bounded(bnd *b, const hoct_build_opts *o, hoct_tree_info *info,
@@ -624,6 +808,11 @@ static hoct_status bounded(bnd *b, const hoct_build_opts *o, hoct_tree_info *inf
   if (o->progress && o->progress(o->progress_ctx, "reading", 0))
     return hoct_fail(err, HOCT_ERR_ARG, "cancelled");
   hoct_status st = pass0(b, o->memory, err);
+  if (b->cm) {
+    st = b->cm->agree(b->cm->ctx, st, err);
+    if (!st) st = join0(b, b->none, b->present != NULL, err);
+  }
+  if (!st) st = choose_values(b, err);
   if (st) return st;
   int64_t nch = 1;
   for (int a = 0; a < 3; a++) nch *= (g->dims[a] - 1 + CK - 1) / CK;
@@ -680,11 +869,18 @@ static int64_t bounded_need(const hoct_volume *g, int threads) {
 hoct_status hoct_tree_build_file(const char *in, const hoct_read_opts *ropts,
                                  const hoct_build_opts *opts, const char *out,
                                  hoct_tree_info *info, hoct_error *err) {
+  return tree_build_file_comm(in, ropts, opts, out, NULL, info, err);
+}
+
+hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
+                                 const hoct_build_opts *opts, const char *out,
+                                 const tree_comm *cm, hoct_tree_info *info, hoct_error *err) {
   hoct_build_opts o;
   if (opts) o = *opts;
   else hoct_build_opts_init(&o);
   if (info) memset(info, 0, sizeof *info);
   if (!in || !out) return hoct_fail(err, HOCT_ERR_ARG, "hoct_tree_build_file: no input or output");
+  if (cm && o.memory <= 0) o.memory = INT64_MAX; /* processes share the work by chunks */
   if (o.memory <= 0) {
     hoct_volume *v = NULL;
     hoct_tree *t = NULL;
@@ -708,18 +904,35 @@ hoct_status hoct_tree_build_file(const char *in, const hoct_read_opts *ropts,
   b.plain = -1;
   b.threads = o.threads;
   b.err = err;
+  b.cm = cm;
   hoct_status st = hoct_slab_reader_open(in, ropts, &b.rd, err);
-  if (st) return st;
+  if (cm) {
+    int pid = (int)getpid(), *pids = util_malloc((size_t)cm->size * sizeof *pids);
+    st = cm->agree(cm->ctx, st ? st : pids ? HOCT_OK : nomem(err), err);
+    if (!st) st = cm->gather(cm->ctx, &pid, pids, sizeof pid, err);
+    if (!st) snprintf(b.tok, sizeof b.tok, "%d", pids[0]);
+    free(pids);
+  }
+  if (st) {
+    hoct_slab_reader_close(b.rd);
+    return st;
+  }
   const hoct_volume *g = hoct_slab_reader_info(b.rd);
+  b.n2 = (g->dims[2] - 1 + CK - 1) / CK;
+  b.ka = cm ? (int64_t)cm->rank * b.n2 / cm->size : 0;
+  b.kb = cm ? (int64_t)(cm->rank + 1) * b.n2 / cm->size : b.n2;
   int64_t m = 1;
   for (int a = 0; a < 3; a++) m = g->dims[a] - 1 > m ? g->dims[a] - 1 : m;
-  if (g->dims[0] < 2 || g->dims[1] < 2 || g->dims[2] < 2)
+  if (g->dims[0] < 2 || g->dims[1] < 2 || g->dims[2] < 2) {
     st = hoct_fail(err, HOCT_ERR_ARG, "%s: dimensions below 2 cannot be encoded", in);
-  else if (m <= CK) {
-    /* one chunk: the volume is at most 65 samples along every axis, and fits any bound */
+    if (cm) st = cm->agree(cm->ctx, st, err);
+  } else if (m <= CK) {
+    /* one chunk: the volume is at most 65 samples along every axis, and fits any bound (rank
+     * 0 builds it) */
     hoct_slab_reader_close(b.rd);
     o.memory = 0;
-    return hoct_tree_build_file(in, ropts, &o, out, info, err);
+    st = !cm || cm->rank == 0 ? hoct_tree_build_file(in, ropts, &o, out, info, err) : HOCT_OK;
+    return cm ? cm->agree(cm->ctx, st, err) : st;
   } else {
     int64_t need = bounded_need(g, o.threads);
     if (o.memory < need)
@@ -728,8 +941,8 @@ hoct_status hoct_tree_build_file(const char *in, const hoct_read_opts *ropts,
                      "row of 64^3 chunks of its %lld x %lld x %lld samples)", in,
                      (double)o.memory / 1048576.0, (double)need / 1048576.0,
                      (long long)g->dims[0], (long long)g->dims[1], (long long)g->dims[2]);
-    else
-      st = bounded(&b, &o, info, err);
+    if (cm) st = cm->agree(cm->ctx, st, err); /* the same verdict on every process */
+    if (!st) st = bounded(&b, &o, info, err);
   }
   if (st && st != HOCT_ERR_ARG && strncmp(err->msg, in, strlen(in)) != 0 &&
       strncmp(err->msg, out, strlen(out)) != 0) {

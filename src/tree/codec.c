@@ -35,6 +35,8 @@ typedef struct cx_region {
                             chunk owns */
   int64_t lo[3], hi[3];  /* the closed sample box predictions stay in */
   int last[3];           /* the chunk is the last along the axis: it owns its high faces */
+  int zlow;              /* code only the points in the box's low z plane (hoct-mpi: the
+                            plane another process codes, visited in the same order) */
   int nr;                /* node index ranges of the level, half-open, visited in order */
   int64_t r0[12][3], r1[12][3];
 } cx_region;
@@ -670,7 +672,32 @@ static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, v
       if (pick & 2) facex |= (uint64_t)1 << l;
     }
   if (!pool && threads > 1) pool = util_par_pool_new(threads);
-  for (int64_t g = io ? nrow - 1 : 0; g >= 0; g--) {
+  const int part = io && io->sum; /* one of several processes */
+  const int64_t grow0 = part ? io->row0 : 0, grow1 = part ? io->row1 : nrow;
+  if (part && io->plane >= 0) {
+    /* the low plane of the slab above: its edges, then its faces, every level, into the
+     * decoded samples only (another process codes them) */
+    if ((st = io->load_plane(io->ctx, io->plane * t->lv[c].size, err))) goto done;
+    cx_run dry;
+    memset(&dry, 0, sizeof dry);
+    dry.dec = dec;
+    dry.cubic = cubic;
+    dry.facex = facex;
+    dry.bw.out = &dry.bits;
+    dry.toks = toks + groom;
+    dry.ctxs = ctxs + groom;
+    for (int p = 1; p <= 2; p++)
+      for (int64_t x = io->plane * cl->n[0] * cl->n[1]; x < (io->plane + 1) * cl->n[0] * cl->n[1]; x++)
+        for (int l = c; l < t->L; l++) {
+          cx_region rg;
+          chunk_region(t, x, p, l, &rg);
+          rg.zlow = 1;
+          dry.n = 0;
+          code_level(t, ct, 0, orig, q, &dry, l, &rg);
+        }
+    file_wbuf_free(&dry.bits);
+  }
+  for (int64_t g = io ? grow1 - 1 : 0; g >= (io ? grow0 : 0); g--) {
     const int64_t first = io ? g * rowlen : 0, m = io ? rowlen : nch;
     if (io && (st = io->load(io->ctx, g, err))) goto done;
     int64_t at = groom;
@@ -699,7 +726,9 @@ static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, v
     }
   }
   if (runs[0].bits.failed) goto nomem;
-  for (int64_t k = 0; k < runs[0].n; k++) hist[runs[0].ctxs[k] * CX_NSYM + runs[0].toks[k]]++;
+  if (!io || io->rank0 || !io->sum)
+    for (int64_t k = 0; k < runs[0].n; k++) hist[runs[0].ctxs[k] * CX_NSYM + runs[0].toks[k]]++;
+  if (io && io->sum && (st = io->sum(io->ctx, hist, (size_t)CX_NCTX * CX_NSYM, err))) goto done;
   *count = 0;
   make_tables(hist, tb, &tabs);
   if (tabs.failed) goto nomem;
@@ -714,9 +743,11 @@ static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, v
     /* the records, in order, to the records file: chunk 0, then each chunk's parts read back */
     uint64_t at = 0;
     io->rec_crc = file_crc32(NULL, 0);
+    const int64_t xa = io->sum && !io->rank0 ? 1 + grow0 * rowlen : 0, xb = grow1 * rowlen;
     for (int64_t x = 0; x <= nch; x++) {
       cx_run *parts[3];
       int np = 0;
+      if (x < xa || (x > 0 && x - 1 < grow0 * rowlen) || x > xb) continue;
       if (x == 0) parts[np++] = &runs[0];
       else {
         runs[1].toks = runs[2].toks = runs[3].toks = NULL;
@@ -738,6 +769,20 @@ static hoct_status encode_chunks(hoct_tree *t, hoct_type ct, const void *orig, v
       if (!put_at(io->rec_fd, rec.data, rec.len, &at)) goto ioerr;
     }
     io->rec_bytes = at;
+    if (io->sum) { /* every process's records' sizes and checksums, and the count */
+      uint64_t *cr = util_malloc(((size_t)nch + 2) * sizeof *cr);
+      if (!cr) goto nomem;
+      for (int64_t x = 0; x <= nch; x++) cr[x] = rcrc[x];
+      cr[nch + 1] = (uint64_t)*count;
+      if (!(st = io->sum(io->ctx, rsz, (size_t)nch + 1, err)))
+        st = io->sum(io->ctx, cr, (size_t)nch + 2, err);
+      for (int64_t x = 0; x <= nch; x++) rcrc[x] = (uint32_t)cr[x];
+      *count = (int64_t)cr[nch + 1];
+      free(cr);
+      if (st) goto done;
+      io->rec_crc = file_crc32(NULL, 0);
+      for (int64_t x = 0; x <= nch; x++) io->rec_crc = file_crc32_combine(io->rec_crc, rcrc[x], rsz[x]);
+    }
   }
   file_wbuf_u64(out, (uint64_t)*count);
   file_wbuf_u64(out, vals ? 1 : 0);

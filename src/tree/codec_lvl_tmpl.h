@@ -221,6 +221,12 @@ static int64_t LNAME(hoct_tree *t, const T *orig, const iquant *quant, cx_run *r
                                               : (bd[0] & bd[1] & in[2]) | (bd[0] & in[1] & bd[2]) |
                                                     (in[0] & bd[1] & bd[2]);
               mask &= cls & ~notown;
+              if (rg->zlow) {
+                uint32_t zm = 0;
+                for (int v = 0; v < 3; v++)
+                  if (lo[2] + (v == 1 ? half : v == 2 ? ext[2] : 0) == rg->lo[2]) zm |= pm[2][v];
+                mask &= zm;
+              }
             }
             for (uint32_t mk = mask; mk; mk &= mk - 1) {
               const int p = __builtin_ctz(mk);

@@ -122,6 +122,15 @@ typedef struct tree_enc_io {
   int spill_fd, rec_fd;
   uint64_t spill_at, rec_bytes;
   uint32_t rec_crc;
+  /* Several processes (sum set; hoct-mpi): this one codes rows [row0, row1) (whole slabs of
+   * chunks), and chunk 0 where rank0; plane >= 0: the slab of chunks above them,
+   * whose low plane's edges and faces it decodes first (load_plane fills that slice), as the
+   * process that codes them will; sum adds arrays over the processes. The records go to
+   * rec_fd in order, the section's head is the same on every process. */
+  int64_t row0, row1, plane;
+  int rank0;
+  hoct_status (*load_plane)(void *ctx, int64_t z, hoct_error *err);
+  hoct_status (*sum)(void *ctx, uint64_t *v, size_t n, hoct_error *err);
 } tree_enc_io;
 /* Codes t's corners from orig (coding type ct: the sample type, or with vals the indices of
  * the nvals values present) with dec and t->written as the coder's arrays, the head of the
@@ -132,6 +141,26 @@ hoct_status tree_codec_encode_io(hoct_tree *t, hoct_type ct, const void *orig, v
                                  hoct_error *err);
 /* The chunk level: nodes of 64 cells, or the root where the tree is not deeper than that. */
 int tree_chunk_level(const hoct_tree *t);
+
+/* A bounded build shared by `size` processes (hoct-mpi; mpi/): each reads and codes its own
+ * slabs of chunks, and these collective steps, called by every process in the same order,
+ * join what they found. NULL for one process. */
+typedef struct tree_comm {
+  void *ctx;
+  int rank, size;
+  hoct_status (*sum)(void *ctx, uint64_t *v, size_t n, hoct_error *err); /* in place, all */
+  hoct_status (*bor)(void *ctx, uint8_t *v, size_t n, hoct_error *err);  /* bitwise or */
+  /* every process's n bytes, in rank order, into all (size * n bytes) */
+  hoct_status (*gather)(void *ctx, const void *mine, void *all, size_t n, hoct_error *err);
+  /* the status of the first process that failed (and its message in err), for all. A
+   * failure met between these points (in the corner coder) is the process's alone: its
+   * caller stops the others (MPI_Abort). */
+  hoct_status (*agree)(void *ctx, hoct_status st, hoct_error *err);
+} tree_comm;
+hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
+                                 const hoct_build_opts *opts, const char *out,
+                                 const tree_comm *cm, struct hoct_tree_info *info,
+                                 hoct_error *err);
 hoct_status tree_codec_open(hoct_tree *t, const unsigned char *data, size_t n, const char *what,
                             hoct_error *err);
 hoct_status tree_codec_decode_all(hoct_tree *t, hoct_error *err);
