@@ -4,7 +4,8 @@
  * to 16, with the error split towards the octree, float32 at u > 0 (two octrees tried), few
  * values present (their indices coded), upper nodes that are exactly trilinear, raw, NRRD
  * gzip and NIfTI inputs, 1 and 3 threads, and the shared scans; its peak resident memory on a
- * 64 MiB volume under a 16 MiB bound; and its errors (a bound below the need, a truncated
+ * 64 MiB volume under a 16 MiB bound; a box decoded from an opened file in memory for the
+ * chunks it needs; and its errors (a bound below the need, a truncated
  * input, an output folder that does not exist), which name the file and leave no output. */
 #include <math.h>
 #include <stdio.h>
@@ -230,6 +231,58 @@ static void peak_memory(void) {
   remove(p);
 }
 
+/* Opening a 256^3 uint16 file (32 MiB decoded) and decoding one 64^3 box: the box's samples
+ * equal those of a whole decode, and memory grows by the file, the structure and the chunks
+ * the box needs, not by the volume (the decode's arrays are reserved address space). */
+static void box_memory(void) {
+  const int64_t d[3] = {256, 256, 256};
+  hoct_volume *v = field(d, HOCT_UINT16, 9, 300, 0);
+  hoct_error err;
+  hoct_tree *t;
+  hoct_build_opts o;
+  hoct_build_opts_init(&o);
+  o.u = 2;
+  o.threads = 2;
+  REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
+  const char *p = hoct_test_path("box.hoct");
+  REQUIRE_OK(hoct_tree_save(t, p, &err), err);
+  hoct_tree_free(t);
+  const int64_t lo[3] = {100, 70, 130}, hi[3] = {163, 133, 193};
+  struct stat sb;
+  CHECK(stat(p, &sb) == 0);
+  int can_reset = util_peak_rss_reset() == 0;
+  int64_t base = util_rss() >= 0 ? util_rss() : util_peak_rss();
+  hoct_tree *ot;
+  hoct_volume *box;
+  REQUIRE_OK(hoct_tree_open(p, &ot, &err), err);
+  hoct_tree_set_threads(ot, 2);
+  REQUIRE_OK(hoct_tree_decode_box(ot, lo, hi, &box, &err), err);
+  int64_t grew = util_peak_rss() - base;
+  const int64_t vol_bytes = hoct_volume_count(v) * 2, allow = 2 * (int64_t)sb.st_size + 20 * MiB;
+  printf("a 64^3 box of a 32 MiB volume (file %.1f MiB): peak RSS grew %.1f MiB (allowed "
+         "%.1f)%s\n", (double)sb.st_size / MiB, (double)grew / MiB, (double)allow / MiB,
+         can_reset ? "" : " (whole life)");
+  CHECKF(grew <= allow && grew < vol_bytes, "the box took %.1f MiB", (double)grew / MiB);
+  /* no node ranges before the volume is decoded */
+  CHECK(hoct_tree_node_error(ot, 0, 0, 0, 0, 0) == -1 && hoct_tree_node_max(ot, 1, 0, 0, 0) == 0);
+  /* the same samples as the whole decode, which still works after the box */
+  REQUIRE_OK(hoct_tree_decode_all(ot, &err), err);
+  const hoct_volume *all = hoct_tree_volume(ot);
+  int64_t bad = 0;
+  for (int64_t z = 0; z < box->dims[2]; z++)
+    for (int64_t y = 0; y < box->dims[1]; y++)
+      for (int64_t x = 0; x < box->dims[0]; x++)
+        bad += hoct_volume_get(box, x, y, z) != hoct_volume_get(all, lo[0] + x, lo[1] + y, lo[2] + z);
+  CHECKF(bad == 0, "the box differs from the whole decode in %lld samples", (long long)bad);
+  CHECK(hoct_test_max_diff(all, v) <= 2);
+  /* node ranges come with the decoded volume */
+  CHECK(hoct_tree_node_max(ot, 0, 0, 0, 0) >= hoct_tree_node_min(ot, 0, 0, 0, 0));
+  hoct_volume_free(box);
+  hoct_tree_free(ot);
+  hoct_volume_free(v);
+  remove(p);
+}
+
 static void errors(void) {
   hoct_error err;
   hoct_build_opts o;
@@ -281,5 +334,6 @@ int main(void) {
   same_bytes();
   errors();
   peak_memory();
+  box_memory();
   return hoct_test_done("test_bounded");
 }

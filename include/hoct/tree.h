@@ -87,7 +87,9 @@ HOCT_API hoct_status hoct_tree_load(const char *path, hoct_tree **out, hoct_erro
 /* Reads a .hoct file's header, structure and corner-chunk table (every check of
  * hoct_tree_load but the decoding): shape, info, sections and saving work at once, and the
  * samples are decoded on demand. Until hoct_tree_decode_all, the tree holds no decoded
- * volume (hoct_tree_volume is NULL, and surfaces, cuts and node ranges are not available).
+ * volume (hoct_tree_volume is NULL, and surfaces, cuts and node ranges are not available:
+ * hoct_tree_node_min/max give 0, hoct_tree_node_error -1; the per-node arrays are made by
+ * decode_all, so an opened tree holds only the file and 2 bits per node).
  * hoct_tree_load is hoct_tree_open and hoct_tree_decode_all. */
 HOCT_API hoct_status hoct_tree_open(const char *path, hoct_tree **out, hoct_error *err);
 /* Threads for decoding an opened tree's chunks (<= 1: the calling thread). */
@@ -101,9 +103,10 @@ HOCT_API int hoct_tree_decoded(const hoct_tree *t);
 /* The samples of the box [lo, hi] (inclusive, index units, at least 2 samples per axis) as a
  * new volume whose origin is the box's first sample. On an opened tree only the chunks that
  * the box touches are decoded (and kept for later boxes); the samples equal those of a whole
- * decode. The first box allocates what a whole decode holds (the volume, one byte per
- * sample, and for a file of few values their indices): the decoding is lazy, not yet the
- * memory. Not safe to call on one tree from two threads at once. */
+ * decode. The decode's arrays (the volume, one byte per sample, and for a file of few values
+ * their indices) are reserved address space: memory goes to the pages of the chunks decoded,
+ * not to the volume, and stays until the tree is freed (no bound, no eviction yet). Not safe
+ * to call on one tree from two threads at once. */
 HOCT_API hoct_status hoct_tree_decode_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                                           hoct_volume **out, hoct_error *err);
 

@@ -338,6 +338,22 @@ def build(source, u=0.0, *, q=None, level=0, progress=None, threads=None, **geom
     return Tree(ffi.gc(out[0], lib.hoct_tree_free))
 
 
+def _info(i):
+    """A hoct_tree_info as Tree.info() gives it."""
+    sections = {}
+    for s in range(8):
+        name = lib.hoct_tree_section_name(s)
+        if name != ffi.NULL:
+            sections[ffi.string(name).decode()] = i.section_bytes[s]
+    g = _geometry(i)
+    return types.SimpleNamespace(
+        dims=tuple(i.dims), dtype=_DTYPES[i.type], depth=i.depth, u=i.u, u_nodal=i.u_nodal,
+        u_quant=i.u_quant, value_min=i.value_min, value_max=i.value_max,
+        nodes=list(i.nodes)[:i.depth + 1], terminal=list(i.terminal)[:i.depth + 1],
+        stored_samples=i.stored_samples, compressed_bytes=i.compressed_bytes,
+        sections=sections, **g)
+
+
 class Tree:
     """A Hybrid Octree (the compressed volume): from hoct.build or hoct.load."""
 
@@ -383,18 +399,8 @@ class Tree:
         u_quant), value_min/max of the original, compressed_bytes, sections {name: bytes}."""
         i = ffi.new("hoct_tree_info *")
         lib.hoct_tree_get_info(self._t, i)
-        sections = {}
-        for s in range(8):
-            name = lib.hoct_tree_section_name(s)
-            if name != ffi.NULL:
-                sections[ffi.string(name).decode()] = i.section_bytes[s]
-        g = _geometry(i)
-        return types.SimpleNamespace(
-            dims=tuple(i.dims), dtype=_DTYPES[i.type], depth=i.depth, u=i.u, u_nodal=i.u_nodal,
-            u_quant=i.u_quant, value_min=i.value_min, value_max=i.value_max,
-            nodes=list(i.nodes)[:i.depth + 1], terminal=list(i.terminal)[:i.depth + 1],
-            stored_samples=i.stored_samples, compressed_bytes=i.compressed_bytes,
-            sections=sections, **g)
+        return _info(i)
+
 
     def surface(self, iso, *, mode="full", merge=True, caps=False, normals=False,
                 relocate=False, threads=None):
@@ -472,6 +478,27 @@ class Tree:
 
 
 # ---- meshes -------------------------------------------------------------------------------
+
+def build_file(path, out, u=0.0, *, q=None, level=0, threads=None, memory=None):
+    """Builds the .hoct file out from the volume file path (as read() reads it), the same bytes
+    as build(path, u).save(out). memory: a bound in bytes; then the volume is never held whole
+    but read a row of 64^3 chunks at a time, with scratch files beside out (docs/large-
+    scans.md); a bound below the need is refused (hoct.Error, naming it). Returns what
+    Tree.info() gives for the file."""
+    opts = ffi.new("hoct_build_opts *")
+    lib.hoct_build_opts_init(opts)
+    opts.u = float(u)
+    if q is not None:
+        opts.q = float(q)
+    opts.level = int(level)
+    opts.threads = _threads(threads)
+    opts.memory = int(memory) if memory else 0
+    i = ffi.new("hoct_tree_info *")
+    err = ffi.new("hoct_error *")
+    st = lib.hoct_tree_build_file(_path(path), ffi.NULL, opts, _path(out), i, err)
+    _check(st, err)
+    return _info(i)
+
 
 class Mesh:
     """A closed triangle mesh (closed except on the volume's border unless caps were asked).

@@ -173,3 +173,19 @@ def test_open_and_boxes(tmp_path):
     assert tree.decoded and np.array_equal(tree.decode().array, full.array)
     with pytest.raises(hoct.Error, match="box"):
         tree.decode_box((0, 0, 0), (150, 10, 10))
+
+
+def test_build_file_bounded(tmp_path):
+    """build_file in bounded memory writes the same bytes as build().save(); a bound below the
+    need is refused, naming it."""
+    arr = smooth_field("int16", shape=(90, 70, 150))
+    src = tmp_path / "v.nrrd"
+    hoct.Volume(arr, spacing=(0.5, 0.5, 1.0)).write_nrrd(src)
+    whole, bounded = tmp_path / "whole.hoct", tmp_path / "bounded.hoct"
+    hoct.build(src, u=2).save(whole)
+    info = hoct.build_file(src, bounded, u=2, memory=64 << 20, threads=2)
+    assert bounded.read_bytes() == whole.read_bytes()
+    assert info.compressed_bytes == bounded.stat().st_size and info.dims == (150, 70, 90)
+    with pytest.raises(hoct.Error, match="below"):
+        hoct.build_file(src, tmp_path / "x.hoct", u=2, memory=1 << 20)
+    assert not (tmp_path / "x.hoct").exists()

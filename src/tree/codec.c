@@ -27,6 +27,7 @@
 #include "util/alloc.h"
 #include "util/exact.h"
 #include "util/par.h"
+#include "util/util.h"
 
 /* Which nodes one call of the level coder visits and which of their points it codes. */
 typedef struct cx_region {
@@ -923,7 +924,33 @@ struct tree_chunks {
   hoct_volume *vol;  /* the samples decoded so far (allocated on first use) */
   void *dec;         /* what the coder writes: vol's samples, or the value indices */
   void *di;          /* the value indices (mode 1) */
+  int vm;            /* vol's samples and di are reserved address space (boxes): memory
+                        only where decoded */
+  size_t vbytes, dbytes; /* their sizes */
 };
+
+/* Frees the arrays a decode writes (ck_alloc). */
+static void ck_arrays_free(hoct_tree *t, tree_chunks *ck) {
+  (void)t;
+  if (ck->vm) {
+    if (ck->vol) util_vm_free(ck->vol->data, ck->vbytes);
+    free(ck->vol);
+    util_vm_free(ck->di, ck->dbytes);
+  } else {
+    hoct_volume_free(ck->vol);
+    free(ck->di);
+  }
+  ck->vol = NULL;
+  ck->di = NULL;
+  ck->vm = 0;
+}
+
+void tree_written_free(hoct_tree *t) {
+  if (t->written_vm) util_vm_free(t->written, (size_t)hoct_volume_count(&t->geom));
+  else free(t->written);
+  t->written = NULL;
+  t->written_vm = 0;
+}
 
 void tree_chunks_free(tree_chunks *ck) {
   if (!ck) return;
@@ -932,8 +959,14 @@ void tree_chunks_free(tree_chunks *ck) {
   free(ck->tb);
   free(ck->lut);
   free(ck->vals);
-  hoct_volume_free(ck->vol);
-  free(ck->di);
+  if (ck->vm) {
+    if (ck->vol) util_vm_free(ck->vol->data, ck->vbytes);
+    free(ck->vol);
+    util_vm_free(ck->di, ck->dbytes);
+  } else {
+    hoct_volume_free(ck->vol);
+    free(ck->di);
+  }
   free(ck);
 }
 
@@ -1083,24 +1116,38 @@ hoct_status tree_chunk_fail(const hoct_tree *t, int64_t x, hoct_error *err) {
 }
 
 /* The arrays a decode writes, on first use. */
-static hoct_status ck_alloc(hoct_tree *t, hoct_error *err) {
+/* vm: a box, not the whole volume: the arrays are address space that takes memory only
+ * where the chunks the boxes need are decoded. */
+static hoct_status ck_alloc(hoct_tree *t, int vm, hoct_error *err) {
   tree_chunks *ck = t->ck;
   if (ck->vol) return HOCT_OK;
   int64_t n = hoct_volume_count(&t->geom);
-  hoct_status st = hoct_volume_create(t->geom.dims, t->geom.type, &ck->vol, err);
-  if (st) return st;
-  hoct_volume_copy_geometry(ck->vol, &t->geom);
-  t->written = util_calloc((size_t)n, 1);
-  if (ck->vals) ck->di = util_calloc((size_t)n, ck->ct == HOCT_UINT16 ? 2 : 1);
-  if (!t->written || (ck->vals && !ck->di)) {
+  const size_t is = ck->ct == HOCT_UINT16 ? 2 : 1;
+  hoct_status st = HOCT_OK;
+  ck->vm = vm;
+  ck->vbytes = (size_t)n * hoct_type_size(t->geom.type);
+  ck->dbytes = (size_t)n * is;
+  if (vm) {
+    ck->vol = util_calloc(1, sizeof *ck->vol);
+    if (ck->vol) {
+      *ck->vol = t->geom;
+      ck->vol->data = util_vm_reserve((size_t)n * hoct_type_size(t->geom.type));
+    }
+    t->written = util_vm_reserve((size_t)n);
+    t->written_vm = 1;
+    if (ck->vals) ck->di = util_vm_reserve((size_t)n * is);
+    if (!ck->vol || !ck->vol->data) st = hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+  } else {
+    st = hoct_volume_create(t->geom.dims, t->geom.type, &ck->vol, err);
+    if (!st) hoct_volume_copy_geometry(ck->vol, &t->geom);
+    t->written = util_calloc((size_t)n, 1);
+    if (ck->vals) ck->di = util_calloc((size_t)n, is);
+  }
+  if (st || !t->written || (ck->vals && !ck->di)) {
     /* all or nothing: a later call starts again */
-    hoct_volume_free(ck->vol);
-    ck->vol = NULL;
-    free(t->written);
-    t->written = NULL;
-    free(ck->di);
-    ck->di = NULL;
-    return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
+    ck_arrays_free(t, ck);
+    tree_written_free(t);
+    return st ? st : hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   }
   ck->dec = ck->vals ? ck->di : ck->vol->data;
   return HOCT_OK;
@@ -1202,7 +1249,9 @@ static void fill_clipped(hoct_tree *t, hoct_volume *d, util_par_pool *pool, cons
 hoct_status tree_codec_box(hoct_tree *t, const int64_t lo[3], const int64_t hi[3],
                            hoct_error *err) {
   tree_chunks *ck = t->ck;
-  hoct_status st = ck_alloc(t, err);
+  const int whole = lo[0] == 0 && lo[1] == 0 && lo[2] == 0 && hi[0] == t->geom.dims[0] - 1 &&
+                    hi[1] == t->geom.dims[1] - 1 && hi[2] == t->geom.dims[2] - 1;
+  hoct_status st = ck_alloc(t, !whole, err);
   if (st) return st;
   if (!ck->ch[0].done) {
     decode_part(t, ck, 0, 1);
@@ -1258,10 +1307,19 @@ hoct_status tree_codec_decode_all(hoct_tree *t, hoct_error *err) {
                 hi[3] = {t->geom.dims[0] - 1, t->geom.dims[1] - 1, t->geom.dims[2] - 1};
   hoct_status st = tree_codec_box(t, lo, hi, err);
   if (st) return st;
-  t->decoded = t->ck->vol;
-  t->ck->vol = NULL;
-  free(t->written);
-  t->written = NULL;
+  tree_chunks *ck = t->ck;
+  if (ck->vm) { /* after boxes: into an ordinary volume, which a tree owns */
+    hoct_volume *v;
+    if ((st = hoct_volume_create(t->geom.dims, t->geom.type, &v, err))) return st;
+    hoct_volume_copy_geometry(v, &t->geom);
+    memcpy(v->data, ck->vol->data, (size_t)hoct_volume_count(v) * hoct_type_size(v->type));
+    ck_arrays_free(t, ck);
+    t->decoded = v;
+  } else {
+    t->decoded = ck->vol;
+    ck->vol = NULL;
+  }
+  tree_written_free(t);
   return HOCT_OK;
 }
 
@@ -1277,12 +1335,8 @@ void tree_codec_reset(hoct_tree *t) {
     ck->ch[x].checked = 0;
     memset(&ck->ch[x].d, 0, sizeof ck->ch[x].d);
   }
-  hoct_volume_free(ck->vol);
-  ck->vol = NULL;
-  free(ck->di);
-  ck->di = NULL;
-  free(t->written);
-  t->written = NULL;
+  ck_arrays_free(t, ck);
+  tree_written_free(t);
 }
 
 /* ---- encoding entry ---------------------------------------------------------------------- */
@@ -1474,8 +1528,7 @@ hoct_status tree_fill(hoct_tree *t, int threads, hoct_error *err) {
   fill_clipped(t, t->decoded, pool, &all);
   util_par_pool_free(pool);
   t->from_nonleaf = hoct_volume_count(&t->geom) - t->stored_samples;
-  free(t->written);
-  t->written = NULL;
+  tree_written_free(t);
   return HOCT_OK;
 }
 

@@ -58,16 +58,20 @@ void tree_init_geometry_depth(hoct_tree *t, const hoct_volume *vol, int L) {
 }
 
 hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
+  hoct_status st = tree_alloc_bits(t, err);
+  return st ? st : tree_alloc_ranges(t, err);
+}
+
+hoct_status tree_alloc_ranges(hoct_tree *t, hoct_error *err) {
   size_t ts = hoct_type_size(t->geom.type), es = tree_err_size(t->geom.type);
   for (int k = 0; k < t->L; k++) {
     tree_level *lv = &t->lv[k];
     size_t n = (size_t)lv->count;
+    if (lv->err) continue; /* allocated before */
     lv->min = util_malloc(n * ts);
     lv->max = util_malloc(n * ts);
-    lv->terminal = util_calloc(n / 8 + 1, 1);
-    lv->active = util_calloc(n / 8 + 1, 1);
     lv->err = util_calloc((size_t)(t->L - k), sizeof *lv->err);
-    if (!lv->min || !lv->max || !lv->terminal || !lv->active || !lv->err)
+    if (!lv->min || !lv->max || !lv->err)
       return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
     for (int p = 0; p < t->L - k; p++) {
       lv->err[p] = util_calloc(n, es);
@@ -80,6 +84,7 @@ hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err) {
 hoct_status tree_alloc_bits(hoct_tree *t, hoct_error *err) {
   for (int k = 0; k < t->L; k++) {
     tree_level *lv = &t->lv[k];
+    if (lv->active) continue;
     lv->terminal = util_calloc((size_t)lv->count / 8 + 1, 1);
     lv->active = util_calloc((size_t)lv->count / 8 + 1, 1);
     if (!lv->terminal || !lv->active)
@@ -221,7 +226,7 @@ static int node_ok(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 }
 
 double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
-  if (!node_ok(t, level, i, j, k)) return 0;
+  if (!node_ok(t, level, i, j, k) || !t->decoded) return 0;
   if (level == t->L) {
     tree_box b;
     tree_node_box(t, level, i, j, k, &b);
@@ -237,7 +242,7 @@ double hoct_tree_node_min(const hoct_tree *t, int level, int64_t i, int64_t j, i
 }
 
 double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k) {
-  if (!node_ok(t, level, i, j, k)) return 0;
+  if (!node_ok(t, level, i, j, k) || !t->decoded) return 0;
   if (level == t->L) {
     tree_box b;
     tree_node_box(t, level, i, j, k, &b);
@@ -254,7 +259,7 @@ double hoct_tree_node_max(const hoct_tree *t, int level, int64_t i, int64_t j, i
 
 void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                           double *min, double *max) {
-  if (!node_ok(t, level, i, j, k) || level == t->L) {
+  if (!node_ok(t, level, i, j, k) || level == t->L || !t->decoded) {
     *min = hoct_tree_node_min(t, level, i, j, k), *max = hoct_tree_node_max(t, level, i, j, k);
     return;
   }
@@ -266,7 +271,7 @@ void hoct_tree_node_range(const hoct_tree *t, int level, int64_t i, int64_t j, i
 
 double hoct_tree_node_error(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t k,
                             int p) {
-  if (!node_ok(t, level, i, j, k) || p < 0 || p > t->L - level) return -1;
+  if (!node_ok(t, level, i, j, k) || p < 0 || p > t->L - level || !t->decoded) return -1;
   if (p == t->L - level) return 0;
   const tree_level *lv = &t->lv[level];
   return tree_err_get(t, lv->err[p], tree_node_index(lv, i, j, k));

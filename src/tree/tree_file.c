@@ -157,7 +157,7 @@ void hoct_tree_free(hoct_tree *t) {
   }
   hoct_volume_free(t->decoded);
   tree_chunks_free(t->ck);
-  free(t->written); /* left by a build or load that failed before its corners were filled */
+  tree_written_free(t); /* left by a build or load that failed before its corners were filled */
   file_wbuf_free(&t->sec_meta);
   file_wbuf_free(&t->sec_struct);
   file_wbuf_free(&t->sec_corners);
@@ -301,6 +301,23 @@ static hoct_status walk_cut(const hoct_tree *t, const unsigned char *bits, uint6
       par[np++] = (node3){x % lv->n[0], x / lv->n[0] % lv->n[1], x / (lv->n[0] * lv->n[1])};
     }
     if (st || !below) break;
+    if (l + 2 == t->L) {
+      /* the last level with bits: its nodes' bits are the next ones in order, and their
+       * children are leaves, so they are counted, not listed (the list would be the walk's
+       * largest, 8 bytes for every 8 samples) */
+      uint64_t kids = 0;
+      for (size_t q = 0; q < np; q++)
+        kids += (uint64_t)(2 * par[q].i + 1 < below->n[0] ? 2 : 1) *
+                (uint64_t)(2 * par[q].j + 1 < below->n[1] ? 2 : 1) *
+                (uint64_t)(2 * par[q].k + 1 < below->n[2] ? 2 : 1);
+      if (kids > nbits - used) {
+        st = inconsistent(t, path, "structure section is too short", err);
+        break;
+      }
+      for (uint64_t b = used; b < used + kids; b++) term += (uint64_t)((bits[b >> 3] >> (b & 7)) & 1);
+      used += kids;
+      break;
+    }
     /* their children in raster order without a sort: slab by slab of parents (one k), the
      * two child slabs; in each, row by row of parents (one j), the two child rows */
     nn = 0;
@@ -528,6 +545,8 @@ void tree_exact_active_errors(hoct_tree *t) {
 /* The once-over after the corners are decoded: min/max and the error lists of the decoded
  * volume. */
 static hoct_status finish_decoded(hoct_tree *t, hoct_error *err) {
+  hoct_status st = tree_alloc_ranges(t, err);
+  if (st) return st;
   tree_minmax(t, t->decoded);
   if (!tree_errs_stored(t)) tree_exact_active_errors(t);
   return tree_finish_errors(t, err);
@@ -569,7 +588,7 @@ hoct_status hoct_tree_open(const char *path, hoct_tree **out, hoct_error *err) {
   unsigned char *bits = NULL;
   uint64_t nbits = 0;
   if (!st) st = check_sections(t, ss, se, sc, path, &bits, &nbits, err);
-  if (!st) st = tree_alloc_levels(t, err);
+  if (!st) st = tree_alloc_bits(t, err); /* node ranges and errors once decoded */
   if (!st) st = parse_cut(t, bits, nbits, se, path, err);
   free(bits);
   if (!st) {

@@ -37,6 +37,7 @@ struct hoct_tree {
   int threads;          /* for decoding */
   file_wbuf sec_meta, sec_struct, sec_corners, sec_errors; /* the payload, as saved */
   uint8_t *written;   /* during encode/decode: one byte per sample, 1 once coded, 2 filled */
+  int written_vm;     /* written is reserved address space (an opened file's boxes) */
   int64_t stored_samples, from_nonleaf;
   int corners_exact;  /* the corners were coded as indices of the values present (codec.c):
                          with u_nodal = 0 the decoded volume is the original */
@@ -63,8 +64,12 @@ void tree_node_box(const hoct_tree *t, int level, int64_t i, int64_t j, int64_t 
 
 /* Allocates the per-level arrays for a tree whose geom and L are set. */
 hoct_status tree_alloc_levels(hoct_tree *t, hoct_error *err);
-/* Only the active and terminal bits of every level (a bounded build's tree). */
+/* Only the active and terminal bits of every level (a bounded build's tree, an opened
+ * file's), and the rest (min, max, error lists: a decoded one's); each skips what is there. */
 hoct_status tree_alloc_bits(hoct_tree *t, hoct_error *err);
+hoct_status tree_alloc_ranges(hoct_tree *t, hoct_error *err);
+/* Frees t->written, however it was allocated. */
+void tree_written_free(hoct_tree *t);
 /* Computes the depth and level sizes from the dims. */
 void tree_init_geometry(hoct_tree *t, const hoct_volume *vol);
 
