@@ -119,6 +119,8 @@ static void tree_iquant(const hoct_tree *t, iquant *q) {
                 (int64_t)hoct_type_max(t->geom.type));
 }
 
+int tree_prefer_pick(const uint64_t cost[4]) { return (cost[1] < cost[0]) | (cost[3] < cost[2]) << 1; }
+
 /* enc_levels_T and dec_levels_T of each sample type (tree/codec_tmpl.h); integer
  * quantization mode 0: step 1 (lossless); 1: the multiply always applies (8- and 16-bit
  * samples, where a < 2^16 + 2^20); 2: the multiply where it applies, else a division */
@@ -196,7 +198,6 @@ void tree_prefer_box(const hoct_tree *t, hoct_type ct, const void *orig, int l,
   }
 }
 
-int tree_prefer_pick(const uint64_t cost[4]) { return (cost[1] < cost[0]) | (cost[3] < cost[2]) << 1; }
 
 /* ---- chunks ---------------------------------------------------------------------------- */
 
