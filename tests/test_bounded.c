@@ -231,11 +231,12 @@ static void peak_memory(void) {
   remove(p);
 }
 
-/* Opening a 256^3 uint16 file (32 MiB decoded) and decoding one 64^3 box: the box's samples
- * equal those of a whole decode, and memory grows by the file, the structure and the chunks
- * the box needs, not by the volume (the decode's arrays are reserved address space). */
+/* Opening a 320^3 uint16 file (62.5 MiB decoded) and decoding one 64^3 box: the box's
+ * samples equal those of a whole decode, and memory grows by the file, the structure and the
+ * pages of the chunks the box needs (about 20-30 MiB here, with the allocator's reuse), not
+ * by the volume and its written marks (94 MiB, what the first box used to allocate). */
 static void box_memory(void) {
-  const int64_t d[3] = {256, 256, 256};
+  const int64_t d[3] = {320, 320, 320};
   hoct_volume *v = field(d, HOCT_UINT16, 9, 300, 0);
   hoct_error err;
   hoct_tree *t;
@@ -247,7 +248,7 @@ static void box_memory(void) {
   const char *p = hoct_test_path("box.hoct");
   REQUIRE_OK(hoct_tree_save(t, p, &err), err);
   hoct_tree_free(t);
-  const int64_t lo[3] = {100, 70, 130}, hi[3] = {163, 133, 193};
+  const int64_t lo[3] = {100, 170, 230}, hi[3] = {163, 233, 293};
   struct stat sb;
   CHECK(stat(p, &sb) == 0);
   int can_reset = util_peak_rss_reset() == 0;
@@ -258,11 +259,13 @@ static void box_memory(void) {
   hoct_tree_set_threads(ot, 2);
   REQUIRE_OK(hoct_tree_decode_box(ot, lo, hi, &box, &err), err);
   int64_t grew = util_peak_rss() - base;
-  const int64_t vol_bytes = hoct_volume_count(v) * 2, allow = 2 * (int64_t)sb.st_size + 20 * MiB;
-  printf("a 64^3 box of a 32 MiB volume (file %.1f MiB): peak RSS grew %.1f MiB (allowed "
-         "%.1f)%s\n", (double)sb.st_size / MiB, (double)grew / MiB, (double)allow / MiB,
-         can_reset ? "" : " (whole life)");
-  CHECKF(grew <= allow && grew < vol_bytes, "the box took %.1f MiB", (double)grew / MiB);
+  /* at most half of what a whole decode holds; under ASan (its shadow and quarantine) only
+   * the samples are checked */
+  const int64_t whole = hoct_volume_count(v) * 3, allow = SLACK > 8 * MiB ? INT64_MAX : whole / 2;
+  printf("a 64^3 box of a 62.5 MiB volume (file %.1f MiB): peak RSS grew %.1f MiB (a whole "
+         "decode holds %.1f)%s\n", (double)sb.st_size / MiB, (double)grew / MiB,
+         (double)whole / MiB, can_reset ? "" : " (whole life)");
+  CHECKF(grew <= allow, "the box took %.1f MiB", (double)grew / MiB);
   /* no node ranges before the volume is decoded */
   CHECK(hoct_tree_node_error(ot, 0, 0, 0, 0, 0) == -1 && hoct_tree_node_max(ot, 1, 0, 0, 0) == 0);
   /* the same samples as the whole decode, which still works after the box */
