@@ -3,6 +3,7 @@
 #include <math.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include "cli.h"
 
@@ -53,6 +54,18 @@ static int64_t auto_memory(const cli_read *rd, const char *in) {
   long pages = sysconf(_SC_PHYS_PAGES), psz = sysconf(_SC_PAGESIZE);
   if (pages <= 0 || psz <= 0) return 0;
   int64_t half = (int64_t)pages * psz / 2;
+  /* a file with its samples attached, far smaller than that (even inflated tenfold), needs no
+   * look at its header, whose reader makes a pass over a float file's samples */
+  struct stat sb;
+  size_t len = strlen(in);
+  static const char *const attached[] = {".nrrd", ".nii", ".nii.gz", ".mha", ".vtk"};
+  int with_data = 0;
+  for (size_t i = 0; i < sizeof attached / sizeof attached[0]; i++) {
+    size_t k = strlen(attached[i]);
+    with_data |= len >= k && strcasecmp(in + len - k, attached[i]) == 0;
+  }
+  if (!rd->raw_given && with_data && stat(in, &sb) == 0 && (int64_t)sb.st_size * 22 < half)
+    return 0;
   hoct_read_opts ro;
   hoct_raw_desc raw;
   cli_read_opts(rd, &ro, &raw);
