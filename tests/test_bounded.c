@@ -186,46 +186,48 @@ static void same_bytes(void) {
   printf("bounded = whole on %d builds\n", compared);
 }
 
-/* A 256^3 float32 volume (64 MiB), written a slice at a time, built under a 16 MiB bound. */
-static void peak_memory(void) {
-  const int64_t n = 256;
+/* An nx x ny x nz float32 volume, written a slice at a time, built under a bound of `cap`:
+ * 256^3 (64 MiB) under 16 MiB, and a thin one of many slices (where pages straddle them). */
+static void peak_memory(int64_t nx, int64_t ny, int64_t nz, int64_t cap) {
   const char *p = hoct_test_path("big.raw");
   FILE *fp = fopen(p, "wb");
   CHECK(fp != NULL);
   if (!fp) return;
-  float *slice = malloc((size_t)(n * n) * sizeof *slice);
+  float *slice = malloc((size_t)(nx * ny) * sizeof *slice);
   uint64_t s = 11;
-  for (int64_t k = 0; k < n; k++) {
-    for (int64_t j = 0; j < n; j++)
-      for (int64_t i = 0; i < n; i++)
-        slice[j * n + i] = (float)(100 * sin(i * 0.05) * cos(j * 0.03 + k * 0.02)) +
-                           (float)(hoct_test_rand(&s) % 100) * 0.01f;
-    CHECK(fwrite(slice, (size_t)(n * n) * sizeof *slice, 1, fp) == 1);
+  for (int64_t k = 0; k < nz; k++) {
+    for (int64_t j = 0; j < ny; j++)
+      for (int64_t i = 0; i < nx; i++)
+        slice[j * nx + i] = (float)(100 * sin(i * 0.05) * cos(j * 0.03 + k * 0.02)) +
+                            (float)(hoct_test_rand(&s) % 100) * 0.01f;
+    CHECK(fwrite(slice, (size_t)(nx * ny) * sizeof *slice, 1, fp) == 1);
   }
   free(slice);
   CHECK(fclose(fp) == 0);
-  hoct_raw_desc d = {{n, n, n}, HOCT_FLOAT32, {1, 1, 1}, 0, 0};
+  hoct_raw_desc d = {{nx, ny, nz}, HOCT_FLOAT32, {1, 1, 1}, 0, 0};
   hoct_read_opts ro = {0};
   ro.raw = &d;
   hoct_build_opts o;
   hoct_build_opts_init(&o);
   o.u = 0;
   o.threads = 2;
-  o.memory = 16 * MiB;
+  o.memory = cap;
   hoct_error err;
   int can_reset = util_peak_rss_reset() == 0;
   int64_t base = util_rss() >= 0 ? util_rss() : util_peak_rss();
   const char *pb = hoct_test_path("big_bounded.hoct");
   REQUIRE_OK(hoct_tree_build_file(p, &ro, &o, pb, NULL, &err), err);
   int64_t grew = util_peak_rss() - base;
-  printf("64 MiB float32 under a 16 MiB bound: peak RSS grew %.1f MiB (bound + %lld MiB)%s\n",
-         (double)grew / MiB, (long long)(SLACK / MiB), can_reset ? "" : " (whole life)");
+  printf("%lld x %lld x %lld float32 (%.1f MiB) under a %.0f MiB bound: peak RSS grew %.1f "
+         "MiB (bound + %lld MiB)%s\n", (long long)nx, (long long)ny, (long long)nz,
+         (double)(nx * ny * nz * 4) / MiB, (double)cap / MiB, (double)grew / MiB,
+         (long long)(SLACK / MiB), can_reset ? "" : " (whole life)");
   CHECKF(grew <= o.memory + SLACK, "peak grew by %.1f MiB", (double)grew / MiB);
   /* the same bytes as the whole build (after the measurement: it holds the volume) */
   const char *pa = hoct_test_path("big_whole.hoct");
   o.memory = 0;
   REQUIRE_OK(hoct_tree_build_file(p, &ro, &o, pa, NULL, &err), err);
-  CHECKF(same_files(pa, pb), "64 MiB float32: the bounded build's file differs");
+  CHECKF(same_files(pa, pb), "float32 under a bound: the bounded build's file differs");
   remove(pa);
   remove(pb);
   remove(p);
@@ -233,21 +235,38 @@ static void peak_memory(void) {
 
 /* Opening a 320^3 uint16 file (62.5 MiB decoded) and decoding one 64^3 box: the box's
  * samples equal those of a whole decode, and memory grows by the file, the structure and the
- * pages of the chunks the box needs (about 20-30 MiB here, with the allocator's reuse), not
- * by the volume and its written marks (94 MiB, what the first box used to allocate). */
+ * pages of the chunks the box needs, not by the volume and its written marks (93.8 MiB, what
+ * the first box used to allocate). The file is written and built without holding the volume,
+ * so that the heap the box starts from is small. */
+static uint16_t box_at(int64_t i, int64_t j, int64_t k, uint64_t *s) {
+  return (uint16_t)(1000 + 300 * sin(i * 0.11) * cos(j * 0.07 + k * 0.05) + (double)(i + 2 * j + 3 * k) +
+                    (double)(hoct_test_rand(s) % 7));
+}
+
 static void box_memory(void) {
-  const int64_t d[3] = {320, 320, 320};
-  hoct_volume *v = field(d, HOCT_UINT16, 9, 300, 0);
+  const int64_t n = 320;
+  const char *raw = hoct_test_path("box.raw"), *p = hoct_test_path("box.hoct");
+  FILE *fp = fopen(raw, "wb");
+  CHECK(fp != NULL);
+  if (!fp) return;
+  uint16_t *slice = malloc((size_t)(n * n) * sizeof *slice);
+  uint64_t s = 9;
+  for (int64_t k = 0; k < n; k++) {
+    for (int64_t j = 0; j < n; j++)
+      for (int64_t i = 0; i < n; i++) slice[j * n + i] = box_at(i, j, k, &s);
+    CHECK(fwrite(slice, (size_t)(n * n) * sizeof *slice, 1, fp) == 1);
+  }
+  CHECK(fclose(fp) == 0);
+  hoct_raw_desc d = {{n, n, n}, HOCT_UINT16, {1, 1, 1}, 0, 0};
+  hoct_read_opts ro = {0};
+  ro.raw = &d;
   hoct_error err;
-  hoct_tree *t;
   hoct_build_opts o;
   hoct_build_opts_init(&o);
   o.u = 2;
   o.threads = 2;
-  REQUIRE_OK(hoct_tree_build(v, &o, &t, &err), err);
-  const char *p = hoct_test_path("box.hoct");
-  REQUIRE_OK(hoct_tree_save(t, p, &err), err);
-  hoct_tree_free(t);
+  o.memory = 64 * MiB;
+  REQUIRE_OK(hoct_tree_build_file(raw, &ro, &o, p, NULL, &err), err);
   const int64_t lo[3] = {100, 170, 230}, hi[3] = {163, 233, 293};
   struct stat sb;
   CHECK(stat(p, &sb) == 0);
@@ -261,29 +280,35 @@ static void box_memory(void) {
   int64_t grew = util_peak_rss() - base;
   /* at most half of what a whole decode holds; under ASan (its shadow and quarantine) only
    * the samples are checked */
-  const int64_t whole = hoct_volume_count(v) * 3, allow = SLACK > 8 * MiB ? INT64_MAX : whole / 2;
+  const int64_t whole = n * n * n * 3, allow = SLACK > 8 * MiB ? INT64_MAX : whole / 2;
   printf("a 64^3 box of a 62.5 MiB volume (file %.1f MiB): peak RSS grew %.1f MiB (a whole "
          "decode holds %.1f)%s\n", (double)sb.st_size / MiB, (double)grew / MiB,
          (double)whole / MiB, can_reset ? "" : " (whole life)");
   CHECKF(grew <= allow, "the box took %.1f MiB", (double)grew / MiB);
   /* no node ranges before the volume is decoded */
   CHECK(hoct_tree_node_error(ot, 0, 0, 0, 0, 0) == -1 && hoct_tree_node_max(ot, 1, 0, 0, 0) == 0);
-  /* the same samples as the whole decode, which still works after the box */
+  /* the same samples as the whole decode, which still works after the box, within u */
   REQUIRE_OK(hoct_tree_decode_all(ot, &err), err);
   const hoct_volume *all = hoct_tree_volume(ot);
-  int64_t bad = 0;
+  int64_t bad = 0, far = 0;
   for (int64_t z = 0; z < box->dims[2]; z++)
     for (int64_t y = 0; y < box->dims[1]; y++)
       for (int64_t x = 0; x < box->dims[0]; x++)
         bad += hoct_volume_get(box, x, y, z) != hoct_volume_get(all, lo[0] + x, lo[1] + y, lo[2] + z);
   CHECKF(bad == 0, "the box differs from the whole decode in %lld samples", (long long)bad);
-  CHECK(hoct_test_max_diff(all, v) <= 2);
+  s = 9;
+  for (int64_t k = 0; k < n; k++)
+    for (int64_t j = 0; j < n; j++)
+      for (int64_t i = 0; i < n; i++)
+        far += fabs(hoct_volume_get(all, i, j, k) - box_at(i, j, k, &s)) > o.u;
+  CHECKF(far == 0, "%lld samples are not within u", (long long)far);
   /* node ranges come with the decoded volume */
   CHECK(hoct_tree_node_max(ot, 0, 0, 0, 0) >= hoct_tree_node_min(ot, 0, 0, 0, 0));
+  free(slice);
   hoct_volume_free(box);
   hoct_tree_free(ot);
-  hoct_volume_free(v);
   remove(p);
+  remove(raw);
 }
 
 static void errors(void) {
@@ -336,7 +361,8 @@ static void errors(void) {
 int main(void) {
   same_bytes();
   errors();
-  peak_memory();
+  peak_memory(256, 256, 256, 16 * MiB);
+  peak_memory(66, 66, 3000, 12 * MiB);
   box_memory();
   return hoct_test_done("test_bounded");
 }

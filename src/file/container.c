@@ -93,8 +93,11 @@ uint32_t file_crc32_combine(uint32_t a, uint32_t b, uint64_t len_b) {
   return (uint32_t)crc32_combine(a, b, (z_off_t)len_b);
 }
 
-/* Appends n bytes of fd (from offset 0) to the write a. */
-static hoct_status copy_tail(util_atomic *a, const char *path, const file_tail *t, hoct_error *err) {
+/* Appends the tail's files to the write a; crc: the section's CRC so far, which with them
+ * must come to the tail's (a scratch file that reads back otherwise is an error, not a
+ * damaged output). */
+static hoct_status copy_tail(util_atomic *a, const char *path, const file_tail *t, uLong crc,
+                             hoct_error *err) {
   unsigned char *buf = util_malloc(1 << 20);
   if (!buf) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory");
   hoct_status st = HOCT_OK;
@@ -108,10 +111,14 @@ static hoct_status copy_tail(util_atomic *a, const char *path, const file_tail *
                        got < 0 ? strerror(errno) : "it is shorter than written");
         break;
       }
+      crc = crc32(crc, buf, (uInt)got);
       st = util_atomic_write(a, buf, (size_t)got, err);
       done += (uint64_t)got;
     }
   free(buf);
+  if (!st && (uint32_t)crc != t->crc)
+    st = hoct_fail(err, HOCT_ERR_IO, "%s: the scratch files read back differ from what was "
+                   "written (checksum)", path);
   return st;
 }
 
@@ -167,7 +174,10 @@ hoct_status file_container_write_tail(const char *path, uint32_t version,
   if (st == HOCT_OK) st = util_atomic_write(&a, table, table_len, err);
   for (int i = 0; st == HOCT_OK && i < count; i++)
     if (secs[i].size) st = util_atomic_write(&a, secs[i].data, (size_t)secs[i].size, err);
-  if (st == HOCT_OK && tail && count > 0) st = copy_tail(&a, path, tail, err);
+  if (st == HOCT_OK && tail && count > 0) {
+    const file_section *ls = &secs[count - 1];
+    st = copy_tail(&a, path, tail, ls->size ? file_crc32(ls->data, (size_t)ls->size) : file_crc32(NULL, 0), err);
+  }
   if (st != HOCT_OK) {
     util_atomic_abort(&a);
     return st;

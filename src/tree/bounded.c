@@ -432,7 +432,12 @@ static void row_window(const bnd *b, int64_t r, int64_t *y0, int64_t *y1, int64_
 /* Gives back the pages of bytes of rows [y0, y1] of slices [z0, z1] of a full-size array. */
 static void drop_rows(const bnd *b, void *arr, size_t es, int64_t y0, int64_t y1, int64_t z0,
                       int64_t z1) {
-  if (y0 > y1) return;
+  if (y0 > y1 || z0 > z1) return;
+  if (y0 == 0 && y1 == b->ny - 1) { /* whole slices: one range, or the pages that straddle
+                                       two slices would stay */
+    util_vm_drop(arr, (size_t)(b->nx * b->ny * z0) * es, (size_t)(b->nx * b->ny * (z1 - z0 + 1)) * es);
+    return;
+  }
   for (int64_t z = z0; z <= z1; z++)
     util_vm_drop(arr, (size_t)(b->nx * (y0 + b->ny * z)) * es,
                  (size_t)(b->nx * (y1 - y0 + 1)) * es);
@@ -637,21 +642,23 @@ static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
   b->dec = util_vm_reserve(b->vn * cs);
   b->w = util_vm_reserve(b->vn);
   if (packed) b->oidx = util_vm_reserve(b->vn * cs);
-  if (!b->dec || !b->w || (packed && !b->oidx)) return nomem(err);
   tree_enc_io io = {0};
   io.ctx = b;
   pick_flags(b, packed, &io.cubic, &io.facex);
   io.load = load;
   io.done = done;
-  io.spill_fd = util_scratch_open(b->out);
-  if (b->cm) { /* rank 0 reads every process's records by name */
+  io.spill_fd = -1;
+  hoct_status st = !b->dec || !b->w || (packed && !b->oidx) ? nomem(err) : HOCT_OK;
+  if (!st && (io.spill_fd = util_scratch_open(b->out)) < 0) st = scratch_fail(b, err);
+  if (b->cm) {
+    /* every process's records file gets a name until rank 0 has opened them all, after
+     * which a build that is stopped leaves nothing behind */
+    if ((st = b->cm->agree(b->cm->ctx, st, err))) goto out;
     k->variant = b->variant++;
     rec_name(b, b->cm->rank, k->variant, k->name, sizeof k->name);
     k->rec_fd = open(k->name, O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
     if (k->rec_fd < 0) k->name[0] = 0;
-    /* rank 0 opens every process's file, which then loses its name: nothing is left behind
-     * by a build that is stopped */
-    hoct_status st = b->cm->agree(b->cm->ctx, k->rec_fd < 0 ? scratch_fail(b, err) : HOCT_OK, err);
+    st = b->cm->agree(b->cm->ctx, k->rec_fd < 0 ? scratch_fail(b, err) : HOCT_OK, err);
     if (!st && b->cm->rank == 0) {
       if (!(k->recs = util_malloc((size_t)b->cm->size * sizeof *k->recs))) st = nomem(err);
       for (int r = 0; !st && r < b->cm->size; r++) {
@@ -663,12 +670,9 @@ static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
       }
     }
     st = b->cm->agree(b->cm->ctx, st, err);
-    unlink(k->name);
+    if (k->name[0]) unlink(k->name);
     k->name[0] = 0;
-    if (st) {
-      if (io.spill_fd >= 0) close(io.spill_fd);
-      return st;
-    }
+    if (st) goto out;
     const tree_level *cl = &b->t->lv[b->c];
     io.row0 = b->ka * cl->n[1];
     io.row1 = b->kb * cl->n[1];
@@ -676,25 +680,25 @@ static hoct_status pass_b(bnd *b, int packed, coded *k, hoct_error *err) {
     io.rank0 = b->cm->rank == 0;
     io.load_plane = load_plane;
     io.sum = sum_all;
-  } else
-    k->rec_fd = util_scratch_open(b->out);
+  } else if (!st && (k->rec_fd = util_scratch_open(b->out)) < 0)
+    st = scratch_fail(b, err);
+  if (st) goto out;
   io.rec_fd = k->rec_fd;
-  if (io.spill_fd < 0 || io.rec_fd < 0) {
-    if (io.spill_fd >= 0) close(io.spill_fd);
-    return scratch_fail(b, err);
-  }
   b->t->written = b->w;
-  hoct_status st = tree_codec_encode_io(b->t, packed ? b->ict : b->g.type, packed ? b->oidx : b->orig,
-                                        b->dec, b->threads, packed ? b->vals : NULL, b->nvals, &io,
-                                        &k->head, &k->count, err);
+  st = tree_codec_encode_io(b->t, packed ? b->ict : b->g.type, packed ? b->oidx : b->orig, b->dec,
+                            b->threads, packed ? b->vals : NULL, b->nvals, &io, &k->head,
+                            &k->count, err);
   b->t->written = NULL;
-  close(io.spill_fd);
   k->rec_bytes = k->all_bytes = io.rec_bytes;
   k->rec_crc = io.rec_crc;
+  /* on disk before rank 0 copies them (a file system shared by several machines) */
+  if (!st && b->cm && fsync(k->rec_fd) != 0) st = scratch_fail(b, err);
   if (!st && b->cm) st = sum_all(b, &k->all_bytes, 1, err);
+out:
+  if (io.spill_fd >= 0) close(io.spill_fd);
   util_vm_free(b->dec, b->vn * cs);
   util_vm_free(b->w, b->vn);
-  if (packed) util_vm_free(b->oidx, b->vn * cs);
+  util_vm_free(b->oidx, b->vn * cs);
   b->dec = b->oidx = NULL;
   b->w = NULL;
   /* the rows of faces kept to the end (the first row's low faces) went with the arrays */
@@ -875,6 +879,8 @@ hoct_status hoct_tree_build_file(const char *in, const hoct_read_opts *ropts,
 hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
                                  const hoct_build_opts *opts, const char *out,
                                  const tree_comm *cm, hoct_tree_info *info, hoct_error *err) {
+  hoct_error own;
+  if (!err) err = &own;
   hoct_build_opts o;
   if (opts) o = *opts;
   else hoct_build_opts_init(&o);
@@ -941,13 +947,17 @@ hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
                      "row of 64^3 chunks of its %lld x %lld x %lld samples)", in,
                      (double)o.memory / 1048576.0, (double)need / 1048576.0,
                      (long long)g->dims[0], (long long)g->dims[1], (long long)g->dims[2]);
+    /* the scratch files' folder, before the input is read */
+    int probe = st ? -1 : util_scratch_open(out);
+    if (!st && probe < 0) st = scratch_fail(&b, err);
+    if (probe >= 0) close(probe);
     if (cm) st = cm->agree(cm->ctx, st, err); /* the same verdict on every process */
     if (!st) st = bounded(&b, &o, info, err);
   }
-  if (st && st != HOCT_ERR_ARG && strncmp(err->msg, in, strlen(in)) != 0 &&
-      strncmp(err->msg, out, strlen(out)) != 0) {
+  /* every message names a file: the output's folder for the scratch files, else the input */
+  if (st && st != HOCT_ERR_ARG && !strstr(err->msg, in) && !strstr(err->msg, out)) {
     hoct_error e2 = *err;
-    hoct_fail(err, st, "%s: %s", in, e2.msg);
+    hoct_fail(err, st, "%s: %.450s", strstr(e2.msg, "scratch file") ? out : in, e2.msg);
   }
   bnd_free_tree(&b);
   if (b.plain >= 0) close(b.plain);

@@ -71,11 +71,16 @@ hoct_status tree_alloc_ranges(hoct_tree *t, hoct_error *err) {
     lv->min = util_malloc(n * ts);
     lv->max = util_malloc(n * ts);
     lv->err = util_calloc((size_t)(t->L - k), sizeof *lv->err);
-    if (!lv->min || !lv->max || !lv->err)
+    int ok = lv->min && lv->max && lv->err;
+    for (int p = 0; ok && p < t->L - k; p++) ok = (lv->err[p] = util_calloc(n, es)) != NULL;
+    if (!ok) { /* all of the level or none of it, so that a later call starts it again */
+      for (int p = 0; lv->err && p < t->L - k; p++) free(lv->err[p]);
+      free(lv->err);
+      free(lv->min);
+      free(lv->max);
+      lv->err = NULL;
+      lv->min = lv->max = NULL;
       return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
-    for (int p = 0; p < t->L - k; p++) {
-      lv->err[p] = util_calloc(n, es);
-      if (!lv->err[p]) return hoct_fail(err, HOCT_ERR_NOMEM, "out of memory for the octree");
     }
   }
   return HOCT_OK;
