@@ -60,7 +60,6 @@ typedef struct bnd {
   void *orig, *oidx, *dec;
   uint8_t *w;
   int packed;                 /* this run codes the indices */
-  hoct_error *err;
   /* several processes: this one reads and codes the slabs of chunks [ka, kb) of n2 */
   const tree_comm *cm;
   int64_t ka, kb, n2;
@@ -445,11 +444,10 @@ static void drop_rows(const bnd *b, void *arr, size_t es, int64_t y0, int64_t y1
 
 static hoct_status pass_a(bnd *b, hoct_error *err) {
   const tree_level *cl = &b->t->lv[b->c];
-  const int64_t nrow = cl->n[1] * cl->n[2], rowlen = cl->n[0];
+  const int64_t rowlen = cl->n[0];
   chunk_a *ca = util_calloc((size_t)rowlen, sizeof *ca);
   hoct_status st = ca ? HOCT_OK : nomem(err);
   const int64_t r0 = b->ka * cl->n[1], r1 = b->kb * cl->n[1];
-  (void)nrow;
   for (int64_t r = r0; ca && !st && r < r1; r++) {
     int64_t y0, y1, z0, z1;
     row_window(b, r, &y0, &y1, &z0, &z1);
@@ -909,7 +907,6 @@ hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
   b.out = out;
   b.plain = -1;
   b.threads = o.threads;
-  b.err = err;
   b.cm = cm;
   hoct_status st = hoct_slab_reader_open(in, ropts, &b.rd, err);
   if (cm) {
