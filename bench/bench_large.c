@@ -299,6 +299,20 @@ typedef struct {
   int same;         /* 1, 0, -1 unreadable, -2 not compared */
 } row;
 
+/* A run of a row that builds a file: its time and memory, and on the first run whether the
+ * file is the unbounded one's bytes; 1 when it is not. */
+static int took(row *w, const result *r, int rep, const char *unb, const char *out) {
+  w->secs = fmin(w->secs, r->secs);
+  w->rss_mib = fmax(w->rss_mib, r->rss_mib);
+  if (rep > 0) return 0;
+  w->same = same_bytes(unb, out);
+  if (w->same == 1) return 0;
+  fprintf(stderr, "bench_large: %s: %s\n", w->name,
+          w->same == 0 ? "not the same bytes as the unbounded build"
+                       : "cannot read the files to compare them");
+  return 1;
+}
+
 static row g_rows[3 * MAXLIST + 4];
 static int g_nrows;
 
@@ -569,19 +583,8 @@ int main(int argc, char **argv) {
         print_tail(w->name, &r);
         w->state = ROW_FAILED;
         failures++;
-      } else {
-        w->secs = fmin(w->secs, r.secs);
-        w->rss_mib = fmax(w->rss_mib, r.rss_mib);
-        if (rep == 0) {
-          w->same = same_bytes(unb, out);
-          if (w->same != 1) {
-            fprintf(stderr, "bench_large: %s: %s\n", w->name,
-                    w->same == 0 ? "not the same bytes as the unbounded build"
-                                 : "cannot read the files to compare them");
-            failures++;
-          }
-        }
-      }
+      } else
+        failures += took(w, &r, rep, unb, out);
     }
     if (!keep) remove(out);
   }
@@ -639,19 +642,8 @@ int main(int argc, char **argv) {
         print_tail(w->name, &r);
         w->state = ROW_FAILED;
         failures++;
-      } else {
-        w->secs = fmin(w->secs, r.secs);
-        w->rss_mib = fmax(w->rss_mib, r.rss_mib);
-        if (rep == 0) {
-          w->same = same_bytes(unb, out);
-          if (w->same != 1) {
-            fprintf(stderr, "bench_large: %s: %s\n", w->name,
-                    w->same == 0 ? "not the same bytes as the unbounded build"
-                                 : "cannot read the files to compare them");
-            failures++;
-          }
-        }
-      }
+      } else
+        failures += took(w, &r, rep, unb, out);
     }
     if (!keep) remove(out);
   }

@@ -78,6 +78,19 @@ static int64_t auto_memory(const cli_read *rd, const char *in) {
   return bytes / 5 * 11 + ((int64_t)64 << 20) > half ? half : 0;
 }
 
+/* The build options of the command line, with progress on the terminal. */
+static void build_opts(hoct_build_opts *opts, double u, double q, int64_t level, int64_t threads,
+                       cli_progress_state *prog) {
+  hoct_build_opts_init(opts);
+  opts->u = u;
+  opts->q = q;
+  if (level) opts->level = (int)level;
+  opts->threads = (int)threads;
+  cli_progress_init(prog);
+  opts->progress = cli_progress;
+  opts->progress_ctx = prog;
+}
+
 /* hoct build --memory: the library builds the file from IN a window at a time. */
 static int build_bounded(const cli_read *rd, const char *in, const char *out, double u, double q,
                          int64_t level, int64_t threads, int64_t memory, int json, FILE *rep) {
@@ -85,16 +98,9 @@ static int build_bounded(const cli_read *rd, const char *in, const char *out, do
   hoct_raw_desc raw;
   cli_read_opts(rd, &ro, &raw);
   hoct_build_opts opts;
-  hoct_build_opts_init(&opts);
-  opts.u = u;
-  opts.q = q;
-  if (level) opts.level = (int)level;
-  opts.threads = (int)threads;
-  opts.memory = memory;
   cli_progress_state prog;
-  cli_progress_init(&prog);
-  opts.progress = cli_progress;
-  opts.progress_ctx = &prog;
+  build_opts(&opts, u, q, level, threads, &prog);
+  opts.memory = memory;
   hoct_error err = {0};
   hoct_tree_info info;
   double t0 = cli_now();
@@ -225,15 +231,8 @@ int cmd_build(int argc, char **argv) {
 
   hoct_error err = {0};
   hoct_build_opts opts;
-  hoct_build_opts_init(&opts);
-  opts.u = u;
-  opts.q = q;
-  if (level) opts.level = (int)level;
-  opts.threads = (int)threads;
   cli_progress_state prog;
-  cli_progress_init(&prog);
-  opts.progress = cli_progress;
-  opts.progress_ctx = &prog;
+  build_opts(&opts, u, q, level, threads, &prog);
   hoct_tree *tree = NULL, *loaded = NULL;
   hoct_volume *dec = NULL;
   rc = CLI_FAIL;

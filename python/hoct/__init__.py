@@ -295,6 +295,17 @@ def load(path, *, threads=None):
     return tree
 
 
+def _build_opts(u, q, level, threads):
+    opts = ffi.new("hoct_build_opts *")
+    lib.hoct_build_opts_init(opts)
+    opts.u = float(u)
+    if q is not None:
+        opts.q = float(q)
+    opts.level = int(level)
+    opts.threads = _threads(threads)
+    return opts
+
+
 def build(source, u=0.0, *, q=None, level=0, progress=None, threads=None, **geometry):
     """Encodes a volume: source is a Volume, a path (read as read() does), or a 3-D array (with
     spacing, origin, direction, space as keywords). Every decoded sample is within u of the
@@ -311,13 +322,7 @@ def build(source, u=0.0, *, q=None, level=0, progress=None, threads=None, **geom
     else:
         vol = Volume(source, **geometry)
     cv, keep = _c_volume(vol)
-    opts = ffi.new("hoct_build_opts *")
-    lib.hoct_build_opts_init(opts)
-    opts.u = float(u)
-    if q is not None:
-        opts.q = float(q)
-    opts.level = int(level)
-    opts.threads = _threads(threads)
+    opts = _build_opts(u, q, level, threads)
     raised = []
     if progress is not None:
         def call(_ctx, step, done):
@@ -336,6 +341,21 @@ def build(source, u=0.0, *, q=None, level=0, progress=None, threads=None, **geom
         raise raised[0]
     _check(st, err)
     return Tree(ffi.gc(out[0], lib.hoct_tree_free))
+
+
+def build_file(path, out, u=0.0, *, q=None, level=0, threads=None, memory=None):
+    """Builds the .hoct file out from the volume file path (as read() reads it), the same bytes
+    as build(path, u).save(out). memory: a bound in bytes; then the volume is never held whole
+    but read a row of 64^3 chunks at a time, with scratch files beside out (docs/large-
+    scans.md); a bound below the need is refused (hoct.Error, naming it). Returns what
+    Tree.info() gives for the file."""
+    opts = _build_opts(u, q, level, threads)
+    opts.memory = int(memory) if memory else 0
+    i = ffi.new("hoct_tree_info *")
+    err = ffi.new("hoct_error *")
+    st = lib.hoct_tree_build_file(_path(path), ffi.NULL, opts, _path(out), i, err)
+    _check(st, err)
+    return _info(i)
 
 
 def _info(i):
@@ -478,26 +498,6 @@ class Tree:
 
 
 # ---- meshes -------------------------------------------------------------------------------
-
-def build_file(path, out, u=0.0, *, q=None, level=0, threads=None, memory=None):
-    """Builds the .hoct file out from the volume file path (as read() reads it), the same bytes
-    as build(path, u).save(out). memory: a bound in bytes; then the volume is never held whole
-    but read a row of 64^3 chunks at a time, with scratch files beside out (docs/large-
-    scans.md); a bound below the need is refused (hoct.Error, naming it). Returns what
-    Tree.info() gives for the file."""
-    opts = ffi.new("hoct_build_opts *")
-    lib.hoct_build_opts_init(opts)
-    opts.u = float(u)
-    if q is not None:
-        opts.q = float(q)
-    opts.level = int(level)
-    opts.threads = _threads(threads)
-    opts.memory = int(memory) if memory else 0
-    i = ffi.new("hoct_tree_info *")
-    err = ffi.new("hoct_error *")
-    st = lib.hoct_tree_build_file(_path(path), ffi.NULL, opts, _path(out), i, err)
-    _check(st, err)
-    return _info(i)
 
 
 class Mesh:

@@ -48,8 +48,7 @@ typedef struct bnd {
   double *lat;
   double vmin, vmax;
   int64_t nvals, *vals;       /* the values present, where few (8- and 16-bit types) */
-  uint16_t *map;              /* value - type minimum -> index */
-  uint8_t *present;
+  uint16_t *map;              /* value - type minimum: present (pass 0), then its index */
   hoct_type ict;              /* the indices' type */
   /* pass A */
   uint64_t (*cost)[2][CKL][4];
@@ -121,7 +120,8 @@ static hoct_status join0(bnd *b, int none, int few, hoct_error *err) {
   hoct_status st = all && rg ? HOCT_OK : nomem(err);
   if (!st) st = cm->gather(cm->ctx, b->lat, all, ln, err);
   if (!st) st = cm->gather(cm->ctx, mine, rg, sizeof mine, err);
-  if (!st && few) st = cm->bor(cm->ctx, b->present, (size_t)1 << tree_type_bits(b->g.type), err);
+  if (!st && few)
+    st = cm->bor(cm->ctx, (uint8_t *)b->map, ((size_t)1 << tree_type_bits(b->g.type)) * sizeof *b->map, err);
   if (!st) {
     const int64_t plane = b->nl[0] * b->nl[1];
     for (int64_t kz = 0; kz < b->nl[2]; kz++) {
@@ -154,7 +154,7 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
   const int bits = tree_type_bits(b->g.type);
   const int few = bits == 8 || bits == 16;
   const int64_t lo = (int64_t)hoct_type_min(b->g.type);
-  if (few && !(b->present = util_calloc((size_t)1 << bits, 1))) {
+  if (few && !(b->map = util_calloc((size_t)1 << bits, sizeof *b->map))) {
     free(buf);
     return nomem(err);
   }
@@ -196,7 +196,7 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
     first = 0;
     const int64_t m = (z1 - z0) * b->nx * b->ny;
     if (few)
-      for (int64_t i = 0; i < m; i++) b->present[(int64_t)tree_typed_get(b->g.type, buf, i) - lo] = 1;
+      for (int64_t i = 0; i < m; i++) b->map[(int64_t)tree_typed_get(b->g.type, buf, i) - lo] = 1;
     for (int64_t z = z0; z < z1; z++) {
       if (!on_lattice(z, b->nz)) continue;
       const int64_t kz = lat_index(z, b->nz, b->nl[2]);
@@ -215,31 +215,19 @@ static hoct_status pass0(bnd *b, int64_t memory, hoct_error *err) {
   return st;
 }
 
-/* The values present, where they are few (as codec.c's values_present: at most half the
- * integers between the least and the largest). */
+/* The values present, where they are few (tree_values_few: the ordinary build's rule). */
 static hoct_status choose_values(bnd *b, hoct_error *err) {
-  const int bits = tree_type_bits(b->g.type);
-  const int64_t lo = (int64_t)hoct_type_min(b->g.type);
-  if (bits != 8 && bits != 16) return HOCT_OK;
-  int64_t d = 0, fst = -1, last = -1, span = (int64_t)1 << bits;
-  for (int64_t v = 0; v < span; v++)
-    if (b->present[v]) {
-      if (fst < 0) fst = v;
-      last = v;
-      d++;
-    }
-  if (d < 2 || 2 * d > last - fst + 1) return HOCT_OK;
-  b->vals = util_malloc((size_t)d * sizeof *b->vals);
-  b->map = util_calloc((size_t)span, sizeof *b->map);
-  if (!b->vals || !b->map) return nomem(err);
-  d = 0;
-  for (int64_t v = 0; v < span; v++)
-    if (b->present[v]) {
-      b->map[v] = (uint16_t)d;
-      b->vals[d++] = v + lo;
-    }
-  b->nvals = d;
-  b->ict = d > 256 ? HOCT_UINT16 : HOCT_UINT8;
+  if (!b->map) return HOCT_OK;
+  b->vals = util_malloc(((size_t)1 << tree_type_bits(b->g.type)) * sizeof *b->vals);
+  if (!b->vals) return nomem(err);
+  b->nvals = tree_values_few(b->g.type, b->map, b->vals);
+  if (!b->nvals) {
+    free(b->map);
+    free(b->vals);
+    b->map = NULL;
+    b->vals = NULL;
+  }
+  b->ict = b->nvals > 256 ? HOCT_UINT16 : HOCT_UINT8;
   return HOCT_OK;
 }
 
@@ -528,19 +516,11 @@ static void pick_flags(const bnd *b, int packed, uint64_t *cubic, uint64_t *face
 static size_t code_size(const bnd *b) { return b->packed ? hoct_type_size(b->ict) : b->ts; }
 
 static void put_code(const bnd *b, void *arr, int64_t at, double v) {
-  const int64_t lo = (int64_t)hoct_type_min(b->g.type);
   if (!b->packed) {
-    switch (b->g.type) {
-    case HOCT_UINT8: ((uint8_t *)arr)[at] = (uint8_t)v; break;
-    case HOCT_INT8: ((int8_t *)arr)[at] = (int8_t)v; break;
-    case HOCT_UINT16: ((uint16_t *)arr)[at] = (uint16_t)v; break;
-    case HOCT_INT16: ((int16_t *)arr)[at] = (int16_t)v; break;
-    case HOCT_INT32: ((int32_t *)arr)[at] = (int32_t)v; break;
-    case HOCT_FLOAT32: ((float *)arr)[at] = (float)v; break;
-    }
+    tree_typed_set(b->g.type, arr, at, v);
     return;
   }
-  uint16_t k = b->map[(int64_t)v - lo];
+  uint16_t k = b->map[(int64_t)v - (int64_t)hoct_type_min(b->g.type)];
   if (b->ict == HOCT_UINT16) ((uint16_t *)arr)[at] = k;
   else ((uint8_t *)arr)[at] = (uint8_t)k;
 }
@@ -812,7 +792,7 @@ static hoct_status bounded(bnd *b, const hoct_build_opts *o, hoct_tree_info *inf
   hoct_status st = pass0(b, o->memory, err);
   if (b->cm) {
     st = b->cm->agree(b->cm->ctx, st, err);
-    if (!st) st = join0(b, b->none, b->present != NULL, err);
+    if (!st) st = join0(b, b->none, b->map != NULL, err);
   }
   if (!st) st = choose_values(b, err);
   if (st) return st;
@@ -964,7 +944,6 @@ hoct_status tree_build_file_comm(const char *in, const hoct_read_opts *ropts,
   free(b.lat);
   free(b.vals);
   free(b.map);
-  free(b.present);
   free(b.cost);
   return st;
 }

@@ -834,17 +834,10 @@ done:
   return st;
 }
 
-/* The values present in an 8- or 16-bit volume, where they are few for their range (at most
- * half the integers between the least and the largest), as stent's are: the count, the
- * values in vals (increasing) and each value's index in map (by value - type minimum); 0
- * where the volume is not such. */
-static int64_t values_present(const hoct_volume *vol, int64_t *vals, uint16_t *map) {
-  int bits = tree_type_bits(vol->type);
+int64_t tree_values_few(hoct_type type, uint16_t *map, int64_t *vals) {
+  int bits = tree_type_bits(type);
   if (bits != 8 && bits != 16) return 0;
-  int64_t lo = (int64_t)hoct_type_min(vol->type), span = (int64_t)1 << bits;
-  int64_t n = hoct_volume_count(vol);
-  memset(map, 0, (size_t)span * sizeof *map);
-  for (int64_t i = 0; i < n; i++) map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo] = 1;
+  int64_t lo = (int64_t)hoct_type_min(type), span = (int64_t)1 << bits;
   int64_t d = 0, first = -1, last = -1;
   for (int64_t v = 0; v < span; v++)
     if (map[v]) {
@@ -856,14 +849,15 @@ static int64_t values_present(const hoct_volume *vol, int64_t *vals, uint16_t *m
   if (d < 2 || 2 * d > last - first + 1) return 0;
   return d;
 }
-static void typed_set(hoct_type type, void *arr, int64_t i, int64_t v) {
-  switch (type) {
-  case HOCT_UINT8: ((uint8_t *)arr)[i] = (uint8_t)v; break;
-  case HOCT_INT8: ((int8_t *)arr)[i] = (int8_t)v; break;
-  case HOCT_UINT16: ((uint16_t *)arr)[i] = (uint16_t)v; break;
-  case HOCT_INT16: ((int16_t *)arr)[i] = (int16_t)v; break;
-  default: break;
-  }
+
+/* The values present in an 8- or 16-bit volume, where they are few (tree_values_few). */
+static int64_t values_present(const hoct_volume *vol, int64_t *vals, uint16_t *map) {
+  int bits = tree_type_bits(vol->type);
+  if (bits != 8 && bits != 16) return 0;
+  int64_t lo = (int64_t)hoct_type_min(vol->type), n = hoct_volume_count(vol);
+  memset(map, 0, ((size_t)1 << bits) * sizeof *map);
+  for (int64_t i = 0; i < n; i++) map[(int64_t)tree_typed_get(vol->type, vol->data, i) - lo] = 1;
+  return tree_values_few(vol->type, map, vals);
 }
 
 /* ---- decoding ---------------------------------------------------------------------------- */
@@ -1211,7 +1205,7 @@ static void map_values(hoct_tree *t, const int64_t lo[3], const int64_t hi[3]) {
     for (int64_t y = lo[1]; y <= hi[1]; y++)
       for (int64_t i = lo[0] + nx * y + nxy * z, e = i + hi[0] - lo[0]; i <= e; i++)
         if (t->written[i] == 1)
-          typed_set(t->geom.type, ck->vol->data, i,
+          tree_typed_set(t->geom.type, ck->vol->data, i,
                     ck->vals[ck->ct == HOCT_UINT16 ? ((uint16_t *)ck->di)[i]
                                                    : ((uint8_t *)ck->di)[i]]);
 }
@@ -1379,7 +1373,7 @@ static hoct_status try_packed(hoct_tree *t, const hoct_volume *vol, int threads,
       t->corners_exact = 1;
       for (int64_t i = 0; i < n; i++)
         if (t->written[i])
-          typed_set(vol->type, t->decoded->data, i,
+          tree_typed_set(vol->type, t->decoded->data, i,
                     vals[wide ? ((uint16_t *)di)[i] : ((uint8_t *)di)[i]]);
     }
   }

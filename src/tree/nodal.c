@@ -163,6 +163,7 @@ int tree_e0_s2_row(const hoct_volume *vol, int64_t i0, int64_t count, int64_t j,
   }
 }
 
+/* tree_typed_get, which this file cannot call: tree.c calls into it (ctest layout) */
 static double sample_at(hoct_type type, const void *d, int64_t i) {
   switch (type) {
   case HOCT_UINT8: return ((const uint8_t *)d)[i];

@@ -171,6 +171,17 @@ double tree_typed_get(hoct_type type, const void *arr, int64_t i) {
   return 0;
 }
 
+void tree_typed_set(hoct_type type, void *arr, int64_t i, double v) {
+  switch (type) {
+  case HOCT_UINT8: ((uint8_t *)arr)[i] = (uint8_t)v; break;
+  case HOCT_INT8: ((int8_t *)arr)[i] = (int8_t)v; break;
+  case HOCT_UINT16: ((uint16_t *)arr)[i] = (uint16_t)v; break;
+  case HOCT_INT16: ((int16_t *)arr)[i] = (int16_t)v; break;
+  case HOCT_INT32: ((int32_t *)arr)[i] = (int32_t)v; break;
+  case HOCT_FLOAT32: ((float *)arr)[i] = (float)v; break;
+  }
+}
+
 /* ---- error lists ----------------------------------------------------------------------- */
 
 /* parent err[q] = max over the children's err[q - 1], in the error type itself: the maximum

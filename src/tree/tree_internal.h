@@ -45,8 +45,15 @@ struct hoct_tree {
   int64_t section_bytes[8];
 };
 
-/* Element i of an array of the sample type, as a double. */
+/* Element i of an array of the sample type, as a double; and set to v (a value of the type). */
 double tree_typed_get(hoct_type type, const void *arr, int64_t i);
+void tree_typed_set(hoct_type type, void *arr, int64_t i, double v);
+/* The rule for coding the indices of the values present (codec.c): an 8- or 16-bit type whose
+ * values, marked nonzero in map (by value - type minimum, 2^bits entries), are few for their
+ * range, at most half the integers between the least and the largest (as stent's are). Then
+ * the count, the values in vals (increasing; room for 2^bits) and map turned into each
+ * value's index; else 0. */
+int64_t tree_values_few(hoct_type type, uint16_t *map, int64_t *vals);
 
 /* error element: uint16 for 8- and 16-bit types, uint32 for int32, float for float32 */
 size_t tree_err_size(hoct_type t);
